@@ -1,0 +1,83 @@
+//! `[channel]`: the emulator's propagation switches and ground model.
+
+use serde::{Deserialize, Serialize};
+
+/// A static point scatterer (clutter beyond flat LOS).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScattererConfig {
+    /// Position, ENU m.
+    pub position_m: [f64; 3],
+    /// Bistatic RCS, dBsm.
+    pub rcs_dbsm: f64,
+}
+
+/// Receiver impairments (off by default), for the PHY to compensate.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ImpairmentConfig {
+    /// Carrier frequency offset standard deviation per occasion, Hz.
+    pub cfo_sigma_hz: f64,
+    /// Timing offset standard deviation per occasion, s.
+    pub timing_sigma_s: f64,
+}
+
+impl Default for ImpairmentConfig {
+    fn default() -> Self {
+        ImpairmentConfig {
+            cfo_sigma_hz: 0.0,
+            timing_sigma_s: 0.0,
+        }
+    }
+}
+
+/// Channel-emulator settings. Every field is a dotted key `channel.<name>`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ChannelConfig {
+    /// Line-of-sight UE -> gNB path.
+    pub los: bool,
+    /// Specular ground reflection UE -> ground -> gNB.
+    pub ground_reflection: bool,
+    /// Target echoes UE -> target -> gNB.
+    pub target_paths: bool,
+    /// UE -> ground -> target -> gNB.
+    pub ground_target_paths: bool,
+    /// UE -> target -> ground -> gNB.
+    pub target_ground_paths: bool,
+    /// Ground relative permittivity (dry ground at 3.3 GHz).
+    pub ground_relative_permittivity: f64,
+    /// Ground conductivity, S/m.
+    pub ground_conductivity_s_per_m: f64,
+    /// Polarization of the Fresnel coefficient: `vertical` or `horizontal`.
+    pub polarization: String,
+    /// Additive white Gaussian noise on.
+    pub noise: bool,
+    /// Static point scatterers.
+    pub scatterers: Vec<ScattererConfig>,
+    /// Receiver impairments.
+    pub impairments: ImpairmentConfig,
+    /// Replay propagation paths from this path file instead of the built-in model.
+    pub path_file: Option<String>,
+}
+
+impl Default for ChannelConfig {
+    fn default() -> Self {
+        ChannelConfig {
+            los: true,
+            ground_reflection: true,
+            target_paths: true,
+            ground_target_paths: true,
+            target_ground_paths: true,
+            // ITU-R P.527 "medium dry ground": eps_r = 15, sigma ~ 0.035 S/m at 3 GHz
+            // (the channel crate cites and may refine these).
+            ground_relative_permittivity: 15.0,
+            ground_conductivity_s_per_m: 0.035,
+            polarization: "vertical".to_string(),
+            noise: true,
+            scatterers: Vec::new(),
+            impairments: ImpairmentConfig::default(),
+            path_file: None,
+        }
+    }
+}

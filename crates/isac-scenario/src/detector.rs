@@ -1,0 +1,125 @@
+//! `[detector]`: the PHY sensing stage's settings (Table params of the paper).
+
+use serde::{Deserialize, Serialize};
+
+/// How the detector sizes its raw crosser list and its report cap.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CapacityMode {
+    /// The paper's instrumentation fix: both capacities derived from a declared
+    /// target count (560 / 18 at N_T = 3). Keeps the strongest when full.
+    Declared,
+    /// Ours: no declared count, no fixed buffer; any cap that binds is counted.
+    Adaptive,
+}
+
+/// Taper applied before a transform.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum WindowKind {
+    /// No taper (best resolution, -13 dB sidelobes).
+    Rect,
+    /// Hann (-31 dB sidelobes, 1.5x main lobe).
+    Hann,
+    /// Blackman-Harris 4-term (-92 dB sidelobes).
+    Blackman,
+}
+
+/// PHY sensing settings. Every field is a dotted key `detector.<name>`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DetectorConfig {
+    /// Clutter-deflation rank K_c (slow-time directions removed per port).
+    pub clutter_rank: usize,
+    /// Power-iteration steps per deflated direction.
+    pub power_iterations: usize,
+    /// Window over tones before the range transform.
+    pub range_window: WindowKind,
+    /// Window over occasions before the Doppler transform.
+    pub doppler_window: WindowKind,
+    /// Smallest excess range processed after the range transform, m.
+    pub range_gate_min_m: f64,
+    /// Largest excess range processed, m. Default (`None`): derived from the
+    /// scene boundary (the farthest boundary corner at the ceiling).
+    pub range_gate_max_m: Option<f64>,
+    /// OS-CFAR order statistic as a fraction of the training cells (0.75 = 75th percentile).
+    pub cfar_percentile: f64,
+    /// OS-CFAR guard cells each side in range.
+    pub cfar_guard_range: usize,
+    /// OS-CFAR guard cells each side in Doppler.
+    pub cfar_guard_doppler: usize,
+    /// OS-CFAR training cells each side in range (outside the guard).
+    pub cfar_train_range: usize,
+    /// OS-CFAR training cells each side in Doppler (outside the guard).
+    pub cfar_train_doppler: usize,
+    /// Nominal probability of false alarm per cell.
+    pub pfa: f64,
+    /// Calibration offset added to the closed-form threshold, dB.
+    pub cfar_offset_db: f64,
+    /// Zero-Doppler notch half-width, m/s: cells with |range rate| under it are never reported.
+    pub notch_halfwidth_mps: f64,
+    /// NMS radius in range bins: a local maximum suppresses weaker cells within it.
+    pub nms_range_bins: usize,
+    /// NMS radius in Doppler bins (the Doppler window).
+    pub nms_doppler_bins: usize,
+    /// Capacity mode.
+    pub capacity_mode: CapacityMode,
+    /// Declared target count N_T (used only in `declared` mode).
+    pub declared_targets: usize,
+    /// Declared mode raw crosser list: `raw_list_base + raw_list_per_target * N_T`.
+    pub raw_list_base: usize,
+    /// See `raw_list_base`.
+    pub raw_list_per_target: usize,
+    /// Declared mode report cap: `detections_base + detections_per_target * N_T`.
+    pub detections_base: usize,
+    /// See `detections_base`.
+    pub detections_per_target: usize,
+    /// Declared mode: fixed raw list size instead of the derived one (the paper's old 64).
+    pub raw_list_override: Option<usize>,
+    /// Adaptive mode safety cap on reported detections per CPI (counted when it binds).
+    pub adaptive_max_detections: usize,
+}
+
+impl Default for DetectorConfig {
+    fn default() -> Self {
+        DetectorConfig {
+            clutter_rank: 1,
+            power_iterations: 8,
+            range_window: WindowKind::Hann,
+            doppler_window: WindowKind::Hann,
+            range_gate_min_m: 2.0,
+            range_gate_max_m: None,
+            cfar_percentile: 0.75,
+            cfar_guard_range: 14,
+            cfar_guard_doppler: 5,
+            cfar_train_range: 28,
+            cfar_train_doppler: 8,
+            pfa: 1e-4,
+            cfar_offset_db: 0.0,
+            notch_halfwidth_mps: 0.42,
+            nms_range_bins: 14,
+            nms_doppler_bins: 5,
+            capacity_mode: CapacityMode::Adaptive,
+            declared_targets: 3,
+            raw_list_base: 512,
+            raw_list_per_target: 16,
+            detections_base: 0,
+            detections_per_target: 6,
+            raw_list_override: None,
+            adaptive_max_detections: 256,
+        }
+    }
+}
+
+impl DetectorConfig {
+    /// Declared-mode raw crosser list size (560 at N_T = 3).
+    pub fn declared_raw_list(&self) -> usize {
+        self.raw_list_override
+            .unwrap_or(self.raw_list_base + self.raw_list_per_target * self.declared_targets)
+    }
+
+    /// Declared-mode report cap (18 at N_T = 3).
+    pub fn declared_max_detections(&self) -> usize {
+        self.detections_base + self.detections_per_target * self.declared_targets
+    }
+}

@@ -1,0 +1,89 @@
+//! Dotted-key overrides (`--set tracker.association=jpda`) applied to the TOML
+//! tree before it is deserialized, so an override is checked exactly like the
+//! same key written in the file.
+
+use crate::error::ScenarioError;
+use toml::{Table, Value};
+
+/// Split `key=value`, as given on the command line.
+pub fn parse_override(arg: &str) -> Result<(String, String), ScenarioError> {
+    let (k, v) = arg.split_once('=').ok_or_else(|| ScenarioError::Override {
+        arg: arg.to_string(),
+        message: "expected key=value".into(),
+    })?;
+    let k = k.trim();
+    if k.is_empty() || k.split('.').any(|p| p.is_empty()) {
+        return Err(ScenarioError::Override {
+            arg: arg.to_string(),
+            message: "the key must be dotted names like tracker.gate".into(),
+        });
+    }
+    Ok((k.to_string(), v.trim().to_string()))
+}
+
+/// Parse an override value as a TOML literal (`4`, `true`, `0.5`, `[1, 2]`,
+/// `"x"`), falling back to a bare string (`jpda`).
+pub fn parse_value(text: &str) -> Value {
+    let doc = format!("v = {text}");
+    match doc.parse::<Table>() {
+        Ok(mut t) => t.remove("v").unwrap_or(Value::String(text.to_string())),
+        Err(_) => Value::String(text.to_string()),
+    }
+}
+
+/// Set `key` (dotted, e.g. `detector.pfa` or `targets.0.rcs_dbsm`) in `root`.
+pub fn apply(root: &mut Table, key: &str, value: Value) -> Result<(), ScenarioError> {
+    let err = |m: String| ScenarioError::Override {
+        arg: key.to_string(),
+        message: m,
+    };
+    let parts: Vec<&str> = key.split('.').collect();
+    let mut cur: &mut Value = root
+        .entry(parts[0].to_string())
+        .or_insert_with(|| Value::Table(Table::new()));
+    for part in &parts[1..] {
+        cur = match cur {
+            Value::Table(t) => t
+                .entry(part.to_string())
+                .or_insert_with(|| Value::Table(Table::new())),
+            Value::Array(a) => {
+                let i: usize = part
+                    .parse()
+                    .map_err(|_| err(format!("`{part}` must be an index into an array")))?;
+                let n = a.len();
+                a.get_mut(i)
+                    .ok_or_else(|| err(format!("index {i} out of range (array has {n})")))?
+            }
+            _ => return Err(err(format!("`{part}` goes below a value that is not a table"))),
+        };
+    }
+    *cur = value;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn values_parse_as_toml_or_fall_back_to_strings() {
+        assert_eq!(parse_value("4"), Value::Integer(4));
+        assert_eq!(parse_value("true"), Value::Boolean(true));
+        assert_eq!(parse_value("jpda"), Value::String("jpda".into()));
+        assert_eq!(parse_value("\"3d\""), Value::String("3d".into()));
+    }
+
+    #[test]
+    fn nested_and_indexed_keys() {
+        let mut t: Table = "[tracker]\ngate = 20.0\n[[targets]]\nname = \"a\"\n"
+            .parse()
+            .unwrap();
+        apply(&mut t, "tracker.gate", Value::Float(9.0)).unwrap();
+        apply(&mut t, "targets.0.name", Value::String("b".into())).unwrap();
+        assert_eq!(t["tracker"]["gate"].as_float(), Some(9.0));
+        assert_eq!(t["targets"][0]["name"].as_str(), Some("b"));
+        assert!(apply(&mut t, "targets.3.name", Value::Integer(1)).is_err());
+        assert!(parse_override("novalue").is_err());
+        assert!(parse_override("a..b=1").is_err());
+    }
+}

@@ -1,0 +1,190 @@
+//! The scenario file as written: serde structs, unknown keys rejected, units in
+//! every field name. See `docs/scenario.md` for the reference page.
+
+use crate::channel::ChannelConfig;
+use crate::detector::DetectorConfig;
+use crate::tracker::TrackerConfig;
+use serde::{Deserialize, Serialize};
+
+/// Top level of a scenario file.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawScenario {
+    /// Short name, used for run directories.
+    pub name: String,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+    /// Scene boundary and duration.
+    pub scene: RawScene,
+    /// gNB receive array.
+    pub gnb: RawGnb,
+    /// SRS transmitter.
+    pub ue: RawUe,
+    /// Waveform and CPI structure.
+    #[serde(default)]
+    pub waveform: RawWaveform,
+    /// Channel emulator switches.
+    #[serde(default)]
+    pub channel: ChannelConfig,
+    /// PHY sensing stage.
+    #[serde(default)]
+    pub detector: DetectorConfig,
+    /// Tracker xApp.
+    #[serde(default)]
+    pub tracker: TrackerConfig,
+    /// Targets (may be empty: the target-absent control).
+    #[serde(default)]
+    pub targets: Vec<RawTarget>,
+}
+
+/// Scene boundary in the ground plane, and how long the run lasts.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawScene {
+    /// West edge, m.
+    pub x_min_m: f64,
+    /// East edge, m.
+    pub x_max_m: f64,
+    /// South edge, m.
+    pub y_min_m: f64,
+    /// North edge, m.
+    pub y_max_m: f64,
+    /// Highest altitude a target may fly at, m.
+    #[serde(default = "default_ceiling")]
+    pub z_max_m: f64,
+    /// Run length, s. Default: until the last target's trajectory ends.
+    #[serde(default)]
+    pub duration_s: Option<f64>,
+}
+
+fn default_ceiling() -> f64 {
+    500.0
+}
+
+/// The gNB receive array.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawGnb {
+    /// Array phase centre, ENU m.
+    pub position_m: [f64; 3],
+    /// Element rows (vertical, elevation baseline).
+    #[serde(default = "default_rows")]
+    pub rows: usize,
+    /// Element columns (horizontal, azimuth baseline).
+    #[serde(default = "default_columns")]
+    pub columns: usize,
+    /// Element spacing in wavelengths.
+    #[serde(default = "default_spacing")]
+    pub spacing_wavelengths: f64,
+    /// Boresight direction in the ground plane, degrees from +x towards +y.
+    #[serde(default)]
+    pub boresight_deg: f64,
+    /// Receiver noise figure, dB.
+    #[serde(default = "default_nf")]
+    pub noise_figure_db: f64,
+}
+
+fn default_rows() -> usize {
+    2
+}
+fn default_columns() -> usize {
+    4
+}
+fn default_spacing() -> f64 {
+    0.5
+}
+fn default_nf() -> f64 {
+    5.0
+}
+
+/// The UE that transmits the SRS.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawUe {
+    /// Position, ENU m.
+    pub position_m: [f64; 3],
+    /// Total transmit power, dBm (spread over the SRS tones).
+    #[serde(default = "default_tx")]
+    pub tx_power_dbm: f64,
+}
+
+fn default_tx() -> f64 {
+    23.0
+}
+
+/// NR numerology, SRS allocation and CPI structure.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RawWaveform {
+    /// Carrier frequency, Hz.
+    pub carrier_hz: f64,
+    /// Subcarrier spacing, Hz.
+    pub scs_hz: f64,
+    /// Carrier bandwidth in PRBs (12 subcarriers each).
+    pub carrier_prbs: usize,
+    /// SRS bandwidth in PRBs.
+    pub srs_prbs: usize,
+    /// First PRB of the SRS allocation inside the carrier.
+    pub srs_start_prb: usize,
+    /// SRS transmission comb (2 or 4): one tone every `comb` subcarriers.
+    pub comb: usize,
+    /// Comb offset (0 .. comb-1).
+    pub comb_offset: usize,
+    /// SRS cyclic shift index n_SRS^cs (0 .. 7 for comb 2).
+    pub cyclic_shift: usize,
+    /// Sequence group u (0 .. 29).
+    pub sequence_group: usize,
+    /// SRS period, s.
+    pub srs_period_s: f64,
+    /// SRS occasions per CPI.
+    pub occasions_per_cpi: usize,
+    /// Range (inverse) DFT size, points.
+    pub range_fft_size: usize,
+    /// Doppler FFT size, points.
+    pub doppler_fft_size: usize,
+}
+
+impl Default for RawWaveform {
+    fn default() -> Self {
+        RawWaveform {
+            carrier_hz: 3319.68e6,
+            scs_hz: 30e3,
+            carrier_prbs: 106,
+            srs_prbs: 104,
+            srs_start_prb: 1,
+            comb: 2,
+            comb_offset: 0,
+            cyclic_shift: 0,
+            sequence_group: 0,
+            srs_period_s: 0.01,
+            occasions_per_cpi: 64,
+            range_fft_size: 4096,
+            doppler_fft_size: 128,
+        }
+    }
+}
+
+/// One target: a name, a declared RCS and a trajectory.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawTarget {
+    /// Unique name (e.g. `UAV-A`).
+    pub name: String,
+    /// Declared bistatic radar cross-section, dBsm.
+    pub rcs_dbsm: f64,
+    /// Ground speed along the waypoints, m/s.
+    pub speed_mps: f64,
+    /// Time the target starts at its first waypoint, s.
+    #[serde(default)]
+    pub start_time_s: f64,
+    /// Require all waypoints at one altitude.
+    #[serde(default = "default_true")]
+    pub level: bool,
+    /// Waypoints, ENU m; the target flies straight segments between them.
+    pub waypoints_m: Vec<[f64; 3]>,
+}
+
+fn default_true() -> bool {
+    true
+}

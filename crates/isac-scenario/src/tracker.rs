@@ -1,0 +1,129 @@
+//! `[tracker]`: the tracking xApp's settings. Every field is a dotted key
+//! `tracker.<name>` usable in the file and with `--set`.
+
+use serde::{Deserialize, Serialize};
+
+/// Which data associator the tracker composes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AssociationKind {
+    /// Probabilistic data association per track (the paper's).
+    Pda,
+    /// Joint PDA over clusters of tracks sharing detections.
+    Jpda,
+    /// Global nearest neighbour (Hungarian).
+    Gnn,
+    /// Multiple-hypothesis tracking (deferred decision), where implemented.
+    Mht,
+}
+
+/// Filter dimension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum TrackerMode {
+    /// 3-D state, elevation in the measurement.
+    #[serde(rename = "3d")]
+    ThreeD,
+    /// 2-D state with a fixed height prior, no elevation (the paper's control arm).
+    #[serde(rename = "2d")]
+    TwoD,
+}
+
+/// Tracker settings (Table params of the paper unless noted).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrackerConfig {
+    /// `3d` or `2d`.
+    pub mode: TrackerMode,
+    /// Height prior for the 2-D mode, m.
+    pub height_prior_m: f64,
+    /// White-acceleration process noise, m/s^2.
+    pub sigma_accel_mps2: f64,
+    /// Total-range measurement sigma, m.
+    pub sigma_range_m: f64,
+    /// Range-rate measurement sigma, m/s.
+    pub sigma_range_rate_mps: f64,
+    /// Azimuth (cone angle) measurement sigma, deg.
+    pub sigma_azimuth_deg: f64,
+    /// Elevation measurement sigma, deg.
+    pub sigma_elevation_deg: f64,
+    /// Range-bias correction added to every reported excess range, m. The paper
+    /// characterized 7.5 m for its chain (not in force there); our emulated
+    /// chain measures excess range against the direct path and has no such
+    /// offset, so the default is 0 (see docs/scenario.md).
+    pub range_bias_m: f64,
+    /// Association algorithm.
+    pub association: AssociationKind,
+    /// Mahalanobis gate (squared distance) for association.
+    pub gate: f64,
+    /// Detection probability assumed by PDA / JPDA.
+    pub pd: f64,
+    /// Clutter (false-detection) density assumed by PDA / JPDA, per unit measurement volume.
+    pub clutter_density: f64,
+    /// Use the Joseph-form covariance update.
+    pub joseph: bool,
+    /// Confirmation: M hits ...
+    pub confirm_m: usize,
+    /// ... in the last N CPIs.
+    pub confirm_n: usize,
+    /// Delete a track after this many consecutive missed CPIs.
+    pub delete_after_misses: usize,
+    /// Birth inhibition: no birth from a detection within k x the gate of a live track.
+    pub birth_inhibition_gates: f64,
+    /// Ground-plane veto: no birth within this horizontal distance of a live track, m (0 = off).
+    pub ground_veto_m: f64,
+    /// Elevation birth-separation escape enabled.
+    pub elevation_birth_escape: bool,
+    /// Elevation separation that lets a birth escape inhibition, deg.
+    pub elevation_birth_separation_deg: f64,
+    /// Echo-strength fingerprint enabled.
+    pub snr_fingerprint: bool,
+    /// Fingerprint SNR scale, dB.
+    pub snr_fingerprint_sigma_db: f64,
+    /// Time-driven coast-bridging of confirmed tracks enabled.
+    pub coast_bridging: bool,
+    /// Coast-bridging cap, s.
+    pub coast_bridge_max_s: f64,
+    /// Publish altitude only when the measured elevation exceeds `altitude_gate_sigmas` x sigma_el.
+    pub altitude_gate: bool,
+    /// Sigmas of elevation the altitude gate requires.
+    pub altitude_gate_sigmas: f64,
+    /// Floor the altitude variance at what one elevation look supports.
+    pub altitude_variance_floor: bool,
+    /// Initial velocity sigma for a born track, m/s.
+    pub birth_velocity_sigma_mps: f64,
+}
+
+impl Default for TrackerConfig {
+    fn default() -> Self {
+        TrackerConfig {
+            mode: TrackerMode::ThreeD,
+            height_prior_m: 55.0,
+            sigma_accel_mps2: 0.5,
+            sigma_range_m: 6.0,
+            sigma_range_rate_mps: 0.89,
+            sigma_azimuth_deg: 6.2,
+            sigma_elevation_deg: 9.3,
+            range_bias_m: 0.0,
+            association: AssociationKind::Pda,
+            gate: 20.0,
+            pd: 0.8,
+            clutter_density: 1e-4,
+            joseph: true,
+            confirm_m: 3,
+            confirm_n: 5,
+            delete_after_misses: 5,
+            birth_inhibition_gates: 2.0,
+            ground_veto_m: 10.0,
+            elevation_birth_escape: false,
+            elevation_birth_separation_deg: 16.0,
+            snr_fingerprint: true,
+            snr_fingerprint_sigma_db: 6.0,
+            coast_bridging: true,
+            coast_bridge_max_s: 8.0,
+            altitude_gate: true,
+            altitude_gate_sigmas: 2.0,
+            altitude_variance_floor: true,
+            birth_velocity_sigma_mps: 3.0,
+        }
+    }
+}

@@ -1,0 +1,24 @@
+//! Shared plain data for every stage of isac-uav.
+//!
+//! Everything here is a value type with no behaviour beyond geometry: the ENU
+//! vector, the bistatic geometry conventions the paper learned the hard way
+//! (excess vs. total range, cone-angle azimuth, elevation), the per-CPI frame of
+//! channel estimates, the per-CPI detection report, published track records and
+//! ground-truth samples. Each stage depends on this crate and on nothing else of
+//! the others' internals, so any arrow of the chain can be fed from a recording.
+#![deny(missing_docs)]
+
+pub mod consts;
+pub mod detection;
+pub mod frame;
+pub mod geometry;
+pub mod track;
+pub mod truth;
+pub mod vec3;
+
+pub use detection::{Detection, DetectionReport};
+pub use frame::CpiFrame;
+pub use geometry::{ArrayFrame, BistaticGeometry, Measurement};
+pub use track::{AltitudeSource, TrackRecord, TrackStatus};
+pub use truth::TruthSample;
+pub use vec3::Vec3;
