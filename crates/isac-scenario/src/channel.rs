@@ -45,9 +45,13 @@ pub struct ChannelConfig {
     pub ground_target_paths: bool,
     /// UE -> target -> ground -> gNB.
     pub target_ground_paths: bool,
-    /// Ground relative permittivity (dry ground at 3.3 GHz).
+    /// Ground relative permittivity. Default 3: ITU-R P.2040-3 Table 3 "very dry
+    /// ground" (eps_r = 3, valid 1-10 GHz; the ground classes of ITU-R P.527),
+    /// the material Sionna RT calls `itu_very_dry_ground`.
     pub ground_relative_permittivity: f64,
-    /// Ground conductivity, S/m.
+    /// Ground conductivity, S/m. Default 0.003085: the same ITU-R P.2040-3 "very dry
+    /// ground", `sigma = 0.00015 f_GHz^2.52` S/m, evaluated at the default carrier
+    /// 3.31968 GHz (recompute it when changing the carrier).
     pub ground_conductivity_s_per_m: f64,
     /// Polarization of the Fresnel coefficient: `vertical` or `horizontal`.
     pub polarization: String,
@@ -59,6 +63,9 @@ pub struct ChannelConfig {
     pub impairments: ImpairmentConfig,
     /// Replay propagation paths from this path file instead of the built-in model.
     pub path_file: Option<String>,
+    /// Synthesize through the OFDM time-domain path (CP-OFDM symbol, delayed
+    /// copies, FFT, LS) instead of the frequency-domain shortcut. Slow; for checks.
+    pub ofdm_time_domain: bool,
 }
 
 impl Default for ChannelConfig {
@@ -69,15 +76,16 @@ impl Default for ChannelConfig {
             target_paths: true,
             ground_target_paths: true,
             target_ground_paths: true,
-            // ITU-R P.527 "medium dry ground": eps_r = 15, sigma ~ 0.035 S/m at 3 GHz
-            // (the channel crate cites and may refine these).
-            ground_relative_permittivity: 15.0,
-            ground_conductivity_s_per_m: 0.035,
+            // ITU-R P.2040-3 Table 3 "very dry ground" at 3.31968 GHz:
+            // eps_r = 3, sigma = 0.00015 * 3.31968^2.52 = 0.003085 S/m.
+            ground_relative_permittivity: 3.0,
+            ground_conductivity_s_per_m: 0.003085,
             polarization: "vertical".to_string(),
             noise: true,
             scatterers: Vec::new(),
             impairments: ImpairmentConfig::default(),
             path_file: None,
+            ofdm_time_domain: false,
         }
     }
 }

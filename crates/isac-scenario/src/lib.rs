@@ -11,6 +11,8 @@
 #![deny(missing_docs)]
 
 pub mod channel;
+pub mod design;
+pub mod design_mc;
 pub mod detector;
 mod error;
 pub mod overrides;

@@ -54,7 +54,11 @@ pub fn apply(root: &mut Table, key: &str, value: Value) -> Result<(), ScenarioEr
                 a.get_mut(i)
                     .ok_or_else(|| err(format!("index {i} out of range (array has {n})")))?
             }
-            _ => return Err(err(format!("`{part}` goes below a value that is not a table"))),
+            _ => {
+                return Err(err(format!(
+                    "`{part}` goes below a value that is not a table"
+                )))
+            }
         };
     }
     *cur = value;

@@ -91,6 +91,12 @@ pub struct TrackerConfig {
     pub altitude_variance_floor: bool,
     /// Initial velocity sigma for a born track, m/s.
     pub birth_velocity_sigma_mps: f64,
+    /// Weight of each new associated detection's SNR in the track's running
+    /// echo-strength average (exponential smoothing), in (0, 1].
+    pub snr_average_weight: f64,
+    /// JPDA: joint events enumerated per cluster before that cluster falls
+    /// back to per-track PDA (counted as inexact), >= 1.
+    pub jpda_max_events: usize,
 }
 
 impl Default for TrackerConfig {
@@ -124,6 +130,8 @@ impl Default for TrackerConfig {
             altitude_gate_sigmas: 2.0,
             altitude_variance_floor: true,
             birth_velocity_sigma_mps: 3.0,
+            snr_average_weight: 0.25,
+            jpda_max_events: 50_000,
         }
     }
 }

@@ -234,12 +234,12 @@ impl Scenario {
         file: &str,
         overrides: &[String],
     ) -> Result<Scenario, ScenarioError> {
-        let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
-            ScenarioError::Syntax {
-                file: file.to_string(),
-                message: one_line(&e),
-            }
-        })?;
+        let mut table: toml::Table =
+            text.parse()
+                .map_err(|e: toml::de::Error| ScenarioError::Syntax {
+                    file: file.to_string(),
+                    message: one_line(&e),
+                })?;
         for o in overrides {
             let (k, v) = overrides::parse_override(o)?;
             overrides::apply(&mut table, &k, overrides::parse_value(&v))?;
@@ -249,7 +249,11 @@ impl Scenario {
                 let field = e.path().to_string();
                 ScenarioError::Field {
                     file: file.to_string(),
-                    field: if field == "." { "(top level)".into() } else { field },
+                    field: if field == "." {
+                        "(top level)".into()
+                    } else {
+                        field
+                    },
                     message: e.into_inner().message().to_string(),
                 }
             })?;
@@ -304,7 +308,10 @@ impl Scenario {
         c.nonzero("waveform.carrier_prbs", w.carrier_prbs)?;
         c.nonzero("waveform.srs_prbs", w.srs_prbs)?;
         if !(w.comb == 2 || w.comb == 4 || w.comb == 8) {
-            return Err(c.err("waveform.comb", format!("must be 2, 4 or 8, got {}", w.comb)));
+            return Err(c.err(
+                "waveform.comb",
+                format!("must be 2, 4 or 8, got {}", w.comb),
+            ));
         }
         if w.comb_offset >= w.comb {
             return Err(c.err("waveform.comb_offset", "must be below the comb"));
@@ -321,9 +328,18 @@ impl Scenario {
             ));
         }
         if (w.srs_prbs * 12) % w.comb != 0 {
-            return Err(c.err("waveform.srs_prbs", "12 x srs_prbs must be a multiple of the comb"));
+            return Err(c.err(
+                "waveform.srs_prbs",
+                "12 x srs_prbs must be a multiple of the comb",
+            ));
         }
-        let max_cs = if w.comb == 4 { 12 } else if w.comb == 8 { 6 } else { 8 };
+        let max_cs = if w.comb == 4 {
+            12
+        } else if w.comb == 8 {
+            6
+        } else {
+            8
+        };
         if w.cyclic_shift >= max_cs {
             return Err(c.err("waveform.cyclic_shift", format!("must be below {max_cs}")));
         }
@@ -342,7 +358,10 @@ impl Scenario {
         if w.doppler_fft_size < w.occasions_per_cpi {
             return Err(c.err(
                 "waveform.doppler_fft_size",
-                format!("must be at least occasions_per_cpi ({})", w.occasions_per_cpi),
+                format!(
+                    "must be at least occasions_per_cpi ({})",
+                    w.occasions_per_cpi
+                ),
             ));
         }
         let wavelength_m = SPEED_OF_LIGHT_MPS / w.carrier_hz;
@@ -393,7 +412,10 @@ impl Scenario {
         for (i, t) in raw.targets.iter().enumerate() {
             let tgt = validate_target(&c, i, t, &scene_bounds)?;
             if targets.iter().any(|o: &Target| o.name == tgt.name) {
-                return Err(c.err(format!("targets[{i}].name"), format!("`{}` is used twice", tgt.name)));
+                return Err(c.err(
+                    format!("targets[{i}].name"),
+                    format!("`{}` is used twice", tgt.name),
+                ));
             }
             targets.push(tgt);
         }
@@ -496,7 +518,12 @@ impl Scenario {
     }
 }
 
-fn validate_target(c: &Ctx, i: usize, t: &RawTarget, scene: &Scene) -> Result<Target, ScenarioError> {
+fn validate_target(
+    c: &Ctx,
+    i: usize,
+    t: &RawTarget,
+    scene: &Scene,
+) -> Result<Target, ScenarioError> {
     let f = |n: &str| format!("targets[{i}].{n}");
     if t.name.trim().is_empty() {
         return Err(c.err(f("name"), "must not be empty"));
@@ -518,7 +545,13 @@ fn validate_target(c: &Ctx, i: usize, t: &RawTarget, scene: &Scene) -> Result<Ta
                 format!("targets[{i}].waypoints_m[{j}]"),
                 format!(
                     "({}, {}, {}) is outside the scene boundary x {}..{}, y {}..{}, z 0..{}",
-                    p.x, p.y, p.z, scene.x_min_m, scene.x_max_m, scene.y_min_m, scene.y_max_m,
+                    p.x,
+                    p.y,
+                    p.z,
+                    scene.x_min_m,
+                    scene.x_max_m,
+                    scene.y_min_m,
+                    scene.y_max_m,
                     scene.z_max_m
                 ),
             ));
@@ -553,7 +586,10 @@ fn validate_detector(c: &Ctx, d: &DetectorConfig) -> Result<(), ScenarioError> {
     }
     c.finite("detector.cfar_percentile", d.cfar_percentile)?;
     if !(d.cfar_percentile > 0.0 && d.cfar_percentile < 1.0) {
-        return Err(c.err("detector.cfar_percentile", "must be strictly between 0 and 1"));
+        return Err(c.err(
+            "detector.cfar_percentile",
+            "must be strictly between 0 and 1",
+        ));
     }
     c.finite("detector.cfar_offset_db", d.cfar_offset_db)?;
     c.finite("detector.notch_halfwidth_mps", d.notch_halfwidth_mps)?;
@@ -572,7 +608,10 @@ fn validate_detector(c: &Ctx, d: &DetectorConfig) -> Result<(), ScenarioError> {
     if d.capacity_mode == crate::detector::CapacityMode::Declared {
         c.nonzero("detector.declared_targets", d.declared_targets)?;
     }
-    c.nonzero("detector.adaptive_max_detections", d.adaptive_max_detections)?;
+    c.nonzero(
+        "detector.adaptive_max_detections",
+        d.adaptive_max_detections,
+    )?;
     Ok(())
 }
 
@@ -585,7 +624,10 @@ fn validate_tracker(c: &Ctx, t: &TrackerConfig) -> Result<(), ScenarioError> {
         ("tracker.sigma_elevation_deg", t.sigma_elevation_deg),
         ("tracker.gate", t.gate),
         ("tracker.clutter_density", t.clutter_density),
-        ("tracker.birth_velocity_sigma_mps", t.birth_velocity_sigma_mps),
+        (
+            "tracker.birth_velocity_sigma_mps",
+            t.birth_velocity_sigma_mps,
+        ),
     ] {
         c.positive(f, v)?;
     }
@@ -594,8 +636,14 @@ fn validate_tracker(c: &Ctx, t: &TrackerConfig) -> Result<(), ScenarioError> {
         ("tracker.range_bias_m", t.range_bias_m),
         ("tracker.birth_inhibition_gates", t.birth_inhibition_gates),
         ("tracker.ground_veto_m", t.ground_veto_m),
-        ("tracker.elevation_birth_separation_deg", t.elevation_birth_separation_deg),
-        ("tracker.snr_fingerprint_sigma_db", t.snr_fingerprint_sigma_db),
+        (
+            "tracker.elevation_birth_separation_deg",
+            t.elevation_birth_separation_deg,
+        ),
+        (
+            "tracker.snr_fingerprint_sigma_db",
+            t.snr_fingerprint_sigma_db,
+        ),
         ("tracker.coast_bridge_max_s", t.coast_bridge_max_s),
         ("tracker.altitude_gate_sigmas", t.altitude_gate_sigmas),
     ] {
@@ -614,23 +662,41 @@ fn validate_tracker(c: &Ctx, t: &TrackerConfig) -> Result<(), ScenarioError> {
 }
 
 fn validate_channel(c: &Ctx, ch: &ChannelConfig) -> Result<(), ScenarioError> {
-    c.positive("channel.ground_relative_permittivity", ch.ground_relative_permittivity)?;
-    c.finite("channel.ground_conductivity_s_per_m", ch.ground_conductivity_s_per_m)?;
+    c.positive(
+        "channel.ground_relative_permittivity",
+        ch.ground_relative_permittivity,
+    )?;
+    c.finite(
+        "channel.ground_conductivity_s_per_m",
+        ch.ground_conductivity_s_per_m,
+    )?;
     if ch.ground_conductivity_s_per_m < 0.0 {
-        return Err(c.err("channel.ground_conductivity_s_per_m", "must not be negative"));
+        return Err(c.err(
+            "channel.ground_conductivity_s_per_m",
+            "must not be negative",
+        ));
     }
     if ch.polarization != "vertical" && ch.polarization != "horizontal" {
         return Err(c.err(
             "channel.polarization",
-            format!("must be `vertical` or `horizontal`, got `{}`", ch.polarization),
+            format!(
+                "must be `vertical` or `horizontal`, got `{}`",
+                ch.polarization
+            ),
         ));
     }
     for (i, s) in ch.scatterers.iter().enumerate() {
         c.vec3(&format!("channel.scatterers[{i}].position_m"), s.position_m)?;
         c.finite(&format!("channel.scatterers[{i}].rcs_dbsm"), s.rcs_dbsm)?;
     }
-    c.finite("channel.impairments.cfo_sigma_hz", ch.impairments.cfo_sigma_hz)?;
-    c.finite("channel.impairments.timing_sigma_s", ch.impairments.timing_sigma_s)?;
+    c.finite(
+        "channel.impairments.cfo_sigma_hz",
+        ch.impairments.cfo_sigma_hz,
+    )?;
+    c.finite(
+        "channel.impairments.timing_sigma_s",
+        ch.impairments.timing_sigma_s,
+    )?;
     Ok(())
 }
 

@@ -120,13 +120,17 @@ impl BistaticGeometry {
     /// Cone-angle azimuth `asin(d . c / |d|)`, radians.
     pub fn azimuth_rad(&self, p: Vec3) -> f64 {
         let d = p - self.gnb_m;
-        (d.dot(self.array.column_axis) / d.norm()).clamp(-1.0, 1.0).asin()
+        (d.dot(self.array.column_axis) / d.norm())
+            .clamp(-1.0, 1.0)
+            .asin()
     }
 
     /// Elevation `asin(d . up / |d|)`, radians.
     pub fn elevation_rad(&self, p: Vec3) -> f64 {
         let d = p - self.gnb_m;
-        (d.dot(self.array.row_axis) / d.norm()).clamp(-1.0, 1.0).asin()
+        (d.dot(self.array.row_axis) / d.norm())
+            .clamp(-1.0, 1.0)
+            .asin()
     }
 
     /// Horizontal distance from the gNB, metres.
@@ -138,7 +142,8 @@ impl BistaticGeometry {
     /// `atan2(d . c, d . b)`, radians. Not what the array measures.
     pub fn ground_bearing_rad(&self, p: Vec3) -> f64 {
         let d = p - self.gnb_m;
-        d.dot(self.array.column_axis).atan2(d.dot(self.array.boresight))
+        d.dot(self.array.column_axis)
+            .atan2(d.dot(self.array.boresight))
     }
 
     /// All four observables of a point moving with velocity `v`.

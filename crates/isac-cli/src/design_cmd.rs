@@ -1,0 +1,118 @@
+//! `isac design`: tables for the closed-form screens and the Monte Carlo.
+
+use anyhow::{bail, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use isac_scenario::design::design as screens;
+use isac_scenario::design_mc::{monte_carlo as mc, Envelope};
+use isac_scenario::Scenario;
+
+fn pct(f: f64) -> String {
+    format!("{:.1} %", 100.0 * f)
+}
+
+pub fn design(s: &Scenario, az_limit_deg: f64, json: bool) -> Result<()> {
+    if !(az_limit_deg > 0.0 && az_limit_deg < 90.0) {
+        bail!("--azimuth-limit-deg must be between 0 and 90, got {az_limit_deg}");
+    }
+    let r = screens(s, az_limit_deg);
+    if json {
+        println!("{}", serde_json::to_string_pretty(&r)?);
+        return Ok(());
+    }
+    println!(
+        "scenario {}  ({} CPIs, {} with >= 2 live targets)",
+        r.scenario, r.cpis, r.multi_target_cpis
+    );
+    println!(
+        "range resolution c/B {:.2} m (bin {:.3} m)   Doppler resolution {:.4} m/s (bin {:.4} m/s)   notch +-{:.2} m/s   NMS radius {:.1} m",
+        r.range_resolution_m, r.range_bin_m, r.doppler_resolution_mps, r.doppler_bin_mps, r.notch_halfwidth_mps, r.nms_radius_m
+    );
+    println!(
+        "all pairs resolvable: {}   elevation the only discriminant: {}",
+        pct(r.resolvable_fraction),
+        pct(r.elevation_only_fraction)
+    );
+    println!();
+    println!(
+        "{:<8} {:>6} {:>6} {:>17} {:>13} {:>13} {:>15} {:>15} {:>7} {:>6} {:>5} {:>16}",
+        "target",
+        "alt m",
+        "dBsm",
+        "el med (min..max)",
+        "dR m",
+        "v m/s",
+        "az cone deg",
+        "bearing deg",
+        "notch",
+        "el/sd",
+        "obs",
+        "r bounds m"
+    );
+    for t in &r.targets {
+        println!(
+            "{:<8} {:>6.1} {:>6.1} {:>5.1} ({:>4.1}..{:>4.1}) {:>5.1}..{:<6.1} {:>5.2}..{:<6.2} {:>6.1}..{:<7.1} {:>6.1}..{:<7.1} {:>7} {:>6.2} {:>5} {:>6.0} < r < {:<4.0}",
+            t.name, t.altitude_m, t.rcs_dbsm, t.elevation_median_deg, t.elevation_min_deg, t.elevation_max_deg,
+            t.excess_range_min_m, t.excess_range_max_m, t.range_rate_min_mps, t.range_rate_max_mps,
+            t.azimuth_min_deg, t.azimuth_max_deg, t.ground_bearing_min_deg, t.ground_bearing_max_deg,
+            pct(t.notch_fraction), t.elevation_to_error_ratio, if t.altitude_observable { "yes" } else { "no" },
+            t.ground_range_min_for_azimuth_m, t.ground_range_max_for_elevation_m
+        );
+    }
+    if !r.pairs.is_empty() {
+        println!();
+        println!(
+            "{:<15} {:>9} {:>9} {:>10} {:>10} {:>11} {:>10}",
+            "pair", "daz med", "del med", "neither", "NMS-merged", "resolvable", "el-decides"
+        );
+        for p in &r.pairs {
+            println!(
+                "{:<15} {:>9.1} {:>9.1} {:>10} {:>10} {:>11} {:>10}",
+                format!("{}/{}", p.a, p.b),
+                p.azimuth_sep_median_deg,
+                p.elevation_sep_median_deg,
+                pct(p.neither_separated_fraction),
+                pct(p.nms_merged_fraction),
+                pct(p.resolvable_fraction),
+                pct(p.elevation_decisive_fraction)
+            );
+        }
+    }
+    Ok(())
+}
+
+pub fn monte_carlo(s: &Scenario, scenes: usize, draws: usize, seed: u64, json: bool) -> Result<()> {
+    if scenes == 0 || draws == 0 {
+        bail!("--monte-carlo and --draws must be at least 1");
+    }
+    let bar = ProgressBar::new((scenes * draws) as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} scenes ({eta})")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let r = mc(s, &Envelope::default(), scenes, draws, seed, &|| bar.inc(1));
+    bar.finish_and_clear();
+    if json {
+        println!("{}", serde_json::to_string_pretty(&r)?);
+        return Ok(());
+    }
+    println!(
+        "{} draws x {} scenes of {} level transits (15-120 m AGL, 1.5-3.5 m/s, uniform heading), seed {}",
+        draws, scenes, r.targets_per_scene, seed
+    );
+    for d in &r.draws {
+        println!(
+            "draw {:>2}: {:>6} jointly reportable intervals, contested {}, elevation decides {}",
+            d.draw,
+            d.counts.reportable,
+            pct(d.contested_fraction),
+            pct(d.elevation_decisive_fraction)
+        );
+    }
+    println!(
+        "contested {} ({}..{}), elevation-decisive {} ({}..{})   [paper: about 30 %, 5-8 % (4.7-7.3)]",
+        pct(r.contested_fraction_mean), pct(r.contested_fraction_range.0), pct(r.contested_fraction_range.1),
+        pct(r.elevation_decisive_fraction_mean), pct(r.elevation_decisive_fraction_range.0),
+        pct(r.elevation_decisive_fraction_range.1)
+    );
+    Ok(())
+}

@@ -1,0 +1,129 @@
+//! `isac`: the command-line front of isac-uav. Glue only: every subcommand
+//! parses its arguments, calls one library function and prints its result.
+
+mod design_cmd;
+
+use anyhow::Result;
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// End-to-end 5G uplink-SRS ISAC testbed: detect, track and score several UAVs.
+///
+/// Start with `isac design scenarios/paper-3uav.toml` (closed-form screens of the
+/// scene) and `isac run scenarios/paper-3uav.toml` (the whole chain; writes
+/// runs/<scenario>-seed<N>/).
+#[derive(Debug, Parser)]
+#[command(name = "isac", version, about, long_about = None)]
+struct Cli {
+    /// Log filter (tracing EnvFilter syntax), e.g. `info` or `isac_tracker=debug`.
+    #[arg(long, global = true, default_value = "warn", env = "ISAC_LOG")]
+    log: String,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Run the chain on a scenario and write the run directory.
+    Run {
+        /// Scenario file (TOML), e.g. scenarios/paper-3uav.toml.
+        scenario: String,
+        /// Seed of every random stream (noise, ...).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Output directory [default: runs/<scenario>-seed<N>].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override any scenario key, e.g. `--set tracker.association=jpda`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
+    /// Closed-form design screens of a scenario (no simulation).
+    Design {
+        /// Scenario file (TOML).
+        scenario: String,
+        /// Print JSON instead of tables.
+        #[arg(long)]
+        json: bool,
+        /// Azimuth limit of the elevation/azimuth bound (eq. elaz), degrees.
+        #[arg(long, default_value_t = 30.0)]
+        azimuth_limit_deg: f64,
+        /// Instead: Monte Carlo over N drawn scenes per draw (paper sec assoc:availability).
+        #[arg(long, value_name = "N")]
+        monte_carlo: Option<usize>,
+        /// Independent draws for the Monte Carlo spread.
+        #[arg(long, default_value_t = 8)]
+        draws: usize,
+        /// Seed of the Monte Carlo draws.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Override any scenario key.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let filter = tracing_subscriber::EnvFilter::try_new(&cli.log)
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
+    tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .init();
+    match run(cli.command) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {}", one_line(&e));
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// The whole error chain on one line.
+fn one_line(e: &anyhow::Error) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    for c in e.chain() {
+        let s = c.to_string();
+        if !parts.iter().any(|p| p.contains(&s)) {
+            parts.push(s);
+        }
+    }
+    parts.join(": ").replace('\n', " ")
+}
+
+fn run(cmd: Command) -> Result<()> {
+    match cmd {
+        Command::Run {
+            scenario,
+            seed,
+            out,
+            set,
+        } => {
+            let out = isac_pipeline::run::run(&isac_pipeline::run::RunOptions {
+                scenario_file: scenario,
+                overrides: set,
+                seed,
+                out_dir: out,
+            })?;
+            println!("wrote {} ({} CPIs)", out.dir.display(), out.cpis);
+            Ok(())
+        }
+        Command::Design {
+            scenario,
+            json,
+            azimuth_limit_deg,
+            monte_carlo,
+            draws,
+            seed,
+            set,
+        } => {
+            let (s, _) = isac_pipeline::run::load(&scenario, &set)?;
+            match monte_carlo {
+                Some(n) => design_cmd::monte_carlo(&s, n, draws, seed, json),
+                None => design_cmd::design(&s, azimuth_limit_deg, json),
+            }
+        }
+    }
+}

@@ -1,0 +1,8 @@
+//! In-process glue for the whole chain: scenario -> channel -> PHY -> tracker
+//! -> evaluation, plus the run directory it writes. A library, so integration
+//! tests drive exactly what the `isac` binary runs without a subprocess.
+#![deny(missing_docs)]
+
+pub mod manifest;
+pub mod run;
+pub mod truth;

@@ -1,0 +1,192 @@
+//! Malformed scenarios: each one is an error naming the file and the field,
+//! never a panic.
+
+use isac_scenario::{Scenario, ScenarioError};
+
+const BASE: &str = include_str!("../../../scenarios/paper-3uav.toml");
+
+fn err_of(text: &str, overrides: &[&str]) -> String {
+    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    match Scenario::from_toml_str(text, "bad.toml", &o) {
+        Ok(_) => panic!("accepted a bad scenario (overrides {overrides:?})"),
+        Err(e) => {
+            let s = e.to_string();
+            assert!(!s.contains('\n'), "error is not one line: {s}");
+            s
+        }
+    }
+}
+
+fn expect(overrides: &[&str], field: &str, what: &str) {
+    let e = err_of(BASE, overrides);
+    assert!(e.starts_with("bad.toml"), "{e}");
+    assert!(e.contains(field), "expected field `{field}` in: {e}");
+    assert!(e.contains(what), "expected `{what}` in: {e}");
+}
+
+#[test]
+fn base_is_valid() {
+    let s = Scenario::from_toml_str(BASE, "paper-3uav.toml", &[]).unwrap();
+    assert_eq!(s.targets.len(), 3);
+    assert_eq!(s.waveform.srs_tones, 624);
+    assert_eq!(s.gnb.ports(), 8);
+}
+
+#[test]
+fn unknown_key() {
+    let text = BASE.replace("[gnb]\n", "[gnb]\nrowz = 2\n");
+    let e = err_of(&text, &[]);
+    assert!(e.contains("gnb") && e.contains("rowz"), "{e}");
+}
+
+#[test]
+fn unknown_top_level_section() {
+    let e = err_of(&format!("{BASE}\n[trakcer]\ngate = 3\n"), &[]);
+    assert!(e.contains("trakcer"), "{e}");
+}
+
+#[test]
+fn wrong_type() {
+    expect(&["gnb.rows=\"two\""], "gnb.rows", "invalid type");
+}
+
+#[test]
+fn nan_value() {
+    expect(&["targets.0.rcs_dbsm=nan"], "targets[0].rcs_dbsm", "finite");
+}
+
+#[test]
+fn negative_speed() {
+    expect(
+        &["targets.1.speed_mps=-2"],
+        "targets[1].speed_mps",
+        "must be positive",
+    );
+}
+
+#[test]
+fn target_outside_scene() {
+    expect(
+        &["targets.2.waypoints_m=[[60.0, -50.0, 30.0], [160.0, 55.0, 30.0]]"],
+        "targets[2].waypoints_m[1]",
+        "outside the scene boundary",
+    );
+}
+
+#[test]
+fn zero_occasions() {
+    expect(
+        &["waveform.occasions_per_cpi=0"],
+        "waveform.occasions_per_cpi",
+        "at least 1",
+    );
+}
+
+#[test]
+fn srs_wider_than_carrier() {
+    expect(
+        &["waveform.srs_prbs=120"],
+        "waveform.srs_prbs",
+        "do not fit",
+    );
+}
+
+#[test]
+fn bad_enum_value() {
+    expect(
+        &["tracker.association=hungarian"],
+        "tracker.association",
+        "unknown variant",
+    );
+}
+
+#[test]
+fn confirm_m_above_n() {
+    expect(
+        &["tracker.confirm_m=9"],
+        "tracker.confirm_m",
+        "must not exceed",
+    );
+}
+
+#[test]
+fn pfa_out_of_range() {
+    expect(&["detector.pfa=1.5"], "detector.pfa", "below 1");
+}
+
+#[test]
+fn duplicate_target_name() {
+    expect(
+        &["targets.1.name=\"UAV-A\""],
+        "targets[1].name",
+        "used twice",
+    );
+}
+
+#[test]
+fn level_target_that_climbs() {
+    expect(
+        &["targets.0.waypoints_m=[[27.0, -40.0, 55.0], [27.0, 42.0, 60.0]]"],
+        "targets[0].waypoints_m",
+        "level",
+    );
+}
+
+#[test]
+fn one_waypoint() {
+    expect(
+        &["targets.0.waypoints_m=[[27.0, -40.0, 55.0]]"],
+        "targets[0].waypoints_m",
+        "two",
+    );
+}
+
+#[test]
+fn missing_required_field() {
+    let text = BASE.replace("position_m = [55.0, 0.0, 1.5]\n", "");
+    let e = err_of(&text, &[]);
+    assert!(e.contains("ue") && e.contains("position_m"), "{e}");
+}
+
+#[test]
+fn fft_smaller_than_tones() {
+    expect(
+        &["waveform.range_fft_size=512"],
+        "waveform.range_fft_size",
+        "624",
+    );
+}
+
+#[test]
+fn not_toml_at_all() {
+    let e = err_of("name = \"x\"\n[scene\n", &[]);
+    assert!(e.contains("not valid TOML"), "{e}");
+}
+
+#[test]
+fn empty_scene_needs_duration() {
+    let text =
+        include_str!("../../../scenarios/target-absent.toml").replace("duration_s = 163.84\n", "");
+    let e = err_of(&text, &[]);
+    assert!(e.contains("scene.duration_s"), "{e}");
+}
+
+#[test]
+fn malformed_override() {
+    let o = vec!["tracker.gate".to_string()];
+    let e = Scenario::from_toml_str(BASE, "x.toml", &o).unwrap_err();
+    assert!(matches!(e, ScenarioError::Override { .. }), "{e}");
+}
+
+#[test]
+fn override_reaches_the_value_in_force() {
+    let o = vec![
+        "tracker.association=jpda".to_string(),
+        "tracker.birth_inhibition_gates=4".to_string(),
+        "tracker.range_bias_m=7.5".to_string(),
+    ];
+    let s = Scenario::from_toml_str(BASE, "x.toml", &o).unwrap();
+    assert_eq!(s.tracker.association, isac_scenario::AssociationKind::Jpda);
+    assert_eq!(s.tracker.birth_inhibition_gates, 4.0);
+    assert_eq!(s.tracker.range_bias_m, 7.5);
+}
