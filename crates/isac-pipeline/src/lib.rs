@@ -4,5 +4,6 @@
 #![deny(missing_docs)]
 
 pub mod manifest;
+pub mod record;
 pub mod run;
 pub mod truth;
