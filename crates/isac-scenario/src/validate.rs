@@ -327,7 +327,7 @@ impl Scenario {
                 ),
             ));
         }
-        if (w.srs_prbs * 12) % w.comb != 0 {
+        if !(w.srs_prbs * 12).is_multiple_of(w.comb) {
             return Err(c.err(
                 "waveform.srs_prbs",
                 "12 x srs_prbs must be a multiple of the comb",

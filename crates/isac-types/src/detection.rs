@@ -47,7 +47,8 @@ impl Detection {
 pub struct DetectionReport {
     /// CPI index on the sensor timeline.
     pub cpi: u64,
-    /// Sensor-timeline time of the CPI, seconds (time of its first occasion).
+    /// Sensor-timeline reference time of the CPI, seconds: the mean of its
+    /// occasion times (`Scenario::cpi_time_s`), shared with truth and tracks.
     pub t: f64,
     /// Reported detections, strongest first.
     pub detections: Vec<Detection>,

@@ -1,0 +1,201 @@
+//! The failure chain's first links, scored from detections alone: does each
+//! target get a detection of its own (availability), and do two targets share
+//! one nearest detection (contention)?
+//!
+//! A detection `z` and a true state `x` are compared in measurement space at
+//! the truth: `d^2 = sum_k ((z_k - h_k(x)) / sigma_k)^2` over total range,
+//! range rate, azimuth and (unless excluded) elevation, with the tracker's
+//! measurement sigmas. A pair gates when `d^2 <= gate` (squared sigma units;
+//! the tracker's own Mahalanobis gate by default).
+
+use crate::assign::gated_min_cost;
+use isac_scenario::TrackerConfig;
+use isac_types::{DetectionReport, Vec3};
+
+/// Measurement sigmas in SI units (from the tracker configuration).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeasurementSigmas {
+    /// Total-range sigma, m.
+    pub range_m: f64,
+    /// Range-rate sigma, m/s.
+    pub range_rate_mps: f64,
+    /// Azimuth sigma, rad.
+    pub azimuth_rad: f64,
+    /// Elevation sigma, rad.
+    pub elevation_rad: f64,
+}
+
+impl MeasurementSigmas {
+    /// The sigmas the tracker assumes.
+    pub fn from_tracker(t: &TrackerConfig) -> Self {
+        MeasurementSigmas {
+            range_m: t.sigma_range_m,
+            range_rate_mps: t.sigma_range_rate_mps,
+            azimuth_rad: t.sigma_azimuth_deg.to_radians(),
+            elevation_rad: t.sigma_elevation_deg.to_radians(),
+        }
+    }
+}
+
+/// Availability and contention of one CPI.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AvailabilityFrame {
+    /// Per true state (input order): holds its own gating detection under the one-to-one assignment.
+    pub available: Vec<bool>,
+    /// Same, with elevation left out of the distance.
+    pub available_no_elevation: Vec<bool>,
+    /// With two or more targets: whether two targets' nearest gating detection is the same.
+    pub contested: Option<bool>,
+    /// Same, with elevation left out.
+    pub contested_no_elevation: Option<bool>,
+}
+
+/// Squared normalised distances, `truth x detection` row-major.
+fn distances(
+    states: &[(Vec3, Vec3)],
+    report: &DetectionReport,
+    sigmas: &MeasurementSigmas,
+    range_bias_m: f64,
+    with_elevation: bool,
+) -> Vec<f64> {
+    let g = &report.geometry;
+    let z: Vec<_> = report
+        .detections
+        .iter()
+        .map(|d| d.to_measurement(g, range_bias_m))
+        .collect();
+    let mut out = Vec::with_capacity(states.len() * z.len());
+    for &(p, v) in states {
+        let h = g.measure(p, v);
+        for m in &z {
+            let mut d2 = ((m.total_range_m - h.total_range_m) / sigmas.range_m).powi(2)
+                + ((m.range_rate_mps - h.range_rate_mps) / sigmas.range_rate_mps).powi(2)
+                + ((m.azimuth_rad - h.azimuth_rad) / sigmas.azimuth_rad).powi(2);
+            if with_elevation {
+                d2 += ((m.elevation_rad - h.elevation_rad) / sigmas.elevation_rad).powi(2);
+            }
+            // A NaN (corrupt detection) never gates.
+            out.push(if d2.is_nan() { f64::INFINITY } else { d2 });
+        }
+    }
+    out
+}
+
+fn one_side(d2: &[f64], n: usize, m: usize, gate: f64) -> (Vec<bool>, Option<bool>) {
+    let feasible: Vec<bool> = d2.iter().map(|&d| d <= gate).collect();
+    let cost: Vec<f64> = d2
+        .iter()
+        .map(|&d| if d.is_finite() { d } else { 0.0 })
+        .collect();
+    let a = gated_min_cost(&cost, &feasible, n, m);
+    let available = a.iter().map(|s| s.is_some()).collect();
+    let contested = (n >= 2).then(|| {
+        let nearest: Vec<Option<usize>> = (0..n)
+            .map(|i| {
+                (0..m)
+                    .filter(|&k| feasible[i * m + k])
+                    .min_by(|&a, &b| d2[i * m + a].total_cmp(&d2[i * m + b]))
+            })
+            .collect();
+        (0..n).any(|i| nearest[i].is_some() && (i + 1..n).any(|j| nearest[j] == nearest[i]))
+    });
+    (available, contested)
+}
+
+/// Score one CPI: `states` are the present targets' true `(position, velocity)`.
+pub fn availability_frame(
+    states: &[(Vec3, Vec3)],
+    report: &DetectionReport,
+    sigmas: &MeasurementSigmas,
+    range_bias_m: f64,
+    gate: f64,
+) -> AvailabilityFrame {
+    let n = states.len();
+    let m = report.detections.len();
+    let d_el = distances(states, report, sigmas, range_bias_m, true);
+    let d_no = distances(states, report, sigmas, range_bias_m, false);
+    let (available, contested) = one_side(&d_el, n, m, gate);
+    let (available_no_elevation, contested_no_elevation) = one_side(&d_no, n, m, gate);
+    AvailabilityFrame {
+        available,
+        available_no_elevation,
+        contested,
+        contested_no_elevation,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use isac_types::{BistaticGeometry, Detection};
+
+    fn geom() -> BistaticGeometry {
+        BistaticGeometry::new(Vec3::new(-75.0, 0.0, 10.0), Vec3::new(55.0, 0.0, 1.5))
+    }
+
+    fn det_at(g: &BistaticGeometry, p: Vec3, v: Vec3, d_el_deg: f64) -> Detection {
+        let m = g.measure(p, v);
+        Detection {
+            excess_range_m: m.total_range_m - g.baseline_m(),
+            range_rate_mps: m.range_rate_mps,
+            azimuth_deg: m.azimuth_rad.to_degrees(),
+            elevation_deg: m.elevation_rad.to_degrees() + d_el_deg,
+            snr_db: 20.0,
+            power_db: 0.0,
+            range_bin: 0,
+            doppler_bin: 0,
+        }
+    }
+
+    fn report(dets: Vec<Detection>) -> DetectionReport {
+        DetectionReport {
+            cpi: 0,
+            t: 0.0,
+            detections: dets,
+            crossers: 0,
+            dropped: 0,
+            geometry: geom(),
+            wall_s: None,
+        }
+    }
+
+    #[test]
+    fn one_detection_two_targets_is_contested_and_serves_one() {
+        let g = geom();
+        let sig = MeasurementSigmas::from_tracker(&TrackerConfig::default());
+        let v = Vec3::new(0.0, 2.0, 0.0);
+        // Two targets 1 m apart: one detection on the first gates both.
+        let a = (Vec3::new(27.0, 0.0, 55.0), v);
+        let b = (Vec3::new(27.0, 1.0, 55.0), v);
+        let r = report(vec![det_at(&g, a.0, a.1, 0.0)]);
+        let f = availability_frame(&[a, b], &r, &sig, 0.0, 20.0);
+        assert_eq!(f.available.iter().filter(|x| **x).count(), 1);
+        assert_eq!(f.contested, Some(true));
+        // A second detection on the second target resolves it.
+        let r = report(vec![det_at(&g, a.0, a.1, 0.0), det_at(&g, b.0, b.1, 0.0)]);
+        let f = availability_frame(&[a, b], &r, &sig, 0.0, 20.0);
+        assert_eq!(f.available, vec![true, true]);
+        assert_eq!(f.contested, Some(false));
+        // One target alone: never contested.
+        let f = availability_frame(&[a], &r, &sig, 0.0, 20.0);
+        assert_eq!(f.contested, None);
+    }
+
+    #[test]
+    fn elevation_term_by_hand() {
+        let g = geom();
+        let sig = MeasurementSigmas::from_tracker(&TrackerConfig::default());
+        let a = (Vec3::new(27.0, 0.0, 55.0), Vec3::ZERO);
+        // Elevation off by 5 sigma: d^2 = 25 > 20 with elevation, 0 without.
+        let r = report(vec![det_at(&g, a.0, a.1, 5.0 * 9.3)]);
+        let f = availability_frame(&[a], &r, &sig, 0.0, 20.0);
+        assert_eq!(f.available, vec![false]);
+        assert_eq!(f.available_no_elevation, vec![true]);
+        // 4 sigma: d^2 = 16 <= 20 gates.
+        let r = report(vec![det_at(&g, a.0, a.1, 4.0 * 9.3)]);
+        assert_eq!(
+            availability_frame(&[a], &r, &sig, 0.0, 20.0).available,
+            vec![true]
+        );
+    }
+}

@@ -1,0 +1,130 @@
+//! Grouping of truth, tracks and detection reports into frames (one per CPI
+//! reference time). Every record of one CPI carries the same sensor time `t`;
+//! times that round to the same multiple of `time_resolution_s` are one frame.
+//! The frame set is the union over all three inputs, so a CPI with tracks but
+//! no truth (a target-absent scene) still scores its false tracks.
+
+use crate::config::EvalConfig;
+use crate::error::{record_err, EvalError};
+use isac_types::{DetectionReport, TrackRecord, TrackStatus, TruthSample};
+use std::collections::{BTreeMap, BTreeSet};
+
+/// One frame: the records that share one CPI time.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Frame {
+    /// `(target index, truth index)`, sorted by target index.
+    pub truth: Vec<(usize, usize)>,
+    /// Indices of scored track records, sorted by track id.
+    pub tracks: Vec<usize>,
+    /// Index of this frame's detection report, if any.
+    pub report: Option<usize>,
+}
+
+/// All frames of a run, in time order.
+#[derive(Debug, Clone)]
+pub(crate) struct Frames {
+    /// Target names, sorted; a target index points here.
+    pub targets: Vec<String>,
+    /// Frames in increasing time.
+    pub frames: Vec<Frame>,
+    /// Track records left out because they are tentative.
+    pub tentative_ignored: usize,
+}
+
+fn key(t: f64, res: f64) -> i64 {
+    (t / res).round() as i64
+}
+
+fn finite_time(record: impl Fn() -> String, t: f64) -> Result<(), EvalError> {
+    if t.is_finite() {
+        Ok(())
+    } else {
+        Err(record_err(
+            record(),
+            "t",
+            format!("must be finite, got {t}"),
+        ))
+    }
+}
+
+impl Frames {
+    /// Group the inputs; errors name the first record that cannot be scored.
+    pub fn build(
+        truth: &[TruthSample],
+        tracks: &[TrackRecord],
+        reports: &[DetectionReport],
+        config: &EvalConfig,
+    ) -> Result<Frames, EvalError> {
+        let res = config.time_resolution_s;
+        let names: BTreeSet<&str> = truth.iter().map(|s| s.target.as_str()).collect();
+        let targets: Vec<String> = names.iter().map(|s| s.to_string()).collect();
+        let index: BTreeMap<&str, usize> = names.iter().enumerate().map(|(i, s)| (*s, i)).collect();
+        let mut by_key: BTreeMap<i64, Frame> = BTreeMap::new();
+        fn slot(by_key: &mut BTreeMap<i64, Frame>, t: f64, res: f64) -> &mut Frame {
+            by_key.entry(key(t, res)).or_default()
+        }
+        for (n, s) in truth.iter().enumerate() {
+            finite_time(|| format!("truth[{n}]"), s.t)?;
+            if !s.position_m.is_finite() || !s.velocity_mps.is_finite() {
+                return Err(record_err(
+                    format!("truth[{n}] ({})", s.target),
+                    "position_m/velocity_mps",
+                    "must be finite",
+                ));
+            }
+            let ti = index[s.target.as_str()];
+            let f = slot(&mut by_key, s.t, res);
+            if f.truth.iter().any(|&(i, _)| i == ti) {
+                return Err(EvalError::Duplicate {
+                    record: format!("truth[{n}]"),
+                    message: format!("target {} twice at t = {}", s.target, s.t),
+                });
+            }
+            f.truth.push((ti, n));
+        }
+        let mut tentative_ignored = 0;
+        for (n, r) in tracks.iter().enumerate() {
+            finite_time(|| format!("tracks[{n}]"), r.t)?;
+            if r.state.iter().any(|v| !v.is_finite()) {
+                return Err(record_err(
+                    format!("tracks[{n}] (id {})", r.id),
+                    "state",
+                    "must be finite",
+                ));
+            }
+            if r.status == TrackStatus::Tentative && !config.include_tentative {
+                tentative_ignored += 1;
+                continue;
+            }
+            let f = slot(&mut by_key, r.t, res);
+            if f.tracks.iter().any(|&k| tracks[k].id == r.id) {
+                return Err(EvalError::Duplicate {
+                    record: format!("tracks[{n}]"),
+                    message: format!("track id {} twice at t = {}", r.id, r.t),
+                });
+            }
+            f.tracks.push(n);
+        }
+        for (n, r) in reports.iter().enumerate() {
+            finite_time(|| format!("detections[{n}]"), r.t)?;
+            let f = slot(&mut by_key, r.t, res);
+            if f.report.is_some() {
+                return Err(EvalError::Duplicate {
+                    record: format!("detections[{n}]"),
+                    message: format!("two detection reports at t = {}", r.t),
+                });
+            }
+            f.report = Some(n);
+        }
+        let mut frames: Vec<Frame> = by_key.into_values().collect();
+        for f in &mut frames {
+            f.truth.sort_unstable();
+            f.tracks.sort_by_key(|&k| tracks[k].id);
+        }
+        Ok(Frames {
+            targets,
+            frames,
+            tentative_ignored,
+        })
+    }
+}

@@ -1,0 +1,53 @@
+//! Evaluation of isac-uav runs: the paper's multi-target metrics, campaign
+//! statistics and report tables.
+//!
+//! * [`score`] turns one run's plain records (truth, published tracks,
+//!   detection reports) into a [`Summary`]: GOSPA and its decomposition,
+//!   IDF1 / IDP / IDR, identifiers per target, identity switches,
+//!   fragmentations, mostly / partly / lost tracked, coverage, served
+//!   fraction, continuity, primary-identity and pooled RMSE, per-target range /
+//!   cross-range / position RMSE on nearest-consistent pairings, availability
+//!   and contention with and without elevation, altitude bias / SD /
+//!   within-1-sigma / withheld fraction, and NEES. [`nis`] scores innovations.
+//! * [`campaign_summary`] aggregates per-seed summaries (mean, SD, per-seed
+//!   values under dotted names from [`flatten`]) and compares two arms with the
+//!   exact paired sign-flip test or Welch's t, plus a bootstrap interval.
+//! * [`report_markdown`] renders the paper's tables with our numbers beside
+//!   the paper's ([`paper`]).
+//!
+//! Every definition is written out in `docs/metrics.md`. The crate does no I/O:
+//! records in, values out, so the pipeline can score a live run, a replay or a
+//! TTL-filtered view with the same call.
+#![deny(missing_docs)]
+
+pub mod assign;
+pub mod availability;
+pub mod bench;
+pub mod campaign;
+pub mod config;
+pub mod consistency;
+mod error;
+mod frames;
+pub mod gospa;
+pub mod paper;
+pub mod report;
+mod score;
+pub mod special;
+pub mod stats;
+pub mod summary;
+pub mod visibility;
+
+pub use availability::{availability_frame, AvailabilityFrame, MeasurementSigmas};
+pub use campaign::{
+    campaign_summary, campaign_summary_with, flatten, flatten_summary, CampaignSummary, Comparison,
+    MetricStats,
+};
+pub use config::{DistanceMode, EvalConfig, GospaConfig};
+pub use consistency::{nis, Consistency, InnovationSample};
+pub use error::EvalError;
+pub use gospa::{gospa, gospa_frame, GospaFrame};
+pub use report::{report_markdown, ReportOptions, ReportSource};
+pub use score::{score, RunData};
+pub use stats::StatsConfig;
+pub use summary::{Counts, GospaSummary, Summary, TargetSummary};
+pub use visibility::{coverage_ceiling, visible_at_polls, Poll};

@@ -1,0 +1,145 @@
+//! The one record shape every run's metrics come back in (`summary.json`).
+//! Keys marked *contract* are promised to the CLI, campaigns and reports; the
+//! others are additions. A value that averages over an empty set is `null`.
+
+use crate::consistency::Consistency;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// GOSPA averaged over frames (contract: `mean_m`, `localisation_m`, `missed_m`, `false_m`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GospaSummary {
+    /// Mean per-frame GOSPA, metres.
+    pub mean_m: Option<f64>,
+    /// Mean per-frame localisation component, metres.
+    pub localisation_m: Option<f64>,
+    /// Mean per-frame missed component, metres.
+    pub missed_m: Option<f64>,
+    /// Mean per-frame false component, metres.
+    pub false_m: Option<f64>,
+    /// Mean number of false estimates per frame.
+    pub false_tracks_per_frame: Option<f64>,
+    /// Mean number of missed truths per frame.
+    pub missed_targets_per_frame: Option<f64>,
+}
+
+/// Per-target metrics (contract keys first).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TargetSummary {
+    /// CPIs (with a detection report) in which the target has its own gating detection
+    /// under a one-to-one assignment, over CPIs it is present with a report.
+    pub availability: Option<f64>,
+    /// Truth samples with an attributed track inside the scoring gate, over truth samples.
+    pub coverage: Option<f64>,
+    /// Of the CPIs in which the target was available, the fraction in which it was also
+    /// covered (attributed track inside the scoring gate).
+    pub served_fraction: Option<f64>,
+    /// Distinct track ids attributed to the target (per-CPI assignment, assignment radius).
+    pub identifiers: u64,
+    /// RMSE of the range component of the horizontal error, nearest-consistent pairs, m.
+    pub range_rmse_m: Option<f64>,
+    /// RMSE of the cross-range component of the horizontal error, nearest-consistent pairs, m.
+    pub cross_range_rmse_m: Option<f64>,
+    /// Position RMSE (configured distance), nearest-consistent pairs, ungated, m.
+    pub position_rmse_m: Option<f64>,
+    /// Mean altitude error of measured-altitude records, m.
+    pub altitude_bias_m: Option<f64>,
+    /// Sample SD of that error, m.
+    pub altitude_sd_m: Option<f64>,
+    /// Fraction of measured-altitude records whose error is within the published 1 sigma.
+    pub altitude_within_1sigma: Option<f64>,
+    /// Withheld-altitude records over records attributed to the target.
+    pub altitude_withheld_fraction: Option<f64>,
+    /// RMSE of the altitude error of measured-altitude records, m.
+    pub altitude_rmse_m: Option<f64>,
+    /// Availability with elevation left out of the detection distance.
+    pub availability_no_elevation: Option<f64>,
+    /// Frames with a nearest-consistent attribution, over frames present (inflated by fragmentation).
+    pub continuity: Option<f64>,
+    /// Attributed track inside the assignment radius (ungated), over truth samples.
+    pub coverage_ungated: Option<f64>,
+    /// The track id attributed most often (ties: lowest id).
+    pub primary_identity: Option<u64>,
+    /// RMSE of the primary identity over every frame it co-exists with the target, m.
+    pub primary_identity_rmse_m: Option<f64>,
+    /// Identity switches on this target.
+    pub identity_switches: u64,
+    /// Fragmentations of this target's covered sequence.
+    pub fragmentations: u64,
+    /// Frames in which the target is present.
+    pub frames_present: u64,
+}
+
+/// Record counts, for reading every ratio above.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Counts {
+    /// Frames scored (union of truth, track and detection-report times).
+    pub frames: u64,
+    /// Truth samples.
+    pub truth_samples: u64,
+    /// Track records scored.
+    pub track_records: u64,
+    /// Tentative track records left out.
+    pub tentative_ignored: u64,
+    /// Detection reports.
+    pub detection_reports: u64,
+    /// Distinct track ids scored.
+    pub track_ids: u64,
+    /// Frames with two or more targets present and a detection report.
+    pub contention_frames: u64,
+}
+
+/// Every metric of one run (`summary.json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// GOSPA (c, p, alpha from the config).
+    pub gospa: GospaSummary,
+    /// Identity F1 at the scoring gate.
+    pub idf1: Option<f64>,
+    /// Identity precision.
+    pub idp: Option<f64>,
+    /// Identity recall.
+    pub idr: Option<f64>,
+    /// Mean distinct identifiers over targets carried by at least one track.
+    pub identifiers_per_target: Option<f64>,
+    /// Identity switches, summed over targets.
+    pub identity_switches: u64,
+    /// Fragmentations, summed over targets.
+    pub fragmentations: u64,
+    /// Targets covered on at least `mostly_tracked_ratio` of their frames.
+    pub mostly_tracked: u64,
+    /// Targets neither mostly tracked nor mostly lost.
+    pub partly_tracked: u64,
+    /// Targets covered on fewer than `mostly_lost_ratio` of their frames.
+    pub mostly_lost: u64,
+    /// Pooled coverage over all truth samples (scoring gate).
+    pub coverage: Option<f64>,
+    /// Pooled RMSE of each target's primary identity, ungated, m.
+    pub primary_identity_rmse_m: Option<f64>,
+    /// Pooled RMSE of attributed pairs inside the scoring gate (configured distance), m.
+    pub horizontal_rmse_m: Option<f64>,
+    /// Contested CPIs over CPIs with two or more targets present.
+    pub contested_fraction: Option<f64>,
+    /// Same, elevation left out.
+    pub contested_fraction_no_elevation: Option<f64>,
+    /// Per target, keyed by scenario name.
+    pub targets: BTreeMap<String, TargetSummary>,
+    /// Coverage with any attributed track (assignment radius, ungated).
+    pub coverage_ungated: Option<f64>,
+    /// Pooled RMSE of all attributed pairs (ungated), m.
+    pub horizontal_rmse_ungated_m: Option<f64>,
+    /// Pooled altitude RMSE of measured-altitude, nearest-consistent records, m.
+    pub altitude_rmse_m: Option<f64>,
+    /// Pooled track continuity (nearest-consistent frames over truth samples).
+    pub continuity: Option<f64>,
+    /// 6-D NEES over measured (not coasted) nearest-consistent records.
+    pub nees: Option<Consistency>,
+    /// 3-D position NEES over the same records.
+    pub nees_position: Option<Consistency>,
+    /// NIS, filled by the caller from [`crate::nis`] when the tracker exposes innovations.
+    pub nis: Option<Consistency>,
+    /// `min(gap, TTL) / gap`, filled by the caller when scoring a TTL-limited view.
+    pub coverage_ceiling: Option<f64>,
+    /// Record counts.
+    pub counts: Counts,
+}
