@@ -78,6 +78,10 @@ pub struct DetectorConfig {
     pub raw_list_override: Option<usize>,
     /// Adaptive mode safety cap on reported detections per CPI (counted when it binds).
     pub adaptive_max_detections: usize,
+    /// Per-occasion timing / common-phase synchronisation to the direct path
+    /// before deflation. `None` (default): on exactly when the scene's channel
+    /// has impairments (`channel.impairments.*_sigma_* > 0`).
+    pub occasion_sync: Option<bool>,
 }
 
 impl Default for DetectorConfig {
@@ -107,6 +111,7 @@ impl Default for DetectorConfig {
             detections_per_target: 6,
             raw_list_override: None,
             adaptive_max_detections: 256,
+            occasion_sync: None,
         }
     }
 }

@@ -97,6 +97,14 @@ pub struct TrackerConfig {
     /// JPDA: joint events enumerated per cluster before that cluster falls
     /// back to per-track PDA (counted as inexact), >= 1.
     pub jpda_max_events: usize,
+    /// Incumbent priority: a tentative track may not use a detection that lies
+    /// inside a confirmed track's gate (stops clutter-born tracks from walking
+    /// onto a confirmed target and duplicating it).
+    pub incumbent_priority: bool,
+    /// Duplicate deletion: two tracks updated in the same CPI whose state
+    /// difference has squared Mahalanobis distance (under the sum of their
+    /// covariances) below this are one target; the younger is deleted. 0 = off.
+    pub duplicate_distance2: f64,
 }
 
 impl Default for TrackerConfig {
@@ -115,7 +123,7 @@ impl Default for TrackerConfig {
             pd: 0.8,
             clutter_density: 1e-4,
             joseph: true,
-            confirm_m: 3,
+            confirm_m: 4,
             confirm_n: 5,
             delete_after_misses: 5,
             birth_inhibition_gates: 2.0,
@@ -132,6 +140,8 @@ impl Default for TrackerConfig {
             birth_velocity_sigma_mps: 3.0,
             snr_average_weight: 0.25,
             jpda_max_events: 50_000,
+            incumbent_priority: true,
+            duplicate_distance2: 4.0,
         }
     }
 }

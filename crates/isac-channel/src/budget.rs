@@ -1,0 +1,224 @@
+//! `isac link-budget`: noise floor, direct path, per-target echo and expected cell SNR.
+
+use crate::error::ChannelError;
+use crate::noise::{noise_power_w, w_to_dbm};
+use crate::paths::{GeometricModel, PathKind, Ray};
+use isac_scenario::Scenario;
+use serde::Serialize;
+use std::fmt::Write as _;
+
+/// One target's line of the budget.
+#[derive(Debug, Clone, Serialize)]
+pub struct TargetBudget {
+    /// Target name.
+    pub name: String,
+    /// Declared RCS, dBsm.
+    pub rcs_dbsm: f64,
+    /// Time of closest approach (minimum total bistatic range), s.
+    pub closest_approach_t_s: f64,
+    /// Excess bistatic range there, m.
+    pub closest_excess_range_m: f64,
+    /// Received `target` echo power there, over the whole SRS (all tones), dBm.
+    pub echo_power_dbm: f64,
+    /// Echo SNR on one tone (per port), dB.
+    pub per_tone_snr_db: f64,
+    /// Expected range-Doppler cell SNR of one port after the coherent gain of
+    /// one CPI (tones x occasions, rectangular windows), dB. A power sum over
+    /// ports keeps this ratio (signal and noise means both scale by the ports).
+    pub expected_cell_snr_db: f64,
+    /// Same with coherent combining across ports (+ `array_gain_db`), dB.
+    pub expected_cell_snr_coherent_ports_db: f64,
+}
+
+/// The link budget of a scenario.
+#[derive(Debug, Clone, Serialize)]
+pub struct LinkBudget {
+    /// Scenario name.
+    pub scenario: String,
+    /// UE transmit power, dBm.
+    pub tx_power_dbm: f64,
+    /// Transmit power per SRS tone, dBm.
+    pub tx_power_per_tone_dbm: f64,
+    /// Receiver noise figure, dB.
+    pub noise_figure_db: f64,
+    /// Occupied carrier bandwidth, Hz.
+    pub occupied_bandwidth_hz: f64,
+    /// `kTBF` over the occupied bandwidth, dBm.
+    pub noise_floor_dbm: f64,
+    /// `kTBF` over one subcarrier (`scs`), dBm.
+    pub noise_floor_per_tone_dbm: f64,
+    /// Received LOS power (Friis, isotropic), all tones, dBm.
+    pub direct_path_dbm: f64,
+    /// Direct-path SNR on one tone, dB.
+    pub direct_path_per_tone_snr_db: f64,
+    /// Received ground-reflection power, all tones, dBm.
+    pub ground_path_dbm: f64,
+    /// Number of SRS tones.
+    pub tones: usize,
+    /// Occasions per CPI.
+    pub occasions: usize,
+    /// Receive ports.
+    pub ports: usize,
+    /// Coherent gain of one CPI, `10 log10(tones * occasions)`, dB.
+    pub processing_gain_db: f64,
+    /// Coherent gain across ports, `10 log10(ports)`, dB.
+    pub array_gain_db: f64,
+    /// Per target (targets never live during the scene are listed in `absent_targets`).
+    pub targets: Vec<TargetBudget>,
+    /// Targets with no sample inside the scene's timeline.
+    pub absent_targets: Vec<String>,
+}
+
+/// Compute the link budget of a scenario with the built-in propagation model
+/// (the path file, if any, is not consulted: the budget is the closed form).
+pub fn link_budget(s: &Scenario) -> Result<LinkBudget, ChannelError> {
+    let w = &s.waveform;
+    let nf = s.gnb.noise_figure_db;
+    let p_tx = s.ue.tx_power_dbm;
+    let tones = w.srs_tones;
+    let per_tone_tx = p_tx - 10.0 * (tones as f64).log10();
+    let n_occ = w_to_dbm(noise_power_w(w.occupied_bandwidth_hz, nf));
+    let n_tone = w_to_dbm(noise_power_w(w.scs_hz, nf));
+    let mut rays: Vec<Ray> = Vec::new();
+    // Static paths regardless of the LOS / ground switches: a budget always shows them.
+    let mut all = s.clone();
+    all.channel.los = true;
+    all.channel.ground_reflection = true;
+    all.channel.target_paths = true;
+    let full = GeometricModel::new(&all)?;
+    full.static_rays(&mut rays);
+    let pow_db = |k: PathKind, rays: &[Ray]| {
+        rays.iter()
+            .find(|r| r.kind == k)
+            .map(|r| 10.0 * r.amplitude.norm_sqr().log10())
+            .unwrap_or(f64::NEG_INFINITY)
+    };
+    let los_db = pow_db(PathKind::Los, &rays);
+    let ground_db = pow_db(PathKind::Ground, &rays);
+    let processing_gain_db = 10.0 * ((tones * w.occasions_per_cpi) as f64).log10();
+    let array_gain_db = 10.0 * (s.gnb.ports() as f64).log10();
+    let g = s.geometry();
+    let mut targets = Vec::new();
+    let mut absent_targets = Vec::new();
+    for (i, t) in s.targets.iter().enumerate() {
+        // Scan the sensor timeline at the SRS period for the minimum total range.
+        let steps = (s.scene.duration_s / w.srs_period_s).floor() as u64;
+        let mut best: Option<(f64, f64)> = None;
+        for j in 0..=steps {
+            let ts = j as f64 * w.srs_period_s;
+            if let Some((p, _)) = t.trajectory.state_at(ts) {
+                let r = g.total_range_m(p);
+                match best {
+                    Some((_, b)) if b <= r => {}
+                    _ => best = Some((ts, r)),
+                }
+            }
+        }
+        let Some((ts, r)) = best else {
+            absent_targets.push(t.name.clone());
+            continue;
+        };
+        rays.clear();
+        full.target_rays(ts, &mut rays);
+        let echo = rays
+            .iter()
+            .find(|x| x.kind == PathKind::Target && x.target == Some(i))
+            .map(|x| 10.0 * x.amplitude.norm_sqr().log10())
+            .unwrap_or(f64::NEG_INFINITY);
+        let echo_dbm = p_tx + echo;
+        let per_tone_snr_db = per_tone_tx + echo - n_tone;
+        targets.push(TargetBudget {
+            name: t.name.clone(),
+            rcs_dbsm: t.rcs_dbsm,
+            closest_approach_t_s: ts,
+            closest_excess_range_m: r - g.baseline_m(),
+            echo_power_dbm: echo_dbm,
+            per_tone_snr_db,
+            expected_cell_snr_db: per_tone_snr_db + processing_gain_db,
+            expected_cell_snr_coherent_ports_db: per_tone_snr_db
+                + processing_gain_db
+                + array_gain_db,
+        });
+    }
+    Ok(LinkBudget {
+        scenario: s.name.clone(),
+        tx_power_dbm: p_tx,
+        tx_power_per_tone_dbm: per_tone_tx,
+        noise_figure_db: nf,
+        occupied_bandwidth_hz: w.occupied_bandwidth_hz,
+        noise_floor_dbm: n_occ,
+        noise_floor_per_tone_dbm: n_tone,
+        direct_path_dbm: p_tx + los_db,
+        direct_path_per_tone_snr_db: per_tone_tx + los_db - n_tone,
+        ground_path_dbm: p_tx + ground_db,
+        tones,
+        occasions: w.occasions_per_cpi,
+        ports: s.gnb.ports(),
+        processing_gain_db,
+        array_gain_db,
+        targets,
+        absent_targets,
+    })
+}
+
+/// Human-readable table of a [`LinkBudget`].
+pub fn render_link_budget(b: &LinkBudget) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "link budget: {}", b.scenario);
+    let _ = writeln!(
+        s,
+        "  UE tx power            {:8.2} dBm ({:.2} dBm per tone, {} tones)",
+        b.tx_power_dbm, b.tx_power_per_tone_dbm, b.tones
+    );
+    let _ = writeln!(
+        s,
+        "  noise floor            {:8.2} dBm over {:.2} MHz at NF {:.1} dB",
+        b.noise_floor_dbm,
+        b.occupied_bandwidth_hz / 1e6,
+        b.noise_figure_db
+    );
+    let _ = writeln!(
+        s,
+        "  noise per tone         {:8.2} dBm",
+        b.noise_floor_per_tone_dbm
+    );
+    let _ = writeln!(
+        s,
+        "  direct path            {:8.2} dBm ({:.2} dB per-tone SNR)",
+        b.direct_path_dbm, b.direct_path_per_tone_snr_db
+    );
+    let _ = writeln!(s, "  ground reflection      {:8.2} dBm", b.ground_path_dbm);
+    let _ = writeln!(
+        s,
+        "  processing gain        {:8.2} dB ({} tones x {} occasions)",
+        b.processing_gain_db, b.tones, b.occasions
+    );
+    let _ = writeln!(
+        s,
+        "  array gain             {:8.2} dB ({} ports, coherent)",
+        b.array_gain_db, b.ports
+    );
+    let _ = writeln!(
+        s,
+        "  {:<10} {:>7} {:>8} {:>8} {:>10} {:>9} {:>9} {:>10}",
+        "target", "rcs_dBsm", "t_ca_s", "dR_m", "echo_dBm", "tone_dB", "cell_dB", "cell8_dB"
+    );
+    for t in &b.targets {
+        let _ = writeln!(
+            s,
+            "  {:<10} {:>7.1} {:>8.2} {:>8.2} {:>10.2} {:>9.2} {:>9.2} {:>10.2}",
+            t.name,
+            t.rcs_dbsm,
+            t.closest_approach_t_s,
+            t.closest_excess_range_m,
+            t.echo_power_dbm,
+            t.per_tone_snr_db,
+            t.expected_cell_snr_db,
+            t.expected_cell_snr_coherent_ports_db
+        );
+    }
+    for n in &b.absent_targets {
+        let _ = writeln!(s, "  {n}: never inside the scene timeline");
+    }
+    s
+}

@@ -1,0 +1,464 @@
+//! Per-CPI channel synthesis in the frequency domain (the default, fast path).
+//!
+//! `H[n][p][k] = sum_paths g exp(-j 2 pi (f_c + f_k) tau(t_n)) a_p(u(t_n)) + w`,
+//! with `t_n = scenario.occasion_time_s(cpi, n)`, every path re-evaluated at
+//! each occasion (targets move within a CPI), `a_p` the array phase of
+//! [`crate::array`], and `w` the calibrated AWGN of [`crate::noise`].
+//!
+//! What does not change per CPI is precomputed: the static paths' (LOS,
+//! ground, scatterers) whole `ports x tones` contribution, the tone grid and the
+//! noise scale. Per occasion and moving path, the tone phasors
+//! `exp(-j 2 pi (f_c + f_0 + k df) tau)` come from a 16-wide block recurrence
+//! (16 exact phasors, then one multiply per block) instead of a sin/cos per
+//! element, and the port phases from a row phase times a column phase. The
+//! accumulation runs on split real / imaginary `f32` buffers so it vectorizes.
+
+use crate::array::UpaArray;
+use crate::error::ChannelError;
+use crate::gauss::Ziggurat;
+use crate::noise::{estimate_noise_variance, impairment_rng, port_rng};
+use crate::paths::Ray;
+use crate::source::RaySource;
+use isac_scenario::Scenario;
+use isac_types::consts::SPEED_OF_LIGHT_MPS;
+use isac_types::CpiFrame;
+use num_complex::{Complex32, Complex64};
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+use serde::Serialize;
+use std::f64::consts::PI;
+
+const BLOCK: usize = 16;
+
+/// Receiver impairments in force (zero = off).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Impairments {
+    /// Per-occasion carrier frequency offset standard deviation, Hz.
+    pub cfo_sigma_hz: f64,
+    /// Per-occasion timing offset standard deviation, s.
+    pub timing_sigma_s: f64,
+}
+
+/// The channel settings actually in force, for the run manifest.
+#[derive(Debug, Clone, Serialize)]
+pub struct ChannelManifest {
+    /// `builtin` or `replay:<file>`.
+    pub model: String,
+    /// Noise / impairment seed.
+    pub seed: u64,
+    /// AWGN on.
+    pub noise: bool,
+    /// Noise variance of one tone in the normalised estimate, `N_tone / P_tone`, dB.
+    pub noise_variance_db: f64,
+    /// OFDM time-domain synthesis selected (`channel.ofdm_time_domain`).
+    pub ofdm_time_domain: bool,
+    /// Ground relative permittivity.
+    pub ground_relative_permittivity: f64,
+    /// Ground conductivity, S/m.
+    pub ground_conductivity_s_per_m: f64,
+    /// Complex relative permittivity at the carrier, real part.
+    pub ground_eta_re: f64,
+    /// Complex relative permittivity at the carrier, imaginary part.
+    pub ground_eta_im: f64,
+    /// Polarization of the Fresnel coefficient.
+    pub polarization: String,
+    /// Path kinds on, JSON spelling.
+    pub path_kinds: Vec<String>,
+    /// Impairments.
+    pub impairments: Impairments,
+    /// Occasions x ports x tones.
+    pub shape: [usize; 3],
+}
+
+/// The SRS channel emulator of one scenario.
+pub struct ChannelEmulator {
+    pub(crate) source: RaySource,
+    pub(crate) array: UpaArray,
+    pub(crate) occasions: usize,
+    pub(crate) ports: usize,
+    pub(crate) tones: usize,
+    pub(crate) carrier_hz: f64,
+    /// Baseband offset of tone 0, Hz.
+    pub(crate) f0_hz: f64,
+    /// Spacing between SRS tones, Hz.
+    pub(crate) df_hz: f64,
+    period_s: f64,
+    cpi_count: u64,
+    seed: u64,
+    noise_sigma: f32,
+    noise_on: bool,
+    impairments: Impairments,
+    static_re: Vec<f32>,
+    static_im: Vec<f32>,
+    pub(crate) acc_re: Vec<f32>,
+    pub(crate) acc_im: Vec<f32>,
+    tone_re: Vec<f32>,
+    tone_im: Vec<f32>,
+    steer: Vec<Complex32>,
+    rays: Vec<Ray>,
+    rngs: Vec<ChaCha8Rng>,
+    zig: Ziggurat,
+    normals: Vec<f32>,
+    pub(crate) scenario: Scenario,
+}
+
+impl ChannelEmulator {
+    /// Build the emulator of a validated scenario; `seed` keys the noise and
+    /// impairment streams.
+    pub fn new(scenario: &Scenario, seed: u64) -> Result<Self, ChannelError> {
+        let source = RaySource::new(scenario)?;
+        Self::with_source(scenario, source, seed)
+    }
+
+    /// Build with an explicit path source (e.g. one with every path enabled).
+    pub fn with_source(
+        scenario: &Scenario,
+        source: RaySource,
+        seed: u64,
+    ) -> Result<Self, ChannelError> {
+        let w = &scenario.waveform;
+        let imp = &scenario.channel.impairments;
+        for (f, v) in [
+            ("channel.impairments.cfo_sigma_hz", imp.cfo_sigma_hz),
+            ("channel.impairments.timing_sigma_s", imp.timing_sigma_s),
+        ] {
+            if !v.is_finite() || v < 0.0 {
+                return Err(ChannelError::config(
+                    f,
+                    format!("must be finite and not negative, got {v}"),
+                ));
+            }
+        }
+        let tones = w.srs_tones;
+        let ports = scenario.gnb.ports();
+        let var = estimate_noise_variance(
+            w.scs_hz,
+            scenario.gnb.noise_figure_db,
+            scenario.ue.tx_power_dbm,
+            tones,
+        );
+        let mut emu = ChannelEmulator {
+            array: UpaArray::new(&scenario.gnb, w.wavelength_m),
+            occasions: w.occasions_per_cpi,
+            ports,
+            tones,
+            carrier_hz: w.carrier_hz,
+            f0_hz: w.tone_offset_hz(0),
+            df_hz: w.tone_spacing_hz,
+            period_s: w.srs_period_s,
+            cpi_count: scenario.cpi_count,
+            seed,
+            noise_sigma: (var / 2.0).sqrt() as f32,
+            noise_on: scenario.channel.noise,
+            impairments: Impairments {
+                cfo_sigma_hz: imp.cfo_sigma_hz,
+                timing_sigma_s: imp.timing_sigma_s,
+            },
+            static_re: vec![0.0; ports * tones],
+            static_im: vec![0.0; ports * tones],
+            acc_re: vec![0.0; ports * tones],
+            acc_im: vec![0.0; ports * tones],
+            tone_re: vec![0.0; tones],
+            tone_im: vec![0.0; tones],
+            steer: vec![Complex32::new(0.0, 0.0); ports],
+            rays: Vec::new(),
+            rngs: Vec::with_capacity(ports),
+            zig: Ziggurat::new(),
+            normals: vec![0.0; 2 * tones],
+            scenario: scenario.clone(),
+            source,
+        };
+        emu.rebuild_static();
+        Ok(emu)
+    }
+
+    /// Turn every path kind on (benchmark mode) and refresh the precomputation.
+    pub fn enable_all_paths(&mut self) {
+        self.source.enable_all();
+        self.rebuild_static();
+    }
+
+    /// Turn the AWGN on or off (noiseless frames for tests and oracles).
+    pub fn set_noise(&mut self, on: bool) {
+        self.noise_on = on;
+    }
+
+    /// Per-component noise standard deviation in the frame (`sqrt(N_tone / P_tone / 2)`).
+    pub fn noise_sigma(&self) -> f32 {
+        self.noise_sigma
+    }
+
+    /// The path source in force.
+    pub fn source(&self) -> &RaySource {
+        &self.source
+    }
+
+    /// Number of CPIs of the scenario.
+    pub fn cpi_count(&self) -> u64 {
+        self.cpi_count
+    }
+
+    pub(crate) fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    pub(crate) fn impairments(&self) -> Impairments {
+        self.impairments
+    }
+
+    /// The settings in force (echo this into the run manifest).
+    pub fn manifest(&self) -> ChannelManifest {
+        let c = &self.scenario.channel;
+        let eta = crate::ground::Ground::new(
+            c.ground_relative_permittivity,
+            c.ground_conductivity_s_per_m,
+            self.carrier_hz,
+            crate::ground::Polarization::Vertical,
+        )
+        .eta;
+        use crate::paths::PathKind as K;
+        let kinds = [
+            K::Los,
+            K::Ground,
+            K::Target,
+            K::GroundTarget,
+            K::TargetGround,
+            K::Scatterer,
+        ];
+        let sw = self.source.switches();
+        ChannelManifest {
+            model: self.source.describe(),
+            seed: self.seed,
+            noise: self.noise_on,
+            noise_variance_db: 20.0 * (self.noise_sigma as f64 * 2f64.sqrt()).log10(),
+            ofdm_time_domain: c.ofdm_time_domain,
+            ground_relative_permittivity: c.ground_relative_permittivity,
+            ground_conductivity_s_per_m: c.ground_conductivity_s_per_m,
+            ground_eta_re: eta.re,
+            ground_eta_im: eta.im,
+            polarization: c.polarization.clone(),
+            path_kinds: kinds
+                .iter()
+                .filter(|k| sw.allows(**k))
+                .map(|k| k.as_str().to_string())
+                .collect(),
+            impairments: self.impairments,
+            shape: [self.occasions, self.ports, self.tones],
+        }
+    }
+
+    /// A frame of the right shape for `cpi`.
+    pub fn new_frame(&self, cpi: u64) -> CpiFrame {
+        CpiFrame::zeros(
+            cpi,
+            self.scenario.occasion_time_s(cpi, 0),
+            self.occasions,
+            self.ports,
+            self.tones,
+        )
+    }
+
+    fn rebuild_static(&mut self) {
+        self.acc_re.iter_mut().for_each(|x| *x = 0.0);
+        self.acc_im.iter_mut().for_each(|x| *x = 0.0);
+        let mut rays = std::mem::take(&mut self.rays);
+        rays.clear();
+        self.source.static_rays(&mut rays);
+        for r in &rays {
+            self.add_ray(r);
+        }
+        self.rays = rays;
+        self.static_re.copy_from_slice(&self.acc_re);
+        self.static_im.copy_from_slice(&self.acc_im);
+    }
+
+    pub(crate) fn shape_frame(&self, cpi: u64, frame: &mut CpiFrame) {
+        frame.cpi = cpi;
+        frame.t0_s = self.scenario.occasion_time_s(cpi, 0);
+        frame.occasions = self.occasions;
+        frame.ports = self.ports;
+        frame.tones = self.tones;
+        frame.data.resize(
+            self.occasions * self.ports * self.tones,
+            Complex32::new(0.0, 0.0),
+        );
+    }
+
+    /// Synthesize CPI `cpi` into `frame` (reshaped if needed; allocation-free
+    /// once it has the right size). A CPI beyond the scenario is synthesized
+    /// all the same (targets are absent once their trajectories end).
+    pub fn synthesize(&mut self, cpi: u64, frame: &mut CpiFrame) {
+        self.shape_frame(cpi, frame);
+        self.begin_cpi(cpi);
+        let mut imp = ImpairmentState::new(self.seed, cpi, self.impairments, self.period_s);
+        let mut rays = std::mem::take(&mut self.rays);
+        for n in 0..self.occasions {
+            let t = self.scenario.occasion_time_s(cpi, n);
+            self.acc_re.copy_from_slice(&self.static_re);
+            self.acc_im.copy_from_slice(&self.static_im);
+            rays.clear();
+            self.source.dynamic_rays(t, &mut rays);
+            for r in &rays {
+                self.add_ray(r);
+            }
+            self.finish_occasion(n, &mut imp, frame);
+        }
+        self.rays = rays;
+    }
+
+    /// Synthesize with the path the scenario selects (`channel.ofdm_time_domain`):
+    /// [`ChannelEmulator::synthesize`] by default, else
+    /// [`ChannelEmulator::synthesize_ofdm`].
+    pub fn synthesize_configured(
+        &mut self,
+        cpi: u64,
+        frame: &mut CpiFrame,
+    ) -> Result<(), ChannelError> {
+        if self.scenario.channel.ofdm_time_domain {
+            self.synthesize_ofdm(cpi, frame)
+        } else {
+            self.synthesize(cpi, frame);
+            Ok(())
+        }
+    }
+
+    pub(crate) fn begin_cpi(&mut self, cpi: u64) {
+        self.rngs.clear();
+        for p in 0..self.ports {
+            self.rngs.push(port_rng(self.seed, cpi, p));
+        }
+    }
+
+    /// Accumulate one ray into `acc_*`.
+    pub(crate) fn add_ray(&mut self, r: &Ray) {
+        let tau = r.length_m / SPEED_OF_LIGHT_MPS;
+        // Phase of tone 0 in cycles, reduced before it becomes an angle.
+        let cycles0 = ((self.carrier_hz + self.f0_hz) * tau).fract();
+        let step = -2.0 * PI * self.df_hz * tau;
+        let mut pw = [Complex64::new(0.0, 0.0); BLOCK];
+        for (i, z) in pw.iter_mut().enumerate() {
+            *z = Complex64::from_polar(1.0, step * i as f64);
+        }
+        let block_step = Complex64::from_polar(1.0, step * BLOCK as f64);
+        let mut base = Complex64::from_polar(1.0, -2.0 * PI * cycles0);
+        for (bi, (tr, ti)) in self
+            .tone_re
+            .chunks_mut(BLOCK)
+            .zip(self.tone_im.chunks_mut(BLOCK))
+            .enumerate()
+        {
+            if bi % 8 == 0 {
+                // Re-anchor exactly every 128 tones: no drift of the recurrence.
+                let ph = -2.0 * PI * cycles0 + step * (bi * BLOCK) as f64;
+                base = Complex64::from_polar(1.0, ph);
+            }
+            for i in 0..tr.len() {
+                let z = base * pw[i];
+                tr[i] = z.re as f32;
+                ti[i] = z.im as f32;
+            }
+            base *= block_step;
+        }
+        self.array
+            .steering_into(r.cos_col, r.cos_row, r.amplitude, &mut self.steer);
+        let t = self.tones;
+        for (p, s) in self.steer.iter().enumerate() {
+            let ar = &mut self.acc_re[p * t..(p + 1) * t];
+            let ai = &mut self.acc_im[p * t..(p + 1) * t];
+            let (sr, si) = (s.re, s.im);
+            let tones = self.tone_re.iter().zip(&self.tone_im);
+            for ((a, b), (&xr, &xi)) in ar.iter_mut().zip(ai.iter_mut()).zip(tones) {
+                *a += sr * xr - si * xi;
+                *b += sr * xi + si * xr;
+            }
+        }
+    }
+
+    /// Apply impairments to `acc_*`, add noise, write occasion `n` of `frame`.
+    pub(crate) fn finish_occasion(
+        &mut self,
+        n: usize,
+        imp: &mut ImpairmentState,
+        frame: &mut CpiFrame,
+    ) {
+        let t = self.tones;
+        if let Some((phase, delay)) = imp.next() {
+            // Common phase from the CFO, linear phase over tones from the timing offset.
+            let step = -2.0 * PI * self.df_hz * delay;
+            let start = phase - 2.0 * PI * self.f0_hz * delay;
+            for k in 0..t {
+                let z = Complex64::from_polar(1.0, start + step * k as f64);
+                let (zr, zi) = (z.re as f32, z.im as f32);
+                for p in 0..self.ports {
+                    let i = p * t + k;
+                    let (a, b) = (self.acc_re[i], self.acc_im[i]);
+                    self.acc_re[i] = a * zr - b * zi;
+                    self.acc_im[i] = a * zi + b * zr;
+                }
+            }
+        }
+        let sigma = self.noise_sigma;
+        for p in 0..self.ports {
+            let o = (n * self.ports + p) * t;
+            let out = &mut frame.data[o..o + t];
+            let ar = &self.acc_re[p * t..(p + 1) * t];
+            let ai = &self.acc_im[p * t..(p + 1) * t];
+            if self.noise_on {
+                self.zig.fill(&mut self.rngs[p], &mut self.normals);
+                let w = &self.normals;
+                for k in 0..t {
+                    out[k] = Complex32::new(ar[k] + sigma * w[2 * k], ai[k] + sigma * w[2 * k + 1]);
+                }
+            } else {
+                for k in 0..t {
+                    out[k] = Complex32::new(ar[k], ai[k]);
+                }
+            }
+        }
+    }
+}
+
+/// Per-CPI impairment draws: a CFO random-walk phase and a timing offset per occasion.
+///
+/// Model: occasion `n` has a residual CFO `df_n ~ N(0, cfo_sigma^2)` held over
+/// the SRS period before it, so the common phase of the estimates is the random
+/// walk `phi_n = phi_{n-1} + 2 pi df_n T_SRS` from a uniform `phi_0`; the timing
+/// offset `dt_n ~ N(0, timing_sigma^2)` multiplies tone `k` by
+/// `exp(-j 2 pi f_k dt_n)`. Intra-symbol ICI of the CFO is neglected.
+pub(crate) struct ImpairmentState {
+    rng: Option<ChaCha8Rng>,
+    cfg: Impairments,
+    period_s: f64,
+    phase: f64,
+}
+
+impl ImpairmentState {
+    pub(crate) fn new(seed: u64, cpi: u64, cfg: Impairments, period_s: f64) -> Self {
+        let on = cfg.cfo_sigma_hz > 0.0 || cfg.timing_sigma_s > 0.0;
+        let mut rng = if on {
+            Some(impairment_rng(seed, cpi))
+        } else {
+            None
+        };
+        let phase = match (&mut rng, cfg.cfo_sigma_hz > 0.0) {
+            (Some(r), true) => r.gen_range(0.0..2.0 * PI),
+            _ => 0.0,
+        };
+        ImpairmentState {
+            rng,
+            cfg,
+            period_s,
+            phase,
+        }
+    }
+
+    /// `(common phase, timing offset)` of the next occasion, or `None` when off.
+    fn next(&mut self) -> Option<(f64, f64)> {
+        let rng = self.rng.as_mut()?;
+        let z1: f64 = rng.sample(StandardNormal);
+        let z2: f64 = rng.sample(StandardNormal);
+        self.phase += 2.0 * PI * self.cfg.cfo_sigma_hz * z1 * self.period_s;
+        Some((self.phase, self.cfg.timing_sigma_s * z2))
+    }
+}

@@ -1,0 +1,142 @@
+//! Fast standard-normal `f32` samples: a 128-layer ziggurat on 32-bit words.
+//!
+//! Marsaglia & Tsang's ziggurat (J. Stat. Softw. 5(8), 2000), with the layer
+//! index taken from the low 7 bits of each word and the signed abscissa from
+//! the upper 25 (so no bit is used twice). Words come in bulk from the caller's
+//! ChaCha stream, which halves the generator traffic of a 64-bit-per-sample
+//! method; this is what keeps 320 k complex noise samples per CPI cheap. The
+//! output is a deterministic function of the stream.
+
+use rand::RngCore;
+
+const LAYERS: usize = 128;
+const R: f64 = 3.442_619_855_899;
+const V: f64 = 9.912_563_035_262_17e-3;
+const M1: f64 = 16_777_216.0; // 2^24: |abscissa word| < 2^24
+
+/// Ziggurat tables.
+pub struct Ziggurat {
+    kn: [u32; LAYERS],
+    wn: [f32; LAYERS],
+    fnv: [f32; LAYERS],
+    buf: Vec<u32>,
+}
+
+impl Default for Ziggurat {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Ziggurat {
+    /// Build the tables.
+    pub fn new() -> Self {
+        let mut kn = [0u32; LAYERS];
+        let mut wn = [0f32; LAYERS];
+        let mut fnv = [0f32; LAYERS];
+        let mut dn = R;
+        let mut tn = dn;
+        let q = V / (-0.5 * dn * dn).exp();
+        kn[0] = ((dn / q) * M1) as u32;
+        kn[1] = 0;
+        wn[0] = (q / M1) as f32;
+        wn[LAYERS - 1] = (dn / M1) as f32;
+        fnv[0] = 1.0;
+        fnv[LAYERS - 1] = (-0.5 * dn * dn).exp() as f32;
+        for i in (1..LAYERS - 1).rev() {
+            dn = (-2.0 * (V / dn + (-0.5 * dn * dn).exp()).ln()).sqrt();
+            kn[i + 1] = ((dn / tn) * M1) as u32;
+            tn = dn;
+            fnv[i] = (-0.5 * dn * dn).exp() as f32;
+            wn[i] = (dn / M1) as f32;
+        }
+        Ziggurat {
+            kn,
+            wn,
+            fnv,
+            buf: Vec::new(),
+        }
+    }
+
+    #[inline]
+    fn uniform(rng: &mut impl RngCore) -> f64 {
+        // (0, 1]: never 0, so its logarithm is finite.
+        ((rng.next_u32() >> 8) as f64 + 1.0) / 16_777_216.0
+    }
+
+    #[cold]
+    fn slow(&self, mut w: u32, rng: &mut impl RngCore) -> f32 {
+        loop {
+            let iz = (w & 127) as usize;
+            let hz = (w as i32) >> 7;
+            if hz.unsigned_abs() < self.kn[iz] {
+                return hz as f32 * self.wn[iz];
+            }
+            let x = hz as f64 * self.wn[iz] as f64;
+            if iz == 0 {
+                // Tail beyond R (Marsaglia's method).
+                loop {
+                    let xt = -Self::uniform(rng).ln() / R;
+                    let y = -Self::uniform(rng).ln();
+                    if y + y >= xt * xt {
+                        return if hz > 0 {
+                            (R + xt) as f32
+                        } else {
+                            -(R + xt) as f32
+                        };
+                    }
+                }
+            }
+            let f0 = self.fnv[iz] as f64;
+            let f1 = self.fnv[iz - 1] as f64;
+            if f0 + Self::uniform(rng) * (f1 - f0) < (-0.5 * x * x).exp() {
+                return x as f32;
+            }
+            w = rng.next_u32();
+        }
+    }
+
+    /// Fill `out` with independent standard-normal samples drawn from `rng`.
+    pub fn fill(&mut self, rng: &mut impl RngCore, out: &mut [f32]) {
+        self.buf.resize(out.len(), 0);
+        // Bulk words (little-endian on every platform: rand's `Fill` for [u32]).
+        rand::Rng::fill(rng, &mut self.buf[..]);
+        for (o, &w) in out.iter_mut().zip(&self.buf) {
+            let iz = (w & 127) as usize;
+            let hz = (w as i32) >> 7;
+            *o = if hz.unsigned_abs() < self.kn[iz] {
+                hz as f32 * self.wn[iz]
+            } else {
+                self.slow(w, rng)
+            };
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn moments_and_tails_of_a_standard_normal() {
+        let mut z = Ziggurat::new();
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let mut x = vec![0f32; 1 << 21];
+        z.fill(&mut rng, &mut x);
+        let n = x.len() as f64;
+        let mean = x.iter().map(|&v| v as f64).sum::<f64>() / n;
+        let var = x.iter().map(|&v| (v as f64 - mean).powi(2)).sum::<f64>() / n;
+        let kurt = x.iter().map(|&v| (v as f64 - mean).powi(4)).sum::<f64>() / n / (var * var);
+        assert!(mean.abs() < 3e-3, "mean {mean}");
+        assert!((var - 1.0).abs() < 3e-3, "var {var}");
+        assert!((kurt - 3.0).abs() < 0.02, "kurtosis {kurt}");
+        // P(|x| > 1) = 0.317311, P(|x| > 3) = 0.0026998, P(|x| > R) = 5.76e-4.
+        let frac = |t: f32| x.iter().filter(|v| v.abs() > t).count() as f64 / n;
+        assert!((frac(1.0) - 0.317_311).abs() < 1.5e-3);
+        assert!((frac(3.0) - 0.002_699_8).abs() < 1.5e-4);
+        assert!((frac(R as f32) - 5.76e-4).abs() < 6e-5);
+        assert!(x.iter().all(|v| v.is_finite()));
+    }
+}

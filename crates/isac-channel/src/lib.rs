@@ -1,0 +1,45 @@
+//! The SRS channel emulator of isac-uav.
+//!
+//! Turns a validated [`isac_scenario::Scenario`] into per-CPI channel
+//! estimates `H[occasion][port][tone]` ([`isac_types::CpiFrame`]) the way the
+//! paper's Sionna-RT emulator fed the OAI gNB, but ~1000x faster:
+//!
+//! * [`srs`]: the TS 38.211 6.4.1.4 low-PAPR SRS sequence and comb mapping;
+//! * [`paths`]: the built-in propagation model (LOS, ground bounce by the image
+//!   method with a dry-ground Fresnel coefficient ([`ground`]), per-target
+//!   bistatic echoes and their two single-bounce ground variants, static
+//!   scatterers), [`record`] for `isac paths`;
+//! * [`pathfile`]: replay of paths computed elsewhere (Sionna RT via
+//!   `tools/sionna_paths.py`);
+//! * [`emulator`]: the fast frequency-domain synthesis with calibrated AWGN
+//!   ([`noise`]) and optional impairments, [`array`](mod@array) the UPA phase convention;
+//! * [`ofdm`]: the time-domain cross-check (CP-OFDM symbol, fractionally
+//!   delayed Doppler-rotated copies, FFT, LS);
+//! * [`budget`]: `isac link-budget`; [`bench`](mod@bench): `isac bench channel`.
+//!
+//! Conventions and normalisation are in `docs/channel.md`.
+#![deny(missing_docs)]
+
+pub mod array;
+pub mod bench;
+pub mod budget;
+pub mod emulator;
+mod error;
+pub mod gauss;
+pub mod ground;
+pub mod noise;
+pub mod ofdm;
+pub mod pathfile;
+pub mod paths;
+pub mod record;
+pub mod source;
+pub mod srs;
+
+pub use bench::{bench, render_bench, BenchReport};
+pub use budget::{link_budget, render_link_budget, LinkBudget, TargetBudget};
+pub use emulator::{ChannelEmulator, ChannelManifest};
+pub use error::ChannelError;
+pub use pathfile::{PathFile, PathStep};
+pub use paths::{PathKind, Ray};
+pub use record::{paths_at, render_paths, PathRecord, PathsReport};
+pub use source::RaySource;

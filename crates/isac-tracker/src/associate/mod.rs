@@ -1,0 +1,53 @@
+//! The [`DataAssociator`] role: turn every track's hypotheses into
+//! association weights. GNN, PDA and JPDA are interchangeable parts; the
+//! tracker turns weights into a posterior the same way for all three
+//! (a Gaussian mixture over hypotheses, reduced to one Gaussian).
+
+mod gnn;
+mod hungarian;
+mod jpda;
+mod pda;
+
+pub use gnn::Gnn;
+pub use hungarian::hungarian;
+pub use jpda::Jpda;
+pub use pda::Pda;
+
+use crate::hypothesis::TrackHypotheses;
+
+/// Association weights of one track, one per hypothesis in the same order
+/// (`weights[0]` is the missed detection), summing to one.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Association {
+    /// Posterior probability of each hypothesis.
+    pub weights: Vec<f64>,
+    /// False when an approximation replaced the exact computation
+    /// (JPDA over a cluster larger than its event budget).
+    pub exact: bool,
+}
+
+impl Association {
+    /// Probability that the track was detected this CPI.
+    pub fn detection_probability(&self) -> f64 {
+        1.0 - self.weights.first().copied().unwrap_or(1.0)
+    }
+}
+
+/// Role: association weights for all tracks of one report.
+pub trait DataAssociator<const N: usize, const M: usize>: Send + Sync {
+    /// One [`Association`] per entry of `tracks`, in order. `detections` is
+    /// the number of detections in the report.
+    fn associate(&self, tracks: &[TrackHypotheses<N, M>], detections: usize) -> Vec<Association>;
+}
+
+/// Normalize raw weights; all-zero (no clutter, nothing gated) means missed.
+pub(crate) fn normalized(raw: &[f64]) -> Vec<f64> {
+    let total: f64 = raw.iter().sum();
+    if total > 0.0 && total.is_finite() {
+        raw.iter().map(|w| w / total).collect()
+    } else {
+        let mut w = vec![0.0; raw.len()];
+        w[0] = 1.0;
+        w
+    }
+}

@@ -1,0 +1,176 @@
+//! Tracker speed: wall time of one `Tracker::step` per CPI on synthetic
+//! detections (3 UAVs of the paper scene; a swarm), for each association
+//! mode, plus one EKF predict + update. Returns a serializable record.
+
+use crate::measurement::{Bistatic3d, BistaticModel};
+use crate::motion::{ConstantVelocity, Predictor};
+use crate::state::{GaussianState, Matrix, Vector};
+use crate::synth::{generate, paper_three_uav, swarm, SynthConfig};
+use crate::tracker::Tracker;
+use crate::updater::{ExtendedKalmanUpdater, Updater};
+use crate::MeasurementModel;
+use isac_scenario::{AssociationKind, TrackerConfig};
+use serde::Serialize;
+use std::time::Instant;
+
+/// What to run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BenchConfig {
+    /// CPIs per scene.
+    pub cpis: usize,
+    /// Swarm size.
+    pub swarm_targets: usize,
+    /// Detection probability of the synthetic detector.
+    pub pd: f64,
+    /// Mean false alarms per CPI.
+    pub false_alarms_per_cpi: f64,
+    /// RNG seed.
+    pub seed: u64,
+    /// Repetitions of the single EKF update timing.
+    pub ekf_repetitions: usize,
+}
+
+impl Default for BenchConfig {
+    fn default() -> Self {
+        BenchConfig {
+            cpis: 64,
+            swarm_targets: 50,
+            pd: 0.9,
+            false_alarms_per_cpi: 3.0,
+            seed: 1,
+            ekf_repetitions: 20_000,
+        }
+    }
+}
+
+/// Timing of one scene under one association mode.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BenchCase {
+    /// Scene label.
+    pub scene: String,
+    /// True targets.
+    pub targets: usize,
+    /// Association mode.
+    pub association: String,
+    /// CPIs stepped.
+    pub cpis: usize,
+    /// Mean step time, microseconds.
+    pub mean_step_us: f64,
+    /// Median step time, microseconds.
+    pub median_step_us: f64,
+    /// Slowest step, microseconds.
+    pub max_step_us: f64,
+    /// Mean detections per CPI.
+    pub mean_detections: f64,
+    /// Mean live tracks per CPI.
+    pub mean_live_tracks: f64,
+    /// Tracks that reached confirmation.
+    pub confirmed_tracks: u64,
+    /// Track-CPIs whose JPDA cluster exceeded the event budget.
+    pub inexact_associations: u64,
+}
+
+/// The benchmark record.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BenchReport {
+    /// One entry per scene and association mode.
+    pub cases: Vec<BenchCase>,
+    /// Mean time of one 3-D EKF predict + measurement prediction + update, microseconds.
+    pub ekf_update_us: f64,
+    /// The paper's Python EKF update, milliseconds (for comparison).
+    pub paper_python_ekf_update_ms: f64,
+    /// Whether this build had debug assertions on (timings of a debug build are not representative).
+    pub debug_build: bool,
+}
+
+fn time_case(
+    scene: &str,
+    cfg: &BenchConfig,
+    targets: &[crate::synth::SynthTarget],
+    kind: AssociationKind,
+) -> BenchCase {
+    let mut sc = SynthConfig::paper(cfg.pd, cfg.false_alarms_per_cpi, cfg.seed);
+    sc.cpis = cfg.cpis;
+    let run = generate(&sc, targets);
+    let tc = TrackerConfig {
+        association: kind,
+        ..TrackerConfig::default()
+    };
+    let mut tracker = Tracker::new(&tc).expect("default config is valid");
+    let mut times = Vec::with_capacity(run.reports.len());
+    let (mut dets, mut live) = (0usize, 0usize);
+    for (t, r) in run.times_s.iter().zip(&run.reports) {
+        let start = Instant::now();
+        let recs = tracker.step(*t, r).expect("monotonic synthetic time");
+        times.push(start.elapsed().as_secs_f64() * 1e6);
+        dets += r.detections.len();
+        live += recs.len();
+    }
+    let n = times.len().max(1) as f64;
+    let mean = times.iter().sum::<f64>() / n;
+    let max = times.iter().cloned().fold(0.0, f64::max);
+    times.sort_by(f64::total_cmp);
+    let stats = tracker.stats();
+    BenchCase {
+        scene: scene.to_string(),
+        targets: targets.len(),
+        association: format!("{kind:?}").to_lowercase(),
+        cpis: run.reports.len(),
+        mean_step_us: mean,
+        median_step_us: times.get(times.len() / 2).copied().unwrap_or(0.0),
+        max_step_us: max,
+        mean_detections: dets as f64 / n,
+        mean_live_tracks: live as f64 / n,
+        confirmed_tracks: stats.tracks.confirmed,
+        inexact_associations: stats.tracks.inexact_associations,
+    }
+}
+
+fn time_ekf(reps: usize) -> f64 {
+    let cfg = TrackerConfig::default();
+    let model = Bistatic3d::new(crate::synth::paper_geometry(), &cfg);
+    let cv = ConstantVelocity {
+        sigma_accel_mps2: 0.5,
+    };
+    let ekf = ExtendedKalmanUpdater { joseph: true };
+    let x = Vector::<6>::from_column_slice(&[27.0, 0.0, 55.0, 0.0, 2.0, 0.0]);
+    let mut s = GaussianState::new(x, Matrix::<6, 6>::identity() * 25.0, 0.0);
+    let z = model.function(&x);
+    let start = Instant::now();
+    for k in 0..reps {
+        let pred = cv.predict(&s, (k + 1) as f64 * 0.64);
+        let Ok(mp) = ekf.predict_measurement(&pred, &model) else {
+            continue;
+        };
+        let nu = model.residual(&z, &mp.mean);
+        s = ekf.update(&pred, &mp, &nu);
+        s.mean = x;
+    }
+    std::hint::black_box(&s);
+    start.elapsed().as_secs_f64() * 1e6 / reps.max(1) as f64
+}
+
+/// Run the benchmark: the paper's 3 UAVs and a `swarm_targets` swarm, each
+/// through GNN, PDA and JPDA.
+pub fn bench(cfg: &BenchConfig) -> BenchReport {
+    let scenes = [
+        ("paper-3uav", paper_three_uav()),
+        ("swarm", swarm(cfg.swarm_targets, cfg.seed)),
+    ];
+    let mut cases = Vec::new();
+    for (name, targets) in &scenes {
+        for kind in [
+            AssociationKind::Gnn,
+            AssociationKind::Pda,
+            AssociationKind::Jpda,
+        ] {
+            cases.push(time_case(name, cfg, targets, kind));
+        }
+    }
+    BenchReport {
+        cases,
+        ekf_update_us: time_ekf(cfg.ekf_repetitions),
+        paper_python_ekf_update_ms: 0.58,
+        debug_build: cfg!(debug_assertions),
+    }
+}

@@ -1,0 +1,149 @@
+//! The [`Deleter`] role: when a track ends.
+
+use crate::track::Track;
+use isac_types::TrackStatus;
+
+/// Role: decide which tracks are deleted after this CPI.
+pub trait Deleter<const N: usize>: Send + Sync {
+    /// One flag per track of `tracks`: true when it is removed at `t_s`.
+    fn delete_tracks(&self, tracks: &[Track<N>], t_s: f64) -> Vec<bool>;
+}
+
+/// Deletion on consecutive misses, on a failed M-of-N confirmation, and,
+/// with coast-bridging, a confirmed track kept alive (for re-association
+/// under its identifier) until the bridge horizon since its last hit.
+/// Duplicates: when two tracks updated at `t_s` are statistically one
+/// (`dx^T (P_a + P_b)^-1 dx < duplicate_distance2`), the younger
+/// (larger identifier) is deleted, so the older identifier survives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MissDeleter {
+    /// Consecutive missed CPIs that end a track.
+    pub delete_after_misses: usize,
+    /// Confirmation M.
+    pub confirm_m: usize,
+    /// Confirmation N.
+    pub confirm_n: usize,
+    /// Coast-bridging horizon for confirmed tracks, s (`None` = off).
+    pub bridge_max_s: Option<f64>,
+    /// Squared distance under which two tracks are duplicates (0 = off).
+    pub duplicate_distance2: f64,
+}
+
+impl MissDeleter {
+    fn expired<const N: usize>(&self, track: &Track<N>, t_s: f64) -> bool {
+        let missed_out = track.consecutive_misses >= self.delete_after_misses;
+        match track.status {
+            TrackStatus::Tentative => {
+                missed_out || !track.can_still_confirm(self.confirm_m, self.confirm_n)
+            }
+            TrackStatus::Confirmed => match self.bridge_max_s {
+                Some(b) => missed_out && t_s - track.last_hit_t_s > b,
+                None => missed_out,
+            },
+        }
+    }
+}
+
+fn duplicates<const N: usize>(a: &Track<N>, b: &Track<N>, t_s: f64, gate: f64) -> bool {
+    if a.state.t_s != t_s || b.state.t_s != t_s {
+        return false;
+    }
+    let d = a.state.mean - b.state.mean;
+    match (a.state.covariance + b.state.covariance).try_inverse() {
+        Some(inv) => (d.transpose() * inv * d)[(0, 0)] < gate,
+        None => false,
+    }
+}
+
+impl<const N: usize> Deleter<N> for MissDeleter {
+    fn delete_tracks(&self, tracks: &[Track<N>], t_s: f64) -> Vec<bool> {
+        let mut out: Vec<bool> = tracks.iter().map(|t| self.expired(t, t_s)).collect();
+        if self.duplicate_distance2 > 0.0 {
+            for i in 0..tracks.len() {
+                for j in 0..tracks.len() {
+                    let (a, b) = (&tracks[i], &tracks[j]);
+                    if a.id < b.id
+                        && !out[i]
+                        && !out[j]
+                        && duplicates(a, b, t_s, self.duplicate_distance2)
+                    {
+                        out[j] = true;
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::state::{GaussianState, Matrix, Vector};
+
+    fn confirmed() -> Track<4> {
+        let mut t = Track::born(
+            1,
+            GaussianState::new(Vector::<4>::zeros(), Matrix::<4, 4>::identity(), 0.0),
+            10.0,
+            0.0,
+        );
+        t.status = TrackStatus::Confirmed;
+        t
+    }
+
+    #[test]
+    fn bridging_keeps_confirmed_track_until_horizon() {
+        let d = MissDeleter {
+            delete_after_misses: 5,
+            confirm_m: 3,
+            confirm_n: 5,
+            bridge_max_s: Some(8.0),
+            duplicate_distance2: 0.0,
+        };
+        let mut t = confirmed();
+        for _ in 0..5 {
+            t.record(false, 3, 5);
+        }
+        let one = std::slice::from_ref(&t);
+        assert_eq!(d.delete_tracks(one, 3.2), vec![false]);
+        assert_eq!(d.delete_tracks(one, 8.0), vec![false]);
+        assert_eq!(d.delete_tracks(one, 8.01), vec![true]);
+        let no_bridge = MissDeleter {
+            bridge_max_s: None,
+            ..d
+        };
+        assert_eq!(no_bridge.delete_tracks(one, 3.2), vec![true]);
+    }
+
+    #[test]
+    fn younger_duplicate_is_deleted() {
+        let d = MissDeleter {
+            delete_after_misses: 5,
+            confirm_m: 3,
+            confirm_n: 5,
+            bridge_max_s: None,
+            duplicate_distance2: 4.0,
+        };
+        let a = confirmed();
+        let mut b = confirmed();
+        b.id = 9;
+        b.state.mean[0] = 1.0; // d^2 = 1 / 2 = 0.5 < 4
+        let mut c = confirmed();
+        c.id = 12;
+        c.state.mean[0] = 10.0; // d^2 = 50 from a
+        c.state.mean[1] = 10.0;
+        assert_eq!(
+            d.delete_tracks(&[b.clone(), a.clone(), c.clone()], 0.0),
+            vec![true, false, false]
+        );
+        let off = MissDeleter {
+            duplicate_distance2: 0.0,
+            ..d
+        };
+        assert_eq!(
+            off.delete_tracks(&[b, a, c], 0.0),
+            vec![false, false, false]
+        );
+    }
+}

@@ -1,0 +1,181 @@
+//! The [`Initiator`] role: birth of tentative tracks from detections no track
+//! explains, by inverting the measurement (position on the bistatic
+//! ellipsoid along the measured direction).
+//!
+//! Two vetoes keep one target from minting a second identifier:
+//! * **birth inhibition**: no birth from a detection within `k x gate`
+//!   (squared Mahalanobis distance `d^2 < k gate`) of a live track;
+//! * **ground-plane veto**: no birth whose inverted position lies within
+//!   `ground_veto_m` horizontally of a live track.
+//!
+//! Both are blind to altitude. The optional **elevation escape** lets a
+//! detection whose measured elevation differs from the incumbent's predicted
+//! elevation by more than a separation angle ignore that incumbent's vetoes.
+//! Births of the same CPI inhibit one another the same way, strongest first.
+
+use crate::hypothesis::{Observations, TrackHypotheses};
+use crate::measurement::BistaticModel;
+use crate::state::{GaussianState, Vector};
+use crate::updater::{MeasurementPrediction, Updater};
+use std::sync::Arc;
+
+/// A new track's initial state and the detection it came from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Birth<const N: usize> {
+    /// Initial state at the report time.
+    pub state: GaussianState<N>,
+    /// Index of the detection in the report.
+    pub detection: usize,
+}
+
+/// Role: births for one report.
+pub trait Initiator<const N: usize, const M: usize, O: BistaticModel<N, M>>: Send + Sync {
+    /// Births from the detections of `observations` not marked `used` by the
+    /// associator, given the live tracks' hypotheses of this report.
+    fn initiate(
+        &self,
+        model: &O,
+        observations: &Observations<M>,
+        used: &[bool],
+        live: &[TrackHypotheses<N, M>],
+        t_s: f64,
+    ) -> Vec<Birth<N>>;
+}
+
+/// Measurement inversion with birth inhibition, ground veto and elevation escape.
+pub struct InhibitingInitiator<const N: usize, const M: usize> {
+    /// Updater (for the newborns' measurement predictions).
+    pub updater: Arc<dyn Updater<N, M>>,
+    /// Association gate on `d^2`.
+    pub gate: f64,
+    /// Inhibition multiple `k` of the gate.
+    pub inhibition_gates: f64,
+    /// Ground-plane veto radius, m (0 = off).
+    pub ground_veto_m: f64,
+    /// Elevation escape separation, rad (`None` = off).
+    pub escape_separation_rad: Option<f64>,
+    /// Sigma of the velocity components the range rate does not fix, m/s.
+    pub velocity_sigma_mps: f64,
+    /// Floor the newborn's altitude variance at one elevation look.
+    pub altitude_floor: bool,
+}
+
+struct Incumbent<const N: usize, const M: usize> {
+    x: f64,
+    y: f64,
+    elevation_rad: Option<f64>,
+    prediction: Option<MeasurementPrediction<N, M>>,
+}
+
+impl<const N: usize, const M: usize> InhibitingInitiator<N, M> {
+    fn vetoed<O: BistaticModel<N, M>>(
+        &self,
+        model: &O,
+        z: &Vector<M>,
+        measured_el: f64,
+        birth_xy: (f64, f64),
+        incumbents: &[Incumbent<N, M>],
+    ) -> bool {
+        incumbents.iter().any(|inc| {
+            if let (Some(sep), Some(el)) = (self.escape_separation_rad, inc.elevation_rad) {
+                if (measured_el - el).abs() > sep {
+                    return false;
+                }
+            }
+            let near_in_measurement = inc.prediction.as_ref().is_some_and(|mp| {
+                mp.distance2(&model.residual(z, &mp.mean)) < self.inhibition_gates * self.gate
+            });
+            let near_on_ground = self.ground_veto_m > 0.0
+                && (birth_xy.0 - inc.x).hypot(birth_xy.1 - inc.y) < self.ground_veto_m;
+            near_in_measurement || near_on_ground
+        })
+    }
+}
+
+/// Raise the altitude (index 2) variance to `floor_m2`, scaling its row and
+/// column so correlations are kept and the matrix stays PSD.
+pub fn apply_altitude_floor<const N: usize>(s: &mut GaussianState<N>, floor_m2: f64) {
+    let pzz = s.covariance[(2, 2)];
+    if pzz.is_nan() || pzz >= floor_m2 || !floor_m2.is_finite() {
+        return;
+    }
+    let k = if pzz > 0.0 {
+        (floor_m2 / pzz).sqrt()
+    } else {
+        0.0
+    };
+    if k == 0.0 {
+        for i in 0..N {
+            s.covariance[(2, i)] = 0.0;
+            s.covariance[(i, 2)] = 0.0;
+        }
+        s.covariance[(2, 2)] = floor_m2;
+        return;
+    }
+    for i in 0..N {
+        s.covariance[(2, i)] *= k;
+        s.covariance[(i, 2)] *= k;
+    }
+}
+
+impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Initiator<N, M, O>
+    for InhibitingInitiator<N, M>
+{
+    fn initiate(
+        &self,
+        model: &O,
+        observations: &Observations<M>,
+        used: &[bool],
+        live: &[TrackHypotheses<N, M>],
+        t_s: f64,
+    ) -> Vec<Birth<N>> {
+        let mut incumbents: Vec<Incumbent<N, M>> = live
+            .iter()
+            .map(|th| {
+                let p = model.position(&th.prediction.mean);
+                Incumbent {
+                    x: p.x,
+                    y: p.y,
+                    elevation_rad: model.elevation_rad(&th.prediction.mean),
+                    prediction: th.measurement_prediction.clone(),
+                }
+            })
+            .collect();
+        let mut order: Vec<usize> = (0..observations.len()).filter(|&j| !used[j]).collect();
+        order.sort_by(|&a, &b| observations.snr_db[b].total_cmp(&observations.snr_db[a]));
+        let mut births = Vec::new();
+        for j in order {
+            let z = &observations.measurements[j];
+            let Some((mean, cov)) = model.invert(z, self.velocity_sigma_mps) else {
+                continue;
+            };
+            let p = model.position(&mean);
+            if self.vetoed(
+                model,
+                z,
+                observations.elevation_rad[j],
+                (p.x, p.y),
+                &incumbents,
+            ) {
+                continue;
+            }
+            let mut state = GaussianState::new(mean, cov, t_s);
+            if self.altitude_floor {
+                if let Some(f) = model.altitude_variance_floor_m2(&state.mean) {
+                    apply_altitude_floor(&mut state, f);
+                }
+            }
+            incumbents.push(Incumbent {
+                x: p.x,
+                y: p.y,
+                elevation_rad: model.elevation_rad(&state.mean),
+                prediction: self.updater.predict_measurement(&state, model).ok(),
+            });
+            births.push(Birth {
+                state,
+                detection: j,
+            });
+        }
+        births
+    }
+}

@@ -1,0 +1,53 @@
+//! Multi-target tracker for isac-uav (issue 5; paper secs. xapp, association,
+//! measmodel and appendix app:obs).
+//!
+//! The architecture follows Stone Soup: small role traits with one verb each,
+//! composed by [`MultiTargetTracker`]:
+//!
+//! | role | trait | implementation here |
+//! |---|---|---|
+//! | motion | [`Predictor`] | [`ConstantVelocity`] (white acceleration) |
+//! | measurement | [`MeasurementModel`] | [`Bistatic3d`], [`Bistatic2d`] (own Jacobian + wrapping residual) |
+//! | update | [`Updater`] | [`ExtendedKalmanUpdater`] (Joseph form optional) |
+//! | gating | [`Hypothesiser`] | [`DistanceHypothesiser`] (`d^2 < gate`, missed always enumerated) |
+//! | association | [`DataAssociator`] | [`Pda`], [`Jpda`], [`Gnn`] |
+//! | birth | [`Initiator`] | [`InhibitingInitiator`] (inversion, inhibition, ground veto, elevation escape) |
+//! | death | [`Deleter`] | [`MissDeleter`] (misses, M-of-N, coast-bridging horizon) |
+//!
+//! [`Tracker`] is the push API built from a `TrackerConfig`:
+//! `step(t_s, &report)` per CPI and `step_time(t_s)` for time-driven
+//! coast-bridging. [`synth`] generates deterministic synthetic detections from
+//! the measurement model itself; [`bench`] times a step per association mode.
+#![deny(missing_docs)]
+
+pub mod associate;
+pub mod bench;
+pub mod chi2;
+pub mod deleter;
+mod error;
+pub mod hypothesis;
+pub mod initiator;
+pub mod measurement;
+pub mod motion;
+pub mod multi;
+pub mod state;
+pub mod synth;
+pub mod track;
+mod tracker;
+pub mod updater;
+
+pub use associate::{Association, DataAssociator, Gnn, Jpda, Pda};
+pub use bench::{bench, BenchConfig, BenchReport};
+pub use deleter::{Deleter, MissDeleter};
+pub use error::TrackerError;
+pub use hypothesis::{
+    DistanceHypothesiser, Hypothesis, Hypothesiser, Observations, TrackHypotheses,
+};
+pub use initiator::{Birth, InhibitingInitiator, Initiator};
+pub use measurement::{Bistatic2d, Bistatic3d, BistaticModel, MeasurementModel, Sigmas};
+pub use motion::{ConstantVelocity, Predictor};
+pub use multi::{Management, MultiTargetTracker, StepCounts};
+pub use state::{GaussianState, Matrix, Vector};
+pub use track::Track;
+pub use tracker::{Tracker, TrackerStats};
+pub use updater::{ExtendedKalmanUpdater, MeasurementPrediction, Updater};

@@ -1,0 +1,245 @@
+//! [`MultiTargetTracker`]: the composition of the roles, generic over the
+//! state (`N`) and measurement (`M`) dimensions and the bistatic model `O`.
+//! GNN, PDA and JPDA differ only in the `associator` plugged in.
+
+use crate::associate::{Association, DataAssociator};
+use crate::deleter::Deleter;
+use crate::hypothesis::{Hypothesis, Hypothesiser, Observations, TrackHypotheses};
+use crate::initiator::{apply_altitude_floor, Initiator};
+use crate::measurement::BistaticModel;
+use crate::motion::Predictor;
+use crate::state::{reduce_mixture, GaussianState};
+use crate::track::Track;
+use crate::updater::Updater;
+use isac_types::{AltitudeSource, TrackRecord, TrackStatus};
+use std::sync::Arc;
+
+/// Track-management settings the composition applies itself.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Management {
+    /// Confirmation M of N.
+    pub confirm_m: usize,
+    /// Confirmation window N.
+    pub confirm_n: usize,
+    /// Weight of a new SNR in the running fingerprint average.
+    pub snr_alpha: f64,
+    /// Floor the altitude variance after every update.
+    pub altitude_floor: bool,
+    /// Altitude gate threshold on the measured elevation, rad (`None` = off).
+    pub altitude_gate_rad: Option<f64>,
+    /// Coast-bridging horizon, s (`None` = off).
+    pub bridge_max_s: Option<f64>,
+    /// Tentative tracks may not use detections inside a confirmed track's gate.
+    pub incumbent_priority: bool,
+}
+
+/// Counters of one tracker run.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct StepCounts {
+    /// Tracks born.
+    pub born: u64,
+    /// Tracks that reached confirmation.
+    pub confirmed: u64,
+    /// Tracks deleted.
+    pub deleted: u64,
+    /// Track-report pairs whose innovation covariance was not positive definite.
+    pub not_positive_definite: u64,
+    /// JPDA clusters that exceeded the event budget (per track).
+    pub inexact_associations: u64,
+}
+
+/// The composed tracker.
+pub struct MultiTargetTracker<const N: usize, const M: usize, O: BistaticModel<N, M>> {
+    /// Motion model (also used to publish predictions).
+    pub predictor: Arc<dyn Predictor<N>>,
+    /// Measurement update.
+    pub updater: Arc<dyn Updater<N, M>>,
+    /// Gating and hypothesis weights.
+    pub hypothesiser: Box<dyn Hypothesiser<N, M>>,
+    /// The swappable part: GNN, PDA or JPDA.
+    pub associator: Box<dyn DataAssociator<N, M>>,
+    /// Births.
+    pub initiator: Box<dyn Initiator<N, M, O>>,
+    /// Deaths.
+    pub deleter: Box<dyn Deleter<N>>,
+    /// Confirmation, fingerprint, altitude rules.
+    pub management: Management,
+    /// Live tracks.
+    pub tracks: Vec<Track<N>>,
+    /// Last identifier issued (identifiers start at 1 and never repeat).
+    pub last_id: u64,
+    /// Counters.
+    pub counts: StepCounts,
+}
+
+impl<const N: usize, const M: usize, O: BistaticModel<N, M>> MultiTargetTracker<N, M, O> {
+    /// One report: hypothesise, associate, update, initiate, delete.
+    pub fn step(&mut self, model: &O, obs: &Observations<M>, t_s: f64) {
+        let mut hyps: Vec<TrackHypotheses<N, M>> = self
+            .tracks
+            .iter()
+            .map(|t| self.hypothesiser.hypothesise(t, model, obs, t_s))
+            .collect();
+        if self.management.incumbent_priority {
+            yield_to_confirmed(&self.tracks, &mut hyps, obs.len());
+        }
+        let associations = self.associator.associate(&hyps, obs.len());
+        let mut used = vec![false; obs.len()];
+        for ((track, th), a) in self.tracks.iter_mut().zip(&hyps).zip(&associations) {
+            for (h, w) in th.hypotheses.iter().zip(&a.weights) {
+                if let (Some(j), true) = (h.detection(), *w > 0.0) {
+                    used[j] = true;
+                }
+            }
+            let was = track.status;
+            absorb(
+                track,
+                th,
+                a,
+                model,
+                obs,
+                self.updater.as_ref(),
+                &self.management,
+            );
+            self.counts.confirmed += u64::from(was != track.status);
+            self.counts.not_positive_definite += u64::from(th.measurement_prediction.is_none());
+            self.counts.inexact_associations += u64::from(!a.exact);
+        }
+        for b in self.initiator.initiate(model, obs, &used, &hyps, t_s) {
+            self.last_id += 1;
+            self.counts.born += 1;
+            let (snr, el) = (obs.snr_db[b.detection], obs.elevation_rad[b.detection]);
+            self.tracks
+                .push(Track::born(self.last_id, b.state, snr, el));
+        }
+        let doomed = self.deleter.delete_tracks(&self.tracks, t_s);
+        let mut flags = doomed.iter();
+        self.tracks
+            .retain(|_| !flags.next().copied().unwrap_or(false));
+        self.counts.deleted += doomed.iter().filter(|d| **d).count() as u64;
+    }
+
+    /// Records of every live track at `t_s`: predictions read from the filter
+    /// state, which is never advanced by publication. With `bridging_only`,
+    /// only confirmed tracks inside the coast-bridging horizon, all flagged coasted.
+    pub fn publish(&self, model: &O, t_s: f64, bridging_only: bool) -> Vec<TrackRecord> {
+        let mut out = Vec::with_capacity(self.tracks.len());
+        for t in &self.tracks {
+            let coasted = bridging_only || !t.hit_last_step;
+            if bridging_only {
+                let inside = self
+                    .management
+                    .bridge_max_s
+                    .is_some_and(|b| t_s - t.last_hit_t_s <= b);
+                if t.status != TrackStatus::Confirmed || !inside {
+                    continue;
+                }
+            }
+            let pred = self.predictor.predict(&t.state, t_s.max(t.state.t_s));
+            let (state, covariance) = model.publish(&pred);
+            let altitude_source = if !model.estimates_altitude() {
+                AltitudeSource::Prior
+            } else {
+                match self.management.altitude_gate_rad {
+                    Some(g) if t.last_elevation_rad.abs() <= g => AltitudeSource::Withheld,
+                    _ => AltitudeSource::Measured,
+                }
+            };
+            out.push(TrackRecord {
+                t: t_s,
+                id: t.id,
+                state,
+                covariance,
+                status: t.status,
+                coasted,
+                altitude_source,
+                last_snr_db: t.last_snr_db,
+            });
+        }
+        out
+    }
+}
+
+/// Incumbent priority: drop tentative tracks' hypotheses on detections that
+/// a confirmed track gates, so a track born from clutter cannot walk onto a
+/// confirmed target and become its duplicate (the association-time analogue
+/// of birth inhibition).
+fn yield_to_confirmed<const N: usize, const M: usize>(
+    tracks: &[Track<N>],
+    hyps: &mut [TrackHypotheses<N, M>],
+    detections: usize,
+) {
+    let mut claimed = vec![false; detections];
+    for (t, th) in tracks.iter().zip(hyps.iter()) {
+        if t.status == TrackStatus::Confirmed {
+            for j in th.hypotheses.iter().filter_map(|h| h.detection()) {
+                claimed[j] = true;
+            }
+        }
+    }
+    for (t, th) in tracks.iter().zip(hyps.iter_mut()) {
+        if t.status == TrackStatus::Tentative {
+            th.hypotheses.retain(|h| match h.detection() {
+                None => true,
+                Some(j) => !claimed[j],
+            });
+        }
+    }
+}
+
+/// Fold one association into a track: the weighted mixture of the missed
+/// (prediction) and detection (EKF update) posteriors, reduced to one
+/// Gaussian. With no detection weight the posterior is left untouched.
+fn absorb<const N: usize, const M: usize, O: BistaticModel<N, M>>(
+    track: &mut Track<N>,
+    th: &TrackHypotheses<N, M>,
+    a: &Association,
+    model: &O,
+    obs: &Observations<M>,
+    updater: &dyn Updater<N, M>,
+    mgmt: &Management,
+) {
+    let mut components: Vec<(f64, GaussianState<N>)> = Vec::with_capacity(th.hypotheses.len());
+    let mut detected = 0.0;
+    let mut best: Option<(f64, usize)> = None;
+    for (h, &w) in th.hypotheses.iter().zip(&a.weights) {
+        if w <= 0.0 {
+            continue;
+        }
+        match (h, &th.measurement_prediction) {
+            (Hypothesis::Missed { .. }, _) => components.push((w, th.prediction.clone())),
+            (
+                Hypothesis::Detection {
+                    detection,
+                    residual,
+                    ..
+                },
+                Some(mp),
+            ) => {
+                components.push((w, updater.update(&th.prediction, mp, residual)));
+                detected += w;
+                match best {
+                    Some((bw, _)) if bw >= w => {}
+                    _ => best = Some((w, *detection)),
+                }
+            }
+            (Hypothesis::Detection { .. }, None) => {}
+        }
+    }
+    if detected > 0.0 {
+        let mut post = reduce_mixture(&components);
+        if mgmt.altitude_floor {
+            if let Some(f) = model.altitude_variance_floor_m2(&post.mean) {
+                apply_altitude_floor(&mut post, f);
+            }
+        }
+        track.state = post;
+    }
+    let hit = detected >= 0.5;
+    if let (true, Some((_, j))) = (hit, best) {
+        track.absorb_snr(obs.snr_db[j], mgmt.snr_alpha);
+        track.last_elevation_rad = obs.elevation_rad[j];
+        track.last_hit_t_s = th.prediction.t_s;
+    }
+    track.record(hit, mgmt.confirm_m, mgmt.confirm_n);
+}

@@ -1,0 +1,134 @@
+//! A live track: filter state plus the bookkeeping that track management
+//! reads (M-of-N hit window, misses, running echo strength).
+
+use crate::state::GaussianState;
+use isac_types::TrackStatus;
+use std::collections::VecDeque;
+
+/// One live track.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Track<const N: usize> {
+    /// Monotonic identifier, never recycled.
+    pub id: u64,
+    /// Posterior at the time of its last update (never advanced by publication).
+    pub state: GaussianState<N>,
+    /// Tentative or confirmed.
+    pub status: TrackStatus,
+    /// Hit (true) / miss per CPI, newest last, at most `confirm_n` long.
+    pub window: VecDeque<bool>,
+    /// Consecutive CPIs without a hit.
+    pub consecutive_misses: usize,
+    /// CPIs since birth, the birth CPI counting as one.
+    pub age_cpis: usize,
+    /// Time of the last hit, s.
+    pub last_hit_t_s: f64,
+    /// Running echo-strength estimate, dB (the fingerprint).
+    pub snr_db: f64,
+    /// SNR of the last associated detection, dB.
+    pub last_snr_db: f64,
+    /// Measured elevation of the last associated detection, rad.
+    pub last_elevation_rad: f64,
+    /// Whether the latest CPI was a hit.
+    pub hit_last_step: bool,
+}
+
+impl<const N: usize> Track<N> {
+    /// A track born from one detection (the birth counts as a hit).
+    pub fn born(id: u64, state: GaussianState<N>, snr_db: f64, elevation_rad: f64) -> Self {
+        let t = state.t_s;
+        Track {
+            id,
+            state,
+            status: TrackStatus::Tentative,
+            window: VecDeque::from([true]),
+            consecutive_misses: 0,
+            age_cpis: 1,
+            last_hit_t_s: t,
+            snr_db,
+            last_snr_db: snr_db,
+            last_elevation_rad: elevation_rad,
+            hit_last_step: true,
+        }
+    }
+
+    /// Hits inside the current window.
+    pub fn hits_in_window(&self) -> usize {
+        self.window.iter().filter(|h| **h).count()
+    }
+
+    /// Record one CPI's outcome and apply the M-of-N confirmation rule.
+    pub fn record(&mut self, hit: bool, confirm_m: usize, confirm_n: usize) {
+        self.age_cpis += 1;
+        self.hit_last_step = hit;
+        self.window.push_back(hit);
+        while self.window.len() > confirm_n {
+            self.window.pop_front();
+        }
+        if hit {
+            self.consecutive_misses = 0;
+        } else {
+            self.consecutive_misses += 1;
+        }
+        if self.status == TrackStatus::Tentative && self.hits_in_window() >= confirm_m {
+            self.status = TrackStatus::Confirmed;
+        }
+    }
+
+    /// Fold one associated detection's SNR into the running estimate
+    /// (exponential average with weight `alpha` on the new value).
+    pub fn absorb_snr(&mut self, snr_db: f64, alpha: f64) {
+        self.snr_db += alpha * (snr_db - self.snr_db);
+        self.last_snr_db = snr_db;
+    }
+
+    /// True while a tentative track can still reach M hits within its first N CPIs.
+    pub fn can_still_confirm(&self, confirm_m: usize, confirm_n: usize) -> bool {
+        let remaining = confirm_n.saturating_sub(self.age_cpis);
+        self.hits_in_window() + remaining >= confirm_m
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::state::{Matrix, Vector};
+
+    fn track() -> Track<4> {
+        Track::born(
+            7,
+            GaussianState::new(Vector::<4>::zeros(), Matrix::<4, 4>::identity(), 0.0),
+            20.0,
+            0.3,
+        )
+    }
+
+    #[test]
+    fn three_of_five_confirms_on_third_hit() {
+        let mut t = track();
+        t.record(false, 3, 5);
+        t.record(true, 3, 5);
+        assert_eq!(t.status, TrackStatus::Tentative);
+        t.record(true, 3, 5);
+        assert_eq!(t.status, TrackStatus::Confirmed);
+    }
+
+    #[test]
+    fn cannot_confirm_after_three_misses_of_five() {
+        let mut t = track();
+        t.record(false, 3, 5);
+        t.record(false, 3, 5);
+        assert!(t.can_still_confirm(3, 5));
+        t.record(false, 3, 5);
+        // 1 hit, 1 CPI left: cannot reach 3.
+        assert!(!t.can_still_confirm(3, 5));
+        assert_eq!(t.consecutive_misses, 3);
+    }
+
+    #[test]
+    fn snr_average_moves_toward_new_value() {
+        let mut t = track();
+        t.absorb_snr(30.0, 0.25);
+        assert!((t.snr_db - 22.5).abs() < 1e-12);
+        assert_eq!(t.last_snr_db, 30.0);
+    }
+}

@@ -1,0 +1,326 @@
+//! [`Tracker`]: the push API. Built once from a [`TrackerConfig`], fed one
+//! [`DetectionReport`] per CPI (live or recorded alike), it publishes
+//! [`TrackRecord`]s. The report carries its own bistatic geometry, so the
+//! tracker knows nothing of the scene.
+
+use crate::associate::{DataAssociator, Gnn, Jpda, Pda};
+use crate::chi2::chi2_cdf;
+use crate::deleter::MissDeleter;
+use crate::error::TrackerError;
+use crate::hypothesis::{DistanceHypothesiser, Observations};
+use crate::initiator::InhibitingInitiator;
+use crate::measurement::{Bistatic2d, Bistatic3d, BistaticModel};
+use crate::motion::ConstantVelocity;
+use crate::multi::{Management, MultiTargetTracker, StepCounts};
+use crate::updater::ExtendedKalmanUpdater;
+use isac_scenario::{AssociationKind, TrackerConfig, TrackerMode};
+use isac_types::{DetectionReport, TrackRecord};
+use serde::Serialize;
+use std::sync::Arc;
+
+/// Run counters, for the manifest and the summary.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct TrackerStats {
+    /// Reports processed.
+    pub reports: u64,
+    /// Detections received.
+    pub detections: u64,
+    /// Detections dropped for a non-finite field.
+    pub detections_dropped: u64,
+    /// Track counters.
+    pub tracks: StepCounts,
+}
+
+enum Engine {
+    ThreeD(
+        Box<MultiTargetTracker<6, 4, Bistatic3d>>,
+        Option<Bistatic3d>,
+    ),
+    TwoD(
+        Box<MultiTargetTracker<4, 3, Bistatic2d>>,
+        Option<Bistatic2d>,
+    ),
+}
+
+/// The multi-target tracker behind the push API.
+pub struct Tracker {
+    config: TrackerConfig,
+    engine: Engine,
+    last_t_s: Option<f64>,
+    stats: TrackerStats,
+}
+
+fn check(cfg: &TrackerConfig) -> Result<(), TrackerError> {
+    let bad = |field: &'static str, message: String| Err(TrackerError::Config { field, message });
+    for (field, v) in [
+        ("sigma_accel_mps2", cfg.sigma_accel_mps2),
+        ("sigma_range_m", cfg.sigma_range_m),
+        ("sigma_range_rate_mps", cfg.sigma_range_rate_mps),
+        ("sigma_azimuth_deg", cfg.sigma_azimuth_deg),
+        ("sigma_elevation_deg", cfg.sigma_elevation_deg),
+        ("gate", cfg.gate),
+        ("birth_velocity_sigma_mps", cfg.birth_velocity_sigma_mps),
+        ("snr_fingerprint_sigma_db", cfg.snr_fingerprint_sigma_db),
+        ("snr_average_weight", cfg.snr_average_weight),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            return bad(field, format!("must be finite and > 0, got {v}"));
+        }
+    }
+    for (field, v) in [
+        ("clutter_density", cfg.clutter_density),
+        ("birth_inhibition_gates", cfg.birth_inhibition_gates),
+        ("ground_veto_m", cfg.ground_veto_m),
+        ("coast_bridge_max_s", cfg.coast_bridge_max_s),
+        ("altitude_gate_sigmas", cfg.altitude_gate_sigmas),
+        (
+            "elevation_birth_separation_deg",
+            cfg.elevation_birth_separation_deg,
+        ),
+        ("duplicate_distance2", cfg.duplicate_distance2),
+    ] {
+        if !(v.is_finite() && v >= 0.0) {
+            return bad(field, format!("must be finite and >= 0, got {v}"));
+        }
+    }
+    if !(cfg.range_bias_m.is_finite() && cfg.height_prior_m.is_finite()) {
+        return bad(
+            "range_bias_m",
+            "range_bias_m and height_prior_m must be finite".into(),
+        );
+    }
+    if !(cfg.pd > 0.0 && cfg.pd <= 1.0) {
+        return bad("pd", format!("must be in (0, 1], got {}", cfg.pd));
+    }
+    if cfg.snr_average_weight > 1.0 {
+        return bad(
+            "snr_average_weight",
+            format!("must be <= 1, got {}", cfg.snr_average_weight),
+        );
+    }
+    if cfg.confirm_m == 0 || cfg.confirm_m > cfg.confirm_n {
+        return bad(
+            "confirm_m",
+            format!(
+                "must be in 1..=confirm_n ({}), got {}",
+                cfg.confirm_n, cfg.confirm_m
+            ),
+        );
+    }
+    if cfg.delete_after_misses == 0 {
+        return bad("delete_after_misses", "must be >= 1".into());
+    }
+    if cfg.jpda_max_events == 0 {
+        return bad("jpda_max_events", "must be >= 1".into());
+    }
+    if cfg.association == AssociationKind::Mht {
+        return bad(
+            "association",
+            "`mht` is not implemented; use `pda`, `jpda` or `gnn`".into(),
+        );
+    }
+    Ok(())
+}
+
+fn compose<const N: usize, const M: usize, O: BistaticModel<N, M> + 'static>(
+    cfg: &TrackerConfig,
+    escape_allowed: bool,
+) -> MultiTargetTracker<N, M, O>
+where
+    ExtendedKalmanUpdater: crate::updater::Updater<N, M>,
+{
+    let predictor = Arc::new(ConstantVelocity {
+        sigma_accel_mps2: cfg.sigma_accel_mps2,
+    });
+    let updater = Arc::new(ExtendedKalmanUpdater { joseph: cfg.joseph });
+    let associator: Box<dyn DataAssociator<N, M>> = match cfg.association {
+        AssociationKind::Gnn => Box::new(Gnn),
+        AssociationKind::Jpda => Box::new(Jpda {
+            max_events: cfg.jpda_max_events,
+        }),
+        AssociationKind::Pda | AssociationKind::Mht => Box::new(Pda),
+    };
+    let bridge = cfg.coast_bridging.then_some(cfg.coast_bridge_max_s);
+    MultiTargetTracker {
+        predictor: predictor.clone(),
+        updater: updater.clone(),
+        hypothesiser: Box::new(DistanceHypothesiser {
+            predictor,
+            updater: updater.clone(),
+            gate: cfg.gate,
+            pd: cfg.pd,
+            clutter_density: cfg.clutter_density,
+            gate_probability: chi2_cdf(M, cfg.gate),
+            fingerprint_sigma_db: cfg.snr_fingerprint.then_some(cfg.snr_fingerprint_sigma_db),
+        }),
+        associator,
+        initiator: Box::new(InhibitingInitiator {
+            updater,
+            gate: cfg.gate,
+            inhibition_gates: cfg.birth_inhibition_gates,
+            ground_veto_m: cfg.ground_veto_m,
+            escape_separation_rad: (escape_allowed && cfg.elevation_birth_escape)
+                .then_some(cfg.elevation_birth_separation_deg.to_radians()),
+            velocity_sigma_mps: cfg.birth_velocity_sigma_mps,
+            altitude_floor: cfg.altitude_variance_floor,
+        }),
+        deleter: Box::new(MissDeleter {
+            delete_after_misses: cfg.delete_after_misses,
+            confirm_m: cfg.confirm_m,
+            confirm_n: cfg.confirm_n,
+            bridge_max_s: bridge,
+            duplicate_distance2: cfg.duplicate_distance2,
+        }),
+        management: Management {
+            confirm_m: cfg.confirm_m,
+            confirm_n: cfg.confirm_n,
+            snr_alpha: cfg.snr_average_weight,
+            altitude_floor: cfg.altitude_variance_floor,
+            altitude_gate_rad: cfg
+                .altitude_gate
+                .then_some(cfg.altitude_gate_sigmas * cfg.sigma_elevation_deg.to_radians()),
+            bridge_max_s: bridge,
+            incumbent_priority: cfg.incumbent_priority,
+        },
+        tracks: Vec::new(),
+        last_id: 0,
+        counts: StepCounts::default(),
+    }
+}
+
+/// Convert a report's detections with `model`, dropping non-finite ones.
+fn observations<const N: usize, const M: usize, O: BistaticModel<N, M>>(
+    model: &O,
+    report: &DetectionReport,
+    range_bias_m: f64,
+    stats: &mut TrackerStats,
+) -> Observations<M> {
+    let mut obs = Observations::default();
+    for d in &report.detections {
+        stats.detections += 1;
+        let finite = [
+            d.excess_range_m,
+            d.range_rate_mps,
+            d.azimuth_deg,
+            d.elevation_deg,
+            d.snr_db,
+        ]
+        .iter()
+        .all(|v| v.is_finite());
+        if !finite {
+            stats.detections_dropped += 1;
+            continue;
+        }
+        let m = d.to_measurement(&report.geometry, range_bias_m);
+        obs.measurements.push(model.measurement(&m));
+        obs.snr_db.push(d.snr_db);
+        obs.elevation_rad.push(m.elevation_rad);
+    }
+    obs
+}
+
+impl Tracker {
+    /// Build the tracker described by `cfg` (the association kind picks the
+    /// one swappable part).
+    ///
+    /// # Errors
+    /// [`TrackerError::Config`] naming the first unusable field.
+    pub fn new(cfg: &TrackerConfig) -> Result<Tracker, TrackerError> {
+        check(cfg)?;
+        let engine = match cfg.mode {
+            TrackerMode::ThreeD => Engine::ThreeD(Box::new(compose(cfg, true)), None),
+            TrackerMode::TwoD => Engine::TwoD(Box::new(compose(cfg, false)), None),
+        };
+        Ok(Tracker {
+            config: cfg.clone(),
+            engine,
+            last_t_s: None,
+            stats: TrackerStats::default(),
+        })
+    }
+
+    /// The configuration in force (for the run manifest).
+    pub fn config(&self) -> &TrackerConfig {
+        &self.config
+    }
+
+    /// Counters so far.
+    pub fn stats(&self) -> TrackerStats {
+        let tracks = match &self.engine {
+            Engine::ThreeD(t, _) => t.counts,
+            Engine::TwoD(t, _) => t.counts,
+        };
+        TrackerStats {
+            tracks,
+            ..self.stats
+        }
+    }
+
+    /// Number of live tracks (tentative and confirmed).
+    pub fn live_tracks(&self) -> usize {
+        match &self.engine {
+            Engine::ThreeD(t, _) => t.tracks.len(),
+            Engine::TwoD(t, _) => t.tracks.len(),
+        }
+    }
+
+    fn advance_clock(&mut self, t_s: f64) -> Result<(), TrackerError> {
+        if !t_s.is_finite() {
+            return Err(TrackerError::NonFiniteTime { t_s });
+        }
+        if let Some(last) = self.last_t_s {
+            if t_s < last {
+                return Err(TrackerError::TimeWentBackwards { t_s, last_s: last });
+            }
+        }
+        self.last_t_s = Some(t_s);
+        Ok(())
+    }
+
+    /// Process one CPI's report at sensor time `t_s` and publish every live
+    /// track (tentative and confirmed; `coasted` when it had no hit this CPI).
+    ///
+    /// # Errors
+    /// A non-finite `t_s`, or one earlier than the previous step.
+    pub fn step(
+        &mut self,
+        t_s: f64,
+        report: &DetectionReport,
+    ) -> Result<Vec<TrackRecord>, TrackerError> {
+        self.advance_clock(t_s)?;
+        self.stats.reports += 1;
+        let bias = self.config.range_bias_m;
+        Ok(match &mut self.engine {
+            Engine::ThreeD(t, last) => {
+                let model = Bistatic3d::new(report.geometry, &self.config);
+                let obs = observations(&model, report, bias, &mut self.stats);
+                t.step(&model, &obs, t_s);
+                *last = Some(model);
+                t.publish(&model, t_s, false)
+            }
+            Engine::TwoD(t, last) => {
+                let model = Bistatic2d::new(report.geometry, &self.config);
+                let obs = observations(&model, report, bias, &mut self.stats);
+                t.step(&model, &obs, t_s);
+                *last = Some(model);
+                t.publish(&model, t_s, false)
+            }
+        })
+    }
+
+    /// Time-driven coast-bridging at `t_s` (between reports, e.g. on a wall
+    /// clock): the predictions of confirmed tracks whose last hit is within
+    /// `coast_bridge_max_s`, flagged coasted. Reads the filters, never
+    /// advances them. Empty when coast-bridging is off.
+    ///
+    /// # Errors
+    /// A non-finite `t_s`, or one earlier than the previous step.
+    pub fn step_time(&mut self, t_s: f64) -> Result<Vec<TrackRecord>, TrackerError> {
+        self.advance_clock(t_s)?;
+        Ok(match &self.engine {
+            Engine::ThreeD(t, Some(m)) => t.publish(m, t_s, true),
+            Engine::TwoD(t, Some(m)) => t.publish(m, t_s, true),
+            _ => Vec::new(),
+        })
+    }
+}
