@@ -658,6 +658,15 @@ fn validate_tracker(c: &Ctx, t: &TrackerConfig) -> Result<(), ScenarioError> {
         return Err(c.err("tracker.confirm_m", "must not exceed tracker.confirm_n"));
     }
     c.nonzero("tracker.delete_after_misses", t.delete_after_misses)?;
+    c.positive("tracker.snr_average_weight", t.snr_average_weight)?;
+    if t.snr_average_weight > 1.0 {
+        return Err(c.err("tracker.snr_average_weight", "must be in (0, 1]"));
+    }
+    c.nonzero("tracker.jpda_max_events", t.jpda_max_events)?;
+    c.finite("tracker.duplicate_distance2", t.duplicate_distance2)?;
+    if t.duplicate_distance2 < 0.0 {
+        return Err(c.err("tracker.duplicate_distance2", "must not be negative"));
+    }
     Ok(())
 }
 
@@ -689,14 +698,15 @@ fn validate_channel(c: &Ctx, ch: &ChannelConfig) -> Result<(), ScenarioError> {
         c.vec3(&format!("channel.scatterers[{i}].position_m"), s.position_m)?;
         c.finite(&format!("channel.scatterers[{i}].rcs_dbsm"), s.rcs_dbsm)?;
     }
-    c.finite(
-        "channel.impairments.cfo_sigma_hz",
-        ch.impairments.cfo_sigma_hz,
-    )?;
-    c.finite(
-        "channel.impairments.timing_sigma_s",
-        ch.impairments.timing_sigma_s,
-    )?;
+    for (f, v) in [
+        ("channel.impairments.cfo_sigma_hz", ch.impairments.cfo_sigma_hz),
+        ("channel.impairments.timing_sigma_s", ch.impairments.timing_sigma_s),
+    ] {
+        c.finite(f, v)?;
+        if v < 0.0 {
+            return Err(c.err(f, "must not be negative"));
+        }
+    }
     Ok(())
 }
 

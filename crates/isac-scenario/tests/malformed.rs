@@ -190,3 +190,17 @@ fn override_reaches_the_value_in_force() {
     assert_eq!(s.tracker.birth_inhibition_gates, 4.0);
     assert_eq!(s.tracker.range_bias_m, 7.5);
 }
+
+#[test]
+fn negative_impairment_sigma() {
+    expect(
+        &["channel.impairments.cfo_sigma_hz=-1.0"],
+        "channel.impairments.cfo_sigma_hz",
+        "must not be negative",
+    );
+}
+
+#[test]
+fn snr_weight_above_one() {
+    expect(&["tracker.snr_average_weight=2.0"], "tracker.snr_average_weight", "(0, 1]");
+}
