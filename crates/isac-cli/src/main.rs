@@ -1,7 +1,9 @@
 //! `isac`: the command-line front of isac-uav. Glue only: every subcommand
 //! parses its arguments, calls one library function and prints its result.
 
+mod bench_cmd;
 mod design_cmd;
+mod run_cmd;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
@@ -38,6 +40,39 @@ enum Command {
         /// Override any scenario key, e.g. `--set tracker.association=jpda`.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+        /// Print the summary as JSON on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Every propagation path of the scene at one instant (like a ray tracer's path list).
+    Paths {
+        /// Scenario file (TOML).
+        scenario: String,
+        /// Sensor time, seconds.
+        #[arg(long = "t", value_name = "SECONDS")]
+        t: f64,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+        /// Override any scenario key.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
+    /// Link budget: noise floor, direct path, echo power and expected cell SNR per target.
+    LinkBudget {
+        /// Scenario file (TOML).
+        scenario: String,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+        /// Override any scenario key.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
+    /// Benchmarks of one stage (release build recommended: `cargo run --release -- bench ...`).
+    Bench {
+        #[command(subcommand)]
+        stage: bench_cmd::BenchStage,
     },
     /// Closed-form design screens of a scenario (no simulation).
     Design {
@@ -100,16 +135,28 @@ fn run(cmd: Command) -> Result<()> {
             seed,
             out,
             set,
+            json,
+        } => run_cmd::run(scenario, seed, out, set, json),
+        Command::Paths {
+            scenario,
+            t,
+            json,
+            set,
         } => {
-            let out = isac_pipeline::run::run(&isac_pipeline::run::RunOptions {
-                scenario_file: scenario,
-                overrides: set,
-                seed,
-                out_dir: out,
-            })?;
-            println!("wrote {} ({} CPIs)", out.dir.display(), out.cpis);
-            Ok(())
+            let (s, _) = isac_pipeline::run::load(&scenario, &set)?;
+            let r = isac_channel::paths_at(&s, t)?;
+            print_or_json(json, &r, || isac_channel::render_paths(&r))
         }
+        Command::LinkBudget {
+            scenario,
+            json,
+            set,
+        } => {
+            let (s, _) = isac_pipeline::run::load(&scenario, &set)?;
+            let r = isac_channel::link_budget(&s)?;
+            print_or_json(json, &r, || isac_channel::render_link_budget(&r))
+        }
+        Command::Bench { stage } => bench_cmd::bench(stage),
         Command::Design {
             scenario,
             json,
@@ -126,4 +173,18 @@ fn run(cmd: Command) -> Result<()> {
             }
         }
     }
+}
+
+/// Print `v` as pretty JSON, or the rendered text.
+pub(crate) fn print_or_json<T: serde::Serialize>(
+    json: bool,
+    v: &T,
+    text: impl FnOnce() -> String,
+) -> Result<()> {
+    if json {
+        println!("{}", serde_json::to_string_pretty(v)?);
+    } else {
+        print!("{}", text());
+    }
+    Ok(())
 }
