@@ -83,7 +83,10 @@ pub fn bench(stage: BenchStage) -> Result<()> {
             crate::print_or_json(json, &r, || {
                 let mut out = String::new();
                 for c in &r.cases {
-                    out.push_str(&format!("{}\n", serde_json::to_string(c).unwrap_or_default()));
+                    out.push_str(&format!(
+                        "{}\n",
+                        serde_json::to_string(c).unwrap_or_default()
+                    ));
                 }
                 out.push_str(&format!(
                     "one 3-D EKF predict+update: {:.2} us (paper's Python: {} ms)\n",

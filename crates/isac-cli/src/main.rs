@@ -184,7 +184,7 @@ pub(crate) fn print_or_json<T: serde::Serialize>(
     if json {
         println!("{}", serde_json::to_string_pretty(v)?);
     } else {
-        print!("{}", text());
+        println!("{}", text().trim_end());
     }
     Ok(())
 }

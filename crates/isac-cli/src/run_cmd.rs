@@ -40,7 +40,10 @@ pub fn run(
         o.dir.display(), o.cpis, t.sensor_s, t.total_s, t.realtime_factor, t.channel_s, t.phy_s, t.tracker_s
     );
     if o.dropped > 0 {
-        println!("detector capacity caps dropped {} cells (see `dropped` in detections.jsonl)", o.dropped);
+        println!(
+            "detector capacity caps dropped {} cells (see `dropped` in detections.jsonl)",
+            o.dropped
+        );
     }
     println!();
     println!("detections (own detection under a one-to-one assignment, gate at the truth):");
@@ -51,8 +54,14 @@ pub fn run(
     for d in &o.detections {
         println!(
             "{:<10} {:>5} {:>8} {:>8.1} {:>9.2} {:>10.3} {:>8.2} {:>8.2}",
-            d.name, d.live_cpis, pct(d.availability), d.snr_db_median, d.range_error_median_m,
-            d.range_rate_error_median_mps, d.azimuth_error_median_deg, d.elevation_error_median_deg
+            d.name,
+            d.live_cpis,
+            pct(d.availability),
+            d.snr_db_median,
+            d.range_error_median_m,
+            d.range_rate_error_median_mps,
+            d.azimuth_error_median_deg,
+            d.elevation_error_median_deg
         );
     }
     let s = serde_json::to_value(&o.summary)?;

@@ -1,0 +1,181 @@
+//! Drive the real `isac` binary in temp dirs (ripgrep style).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn isac(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_isac"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("spawn isac")
+}
+
+fn json(out: &Output) -> serde_json::Value {
+    assert!(
+        out.status.success(),
+        "isac failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("stdout is JSON")
+}
+
+#[test]
+fn design_json_has_the_contract_keys() {
+    let v = json(&isac(&["design", "scenarios/paper-3uav.toml", "--json"]));
+    for k in [
+        "range_resolution_m",
+        "range_bin_m",
+        "doppler_resolution_mps",
+        "doppler_bin_mps",
+        "notch_halfwidth_mps",
+        "resolvable_fraction",
+        "elevation_only_fraction",
+    ] {
+        assert!(v[k].is_number(), "missing {k}");
+    }
+    let t = &v["targets"][0];
+    for k in [
+        "name",
+        "altitude_m",
+        "rcs_dbsm",
+        "elevation_median_deg",
+        "excess_range_min_m",
+        "excess_range_max_m",
+        "notch_fraction",
+        "azimuth_min_deg",
+        "azimuth_max_deg",
+        "altitude_observable",
+    ] {
+        assert!(!t[k].is_null(), "missing targets[].{k}");
+    }
+    let p = &v["pairs"][0];
+    for k in [
+        "a",
+        "b",
+        "azimuth_sep_median_deg",
+        "elevation_sep_median_deg",
+        "neither_separated_fraction",
+        "nms_merged_fraction",
+    ] {
+        assert!(!p[k].is_null(), "missing pairs[].{k}");
+    }
+}
+
+#[test]
+fn malformed_scenario_is_one_line_and_nonzero() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.toml");
+    let text = std::fs::read_to_string(root().join("scenarios/paper-3uav.toml"))
+        .unwrap()
+        .replace("speed_mps = 3.0", "speed_mps = -3.0");
+    std::fs::write(&bad, text).unwrap();
+    let out = isac(&[
+        "run",
+        bad.to_str().unwrap(),
+        "--out",
+        dir.path().join("r").to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(
+        err.contains("bad.toml") && err.contains("targets[1].speed_mps"),
+        "{err}"
+    );
+}
+
+#[test]
+fn run_writes_the_run_directory() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("run");
+    let out = isac(&[
+        "run",
+        "scenarios/paper-3uav.toml",
+        "--seed",
+        "3",
+        "--set",
+        "scene.duration_s=6.4",
+        "--set",
+        "tracker.range_bias_m=7.5",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for f in [
+        "manifest.json",
+        "truth.csv",
+        "detections.jsonl",
+        "tracks.csv",
+        "summary.json",
+    ] {
+        assert!(out_dir.join(f).exists(), "missing {f}");
+    }
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("manifest.json")).unwrap())
+            .unwrap();
+    assert_eq!(m["seed"], 3);
+    // The range-bias constant reaches the estimator and is echoed as in force.
+    assert_eq!(m["in_force"]["range_bias_m"], 7.5);
+    assert_eq!(m["scenario"]["tracker"]["range_bias_m"], 7.5);
+    let truth = std::fs::read_to_string(out_dir.join("truth.csv")).unwrap();
+    assert_eq!(truth.lines().next().unwrap(), "t,target,x,y,z,vx,vy,vz");
+    // 10 CPIs x 3 targets.
+    assert_eq!(truth.lines().count(), 1 + 30);
+    let dets = std::fs::read_to_string(out_dir.join("detections.jsonl")).unwrap();
+    assert_eq!(dets.lines().count(), 10);
+    let first: serde_json::Value = serde_json::from_str(dets.lines().next().unwrap()).unwrap();
+    for k in ["cpi", "t", "detections", "crossers", "dropped"] {
+        assert!(!first[k].is_null(), "detections.jsonl lacks {k}");
+    }
+    let tracks = std::fs::read_to_string(out_dir.join("tracks.csv")).unwrap();
+    assert_eq!(
+        tracks.lines().next().unwrap(),
+        "t,track,x,y,z,vx,vy,vz,state,coasted,altitude_source"
+    );
+}
+
+#[test]
+fn paths_and_link_budget() {
+    let v = json(&isac(&[
+        "paths",
+        "scenarios/paper-3uav.toml",
+        "--t",
+        "10",
+        "--json",
+    ]));
+    let paths = v["paths"].as_array().expect("paths[]");
+    assert!(paths.iter().any(|p| p["kind"] == "los"));
+    assert!(paths
+        .iter()
+        .any(|p| p["kind"] == "target" && p["target"] == "UAV-A"));
+    let out = isac(&["paths", "scenarios/paper-3uav.toml", "--t", "1000"]);
+    assert!(!out.status.success());
+    let v = json(&isac(&[
+        "link-budget",
+        "scenarios/paper-3uav.toml",
+        "--json",
+    ]));
+    let nf = v["noise_floor_dbm"].as_f64().unwrap();
+    assert!((nf + 93.2).abs() <= 0.1, "{nf}");
+    let v = json(&isac(&[
+        "paths",
+        "scenarios/target-absent.toml",
+        "--t",
+        "3",
+        "--json",
+    ]));
+    assert!(v["paths"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|p| p["target"].is_null()));
+}
