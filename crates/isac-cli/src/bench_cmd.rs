@@ -60,8 +60,14 @@ pub fn bench(stage: BenchStage) -> Result<()> {
             iterations,
             json,
         } => {
+            // Time the chain on a real emulated CPI of the scene (CPI 16: all
+            // targets present), not only on the built-in test signal.
             let (s, _) = isac_pipeline::run::load(&scenario, &[])?;
-            let r = isac_phy::bench(&s, iterations.max(1))?;
+            let mut emu = isac_channel::ChannelEmulator::new(&s, 1)?;
+            let cpi = 16.min(s.cpi_count.saturating_sub(1));
+            let mut frame = emu.new_frame(cpi);
+            emu.synthesize(cpi, &mut frame);
+            let r = isac_phy::bench_frame(&s, &frame, iterations.max(1))?;
             crate::print_or_json(json, &r, || {
                 format!(
                     "PHY chain: median {:.2} ms per CPI, bare FFT floor {:.2} ms (chain/FFT {:.2}), {:.1}x real time, {:.1}x faster than the paper's 141 ms\n",
@@ -96,4 +102,61 @@ pub fn bench(stage: BenchStage) -> Result<()> {
             })
         }
     }
+}
+
+/// `isac characterize`: run the detector characterization and store it.
+pub fn characterize(
+    absent: String,
+    target: String,
+    rcs_dbsm: Vec<f64>,
+    seeds: Vec<u64>,
+    out: std::path::PathBuf,
+    json: bool,
+    set: Vec<String>,
+) -> Result<()> {
+    use isac_pipeline::characterize as ch;
+    if rcs_dbsm.is_empty() || seeds.is_empty() {
+        anyhow::bail!("--rcs-dbsm and --seeds need at least one value each");
+    }
+    let opts = ch::CharacterizeOptions {
+        absent_scenario: absent,
+        target_scenario: target,
+        overrides: set,
+        rcs_levels_dbsm: rcs_dbsm,
+        seeds,
+        ..ch::CharacterizeOptions::default()
+    };
+    let c = ch::characterize(&opts)?;
+    let path = out.join("characterization.json");
+    ch::write_characterization(&path, &c)?;
+    crate::print_or_json(json, &c, || {
+        let mut s = format!(
+            "realized Pfa {:.2e} (nominal {:.0e}; {} false crossers / {} cells over {} CPIs), {:.2} false detections per CPI after NMS\n",
+            c.pfa_realized, c.pfa_nominal, c.false_crossers, c.cells_tested, c.absent_cpis, c.false_detections_per_cpi
+        );
+        s.push_str("rcs_dBsm  snr_dB_median     pd  (detected / observable CPIs)\n");
+        for p in &c.pd_curve {
+            s.push_str(&format!(
+                "{:>8.1} {:>14} {:>6.3}  ({}/{})\n",
+                p.rcs_dbsm,
+                p.snr_db_median
+                    .map(|v| format!("{v:.1}"))
+                    .unwrap_or_else(|| "-".into()),
+                p.pd,
+                p.detected_cpis,
+                p.observable_cpis
+            ));
+        }
+        let o = &c.operating_point;
+        s.push_str(&format!(
+            "operating point {:.1} dBsm: Pd {:.3} at {} dB median cell SNR\nwrote {}\n",
+            o.rcs_dbsm,
+            o.pd,
+            o.snr_db_median
+                .map(|v| format!("{v:.1}"))
+                .unwrap_or_else(|| "-".into()),
+            path.display()
+        ));
+        s
+    })
 }

@@ -69,6 +69,31 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
+    /// Detector characterization: realized Pfa on the target-absent scene and Pd
+    /// against RCS and cell SNR on the single-target scene (paper appendix).
+    Characterize {
+        /// Target-absent scenario.
+        #[arg(long, default_value = "scenarios/target-absent.toml")]
+        absent: String,
+        /// Single-target scenario (its first target's RCS is swept).
+        #[arg(long, default_value = "scenarios/single-target.toml")]
+        target: String,
+        /// RCS levels of the sweep, dBsm (comma-separated).
+        #[arg(long, value_delimiter = ',', default_values_t = vec![-40.0, -30.0, -20.0, -10.0, 0.0])]
+        rcs_dbsm: Vec<f64>,
+        /// Channel seeds (comma-separated).
+        #[arg(long, value_delimiter = ',', default_values_t = vec![1u64, 2, 3])]
+        seeds: Vec<u64>,
+        /// Write characterization.json (the Pd(SNR) curve the SAPIENT confidence reads) into DIR.
+        #[arg(long, default_value = "runs/characterize")]
+        out: PathBuf,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+        /// Override any scenario key (both scenarios).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
     /// Benchmarks of one stage (release build recommended: `cargo run --release -- bench ...`).
     Bench {
         #[command(subcommand)]
@@ -157,6 +182,15 @@ fn run(cmd: Command) -> Result<()> {
             print_or_json(json, &r, || isac_channel::render_link_budget(&r))
         }
         Command::Bench { stage } => bench_cmd::bench(stage),
+        Command::Characterize {
+            absent,
+            target,
+            rcs_dbsm,
+            seeds,
+            out,
+            json,
+            set,
+        } => bench_cmd::characterize(absent, target, rcs_dbsm, seeds, out, json, set),
         Command::Design {
             scenario,
             json,

@@ -5,7 +5,9 @@
 //!   CPI of the scene (>= 200) and every seed. In that scene every crosser is
 //!   false.
 //! * **Pd sweep** on the single-target scene with the target's RCS overridden
-//!   to each of the levels (default 5 levels over 40 dB: -20 .. +20 dBsm) and
+//!   to each of the levels (default 5 levels over 40 dB, -40 .. 0 dBsm: on our
+//!   ideal point-scatterer channel the paper's +20 .. -20 span is all at Pd 1,
+//!   so the default is moved down to cover the Pd transition) and
 //!   seeds (default 3). A CPI counts when the target is *observable*: live at
 //!   the CPI reference time and outside the zero-Doppler notch
 //!   (`|range rate| >= notch_halfwidth_mps`). It is *detected* when some
@@ -52,7 +54,7 @@ impl Default for CharacterizeOptions {
             absent_scenario: "scenarios/target-absent.toml".into(),
             target_scenario: "scenarios/single-target.toml".into(),
             overrides: Vec::new(),
-            rcs_levels_dbsm: vec![-20.0, -10.0, 0.0, 10.0, 20.0],
+            rcs_levels_dbsm: vec![-40.0, -30.0, -20.0, -10.0, 0.0],
             seeds: vec![1, 2, 3],
             gate_excess_range_m: 5.0,
             gate_range_rate_mps: 0.35,
@@ -121,7 +123,8 @@ struct Tally {
 
 /// Run channel -> PHY over every CPI of `s` with `seed`, scoring the first target (if any).
 fn run_one(s: &Scenario, seed: u64, opts: &CharacterizeOptions) -> Result<Tally> {
-    let mut ch = ChannelEmulator::new(s, seed).with_context(|| format!("channel for `{}`", s.name))?;
+    let mut ch =
+        ChannelEmulator::new(s, seed).with_context(|| format!("channel for `{}`", s.name))?;
     let mut phy = PhyStage::new(s).with_context(|| format!("PHY for `{}`", s.name))?;
     let mut frame = ch.new_frame(0);
     let g = s.geometry();
@@ -136,8 +139,12 @@ fn run_one(s: &Scenario, seed: u64, opts: &CharacterizeOptions) -> Result<Tally>
         t.cells += st.cells_tested as u64;
         t.cpis += 1;
         t.detections += rep.detections.len() as u64;
-        let Some(target) = s.targets.first() else { continue };
-        let Some((p, v)) = target.trajectory.state_at(tc) else { continue };
+        let Some(target) = s.targets.first() else {
+            continue;
+        };
+        let Some((p, v)) = target.trajectory.state_at(tc) else {
+            continue;
+        };
         let (dr, rr) = (g.excess_range_m(p), g.range_rate_mps(p, v));
         if rr.abs() < notch {
             continue;
@@ -146,10 +153,15 @@ fn run_one(s: &Scenario, seed: u64, opts: &CharacterizeOptions) -> Result<Tally>
         let best = rep
             .detections
             .iter()
-            .filter(|d| (d.excess_range_m - dr).abs() <= opts.gate_excess_range_m && (d.range_rate_mps - rr).abs() <= opts.gate_range_rate_mps)
+            .filter(|d| {
+                (d.excess_range_m - dr).abs() <= opts.gate_excess_range_m
+                    && (d.range_rate_mps - rr).abs() <= opts.gate_range_rate_mps
+            })
             .min_by(|a, b| {
-                let da = (a.excess_range_m - dr).abs() / opts.gate_excess_range_m + (a.range_rate_mps - rr).abs() / opts.gate_range_rate_mps;
-                let db = (b.excess_range_m - dr).abs() / opts.gate_excess_range_m + (b.range_rate_mps - rr).abs() / opts.gate_range_rate_mps;
+                let da = (a.excess_range_m - dr).abs() / opts.gate_excess_range_m
+                    + (a.range_rate_mps - rr).abs() / opts.gate_range_rate_mps;
+                let db = (b.excess_range_m - dr).abs() / opts.gate_excess_range_m
+                    + (b.range_rate_mps - rr).abs() / opts.gate_range_rate_mps;
                 da.total_cmp(&db)
             });
         if let Some(d) = best {
@@ -166,7 +178,11 @@ fn median(v: &mut [f64]) -> Option<f64> {
     }
     v.sort_by(f64::total_cmp);
     let n = v.len();
-    Some(if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) })
+    Some(if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    })
 }
 
 fn point(rcs_dbsm: f64, tallies: Vec<Tally>) -> PdPoint {
@@ -176,7 +192,11 @@ fn point(rcs_dbsm: f64, tallies: Vec<Tally>) -> PdPoint {
     PdPoint {
         rcs_dbsm,
         snr_db_median: median(&mut snrs),
-        pd: if observable > 0 { detected as f64 / observable as f64 } else { 0.0 },
+        pd: if observable > 0 {
+            detected as f64 / observable as f64
+        } else {
+            0.0
+        },
         observable_cpis: observable,
         detected_cpis: detected,
     }
@@ -190,9 +210,20 @@ pub fn characterize(opts: &CharacterizeOptions) -> Result<Characterization> {
 }
 
 /// Characterize with already loaded scenarios (the target scene must have a target).
-pub fn characterize_scenarios(absent: &Scenario, target: &Scenario, opts: &CharacterizeOptions) -> Result<Characterization> {
-    anyhow::ensure!(!target.targets.is_empty(), "scenario `{}` has no target to sweep", target.name);
-    anyhow::ensure!(!opts.seeds.is_empty(), "characterize needs at least one seed");
+pub fn characterize_scenarios(
+    absent: &Scenario,
+    target: &Scenario,
+    opts: &CharacterizeOptions,
+) -> Result<Characterization> {
+    anyhow::ensure!(
+        !target.targets.is_empty(),
+        "scenario `{}` has no target to sweep",
+        target.name
+    );
+    anyhow::ensure!(
+        !opts.seeds.is_empty(),
+        "characterize needs at least one seed"
+    );
     anyhow::ensure!(
         opts.gate_excess_range_m > 0.0 && opts.gate_range_rate_mps > 0.0,
         "the Pd gate must be positive"
@@ -210,7 +241,9 @@ pub fn characterize_scenarios(absent: &Scenario, target: &Scenario, opts: &Chara
     let jobs: Vec<(Option<usize>, u64)> = opts
         .seeds
         .iter()
-        .flat_map(|&seed| std::iter::once((None, seed)).chain((0..scenes.len()).map(move |i| (Some(i), seed))))
+        .flat_map(|&seed| {
+            std::iter::once((None, seed)).chain((0..scenes.len()).map(move |i| (Some(i), seed)))
+        })
         .collect();
     let results: Vec<Result<(Option<usize>, Tally)>> = jobs
         .par_iter()
@@ -236,15 +269,27 @@ pub fn characterize_scenarios(absent: &Scenario, target: &Scenario, opts: &Chara
     let absent_cpis: u64 = absent_t.iter().map(|t| t.cpis).sum();
     let false_dets: u64 = absent_t.iter().map(|t| t.detections).sum();
     let op_tallies = per_scene.pop().unwrap_or_default();
-    let pd_curve: Vec<PdPoint> = levels.iter().zip(per_scene).map(|(&rcs, t)| point(rcs, t)).collect();
+    let pd_curve: Vec<PdPoint> = levels
+        .iter()
+        .zip(per_scene)
+        .map(|(&rcs, t)| point(rcs, t))
+        .collect();
     let phy = PhyStage::new(absent)?;
     Ok(Characterization {
         pfa_nominal: absent.detector.pfa,
-        pfa_realized: if cells_tested > 0 { false_crossers as f64 / cells_tested as f64 } else { 0.0 },
+        pfa_realized: if cells_tested > 0 {
+            false_crossers as f64 / cells_tested as f64
+        } else {
+            0.0
+        },
         false_crossers,
         cells_tested,
         absent_cpis,
-        false_detections_per_cpi: if absent_cpis > 0 { false_dets as f64 / absent_cpis as f64 } else { 0.0 },
+        false_detections_per_cpi: if absent_cpis > 0 {
+            false_dets as f64 / absent_cpis as f64
+        } else {
+            0.0
+        },
         cfar_offset_db: absent.detector.cfar_offset_db,
         cfar_multiplier: phy.cfar_multiplier(),
         pd_curve,
@@ -269,6 +314,7 @@ pub fn write_characterization(path: &Path, c: &Characterization) -> Result<()> {
 
 /// Read a characterization written by [`write_characterization`].
 pub fn read_characterization(path: &Path) -> Result<Characterization> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
 }

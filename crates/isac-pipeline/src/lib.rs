@@ -3,6 +3,7 @@
 //! tests drive exactly what the `isac` binary runs without a subprocess.
 #![deny(missing_docs)]
 
+pub mod characterize;
 pub mod detsummary;
 pub mod manifest;
 pub mod record;

@@ -2,8 +2,7 @@
 //! (the paper's raw-list failure), and the characterization module.
 
 #[allow(dead_code)]
-#[path = "../src/characterize.rs"]
-mod characterize;
+use isac_pipeline::characterize;
 
 use isac_channel::ChannelEmulator;
 use isac_phy::PhyStage;
@@ -32,13 +31,17 @@ fn per_target(s: &Scenario, seed: u64, every: u64) -> (Vec<(u64, u64, f64)>, usi
         dropped += rep.dropped;
         max_dets = max_dets.max(rep.detections.len());
         for (i, t) in s.targets.iter().enumerate() {
-            let Some((p, v)) = t.trajectory.state_at(tc) else { continue };
+            let Some((p, v)) = t.trajectory.state_at(tc) else {
+                continue;
+            };
             let (dr, rr) = (g.excess_range_m(p), g.range_rate_mps(p, v));
             if rr.abs() < s.detector.notch_halfwidth_mps {
                 continue;
             }
             out[i].0 += 1;
-            if let Some(d) = rep.detections.iter().find(|d| (d.excess_range_m - dr).abs() <= 5.0 && (d.range_rate_mps - rr).abs() <= 0.35) {
+            if let Some(d) = rep.detections.iter().find(|d| {
+                (d.excess_range_m - dr).abs() <= 5.0 && (d.range_rate_mps - rr).abs() <= 0.35
+            }) {
                 out[i].1 += 1;
                 out[i].2.push(d.snr_db);
             }
@@ -54,11 +57,84 @@ fn per_target(s: &Scenario, seed: u64, every: u64) -> (Vec<(u64, u64, f64)>, usi
     (rows, crossers, dropped, max_dets)
 }
 
+/// The paper's defect (sec mt:rawcap): a 64-entry raw crosser list that keeps
+/// the strongest crossings fills with the strong targets' main lobes, and the
+/// weakest target (UAV-C, -20 dBsm) drops out; the adaptive detector has no
+/// such buffer and keeps it.
 #[test]
-fn explore_capacity() {
-    for o in [vec![], vec!["detector.capacity_mode=declared", "detector.raw_list_override=64"], vec!["detector.capacity_mode=declared"]] {
-        let s = scenario("paper-3uav.toml", &o);
-        let (rows, crossers, dropped, maxd) = per_target(&s, 1, 1);
-        println!("{o:?}: {rows:?} crossers {crossers} dropped {dropped} max dets {maxd}");
+fn declared_raw_list_64_loses_the_weakest_target_adaptive_keeps_it() {
+    let adaptive = scenario("paper-3uav.toml", &[]);
+    let (rows_a, crossers_a, dropped_a, _) = per_target(&adaptive, 1, 1);
+    let declared = scenario(
+        "paper-3uav.toml",
+        &[
+            "detector.capacity_mode=declared",
+            "detector.raw_list_override=64",
+        ],
+    );
+    let (rows_d, crossers_d, dropped_d, max_d) = per_target(&declared, 1, 1);
+    let frac = |r: &(u64, u64, f64)| r.1 as f64 / r.0 as f64;
+    // Same channel, same CFAR: identical crossers; only the cap differs.
+    assert_eq!(crossers_a, crossers_d);
+    assert_eq!(dropped_a, 0, "adaptive never drops");
+    assert!(dropped_d > 0, "the 64-entry list binds");
+    // All three targets are detected in adaptive mode.
+    for (i, r) in rows_a.iter().enumerate() {
+        assert!(r.0 > 30 && frac(r) > 0.85, "adaptive target {i}: {r:?}");
     }
+    // Declared-64: the strongest is untouched, the weakest is lost in most CPIs.
+    assert_eq!(rows_d[0].1, rows_a[0].1, "UAV-A unaffected: {rows_d:?}");
+    assert!(
+        frac(&rows_d[2]) < 0.4 && frac(&rows_d[2]) < 0.5 * frac(&rows_a[2]),
+        "UAV-C declared {:?} vs adaptive {:?}",
+        rows_d[2],
+        rows_a[2]
+    );
+    assert!(max_d <= 18);
+}
+
+/// Target-absent realized Pfa within a factor 2 of nominal at the calibrated
+/// default offset, a monotone Pd curve over 40 dB of RCS, and a JSON file the
+/// SAPIENT exporter can read back.
+#[test]
+fn characterization_meets_nominal_pfa_and_round_trips() {
+    let absent = scenario("target-absent.toml", &[]);
+    let target = scenario("single-target.toml", &[]);
+    let opts = characterize::CharacterizeOptions::default();
+    let c = characterize::characterize_scenarios(&absent, &target, &opts).unwrap();
+    assert!(c.absent_cpis >= 200);
+    assert_eq!(c.pfa_nominal, 1e-4);
+    let ratio = c.pfa_realized / c.pfa_nominal;
+    assert!(
+        ratio > 0.5 && ratio < 2.0,
+        "realized Pfa {} ({} / {})",
+        c.pfa_realized,
+        c.false_crossers,
+        c.cells_tested
+    );
+    assert_eq!(c.pd_curve.len(), 5);
+    let span = c.pd_curve[4].rcs_dbsm - c.pd_curve[0].rcs_dbsm;
+    assert_eq!(span, 40.0);
+    for w in c.pd_curve.windows(2) {
+        assert!(w[1].pd >= w[0].pd, "{:?}", c.pd_curve);
+        assert!(w[1].snr_db_median.unwrap() > w[0].snr_db_median.unwrap());
+    }
+    assert!(
+        c.pd_curve[0].pd < 0.2 && c.pd_curve[4].pd > 0.95,
+        "{:?}",
+        c.pd_curve
+    );
+    assert!(c.operating_point.pd > 0.95);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("sub/characterize.json");
+    characterize::write_characterization(&path, &c).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    for key in ["pfa_nominal", "pfa_realized", "pd_curve"] {
+        assert!(v.get(key).is_some(), "{key}");
+    }
+    for key in ["rcs_dbsm", "snr_db_median", "pd"] {
+        assert!(v["pd_curve"][0].get(key).is_some(), "{key}");
+    }
+    assert_eq!(characterize::read_characterization(&path).unwrap(), c);
 }

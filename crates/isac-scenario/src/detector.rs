@@ -54,7 +54,10 @@ pub struct DetectorConfig {
     pub cfar_train_doppler: usize,
     /// Nominal probability of false alarm per cell.
     pub pfa: f64,
-    /// Calibration offset added to the closed-form threshold, dB.
+    /// Calibration offset added to the closed-form threshold, dB. The default
+    /// 0.2 dB is calibrated on the target-absent scene (realized Pfa 9.7e-5 at
+    /// nominal 1e-4 over 768 CPIs; see docs/phy.md): the closed form assumes
+    /// independent training cells, the zero-padded map's are correlated.
     pub cfar_offset_db: f64,
     /// Zero-Doppler notch half-width, m/s: cells with |range rate| under it are never reported.
     pub notch_halfwidth_mps: f64,
@@ -99,7 +102,7 @@ impl Default for DetectorConfig {
             cfar_train_range: 28,
             cfar_train_doppler: 8,
             pfa: 1e-4,
-            cfar_offset_db: 0.0,
+            cfar_offset_db: 0.2,
             notch_halfwidth_mps: 0.42,
             nms_range_bins: 14,
             nms_doppler_bins: 5,

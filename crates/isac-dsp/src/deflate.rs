@@ -1,0 +1,401 @@
+//! Clutter deflation: remove the leading `K_c` slow-time (left-singular)
+//! directions of one port's `occasions x tones` matrix by power iteration.
+//!
+//! The direct path and the static ground return are constant over slow time,
+//! so in a flat line-of-sight scene they span the dominant left singular
+//! direction of `H` (64 x 624). Deflating rank `K_c` replaces `H` by
+//! `(I - U U^H) H` with `U = [u_1 .. u_Kc]` orthonormal, which we keep in the
+//! factored form `H - sum_c u_c w_c^T`, `w_c = u_c^H H_{c-1}`: the caller
+//! subtracts it while copying rows into the range transform, so the frame is
+//! never rewritten.
+//!
+//! Each direction is found by power iteration `u <- H_{c-1} H_{c-1}^H u`,
+//! started from the strongest column of `H_{c-1}` (for a static-dominated
+//! matrix that column already is the constant direction, so one or two steps
+//! converge). Iteration stops after `max_iterations` or when
+//! `1 - |<u_prev, u>|^2 < tolerance`. Only the current CPI is used: there is no
+//! memory across CPIs.
+
+use num_complex::{Complex32, Complex64};
+
+/// A strided complex matrix view: row `r` is
+/// `data[r * row_stride .. r * row_stride + cols]`.
+#[derive(Clone, Copy)]
+pub struct MatrixView<'a> {
+    /// Backing storage.
+    pub data: &'a [Complex32],
+    /// Number of rows (slow time).
+    pub rows: usize,
+    /// Number of columns (tones).
+    pub cols: usize,
+    /// Distance between row starts, in elements (`>= cols`).
+    pub row_stride: usize,
+}
+
+impl MatrixView<'_> {
+    #[inline]
+    fn row(&self, r: usize) -> &[Complex32] {
+        let o = r * self.row_stride;
+        &self.data[o..o + self.cols]
+    }
+}
+
+/// Plan and working memory of a rank-`K_c` deflation of `rows x cols` matrices.
+pub struct Deflator {
+    rows: usize,
+    cols: usize,
+    rank: usize,
+    max_iterations: usize,
+    tolerance: f64,
+    /// `u_c`, `rank x rows`.
+    u: Vec<Complex32>,
+    /// `w_c`, `rank x cols`.
+    w: Vec<Complex32>,
+    tmp_rows: Vec<Complex32>,
+    tmp_cols: Vec<Complex32>,
+    iterations_used: Vec<usize>,
+    energy: Vec<f64>,
+}
+
+/// `acc += conj(a) * s` elementwise (the `H^H u` accumulation).
+#[inline]
+fn axpy_conj(acc: &mut [Complex32], a: &[Complex32], s: Complex32) {
+    for (y, x) in acc.iter_mut().zip(a) {
+        y.re += x.re * s.re + x.im * s.im;
+        y.im += x.re * s.im - x.im * s.re;
+    }
+}
+
+/// `sum_k a[k] * b[k]` (no conjugation), accumulated in f32 with 4 lanes.
+#[inline]
+fn dot(a: &[Complex32], b: &[Complex32]) -> Complex32 {
+    let mut re = [0f32; 4];
+    let mut im = [0f32; 4];
+    let mut ca = a.chunks_exact(4);
+    let mut cb = b.chunks_exact(4);
+    for (x, y) in (&mut ca).zip(&mut cb) {
+        for i in 0..4 {
+            re[i] += x[i].re * y[i].re - x[i].im * y[i].im;
+            im[i] += x[i].re * y[i].im + x[i].im * y[i].re;
+        }
+    }
+    let mut s = Complex32::new(re.iter().sum(), im.iter().sum());
+    for (x, y) in ca.remainder().iter().zip(cb.remainder()) {
+        s += x * y;
+    }
+    s
+}
+
+impl Deflator {
+    /// Plan a deflation of `rank` directions of `rows x cols` matrices.
+    ///
+    /// # Panics
+    /// If `rank > rows` or `max_iterations == 0`.
+    pub fn new(
+        rows: usize,
+        cols: usize,
+        rank: usize,
+        max_iterations: usize,
+        tolerance: f64,
+    ) -> Self {
+        assert!(rank <= rows, "Deflator: rank {rank} exceeds {rows} rows");
+        assert!(max_iterations > 0, "Deflator: needs at least one iteration");
+        Deflator {
+            rows,
+            cols,
+            rank,
+            max_iterations,
+            tolerance,
+            u: vec![Complex32::new(0.0, 0.0); rank * rows],
+            w: vec![Complex32::new(0.0, 0.0); rank * cols],
+            tmp_rows: vec![Complex32::new(0.0, 0.0); rows],
+            tmp_cols: vec![Complex32::new(0.0, 0.0); cols],
+            iterations_used: vec![0; rank],
+            energy: vec![0.0; cols],
+        }
+    }
+
+    /// Deflation rank `K_c`.
+    pub fn rank(&self) -> usize {
+        self.rank
+    }
+
+    /// Slow-time direction `c` of the last [`Deflator::compute`] (`rows` long, unit norm).
+    pub fn u(&self, c: usize) -> &[Complex32] {
+        &self.u[c * self.rows..(c + 1) * self.rows]
+    }
+
+    /// Tone coefficients `w_c = u_c^H H_{c-1}` of the last compute (`cols` long).
+    pub fn w(&self, c: usize) -> &[Complex32] {
+        &self.w[c * self.cols..(c + 1) * self.cols]
+    }
+
+    /// Power-iteration steps each direction took in the last compute.
+    pub fn iterations_used(&self) -> &[usize] {
+        &self.iterations_used
+    }
+
+    /// `tmp_rows = H_c tmp_cols` for the matrix deflated by the first `c` directions.
+    fn apply(&mut self, h: &MatrixView, c: usize) {
+        for r in 0..self.rows {
+            self.tmp_rows[r] = dot(h.row(r), &self.tmp_cols);
+        }
+        for d in 0..c {
+            let s = dot(&self.w[d * self.cols..(d + 1) * self.cols], &self.tmp_cols);
+            for r in 0..self.rows {
+                let ur = self.u[d * self.rows + r];
+                self.tmp_rows[r] -= ur * s;
+            }
+        }
+    }
+
+    /// `v = H_{c}^H u` where `u` is `self.tmp_rows`, written into `self.tmp_cols`.
+    fn apply_adjoint(&mut self, h: &MatrixView, c: usize) {
+        self.tmp_cols.fill(Complex32::new(0.0, 0.0));
+        for r in 0..self.rows {
+            let s = self.tmp_rows[r];
+            axpy_conj(&mut self.tmp_cols, h.row(r), s);
+        }
+        for d in 0..c {
+            // subtract conj(w_d) * (u_d^H u)
+            let ud = &self.u[d * self.rows..(d + 1) * self.rows];
+            let mut p = Complex32::new(0.0, 0.0);
+            for (a, b) in ud.iter().zip(&self.tmp_rows) {
+                p += a.conj() * b;
+            }
+            let wd = &self.w[d * self.cols..(d + 1) * self.cols];
+            for (y, x) in self.tmp_cols.iter_mut().zip(wd) {
+                *y -= x.conj() * p;
+            }
+        }
+    }
+
+    fn normalize_rows(&mut self) -> f64 {
+        let n: f64 = self
+            .tmp_rows
+            .iter()
+            .map(|z| z.norm_sqr() as f64)
+            .sum::<f64>()
+            .sqrt();
+        if n > 0.0 {
+            let s = (1.0 / n) as f32;
+            for z in self.tmp_rows.iter_mut() {
+                *z *= s;
+            }
+        }
+        n
+    }
+
+    /// Find the `rank` directions of `h` and their tone coefficients.
+    ///
+    /// # Panics
+    /// If `h` is not `rows x cols`.
+    pub fn compute(&mut self, h: &MatrixView) {
+        assert_eq!(h.rows, self.rows, "Deflator::compute: rows");
+        assert_eq!(h.cols, self.cols, "Deflator::compute: cols");
+        for c in 0..self.rank {
+            // Start: strongest column of H_{c-1}.
+            let mut best = (0usize, -1.0f64);
+            {
+                let energy = &mut self.energy;
+                energy.fill(0.0);
+                for r in 0..h.rows {
+                    for (a, x) in energy.iter_mut().zip(h.row(r)) {
+                        *a += x.norm_sqr() as f64;
+                    }
+                }
+                for d in 0..c {
+                    // |H_{c-1}[:,k]|^2 = |H[:,k]|^2 - sum_d |w_d[k]|^2 (orthonormal u_d).
+                    for (e, x) in energy
+                        .iter_mut()
+                        .zip(&self.w[d * self.cols..(d + 1) * self.cols])
+                    {
+                        *e -= x.norm_sqr() as f64;
+                    }
+                }
+                for (k, &e) in energy.iter().enumerate() {
+                    if e > best.1 {
+                        best = (k, e);
+                    }
+                }
+            }
+            for r in 0..self.rows {
+                self.tmp_rows[r] = h.row(r)[best.0];
+            }
+            for d in 0..c {
+                let ud = &self.u[d * self.rows..(d + 1) * self.rows];
+                let wk = self.w[d * self.cols + best.0];
+                for (t, &x) in self.tmp_rows.iter_mut().zip(ud) {
+                    *t -= x * wk;
+                }
+            }
+            if self.normalize_rows() == 0.0 {
+                self.tmp_rows.fill(Complex32::new(0.0, 0.0));
+                self.tmp_rows[c] = Complex32::new(1.0, 0.0);
+            }
+            let mut used = 0;
+            for _ in 0..self.max_iterations {
+                used += 1;
+                self.u[c * self.rows..(c + 1) * self.rows].copy_from_slice(&self.tmp_rows);
+                self.apply_adjoint(h, c);
+                self.apply(h, c);
+                if self.normalize_rows() == 0.0 {
+                    break;
+                }
+                let prev = &self.u[c * self.rows..(c + 1) * self.rows];
+                let mut ov = Complex64::new(0.0, 0.0);
+                for (a, b) in prev.iter().zip(&self.tmp_rows) {
+                    let p = a.conj() * b;
+                    ov += Complex64::new(p.re as f64, p.im as f64);
+                }
+                if 1.0 - ov.norm_sqr() < self.tolerance {
+                    break;
+                }
+            }
+            self.iterations_used[c] = used;
+            self.u[c * self.rows..(c + 1) * self.rows].copy_from_slice(&self.tmp_rows);
+            // w_c[k] = sum_r conj(u_c[r]) H_{c-1}[r, k] = conj(H_{c-1}^H u_c)[k].
+            self.apply_adjoint(h, c);
+            for (wk, v) in self.w[c * self.cols..(c + 1) * self.cols]
+                .iter_mut()
+                .zip(&self.tmp_cols)
+            {
+                *wk = v.conj();
+            }
+        }
+    }
+
+    /// Row `r` of the deflated matrix, `H[r,:] - sum_c u_c[r] w_c`, into `out`.
+    ///
+    /// # Panics
+    /// If `row` or `out` is not `cols` long, or `r >= rows`.
+    pub fn deflate_row(&self, r: usize, row: &[Complex32], out: &mut [Complex32]) {
+        assert_eq!(row.len(), self.cols, "Deflator::deflate_row: row length");
+        assert_eq!(out.len(), self.cols, "Deflator::deflate_row: out length");
+        out.copy_from_slice(row);
+        for c in 0..self.rank {
+            let s = -self.u[c * self.rows + r];
+            let w = &self.w[c * self.cols..(c + 1) * self.cols];
+            for (o, x) in out.iter_mut().zip(w) {
+                o.re += x.re * s.re - x.im * s.im;
+                o.im += x.re * s.im + x.im * s.re;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+    use rand_distr::{Distribution, Normal};
+    use std::f64::consts::PI;
+
+    fn tone(ph: f64) -> Complex32 {
+        Complex32::new(ph.cos() as f32, ph.sin() as f32)
+    }
+
+    /// Energy of the deflated matrix projected on a unit rank-1 pattern `s[r] g[k]`.
+    fn residual_on(
+        d: &Deflator,
+        h: &[Complex32],
+        rows: usize,
+        cols: usize,
+        s: &[Complex32],
+        g: &[Complex32],
+    ) -> f64 {
+        let mut out = vec![Complex32::new(0.0, 0.0); cols];
+        let mut acc = Complex64::new(0.0, 0.0);
+        for r in 0..rows {
+            d.deflate_row(r, &h[r * cols..(r + 1) * cols], &mut out);
+            for k in 0..cols {
+                let p = out[k] * (s[r] * g[k]).conj();
+                acc += Complex64::new(p.re as f64, p.im as f64);
+            }
+        }
+        acc.norm_sqr()
+    }
+
+    #[test]
+    fn removes_a_static_component_exactly() {
+        let (rows, cols) = (64, 624);
+        // Static: g[k] varies over tones, constant over slow time.
+        let h: Vec<Complex32> = (0..rows)
+            .flat_map(|_| (0..cols).map(|k| tone(-2.0 * PI * k as f64 * 106.8 / 4096.0) * 1000.0))
+            .collect();
+        let view = MatrixView {
+            data: &h,
+            rows,
+            cols,
+            row_stride: cols,
+        };
+        let mut d = Deflator::new(rows, cols, 1, 8, 1e-10);
+        d.compute(&view);
+        let mut out = vec![Complex32::new(0.0, 0.0); cols];
+        let total: f64 = h.iter().map(|z| z.norm_sqr() as f64).sum();
+        let mut resid = 0.0;
+        for r in 0..rows {
+            d.deflate_row(r, &h[r * cols..(r + 1) * cols], &mut out);
+            resid += out.iter().map(|z| z.norm_sqr() as f64).sum::<f64>();
+        }
+        // f32 arithmetic: residual at the single-precision floor.
+        assert!(resid / total < 1e-11, "residual {:e}", resid / total);
+        // The direction is the constant one, and it converged at once.
+        let u0 = d.u(0);
+        let want = 1.0 / (rows as f32).sqrt();
+        assert!(u0.iter().all(|z| (z.norm() - want).abs() < 1e-5));
+        assert!(d.iterations_used()[0] <= 2);
+    }
+
+    #[test]
+    fn rank_two_cancels_the_target_rank_one_keeps_it() {
+        let (rows, cols, stride) = (64, 624, 624 * 2);
+        let mut rng = ChaCha8Rng::seed_from_u64(42);
+        let noise = Normal::new(0.0f32, 0.01).unwrap();
+        let s: Vec<Complex32> = (0..rows)
+            .map(|r| tone(2.0 * PI * 0.17 * r as f64) * (1.0 / 8.0))
+            .collect();
+        let g: Vec<Complex32> = (0..cols)
+            .map(|k| tone(-2.0 * PI * k as f64 * 160.0 / 4096.0) * (1.0 / (cols as f32).sqrt()))
+            .collect();
+        // Strided storage (as one port of a CpiFrame); the other half is garbage.
+        let mut h = vec![Complex32::new(7.0, 7.0); rows * stride];
+        for r in 0..rows {
+            for k in 0..cols {
+                let direct = tone(-2.0 * PI * k as f64 * 106.8 / 4096.0) * 100.0;
+                let target = s[r] * g[k] * 200.0; // energy 200^2, well under the direct path's
+                let n = Complex32::new(noise.sample(&mut rng), noise.sample(&mut rng));
+                h[r * stride + k] = direct + target + n;
+            }
+        }
+        let view = MatrixView {
+            data: &h,
+            rows,
+            cols,
+            row_stride: stride,
+        };
+        let compact: Vec<Complex32> = (0..rows)
+            .flat_map(|r| h[r * stride..r * stride + cols].iter().copied())
+            .collect();
+        let before = {
+            let mut d0 = Deflator::new(rows, cols, 0, 1, 1e-10);
+            d0.compute(&view);
+            residual_on(&d0, &compact, rows, cols, &s, &g)
+        };
+        assert!(
+            (before.sqrt() - 200.0).abs() < 3.0,
+            "target amplitude {}",
+            before.sqrt()
+        );
+        let mut d1 = Deflator::new(rows, cols, 1, 8, 1e-10);
+        d1.compute(&view);
+        let k1 = residual_on(&d1, &compact, rows, cols, &s, &g);
+        let mut d2 = Deflator::new(rows, cols, 2, 30, 1e-12);
+        d2.compute(&view);
+        let k2 = residual_on(&d2, &compact, rows, cols, &s, &g);
+        // K_c = 1 keeps the target (within 0.5 dB), K_c = 2 cancels it (> 40 dB down).
+        assert!(k1 / before > 0.89, "K=1 kept {:.3}", k1 / before);
+        assert!(k2 / before < 1e-4, "K=2 kept {:e}", k2 / before);
+    }
+}

@@ -1,0 +1,33 @@
+//! Pure numeric kernels of the isac-uav sensing chain.
+//!
+//! No I/O, no configuration parsing, no allocation on the hot path: every
+//! kernel is planned once (FFT plans, windows, chirps, CFAR multipliers) and
+//! then processes slices into caller-owned buffers. A caller that breaks a
+//! kernel's shape contract (wrong buffer length, out-of-range index) gets a
+//! documented panic, as in RustFFT; numbers that come from users are checked
+//! by the crates that parse them.
+//!
+//! | module | kernel |
+//! |---|---|
+//! | [`window`] | tapers (rect, Hann, Blackman-Harris) |
+//! | [`deflate`] | rank-K slow-time subspace removal by power iteration |
+//! | [`zoom`] | zero-padded inverse DFT evaluated on a contiguous band of bins (chirp-z or full FFT) |
+//! | [`gamma`] | order-statistic false-alarm integral and the closed-form OS-CFAR multiplier |
+//! | [`cfar`] | exact 2-D OS-CFAR over a gate with a provable lower-bound prefilter |
+//! | [`nms`] | greedy non-maximum suppression with a cyclic Doppler axis |
+//! | [`angle`] | interferometric azimuth / elevation on a planar array |
+//! | [`interp`] | sub-bin peak interpolation |
+//! | [`sync`] | per-occasion timing / common-phase estimation against a reference |
+#![deny(missing_docs)]
+
+pub mod angle;
+pub mod cfar;
+pub mod deflate;
+pub mod gamma;
+pub mod interp;
+pub mod nms;
+pub mod sync;
+pub mod window;
+pub mod zoom;
+
+pub use num_complex::Complex32;

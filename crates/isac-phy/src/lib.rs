@@ -1,0 +1,32 @@
+//! The PHY sensing stage of isac-uav: one CPI of SRS channel estimates
+//! ([`isac_types::CpiFrame`]) in, one [`isac_types::DetectionReport`] out.
+//!
+//! [`PhyStage::new`] plans everything once from a validated scenario;
+//! [`PhyStage::process`] then runs, per CPI and on one core:
+//!
+//! 1. optional per-occasion timing / common-phase sync to the direct path
+//!    (on when the channel has impairments, `detector.occasion_sync`);
+//! 2. the direct-path timing reference: strongest peak of the slow-time-averaged
+//!    range profile, sub-bin interpolated (excess range is measured from it);
+//! 3. clutter deflation per port (rank `K_c` slow-time directions, power iteration);
+//! 4. range: the windowed 4096-point inverse DFT evaluated only over the gate
+//!    plus CFAR support (chirp-z);
+//! 5. Doppler: windowed 128-point FFT over occasions, per port and gate bin;
+//! 6. non-coherent power sum over ports;
+//! 7. exact 2-D OS-CFAR over the gate, zero-Doppler notch rows untested;
+//! 8. capacity (declared / adaptive), greedy NMS, and per detection: sub-bin
+//!    excess range and range rate, interferometric azimuth and elevation,
+//!    cell SNR against the CFAR noise estimate.
+//!
+//! Design notes, formulas and measurements are in `docs/phy.md`.
+#![deny(missing_docs)]
+
+pub mod bench;
+mod error;
+mod process;
+mod stage;
+pub mod testsignal;
+
+pub use bench::{bench, bench_frame, PhyBench};
+pub use error::PhyError;
+pub use stage::{CpiStats, PartTimes, PhyStage, POWER_ITERATION_TOLERANCE};

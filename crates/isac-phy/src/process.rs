@@ -1,0 +1,331 @@
+//! The per-CPI path: sync -> direct-path reference -> deflation -> range over
+//! the gate -> Doppler -> port power sum -> OS-CFAR -> capacity -> NMS ->
+//! per-detection estimates. Allocation-free after construction (only the
+//! returned report's detection list is new, and [`PhyStage::process_into`]
+//! reuses that too).
+
+use crate::error::PhyError;
+use crate::stage::{signed_bin, PartTimes, PhyStage};
+use isac_dsp::angle::interferometric_angles;
+use isac_dsp::deflate::MatrixView;
+use isac_dsp::interp::log_parabolic_offset;
+use isac_dsp::nms;
+use isac_dsp::sync;
+use isac_types::{CpiFrame, Detection, DetectionReport};
+use num_complex::Complex32;
+use std::time::Instant;
+
+fn ms(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1e3
+}
+
+impl PhyStage {
+    /// `Ok` when `frame` has the shape this stage was built for.
+    pub fn check_frame(&self, frame: &CpiFrame) -> Result<(), PhyError> {
+        let want = (self.occasions, self.ports, self.tones);
+        let got = (frame.occasions, frame.ports, frame.tones);
+        if got != want || frame.data.len() != self.occasions * self.ports * self.tones {
+            return Err(PhyError::FrameShape {
+                got: format!(
+                    "{} x {} x {} ({} values)",
+                    got.0,
+                    got.1,
+                    got.2,
+                    frame.data.len()
+                ),
+                want: format!("{} x {} x {}", want.0, want.1, want.2),
+            });
+        }
+        Ok(())
+    }
+
+    /// Detect in one CPI; `t_s` stamps the report (sensor time).
+    ///
+    /// # Panics
+    /// If the frame's shape is not the scenario's (see [`PhyStage::check_frame`]).
+    pub fn process(&mut self, frame: &CpiFrame, t_s: f64) -> DetectionReport {
+        let mut report = DetectionReport {
+            cpi: frame.cpi,
+            t: t_s,
+            detections: Vec::new(),
+            crossers: 0,
+            dropped: 0,
+            geometry: self.geometry,
+            wall_s: None,
+        };
+        self.process_into(frame, t_s, &mut report);
+        report
+    }
+
+    /// As [`PhyStage::process`], writing into `report` (its detection list is reused).
+    ///
+    /// # Panics
+    /// If the frame's shape is not the scenario's.
+    pub fn process_into(&mut self, frame: &CpiFrame, t_s: f64, report: &mut DetectionReport) {
+        if let Err(e) = self.check_frame(frame) {
+            panic!("PhyStage::process: {e}");
+        }
+        let t_all = Instant::now();
+        let mut times = PartTimes::default();
+
+        // 1. Per-occasion sync to the direct path (impairments on).
+        let t = Instant::now();
+        let synced = std::mem::take(&mut self.sync_buf);
+        let mut synced = synced;
+        if self.sync {
+            synced.copy_from_slice(&frame.data);
+            self.synchronise(&mut synced);
+        }
+        times.sync_ms = ms(t);
+        let src: &[Complex32] = if self.sync { &synced } else { &frame.data };
+
+        // 2. Direct-path timing reference.
+        let t = Instant::now();
+        let direct_bin = self.direct_path_bin(src);
+        times.direct_ms = ms(t);
+
+        // Gate placement: map column c is absolute bin map_start + c.
+        let (lo, _) = self.gate_m;
+        let first_cut = (direct_bin + lo / self.range_bin_m).floor() as i64;
+        self.map_start = first_cut - self.half_range as i64;
+        let start = self.map_start.rem_euclid(self.range_size as i64) as usize;
+        self.zoom
+            .prepare(start, &self.range_window, &mut self.premul);
+
+        // 3-5. Per port: deflation, range over the gate, Doppler.
+        let (mut t_defl, mut t_range, mut t_dop) = (0.0, 0.0, 0.0);
+        let (m, nd, occ, stride) = (
+            self.map_cols,
+            self.doppler_size,
+            self.occasions,
+            self.ports * self.tones,
+        );
+        for p in 0..self.ports {
+            let t = Instant::now();
+            let view = MatrixView {
+                data: &src[p * self.tones..],
+                rows: occ,
+                cols: self.tones,
+                row_stride: stride,
+            };
+            self.deflator.compute(&view);
+            if p == 0 {
+                self.last.power_iterations = self
+                    .deflator
+                    .iterations_used()
+                    .first()
+                    .copied()
+                    .unwrap_or(0);
+            }
+            t_defl += ms(t);
+
+            let t = Instant::now();
+            for n in 0..occ {
+                let o = (n * self.ports + p) * self.tones;
+                self.deflator
+                    .deflate_row(n, &src[o..o + self.tones], &mut self.row_buf);
+                self.zoom.process(
+                    &self.row_buf,
+                    &self.premul,
+                    start,
+                    &mut self.range_out[n * m..(n + 1) * m],
+                    &mut self.work,
+                    &mut self.scratch,
+                );
+            }
+            t_range += ms(t);
+
+            let t = Instant::now();
+            let dop = &mut self.dop[p * m * nd..(p + 1) * m * nd];
+            for (c, col) in dop.chunks_exact_mut(nd).enumerate() {
+                for (n, (z, &w)) in col[..occ].iter_mut().zip(&self.doppler_window).enumerate() {
+                    *z = self.range_out[n * m + c] * w;
+                }
+                col[occ..].fill(Complex32::new(0.0, 0.0));
+            }
+            self.doppler_fft
+                .process_with_scratch(dop, &mut self.doppler_scratch);
+            t_dop += ms(t);
+        }
+        times.deflation_ms = t_defl;
+        times.range_ms = t_range;
+        times.doppler_ms = t_dop;
+
+        // 6. Non-coherent sum over ports into power[d][c].
+        let t = Instant::now();
+        for c in 0..m {
+            self.power_col.fill(0.0);
+            for p in 0..self.ports {
+                let col = &self.dop[(p * m + c) * nd..(p * m + c + 1) * nd];
+                for (a, z) in self.power_col.iter_mut().zip(col) {
+                    *a += z.norm_sqr();
+                }
+            }
+            for (d, &v) in self.power_col.iter().enumerate() {
+                self.power[d * m + c] = v;
+            }
+        }
+        times.power_ms = ms(t);
+
+        // 7. OS-CFAR over the gate, notch rows untested.
+        let t = Instant::now();
+        self.crossers.clear();
+        let stats = self
+            .cfar
+            .detect(&self.power, &self.row_enabled, &mut self.crossers);
+        times.cfar_ms = ms(t);
+
+        // 8. Capacity, NMS, estimates.
+        let t = Instant::now();
+        let mut dropped_raw = 0;
+        nms::sort_strongest_first(&mut self.crossers);
+        if let Some(cap) = self.raw_cap {
+            if self.crossers.len() > cap {
+                dropped_raw = self.crossers.len() - cap;
+                self.crossers.truncate(cap);
+            }
+        }
+        self.kept.clear();
+        nms::suppress(
+            &self.crossers,
+            self.nms_range,
+            self.nms_doppler,
+            nd as u32,
+            &mut self.kept,
+        );
+        report.detections.clear();
+        for i in 0..self.kept.len() {
+            let cell = self.kept[i];
+            if let Some(det) = self.estimate(cell.row as usize, cell.col as usize, direct_bin) {
+                report.detections.push(det);
+            }
+        }
+        let mut dropped_report = 0;
+        if report.detections.len() > self.report_cap {
+            dropped_report = report.detections.len() - self.report_cap;
+            report.detections.truncate(self.report_cap);
+        }
+        times.post_ms = ms(t);
+        times.total_ms = ms(t_all);
+
+        report.cpi = frame.cpi;
+        report.t = t_s;
+        report.crossers = stats.crossers;
+        report.dropped = dropped_raw + dropped_report;
+        report.geometry = self.geometry;
+        report.wall_s = None;
+        self.sync_buf = synced;
+        self.last.cells_tested = stats.cells_tested;
+        self.last.exact_checks = stats.exact_checks;
+        self.last.crossers = stats.crossers;
+        self.last.dropped_raw = dropped_raw;
+        self.last.dropped_report = dropped_report;
+        self.last.direct_bin = direct_bin;
+        self.last.times = times;
+    }
+
+    /// Two-pass per-occasion sync: against occasion 0, then against the mean
+    /// of the corrected occasions.
+    fn synchronise(&mut self, data: &mut [Complex32]) {
+        let block = self.ports * self.tones;
+        self.sync_ref.copy_from_slice(&data[..block]);
+        for pass in 0..2 {
+            if pass == 1 {
+                self.sync_ref.fill(Complex32::new(0.0, 0.0));
+                let s = 1.0 / self.occasions as f32;
+                for occ in data.chunks_exact(block) {
+                    for (r, &z) in self.sync_ref.iter_mut().zip(occ) {
+                        *r += z * s;
+                    }
+                }
+            }
+            for occ in data.chunks_exact_mut(block) {
+                let (delta, phi) =
+                    sync::estimate(occ, &self.sync_ref, self.tones, self.grid, &mut self.sync_z);
+                sync::correct(occ, self.tones, self.grid, delta, phi);
+            }
+        }
+    }
+
+    /// Fractional bin of the strongest peak of the slow-time-averaged,
+    /// windowed, port-summed range profile (before deflation).
+    fn direct_path_bin(&mut self, src: &[Complex32]) -> f64 {
+        let block = self.ports * self.tones;
+        self.mean.fill(Complex32::new(0.0, 0.0));
+        for occ in src.chunks_exact(block) {
+            for (a, &z) in self.mean.iter_mut().zip(occ) {
+                *a += z;
+            }
+        }
+        self.profile.fill(0.0);
+        let nr = self.range_size;
+        for p in 0..self.ports {
+            let row = &self.mean[p * self.tones..(p + 1) * self.tones];
+            for ((b, &z), &w) in self.direct_buf.iter_mut().zip(row).zip(&self.range_window) {
+                *b = z * w;
+            }
+            self.direct_buf[self.tones..].fill(Complex32::new(0.0, 0.0));
+            self.direct_fft
+                .process_with_scratch(&mut self.direct_buf, &mut self.direct_scratch);
+            for (a, z) in self.profile.iter_mut().zip(&self.direct_buf) {
+                *a += z.norm_sqr();
+            }
+        }
+        let (mut best, mut best_v) = (0usize, f32::NEG_INFINITY);
+        for (i, &v) in self.profile.iter().enumerate() {
+            if v > best_v {
+                best = i;
+                best_v = v;
+            }
+        }
+        let l = self.profile[(best + nr - 1) % nr];
+        let r = self.profile[(best + 1) % nr];
+        best as f64 + log_parabolic_offset(l, best_v, r)
+    }
+
+    /// The detection of map cell `(row, col)`, or `None` when its
+    /// interpolated range rate falls inside the notch.
+    fn estimate(&mut self, row: usize, col: usize, direct_bin: f64) -> Option<Detection> {
+        let (m, nd) = (self.map_cols, self.doppler_size);
+        let p0 = self.power[row * m + col];
+        let dr = log_parabolic_offset(
+            self.power[row * m + col - 1],
+            p0,
+            self.power[row * m + col + 1],
+        );
+        let up = (row + 1) % nd;
+        let down = (row + nd - 1) % nd;
+        let dd = log_parabolic_offset(self.power[down * m + col], p0, self.power[up * m + col]);
+        let range_rate_mps = -(signed_bin(row, nd) as f64 + dd) * self.doppler_bin_mps;
+        if range_rate_mps.abs() < self.notch_mps {
+            return None;
+        }
+        let abs_bin = self.map_start + col as i64;
+        let excess_range_m = (abs_bin as f64 + dr - direct_bin) * self.range_bin_m;
+        for p in 0..self.ports {
+            self.port_vals[p] = self.dop[(p * m + col) * nd + row];
+        }
+        let (az, el) = interferometric_angles(
+            &self.port_vals,
+            self.array_rows,
+            self.array_cols,
+            self.spacing_wavelengths,
+        );
+        let noise = self.cfar.order_statistic(&self.power, row, col) as f64 * self.noise_scale;
+        let snr_db = if noise > 0.0 {
+            10.0 * (p0 as f64 / noise).log10()
+        } else {
+            f64::INFINITY
+        };
+        Some(Detection {
+            excess_range_m,
+            range_rate_mps,
+            azimuth_deg: az.unwrap_or(0.0).to_degrees(),
+            elevation_deg: el.unwrap_or(0.0).to_degrees(),
+            snr_db,
+            power_db: 10.0 * (p0 as f64).log10(),
+            range_bin: abs_bin.rem_euclid(self.range_size as i64) as u32,
+            doppler_bin: row as u32,
+        })
+    }
+}

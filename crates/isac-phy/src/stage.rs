@@ -1,0 +1,377 @@
+//! Building the sensing stage once from a validated scenario: every plan,
+//! window, multiplier and buffer the per-CPI path needs.
+
+use crate::error::{config, PhyError};
+use isac_dsp::cfar::{CfarWindow, Crosser, OsCfar};
+use isac_dsp::deflate::Deflator;
+use isac_dsp::gamma::OrderStatistic;
+use isac_dsp::sync::ToneGrid;
+use isac_dsp::window::Window;
+use isac_dsp::zoom::ZoomIdft;
+use isac_scenario::{CapacityMode, Scenario, WindowKind};
+use isac_types::BistaticGeometry;
+use num_complex::Complex32;
+use rustfft::{Fft, FftPlanner};
+use serde::Serialize;
+use std::sync::Arc;
+
+/// Power-iteration convergence: stop when `1 - |<u_prev, u>|^2` is below this.
+pub const POWER_ITERATION_TOLERANCE: f64 = 1e-9;
+
+/// Wall time of each part of the last CPI, milliseconds.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct PartTimes {
+    /// Per-occasion timing / phase synchronisation (0 when off).
+    pub sync_ms: f64,
+    /// Direct-path (timing reference) estimate.
+    pub direct_ms: f64,
+    /// Clutter deflation (power iteration).
+    pub deflation_ms: f64,
+    /// Range transforms of every occasion and port over the gate.
+    pub range_ms: f64,
+    /// Doppler transforms over the gate.
+    pub doppler_ms: f64,
+    /// Non-coherent port sum.
+    pub power_ms: f64,
+    /// OS-CFAR over the gate.
+    pub cfar_ms: f64,
+    /// Capacity, NMS, interpolation, angles, SNR.
+    pub post_ms: f64,
+    /// The whole CPI.
+    pub total_ms: f64,
+}
+
+/// Counters of the last CPI, beside its report.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct CpiStats {
+    /// CFAR cells under test (gate columns x Doppler rows outside the notch).
+    pub cells_tested: usize,
+    /// Cells decided by an exact count (not rejected by the CFAR lower bound).
+    pub exact_checks: usize,
+    /// Raw threshold crossings (before any cap).
+    pub crossers: usize,
+    /// Crossers lost to the raw-list cap.
+    pub dropped_raw: usize,
+    /// Detections lost to the report cap.
+    pub dropped_report: usize,
+    /// Fractional range bin of the direct path (the timing reference).
+    pub direct_bin: f64,
+    /// Power-iteration steps of the first direction, port 0.
+    pub power_iterations: usize,
+    /// Part timings.
+    pub times: PartTimes,
+}
+
+/// The PHY sensing stage: `CpiFrame -> DetectionReport`, built once per scenario.
+pub struct PhyStage {
+    pub(crate) geometry: BistaticGeometry,
+    pub(crate) occasions: usize,
+    pub(crate) ports: usize,
+    pub(crate) tones: usize,
+    pub(crate) array_rows: usize,
+    pub(crate) array_cols: usize,
+    pub(crate) spacing_wavelengths: f64,
+    pub(crate) range_size: usize,
+    pub(crate) doppler_size: usize,
+    pub(crate) range_bin_m: f64,
+    pub(crate) doppler_bin_mps: f64,
+    pub(crate) gate_m: (f64, f64),
+    pub(crate) gate_cols: usize,
+    pub(crate) half_range: usize,
+    pub(crate) map_cols: usize,
+    pub(crate) range_window: Vec<f32>,
+    pub(crate) doppler_window: Vec<f32>,
+    pub(crate) zoom: ZoomIdft,
+    pub(crate) premul: Vec<Complex32>,
+    pub(crate) row_buf: Vec<Complex32>,
+    pub(crate) range_out: Vec<Complex32>,
+    pub(crate) work: Vec<Complex32>,
+    pub(crate) scratch: Vec<Complex32>,
+    pub(crate) direct_fft: Arc<dyn Fft<f32>>,
+    pub(crate) direct_buf: Vec<Complex32>,
+    pub(crate) direct_scratch: Vec<Complex32>,
+    pub(crate) profile: Vec<f32>,
+    pub(crate) mean: Vec<Complex32>,
+    pub(crate) deflator: Deflator,
+    pub(crate) doppler_fft: Arc<dyn Fft<f32>>,
+    pub(crate) doppler_scratch: Vec<Complex32>,
+    pub(crate) dop: Vec<Complex32>,
+    pub(crate) power: Vec<f32>,
+    pub(crate) power_col: Vec<f32>,
+    pub(crate) row_enabled: Vec<bool>,
+    pub(crate) cfar: OsCfar,
+    pub(crate) alpha: f64,
+    pub(crate) noise_scale: f64,
+    pub(crate) crossers: Vec<Crosser>,
+    pub(crate) kept: Vec<Crosser>,
+    pub(crate) port_vals: Vec<Complex32>,
+    pub(crate) sync: bool,
+    pub(crate) sync_buf: Vec<Complex32>,
+    pub(crate) sync_ref: Vec<Complex32>,
+    pub(crate) sync_z: Vec<num_complex::Complex64>,
+    pub(crate) grid: ToneGrid,
+    pub(crate) raw_cap: Option<usize>,
+    pub(crate) report_cap: usize,
+    pub(crate) nms_range: u32,
+    pub(crate) nms_doppler: u32,
+    pub(crate) notch_mps: f64,
+    pub(crate) map_start: i64,
+    pub(crate) last: CpiStats,
+}
+
+fn window_of(kind: WindowKind) -> Window {
+    match kind {
+        WindowKind::Rect => Window::Rect,
+        WindowKind::Hann => Window::Hann,
+        WindowKind::Blackman => Window::BlackmanHarris,
+    }
+}
+
+impl PhyStage {
+    /// Plan the stage for `scenario`: FFT plans, windows, the OS-CFAR
+    /// multiplier for `detector.pfa` (plus `detector.cfar_offset_db`), the
+    /// range gate and every buffer. Errors name the scenario key at fault.
+    pub fn new(scenario: &Scenario) -> Result<PhyStage, PhyError> {
+        let d = &scenario.detector;
+        let w = &scenario.waveform;
+        let occasions = w.occasions_per_cpi;
+        let ports = scenario.gnb.ports();
+        let tones = w.srs_tones;
+        let nr = w.range_fft_size;
+        let nd = w.doppler_fft_size;
+        if nd < occasions {
+            return Err(config(
+                "waveform.doppler_fft_size",
+                format!("{nd} is below the {occasions} occasions per CPI"),
+            ));
+        }
+        if d.clutter_rank > occasions {
+            return Err(config(
+                "detector.clutter_rank",
+                format!("{} exceeds the {occasions} occasions", d.clutter_rank),
+            ));
+        }
+        let cw = CfarWindow {
+            guard_range: d.cfar_guard_range,
+            guard_doppler: d.cfar_guard_doppler,
+            train_range: d.cfar_train_range,
+            train_doppler: d.cfar_train_doppler,
+        };
+        if d.cfar_train_doppler == 0 && d.cfar_train_range == 0 {
+            return Err(config(
+                "detector.cfar_train_range",
+                "the CFAR needs training cells",
+            ));
+        }
+        if 2 * cw.half_doppler() >= nd {
+            return Err(config(
+                "detector.cfar_train_doppler",
+                format!(
+                    "CFAR window of {} Doppler rows does not fit in {nd} bins",
+                    2 * cw.half_doppler() + 1
+                ),
+            ));
+        }
+        let n_train = cw.training_cells();
+        let k = ((d.cfar_percentile * n_train as f64).round() as usize).clamp(1, n_train);
+        let (lo, hi) = scenario.range_gate_m();
+        if !(lo.is_finite() && hi.is_finite() && hi > lo) {
+            return Err(config(
+                "detector.range_gate_max_m",
+                format!("gate {lo} .. {hi} m is empty"),
+            ));
+        }
+        let gate_cols = ((hi - lo) / w.range_bin_m).ceil() as usize + 1;
+        let half_range = cw.half_range();
+        let map_cols = gate_cols + 2 * half_range;
+        if map_cols > nr {
+            return Err(config(
+                "detector.range_gate_max_m",
+                format!("gate plus CFAR support is {map_cols} bins, more than the {nr}-point range transform"),
+            ));
+        }
+        let os = OrderStatistic::new(n_train, k, ports as u32);
+        let alpha = os.multiplier(d.pfa) * 10f64.powf(d.cfar_offset_db / 10.0);
+        let noise_scale = ports as f64 / os.mean();
+        let zoom = ZoomIdft::new(nr, tones, map_cols);
+        let mut planner = FftPlanner::<f32>::new();
+        let direct_fft = planner.plan_fft_inverse(nr);
+        let doppler_fft = planner.plan_fft_forward(nd);
+        let (raw_cap, report_cap) = match d.capacity_mode {
+            CapacityMode::Declared => {
+                let raw = d.declared_raw_list();
+                let rep = d.declared_max_detections();
+                if raw == 0 {
+                    return Err(config(
+                        "detector.raw_list_override",
+                        "declared raw crosser list is 0 entries",
+                    ));
+                }
+                if rep == 0 {
+                    return Err(config(
+                        "detector.detections_per_target",
+                        "declared report cap is 0 detections",
+                    ));
+                }
+                (Some(raw), rep)
+            }
+            CapacityMode::Adaptive => (None, d.adaptive_max_detections.max(1)),
+        };
+        let doppler_bin_mps = w.doppler_bin_mps;
+        let row_enabled: Vec<bool> = (0..nd)
+            .map(|r| (signed_bin(r, nd) as f64 * doppler_bin_mps).abs() >= d.notch_halfwidth_mps)
+            .collect();
+        if !row_enabled.iter().any(|&e| e) {
+            return Err(config(
+                "detector.notch_halfwidth_mps",
+                "the notch blanks every Doppler bin",
+            ));
+        }
+        let imp = &scenario.channel.impairments;
+        let sync = d
+            .occasion_sync
+            .unwrap_or(imp.cfo_sigma_hz > 0.0 || imp.timing_sigma_s > 0.0);
+        let f0 = w.tone_offset_hz(0);
+        let grid = ToneGrid {
+            first_hz: f0,
+            spacing_hz: if tones > 1 {
+                w.tone_offset_hz(1) - f0
+            } else {
+                w.tone_spacing_hz
+            },
+        };
+        let zero = Complex32::new(0.0, 0.0);
+        let cut = half_range..half_range + gate_cols;
+        Ok(PhyStage {
+            geometry: scenario.geometry(),
+            occasions,
+            ports,
+            tones,
+            array_rows: scenario.gnb.rows,
+            array_cols: scenario.gnb.columns,
+            spacing_wavelengths: scenario.gnb.spacing_wavelengths,
+            range_size: nr,
+            doppler_size: nd,
+            range_bin_m: w.range_bin_m,
+            doppler_bin_mps,
+            gate_m: (lo, hi),
+            gate_cols,
+            half_range,
+            map_cols,
+            range_window: window_of(d.range_window).coefficients(tones),
+            doppler_window: window_of(d.doppler_window).coefficients(occasions),
+            premul: vec![zero; tones],
+            row_buf: vec![zero; tones],
+            range_out: vec![zero; occasions * map_cols],
+            work: vec![zero; zoom.work_len()],
+            scratch: vec![zero; zoom.scratch_len()],
+            zoom,
+            direct_buf: vec![zero; nr],
+            direct_scratch: vec![zero; direct_fft.get_inplace_scratch_len()],
+            direct_fft,
+            profile: vec![0.0; nr],
+            mean: vec![zero; ports * tones],
+            deflator: Deflator::new(
+                occasions,
+                tones,
+                d.clutter_rank,
+                d.power_iterations,
+                POWER_ITERATION_TOLERANCE,
+            ),
+            doppler_scratch: vec![zero; doppler_fft.get_inplace_scratch_len()],
+            doppler_fft,
+            dop: vec![zero; ports * map_cols * nd],
+            power: vec![0.0; nd * map_cols],
+            power_col: vec![0.0; nd],
+            row_enabled,
+            cfar: OsCfar::new(cw, k, alpha as f32, nd, map_cols, cut),
+            alpha,
+            noise_scale,
+            crossers: Vec::with_capacity(nd * gate_cols),
+            kept: Vec::with_capacity(nd * gate_cols),
+            port_vals: vec![zero; ports],
+            sync,
+            sync_buf: if sync {
+                vec![zero; occasions * ports * tones]
+            } else {
+                Vec::new()
+            },
+            sync_ref: if sync {
+                vec![zero; ports * tones]
+            } else {
+                Vec::new()
+            },
+            sync_z: vec![num_complex::Complex64::new(0.0, 0.0); tones],
+            grid,
+            raw_cap,
+            report_cap,
+            nms_range: d.nms_range_bins as u32,
+            nms_doppler: d.nms_doppler_bins as u32,
+            notch_mps: d.notch_halfwidth_mps,
+            map_start: 0,
+            last: CpiStats::default(),
+        })
+    }
+
+    /// Counters and timings of the last processed CPI.
+    pub fn last_stats(&self) -> &CpiStats {
+        &self.last
+    }
+
+    /// The OS-CFAR threshold multiplier in force (closed form times the calibration offset).
+    pub fn cfar_multiplier(&self) -> f64 {
+        self.alpha
+    }
+
+    /// OS-CFAR order `k` and training-cell count `N`.
+    pub fn cfar_order(&self) -> (usize, usize) {
+        (self.cfar.k(), self.cfar.window().training_cells())
+    }
+
+    /// Excess-range gate processed, m.
+    pub fn range_gate_m(&self) -> (f64, f64) {
+        self.gate_m
+    }
+
+    /// Number of range bins tested by the CFAR (the gate) and held in the map (gate plus CFAR support).
+    pub fn gate_bins(&self) -> (usize, usize) {
+        (self.gate_cols, self.map_cols)
+    }
+
+    /// True when the range transform uses the chirp-z method (else a full inverse FFT).
+    pub fn range_is_chirp_z(&self) -> bool {
+        self.zoom.is_chirp()
+    }
+
+    /// True when per-occasion synchronisation to the direct path is on.
+    pub fn sync_enabled(&self) -> bool {
+        self.sync
+    }
+
+    /// The last CPI's port-summed power map, `doppler_bins x map_cols`
+    /// row-major (a row per Doppler bin in FFT order), and the absolute range
+    /// bin of its column 0 (relative to the direct path: subtract
+    /// [`CpiStats::direct_bin`]).
+    pub fn power_map(&self) -> (&[f32], usize, usize, i64) {
+        (
+            &self.power,
+            self.doppler_size,
+            self.map_cols,
+            self.map_start,
+        )
+    }
+
+    /// Raw-list cap (`None` = adaptive: none) and report cap in force.
+    pub fn capacity(&self) -> (Option<usize>, usize) {
+        (self.raw_cap, self.report_cap)
+    }
+}
+
+/// FFT bin `r` of an `n`-point transform as a signed frequency index in `[-n/2, n/2)`.
+pub(crate) fn signed_bin(r: usize, n: usize) -> i64 {
+    if r < n.div_ceil(2) {
+        r as i64
+    } else {
+        r as i64 - n as i64
+    }
+}
