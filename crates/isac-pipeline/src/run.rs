@@ -167,13 +167,25 @@ pub fn run(opts: &RunOptions) -> Result<RunOutput> {
     bar.finish_and_clear();
     det_file.flush()?;
     if dropped > 0 {
-        tracing::warn!(dropped, "detector capacity caps dropped cells; see detections.jsonl `dropped`");
+        tracing::warn!(
+            dropped,
+            "detector capacity caps dropped cells; see detections.jsonl `dropped`"
+        );
     }
 
     let truth = all_truth(s);
-    write_truth_csv(BufWriter::new(fs::File::create(dir.join("truth.csv"))?), &truth)?;
-    write_tracks_csv(BufWriter::new(fs::File::create(dir.join("tracks.csv"))?), &tracks)?;
-    write_tracks_jsonl(BufWriter::new(fs::File::create(dir.join("tracks.jsonl"))?), &tracks)?;
+    write_truth_csv(
+        BufWriter::new(fs::File::create(dir.join("truth.csv"))?),
+        &truth,
+    )?;
+    write_tracks_csv(
+        BufWriter::new(fs::File::create(dir.join("tracks.csv"))?),
+        &tracks,
+    )?;
+    write_tracks_jsonl(
+        BufWriter::new(fs::File::create(dir.join("tracks.jsonl"))?),
+        &tracks,
+    )?;
     let summary = score_run(s, &truth, &tracks, &reports)?;
     write_json(&dir.join("summary.json"), &summary)?;
     let detections = detsum.rows();
