@@ -1,0 +1,77 @@
+//! Contract test (issue 5): the same recorded 3-UAV detections, from one run of
+//! channel -> PHY on scenarios/paper-3uav.toml (seed 1; regenerate with
+//! `isac run scenarios/paper-3uav.toml --out DIR` and copy detections.jsonl and
+//! truth.csv), through every association. Each must accept every report,
+//! publish well-formed records with monotonic identifiers, and track the
+//! well-sited UAV-A.
+
+use isac_pipeline::record::read_reports;
+use isac_pipeline::run::{load, score_run};
+use isac_pipeline::truth::read_truth_csv;
+use isac_tracker::Tracker;
+use std::collections::BTreeSet;
+use std::path::Path;
+
+fn data(name: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name)
+}
+
+#[test]
+fn gnn_pda_jpda_on_the_same_recorded_detections() {
+    let scenario_file = format!("{}/../../scenarios/paper-3uav.toml", env!("CARGO_MANIFEST_DIR"));
+    let reports = read_reports(&data("paper-3uav-seed1.detections.jsonl")).unwrap();
+    let truth =
+        read_truth_csv(&std::fs::read_to_string(data("paper-3uav-seed1.truth.csv")).unwrap())
+            .unwrap();
+    assert_eq!(reports.len(), 65);
+    // Missing every target in every CPI costs sqrt(c^2/2 * 3) = 24.5 m of GOSPA.
+    let all_missed = (20.0f64.powi(2) / 2.0 * 3.0).sqrt();
+    for assoc in ["gnn", "pda", "jpda"] {
+        let (s, _) = load(&scenario_file, &[format!("tracker.association={assoc}")]).unwrap();
+        let mut tracker = Tracker::new(&s.tracker).unwrap();
+        let mut records = Vec::new();
+        let mut seen: BTreeSet<u64> = BTreeSet::new();
+        let mut retired: BTreeSet<u64> = BTreeSet::new();
+        let mut prev: BTreeSet<u64> = BTreeSet::new();
+        for r in &reports {
+            let out = tracker.step(r.t, r).unwrap();
+            let now: BTreeSet<u64> = out.iter().map(|t| t.id).collect();
+            for id in &now {
+                assert!(!retired.contains(id), "{assoc}: identifier {id} recycled");
+                if !seen.contains(id) {
+                    assert!(
+                        seen.iter().all(|s| s < id),
+                        "{assoc}: identifier {id} not monotonic"
+                    );
+                    seen.insert(*id);
+                }
+            }
+            retired.extend(prev.difference(&now).copied());
+            prev = now;
+            for t in &out {
+                assert!(t.state.iter().all(|v| v.is_finite()), "{assoc}: non-finite state");
+                for i in 0..6 {
+                    assert!(t.covariance[i][i] > 0.0, "{assoc}: covariance diagonal");
+                    for j in 0..6 {
+                        let (a, b) = (t.covariance[i][j], t.covariance[j][i]);
+                        assert!((a - b).abs() <= 1e-9 * (1.0 + a.abs()), "{assoc}: asymmetric");
+                    }
+                }
+            }
+            records.extend(out);
+        }
+        let sum = score_run(&s, &truth, &records, &reports).unwrap();
+        let v = serde_json::to_value(&sum).unwrap();
+        let cov_a = v["targets"]["UAV-A"]["coverage"].as_f64().unwrap();
+        let gospa = v["gospa"]["mean_m"].as_f64().unwrap();
+        println!(
+            "{assoc}: coverage A/B/C {:.2}/{:.2}/{:.2}, GOSPA {gospa:.2} m, identifiers {}",
+            cov_a,
+            v["targets"]["UAV-B"]["coverage"].as_f64().unwrap_or(f64::NAN),
+            v["targets"]["UAV-C"]["coverage"].as_f64().unwrap_or(f64::NAN),
+            seen.len()
+        );
+        assert!(cov_a > 0.5, "{assoc}: UAV-A coverage {cov_a}");
+        assert!(gospa < all_missed, "{assoc}: GOSPA {gospa} no better than tracking nothing");
+    }
+}
