@@ -94,6 +94,23 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
+    /// Score given truth and track files with the run metrics (summary.json on stdout).
+    Score {
+        /// Scenario whose geometry and tracker sigmas the metrics use.
+        scenario: String,
+        /// truth.csv (`t,target,x,y,z,vx,vy,vz`).
+        #[arg(long)]
+        truth: PathBuf,
+        /// tracks.jsonl (full track records, one JSON object per line).
+        #[arg(long)]
+        tracks: PathBuf,
+        /// detections.jsonl, for availability and contention (optional).
+        #[arg(long)]
+        detections: Option<PathBuf>,
+        /// Override any scenario key.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
     /// Benchmarks of one stage (release build recommended: `cargo run --release -- bench ...`).
     Bench {
         #[command(subcommand)]
@@ -182,6 +199,28 @@ fn run(cmd: Command) -> Result<()> {
             print_or_json(json, &r, || isac_channel::render_link_budget(&r))
         }
         Command::Bench { stage } => bench_cmd::bench(stage),
+        Command::Score {
+            scenario,
+            truth,
+            tracks,
+            detections,
+            set,
+        } => {
+            use anyhow::Context;
+            let (s, _) = isac_pipeline::run::load(&scenario, &set)?;
+            let text = std::fs::read_to_string(&truth)
+                .with_context(|| format!("{}: cannot read", truth.display()))?;
+            let truth_rows = isac_pipeline::truth::read_truth_csv(&text)
+                .map_err(|e| anyhow::anyhow!("{}: {e}", truth.display()))?;
+            let track_rows = isac_pipeline::record::read_tracks_jsonl(&tracks)?;
+            let reports = match detections {
+                Some(d) => isac_pipeline::record::read_reports(&d)?,
+                None => Vec::new(),
+            };
+            let sum = isac_pipeline::run::score_run(&s, &truth_rows, &track_rows, &reports)?;
+            println!("{}", serde_json::to_string_pretty(&sum)?);
+            Ok(())
+        }
         Command::Characterize {
             absent,
             target,
