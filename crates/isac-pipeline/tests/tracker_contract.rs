@@ -13,12 +13,17 @@ use std::collections::BTreeSet;
 use std::path::Path;
 
 fn data(name: &str) -> std::path::PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name)
 }
 
 #[test]
 fn gnn_pda_jpda_on_the_same_recorded_detections() {
-    let scenario_file = format!("{}/../../scenarios/paper-3uav.toml", env!("CARGO_MANIFEST_DIR"));
+    let scenario_file = format!(
+        "{}/../../scenarios/paper-3uav.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
     let reports = read_reports(&data("paper-3uav-seed1.detections.jsonl")).unwrap();
     let truth =
         read_truth_csv(&std::fs::read_to_string(data("paper-3uav-seed1.truth.csv")).unwrap())
@@ -49,12 +54,18 @@ fn gnn_pda_jpda_on_the_same_recorded_detections() {
             retired.extend(prev.difference(&now).copied());
             prev = now;
             for t in &out {
-                assert!(t.state.iter().all(|v| v.is_finite()), "{assoc}: non-finite state");
+                assert!(
+                    t.state.iter().all(|v| v.is_finite()),
+                    "{assoc}: non-finite state"
+                );
                 for i in 0..6 {
                     assert!(t.covariance[i][i] > 0.0, "{assoc}: covariance diagonal");
                     for j in 0..6 {
                         let (a, b) = (t.covariance[i][j], t.covariance[j][i]);
-                        assert!((a - b).abs() <= 1e-9 * (1.0 + a.abs()), "{assoc}: asymmetric");
+                        assert!(
+                            (a - b).abs() <= 1e-9 * (1.0 + a.abs()),
+                            "{assoc}: asymmetric"
+                        );
                     }
                 }
             }
@@ -67,11 +78,18 @@ fn gnn_pda_jpda_on_the_same_recorded_detections() {
         println!(
             "{assoc}: coverage A/B/C {:.2}/{:.2}/{:.2}, GOSPA {gospa:.2} m, identifiers {}",
             cov_a,
-            v["targets"]["UAV-B"]["coverage"].as_f64().unwrap_or(f64::NAN),
-            v["targets"]["UAV-C"]["coverage"].as_f64().unwrap_or(f64::NAN),
+            v["targets"]["UAV-B"]["coverage"]
+                .as_f64()
+                .unwrap_or(f64::NAN),
+            v["targets"]["UAV-C"]["coverage"]
+                .as_f64()
+                .unwrap_or(f64::NAN),
             seen.len()
         );
         assert!(cov_a > 0.5, "{assoc}: UAV-A coverage {cov_a}");
-        assert!(gospa < all_missed, "{assoc}: GOSPA {gospa} no better than tracking nothing");
+        assert!(
+            gospa < all_missed,
+            "{assoc}: GOSPA {gospa} no better than tracking nothing"
+        );
     }
 }

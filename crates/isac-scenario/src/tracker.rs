@@ -105,6 +105,21 @@ pub struct TrackerConfig {
     /// difference has squared Mahalanobis distance (under the sum of their
     /// covariances) below this are one target; the younger is deleted. 0 = off.
     pub duplicate_distance2: f64,
+    /// Doppler-blind-zone-aware detection model: a track whose predicted
+    /// `|range rate|` lies inside the detector's zero-Doppler notch has
+    /// detection probability 0 in the missed-detection weight, and a
+    /// confirmed track's misses there do not count towards deletion.
+    /// `false` is the paper's behaviour.
+    pub notch_aware: bool,
+    /// Half-width of the zero-Doppler notch the tracker assumes, m/s. Must
+    /// agree with `detector.notch_halfwidth_mps` (same default, 0.42).
+    pub notch_halfwidth_mps: f64,
+    /// Margin added to the notch half-width in units of the predicted
+    /// range-rate sigma `sqrt(H P H^T)_vv` (0 = the predicted mean decides).
+    pub notch_margin_sigmas: f64,
+    /// Longest a confirmed track may coast on blind-zone misses since its
+    /// last hit before they count like any other miss, s.
+    pub blind_coast_max_s: f64,
 }
 
 impl Default for TrackerConfig {
@@ -142,6 +157,10 @@ impl Default for TrackerConfig {
             jpda_max_events: 50_000,
             incumbent_priority: true,
             duplicate_distance2: 4.0,
+            notch_aware: true,
+            notch_halfwidth_mps: 0.42,
+            notch_margin_sigmas: 0.0,
+            blind_coast_max_s: 10.0,
         }
     }
 }

@@ -667,6 +667,12 @@ fn validate_tracker(c: &Ctx, t: &TrackerConfig) -> Result<(), ScenarioError> {
     if t.duplicate_distance2 < 0.0 {
         return Err(c.err("tracker.duplicate_distance2", "must not be negative"));
     }
+    c.positive("tracker.notch_halfwidth_mps", t.notch_halfwidth_mps)?;
+    c.finite("tracker.notch_margin_sigmas", t.notch_margin_sigmas)?;
+    if t.notch_margin_sigmas < 0.0 {
+        return Err(c.err("tracker.notch_margin_sigmas", "must not be negative"));
+    }
+    c.positive("tracker.blind_coast_max_s", t.blind_coast_max_s)?;
     Ok(())
 }
 
@@ -699,8 +705,14 @@ fn validate_channel(c: &Ctx, ch: &ChannelConfig) -> Result<(), ScenarioError> {
         c.finite(&format!("channel.scatterers[{i}].rcs_dbsm"), s.rcs_dbsm)?;
     }
     for (f, v) in [
-        ("channel.impairments.cfo_sigma_hz", ch.impairments.cfo_sigma_hz),
-        ("channel.impairments.timing_sigma_s", ch.impairments.timing_sigma_s),
+        (
+            "channel.impairments.cfo_sigma_hz",
+            ch.impairments.cfo_sigma_hz,
+        ),
+        (
+            "channel.impairments.timing_sigma_s",
+            ch.impairments.timing_sigma_s,
+        ),
     ] {
         c.finite(f, v)?;
         if v < 0.0 {

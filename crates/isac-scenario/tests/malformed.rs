@@ -202,5 +202,36 @@ fn negative_impairment_sigma() {
 
 #[test]
 fn snr_weight_above_one() {
-    expect(&["tracker.snr_average_weight=2.0"], "tracker.snr_average_weight", "(0, 1]");
+    expect(
+        &["tracker.snr_average_weight=2.0"],
+        "tracker.snr_average_weight",
+        "(0, 1]",
+    );
+}
+
+#[test]
+fn notch_halfwidth_not_positive() {
+    expect(
+        &["tracker.notch_halfwidth_mps=0.0"],
+        "tracker.notch_halfwidth_mps",
+        "must be positive",
+    );
+}
+
+#[test]
+fn negative_notch_margin() {
+    expect(
+        &["tracker.notch_margin_sigmas=-1.0"],
+        "tracker.notch_margin_sigmas",
+        "must not be negative",
+    );
+}
+
+#[test]
+fn blind_coast_not_positive() {
+    expect(
+        &["tracker.blind_coast_max_s=-2.0"],
+        "tracker.blind_coast_max_s",
+        "must be positive",
+    );
 }

@@ -12,6 +12,9 @@ pub trait Deleter<const N: usize>: Send + Sync {
 /// Deletion on consecutive misses, on a failed M-of-N confirmation, and,
 /// with coast-bridging, a confirmed track kept alive (for re-association
 /// under its identifier) until the bridge horizon since its last hit.
+/// A confirmed track's misses excused by the Doppler blind zone do not count
+/// (`Track::counted_misses`) until `blind_coast_max_s` after its last hit;
+/// past that cap all its consecutive misses count.
 /// Duplicates: when two tracks updated at `t_s` are statistically one
 /// (`dx^T (P_a + P_b)^-1 dx < duplicate_distance2`), the younger
 /// (larger identifier) is deleted, so the older identifier survives.
@@ -27,6 +30,9 @@ pub struct MissDeleter {
     pub bridge_max_s: Option<f64>,
     /// Squared distance under which two tracks are duplicates (0 = off).
     pub duplicate_distance2: f64,
+    /// Cap on coasting through the blind zone since the last hit, s
+    /// (`None` = notch model off).
+    pub blind_coast_max_s: Option<f64>,
 }
 
 impl MissDeleter {
@@ -36,10 +42,15 @@ impl MissDeleter {
             TrackStatus::Tentative => {
                 missed_out || !track.can_still_confirm(self.confirm_m, self.confirm_n)
             }
-            TrackStatus::Confirmed => match self.bridge_max_s {
-                Some(b) => missed_out && t_s - track.last_hit_t_s > b,
-                None => missed_out,
-            },
+            TrackStatus::Confirmed => {
+                let since_hit_s = t_s - track.last_hit_t_s;
+                let counted_out = track.counted_misses >= self.delete_after_misses
+                    && self.bridge_max_s.is_none_or(|b| since_hit_s > b);
+                let blind_out = self
+                    .blind_coast_max_s
+                    .is_some_and(|c| missed_out && since_hit_s > c);
+                counted_out || blind_out
+            }
         }
     }
 }
@@ -100,6 +111,7 @@ mod tests {
             confirm_n: 5,
             bridge_max_s: Some(8.0),
             duplicate_distance2: 0.0,
+            blind_coast_max_s: None,
         };
         let mut t = confirmed();
         for _ in 0..5 {
@@ -117,6 +129,37 @@ mod tests {
     }
 
     #[test]
+    fn blind_misses_coast_until_the_cap() {
+        let d = MissDeleter {
+            delete_after_misses: 5,
+            confirm_m: 3,
+            confirm_n: 5,
+            bridge_max_s: None,
+            duplicate_distance2: 0.0,
+            blind_coast_max_s: Some(10.0),
+        };
+        let mut t = confirmed();
+        for _ in 0..12 {
+            t.record_outcome(false, true, 3, 5);
+        }
+        let one = std::slice::from_ref(&t);
+        // 12 excused misses, 7.68 s after the last hit (t = 0): kept.
+        assert_eq!(d.delete_tracks(one, 7.68), vec![false]);
+        assert_eq!(d.delete_tracks(one, 10.0), vec![false]);
+        // Past the cap every consecutive miss counts.
+        assert_eq!(d.delete_tracks(one, 10.01), vec![true]);
+        // Five misses outside the blind zone end it at once.
+        let mut u = confirmed();
+        for _ in 0..3 {
+            u.record_outcome(false, true, 3, 5);
+        }
+        for _ in 0..5 {
+            u.record(false, 3, 5);
+        }
+        assert_eq!(d.delete_tracks(std::slice::from_ref(&u), 5.12), vec![true]);
+    }
+
+    #[test]
     fn younger_duplicate_is_deleted() {
         let d = MissDeleter {
             delete_after_misses: 5,
@@ -124,6 +167,7 @@ mod tests {
             confirm_n: 5,
             bridge_max_s: None,
             duplicate_distance2: 4.0,
+            blind_coast_max_s: None,
         };
         let a = confirmed();
         let mut b = confirmed();

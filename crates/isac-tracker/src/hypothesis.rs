@@ -7,8 +7,25 @@
 //! `P_D N(nu; 0, S) f_snr`, where `f_snr = exp(-(snr - snr_track)^2 / (2 s^2))`
 //! is the echo-strength fingerprint. PDA normalizes them per track, JPDA
 //! multiplies them over joint events, GNN minimizes `-ln w`.
+//!
+//! With a [`DopplerNotch`] the detection probability of a track is
+//! `P_D P(|v| >= w)`, where `v` is the target's true range rate, because the
+//! detector blanks the Doppler bins `|v| < w` and its own Doppler error is far
+//! below `w` (median |dv| 0.003 m/s on the emulated chain). With the state's
+//! predicted range rate `v ~ N(v_pred, sigma^2)`, `sigma^2 = (H P H^T)_vv`:
+//! * missed: `lambda (1 - P_D P_G P_out)`, `P_out = 1 - P(|v| < w)`;
+//! * detection: `P_D P_out(z) N(nu; 0, S) f_snr`, with `P_out(z)` taken over
+//!   `v` given the detection (`v_pred + c S^-1 nu`, variance
+//!   `sigma^2 - c S^-1 c^T`, `c` the range-rate row of `H P H^T`).
+//!
+//! A converged track predicted inside the notch therefore has `P_D,eff ~ 0`
+//! (no pull onto clutter) while a detection that moves its range rate out of
+//! the notch (the target leaving it, or a young track with a wrong velocity)
+//! keeps its weight. `blind` (the deletion excuse) is the hard test
+//! `|v_pred| < w + k sigma`.
 
-use crate::measurement::MeasurementModel;
+use crate::chi2::chi2_cdf;
+use crate::measurement::{MeasurementModel, RANGE_RATE_ROW};
 use crate::motion::Predictor;
 use crate::state::{GaussianState, Vector};
 use crate::track::Track;
@@ -55,7 +72,7 @@ pub enum Hypothesis<const M: usize> {
         residual: Vector<M>,
         /// Squared Mahalanobis distance.
         distance2: f64,
-        /// `P_D N(nu; 0, S) f_snr`.
+        /// `P_D,eff N(nu; 0, S) f_snr`.
         weight: f64,
     },
 }
@@ -87,6 +104,85 @@ pub struct TrackHypotheses<const N: usize, const M: usize> {
     pub measurement_prediction: Option<MeasurementPrediction<N, M>>,
     /// `hypotheses[0]` is always [`Hypothesis::Missed`].
     pub hypotheses: Vec<Hypothesis<M>>,
+    /// The predicted range rate lies in the detector's Doppler blind zone
+    /// (always false without a [`DopplerNotch`]).
+    pub blind: bool,
+}
+
+/// The detector's zero-Doppler notch as the tracker models it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DopplerNotch {
+    /// Notch half-width, m/s (`detector.notch_halfwidth_mps`).
+    pub halfwidth_mps: f64,
+    /// Margin in predicted range-rate sigmas.
+    pub margin_sigmas: f64,
+}
+
+impl DopplerNotch {
+    /// True when a predicted range rate `rate_mps` with predicted sigma
+    /// `sigma_mps` (state uncertainty only) falls in the blind zone
+    /// `|rate| < halfwidth + margin x sigma`.
+    pub fn blind(&self, rate_mps: f64, sigma_mps: f64) -> bool {
+        rate_mps.abs() < self.halfwidth_mps + self.margin_sigmas * sigma_mps.max(0.0)
+    }
+
+    /// `P(|v| < halfwidth)` for `v ~ N(rate_mps, sigma_mps^2)`; a step at
+    /// zero sigma.
+    pub fn probability_inside(&self, rate_mps: f64, sigma_mps: f64) -> f64 {
+        let w = self.halfwidth_mps;
+        if sigma_mps.is_nan() || sigma_mps <= 1e-12 {
+            return if rate_mps.abs() < w { 1.0 } else { 0.0 };
+        }
+        let p = normal_cdf((w - rate_mps) / sigma_mps) - normal_cdf((-w - rate_mps) / sigma_mps);
+        p.clamp(0.0, 1.0)
+    }
+}
+
+/// Standard normal CDF from the exact chi-square(1) CDF:
+/// `Phi(z) = (1 + sign(z) P(chi2_1 < z^2)) / 2`.
+pub fn normal_cdf(z: f64) -> f64 {
+    let half = 0.5 * chi2_cdf(1, z * z);
+    if z >= 0.0 {
+        0.5 + half
+    } else {
+        0.5 - half
+    }
+}
+
+/// The notch seen from one measurement prediction: predicted range rate,
+/// its state-only variance and its cross covariance with the measurement.
+struct NotchView<const M: usize> {
+    rate_mps: f64,
+    var: f64,
+    /// `c S^-1`, the regression of the range rate on the innovation.
+    regression: nalgebra::SMatrix<f64, 1, M>,
+    /// `c S^-1 c^T`.
+    explained: f64,
+}
+
+impl<const M: usize> NotchView<M> {
+    fn new<const N: usize>(mp: &MeasurementPrediction<N, M>) -> Self {
+        let k = RANGE_RATE_ROW;
+        let c = (mp.covariance - mp.noise).row(k).into_owned();
+        let regression = c * mp.inverse;
+        NotchView {
+            rate_mps: mp.mean[k],
+            var: (mp.covariance[(k, k)] - mp.noise[(k, k)]).max(0.0),
+            regression,
+            explained: (regression * c.transpose())[(0, 0)],
+        }
+    }
+
+    fn sigma_mps(&self) -> f64 {
+        self.var.sqrt()
+    }
+
+    /// `P(|v| >= w | nu)`.
+    fn outside_given(&self, notch: &DopplerNotch, residual: &Vector<M>) -> f64 {
+        let m = self.rate_mps + (self.regression * residual)[(0, 0)];
+        let s = (self.var - self.explained).max(0.0).sqrt();
+        1.0 - notch.probability_inside(m, s)
+    }
 }
 
 /// Role: enumerate a track's hypotheses for one report.
@@ -118,6 +214,8 @@ pub struct DistanceHypothesiser<const N: usize, const M: usize> {
     pub gate_probability: f64,
     /// Fingerprint SNR sigma, dB (`None` = fingerprint off).
     pub fingerprint_sigma_db: Option<f64>,
+    /// Doppler blind zone (`None` = the paper's constant `P_D`).
+    pub notch: Option<DopplerNotch>,
 }
 
 impl<const N: usize, const M: usize> Hypothesiser<N, M> for DistanceHypothesiser<N, M> {
@@ -129,9 +227,20 @@ impl<const N: usize, const M: usize> Hypothesiser<N, M> for DistanceHypothesiser
         t_s: f64,
     ) -> TrackHypotheses<N, M> {
         let prediction = self.predictor.predict(&track.state, t_s);
-        let missed = self.clutter_density * (1.0 - self.pd * self.gate_probability);
-        let mut hypotheses = vec![Hypothesis::Missed { weight: missed }];
         let mp = self.updater.predict_measurement(&prediction, model).ok();
+        let view = match (&self.notch, &mp) {
+            (Some(n), Some(mp)) => Some((n, NotchView::new(mp))),
+            _ => None,
+        };
+        let (blind, p_out) = match &view {
+            Some((n, v)) => (
+                n.blind(v.rate_mps, v.sigma_mps()),
+                1.0 - n.probability_inside(v.rate_mps, v.sigma_mps()),
+            ),
+            None => (false, 1.0),
+        };
+        let missed = self.clutter_density * (1.0 - self.pd * self.gate_probability * p_out);
+        let mut hypotheses = vec![Hypothesis::Missed { weight: missed }];
         if let Some(mp) = &mp {
             for (j, z) in observations.measurements.iter().enumerate() {
                 let residual = model.residual(z, &mp.mean);
@@ -139,7 +248,11 @@ impl<const N: usize, const M: usize> Hypothesiser<N, M> for DistanceHypothesiser
                 if distance2.is_nan() || distance2 >= self.gate {
                     continue;
                 }
-                let mut weight = self.pd * (-0.5 * distance2 - mp.log_normalizer).exp();
+                let pd_eff = match &view {
+                    Some((n, v)) => self.pd * v.outside_given(n, &residual),
+                    None => self.pd,
+                };
+                let mut weight = pd_eff * (-0.5 * distance2 - mp.log_normalizer).exp();
                 if let Some(s) = self.fingerprint_sigma_db {
                     let d = observations.snr_db[j] - track.snr_db;
                     weight *= (-0.5 * (d / s).powi(2)).exp();
@@ -156,6 +269,7 @@ impl<const N: usize, const M: usize> Hypothesiser<N, M> for DistanceHypothesiser
             prediction,
             measurement_prediction: mp,
             hypotheses,
+            blind,
         }
     }
 }

@@ -41,10 +41,12 @@ pub use bench::{bench, BenchConfig, BenchReport};
 pub use deleter::{Deleter, MissDeleter};
 pub use error::TrackerError;
 pub use hypothesis::{
-    DistanceHypothesiser, Hypothesis, Hypothesiser, Observations, TrackHypotheses,
+    DistanceHypothesiser, DopplerNotch, Hypothesis, Hypothesiser, Observations, TrackHypotheses,
 };
 pub use initiator::{Birth, InhibitingInitiator, Initiator};
-pub use measurement::{Bistatic2d, Bistatic3d, BistaticModel, MeasurementModel, Sigmas};
+pub use measurement::{
+    Bistatic2d, Bistatic3d, BistaticModel, MeasurementModel, Sigmas, RANGE_RATE_ROW,
+};
 pub use motion::{ConstantVelocity, Predictor};
 pub use multi::{Management, MultiTargetTracker, StepCounts};
 pub use state::{GaussianState, Matrix, Vector};

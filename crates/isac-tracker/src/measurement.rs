@@ -17,6 +17,9 @@ use isac_scenario::TrackerConfig;
 use isac_types::{BistaticGeometry, Measurement, Vec3};
 use std::f64::consts::PI;
 
+/// Row of the range rate in every bistatic measurement vector (`[R v ...]`).
+pub const RANGE_RATE_ROW: usize = 1;
+
 /// Role: the observation function of one sensor, with its Jacobian, residual
 /// and noise.
 pub trait MeasurementModel<const N: usize, const M: usize>: Send + Sync {

@@ -31,6 +31,9 @@ pub struct Management {
     pub bridge_max_s: Option<f64>,
     /// Tentative tracks may not use detections inside a confirmed track's gate.
     pub incumbent_priority: bool,
+    /// Blind-zone coasting cap, s (`None` = notch model off): a confirmed
+    /// track's miss in the blind zone is excused within it.
+    pub blind_coast_max_s: Option<f64>,
 }
 
 /// Counters of one tracker run.
@@ -46,6 +49,8 @@ pub struct StepCounts {
     pub not_positive_definite: u64,
     /// JPDA clusters that exceeded the event budget (per track).
     pub inexact_associations: u64,
+    /// Track-CPIs whose miss the Doppler blind zone excused.
+    pub blind_misses: u64,
 }
 
 /// The composed tracker.
@@ -104,6 +109,7 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> MultiTargetTracker<
             self.counts.confirmed += u64::from(was != track.status);
             self.counts.not_positive_definite += u64::from(th.measurement_prediction.is_none());
             self.counts.inexact_associations += u64::from(!a.exact);
+            self.counts.blind_misses += u64::from(track.blind_last_step);
         }
         for b in self.initiator.initiate(model, obs, &used, &hyps, t_s) {
             self.last_id += 1;
@@ -127,10 +133,17 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> MultiTargetTracker<
         for t in &self.tracks {
             let coasted = bridging_only || !t.hit_last_step;
             if bridging_only {
-                let inside = self
+                let since_hit_s = t_s - t.last_hit_t_s;
+                let bridged = self
                     .management
                     .bridge_max_s
-                    .is_some_and(|b| t_s - t.last_hit_t_s <= b);
+                    .is_some_and(|b| since_hit_s <= b);
+                let blind = t.blind_last_step
+                    && self
+                        .management
+                        .blind_coast_max_s
+                        .is_some_and(|c| since_hit_s <= c);
+                let inside = bridged || blind;
                 if t.status != TrackStatus::Confirmed || !inside {
                     continue;
                 }
@@ -189,7 +202,9 @@ fn yield_to_confirmed<const N: usize, const M: usize>(
 
 /// Fold one association into a track: the weighted mixture of the missed
 /// (prediction) and detection (EKF update) posteriors, reduced to one
-/// Gaussian. With no detection weight the posterior is left untouched.
+/// Gaussian. With no detection weight the posterior is left untouched. A
+/// confirmed track's miss while blind (and within the blind-coast cap) is
+/// recorded as excused.
 fn absorb<const N: usize, const M: usize, O: BistaticModel<N, M>>(
     track: &mut Track<N>,
     th: &TrackHypotheses<N, M>,
@@ -241,5 +256,10 @@ fn absorb<const N: usize, const M: usize, O: BistaticModel<N, M>>(
         track.last_elevation_rad = obs.elevation_rad[j];
         track.last_hit_t_s = th.prediction.t_s;
     }
-    track.record(hit, mgmt.confirm_m, mgmt.confirm_n);
+    let excused = th.blind
+        && track.status == TrackStatus::Confirmed
+        && mgmt
+            .blind_coast_max_s
+            .is_some_and(|c| th.prediction.t_s - track.last_hit_t_s <= c);
+    track.record_outcome(hit, excused, mgmt.confirm_m, mgmt.confirm_n);
 }

@@ -18,6 +18,11 @@ pub struct Track<const N: usize> {
     pub window: VecDeque<bool>,
     /// Consecutive CPIs without a hit.
     pub consecutive_misses: usize,
+    /// Consecutive misses that count towards deletion: those not excused by
+    /// the Doppler blind zone (equal to `consecutive_misses` without it).
+    pub counted_misses: usize,
+    /// Whether the latest CPI was a miss excused by the blind zone.
+    pub blind_last_step: bool,
     /// CPIs since birth, the birth CPI counting as one.
     pub age_cpis: usize,
     /// Time of the last hit, s.
@@ -42,6 +47,8 @@ impl<const N: usize> Track<N> {
             status: TrackStatus::Tentative,
             window: VecDeque::from([true]),
             consecutive_misses: 0,
+            counted_misses: 0,
+            blind_last_step: false,
             age_cpis: 1,
             last_hit_t_s: t,
             snr_db,
@@ -58,16 +65,25 @@ impl<const N: usize> Track<N> {
 
     /// Record one CPI's outcome and apply the M-of-N confirmation rule.
     pub fn record(&mut self, hit: bool, confirm_m: usize, confirm_n: usize) {
+        self.record_outcome(hit, false, confirm_m, confirm_n);
+    }
+
+    /// As [`Track::record`], with `excused`: a miss the Doppler blind zone
+    /// explains, which does not add to `counted_misses` (ignored on a hit).
+    pub fn record_outcome(&mut self, hit: bool, excused: bool, confirm_m: usize, confirm_n: usize) {
         self.age_cpis += 1;
         self.hit_last_step = hit;
+        self.blind_last_step = !hit && excused;
         self.window.push_back(hit);
         while self.window.len() > confirm_n {
             self.window.pop_front();
         }
         if hit {
             self.consecutive_misses = 0;
+            self.counted_misses = 0;
         } else {
             self.consecutive_misses += 1;
+            self.counted_misses += usize::from(!excused);
         }
         if self.status == TrackStatus::Tentative && self.hits_in_window() >= confirm_m {
             self.status = TrackStatus::Confirmed;
@@ -122,6 +138,19 @@ mod tests {
         // 1 hit, 1 CPI left: cannot reach 3.
         assert!(!t.can_still_confirm(3, 5));
         assert_eq!(t.consecutive_misses, 3);
+    }
+
+    #[test]
+    fn excused_misses_do_not_count() {
+        let mut t = track();
+        t.record(false, 3, 5);
+        t.record_outcome(false, true, 3, 5);
+        t.record_outcome(false, true, 3, 5);
+        assert_eq!((t.consecutive_misses, t.counted_misses), (3, 1));
+        assert!(t.blind_last_step);
+        t.record_outcome(true, true, 3, 5);
+        assert_eq!((t.consecutive_misses, t.counted_misses), (0, 0));
+        assert!(!t.blind_last_step);
     }
 
     #[test]

@@ -7,7 +7,7 @@ use crate::associate::{DataAssociator, Gnn, Jpda, Pda};
 use crate::chi2::chi2_cdf;
 use crate::deleter::MissDeleter;
 use crate::error::TrackerError;
-use crate::hypothesis::{DistanceHypothesiser, Observations};
+use crate::hypothesis::{DistanceHypothesiser, DopplerNotch, Observations};
 use crate::initiator::InhibitingInitiator;
 use crate::measurement::{Bistatic2d, Bistatic3d, BistaticModel};
 use crate::motion::ConstantVelocity;
@@ -62,6 +62,8 @@ fn check(cfg: &TrackerConfig) -> Result<(), TrackerError> {
         ("birth_velocity_sigma_mps", cfg.birth_velocity_sigma_mps),
         ("snr_fingerprint_sigma_db", cfg.snr_fingerprint_sigma_db),
         ("snr_average_weight", cfg.snr_average_weight),
+        ("notch_halfwidth_mps", cfg.notch_halfwidth_mps),
+        ("blind_coast_max_s", cfg.blind_coast_max_s),
     ] {
         if !(v.is_finite() && v > 0.0) {
             return bad(field, format!("must be finite and > 0, got {v}"));
@@ -78,6 +80,7 @@ fn check(cfg: &TrackerConfig) -> Result<(), TrackerError> {
             cfg.elevation_birth_separation_deg,
         ),
         ("duplicate_distance2", cfg.duplicate_distance2),
+        ("notch_margin_sigmas", cfg.notch_margin_sigmas),
     ] {
         if !(v.is_finite() && v >= 0.0) {
             return bad(field, format!("must be finite and >= 0, got {v}"));
@@ -141,6 +144,11 @@ where
         AssociationKind::Pda | AssociationKind::Mht => Box::new(Pda),
     };
     let bridge = cfg.coast_bridging.then_some(cfg.coast_bridge_max_s);
+    let notch = cfg.notch_aware.then_some(DopplerNotch {
+        halfwidth_mps: cfg.notch_halfwidth_mps,
+        margin_sigmas: cfg.notch_margin_sigmas,
+    });
+    let blind_cap = cfg.notch_aware.then_some(cfg.blind_coast_max_s);
     MultiTargetTracker {
         predictor: predictor.clone(),
         updater: updater.clone(),
@@ -152,6 +160,7 @@ where
             clutter_density: cfg.clutter_density,
             gate_probability: chi2_cdf(M, cfg.gate),
             fingerprint_sigma_db: cfg.snr_fingerprint.then_some(cfg.snr_fingerprint_sigma_db),
+            notch,
         }),
         associator,
         initiator: Box::new(InhibitingInitiator {
@@ -170,6 +179,7 @@ where
             confirm_n: cfg.confirm_n,
             bridge_max_s: bridge,
             duplicate_distance2: cfg.duplicate_distance2,
+            blind_coast_max_s: blind_cap,
         }),
         management: Management {
             confirm_m: cfg.confirm_m,
@@ -181,6 +191,7 @@ where
                 .then_some(cfg.altitude_gate_sigmas * cfg.sigma_elevation_deg.to_radians()),
             bridge_max_s: bridge,
             incumbent_priority: cfg.incumbent_priority,
+            blind_coast_max_s: blind_cap,
         },
         tracks: Vec::new(),
         last_id: 0,

@@ -81,6 +81,7 @@ fn hypothesiser(pd: f64, clutter: f64) -> DistanceHypothesiser<4, 2> {
         clutter_density: clutter,
         gate_probability: 1.0,
         fingerprint_sigma_db: None,
+        notch: None,
     }
 }
 
