@@ -3,6 +3,7 @@
 
 mod bench_cmd;
 mod design_cmd;
+mod eval_cmd;
 mod run_cmd;
 
 use anyhow::Result;
@@ -116,6 +117,14 @@ enum Command {
         #[command(subcommand)]
         stage: bench_cmd::BenchStage,
     },
+    /// Re-run only the tracker on a run's recorded detections and rescore (sensor or wall timeline).
+    Replay(eval_cmd::ReplayArgs),
+    /// N seeded runs (resumable, shardable), optionally against a `--vs` arm; or `campaign merge DIR...`.
+    Campaign(eval_cmd::CampaignCmd),
+    /// Same as `campaign merge`: combine shard directories into one summary.json.
+    CampaignMerge(eval_cmd::MergeArgs),
+    /// Write DIR/report.md (the paper's tables beside ours) for a run or campaign directory.
+    Report(eval_cmd::ReportArgs),
     /// Closed-form design screens of a scenario (no simulation).
     Design {
         /// Scenario file (TOML).
@@ -199,6 +208,10 @@ fn run(cmd: Command) -> Result<()> {
             print_or_json(json, &r, || isac_channel::render_link_budget(&r))
         }
         Command::Bench { stage } => bench_cmd::bench(stage),
+        Command::Replay(a) => eval_cmd::replay_cmd(a),
+        Command::Campaign(c) => eval_cmd::campaign_cmd(c),
+        Command::CampaignMerge(m) => eval_cmd::merge_cmd(m),
+        Command::Report(a) => eval_cmd::report_cmd(a),
         Command::Score {
             scenario,
             truth,

@@ -3,9 +3,12 @@
 //! tests drive exactly what the `isac` binary runs without a subprocess.
 #![deny(missing_docs)]
 
+pub mod campaign;
 pub mod characterize;
 pub mod detsummary;
 pub mod manifest;
 pub mod record;
+pub mod replay;
 pub mod run;
 pub mod truth;
+pub mod wall;

@@ -1,0 +1,378 @@
+//! `isac replay`, `isac campaign` (and `campaign merge`), `isac report`:
+//! argument structs, one library call each, and the printed tables.
+
+use anyhow::{bail, Result};
+use clap::{Args, Subcommand};
+use isac_eval::{flatten_summary, CampaignSummary, Summary};
+use isac_pipeline::campaign::{campaign, merge, write_report, CampaignOptions, Shard};
+use isac_pipeline::replay::{replay, ReplayOptions, ReplaySettings, Timeline};
+use std::collections::BTreeMap;
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+/// `print!` that ignores a closed stdout (`isac ... | head`) instead of panicking.
+macro_rules! out {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout(), $($t)*);
+    }};
+}
+
+/// `println!` that ignores a closed stdout.
+macro_rules! outln {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
+
+/// `isac replay` arguments.
+#[derive(Debug, Args)]
+pub struct ReplayArgs {
+    /// Run directory written by `isac run` (or by a replay).
+    pub run_dir: PathBuf,
+    /// Change a tracker or evaluation setting: `tracker.KEY=V` or `eval.KEY=V`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Clock of publication and scoring [default: sensor; wall when --dilation is given].
+    #[arg(long, value_parser = ["sensor", "wall"])]
+    pub timeline: Option<String>,
+    /// Wall timeline: sensor time x X instead of the recorded wall clock (paper: 17).
+    #[arg(long, value_name = "X")]
+    pub dilation: Option<f64>,
+    /// Track-store TTL on the wall clock, s.
+    #[arg(long, default_value_t = 5.0)]
+    pub ttl_s: f64,
+    /// Metric poll period on the wall clock, s.
+    #[arg(long, default_value_t = 1.0)]
+    pub poll_s: f64,
+    /// Output directory [default: <RUN_DIR>-replay-<timeline>].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `isac campaign` arguments (or its `merge` form).
+#[derive(Debug, Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+pub struct CampaignCmd {
+    /// `merge DIR...`: combine shard directories.
+    #[command(subcommand)]
+    pub sub: Option<CampaignSub>,
+    /// Run a campaign.
+    #[command(flatten)]
+    pub run: CampaignArgs,
+}
+
+/// Campaign subcommands.
+#[derive(Debug, Subcommand)]
+pub enum CampaignSub {
+    /// Combine finished `--shard K/N` directories into the unsharded summary.json.
+    Merge(MergeArgs),
+}
+
+/// `isac campaign SCENARIO ...` arguments.
+#[derive(Debug, Args)]
+pub struct CampaignArgs {
+    /// Scenario file (TOML).
+    #[arg(required = true)]
+    pub scenario: Option<String>,
+    /// Number of seeds.
+    #[arg(long, default_value_t = 10)]
+    pub seeds: u64,
+    /// First seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed_start: u64,
+    /// Output directory [default: campaigns/<scenario>[-set-..][-vs-..]].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Scenario override for both arms.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Arm B setting: tracker.* / eval.* keys replay arm A (paired); others are fresh runs.
+    #[arg(long = "vs", value_name = "KEY=VALUE")]
+    pub vs: Vec<String>,
+    /// Run only slice K of N of the seeds (1-based), e.g. for Slurm array task K.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<Shard>,
+    /// Worker threads [default: available cores].
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Print the campaign summary as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `isac campaign merge` arguments.
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// Shard directories (one shared directory is fine).
+    #[arg(required = true)]
+    pub dirs: Vec<PathBuf>,
+    /// Where to write summary.json [default: the first directory].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print the campaign summary as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `isac report` arguments.
+#[derive(Debug, Args)]
+pub struct ReportArgs {
+    /// A run, replay or campaign directory (holding summary.json).
+    pub dir: PathBuf,
+    /// Also print the markdown.
+    #[arg(long)]
+    pub print: bool,
+}
+
+fn fmt(v: Option<f64>, dp: usize) -> String {
+    match v {
+        Some(x) if x.is_finite() => format!("{x:.dp$}"),
+        _ => "-".into(),
+    }
+}
+
+/// Metric rows of the printed tables: (label, dotted key, scale, decimals).
+fn rows(targets: &[String]) -> Vec<(String, String, f64, usize)> {
+    let mut r: Vec<(String, String, f64, usize)> = [
+        ("coverage %", "coverage", 100.0, 1),
+        ("coverage ceiling %", "coverage_ceiling", 100.0, 1),
+        ("IDF1", "idf1", 1.0, 3),
+        ("identifiers/target", "identifiers_per_target", 1.0, 2),
+        ("identity switches", "identity_switches", 1.0, 1),
+        ("fragmentations", "fragmentations", 1.0, 1),
+        ("mostly tracked", "mostly_tracked", 1.0, 1),
+        ("mostly lost", "mostly_lost", 1.0, 1),
+        ("GOSPA m", "gospa.mean_m", 1.0, 2),
+        ("  localisation m", "gospa.localisation_m", 1.0, 2),
+        ("  missed m", "gospa.missed_m", 1.0, 2),
+        ("  false m", "gospa.false_m", 1.0, 2),
+        ("horizontal RMSE m", "horizontal_rmse_m", 1.0, 2),
+        ("primary-id RMSE m", "primary_identity_rmse_m", 1.0, 2),
+        ("contested %", "contested_fraction", 100.0, 1),
+    ]
+    .iter()
+    .map(|(l, k, s, d)| (l.to_string(), k.to_string(), *s, *d))
+    .collect();
+    for t in targets {
+        for (f, l) in [
+            ("availability", "avail %"),
+            ("coverage", "coverage %"),
+            ("served_fraction", "served %"),
+        ] {
+            r.push((format!("{t} {l}"), format!("targets.{t}.{f}"), 100.0, 1));
+        }
+    }
+    r
+}
+
+fn target_names(s: &Summary) -> Vec<String> {
+    s.targets.keys().cloned().collect()
+}
+
+fn print_run_table(cols: &[(&str, &BTreeMap<String, f64>)], targets: &[String]) {
+    out!("{:<26}", "metric");
+    for (h, _) in cols {
+        out!(" {h:>12}");
+    }
+    outln!();
+    for (label, key, scale, dp) in rows(targets) {
+        if cols.iter().all(|(_, m)| !m.contains_key(&key)) {
+            continue;
+        }
+        out!("{label:<26}");
+        for (_, m) in cols {
+            out!(" {:>12}", fmt(m.get(&key).map(|v| v * scale), dp));
+        }
+        outln!();
+    }
+}
+
+/// `isac replay`.
+pub fn replay_cmd(a: ReplayArgs) -> Result<()> {
+    let timeline = match (a.timeline.as_deref(), a.dilation) {
+        (Some("sensor"), Some(_)) => bail!("--dilation applies to --timeline wall"),
+        (Some("sensor"), None) | (None, None) => Timeline::Sensor,
+        _ => Timeline::Wall,
+    };
+    let settings = ReplaySettings {
+        timeline,
+        dilation: a.dilation,
+        ttl_s: a.ttl_s,
+        poll_s: a.poll_s,
+        ..ReplaySettings::default()
+    };
+    let o = replay(&ReplayOptions {
+        run_dir: a.run_dir.clone(),
+        overrides: a.set,
+        settings,
+        out_dir: a.out,
+    })?;
+    if a.json {
+        outln!("{}", serde_json::to_string_pretty(&o.result.summary)?);
+        return Ok(());
+    }
+    let st = &o.info.settings;
+    let clock = match (st.timeline, st.dilation) {
+        (Timeline::Sensor, _) => "sensor timeline".to_string(),
+        (Timeline::Wall, None) => "recorded wall clock".to_string(),
+        (Timeline::Wall, Some(x)) => format!("wall clock = sensor time x {x}"),
+    };
+    outln!(
+        "replayed {} -> {} on the {clock}: {} {}, CPI gap mean {} s (max {} s), TTL {} s, coverage ceiling {} %",
+        a.run_dir.display(),
+        o.dir.display(),
+        o.result.polls,
+        if st.timeline == Timeline::Wall { "polls" } else { "CPIs" },
+        fmt(o.result.gap_mean_s, 2),
+        fmt(o.result.gap_max_s, 2),
+        st.ttl_s,
+        fmt(o.result.coverage_ceiling.map(|c| 100.0 * c), 1)
+    );
+    let replayed = flatten_summary(&o.result.summary);
+    let original = isac_pipeline::campaign::read_summary(&a.run_dir.join("summary.json"))
+        .ok()
+        .map(|s| flatten_summary(&s));
+    let targets = target_names(&o.result.summary);
+    match &original {
+        Some(orig) => print_run_table(&[("run", orig), ("replay", &replayed)], &targets),
+        None => print_run_table(&[("replay", &replayed)], &targets),
+    }
+    outln!("summary: {}", o.dir.join("summary.json").display());
+    Ok(())
+}
+
+fn print_campaign_table(c: &CampaignSummary, targets: &[String]) {
+    let two = c.metrics_b.is_some();
+    out!("{:<26} {:>16}", "metric", "A mean ± sd");
+    if two {
+        out!(
+            " {:>16} {:>9} {:>7} {:>6}",
+            "B mean ± sd",
+            "B - A",
+            "p",
+            "B>A"
+        );
+    }
+    outln!();
+    let cell = |m: Option<&isac_eval::MetricStats>, scale: f64, dp: usize| match m {
+        None => "-".to_string(),
+        Some(m) => match m.sd {
+            Some(sd) => format!("{:.dp$} ± {:.dp$}", m.mean * scale, sd * scale),
+            None => format!("{:.dp$}", m.mean * scale),
+        },
+    };
+    for (label, key, scale, dp) in rows(targets) {
+        let a = c.metrics.get(&key);
+        let b = c.metrics_b.as_ref().and_then(|m| m.get(&key));
+        if a.is_none() && b.is_none() {
+            continue;
+        }
+        out!("{label:<26} {:>16}", cell(a, scale, dp));
+        if two {
+            let cmp = c.comparison.as_ref().and_then(|m| m.get(&key));
+            out!(
+                " {:>16} {:>9} {:>7} {:>6}",
+                cell(b, scale, dp),
+                fmt(cmp.map(|x| x.diff_mean * scale), dp),
+                fmt(cmp.and_then(|x| x.p_value), 3),
+                cmp.and_then(|x| x.b_greater.map(|n| format!("{n}/{}", x.n_a)))
+                    .unwrap_or_else(|| "-".into()),
+            );
+        }
+        outln!();
+    }
+}
+
+/// `isac campaign` / `isac campaign merge`.
+pub fn campaign_cmd(c: CampaignCmd) -> Result<()> {
+    if let Some(CampaignSub::Merge(m)) = c.sub {
+        return merge_cmd(m);
+    }
+    let a = c.run;
+    let Some(scenario) = a.scenario else {
+        bail!("campaign: give a SCENARIO file (or `campaign merge DIR...`)");
+    };
+    let o = campaign(&CampaignOptions {
+        scenario_file: scenario,
+        seeds: a.seeds,
+        seed_start: a.seed_start,
+        out_dir: a.out,
+        overrides: a.set,
+        vs: a.vs,
+        shard: a.shard,
+        jobs: a.jobs,
+        progress: std::io::stderr().is_terminal(),
+    })?;
+    let arm = match o.spec.arm_b {
+        None => String::new(),
+        Some(k) => format!(
+            "; arm B {} ({})",
+            o.spec.vs.join(" "),
+            match k {
+                isac_pipeline::campaign::ArmB::Replay =>
+                    "replay of arm A's detections, paired sign-flip",
+                isac_pipeline::campaign::ArmB::Fresh => "fresh runs, Welch",
+            }
+        ),
+    };
+    match &o.summary {
+        None => {
+            outln!(
+                "shard {}: seeds {:?} in {}: ran {} runs + {} arm-B in {:.1} s{arm}; merge with `isac campaign merge`",
+                a.shard.map_or("-".into(), |s| format!("{}/{}", s.index, s.count)),
+                o.seeds,
+                o.dir.display(),
+                o.ran_a.len(),
+                o.ran_b.len(),
+                o.elapsed_s
+            );
+        }
+        Some(s) if a.json => outln!("{}", serde_json::to_string_pretty(s)?),
+        Some(s) => {
+            outln!(
+                "campaign {}: {} seeds ({} run now, {} arm-B now) in {:.1} s{arm}",
+                o.dir.display(),
+                s.runs,
+                o.ran_a.len(),
+                o.ran_b.len(),
+                o.elapsed_s
+            );
+            print_campaign_table(s, &o.spec.targets);
+            outln!("summary: {}", o.dir.join("summary.json").display());
+        }
+    }
+    Ok(())
+}
+
+/// `isac campaign merge` / `isac campaign-merge`.
+pub fn merge_cmd(m: MergeArgs) -> Result<()> {
+    let o = merge(&m.dirs, m.out.as_deref())?;
+    if m.json {
+        outln!("{}", serde_json::to_string_pretty(&o.summary)?);
+        return Ok(());
+    }
+    outln!(
+        "merged {} shards ({} seeds) into {}",
+        o.shards,
+        o.summary.runs,
+        o.dir.display()
+    );
+    print_campaign_table(&o.summary, &o.spec.targets);
+    outln!("summary: {}", o.dir.join("summary.json").display());
+    Ok(())
+}
+
+/// `isac report`.
+pub fn report_cmd(a: ReportArgs) -> Result<()> {
+    let o = write_report(&a.dir)?;
+    if a.print {
+        out!("{}", o.markdown);
+    }
+    outln!("wrote {} ({} report)", o.path.display(), o.kind);
+    Ok(())
+}

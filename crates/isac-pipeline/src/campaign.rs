@@ -1,0 +1,615 @@
+//! `isac campaign`: N seeded runs of one scenario, aggregated by
+//! `isac_eval::campaign_summary` (issue 6 item 4), and `isac report`.
+//!
+//! Layout of a campaign directory:
+//!
+//! ```text
+//! DIR/campaign.json          what the campaign is (scenario text, --set, --vs, seeds)
+//! DIR/seeds/<seed>/          arm A: one `isac run` directory per seed
+//! DIR/vs/seeds/<seed>/       arm B (with --vs): a replay of arm A's seed, or a fresh run
+//! DIR/summary.json           CampaignSummary (unsharded campaign, or after merge)
+//! DIR/shard-K-of-N.json      marker written by a finished `--shard K/N` slice
+//! ```
+//!
+//! Seeds run in parallel (rayon, one single-threaded run per seed). A seed whose
+//! `summary.json` exists and parses is not rerun, so an interrupted campaign
+//! resumes and a larger `--seeds` extends one. Every per-seed summary is read
+//! back from disk before aggregation, and the aggregation depends only on the
+//! set of `(seed, summary)` pairs, so merged shards give the unsharded
+//! `summary.json` byte for byte.
+
+use crate::replay::{is_replay_key, replay, split_overrides, ReplayOptions, ReplaySettings};
+use crate::run::{load, run, write_json, RunOptions};
+use anyhow::{bail, Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use isac_eval::{
+    campaign_summary, report_markdown, CampaignSummary, ReportOptions, ReportSource, Summary,
+};
+use isac_scenario::overrides::parse_override;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// How arm B of a `--vs` campaign is produced.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ArmB {
+    /// Only tracker / eval settings differ: replay arm A's detections (paired by seed).
+    Replay,
+    /// The scene differs: fresh runs on the same seeds (unpaired, Welch).
+    Fresh,
+}
+
+/// A deterministic slice of the seeds: seed `i` belongs to shard
+/// `(i - seed_start) mod count + 1`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    /// 1-based shard index `K`.
+    pub index: u64,
+    /// Number of shards `N`.
+    pub count: u64,
+}
+
+impl std::str::FromStr for Shard {
+    type Err = anyhow::Error;
+    fn from_str(s: &str) -> Result<Self> {
+        let (k, n) = s
+            .split_once('/')
+            .with_context(|| format!("--shard `{s}`: expected K/N, e.g. 2/8"))?;
+        let k: u64 = k
+            .trim()
+            .parse()
+            .with_context(|| format!("--shard `{s}`: K is not a number"))?;
+        let n: u64 = n
+            .trim()
+            .parse()
+            .with_context(|| format!("--shard `{s}`: N is not a number"))?;
+        if n == 0 || k == 0 || k > n {
+            bail!("--shard `{s}`: need 1 <= K <= N");
+        }
+        Ok(Shard { index: k, count: n })
+    }
+}
+
+/// Shard (1-based) of `seed` among `count` shards starting at `seed_start`.
+pub fn shard_of(seed: u64, seed_start: u64, count: u64) -> u64 {
+    (seed - seed_start) % count + 1
+}
+
+/// What a campaign is, written to `DIR/campaign.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CampaignSpec {
+    /// Scenario file as given.
+    pub scenario_file: String,
+    /// Scenario name.
+    pub scenario_name: String,
+    /// Scenario file text, verbatim.
+    pub scenario_source: String,
+    /// `--set` overrides of both arms.
+    pub overrides: Vec<String>,
+    /// `--vs` overrides of arm B.
+    pub vs: Vec<String>,
+    /// How arm B is produced (with `--vs`).
+    pub arm_b: Option<ArmB>,
+    /// First seed.
+    pub seed_start: u64,
+    /// Number of seeds.
+    pub seeds: u64,
+    /// Target names in scenario order (for reports).
+    pub targets: Vec<String>,
+}
+
+impl CampaignSpec {
+    /// The seeds, in order.
+    pub fn seed_list(&self) -> Vec<u64> {
+        (self.seed_start..self.seed_start + self.seeds).collect()
+    }
+
+    fn same_settings(&self, o: &CampaignSpec) -> bool {
+        self.scenario_source == o.scenario_source
+            && self.overrides == o.overrides
+            && self.vs == o.vs
+    }
+}
+
+/// The marker a finished shard leaves: `DIR/shard-K-of-N.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ShardMarker {
+    /// The campaign.
+    pub spec: CampaignSpec,
+    /// This slice.
+    pub shard: Shard,
+    /// Its seeds.
+    pub seeds: Vec<u64>,
+}
+
+/// What to run.
+#[derive(Debug, Clone)]
+pub struct CampaignOptions {
+    /// Scenario file.
+    pub scenario_file: String,
+    /// Number of seeds.
+    pub seeds: u64,
+    /// First seed.
+    pub seed_start: u64,
+    /// Output directory (default `campaigns/<scenario>[-set-...][-vs-...]`).
+    pub out_dir: Option<PathBuf>,
+    /// `--set` overrides (scenario keys) for both arms.
+    pub overrides: Vec<String>,
+    /// `--vs` overrides for arm B.
+    pub vs: Vec<String>,
+    /// Run only this slice of the seeds.
+    pub shard: Option<Shard>,
+    /// Worker threads (default: available cores).
+    pub jobs: Option<usize>,
+    /// Show a progress bar.
+    pub progress: bool,
+}
+
+/// What a campaign did.
+#[derive(Debug, Clone)]
+pub struct CampaignOutput {
+    /// The campaign directory.
+    pub dir: PathBuf,
+    /// The campaign.
+    pub spec: CampaignSpec,
+    /// The aggregate (`None` for a shard: merge the shards).
+    pub summary: Option<CampaignSummary>,
+    /// Seeds whose arm A was run now (the others were already finished).
+    pub ran_a: Vec<u64>,
+    /// Seeds whose arm B was produced now.
+    pub ran_b: Vec<u64>,
+    /// Seeds of this invocation (the shard's, or all).
+    pub seeds: Vec<u64>,
+    /// Wall time of the invocation, s.
+    pub elapsed_s: f64,
+}
+
+/// Characters kept in a default directory name.
+fn sanitize(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || "._=-".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+fn default_dir(name: &str, overrides: &[String], vs: &[String]) -> PathBuf {
+    let mut n = name.to_string();
+    if !overrides.is_empty() {
+        n += &format!("-set-{}", overrides.join("-"));
+    }
+    if !vs.is_empty() {
+        n += &format!("-vs-{}", vs.join("-"));
+    }
+    Path::new("campaigns").join(sanitize(&n))
+}
+
+/// The arm-B kind the `--vs` keys call for; errors on a mix of `eval.*` and scene keys.
+pub fn arm_b_kind(vs: &[String]) -> Result<Option<ArmB>> {
+    if vs.is_empty() {
+        return Ok(None);
+    }
+    let keys: Vec<String> = vs
+        .iter()
+        .map(|a| parse_override(a).map(|(k, _)| k))
+        .collect::<Result<_, _>>()?;
+    if keys.iter().all(|k| is_replay_key(k)) {
+        return Ok(Some(ArmB::Replay));
+    }
+    if let Some(k) = keys.iter().find(|k| k.starts_with("eval.")) {
+        bail!(
+            "--vs `{k}`: eval.* keys rescore a replay, but other --vs keys change the scene \
+             (fresh runs); compare them in separate campaigns"
+        );
+    }
+    Ok(Some(ArmB::Fresh))
+}
+
+/// Read a per-seed `summary.json`; errors name the file and line.
+pub fn read_summary(path: &Path) -> Result<Summary> {
+    let text =
+        fs::read_to_string(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    serde_json::from_str(&text)
+        .map_err(|e| anyhow::anyhow!("{}: line {}: {e}", path.display(), e.line()))
+}
+
+/// A seed directory is finished when its `summary.json` reads back.
+fn finished(dir: &Path) -> bool {
+    let p = dir.join("summary.json");
+    match read_summary(&p) {
+        Ok(_) => true,
+        Err(e) => {
+            if p.exists() {
+                tracing::warn!("{e:#}; rerunning that seed");
+            }
+            false
+        }
+    }
+}
+
+/// Arm A and arm B directories of `seed` under campaign directory `dir`.
+pub fn seed_dirs(dir: &Path, seed: u64) -> (PathBuf, PathBuf) {
+    (
+        dir.join("seeds").join(seed.to_string()),
+        dir.join("vs").join("seeds").join(seed.to_string()),
+    )
+}
+
+/// Aggregate the seeds of `spec`, reading each seed's summary from the
+/// directory `locate(seed)` returns.
+fn aggregate(spec: &CampaignSpec, locate: impl Fn(u64) -> PathBuf) -> Result<CampaignSummary> {
+    let mut a = Vec::new();
+    let mut b = Vec::new();
+    for seed in spec.seed_list() {
+        let (da, db) = seed_dirs(&locate(seed), seed);
+        a.push((seed, read_summary(&da.join("summary.json"))?));
+        if spec.arm_b.is_some() {
+            b.push((seed, read_summary(&db.join("summary.json"))?));
+        }
+    }
+    let paired = spec.arm_b == Some(ArmB::Replay);
+    Ok(campaign_summary(
+        &a,
+        spec.arm_b.map(|_| b.as_slice()),
+        paired,
+    )?)
+}
+
+/// Run (or resume) a campaign.
+pub fn campaign(opts: &CampaignOptions) -> Result<CampaignOutput> {
+    let t0 = Instant::now();
+    if opts.seeds == 0 {
+        bail!("--seeds must be at least 1");
+    }
+    if let Some(k) = opts
+        .overrides
+        .iter()
+        .find(|a| a.trim_start().starts_with("eval."))
+    {
+        bail!("--set `{k}`: eval.* keys are replay settings; use them with --vs or `isac replay`");
+    }
+    let (scenario, source) = load(&opts.scenario_file, &opts.overrides)?;
+    let arm_b = arm_b_kind(&opts.vs)?;
+    // Check the arm-B settings before running anything.
+    match arm_b {
+        Some(ArmB::Replay) => {
+            let split = split_overrides(&opts.vs)?;
+            ReplaySettings::default().apply(&split.eval)?;
+            let mut all = opts.overrides.clone();
+            all.extend(split.tracker);
+            load(&opts.scenario_file, &all).context("--vs")?;
+        }
+        Some(ArmB::Fresh) => {
+            let mut all = opts.overrides.clone();
+            all.extend(opts.vs.iter().cloned());
+            load(&opts.scenario_file, &all).context("--vs")?;
+        }
+        None => {}
+    }
+    let spec = CampaignSpec {
+        scenario_file: opts.scenario_file.clone(),
+        scenario_name: scenario.name.clone(),
+        scenario_source: source,
+        overrides: opts.overrides.clone(),
+        vs: opts.vs.clone(),
+        arm_b,
+        seed_start: opts.seed_start,
+        seeds: opts.seeds,
+        targets: scenario.targets.iter().map(|t| t.name.clone()).collect(),
+    };
+    let dir = opts
+        .out_dir
+        .clone()
+        .unwrap_or_else(|| default_dir(&spec.scenario_name, &spec.overrides, &spec.vs));
+    fs::create_dir_all(&dir).with_context(|| format!("{}: cannot create", dir.display()))?;
+    let spec_path = dir.join("campaign.json");
+    if spec_path.exists() {
+        let text = fs::read_to_string(&spec_path)
+            .with_context(|| format!("{}: cannot read", spec_path.display()))?;
+        let old: CampaignSpec = serde_json::from_str(&text)
+            .map_err(|e| anyhow::anyhow!("{}: line {}: {e}", spec_path.display(), e.line()))?;
+        if !old.same_settings(&spec) {
+            bail!(
+                "{}: this directory holds a campaign with other settings (scenario text, --set or \
+                 --vs differ); choose another --out",
+                spec_path.display()
+            );
+        }
+    }
+    if opts.shard.is_none() {
+        write_json(&spec_path, &spec)?;
+    }
+
+    let seeds: Vec<u64> = spec
+        .seed_list()
+        .into_iter()
+        .filter(|&s| match opts.shard {
+            None => true,
+            Some(sh) => shard_of(s, spec.seed_start, sh.count) == sh.index,
+        })
+        .collect();
+    let arms = if arm_b.is_some() { 2 } else { 1 };
+    let bar = if opts.progress {
+        ProgressBar::new((seeds.len() * arms) as u64)
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} runs ({elapsed}, eta {eta}) {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let jobs = opts
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .max(1);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs).build()?;
+    let outcomes: Vec<Result<(u64, bool, bool)>> = pool.install(|| {
+        seeds
+            .par_iter()
+            .map(|&seed| run_seed(&dir, &spec, seed, &bar).with_context(|| format!("seed {seed}")))
+            .collect()
+    });
+    bar.finish_and_clear();
+    let (mut ran_a, mut ran_b) = (vec![], vec![]);
+    for o in outcomes {
+        let (seed, a, b) = o?;
+        if a {
+            ran_a.push(seed);
+        }
+        if b {
+            ran_b.push(seed);
+        }
+    }
+    let summary = match opts.shard {
+        Some(shard) => {
+            let marker = ShardMarker {
+                spec: spec.clone(),
+                shard,
+                seeds: seeds.clone(),
+            };
+            write_json(
+                &dir.join(format!("shard-{}-of-{}.json", shard.index, shard.count)),
+                &marker,
+            )?;
+            None
+        }
+        None => {
+            let s = aggregate(&spec, |_| dir.clone())?;
+            write_json(&dir.join("summary.json"), &s)?;
+            Some(s)
+        }
+    };
+    Ok(CampaignOutput {
+        dir,
+        spec,
+        summary,
+        ran_a,
+        ran_b,
+        seeds,
+        elapsed_s: t0.elapsed().as_secs_f64(),
+    })
+}
+
+/// Run what is missing of one seed: arm A, then arm B. Returns what ran.
+fn run_seed(
+    dir: &Path,
+    spec: &CampaignSpec,
+    seed: u64,
+    bar: &ProgressBar,
+) -> Result<(u64, bool, bool)> {
+    let (da, db) = seed_dirs(dir, seed);
+    let mut ran_a = false;
+    if !finished(&da) {
+        run(&RunOptions {
+            scenario_file: spec.scenario_file.clone(),
+            overrides: spec.overrides.clone(),
+            seed,
+            out_dir: Some(da.clone()),
+            progress: false,
+        })?;
+        ran_a = true;
+    }
+    bar.inc(1);
+    let mut ran_b = false;
+    if let Some(kind) = spec.arm_b {
+        if !finished(&db) {
+            match kind {
+                ArmB::Replay => {
+                    replay(&ReplayOptions {
+                        run_dir: da,
+                        overrides: spec.vs.clone(),
+                        settings: ReplaySettings::default(),
+                        out_dir: Some(db),
+                    })?;
+                }
+                ArmB::Fresh => {
+                    let mut all = spec.overrides.clone();
+                    all.extend(spec.vs.iter().cloned());
+                    run(&RunOptions {
+                        scenario_file: spec.scenario_file.clone(),
+                        overrides: all,
+                        seed,
+                        out_dir: Some(db),
+                        progress: false,
+                    })?;
+                }
+            }
+            ran_b = true;
+        }
+        bar.inc(1);
+    }
+    Ok((seed, ran_a, ran_b))
+}
+
+/// What a merge produced.
+#[derive(Debug, Clone)]
+pub struct MergeOutput {
+    /// Where `summary.json` was written.
+    pub dir: PathBuf,
+    /// The campaign.
+    pub spec: CampaignSpec,
+    /// The aggregate.
+    pub summary: CampaignSummary,
+    /// Number of shards merged.
+    pub shards: u64,
+}
+
+/// Shard markers in `dir`.
+fn markers(dir: &Path) -> Result<Vec<(PathBuf, ShardMarker)>> {
+    let mut out = vec![];
+    let entries = fs::read_dir(dir).with_context(|| format!("{}: cannot list", dir.display()))?;
+    for e in entries {
+        let p = e?.path();
+        let name = p
+            .file_name()
+            .map(|n| n.to_string_lossy().to_string())
+            .unwrap_or_default();
+        if name.starts_with("shard-") && name.ends_with(".json") {
+            let text =
+                fs::read_to_string(&p).with_context(|| format!("{}: cannot read", p.display()))?;
+            let m: ShardMarker = serde_json::from_str(&text)
+                .map_err(|e| anyhow::anyhow!("{}: line {}: {e}", p.display(), e.line()))?;
+            out.push((p, m));
+        }
+    }
+    out.sort_by(|a, b| a.0.cmp(&b.0));
+    Ok(out)
+}
+
+/// Combine the shard directories of one campaign into the `summary.json` the
+/// unsharded campaign would have written (to `out`, default the first directory).
+pub fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<MergeOutput> {
+    let Some(first_dir) = dirs.first() else {
+        bail!("campaign merge: give at least one shard directory");
+    };
+    let mut found: Vec<(PathBuf, PathBuf, ShardMarker)> = vec![];
+    for d in dirs {
+        let ms = markers(d)?;
+        if ms.is_empty() {
+            bail!(
+                "{}: no shard-K-of-N.json marker (is it a finished --shard directory?)",
+                d.display()
+            );
+        }
+        found.extend(ms.into_iter().map(|(p, m)| (d.clone(), p, m)));
+    }
+    let (_, p0, m0) = &found[0];
+    let spec = m0.spec.clone();
+    let count = m0.shard.count;
+    let mut owner: std::collections::BTreeMap<u64, PathBuf> = Default::default();
+    for (d, p, m) in &found {
+        let same = m.spec.same_settings(&spec)
+            && m.spec.seed_start == spec.seed_start
+            && m.spec.seeds == spec.seeds
+            && m.shard.count == count;
+        if !same {
+            bail!(
+                "{}: belongs to another campaign than {} (settings, seeds or shard count differ)",
+                p.display(),
+                p0.display()
+            );
+        }
+        owner.entry(m.shard.index).or_insert_with(|| d.clone());
+    }
+    let missing: Vec<String> = (1..=count)
+        .filter(|k| !owner.contains_key(k))
+        .map(|k| format!("{k}/{count}"))
+        .collect();
+    if !missing.is_empty() {
+        bail!("campaign merge: shards {} are missing", missing.join(", "));
+    }
+    let summary = aggregate(&spec, |seed| {
+        owner[&shard_of(seed, spec.seed_start, count)].clone()
+    })?;
+    let dir = out.map_or_else(|| first_dir.clone(), Path::to_path_buf);
+    fs::create_dir_all(&dir).with_context(|| format!("{}: cannot create", dir.display()))?;
+    write_json(&dir.join("campaign.json"), &spec)?;
+    write_json(&dir.join("summary.json"), &summary)?;
+    Ok(MergeOutput {
+        dir,
+        spec,
+        summary,
+        shards: count,
+    })
+}
+
+/// What `isac report` wrote.
+#[derive(Debug, Clone)]
+pub struct ReportOutput {
+    /// `DIR/report.md`.
+    pub path: PathBuf,
+    /// `run` or `campaign`.
+    pub kind: &'static str,
+    /// The markdown.
+    pub markdown: String,
+}
+
+/// Write `DIR/report.md` for a run (or replay) directory or a campaign directory.
+pub fn write_report(dir: &Path) -> Result<ReportOutput> {
+    let sp = dir.join("summary.json");
+    let text = fs::read_to_string(&sp).with_context(|| format!("{}: cannot read", sp.display()))?;
+    let value: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| anyhow::anyhow!("{}: line {}: {e}", sp.display(), e.line()))?;
+    let is_campaign = value.get("metrics").is_some() && value.get("runs").is_some();
+    let parse_err = |e: serde_json::Error| anyhow::anyhow!("{}: {e}", sp.display());
+    let mut opts = ReportOptions {
+        title: format!("isac-uav report: {}", dir.display()),
+        arm_a: "ours".into(),
+        ..ReportOptions::default()
+    };
+    let (kind, markdown) = if is_campaign {
+        let c: CampaignSummary = serde_json::from_value(value).map_err(parse_err)?;
+        let cp = dir.join("campaign.json");
+        if let Ok(t) = fs::read_to_string(&cp) {
+            let spec: CampaignSpec = serde_json::from_str(&t)
+                .map_err(|e| anyhow::anyhow!("{}: line {}: {e}", cp.display(), e.line()))?;
+            if !spec.targets.is_empty() {
+                opts.targets = spec.targets.clone();
+            }
+            if !spec.vs.is_empty() {
+                opts.arm_b = format!("ours {}", spec.vs.join(" "));
+            }
+        }
+        (
+            "campaign",
+            report_markdown(ReportSource::Campaign(&c), &opts),
+        )
+    } else {
+        let s: Summary = serde_json::from_value(value).map_err(parse_err)?;
+        let mp = dir.join("manifest.json");
+        if let Ok(t) = fs::read_to_string(&mp) {
+            let m: serde_json::Value = serde_json::from_str(&t)
+                .map_err(|e| anyhow::anyhow!("{}: line {}: {e}", mp.display(), e.line()))?;
+            if let Some(ts) = m.pointer("/scenario/targets").and_then(|v| v.as_array()) {
+                let names: Vec<String> = ts
+                    .iter()
+                    .filter_map(|t| t.get("name").and_then(|n| n.as_str()).map(String::from))
+                    .collect();
+                if !names.is_empty() {
+                    opts.targets = names;
+                }
+            }
+            if let Some(tl) = m
+                .pointer("/replay/settings/timeline")
+                .and_then(|v| v.as_str())
+            {
+                opts.arm_a = format!("ours ({tl} replay)");
+            }
+        }
+        ("run", report_markdown(ReportSource::Run(&s), &opts))
+    };
+    let path = dir.join("report.md");
+    fs::write(&path, &markdown).with_context(|| format!("{}: cannot write", path.display()))?;
+    Ok(ReportOutput {
+        path,
+        kind,
+        markdown,
+    })
+}
