@@ -112,6 +112,21 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
+    /// Measure the detector's residual spread on recorded runs and recommend
+    /// tracker sigmas, by the paper's procedure (outlier-inclusive, truth-referenced).
+    Calibrate {
+        /// Scenario the runs were made with.
+        scenario: String,
+        /// Run directories (each with truth.csv and detections.jsonl).
+        #[arg(required = true)]
+        runs: Vec<PathBuf>,
+        /// Matching window in resolution cells (range and range rate).
+        #[arg(long, default_value_t = 2.0)]
+        window_cells: f64,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// Benchmarks of one stage (release build recommended: `cargo run --release -- bench ...`).
     Bench {
         #[command(subcommand)]
@@ -150,7 +165,20 @@ enum Command {
     },
 }
 
+/// Restore the default SIGPIPE action so that `isac ... | head` ends quietly,
+/// as Unix filters do, instead of panicking inside `println!` (Rust ignores
+/// SIGPIPE by default and turns the closed pipe into a write error).
+fn restore_sigpipe() {
+    #[cfg(unix)]
+    // SAFETY: called once at start-up, before any other thread exists;
+    // `signal` with SIG_DFL has no preconditions beyond a valid signal number.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 fn main() -> ExitCode {
+    restore_sigpipe();
     let cli = Cli::parse();
     let filter = tracing_subscriber::EnvFilter::try_new(&cli.log)
         .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
@@ -208,6 +236,42 @@ fn run(cmd: Command) -> Result<()> {
             print_or_json(json, &r, || isac_channel::render_link_budget(&r))
         }
         Command::Bench { stage } => bench_cmd::bench(stage),
+        Command::Calibrate {
+            scenario,
+            runs,
+            window_cells,
+            json,
+        } => {
+            if !(window_cells > 0.0 && window_cells.is_finite()) {
+                anyhow::bail!("--window-cells must be positive, got {window_cells}");
+            }
+            let (s, _) = isac_pipeline::run::load(&scenario, &[])?;
+            let dirs: Vec<&std::path::Path> = runs.iter().map(|p| p.as_path()).collect();
+            let c = isac_pipeline::calibrate::calibrate(&s, &dirs, window_cells)?;
+            print_or_json(json, &c, || {
+                let names = [
+                    "excess range m",
+                    "range rate m/s",
+                    "azimuth deg",
+                    "elevation deg",
+                ];
+                let mut t = format!(
+                    "{} matched detections ({} unmatched) over {} runs\n{:<16} {:>10} {:>10} {:>12} {:>8}\n",
+                    c.residuals, c.unmatched, c.runs.len(), "residual", "bias", "rms", "recommended", "paper"
+                );
+                for k in 0..4 {
+                    t.push_str(&format!(
+                        "{:<16} {:>10.4} {:>10.4} {:>12} {:>8}\n",
+                        names[k], c.bias[k], c.rms[k], c.sigma[k], c.paper_sigma[k]
+                    ));
+                }
+                t.push_str(&format!(
+                    "put in force with: --set {}\n",
+                    c.overrides.join(" --set ")
+                ));
+                t
+            })
+        }
         Command::Replay(a) => eval_cmd::replay_cmd(a),
         Command::Campaign(c) => eval_cmd::campaign_cmd(c),
         Command::CampaignMerge(m) => eval_cmd::merge_cmd(m),

@@ -3,6 +3,7 @@
 //! tests drive exactly what the `isac` binary runs without a subprocess.
 #![deny(missing_docs)]
 
+pub mod calibrate;
 pub mod campaign;
 pub mod characterize;
 pub mod detsummary;

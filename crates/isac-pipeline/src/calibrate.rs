@@ -1,0 +1,207 @@
+//! Measurement-noise calibration by the paper's own procedure (appendix
+//! Observation Model): the tracker's `R` is set from the **outlier-inclusive,
+//! truth-referenced residual spread** of the detector it is fed.
+//!
+//! Each detection is matched to the true target nearest to it in range and
+//! range rate only (never in angle, so the angle residuals are not made
+//! circular), normalised by the true resolution cells; a match is kept when it
+//! lies within `window_cells` cells in both. Every kept residual counts
+//! (outliers included, no robust trimming) and the recommended sigma is its
+//! RMS, floored at the quantisation of the interpolated bins (`bin / sqrt 12`).
+//! The result is written as the `--set` lines that put it in force.
+
+use crate::record::read_reports;
+use crate::truth::read_truth_csv;
+use anyhow::{Context, Result};
+use isac_scenario::Scenario;
+use isac_types::Vec3;
+use serde::Serialize;
+use std::path::Path;
+
+/// Residual spread and the sigmas it recommends.
+#[derive(Debug, Clone, Serialize)]
+pub struct Calibration {
+    /// Run directories measured.
+    pub runs: Vec<String>,
+    /// Matched detections.
+    pub residuals: usize,
+    /// Detections with no true target inside the window (not used).
+    pub unmatched: usize,
+    /// Mean residual (bias) in excess range, m; rate m/s; azimuth deg; elevation deg.
+    pub bias: [f64; 4],
+    /// RMS residual, same units.
+    pub rms: [f64; 4],
+    /// Recommended tracker sigmas: range m, rate m/s, azimuth deg, elevation deg.
+    pub sigma: [f64; 4],
+    /// The sigmas the paper's chain measured (Table params), for comparison.
+    pub paper_sigma: [f64; 4],
+    /// `--set` overrides that put the recommendation in force.
+    pub overrides: Vec<String>,
+}
+
+/// Measure the residual spread of the recorded runs in `dirs` (each a run
+/// directory with `truth.csv` and `detections.jsonl`), matching within
+/// `window_cells` resolution cells.
+pub fn calibrate(s: &Scenario, dirs: &[&Path], window_cells: f64) -> Result<Calibration> {
+    let g = s.geometry();
+    let w = &s.waveform;
+    let (cell_r, cell_v) = (w.range_resolution_m, w.doppler_resolution_mps);
+    let mut res: Vec<[f64; 4]> = Vec::new();
+    let mut unmatched = 0usize;
+    for dir in dirs {
+        let tpath = dir.join("truth.csv");
+        let text = std::fs::read_to_string(&tpath)
+            .with_context(|| format!("{}: cannot read", tpath.display()))?;
+        let truth =
+            read_truth_csv(&text).map_err(|e| anyhow::anyhow!("{}: {e}", tpath.display()))?;
+        let reports = read_reports(&dir.join("detections.jsonl"))?;
+        for r in &reports {
+            let live: Vec<(Vec3, Vec3)> = truth
+                .iter()
+                .filter(|t| (t.t - r.t).abs() < 1e-6)
+                .map(|t| (t.position_m, t.velocity_mps))
+                .collect();
+            for d in &r.detections {
+                let best = live
+                    .iter()
+                    .map(|(p, v)| {
+                        let e = [
+                            d.excess_range_m - g.excess_range_m(*p),
+                            d.range_rate_mps - g.range_rate_mps(*p, *v),
+                            d.azimuth_deg - g.azimuth_rad(*p).to_degrees(),
+                            d.elevation_deg - g.elevation_rad(*p).to_degrees(),
+                        ];
+                        let n = (e[0] / cell_r).powi(2) + (e[1] / cell_v).powi(2);
+                        (n, e)
+                    })
+                    .min_by(|a, b| a.0.total_cmp(&b.0));
+                match best {
+                    Some((_, e))
+                        if e[0].abs() <= window_cells * cell_r
+                            && e[1].abs() <= window_cells * cell_v =>
+                    {
+                        res.push(e)
+                    }
+                    _ => unmatched += 1,
+                }
+            }
+        }
+    }
+    let n = res.len().max(1) as f64;
+    let mut bias = [0.0; 4];
+    let mut rms = [0.0; 4];
+    for e in &res {
+        for k in 0..4 {
+            bias[k] += e[k] / n;
+            rms[k] += e[k] * e[k] / n;
+        }
+    }
+    rms.iter_mut().for_each(|v| *v = v.sqrt());
+    let floor = [
+        w.range_bin_m / 12f64.sqrt(),
+        w.doppler_bin_mps / 12f64.sqrt(),
+        0.0,
+        0.0,
+    ];
+    let round_up = |v: f64| {
+        // Two significant digits, rounded up.
+        if v <= 0.0 {
+            return 0.0;
+        }
+        let mag = v.log10().floor() as i32 - 1;
+        let up = (v / 10f64.powi(mag)).ceil();
+        let decimals = (-mag).max(0) as usize;
+        format!("{:.*}", decimals, up * 10f64.powi(mag))
+            .parse()
+            .unwrap_or(v)
+    };
+    let sigma: Vec<f64> = (0..4).map(|k| round_up(rms[k].max(floor[k]))).collect();
+    let names = [
+        "tracker.sigma_range_m",
+        "tracker.sigma_range_rate_mps",
+        "tracker.sigma_azimuth_deg",
+        "tracker.sigma_elevation_deg",
+    ];
+    Ok(Calibration {
+        runs: dirs.iter().map(|d| d.display().to_string()).collect(),
+        residuals: res.len(),
+        unmatched,
+        bias,
+        rms,
+        sigma: [sigma[0], sigma[1], sigma[2], sigma[3]],
+        paper_sigma: [6.0, 0.89, 6.2, 9.3],
+        overrides: names
+            .iter()
+            .zip(&sigma)
+            .map(|(n, v)| format!("{n}={v}"))
+            .collect(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::record::write_report_line;
+    use crate::truth::write_truth_csv;
+    use isac_types::{Detection, DetectionReport, TruthSample};
+
+    /// Residuals of +-e around the truth give bias 0 and RMS e exactly; a
+    /// detection far from every target is counted as unmatched.
+    #[test]
+    fn rms_of_symmetric_residuals() {
+        let path = format!(
+            "{}/../../scenarios/single-target.toml",
+            env!("CARGO_MANIFEST_DIR")
+        );
+        let s = Scenario::load(&path, &[]).unwrap();
+        let g = s.geometry();
+        let dir = tempfile::tempdir().unwrap();
+        let mut truth = Vec::new();
+        let mut lines = Vec::new();
+        for k in 0..4u64 {
+            let t = s.cpi_time_s(k);
+            let (p, v) = s.targets[0].trajectory.state_at(t).unwrap();
+            truth.push(TruthSample {
+                t,
+                target: "UAV-A".into(),
+                position_m: p,
+                velocity_mps: v,
+            });
+            let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+            let det = |dr: f64| Detection {
+                excess_range_m: g.excess_range_m(p) + dr,
+                range_rate_mps: g.range_rate_mps(p, v) + sign * 0.01,
+                azimuth_deg: g.azimuth_rad(p).to_degrees() + sign * 0.5,
+                elevation_deg: g.elevation_rad(p).to_degrees() - sign * 2.0,
+                snr_db: 20.0,
+                power_db: 0.0,
+                range_bin: 0,
+                doppler_bin: 0,
+            };
+            let r = DetectionReport {
+                cpi: k,
+                t,
+                detections: vec![det(sign * 1.5), det(300.0)],
+                crossers: 2,
+                dropped: 0,
+                geometry: g,
+                wall_s: None,
+            };
+            write_report_line(&mut lines, &r).unwrap();
+        }
+        std::fs::write(dir.path().join("detections.jsonl"), &lines).unwrap();
+        let f = std::fs::File::create(dir.path().join("truth.csv")).unwrap();
+        write_truth_csv(f, &truth).unwrap();
+        let c = calibrate(&s, &[dir.path()], 2.0).unwrap();
+        assert_eq!(c.residuals, 4);
+        assert_eq!(c.unmatched, 4);
+        let want = [1.5, 0.01, 0.5, 2.0];
+        for k in 0..4 {
+            assert!(c.bias[k].abs() < 1e-6, "bias {k}: {}", c.bias[k]);
+            assert!((c.rms[k] - want[k]).abs() < 1e-6, "rms {k}: {}", c.rms[k]);
+        }
+        // Range rate is floored at the Doppler bin / sqrt(12) = 0.0204 -> 0.021.
+        assert_eq!(c.sigma, [1.5, 0.021, 0.5, 2.0]);
+        assert_eq!(c.overrides[0], "tracker.sigma_range_m=1.5");
+    }
+}
