@@ -259,10 +259,10 @@ fn run(cmd: Command) -> Result<()> {
                     "{} matched detections ({} unmatched) over {} runs\n{:<16} {:>10} {:>10} {:>12} {:>8}\n",
                     c.residuals, c.unmatched, c.runs.len(), "residual", "bias", "rms", "recommended", "paper"
                 );
-                for k in 0..4 {
+                for (k, name) in names.iter().enumerate() {
                     t.push_str(&format!(
                         "{:<16} {:>10.4} {:>10.4} {:>12} {:>8}\n",
-                        names[k], c.bias[k], c.rms[k], c.sigma[k], c.paper_sigma[k]
+                        name, c.bias[k], c.rms[k], c.sigma[k], c.paper_sigma[k]
                     ));
                 }
                 t.push_str(&format!(

@@ -196,9 +196,9 @@ mod tests {
         assert_eq!(c.residuals, 4);
         assert_eq!(c.unmatched, 4);
         let want = [1.5, 0.01, 0.5, 2.0];
-        for k in 0..4 {
+        for (k, w) in want.iter().enumerate() {
             assert!(c.bias[k].abs() < 1e-6, "bias {k}: {}", c.bias[k]);
-            assert!((c.rms[k] - want[k]).abs() < 1e-6, "rms {k}: {}", c.rms[k]);
+            assert!((c.rms[k] - w).abs() < 1e-6, "rms {k}: {}", c.rms[k]);
         }
         // Range rate is floored at the Doppler bin / sqrt(12) = 0.0204 -> 0.021.
         assert_eq!(c.sigma, [1.5, 0.021, 0.5, 2.0]);
