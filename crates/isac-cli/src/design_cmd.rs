@@ -32,6 +32,10 @@ pub fn design(s: &Scenario, az_limit_deg: f64, json: bool) -> Result<()> {
         pct(r.resolvable_fraction),
         pct(r.elevation_only_fraction)
     );
+    if r.targets.is_empty() {
+        println!("no targets: only the scene cells apply");
+        return Ok(());
+    }
     println!();
     println!(
         "{:<8} {:>6} {:>6} {:>17} {:>13} {:>13} {:>15} {:>15} {:>7} {:>6} {:>5} {:>16}",
