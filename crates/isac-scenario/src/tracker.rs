@@ -61,6 +61,13 @@ pub struct TrackerConfig {
     pub clutter_density: f64,
     /// Use the Joseph-form covariance update.
     pub joseph: bool,
+    /// Iterated EKF: Gauss-Newton relinearizations of each measurement update
+    /// after the first EKF step (0 = plain EKF). See docs/tracker.md.
+    pub iterated_updates: usize,
+    /// Gaussian second-order update: add the expected second-order
+    /// linearization error of the measurement function to the predicted
+    /// measurement and its covariance. See docs/tracker.md.
+    pub second_order_update: bool,
     /// Confirmation: M hits ...
     pub confirm_m: usize,
     /// ... in the last N CPIs.
@@ -138,6 +145,8 @@ impl Default for TrackerConfig {
             pd: 0.8,
             clutter_density: 1e-4,
             joseph: true,
+            iterated_updates: 0,
+            second_order_update: false,
             confirm_m: 4,
             confirm_n: 5,
             delete_after_misses: 5,

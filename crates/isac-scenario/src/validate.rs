@@ -673,8 +673,21 @@ fn validate_tracker(c: &Ctx, t: &TrackerConfig) -> Result<(), ScenarioError> {
         return Err(c.err("tracker.notch_margin_sigmas", "must not be negative"));
     }
     c.positive("tracker.blind_coast_max_s", t.blind_coast_max_s)?;
+    if t.iterated_updates > MAX_ITERATED_UPDATES {
+        return Err(c.err(
+            "tracker.iterated_updates",
+            format!(
+                "must be at most {MAX_ITERATED_UPDATES}, got {}",
+                t.iterated_updates
+            ),
+        ));
+    }
     Ok(())
 }
+
+/// Gauss-Newton relinearizations per update beyond which the iterated EKF
+/// only costs time (it converges in a few on the bistatic model).
+const MAX_ITERATED_UPDATES: usize = 100;
 
 fn validate_channel(c: &Ctx, ch: &ChannelConfig) -> Result<(), ScenarioError> {
     c.positive(

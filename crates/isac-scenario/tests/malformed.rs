@@ -235,3 +235,12 @@ fn blind_coast_not_positive() {
         "must be positive",
     );
 }
+
+#[test]
+fn iterated_updates_too_many() {
+    expect(
+        &["tracker.iterated_updates=1000"],
+        "tracker.iterated_updates",
+        "at most 100",
+    );
+}

@@ -1,7 +1,8 @@
 //! Per-CPI average NEES of the 3-D EKF over Monte Carlo runs on a simulated
 //! single target (truth from the CV model, measurements from the model):
 //! shows where the EKF's linearization leaves the chi-square band.
-//! `cargo run --release -p isac-tracker --example nees_profile [runs] [cpis]`
+//! `cargo run --release -p isac-tracker --example nees_profile [runs] [cpis] [iterations] [second_order 0|1]`
+//! (`iterations`: iterated-EKF relinearizations, 0 = plain EKF).
 
 use isac_scenario::TrackerConfig;
 use isac_tracker::synth::paper_geometry;
@@ -24,11 +25,17 @@ fn main() {
         .map(|a| a.parse::<usize>().unwrap_or(0));
     let runs = args.next().filter(|n| *n > 0).unwrap_or(400);
     let steps = args.next().filter(|n| *n > 0).unwrap_or(20);
+    let iterations = args.next().unwrap_or(0);
+    let second_order = args.next().unwrap_or(0) == 1;
     let model = Bistatic3d::new(paper_geometry(), &TrackerConfig::default());
     let cv = ConstantVelocity {
         sigma_accel_mps2: 0.5,
     };
-    let ekf = ExtendedKalmanUpdater { joseph: true };
+    let ekf = ExtendedKalmanUpdater {
+        joseph: true,
+        iterations,
+        second_order,
+    };
     let dt = 0.64;
     let (f, q, r) = (
         cv.transition::<6>(dt),
@@ -51,13 +58,13 @@ fn main() {
             let mp = ekf
                 .predict_measurement(&pred, &model)
                 .expect("PD innovation");
-            est = ekf.update(&pred, &mp, &model.residual(&z, &mp.mean));
+            est = ekf.update(&pred, &mp, &model.residual(&z, &mp.mean), &model);
             let e = truth - est.mean;
             *acc += (e.transpose() * est.covariance.try_inverse().expect("invertible") * e)[(0, 0)];
         }
     }
     let (lo, hi) = isac_tracker::chi2::average_band_95(6, runs);
-    println!("runs {runs}, per-CPI 95 % band [{lo:.2}, {hi:.2}]");
+    println!("runs {runs}, iterations {iterations}, second order {second_order}, per-CPI 95 % band [{lo:.2}, {hi:.2}]");
     for (k, acc) in per.iter().enumerate().skip(1) {
         println!("cpi {k:3}  ANEES {:.2}", acc / runs as f64);
     }

@@ -132,7 +132,7 @@ fn time_ekf(reps: usize) -> f64 {
     let cv = ConstantVelocity {
         sigma_accel_mps2: 0.5,
     };
-    let ekf = ExtendedKalmanUpdater { joseph: true };
+    let ekf = ExtendedKalmanUpdater::plain(true);
     let x = Vector::<6>::from_column_slice(&[27.0, 0.0, 55.0, 0.0, 2.0, 0.0]);
     let mut s = GaussianState::new(x, Matrix::<6, 6>::identity() * 25.0, 0.0);
     let z = model.function(&x);
@@ -143,7 +143,7 @@ fn time_ekf(reps: usize) -> f64 {
             continue;
         };
         let nu = model.residual(&z, &mp.mean);
-        s = ekf.update(&pred, &mp, &nu);
+        s = ekf.update(&pred, &mp, &nu, &model);
         s.mean = x;
     }
     std::hint::black_box(&s);

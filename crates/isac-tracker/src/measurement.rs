@@ -31,6 +31,28 @@ pub trait MeasurementModel<const N: usize, const M: usize>: Send + Sync {
     fn residual(&self, z: &Vector<M>, predicted: &Vector<M>) -> Vector<M>;
     /// Measurement noise covariance `R`.
     fn noise_covariance(&self) -> Matrix<M, M>;
+    /// Hessians `d^2 h_i / dx^2` at `x`, one `N x N` matrix per measurement
+    /// row. The default differentiates the analytic Jacobian centrally (step
+    /// `1e-4 (1 + |x_c|)`, error `O(step^2)` times the third derivative).
+    fn hessians(&self, x: &Vector<N>) -> [Matrix<N, N>; M] {
+        let mut out = [Matrix::<N, N>::zeros(); M];
+        for c in 0..N {
+            let step = 1e-4 * (1.0 + x[c].abs());
+            let (mut xp, mut xm) = (*x, *x);
+            xp[c] += step;
+            xm[c] -= step;
+            let dj = (self.jacobian(&xp) - self.jacobian(&xm)) / (2.0 * step);
+            for (i, hess) in out.iter_mut().enumerate() {
+                for j in 0..N {
+                    hess[(j, c)] = dj[(i, j)];
+                }
+            }
+        }
+        for hess in out.iter_mut() {
+            *hess = crate::state::symmetrized(hess);
+        }
+        out
+    }
 }
 
 /// Wrap an angle difference to `(-pi, pi]`.

@@ -231,7 +231,7 @@ fn absorb<const N: usize, const M: usize, O: BistaticModel<N, M>>(
                 },
                 Some(mp),
             ) => {
-                components.push((w, updater.update(&th.prediction, mp, residual)));
+                components.push((w, updater.update(&th.prediction, mp, residual, model)));
                 detected += w;
                 match best {
                     Some((bw, _)) if bw >= w => {}

@@ -113,6 +113,12 @@ fn check(cfg: &TrackerConfig) -> Result<(), TrackerError> {
     if cfg.delete_after_misses == 0 {
         return bad("delete_after_misses", "must be >= 1".into());
     }
+    if cfg.iterated_updates > 100 {
+        return bad(
+            "iterated_updates",
+            format!("must be at most 100, got {}", cfg.iterated_updates),
+        );
+    }
     if cfg.jpda_max_events == 0 {
         return bad("jpda_max_events", "must be >= 1".into());
     }
@@ -135,7 +141,11 @@ where
     let predictor = Arc::new(ConstantVelocity {
         sigma_accel_mps2: cfg.sigma_accel_mps2,
     });
-    let updater = Arc::new(ExtendedKalmanUpdater { joseph: cfg.joseph });
+    let updater = Arc::new(ExtendedKalmanUpdater {
+        joseph: cfg.joseph,
+        iterations: cfg.iterated_updates,
+        second_order: cfg.second_order_update,
+    });
     let associator: Box<dyn DataAssociator<N, M>> = match cfg.association {
         AssociationKind::Gnn => Box::new(Gnn),
         AssociationKind::Jpda => Box::new(Jpda {

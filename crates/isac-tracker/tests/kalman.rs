@@ -75,7 +75,7 @@ fn hypothesiser(pd: f64, clutter: f64) -> DistanceHypothesiser<4, 2> {
         predictor: Arc::new(ConstantVelocity {
             sigma_accel_mps2: 0.5,
         }),
-        updater: Arc::new(ExtendedKalmanUpdater { joseph: true }),
+        updater: Arc::new(ExtendedKalmanUpdater::plain(true)),
         gate: 1e6,
         pd,
         clutter_density: clutter,
@@ -90,7 +90,7 @@ fn track() -> Track<4> {
 }
 
 fn posterior(th: &TrackHypotheses<4, 2>, weights: &[f64]) -> GaussianState<4> {
-    let ekf = ExtendedKalmanUpdater { joseph: true };
+    let ekf = ExtendedKalmanUpdater::plain(true);
     let comps: Vec<(f64, GaussianState<4>)> = th
         .hypotheses
         .iter()
@@ -103,6 +103,7 @@ fn posterior(th: &TrackHypotheses<4, 2>, weights: &[f64]) -> GaussianState<4> {
                     &th.prediction,
                     th.measurement_prediction.as_ref().unwrap(),
                     residual,
+                    &model(),
                 ),
             ),
         })
@@ -127,10 +128,10 @@ fn ekf_on_linear_model_is_the_kalman_filter() {
         let cv = ConstantVelocity {
             sigma_accel_mps2: 0.5,
         };
-        let ekf = ExtendedKalmanUpdater { joseph };
+        let ekf = ExtendedKalmanUpdater::plain(joseph);
         let pred = cv.predict(&prior(), 0.64);
         let mp = ekf.predict_measurement(&pred, &model()).unwrap();
-        let post = ekf.update(&pred, &mp, &(z - mp.mean));
+        let post = ekf.update(&pred, &mp, &(z - mp.mean), &model());
         assert_close(&post, &textbook(&z, 0.64, joseph), 1e-12);
     }
 }
@@ -228,7 +229,7 @@ fn jpda_marginals_sum_to_one_and_match_hand_enumeration() {
 
 #[test]
 fn non_positive_definite_innovation_is_an_error() {
-    let ekf = ExtendedKalmanUpdater { joseph: true };
+    let ekf = ExtendedKalmanUpdater::plain(true);
     let bad = LinearPosition {
         r: Matrix::<2, 2>::new(-100.0, 0.0, 0.0, 1.0),
     };
@@ -242,4 +243,28 @@ fn non_positive_definite_innovation_is_an_error() {
         ekf.predict_measurement(&nan, &model()).unwrap_err(),
         TrackerError::NotPositiveDefinite
     );
+}
+
+#[test]
+fn iterated_update_on_linear_model_is_the_kalman_filter() {
+    // H is constant, so every Gauss-Newton iterate equals the first, and the
+    // Hessians vanish, so the second-order terms are zero.
+    let z = Vector::<2>::new(12.5, -2.0);
+    let cv = ConstantVelocity {
+        sigma_accel_mps2: 0.5,
+    };
+    for joseph in [true, false] {
+        let kf = textbook(&z, 0.64, joseph);
+        for iterations in [0, 1, 2, 5, 20] {
+            let ekf = ExtendedKalmanUpdater {
+                joseph,
+                iterations,
+                second_order: true,
+            };
+            let pred = cv.predict(&prior(), 0.64);
+            let mp = ekf.predict_measurement(&pred, &model()).unwrap();
+            let post = ekf.update(&pred, &mp, &(z - mp.mean), &model());
+            assert_close(&post, &kf, 1e-12);
+        }
+    }
 }

@@ -178,7 +178,7 @@ fn hypothesiser(notch: Option<DopplerNotch>) -> DistanceHypothesiser<6, 4> {
         predictor: Arc::new(ConstantVelocity {
             sigma_accel_mps2: 0.5,
         }),
-        updater: Arc::new(ExtendedKalmanUpdater { joseph: true }),
+        updater: Arc::new(ExtendedKalmanUpdater::plain(true)),
         gate: 20.0,
         pd: 0.8,
         clutter_density: 1e-4,
