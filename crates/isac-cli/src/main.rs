@@ -17,7 +17,7 @@ use std::process::ExitCode;
 /// scene) and `isac run scenarios/paper-3uav.toml` (the whole chain; writes
 /// runs/<scenario>-seed<N>/).
 #[derive(Debug, Parser)]
-#[command(name = "isac", version, about, long_about = None)]
+#[command(name = "isac", version)]
 struct Cli {
     /// Log filter (tracing EnvFilter syntax), e.g. `info` or `isac_tracker=debug`.
     #[arg(long, global = true, default_value = "warn", env = "ISAC_LOG")]
