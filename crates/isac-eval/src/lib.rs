@@ -20,7 +20,8 @@
 //! TTL-filtered view with the same call.
 #![deny(missing_docs)]
 
-pub mod assign;
+/// Optimal assignment, shared with the tracker (re-exported from `isac-types`).
+pub use isac_types::assign;
 pub mod availability;
 pub mod bench;
 pub mod campaign;

@@ -8,6 +8,7 @@
 //! the others' internals, so any arrow of the chain can be fed from a recording.
 #![deny(missing_docs)]
 
+pub mod assign;
 pub mod consts;
 pub mod detection;
 pub mod frame;

@@ -2,8 +2,9 @@
 //! detections to tracks, minimizing `sum -ln w` (Hungarian). Each track also
 //! has a private "missed" column, so a missed detection is always an option.
 
-use super::{hungarian, Association, DataAssociator};
+use super::{Association, DataAssociator};
 use crate::hypothesis::TrackHypotheses;
+use isac_types::assign::min_cost;
 
 /// Cost of a weight of zero (allowed but never preferred).
 const ZERO_WEIGHT_COST: f64 = 1e6;
@@ -35,7 +36,10 @@ impl<const N: usize, const M: usize> DataAssociator<N, M> for Gnn {
                 }
             }
         }
-        let assignment = hungarian(&costs, n, m);
+        // n <= m (every track has its own miss column), so every row is assigned.
+        let assignment = min_cost(&costs, n, m)
+            .into_iter()
+            .map(|c| c.unwrap_or(detections));
         tracks
             .iter()
             .zip(assignment)

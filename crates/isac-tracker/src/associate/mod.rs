@@ -4,12 +4,10 @@
 //! (a Gaussian mixture over hypotheses, reduced to one Gaussian).
 
 mod gnn;
-mod hungarian;
 mod jpda;
 mod pda;
 
 pub use gnn::Gnn;
-pub use hungarian::hungarian;
 pub use jpda::Jpda;
 pub use pda::Pda;
 

@@ -1,6 +1,7 @@
 //! Optimal one-to-one assignment (Kuhn-Munkres with potentials, O(n^2 m)).
 //!
-//! Every matcher of the evaluation is one of two calls: [`min_cost`] (every row
+//! Shared by the tracker's GNN associator and by every matcher of the
+//! evaluation, which is one of two calls: [`min_cost`] (every row
 //! of the smaller side is assigned; GOSPA, IDF1) and [`gated_min_cost`] (only
 //! feasible pairs, as many of them as possible, then the cheapest; track
 //! attribution and detection availability).
