@@ -4,7 +4,7 @@ use crate::channel::ChannelConfig;
 use crate::detector::DetectorConfig;
 use crate::error::ScenarioError;
 use crate::overrides;
-use crate::raw::{RawScenario, RawTarget};
+use crate::raw::{RawScenario, RawTarget, RawWaveform};
 use crate::tracker::TrackerConfig;
 use crate::trajectory::Trajectory;
 use isac_types::consts::SPEED_OF_LIGHT_MPS;
@@ -78,33 +78,10 @@ pub struct Ue {
 /// Waveform, with the quantities every later stage derives from it.
 #[derive(Debug, Clone, Serialize)]
 pub struct Waveform {
-    /// Carrier, Hz.
-    pub carrier_hz: f64,
-    /// Subcarrier spacing, Hz.
-    pub scs_hz: f64,
-    /// Carrier PRBs.
-    pub carrier_prbs: usize,
-    /// SRS PRBs.
-    pub srs_prbs: usize,
-    /// First SRS PRB.
-    pub srs_start_prb: usize,
-    /// Comb.
-    pub comb: usize,
-    /// Comb offset.
-    pub comb_offset: usize,
-    /// Cyclic shift index.
-    pub cyclic_shift: usize,
-    /// Sequence group.
-    pub sequence_group: usize,
-    /// SRS period, s.
-    pub srs_period_s: f64,
-    /// Occasions per CPI.
-    pub occasions_per_cpi: usize,
-    /// Range IDFT size.
-    pub range_fft_size: usize,
-    /// Doppler FFT size.
-    pub doppler_fft_size: usize,
-    // ---- derived ----
+    /// The waveform as written (carrier, SCS, PRBs, comb, period, FFT sizes);
+    /// its fields read through `Deref` (`s.waveform.carrier_hz`).
+    #[serde(flatten)]
+    pub params: RawWaveform,
     /// Wavelength, m.
     pub wavelength_m: f64,
     /// Number of SRS tones `srs_prbs * 12 / comb`.
@@ -127,6 +104,13 @@ pub struct Waveform {
     pub doppler_bin_mps: f64,
     /// Unambiguous range-rate half-span `lambda / (2 period)`, m/s.
     pub range_rate_nyquist_mps: f64,
+}
+
+impl std::ops::Deref for Waveform {
+    type Target = RawWaveform;
+    fn deref(&self) -> &RawWaveform {
+        &self.params
+    }
 }
 
 impl Waveform {
@@ -369,19 +353,7 @@ impl Scenario {
         let srs_bandwidth_hz = tones as f64 * tone_spacing_hz;
         let cpi_duration_s = w.occasions_per_cpi as f64 * w.srs_period_s;
         let waveform = Waveform {
-            carrier_hz: w.carrier_hz,
-            scs_hz: w.scs_hz,
-            carrier_prbs: w.carrier_prbs,
-            srs_prbs: w.srs_prbs,
-            srs_start_prb: w.srs_start_prb,
-            comb: w.comb,
-            comb_offset: w.comb_offset,
-            cyclic_shift: w.cyclic_shift,
-            sequence_group: w.sequence_group,
-            srs_period_s: w.srs_period_s,
-            occasions_per_cpi: w.occasions_per_cpi,
-            range_fft_size: w.range_fft_size,
-            doppler_fft_size: w.doppler_fft_size,
+            params: w.clone(),
             wavelength_m,
             srs_tones: tones,
             tone_spacing_hz,
