@@ -81,13 +81,34 @@ fn distances(
     out
 }
 
-fn one_side(d2: &[f64], n: usize, m: usize, gate: f64) -> (Vec<bool>, Option<bool>) {
+/// The one-to-one assignment of detections to true states: as many gating
+/// pairs as possible, then the cheapest (`None` = no detection of its own).
+fn assign(d2: &[f64], n: usize, m: usize, gate: f64) -> Vec<Option<usize>> {
     let feasible: Vec<bool> = d2.iter().map(|&d| d <= gate).collect();
     let cost: Vec<f64> = d2
         .iter()
         .map(|&d| if d.is_finite() { d } else { 0.0 })
         .collect();
-    let a = gated_min_cost(&cost, &feasible, n, m);
+    gated_min_cost(&cost, &feasible, n, m)
+}
+
+/// Which detection of `report` each true state owns under the one-to-one
+/// assignment that defines availability (elevation included): index per
+/// state, `None` when it has no gating detection of its own.
+pub fn assign_detections(
+    states: &[(Vec3, Vec3)],
+    report: &DetectionReport,
+    sigmas: &MeasurementSigmas,
+    range_bias_m: f64,
+    gate: f64,
+) -> Vec<Option<usize>> {
+    let d2 = distances(states, report, sigmas, range_bias_m, true);
+    assign(&d2, states.len(), report.detections.len(), gate)
+}
+
+fn one_side(d2: &[f64], n: usize, m: usize, gate: f64) -> (Vec<bool>, Option<bool>) {
+    let feasible: Vec<bool> = d2.iter().map(|&d| d <= gate).collect();
+    let a = assign(d2, n, m, gate);
     let available = a.iter().map(|s| s.is_some()).collect();
     let contested = (n >= 2).then(|| {
         let nearest: Vec<Option<usize>> = (0..n)

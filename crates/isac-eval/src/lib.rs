@@ -38,7 +38,9 @@ pub mod stats;
 pub mod summary;
 pub mod visibility;
 
-pub use availability::{availability_frame, AvailabilityFrame, MeasurementSigmas};
+pub use availability::{
+    assign_detections, availability_frame, AvailabilityFrame, MeasurementSigmas,
+};
 pub use campaign::{
     campaign_summary, campaign_summary_with, flatten, flatten_summary, CampaignSummary, Comparison,
     MetricStats,

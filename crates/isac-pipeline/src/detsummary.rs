@@ -3,9 +3,9 @@
 //! one-to-one assignment (gate at the truth, in the tracker's measurement-sigma
 //! units), and the median SNR and errors of those detections.
 
-use isac_eval::assign::gated_min_cost;
+use isac_eval::{assign_detections, MeasurementSigmas};
 use isac_scenario::Scenario;
-use isac_types::{DetectionReport, Measurement};
+use isac_types::{DetectionReport, Vec3};
 use serde::Serialize;
 
 /// One target's row.
@@ -63,59 +63,30 @@ impl DetectionSummary {
     }
 
     /// Add one CPI's report, with the truth evaluated at the report's time.
+    /// The assignment is the evaluation's own (`isac_eval::assign_detections`),
+    /// so the printed availability is the one `summary.json` scores.
     pub fn add(&mut self, s: &Scenario, report: &DetectionReport) {
         let g = report.geometry;
         let tr = &s.tracker;
-        let sig = [
-            tr.sigma_range_m,
-            tr.sigma_range_rate_mps,
-            tr.sigma_azimuth_deg.to_radians(),
-            tr.sigma_elevation_deg.to_radians(),
-        ];
-        let live: Vec<(usize, Measurement)> = s
+        let (idx, states): (Vec<usize>, Vec<(Vec3, Vec3)>) = s
             .targets
             .iter()
             .enumerate()
-            .filter_map(|(i, t)| {
-                let (p, v) = t.trajectory.state_at(report.t)?;
-                Some((i, g.measure(p, v)))
-            })
-            .collect();
-        let zs: Vec<Measurement> = report
-            .detections
-            .iter()
-            .map(|d| d.to_measurement(&g, tr.range_bias_m))
-            .collect();
-        let diff = |a: &Measurement, b: &Measurement| {
-            [
-                a.total_range_m - b.total_range_m,
-                a.range_rate_mps - b.range_rate_mps,
-                a.azimuth_rad - b.azimuth_rad,
-                a.elevation_rad - b.elevation_rad,
-            ]
-        };
-        let (rows, cols) = (live.len(), zs.len());
-        let mut cost = vec![0.0; rows * cols];
-        let mut ok = vec![false; rows * cols];
-        for (i, (_, h)) in live.iter().enumerate() {
-            for (j, z) in zs.iter().enumerate() {
-                let d = diff(z, h);
-                let d2: f64 = d.iter().zip(sig).map(|(e, s)| (e / s).powi(2)).sum();
-                cost[i * cols + j] = d2;
-                ok[i * cols + j] = d2 <= tr.gate;
-            }
-        }
-        let assignment = gated_min_cost(&cost, &ok, rows, cols);
-        for (i, (t, h)) in live.iter().enumerate() {
+            .filter_map(|(i, t)| Some((i, t.trajectory.state_at(report.t)?)))
+            .unzip();
+        let sigmas = MeasurementSigmas::from_tracker(tr);
+        let assignment = assign_detections(&states, report, &sigmas, tr.range_bias_m, tr.gate);
+        for ((t, (p, v)), slot) in idx.iter().zip(&states).zip(assignment) {
             let a = &mut self.acc[*t];
             a.live += 1;
-            if let Some(j) = assignment[i] {
-                let d = diff(&zs[j], h);
+            if let Some(j) = slot {
+                let h = g.measure(*p, *v);
+                let z = report.detections[j].to_measurement(&g, tr.range_bias_m);
                 a.snr.push(report.detections[j].snr_db);
-                a.err[0].push(d[0].abs());
-                a.err[1].push(d[1].abs());
-                a.err[2].push(d[2].abs().to_degrees());
-                a.err[3].push(d[3].abs().to_degrees());
+                a.err[0].push((z.total_range_m - h.total_range_m).abs());
+                a.err[1].push((z.range_rate_mps - h.range_rate_mps).abs());
+                a.err[2].push((z.azimuth_rad - h.azimuth_rad).abs().to_degrees());
+                a.err[3].push((z.elevation_rad - h.elevation_rad).abs().to_degrees());
             }
         }
     }
