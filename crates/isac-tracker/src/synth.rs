@@ -110,6 +110,25 @@ pub struct SynthRun {
     pub origin: Vec<Vec<Option<usize>>>,
 }
 
+impl SynthRun {
+    /// Push every report through a fresh tracker built from `cfg`; the
+    /// records it published, one list per CPI.
+    ///
+    /// # Errors
+    /// An invalid configuration or non-monotonic report times.
+    pub fn run_tracker(
+        &self,
+        cfg: &isac_scenario::TrackerConfig,
+    ) -> Result<Vec<Vec<isac_types::TrackRecord>>, crate::TrackerError> {
+        let mut t = crate::Tracker::new(cfg)?;
+        self.times_s
+            .iter()
+            .zip(&self.reports)
+            .map(|(ts, r)| t.step(*ts, r))
+            .collect()
+    }
+}
+
 /// gNB (-75, 0, 10), UE (55, 0, 1.5), boresight +x (DESIGN.md section 2).
 pub fn paper_geometry() -> BistaticGeometry {
     BistaticGeometry::new(Vec3::new(-75.0, 0.0, 10.0), Vec3::new(55.0, 0.0, 1.5))

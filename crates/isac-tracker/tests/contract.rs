@@ -12,12 +12,8 @@ use isac_types::{AltitudeSource, TrackRecord, TrackStatus, Vec3};
 use std::collections::{BTreeMap, BTreeSet};
 
 fn run(cfg: &TrackerConfig, data: &SynthRun) -> Vec<Vec<TrackRecord>> {
-    let mut t = Tracker::new(cfg).expect("valid config");
-    data.times_s
-        .iter()
-        .zip(&data.reports)
-        .map(|(ts, r)| t.step(*ts, r).expect("monotonic time"))
-        .collect()
+    data.run_tracker(cfg)
+        .expect("valid config, monotonic times")
 }
 
 fn horizontal(r: &TrackRecord, p: Vec3) -> f64 {

@@ -8,7 +8,7 @@ use isac_tracker::synth::{generate, paper_geometry, single_target, SynthConfig, 
 use isac_tracker::{
     Bistatic3d, BistaticModel, ConstantVelocity, DistanceHypothesiser, DopplerNotch,
     ExtendedKalmanUpdater, GaussianState, Hypothesiser, Matrix, MeasurementModel, Observations,
-    Track, Tracker, Vector,
+    Track, Vector,
 };
 use isac_types::{TrackRecord, TrackStatus};
 use std::collections::BTreeSet;
@@ -40,12 +40,8 @@ fn notched_transit(seed: u64, false_alarms: f64) -> SynthRun {
 }
 
 fn run(cfg: &TrackerConfig, data: &SynthRun) -> Vec<Vec<TrackRecord>> {
-    let mut t = Tracker::new(cfg).expect("valid config");
-    data.times_s
-        .iter()
-        .zip(&data.reports)
-        .map(|(ts, r)| t.step(*ts, r).expect("monotonic time"))
-        .collect()
+    data.run_tracker(cfg)
+        .expect("valid config, monotonic times")
 }
 
 /// CPIs where the target's true range rate is inside the notch.
