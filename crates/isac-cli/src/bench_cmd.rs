@@ -2,34 +2,28 @@
 //! speed-up over the paper) as well as times.
 
 use anyhow::Result;
-use clap::Subcommand;
+use clap::{Args, Subcommand};
+
+/// Arguments of a per-CPI stage benchmark.
+#[derive(Debug, Args)]
+pub struct StageArgs {
+    /// Scenario file.
+    #[arg(default_value = "scenarios/paper-3uav.toml")]
+    scenario: String,
+    /// Timed CPIs.
+    #[arg(long, default_value_t = 100)]
+    iterations: usize,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+}
 
 #[derive(Debug, Subcommand)]
 pub enum BenchStage {
     /// Channel synthesis of one CPI (64 x 8 x 624, every path on), single thread.
-    Channel {
-        /// Scenario file.
-        #[arg(default_value = "scenarios/paper-3uav.toml")]
-        scenario: String,
-        /// Timed CPIs.
-        #[arg(long, default_value_t = 100)]
-        iterations: usize,
-        /// Print JSON.
-        #[arg(long)]
-        json: bool,
-    },
+    Channel(StageArgs),
     /// The PHY sensing chain on one CPI, with the bare FFT work timed alongside.
-    Phy {
-        /// Scenario file.
-        #[arg(default_value = "scenarios/paper-3uav.toml")]
-        scenario: String,
-        /// Timed CPIs.
-        #[arg(long, default_value_t = 100)]
-        iterations: usize,
-        /// Print JSON.
-        #[arg(long)]
-        json: bool,
-    },
+    Phy(StageArgs),
     /// Tracker step time per CPI for 3 targets and a 50-target swarm, each association.
     Tracker {
         /// Swarm size.
@@ -46,20 +40,20 @@ pub enum BenchStage {
 
 pub fn bench(stage: BenchStage) -> Result<()> {
     match stage {
-        BenchStage::Channel {
+        BenchStage::Channel(StageArgs {
             scenario,
             iterations,
             json,
-        } => {
+        }) => {
             let (s, _) = isac_pipeline::run::load(&scenario, &[])?;
             let r = isac_channel::bench(&s, iterations.max(1))?;
             crate::print_or_json(json, &r, || isac_channel::render_bench(&r))
         }
-        BenchStage::Phy {
+        BenchStage::Phy(StageArgs {
             scenario,
             iterations,
             json,
-        } => {
+        }) => {
             // Time the chain on a real emulated CPI of the scene (CPI 16: all
             // targets present), not only on the built-in test signal.
             let (s, _) = isac_pipeline::run::load(&scenario, &[])?;
