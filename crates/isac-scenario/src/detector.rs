@@ -40,7 +40,8 @@ pub struct DetectorConfig {
     /// Smallest excess range processed after the range transform, m.
     pub range_gate_min_m: f64,
     /// Largest excess range processed, m. Default (`None`): derived from the
-    /// scene boundary (the farthest boundary corner at the ceiling).
+    /// scene boundary (the farthest boundary corner, at the higher of the highest
+    /// waypoint and min(scene ceiling, 150 m)).
     pub range_gate_max_m: Option<f64>,
     /// OS-CFAR order statistic as a fraction of the training cells (0.75 = 75th percentile).
     pub cfar_percentile: f64,

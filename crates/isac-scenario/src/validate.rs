@@ -467,7 +467,9 @@ impl Scenario {
     }
 
     /// Excess-range gate the detector processes, `(min, max)` m. The default
-    /// maximum is the farthest corner of the scene boundary at the ceiling.
+    /// maximum is the farthest corner of the scene boundary, evaluated at the
+    /// higher of the targets' highest waypoint and min(ceiling, 150 m), so a
+    /// generous default ceiling does not widen the gate for nothing.
     pub fn range_gate_m(&self) -> (f64, f64) {
         let max = self.detector.range_gate_max_m.unwrap_or_else(|| {
             let g = self.geometry();
