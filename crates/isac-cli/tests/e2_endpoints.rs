@@ -1,0 +1,114 @@
+//! `isac gnb` and `isac xapp` as two processes over loopback TCP give the
+//! same tracks as the in-process `isac run` of the same scenario and seed.
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn isac() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_isac"));
+    c.current_dir(root());
+    c
+}
+
+const SCENE: &str = "scenarios/paper-3uav.toml";
+/// 10.24 s of the transit (16 CPIs): tracks are born and confirmed.
+const SHORT: &str = "scene.duration_s=10.24";
+
+#[test]
+fn gnb_and_xapp_processes_track_like_the_in_process_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let xapp_out = tmp.path().join("xapp");
+    let mut xapp = isac()
+        .args(["xapp", "--e2-listen", "127.0.0.1:0", "--scenario", SCENE])
+        .args(["--set", SHORT, "--out"])
+        .arg(&xapp_out)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn isac xapp");
+    // The xApp announces its bound address on its first stderr line.
+    let mut err = BufReader::new(xapp.stderr.take().unwrap());
+    let mut line = String::new();
+    err.read_line(&mut line).unwrap();
+    let addr = line
+        .trim()
+        .strip_prefix("xapp listening on ")
+        .unwrap_or_else(|| panic!("unexpected first xapp line: {line:?}"))
+        .to_string();
+
+    let gnb = isac()
+        .args(["gnb", SCENE, "--seed", "1", "--set", SHORT, "--ric", &addr])
+        .output()
+        .expect("spawn isac gnb");
+    assert!(
+        gnb.status.success(),
+        "gnb failed: {}",
+        String::from_utf8_lossy(&gnb.stderr)
+    );
+    let node: serde_json::Value = serde_json::from_slice(&gnb.stdout).expect("gnb stats JSON");
+
+    let xapp_done = xapp.wait_with_output().expect("xapp exits");
+    assert!(xapp_done.status.success(), "xapp failed");
+    let xs: serde_json::Value = serde_json::from_slice(&xapp_done.stdout).expect("xapp JSON");
+    assert_eq!(xs["lost_cpis"], 0, "xapp summary: {xs}");
+    assert!(node.is_object(), "gnb stats: {node}");
+
+    let run_out = tmp.path().join("run");
+    let run = isac()
+        .args(["run", SCENE, "--seed", "1", "--set", SHORT, "--c2", "none"])
+        .arg("--out")
+        .arg(&run_out)
+        .output()
+        .expect("spawn isac run");
+    assert!(
+        run.status.success(),
+        "run failed: {}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(run_out.join("summary.json")).unwrap()).unwrap();
+    let cpis = &summary["counts"]["detection_reports"];
+    assert_eq!(cpis, 16, "{summary}");
+    // Small reports: one indication per CPI, plus the SM-SENS end-of-stream one.
+    assert_eq!(
+        xs["indications"].as_u64(),
+        cpis.as_u64().map(|n| n + 1),
+        "xapp summary: {xs}"
+    );
+
+    let over_e2 = std::fs::read_to_string(xapp_out.join("tracks.csv")).unwrap();
+    let in_process = std::fs::read_to_string(run_out.join("tracks.csv")).unwrap();
+    assert!(over_e2.lines().count() > 1, "no tracks over E2:\n{over_e2}");
+    assert_eq!(
+        over_e2, in_process,
+        "tracks differ between E2 and in-process"
+    );
+    assert!(xapp_out.join("e2.pcap").metadata().unwrap().len() > 0);
+}
+
+#[test]
+fn gnb_refuses_an_unknown_transport_in_one_line() {
+    let out = isac()
+        .args([
+            "gnb",
+            SCENE,
+            "--ric",
+            "127.0.0.1:9",
+            "--e2-transport",
+            "udp",
+        ])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--e2-transport") && err.contains("udp"),
+        "{err}"
+    );
+}
