@@ -84,7 +84,7 @@ impl RunOptions {
 }
 
 /// The paper profile's Pd(S/N) curve as `isac characterize` measured it
-/// (`data/characterization-paper.json`, written by `isac characterize --seeds 1,2,3`
+/// (`data/characterization-paper.json`, written by `isac characterize --seeds 1,2,3,4,5,6,7,8,9,10`
 /// on the paper-profile scenarios).
 pub fn default_pd_curve() -> PdCurve {
     let c: crate::characterize::Characterization =

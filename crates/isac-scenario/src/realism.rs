@@ -52,7 +52,8 @@ pub enum PowerReference {
 pub struct RealismConfig {
     /// Echo fluctuation model (paper: `swerling1`).
     pub fluctuation: Option<Fluctuation>,
-    /// Per-tone power convention (paper: `full-carrier`).
+    /// Per-tone power convention (paper: `comb`, the convention of the paper's
+    /// ~50 dB coherent processing gain; docs/channel.md).
     pub power_reference: Option<PowerReference>,
     /// Probability that a target's echoes are absent for a whole CPI (paper: 0.05).
     pub dropout_probability: Option<f64>,
@@ -108,11 +109,8 @@ impl RealismConfig {
             } else {
                 Fluctuation::Steady
             }),
-            power_reference: self.power_reference.unwrap_or(if paper {
-                PowerReference::FullCarrier
-            } else {
-                PowerReference::Comb
-            }),
+            // Both profiles: the convention the paper's link budget implies.
+            power_reference: self.power_reference.unwrap_or(PowerReference::Comb),
             dropout_probability: self.dropout_probability.unwrap_or(if paper {
                 PAPER_DROPOUT_PROBABILITY
             } else {
@@ -169,7 +167,7 @@ mod tests {
         assert!(c.resolve(ChannelProfile::Ideal).is_ideal());
         let p = c.resolve(ChannelProfile::Paper);
         assert_eq!(p.fluctuation, Fluctuation::Swerling1);
-        assert_eq!(p.power_reference, PowerReference::FullCarrier);
+        assert_eq!(p.power_reference, PowerReference::Comb);
         assert!(!p.is_ideal());
         let c = RealismConfig {
             fluctuation: Some(Fluctuation::Steady),
