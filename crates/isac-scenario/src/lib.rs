@@ -21,6 +21,7 @@ pub mod overrides;
 pub mod raw;
 pub mod realism;
 pub mod trajectory;
+pub mod tracker_preset;
 mod validate;
 
 pub use channel::{ChannelConfig, ImpairmentConfig, ScattererConfig};

@@ -229,6 +229,7 @@ impl Scenario {
             let (k, v) = overrides::parse_override(o)?;
             overrides::apply(&mut table, &k, overrides::parse_value(&v))?;
         }
+        crate::tracker_preset::apply_preset(&mut table, file)?;
         let raw: RawScenario = serde_path_to_error::deserialize(toml::Value::Table(table))
             .map_err(|e| {
                 let field = e.path().to_string();

@@ -19,7 +19,7 @@ fn step(c: &mut Criterion) {
         ] {
             let cfg = TrackerConfig {
                 association: kind,
-                ..TrackerConfig::default()
+                ..TrackerConfig::baseline()
             };
             // One whole 24-CPI run per iteration; the throughput makes
             // criterion report the time per step.

@@ -1,13 +1,14 @@
 //! Per-CPI average NEES of the 3-D EKF over Monte Carlo runs on a simulated
 //! single target (truth from the CV model, measurements from the model):
 //! shows where the EKF's linearization leaves the chi-square band.
-//! `cargo run --release -p isac-tracker --example nees_profile [runs] [cpis] [iterations] [second_order 0|1]`
-//! (`iterations`: iterated-EKF relinearizations, 0 = plain EKF).
+//! `cargo run --release -p isac-tracker --example nees_profile [runs] [cpis] [iterations] [second_order 0|1] [cubature 0|1]`
+//! (`iterations`: iterated-EKF relinearizations, 0 = plain EKF; `cubature 1`
+//! replaces the EKF by the cubature updater).
 
 use isac_scenario::TrackerConfig;
 use isac_tracker::synth::paper_geometry;
 use isac_tracker::{
-    Bistatic3d, BistaticModel, ConstantVelocity, ExtendedKalmanUpdater, GaussianState, Matrix,
+    Bistatic3d, BistaticModel, ConstantVelocity, CubatureKalmanUpdater, ExtendedKalmanUpdater, GaussianState, Matrix,
     MeasurementModel, Predictor, Updater, Vector,
 };
 use rand::SeedableRng;
@@ -27,14 +28,19 @@ fn main() {
     let steps = args.next().filter(|n| *n > 0).unwrap_or(20);
     let iterations = args.next().unwrap_or(0);
     let second_order = args.next().unwrap_or(0) == 1;
-    let model = Bistatic3d::new(paper_geometry(), &TrackerConfig::default());
+    let cubature = args.next().unwrap_or(0) == 1;
+    let model = Bistatic3d::new(paper_geometry(), &TrackerConfig::baseline());
     let cv = ConstantVelocity {
         sigma_accel_mps2: 0.5,
     };
-    let ekf = ExtendedKalmanUpdater {
-        joseph: true,
-        iterations,
-        second_order,
+    let ekf: Box<dyn Updater<6, 4>> = if cubature {
+        Box::new(CubatureKalmanUpdater)
+    } else {
+        Box::new(ExtendedKalmanUpdater {
+            joseph: true,
+            iterations,
+            second_order,
+        })
     };
     let dt = 0.64;
     let (f, q, r) = (
@@ -64,7 +70,7 @@ fn main() {
         }
     }
     let (lo, hi) = isac_types::special::average_band_95(6, runs);
-    println!("runs {runs}, iterations {iterations}, second order {second_order}, per-CPI 95 % band [{lo:.2}, {hi:.2}]");
+    println!("runs {runs}, iterations {iterations}, second order {second_order}, cubature {cubature}, per-CPI 95 % band [{lo:.2}, {hi:.2}]");
     for (k, acc) in per.iter().enumerate().skip(1) {
         println!("cpi {k:3}  ANEES {:.2}", acc / runs as f64);
     }

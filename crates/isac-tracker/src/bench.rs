@@ -50,7 +50,7 @@ pub struct BenchCase {
     pub scene: String,
     /// True targets.
     pub targets: usize,
-    /// Association mode.
+    /// Association mode on the baseline config, or `preset=NAME`.
     pub association: String,
     /// CPIs stepped.
     pub cpis: usize,
@@ -87,16 +87,13 @@ fn time_case(
     scene: &str,
     cfg: &BenchConfig,
     targets: &[crate::synth::SynthTarget],
-    kind: AssociationKind,
+    label: &str,
+    tc: &TrackerConfig,
 ) -> BenchCase {
     let mut sc = SynthConfig::paper(cfg.pd, cfg.false_alarms_per_cpi, cfg.seed);
     sc.cpis = cfg.cpis;
     let run = generate(&sc, targets);
-    let tc = TrackerConfig {
-        association: kind,
-        ..TrackerConfig::default()
-    };
-    let mut tracker = Tracker::new(&tc).expect("default config is valid");
+    let mut tracker = Tracker::new(tc).expect("preset configs are valid");
     let mut times = Vec::with_capacity(run.reports.len());
     let (mut dets, mut live) = (0usize, 0usize);
     for (t, r) in run.times_s.iter().zip(&run.reports) {
@@ -114,7 +111,7 @@ fn time_case(
     BenchCase {
         scene: scene.to_string(),
         targets: targets.len(),
-        association: format!("{kind:?}").to_lowercase(),
+        association: label.to_string(),
         cpis: run.reports.len(),
         mean_step_us: mean,
         median_step_us: times.get(times.len() / 2).copied().unwrap_or(0.0),
@@ -127,7 +124,7 @@ fn time_case(
 }
 
 fn time_ekf(reps: usize) -> f64 {
-    let cfg = TrackerConfig::default();
+    let cfg = TrackerConfig::baseline();
     let model = Bistatic3d::new(crate::synth::paper_geometry(), &cfg);
     let cv = ConstantVelocity {
         sigma_accel_mps2: 0.5,
@@ -151,7 +148,7 @@ fn time_ekf(reps: usize) -> f64 {
 }
 
 /// Run the benchmark: the paper's 3 UAVs and a `swarm_targets` swarm, each
-/// through GNN, PDA and JPDA.
+/// through GNN, PDA and JPDA on the baseline config and through both presets.
 pub fn bench(cfg: &BenchConfig) -> BenchReport {
     let scenes = [
         ("paper-3uav", paper_three_uav()),
@@ -164,7 +161,18 @@ pub fn bench(cfg: &BenchConfig) -> BenchReport {
             AssociationKind::Pda,
             AssociationKind::Jpda,
         ] {
-            cases.push(time_case(name, cfg, targets, kind));
+            let tc = TrackerConfig {
+                association: kind,
+                ..TrackerConfig::baseline()
+            };
+            let label = format!("{kind:?}").to_lowercase();
+            cases.push(time_case(name, cfg, targets, &label, &tc));
+        }
+        for (label, tc) in [
+            ("preset=paper", TrackerConfig::paper()),
+            ("preset=default", TrackerConfig::default()),
+        ] {
+            cases.push(time_case(name, cfg, targets, label, &tc));
         }
     }
     BenchReport {

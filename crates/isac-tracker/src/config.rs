@@ -21,6 +21,64 @@ pub enum AssociationKind {
     Gnn,
 }
 
+/// Named starting point of every `[tracker]` key (`tracker.preset`); keys
+/// given beside it override the preset's value (see [`crate::preset`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TrackerPreset {
+    /// The best configuration measured on our chain (docs/tracker.md).
+    #[default]
+    Default,
+    /// The paper's tracker exactly as its Table params configures it.
+    Paper,
+}
+
+/// Where each detection's measurement covariance comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum NoiseModel {
+    /// One constant `R` from `sigma_*` (the paper's).
+    Constant,
+    /// Per detection from the report: Cramer-Rao-type scaling of each
+    /// resolution cell with the cell S/N, floored by the detector's
+    /// characterized residual (see [`crate::noise`]).
+    Sensor,
+}
+
+/// How tracks are born, confirmed and deleted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BirthModel {
+    /// The paper's: birth from unused detections outside `k x gate` of a live
+    /// track, M-of-N confirmation, deletion on misses.
+    Inhibition,
+    /// JIPDA-style existence probability per track: births weighted by how
+    /// little the live tracks explain a detection, confirmation and deletion
+    /// on the existence (see [`crate::existence`]).
+    Existence,
+}
+
+/// What a JPDA cluster over the exact-event budget uses instead.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum JpdaFallback {
+    /// Per-track PDA (no one-to-one constraint).
+    Pda,
+    /// Loopy belief propagation on the association graph (Williams and Lau),
+    /// which keeps the one-to-one constraint (see `associate::lbp`).
+    Lbp,
+}
+
+/// Which measurement updater the filter uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum UpdaterKind {
+    /// Extended Kalman filter (`joseph`, `iterated_updates`, `second_order_update` apply).
+    Ekf,
+    /// Third-degree cubature Kalman filter ([`crate::cubature`]).
+    Cubature,
+}
+
 /// Filter dimension.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum TrackerMode {
@@ -32,10 +90,38 @@ pub enum TrackerMode {
     TwoD,
 }
 
-/// Tracker settings (Table params of the paper unless noted).
+/// Tracker settings. `TrackerConfig::default()` is the `default` preset,
+/// [`TrackerConfig::paper`] the paper's (Table params).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TrackerConfig {
+    /// `default` or `paper`: the preset the other keys start from. Applied by
+    /// the scenario reader before deserializing (see [`crate::preset`]);
+    /// kept here so the manifest records it.
+    pub preset: TrackerPreset,
+    /// `constant` (the `sigma_*` keys) or `sensor` (per detection, from the report).
+    pub noise_model: NoiseModel,
+    /// Sensor noise model: multiplier of the Cramer-Rao-type term (1 = the
+    /// bound of an unwindowed transform; >1 for the Hann windows' wider
+    /// main lobe and any interpolation loss).
+    pub sensor_crb_scale: f64,
+    /// Sensor noise model: multiplier of the detector's characterized
+    /// residual sigmas used as the floor (1 = as reported).
+    pub sensor_floor_scale: f64,
+    /// `inhibition` (the paper's) or `existence` (JIPDA-style).
+    pub birth_model: BirthModel,
+    /// Existence: probability a target survives one CPI.
+    pub survival_probability: f64,
+    /// Existence: prior existence of a birth from a detection no track explains.
+    pub birth_existence: f64,
+    /// Existence: no birth whose weighted existence would fall below this.
+    pub birth_min_existence: f64,
+    /// Existence: a tentative track is confirmed when its existence reaches this.
+    pub confirm_existence: f64,
+    /// Existence: a track is deleted when its existence falls below this.
+    pub delete_existence: f64,
+    /// JPDA: what a cluster over `jpda_max_events` uses (`pda` or `lbp`).
+    pub jpda_fallback: JpdaFallback,
     /// `3d` or `2d`.
     pub mode: TrackerMode,
     /// Height prior for the 2-D mode, m.
@@ -63,6 +149,8 @@ pub struct TrackerConfig {
     pub pd: f64,
     /// Clutter (false-detection) density assumed by PDA / JPDA, per unit measurement volume.
     pub clutter_density: f64,
+    /// `ekf` (the paper's) or `cubature`.
+    pub updater: UpdaterKind,
     /// Use the Joseph-form covariance update.
     pub joseph: bool,
     /// Iterated EKF: Gauss-Newton relinearizations of each measurement update
@@ -130,9 +218,51 @@ pub struct TrackerConfig {
     pub blind_coast_max_s: f64,
 }
 
+impl TrackerConfig {
+    /// The paper's tracker (Table params; see [`crate::preset`] for the
+    /// row each value comes from).
+    pub fn paper() -> Self {
+        crate::preset::paper()
+    }
+
+    /// The tracker before the presets' default: the paper's constant sigmas
+    /// (azimuth at the text's 6.2 deg), PDA and birth inhibition, with our
+    /// notch model, incumbent priority, duplicate deletion and altitude
+    /// gate. The reference the existing tests and ablations start from.
+    pub fn baseline() -> Self {
+        base()
+    }
+
+    /// The configuration a preset names.
+    pub fn preset(p: TrackerPreset) -> Self {
+        match p {
+            TrackerPreset::Default => TrackerConfig::default(),
+            TrackerPreset::Paper => TrackerConfig::paper(),
+        }
+    }
+}
+
 impl Default for TrackerConfig {
     fn default() -> Self {
-        TrackerConfig {
+        crate::preset::best()
+    }
+}
+
+/// The field values every preset shares unless it says otherwise (the
+/// paper's values; the presets in [`crate::preset`] start from it).
+pub(crate) fn base() -> TrackerConfig {
+    TrackerConfig {
+            preset: TrackerPreset::Default,
+            noise_model: NoiseModel::Constant,
+            sensor_crb_scale: 1.0,
+            sensor_floor_scale: 1.0,
+            birth_model: BirthModel::Inhibition,
+            survival_probability: 0.99,
+            birth_existence: 0.1,
+            birth_min_existence: 0.01,
+            confirm_existence: 0.9,
+            delete_existence: 0.05,
+            jpda_fallback: JpdaFallback::Pda,
             mode: TrackerMode::ThreeD,
             height_prior_m: 55.0,
             sigma_accel_mps2: 0.5,
@@ -145,6 +275,7 @@ impl Default for TrackerConfig {
             gate: 20.0,
             pd: 0.8,
             clutter_density: 1e-4,
+            updater: UpdaterKind::Ekf,
             joseph: true,
             iterated_updates: 0,
             second_order_update: false,
@@ -171,7 +302,6 @@ impl Default for TrackerConfig {
             notch_margin_sigmas: 0.0,
             blind_coast_max_s: 10.0,
         }
-    }
 }
 
 /// Gauss-Newton relinearizations per update beyond which the iterated EKF
@@ -208,6 +338,8 @@ impl TrackerConfig {
             ("snr_fingerprint_sigma_db", t.snr_fingerprint_sigma_db),
             ("snr_average_weight", t.snr_average_weight),
             ("blind_coast_max_s", t.blind_coast_max_s),
+            ("sensor_crb_scale", t.sensor_crb_scale),
+            ("sensor_floor_scale", t.sensor_floor_scale),
         ] {
             FieldError::positive(f, v)?;
         }
@@ -231,6 +363,32 @@ impl TrackerConfig {
             return Err(FieldError::new(
                 "pd",
                 format!("must be in (0, 1], got {}", t.pd),
+            ));
+        }
+        for (f, v) in [
+            ("survival_probability", t.survival_probability),
+            ("birth_existence", t.birth_existence),
+            ("confirm_existence", t.confirm_existence),
+        ] {
+            if !(v > 0.0 && v <= 1.0) {
+                return Err(FieldError::new(f, format!("must be in (0, 1], got {v}")));
+            }
+        }
+        for (f, v) in [
+            ("birth_min_existence", t.birth_min_existence),
+            ("delete_existence", t.delete_existence),
+        ] {
+            if !(0.0..1.0).contains(&v) {
+                return Err(FieldError::new(f, format!("must be in [0, 1), got {v}")));
+            }
+        }
+        if t.delete_existence >= t.confirm_existence {
+            return Err(FieldError::new(
+                "delete_existence",
+                format!(
+                    "must be below confirm_existence ({}), got {}",
+                    t.confirm_existence, t.delete_existence
+                ),
             ));
         }
         if t.snr_average_weight > 1.0 {

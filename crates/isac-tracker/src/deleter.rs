@@ -33,10 +33,25 @@ pub struct MissDeleter {
     /// Cap on coasting through the blind zone since the last hit, s
     /// (`None` = notch model off).
     pub blind_coast_max_s: Option<f64>,
+    /// Existence model: delete a track whose existence fell below this
+    /// (a confirmed one only past the coast-bridging horizon); `None` = the
+    /// miss rules above.
+    pub existence_delete: Option<f64>,
 }
 
 impl MissDeleter {
     fn expired<const N: usize>(&self, track: &Track<N>, t_s: f64) -> bool {
+        if let Some(threshold) = self.existence_delete {
+            let low = track.existence < threshold;
+            return match track.status {
+                TrackStatus::Tentative => low,
+                TrackStatus::Confirmed => {
+                    low && self
+                        .bridge_max_s
+                        .is_none_or(|b| t_s - track.last_hit_t_s > b)
+                }
+            };
+        }
         let missed_out = track.consecutive_misses >= self.delete_after_misses;
         match track.status {
             TrackStatus::Tentative => {
@@ -112,6 +127,7 @@ mod tests {
             bridge_max_s: Some(8.0),
             duplicate_distance2: 0.0,
             blind_coast_max_s: None,
+            existence_delete: None,
         };
         let mut t = confirmed();
         for _ in 0..5 {
@@ -137,6 +153,7 @@ mod tests {
             bridge_max_s: None,
             duplicate_distance2: 0.0,
             blind_coast_max_s: Some(10.0),
+            existence_delete: None,
         };
         let mut t = confirmed();
         for _ in 0..12 {
@@ -168,6 +185,7 @@ mod tests {
             bridge_max_s: None,
             duplicate_distance2: 4.0,
             blind_coast_max_s: None,
+            existence_delete: None,
         };
         let a = confirmed();
         let mut b = confirmed();

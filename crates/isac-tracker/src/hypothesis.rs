@@ -24,7 +24,7 @@
 //! keeps its weight. `blind` (the deletion excuse) is the hard test
 //! `|v_pred| < w + k sigma`.
 
-use crate::measurement::{MeasurementModel, RANGE_RATE_ROW};
+use crate::measurement::{MeasurementModel, Sigmas, RANGE_RATE_ROW};
 use crate::motion::Predictor;
 use crate::state::{GaussianState, Vector};
 use crate::track::Track;
@@ -46,6 +46,9 @@ pub struct Observations<const M: usize> {
     /// (`DetectionReport::operating`); when set it replaces the half-width of
     /// the hypothesiser's [`DopplerNotch`].
     pub notch_halfwidth_mps: Option<f64>,
+    /// Per-detection sigmas (the sensor noise model), aligned with
+    /// `measurements`; empty = the model's constant `R` for every detection.
+    pub sigmas: Vec<Sigmas>,
 }
 
 impl<const M: usize> Observations<M> {
@@ -111,6 +114,35 @@ pub struct TrackHypotheses<const N: usize, const M: usize> {
     /// The predicted range rate lies in the detector's Doppler blind zone
     /// (always false without a [`DopplerNotch`]).
     pub blind: bool,
+    /// Per hypothesis, aligned with `hypotheses`: the measurement prediction
+    /// with that detection's own noise (`None` = `measurement_prediction`).
+    pub detection_predictions: Vec<Option<MeasurementPrediction<N, M>>>,
+    /// Predicted existence `p_S r` the weights carry (1 without the
+    /// existence model).
+    pub existence_prior: f64,
+    /// Effective detection probability `P_D P_G P_out` of the missed weight.
+    pub pd_effective: f64,
+}
+
+impl<const N: usize, const M: usize> TrackHypotheses<N, M> {
+    /// The measurement prediction hypothesis `k` was weighed with.
+    pub fn prediction_for(&self, k: usize) -> Option<&MeasurementPrediction<N, M>> {
+        match self.detection_predictions.get(k) {
+            Some(Some(mp)) => Some(mp),
+            _ => self.measurement_prediction.as_ref(),
+        }
+    }
+
+    /// Posterior existence after an association whose missed weight is
+    /// `beta_missed` (JIPDA): `beta_0 r(1 - P_D')/(1 - r P_D') + (1 - beta_0)`,
+    /// `r` the predicted existence. The notch-aware `P_D'` enters here: a
+    /// track predicted in the blind zone keeps its existence through a miss.
+    pub fn posterior_existence(&self, beta_missed: f64) -> f64 {
+        let r = self.existence_prior;
+        let pd = self.pd_effective.clamp(0.0, 1.0);
+        let missed = r * (1.0 - pd) / (1.0 - r * pd).max(1e-300);
+        (beta_missed * missed + (1.0 - beta_missed)).clamp(0.0, 1.0)
+    }
 }
 
 /// The detector's zero-Doppler notch as the tracker models it.
@@ -210,6 +242,9 @@ pub struct DistanceHypothesiser<const N: usize, const M: usize> {
     pub fingerprint_sigma_db: Option<f64>,
     /// Doppler blind zone (`None` = the paper's constant `P_D`).
     pub notch: Option<DopplerNotch>,
+    /// Existence model: survival probability per CPI (`None` = every track
+    /// exists, the paper's weights).
+    pub survival_probability: Option<f64>,
 }
 
 impl<const N: usize, const M: usize> Hypothesiser<N, M> for DistanceHypothesiser<N, M> {
@@ -237,20 +272,38 @@ impl<const N: usize, const M: usize> Hypothesiser<N, M> for DistanceHypothesiser
             ),
             None => (false, 1.0),
         };
-        let missed = self.clutter_density * (1.0 - self.pd * self.gate_probability * p_out);
+        let existence_prior = match self.survival_probability {
+            Some(ps) => ps * track.existence,
+            None => 1.0,
+        };
+        let pd_effective = self.pd * self.gate_probability * p_out;
+        let missed = self.clutter_density * (1.0 - existence_prior * pd_effective);
         let mut hypotheses = vec![Hypothesis::Missed { weight: missed }];
-        if let Some(mp) = &mp {
+        let mut detection_predictions = vec![None];
+        let r0 = model.noise_covariance();
+        if let Some(shared) = &mp {
             for (j, z) in observations.measurements.iter().enumerate() {
+                let own = match observations.sigmas.get(j) {
+                    Some(sj) => match shared
+                        .with_measurement_noise(&r0, &model.noise_covariance_with(sj))
+                    {
+                        Ok(p) => Some(p),
+                        Err(_) => continue,
+                    },
+                    None => None,
+                };
+                let mp = own.as_ref().unwrap_or(shared);
                 let residual = model.residual(z, &mp.mean);
                 let distance2 = mp.distance2(&residual);
                 if distance2.is_nan() || distance2 >= self.gate {
                     continue;
                 }
-                let pd_eff = match &view {
-                    Some((n, v)) => self.pd * v.outside_given(n, &residual),
+                let pd_eff = match &notch {
+                    Some(n) => self.pd * NotchView::new(mp).outside_given(n, &residual),
                     None => self.pd,
                 };
-                let mut weight = pd_eff * (-0.5 * distance2 - mp.log_normalizer).exp();
+                let mut weight =
+                    existence_prior * pd_eff * (-0.5 * distance2 - mp.log_normalizer).exp();
                 if let Some(s) = self.fingerprint_sigma_db {
                     let d = observations.snr_db[j] - track.snr_db;
                     weight *= (-0.5 * (d / s).powi(2)).exp();
@@ -261,6 +314,7 @@ impl<const N: usize, const M: usize> Hypothesiser<N, M> for DistanceHypothesiser
                     distance2,
                     weight,
                 });
+                detection_predictions.push(own);
             }
         }
         TrackHypotheses {
@@ -268,6 +322,9 @@ impl<const N: usize, const M: usize> Hypothesiser<N, M> for DistanceHypothesiser
             measurement_prediction: mp,
             hypotheses,
             blind,
+            detection_predictions,
+            existence_prior,
+            pd_effective,
         }
     }
 }

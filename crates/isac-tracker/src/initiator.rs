@@ -26,17 +26,33 @@ pub struct Birth<const N: usize> {
     pub state: GaussianState<N>,
     /// Index of the detection in the report.
     pub detection: usize,
+    /// Initial existence probability (1 without the existence model).
+    pub existence: f64,
+}
+
+/// Existence-weighted birth: a detection's birth existence is
+/// `birth_existence x (1 - sum_i beta_ij)`, the prior times the probability
+/// that no live track explains it (its association marginals).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExistenceBirth {
+    /// Prior existence of a birth from a detection nothing explains.
+    pub birth_existence: f64,
+    /// No birth below this weighted existence.
+    pub min_existence: f64,
 }
 
 /// Role: births for one report.
 pub trait Initiator<const N: usize, const M: usize, O: BistaticModel<N, M>>: Send + Sync {
     /// Births from the detections of `observations` not marked `used` by the
-    /// associator, given the live tracks' hypotheses of this report.
+    /// associator (or, with the existence model, weighted by `explained`, the
+    /// sum of each detection's association weights over the live tracks),
+    /// given the live tracks' hypotheses of this report.
     fn initiate(
         &self,
         model: &O,
         observations: &Observations<M>,
         used: &[bool],
+        explained: &[f64],
         live: &[TrackHypotheses<N, M>],
         t_s: f64,
     ) -> Vec<Birth<N>>;
@@ -58,9 +74,16 @@ pub struct InhibitingInitiator<const N: usize, const M: usize> {
     pub velocity_sigma_mps: f64,
     /// Floor the newborn's altitude variance at one elevation look.
     pub altitude_floor: bool,
+    /// Existence-weighted birth (`None` = every unused detection may be born).
+    pub existence: Option<ExistenceBirth>,
+    /// Inhibition multiple of the gate around a birth of the same CPI (the
+    /// paper: `inhibition_gates`; the existence model has no inhibition of
+    /// live tracks but keeps one target's detections of one CPI to one birth).
+    pub newborn_gates: f64,
 }
 
 struct Incumbent<const N: usize, const M: usize> {
+    gates: f64,
     x: f64,
     y: f64,
     elevation_rad: Option<f64>,
@@ -83,7 +106,7 @@ impl<const N: usize, const M: usize> InhibitingInitiator<N, M> {
                 }
             }
             let near_in_measurement = inc.prediction.as_ref().is_some_and(|mp| {
-                mp.distance2(&model.residual(z, &mp.mean)) < self.inhibition_gates * self.gate
+                mp.distance2(&model.residual(z, &mp.mean)) < inc.gates * self.gate
             });
             let near_on_ground = self.ground_veto_m > 0.0
                 && (birth_xy.0 - inc.x).hypot(birth_xy.1 - inc.y) < self.ground_veto_m;
@@ -126,6 +149,7 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Initiator<N, M, O>
         model: &O,
         observations: &Observations<M>,
         used: &[bool],
+        explained: &[f64],
         live: &[TrackHypotheses<N, M>],
         t_s: f64,
     ) -> Vec<Birth<N>> {
@@ -134,6 +158,7 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Initiator<N, M, O>
             .map(|th| {
                 let p = model.position(&th.prediction.mean);
                 Incumbent {
+                    gates: self.inhibition_gates,
                     x: p.x,
                     y: p.y,
                     elevation_rad: model.elevation_rad(&th.prediction.mean),
@@ -141,12 +166,30 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Initiator<N, M, O>
                 }
             })
             .collect();
-        let mut order: Vec<usize> = (0..observations.len()).filter(|&j| !used[j]).collect();
-        order.sort_by(|&a, &b| observations.snr_db[b].total_cmp(&observations.snr_db[a]));
+        let existence = |j: usize| match &self.existence {
+            None => (!used[j]).then_some(1.0),
+            Some(e) => {
+                let unexplained = (1.0 - explained.get(j).copied().unwrap_or(0.0)).max(0.0);
+                let r = e.birth_existence * unexplained;
+                (r >= e.min_existence && r > 0.0).then_some(r)
+            }
+        };
+        let mut order: Vec<(usize, f64)> = (0..observations.len())
+            .filter_map(|j| existence(j).map(|r| (j, r)))
+            .collect();
+        order.sort_by(|&(a, _), &(b, _)| observations.snr_db[b].total_cmp(&observations.snr_db[a]));
         let mut births = Vec::new();
-        for j in order {
+        for (j, r) in order {
             let z = &observations.measurements[j];
-            let Some((mean, cov)) = model.invert(z, self.velocity_sigma_mps) else {
+            let own;
+            let born_model = match observations.sigmas.get(j) {
+                Some(s) => {
+                    own = model.with_sigmas(*s);
+                    &own
+                }
+                None => model,
+            };
+            let Some((mean, cov)) = born_model.invert(z, self.velocity_sigma_mps) else {
                 continue;
             };
             let p = model.position(&mean);
@@ -166,14 +209,16 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Initiator<N, M, O>
                 }
             }
             incumbents.push(Incumbent {
+                gates: self.newborn_gates,
                 x: p.x,
                 y: p.y,
                 elevation_rad: model.elevation_rad(&state.mean),
-                prediction: self.updater.predict_measurement(&state, model).ok(),
+                prediction: self.updater.predict_measurement(&state, born_model).ok(),
             });
             births.push(Birth {
                 state,
                 detection: j,
+                existence: r,
             });
         }
         births

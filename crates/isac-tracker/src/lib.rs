@@ -23,6 +23,7 @@
 pub mod associate;
 pub mod bench;
 pub mod config;
+pub mod cubature;
 pub mod deleter;
 mod error;
 pub mod hypothesis;
@@ -30,6 +31,8 @@ pub mod initiator;
 pub mod measurement;
 pub mod motion;
 pub mod multi;
+pub mod noise;
+pub mod preset;
 pub mod state;
 pub mod synth;
 pub mod track;
@@ -38,19 +41,24 @@ pub mod updater;
 
 pub use associate::{Association, DataAssociator, Gnn, Jpda, Pda};
 pub use bench::{bench, BenchConfig, BenchReport};
-pub use config::{AssociationKind, TrackerConfig, TrackerMode};
+pub use config::{
+    AssociationKind, BirthModel, JpdaFallback, NoiseModel, TrackerConfig, TrackerMode, TrackerPreset,
+    UpdaterKind,
+};
 pub use deleter::{Deleter, MissDeleter};
 pub use error::TrackerError;
 pub use hypothesis::{
     DistanceHypothesiser, DopplerNotch, Hypothesis, Hypothesiser, Observations, TrackHypotheses,
 };
-pub use initiator::{Birth, InhibitingInitiator, Initiator};
+pub use initiator::{Birth, ExistenceBirth, InhibitingInitiator, Initiator};
 pub use measurement::{
     Bistatic2d, Bistatic3d, BistaticModel, MeasurementModel, Sigmas, RANGE_RATE_ROW,
 };
 pub use motion::{ConstantVelocity, Predictor};
 pub use multi::{Management, MultiTargetTracker, StepCounts};
+pub use noise::SensorNoise;
 pub use state::{GaussianState, Matrix, Vector};
 pub use track::Track;
 pub use tracker::{Tracker, TrackerStats};
+pub use cubature::CubatureKalmanUpdater;
 pub use updater::{ExtendedKalmanUpdater, MeasurementPrediction, Updater};

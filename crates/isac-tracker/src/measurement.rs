@@ -31,6 +31,11 @@ pub trait MeasurementModel<const N: usize, const M: usize>: Send + Sync {
     fn residual(&self, z: &Vector<M>, predicted: &Vector<M>) -> Vector<M>;
     /// Measurement noise covariance `R`.
     fn noise_covariance(&self) -> Matrix<M, M>;
+    /// The noise covariance of one detection with its own sigmas (the
+    /// sensor noise model). Default: the constant `R`.
+    fn noise_covariance_with(&self, _sigmas: &Sigmas) -> Matrix<M, M> {
+        self.noise_covariance()
+    }
     /// Hessians `d^2 h_i / dx^2` at `x`, one `N x N` matrix per measurement
     /// row. The default differentiates the analytic Jacobian centrally (step
     /// `1e-4 (1 + |x_c|)`, error `O(step^2)` times the third derivative).
@@ -175,6 +180,9 @@ pub trait BistaticModel<const N: usize, const M: usize>: MeasurementModel<N, M> 
     fn publish(&self, s: &GaussianState<N>) -> ([f64; 6], [[f64; 6]; 6]);
     /// True for the 3-D model (altitude estimated), false for the height prior.
     fn estimates_altitude(&self) -> bool;
+    /// The same model with other sigmas (a birth from one detection with
+    /// its own noise).
+    fn with_sigmas(&self, sigmas: Sigmas) -> Self;
 }
 
 /// 3-D model: state `[x y z vx vy vz]`, measurement `[R v az el]`.
@@ -251,7 +259,10 @@ impl MeasurementModel<6, 4> for Bistatic3d {
     }
 
     fn noise_covariance(&self) -> Matrix<4, 4> {
-        let s = &self.sigmas;
+        self.noise_covariance_with(&self.sigmas)
+    }
+
+    fn noise_covariance_with(&self, s: &Sigmas) -> Matrix<4, 4> {
         Matrix::<4, 4>::from_diagonal(&Vector::<4>::new(
             s.range_m.powi(2),
             s.range_rate_mps.powi(2),
@@ -330,6 +341,10 @@ impl BistaticModel<6, 4> for Bistatic3d {
 
     fn estimates_altitude(&self) -> bool {
         true
+    }
+
+    fn with_sigmas(&self, sigmas: Sigmas) -> Self {
+        Bistatic3d { sigmas, ..*self }
     }
 }
 
@@ -426,7 +441,10 @@ impl MeasurementModel<4, 3> for Bistatic2d {
     }
 
     fn noise_covariance(&self) -> Matrix<3, 3> {
-        let s = &self.sigmas;
+        self.noise_covariance_with(&self.sigmas)
+    }
+
+    fn noise_covariance_with(&self, s: &Sigmas) -> Matrix<3, 3> {
         Matrix::<3, 3>::from_diagonal(&Vector::<3>::new(
             s.range_m.powi(2),
             s.range_rate_mps.powi(2),
@@ -514,5 +532,9 @@ impl BistaticModel<4, 3> for Bistatic2d {
 
     fn estimates_altitude(&self) -> bool {
         false
+    }
+
+    fn with_sigmas(&self, sigmas: Sigmas) -> Self {
+        Bistatic2d { sigmas, ..*self }
     }
 }

@@ -34,6 +34,9 @@ pub struct Management {
     /// Blind-zone coasting cap, s (`None` = notch model off): a confirmed
     /// track's miss in the blind zone is excused within it.
     pub blind_coast_max_s: Option<f64>,
+    /// Existence model: confirm a tentative track when its existence reaches
+    /// this (`None` = M-of-N confirmation).
+    pub confirm_existence: Option<f64>,
 }
 
 /// Counters of one tracker run.
@@ -90,10 +93,12 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> MultiTargetTracker<
         }
         let associations = self.associator.associate(&hyps, obs.len());
         let mut used = vec![false; obs.len()];
+        let mut explained = vec![0.0; obs.len()];
         for ((track, th), a) in self.tracks.iter_mut().zip(&hyps).zip(&associations) {
             for (h, w) in th.hypotheses.iter().zip(&a.weights) {
                 if let (Some(j), true) = (h.detection(), *w > 0.0) {
                     used[j] = true;
+                    explained[j] += *w;
                 }
             }
             let was = track.status;
@@ -111,12 +116,16 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> MultiTargetTracker<
             self.counts.inexact_associations += u64::from(!a.exact);
             self.counts.blind_misses += u64::from(track.blind_last_step);
         }
-        for b in self.initiator.initiate(model, obs, &used, &hyps, t_s) {
+        for b in self
+            .initiator
+            .initiate(model, obs, &used, &explained, &hyps, t_s)
+        {
             self.last_id += 1;
             self.counts.born += 1;
             let (snr, el) = (obs.snr_db[b.detection], obs.elevation_rad[b.detection]);
-            self.tracks
-                .push(Track::born(self.last_id, b.state, snr, el));
+            let mut born = Track::born(self.last_id, b.state, snr, el);
+            born.existence = b.existence;
+            self.tracks.push(born);
         }
         let doomed = self.deleter.delete_tracks(&self.tracks, t_s);
         let mut flags = doomed.iter();
@@ -214,10 +223,11 @@ fn absorb<const N: usize, const M: usize, O: BistaticModel<N, M>>(
     updater: &dyn Updater<N, M>,
     mgmt: &Management,
 ) {
+    let was_confirmed = track.status == TrackStatus::Confirmed;
     let mut components: Vec<(f64, GaussianState<N>)> = Vec::with_capacity(th.hypotheses.len());
     let mut detected = 0.0;
     let mut best: Option<(f64, usize)> = None;
-    for (h, &w) in th.hypotheses.iter().zip(&a.weights) {
+    for (k, (h, &w)) in th.hypotheses.iter().zip(&a.weights).enumerate() {
         if w <= 0.0 {
             continue;
         }
@@ -229,8 +239,11 @@ fn absorb<const N: usize, const M: usize, O: BistaticModel<N, M>>(
                     residual,
                     ..
                 },
-                Some(mp),
+                Some(_),
             ) => {
+                let Some(mp) = th.prediction_for(k) else {
+                    continue;
+                };
                 components.push((w, updater.update(&th.prediction, mp, residual, model)));
                 detected += w;
                 match best {
@@ -262,4 +275,13 @@ fn absorb<const N: usize, const M: usize, O: BistaticModel<N, M>>(
             .blind_coast_max_s
             .is_some_and(|c| th.prediction.t_s - track.last_hit_t_s <= c);
     track.record_outcome(hit, excused, mgmt.confirm_m, mgmt.confirm_n);
+    if let Some(confirm) = mgmt.confirm_existence {
+        track.existence = th.posterior_existence(a.weights.first().copied().unwrap_or(1.0));
+        // record_outcome applied M-of-N; the existence decides instead.
+        track.status = if was_confirmed || track.existence >= confirm {
+            TrackStatus::Confirmed
+        } else {
+            TrackStatus::Tentative
+        };
+    }
 }

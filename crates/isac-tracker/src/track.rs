@@ -35,6 +35,8 @@ pub struct Track<const N: usize> {
     pub last_elevation_rad: f64,
     /// Whether the latest CPI was a hit.
     pub hit_last_step: bool,
+    /// Probability that the target exists (the existence model; 1 without it).
+    pub existence: f64,
 }
 
 impl<const N: usize> Track<N> {
@@ -55,6 +57,7 @@ impl<const N: usize> Track<N> {
             last_snr_db: snr_db,
             last_elevation_rad: elevation_rad,
             hit_last_step: true,
+            existence: 1.0,
         }
     }
 

@@ -4,15 +4,19 @@
 //! tracker knows nothing of the scene.
 
 use crate::associate::{DataAssociator, Gnn, Jpda, Pda};
-use crate::config::{AssociationKind, TrackerConfig, TrackerMode};
+use crate::config::{
+    AssociationKind, BirthModel, NoiseModel, TrackerConfig, TrackerMode, UpdaterKind,
+};
+use crate::cubature::CubatureKalmanUpdater;
 use crate::deleter::MissDeleter;
 use crate::error::TrackerError;
 use crate::hypothesis::{DistanceHypothesiser, DopplerNotch, Observations};
-use crate::initiator::InhibitingInitiator;
-use crate::measurement::{Bistatic2d, Bistatic3d, BistaticModel};
+use crate::initiator::{ExistenceBirth, InhibitingInitiator};
+use crate::measurement::{Bistatic2d, Bistatic3d, BistaticModel, Sigmas};
+use crate::noise::SensorNoise;
 use crate::motion::ConstantVelocity;
 use crate::multi::{Management, MultiTargetTracker, StepCounts};
-use crate::updater::ExtendedKalmanUpdater;
+use crate::updater::{ExtendedKalmanUpdater, Updater};
 use isac_types::special::chi2_cdf;
 use isac_types::{DetectionReport, TrackRecord};
 use serde::Serialize;
@@ -60,19 +64,24 @@ where
     let predictor = Arc::new(ConstantVelocity {
         sigma_accel_mps2: cfg.sigma_accel_mps2,
     });
-    let updater = Arc::new(ExtendedKalmanUpdater {
-        joseph: cfg.joseph,
-        iterations: cfg.iterated_updates,
-        second_order: cfg.second_order_update,
-    });
+    let updater: Arc<dyn Updater<N, M>> = match cfg.updater {
+        UpdaterKind::Ekf => Arc::new(ExtendedKalmanUpdater {
+            joseph: cfg.joseph,
+            iterations: cfg.iterated_updates,
+            second_order: cfg.second_order_update,
+        }),
+        UpdaterKind::Cubature => Arc::new(CubatureKalmanUpdater),
+    };
     let associator: Box<dyn DataAssociator<N, M>> = match cfg.association {
         AssociationKind::Gnn => Box::new(Gnn),
         AssociationKind::Jpda => Box::new(Jpda {
             max_events: cfg.jpda_max_events,
+            fallback: cfg.jpda_fallback,
         }),
         AssociationKind::Pda => Box::new(Pda),
     };
     let bridge = cfg.coast_bridging.then_some(cfg.coast_bridge_max_s);
+    let existence = cfg.birth_model == BirthModel::Existence;
     // The half-width is the detector's, taken from each report (see
     // `observations`); 0 until the first report arrives.
     let notch = cfg.notch_aware.then_some(DopplerNotch {
@@ -92,6 +101,7 @@ where
             gate_probability: chi2_cdf(M, cfg.gate),
             fingerprint_sigma_db: cfg.snr_fingerprint.then_some(cfg.snr_fingerprint_sigma_db),
             notch,
+            survival_probability: existence.then_some(cfg.survival_probability),
         }),
         associator,
         initiator: Box::new(InhibitingInitiator {
@@ -103,6 +113,15 @@ where
                 .then_some(cfg.elevation_birth_separation_deg.to_radians()),
             velocity_sigma_mps: cfg.birth_velocity_sigma_mps,
             altitude_floor: cfg.altitude_variance_floor,
+            existence: existence.then_some(ExistenceBirth {
+                birth_existence: cfg.birth_existence,
+                min_existence: cfg.birth_min_existence,
+            }),
+            newborn_gates: if existence {
+                1.0
+            } else {
+                cfg.birth_inhibition_gates
+            },
         }),
         deleter: Box::new(MissDeleter {
             delete_after_misses: cfg.delete_after_misses,
@@ -111,6 +130,7 @@ where
             bridge_max_s: bridge,
             duplicate_distance2: cfg.duplicate_distance2,
             blind_coast_max_s: blind_cap,
+            existence_delete: existence.then_some(cfg.delete_existence),
         }),
         management: Management {
             confirm_m: cfg.confirm_m,
@@ -123,6 +143,7 @@ where
             bridge_max_s: bridge,
             incumbent_priority: cfg.incumbent_priority,
             blind_coast_max_s: blind_cap,
+            confirm_existence: existence.then_some(cfg.confirm_existence),
         },
         tracks: Vec::new(),
         last_id: 0,
@@ -135,6 +156,7 @@ fn observations<const N: usize, const M: usize, O: BistaticModel<N, M>>(
     model: &O,
     report: &DetectionReport,
     range_bias_m: f64,
+    noise: Option<&SensorNoise>,
     stats: &mut TrackerStats,
 ) -> Observations<M> {
     let mut obs = Observations {
@@ -160,8 +182,31 @@ fn observations<const N: usize, const M: usize, O: BistaticModel<N, M>>(
         obs.measurements.push(model.measurement(&m));
         obs.snr_db.push(d.snr_db);
         obs.elevation_rad.push(m.elevation_rad);
+        if let Some(n) = noise {
+            obs.sigmas.push(n.sigmas(
+                &report.operating,
+                d.snr_db,
+                d.azimuth_deg,
+                d.elevation_deg,
+            ));
+        }
     }
     obs
+}
+
+/// The measurement model of one report: the config's constant sigmas, or
+/// with the sensor noise model the detector's characterized floor (used by
+/// the altitude floor and any detection without sigmas of its own).
+fn report_model<const N: usize, const M: usize, O: BistaticModel<N, M>>(
+    cfg: &TrackerConfig,
+    noise: Option<&SensorNoise>,
+    report: &DetectionReport,
+) -> O {
+    let model = O::new(report.geometry, cfg);
+    match noise {
+        Some(n) => model.with_sigmas(Sigmas::from(n.floor(&report.operating))),
+        None => model,
+    }
 }
 
 impl Tracker {
@@ -238,17 +283,20 @@ impl Tracker {
         self.advance_clock(t_s)?;
         self.stats.reports += 1;
         let bias = self.config.range_bias_m;
+        let noise = (self.config.noise_model == NoiseModel::Sensor)
+            .then(|| SensorNoise::from_config(&self.config));
+        let noise = noise.as_ref();
         Ok(match &mut self.engine {
             Engine::ThreeD(t, last) => {
-                let model = Bistatic3d::new(report.geometry, &self.config);
-                let obs = observations(&model, report, bias, &mut self.stats);
+                let model: Bistatic3d = report_model(&self.config, noise, report);
+                let obs = observations(&model, report, bias, noise, &mut self.stats);
                 t.step(&model, &obs, t_s);
                 *last = Some(model);
                 t.publish(&model, t_s, false)
             }
             Engine::TwoD(t, last) => {
-                let model = Bistatic2d::new(report.geometry, &self.config);
-                let obs = observations(&model, report, bias, &mut self.stats);
+                let model: Bistatic2d = report_model(&self.config, noise, report);
+                let obs = observations(&model, report, bias, noise, &mut self.stats);
                 t.step(&model, &obs, t_s);
                 *last = Some(model);
                 t.publish(&model, t_s, false)

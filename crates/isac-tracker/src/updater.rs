@@ -39,6 +39,65 @@ impl<const N: usize, const M: usize> MeasurementPrediction<N, M> {
         (-0.5 * self.distance2(residual) - self.log_normalizer).exp()
     }
 
+    /// Factor `s` and assemble the prediction.
+    ///
+    /// # Errors
+    /// [`TrackerError::NotPositiveDefinite`] when `s` has no Cholesky factor.
+    pub fn from_parts(
+        mean: Vector<M>,
+        s: Matrix<M, M>,
+        cross_covariance: Matrix<N, M>,
+        jacobian: Matrix<M, N>,
+        noise: Matrix<M, M>,
+    ) -> Result<Self, TrackerError> {
+        if !s.iter().all(|v| v.is_finite()) {
+            return Err(TrackerError::NotPositiveDefinite);
+        }
+        let chol = Cholesky::new(s).ok_or(TrackerError::NotPositiveDefinite)?;
+        let l = chol.l();
+        let mut log_det = 0.0;
+        for i in 0..M {
+            let d = l[(i, i)];
+            if d <= 0.0 || !d.is_finite() {
+                return Err(TrackerError::NotPositiveDefinite);
+            }
+            log_det += 2.0 * d.ln();
+        }
+        let inverse = symmetrized(&chol.inverse());
+        let log_normalizer = 0.5 * (M as f64 * (2.0 * std::f64::consts::PI).ln() + log_det);
+        Ok(MeasurementPrediction {
+            mean,
+            covariance: s,
+            cross_covariance,
+            jacobian,
+            noise,
+            inverse,
+            log_normalizer,
+        })
+    }
+
+    /// The same prediction for a detection with its own measurement noise
+    /// `r` in place of the model's `r0` (any other part of `noise`, e.g. the
+    /// second-order term, is kept).
+    ///
+    /// # Errors
+    /// [`TrackerError::NotPositiveDefinite`] when the new `S` has no Cholesky factor.
+    pub fn with_measurement_noise(
+        &self,
+        r0: &Matrix<M, M>,
+        r: &Matrix<M, M>,
+    ) -> Result<Self, TrackerError> {
+        let noise = self.noise - r0 + r;
+        let s = symmetrized(&(self.covariance - self.noise + noise));
+        MeasurementPrediction::from_parts(
+            self.mean,
+            s,
+            self.cross_covariance,
+            self.jacobian,
+            noise,
+        )
+    }
+
     /// Kalman gain `K = P H^T S^-1`.
     pub fn gain(&self) -> Matrix<N, M> {
         self.cross_covariance * self.inverse
@@ -191,30 +250,7 @@ impl<const N: usize, const M: usize> Updater<N, M> for ExtendedKalmanUpdater {
         }
         let pht = predicted.covariance * h.transpose();
         let s = symmetrized(&(h * pht + r));
-        if !s.iter().all(|v| v.is_finite()) {
-            return Err(TrackerError::NotPositiveDefinite);
-        }
-        let chol = Cholesky::new(s).ok_or(TrackerError::NotPositiveDefinite)?;
-        let l = chol.l();
-        let mut log_det = 0.0;
-        for i in 0..M {
-            let d = l[(i, i)];
-            if d <= 0.0 || !d.is_finite() {
-                return Err(TrackerError::NotPositiveDefinite);
-            }
-            log_det += 2.0 * d.ln();
-        }
-        let inverse = symmetrized(&chol.inverse());
-        let log_normalizer = 0.5 * (M as f64 * (2.0 * std::f64::consts::PI).ln() + log_det);
-        Ok(MeasurementPrediction {
-            mean,
-            covariance: s,
-            cross_covariance: pht,
-            jacobian: h,
-            noise: r,
-            inverse,
-            log_normalizer,
-        })
+        MeasurementPrediction::from_parts(mean, s, pht, h, r)
     }
 
     fn update(

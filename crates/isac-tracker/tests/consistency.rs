@@ -88,7 +88,7 @@ fn check<const N: usize, const M: usize>(label: &str, (nees, nis, n): (f64, f64,
 
 #[test]
 fn three_d_filter_is_consistent() {
-    let model = Bistatic3d::new(paper_geometry(), &TrackerConfig::default());
+    let model = Bistatic3d::new(paper_geometry(), &TrackerConfig::baseline());
     let x0 = Vector::<6>::from_column_slice(&[27.0, -30.0, 55.0, 0.0, 2.0, 0.0]);
     for (joseph, seed) in [(true, 11), (false, 12)] {
         check::<6, 4>(
@@ -107,7 +107,7 @@ fn three_d_filter_is_consistent() {
 
 #[test]
 fn two_d_filter_is_consistent() {
-    let cfg = TrackerConfig::default();
+    let cfg = TrackerConfig::baseline();
     let model = Bistatic2d::new(paper_geometry(), &cfg);
     let x0 = Vector::<4>::new(27.0, -30.0, 0.0, 2.0);
     check::<4, 3>(
@@ -130,14 +130,14 @@ fn calibrated() -> TrackerConfig {
         sigma_range_rate_mps: 0.021,
         sigma_azimuth_deg: 0.94,
         sigma_elevation_deg: 3.3,
-        ..TrackerConfig::default()
+        ..TrackerConfig::baseline()
     }
 }
 
 #[test]
 fn second_order_filter_is_consistent_at_paper_sigmas() {
     let x0 = Vector::<6>::from_column_slice(&[27.0, -30.0, 55.0, 0.0, 2.0, 0.0]);
-    let model = Bistatic3d::new(paper_geometry(), &TrackerConfig::default());
+    let model = Bistatic3d::new(paper_geometry(), &TrackerConfig::baseline());
     check::<6, 4>(
         "3-D second order, paper sigmas",
         simulate(&model, x0, second_order(), 100, 10, 21),

@@ -127,7 +127,7 @@ fn three_uav_contract_gnn_pda_jpda() {
             birth_inhibition_gates: 1.0,
             elevation_birth_escape: true,
             incumbent_priority: false,
-            ..TrackerConfig::default()
+            ..TrackerConfig::baseline()
         };
         let out = run(&cfg, &data);
         let names: Vec<String> = paper_three_uav().iter().map(|t| t.name.clone()).collect();
@@ -151,7 +151,7 @@ fn single_target_transit_holds_one_identifier() {
     // The filter is told the synthetic detector's clutter density.
     let cfg = TrackerConfig {
         clutter_density: clutter_density(3.0),
-        ..TrackerConfig::default()
+        ..TrackerConfig::baseline()
     };
     let mut ok = 0;
     let seeds = 1u64..=10;
@@ -177,7 +177,7 @@ fn range_bias_correction_reaches_the_estimator() {
     let mean_range_error = |bias: f64| {
         let cfg = TrackerConfig {
             range_bias_m: bias,
-            ..TrackerConfig::default()
+            ..TrackerConfig::baseline()
         };
         let out = run(&cfg, &data);
         let mut errs = Vec::new();
@@ -208,7 +208,7 @@ fn two_d_mode_publishes_the_height_prior() {
     let data = generate(&SynthConfig::paper(1.0, 0.0, 3), &single_target());
     let cfg = TrackerConfig {
         mode: TrackerMode::TwoD,
-        ..TrackerConfig::default()
+        ..TrackerConfig::baseline()
     };
     let out = run(&cfg, &data);
     let last = out.last().unwrap();
@@ -239,7 +239,7 @@ fn altitude_is_withheld_for_a_low_elevation_target() {
     let high = single_target().remove(0);
     let share = |tg: SynthTarget| {
         let data = generate(&SynthConfig::paper(1.0, 0.0, 4), &[tg]);
-        let out = run(&TrackerConfig::default(), &data);
+        let out = run(&TrackerConfig::baseline(), &data);
         let recs: Vec<&TrackRecord> = out
             .iter()
             .flatten()
@@ -255,7 +255,7 @@ fn altitude_is_withheld_for_a_low_elevation_target() {
     assert!(w_low > 0.5 && w_high < 0.35);
     let off = TrackerConfig {
         altitude_gate: false,
-        ..TrackerConfig::default()
+        ..TrackerConfig::baseline()
     };
     let data = generate(&SynthConfig::paper(1.0, 0.0, 4), &single_target());
     assert!(run(&off, &data)
@@ -271,7 +271,7 @@ fn coast_bridging_republishes_without_touching_the_filter() {
     for r in &mut data.reports[20..30] {
         r.detections.clear();
     }
-    let cfg = TrackerConfig::default();
+    let cfg = TrackerConfig::baseline();
     let mut plain = Tracker::new(&cfg).unwrap();
     let mut bridged = Tracker::new(&cfg).unwrap();
     let mut ids = BTreeSet::new();
@@ -298,7 +298,7 @@ fn coast_bridging_republishes_without_touching_the_filter() {
 #[test]
 fn step_time_reads_but_never_advances_the_filter() {
     let data = generate(&SynthConfig::paper(1.0, 0.0, 6), &single_target());
-    let cfg = TrackerConfig::default();
+    let cfg = TrackerConfig::baseline();
     let mut a = Tracker::new(&cfg).unwrap();
     let mut b = Tracker::new(&cfg).unwrap();
     let mut last_bridge = Vec::new();
@@ -320,7 +320,7 @@ fn step_time_reads_but_never_advances_the_filter() {
 #[test]
 fn identifiers_are_monotonic_and_never_recycled() {
     let data = generate(&SynthConfig::paper(0.8, 4.0, 8), &paper_three_uav());
-    let out = run(&TrackerConfig::default(), &data);
+    let out = run(&TrackerConfig::baseline(), &data);
     let mut first_seen: BTreeMap<u64, usize> = BTreeMap::new();
     let mut last_seen: BTreeMap<u64, usize> = BTreeMap::new();
     for (k, recs) in out.iter().enumerate() {
@@ -352,7 +352,7 @@ fn identifiers_are_monotonic_and_never_recycled() {
 fn bad_input_is_an_error_naming_the_field() {
     let bad = TrackerConfig {
         gate: -1.0,
-        ..TrackerConfig::default()
+        ..TrackerConfig::baseline()
     };
     let e = Tracker::new(&bad).err().unwrap();
     assert!(e.to_string().contains("tracker.gate"), "{e}");
@@ -360,7 +360,7 @@ fn bad_input_is_an_error_naming_the_field() {
     let mht = serde_json::from_str::<AssociationKind>("\"mht\"").unwrap_err();
     assert!(mht.to_string().contains("unknown variant `mht`"), "{mht}");
     let data = generate(&SynthConfig::paper(1.0, 0.0, 1), &single_target());
-    let mut t = Tracker::new(&TrackerConfig::default()).unwrap();
+    let mut t = Tracker::new(&TrackerConfig::baseline()).unwrap();
     t.step(5.0, &data.reports[0]).unwrap();
     assert!(matches!(
         t.step(4.0, &data.reports[1]),

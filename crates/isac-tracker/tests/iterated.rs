@@ -11,7 +11,7 @@ use isac_tracker::{
 };
 
 fn model() -> Bistatic3d {
-    Bistatic3d::new(paper_geometry(), &TrackerConfig::default())
+    Bistatic3d::new(paper_geometry(), &TrackerConfig::baseline())
 }
 
 /// A prediction 15 m and 1.5 m/s off a target at (27, -30, 55) m with a

@@ -82,6 +82,7 @@ fn hypothesiser(pd: f64, clutter: f64) -> DistanceHypothesiser<4, 2> {
         gate_probability: 1.0,
         fingerprint_sigma_db: None,
         notch: None,
+        survival_probability: None,
     }
 }
 
@@ -143,6 +144,7 @@ fn pda_and_jpda_with_one_detection_pd1_no_clutter_are_the_kalman_filter() {
         snr_db: vec![20.0],
         elevation_rad: vec![0.0],
         notch_halfwidth_mps: None,
+        sigmas: Vec::new(),
     };
     let th = hypothesiser(1.0, 0.0).hypothesise(&track(), &model(), &obs, 0.64);
     assert_eq!(th.hypotheses.len(), 2);
@@ -152,7 +154,10 @@ fn pda_and_jpda_with_one_detection_pd1_no_clutter_are_the_kalman_filter() {
     assert_eq!(pda[0].weights, vec![0.0, 1.0]);
     assert_close(&posterior(&th, &pda[0].weights), &kf, 1e-12);
     let jpda =
-        DataAssociator::<4, 2>::associate(&Jpda { max_events: 1000 }, std::slice::from_ref(&th), 1);
+        DataAssociator::<4, 2>::associate(&Jpda {
+            max_events: 1000,
+            fallback: isac_tracker::JpdaFallback::Pda,
+        }, std::slice::from_ref(&th), 1);
     assert_eq!(jpda[0].weights, vec![0.0, 1.0]);
     assert_close(&posterior(&th, &jpda[0].weights), &kf, 1e-12);
 }
@@ -165,6 +170,7 @@ fn pda_weights_match_closed_form() {
         snr_db: vec![20.0, 20.0],
         elevation_rad: vec![0.0, 0.0],
         notch_halfwidth_mps: None,
+        sigmas: Vec::new(),
     };
     let (pd, lambda) = (0.8, 0.01);
     let th = hypothesiser(pd, lambda).hypothesise(&track(), &model(), &obs, 0.64);
@@ -193,13 +199,17 @@ fn jpda_marginals_sum_to_one_and_match_hand_enumeration() {
         snr_db: vec![20.0, 20.0],
         elevation_rad: vec![0.0, 0.0],
         notch_halfwidth_mps: None,
+        sigmas: Vec::new(),
     };
     let h = hypothesiser(0.9, 0.002);
     let ths = vec![
         h.hypothesise(&track(), &model(), &obs, 0.64),
         h.hypothesise(&t2, &model(), &obs, 0.64),
     ];
-    let a = DataAssociator::<4, 2>::associate(&Jpda { max_events: 1000 }, &ths, 2);
+    let a = DataAssociator::<4, 2>::associate(&Jpda {
+            max_events: 1000,
+            fallback: isac_tracker::JpdaFallback::Pda,
+        }, &ths, 2);
     for assoc in &a {
         let s: f64 = assoc.weights.iter().sum();
         assert!((s - 1.0).abs() < 1e-12);
@@ -224,7 +234,10 @@ fn jpda_marginals_sum_to_one_and_match_hand_enumeration() {
         assert!((a[1].weights[k] - m1 / total).abs() < 1e-12);
     }
     // A budget of one event forces the PDA fallback, flagged inexact, still normalized.
-    let f = DataAssociator::<4, 2>::associate(&Jpda { max_events: 1 }, &ths, 2);
+    let f = DataAssociator::<4, 2>::associate(&Jpda {
+            max_events: 1,
+            fallback: isac_tracker::JpdaFallback::Pda,
+        }, &ths, 2);
     assert!(f
         .iter()
         .all(|x| !x.exact && (x.weights.iter().sum::<f64>() - 1.0).abs() < 1e-12));

@@ -34,7 +34,7 @@ proptest! {
     ) {
         let mut g = paper_geometry();
         g.array = ArrayFrame::from_boresight_deg(bore);
-        let m = Bistatic3d::new(g, &TrackerConfig::default());
+        let m = Bistatic3d::new(g, &TrackerConfig::baseline());
         let s = Vector::<6>::from_column_slice(&[x, y, z, vx, vy, vz]);
         let a = m.jacobian(&s);
         let n = numeric_jacobian(&m, &s);
@@ -50,7 +50,7 @@ proptest! {
     fn jacobian_2d_matches_central_differences(
         x in -40.0f64..150.0, y in -120.0f64..120.0, vx in -8.0f64..8.0, vy in -8.0f64..8.0,
     ) {
-        let m = Bistatic2d::new(paper_geometry(), &TrackerConfig::default());
+        let m = Bistatic2d::new(paper_geometry(), &TrackerConfig::baseline());
         let s = Vector::<4>::new(x, y, vx, vy);
         let a = m.jacobian(&s);
         let n = numeric_jacobian(&m, &s);
@@ -67,7 +67,7 @@ proptest! {
         x in -40.0f64..150.0, y in -120.0f64..120.0, z in 15.0f64..120.0,
         vx in -8.0f64..8.0, vy in -8.0f64..8.0,
     ) {
-        let m = Bistatic3d::new(paper_geometry(), &TrackerConfig::default());
+        let m = Bistatic3d::new(paper_geometry(), &TrackerConfig::baseline());
         let s = Vector::<6>::from_column_slice(&[x, y, z, vx, vy, 0.0]);
         let zm = m.function(&s);
         let (x0, p0) = m.invert(&zm, 3.0).expect("invertible in front of the array");
@@ -87,7 +87,7 @@ proptest! {
     fn inversion_2d_recovers_forward_point_at_height_prior(
         x in 0.0f64..150.0, y in -120.0f64..120.0, vx in -8.0f64..8.0, vy in -8.0f64..8.0,
     ) {
-        let cfg = TrackerConfig::default();
+        let cfg = TrackerConfig::baseline();
         let m = Bistatic2d::new(paper_geometry(), &cfg);
         let s = Vector::<4>::new(x, y, vx, vy);
         let zm = m.function(&s);
@@ -106,7 +106,7 @@ proptest! {
 
 #[test]
 fn residual_wraps_angles() {
-    let m = Bistatic3d::new(paper_geometry(), &TrackerConfig::default());
+    let m = Bistatic3d::new(paper_geometry(), &TrackerConfig::baseline());
     let z = Vector::<4>::new(200.0, 1.0, 3.1, -3.1);
     let zp = Vector::<4>::new(190.0, 0.5, -3.1, 3.1);
     let r = m.residual(&z, &zp);
@@ -122,7 +122,7 @@ fn residual_wraps_angles() {
 fn altitude_floor_is_one_elevation_look() {
     // UAV-A at closest approach: d = (102, 0, 45), |d|^2 = 12429, r_g = 102:
     // sigma_z = 9.3 deg x 12429 / 102 = 19.78 m.
-    let m = Bistatic3d::new(paper_geometry(), &TrackerConfig::default());
+    let m = Bistatic3d::new(paper_geometry(), &TrackerConfig::baseline());
     let v = m
         .single_look_altitude_variance_m2(Vec3::new(27.0, 0.0, 55.0))
         .expect("off zenith");

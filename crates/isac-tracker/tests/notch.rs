@@ -76,11 +76,11 @@ fn identifiers(data: &SynthRun, out: &[Vec<TrackRecord>]) -> BTreeSet<u64> {
 
 #[test]
 fn transit_through_the_notch_keeps_one_identifier() {
-    let aware = TrackerConfig::default();
+    let aware = TrackerConfig::baseline();
     assert!(aware.notch_aware);
     let paper = TrackerConfig {
         notch_aware: false,
-        ..TrackerConfig::default()
+        ..TrackerConfig::baseline()
     };
     let (mut one_aware, mut one_paper) = (0, 0);
     // No false alarms: the notch is the only cause of misses beyond P_D.
@@ -152,7 +152,7 @@ fn blind_coast_is_capped() {
     // A cap shorter than the notch ends the track inside it.
     let capped = TrackerConfig {
         blind_coast_max_s: 3.0,
-        ..TrackerConfig::default()
+        ..TrackerConfig::baseline()
     };
     let data = notched_transit(1, 1.0);
     let gap = blanked(&data);
@@ -181,12 +181,13 @@ fn hypothesiser(notch: Option<DopplerNotch>) -> DistanceHypothesiser<6, 4> {
         gate_probability: 0.9995,
         fingerprint_sigma_db: None,
         notch,
+        survival_probability: None,
     }
 }
 
 #[test]
 fn missed_weight_uses_the_blanking_probability() {
-    let model = Bistatic3d::new(paper_geometry(), &TrackerConfig::default());
+    let model = Bistatic3d::new(paper_geometry(), &TrackerConfig::baseline());
     let notch = DopplerNotch {
         halfwidth_mps: NOTCH_MPS,
         margin_sigmas: 0.0,
@@ -250,7 +251,7 @@ fn detection_leaving_the_notch_keeps_its_weight() {
     // P(|v| >= w | z) ~ 1, the first's ~ 0.
     let cfg = TrackerConfig {
         sigma_range_rate_mps: 0.05,
-        ..TrackerConfig::default()
+        ..TrackerConfig::baseline()
     };
     let model = Bistatic3d::new(paper_geometry(), &cfg);
     let mut cov = Matrix::<6, 6>::identity() * 0.01;
@@ -310,11 +311,11 @@ fn the_notch_comes_from_the_detectors_report() {
     for rep in &mut data.reports {
         rep.operating.notch_halfwidth_mps = 0.0;
     }
-    let aware = run(&TrackerConfig::default(), &data);
+    let aware = run(&TrackerConfig::baseline(), &data);
     let paper = run(
         &TrackerConfig {
             notch_aware: false,
-            ..TrackerConfig::default()
+            ..TrackerConfig::baseline()
         },
         &data,
     );
@@ -324,5 +325,5 @@ fn the_notch_comes_from_the_detectors_report() {
     for rep in &mut real.reports {
         rep.operating.notch_halfwidth_mps = NOTCH_MPS;
     }
-    assert_ne!(run(&TrackerConfig::default(), &real), aware);
+    assert_ne!(run(&TrackerConfig::baseline(), &real), aware);
 }

@@ -4,16 +4,32 @@
 //! enumerated, weighted by the product of its hypotheses' weights, and the
 //! marginal probability of each track-hypothesis pair is its share of the
 //! total. A cluster whose event count exceeds the budget falls back to
-//! per-track PDA and is flagged inexact.
+//! per-track PDA or to loopy belief propagation ([`super::lbp`], which keeps
+//! the one-to-one constraint) and is flagged inexact (counted).
 
+use super::lbp::lbp_marginals;
 use super::{normalized, Association, DataAssociator};
+use crate::config::JpdaFallback;
 use crate::hypothesis::TrackHypotheses;
 
 /// JPDA with an event budget per cluster.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Jpda {
-    /// Maximum joint events enumerated per cluster before falling back to PDA.
+    /// Maximum joint events enumerated per cluster before the fallback.
     pub max_events: usize,
+    /// What a cluster over the budget uses.
+    pub fallback: JpdaFallback,
+}
+
+/// Upper bound on a cluster's joint events: `prod_i (1 + gated_i)`,
+/// saturating (the one-to-one constraint only removes events).
+fn event_bound<const N: usize, const M: usize>(
+    tracks: &[TrackHypotheses<N, M>],
+    members: &[usize],
+) -> usize {
+    members.iter().fold(1usize, |acc, &i| {
+        acc.saturating_mul(tracks[i].hypotheses.len().max(1))
+    })
 }
 
 /// Union-find root with path halving.
@@ -109,6 +125,16 @@ impl<const N: usize, const M: usize> DataAssociator<N, M> for Jpda {
     fn associate(&self, tracks: &[TrackHypotheses<N, M>], detections: usize) -> Vec<Association> {
         let mut out: Vec<Option<Association>> = vec![None; tracks.len()];
         for members in clusters(tracks, detections) {
+            // Far over the budget: go straight to the fallback, without
+            // enumerating up to the budget first (the bound is loose by the
+            // one-to-one constraint, hence the margin).
+            let hopeless = event_bound(tracks, &members) / 64 > self.max_events;
+            if hopeless && self.fallback == JpdaFallback::Lbp {
+                for (a, &i) in lbp_marginals(tracks, &members).into_iter().zip(&members) {
+                    out[i] = Some(a);
+                }
+                continue;
+            }
             let mut e = Enumeration {
                 tracks,
                 members: &members,
@@ -123,6 +149,12 @@ impl<const N: usize, const M: usize> DataAssociator<N, M> for Jpda {
                 budget: self.max_events,
             };
             let complete = e.run(0, 1.0);
+            if !complete && self.fallback == JpdaFallback::Lbp {
+                for (a, &i) in lbp_marginals(tracks, &members).into_iter().zip(&members) {
+                    out[i] = Some(a);
+                }
+                continue;
+            }
             for (k, &i) in members.iter().enumerate() {
                 let a = if complete && e.total > 0.0 && e.total.is_finite() {
                     Association {

@@ -5,6 +5,7 @@
 
 mod gnn;
 mod jpda;
+pub mod lbp;
 mod pda;
 
 pub use gnn::Gnn;

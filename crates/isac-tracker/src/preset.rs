@@ -1,0 +1,124 @@
+//! `tracker.preset`: the two named configurations.
+//!
+//! * [`paper`]: the paper's tracker, every value of its Table params
+//!   (`tab:params`) and nothing of ours (no notch model, no incumbent
+//!   priority, no duplicate deletion, altitude gate off as in its campaigns).
+//! * [`best`]: the default, the best configuration measured on our chain
+//!   (docs/tracker.md, "Presets").
+//!
+//! A scenario's `[tracker]` keys (and `--set tracker.*`) override the
+//! preset's value key by key; the scenario reader applies the preset first
+//! (`isac_scenario`), so `tracker.preset = "paper"` with
+//! `tracker.association = "jpda"` is the paper's tracker with JPDA.
+
+use crate::config::{
+    base, AssociationKind, BirthModel, JpdaFallback, NoiseModel, TrackerConfig, TrackerMode,
+    TrackerPreset,
+};
+
+/// The paper's tracker. Each value names its Table params row; values the
+/// table does not state are the paper's text (cited inline).
+pub fn paper() -> TrackerConfig {
+    TrackerConfig {
+        preset: TrackerPreset::Paper,
+        // "Height prior h_tgt (2-D EKF): 55 m", removed by the 3-D upgrades:
+        // the 2x4 UPA row makes the paper's reported arm the 3-D filter.
+        mode: TrackerMode::ThreeD,
+        height_prior_m: 55.0,
+        // "EKF sigma_a (process noise): 0.5 m/s^2".
+        sigma_accel_mps2: 0.5,
+        // "EKF sigma_R: 6.0 m".
+        sigma_range_m: 6.0,
+        // "EKF sigma_v: 0.89 m/s".
+        sigma_range_rate_mps: 0.89,
+        // "EKF sigma_theta_az: 6 deg" (the text's re-estimate reads 6.2).
+        sigma_azimuth_deg: 6.0,
+        // Not a table row: the measured elevation sigma of sec. measmodel:elcorr.
+        sigma_elevation_deg: 9.3,
+        // "EKF range bias correction: 7.5 m. Configured but not in force in
+        // the reported campaign": the correction in force is 0.
+        range_bias_m: 0.0,
+        // "Association: probabilistic data association, with birth
+        // inhibition and a 16 deg elevation birth separation"; the escape is
+        // disabled "in the configuration all other results use" (sec.
+        // assoc:birth), the separation kept at its value.
+        association: AssociationKind::Pda,
+        birth_inhibition_gates: 2.0,
+        elevation_birth_escape: false,
+        elevation_birth_separation_deg: 16.0,
+        // "Mahalanobis gate (gamma): 20".
+        gate: 20.0,
+        // "Coast limit: 5 CPIs".
+        delete_after_misses: 5,
+        // Constant R = diag(sigma^2) (app. Observation Model).
+        noise_model: NoiseModel::Constant,
+        birth_model: BirthModel::Inhibition,
+        jpda_fallback: JpdaFallback::Pda,
+        // Coast-bridging capped at 8 s (sec. frag); the altitude variance
+        // floor in force (app. calib); the altitude gate "not enabled in
+        // these campaigns"; the echo-strength fingerprint (sec. association).
+        coast_bridging: true,
+        coast_bridge_max_s: 8.0,
+        altitude_variance_floor: true,
+        altitude_gate: false,
+        snr_fingerprint: true,
+        // None of ours.
+        notch_aware: false,
+        incumbent_priority: false,
+        duplicate_distance2: 0.0,
+        ..base()
+    }
+}
+
+/// The default preset: noise from the sensor, JPDA with a one-to-one
+/// approximation past its event budget, existence-based track management.
+pub fn best() -> TrackerConfig {
+    TrackerConfig {
+        preset: TrackerPreset::Default,
+        noise_model: NoiseModel::Sensor,
+        association: AssociationKind::Jpda,
+        jpda_fallback: JpdaFallback::Lbp,
+        birth_model: BirthModel::Existence,
+        ..base()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every tracker row of the paper's Table params (`tab:params`,
+    /// /work/shared/seed LaTeX), value by value.
+    #[test]
+    fn paper_preset_is_table_params() {
+        let p = TrackerConfig::preset(TrackerPreset::Paper);
+        assert_eq!(p, paper());
+        assert_eq!(p.preset, TrackerPreset::Paper);
+        assert_eq!(p.sigma_range_m, 6.0, "EKF sigma_R 6.0 m");
+        assert_eq!(p.range_bias_m, 0.0, "7.5 m configured, not in force");
+        assert_eq!(p.sigma_range_rate_mps, 0.89, "EKF sigma_v 0.89 m/s");
+        assert_eq!(p.sigma_azimuth_deg, 6.0, "EKF sigma_az 6 deg");
+        assert_eq!(p.sigma_accel_mps2, 0.5, "EKF sigma_a 0.5 m/s^2");
+        assert_eq!(p.gate, 20.0, "Mahalanobis gate 20");
+        assert_eq!(p.association, AssociationKind::Pda, "PDA");
+        assert!(p.birth_inhibition_gates > 0.0, "with birth inhibition");
+        assert_eq!(p.birth_inhibition_gates, 2.0, "k = 2 (sec. assoc:ablation)");
+        assert_eq!(p.birth_model, BirthModel::Inhibition);
+        assert_eq!(p.elevation_birth_separation_deg, 16.0, "16 deg separation");
+        assert!(!p.elevation_birth_escape, "escape disabled (sec. assoc:birth)");
+        assert_eq!(p.delete_after_misses, 5, "coast limit 5 CPIs");
+        assert_eq!(p.height_prior_m, 55.0, "height prior 55 m");
+        assert_eq!(p.noise_model, NoiseModel::Constant, "R = diag(sigma^2)");
+        assert!(!p.notch_aware && !p.incumbent_priority && p.duplicate_distance2 == 0.0);
+        assert!(p.validate().is_ok());
+    }
+
+    #[test]
+    fn default_preset_is_the_default_and_valid() {
+        let d = TrackerConfig::preset(TrackerPreset::Default);
+        assert_eq!(d, TrackerConfig::default());
+        assert_eq!(d.preset, TrackerPreset::Default);
+        assert!(d.validate().is_ok());
+        assert_ne!(d, paper());
+    }
+}
