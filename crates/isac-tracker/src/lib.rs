@@ -8,11 +8,15 @@
 //! |---|---|---|
 //! | motion | [`Predictor`] | [`ConstantVelocity`] (white acceleration) |
 //! | measurement | [`MeasurementModel`] | [`Bistatic3d`], [`Bistatic2d`] (own Jacobian + wrapping residual) |
-//! | update | [`Updater`] | [`ExtendedKalmanUpdater`] (Joseph form optional) |
+//! | update | [`Updater`] | [`ExtendedKalmanUpdater`] (Joseph form optional), [`CubatureKalmanUpdater`] |
+//! | noise | [`MeasurementModel::noise_covariance_with`] | constant `R`, or [`SensorNoise`] per detection |
 //! | gating | [`Hypothesiser`] | [`DistanceHypothesiser`] (`d^2 < gate`, missed always enumerated) |
-//! | association | [`DataAssociator`] | [`Pda`], [`Jpda`], [`Gnn`] |
-//! | birth | [`Initiator`] | [`InhibitingInitiator`] (inversion, inhibition, ground veto, elevation escape) |
-//! | death | [`Deleter`] | [`MissDeleter`] (misses, M-of-N, coast-bridging horizon) |
+//! | association | [`DataAssociator`] | [`Pda`], [`Jpda`] (exact, or belief propagation past its budget), [`Gnn`] |
+//! | birth | [`Initiator`] | [`InhibitingInitiator`] (inversion, inhibition, ground veto, elevation escape; or existence-weighted) |
+//! | death | [`Deleter`] | [`MissDeleter`] (misses, M-of-N, coast-bridging horizon; or existence) |
+//!
+//! [`preset`] holds the two named configurations (`tracker.preset`): the
+//! paper's and the default.
 //!
 //! [`Tracker`] is the push API built from a `TrackerConfig`:
 //! `step(t_s, &report)` per CPI and `step_time(t_s)` for time-driven

@@ -13,7 +13,7 @@
 
 use crate::config::{
     base, AssociationKind, BirthModel, JpdaFallback, NoiseModel, TrackerConfig, TrackerMode,
-    TrackerPreset,
+    TrackerPreset, UpdaterKind,
 };
 
 /// The paper's tracker. Each value names its Table params row; values the
@@ -50,8 +50,9 @@ pub fn paper() -> TrackerConfig {
         gate: 20.0,
         // "Coast limit: 5 CPIs".
         delete_after_misses: 5,
-        // Constant R = diag(sigma^2) (app. Observation Model).
+        // Constant R = diag(sigma^2) (app. Observation Model), EKF.
         noise_model: NoiseModel::Constant,
+        updater: UpdaterKind::Ekf,
         birth_model: BirthModel::Inhibition,
         jpda_fallback: JpdaFallback::Pda,
         // Coast-bridging capped at 8 s (sec. frag); the altitude variance
@@ -72,10 +73,24 @@ pub fn paper() -> TrackerConfig {
 
 /// The default preset: noise from the sensor, JPDA with a one-to-one
 /// approximation past its event budget, existence-based track management.
+/// The numbers below were chosen by paired replays of the paper-3uav
+/// campaign's detections (docs/tracker.md, "Presets"): the characterized
+/// floor is outlier-inclusive (it already holds the range under-read and
+/// the weak echoes' spread, which the bound term now carries), the bound
+/// itself is over-stated by the cell S/N of a windowed map, and the UAVs
+/// of these scenes cruise.
 pub fn best() -> TrackerConfig {
     TrackerConfig {
         preset: TrackerPreset::Default,
         noise_model: NoiseModel::Sensor,
+        sensor_floor_scale: 0.8,
+        sensor_crb_scale: 0.25,
+        sigma_accel_mps2: 0.15,
+        // The scenes' availability (53-71 % per target), not the detector's
+        // 0.95 plateau: a CPI without a detection is routine, and the bridge
+        // keeps a confirmed identity through the notch and the A-B merges.
+        pd: 0.6,
+        coast_bridge_max_s: 15.0,
         association: AssociationKind::Jpda,
         jpda_fallback: JpdaFallback::Lbp,
         birth_model: BirthModel::Existence,
