@@ -20,8 +20,8 @@ mod error;
 pub mod overrides;
 pub mod raw;
 pub mod realism;
-pub mod trajectory;
 pub mod tracker_preset;
+pub mod trajectory;
 mod validate;
 
 pub use channel::{ChannelConfig, ImpairmentConfig, ScattererConfig};

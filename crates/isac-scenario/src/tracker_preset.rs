@@ -61,7 +61,10 @@ mod tests {
         );
         let p = tracker("[tracker]\npreset = \"paper\"\nassociation = \"jpda\"\n").unwrap();
         assert_eq!(p.association, AssociationKind::Jpda);
-        assert_eq!(p.sigma_azimuth_deg, TrackerConfig::paper().sigma_azimuth_deg);
+        assert_eq!(
+            p.sigma_azimuth_deg,
+            TrackerConfig::paper().sigma_azimuth_deg
+        );
         assert_eq!(tracker("[tracker]\n").unwrap(), TrackerConfig::default());
         assert_eq!(
             tracker("[tracker]\npreset = \"default\"\n").unwrap(),

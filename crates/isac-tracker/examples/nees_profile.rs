@@ -8,8 +8,8 @@
 use isac_scenario::TrackerConfig;
 use isac_tracker::synth::paper_geometry;
 use isac_tracker::{
-    Bistatic3d, BistaticModel, ConstantVelocity, CubatureKalmanUpdater, ExtendedKalmanUpdater, GaussianState, Matrix,
-    MeasurementModel, Predictor, Updater, Vector,
+    Bistatic3d, BistaticModel, ConstantVelocity, CubatureKalmanUpdater, ExtendedKalmanUpdater,
+    GaussianState, Matrix, MeasurementModel, Predictor, Updater, Vector,
 };
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;

@@ -284,12 +284,12 @@ impl<const N: usize, const M: usize> Hypothesiser<N, M> for DistanceHypothesiser
         if let Some(shared) = &mp {
             for (j, z) in observations.measurements.iter().enumerate() {
                 let own = match observations.sigmas.get(j) {
-                    Some(sj) => match shared
-                        .with_measurement_noise(&r0, &model.noise_covariance_with(sj))
-                    {
-                        Ok(p) => Some(p),
-                        Err(_) => continue,
-                    },
+                    Some(sj) => {
+                        match shared.with_measurement_noise(&r0, &model.noise_covariance_with(sj)) {
+                            Ok(p) => Some(p),
+                            Err(_) => continue,
+                        }
+                    }
                     None => None,
                 };
                 let mp = own.as_ref().unwrap_or(shared);

@@ -46,9 +46,10 @@ pub mod updater;
 pub use associate::{Association, DataAssociator, Gnn, Jpda, Pda};
 pub use bench::{bench, BenchConfig, BenchReport};
 pub use config::{
-    AssociationKind, BirthModel, JpdaFallback, NoiseModel, TrackerConfig, TrackerMode, TrackerPreset,
-    UpdaterKind,
+    AssociationKind, BirthModel, JpdaFallback, NoiseModel, TrackerConfig, TrackerMode,
+    TrackerPreset, UpdaterKind,
 };
+pub use cubature::CubatureKalmanUpdater;
 pub use deleter::{Deleter, MissDeleter};
 pub use error::TrackerError;
 pub use hypothesis::{
@@ -64,5 +65,4 @@ pub use noise::SensorNoise;
 pub use state::{GaussianState, Matrix, Vector};
 pub use track::Track;
 pub use tracker::{Tracker, TrackerStats};
-pub use cubature::CubatureKalmanUpdater;
 pub use updater::{ExtendedKalmanUpdater, MeasurementPrediction, Updater};

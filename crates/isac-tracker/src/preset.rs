@@ -120,7 +120,10 @@ mod tests {
         assert_eq!(p.birth_inhibition_gates, 2.0, "k = 2 (sec. assoc:ablation)");
         assert_eq!(p.birth_model, BirthModel::Inhibition);
         assert_eq!(p.elevation_birth_separation_deg, 16.0, "16 deg separation");
-        assert!(!p.elevation_birth_escape, "escape disabled (sec. assoc:birth)");
+        assert!(
+            !p.elevation_birth_escape,
+            "escape disabled (sec. assoc:birth)"
+        );
         assert_eq!(p.delete_after_misses, 5, "coast limit 5 CPIs");
         assert_eq!(p.height_prior_m, 55.0, "height prior 55 m");
         assert_eq!(p.noise_model, NoiseModel::Constant, "R = diag(sigma^2)");

@@ -13,9 +13,9 @@ use crate::error::TrackerError;
 use crate::hypothesis::{DistanceHypothesiser, DopplerNotch, Observations};
 use crate::initiator::{ExistenceBirth, InhibitingInitiator};
 use crate::measurement::{Bistatic2d, Bistatic3d, BistaticModel, Sigmas};
-use crate::noise::SensorNoise;
 use crate::motion::ConstantVelocity;
 use crate::multi::{Management, MultiTargetTracker, StepCounts};
+use crate::noise::SensorNoise;
 use crate::updater::{ExtendedKalmanUpdater, Updater};
 use isac_types::special::chi2_cdf;
 use isac_types::{DetectionReport, TrackRecord};
@@ -183,12 +183,8 @@ fn observations<const N: usize, const M: usize, O: BistaticModel<N, M>>(
         obs.snr_db.push(d.snr_db);
         obs.elevation_rad.push(m.elevation_rad);
         if let Some(n) = noise {
-            obs.sigmas.push(n.sigmas(
-                &report.operating,
-                d.snr_db,
-                d.azimuth_deg,
-                d.elevation_deg,
-            ));
+            obs.sigmas
+                .push(n.sigmas(&report.operating, d.snr_db, d.azimuth_deg, d.elevation_deg));
         }
     }
     obs

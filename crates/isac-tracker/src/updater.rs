@@ -89,13 +89,7 @@ impl<const N: usize, const M: usize> MeasurementPrediction<N, M> {
     ) -> Result<Self, TrackerError> {
         let noise = self.noise - r0 + r;
         let s = symmetrized(&(self.covariance - self.noise + noise));
-        MeasurementPrediction::from_parts(
-            self.mean,
-            s,
-            self.cross_covariance,
-            self.jacobian,
-            noise,
-        )
+        MeasurementPrediction::from_parts(self.mean, s, self.cross_covariance, self.jacobian, noise)
     }
 
     /// Kalman gain `K = P H^T S^-1`.

@@ -153,11 +153,14 @@ fn pda_and_jpda_with_one_detection_pd1_no_clutter_are_the_kalman_filter() {
     let pda = DataAssociator::<4, 2>::associate(&Pda, std::slice::from_ref(&th), 1);
     assert_eq!(pda[0].weights, vec![0.0, 1.0]);
     assert_close(&posterior(&th, &pda[0].weights), &kf, 1e-12);
-    let jpda =
-        DataAssociator::<4, 2>::associate(&Jpda {
+    let jpda = DataAssociator::<4, 2>::associate(
+        &Jpda {
             max_events: 1000,
             fallback: isac_tracker::JpdaFallback::Pda,
-        }, std::slice::from_ref(&th), 1);
+        },
+        std::slice::from_ref(&th),
+        1,
+    );
     assert_eq!(jpda[0].weights, vec![0.0, 1.0]);
     assert_close(&posterior(&th, &jpda[0].weights), &kf, 1e-12);
 }
@@ -206,10 +209,14 @@ fn jpda_marginals_sum_to_one_and_match_hand_enumeration() {
         h.hypothesise(&track(), &model(), &obs, 0.64),
         h.hypothesise(&t2, &model(), &obs, 0.64),
     ];
-    let a = DataAssociator::<4, 2>::associate(&Jpda {
+    let a = DataAssociator::<4, 2>::associate(
+        &Jpda {
             max_events: 1000,
             fallback: isac_tracker::JpdaFallback::Pda,
-        }, &ths, 2);
+        },
+        &ths,
+        2,
+    );
     for assoc in &a {
         let s: f64 = assoc.weights.iter().sum();
         assert!((s - 1.0).abs() < 1e-12);
@@ -234,10 +241,14 @@ fn jpda_marginals_sum_to_one_and_match_hand_enumeration() {
         assert!((a[1].weights[k] - m1 / total).abs() < 1e-12);
     }
     // A budget of one event forces the PDA fallback, flagged inexact, still normalized.
-    let f = DataAssociator::<4, 2>::associate(&Jpda {
+    let f = DataAssociator::<4, 2>::associate(
+        &Jpda {
             max_events: 1,
             fallback: isac_tracker::JpdaFallback::Pda,
-        }, &ths, 2);
+        },
+        &ths,
+        2,
+    );
     assert!(f
         .iter()
         .all(|x| !x.exact && (x.weights.iter().sum::<f64>() - 1.0).abs() < 1e-12));
