@@ -1,6 +1,8 @@
 //! Swarm figures on the tracker's synthetic swarm (`synth::swarm`, detections
-//! drawn from the measurement model with the paper's sigmas, P_D 0.9, 3
-//! false alarms per CPI), scored with the evaluation crate:
+//! drawn from the measurement model with the paper profile's characterized
+//! sigmas 3.4 m / 0.031 m/s / 1.6 / 4.1 deg, which every report also declares
+//! as the detector's characterization; P_D 0.9, 3 false alarms per CPI),
+//! scored with the evaluation crate:
 //!
 //! `cargo run --release -p isac-tracker --example swarm_eval -- [TARGETS] [SEEDS] [CPIS]`
 //!
@@ -9,9 +11,17 @@
 
 use isac_eval::{score, EvalConfig, RunData, ScoringSettings};
 use isac_tracker::synth::{generate, swarm, SynthConfig};
-use isac_tracker::{Tracker, TrackerConfig};
-use isac_types::{TrackRecord, TruthSample};
+use isac_tracker::{Sigmas, Tracker, TrackerConfig};
+use isac_types::{MeasurementSigmas, TrackRecord, TruthSample};
 use std::time::Instant;
+
+/// `isac calibrate` on the paper profile (scenarios/paper-3uav.toml).
+const CHARACTERIZED: MeasurementSigmas = MeasurementSigmas {
+    range_m: 3.4,
+    range_rate_mps: 0.031,
+    azimuth_deg: 1.6,
+    elevation_deg: 4.1,
+};
 
 fn main() {
     let args: Vec<usize> = std::env::args()
@@ -30,7 +40,11 @@ fn main() {
             let flights = swarm(targets, seed);
             let mut sc = SynthConfig::paper(0.9, 3.0, seed);
             sc.cpis = cpis;
-            let run = generate(&sc, &flights);
+            sc.sigmas = Sigmas::from(CHARACTERIZED);
+            let mut run = generate(&sc, &flights);
+            for r in &mut run.reports {
+                r.operating.sigmas = CHARACTERIZED;
+            }
             let mut tracker = Tracker::new(&cfg).expect("preset is valid");
             let mut tracks: Vec<TrackRecord> = Vec::new();
             let mut times = Vec::new();

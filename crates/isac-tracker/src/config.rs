@@ -382,6 +382,15 @@ impl TrackerConfig {
                 return Err(FieldError::new(f, format!("must be in [0, 1), got {v}")));
             }
         }
+        if t.birth_existence <= t.delete_existence {
+            return Err(FieldError::new(
+                "birth_existence",
+                format!(
+                    "must exceed delete_existence ({}) or every birth dies at once, got {}",
+                    t.delete_existence, t.birth_existence
+                ),
+            ));
+        }
         if t.delete_existence >= t.confirm_existence {
             return Err(FieldError::new(
                 "delete_existence",

@@ -285,7 +285,18 @@ impl<const N: usize, const M: usize> Hypothesiser<N, M> for DistanceHypothesiser
             for (j, z) in observations.measurements.iter().enumerate() {
                 let own = match observations.sigmas.get(j) {
                     Some(sj) => {
-                        match shared.with_measurement_noise(&r0, &model.noise_covariance_with(sj)) {
+                        let rj = model.noise_covariance_with(sj);
+                        // d^2 >= nu_i^2 / S_ii for every component i: reject
+                        // far detections before factoring their own S.
+                        let nu = model.residual(z, &shared.mean);
+                        let far = (0..M).any(|i| {
+                            let sii = shared.covariance[(i, i)] - r0[(i, i)] + rj[(i, i)];
+                            nu[i] * nu[i] >= self.gate * sii
+                        });
+                        if far {
+                            continue;
+                        }
+                        match shared.with_measurement_noise(&r0, &rj) {
                             Ok(p) => Some(p),
                             Err(_) => continue,
                         }

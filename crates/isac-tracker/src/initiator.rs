@@ -105,9 +105,10 @@ impl<const N: usize, const M: usize> InhibitingInitiator<N, M> {
                     return false;
                 }
             }
-            let near_in_measurement = inc.prediction.as_ref().is_some_and(|mp| {
-                mp.distance2(&model.residual(z, &mp.mean)) < inc.gates * self.gate
-            });
+            let near_in_measurement = inc.gates > 0.0
+                && inc.prediction.as_ref().is_some_and(|mp| {
+                    mp.distance2(&model.residual(z, &mp.mean)) < inc.gates * self.gate
+                });
             let near_on_ground = self.ground_veto_m > 0.0
                 && (birth_xy.0 - inc.x).hypot(birth_xy.1 - inc.y) < self.ground_veto_m;
             near_in_measurement || near_on_ground

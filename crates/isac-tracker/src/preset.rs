@@ -138,5 +138,16 @@ mod tests {
         assert_eq!(d.preset, TrackerPreset::Default);
         assert!(d.validate().is_ok());
         assert_ne!(d, paper());
+        let dead_births = TrackerConfig {
+            delete_existence: 0.2,
+            ..d.clone()
+        };
+        let e = dead_births.validate().unwrap_err();
+        assert_eq!(e.key, "birth_existence");
+        let bad = TrackerConfig {
+            survival_probability: 1.5,
+            ..d
+        };
+        assert_eq!(bad.validate().unwrap_err().key, "survival_probability");
     }
 }

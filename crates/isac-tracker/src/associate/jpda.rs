@@ -125,10 +125,10 @@ impl<const N: usize, const M: usize> DataAssociator<N, M> for Jpda {
     fn associate(&self, tracks: &[TrackHypotheses<N, M>], detections: usize) -> Vec<Association> {
         let mut out: Vec<Option<Association>> = vec![None; tracks.len()];
         for members in clusters(tracks, detections) {
-            // Far over the budget: go straight to the fallback, without
-            // enumerating up to the budget first (the bound is loose by the
-            // one-to-one constraint, hence the margin).
-            let hopeless = event_bound(tracks, &members) / 64 > self.max_events;
+            // Possibly over the budget: go straight to belief propagation
+            // rather than enumerate up to the budget first, so a step costs
+            // at most `max_events` events per cluster.
+            let hopeless = event_bound(tracks, &members) > self.max_events;
             if hopeless && self.fallback == JpdaFallback::Lbp {
                 for (a, &i) in lbp_marginals(tracks, &members).into_iter().zip(&members) {
                     out[i] = Some(a);
