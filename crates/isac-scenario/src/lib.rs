@@ -20,6 +20,7 @@ mod error;
 pub mod overrides;
 pub mod raw;
 pub mod realism;
+pub mod tracker_preset;
 pub mod trajectory;
 mod validate;
 

@@ -8,11 +8,15 @@
 //! |---|---|---|
 //! | motion | [`Predictor`] | [`ConstantVelocity`] (white acceleration) |
 //! | measurement | [`MeasurementModel`] | [`Bistatic3d`], [`Bistatic2d`] (own Jacobian + wrapping residual) |
-//! | update | [`Updater`] | [`ExtendedKalmanUpdater`] (Joseph form optional) |
+//! | update | [`Updater`] | [`ExtendedKalmanUpdater`] (Joseph form optional), [`CubatureKalmanUpdater`] |
+//! | noise | [`MeasurementModel::noise_covariance_with`] | constant `R`, or [`SensorNoise`] per detection |
 //! | gating | [`Hypothesiser`] | [`DistanceHypothesiser`] (`d^2 < gate`, missed always enumerated) |
-//! | association | [`DataAssociator`] | [`Pda`], [`Jpda`], [`Gnn`] |
-//! | birth | [`Initiator`] | [`InhibitingInitiator`] (inversion, inhibition, ground veto, elevation escape) |
-//! | death | [`Deleter`] | [`MissDeleter`] (misses, M-of-N, coast-bridging horizon) |
+//! | association | [`DataAssociator`] | [`Pda`], [`Jpda`] (exact, or belief propagation past its budget), [`Gnn`] |
+//! | birth | [`Initiator`] | [`InhibitingInitiator`] (inversion, inhibition, ground veto, elevation escape; or existence-weighted) |
+//! | death | [`Deleter`] | [`MissDeleter`] (misses, M-of-N, coast-bridging horizon; or existence) |
+//!
+//! [`preset`] holds the two named configurations (`tracker.preset`): the
+//! paper's and the default.
 //!
 //! [`Tracker`] is the push API built from a `TrackerConfig`:
 //! `step(t_s, &report)` per CPI and `step_time(t_s)` for time-driven
@@ -23,6 +27,7 @@
 pub mod associate;
 pub mod bench;
 pub mod config;
+pub mod cubature;
 pub mod deleter;
 mod error;
 pub mod hypothesis;
@@ -30,6 +35,8 @@ pub mod initiator;
 pub mod measurement;
 pub mod motion;
 pub mod multi;
+pub mod noise;
+pub mod preset;
 pub mod state;
 pub mod synth;
 pub mod track;
@@ -38,18 +45,23 @@ pub mod updater;
 
 pub use associate::{Association, DataAssociator, Gnn, Jpda, Pda};
 pub use bench::{bench, BenchConfig, BenchReport};
-pub use config::{AssociationKind, TrackerConfig, TrackerMode};
+pub use config::{
+    AssociationKind, BirthModel, JpdaFallback, NoiseModel, TrackerConfig, TrackerMode,
+    TrackerPreset, UpdaterKind,
+};
+pub use cubature::CubatureKalmanUpdater;
 pub use deleter::{Deleter, MissDeleter};
 pub use error::TrackerError;
 pub use hypothesis::{
     DistanceHypothesiser, DopplerNotch, Hypothesis, Hypothesiser, Observations, TrackHypotheses,
 };
-pub use initiator::{Birth, InhibitingInitiator, Initiator};
+pub use initiator::{Birth, ExistenceBirth, InhibitingInitiator, Initiator};
 pub use measurement::{
     Bistatic2d, Bistatic3d, BistaticModel, MeasurementModel, Sigmas, RANGE_RATE_ROW,
 };
 pub use motion::{ConstantVelocity, Predictor};
 pub use multi::{Management, MultiTargetTracker, StepCounts};
+pub use noise::SensorNoise;
 pub use state::{GaussianState, Matrix, Vector};
 pub use track::Track;
 pub use tracker::{Tracker, TrackerStats};
