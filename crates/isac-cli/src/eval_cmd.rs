@@ -370,9 +370,14 @@ pub fn merge_cmd(m: MergeArgs) -> Result<()> {
 /// `isac report`.
 pub fn report_cmd(a: ReportArgs) -> Result<()> {
     let o = write_report(&a.dir)?;
+    let figures = crate::plot_cmd::append_figures(&a.dir, &o.path)?;
     if a.print {
         out!("{}", o.markdown);
     }
-    outln!("wrote {} ({} report)", o.path.display(), o.kind);
+    outln!(
+        "wrote {} ({} report, {figures} figures)",
+        o.path.display(),
+        o.kind
+    );
     Ok(())
 }

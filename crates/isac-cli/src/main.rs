@@ -6,7 +6,9 @@ mod c2_cmd;
 mod design_cmd;
 mod e2_cmd;
 mod eval_cmd;
+mod plot_cmd;
 mod run_cmd;
+mod view_cmd;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
@@ -59,7 +61,22 @@ enum Command {
         /// confidence [default: the paper profile's, shipped with isac].
         #[arg(long, value_name = "FILE")]
         pd_curve: Option<PathBuf>,
+        /// Serve the browser dashboard on this address while the run goes,
+        /// e.g. 127.0.0.1:8080 (docs/dashboard.md).
+        #[arg(long, value_name = "ADDR")]
+        dashboard: Option<SocketAddr>,
+        /// Keep the dashboard up after the run until Ctrl-C.
+        #[arg(long, requires = "dashboard")]
+        dashboard_hold: bool,
+        /// Start the run only once a page has connected (at most 60 s), so
+        /// it sees every CPI.
+        #[arg(long, requires = "dashboard")]
+        dashboard_wait: bool,
     },
+    /// Serve a finished run directory on the browser dashboard (CPI slider).
+    View(view_cmd::ViewArgs),
+    /// Draw the figures of a run or campaign directory (PNG, and a GIF of the transit).
+    Plot(plot_cmd::PlotArgs),
     /// The sensing E2 node: channel + PHY, one SM-SENS RIC indication per CPI
     /// to a RIC or xApp (reconnects with backoff, re-runs setup).
     Gnb {
@@ -277,7 +294,10 @@ fn run(cmd: Command) -> Result<()> {
             e2,
             c2,
             pd_curve,
-        } => run_cmd::run(
+            dashboard,
+            dashboard_hold,
+            dashboard_wait,
+        } => view_cmd::run_maybe_dashboard(
             run_cmd::RunArgs {
                 scenario,
                 seed,
@@ -288,7 +308,14 @@ fn run(cmd: Command) -> Result<()> {
                 pd_curve,
             },
             json,
+            dashboard.map(|addr| view_cmd::DashboardArgs {
+                addr,
+                hold: dashboard_hold,
+                wait: dashboard_wait,
+            }),
         ),
+        Command::View(a) => view_cmd::view(a),
+        Command::Plot(a) => plot_cmd::plot(a),
         Command::Gnb {
             scenario,
             ric,

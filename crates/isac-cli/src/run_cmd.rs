@@ -1,7 +1,8 @@
 //! `isac run`: the main job, and its printed summary.
 
 use anyhow::{bail, Result};
-use isac_pipeline::run::{run as run_chain, C2Link, E2Link, RunOptions};
+use isac_pipeline::observe::{NoRunObserver, RunObserver};
+use isac_pipeline::run::{run_observed as run_chain, C2Link, E2Link, RunOptions};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
@@ -21,6 +22,11 @@ pub struct RunArgs {
 }
 
 pub fn run(a: RunArgs, json: bool) -> Result<()> {
+    run_with(a, json, &mut NoRunObserver)
+}
+
+/// [`run`] with `observer` told about the run as it goes (the dashboard).
+pub fn run_with(a: RunArgs, json: bool, observer: &mut dyn RunObserver) -> Result<()> {
     let e2 = match a.e2.as_str() {
         "in-process" => E2Link::InProcess,
         "tcp" => E2Link::Tcp,
@@ -47,7 +53,7 @@ pub fn run(a: RunArgs, json: bool) -> Result<()> {
         e2,
         c2,
         pd_curve,
-    })?;
+    }, observer)?;
     if json {
         println!("{}", serde_json::to_string_pretty(&o.summary)?);
         return Ok(());

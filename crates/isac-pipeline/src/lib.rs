@@ -8,6 +8,8 @@ pub mod campaign;
 pub mod characterize;
 pub mod detsummary;
 pub mod manifest;
+pub mod observe;
+pub mod rdmap;
 pub mod replay;
 pub mod run;
 pub mod runner;

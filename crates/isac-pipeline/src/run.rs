@@ -207,6 +207,14 @@ impl Observer for Progress {
 
 /// Run the chain and write the run directory.
 pub fn run(opts: &RunOptions) -> Result<RunOutput> {
+    run_observed(opts, &mut crate::observe::NoRunObserver)
+}
+
+/// [`run`], telling `observer` about the run as it goes (a dashboard).
+pub fn run_observed(
+    opts: &RunOptions,
+    observer: &mut dyn crate::observe::RunObserver,
+) -> Result<RunOutput> {
     let t_start = Instant::now();
     let (scenario, source) = load(&opts.scenario_file, &opts.overrides)?;
     let s = &scenario;
@@ -242,6 +250,7 @@ pub fn run(opts: &RunOptions) -> Result<RunOutput> {
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let mut progress = Progress(bar);
+    observer.run_started(s, opts.seed, &dir);
 
     // SAPIENT: a fusion node (embedded or external) and our ASM as a track sink.
     let fusion = match &opts.c2 {
@@ -271,6 +280,9 @@ pub fn run(opts: &RunOptions) -> Result<RunOutput> {
         )?),
         None => None,
     };
+    if let Some(x) = &exporter {
+        observer.sapient_attached(x.live());
+    }
 
     let mut e2_summary = None;
     let (stats, reports) = {
@@ -286,7 +298,7 @@ pub fn run(opts: &RunOptions) -> Result<RunOutput> {
                     tracking,
                     &mut [&mut det_file, &mut reports],
                     &mut sinks,
-                    &mut progress,
+                    &mut crate::observe::Both(&mut progress, observer),
                 )?;
                 (stats, reports.items)
             }
@@ -307,7 +319,7 @@ pub fn run(opts: &RunOptions) -> Result<RunOutput> {
                     node,
                     &mut xapp,
                     &mut sinks,
-                    &mut progress,
+                    &mut crate::observe::Both(&mut progress, observer),
                 )?;
                 for r in &reports {
                     det_file.send_report(r)?;
@@ -359,6 +371,7 @@ pub fn run(opts: &RunOptions) -> Result<RunOutput> {
     timing.total_s = t_start.elapsed().as_secs_f64();
     timing.realtime_factor = timing.sensor_s / timing.total_s.max(1e-9);
     write_json(&dir.join("timing.json"), &timing)?;
+    observer.run_finished(&dir);
     tracing::info!(dir = %dir.display(), cpis = s.cpi_count, realtime_factor = timing.realtime_factor, "run end");
     Ok(RunOutput {
         dir,

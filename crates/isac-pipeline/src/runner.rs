@@ -13,7 +13,7 @@ use isac_phy::{PhyError, PhyStage};
 use isac_runtime::{DetectionSink, RuntimeError, TrackSink};
 use isac_scenario::Scenario;
 use isac_tracker::{Tracker, TrackerError};
-use isac_types::{CpiFrame, DetectionReport, TrackSet};
+use isac_types::{CpiFrame, DetectionReport, TrackSet, TruthSample};
 use serde::Serialize;
 use std::time::{Instant, SystemTime, UNIX_EPOCH};
 use thiserror::Error;
@@ -39,6 +39,57 @@ pub enum ChainError {
 pub trait Observer {
     /// CPI `cpi` (0-based) of `total` is done.
     fn cpi_done(&mut self, _cpi: u64, _total: u64) {}
+    /// Whether [`Observer::cpi_view`] should be called (the runner then
+    /// gathers the CPI's truth; off by default so plain runs pay nothing).
+    fn wants_views(&self) -> bool {
+        false
+    }
+    /// Whether the view should carry the CPI's range-Doppler map (in-process
+    /// chain only: over a link the map stays on the gNB side).
+    fn wants_rd_map(&self) -> bool {
+        false
+    }
+    /// Everything the chain saw in one CPI, before [`Observer::cpi_done`].
+    fn cpi_view(&mut self, _view: &CpiView<'_>) {}
+}
+
+/// One CPI as an observer sees it (a dashboard, a live plot).
+#[derive(Debug, Clone, Copy)]
+pub struct CpiView<'a> {
+    /// CPI index, 0-based.
+    pub cpi: u64,
+    /// CPIs in the run.
+    pub total: u64,
+    /// The detection report the tracker took.
+    pub report: &'a DetectionReport,
+    /// The tracks published for this CPI.
+    pub tracks: &'a TrackSet,
+    /// Truth of every target at this CPI.
+    pub truth: &'a [TruthSample],
+    /// The PHY's range-Doppler map, when asked for and available.
+    pub rd_map: Option<&'a crate::rdmap::RdMap>,
+}
+
+/// Call `observer` with one CPI's view if it wants views.
+fn tell(
+    observer: &mut dyn Observer,
+    scenario: &Scenario,
+    report: &DetectionReport,
+    tracks: &TrackSet,
+    rd_map: Option<&crate::rdmap::RdMap>,
+) {
+    if !observer.wants_views() {
+        return;
+    }
+    let truth = scenario.truth_at_cpi(tracks.cpi);
+    observer.cpi_view(&CpiView {
+        cpi: tracks.cpi,
+        total: scenario.cpi_count,
+        report,
+        tracks,
+        truth: &truth,
+        rd_map,
+    });
 }
 
 /// An observer that ignores everything.
@@ -105,6 +156,11 @@ impl<'a> Sensing<'a> {
     /// The emulator (for its manifest).
     pub fn channel(&self) -> &ChannelEmulator {
         &self.channel
+    }
+
+    /// The PHY stage (its last power map, its operating data).
+    pub fn phy(&self) -> &PhyStage {
+        &self.phy
     }
 
     /// Synthesize and detect CPI `cpi`, adding the time of each to `times`.
@@ -200,6 +256,9 @@ pub fn run_chain(
                 tracks = set.records.len(),
                 "cpi"
             );
+            let map = (observer.wants_views() && observer.wants_rd_map())
+                .then(|| crate::rdmap::RdMap::from_phy(sensing.phy(), &report));
+            tell(observer, scenario, &report, &set, map.as_ref());
             observer.cpi_done(k, scenario.cpi_count);
         }
         Ok(())
@@ -272,6 +331,7 @@ where
                     sink.publish(&set)?;
                 }
                 times.sinks_s += s0.elapsed().as_secs_f64();
+                tell(observer, scenario, &report, &set, None);
                 observer.cpi_done(n, scenario.cpi_count);
                 n += 1;
             }

@@ -64,6 +64,27 @@ pub struct SapientExporter {
     tx: Option<mpsc::Sender<Cmd>>,
     stats: Arc<Mutex<SapientStats>>,
     thread: Option<std::thread::JoinHandle<()>>,
+    live_ids: Arc<Mutex<BTreeMap<u64, String>>>,
+}
+
+/// A read-only live view of an exporter for another thread (a dashboard):
+/// its counters and the object id each track is exported under now.
+#[derive(Debug, Clone, Default)]
+pub struct SapientLive {
+    stats: Arc<Mutex<SapientStats>>,
+    ids: Arc<Mutex<BTreeMap<u64, String>>>,
+}
+
+impl SapientLive {
+    /// The counters so far.
+    pub fn stats(&self) -> SapientStats {
+        self.stats.lock().expect("stats lock").clone()
+    }
+
+    /// The latest object id of each track exported so far.
+    pub fn object_ids(&self) -> BTreeMap<u64, String> {
+        self.ids.lock().expect("ids lock").clone()
+    }
 }
 
 impl SapientExporter {
@@ -95,7 +116,16 @@ impl SapientExporter {
             tx: Some(tx),
             stats,
             thread: Some(thread),
+            live_ids: Arc::default(),
         })
+    }
+
+    /// A live view of the counters and object ids for another thread.
+    pub fn live(&self) -> SapientLive {
+        SapientLive {
+            stats: self.stats.clone(),
+            ids: self.live_ids.clone(),
+        }
     }
 
     /// The counters so far.
@@ -142,6 +172,16 @@ impl TrackSink for SapientExporter {
                 .values()
                 .map(|v| v.len() as u64)
                 .sum();
+        }
+        if !batch.reports.is_empty() {
+            let mut ids = self.live_ids.lock().expect("ids lock");
+            for (track, v) in self.mapper.object_ids() {
+                if let Some(last) = v.last() {
+                    if ids.get(track) != Some(last) {
+                        ids.insert(*track, last.clone());
+                    }
+                }
+            }
         }
         if batch.reports.is_empty() {
             return Ok(());

@@ -26,7 +26,7 @@ pub mod validate;
 /// The BSI Flex 335 v2.0 message types.
 pub use sapient_rs::bsi_flex_335_v2_0 as proto;
 
-pub use asm::{AsmOutcome, SapientExporter, SapientStats};
+pub use asm::{AsmOutcome, SapientExporter, SapientLive, SapientStats};
 pub use fusion::{
     check_capture, run_until_ctrl_c, FusionConfig, FusionNode, FusionSummary, RejectWith,
     RunningFusion, SummaryHandle, ValidationError,

@@ -1,0 +1,219 @@
+//! The HTTP side: the page (embedded, no build step), the event stream and
+//! a small JSON API, on a runtime of its own so a synchronous run can feed
+//! it from its own thread.
+//!
+//! | path | what |
+//! | --- | --- |
+//! | `/` , `/app.js` | the page |
+//! | `/events` | server-sent events: `scene`, `history`, `frame`, `done` |
+//! | `/api/scene` | the scene JSON |
+//! | `/api/state` | the last frame JSON |
+//! | `/api/stats` | the hub's counters (clients, slow clients dropped, ...) |
+//! | `/api/frame/{cpi}` | a finished run's frame of one CPI, with its map |
+
+use crate::hub::Hub;
+use crate::view::RunView;
+use anyhow::{Context, Result};
+use axum::body::{Body, Bytes};
+use axum::extract::{Path, State};
+use axum::http::{header, StatusCode};
+use axum::response::{IntoResponse, Response};
+use axum::routing::get;
+use axum::Router;
+use std::convert::Infallible;
+use std::net::SocketAddr;
+use std::sync::Arc;
+use tokio_stream::StreamExt;
+
+const INDEX_HTML: &str = include_str!("../assets/index.html");
+const APP_JS: &str = include_str!("../assets/app.js");
+
+struct AppState {
+    hub: Arc<Hub>,
+    view: Option<Arc<RunView>>,
+}
+
+/// A running dashboard server; [`Dashboard::stop`] (or drop) ends it.
+pub struct Dashboard {
+    addr: SocketAddr,
+    hub: Arc<Hub>,
+    stop: Option<tokio::sync::oneshot::Sender<()>>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Dashboard {
+    /// Serve `hub` (and a finished run's frames, with `view`) on `addr`
+    /// (port 0 for any free port). Non-loopback addresses are served but
+    /// warned about: the dashboard has no authentication.
+    pub fn start(addr: SocketAddr, hub: Arc<Hub>, view: Option<Arc<RunView>>) -> Result<Dashboard> {
+        if !addr.ip().is_loopback() {
+            tracing::warn!(%addr, "dashboard: serving beyond loopback, without authentication");
+        }
+        let std_listener =
+            std::net::TcpListener::bind(addr).with_context(|| format!("dashboard: bind {addr}"))?;
+        std_listener.set_nonblocking(true)?;
+        let local = std_listener.local_addr()?;
+        let rt = tokio::runtime::Builder::new_current_thread()
+            .enable_all()
+            .build()
+            .context("dashboard runtime")?;
+        let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
+        let state = Arc::new(AppState {
+            hub: hub.clone(),
+            view,
+        });
+        let thread = std::thread::Builder::new()
+            .name("dashboard".into())
+            .spawn(move || {
+                rt.block_on(async move {
+                    let listener = match tokio::net::TcpListener::from_std(std_listener) {
+                        Ok(l) => l,
+                        Err(e) => {
+                            tracing::error!("dashboard: listener: {e}");
+                            return;
+                        }
+                    };
+                    let app = router(state);
+                    tokio::select! {
+                        r = axum::serve(listener, app) => {
+                            if let Err(e) = r {
+                                tracing::error!("dashboard: server: {e}");
+                            }
+                        }
+                        _ = stop_rx => {}
+                    }
+                });
+                // Dropping the runtime here ends every open event stream.
+            })
+            .context("dashboard thread")?;
+        tracing::info!(addr = %local, "dashboard serving");
+        Ok(Dashboard {
+            addr: local,
+            hub,
+            stop: Some(stop_tx),
+            thread: Some(thread),
+        })
+    }
+
+    /// The bound address.
+    pub fn addr(&self) -> SocketAddr {
+        self.addr
+    }
+
+    /// The hub it serves.
+    pub fn hub(&self) -> &Arc<Hub> {
+        &self.hub
+    }
+
+    /// Stop serving and wait for the server thread.
+    pub fn stop(mut self) {
+        self.shutdown();
+    }
+
+    fn shutdown(&mut self) {
+        if let Some(s) = self.stop.take() {
+            let _ = s.send(());
+        }
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+impl Drop for Dashboard {
+    fn drop(&mut self) {
+        self.shutdown();
+    }
+}
+
+fn router(state: Arc<AppState>) -> Router {
+    Router::new()
+        .route("/", get(index))
+        .route("/app.js", get(app_js))
+        .route("/events", get(events))
+        .route("/api/scene", get(scene))
+        .route("/api/state", get(last_state))
+        .route("/api/stats", get(stats))
+        .route("/api/frame/{cpi}", get(frame))
+        .with_state(state)
+}
+
+async fn index() -> impl IntoResponse {
+    ([(header::CONTENT_TYPE, "text/html; charset=utf-8")], INDEX_HTML)
+}
+
+async fn app_js() -> impl IntoResponse {
+    (
+        [(header::CONTENT_TYPE, "text/javascript; charset=utf-8")],
+        APP_JS,
+    )
+}
+
+fn json_response(body: String) -> Response {
+    ([(header::CONTENT_TYPE, "application/json")], body).into_response()
+}
+
+/// The `data:` JSON of an encoded SSE message.
+fn data_of(m: &str) -> String {
+    m.lines()
+        .find_map(|l| l.strip_prefix("data: "))
+        .unwrap_or("null")
+        .to_string()
+}
+
+async fn events(State(st): State<Arc<AppState>>) -> Response {
+    let (id, rx) = st.hub.subscribe();
+    tracing::debug!(client = id, "dashboard: client subscribed");
+    let stream = tokio_stream::wrappers::ReceiverStream::new(rx)
+        .map(|m| Ok::<Bytes, Infallible>(Bytes::from(m.as_bytes().to_vec())));
+    Response::builder()
+        .header(header::CONTENT_TYPE, "text/event-stream")
+        .header(header::CACHE_CONTROL, "no-cache")
+        .body(Body::from_stream(stream))
+        .unwrap_or_else(|_| StatusCode::INTERNAL_SERVER_ERROR.into_response())
+}
+
+async fn scene(State(st): State<Arc<AppState>>) -> Response {
+    match st.hub.scene() {
+        Some(m) => json_response(data_of(&m)),
+        None => (StatusCode::SERVICE_UNAVAILABLE, "no scene yet").into_response(),
+    }
+}
+
+async fn last_state(State(st): State<Arc<AppState>>) -> Response {
+    match st.hub.last_frame() {
+        Some(m) => json_response(data_of(&m)),
+        None => (StatusCode::SERVICE_UNAVAILABLE, "no frame yet").into_response(),
+    }
+}
+
+async fn stats(State(st): State<Arc<AppState>>) -> Response {
+    json_response(serde_json::to_string(&st.hub.stats()).unwrap_or_default())
+}
+
+async fn frame(State(st): State<Arc<AppState>>, Path(cpi): Path<String>) -> Response {
+    let Some(view) = st.view.clone() else {
+        return (
+            StatusCode::NOT_FOUND,
+            "frames by CPI are served for a finished run (isac view RUN_DIR)",
+        )
+            .into_response();
+    };
+    let Ok(k) = cpi.parse::<u64>() else {
+        return (
+            StatusCode::BAD_REQUEST,
+            format!("cpi: `{cpi}` is not a CPI index"),
+        )
+            .into_response();
+    };
+    let r = tokio::task::spawn_blocking(move || {
+        view.frame(k, true)
+            .and_then(|f| Ok(serde_json::to_string(&f)?))
+    })
+    .await;
+    match r {
+        Ok(Ok(json)) => json_response(json),
+        Ok(Err(e)) => (StatusCode::BAD_REQUEST, format!("{e:#}")).into_response(),
+        Err(e) => (StatusCode::INTERNAL_SERVER_ERROR, e.to_string()).into_response(),
+    }
+}

@@ -1,0 +1,148 @@
+//! A finished run directory as dashboard frames: every CPI from the
+//! recorded files, the range-Doppler map recomputed on demand from the
+//! manifest (run directories store no maps; docs/dashboard.md).
+
+use crate::frame::{Frame, FrameInput, RdJson, Scene};
+use anyhow::Result;
+use isac_plot::RunDir;
+use isac_types::TrackRecord;
+use std::collections::BTreeMap;
+use std::sync::Mutex;
+
+/// Most points of one track trail in a frame.
+const MAX_TRAIL: usize = 300;
+
+/// A run directory ready to serve frame by frame.
+pub struct RunView {
+    run: RunDir,
+    scene_json: String,
+    by_cpi: BTreeMap<u64, Vec<TrackRecord>>,
+    object_ids: BTreeMap<u64, String>,
+    sapient: Option<isac_sapient::SapientStats>,
+    map_cache: Mutex<Option<RdJson>>,
+}
+
+impl RunView {
+    /// Load `dir` (errors name the file).
+    pub fn load(dir: &std::path::Path) -> Result<RunView> {
+        let run = RunDir::load(dir)?;
+        let scene_json = serde_json::to_string(&Scene::of(&run.scenario, "view"))?;
+        let by_cpi = run
+            .tracks_by_cpi()
+            .into_iter()
+            .map(|(k, v)| (k, v.into_iter().cloned().collect()))
+            .collect();
+        let object_ids = run
+            .object_ids_by_track()
+            .into_iter()
+            .filter_map(|(k, v)| v.last().cloned().map(|id| (k, id)))
+            .collect();
+        let sapient = run
+            .summary
+            .get("sapient")
+            .and_then(|v| serde_json::from_value(v.clone()).ok());
+        Ok(RunView {
+            run,
+            scene_json,
+            by_cpi,
+            object_ids,
+            sapient,
+            map_cache: Mutex::new(None),
+        })
+    }
+
+    /// The run.
+    pub fn run(&self) -> &RunDir {
+        &self.run
+    }
+
+    /// The scene JSON.
+    pub fn scene_json(&self) -> &str {
+        &self.scene_json
+    }
+
+    /// CPIs in the run.
+    pub fn cpi_count(&self) -> u64 {
+        self.run.scenario.cpi_count
+    }
+
+    /// Every metric row as JSON values (the page's history).
+    pub fn history(&self) -> Vec<serde_json::Value> {
+        self.run
+            .metrics
+            .iter()
+            .filter_map(|r| serde_json::to_value(r).ok())
+            .collect()
+    }
+
+    /// The frame of CPI `k`, with its range-Doppler map if `with_map`.
+    pub fn frame(&self, k: u64, with_map: bool) -> Result<Frame> {
+        let total = self.cpi_count();
+        if k >= total {
+            anyhow::bail!("cpi {k}: the run has {total} CPIs (0..{})", total.saturating_sub(1));
+        }
+        let s = &self.run.scenario;
+        let t_s = s.cpi_time_s(k);
+        let truth: Vec<_> = self
+            .run
+            .truth
+            .iter()
+            .filter(|x| (x.t - t_s).abs() < 1e-6)
+            .cloned()
+            .collect();
+        let empty = Vec::new();
+        let recs: Vec<&TrackRecord> = self.by_cpi.get(&k).unwrap_or(&empty).iter().collect();
+        let report = self.run.reports.iter().find(|r| r.cpi == k);
+        let curve = isac_plot::pd_curve_for(&self.run.dir)
+            .map(|c| c.0)
+            .unwrap_or_else(|_| isac_pipeline::run::default_pd_curve());
+        let g = s.geometry();
+        let mut f = Frame::of(&FrameInput {
+            cpi: k,
+            total,
+            t_s,
+            truth: &truth,
+            tracks: &recs,
+            report,
+            geometry: &g,
+            range_bias_m: s.tracker.range_bias_m,
+            curve: &curve,
+            object_ids: &self.object_ids,
+        });
+        f.metrics = self.run.metrics.iter().find(|r| r.cpi == k).cloned();
+        f.sapient = self.sapient.clone();
+        f.done = true;
+        let mut trails: BTreeMap<u64, Vec<[f64; 3]>> = BTreeMap::new();
+        for (_, rs) in self.by_cpi.range(..=k) {
+            for r in rs
+                .iter()
+                .filter(|r| r.status == isac_types::TrackStatus::Confirmed)
+            {
+                let t = trails.entry(r.id).or_default();
+                t.push([r.state[0], r.state[1], r.state[2]]);
+                if t.len() > MAX_TRAIL {
+                    t.remove(0);
+                }
+            }
+        }
+        f.trails = Some(trails);
+        if with_map {
+            let mut cache = self.map_cache.lock().expect("map cache");
+            let hit = cache.as_ref().filter(|m| m.cpi == k).cloned();
+            let map = match hit {
+                Some(m) => m,
+                None => {
+                    let m = RdJson::of(&isac_pipeline::rdmap::RdMap::recompute(
+                        s,
+                        self.run.seed,
+                        k,
+                    )?);
+                    *cache = Some(m.clone());
+                    m
+                }
+            };
+            f.rd = Some(map);
+        }
+        Ok(f)
+    }
+}

@@ -1,0 +1,145 @@
+//! Figures of isac-uav runs and campaigns, drawn with plotters into PNG (and
+//! one GIF) with an embedded font, so no system font is needed.
+//!
+//! * [`plot_run`]: the track overlay, the SAPIENT feed, a range-Doppler map
+//!   of one CPI (recomputed from the manifest, see [`isac_pipeline::rdmap`]),
+//!   the Pd(S/N) curve, the per-CPI metrics and the transit GIF.
+//! * [`plot_campaign`]: the paired-difference plot of a campaign.
+//! * [`plot_dir`]: either, by what the directory holds.
+#![deny(missing_docs)]
+
+pub mod campaign;
+pub mod charts;
+pub mod feed;
+pub mod overlay;
+pub mod rundir;
+pub mod style;
+
+use anyhow::{Context, Result};
+use std::path::{Path, PathBuf};
+
+pub use rundir::RunDir;
+
+/// One figure written.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Figure {
+    /// What it shows (`track_overlay`, `sapient_feed`, ...).
+    pub name: String,
+    /// Where it is.
+    pub path: PathBuf,
+    /// Its size in px.
+    pub size: (u32, u32),
+}
+
+/// What to draw beyond the defaults.
+#[derive(Debug, Clone, Default)]
+pub struct PlotOptions {
+    /// CPI of the range-Doppler map [default: the CPI with most detections].
+    pub rd_cpi: Option<u64>,
+    /// Skip the GIF (the slowest figure).
+    pub no_gif: bool,
+}
+
+/// The CPI with the most detections (the first of equals).
+pub fn busiest_cpi(run: &RunDir) -> u64 {
+    let mut best = (0usize, 0u64);
+    for r in &run.reports {
+        if r.detections.len() > best.0 {
+            best = (r.detections.len(), r.cpi);
+        }
+    }
+    best.1
+}
+
+/// Draw every figure of the run directory `run` into `out`.
+pub fn plot_run(run: &RunDir, out: &Path, opts: &PlotOptions) -> Result<Vec<Figure>> {
+    std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
+    let mut figs = Vec::new();
+    let mut add = |name: &str, file: &str, size: (u32, u32)| -> PathBuf {
+        let path = out.join(file);
+        figs.push(Figure {
+            name: name.into(),
+            path: path.clone(),
+            size,
+        });
+        path
+    };
+    overlay::track_overlay(run, &add("track_overlay", "track_overlay.png", overlay::OVERLAY_SIZE))?;
+    if run.feed.is_empty() {
+        tracing::warn!(dir = %run.dir.display(), "no sapient.capture: no SAPIENT feed figure");
+    } else {
+        feed::sapient_feed(run, &add("sapient_feed", "sapient_feed.png", feed::FEED_SIZE))?;
+    }
+    let k = opts.rd_cpi.unwrap_or_else(|| busiest_cpi(run));
+    let map = isac_pipeline::rdmap::RdMap::recompute(&run.scenario, run.seed, k)
+        .with_context(|| format!("range-Doppler map of CPI {k}"))?;
+    charts::rd_map(
+        &map,
+        &format!(
+            "{}: range-Doppler map, CPI {k} (t = {:.2} s), CFAR detections circled",
+            run.scenario.name,
+            run.scenario.cpi_time_s(k)
+        ),
+        &add("rd_map", "rd_map.png", charts::RD_SIZE),
+    )?;
+    let (curve, source) = pd_curve_for(&run.dir)?;
+    charts::pd_curve(
+        &curve,
+        &format!("detector Pd against cell S/N ({source})"),
+        &add("pd_curve", "pd_curve.png", charts::PD_SIZE),
+    )?;
+    if run.metrics.is_empty() {
+        tracing::warn!(dir = %run.dir.display(), "no metrics_per_cpi.csv: no metrics figure");
+    } else {
+        charts::metrics(
+            &run.metrics,
+            &format!("{}: per-CPI metrics", run.scenario.name),
+            &add("metrics", "metrics.png", charts::METRICS_SIZE),
+        )?;
+    }
+    if !opts.no_gif {
+        overlay::transit_gif(run, &add("transit", "transit.gif", overlay::GIF_SIZE))?;
+    }
+    Ok(figs)
+}
+
+/// The Pd(S/N) curve for a run: its directory's `characterization.json`
+/// if there is one, else the paper profile's shipped with isac.
+pub fn pd_curve_for(dir: &Path) -> Result<(isac_types::PdCurve, String)> {
+    let own = dir.join("characterization.json");
+    if own.is_file() {
+        let c = isac_pipeline::characterize::read_characterization(&own)?;
+        return Ok((isac_pipeline::run::pd_curve_of(&c), own.display().to_string()));
+    }
+    Ok((
+        isac_pipeline::run::default_pd_curve(),
+        "the paper profile's characterization".into(),
+    ))
+}
+
+/// Draw a campaign's figure into `out`.
+pub fn plot_campaign(dir: &Path, out: &Path) -> Result<Vec<Figure>> {
+    std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
+    let c = campaign::read_campaign(dir)?;
+    let path = out.join("campaign.png");
+    let n = campaign::campaign_figure(&c, &path)?;
+    let rows = n.div_ceil(3) as u32;
+    Ok(vec![Figure {
+        name: "campaign".into(),
+        path,
+        size: (
+            campaign::CAMPAIGN_WIDTH,
+            50 + rows * campaign::CAMPAIGN_ROW_HEIGHT,
+        ),
+    }])
+}
+
+/// A run directory (`manifest.json`) or a campaign (`campaign.json`).
+pub fn plot_dir(dir: &Path, out: &Path, opts: &PlotOptions) -> Result<Vec<Figure>> {
+    if dir.join("campaign.json").is_file() {
+        plot_campaign(dir, out)
+    } else {
+        let run = RunDir::load(dir)?;
+        plot_run(&run, out, opts)
+    }
+}

@@ -1,0 +1,277 @@
+//! The track overlay (the paper's Fig. track_overlay): plan view with gNB,
+//! UE, ground truth dashed, tracks coloured by identity and detections, and
+//! altitude against y; also every frame of the transit GIF.
+
+use crate::rundir::RunDir;
+use crate::style::{id_colour, init_fonts, padded, pe, truth_colour};
+use anyhow::Result;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// Size of the overlay PNG, px.
+pub const OVERLAY_SIZE: (u32, u32) = (1200, 560);
+/// Size of each GIF frame, px.
+pub const GIF_SIZE: (u32, u32) = (800, 380);
+/// Most frames in the GIF (CPIs are subsampled beyond it).
+pub const GIF_MAX_FRAMES: u64 = 80;
+
+/// Detection positions of CPI `cpi` (ENU m), on the measured ellipsoid.
+pub fn detection_points(run: &RunDir, upto: Option<u64>) -> Vec<(u64, [f64; 3])> {
+    let g = run.scenario.geometry();
+    let bias = run.scenario.tracker.range_bias_m;
+    let mut out = Vec::new();
+    for r in &run.reports {
+        if upto.is_some_and(|k| r.cpi > k) {
+            continue;
+        }
+        for d in &r.detections {
+            let m = d.to_measurement(&g, bias);
+            if let Some(p) = g.position_from(m.total_range_m, m.azimuth_rad, m.elevation_rad) {
+                out.push((r.cpi, [p.x, p.y, p.z]));
+            }
+        }
+    }
+    out
+}
+
+/// Write the overlay of the whole run to `path`.
+pub fn track_overlay(run: &RunDir, path: &Path) -> Result<()> {
+    init_fonts();
+    let root = BitMapBackend::new(path, OVERLAY_SIZE).into_drawing_area();
+    draw(&root, run, None, true)?;
+    root.present().map_err(pe)?;
+    Ok(())
+}
+
+/// Write the transit GIF (truth against estimate, with the altitude panel).
+pub fn transit_gif(run: &RunDir, path: &Path) -> Result<()> {
+    init_fonts();
+    let n = run.scenario.cpi_count.max(1);
+    let step = n.div_ceil(GIF_MAX_FRAMES).max(1);
+    let root = BitMapBackend::gif(path, GIF_SIZE, 120)
+        .map_err(pe)?
+        .into_drawing_area();
+    let mut k = 0;
+    while k < n {
+        draw(&root, run, Some(k), false)?;
+        root.present().map_err(pe)?;
+        k += step;
+    }
+    if (n - 1) % step != 0 {
+        draw(&root, run, Some(n - 1), false)?;
+        root.present().map_err(pe)?;
+    }
+    Ok(())
+}
+
+/// Tracks' (x, y, z) points by id, confirmed records only, up to `upto`.
+fn track_paths(run: &RunDir, upto: Option<u64>) -> BTreeMap<u64, Vec<[f64; 3]>> {
+    let dt = run.scenario.waveform.cpi_duration_s;
+    let t_end = upto.map(|k| run.scenario.cpi_time_s(k) + 0.5 * dt);
+    let mut out: BTreeMap<u64, Vec<[f64; 3]>> = BTreeMap::new();
+    for r in &run.tracks {
+        if r.status != isac_types::TrackStatus::Confirmed || t_end.is_some_and(|t| r.t > t) {
+            continue;
+        }
+        out.entry(r.id)
+            .or_default()
+            .push([r.state[0], r.state[1], r.state[2]]);
+    }
+    out
+}
+
+/// Truth paths by target (in scenario order), up to `upto` if given.
+fn truth_paths(run: &RunDir, upto_t: Option<f64>) -> Vec<(String, Vec<[f64; 3]>)> {
+    let mut out: Vec<(String, Vec<[f64; 3]>)> = run
+        .scenario
+        .targets
+        .iter()
+        .map(|t| (t.name.clone(), Vec::new()))
+        .collect();
+    for s in &run.truth {
+        if upto_t.is_some_and(|t| s.t > t + 1e-9) {
+            continue;
+        }
+        if let Some((_, v)) = out.iter_mut().find(|(n, _)| *n == s.target) {
+            v.push([s.position_m.x, s.position_m.y, s.position_m.z]);
+        }
+    }
+    out
+}
+
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    run: &RunDir,
+    upto: Option<u64>,
+    full: bool,
+) -> Result<()> {
+    root.fill(&WHITE).map_err(pe)?;
+    let s = &run.scenario;
+    let g = s.geometry();
+    let (w, _) = root.dim_in_pixel();
+    let (left, right) = root.split_horizontally((w as f64 * 0.58) as u32);
+    let all_truth = truth_paths(run, None);
+    let truth = match upto {
+        Some(k) => truth_paths(run, Some(s.cpi_time_s(k))),
+        None => all_truth.clone(),
+    };
+    let tracks = track_paths(run, upto);
+    let xs = all_truth
+        .iter()
+        .flat_map(|(_, v)| v.iter().map(|p| p[0]))
+        .chain([g.gnb_m.x, g.ue_m.x]);
+    let ys: Vec<f64> = all_truth
+        .iter()
+        .flat_map(|(_, v)| v.iter().map(|p| p[1]))
+        .chain([g.gnb_m.y, g.ue_m.y])
+        .collect();
+    let (x0, x1) = padded(xs, 0.08);
+    let (y0, y1) = padded(ys.iter().copied(), 0.08);
+    let font = if full { 16 } else { 13 };
+    let title = match upto {
+        Some(k) => format!("{}: plan view, t = {:.2} s", s.name, s.cpi_time_s(k)),
+        None => format!("{}: plan view", s.name),
+    };
+    let mut plan = ChartBuilder::on(&left)
+        .caption(title, ("sans-serif", font + 2))
+        .margin(8)
+        .x_label_area_size(34)
+        .y_label_area_size(46)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(pe)?;
+    plan.configure_mesh()
+        .x_desc("x (east), m")
+        .y_desc("y (north), m")
+        .label_style(("sans-serif", font - 2))
+        .light_line_style(WHITE.mix(0.0))
+        .draw()
+        .map_err(pe)?;
+    // Detections (small grey dots).
+    let dets = detection_points(run, upto);
+    let recent = upto.map(|k| k.saturating_sub(3));
+    plan.draw_series(
+        dets.iter()
+            .filter(|(k, _)| full || recent.is_some_and(|r| *k >= r))
+            .map(|(_, p)| Circle::new((p[0], p[1]), 2, RGBColor(150, 150, 150).filled())),
+    )
+    .map_err(pe)?
+    .label("detections")
+    .legend(|(x, y)| Circle::new((x + 8, y), 3, RGBColor(150, 150, 150).filled()));
+    // Truth: the whole path dashed, and the current position.
+    for (i, (name, path)) in all_truth.iter().enumerate() {
+        let c = truth_colour(i);
+        plan.draw_series(DashedLineSeries::new(
+            path.iter().map(|p| (p[0], p[1])),
+            6,
+            4,
+            c.stroke_width(1),
+        ))
+        .map_err(pe)?;
+        if let Some(p) = truth[i].1.last() {
+            plan.draw_series(std::iter::once(Cross::new((p[0], p[1]), 5, c.stroke_width(2))))
+                .map_err(pe)?;
+            if full {
+                plan.draw_series(std::iter::once(Text::new(
+                    name.clone(),
+                    (p[0], p[1]),
+                    ("sans-serif", font - 3).into_font(),
+                )))
+                .map_err(pe)?;
+            }
+        }
+    }
+    // Tracks by identity.
+    for (id, path) in &tracks {
+        let c = id_colour(*id);
+        plan.draw_series(LineSeries::new(
+            path.iter().map(|p| (p[0], p[1])),
+            c.stroke_width(2),
+        ))
+        .map_err(pe)?
+        .label(format!("track {id}"))
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], c.stroke_width(2)));
+        if let Some(p) = path.last() {
+            plan.draw_series(std::iter::once(Circle::new((p[0], p[1]), 4, c.filled())))
+                .map_err(pe)?;
+        }
+    }
+    // gNB and UE.
+    plan.draw_series(std::iter::once(TriangleMarker::new(
+        (g.gnb_m.x, g.gnb_m.y),
+        8,
+        BLACK.filled(),
+    )))
+    .map_err(pe)?
+    .label("gNB")
+    .legend(|(x, y)| TriangleMarker::new((x + 8, y), 5, BLACK.filled()));
+    plan.draw_series(std::iter::once(Rectangle::new(
+        [
+            (g.ue_m.x - 0.006 * (x1 - x0), g.ue_m.y - 0.01 * (y1 - y0)),
+            (g.ue_m.x + 0.006 * (x1 - x0), g.ue_m.y + 0.01 * (y1 - y0)),
+        ],
+        RGBColor(200, 0, 0).filled(),
+    )))
+    .map_err(pe)?
+    .label("UE")
+    .legend(|(x, y)| Rectangle::new([(x + 4, y - 4), (x + 12, y + 4)], RGBColor(200, 0, 0).filled()));
+    if full {
+        plan.configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", font - 3))
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(pe)?;
+    }
+
+    // Altitude against y.
+    let zs = all_truth
+        .iter()
+        .flat_map(|(_, v)| v.iter().map(|p| p[2]))
+        .chain(tracks.values().flat_map(|v| v.iter().map(|p| p[2])))
+        .chain([0.0]);
+    let (z0, z1) = padded(zs, 0.1);
+    let mut alt = ChartBuilder::on(&right)
+        .caption("altitude against y", ("sans-serif", font + 2))
+        .margin(8)
+        .x_label_area_size(34)
+        .y_label_area_size(46)
+        .build_cartesian_2d(y0..y1, z0.min(0.0)..z1)
+        .map_err(pe)?;
+    alt.configure_mesh()
+        .x_desc("y (north), m")
+        .y_desc("z (up), m")
+        .label_style(("sans-serif", font - 2))
+        .light_line_style(WHITE.mix(0.0))
+        .draw()
+        .map_err(pe)?;
+    for (i, (_, path)) in all_truth.iter().enumerate() {
+        let c = truth_colour(i);
+        alt.draw_series(DashedLineSeries::new(
+            path.iter().map(|p| (p[1], p[2])),
+            6,
+            4,
+            c.stroke_width(1),
+        ))
+        .map_err(pe)?;
+        if let Some(p) = truth[i].1.last() {
+            alt.draw_series(std::iter::once(Cross::new((p[1], p[2]), 5, c.stroke_width(2))))
+                .map_err(pe)?;
+        }
+    }
+    for (id, path) in &tracks {
+        let c = id_colour(*id);
+        alt.draw_series(LineSeries::new(
+            path.iter().map(|p| (p[1], p[2])),
+            c.stroke_width(2),
+        ))
+        .map_err(pe)?;
+        if let Some(p) = path.last() {
+            alt.draw_series(std::iter::once(Circle::new((p[1], p[2]), 4, c.filled())))
+                .map_err(pe)?;
+        }
+    }
+    Ok(())
+}
