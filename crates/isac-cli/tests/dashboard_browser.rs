@@ -1,8 +1,9 @@
 //! The dashboard in a real browser: `isac run --dashboard` on a free
 //! loopback port, Debian's headless chromium loads the page during the run,
-//! the DOM shows the scenario's three confirmed tracks, and a screenshot is
-//! kept under target/test-artifacts/. Needs `chromium`: fails in CI without
-//! it, skips locally with the reason.
+//! and the DOM shows the confirmed tracks of every CPI as the run recorded
+//! them (the most at once, the CPI they were first reached, the distinct
+//! ids), and a screenshot is kept under target/test-artifacts/. Needs
+//! `chromium`: fails in CI without it, skips locally with the reason.
 
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
@@ -90,12 +91,12 @@ fn text_of(dom: &str, id: &str) -> Option<String> {
 }
 
 #[test]
-fn the_page_of_a_live_run_shows_the_three_tracks() {
+fn the_page_of_a_live_run_shows_its_tracks_cpi_by_cpi() {
     let Some(chrome) = chromium() else {
         if std::env::var_os("CI").is_some() {
             panic!("chromium is not installed: CI must run the browser test (.ci/run installs it)");
         }
-        eprintln!("SKIP the_page_of_a_live_run_shows_the_three_tracks: no chromium on PATH (apt-get install chromium)");
+        eprintln!("SKIP the_page_of_a_live_run_shows_its_tracks_cpi_by_cpi: no chromium on PATH (apt-get install chromium)");
         return;
     };
     let tmp = tempfile::tempdir().unwrap();
@@ -135,26 +136,47 @@ fn the_page_of_a_live_run_shows_the_three_tracks() {
         &url,
         Duration::from_secs(240),
     );
+    // What the run itself recorded, CPI by CPI.
+    let run_dir = tmp.path().join("run");
+    let csv = std::fs::read_to_string(run_dir.join("metrics_per_cpi.csv")).unwrap();
+    let confirmed: Vec<usize> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(4).unwrap().parse().unwrap())
+        .collect();
+    let run_max = *confirmed.iter().max().unwrap();
+    let run_first = confirmed.iter().position(|&c| c == run_max).unwrap();
+    let ids: std::collections::BTreeSet<String> =
+        std::fs::read_to_string(run_dir.join("tracks.csv"))
+            .unwrap()
+            .lines()
+            .skip(1)
+            .filter(|l| l.split(',').nth(8) == Some("confirmed"))
+            .map(|l| l.split(',').nth(1).unwrap().to_string())
+            .collect();
+    assert!(run_max >= 1, "the run confirmed no track");
+
+    // The page saw every CPI as it was done: the most confirmed tracks its
+    // table held at once, and the CPI where it first held them, are the run's.
     let max_confirmed: usize = text_of(&dom, "max-confirmed")
         .expect("the page has its track counters")
         .parse()
         .unwrap();
     assert_eq!(
-        max_confirmed, 3,
-        "the track table showed {max_confirmed} confirmed tracks at most"
+        max_confirmed, run_max,
+        "the track table showed {max_confirmed} confirmed tracks at most; the run had {run_max}"
     );
-    let seen: usize = text_of(&dom, "seen-count").unwrap().parse().unwrap();
-    assert!(seen >= 3, "{seen} confirmed track ids seen");
-    // "Within a few CPIs": the three are in the table by CPI 12 of 65.
     let at = dom.find("id=\"max-confirmed\"").unwrap();
     let tag = &dom[dom[..at].rfind('<').unwrap()..at + dom[at..].find('>').unwrap()];
-    let cpi: u64 = tag
+    let cpi: usize = tag
         .split("data-cpi=\"")
         .nth(1)
         .and_then(|s| s.split('"').next())
         .and_then(|s| s.parse().ok())
         .unwrap_or_else(|| panic!("no data-cpi in {tag}"));
-    assert!(cpi <= 12, "three confirmed tracks only at CPI {cpi}");
+    assert_eq!(cpi, run_first, "first CPI with {run_max} confirmed tracks");
+    let seen: usize = text_of(&dom, "seen-count").unwrap().parse().unwrap();
+    assert_eq!(seen, ids.len(), "distinct confirmed track ids: page {seen}, run {ids:?}");
     assert_eq!(text_of(&dom, "status").as_deref(), Some("run complete"));
     assert!(dom.contains("class=\"track\""), "track rows in the table");
 

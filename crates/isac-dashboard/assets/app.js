@@ -80,6 +80,7 @@ function drawPlan() {
   if (!scene) return;
   const e = extent(), mp = mapper(cv, e.x, e.y, true), f = (p) => mp.f(p[0], p[1]);
   axes(ctx, cv, mp, "x (east), m", "y (north), m");
+  ctx.save(); ctx.beginPath(); ctx.rect(mp.box.l, mp.box.t, mp.box.w, mp.box.h); ctx.clip();
   ctx.lineWidth = 1;
   scene.truth_paths.forEach((p, i) => { ctx.strokeStyle = TRUTH[i % TRUTH.length]; polyline(ctx, p.points_m, f, true); });
   if (frame) {
@@ -106,6 +107,7 @@ function drawPlan() {
   ctx.fillStyle = "#000"; ctx.beginPath(); ctx.moveTo(gx, gy - 8); ctx.lineTo(gx - 7, gy + 5); ctx.lineTo(gx + 7, gy + 5); ctx.fill();
   [gx, gy] = f(scene.ue_m);
   ctx.fillStyle = "#c00"; ctx.fillRect(gx - 5, gy - 5, 10, 10);
+  ctx.restore();
 }
 
 function drawAlt() {
@@ -113,13 +115,13 @@ function drawAlt() {
   ctx.clearRect(0, 0, cv.width, cv.height);
   if (!scene) return;
   const e = extent();
-  const zs = [e.z[0], e.z[1]];
-  if (frame) for (const t of frame.tracks) zs.push(t.pos_m[2]);
-  const mp = mapper(cv, e.y, [Math.min(0, ...zs), Math.max(...zs)], false), f = (p) => mp.f(p[1], p[2]);
+  // Axes from the truth (and the ground): a wild tentative track is clipped.
+  const mp = mapper(cv, e.y, [Math.min(0, e.z[0]), e.z[1]], false), f = (p) => mp.f(p[1], p[2]);
   axes(ctx, cv, mp, "y (north), m", "z (up), m");
+  ctx.save(); ctx.beginPath(); ctx.rect(mp.box.l, mp.box.t, mp.box.w, mp.box.h); ctx.clip();
   ctx.lineWidth = 1;
   scene.truth_paths.forEach((p, i) => { ctx.strokeStyle = TRUTH[i % TRUTH.length]; polyline(ctx, p.points_m, f, true); });
-  if (!frame) return;
+  if (!frame) { ctx.restore(); return; }
   ctx.lineWidth = 2;
   for (const [id, pts] of currentTrails()) { ctx.strokeStyle = colour(id); polyline(ctx, pts, f, false); }
   for (const t of frame.tracks) {
@@ -127,6 +129,7 @@ function drawAlt() {
     ctx.fillStyle = colour(t.id);
     ctx.beginPath(); ctx.arc(x, y, 4, 0, 2 * Math.PI); ctx.fill();
   }
+  ctx.restore();
 }
 
 // ---- range-Doppler heatmap ----------------------------------------------
@@ -221,7 +224,8 @@ function drawTables() {
     sw.className = "swatch"; sw.style.background = colour(t.id); id.append(sw, String(t.id));
     tr.append(id, cell(t.status, "l"), cell(t.coasted ? "yes" : "no"), cell(t.altitude_source, "l"),
               cell(t.confidence === null ? "-" : t.confidence.toFixed(2)), cell(t.snr_db.toFixed(1)),
-              cell(t.object_id || "-", "l"));
+              cell(t.object_id ? "…" + t.object_id.slice(-8) : "-", "l"));
+    if (t.object_id) tr.lastChild.title = t.object_id;
     tb.append(tr);
     if (t.status === "confirmed") confirmed++;
   }

@@ -298,7 +298,7 @@ pub fn run_observed(
                     tracking,
                     &mut [&mut det_file, &mut reports],
                     &mut sinks,
-                    &mut crate::observe::Both(&mut progress, observer),
+                    &mut crate::observe::Both(&mut progress, &mut *observer),
                 )?;
                 (stats, reports.items)
             }
@@ -319,7 +319,7 @@ pub fn run_observed(
                     node,
                     &mut xapp,
                     &mut sinks,
-                    &mut crate::observe::Both(&mut progress, observer),
+                    &mut crate::observe::Both(&mut progress, &mut *observer),
                 )?;
                 for r in &reports {
                     det_file.send_report(r)?;

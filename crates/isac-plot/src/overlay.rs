@@ -13,9 +13,9 @@ use std::path::Path;
 /// Size of the overlay PNG, px.
 pub const OVERLAY_SIZE: (u32, u32) = (1200, 560);
 /// Size of each GIF frame, px.
-pub const GIF_SIZE: (u32, u32) = (800, 380);
+pub const GIF_SIZE: (u32, u32) = (640, 300);
 /// Most frames in the GIF (CPIs are subsampled beyond it).
-pub const GIF_MAX_FRAMES: u64 = 80;
+pub const GIF_MAX_FRAMES: u64 = 40;
 
 /// Detection positions of CPI `cpi` (ENU m), on the measured ellipsoid.
 pub fn detection_points(run: &RunDir, upto: Option<u64>) -> Vec<(u64, [f64; 3])> {
@@ -50,7 +50,7 @@ pub fn transit_gif(run: &RunDir, path: &Path) -> Result<()> {
     init_fonts();
     let n = run.scenario.cpi_count.max(1);
     let step = n.div_ceil(GIF_MAX_FRAMES).max(1);
-    let root = BitMapBackend::gif(path, GIF_SIZE, 120)
+    let root = BitMapBackend::gif(path, GIF_SIZE, 160)
         .map_err(pe)?
         .into_drawing_area();
     let mut k = 0;
@@ -221,7 +221,7 @@ fn draw<DB: DrawingBackend>(
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .label_font(("sans-serif", font - 3))
-            .position(SeriesLabelPosition::UpperRight)
+            .position(SeriesLabelPosition::LowerLeft)
             .draw()
             .map_err(pe)?;
     }

@@ -81,7 +81,7 @@ fn every_run_figure_is_a_drawn_image_of_its_size() {
         .into_frames()
         .collect_frames()
         .unwrap();
-    // 10 CPIs: one frame each.
+    // 10 CPIs, fewer than the frame cap: one frame each.
     assert_eq!(frames.len(), 10);
     let first = frames[0].buffer();
     let last = frames[frames.len() - 1].buffer();
