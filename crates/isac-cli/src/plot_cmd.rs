@@ -33,7 +33,13 @@ pub fn plot(a: PlotArgs) -> Result<()> {
         },
     )?;
     for f in &figs {
-        println!("wrote {} ({} x {} px): {}", f.path.display(), f.size.0, f.size.1, f.name);
+        println!(
+            "wrote {} ({} x {} px): {}",
+            f.path.display(),
+            f.size.0,
+            f.size.1,
+            f.name
+        );
     }
     Ok(())
 }

@@ -44,16 +44,19 @@ pub fn run_with(a: RunArgs, json: bool, observer: &mut dyn RunObserver) -> Resul
         )),
         None => None,
     };
-    let o = run_chain(&RunOptions {
-        scenario_file: a.scenario,
-        overrides: a.set,
-        seed: a.seed,
-        out_dir: a.out,
-        progress: std::io::stderr().is_terminal(),
-        e2,
-        c2,
-        pd_curve,
-    }, observer)?;
+    let o = run_chain(
+        &RunOptions {
+            scenario_file: a.scenario,
+            overrides: a.set,
+            seed: a.seed,
+            out_dir: a.out,
+            progress: std::io::stderr().is_terminal(),
+            e2,
+            c2,
+            pd_curve,
+        },
+        observer,
+    )?;
     if json {
         println!("{}", serde_json::to_string_pretty(&o.summary)?);
         return Ok(());

@@ -54,9 +54,9 @@ pub fn run_maybe_dashboard(
         return run_cmd::run(args, json);
     };
     let curve = match &args.pd_curve {
-        Some(p) => isac_pipeline::run::pd_curve_of(
-            &isac_pipeline::characterize::read_characterization(p)?,
-        ),
+        Some(p) => {
+            isac_pipeline::run::pd_curve_of(&isac_pipeline::characterize::read_characterization(p)?)
+        }
         None => isac_pipeline::run::default_pd_curve(),
     };
     let hub = isac_dashboard::live_hub();
@@ -80,8 +80,14 @@ pub fn run_maybe_dashboard(
     }
     if hold {
         match &result {
-            Ok(()) => eprintln!("dashboard: run complete, serving http://{}/ until Ctrl-C", d.addr()),
-            Err(e) => eprintln!("dashboard: run failed ({e}); serving http://{}/ until Ctrl-C", d.addr()),
+            Ok(()) => eprintln!(
+                "dashboard: run complete, serving http://{}/ until Ctrl-C",
+                d.addr()
+            ),
+            Err(e) => eprintln!(
+                "dashboard: run failed ({e}); serving http://{}/ until Ctrl-C",
+                d.addr()
+            ),
         }
         isac_dashboard::wait_for_ctrl_c()?;
     }

@@ -100,7 +100,10 @@ fn the_page_of_a_live_run_shows_its_tracks_cpi_by_cpi() {
         return;
     };
     let tmp = tempfile::tempdir().unwrap();
-    let scenario = format!("{}/../../scenarios/paper-3uav.toml", env!("CARGO_MANIFEST_DIR"));
+    let scenario = format!(
+        "{}/../../scenarios/paper-3uav.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
     let child = Command::new(env!("CARGO_BIN_EXE_isac"))
         .args(["run", &scenario, "--out"])
         .arg(tmp.path().join("run"))
@@ -176,7 +179,11 @@ fn the_page_of_a_live_run_shows_its_tracks_cpi_by_cpi() {
         .unwrap_or_else(|| panic!("no data-cpi in {tag}"));
     assert_eq!(cpi, run_first, "first CPI with {run_max} confirmed tracks");
     let seen: usize = text_of(&dom, "seen-count").unwrap().parse().unwrap();
-    assert_eq!(seen, ids.len(), "distinct confirmed track ids: page {seen}, run {ids:?}");
+    assert_eq!(
+        seen,
+        ids.len(),
+        "distinct confirmed track ids: page {seen}, run {ids:?}"
+    );
     assert_eq!(text_of(&dom, "status").as_deref(), Some("run complete"));
     assert!(dom.contains("class=\"track\""), "track rows in the table");
 

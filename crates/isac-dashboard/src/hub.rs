@@ -219,7 +219,10 @@ mod tests {
         let (_a, mut fast) = hub.subscribe();
         let (_b, slow) = hub.subscribe();
         for i in 0..20 {
-            hub.publish_frame(&format!("{{\"cpi\":{i}}}"), Some(serde_json::json!({"cpi": i})));
+            hub.publish_frame(
+                &format!("{{\"cpi\":{i}}}"),
+                Some(serde_json::json!({"cpi": i})),
+            );
             while let Ok(m) = fast.try_recv() {
                 assert!(m.starts_with("event: "));
             }
@@ -236,7 +239,8 @@ mod tests {
         let hist = late.try_recv().unwrap();
         assert!(hist.starts_with("event: history"));
         let rows: Vec<serde_json::Value> =
-            serde_json::from_str(hist.lines().nth(1).unwrap().trim_start_matches("data: ")).unwrap();
+            serde_json::from_str(hist.lines().nth(1).unwrap().trim_start_matches("data: "))
+                .unwrap();
         assert_eq!(rows.len(), 8);
         assert_eq!(rows[0]["cpi"], 12);
         let last = late.try_recv().unwrap();
@@ -254,7 +258,12 @@ mod tests {
             .collect();
         assert_eq!(
             kinds,
-            ["event: scene", "event: history", "event: frame", "event: done"]
+            [
+                "event: scene",
+                "event: history",
+                "event: frame",
+                "event: done"
+            ]
         );
         assert!(matches!(
             after.try_recv(),

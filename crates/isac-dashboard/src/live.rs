@@ -9,7 +9,7 @@ use isac_pipeline::observe::RunObserver;
 use isac_pipeline::runner::{CpiView, Observer};
 use isac_scenario::Scenario;
 use isac_types::{BistaticGeometry, PdCurve, TrackRecord};
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, VecDeque};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -20,8 +20,15 @@ pub struct LiveObserver {
     run: Option<RunState>,
     sapient: Option<isac_sapient::SapientLive>,
     last_map: Option<Instant>,
+    last_rd: Option<RdJson>,
+    trails: BTreeMap<u64, (u64, VecDeque<[f64; 3]>)>,
     snapshot_every: u64,
 }
+
+/// Most points kept per track trail (for the last frame's late joiners).
+const MAX_TRAIL: usize = 300;
+/// A trail is forgotten this many CPIs after its track's last record.
+const TRAIL_KEEP_CPIS: u64 = 64;
 
 struct RunState {
     geometry: BistaticGeometry,
@@ -41,6 +48,8 @@ impl LiveObserver {
             run: None,
             sapient: None,
             last_map: None,
+            last_rd: None,
+            trails: BTreeMap::new(),
             snapshot_every: 8,
         }
     }
@@ -78,9 +87,24 @@ impl Observer for LiveObserver {
             object_ids: &ids,
         });
         if let Some(m) = v.rd_map {
-            f.rd = Some(RdJson::of(m));
+            let rd = RdJson::of(m);
+            self.last_rd = Some(rd.clone());
+            f.rd = Some(rd);
             self.last_map = Some(Instant::now());
         }
+        for r in recs
+            .iter()
+            .filter(|r| r.status == isac_types::TrackStatus::Confirmed)
+        {
+            let (last, pts) = self.trails.entry(r.id).or_default();
+            *last = v.cpi;
+            pts.push_back([r.state[0], r.state[1], r.state[2]]);
+            if pts.len() > MAX_TRAIL {
+                pts.pop_front();
+            }
+        }
+        self.trails
+            .retain(|_, (last, _)| *last + TRAIL_KEEP_CPIS >= v.cpi);
         if let Some(scorer) = run.scorer.as_mut() {
             let input = isac_eval::CpiInput {
                 t: v.tracks.t,
@@ -103,7 +127,23 @@ impl Observer for LiveObserver {
         }
         f.sapient = self.sapient.as_ref().map(|s| s.stats());
         f.done = v.cpi + 1 == v.total;
-        let row = f.metrics.as_ref().and_then(|m| serde_json::to_value(m).ok());
+        if f.done {
+            // The last frame stays for late joiners: give it the latest map
+            // and the trails the page would have drawn.
+            if f.rd.is_none() {
+                f.rd = self.last_rd.clone();
+            }
+            f.trails = Some(
+                self.trails
+                    .iter()
+                    .map(|(id, (_, p))| (*id, p.iter().copied().collect()))
+                    .collect(),
+            );
+        }
+        let row = f
+            .metrics
+            .as_ref()
+            .and_then(|m| serde_json::to_value(m).ok());
         match serde_json::to_string(&f) {
             Ok(json) => self.hub.publish_frame(&json, row),
             Err(e) => tracing::warn!("dashboard: frame {} not encoded: {e}", v.cpi),

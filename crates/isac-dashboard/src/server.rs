@@ -139,7 +139,10 @@ fn router(state: Arc<AppState>) -> Router {
 }
 
 async fn index() -> impl IntoResponse {
-    ([(header::CONTENT_TYPE, "text/html; charset=utf-8")], INDEX_HTML)
+    (
+        [(header::CONTENT_TYPE, "text/html; charset=utf-8")],
+        INDEX_HTML,
+    )
 }
 
 async fn app_js() -> impl IntoResponse {
@@ -208,7 +211,7 @@ async fn frame(State(st): State<Arc<AppState>>, Path(cpi): Path<String>) -> Resp
     };
     let r = tokio::task::spawn_blocking(move || {
         view.frame(k, true)
-            .and_then(|f| Ok(serde_json::to_string(&f)?))
+            .and_then(|f| serde_json::to_string(&f).map_err(anyhow::Error::from))
     })
     .await;
     match r {

@@ -79,7 +79,10 @@ impl RunView {
     pub fn frame(&self, k: u64, with_map: bool) -> Result<Frame> {
         let total = self.cpi_count();
         if k >= total {
-            anyhow::bail!("cpi {k}: the run has {total} CPIs (0..{})", total.saturating_sub(1));
+            anyhow::bail!(
+                "cpi {k}: the run has {total} CPIs (0..{})",
+                total.saturating_sub(1)
+            );
         }
         let s = &self.run.scenario;
         let t_s = s.cpi_time_s(k);

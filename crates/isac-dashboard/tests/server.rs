@@ -26,7 +26,11 @@ fn opts(dir: &Path) -> RunOptions {
 fn get(addr: SocketAddr, path: &str) -> (u16, String, Vec<u8>) {
     let mut s = TcpStream::connect(addr).unwrap();
     s.set_read_timeout(Some(Duration::from_secs(60))).unwrap();
-    write!(s, "GET {path} HTTP/1.1\r\nHost: t\r\nConnection: close\r\n\r\n").unwrap();
+    write!(
+        s,
+        "GET {path} HTTP/1.1\r\nHost: t\r\nConnection: close\r\n\r\n"
+    )
+    .unwrap();
     let mut r = BufReader::new(s);
     let mut line = String::new();
     r.read_line(&mut line).unwrap();
@@ -110,7 +114,10 @@ fn a_live_run_streams_every_cpi_with_metrics_map_and_sapient_counters() {
     // The stream ends by itself after `done`.
     let (status, headers, body) = reader.join().unwrap();
     assert_eq!(status, 200);
-    assert!(headers.contains("content-type: text/event-stream"), "{headers}");
+    assert!(
+        headers.contains("content-type: text/event-stream"),
+        "{headers}"
+    );
     let ev = events(&body);
     assert_eq!(ev[0].0, "scene");
     assert_eq!(ev[0].1["name"], "paper-3uav");
@@ -125,6 +132,9 @@ fn a_live_run_streams_every_cpi_with_metrics_map_and_sapient_counters() {
     assert!(frames[0]["rd"].is_object(), "the first CPI carries a map");
     let last = frames[frames.len() - 1];
     assert_eq!(last["done"], true);
+    // The last frame (what a late joiner gets) carries a map and the trails.
+    assert!(last["rd"].is_object());
+    assert!(!last["trails"].as_object().unwrap().is_empty());
     // The last frame's incremental row is the recorded metrics_per_cpi row.
     let rows = isac_plot::rundir::read_metrics(&out.dir.join("metrics_per_cpi.csv")).unwrap();
     let row: isac_eval::PerCpiRow = serde_json::from_value(last["metrics"].clone()).unwrap();

@@ -149,11 +149,17 @@ mod tests {
         }
         let live = live.unwrap();
         let again = RdMap::recompute(&s, 1, k).unwrap();
-        assert_eq!(live, again, "the map of one CPI does not depend on the CPIs before it");
+        assert_eq!(
+            live, again,
+            "the map of one CPI does not depend on the CPIs before it"
+        );
         assert!(live.rows <= RdMap::MAX_ROWS && live.cols <= RdMap::MAX_COLS);
         assert_eq!(live.power_db.len(), live.rows * live.cols);
         let (lo, hi) = live.db_range();
-        assert!(hi - lo > 10.0, "a map with echoes spans more than 10 dB: {lo}..{hi}");
+        assert!(
+            hi - lo > 10.0,
+            "a map with echoes spans more than 10 dB: {lo}..{hi}"
+        );
         assert!(live.range_rate_step_mps > 0.0 && live.excess_range_step_m > 0.0);
         // Every detection lies inside the map's axes.
         let r_end = live.excess_range_m0 + live.cols as f64 * live.excess_range_step_m;

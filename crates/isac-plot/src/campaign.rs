@@ -55,7 +55,9 @@ pub fn campaign_figure(c: &CampaignSummary, path: &Path) -> Result<usize> {
                 panels.push(Panel {
                     name: format!(
                         "{name}{}",
-                        k.p_value.map(|p| format!(" (p = {p:.3})")).unwrap_or_default()
+                        k.p_value
+                            .map(|p| format!(" (p = {p:.3})"))
+                            .unwrap_or_default()
                     ),
                     points,
                     centre: k.diff_mean,
@@ -65,8 +67,12 @@ pub fn campaign_figure(c: &CampaignSummary, path: &Path) -> Result<usize> {
         }
         _ => {
             for (name, m) in &c.metrics {
-                let points: Vec<f64> =
-                    m.per_seed.values().copied().filter(|v| v.is_finite()).collect();
+                let points: Vec<f64> = m
+                    .per_seed
+                    .values()
+                    .copied()
+                    .filter(|v| v.is_finite())
+                    .collect();
                 if points.is_empty() {
                     continue;
                 }

@@ -54,7 +54,10 @@ pub fn rd_map(map: &RdMap, title: &str, path: &Path) -> Result<()> {
         let y = v0 + i as f64 * map.range_rate_step_mps;
         let v = ((map.at(i, j) - lo) / RD_SPAN_DB) as f64;
         Rectangle::new(
-            [(x, y), (x + map.excess_range_step_m, y + map.range_rate_step_mps)],
+            [
+                (x, y),
+                (x + map.excess_range_step_m, y + map.range_rate_step_mps),
+            ],
             heat(v).filled(),
         )
     }))
@@ -111,6 +114,7 @@ pub fn pd_curve(curve: &PdCurve, title: &str, path: &Path) -> Result<()> {
         .x_desc("cell S/N, dB (median over the observable CPIs)")
         .y_desc("Pd")
         .label_style(("sans-serif", 13))
+        .light_line_style(WHITE.mix(0.0))
         .draw()
         .map_err(pe)?;
     let blue = RGBColor(31, 119, 180);
@@ -138,9 +142,7 @@ pub fn metrics(rows: &[PerCpiRow], title: &str, path: &Path) -> Result<()> {
     init_fonts();
     let root = BitMapBackend::new(path, METRICS_SIZE).into_drawing_area();
     root.fill(&WHITE).map_err(pe)?;
-    let root = root
-        .titled(title, ("sans-serif", 18))
-        .map_err(pe)?;
+    let root = root.titled(title, ("sans-serif", 18)).map_err(pe)?;
     let panels = root.split_evenly((3, 1));
     let (t0, t1) = padded(rows.iter().map(|r| r.t_s), 0.0);
     type Series<'a> = (&'a str, RGBColor, Box<dyn Fn(&PerCpiRow) -> f64 + 'a>);
@@ -148,10 +150,26 @@ pub fn metrics(rows: &[PerCpiRow], title: &str, path: &Path) -> Result<()> {
         (
             "GOSPA (alpha 2), m",
             vec![
-                ("GOSPA", RGBColor(0, 0, 0), Box::new(|r: &PerCpiRow| r.gospa_m)),
-                ("localisation", RGBColor(31, 119, 180), Box::new(|r: &PerCpiRow| r.localisation_m)),
-                ("missed", RGBColor(214, 39, 40), Box::new(|r: &PerCpiRow| r.missed_m)),
-                ("false", RGBColor(255, 127, 14), Box::new(|r: &PerCpiRow| r.false_m)),
+                (
+                    "GOSPA",
+                    RGBColor(0, 0, 0),
+                    Box::new(|r: &PerCpiRow| r.gospa_m),
+                ),
+                (
+                    "localisation",
+                    RGBColor(31, 119, 180),
+                    Box::new(|r: &PerCpiRow| r.localisation_m),
+                ),
+                (
+                    "missed",
+                    RGBColor(214, 39, 40),
+                    Box::new(|r: &PerCpiRow| r.missed_m),
+                ),
+                (
+                    "false",
+                    RGBColor(255, 127, 14),
+                    Box::new(|r: &PerCpiRow| r.false_m),
+                ),
             ],
         ),
         (
@@ -165,8 +183,16 @@ pub fn metrics(rows: &[PerCpiRow], title: &str, path: &Path) -> Result<()> {
         (
             "count",
             vec![
-                ("truths", RGBColor(90, 90, 90), Box::new(|r: &PerCpiRow| r.truths as f64)),
-                ("live tracks", RGBColor(148, 103, 189), Box::new(|r: &PerCpiRow| r.live_tracks as f64)),
+                (
+                    "truths",
+                    RGBColor(90, 90, 90),
+                    Box::new(|r: &PerCpiRow| r.truths as f64),
+                ),
+                (
+                    "live tracks",
+                    RGBColor(148, 103, 189),
+                    Box::new(|r: &PerCpiRow| r.live_tracks as f64),
+                ),
                 (
                     "confirmed tracks",
                     RGBColor(31, 119, 180),
@@ -205,7 +231,9 @@ pub fn metrics(rows: &[PerCpiRow], title: &str, path: &Path) -> Result<()> {
             ch.draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
                 .map_err(pe)?
                 .label(*name)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], c.stroke_width(2)));
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 16, y)], c.stroke_width(2))
+                });
         }
         ch.configure_series_labels()
             .background_style(WHITE.mix(0.85))

@@ -25,13 +25,22 @@ pub fn sapient_feed(run: &RunDir, path: &Path) -> Result<()> {
     let root = BitMapBackend::new(path, FEED_SIZE).into_drawing_area();
     root.fill(&WHITE).map_err(pe)?;
     let (left, right) = root.split_horizontally(560);
-    let dets: Vec<_> = run.feed.iter().filter_map(|m| m.detection.as_ref()).collect();
+    let dets: Vec<_> = run
+        .feed
+        .iter()
+        .filter_map(|m| m.detection.as_ref())
+        .collect();
     let pts: Vec<(f64, f64, &str, f64)> = dets
         .iter()
         .filter(|d| d.range_m.is_finite() && d.azimuth_deg.is_finite())
         .map(|d| {
             let (e, n) = d.east_north_m();
-            (g.gnb_m.x + e, g.gnb_m.y + n, d.object_id.as_str(), d.confidence)
+            (
+                g.gnb_m.x + e,
+                g.gnb_m.y + n,
+                d.object_id.as_str(),
+                d.confidence,
+            )
         })
         .collect();
     let (x0, x1) = padded(pts.iter().map(|p| p.0).chain([g.gnb_m.x]), 0.1);
@@ -121,7 +130,10 @@ pub fn sapient_feed(run: &RunDir, path: &Path) -> Result<()> {
             ),
         };
         let x = m.unix_s - t0;
-        Rectangle::new([(x, row as f64 - 0.35), (x, row as f64 + 0.35)], c.stroke_width(2))
+        Rectangle::new(
+            [(x, row as f64 - 0.35), (x, row as f64 + 0.35)],
+            c.stroke_width(2),
+        )
     }))
     .map_err(pe)?;
     root.present().map_err(pe)?;

@@ -64,11 +64,17 @@ pub fn plot_run(run: &RunDir, out: &Path, opts: &PlotOptions) -> Result<Vec<Figu
         });
         path
     };
-    overlay::track_overlay(run, &add("track_overlay", "track_overlay.png", overlay::OVERLAY_SIZE))?;
+    overlay::track_overlay(
+        run,
+        &add("track_overlay", "track_overlay.png", overlay::OVERLAY_SIZE),
+    )?;
     if run.feed.is_empty() {
         tracing::warn!(dir = %run.dir.display(), "no sapient.capture: no SAPIENT feed figure");
     } else {
-        feed::sapient_feed(run, &add("sapient_feed", "sapient_feed.png", feed::FEED_SIZE))?;
+        feed::sapient_feed(
+            run,
+            &add("sapient_feed", "sapient_feed.png", feed::FEED_SIZE),
+        )?;
     }
     let k = opts.rd_cpi.unwrap_or_else(|| busiest_cpi(run));
     let map = isac_pipeline::rdmap::RdMap::recompute(&run.scenario, run.seed, k)
@@ -109,7 +115,10 @@ pub fn pd_curve_for(dir: &Path) -> Result<(isac_types::PdCurve, String)> {
     let own = dir.join("characterization.json");
     if own.is_file() {
         let c = isac_pipeline::characterize::read_characterization(&own)?;
-        return Ok((isac_pipeline::run::pd_curve_of(&c), own.display().to_string()));
+        return Ok((
+            isac_pipeline::run::pd_curve_of(&c),
+            own.display().to_string(),
+        ));
     }
     Ok((
         isac_pipeline::run::default_pd_curve(),

@@ -170,8 +170,12 @@ fn draw<DB: DrawingBackend>(
         ))
         .map_err(pe)?;
         if let Some(p) = truth[i].1.last() {
-            plan.draw_series(std::iter::once(Cross::new((p[0], p[1]), 5, c.stroke_width(2))))
-                .map_err(pe)?;
+            plan.draw_series(std::iter::once(Cross::new(
+                (p[0], p[1]),
+                5,
+                c.stroke_width(2),
+            )))
+            .map_err(pe)?;
             if full {
                 plan.draw_series(std::iter::once(Text::new(
                     name.clone(),
@@ -215,7 +219,12 @@ fn draw<DB: DrawingBackend>(
     )))
     .map_err(pe)?
     .label("UE")
-    .legend(|(x, y)| Rectangle::new([(x + 4, y - 4), (x + 12, y + 4)], RGBColor(200, 0, 0).filled()));
+    .legend(|(x, y)| {
+        Rectangle::new(
+            [(x + 4, y - 4), (x + 12, y + 4)],
+            RGBColor(200, 0, 0).filled(),
+        )
+    });
     if full {
         plan.configure_series_labels()
             .background_style(WHITE.mix(0.85))
@@ -257,8 +266,12 @@ fn draw<DB: DrawingBackend>(
         ))
         .map_err(pe)?;
         if let Some(p) = truth[i].1.last() {
-            alt.draw_series(std::iter::once(Cross::new((p[1], p[2]), 5, c.stroke_width(2))))
-                .map_err(pe)?;
+            alt.draw_series(std::iter::once(Cross::new(
+                (p[1], p[2]),
+                5,
+                c.stroke_width(2),
+            )))
+            .map_err(pe)?;
         }
     }
     for (id, path) in &tracks {

@@ -75,10 +75,7 @@ impl RunDir {
     /// Read `dir`; errors name the file and the line or field.
     pub fn load(dir: &Path) -> Result<RunDir> {
         if !dir.join("manifest.json").is_file() {
-            bail!(
-                "{}: not a run directory (no manifest.json)",
-                dir.display()
-            );
+            bail!("{}: not a run directory (no manifest.json)", dir.display());
         }
         let manifest: Manifest = isac_record::read_json(&dir.join("manifest.json"))?;
         let scenario = Scenario::from_toml_str(
@@ -140,8 +137,8 @@ pub fn read_metrics(path: &Path) -> Result<Vec<PerCpiRow>> {
     if !path.is_file() {
         return Ok(Vec::new());
     }
-    let mut r = csv::Reader::from_path(path)
-        .with_context(|| format!("{}: cannot read", path.display()))?;
+    let mut r =
+        csv::Reader::from_path(path).with_context(|| format!("{}: cannot read", path.display()))?;
     let mut rows = Vec::new();
     for (i, row) in r.deserialize().enumerate() {
         rows.push(row.with_context(|| format!("{}: row {}", path.display(), i + 2))?);
@@ -151,8 +148,7 @@ pub fn read_metrics(path: &Path) -> Result<Vec<PerCpiRow>> {
 
 /// Decode a `sapient.capture` (the exact frames the fusion node received).
 pub fn read_capture(path: &Path) -> Result<Vec<FeedMessage>> {
-    let bytes =
-        std::fs::read(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    let bytes = std::fs::read(path).with_context(|| format!("{}: cannot read", path.display()))?;
     let max = isac_sapient::frame::DEFAULT_MAX_FRAME;
     let mut out = Vec::new();
     let mut pos = 0usize;

@@ -41,7 +41,13 @@ pub fn id_colour(id: u64) -> RGBColor {
 
 /// The colour of a truth target (by its index in the scenario).
 pub fn truth_colour(i: usize) -> RGBColor {
-    const P: [(u8, u8, u8); 5] = [(60, 60, 60), (120, 60, 0), (0, 90, 120), (110, 0, 110), (0, 110, 40)];
+    const P: [(u8, u8, u8); 5] = [
+        (60, 60, 60),
+        (120, 60, 0),
+        (0, 90, 120),
+        (110, 0, 110),
+        (0, 110, 40),
+    ];
     let (r, g, b) = P[i % P.len()];
     RGBColor(r, g, b)
 }
@@ -71,7 +77,11 @@ pub fn heat(v: f64) -> RGBColor {
         (0.75, (94.0, 201.0, 98.0)),
         (1.0, (253.0, 231.0, 37.0)),
     ];
-    let v = if v.is_finite() { v.clamp(0.0, 1.0) } else { 0.0 };
+    let v = if v.is_finite() {
+        v.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     for w in STOPS.windows(2) {
         let (a, ca) = w[0];
         let (b, cb) = w[1];

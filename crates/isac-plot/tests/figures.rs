@@ -38,18 +38,31 @@ fn ink(img: &image::RgbaImage) -> (f64, usize) {
             inked += 1;
         }
     }
-    (inked as f64 / (img.width() * img.height()) as f64, colours.len())
+    (
+        inked as f64 / (img.width() * img.height()) as f64,
+        colours.len(),
+    )
 }
 
 fn check_png(f: &Figure, min_ink: f64) {
     let bytes = std::fs::read(&f.path).unwrap();
-    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{}: PNG signature", f.name);
+    assert_eq!(
+        &bytes[..8],
+        b"\x89PNG\r\n\x1a\n",
+        "{}: PNG signature",
+        f.name
+    );
     let img = image::load_from_memory_with_format(&bytes, image::ImageFormat::Png)
         .unwrap_or_else(|e| panic!("{}: {e}", f.name))
         .to_rgba8();
     assert_eq!((img.width(), img.height()), f.size, "{}", f.name);
     let (share, colours) = ink(&img);
-    assert!(share > min_ink, "{}: only {:.3} of the pixels are drawn", f.name, share);
+    assert!(
+        share > min_ink,
+        "{}: only {:.3} of the pixels are drawn",
+        f.name,
+        share
+    );
     assert!(colours > 8, "{}: {colours} colours", f.name);
     // Text was rendered: the embedded font gives anti-aliased grey levels.
     let greys = img
@@ -66,7 +79,14 @@ fn every_run_figure_is_a_drawn_image_of_its_size() {
     let names: Vec<&str> = figs.iter().map(|f| f.name.as_str()).collect();
     assert_eq!(
         names,
-        ["track_overlay", "sapient_feed", "rd_map", "pd_curve", "metrics", "transit"]
+        [
+            "track_overlay",
+            "sapient_feed",
+            "rd_map",
+            "pd_curve",
+            "metrics",
+            "transit"
+        ]
     );
     for f in figs.iter().filter(|f| f.name != "transit") {
         // The heatmap fills its axes; the others are line art.
@@ -92,7 +112,10 @@ fn every_run_figure_is_a_drawn_image_of_its_size() {
         .zip(last.pixels())
         .filter(|(a, b)| a != b)
         .count();
-    assert!(changed > 500, "the transit does not move: {changed} pixels differ");
+    assert!(
+        changed > 500,
+        "the transit does not move: {changed} pixels differ"
+    );
 }
 
 #[test]
