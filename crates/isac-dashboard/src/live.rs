@@ -120,7 +120,7 @@ impl Observer for LiveObserver {
                 }
             }
             if let Some(s) = &run.scorer {
-                if v.cpi % self.snapshot_every == 0 || v.cpi + 1 == v.total {
+                if v.cpi.is_multiple_of(self.snapshot_every) || v.cpi + 1 == v.total {
                     f.summary_line = Some(isac_eval::summary_line(&s.snapshot()));
                 }
             }

@@ -59,7 +59,7 @@ pub fn transit_gif(run: &RunDir, path: &Path) -> Result<()> {
         root.present().map_err(pe)?;
         k += step;
     }
-    if (n - 1) % step != 0 {
+    if !(n - 1).is_multiple_of(step) {
         draw(&root, run, Some(n - 1), false)?;
         root.present().map_err(pe)?;
     }
