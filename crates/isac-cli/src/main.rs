@@ -6,6 +6,7 @@ mod c2_cmd;
 mod design_cmd;
 mod e2_cmd;
 mod eval_cmd;
+mod live_cmd;
 mod run_cmd;
 
 use anyhow::Result;
@@ -59,6 +60,8 @@ enum Command {
         /// confidence [default: the paper profile's, shipped with isac].
         #[arg(long, value_name = "FILE")]
         pd_curve: Option<PathBuf>,
+        #[command(flatten)]
+        live: live_cmd::LiveArgs,
     },
     /// The sensing E2 node: channel + PHY, one SM-SENS RIC indication per CPI
     /// to a RIC or xApp (reconnects with backoff, re-runs setup).
@@ -277,7 +280,9 @@ fn run(cmd: Command) -> Result<()> {
             e2,
             c2,
             pd_curve,
-        } => run_cmd::run(
+            live,
+        } => live_cmd::dispatch(
+            live,
             run_cmd::RunArgs {
                 scenario,
                 seed,

@@ -57,6 +57,7 @@ pub fn run(a: RunArgs, json: bool) -> Result<()> {
         "wrote {}: {} CPIs ({:.1} s of sensor time) in {:.2} s, {:.1}x real time (channel {:.2} s, PHY {:.2} s, tracker {:.3} s)",
         o.dir.display(), o.cpis, t.sensor_s, t.total_s, t.realtime_factor, t.channel_s, t.phy_s, t.tracker_s
     );
+    println!("{}", crate::live_cmd::speed_line(t));
     if o.dropped > 0 {
         println!(
             "detector capacity caps dropped {} cells (see `dropped` in detections.jsonl)",
@@ -83,6 +84,7 @@ pub fn run(a: RunArgs, json: bool) -> Result<()> {
         );
     }
     println!();
+    print!("{}", crate::live_cmd::metric_table(&o.summary));
     println!("{}", isac_eval::summary_line(&o.summary));
     if let Some(e2) = &o.summary.e2 {
         println!("e2: {e2}");

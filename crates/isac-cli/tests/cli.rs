@@ -183,3 +183,54 @@ fn paths_and_link_budget() {
         .iter()
         .all(|p| p["target"].is_null()));
 }
+
+#[test]
+fn ctrl_c_stops_a_live_run_and_still_writes_a_marked_run_directory() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("live");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_isac"))
+        .args(["run", "scenarios/paper-3uav.toml", "--live", "--speed", "4"])
+        .args(["--out", out_dir.to_str().unwrap()])
+        .current_dir(root())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawn isac");
+    // Wait until a few CPIs are scored, then interrupt as a terminal would.
+    let rows = out_dir.join("metrics_per_cpi.csv");
+    let t0 = std::time::Instant::now();
+    while t0.elapsed() < std::time::Duration::from_secs(60) {
+        let n = std::fs::read_to_string(&rows).map_or(0, |t| t.lines().count());
+        if n >= 1 || child.try_wait().unwrap().is_some() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    // metrics_per_cpi.csv is buffered: give the run two more CPIs (0.16 s each).
+    std::thread::sleep(std::time::Duration::from_millis(400));
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "the live run ended before the interrupt"
+    );
+    let rc = unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) };
+    assert_eq!(rc, 0);
+    let out = child.wait_with_output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("interrupted at CPI"), "{stdout}");
+    assert!(stdout.contains("real time"), "{stdout}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(v["interrupted"], true);
+    let cpis = v["cpis"].as_u64().unwrap();
+    assert!(cpis >= 1 && cpis < 65, "reached {cpis} CPIs");
+    assert_eq!(v["live"]["cpis_planned"], 65);
+    let dets = std::fs::read_to_string(out_dir.join("detections.jsonl")).unwrap();
+    assert_eq!(dets.lines().count() as u64, cpis);
+    assert!(v["stage_ms_per_cpi"]["phy"].as_f64().unwrap() > 0.0);
+}

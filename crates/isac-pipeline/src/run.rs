@@ -345,7 +345,8 @@ pub fn run(opts: &RunOptions) -> Result<RunOutput> {
         let fusion_summary = fusion.map(|f| f.stop());
         summary.sapient = Some(sapient_block(&summary, &outcome, fusion_summary.as_ref())?);
     }
-    write_json(&dir.join("summary.json"), &summary)?;
+    let speed = crate::timing::chain_speed(&stats, t_start.elapsed().as_secs_f64());
+    crate::timing::write_summary(&dir, &summary, &speed)?;
     let detections = detsum.rows();
     write_json(&dir.join("detection_summary.json"), &detections)?;
     let mut timing = Timing {
@@ -373,7 +374,7 @@ pub fn run(opts: &RunOptions) -> Result<RunOutput> {
 /// The `sapient` block of `summary.json`: the ASM's counters, the object
 /// ids per track and per true target (through the tracks' scored truths),
 /// and the fusion node's validation summary when it was ours.
-fn sapient_block(
+pub(crate) fn sapient_block(
     summary: &Summary,
     outcome: &isac_sapient::AsmOutcome,
     fusion: Option<&isac_sapient::FusionSummary>,

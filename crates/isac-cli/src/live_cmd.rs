@@ -1,0 +1,207 @@
+//! `isac run --live` / `--links real` / `--store`: the live chain, and the
+//! closing speed line and metric table every run prints.
+
+use anyhow::{bail, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use isac_eval::Summary;
+use isac_pipeline::live::{run_live, Links, LiveOptions};
+use isac_pipeline::run::{C2Link, RunOptions, Timing};
+use isac_pipeline::runner::Observer;
+use isac_store::{StoreClock, StoreSpec};
+use std::io::IsTerminal;
+
+/// The live-chain options of `isac run`.
+#[derive(Debug, clap::Args)]
+pub struct LiveArgs {
+    /// Run live: every stage its own task on the real links (E2 over loopback
+    /// TCP, the track store, SAPIENT to the fusion node), paced to the sensor
+    /// clock times --speed. Ctrl-C stops it and still writes the run directory.
+    #[arg(long)]
+    pub live: bool,
+    /// Pace of --live, times real time (1 = real time).
+    #[arg(long, default_value_t = 1.0, value_name = "X")]
+    pub speed: f64,
+    /// `real` or `in-process` E2 in the staged chain; without --live, `real`
+    /// runs the real links unpaced [default: real with --live; without
+    /// --live and --links, the one-loop in-process run].
+    #[arg(long, value_name = "LINKS")]
+    pub links: Option<String>,
+    /// Track store of the staged chain: `memory` (embedded) or redis://HOST:PORT.
+    #[arg(long, value_name = "STORE", default_value = "memory")]
+    pub store: String,
+    /// Clock of the store's TTL: `sensor` or `wall`.
+    #[arg(long, value_name = "CLOCK", default_value = "sensor")]
+    pub store_clock: String,
+    /// TTL of a published track record in the store, s.
+    #[arg(long, value_name = "SECONDS", default_value_t = 5.0)]
+    pub store_ttl_s: f64,
+}
+
+impl LiveArgs {
+    /// Whether the staged chain runs (any of its options given).
+    fn engaged(&self) -> bool {
+        self.live || self.links.is_some() || self.store != "memory"
+    }
+}
+
+/// Run the staged chain when asked to, otherwise the in-process run.
+pub fn dispatch(live: LiveArgs, a: crate::run_cmd::RunArgs, json: bool) -> Result<()> {
+    if !live.engaged() {
+        return crate::run_cmd::run(a, json);
+    }
+    if a.e2 != "in-process" {
+        bail!(
+            "--e2 {}: the staged chain takes its E2 link from --links",
+            a.e2
+        );
+    }
+    let links = match live.links.as_deref() {
+        None | Some("real") => Links::Real,
+        Some("in-process") => Links::InProcess,
+        Some(other) => bail!("--links: `{other}` is neither `real` nor `in-process`"),
+    };
+    if !(live.speed.is_finite() && live.speed > 0.0) {
+        bail!(
+            "--speed: must be a positive factor (1 = real time), got {}",
+            live.speed
+        );
+    }
+    let c2 = match a.c2.as_str() {
+        "embedded" => C2Link::Embedded,
+        "none" => C2Link::Off,
+        addr if addr.contains(':') => C2Link::External(addr.to_string()),
+        other => bail!("--c2: `{other}` is neither `embedded`, `none` nor HOST:PORT"),
+    };
+    let pd_curve = match &a.pd_curve {
+        Some(p) => Some(isac_pipeline::run::pd_curve_of(
+            &isac_pipeline::characterize::read_characterization(p)?,
+        )),
+        None => None,
+    };
+    let opts = RunOptions {
+        scenario_file: a.scenario,
+        overrides: a.set,
+        seed: a.seed,
+        out_dir: a.out,
+        progress: false,
+        e2: isac_pipeline::run::E2Link::InProcess,
+        c2,
+        pd_curve,
+    };
+    let lo = LiveOptions {
+        links,
+        speed: live.live.then_some(live.speed),
+        store: StoreSpec::parse(&live.store).map_err(anyhow::Error::msg)?,
+        store_clock: StoreClock::parse(&live.store_clock).map_err(anyhow::Error::msg)?,
+        store_ttl_s: live.store_ttl_s,
+        ..LiveOptions::default()
+    };
+    let mut progress = Progress::new();
+    let (o, report) = run_live(&opts, &lo, &mut progress)?;
+    progress.0.finish_and_clear();
+    if json {
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(o.dir.join("summary.json"))?)?;
+        println!("{}", serde_json::to_string_pretty(&v)?);
+        return Ok(());
+    }
+    println!(
+        "wrote {}{}",
+        o.dir.display(),
+        if report.interrupted {
+            format!(
+                " (interrupted at CPI {} of {})",
+                report.cpis, report.cpis_planned
+            )
+        } else {
+            String::new()
+        }
+    );
+    println!("{}", report.speed_report.line());
+    let st = &report.store_stats;
+    println!(
+        "store {} ({} clock, TTL {} s): {} puts, {} expired; SAPIENT views dropped to a slow consumer: {}",
+        report.store, serde_json::to_value(report.store_clock)?.as_str().unwrap_or("?"),
+        report.store_ttl_s, st.puts, st.expired, st.sapient_throttled_cpis
+    );
+    println!();
+    print!("{}", metric_table(&o.summary));
+    if let Some(e2) = &o.summary.e2 {
+        println!("e2: {e2}");
+    }
+    if let Some(sp) = &o.summary.sapient {
+        println!("sapient: {sp}");
+    }
+    println!("summary: {}", o.dir.join("summary.json").display());
+    Ok(())
+}
+
+/// A progress bar on stderr (hidden when it is not a terminal).
+struct Progress(ProgressBar);
+
+impl Progress {
+    fn new() -> Progress {
+        let bar = if std::io::stderr().is_terminal() {
+            ProgressBar::new(0)
+        } else {
+            ProgressBar::hidden()
+        };
+        bar.set_style(
+            ProgressStyle::with_template("{bar:40} {pos}/{len} CPIs ({per_sec})")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        Progress(bar)
+    }
+}
+
+impl Observer for Progress {
+    fn cpi_done(&mut self, _cpi: u64, total: u64) {
+        self.0.set_length(total);
+        self.0.inc(1);
+    }
+}
+
+/// The in-process run's speed line: RTF and ms per CPI of each stage.
+pub fn speed_line(t: &Timing) -> String {
+    let ms = |s: f64| 1e3 * s / (t.cpis.max(1) as f64);
+    format!(
+        "{:.1}x real time; ms per CPI: channel {:.2}, phy {:.2}, tracker {:.3}",
+        t.realtime_factor,
+        ms(t.channel_s),
+        ms(t.phy_s),
+        ms(t.tracker_s)
+    )
+}
+
+fn opt(v: Option<f64>, unit: &str) -> String {
+    match v {
+        Some(x) if unit == "%" => format!("{:.1} %", 100.0 * x),
+        Some(x) => format!("{x:.2} {unit}"),
+        None => "-".into(),
+    }
+}
+
+/// A short metric table of a run.
+pub fn metric_table(s: &Summary) -> String {
+    let rows = [
+        ("GOSPA (mean)", opt(s.gospa.mean_m, "m")),
+        ("coverage", opt(s.coverage, "%")),
+        ("continuity", opt(s.continuity, "%")),
+        ("IDF1", opt(s.idf1, "%")),
+        ("horizontal RMSE", opt(s.horizontal_rmse_m, "m")),
+        ("altitude RMSE", opt(s.altitude_rmse_m, "m")),
+        ("identity switches", s.identity_switches.to_string()),
+        (
+            "mostly tracked / partly / lost",
+            format!(
+                "{} / {} / {}",
+                s.mostly_tracked, s.partly_tracked, s.mostly_lost
+            ),
+        ),
+    ];
+    let mut out = String::new();
+    for (k, v) in rows {
+        out.push_str(&format!("  {k:<32} {v:>12}\n"));
+    }
+    out
+}

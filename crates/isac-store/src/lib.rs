@@ -1,0 +1,14 @@
+//! Track stores of isac-uav: the published track records as keys with a
+//! time-to-live (the paper's key-value store, 5 s TTL), embedded in memory
+//! ([`isac_runtime::MemoryTrackStore`]) or in a Redis server
+//! ([`RedisTrackStore`]), chosen by a [`StoreSpec`]. The keys and values are
+//! documented in `docs/store.md` so that a consumer outside the process can
+//! read them.
+#![deny(missing_docs)]
+
+pub mod redis_store;
+pub mod server;
+pub mod spec;
+
+pub use redis_store::{RedisTrackStore, StoredRecord};
+pub use spec::{open_store, StoreClock, StoreSpec};
