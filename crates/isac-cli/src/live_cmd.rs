@@ -130,7 +130,16 @@ pub fn dispatch(live: LiveArgs, a: crate::run_cmd::RunArgs, json: bool) -> Resul
         println!("e2: {e2}");
     }
     if let Some(sp) = &o.summary.sapient {
-        println!("sapient: {sp}");
+        let g = |k: &str| sp.get(k).cloned().unwrap_or_default();
+        println!(
+            "sapient: registrations {}, detection reports {} of {} produced, dropped {}, object ids {}; validation errors at the fusion node {}",
+            g("registrations"),
+            g("detection_reports"),
+            g("produced"),
+            g("dropped"),
+            g("object_ids"),
+            sp.get("fusion_node").and_then(|f| f.get("validation_error_count")).cloned().unwrap_or_default()
+        );
     }
     println!("summary: {}", o.dir.join("summary.json").display());
     Ok(())
