@@ -196,8 +196,9 @@ fn ctrl_c_stops_a_live_run_and_still_writes_a_marked_run_directory() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .expect("spawn isac");
-    // Wait until a few CPIs are scored, then interrupt as a terminal would.
-    let rows = out_dir.join("metrics_per_cpi.csv");
+    // Wait until the recorder has written (its first buffer of detections),
+    // then interrupt as a terminal would.
+    let rows = out_dir.join("detections.jsonl");
     let t0 = std::time::Instant::now();
     while t0.elapsed() < std::time::Duration::from_secs(60) {
         let n = std::fs::read_to_string(&rows).map_or(0, |t| t.lines().count());
@@ -206,7 +207,7 @@ fn ctrl_c_stops_a_live_run_and_still_writes_a_marked_run_directory() {
         }
         std::thread::sleep(std::time::Duration::from_millis(50));
     }
-    // metrics_per_cpi.csv is buffered: give the run two more CPIs (0.16 s each).
+    // Two more CPIs (0.16 s each at 4x), so the stop lands mid-run.
     std::thread::sleep(std::time::Duration::from_millis(400));
     assert!(
         child.try_wait().unwrap().is_none(),
