@@ -211,11 +211,12 @@ fn a_stop_drains_the_stages_and_writes_a_marked_run() {
     assert!(v["sapient"]["status_reports"].as_u64().unwrap() >= 2);
 }
 
-/// A fusion node that accepts the registration, then reads nothing for
-/// `stall`, then reads 1 KiB every 10 ms: a deliberately slow consumer with a
-/// small receive buffer. Returns its address and the bytes it read in all.
+/// A fusion node that takes the registration but answers it only when
+/// `release` is raised (a C2 too slow even to accept the sensor), then reads
+/// 1 KiB per millisecond through a small receive buffer. Returns its address and the bytes
+/// it read in all.
 fn slow_fusion_node(
-    stall: std::time::Duration,
+    release: std::sync::Arc<std::sync::atomic::AtomicBool>,
 ) -> (std::net::SocketAddr, std::thread::JoinHandle<usize>) {
     use isac_sapient::proto::{sapient_message::Content, RegistrationAck, SapientMessage};
     use std::io::{Read, Write};
@@ -237,6 +238,10 @@ fn slow_fusion_node(
         s.read_exact(&mut header).unwrap();
         let mut reg = vec![0u8; u32::from_le_bytes(header) as usize];
         s.read_exact(&mut reg).unwrap();
+        let t0 = std::time::Instant::now();
+        while !release.load(Ordering::SeqCst) && t0.elapsed().as_secs() < 120 {
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
         let ack = SapientMessage {
             content: Some(Content::RegistrationAck(RegistrationAck {
                 acceptance: Some(true),
@@ -246,34 +251,46 @@ fn slow_fusion_node(
         };
         s.write_all(&isac_sapient::frame::encode_frame(&ack, 1 << 20).unwrap())
             .unwrap();
-        std::thread::sleep(stall);
         let (mut total, mut buf) = (0, [0u8; 1024]);
         loop {
             match s.read(&mut buf) {
                 Ok(0) | Err(_) => return total,
                 Ok(n) => total += n,
             }
-            std::thread::sleep(std::time::Duration::from_millis(10));
+            std::thread::sleep(std::time::Duration::from_millis(1));
         }
     });
     (addr, h)
 }
 
+/// Releases the slow node once the last CPI is recorded.
+struct ReleaseAtEnd(std::sync::Arc<std::sync::atomic::AtomicBool>);
+
+impl Observer for ReleaseAtEnd {
+    fn cpi_done(&mut self, cpi: u64, total: u64) {
+        if cpi + 1 == total {
+            self.0.store(true, Ordering::SeqCst);
+        }
+    }
+}
+
 #[test]
 fn a_slow_fusion_node_is_throttled_and_counted_never_buffered() {
     let dir = tempfile::tempdir().unwrap();
-    let (addr, node) = slow_fusion_node(std::time::Duration::from_millis(1500));
+    let release = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let (addr, node) = slow_fusion_node(release.clone());
     let mut o = opts(&dir.path().join("slow"), C2Link::External(addr.to_string()));
+    // Short enough to end before the exporter's 5 s registration timeout.
     o.scenario_file = scenario_path("swarm-20.toml");
-    o.overrides = vec!["scene.duration_s=12.8".into()];
+    o.overrides = vec!["scene.duration_s=6.4".into()];
     let live = LiveOptions {
         sapient_queue_cpis: 1,
         sapient_channel_cpis: 1,
-        sapient_buffer_reports: 8,
+        sapient_buffer_reports: 4,
         sapient_finish_wait: std::time::Duration::from_secs(20),
         ..unpaced(Links::InProcess, StoreSpec::Memory)
     };
-    let (out, report) = run_live(&o, &live, &mut Quiet).unwrap();
+    let (out, report) = run_live(&o, &live, &mut ReleaseAtEnd(release)).unwrap();
     assert!(!report.interrupted, "the chain ran to its end");
     let v = summary(&out.dir);
     let sp = &v["sapient"];
