@@ -131,7 +131,7 @@ fn a_foreign_value_is_a_named_error_not_a_panic() {
         .unwrap();
     let e = store.live(0.64).unwrap_err().to_string();
     assert!(
-        e.contains("test:d:track:4") && e.contains("written_s"),
+        e.contains("test:d:track:4") && e.contains("expected f64"),
         "{e}"
     );
 }
