@@ -229,7 +229,7 @@ fn ctrl_c_stops_a_live_run_and_still_writes_a_marked_run_directory() {
             .unwrap();
     assert_eq!(v["interrupted"], true);
     let cpis = v["cpis"].as_u64().unwrap();
-    assert!(cpis >= 1 && cpis < 65, "reached {cpis} CPIs");
+    assert!((1..65).contains(&cpis), "reached {cpis} CPIs");
     assert_eq!(v["live"]["cpis_planned"], 65);
     let dets = std::fs::read_to_string(out_dir.join("detections.jsonl")).unwrap();
     assert_eq!(dets.lines().count() as u64, cpis);

@@ -13,7 +13,7 @@ fn rec(id: u64, t: f64) -> TrackRecord {
         state: [1.0 / 3.0, -2.5, 55.0 + t, 0.1, 2.0, -0.0],
         covariance: [[0.25; 6]; 6],
         status: TrackStatus::Confirmed,
-        coasted: id % 2 == 0,
+        coasted: id.is_multiple_of(2),
         altitude_source: AltitudeSource::Measured,
         last_snr_db: 12.345678901234567,
     }
