@@ -6,6 +6,7 @@ mod c2_cmd;
 mod design_cmd;
 mod e2_cmd;
 mod eval_cmd;
+mod live_cmd;
 mod plot_cmd;
 mod run_cmd;
 mod view_cmd;
@@ -72,6 +73,8 @@ enum Command {
         /// it sees every CPI.
         #[arg(long, requires = "dashboard")]
         dashboard_wait: bool,
+        #[command(flatten)]
+        live: live_cmd::LiveArgs,
     },
     /// Serve a finished run directory on the browser dashboard (CPI slider).
     View(view_cmd::ViewArgs),
@@ -297,7 +300,9 @@ fn run(cmd: Command) -> Result<()> {
             dashboard,
             dashboard_hold,
             dashboard_wait,
-        } => view_cmd::run_maybe_dashboard(
+            live,
+        } => live_cmd::dispatch(
+            live,
             run_cmd::RunArgs {
                 scenario,
                 seed,

@@ -2,6 +2,7 @@
 //! dashboard on a finished run or on a run as it goes (docs/dashboard.md).
 
 use crate::run_cmd::{self, RunArgs};
+use isac_pipeline::observe::{NoRunObserver, RunObserver};
 use anyhow::Result;
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -50,10 +51,24 @@ pub fn run_maybe_dashboard(
     json: bool,
     dashboard: Option<DashboardArgs>,
 ) -> Result<()> {
+    let pd_curve = args.pd_curve.clone();
+    with_dashboard(dashboard, pd_curve.as_deref(), |o| {
+        run_cmd::run_with(args, json, o)
+    })
+}
+
+/// Run `body` with the dashboard's observer when `dashboard` is given (and
+/// with an observer of nothing otherwise): the one-loop run and the live
+/// chain both publish through it.
+pub fn with_dashboard(
+    dashboard: Option<DashboardArgs>,
+    pd_curve: Option<&std::path::Path>,
+    body: impl FnOnce(&mut dyn RunObserver) -> Result<()>,
+) -> Result<()> {
     let Some(DashboardArgs { addr, hold, wait }) = dashboard else {
-        return run_cmd::run(args, json);
+        return body(&mut NoRunObserver);
     };
-    let curve = match &args.pd_curve {
+    let curve = match pd_curve {
         Some(p) => {
             isac_pipeline::run::pd_curve_of(&isac_pipeline::characterize::read_characterization(p)?)
         }
@@ -72,7 +87,7 @@ pub fn run_maybe_dashboard(
         }
     }
     let mut observer = isac_dashboard::LiveObserver::new(hub, curve);
-    let result = run_cmd::run_with(args, json, &mut observer);
+    let result = body(&mut observer);
     if let Err(e) = &result {
         // End the pages' event streams with the reason.
         d.hub()

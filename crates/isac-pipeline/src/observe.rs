@@ -45,3 +45,38 @@ impl<A: Observer + ?Sized, B: Observer + ?Sized> Observer for Both<'_, A, B> {
         }
     }
 }
+
+impl<A: RunObserver + ?Sized, B: RunObserver + ?Sized> RunObserver for Both<'_, A, B> {
+    fn run_started(&mut self, scenario: &Scenario, seed: u64, dir: &std::path::Path) {
+        self.0.run_started(scenario, seed, dir);
+        self.1.run_started(scenario, seed, dir);
+    }
+    fn sapient_attached(&mut self, live: isac_sapient::SapientLive) {
+        self.0.sapient_attached(live.clone());
+        self.1.sapient_attached(live);
+    }
+    fn run_finished(&mut self, dir: &std::path::Path) {
+        self.0.run_finished(dir);
+        self.1.run_finished(dir);
+    }
+}
+
+/// A per-CPI [`Observer`] as a [`RunObserver`] that ignores the run-level calls.
+pub struct CpisOnly<'a>(pub &'a mut dyn Observer);
+
+impl Observer for CpisOnly<'_> {
+    fn cpi_done(&mut self, cpi: u64, total: u64) {
+        self.0.cpi_done(cpi, total);
+    }
+    fn wants_views(&self) -> bool {
+        self.0.wants_views()
+    }
+    fn wants_rd_map(&self) -> bool {
+        self.0.wants_rd_map()
+    }
+    fn cpi_view(&mut self, view: &CpiView<'_>) {
+        self.0.cpi_view(view);
+    }
+}
+
+impl RunObserver for CpisOnly<'_> {}
