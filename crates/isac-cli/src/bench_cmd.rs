@@ -7,8 +7,8 @@ use clap::{Args, Subcommand};
 /// Arguments of a per-CPI stage benchmark.
 #[derive(Debug, Args)]
 pub struct StageArgs {
-    /// Scenario file.
-    #[arg(default_value = "scenarios/paper-3uav.toml")]
+    /// Scenario file or embedded scenario name.
+    #[arg(default_value = "paper-3uav")]
     scenario: String,
     /// Timed CPIs.
     #[arg(long, default_value_t = 100)]
@@ -81,12 +81,9 @@ pub fn bench(stage: BenchStage) -> Result<()> {
             };
             let r = isac_tracker::bench(&cfg);
             crate::print_or_json(json, &r, || {
-                let mut out = String::new();
-                for c in &r.cases {
-                    out.push_str(&format!(
-                        "{}\n",
-                        serde_json::to_string(c).unwrap_or_default()
-                    ));
+                let mut out = render_tracker_cases(&r.cases);
+                if r.debug_build {
+                    out.push_str("(debug build: timings are not representative; use --release)\n");
                 }
                 out.push_str(&format!(
                     "one 3-D EKF predict+update: {:.2} us (paper's Python: {} ms)\n",
@@ -96,6 +93,32 @@ pub fn bench(stage: BenchStage) -> Result<()> {
             })
         }
     }
+}
+
+/// The tracker benchmark as a table.
+fn render_tracker_cases(cases: &[isac_tracker::bench::BenchCase]) -> String {
+    let mut out = format!(
+        "{:<12} {:>7} {:>6} {:>5} {:>10} {:>10} {:>10} {:>7} {:>6} {:>9} {:>9}\n",
+        "scene", "targets", "assoc", "CPIs", "mean us", "median us", "max us", "dets", "live",
+        "confirmed", "inexact"
+    );
+    for c in cases {
+        out.push_str(&format!(
+            "{:<12} {:>7} {:>6} {:>5} {:>10.1} {:>10.1} {:>10.1} {:>7.1} {:>6.1} {:>9} {:>9}\n",
+            c.scene,
+            c.targets,
+            c.association,
+            c.cpis,
+            c.mean_step_us,
+            c.median_step_us,
+            c.max_step_us,
+            c.mean_detections,
+            c.mean_live_tracks,
+            c.confirmed_tracks,
+            c.inexact_associations
+        ));
+    }
+    out
 }
 
 /// `isac characterize`: run the detector characterization and store it.

@@ -46,9 +46,12 @@ pub struct ReplayArgs {
     /// Metric poll period on the wall clock, s.
     #[arg(long, default_value_t = 1.0)]
     pub poll_s: f64,
-    /// Output directory [default: <RUN_DIR>-replay-<timeline>].
+    /// Output directory [default: <RUN_DIR>-replay-<timeline>[-set-<hash of --set>]].
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Replace the output directory when it holds an earlier replay.
+    #[arg(long)]
+    pub force: bool,
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
@@ -211,6 +214,7 @@ pub fn replay_cmd(a: ReplayArgs) -> Result<()> {
         overrides: a.set,
         settings,
         out_dir: a.out,
+        force: a.force,
     })?;
     if a.json {
         outln!("{}", serde_json::to_string_pretty(&o.result.summary)?);

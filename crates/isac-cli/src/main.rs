@@ -7,6 +7,7 @@ mod design_cmd;
 mod e2_cmd;
 mod eval_cmd;
 mod run_cmd;
+mod scenarios_cmd;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
@@ -16,15 +17,23 @@ use std::process::ExitCode;
 
 /// End-to-end 5G uplink-SRS ISAC testbed: detect, track and score several UAVs.
 ///
-/// Start with `isac design scenarios/paper-3uav.toml` (closed-form screens of the
-/// scene) and `isac run scenarios/paper-3uav.toml` (the whole chain; writes
-/// runs/<scenario>-seed<N>/).
+/// Start with `isac scenarios` (the embedded reference scenes), `isac design
+/// paper-3uav` (closed-form screens of the scene) and `isac run paper-3uav`
+/// (the whole chain; writes runs/<scenario>-seed<N>/). A SCENARIO argument is
+/// a TOML file or the name of an embedded scenario.
 #[derive(Debug, Parser)]
 #[command(name = "isac", version)]
 struct Cli {
-    /// Log filter (tracing EnvFilter syntax), e.g. `info` or `isac_tracker=debug`.
-    #[arg(long, global = true, default_value = "warn", env = "ISAC_LOG")]
-    log: String,
+    /// Log filter (tracing EnvFilter syntax), e.g. `info` or `isac_tracker=debug`
+    /// [default: warn; -v info, -vv debug, -vvv trace; -q errors only].
+    #[arg(long, global = true, env = "ISAC_LOG")]
+    log: Option<String>,
+    /// More log output (repeat for more).
+    #[arg(short, long, global = true, action = clap::ArgAction::Count, conflicts_with = "quiet")]
+    verbose: u8,
+    /// Only errors on stderr.
+    #[arg(short, long, global = true)]
+    quiet: bool,
     #[command(subcommand)]
     command: Command,
 }
@@ -59,7 +68,18 @@ enum Command {
         /// confidence [default: the paper profile's, shipped with isac].
         #[arg(long, value_name = "FILE")]
         pd_curve: Option<PathBuf>,
+        /// Replace the output directory when it holds an earlier run.
+        #[arg(long)]
+        force: bool,
+        /// Refuse a run of more CPIs (checked before anything is written).
+        #[arg(long, value_name = "N", default_value_t = isac_pipeline::rundir::Budget::default().max_cpis)]
+        max_cpis: u64,
+        /// Refuse a run whose projected output exceeds this many MB.
+        #[arg(long, value_name = "MB", default_value_t = isac_pipeline::rundir::Budget::default().max_output_bytes / 1_000_000)]
+        max_output_mb: u64,
     },
+    /// List the reference scenarios embedded in the binary, or `show NAME`.
+    Scenarios(scenarios_cmd::ScenariosArgs),
     /// The sensing E2 node: channel + PHY, one SM-SENS RIC indication per CPI
     /// to a RIC or xApp (reconnects with backoff, re-runs setup).
     Gnb {
@@ -130,10 +150,10 @@ enum Command {
     /// against RCS and cell SNR on the single-target scene (paper appendix).
     Characterize {
         /// Target-absent scenario.
-        #[arg(long, default_value = "scenarios/target-absent.toml")]
+        #[arg(long, default_value = "target-absent")]
         absent: String,
         /// Single-target scenario (its first target's RCS is swept).
-        #[arg(long, default_value = "scenarios/single-target.toml")]
+        #[arg(long, default_value = "single-target")]
         target: String,
         /// RCS levels of the sweep, dBsm (comma-separated; default the paper's band,
         /// +20 .. -20 dBsm in its 10 dB steps, app detchar).
@@ -239,8 +259,13 @@ fn restore_sigpipe() {
 fn main() -> ExitCode {
     restore_sigpipe();
     let cli = Cli::parse();
-    let filter = tracing_subscriber::EnvFilter::try_new(&cli.log)
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
+    let filter = match log_filter(cli.log.as_deref(), cli.verbose, cli.quiet) {
+        Ok(f) => f,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
     tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr)
@@ -252,6 +277,37 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// The log filter: `--log` / `ISAC_LOG` when given (an invalid one is an
+/// error), else `-q` / `-v` on the default `warn`.
+fn log_filter(
+    log: Option<&str>,
+    verbose: u8,
+    quiet: bool,
+) -> Result<tracing_subscriber::EnvFilter, String> {
+    let spec = match log {
+        Some(s) => s.to_string(),
+        None if quiet => "error".into(),
+        None => ["warn", "info", "debug", "trace"][verbose.min(3) as usize].into(),
+    };
+    // EnvFilter accepts unknown level names as target names (`--log verbose`
+    // would mean "everything of target `verbose`"); a directive without `=`
+    // must be a level.
+    for d in spec.split(',').map(str::trim).filter(|d| !d.is_empty()) {
+        if !d.contains('=') && !d.contains('[') && d.parse::<tracing::Level>().is_err()
+            && !d.eq_ignore_ascii_case("off")
+            && !d.contains("::")
+            && !d.starts_with("isac")
+        {
+            return Err(format!(
+                "--log `{spec}`: `{d}` is neither a level (error, warn, info, debug, trace, off) nor TARGET=LEVEL"
+            ));
+        }
+    }
+    tracing_subscriber::EnvFilter::builder()
+        .parse(&spec)
+        .map_err(|e| format!("--log `{spec}`: {e}"))
 }
 
 /// The whole error chain on one line.
@@ -277,6 +333,9 @@ fn run(cmd: Command) -> Result<()> {
             e2,
             c2,
             pd_curve,
+            force,
+            max_cpis,
+            max_output_mb,
         } => run_cmd::run(
             run_cmd::RunArgs {
                 scenario,
@@ -286,9 +345,15 @@ fn run(cmd: Command) -> Result<()> {
                 e2,
                 c2,
                 pd_curve,
+                force,
+                budget: isac_pipeline::rundir::Budget {
+                    max_cpis,
+                    max_output_bytes: max_output_mb.saturating_mul(1_000_000),
+                },
             },
             json,
         ),
+        Command::Scenarios(a) => scenarios_cmd::scenarios(a),
         Command::Gnb {
             scenario,
             ric,
@@ -380,6 +445,7 @@ fn run(cmd: Command) -> Result<()> {
         } => {
             use anyhow::Context;
             let (s, _) = isac_pipeline::run::load(&scenario, &set)?;
+            isac_record::check_file_complete(&truth)?;
             let text = std::fs::read_to_string(&truth)
                 .with_context(|| format!("{}: cannot read", truth.display()))?;
             let truth_rows = isac_record::read_truth_csv(&text, &truth.display().to_string())?;
@@ -389,6 +455,9 @@ fn run(cmd: Command) -> Result<()> {
                 None => Vec::new(),
             };
             let sum = isac_pipeline::run::score_run(&s, &truth_rows, &track_rows, &reports)?;
+            // The one-line summary (swaps, never-tracked targets) for a reader,
+            // on stderr so that stdout stays JSON.
+            eprintln!("{}", isac_eval::summary_line(&sum));
             println!("{}", serde_json::to_string_pretty(&sum)?);
             Ok(())
         }

@@ -18,6 +18,8 @@ pub struct RunArgs {
     pub e2: String,
     pub c2: String,
     pub pd_curve: Option<PathBuf>,
+    pub force: bool,
+    pub budget: isac_pipeline::rundir::Budget,
 }
 
 pub fn run(a: RunArgs, json: bool) -> Result<()> {
@@ -47,6 +49,8 @@ pub fn run(a: RunArgs, json: bool) -> Result<()> {
         e2,
         c2,
         pd_curve,
+        force: a.force,
+        budget: a.budget,
     })?;
     if json {
         println!("{}", serde_json::to_string_pretty(&o.summary)?);

@@ -143,7 +143,7 @@ fn run_writes_the_run_directory() {
     let tracks = std::fs::read_to_string(out_dir.join("tracks.csv")).unwrap();
     assert_eq!(
         tracks.lines().next().unwrap(),
-        "t,track,x,y,z,vx,vy,vz,state,coasted,altitude_source"
+        "t,track,x,y,z,vx,vy,vz,status,coasted,altitude_source"
     );
 }
 

@@ -81,6 +81,9 @@ pub struct Comparison {
     pub diff_mean: f64,
     /// Two-sided p-value (`null` when the test is undefined).
     pub p_value: Option<f64>,
+    /// Why `p_value` is `null`: too few seeds, or no spread to test against.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub p_undefined: Option<String>,
     /// `sign-flip exact`, `sign-flip monte-carlo` or `welch`.
     pub test: String,
     /// Lower end of the percentile bootstrap interval of `b - a`.
@@ -180,11 +183,21 @@ fn compare(
         let d: Vec<f64> = pairs.iter().map(|(x, y)| y - x).collect();
         let sf = sign_flip(&d, cfg)?;
         let ci = bootstrap_diff_interval(&xa, &xb, true, cfg);
+        // A sign-flip test needs two pairs and a difference that is not
+        // zero on every seed (then every flip is the same statistic).
+        let p_undefined = if d.len() < 2 {
+            Some(format!("n = {} pair: a test needs at least 2", d.len()))
+        } else if d.iter().all(|v| *v == 0.0) {
+            Some("zero spread: arms equal on every seed".to_string())
+        } else {
+            None
+        };
         Some(Comparison {
             a_mean: mean(&xa)?,
             b_mean: mean(&xb)?,
             diff_mean: mean(&d)?,
-            p_value: Some(sf.p_value),
+            p_value: p_undefined.is_none().then_some(sf.p_value),
+            p_undefined,
             test: if sf.exact {
                 "sign-flip exact"
             } else {
@@ -205,11 +218,26 @@ fn compare(
         let w = welch(&xa, &xb);
         let ci = bootstrap_diff_interval(&xa, &xb, false, cfg);
         let (ma, mb) = (mean(&xa)?, mean(&xb)?);
+        // Welch's t needs two seeds per arm and a non-zero standard error.
+        let zero_spread = |x: &[f64]| x.iter().all(|v| *v == x[0]);
+        let p_undefined = if xa.len() < 2 || xb.len() < 2 {
+            Some(format!(
+                "n = {} and {}: Welch's t needs at least 2 per arm",
+                xa.len(),
+                xb.len()
+            ))
+        } else if zero_spread(&xa) && zero_spread(&xb) {
+            Some("zero spread in both arms: no standard error".to_string())
+        } else {
+            None
+        };
+        let w = w.filter(|_| p_undefined.is_none());
         Some(Comparison {
             a_mean: ma,
             b_mean: mb,
             diff_mean: mb - ma,
             p_value: w.map(|w| w.p_value),
+            p_undefined,
             test: "welch".into(),
             ci_low: ci.map(|c| c.0),
             ci_high: ci.map(|c| c.1),

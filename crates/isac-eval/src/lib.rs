@@ -61,7 +61,9 @@ pub use incremental::{
 pub use isac_types::MeasurementSigmas;
 pub use line::summary_line;
 pub use metrics::{per_cpi_row, PerCpiRow, PerCpiTable};
-pub use report::{report_markdown, ReportOptions, ReportSource};
+pub use report::{
+    is_paper_scenario, paper_table, report_markdown, ReportOptions, ReportSource, PAPER_TABLES,
+};
 pub use score::{score, score_with_table, RunData};
 pub use settings::{ScoringSettings, SigmaSource};
 pub use stats::StatsConfig;

@@ -1,6 +1,8 @@
-//! `report.md`: the paper's tables (mt:basecmp, mt:kpi, mt:tracking,
-//! mt:heading, cadence, mt:altitude) in the paper's layout, with the paper's
-//! printed values and ours side by side.
+//! `report.md`: the paper's tables (Tables IV, VI, VII, VIII, IX and XI of
+//! the published paper, [`PAPER_TABLES`]) in the paper's layout, with the
+//! paper's printed values and ours side by side. Paper rows about a target
+//! are matched to ours by name (UAV-A, UAV-B, UAV-C) and paper values are
+//! shown only for the paper's own scenarios.
 //!
 //! Our columns come from one run (values) or one campaign (mean ± SD over
 //! seeds); with a comparison arm, arm B and the test result follow. Which of
@@ -31,8 +33,45 @@ pub struct ReportOptions {
     pub arm_a: String,
     /// Label of our arm B (the `--vs` configuration).
     pub arm_b: String,
-    /// Our target names in the paper's order (UAV-A, UAV-B, UAV-C).
+    /// Our target names (the scenario's); paper rows about a target are
+    /// matched by name, rows for a paper target we do not have are left out.
     pub targets: Vec<String>,
+    /// Whether the scenario is one of the paper's (`paper-3uav*`): only
+    /// then are the paper's values printed beside ours.
+    pub paper_scenario: bool,
+}
+
+/// The published paper's tables, in its numbering (the order of the
+/// `table` floats in the LaTeX source), with their LaTeX labels.
+pub const PAPER_TABLES: &[(&str, &str)] = &[
+    ("I", "tab:params"),
+    ("II", "tab:simtarget"),
+    ("III", "tab:mt:targets"),
+    ("IV", "tab:mt:altitude"),
+    ("V", "tab:mt:glossary"),
+    ("VI", "tab:mt:basecmp"),
+    ("VII", "tab:mt:kpi"),
+    ("VIII", "tab:mt:tracking"),
+    ("IX", "tab:mt:heading"),
+    ("X", "tab:measmodel:ablation"),
+    ("XI", "tab:cadence"),
+    ("XII", "tab:c2:validation"),
+];
+
+/// `Table VI` for the LaTeX label `tab:mt:basecmp`.
+pub fn paper_table(label: &str) -> String {
+    PAPER_TABLES
+        .iter()
+        .find(|(_, l)| *l == label)
+        .map_or_else(|| label.to_string(), |(n, _)| format!("Table {n}"))
+}
+
+/// The paper's targets, in its order.
+const PAPER_TARGETS: [&str; 3] = ["UAV-A", "UAV-B", "UAV-C"];
+
+/// Whether a scenario name is one of the paper's scenes.
+pub fn is_paper_scenario(name: &str) -> bool {
+    name.starts_with("paper-3uav")
 }
 
 impl Default for ReportOptions {
@@ -42,6 +81,7 @@ impl Default for ReportOptions {
             arm_a: "ours A".into(),
             arm_b: "ours B".into(),
             targets: vec!["UAV-A".into(), "UAV-B".into(), "UAV-C".into()],
+            paper_scenario: true,
         }
     }
 }
@@ -95,7 +135,11 @@ fn test_cell(c: Option<&Comparison>) -> String {
     match c {
         None => "—".into(),
         Some(c) => {
-            let p = c.p_value.map_or("—".into(), |p| format!("{p:.3}"));
+            let p = match (c.p_value, &c.p_undefined) {
+                (Some(p), _) => format!("{p:.3}"),
+                (None, Some(why)) => format!("— ({why})"),
+                (None, None) => "—".into(),
+            };
             match c.t {
                 Some(t) => format!("|t| {:.1}, p {p}", t.abs()),
                 None => format!("p {p}"),
@@ -142,7 +186,13 @@ fn table(out: &mut String, view: &View, opts: &ReportOptions, paper_heads: &[&st
         let paper_cells: Vec<&str> = r
             .paper
             .iter()
-            .map(|m| if m.is_empty() { "—" } else { paper(m) })
+            .map(|m| {
+                if m.is_empty() || !opts.paper_scenario {
+                    "—"
+                } else {
+                    paper(m)
+                }
+            })
             .collect();
         let mut line = format!(
             "| {} | {} | {} |",
@@ -167,10 +217,19 @@ fn table(out: &mut String, view: &View, opts: &ReportOptions, paper_heads: &[&st
     let _ = writeln!(out);
 }
 
+/// Our key of paper target `i`'s `field`, matched by name (empty when we
+/// have no target of that name).
 fn target_key(opts: &ReportOptions, i: usize, field: &str) -> String {
-    opts.targets
-        .get(i)
-        .map_or(String::new(), |t| format!("targets.{t}.{field}"))
+    match paper_target(opts, i) {
+        Some(t) => format!("targets.{t}.{field}"),
+        None => String::new(),
+    }
+}
+
+/// The paper's target `i` (UAV-A, -B, -C) when our scenario has one of that name.
+fn paper_target(opts: &ReportOptions, i: usize) -> Option<String> {
+    let name = PAPER_TARGETS.get(i)?;
+    opts.targets.iter().find(|t| t == name).cloned()
 }
 
 /// `mostly / partly / lost` totals over seeds (or one run's counts).
@@ -220,17 +279,27 @@ pub fn report_markdown(source: ReportSource, opts: &ReportOptions) -> String {
             );
         }
     }
-    let _ = writeln!(
-        out,
-        "Paper values are the seed paper's macros (N = {} seeds per arm). Fractions are in %.\n",
-        paper("MTcampN")
-    );
+    if opts.paper_scenario {
+        let _ = writeln!(
+            out,
+            "Paper values are the published paper's (N = {} seeds per arm); tables are numbered \
+             as in the paper, rows about a target matched by its name. Fractions are in %.\n",
+            paper("MTcampN")
+        );
+    } else {
+        let _ = writeln!(
+            out,
+            "This scenario is not one of the paper's (paper-3uav*), so the paper columns are \
+             left empty (—): the paper's values describe other scenes. Fractions are in %.\n"
+        );
+    }
     let pct = 100.0;
     let ab = ["a", "b", "c"];
 
     let _ = writeln!(
         out,
-        "## Table mt:basecmp — 2-D height-prior control vs 3-D elevation\n"
+        "## {} — 2-D height-prior control vs 3-D elevation\n",
+        paper_table("tab:mt:basecmp")
     );
     table(
         &mut out,
@@ -292,7 +361,7 @@ pub fn report_markdown(source: ReportSource, opts: &ReportOptions) -> String {
 
     let _ = writeln!(
         out,
-        "## Set level and failure chain (sec. assoc:results, assoc:availability)\n"
+        "## Set level and failure chain (the paper's text on the association results and on availability; no table)\n"
     );
     let mut rows = vec![
         row("GOSPA (m)", "gospa.mean_m", 1.0, 2, &["MTgospa"]),
@@ -347,7 +416,9 @@ pub fn report_markdown(source: ReportSource, opts: &ReportOptions) -> String {
         ),
     ];
     for (i, x) in ab.iter().enumerate() {
-        let name = opts.targets.get(i).cloned().unwrap_or_default();
+        let Some(name) = paper_target(opts, i) else {
+            continue;
+        };
         rows.push(Row {
             label: format!("{name} availability (%)"),
             key: target_key(opts, i, "availability"),
@@ -364,20 +435,21 @@ pub fn report_markdown(source: ReportSource, opts: &ReportOptions) -> String {
 
     let _ = writeln!(
         out,
-        "## Table mt:kpi — horizontal position against the 1–10 m study range\n"
+        "## {} — horizontal position against the 1–10 m study range\n",
+        paper_table("tab:mt:kpi")
     );
     let kpi = [("MTaPosRmse", 0), ("MTbPosRmse", 1), ("MTcPosRmse", 2)];
     let mut rows: Vec<Row> = kpi
         .iter()
-        .map(|(m, i)| {
-            let name = opts.targets.get(*i).cloned().unwrap_or_default();
-            row(
+        .filter_map(|(m, i)| {
+            let name = paper_target(opts, *i)?;
+            Some(row(
                 format!("{name} position RMSE (m)"),
                 target_key(opts, *i, "position_rmse_m"),
                 1.0,
                 2,
                 &[m],
-            )
+            ))
         })
         .collect();
     rows.push(row(
@@ -416,11 +488,14 @@ pub fn report_markdown(source: ReportSource, opts: &ReportOptions) -> String {
 
     let _ = writeln!(
         out,
-        "## Table mt:tracking — per-target accuracy on nearest-consistent pairings\n"
+        "## {} — per-target accuracy on nearest-consistent pairings\n",
+        paper_table("tab:mt:tracking")
     );
     let mut rows = vec![];
     for (i, x) in ab.iter().enumerate() {
-        let name = opts.targets.get(i).cloned().unwrap_or_default();
+        let Some(name) = paper_target(opts, i) else {
+            continue;
+        };
         let (rcs, rr, cr) = match *x {
             "a" => ("MTaRcs", "MTaRangeRmse", "MTaCrossRmse"),
             "b" => ("MTbRcs", "MTbRangeRmse", "MTbCrossRmse"),
@@ -453,7 +528,8 @@ pub fn report_markdown(source: ReportSource, opts: &ReportOptions) -> String {
 
     let _ = writeln!(
         out,
-        "## Table mt:heading — baseline vs diagonal (Welch |t|, unpaired)\n"
+        "## {} — baseline vs diagonal (Welch |t|, unpaired)\n",
+        paper_table("tab:mt:heading")
     );
     let _ = writeln!(
         out,
@@ -504,7 +580,9 @@ pub fn report_markdown(source: ReportSource, opts: &ReportOptions) -> String {
         ),
     ];
     for (i, x) in ab.iter().enumerate() {
-        let name = opts.targets.get(i).cloned().unwrap_or_default();
+        let Some(name) = paper_target(opts, i) else {
+            continue;
+        };
         let m: [&str; 3] = match *x {
             "a" => ["MThcPdABase", "MThcPdADiag", "MThcPdAT"],
             "b" => ["MThcPdBBase", "MThcPdBDiag", "MThcPdBT"],
@@ -556,7 +634,11 @@ pub fn report_markdown(source: ReportSource, opts: &ReportOptions) -> String {
         &rows,
     );
 
-    let _ = writeln!(out, "## Table cadence — wall clock vs sensor timeline\n");
+    let _ = writeln!(
+        out,
+        "## {} — wall clock vs sensor timeline\n",
+        paper_table("tab:cadence")
+    );
     table(
         &mut out,
         &view,
@@ -643,11 +725,14 @@ pub fn report_markdown(source: ReportSource, opts: &ReportOptions) -> String {
 
     let _ = writeln!(
         out,
-        "## Table mt:altitude — per target, measured-altitude records\n"
+        "## {} — per target, measured-altitude records\n",
+        paper_table("tab:mt:altitude")
     );
     let mut rows = vec![];
     for (i, x) in ab.iter().enumerate() {
-        let name = opts.targets.get(i).cloned().unwrap_or_default();
+        let Some(name) = paper_target(opts, i) else {
+            continue;
+        };
         let m: [&str; 5] = match *x {
             "a" => ["MTaEl", "MTaZbias", "MTaZsd", "MTaZin", "MTaZsupp"],
             "b" => ["MTbEl", "MTbZbias", "MTbZsd", "MTbZin", "MTbZsupp"],

@@ -134,16 +134,18 @@ fn report_has_every_table_with_both_sides() {
         ..ReportOptions::default()
     };
     let md = report_markdown(ReportSource::Campaign(&c), &opts);
+    // The published paper's numbers, not its LaTeX labels.
     for h in [
-        "mt:basecmp",
-        "mt:kpi",
-        "mt:tracking",
-        "mt:heading",
-        "cadence",
-        "mt:altitude",
+        "Table VI —",
+        "Table VII —",
+        "Table VIII —",
+        "Table IX —",
+        "Table XI —",
+        "Table IV —",
     ] {
-        assert!(md.contains(&format!("Table {h}")), "{h}");
+        assert!(md.contains(&format!("## {h}")), "{h}");
     }
+    assert!(!md.contains("mt:basecmp"), "no LaTeX labels");
     // Paper and ours side by side: UAV-A position RMSE 8.13 (paper) and 2.00 ± 1.00 (ours).
     let line = md
         .lines()
@@ -162,4 +164,30 @@ fn report_has_every_table_with_both_sides() {
         one.contains("| Coverage (%) | 32.4 ± 8.8 | 41.5 ± 5.5 | 0.004 | 50.0 |"),
         "{one}"
     );
+    // Another scenario: no paper values, and paper target rows only by name.
+    let other = report_markdown(
+        ReportSource::Run(&summary_with_offset(1.0)),
+        &ReportOptions {
+            targets: vec!["T000".into(), "UAV-B".into()],
+            paper_scenario: false,
+            ..ReportOptions::default()
+        },
+    );
+    assert!(other.contains("| Coverage (%) | — | — | — | 50.0 |"), "{other}");
+    assert!(!other.contains("T000"), "{other}");
+    assert!(!other.contains("UAV-A availability"), "{other}");
+    assert!(other.contains("UAV-B availability"), "{other}");
+}
+
+#[test]
+fn p_is_withheld_where_the_test_is_undefined() {
+    // Two seeds per arm, every value the same in each arm: zero spread.
+    let seeds: Vec<u64> = (0..2).collect();
+    let c = campaign_summary(&arm(&seeds, 0.0), Some(&arm(&seeds, 0.0)), false).unwrap();
+    let cmp = &c.comparison.as_ref().unwrap()["coverage"];
+    assert_eq!(cmp.p_value, None, "{cmp:?}");
+    assert!(cmp.p_undefined.as_deref().unwrap().contains("spread"), "{cmp:?}");
+    let md = report_markdown(ReportSource::Campaign(&c), &ReportOptions::default());
+    assert!(!md.contains("p 0.000"), "{md}");
+    assert!(md.contains("zero spread"), "{md}");
 }

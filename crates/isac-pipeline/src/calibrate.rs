@@ -64,6 +64,7 @@ pub fn calibrate(s: &Scenario, dirs: &[&Path], window_cells: f64) -> Result<Cali
     let mut gated: Vec<[f64; 4]> = Vec::new();
     let mut unmatched = 0usize;
     for dir in dirs {
+        isac_record::check_complete(dir)?;
         let tpath = dir.join("truth.csv");
         let text = std::fs::read_to_string(&tpath)
             .with_context(|| format!("{}: cannot read", tpath.display()))?;

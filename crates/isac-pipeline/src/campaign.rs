@@ -105,7 +105,9 @@ pub struct CampaignSpec {
 impl CampaignSpec {
     /// The seeds, in order.
     pub fn seed_list(&self) -> Vec<u64> {
-        (self.seed_start..self.seed_start + self.seeds).collect()
+        (0..self.seeds)
+            .map_while(|k| self.seed_start.checked_add(k))
+            .collect()
     }
 
     fn same_settings(&self, o: &CampaignSpec) -> bool {
@@ -168,19 +170,6 @@ pub struct CampaignOutput {
     pub elapsed_s: f64,
 }
 
-/// Characters kept in a default directory name.
-fn sanitize(s: &str) -> String {
-    s.chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || "._=-".contains(c) {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect()
-}
-
 fn default_dir(name: &str, overrides: &[String], vs: &[String]) -> PathBuf {
     let mut n = name.to_string();
     if !overrides.is_empty() {
@@ -189,7 +178,8 @@ fn default_dir(name: &str, overrides: &[String], vs: &[String]) -> PathBuf {
     if !vs.is_empty() {
         n += &format!("-vs-{}", vs.join("-"));
     }
-    Path::new("campaigns").join(sanitize(&n))
+    // One safe component, shortened with a hash when long.
+    Path::new("campaigns").join(crate::rundir::sanitize_component(&n))
 }
 
 /// The arm-B kind the `--vs` keys call for; errors on a mix of `eval.*` and scene keys.
@@ -269,6 +259,14 @@ pub fn campaign(opts: &CampaignOptions) -> Result<CampaignOutput> {
     if opts.seeds == 0 {
         bail!("--seeds must be at least 1");
     }
+    if opts.seed_start.checked_add(opts.seeds - 1).is_none() {
+        bail!(
+            "--seed-start {} with --seeds {}: the last seed would pass {} (the largest seed)",
+            opts.seed_start,
+            opts.seeds,
+            u64::MAX
+        );
+    }
     if let Some(k) = opts
         .overrides
         .iter()
@@ -277,6 +275,7 @@ pub fn campaign(opts: &CampaignOptions) -> Result<CampaignOutput> {
         bail!("--set `{k}`: eval.* keys are replay settings; use them with --vs or `isac replay`");
     }
     let (scenario, source) = load(&opts.scenario_file, &opts.overrides)?;
+    crate::rundir::check_budget(&scenario, &crate::rundir::Budget::default())?;
     let arm_b = arm_b_kind(&opts.vs)?;
     // Check the arm-B settings before running anything.
     match arm_b {
@@ -305,6 +304,21 @@ pub fn campaign(opts: &CampaignOptions) -> Result<CampaignOutput> {
         seeds: opts.seeds,
         targets: scenario.targets.iter().map(|t| t.name.clone()).collect(),
     };
+    let seeds: Vec<u64> = spec
+        .seed_list()
+        .into_iter()
+        .filter(|&s| match opts.shard {
+            None => true,
+            Some(sh) => shard_of(s, spec.seed_start, sh.count) == sh.index,
+        })
+        .collect();
+    if seeds.is_empty() {
+        bail!(
+            "--shard {}: none of the {} seeds falls in this slice; use fewer shards",
+            opts.shard.map_or("-".into(), |s| format!("{}/{}", s.index, s.count)),
+            spec.seeds
+        );
+    }
     let dir = opts
         .out_dir
         .clone()
@@ -328,14 +342,6 @@ pub fn campaign(opts: &CampaignOptions) -> Result<CampaignOutput> {
         write_json(&spec_path, &spec)?;
     }
 
-    let seeds: Vec<u64> = spec
-        .seed_list()
-        .into_iter()
-        .filter(|&s| match opts.shard {
-            None => true,
-            Some(sh) => shard_of(s, spec.seed_start, sh.count) == sh.index,
-        })
-        .collect();
     let arms = if arm_b.is_some() { 2 } else { 1 };
     let bar = if opts.progress {
         ProgressBar::new((seeds.len() * arms) as u64)
@@ -417,6 +423,9 @@ fn run_seed(
             e2: Default::default(),
             c2: Default::default(),
             pd_curve: None,
+            // A seed directory that did not finish is rerun in place.
+            force: true,
+            budget: Default::default(),
         })?;
         ran_a = true;
     }
@@ -431,6 +440,7 @@ fn run_seed(
                         overrides: spec.vs.clone(),
                         settings: ReplaySettings::default(),
                         out_dir: Some(db),
+                        force: true,
                     })?;
                 }
                 ArmB::Fresh => {
@@ -445,6 +455,9 @@ fn run_seed(
                         e2: Default::default(),
                         c2: Default::default(),
                         pd_curve: None,
+                        // A seed directory that did not finish is rerun in place.
+                        force: true,
+                        budget: Default::default(),
                     })?;
                 }
             }
@@ -560,6 +573,7 @@ pub struct ReportOutput {
 
 /// Write `DIR/report.md` for a run (or replay) directory or a campaign directory.
 pub fn write_report(dir: &Path) -> Result<ReportOutput> {
+    isac_record::check_complete(dir)?;
     let sp = dir.join("summary.json");
     let text = fs::read_to_string(&sp).with_context(|| format!("{}: cannot read", sp.display()))?;
     let value: serde_json::Value = serde_json::from_str(&text)
@@ -569,6 +583,8 @@ pub fn write_report(dir: &Path) -> Result<ReportOutput> {
     let mut opts = ReportOptions {
         title: format!("isac-uav report: {}", dir.display()),
         arm_a: "ours".into(),
+        // Paper values only once the scenario is known to be one of the paper's.
+        paper_scenario: false,
         ..ReportOptions::default()
     };
     let (kind, markdown) = if is_campaign {
@@ -580,6 +596,7 @@ pub fn write_report(dir: &Path) -> Result<ReportOutput> {
             if !spec.targets.is_empty() {
                 opts.targets = spec.targets.clone();
             }
+            opts.paper_scenario = isac_eval::is_paper_scenario(&spec.scenario_name);
             if !spec.vs.is_empty() {
                 opts.arm_b = format!("ours {}", spec.vs.join(" "));
             }
@@ -594,6 +611,10 @@ pub fn write_report(dir: &Path) -> Result<ReportOutput> {
         if let Ok(t) = fs::read_to_string(&mp) {
             let m: serde_json::Value = serde_json::from_str(&t)
                 .map_err(|e| anyhow::anyhow!("{}: line {}: {e}", mp.display(), e.line()))?;
+            opts.paper_scenario = m
+                .pointer("/scenario/name")
+                .and_then(|v| v.as_str())
+                .is_some_and(isac_eval::is_paper_scenario);
             if let Some(ts) = m.pointer("/scenario/targets").and_then(|v| v.as_array()) {
                 let names: Vec<String> = ts
                     .iter()

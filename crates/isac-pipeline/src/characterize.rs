@@ -198,8 +198,9 @@ fn point(rcs_dbsm: f64, tallies: Vec<Tally>) -> PdPoint {
 
 /// Load the two scenario files of `opts` and characterize.
 pub fn characterize(opts: &CharacterizeOptions) -> Result<Characterization> {
-    let absent = Scenario::load(&opts.absent_scenario, &opts.overrides)?;
-    let target = Scenario::load(&opts.target_scenario, &opts.overrides)?;
+    // Files or embedded scenario names, so the defaults work from any directory.
+    let (absent, _) = crate::run::load(&opts.absent_scenario, &opts.overrides)?;
+    let (target, _) = crate::run::load(&opts.target_scenario, &opts.overrides)?;
     characterize_scenarios(&absent, &target, opts)
 }
 

@@ -10,6 +10,8 @@ pub mod detsummary;
 pub mod manifest;
 pub mod replay;
 pub mod run;
+pub mod rundir;
 pub mod runner;
+pub mod scenarios;
 pub mod scoring;
 pub mod wall;

@@ -255,8 +255,10 @@ pub struct ReplayOptions {
     pub overrides: Vec<String>,
     /// Timeline, TTL, polls and scoring (before `eval.*` overrides).
     pub settings: ReplaySettings,
-    /// Output directory (default `<RUN_DIR>-replay-<timeline>`).
+    /// Output directory (default `<RUN_DIR>-replay-<timeline>[-set-<hash>]`).
     pub out_dir: Option<PathBuf>,
+    /// Replace a non-empty output directory (only a run directory).
+    pub force: bool,
 }
 
 /// A run directory read back.
@@ -273,6 +275,7 @@ pub struct RecordedRun {
 /// Read `manifest.json` and `detections.jsonl` of a run directory; errors name
 /// the file and line.
 pub fn read_run(dir: &Path) -> Result<RecordedRun> {
+    isac_record::check_complete(dir)?;
     let mpath = dir.join("manifest.json");
     let text =
         fs::read_to_string(&mpath).with_context(|| format!("{}: cannot read", mpath.display()))?;
@@ -460,7 +463,28 @@ pub struct ReplayOutput {
     pub info: ReplayInfo,
 }
 
-/// Default output directory of a replay.
+/// Default output directory of a replay: `<RUN_DIR>-replay-<timeline>`, with
+/// `-set-<hash>` of the overrides when there are any.
+pub fn default_replay_dir_with(
+    run_dir: &Path,
+    settings: &ReplaySettings,
+    overrides: &[String],
+) -> PathBuf {
+    let d = default_replay_dir(run_dir, settings);
+    if overrides.is_empty() {
+        return d;
+    }
+    let name = d
+        .file_name()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_default();
+    d.with_file_name(crate::rundir::sanitize_component(&format!(
+        "{name}-set-{}",
+        crate::rundir::short_hash(overrides)
+    )))
+}
+
+/// Default output directory of a replay without overrides.
 pub fn default_replay_dir(run_dir: &Path, settings: &ReplaySettings) -> PathBuf {
     let base = run_dir
         .file_name()
@@ -485,14 +509,16 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutput> {
     let dir = opts
         .out_dir
         .clone()
-        .unwrap_or_else(|| default_replay_dir(&opts.run_dir, &settings));
+        .unwrap_or_else(|| default_replay_dir_with(&opts.run_dir, &settings, &opts.overrides));
     if dir == opts.run_dir {
         anyhow::bail!(
             "{}: a replay may not overwrite the run it replays",
             dir.display()
         );
     }
-    fs::create_dir_all(&dir).with_context(|| format!("{}: cannot create", dir.display()))?;
+    let staging = crate::rundir::Staging::begin(&dir, opts.force)?;
+    let final_dir = dir;
+    let dir = staging.path().to_path_buf();
     let m = &run.manifest;
     let info = ReplayInfo {
         replay_of: opts.run_dir.display().to_string(),
@@ -542,6 +568,8 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutput> {
         write_tracks_jsonl(create("visible.jsonl")?, v)?;
     }
     write_json(&dir.join("summary.json"), &result.summary)?;
+    let dir = staging.commit()?;
+    debug_assert_eq!(dir, final_dir);
     Ok(ReplayOutput { dir, result, info })
 }
 

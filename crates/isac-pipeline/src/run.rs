@@ -40,6 +40,10 @@ pub struct RunOptions {
     /// The detector's Pd(S/N) curve for the SAPIENT confidence (default: the
     /// paper profile's characterization shipped with the binary).
     pub pd_curve: Option<PdCurve>,
+    /// Replace a non-empty output directory (only a run directory).
+    pub force: bool,
+    /// Size limits checked before anything is written.
+    pub budget: crate::rundir::Budget,
 }
 
 /// How the detection reports reach the tracker.
@@ -79,6 +83,8 @@ impl RunOptions {
             e2: E2Link::InProcess,
             c2: C2Link::Off,
             pd_curve: None,
+            force: false,
+            budget: crate::rundir::Budget::default(),
         }
     }
 }
@@ -174,9 +180,10 @@ pub struct RunOutput {
     pub dropped: u64,
 }
 
-/// Load a scenario with overrides, returning it and its source text.
+/// Load a scenario (a file, or the name of an embedded one) with overrides,
+/// returning it and its source text.
 pub fn load(file: &str, overrides: &[String]) -> Result<(Scenario, String)> {
-    let text = fs::read_to_string(file).with_context(|| format!("{file}: cannot read"))?;
+    let text = crate::scenarios::scenario_text(file)?;
     let s = Scenario::from_toml_str(&text, file, overrides)?;
     Ok((s, text))
 }
@@ -210,14 +217,17 @@ pub fn run(opts: &RunOptions) -> Result<RunOutput> {
     let t_start = Instant::now();
     let (scenario, source) = load(&opts.scenario_file, &opts.overrides)?;
     let s = &scenario;
-    let dir = opts
-        .out_dir
-        .clone()
-        .unwrap_or_else(|| Path::new("runs").join(format!("{}-seed{}", s.name, opts.seed)));
-    fs::create_dir_all(&dir).with_context(|| format!("{}: cannot create", dir.display()))?;
-    tracing::info!(scenario = %s.name, seed = opts.seed, cpis = s.cpi_count, dir = %dir.display(), "run start");
+    // Every stage's settings and the run's size are checked before anything exists.
+    let projected = crate::rundir::check_budget(s, &opts.budget)?;
     let sensing = Sensing::new(s, opts.seed)?;
     let tracking = Tracking::new(s)?;
+    let final_dir = opts.out_dir.clone().unwrap_or_else(|| {
+        crate::rundir::default_run_dir(&s.name, opts.seed, &opts.overrides)
+    });
+    let staging = crate::rundir::Staging::begin(&final_dir, opts.force)?;
+    let dir = staging.path().to_path_buf();
+    tracing::info!(scenario = %s.name, seed = opts.seed, cpis = s.cpi_count,
+        projected_mb = projected.output_bytes / 1_000_000, dir = %final_dir.display(), "run start");
     let channel = serde_json::to_value(sensing.channel().manifest())?;
     let manifest = Manifest::new(
         s,
@@ -359,6 +369,7 @@ pub fn run(opts: &RunOptions) -> Result<RunOutput> {
     timing.total_s = t_start.elapsed().as_secs_f64();
     timing.realtime_factor = timing.sensor_s / timing.total_s.max(1e-9);
     write_json(&dir.join("timing.json"), &timing)?;
+    let dir = staging.commit()?;
     tracing::info!(dir = %dir.display(), cpis = s.cpi_count, realtime_factor = timing.realtime_factor, "run end");
     Ok(RunOutput {
         dir,

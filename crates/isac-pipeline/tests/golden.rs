@@ -62,6 +62,8 @@ fn a_short_seeded_run_reproduces_its_golden_summary() {
         e2: Default::default(),
         c2: Default::default(),
         pd_curve: None,
+        force: false,
+        budget: Default::default(),
     })
     .unwrap();
     let text = std::fs::read_to_string(out.dir.join("summary.json")).unwrap();

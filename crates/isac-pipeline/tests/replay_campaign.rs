@@ -34,6 +34,8 @@ fn run_to(dir: &Path, seed: u64, overrides: Vec<String>) -> isac_pipeline::run::
         e2: Default::default(),
         c2: Default::default(),
         pd_curve: None,
+        force: false,
+        budget: Default::default(),
     })
     .unwrap()
 }
@@ -49,6 +51,7 @@ fn replay_to(
         overrides: set.iter().map(|s| s.to_string()).collect(),
         settings,
         out_dir: Some(out.to_path_buf()),
+        force: false,
     })
     .unwrap()
 }
@@ -106,6 +109,7 @@ fn sensor_replay_with_nothing_changed_reproduces_the_summary_exactly() {
         overrides: vec!["detector.pfa=0.001".into()],
         settings: ReplaySettings::default(),
         out_dir: Some(tmp.path().join("bad")),
+        force: false,
     })
     .unwrap_err();
     let e = format!("{e:#}");
@@ -125,6 +129,7 @@ fn sensor_replay_with_nothing_changed_reproduces_the_summary_exactly() {
         overrides: vec![],
         settings: ReplaySettings::default(),
         out_dir: Some(tmp.path().join("bad2")),
+        force: false,
     })
     .unwrap_err();
     let e = format!("{e:#}");

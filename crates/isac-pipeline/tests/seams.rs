@@ -29,6 +29,8 @@ fn run_to(dir: &Path, over: &[&str]) -> isac_pipeline::run::RunOutput {
         e2: Default::default(),
         c2: Default::default(),
         pd_curve: None,
+        force: false,
+        budget: Default::default(),
     })
     .unwrap()
 }
@@ -156,6 +158,8 @@ fn e2_over_tcp_and_the_sapient_export_leave_the_chain_unchanged() {
         e2: isac_pipeline::run::E2Link::Tcp,
         c2: isac_pipeline::run::C2Link::Embedded,
         pd_curve: None,
+        force: false,
+        budget: Default::default(),
     })
     .unwrap();
     // Same detections (the wall stamp aside), same tracks, same scores.

@@ -16,6 +16,7 @@ pub fn write_report_line<W: Write>(w: &mut W, r: &DetectionReport) -> std::io::R
 /// Read `detections.jsonl`: every line a report of this build's schema,
 /// times never going backwards.
 pub fn read_reports(path: &Path) -> Result<Vec<DetectionReport>, RecordError> {
+    crate::check_file_complete(path)?;
     let text = std::fs::read_to_string(path).map_err(|e| RecordError::io(path, e))?;
     parse_reports(&text, &path.display().to_string())
 }

@@ -25,6 +25,17 @@ pub enum RecordError {
         /// What is wrong, naming the field.
         message: String,
     },
+    /// The run directory holds the marker of a run that did not finish.
+    #[error(
+        "{dir}: this run did not finish (it holds an `{marker}` marker: the run was \
+         interrupted or failed); rerun it, or remove the directory"
+    )]
+    Incomplete {
+        /// The run directory.
+        dir: String,
+        /// The marker's file name.
+        marker: &'static str,
+    },
 }
 
 impl RecordError {

@@ -6,22 +6,26 @@
 //! |---|---|---|---|
 //! | `truth.csv` | `t,target,x,y,z,vx,vy,vz` | [`write_truth_csv`] | [`read_truth_csv`] |
 //! | `detections.jsonl` | one [`isac_types::DetectionReport`] per line | [`DetectionsFile`] | [`read_reports`] |
-//! | `tracks.csv` | `t,track,x,y,z,vx,vy,vz,state,coasted,altitude_source` | [`TracksFiles`] | — |
+//! | `tracks.csv` | `t,track,x,y,z,vx,vy,vz,status,coasted,altitude_source` | [`TracksFiles`] | [`read_tracks_csv`] |
 //! | `tracks.jsonl` | one [`isac_types::TrackRecord`] per line | [`TracksFiles`] | [`read_tracks_jsonl`] |
 //!
 //! Every reader names the file and line of anything malformed. CSV goes
 //! through the `csv` crate, so a field with a comma is quoted, not split.
+//! A directory holding the [`INCOMPLETE_MARKER`] (a run that did not finish)
+//! is refused by every reader of a file in it.
 #![deny(missing_docs)]
 
+mod complete;
 mod detections;
 mod error;
 mod tracks;
 mod truth;
 
-pub use detections::{read_reports, write_report_line, DetectionsFile};
+pub use complete::{check_complete, check_file_complete, INCOMPLETE_MARKER};
+pub use detections::{parse_reports, read_reports, write_report_line, DetectionsFile};
 pub use error::RecordError;
 pub use tracks::{
-    read_tracks_jsonl, write_tracks_csv, write_tracks_jsonl, TracksFiles, TRACKS_HEADER,
+    parse_tracks_csv, read_tracks_csv, TrackCsvRow, read_tracks_jsonl, write_tracks_csv, write_tracks_jsonl, TracksFiles, TRACKS_HEADER,
 };
 pub use truth::{read_truth_csv, write_truth_csv, TRUTH_HEADER};
 
@@ -40,6 +44,7 @@ pub fn write_json<T: serde::Serialize>(path: &Path, v: &T) -> Result<(), RecordE
 
 /// Read a JSON file into `T`, naming the file in errors.
 pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, RecordError> {
+    check_file_complete(path)?;
     let text = std::fs::read_to_string(path).map_err(|e| RecordError::io(path, e))?;
     serde_json::from_str(&text).map_err(|e| RecordError::Malformed {
         file: path.display().to_string(),

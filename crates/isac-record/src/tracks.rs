@@ -3,13 +3,14 @@
 
 use crate::error::RecordError;
 use isac_runtime::{RuntimeError, TrackSink};
-use isac_types::{TrackRecord, TrackSet};
+use isac_types::{AltitudeSource, TrackRecord, TrackSet, TrackStatus};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-/// Header of `tracks.csv`.
-pub const TRACKS_HEADER: &str = "t,track,x,y,z,vx,vy,vz,state,coasted,altitude_source";
+/// Header of `tracks.csv` (`status` is the confirmation state; the state
+/// vector is the `x .. vz` columns, `state` in `tracks.jsonl`).
+pub const TRACKS_HEADER: &str = "t,track,x,y,z,vx,vy,vz,status,coasted,altitude_source";
 
 fn csv_writer<W: Write>(w: W) -> csv::Writer<W> {
     csv::WriterBuilder::new()
@@ -57,8 +58,108 @@ pub fn write_tracks_jsonl<W: Write>(mut w: W, rows: &[TrackRecord]) -> std::io::
     w.flush()
 }
 
-/// Read `tracks.jsonl`.
+/// One row of `tracks.csv`: a [`TrackRecord`] without covariance and SNR.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrackCsvRow {
+    /// Sensor time, s.
+    pub t: f64,
+    /// Track id.
+    pub track: u64,
+    /// `[x, y, z, vx, vy, vz]`, ENU m and m/s.
+    pub state: [f64; 6],
+    /// Tentative or confirmed.
+    pub status: TrackStatus,
+    /// Coasted this CPI (no associated detection).
+    pub coasted: bool,
+    /// Where the altitude comes from.
+    pub altitude_source: AltitudeSource,
+}
+
+/// Read `tracks.csv`; refuses a directory marked incomplete.
+pub fn read_tracks_csv(path: &Path) -> Result<Vec<TrackCsvRow>, RecordError> {
+    crate::check_file_complete(path)?;
+    let text = std::fs::read_to_string(path).map_err(|e| RecordError::io(path, e))?;
+    parse_tracks_csv(&text, &path.display().to_string())
+}
+
+/// Parse `tracks.csv` text; `file` names it in errors, with the line and column.
+pub fn parse_tracks_csv(text: &str, file: &str) -> Result<Vec<TrackCsvRow>, RecordError> {
+    let mut rd = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .from_reader(text.as_bytes());
+    let header = rd
+        .headers()
+        .map_err(|e| RecordError::malformed(file, 1, e.to_string()))?
+        .iter()
+        .collect::<Vec<_>>()
+        .join(",");
+    if header != TRACKS_HEADER {
+        return Err(RecordError::malformed(
+            file,
+            1,
+            format!("expected header `{TRACKS_HEADER}`, got `{header}`"),
+        ));
+    }
+    let names: Vec<&str> = TRACKS_HEADER.split(',').collect();
+    let mut out = Vec::new();
+    for rec in rd.records() {
+        let rec = rec.map_err(|e| {
+            let line = e.position().map_or(0, |p| p.line() as usize);
+            RecordError::malformed(file, line, e.to_string())
+        })?;
+        let line = rec.position().map_or(0, |p| p.line() as usize);
+        if rec.len() != names.len() {
+            return Err(RecordError::malformed(
+                file,
+                line,
+                format!("expected {} fields, got {}", names.len(), rec.len()),
+            ));
+        }
+        let bad = |j: usize, what: &str| {
+            RecordError::malformed(
+                file,
+                line,
+                format!("field `{}` = `{}` is not {what}", names[j], &rec[j]),
+            )
+        };
+        let num = |j: usize| -> Result<f64, RecordError> {
+            match rec[j].trim().parse::<f64>() {
+                Ok(v) if v.is_finite() => Ok(v),
+                _ => Err(bad(j, "a finite number")),
+            }
+        };
+        let mut state = [0.0; 6];
+        for (k, v) in state.iter_mut().enumerate() {
+            *v = num(2 + k)?;
+        }
+        out.push(TrackCsvRow {
+            t: num(0)?,
+            track: rec[1].trim().parse().map_err(|_| bad(1, "a track id"))?,
+            state,
+            status: match rec[8].trim() {
+                "tentative" => TrackStatus::Tentative,
+                "confirmed" => TrackStatus::Confirmed,
+                _ => return Err(bad(8, "`tentative` or `confirmed`")),
+            },
+            coasted: match rec[9].trim() {
+                "true" => true,
+                "false" => false,
+                _ => return Err(bad(9, "`true` or `false`")),
+            },
+            altitude_source: match rec[10].trim() {
+                "measured" => AltitudeSource::Measured,
+                "withheld" => AltitudeSource::Withheld,
+                "prior" => AltitudeSource::Prior,
+                _ => return Err(bad(10, "`measured`, `withheld` or `prior`")),
+            },
+        });
+    }
+    Ok(out)
+}
+
+/// Read `tracks.jsonl`; refuses a directory marked incomplete.
 pub fn read_tracks_jsonl(path: &Path) -> Result<Vec<TrackRecord>, RecordError> {
+    crate::check_file_complete(path)?;
     let text = std::fs::read_to_string(path).map_err(|e| RecordError::io(path, e))?;
     let file = path.display().to_string();
     text.lines()
@@ -126,7 +227,6 @@ impl TrackSink for TracksFiles {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use isac_types::{AltitudeSource, TrackStatus};
 
     fn rec(t: f64, id: u64) -> TrackRecord {
         TrackRecord {
@@ -162,5 +262,13 @@ mod tests {
         assert_eq!(std::fs::read(dir.path().join("tracks.csv")).unwrap(), buf);
         let back = read_tracks_jsonl(&dir.path().join("tracks.jsonl")).unwrap();
         assert_eq!(back, set.records);
+        let rows = read_tracks_csv(&dir.path().join("tracks.csv")).unwrap();
+        assert_eq!(rows.len(), 1);
+        assert_eq!((rows[0].track, rows[0].status), (3, TrackStatus::Confirmed));
+        assert_eq!(rows[0].state[0], 1.235);
+        let e = parse_tracks_csv(&format!("{TRACKS_HEADER}\n1,2,0,0,0,0,0,0,lost,true,prior\n"), "tracks.csv")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("tracks.csv: line 2") && e.contains("`status` = `lost`"), "{e}");
     }
 }

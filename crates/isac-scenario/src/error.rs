@@ -30,7 +30,7 @@ pub enum ScenarioError {
         message: String,
     },
     /// A `--set key=value` override is malformed.
-    #[error("override `{arg}`: {message}")]
+    #[error("--set `{arg}`: {message}")]
     Override {
         /// The override as given.
         arg: String,

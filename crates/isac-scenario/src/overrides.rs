@@ -5,20 +5,50 @@
 use crate::error::ScenarioError;
 use toml::{Table, Value};
 
-/// Split `key=value`, as given on the command line.
+/// Split `key=value`, as given on the command line. An index may be written
+/// `targets[2].rcs_dbsm` (as errors print it) or `targets.2.rcs_dbsm`; the
+/// key comes back in the dotted form.
 pub fn parse_override(arg: &str) -> Result<(String, String), ScenarioError> {
     let (k, v) = arg.split_once('=').ok_or_else(|| ScenarioError::Override {
         arg: arg.to_string(),
         message: "expected key=value".into(),
     })?;
-    let k = k.trim();
+    let bad = |m: &str| ScenarioError::Override {
+        arg: arg.to_string(),
+        message: m.into(),
+    };
+    let k = dotted_key(k.trim()).ok_or_else(|| {
+        bad("an index must be a number in brackets, e.g. targets[2].rcs_dbsm")
+    })?;
     if k.is_empty() || k.split('.').any(|p| p.is_empty()) {
-        return Err(ScenarioError::Override {
-            arg: arg.to_string(),
-            message: "the key must be dotted names like tracker.gate".into(),
-        });
+        return Err(bad(
+            "the key must be dotted names like tracker.gate or targets[2].rcs_dbsm",
+        ));
     }
-    Ok((k.to_string(), v.trim().to_string()))
+    Ok((k, v.trim().to_string()))
+}
+
+/// `targets[2].x` -> `targets.2.x`; `None` when a bracket is unbalanced or
+/// holds anything but digits.
+pub fn dotted_key(key: &str) -> Option<String> {
+    let mut out = String::with_capacity(key.len());
+    let mut rest = key;
+    while let Some(open) = rest.find('[') {
+        out.push_str(&rest[..open]);
+        let close = rest[open..].find(']')? + open;
+        let idx = &rest[open + 1..close];
+        if idx.is_empty() || !idx.bytes().all(|b| b.is_ascii_digit()) {
+            return None;
+        }
+        out.push('.');
+        out.push_str(idx);
+        rest = &rest[close + 1..];
+    }
+    if rest.contains(']') {
+        return None;
+    }
+    out.push_str(rest);
+    Some(out)
 }
 
 /// Parse an override value as a TOML literal (`4`, `true`, `0.5`, `[1, 2]`,
@@ -88,6 +118,13 @@ mod tests {
         assert_eq!(t["targets"][0]["name"].as_str(), Some("b"));
         assert!(apply(&mut t, "targets.3.name", Value::Integer(1)).is_err());
         assert!(parse_override("novalue").is_err());
+        assert_eq!(
+            parse_override("targets[2].rcs_dbsm=-20").unwrap().0,
+            "targets.2.rcs_dbsm"
+        );
+        assert_eq!(dotted_key("a[1][2].b").as_deref(), Some("a.1.2.b"));
+        assert!(parse_override("targets[x].a=1").is_err());
+        assert!(parse_override("targets[1.a=1").is_err());
         assert!(parse_override("a..b=1").is_err());
     }
 }

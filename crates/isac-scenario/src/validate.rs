@@ -225,10 +225,17 @@ impl Scenario {
                     file: file.to_string(),
                     message: one_line(&e),
                 })?;
+        let mut keys = Vec::with_capacity(overrides.len());
         for o in overrides {
             let (k, v) = overrides::parse_override(o)?;
             overrides::apply(&mut table, &k, overrides::parse_value(&v))?;
+            keys.push((k, o.trim().to_string()));
         }
+        Scenario::from_table(table, file).map_err(|e| attribute_to_override(e, &keys))
+    }
+
+    /// Deserialize and validate a TOML tree.
+    fn from_table(table: toml::Table, file: &str) -> Result<Scenario, ScenarioError> {
         let raw: RawScenario = serde_path_to_error::deserialize(toml::Value::Table(table))
             .map_err(|e| {
                 let field = e.path().to_string();
@@ -416,7 +423,23 @@ impl Scenario {
                 end
             }
         };
-        let cpi_count = (duration_s / cpi_duration_s + 1e-9).floor() as u64;
+        let cpis = (duration_s / cpi_duration_s + 1e-9).floor();
+        if cpis > MAX_CPIS as f64 {
+            return Err(c.err(
+                "scene.duration_s",
+                format!(
+                    "{duration_s} s is {cpis:.3e} CPIs of {cpi_duration_s} s, more than the {MAX_CPIS} \
+                     any stage accepts{}",
+                    if s.duration_s.is_none() {
+                        " (the scene lasts until the slowest target finishes its waypoints: \
+                         check targets[].speed_mps, or set scene.duration_s)"
+                    } else {
+                        ""
+                    }
+                ),
+            ));
+        }
+        let cpi_count = cpis as u64;
         if cpi_count == 0 {
             return Err(c.err(
                 "scene.duration_s",
@@ -559,6 +582,37 @@ impl Scenario {
                 .fold(0.0, f64::max)
         });
         (self.detector.range_gate_min_m, max)
+    }
+}
+
+/// Most CPIs of any scenario (about 15 days of sensor time at the paper's
+/// 0.64 s CPI): a bound on every per-CPI allocation of every stage. A run
+/// has its own, lower and configurable, limit.
+pub const MAX_CPIS: u64 = 2_000_000;
+
+/// Say so when a field error concerns a key a `--set` override wrote.
+fn attribute_to_override(e: ScenarioError, keys: &[(String, String)]) -> ScenarioError {
+    match e {
+        ScenarioError::Field {
+            file,
+            field,
+            message,
+        } => {
+            let norm = overrides::dotted_key(&field).unwrap_or_else(|| field.clone());
+            let hit = keys.iter().rev().find(|(k, _)| {
+                *k == norm || norm.starts_with(&format!("{k}.")) || k.starts_with(&format!("{norm}."))
+            });
+            let message = match hit {
+                Some((_, arg)) => format!("{message} (from --set {arg})"),
+                None => message,
+            };
+            ScenarioError::Field {
+                file,
+                field,
+                message,
+            }
+        }
+        other => other,
     }
 }
 

@@ -94,6 +94,7 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> MultiTargetTracker<
             for (h, w) in th.hypotheses.iter().zip(&a.weights) {
                 if let (Some(j), true) = (h.detection(), *w > 0.0) {
                     used[j] = true;
+                    tracing::trace!(t_s, track = track.id, detection = j, weight = *w, "association");
                 }
             }
             let was = track.status;
@@ -107,6 +108,13 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> MultiTargetTracker<
                 &self.management,
             );
             self.counts.confirmed += u64::from(was != track.status);
+            if was != track.status {
+                tracing::debug!(t_s, track = track.id, age_cpis = track.age_cpis, "track confirmed");
+            }
+            if !track.hit_last_step {
+                tracing::debug!(t_s, track = track.id, status = track.status.as_str(),
+                    misses = track.consecutive_misses, blind = track.blind_last_step, "track coasted");
+            }
             self.counts.not_positive_definite += u64::from(th.measurement_prediction.is_none());
             self.counts.inexact_associations += u64::from(!a.exact);
             self.counts.blind_misses += u64::from(track.blind_last_step);
@@ -115,10 +123,23 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> MultiTargetTracker<
             self.last_id += 1;
             self.counts.born += 1;
             let (snr, el) = (obs.snr_db[b.detection], obs.elevation_rad[b.detection]);
+            tracing::debug!(t_s, track = self.last_id, detection = b.detection, snr_db = snr, "track born");
             self.tracks
                 .push(Track::born(self.last_id, b.state, snr, el));
         }
         let doomed = self.deleter.delete_tracks(&self.tracks, t_s);
+        for (t, _) in self.tracks.iter().zip(&doomed).filter(|(_, d)| **d) {
+            // The deleter's rules (deleter.rs): a track hit this CPI can only
+            // be a duplicate; otherwise misses ended it (or, tentative, it
+            // can no longer pass M-of-N).
+            let reason = match (t.hit_last_step, t.status) {
+                (true, _) => "duplicate of an older track",
+                (false, TrackStatus::Tentative) => "tentative: misses or M-of-N confirmation failed",
+                (false, TrackStatus::Confirmed) => "confirmed: consecutive misses past the coast limit",
+            };
+            tracing::debug!(t_s, track = t.id, misses = t.consecutive_misses,
+                since_hit_s = t_s - t.last_hit_t_s, reason, "track deleted");
+        }
         let mut flags = doomed.iter();
         self.tracks
             .retain(|_| !flags.next().copied().unwrap_or(false));

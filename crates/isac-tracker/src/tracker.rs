@@ -238,7 +238,7 @@ impl Tracker {
         self.advance_clock(t_s)?;
         self.stats.reports += 1;
         let bias = self.config.range_bias_m;
-        Ok(match &mut self.engine {
+        let records = match &mut self.engine {
             Engine::ThreeD(t, last) => {
                 let model = Bistatic3d::new(report.geometry, &self.config);
                 let obs = observations(&model, report, bias, &mut self.stats);
@@ -253,7 +253,16 @@ impl Tracker {
                 *last = Some(model);
                 t.publish(&model, t_s, false)
             }
-        })
+        };
+        tracing::debug!(
+            t_s,
+            cpi = report.cpi,
+            detections = report.detections.len(),
+            live = records.len(),
+            confirmed = records.iter().filter(|r| r.status == isac_types::TrackStatus::Confirmed).count(),
+            "tracker step"
+        );
+        Ok(records)
     }
 
     /// Time-driven coast-bridging at `t_s` (between reports, e.g. on a wall

@@ -1,0 +1,89 @@
+//! The reference scenarios, embedded in the binary so that `isac run
+//! paper-3uav` works from any directory: a scenario argument is a file when
+//! one exists at that path, else the name of an embedded scene (with or
+//! without `scenarios/` and `.toml`).
+
+use anyhow::{bail, Context, Result};
+use std::path::Path;
+
+/// One embedded scenario.
+#[derive(Debug, Clone, Copy)]
+pub struct Embedded {
+    /// Its name (the file stem under `scenarios/`).
+    pub name: &'static str,
+    /// The TOML text, as in the repository when the binary was built.
+    pub toml: &'static str,
+}
+
+macro_rules! scene {
+    ($n:literal) => {
+        Embedded {
+            name: $n,
+            toml: include_str!(concat!("../../../scenarios/", $n, ".toml")),
+        }
+    };
+}
+
+/// Every scenario of `scenarios/`.
+pub const EMBEDDED: &[Embedded] = &[
+    scene!("paper-3uav"),
+    scene!("paper-3uav-ideal"),
+    scene!("paper-3uav-diagonal"),
+    scene!("paper-3uav-diagonal-ideal"),
+    scene!("single-target"),
+    scene!("single-target-ideal"),
+    scene!("target-absent"),
+];
+
+/// The embedded scenario `arg` names: `paper-3uav`, `paper-3uav.toml` or
+/// `scenarios/paper-3uav.toml`.
+pub fn embedded(arg: &str) -> Option<&'static Embedded> {
+    let stem = arg.strip_prefix("scenarios/").unwrap_or(arg);
+    let stem = stem.strip_suffix(".toml").unwrap_or(stem);
+    EMBEDDED.iter().find(|e| e.name == stem)
+}
+
+/// The `description = "..."` line of an embedded scenario.
+pub fn description(e: &Embedded) -> String {
+    toml::from_str::<toml::Table>(e.toml)
+        .ok()
+        .and_then(|t| t.get("description")?.as_str().map(String::from))
+        .unwrap_or_default()
+}
+
+/// The text of scenario `arg`: the file when it exists, else the embedded
+/// scene of that name. Errors list the embedded names.
+pub fn scenario_text(arg: &str) -> Result<String> {
+    if Path::new(arg).is_file() {
+        return std::fs::read_to_string(arg).with_context(|| format!("{arg}: cannot read"));
+    }
+    match embedded(arg) {
+        Some(e) => Ok(e.toml.to_string()),
+        None => {
+            let names: Vec<&str> = EMBEDDED.iter().map(|e| e.name).collect();
+            bail!(
+                "{arg}: no such file, and not an embedded scenario ({}; `isac scenarios` lists them)",
+                names.join(", ")
+            )
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_embedded_scene_validates_and_is_found_by_each_spelling() {
+        for e in EMBEDDED {
+            let s = isac_scenario::Scenario::from_toml_str(e.toml, e.name, &[]).unwrap();
+            assert_eq!(s.name, e.name, "the file stem is the scenario name");
+            assert!(!description(e).is_empty());
+        }
+        for a in ["paper-3uav", "paper-3uav.toml", "scenarios/paper-3uav.toml"] {
+            assert_eq!(embedded(a).map(|e| e.name), Some("paper-3uav"));
+        }
+        let e = scenario_text("no-such-scene").unwrap_err().to_string();
+        assert!(e.contains("paper-3uav") && e.contains("isac scenarios"), "{e}");
+    }
+}
