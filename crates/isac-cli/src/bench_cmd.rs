@@ -99,8 +99,17 @@ pub fn bench(stage: BenchStage) -> Result<()> {
 fn render_tracker_cases(cases: &[isac_tracker::bench::BenchCase]) -> String {
     let mut out = format!(
         "{:<12} {:>7} {:>6} {:>5} {:>10} {:>10} {:>10} {:>7} {:>6} {:>9} {:>9}\n",
-        "scene", "targets", "assoc", "CPIs", "mean us", "median us", "max us", "dets", "live",
-        "confirmed", "inexact"
+        "scene",
+        "targets",
+        "assoc",
+        "CPIs",
+        "mean us",
+        "median us",
+        "max us",
+        "dets",
+        "live",
+        "confirmed",
+        "inexact"
     );
     for c in cases {
         out.push_str(&format!(

@@ -295,7 +295,9 @@ fn log_filter(
     // would mean "everything of target `verbose`"); a directive without `=`
     // must be a level.
     for d in spec.split(',').map(str::trim).filter(|d| !d.is_empty()) {
-        if !d.contains('=') && !d.contains('[') && d.parse::<tracing::Level>().is_err()
+        if !d.contains('=')
+            && !d.contains('[')
+            && d.parse::<tracing::Level>().is_err()
             && !d.eq_ignore_ascii_case("off")
             && !d.contains("::")
             && !d.starts_with("isac")

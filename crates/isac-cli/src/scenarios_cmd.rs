@@ -27,9 +27,7 @@ pub fn scenarios(a: ScenariosArgs) -> Result<()> {
             for e in EMBEDDED {
                 println!("{:<28} {}", e.name, description(e));
             }
-            println!(
-                "\nrun one with `isac run NAME`; print one with `isac scenarios show NAME`"
-            );
+            println!("\nrun one with `isac run NAME`; print one with `isac scenarios show NAME`");
             Ok(())
         }
         Some(ScenariosSub::Show { name }) => match embedded(&name) {

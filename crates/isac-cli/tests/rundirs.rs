@@ -99,7 +99,12 @@ fn settings_are_refused_before_the_directory_exists_and_name_their_key() {
     fails_with(&o, "from --set tracker.association=mht");
     let o = isac_in(
         d,
-        &["run", "paper-3uav", "--set", "detector.cfar_train_range=100000"],
+        &[
+            "run",
+            "paper-3uav",
+            "--set",
+            "detector.cfar_train_range=100000",
+        ],
     );
     fails_with(&o, "detector.cfar_train_range");
     assert!(
@@ -143,7 +148,11 @@ fn a_killed_run_leaves_only_a_marked_directory_that_every_reader_refuses() {
     child.kill().unwrap();
     child.wait().unwrap();
     assert!(!d.join("r").exists(), "no directory that looks like a run");
-    assert!(staging.join("INCOMPLETE").exists(), "{:?}", entries(&staging));
+    assert!(
+        staging.join("INCOMPLETE").exists(),
+        "{:?}",
+        entries(&staging)
+    );
     let s = staging.to_string_lossy().to_string();
     fails_with(&isac_in(d, &["replay", &s]), "did not finish");
     fails_with(&isac_in(d, &["report", &s]), "did not finish");
@@ -152,7 +161,14 @@ fn a_killed_run_leaves_only_a_marked_directory_that_every_reader_refuses() {
     fails_with(
         &isac_in(
             d,
-            &["score", "paper-3uav", "--truth", &truth, "--tracks", &tracks],
+            &[
+                "score",
+                "paper-3uav",
+                "--truth",
+                &truth,
+                "--tracks",
+                &tracks,
+            ],
         ),
         "did not finish",
     );
@@ -163,7 +179,16 @@ fn a_killed_run_leaves_only_a_marked_directory_that_every_reader_refuses() {
     // A new run of the same name replaces the stale staging directory.
     ok(isac_in(
         d,
-        &["run", "paper-3uav", "--out", "r", "--c2", "none", "--set", SHORT],
+        &[
+            "run",
+            "paper-3uav",
+            "--out",
+            "r",
+            "--c2",
+            "none",
+            "--set",
+            SHORT,
+        ],
     ));
     assert!(d.join("r/summary.json").exists() && !staging.exists());
     assert!(!d.join("r/INCOMPLETE").exists());
@@ -179,18 +204,21 @@ fn a_rerun_never_overwrites_silently_and_default_names_carry_the_overrides() {
         isac_in(d, &a)
     };
     ok(run(&[]));
+    let first = entries(&d.join("runs"));
+    assert_eq!(first.len(), 1, "{first:?}");
+    let first = first[0].clone();
+    assert!(first.starts_with("paper-3uav-seed1-set-"), "{first}");
     // Same seed, other settings: its own directory, not the first one's.
     ok(run(&["--set", "tracker.gate=16"]));
     let runs = entries(&d.join("runs"));
     assert_eq!(runs.len(), 2, "{runs:?}");
-    assert!(runs.contains(&"paper-3uav-seed1".to_string()), "{runs:?}");
     assert!(
-        runs.iter().any(|r| r.starts_with("paper-3uav-seed1-set-")),
+        runs.iter().all(|r| r.starts_with("paper-3uav-seed1-set-")),
         "{runs:?}"
     );
     // The very same run again: refused, unless --force.
     fails_with(&run(&[]), "--force");
-    let marker = d.join("runs/paper-3uav-seed1/stale.txt");
+    let marker = d.join("runs").join(&first).join("stale.txt");
     fs::write(&marker, "from before").unwrap();
     ok(run(&["--force"]));
     assert!(!marker.exists(), "--force leaves no stale file");
@@ -201,27 +229,20 @@ fn a_rerun_never_overwrites_silently_and_default_names_carry_the_overrides() {
     fails_with(&run(&["--out", "notes", "--force"]), "only run directories");
     assert!(other.join("thesis.tex").exists());
     // Replays: the default name carries the replay's --set too.
-    ok(isac_in(d, &["replay", "runs/paper-3uav-seed1"]));
+    let rd = format!("runs/{first}");
+    ok(isac_in(d, &["replay", &rd]));
     ok(isac_in(
         d,
-        &[
-            "replay",
-            "runs/paper-3uav-seed1",
-            "--set",
-            "tracker.association=jpda",
-        ],
+        &["replay", &rd, "--set", "tracker.association=jpda"],
     ));
     let runs = entries(&d.join("runs"));
-    assert!(
-        runs.contains(&"paper-3uav-seed1-replay-sensor".to_string()),
-        "{runs:?}"
-    );
+    assert!(runs.contains(&format!("{first}-replay-sensor")), "{runs:?}");
     assert!(
         runs.iter()
-            .any(|r| r.starts_with("paper-3uav-seed1-replay-sensor-set-")),
+            .any(|r| r.starts_with(&format!("{first}-replay-sensor-set-"))),
         "{runs:?}"
     );
-    fails_with(&isac_in(d, &["replay", "runs/paper-3uav-seed1"]), "--force");
+    fails_with(&isac_in(d, &["replay", &rd]), "--force");
 }
 
 #[test]
@@ -233,7 +254,7 @@ fn names_are_sanitised_into_the_output_directory_and_csv_fields_are_quoted() {
         &d,
         &[
             "run",
-            "paper-3uav",
+            "paper-3uav-ideal",
             "--c2",
             "none",
             "--set",
@@ -244,10 +265,17 @@ fn names_are_sanitised_into_the_output_directory_and_csv_fields_are_quoted() {
             "targets.0.name=A,B",
         ],
     ));
-    assert_eq!(entries(root.path()), vec!["work".to_string()], "nothing outside");
+    assert_eq!(
+        entries(root.path()),
+        vec!["work".to_string()],
+        "nothing outside"
+    );
     let runs = entries(&d.join("runs"));
     assert_eq!(runs.len(), 1, "{runs:?}");
-    assert!(!runs[0].contains('/') && !runs[0].starts_with('.'), "{runs:?}");
+    assert!(
+        !runs[0].contains('/') && !runs[0].starts_with('.'),
+        "{runs:?}"
+    );
     let run = d.join("runs").join(&runs[0]);
     let truth = fs::read_to_string(run.join("truth.csv")).unwrap();
     assert!(truth.contains("\"A,B\""), "{truth}");
@@ -256,7 +284,7 @@ fn names_are_sanitised_into_the_output_directory_and_csv_fields_are_quoted() {
         &d,
         &[
             "score",
-            "paper-3uav",
+            "paper-3uav-ideal",
             "--set",
             SHORT,
             "--set",
@@ -322,15 +350,19 @@ fn campaign_seed_overflow_is_an_error_and_long_names_are_shortened() {
     ok(o);
     let names = entries(&d.join("campaigns"));
     assert_eq!(names.len(), 1, "{names:?}");
-    assert!(names[0].len() <= 96, "{} bytes: {}", names[0].len(), names[0]);
+    assert!(
+        names[0].len() <= 96,
+        "{} bytes: {}",
+        names[0].len(),
+        names[0]
+    );
     assert!(names[0].starts_with("paper-3uav-set-"), "{}", names[0]);
 }
 
 /// truth.csv rows of three targets; tracks.jsonl with one track on UAV-A,
 /// then on UAV-C from `t_swap`; UAV-B never tracked.
 fn swapped_track(truth_csv: &str, t_swap: f64) -> String {
-    let mut by_t: std::collections::BTreeMap<String, Vec<(String, [f64; 6])>> =
-        Default::default();
+    let mut by_t: std::collections::BTreeMap<String, Vec<(String, [f64; 6])>> = Default::default();
     for line in truth_csv.lines().skip(1) {
         let f: Vec<&str> = line.split(',').collect();
         let v: Vec<f64> = f[2..8].iter().map(|x| x.parse().unwrap()).collect();
@@ -368,7 +400,13 @@ fn the_summary_names_track_swaps_and_targets_never_tracked() {
     ok(isac_in(
         d,
         &[
-            "run", "paper-3uav-ideal", "--out", "r", "--c2", "none", "--set",
+            "run",
+            "paper-3uav-ideal",
+            "--out",
+            "r",
+            "--c2",
+            "none",
+            "--set",
             "scene.duration_s=25.6",
         ],
     ));
@@ -377,8 +415,14 @@ fn the_summary_names_track_swaps_and_targets_never_tracked() {
     let o = ok(isac_in(
         d,
         &[
-            "score", "paper-3uav-ideal", "--set", "scene.duration_s=25.6", "--truth", "r/truth.csv",
-            "--tracks", "swap.jsonl",
+            "score",
+            "paper-3uav-ideal",
+            "--set",
+            "scene.duration_s=25.6",
+            "--truth",
+            "r/truth.csv",
+            "--tracks",
+            "swap.jsonl",
         ],
     ));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
@@ -390,7 +434,10 @@ fn the_summary_names_track_swaps_and_targets_never_tracked() {
     assert!(line.contains("never tracked: UAV-B"), "{line}");
     // Every run writes the per-CPI table.
     let table = fs::read_to_string(d.join("r/metrics_per_cpi.csv")).unwrap();
-    assert!(table.starts_with("cpi,t_s,truths,live_tracks,confirmed_tracks,gospa_m"), "{table}");
+    assert!(
+        table.starts_with("cpi,t_s,truths,live_tracks,confirmed_tracks,gospa_m"),
+        "{table}"
+    );
     assert_eq!(table.lines().count(), 1 + 40);
 }
 
@@ -402,7 +449,15 @@ fn the_report_matches_paper_rows_by_name_numbers_tables_and_withholds_undefined_
     ok(isac_in(
         d,
         &[
-            "run", "single-target-ideal", "--out", "s", "--c2", "none", "--set", SHORT, "--set",
+            "run",
+            "single-target-ideal",
+            "--out",
+            "s",
+            "--c2",
+            "none",
+            "--set",
+            SHORT,
+            "--set",
             "targets.0.name=T000",
         ],
     ));
@@ -410,22 +465,47 @@ fn the_report_matches_paper_rows_by_name_numbers_tables_and_withholds_undefined_
     let md = fs::read_to_string(d.join("s/report.md")).unwrap();
     assert!(md.contains("## Table VI —"), "{md}");
     assert!(!md.contains("mt:basecmp"), "{md}");
-    assert!(!md.contains("83.7 ± 2.1"), "no paper UAV-A availability: {md}");
+    assert!(
+        !md.contains("83.7 ± 2.1"),
+        "no paper UAV-A availability: {md}"
+    );
     assert!(!md.contains("32.4 ± 8.8"), "no paper values at all: {md}");
     // The paper's scene: its values are there, next to ours.
     ok(isac_in(
         d,
-        &["run", "paper-3uav-ideal", "--out", "p", "--c2", "none", "--set", SHORT],
+        &[
+            "run",
+            "paper-3uav-ideal",
+            "--out",
+            "p",
+            "--c2",
+            "none",
+            "--set",
+            SHORT,
+        ],
     ));
     ok(isac_in(d, &["report", "p"]));
     let md = fs::read_to_string(d.join("p/report.md")).unwrap();
-    assert!(md.contains("| UAV-A availability (%) | 83.7 ± 2.1 |"), "{md}");
+    assert!(
+        md.contains("| UAV-A availability (%) | 83.7 ± 2.1 |"),
+        "{md}"
+    );
     // Two seeds of a target-free scene: no spread, so no p-value.
     ok(isac_in(
         d,
         &[
-            "campaign", "target-absent", "--seeds", "2", "--jobs", "1", "--out", "c", "--set",
-            "scene.duration_s=1.28", "--vs", "tracker.gate=16",
+            "campaign",
+            "target-absent",
+            "--seeds",
+            "2",
+            "--jobs",
+            "1",
+            "--out",
+            "c",
+            "--set",
+            "scene.duration_s=1.28",
+            "--vs",
+            "tracker.gate=16",
         ],
     ));
     ok(isac_in(d, &["report", "c"]));
@@ -440,21 +520,44 @@ fn works_from_an_empty_directory_outside_the_repository() {
     let d = tmp.path();
     let o = ok(isac_in(d, &["scenarios"]));
     let list = String::from_utf8_lossy(&o.stdout).to_string();
-    for n in ["paper-3uav", "paper-3uav-ideal", "single-target", "target-absent"] {
+    for n in [
+        "paper-3uav",
+        "paper-3uav-ideal",
+        "single-target",
+        "target-absent",
+    ] {
         assert!(list.contains(n), "{list}");
     }
     let o = ok(isac_in(d, &["scenarios", "show", "paper-3uav"]));
     fs::write(d.join("mine.toml"), &o.stdout).unwrap();
     fails_with(&isac_in(d, &["scenarios", "show", "nope"]), "paper-3uav");
-    ok(isac_in(d, &["run", "mine.toml", "--set", SHORT]));
-    ok(isac_in(d, &["run", "paper-3uav", "--seed", "2", "--set", SHORT]));
-    assert!(d.join("runs/paper-3uav-seed1/summary.json").exists());
-    assert!(d.join("runs/paper-3uav-seed2/metrics_per_cpi.csv").exists());
+    ok(isac_in(
+        d,
+        &["run", "mine.toml", "--set", SHORT, "--out", "mine"],
+    ));
+    ok(isac_in(
+        d,
+        &["run", "paper-3uav", "--seed", "2", "--set", SHORT],
+    ));
+    assert!(d.join("mine/summary.json").exists());
+    let runs = entries(&d.join("runs"));
+    assert!(runs[0].starts_with("paper-3uav-seed2-set-"), "{runs:?}");
+    assert!(d
+        .join("runs")
+        .join(&runs[0])
+        .join("metrics_per_cpi.csv")
+        .exists());
     // characterize with its default scenarios (were relative paths into the repository).
     ok(isac_in(
         d,
         &[
-            "characterize", "--seeds", "1", "--rcs-dbsm", "0", "--set", "scene.duration_s=1.28",
+            "characterize",
+            "--seeds",
+            "1",
+            "--rcs-dbsm",
+            "0",
+            "--set",
+            "scene.duration_s=1.28",
         ],
     ));
     assert!(d.join("runs/characterize/characterization.json").exists());
@@ -468,7 +571,13 @@ fn logs_explain_a_run_and_bad_filters_or_keys_are_errors() {
     let o = ok(isac_in(
         d,
         &[
-            "run", "paper-3uav-ideal", "--c2", "none", "--set", "scene.duration_s=6.4", "--log",
+            "run",
+            "paper-3uav-ideal",
+            "--c2",
+            "none",
+            "--set",
+            "scene.duration_s=6.4",
+            "--log",
             "isac_pipeline=info,isac_tracker=debug",
         ],
     ));
@@ -479,14 +588,31 @@ fn logs_explain_a_run_and_bad_filters_or_keys_are_errors() {
     let o = ok(isac_in(
         d,
         &[
-            "run", "paper-3uav-ideal", "--c2", "none", "--set", "scene.duration_s=6.4", "--out",
-            "v", "-vv",
+            "run",
+            "paper-3uav-ideal",
+            "--c2",
+            "none",
+            "--set",
+            "scene.duration_s=6.4",
+            "--out",
+            "v",
+            "-vv",
         ],
     ));
     assert!(stderr(&o).contains("track born"), "{}", text(&o));
     let o = ok(isac_in(
         d,
-        &["run", "paper-3uav-ideal", "--c2", "none", "--set", SHORT, "--out", "q", "-q"],
+        &[
+            "run",
+            "paper-3uav-ideal",
+            "--c2",
+            "none",
+            "--set",
+            SHORT,
+            "--out",
+            "q",
+            "-q",
+        ],
     ));
     assert!(stderr(&o).is_empty(), "{}", text(&o));
     // Was ignored silently.
@@ -496,7 +622,10 @@ fn logs_explain_a_run_and_bad_filters_or_keys_are_errors() {
         assert!(stderr(&o).contains("--log"), "{}", text(&o));
     }
     // Was JSON without --json.
-    let o = ok(isac_in(d, &["bench", "tracker", "--swarm", "3", "--cpis", "4"]));
+    let o = ok(isac_in(
+        d,
+        &["bench", "tracker", "--swarm", "3", "--cpis", "4"],
+    ));
     let out = String::from_utf8_lossy(&o.stdout).to_string();
     assert!(!out.trim_start().starts_with('{'), "{out}");
     assert!(out.contains("median us"), "{out}");
@@ -508,16 +637,28 @@ fn logs_explain_a_run_and_bad_filters_or_keys_are_errors() {
     // Was refused although errors print that syntax.
     let o = ok(isac_in(
         d,
-        &["design", "paper-3uav", "--json", "--set", "targets[2].rcs_dbsm=-25"],
+        &[
+            "design",
+            "paper-3uav",
+            "--json",
+            "--set",
+            "targets[2].rcs_dbsm=-25",
+        ],
     ));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["targets"][2]["rcs_dbsm"], -25.0, "{v}");
     fails_with(
-        &isac_in(d, &["design", "paper-3uav", "--set", "targets[9].rcs_dbsm=1"]),
+        &isac_in(
+            d,
+            &["design", "paper-3uav", "--set", "targets[9].rcs_dbsm=1"],
+        ),
         "--set",
     );
     fails_with(
-        &isac_in(d, &["design", "paper-3uav", "--set", "targets[1].speed_mps=-3"]),
+        &isac_in(
+            d,
+            &["design", "paper-3uav", "--set", "targets[1].speed_mps=-3"],
+        ),
         "from --set targets[1].speed_mps=-3",
     );
 }

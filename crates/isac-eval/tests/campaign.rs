@@ -173,7 +173,10 @@ fn report_has_every_table_with_both_sides() {
             ..ReportOptions::default()
         },
     );
-    assert!(other.contains("| Coverage (%) | — | — | — | 50.0 |"), "{other}");
+    assert!(
+        other.contains("| Coverage (%) | — | — | — | 50.0 |"),
+        "{other}"
+    );
     assert!(!other.contains("T000"), "{other}");
     assert!(!other.contains("UAV-A availability"), "{other}");
     assert!(other.contains("UAV-B availability"), "{other}");
@@ -186,7 +189,10 @@ fn p_is_withheld_where_the_test_is_undefined() {
     let c = campaign_summary(&arm(&seeds, 0.0), Some(&arm(&seeds, 0.0)), false).unwrap();
     let cmp = &c.comparison.as_ref().unwrap()["coverage"];
     assert_eq!(cmp.p_value, None, "{cmp:?}");
-    assert!(cmp.p_undefined.as_deref().unwrap().contains("spread"), "{cmp:?}");
+    assert!(
+        cmp.p_undefined.as_deref().unwrap().contains("spread"),
+        "{cmp:?}"
+    );
     let md = report_markdown(ReportSource::Campaign(&c), &ReportOptions::default());
     assert!(!md.contains("p 0.000"), "{md}");
     assert!(md.contains("zero spread"), "{md}");

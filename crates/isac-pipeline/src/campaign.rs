@@ -315,7 +315,8 @@ pub fn campaign(opts: &CampaignOptions) -> Result<CampaignOutput> {
     if seeds.is_empty() {
         bail!(
             "--shard {}: none of the {} seeds falls in this slice; use fewer shards",
-            opts.shard.map_or("-".into(), |s| format!("{}/{}", s.index, s.count)),
+            opts.shard
+                .map_or("-".into(), |s| format!("{}/{}", s.index, s.count)),
             spec.seeds
         );
     }

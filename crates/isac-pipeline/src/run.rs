@@ -221,9 +221,10 @@ pub fn run(opts: &RunOptions) -> Result<RunOutput> {
     let projected = crate::rundir::check_budget(s, &opts.budget)?;
     let sensing = Sensing::new(s, opts.seed)?;
     let tracking = Tracking::new(s)?;
-    let final_dir = opts.out_dir.clone().unwrap_or_else(|| {
-        crate::rundir::default_run_dir(&s.name, opts.seed, &opts.overrides)
-    });
+    let final_dir = opts
+        .out_dir
+        .clone()
+        .unwrap_or_else(|| crate::rundir::default_run_dir(&s.name, opts.seed, &opts.overrides));
     let staging = crate::rundir::Staging::begin(&final_dir, opts.force)?;
     let dir = staging.path().to_path_buf();
     tracing::info!(scenario = %s.name, seed = opts.seed, cpis = s.cpi_count,

@@ -192,9 +192,14 @@ fn is_empty_dir(dir: &Path) -> Result<bool> {
 
 /// `true` when `dir` looks like something isac wrote (so `--force` may replace it).
 fn is_run_dir(dir: &Path) -> bool {
-    ["manifest.json", "summary.json", INCOMPLETE_MARKER, "campaign.json"]
-        .iter()
-        .any(|f| dir.join(f).exists())
+    [
+        "manifest.json",
+        "summary.json",
+        INCOMPLETE_MARKER,
+        "campaign.json",
+    ]
+    .iter()
+    .any(|f| dir.join(f).exists())
 }
 
 /// Refuse `dest` when it exists and is not empty, unless `force` (and then
@@ -257,8 +262,12 @@ impl Staging {
                     tmp.display()
                 );
             }
-            fs::remove_dir_all(&tmp)
-                .with_context(|| format!("{}: cannot remove the stale staging directory", tmp.display()))?;
+            fs::remove_dir_all(&tmp).with_context(|| {
+                format!(
+                    "{}: cannot remove the stale staging directory",
+                    tmp.display()
+                )
+            })?;
         }
         fs::create_dir(&tmp).with_context(|| format!("{}: cannot create", tmp.display()))?;
         fs::write(
@@ -337,7 +346,9 @@ mod tests {
         let a = default_run_dir("paper-3uav", 1, &["tracker.gate=9".into()]);
         let b = default_run_dir("paper-3uav", 1, &["tracker.gate=10".into()]);
         assert_ne!(a, b);
-        assert!(a.to_string_lossy().starts_with("runs/paper-3uav-seed1-set-"));
+        assert!(a
+            .to_string_lossy()
+            .starts_with("runs/paper-3uav-seed1-set-"));
     }
 
     #[test]

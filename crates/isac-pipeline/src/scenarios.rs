@@ -84,6 +84,9 @@ mod tests {
             assert_eq!(embedded(a).map(|e| e.name), Some("paper-3uav"));
         }
         let e = scenario_text("no-such-scene").unwrap_err().to_string();
-        assert!(e.contains("paper-3uav") && e.contains("isac scenarios"), "{e}");
+        assert!(
+            e.contains("paper-3uav") && e.contains("isac scenarios"),
+            "{e}"
+        );
     }
 }

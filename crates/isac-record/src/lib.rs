@@ -25,7 +25,8 @@ pub use complete::{check_complete, check_file_complete, INCOMPLETE_MARKER};
 pub use detections::{parse_reports, read_reports, write_report_line, DetectionsFile};
 pub use error::RecordError;
 pub use tracks::{
-    parse_tracks_csv, read_tracks_csv, TrackCsvRow, read_tracks_jsonl, write_tracks_csv, write_tracks_jsonl, TracksFiles, TRACKS_HEADER,
+    parse_tracks_csv, read_tracks_csv, read_tracks_jsonl, write_tracks_csv, write_tracks_jsonl,
+    TrackCsvRow, TracksFiles, TRACKS_HEADER,
 };
 pub use truth::{read_truth_csv, write_truth_csv, TRUTH_HEADER};
 

@@ -266,9 +266,15 @@ mod tests {
         assert_eq!(rows.len(), 1);
         assert_eq!((rows[0].track, rows[0].status), (3, TrackStatus::Confirmed));
         assert_eq!(rows[0].state[0], 1.235);
-        let e = parse_tracks_csv(&format!("{TRACKS_HEADER}\n1,2,0,0,0,0,0,0,lost,true,prior\n"), "tracks.csv")
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("tracks.csv: line 2") && e.contains("`status` = `lost`"), "{e}");
+        let e = parse_tracks_csv(
+            &format!("{TRACKS_HEADER}\n1,2,0,0,0,0,0,0,lost,true,prior\n"),
+            "tracks.csv",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("tracks.csv: line 2") && e.contains("`status` = `lost`"),
+            "{e}"
+        );
     }
 }

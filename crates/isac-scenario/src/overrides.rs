@@ -17,9 +17,8 @@ pub fn parse_override(arg: &str) -> Result<(String, String), ScenarioError> {
         arg: arg.to_string(),
         message: m.into(),
     };
-    let k = dotted_key(k.trim()).ok_or_else(|| {
-        bad("an index must be a number in brackets, e.g. targets[2].rcs_dbsm")
-    })?;
+    let k = dotted_key(k.trim())
+        .ok_or_else(|| bad("an index must be a number in brackets, e.g. targets[2].rcs_dbsm"))?;
     if k.is_empty() || k.split('.').any(|p| p.is_empty()) {
         return Err(bad(
             "the key must be dotted names like tracker.gate or targets[2].rcs_dbsm",

@@ -600,7 +600,9 @@ fn attribute_to_override(e: ScenarioError, keys: &[(String, String)]) -> Scenari
         } => {
             let norm = overrides::dotted_key(&field).unwrap_or_else(|| field.clone());
             let hit = keys.iter().rev().find(|(k, _)| {
-                *k == norm || norm.starts_with(&format!("{k}.")) || k.starts_with(&format!("{norm}."))
+                *k == norm
+                    || norm.starts_with(&format!("{k}."))
+                    || k.starts_with(&format!("{norm}."))
             });
             let message = match hit {
                 Some((_, arg)) => format!("{message} (from --set {arg})"),

@@ -94,7 +94,13 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> MultiTargetTracker<
             for (h, w) in th.hypotheses.iter().zip(&a.weights) {
                 if let (Some(j), true) = (h.detection(), *w > 0.0) {
                     used[j] = true;
-                    tracing::trace!(t_s, track = track.id, detection = j, weight = *w, "association");
+                    tracing::trace!(
+                        t_s,
+                        track = track.id,
+                        detection = j,
+                        weight = *w,
+                        "association"
+                    );
                 }
             }
             let was = track.status;
@@ -109,11 +115,22 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> MultiTargetTracker<
             );
             self.counts.confirmed += u64::from(was != track.status);
             if was != track.status {
-                tracing::debug!(t_s, track = track.id, age_cpis = track.age_cpis, "track confirmed");
+                tracing::debug!(
+                    t_s,
+                    track = track.id,
+                    age_cpis = track.age_cpis,
+                    "track confirmed"
+                );
             }
             if !track.hit_last_step {
-                tracing::debug!(t_s, track = track.id, status = track.status.as_str(),
-                    misses = track.consecutive_misses, blind = track.blind_last_step, "track coasted");
+                tracing::debug!(
+                    t_s,
+                    track = track.id,
+                    status = track.status.as_str(),
+                    misses = track.consecutive_misses,
+                    blind = track.blind_last_step,
+                    "track coasted"
+                );
             }
             self.counts.not_positive_definite += u64::from(th.measurement_prediction.is_none());
             self.counts.inexact_associations += u64::from(!a.exact);
@@ -123,7 +140,13 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> MultiTargetTracker<
             self.last_id += 1;
             self.counts.born += 1;
             let (snr, el) = (obs.snr_db[b.detection], obs.elevation_rad[b.detection]);
-            tracing::debug!(t_s, track = self.last_id, detection = b.detection, snr_db = snr, "track born");
+            tracing::debug!(
+                t_s,
+                track = self.last_id,
+                detection = b.detection,
+                snr_db = snr,
+                "track born"
+            );
             self.tracks
                 .push(Track::born(self.last_id, b.state, snr, el));
         }
@@ -134,11 +157,21 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> MultiTargetTracker<
             // can no longer pass M-of-N).
             let reason = match (t.hit_last_step, t.status) {
                 (true, _) => "duplicate of an older track",
-                (false, TrackStatus::Tentative) => "tentative: misses or M-of-N confirmation failed",
-                (false, TrackStatus::Confirmed) => "confirmed: consecutive misses past the coast limit",
+                (false, TrackStatus::Tentative) => {
+                    "tentative: misses or M-of-N confirmation failed"
+                }
+                (false, TrackStatus::Confirmed) => {
+                    "confirmed: consecutive misses past the coast limit"
+                }
             };
-            tracing::debug!(t_s, track = t.id, misses = t.consecutive_misses,
-                since_hit_s = t_s - t.last_hit_t_s, reason, "track deleted");
+            tracing::debug!(
+                t_s,
+                track = t.id,
+                misses = t.consecutive_misses,
+                since_hit_s = t_s - t.last_hit_t_s,
+                reason,
+                "track deleted"
+            );
         }
         let mut flags = doomed.iter();
         self.tracks

@@ -259,7 +259,10 @@ impl Tracker {
             cpi = report.cpi,
             detections = report.detections.len(),
             live = records.len(),
-            confirmed = records.iter().filter(|r| r.status == isac_types::TrackStatus::Confirmed).count(),
+            confirmed = records
+                .iter()
+                .filter(|r| r.status == isac_types::TrackStatus::Confirmed)
+                .count(),
             "tracker step"
         );
         Ok(records)
