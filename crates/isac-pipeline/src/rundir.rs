@@ -13,11 +13,13 @@ use std::path::{Path, PathBuf};
 pub const MAX_NAME_BYTES: usize = 96;
 
 /// Output bytes a run writes per CPI on top of the per-target share
-/// (detections.jsonl header fields, metrics_per_cpi.csv, SAPIENT status), measured
-/// on `paper-3uav` seed 1 (315 kB for 65 CPIs, 182 target-CPIs) and rounded up.
-pub const BYTES_PER_CPI: u64 = 2_000;
-/// Output bytes per CPI and target (detections, truth, tracks.csv/jsonl, SAPIENT reports).
-pub const BYTES_PER_CPI_TARGET: u64 = 1_500;
+/// (detections.jsonl header fields, metrics_per_cpi.csv, SAPIENT status): the
+/// ~630 MB the issue measured for 1.56 M mostly target-free CPIs, rounded up.
+pub const BYTES_PER_CPI: u64 = 500;
+/// Output bytes per CPI and target (detections, truth, tracks.csv/jsonl,
+/// SAPIENT reports): paper-3uav seed 1 writes 315 kB for 65 CPIs and 182
+/// target-CPIs, which these two constants project as 396 kB.
+pub const BYTES_PER_CPI_TARGET: u64 = 2_000;
 /// Wall time per million range-Doppler cells (x antennas) of a CPI, s, on one
 /// core of a release build: the projection's rate, not a promise.
 pub const SECONDS_PER_MCELL: f64 = 0.003;
