@@ -196,7 +196,7 @@ fn dilated_wall_clock_caps_coverage_under_the_ttl_ceiling() {
     assert!(b.result.tracks.iter().any(|t| t.coasted));
     // The wall replay reports through `isac report` with the cadence table.
     let rep = write_report(&w.dir).unwrap();
-    assert!(rep.markdown.contains("Table cadence") && rep.markdown.contains("46.0"));
+    assert!(rep.markdown.contains("## Table XI") && rep.markdown.contains("46.0"));
 }
 
 fn bytes(p: PathBuf) -> Vec<u8> {
@@ -283,12 +283,18 @@ fn a_tracker_vs_arm_is_a_paired_replay_with_p_values() {
         let c = &cmp[k];
         assert_eq!(c.test, "sign-flip exact", "{k}");
         assert_eq!(c.n_a, 3);
-        let p = c.p_value.unwrap();
-        // Exact sign-flip over 3 pairs: p is a multiple of 1/8.
-        assert!(
-            (0.0..=1.0).contains(&p) && (p * 8.0 - (p * 8.0).round()).abs() < 1e-12,
-            "{k} {p}"
-        );
+        // Exact sign-flip over 3 pairs: p is a multiple of 1/8, or withheld
+        // (with the reason) when the arms are equal on every seed.
+        match c.p_value {
+            Some(p) => assert!(
+                (0.0..=1.0).contains(&p) && (p * 8.0 - (p * 8.0).round()).abs() < 1e-12,
+                "{k} {p}"
+            ),
+            None => assert!(
+                c.p_undefined.as_deref().is_some_and(|w| w.contains("zero spread")),
+                "{k} {c:?}"
+            ),
+        }
         let mb = &s.metrics_b.as_ref().unwrap()[k];
         assert!(
             (c.diff_mean - (mb.mean - s.metrics[k].mean)).abs() < 1e-12,
