@@ -291,7 +291,9 @@ fn a_tracker_vs_arm_is_a_paired_replay_with_p_values() {
                 "{k} {p}"
             ),
             None => assert!(
-                c.p_undefined.as_deref().is_some_and(|w| w.contains("zero spread")),
+                c.p_undefined
+                    .as_deref()
+                    .is_some_and(|w| w.contains("zero spread")),
                 "{k} {c:?}"
             ),
         }
