@@ -57,9 +57,7 @@ pub fn dispatch(
         return crate::view_cmd::run_maybe_dashboard(a, json, dashboard);
     }
     let pd_file = a.pd_curve.clone();
-    crate::view_cmd::with_dashboard(dashboard, pd_file.as_deref(), |o| {
-        staged(live, a, json, o)
-    })
+    crate::view_cmd::with_dashboard(dashboard, pd_file.as_deref(), |o| staged(live, a, json, o))
 }
 
 /// The staged chain (`--live` / `--links` / `--store`).
@@ -107,6 +105,8 @@ fn staged(
         e2: isac_pipeline::run::E2Link::InProcess,
         c2,
         pd_curve,
+        force: a.force,
+        budget: a.budget,
     };
     let lo = LiveOptions {
         links,

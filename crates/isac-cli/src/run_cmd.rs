@@ -1,7 +1,7 @@
 //! `isac run`: the main job, and its printed summary.
 
 use anyhow::{bail, Result};
-use isac_pipeline::observe::{NoRunObserver, RunObserver};
+use isac_pipeline::observe::RunObserver;
 use isac_pipeline::run::{run_observed as run_chain, C2Link, E2Link, RunOptions};
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -19,13 +19,11 @@ pub struct RunArgs {
     pub e2: String,
     pub c2: String,
     pub pd_curve: Option<PathBuf>,
+    pub force: bool,
+    pub budget: isac_pipeline::rundir::Budget,
 }
 
-pub fn run(a: RunArgs, json: bool) -> Result<()> {
-    run_with(a, json, &mut NoRunObserver)
-}
-
-/// [`run`] with `observer` told about the run as it goes (the dashboard).
+/// `isac run` (the one-loop chain), with `observer` told about the run as it goes (the dashboard).
 pub fn run_with(a: RunArgs, json: bool, observer: &mut dyn RunObserver) -> Result<()> {
     let e2 = match a.e2.as_str() {
         "in-process" => E2Link::InProcess,
@@ -54,6 +52,8 @@ pub fn run_with(a: RunArgs, json: bool, observer: &mut dyn RunObserver) -> Resul
             e2,
             c2,
             pd_curve,
+            force: a.force,
+            budget: a.budget,
         },
         observer,
     )?;

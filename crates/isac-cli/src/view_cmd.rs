@@ -2,8 +2,8 @@
 //! dashboard on a finished run or on a run as it goes (docs/dashboard.md).
 
 use crate::run_cmd::{self, RunArgs};
-use isac_pipeline::observe::{NoRunObserver, RunObserver};
 use anyhow::Result;
+use isac_pipeline::observe::{NoRunObserver, RunObserver};
 use std::net::SocketAddr;
 use std::path::PathBuf;
 

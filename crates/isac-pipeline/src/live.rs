@@ -22,7 +22,6 @@ use isac_types::{DetectionReport, TrackSet};
 use serde::Serialize;
 use std::fs;
 use std::io::{BufWriter, Write};
-use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -152,11 +151,16 @@ pub fn run_live_observed(
     let (scenario, source) = load(&opts.scenario_file, &opts.overrides)?;
     let scenario = Arc::new(scenario);
     let s = &*scenario;
-    let dir = opts
+    // The same staged, marked directory as the one-loop run (rundir.rs):
+    // an interrupted live run still ends through the normal writing path and
+    // is committed; a failed one stays marked incomplete.
+    crate::rundir::check_budget(s, &opts.budget)?;
+    let final_dir = opts
         .out_dir
         .clone()
-        .unwrap_or_else(|| Path::new("runs").join(format!("{}-seed{}", s.name, opts.seed)));
-    fs::create_dir_all(&dir).with_context(|| format!("{}: cannot create", dir.display()))?;
+        .unwrap_or_else(|| crate::rundir::default_run_dir(&s.name, opts.seed, &opts.overrides));
+    let staging = crate::rundir::Staging::begin(&final_dir, opts.force)?;
+    let dir = staging.path().to_path_buf();
     tracing::info!(scenario = %s.name, seed = opts.seed, cpis = s.cpi_count, dir = %dir.display(), links = ?live.links, speed = ?live.speed, store = %live.store, "live run start");
     observer.run_started(s, opts.seed, &dir);
 
@@ -470,6 +474,7 @@ pub fn run_live_observed(
         realtime_factor: sensor_s / t_start.elapsed().as_secs_f64().max(1e-9),
     };
     write_json(&dir.join("timing.json"), &timing)?;
+    let dir = staging.commit()?;
     tracing::info!(dir = %dir.display(), cpis = n, interrupted = was_interrupted, realtime_factor = speed.realtime_factor(), "live run end");
     observer.run_finished(&dir);
     Ok((

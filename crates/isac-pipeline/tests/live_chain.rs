@@ -27,6 +27,8 @@ fn opts(dir: &Path, c2: C2Link) -> RunOptions {
         e2: Default::default(),
         c2,
         pd_curve: None,
+        force: false,
+        budget: Default::default(),
     }
 }
 

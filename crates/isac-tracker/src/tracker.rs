@@ -282,7 +282,7 @@ impl Tracker {
         let noise = (self.config.noise_model == NoiseModel::Sensor)
             .then(|| SensorNoise::from_config(&self.config));
         let noise = noise.as_ref();
-        Ok(match &mut self.engine {
+        let records = match &mut self.engine {
             Engine::ThreeD(t, last) => {
                 let model: Bistatic3d = report_model(&self.config, noise, report);
                 let obs = observations(&model, report, bias, noise, &mut self.stats);
@@ -297,7 +297,19 @@ impl Tracker {
                 *last = Some(model);
                 t.publish(&model, t_s, false)
             }
-        })
+        };
+        tracing::debug!(
+            t_s,
+            cpi = report.cpi,
+            detections = report.detections.len(),
+            live = records.len(),
+            confirmed = records
+                .iter()
+                .filter(|r| r.status == isac_types::TrackStatus::Confirmed)
+                .count(),
+            "tracker step"
+        );
+        Ok(records)
     }
 
     /// Time-driven coast-bridging at `t_s` (between reports, e.g. on a wall
