@@ -68,14 +68,15 @@ fn a_short_seeded_run_reproduces_its_golden_summary() {
     .unwrap();
     let text = std::fs::read_to_string(out.dir.join("summary.json")).unwrap();
     let golden_path = format!("{}/{GOLDEN}", env!("CARGO_MANIFEST_DIR"));
-    if std::env::var_os("ISAC_BLESS").is_some() {
-        std::fs::write(&golden_path, &text).unwrap();
-    }
     let mut got: Value = serde_json::from_str(&text).unwrap();
     // The run's own speed is wall-clock, not a result.
     if let Some(o) = got.as_object_mut() {
         o.remove("realtime_factor");
         o.remove("stage_ms_per_cpi");
+    }
+    if std::env::var_os("ISAC_BLESS").is_some() {
+        let blessed = serde_json::to_string_pretty(&got).unwrap() + "\n";
+        std::fs::write(&golden_path, blessed).unwrap();
     }
     let want: Value = serde_json::from_str(
         &std::fs::read_to_string(&golden_path).expect("golden file (ISAC_BLESS=1 writes it)"),
