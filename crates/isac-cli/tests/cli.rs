@@ -196,9 +196,10 @@ fn ctrl_c_stops_a_live_run_and_still_writes_a_marked_run_directory() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .expect("spawn isac");
-    // Wait until the recorder has written (its first buffer of detections),
-    // then interrupt as a terminal would.
-    let rows = out_dir.join("detections.jsonl");
+    // Wait until the recorder has written (its first buffer of detections,
+    // in the staging directory the run is renamed from when it ends), then
+    // interrupt as a terminal would.
+    let rows = dir.path().join("live.incomplete").join("detections.jsonl");
     let t0 = std::time::Instant::now();
     while t0.elapsed() < std::time::Duration::from_secs(60) {
         let n = std::fs::read_to_string(&rows).map_or(0, |t| t.lines().count());
@@ -230,6 +231,9 @@ fn ctrl_c_stops_a_live_run_and_still_writes_a_marked_run_directory() {
     assert_eq!(v["interrupted"], true);
     let cpis = v["cpis"].as_u64().unwrap();
     assert!((1..65).contains(&cpis), "reached {cpis} CPIs");
+    // Completed through the normal path: renamed, no marker left.
+    assert!(!dir.path().join("live.incomplete").exists());
+    assert!(!out_dir.join("INCOMPLETE").exists());
     assert_eq!(v["live"]["cpis_planned"], 65);
     let dets = std::fs::read_to_string(out_dir.join("detections.jsonl")).unwrap();
     assert_eq!(dets.lines().count() as u64, cpis);
