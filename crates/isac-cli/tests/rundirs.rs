@@ -78,7 +78,7 @@ fn no_abort_and_the_size_is_checked_before_anything_exists() {
             "run",
             "paper-3uav",
             "--set",
-            "scene.duration_s=64",
+            "scene.duration_s=6400",
             "--max-output-mb",
             "1",
         ],

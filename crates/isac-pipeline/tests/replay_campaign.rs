@@ -82,9 +82,20 @@ fn sensor_replay_with_nothing_changed_reproduces_the_summary_exactly() {
         ReplaySettings::default(),
     );
     assert_eq!(o.result.summary, r.summary);
-    let a = fs::read(rd.join("summary.json")).unwrap();
-    let b = fs::read(o.dir.join("summary.json")).unwrap();
-    assert_eq!(a, b, "summary.json must be byte-identical");
+    // Identical but for the two wall-clock keys (the run's own speed).
+    let results = |p: &std::path::Path| {
+        let mut v: serde_json::Value =
+            serde_json::from_slice(&fs::read(p.join("summary.json")).unwrap()).unwrap();
+        let o = v.as_object_mut().unwrap();
+        o.remove("realtime_factor");
+        o.remove("stage_ms_per_cpi");
+        v
+    };
+    assert_eq!(
+        results(&rd),
+        results(&o.dir),
+        "summary.json results must be identical"
+    );
     assert_eq!(
         fs::read(rd.join("tracks.csv")).unwrap(),
         fs::read(o.dir.join("tracks.csv")).unwrap()
