@@ -146,21 +146,7 @@ fn staged(
     );
     println!();
     print!("{}", metric_table(&o.summary));
-    if let Some(e2) = &o.summary.e2 {
-        println!("e2: {e2}");
-    }
-    if let Some(sp) = &o.summary.sapient {
-        let g = |k: &str| sp.get(k).cloned().unwrap_or_default();
-        println!(
-            "sapient: registrations {}, detection reports {} of {} produced, dropped {}, object ids {}; validation errors at the fusion node {}",
-            g("registrations"),
-            g("detection_reports"),
-            g("produced"),
-            g("dropped"),
-            g("object_ids"),
-            sp.get("fusion_node").and_then(|f| f.get("validation_error_count")).cloned().unwrap_or_default()
-        );
-    }
+    print!("{}", link_lines(&o.summary));
     println!("summary: {}", o.dir.join("summary.json").display());
     Ok(())
 }
@@ -233,6 +219,33 @@ pub fn metric_table(s: &Summary) -> String {
     let mut out = String::new();
     for (k, v) in rows {
         out.push_str(&format!("  {k:<32} {v:>12}\n"));
+    }
+    out
+}
+
+/// The E2 and SAPIENT lines of a run's closing report (empty for a link
+/// that was off).
+pub fn link_lines(s: &Summary) -> String {
+    let mut out = String::new();
+    if let Some(e2) = &s.e2 {
+        out += &format!("e2: {e2}\n");
+    }
+    if let Some(sp) = &s.sapient {
+        let g = |k: &str| sp.get(k).cloned().unwrap_or_default();
+        out += &format!(
+            "sapient: registrations {}, detection reports {} of {} produced, status reports {}, errors {}, object ids {}, dropped {}; validation errors at the fusion node {}\n",
+            g("registrations"),
+            g("detection_reports"),
+            g("produced"),
+            g("status_reports"),
+            g("errors"),
+            g("object_ids"),
+            g("dropped"),
+            sp.get("fusion_node")
+                .and_then(|f| f.get("validation_error_count"))
+                .cloned()
+                .unwrap_or_default()
+        );
     }
     out
 }

@@ -95,22 +95,7 @@ pub fn run_with(a: RunArgs, json: bool, observer: &mut dyn RunObserver) -> Resul
     println!();
     print!("{}", crate::live_cmd::metric_table(&o.summary));
     println!("{}", isac_eval::summary_line(&o.summary));
-    if let Some(e2) = &o.summary.e2 {
-        println!("e2: {e2}");
-    }
-    if let Some(sp) = &o.summary.sapient {
-        let g = |k: &str| sp.get(k).cloned().unwrap_or_default();
-        println!(
-            "sapient: registrations {}, detection reports {}, status reports {}, errors {}, object ids {}, dropped {}; validation errors at the fusion node {}",
-            g("registrations"),
-            g("detection_reports"),
-            g("status_reports"),
-            g("errors"),
-            g("object_ids"),
-            g("dropped"),
-            sp.get("fusion_node").and_then(|f| f.get("validation_error_count")).cloned().unwrap_or_default()
-        );
-    }
+    print!("{}", crate::live_cmd::link_lines(&o.summary));
     println!("summary: {}", o.dir.join("summary.json").display());
     Ok(())
 }

@@ -9,7 +9,7 @@
 
 use crate::detsummary::DetectionSummary;
 use crate::manifest::Manifest;
-use crate::run::{asm_config, default_pd_curve, load, C2Link, RunOptions, RunOutput, Timing};
+use crate::run::{asm_config, default_pd_curve, load, RunOptions, RunOutput, Timing};
 use crate::runner::{Observer, Tracking};
 use crate::stages::{self, Pace, QueueLink, QueueSource};
 use crate::timing::{summary_with_speed, Speed};
@@ -167,25 +167,7 @@ pub fn run_live_observed(
     // Everything that can refuse (store, sockets) before the first CPI.
     let prefix = format!("isac:{}-seed{}", s.name, opts.seed);
     let track_store = open_store(&live.store, live.store_ttl_s, live.store_clock, &prefix)?;
-    let fusion = match &opts.c2 {
-        C2Link::Embedded => Some(
-            isac_sapient::RunningFusion::start(
-                "127.0.0.1:0",
-                isac_sapient::FusionConfig {
-                    capture: Some(dir.join("sapient.capture")),
-                    jsonl: Some(dir.join("sapient.jsonl")),
-                    ..isac_sapient::FusionConfig::default()
-                },
-            )
-            .context("embedded SAPIENT fusion node")?,
-        ),
-        _ => None,
-    };
-    let c2_addr = match (&opts.c2, &fusion) {
-        (C2Link::External(a), _) => Some(a.clone()),
-        (_, Some(f)) => Some(f.addr().to_string()),
-        _ => None,
-    };
+    let (fusion, c2_addr) = crate::run::start_c2(&opts.c2, &dir)?;
     let exporter = match &c2_addr {
         Some(addr) => Some(isac_sapient::SapientExporter::spawn(
             isac_sapient::AsmConfig {

@@ -264,25 +264,7 @@ pub fn run_observed(
     observer.run_started(s, opts.seed, &dir);
 
     // SAPIENT: a fusion node (embedded or external) and our ASM as a track sink.
-    let fusion = match &opts.c2 {
-        C2Link::Embedded => Some(
-            isac_sapient::RunningFusion::start(
-                "127.0.0.1:0",
-                isac_sapient::FusionConfig {
-                    capture: Some(dir.join("sapient.capture")),
-                    jsonl: Some(dir.join("sapient.jsonl")),
-                    ..isac_sapient::FusionConfig::default()
-                },
-            )
-            .context("embedded SAPIENT fusion node")?,
-        ),
-        _ => None,
-    };
-    let c2_addr = match (&opts.c2, &fusion) {
-        (C2Link::External(a), _) => Some(a.clone()),
-        (_, Some(f)) => Some(f.addr().to_string()),
-        _ => None,
-    };
+    let (fusion, c2_addr) = start_c2(&opts.c2, &dir)?;
     let mut exporter = match &c2_addr {
         Some(addr) => Some(isac_sapient::SapientExporter::spawn(
             asm_config(s, opts.seed),
@@ -394,6 +376,34 @@ pub fn run_observed(
         timing,
         dropped: stats.dropped,
     })
+}
+
+/// The SAPIENT side of a run: the embedded fusion node (capturing into
+/// `dir`) when asked for, and the address the exporter connects to.
+pub(crate) fn start_c2(
+    c2: &C2Link,
+    dir: &Path,
+) -> Result<(Option<isac_sapient::RunningFusion>, Option<String>)> {
+    let fusion = match c2 {
+        C2Link::Embedded => Some(
+            isac_sapient::RunningFusion::start(
+                "127.0.0.1:0",
+                isac_sapient::FusionConfig {
+                    capture: Some(dir.join("sapient.capture")),
+                    jsonl: Some(dir.join("sapient.jsonl")),
+                    ..isac_sapient::FusionConfig::default()
+                },
+            )
+            .context("embedded SAPIENT fusion node")?,
+        ),
+        _ => None,
+    };
+    let addr = match (c2, &fusion) {
+        (C2Link::External(a), _) => Some(a.clone()),
+        (_, Some(f)) => Some(f.addr().to_string()),
+        _ => None,
+    };
+    Ok((fusion, addr))
 }
 
 /// The `sapient` block of `summary.json`: the ASM's counters, the object
