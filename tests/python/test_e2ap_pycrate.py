@@ -20,6 +20,7 @@ For that vector we compare pycrate's encoding of our values with our bytes.
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 from pathlib import Path
 
@@ -34,7 +35,11 @@ PYCRATE_DECODE_LIMITS = {"ricindication_large": "IE after a fragmented open type
 
 
 def example(*args: str) -> str:
-    cmd = ["cargo", "run", "--quiet", "--release", "-p", "isac-e2", "--example", "e2_vectors", "--", *args]
+    # $ISAC_CARGO_PROFILE (default: release) picks the build: CI passes `dev`
+    # to reuse the test build instead of compiling the release tree.
+    profile = os.environ.get("ISAC_CARGO_PROFILE", "release")
+    cmd = ["cargo", "run", "--quiet", "--profile", profile, "-p", "isac-e2",
+           "--example", "e2_vectors", "--", *args]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=REPO)
     assert proc.returncode == 0, f"`{' '.join(cmd)}` failed:\n{proc.stderr}"
     return proc.stdout
