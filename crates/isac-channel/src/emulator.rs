@@ -102,6 +102,8 @@ pub struct ChannelEmulator {
     rngs: Vec<ChaCha8Rng>,
     zig: Ziggurat,
     normals: Vec<f32>,
+    /// This occasion's impairment ramp over tones (working memory).
+    ramp: Vec<(f32, f32)>,
     realism: crate::realism::Realism,
     pub(crate) scenario: Scenario,
 }
@@ -172,6 +174,7 @@ impl ChannelEmulator {
             rngs: Vec::with_capacity(ports),
             zig: Ziggurat::new(),
             normals: vec![0.0; 2 * tones],
+            ramp: vec![(1.0, 0.0); tones],
             realism,
             scenario: scenario.clone(),
             source,
@@ -402,14 +405,17 @@ impl ChannelEmulator {
             // Common phase from the CFO, linear phase over tones from the timing offset.
             let step = -2.0 * PI * self.df_hz * delay;
             let start = phase - 2.0 * PI * self.f0_hz * delay;
-            for k in 0..t {
+            // The ramp once, then one contiguous pass per port.
+            for (k, r) in self.ramp.iter_mut().enumerate() {
                 let z = Complex64::from_polar(1.0, start + step * k as f64);
-                let (zr, zi) = (z.re as f32, z.im as f32);
-                for p in 0..self.ports {
-                    let i = p * t + k;
-                    let (a, b) = (self.acc_re[i], self.acc_im[i]);
-                    self.acc_re[i] = a * zr - b * zi;
-                    self.acc_im[i] = a * zi + b * zr;
+                *r = (z.re as f32, z.im as f32);
+            }
+            let acc = self.acc_re.chunks_mut(t).zip(self.acc_im.chunks_mut(t));
+            for (re, im) in acc.take(self.ports) {
+                for ((a, b), &(zr, zi)) in re.iter_mut().zip(im.iter_mut()).zip(&self.ramp) {
+                    let (x, y) = (*a, *b);
+                    *a = x * zr - y * zi;
+                    *b = x * zi + y * zr;
                 }
             }
         }

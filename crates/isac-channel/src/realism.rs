@@ -90,6 +90,8 @@ pub struct Realism {
     echo_on: bool,
     /// SRS tones per port.
     tones: usize,
+    /// Working memory of [`Realism::write_static`]: the occasion's tone ramp.
+    ramp: Vec<(f32, f32)>,
 }
 
 impl Realism {
@@ -123,6 +125,7 @@ impl Realism {
             gains: vec![[Complex64::new(1.0, 0.0); CLASSES]; scenario.targets.len()],
             walk_s: vec![0.0; scenario.waveform.occasions_per_cpi],
             tones: scenario.waveform.srs_tones,
+            ramp: vec![(1.0, 0.0); scenario.waveform.srs_tones],
             cfg,
         })
     }
@@ -205,7 +208,7 @@ impl Realism {
     /// into `acc_*`: a copy, times the timing wander's tone ramp
     /// `exp(-j 2 pi (f0 + k df) dt_n)` when on.
     pub fn write_static(
-        &self,
+        &mut self,
         n: usize,
         tone_grid_hz: (f64, f64),
         stat: (&[f32], &[f32]),
@@ -221,13 +224,23 @@ impl Realism {
             return;
         }
         let t = self.tones;
-        for k in 0..t {
+        // The ramp once per occasion, then one contiguous pass per port (a
+        // tone-major walk strided by `tones` through every port was slow).
+        let ramp = &mut self.ramp;
+        ramp.resize(t, (0.0, 0.0));
+        for (k, z) in ramp.iter_mut().enumerate() {
             let ph = -2.0 * PI * (f0_hz + k as f64 * df_hz) * dt;
-            let (zr, zi) = (ph.cos() as f32, ph.sin() as f32);
-            for i in (k..sr.len()).step_by(t) {
-                let (a, b) = (sr[i], si[i]);
-                ar[i] = a * zr - b * zi;
-                ai[i] = a * zi + b * zr;
+            *z = (ph.cos() as f32, ph.sin() as f32);
+        }
+        let rows = sr.chunks(t).zip(si.chunks(t));
+        for ((r_in, i_in), (r_out, i_out)) in rows.zip(ar.chunks_mut(t).zip(ai.chunks_mut(t))) {
+            for ((&(zr, zi), (&a, &b)), (or, oi)) in ramp
+                .iter()
+                .zip(r_in.iter().zip(i_in))
+                .zip(r_out.iter_mut().zip(i_out.iter_mut()))
+            {
+                *or = a * zr - b * zi;
+                *oi = a * zi + b * zr;
             }
         }
     }

@@ -200,19 +200,21 @@ impl OsCfar {
                 let c = c0 + i;
                 let old = row[c - 1 - hr];
                 let new = row[c + hr];
-                let mut p = s.partition_point(|&v| v < old).min(last);
+                // Replace `old` by `new` keeping `s` sorted: find both places by
+                // bisection and move the values between them in one memmove
+                // (an element-by-element shift was the CFAR's hottest loop).
+                let p = s.partition_point(|&v| v < old).min(last);
                 if new >= old {
-                    while p < last && s[p + 1] < new {
-                        s[p] = s[p + 1];
-                        p += 1;
-                    }
+                    // Values after p that are below `new` move one place left.
+                    let q = p + s[p + 1..].partition_point(|&v| v < new);
+                    s.copy_within(p + 1..=q, p);
+                    s[q] = new;
                 } else {
-                    while p > 0 && s[p - 1] > new {
-                        s[p] = s[p - 1];
-                        p -= 1;
-                    }
+                    // Values before p that are above `new` move one place right.
+                    let q = s[..p].partition_point(|&v| v <= new);
+                    s.copy_within(q..p, q + 1);
+                    s[q] = new;
                 }
-                s[p] = new;
                 *o = s[j];
             }
         }

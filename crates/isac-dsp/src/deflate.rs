@@ -60,7 +60,8 @@ pub struct Deflator {
     lowpass_scratch: Vec<Complex64>,
 }
 
-/// `acc += conj(a) * s` elementwise (the `H^H u` accumulation).
+/// `acc += conj(a) * s` elementwise (the `H^H u` accumulation; the compiler
+/// vectorizes this one well, unlike [`dot`]).
 #[inline]
 fn axpy_conj(acc: &mut [Complex32], a: &[Complex32], s: Complex32) {
     for (y, x) in acc.iter_mut().zip(a) {
@@ -69,9 +70,24 @@ fn axpy_conj(acc: &mut [Complex32], a: &[Complex32], s: Complex32) {
     }
 }
 
-/// `sum_k a[k] * b[k]` (no conjugation), accumulated in f32 with 4 lanes.
+/// `sum_k a[k] * b[k]` (no conjugation), accumulated in f32 with 4 lanes
+/// (lane `i` sums the elements `4j + i`, then the lanes are added in order).
 #[inline]
 fn dot(a: &[Complex32], b: &[Complex32]) -> Complex32 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        sse2::dot(a, b)
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        dot_scalar(a, b)
+    }
+}
+
+/// The reference of [`dot`]: the SSE2 path computes exactly this, lane by lane.
+#[cfg_attr(target_arch = "x86_64", allow(dead_code))]
+#[inline]
+fn dot_scalar(a: &[Complex32], b: &[Complex32]) -> Complex32 {
     let mut re = [0f32; 4];
     let mut im = [0f32; 4];
     let mut ca = a.chunks_exact(4);
@@ -87,6 +103,64 @@ fn dot(a: &[Complex32], b: &[Complex32]) -> Complex32 {
         s += x * y;
     }
     s
+}
+
+/// SSE2 form of the power iteration's row dot product (the compiler does not
+/// vectorize this interleaved complex reduction well; it was ~10 % of a run's
+/// instructions). SSE2 is part of every x86_64 target, so no runtime check is
+/// needed. Each lane performs the scalar reference's operations in the same
+/// order, so the results are bit-identical (tested below).
+#[cfg(target_arch = "x86_64")]
+mod sse2 {
+    // SAFETY (every `unsafe` block below): SSE2 is enabled on every x86_64
+    // target, so the intrinsics are available; pointer loads and stores stay
+    // inside the slices, as each block's comment says.
+    use num_complex::Complex32;
+    use std::arch::x86_64::*;
+
+    /// Load 4 interleaved complex values as (re x4, im x4).
+    #[inline(always)]
+    fn load4(x: &[Complex32]) -> (__m128, __m128) {
+        assert!(x.len() >= 4);
+        // SAFETY: `x` holds at least 4 `Complex32` = 8 contiguous f32
+        // (`Complex32` is `repr(C)` {re, im}); unaligned loads.
+        unsafe {
+            let p = x.as_ptr() as *const f32;
+            let (lo, hi) = (_mm_loadu_ps(p), _mm_loadu_ps(p.add(4)));
+            (
+                _mm_shuffle_ps::<0b10_00_10_00>(lo, hi),
+                _mm_shuffle_ps::<0b11_01_11_01>(lo, hi),
+            )
+        }
+    }
+
+    #[inline(always)]
+    fn lanes(v: __m128) -> [f32; 4] {
+        let mut out = [0f32; 4];
+        // SAFETY: `out` is 4 f32; unaligned store.
+        unsafe { _mm_storeu_ps(out.as_mut_ptr(), v) };
+        out
+    }
+
+    pub(super) fn dot(a: &[Complex32], b: &[Complex32]) -> Complex32 {
+        let n = a.len().min(b.len()) / 4 * 4;
+        // SAFETY: arithmetic intrinsics only (loads go through `load4`).
+        let (re, im) = unsafe {
+            let (mut re, mut im) = (_mm_setzero_ps(), _mm_setzero_ps());
+            for j in (0..n).step_by(4) {
+                let (xr, xi) = load4(&a[j..j + 4]);
+                let (yr, yi) = load4(&b[j..j + 4]);
+                re = _mm_add_ps(re, _mm_sub_ps(_mm_mul_ps(xr, yr), _mm_mul_ps(xi, yi)));
+                im = _mm_add_ps(im, _mm_add_ps(_mm_mul_ps(xr, yi), _mm_mul_ps(xi, yr)));
+            }
+            (re, im)
+        };
+        let mut s = Complex32::new(lanes(re).iter().sum(), lanes(im).iter().sum());
+        for (x, y) in a[n..].iter().zip(&b[n..]) {
+            s += x * y;
+        }
+        s
+    }
 }
 
 impl Deflator {
@@ -318,6 +392,23 @@ impl Deflator {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn vector_dot_is_bit_identical_to_the_scalar_reference() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let g = Normal::new(0.0f32, 3.0).unwrap();
+        let mut c = || Complex32::new(g.sample(&mut rng), g.sample(&mut rng));
+        for len in [0usize, 1, 3, 4, 5, 7, 8, 63, 624, 625] {
+            let a: Vec<Complex32> = (0..len).map(|_| c()).collect();
+            let b: Vec<Complex32> = (0..len).map(|_| c()).collect();
+            let (d, r) = (dot(&a, &b), dot_scalar(&a, &b));
+            assert_eq!(
+                (d.re.to_bits(), d.im.to_bits()),
+                (r.re.to_bits(), r.im.to_bits()),
+                "dot, len {len}"
+            );
+        }
+    }
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
     use rand_distr::{Distribution, Normal};

@@ -18,7 +18,7 @@
 //! form, so [`OrderStatistic`] evaluates the integral by composite Simpson
 //! quadrature on the window where `f_(k)` is above `e^-60` of its peak
 //! (deterministic, relative error well below 1e-6), and
-//! [`OrderStatistic::multiplier`] solves `P_FA(alpha) = target` by bisection on
+//! [`OrderStatistic::multiplier`] solves `P_FA(alpha) = target` by bracketed root finding on
 //! `ln alpha` (`P_FA` is strictly decreasing in `alpha`).
 
 /// Regularized upper incomplete gamma `Q(L, x) = P(Gamma(L, 1) > x)` for integer `L >= 1`.
@@ -179,16 +179,56 @@ impl OrderStatistic {
             target > 0.0 && target < 1.0,
             "OrderStatistic::multiplier: target {target}"
         );
+        // f(ln alpha) = ln P_FA(alpha) - ln target: decreasing, smooth where
+        // P_FA is representable (clamped below, so still monotone elsewhere).
+        let ln_target = target.ln();
+        let f = |x: f64| self.pfa(x.exp()).max(f64::MIN_POSITIVE).ln() - ln_target;
         let (mut lo, mut hi) = (-20.0f64, 20.0f64); // ln alpha
+        let (mut f_lo, mut f_hi) = (f(lo), f(hi));
+        if f_lo <= 0.0 {
+            return lo.exp();
+        }
+        if f_hi >= 0.0 {
+            return hi.exp();
+        }
+        // Each P_FA costs a pass over the quadrature: bisect only until the
+        // bracket is one unit of ln alpha wide, then Illinois steps (regula
+        // falsi that halves a stale end), superlinear on this smooth root.
+        let mut stale = 0i8;
         for _ in 0..200 {
-            let mid = 0.5 * (lo + hi);
-            if self.pfa(mid.exp()) > target {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
             if hi - lo < 1e-12 {
                 break;
+            }
+            let bisect = hi - lo > 1.0;
+            let x = if bisect {
+                0.5 * (lo + hi)
+            } else {
+                let x = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
+                // Guard against a step that rounding puts on or outside an end.
+                if x > lo && x < hi {
+                    x
+                } else {
+                    0.5 * (lo + hi)
+                }
+            };
+            let fx = f(x);
+            if fx == 0.0 {
+                return x.exp();
+            }
+            if fx > 0.0 {
+                lo = x;
+                f_lo = fx;
+                if stale == 1 && !bisect {
+                    f_hi *= 0.5;
+                }
+                stale = 1;
+            } else {
+                hi = x;
+                f_hi = fx;
+                if stale == -1 && !bisect {
+                    f_lo *= 0.5;
+                }
+                stale = -1;
             }
         }
         (0.5 * (lo + hi)).exp()
@@ -265,6 +305,40 @@ mod tests {
         let p = hits as f64 / trials as f64;
         // 4 sigma of a binomial at 2 %: 4 * sqrt(0.02 * 0.98 / 1e5) = 0.0018.
         assert!((p - target).abs() < 0.0018, "simulated {p} vs {target}");
+    }
+
+    /// The bisection the solver replaced: the answer to 1e-12 in ln alpha.
+    fn multiplier_by_bisection(os: &OrderStatistic, target: f64) -> f64 {
+        let (mut lo, mut hi) = (-20.0f64, 20.0f64);
+        while hi - lo >= 1e-12 {
+            let mid = 0.5 * (lo + hi);
+            if os.pfa(mid.exp()) > target {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        (0.5 * (lo + hi)).exp()
+    }
+
+    #[test]
+    fn multiplier_equals_plain_bisection() {
+        for (n, k, shape, target) in [
+            (1976usize, 1482usize, 8u32, 1e-4),
+            (1976, 1482, 8, 1e-6),
+            (40, 30, 1, 1e-3),
+            (24, 6, 2, 0.3),
+            (100, 99, 4, 1e-8),
+        ] {
+            let os = OrderStatistic::new(n, k, shape);
+            let (got, want) = (os.multiplier(target), multiplier_by_bisection(&os, target));
+            assert!(
+                ((got - want) / want).abs() < 1e-11,
+                "N {n} k {k} L {shape} target {target}: {got} vs {want}"
+            );
+            let rel = (os.pfa(got) - target).abs() / target;
+            assert!(rel < 1e-9, "P_FA at the multiplier off by {rel}");
+        }
     }
 
     #[test]
