@@ -109,13 +109,13 @@ impl PhySettings {
             ));
         }
         let cw = self.cfar_window();
-        if 2 * cw.half_doppler() >= nd {
+        // Window sizes in u128: guard and train cells come from the file
+        // unbounded, and their sum doubled must not wrap.
+        let window_rows = 2 * cw.guard_doppler as u128 + 2 * cw.train_doppler as u128 + 1;
+        if window_rows > nd as u128 {
             return Err(FieldError::new(
                 "detector.cfar_train_doppler",
-                format!(
-                    "CFAR window of {} Doppler rows does not fit in {nd} bins",
-                    2 * cw.half_doppler() + 1
-                ),
+                format!("CFAR window of {window_rows} Doppler rows does not fit in {nd} bins"),
             ));
         }
         let (lo, hi) = self.range_gate_m;
@@ -125,8 +125,20 @@ impl PhySettings {
                 format!("gate {lo} .. {hi} m is empty"),
             ));
         }
-        let (gate_cols, map_cols) = self.gate_columns();
-        if map_cols > nr {
+        let gate_bins = ((hi - lo) / self.range_bin_m).ceil();
+        if !(gate_bins < nr as f64) {
+            return Err(FieldError::new(
+                "detector.range_gate_max_m",
+                format!(
+                    "gate {lo} .. {hi} m is {gate_bins:.4e} range bins of {} m, more than the \
+                     {nr}-point range transform",
+                    self.range_bin_m
+                ),
+            ));
+        }
+        let (gate_cols, _) = self.gate_columns();
+        let map_cols = gate_cols as u128 + 2 * cw.guard_range as u128 + 2 * cw.train_range as u128;
+        if map_cols > nr as u128 {
             // Name the key the user most likely set: the CFAR's range support
             // when the gate alone fits, the gate otherwise.
             let key = if gate_cols <= nr {
@@ -139,7 +151,7 @@ impl PhySettings {
                 format!(
                     "gate ({gate_cols} bins) plus CFAR support ({} bins each side) is {map_cols} bins, \
                      more than the {nr}-point range transform",
-                    cw.half_range()
+                    cw.guard_range as u128 + cw.train_range as u128
                 ),
             ));
         }
@@ -170,8 +182,10 @@ impl PhySettings {
     /// Range bins tested (the gate) and held (gate plus CFAR support).
     pub fn gate_columns(&self) -> (usize, usize) {
         let (lo, hi) = self.range_gate_m;
-        let gate_cols = ((hi - lo) / self.range_bin_m).ceil() as usize + 1;
-        (gate_cols, gate_cols + 2 * self.cfar_window().half_range())
+        // Saturating: `validate` refuses any gate or window this would clip.
+        let gate_cols = (((hi - lo) / self.range_bin_m).ceil() as usize).saturating_add(1);
+        let half = self.cfar_window().half_range();
+        (gate_cols, gate_cols.saturating_add(half.saturating_mul(2)))
     }
 
     /// Reference time of CPI `k`: the mean of its occasion times, s.

@@ -300,6 +300,15 @@ impl Scenario {
         c.positive("waveform.carrier_hz", w.carrier_hz)?;
         c.positive("waveform.scs_hz", w.scs_hz)?;
         c.nonzero("waveform.carrier_prbs", w.carrier_prbs)?;
+        if w.carrier_prbs > MAX_CARRIER_PRBS {
+            return Err(c.err(
+                "waveform.carrier_prbs",
+                format!(
+                    "{} PRBs is more than the {MAX_CARRIER_PRBS} of any NR carrier (TS 38.101)",
+                    w.carrier_prbs
+                ),
+            ));
+        }
         c.nonzero("waveform.srs_prbs", w.srs_prbs)?;
         if !(w.comb == 2 || w.comb == 4 || w.comb == 8) {
             return Err(c.err(
@@ -310,13 +319,14 @@ impl Scenario {
         if w.comb_offset >= w.comb {
             return Err(c.err("waveform.comb_offset", "must be below the comb"));
         }
-        if w.srs_start_prb + w.srs_prbs > w.carrier_prbs {
+        // carrier_prbs is bounded above; start and count are not yet.
+        if w.srs_prbs > w.carrier_prbs || w.srs_start_prb > w.carrier_prbs - w.srs_prbs {
             return Err(c.err(
                 "waveform.srs_prbs",
                 format!(
                     "SRS PRBs {}..{} do not fit in the {}-PRB carrier",
                     w.srs_start_prb,
-                    w.srs_start_prb + w.srs_prbs,
+                    w.srs_start_prb as u128 + w.srs_prbs as u128,
                     w.carrier_prbs
                 ),
             ));
@@ -586,6 +596,10 @@ impl Scenario {
         (self.detector.range_gate_min_m, max)
     }
 }
+
+/// Most PRBs of an NR carrier (TS 38.101-1/-2 maximum transmission
+/// bandwidth configuration): bounds the SRS tones every stage allocates for.
+pub const MAX_CARRIER_PRBS: usize = 275;
 
 /// Most CPIs of any scenario (about 15 days of sensor time at the paper's
 /// 0.64 s CPI): a bound on every per-CPI allocation of every stage. A run
