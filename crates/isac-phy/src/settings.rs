@@ -126,7 +126,7 @@ impl PhySettings {
             ));
         }
         let gate_bins = ((hi - lo) / self.range_bin_m).ceil();
-        if !(gate_bins < nr as f64) {
+        if gate_bins >= nr as f64 {
             return Err(FieldError::new(
                 "detector.range_gate_max_m",
                 format!(
