@@ -30,4 +30,6 @@ pub use isac_phy::{CapacityMode, DetectorConfig, NmsMode, PhySettings, WindowKin
 pub use isac_tracker::{AssociationKind, TrackerConfig, TrackerMode};
 pub use realism::{ChannelProfile, Fluctuation, PowerReference, RealismConfig, ResolvedRealism};
 pub use trajectory::Trajectory;
-pub use validate::{Gnb, Scenario, Scene, Target, Ue, Waveform, MAX_CARRIER_PRBS, MAX_CPIS};
+pub use validate::{
+    Gnb, Scenario, Scene, Target, Ue, Waveform, MAX_CARRIER_PRBS, MAX_CPIS, MAX_FFT_SIZE,
+};

@@ -359,6 +359,16 @@ impl Scenario {
                 format!("must be at least the {tones} SRS tones"),
             ));
         }
+        // Upper bounds keep every later size product (maps, FFT plans, the
+        // PHY's per-bin notch check) finite; no CPI needs more.
+        for (key, n) in [
+            ("waveform.range_fft_size", w.range_fft_size),
+            ("waveform.doppler_fft_size", w.doppler_fft_size),
+        ] {
+            if n > MAX_FFT_SIZE {
+                return Err(c.err(key, format!("must be at most {}", MAX_FFT_SIZE)));
+            }
+        }
         if w.doppler_fft_size < w.occasions_per_cpi {
             return Err(c.err(
                 "waveform.doppler_fft_size",
@@ -600,6 +610,10 @@ impl Scenario {
 /// Most PRBs of an NR carrier (TS 38.101-1/-2 maximum transmission
 /// bandwidth configuration): bounds the SRS tones every stage allocates for.
 pub const MAX_CARRIER_PRBS: usize = 275;
+
+/// Largest range or Doppler transform a scenario may ask for (2^20 points):
+/// far past any CPI's, small enough that every size derived from it is finite.
+pub const MAX_FFT_SIZE: usize = 1 << 20;
 
 /// Most CPIs of any scenario (about 15 days of sensor time at the paper's
 /// 0.64 s CPI): a bound on every per-CPI allocation of every stage. A run

@@ -3,7 +3,7 @@
 //! pass validation with wrapped sizes without them: each is now one error
 //! naming the file and the field.
 
-use isac_scenario::{Scenario, MAX_CARRIER_PRBS};
+use isac_scenario::{Scenario, MAX_CARRIER_PRBS, MAX_FFT_SIZE};
 
 const BASE: &str = include_str!("../../../scenarios/single-target.toml");
 
@@ -65,5 +65,18 @@ fn absurd_gates_and_cfar_windows_are_errors_naming_the_key() {
     ] {
         let e = err_of(sets);
         assert!(e.starts_with("fz.toml") && e.contains(key), "{sets:?}: {e}");
+    }
+}
+
+#[test]
+fn transform_sizes_past_any_cpi_are_refused() {
+    // Unbounded sizes let the PHY's per-Doppler-bin notch check (and every
+    // map allocation) run for as long as the number asked.
+    for key in ["waveform.range_fft_size", "waveform.doppler_fft_size"] {
+        let e = err_of(&[&format!("{key}=1000000000000")]);
+        assert!(
+            e.contains(key) && e.contains(&MAX_FFT_SIZE.to_string()),
+            "{e}"
+        );
     }
 }
