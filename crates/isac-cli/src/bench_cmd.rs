@@ -98,7 +98,7 @@ pub fn bench(stage: BenchStage) -> Result<()> {
 /// The tracker benchmark as a table.
 fn render_tracker_cases(cases: &[isac_tracker::bench::BenchCase]) -> String {
     let mut out = format!(
-        "{:<12} {:>7} {:>6} {:>5} {:>10} {:>10} {:>10} {:>7} {:>6} {:>9} {:>9}\n",
+        "{:<12} {:>7} {:>6} {:>5} {:>10} {:>10} {:>10} {:>10} {:>7} {:>6} {:>9} {:>9}\n",
         "scene",
         "targets",
         "assoc",
@@ -106,6 +106,7 @@ fn render_tracker_cases(cases: &[isac_tracker::bench::BenchCase]) -> String {
         "mean us",
         "median us",
         "max us",
+        "cpu us",
         "dets",
         "live",
         "confirmed",
@@ -113,7 +114,7 @@ fn render_tracker_cases(cases: &[isac_tracker::bench::BenchCase]) -> String {
     );
     for c in cases {
         out.push_str(&format!(
-            "{:<12} {:>7} {:>6} {:>5} {:>10.1} {:>10.1} {:>10.1} {:>7.1} {:>6.1} {:>9} {:>9}\n",
+            "{:<12} {:>7} {:>6} {:>5} {:>10.1} {:>10.1} {:>10.1} {:>10.1} {:>7.1} {:>6.1} {:>9} {:>9}\n",
             c.scene,
             c.targets,
             c.association,
@@ -121,6 +122,7 @@ fn render_tracker_cases(cases: &[isac_tracker::bench::BenchCase]) -> String {
             c.mean_step_us,
             c.median_step_us,
             c.max_step_us,
+            c.cpu_mean_step_us,
             c.mean_detections,
             c.mean_live_tracks,
             c.confirmed_tracks,

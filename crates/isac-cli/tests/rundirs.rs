@@ -93,10 +93,10 @@ fn settings_are_refused_before_the_directory_exists_and_name_their_key() {
     let d = tmp.path();
     let o = isac_in(
         d,
-        &["run", "paper-3uav", "--set", "tracker.association=mht"],
+        &["run", "paper-3uav", "--set", "tracker.association=pmbm"],
     );
     fails_with(&o, "tracker.association");
-    fails_with(&o, "from --set tracker.association=mht");
+    fails_with(&o, "from --set tracker.association=pmbm");
     let o = isac_in(
         d,
         &[

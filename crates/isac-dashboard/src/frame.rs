@@ -296,6 +296,7 @@ impl Frame {
             metrics: None,
             summary_line: None,
             sapient: None,
+            tracker: None,
             trails: None,
             done: false,
         }

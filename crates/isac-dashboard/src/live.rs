@@ -47,6 +47,7 @@ impl LiveObserver {
             curve,
             run: None,
             sapient: None,
+            tracker: None,
             last_map: None,
             last_rd: None,
             trails: BTreeMap::new(),

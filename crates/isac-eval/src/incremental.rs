@@ -447,6 +447,7 @@ impl IncrementalScorer {
             track_quality: q.summary,
             e2: None,
             sapient: None,
+            tracker: None,
         }
     }
 

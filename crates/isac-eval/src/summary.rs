@@ -226,6 +226,12 @@ pub struct Summary {
     /// E2; absent for an in-process run and for a rescoring.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub e2: Option<serde_json::Value>,
+    /// The tracker's counters (`reports`, `detections`, `tracks`: born,
+    /// confirmed, deleted, `inexact_associations` = track-CPIs an
+    /// associator approximated, MHT budget hits), filled by the runner;
+    /// absent for a rescoring.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tracker: Option<serde_json::Value>,
     /// The SAPIENT export's counters and object ids (per track and per true
     /// target), filled by the runner when the run exported; absent otherwise.
     #[serde(default, skip_serializing_if = "Option::is_none")]

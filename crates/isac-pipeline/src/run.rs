@@ -345,6 +345,7 @@ pub fn run_observed(
     let (mut summary, rows) = score_run_with_table(s, &truth, &tracks, &reports)?;
     write_metrics_per_cpi(&dir.join("metrics_per_cpi.csv"), &rows)?;
     summary.e2 = e2_summary.map(serde_json::to_value).transpose()?;
+    summary.tracker = Some(serde_json::to_value(stats.tracker)?);
     if let Some(x) = exporter {
         let outcome = x.outcome();
         let fusion_summary = fusion.map(|f| f.stop());

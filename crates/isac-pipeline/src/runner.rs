@@ -121,6 +121,9 @@ pub struct ChainStats {
     pub dropped: u64,
     /// Per-stage wall time.
     pub stages: StageSeconds,
+    /// The tracker's counters at the end of the run (births, confirmations,
+    /// inexact associations, MHT budget hits).
+    pub tracker: isac_tracker::TrackerStats,
 }
 
 /// Wall-clock now, Unix seconds (0 if the clock is before 1970).
@@ -275,6 +278,7 @@ pub fn run_chain(
         }
     }
     result.and(finished)?;
+    stats.tracker = tracking.tracker().stats();
     Ok(stats)
 }
 
@@ -358,5 +362,6 @@ where
         sinks_s: t_times.sinks_s,
     };
     stats.dropped = reports.iter().map(|r| r.dropped as u64).sum();
+    stats.tracker = tracking.tracker().stats();
     Ok((stats, reports))
 }

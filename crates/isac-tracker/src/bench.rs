@@ -60,6 +60,10 @@ pub struct BenchCase {
     pub median_step_us: f64,
     /// Slowest step, microseconds.
     pub max_step_us: f64,
+    /// Mean CPU time of the stepping thread per step, microseconds: the
+    /// step's cost on one core, not inflated by other processes sharing it
+    /// (equal to the wall time where the platform has no thread clock).
+    pub cpu_mean_step_us: f64,
     /// Mean detections per CPI.
     pub mean_detections: f64,
     /// Mean live tracks per CPI.
@@ -96,10 +100,17 @@ fn time_case(
     let mut tracker = Tracker::new(tc).expect("preset configs are valid");
     let mut times = Vec::with_capacity(run.reports.len());
     let (mut dets, mut live) = (0usize, 0usize);
+    let mut cpu_us = 0.0;
     for (t, r) in run.times_s.iter().zip(&run.reports) {
         let start = Instant::now();
+        let cpu0 = thread_cpu_s();
         let recs = tracker.step(*t, r).expect("monotonic synthetic time");
+        let cpu1 = thread_cpu_s();
         times.push(start.elapsed().as_secs_f64() * 1e6);
+        cpu_us += match (cpu0, cpu1) {
+            (Some(a), Some(b)) => (b - a) * 1e6,
+            _ => times[times.len() - 1],
+        };
         dets += r.detections.len();
         live += recs.len();
     }
@@ -116,11 +127,30 @@ fn time_case(
         mean_step_us: mean,
         median_step_us: times.get(times.len() / 2).copied().unwrap_or(0.0),
         max_step_us: max,
+        cpu_mean_step_us: cpu_us / n,
         mean_detections: dets as f64 / n,
         mean_live_tracks: live as f64 / n,
         confirmed_tracks: stats.tracks.confirmed,
         inexact_associations: stats.tracks.inexact_associations,
     }
+}
+
+/// CPU time consumed by the calling thread, s (`None` where unavailable).
+#[cfg(unix)]
+fn thread_cpu_s() -> Option<f64> {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable timespec; the call only writes it.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    (rc == 0).then(|| ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9)
+}
+
+/// No thread clock on this platform: the caller falls back to wall time.
+#[cfg(not(unix))]
+fn thread_cpu_s() -> Option<f64> {
+    None
 }
 
 fn time_ekf(reps: usize) -> f64 {
@@ -148,7 +178,7 @@ fn time_ekf(reps: usize) -> f64 {
 }
 
 /// Run the benchmark: the paper's 3 UAVs and a `swarm_targets` swarm, each
-/// through GNN, PDA and JPDA on the baseline config and through both presets.
+/// through GNN, PDA, JPDA and MHT on the baseline config and through both presets.
 pub fn bench(cfg: &BenchConfig) -> BenchReport {
     let scenes = [
         ("paper-3uav", paper_three_uav()),
@@ -160,6 +190,7 @@ pub fn bench(cfg: &BenchConfig) -> BenchReport {
             AssociationKind::Gnn,
             AssociationKind::Pda,
             AssociationKind::Jpda,
+            AssociationKind::Mht,
         ] {
             let tc = TrackerConfig {
                 association: kind,

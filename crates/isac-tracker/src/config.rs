@@ -19,6 +19,9 @@ pub enum AssociationKind {
     Jpda,
     /// Global nearest neighbour (Hungarian).
     Gnn,
+    /// Track-oriented multiple hypothesis tracking with N-scan pruning
+    /// (`mht_scans`, budgets `mht_max_branches`, `mht_max_search_nodes`).
+    Mht,
 }
 
 /// Named starting point of every `[tracker]` key (`tracker.preset`); keys
@@ -193,9 +196,20 @@ pub struct TrackerConfig {
     /// Weight of each new associated detection's SNR in the track's running
     /// echo-strength average (exponential smoothing), in (0, 1].
     pub snr_average_weight: f64,
-    /// JPDA: joint events enumerated per cluster before that cluster falls
-    /// back to per-track PDA (counted as inexact), >= 1.
+    /// JPDA: work budget per cluster, in edges of the exact hypothesis net
+    /// (bounded before it is built; an enumeration of `E` joint events has
+    /// at least `E` edges); past it the cluster uses `jpda_fallback`
+    /// (counted as inexact), >= 1.
     pub jpda_max_events: usize,
+    /// MHT: N of N-scan pruning, the scans an assignment stays open
+    /// (1 = decided at once, GNN's assignment), in 1..=[`MAX_MHT_SCANS`].
+    pub mht_scans: usize,
+    /// MHT: branches (track hypotheses) kept per track after each scan's
+    /// expansion, >= 1; counted in `mht_branch_limited` when it binds.
+    pub mht_max_branches: usize,
+    /// MHT: children visited per cluster by the search for the best global
+    /// hypothesis, >= 1; counted in `mht_search_limited` when it binds.
+    pub mht_max_search_nodes: usize,
     /// Incumbent priority: a tentative track may not use a detection that lies
     /// inside a confirmed track's gate (stops clutter-born tracks from walking
     /// onto a confirmed target and duplicating it).
@@ -296,6 +310,9 @@ pub(crate) fn base() -> TrackerConfig {
         birth_velocity_sigma_mps: 3.0,
         snr_average_weight: 0.25,
         jpda_max_events: 50_000,
+        mht_scans: 3,
+        mht_max_branches: 12,
+        mht_max_search_nodes: 100_000,
         incumbent_priority: true,
         duplicate_distance2: 4.0,
         notch_aware: true,
@@ -303,6 +320,10 @@ pub(crate) fn base() -> TrackerConfig {
         blind_coast_max_s: 10.0,
     }
 }
+
+/// Longest MHT window: past it each scan multiplies branches without a
+/// decision the budgets would not cut anyway.
+pub const MAX_MHT_SCANS: usize = 10;
 
 /// Gauss-Newton relinearizations per update beyond which the iterated EKF
 /// only costs time (it converges in a few on the bistatic model).
@@ -419,6 +440,14 @@ impl TrackerConfig {
         }
         FieldError::nonzero("delete_after_misses", t.delete_after_misses)?;
         FieldError::nonzero("jpda_max_events", t.jpda_max_events)?;
+        FieldError::nonzero("mht_max_branches", t.mht_max_branches)?;
+        FieldError::nonzero("mht_max_search_nodes", t.mht_max_search_nodes)?;
+        if !(1..=MAX_MHT_SCANS).contains(&t.mht_scans) {
+            return Err(FieldError::new(
+                "mht_scans",
+                format!("must be in 1..={MAX_MHT_SCANS}, got {}", t.mht_scans),
+            ));
+        }
         if t.iterated_updates > MAX_ITERATED_UPDATES {
             return Err(FieldError::new(
                 "iterated_updates",

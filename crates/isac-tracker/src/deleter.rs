@@ -75,7 +75,13 @@ fn duplicates<const N: usize>(a: &Track<N>, b: &Track<N>, t_s: f64, gate: f64) -
         return false;
     }
     let d = a.state.mean - b.state.mean;
-    match (a.state.covariance + b.state.covariance).try_inverse() {
+    let sum = a.state.covariance + b.state.covariance;
+    // d^T S^-1 d >= d_i^2 / S_ii for every component of a positive definite
+    // S: most pairs are rejected here, before any factorization.
+    if (0..N).any(|i| d[i] * d[i] >= gate * sum[(i, i)]) {
+        return false;
+    }
+    match sum.try_inverse() {
         Some(inv) => (d.transpose() * inv * d)[(0, 0)] < gate,
         None => false,
     }

@@ -11,7 +11,7 @@
 //! | update | [`Updater`] | [`ExtendedKalmanUpdater`] (Joseph form optional), [`CubatureKalmanUpdater`] |
 //! | noise | [`MeasurementModel::noise_covariance_with`] | constant `R`, or [`SensorNoise`] per detection |
 //! | gating | [`Hypothesiser`] | [`DistanceHypothesiser`] (`d^2 < gate`, missed always enumerated) |
-//! | association | [`DataAssociator`] | [`Pda`], [`Jpda`] (exact, or belief propagation past its budget), [`Gnn`] |
+//! | association | [`DataAssociator`] | [`Pda`], [`Jpda`] (exact, or belief propagation past its budget), [`Gnn`]; track-oriented MHT with N-scan pruning ([`mht`]) |
 //! | birth | [`Initiator`] | [`InhibitingInitiator`] (inversion, inhibition, ground veto, elevation escape; or existence-weighted) |
 //! | death | [`Deleter`] | [`MissDeleter`] (misses, M-of-N, coast-bridging horizon; or existence) |
 //!
@@ -33,6 +33,7 @@ mod error;
 pub mod hypothesis;
 pub mod initiator;
 pub mod measurement;
+pub mod mht;
 pub mod motion;
 pub mod multi;
 pub mod noise;

@@ -54,6 +54,13 @@ pub struct StepCounts {
     pub inexact_associations: u64,
     /// Track-CPIs whose miss the Doppler blind zone excused.
     pub blind_misses: u64,
+    /// MHT: track-CPIs whose children exceeded `tracker.mht_max_branches`
+    /// (the lowest-scoring were dropped).
+    pub mht_branch_limited: u64,
+    /// MHT: cluster-CPIs whose global-hypothesis search reached
+    /// `tracker.mht_max_search_nodes` (the best hypothesis found so far was
+    /// used; its tracks are also counted in `inexact_associations`).
+    pub mht_search_limited: u64,
 }
 
 /// The composed tracker.
@@ -64,8 +71,10 @@ pub struct MultiTargetTracker<const N: usize, const M: usize, O: BistaticModel<N
     pub updater: Arc<dyn Updater<N, M>>,
     /// Gating and hypothesis weights.
     pub hypothesiser: Box<dyn Hypothesiser<N, M>>,
-    /// The swappable part: GNN, PDA or JPDA.
+    /// The swappable part: GNN, PDA or JPDA (not consulted while `mht` is set).
     pub associator: Box<dyn DataAssociator<N, M>>,
+    /// Track-oriented MHT in place of `associator` (`tracker.association = "mht"`).
+    pub mht: Option<crate::mht::MhtTracks<N>>,
     /// Births.
     pub initiator: Box<dyn Initiator<N, M, O>>,
     /// Deaths.
@@ -83,6 +92,24 @@ pub struct MultiTargetTracker<const N: usize, const M: usize, O: BistaticModel<N
 impl<const N: usize, const M: usize, O: BistaticModel<N, M>> MultiTargetTracker<N, M, O> {
     /// One report: hypothesise, associate, update, initiate, delete.
     pub fn step(&mut self, model: &O, obs: &Observations<M>, t_s: f64) {
+        let (hyps, used, explained) = if self.mht.is_some() {
+            let scan = self.associate_mht(model, obs, t_s);
+            (scan.hyps, scan.used, scan.explained)
+        } else {
+            self.associate_single(model, obs, t_s)
+        };
+        self.birth_and_death(model, obs, &used, &explained, &hyps, t_s);
+    }
+
+    /// Hypothesise and associate with the single-scan associator, folding
+    /// each track's association in; returns the hypotheses, the detections
+    /// used and how much of each the tracks explain.
+    fn associate_single(
+        &mut self,
+        model: &O,
+        obs: &Observations<M>,
+        t_s: f64,
+    ) -> (Vec<TrackHypotheses<N, M>>, Vec<bool>, Vec<f64>) {
         let mut hyps: Vec<TrackHypotheses<N, M>> = self
             .tracks
             .iter()
@@ -141,9 +168,22 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> MultiTargetTracker<
             self.counts.inexact_associations += u64::from(!a.exact);
             self.counts.blind_misses += u64::from(track.blind_last_step);
         }
+        (hyps, used, explained)
+    }
+
+    /// Births from what the tracks left unexplained, then deletions.
+    fn birth_and_death(
+        &mut self,
+        model: &O,
+        obs: &Observations<M>,
+        used: &[bool],
+        explained: &[f64],
+        hyps: &[TrackHypotheses<N, M>],
+        t_s: f64,
+    ) {
         for b in self
             .initiator
-            .initiate(model, obs, &used, &explained, &hyps, t_s)
+            .initiate(model, obs, used, explained, hyps, t_s)
         {
             self.last_id += 1;
             self.counts.born += 1;
@@ -188,6 +228,10 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> MultiTargetTracker<
         self.tracks
             .retain(|_| !flags.next().copied().unwrap_or(false));
         self.counts.deleted += doomed.iter().filter(|d| **d).count() as u64;
+        if let Some(m) = &mut self.mht {
+            let live: std::collections::HashSet<u64> = self.tracks.iter().map(|t| t.id).collect();
+            m.trees.retain(|id, _| live.contains(id));
+        }
     }
 
     /// Records of every live track at `t_s`: predictions read from the filter
@@ -257,10 +301,17 @@ fn yield_to_confirmed<const N: usize, const M: usize>(
     }
     for (t, th) in tracks.iter().zip(hyps.iter_mut()) {
         if t.status == TrackStatus::Tentative {
-            th.hypotheses.retain(|h| match h.detection() {
-                None => true,
-                Some(j) => !claimed[j],
-            });
+            // `detection_predictions` is aligned with `hypotheses`: drop both.
+            let keep: Vec<bool> = th
+                .hypotheses
+                .iter()
+                .map(|h| h.detection().is_none_or(|j| !claimed[j]))
+                .collect();
+            let mut k = keep.iter();
+            th.hypotheses.retain(|_| *k.next().unwrap_or(&true));
+            let mut k = keep.iter();
+            th.detection_predictions
+                .retain(|_| *k.next().unwrap_or(&true));
         }
     }
 }
@@ -270,7 +321,7 @@ fn yield_to_confirmed<const N: usize, const M: usize>(
 /// Gaussian. With no detection weight the posterior is left untouched. A
 /// confirmed track's miss while blind (and within the blind-coast cap) is
 /// recorded as excused.
-fn absorb<const N: usize, const M: usize, O: BistaticModel<N, M>>(
+pub(crate) fn absorb<const N: usize, const M: usize, O: BistaticModel<N, M>>(
     track: &mut Track<N>,
     th: &TrackHypotheses<N, M>,
     a: &Association,

@@ -3,6 +3,7 @@
 //! [`TrackRecord`]s. The report carries its own bistatic geometry, so the
 //! tracker knows nothing of the scene.
 
+use crate::associate::mht::MhtConfig;
 use crate::associate::{DataAssociator, Gnn, Jpda, Pda};
 use crate::config::{
     AssociationKind, BirthModel, NoiseModel, TrackerConfig, TrackerMode, UpdaterKind,
@@ -13,6 +14,7 @@ use crate::error::TrackerError;
 use crate::hypothesis::{DistanceHypothesiser, DopplerNotch, Observations};
 use crate::initiator::{ExistenceBirth, InhibitingInitiator};
 use crate::measurement::{Bistatic2d, Bistatic3d, BistaticModel, Sigmas};
+use crate::mht::MhtTracks;
 use crate::motion::ConstantVelocity;
 use crate::multi::{Management, MultiTargetTracker, StepCounts};
 use crate::noise::SensorNoise;
@@ -79,7 +81,16 @@ where
             fallback: cfg.jpda_fallback,
         }),
         AssociationKind::Pda => Box::new(Pda),
+        // Not consulted: the MHT below replaces it.
+        AssociationKind::Mht => Box::new(Gnn),
     };
+    let mht = (cfg.association == AssociationKind::Mht).then(|| {
+        MhtTracks::new(MhtConfig {
+            scans: cfg.mht_scans,
+            max_branches: cfg.mht_max_branches,
+            max_search_nodes: cfg.mht_max_search_nodes,
+        })
+    });
     let bridge = cfg.coast_bridging.then_some(cfg.coast_bridge_max_s);
     let existence = cfg.birth_model == BirthModel::Existence;
     // The half-width is the detector's, taken from each report (see
@@ -104,6 +115,7 @@ where
             survival_probability: existence.then_some(cfg.survival_probability),
         }),
         associator,
+        mht,
         initiator: Box::new(InhibitingInitiator {
             updater,
             gate: cfg.gate,

@@ -1,11 +1,14 @@
 //! The [`DataAssociator`] role: turn every track's hypotheses into
-//! association weights. GNN, PDA and JPDA are interchangeable parts; the
+//! association weights. GNN, PDA and JPDA are interchangeable parts (the
+//! MHT of [`mht`] keeps branches across scans instead, see `crate::mht`); the
 //! tracker turns weights into a posterior the same way for all three
 //! (a Gaussian mixture over hypotheses, reduced to one Gaussian).
 
+mod ehm;
 mod gnn;
-mod jpda;
+pub(crate) mod jpda;
 pub mod lbp;
+pub mod mht;
 mod pda;
 
 pub use gnn::Gnn;
