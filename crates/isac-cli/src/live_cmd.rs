@@ -223,10 +223,22 @@ pub fn metric_table(s: &Summary) -> String {
     out
 }
 
-/// The E2 and SAPIENT lines of a run's closing report (empty for a link
-/// that was off).
+/// The tracker, E2 and SAPIENT lines of a run's closing report (each
+/// absent when its block is: a rescoring, a link that was off).
 pub fn link_lines(s: &Summary) -> String {
     let mut out = String::new();
+    if let Some(t) = s.tracker.as_ref().and_then(|t| t.get("tracks")) {
+        let g = |k: &str| t.get(k).cloned().unwrap_or_default();
+        out += &format!(
+            "tracker: born {}, confirmed {}, deleted {}, inexact associations {} (track-CPIs an associator approximated), MHT branch budget hits {}, search budget hits {}\n",
+            g("born"),
+            g("confirmed"),
+            g("deleted"),
+            g("inexact_associations"),
+            g("mht_branch_limited"),
+            g("mht_search_limited")
+        );
+    }
     if let Some(e2) = &s.e2 {
         out += &format!("e2: {e2}\n");
     }

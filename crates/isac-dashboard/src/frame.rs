@@ -296,7 +296,6 @@ impl Frame {
             metrics: None,
             summary_line: None,
             sapient: None,
-            tracker: None,
             trails: None,
             done: false,
         }

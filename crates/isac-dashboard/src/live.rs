@@ -47,7 +47,6 @@ impl LiveObserver {
             curve,
             run: None,
             sapient: None,
-            tracker: None,
             last_map: None,
             last_rd: None,
             trails: BTreeMap::new(),

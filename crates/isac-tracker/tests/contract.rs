@@ -358,7 +358,10 @@ fn bad_input_is_an_error_naming_the_field() {
     assert!(e.to_string().contains("tracker.gate"), "{e}");
     // An associator that does not exist is refused by the file format.
     let pmbm = serde_json::from_str::<AssociationKind>("\"pmbm\"").unwrap_err();
-    assert!(pmbm.to_string().contains("unknown variant `pmbm`"), "{pmbm}");
+    assert!(
+        pmbm.to_string().contains("unknown variant `pmbm`"),
+        "{pmbm}"
+    );
     let data = generate(&SynthConfig::paper(1.0, 0.0, 1), &single_target());
     let mut t = Tracker::new(&TrackerConfig::baseline()).unwrap();
     t.step(5.0, &data.reports[0]).unwrap();
