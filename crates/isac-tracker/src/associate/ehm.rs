@@ -68,14 +68,14 @@ pub(crate) fn net_marginals<const N: usize, const M: usize>(
     }
     // keep[l]: bits still gated by a layer >= l.
     let layers = order.len();
-    let mut keep: Vec<Key> = vec![0; layers + 1];
-    for l in 0..=layers {
-        for (b, &lb) in last.iter().enumerate() {
-            if lb >= l {
-                keep[l] |= 1 << b;
-            }
-        }
-    }
+    let keep: Vec<Key> = (0..=layers)
+        .map(|l| {
+            last.iter()
+                .enumerate()
+                .filter(|(_, &lb)| lb >= l)
+                .fold(0, |k, (b, _)| k | (1 << b))
+        })
+        .collect();
     // Bound on the net's edges: a layer's nodes are subsets of its frontier
     // (bits seen before it and still gated).
     let mut seen: Key = 0;
