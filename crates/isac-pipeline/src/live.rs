@@ -383,10 +383,12 @@ pub fn run_live_observed(
     let _ = done_tx.send(());
     rt.shutdown_timeout(Duration::from_secs(1));
     let (n, scorer, detsum, dropped) = recorded?;
-    let (sensed, e2, tracker_s, stored, exported) = (sensed?, e2?, tracker_s?, stored?, exported?);
+    let (sensed, e2, (tracker_s, tracker_stats), stored, exported) =
+        (sensed?, e2?, tracker_s?, stored?, exported?);
 
     // Summary, as the batch run writes it, plus the live blocks.
     let mut summary = scorer.finish();
+    summary.tracker = Some(serde_json::to_value(tracker_stats)?);
     if let Some((xs, ns)) = &e2_stats {
         summary.e2 = Some(serde_json::to_value(
             xs.snapshot().summary(Some(&ns.snapshot())),

@@ -138,12 +138,14 @@ impl DetectionSource for QueueSource {
     }
 }
 
-/// The tracker over whatever the E2 link delivers, each CPI's tracks to `tx`.
+/// The tracker over whatever the E2 link delivers, each CPI's tracks to `tx`;
+/// returns its wall time, s, and its counters at the end (the summary's
+/// `tracker` block, as the one-loop run writes it).
 pub fn tracking(
     mut tracking: Tracking,
     mut source: Box<dyn DetectionSource + Send>,
     tx: Sender<TrackSet>,
-) -> Result<f64, ChainError> {
+) -> Result<(f64, isac_tracker::TrackerStats), ChainError> {
     let mut times = StageSeconds::default();
     while let Some(report) = source.next_report()? {
         let set = tracking.step(&report, &mut times)?;
@@ -151,7 +153,7 @@ pub fn tracking(
             break;
         }
     }
-    Ok(times.tracker_s)
+    Ok((times.tracker_s, tracking.tracker().stats()))
 }
 
 /// What the store task did.
