@@ -373,7 +373,7 @@ pub fn replay_records(
             }
             let truth = all_truth(s);
             let g = s.geometry();
-            let summary = score(
+            let mut summary = score(
                 &RunData {
                     truth: &truth,
                     tracks: &tracks,
@@ -383,6 +383,8 @@ pub fn replay_records(
                 },
                 &settings.eval,
             )?;
+            // The tracker's counters, as the run writes them.
+            summary.tracker = Some(serde_json::to_value(tracker.stats())?);
             let gaps: Vec<f64> = reports.windows(2).map(|w| w[1].t - w[0].t).collect();
             let (gap_mean_s, gap_max_s) = gap_stats(&gaps);
             Ok(ReplayResult {

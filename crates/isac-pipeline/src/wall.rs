@@ -303,6 +303,7 @@ pub fn replay_wall(
     summary.counts.detection_reports = cpi.counts.detection_reports;
     let coverage_ceiling = ceiling_over_gaps(&clock.gaps_s(), ttl_s);
     summary.coverage_ceiling = coverage_ceiling;
+    summary.tracker = Some(serde_json::to_value(tracker.stats())?);
     Ok(WallRun {
         tracks: published.into_iter().map(|(_, r)| r).collect(),
         visible,
