@@ -35,11 +35,14 @@ PYCRATE_DECODE_LIMITS = {"ricindication_large": "IE after a fragmented open type
 
 
 def example(*args: str) -> str:
-    # $ISAC_CARGO_PROFILE (default: release) picks the build: CI passes `dev`
-    # to reuse the test build instead of compiling the release tree.
-    profile = os.environ.get("ISAC_CARGO_PROFILE", "release")
-    cmd = ["cargo", "run", "--quiet", "--profile", profile, "-p", "isac-e2",
-           "--example", "e2_vectors", "--", *args]
+    # $ISAC_E2_VECTORS: an already built example binary (CI passes the test
+    # build's); otherwise cargo builds and runs it.
+    built = os.environ.get("ISAC_E2_VECTORS")
+    if built:
+        cmd = [built, *args]
+    else:
+        cmd = ["cargo", "run", "--quiet", "--release", "-p", "isac-e2",
+               "--example", "e2_vectors", "--", *args]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=REPO)
     assert proc.returncode == 0, f"`{' '.join(cmd)}` failed:\n{proc.stderr}"
     return proc.stdout
