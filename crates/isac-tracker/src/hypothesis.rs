@@ -125,6 +125,22 @@ pub struct TrackHypotheses<const N: usize, const M: usize> {
 }
 
 impl<const N: usize, const M: usize> TrackHypotheses<N, M> {
+    /// Drop the detection hypotheses whose detection is `claimed` (by a
+    /// confirmed track: incumbent priority), keeping `detection_predictions`
+    /// aligned with `hypotheses`.
+    pub(crate) fn drop_claimed(&mut self, claimed: &[bool]) {
+        let keep: Vec<bool> = self
+            .hypotheses
+            .iter()
+            .map(|h| h.detection().is_none_or(|j| !claimed[j]))
+            .collect();
+        let mut k = keep.iter();
+        self.hypotheses.retain(|_| *k.next().unwrap_or(&true));
+        let mut k = keep.iter();
+        self.detection_predictions
+            .retain(|_| *k.next().unwrap_or(&true));
+    }
+
     /// The measurement prediction hypothesis `k` was weighed with.
     pub fn prediction_for(&self, k: usize) -> Option<&MeasurementPrediction<N, M>> {
         match self.detection_predictions.get(k) {

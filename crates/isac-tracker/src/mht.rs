@@ -148,17 +148,7 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> MultiTargetTracker<
         for (t, per_branch) in self.tracks.iter().zip(hyps.iter_mut()) {
             if t.status == TrackStatus::Tentative {
                 for th in per_branch.iter_mut() {
-                    // Keep `detection_predictions` aligned with `hypotheses`.
-                    let keep: Vec<bool> = th
-                        .hypotheses
-                        .iter()
-                        .map(|h| h.detection().is_none_or(|j| !claimed[j]))
-                        .collect();
-                    let mut k = keep.iter();
-                    th.hypotheses.retain(|_| *k.next().unwrap_or(&true));
-                    let mut k = keep.iter();
-                    th.detection_predictions
-                        .retain(|_| *k.next().unwrap_or(&true));
+                    th.drop_claimed(&claimed);
                 }
             }
         }

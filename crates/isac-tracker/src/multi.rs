@@ -301,17 +301,7 @@ fn yield_to_confirmed<const N: usize, const M: usize>(
     }
     for (t, th) in tracks.iter().zip(hyps.iter_mut()) {
         if t.status == TrackStatus::Tentative {
-            // `detection_predictions` is aligned with `hypotheses`: drop both.
-            let keep: Vec<bool> = th
-                .hypotheses
-                .iter()
-                .map(|h| h.detection().is_none_or(|j| !claimed[j]))
-                .collect();
-            let mut k = keep.iter();
-            th.hypotheses.retain(|_| *k.next().unwrap_or(&true));
-            let mut k = keep.iter();
-            th.detection_predictions
-                .retain(|_| *k.next().unwrap_or(&true));
+            th.drop_claimed(&claimed);
         }
     }
 }

@@ -44,15 +44,6 @@ fn event_bound<const N: usize, const M: usize>(
     })
 }
 
-/// Union-find root with path halving.
-fn root(parent: &mut [usize], mut i: usize) -> usize {
-    while parent[i] != i {
-        parent[i] = parent[parent[i]];
-        i = parent[i];
-    }
-    i
-}
-
 /// Clusters of track indices linked through shared gated detections.
 pub(crate) fn clusters<const N: usize, const M: usize>(
     tracks: &[TrackHypotheses<N, M>],
@@ -65,22 +56,15 @@ pub(crate) fn clusters<const N: usize, const M: usize>(
             if owner[j] == usize::MAX {
                 owner[j] = i;
             } else {
-                let (a, b) = (root(&mut parent, owner[j]), root(&mut parent, i));
+                let (a, b) = (
+                    super::root(&mut parent, owner[j]),
+                    super::root(&mut parent, i),
+                );
                 parent[a] = b;
             }
         }
     }
-    let mut groups: Vec<Vec<usize>> = Vec::new();
-    let mut slot = vec![usize::MAX; tracks.len()];
-    for i in 0..tracks.len() {
-        let r = root(&mut parent, i);
-        if slot[r] == usize::MAX {
-            slot[r] = groups.len();
-            groups.push(Vec::new());
-        }
-        groups[slot[r]].push(i);
-    }
-    groups
+    super::groups(&mut parent)
 }
 
 /// Exact marginals by enumerating every joint event: the reference the

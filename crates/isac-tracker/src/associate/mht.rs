@@ -266,14 +266,6 @@ fn window_keys<S>(tree: &TrackTree<S>, c: &Expansion, scan: u64) -> Vec<Key> {
     k
 }
 
-fn root(parent: &mut [usize], mut i: usize) -> usize {
-    while parent[i] != i {
-        parent[i] = parent[parent[i]];
-        i = parent[i];
-    }
-    i
-}
-
 /// Tracks linked through a shared (scan, detection) in any child's window.
 fn clusters(keys: &[Vec<Vec<Key>>]) -> Vec<Vec<usize>> {
     let mut parent: Vec<usize> = (0..keys.len()).collect();
@@ -285,23 +277,13 @@ fn clusters(keys: &[Vec<Vec<Key>>]) -> Vec<Vec<usize>> {
                     owner.insert(*k, i);
                 }
                 Some(&o) => {
-                    let (a, b) = (root(&mut parent, o), root(&mut parent, i));
+                    let (a, b) = (super::root(&mut parent, o), super::root(&mut parent, i));
                     parent[a] = b;
                 }
             }
         }
     }
-    let mut slot = vec![usize::MAX; keys.len()];
-    let mut groups: Vec<Vec<usize>> = Vec::new();
-    for i in 0..keys.len() {
-        let r = root(&mut parent, i);
-        if slot[r] == usize::MAX {
-            slot[r] = groups.len();
-            groups.push(Vec::new());
-        }
-        groups[slot[r]].push(i);
-    }
-    groups
+    super::groups(&mut parent)
 }
 
 /// `suffix[d]` = sum of the best child score of members `d..`.

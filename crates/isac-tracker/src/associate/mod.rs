@@ -53,3 +53,28 @@ pub(crate) fn normalized(raw: &[f64]) -> Vec<f64> {
         w
     }
 }
+
+/// Union-find root with path halving (the clustering of JPDA and the MHT).
+pub(crate) fn root(parent: &mut [usize], mut i: usize) -> usize {
+    while parent[i] != i {
+        parent[i] = parent[parent[i]];
+        i = parent[i];
+    }
+    i
+}
+
+/// The groups of a union-find forest over `0..parent.len()`, each in
+/// increasing index order, groups ordered by their first member.
+pub(crate) fn groups(parent: &mut [usize]) -> Vec<Vec<usize>> {
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    let mut slot = vec![usize::MAX; parent.len()];
+    for i in 0..parent.len() {
+        let r = root(parent, i);
+        if slot[r] == usize::MAX {
+            slot[r] = groups.len();
+            groups.push(Vec::new());
+        }
+        groups[slot[r]].push(i);
+    }
+    groups
+}
