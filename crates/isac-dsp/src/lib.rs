@@ -20,6 +20,7 @@
 //! | [`angle`] | interferometric azimuth / elevation on a planar array |
 //! | [`interp`] | sub-bin peak interpolation |
 //! | [`sync`] | per-occasion timing / common-phase estimation against a reference |
+//! | [`simd`] | run-time choice of an AVX2 build of a hot loop (same bits as the baseline) |
 #![deny(missing_docs)]
 
 pub mod angle;
@@ -29,6 +30,7 @@ pub mod gamma;
 pub mod interp;
 pub mod localmax;
 pub mod nms;
+pub mod simd;
 pub mod slowtime;
 pub mod sync;
 pub mod window;

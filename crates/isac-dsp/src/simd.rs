@@ -1,0 +1,94 @@
+//! Run-time dispatch of hot loops to an AVX2 build of the same code.
+//!
+//! [`multiversion!`](crate::multiversion) compiles one function body twice:
+//! once for the baseline target (SSE2 on x86_64) and once with AVX2 enabled,
+//! and picks the AVX2 build when the CPU has it. The body is plain Rust: the
+//! compiler vectorizes it 8 lanes wide instead of 4. Rust never contracts a
+//! multiply and an add into an FMA, so element-wise loops give the same bits
+//! on both builds; a body whose result depends on the order of a reduction must
+//! keep that order explicit. Each user tests the two builds bit for bit.
+
+/// Environment variable that, set to `baseline`, keeps every hot loop on its
+/// baseline build (to check on a given machine that both builds agree).
+pub const SIMD_ENV: &str = "ISAC_SIMD";
+
+/// Whether the AVX2 builds are taken: the CPU has AVX2 and `ISAC_SIMD` is not
+/// `baseline` (read once per process).
+#[inline]
+pub fn has_avx2() -> bool {
+    static ON: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *ON.get_or_init(|| {
+        let wanted = std::env::var(SIMD_ENV).map_or(true, |v| v != "baseline");
+        wanted && cpu_has_avx2()
+    })
+}
+
+fn cpu_has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// Define `fn $name(args) -> ret { body }` that runs an AVX2 build of `body`
+/// when the CPU has AVX2, and `fn $baseline(args)` that always runs the
+/// baseline build (for the bit-for-bit tests). Arguments are `name: Type`
+/// pairs without patterns; the body must not use `self`.
+#[macro_export]
+macro_rules! multiversion {
+    (
+        $(#[$meta:meta])*
+        $vis:vis fn $name:ident / $baseline:ident ($($arg:ident : $ty:ty),* $(,)?) $(-> $ret:ty)?
+        $body:block
+    ) => {
+        $(#[$meta])*
+        #[inline]
+        $vis fn $name($($arg: $ty),*) $(-> $ret)? {
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[target_feature(enable = "avx2")]
+                unsafe fn avx2($($arg: $ty),*) $(-> $ret)? {
+                    $baseline($($arg),*)
+                }
+                if $crate::simd::has_avx2() {
+                    // SAFETY: the CPU has AVX2 (checked at run time just above).
+                    return unsafe { avx2($($arg),*) };
+                }
+            }
+            $baseline($($arg),*)
+        }
+
+        /// The baseline (non-AVX2) build of the function of the same name
+        /// without the suffix; identical results, kept for tests.
+        #[inline(always)]
+        #[allow(dead_code)]
+        $vis fn $baseline($($arg: $ty),*) $(-> $ret)? $body
+    };
+}
+
+#[cfg(test)]
+mod tests {
+    crate::multiversion! {
+        fn scaled_sum / scaled_sum_baseline(a: &[f32], b: &[f32], out: &mut [f32]) {
+            for ((o, &x), &y) in out.iter_mut().zip(a).zip(b) {
+                *o = 0.5 * x - y * 3.25;
+            }
+        }
+    }
+
+    #[test]
+    fn both_builds_agree_bit_for_bit() {
+        let a: Vec<f32> = (0..1003).map(|i| (i as f32 * 0.37).sin()).collect();
+        let b: Vec<f32> = (0..1003).map(|i| (i as f32 * 1.13).cos() * 1e3).collect();
+        let (mut x, mut y) = (vec![0.0; 1003], vec![0.0; 1003]);
+        scaled_sum(&a, &b, &mut x);
+        scaled_sum_baseline(&a, &b, &mut y);
+        let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&x), bits(&y));
+        assert_eq!(x[10], 0.5 * a[10] - b[10] * 3.25);
+    }
+}
