@@ -100,9 +100,75 @@ pub struct OsCfar {
     gather: Vec<f32>,
 }
 
-#[inline]
-fn count_below(xs: &[f32], alpha: f32, cut: f32) -> u32 {
-    xs.iter().map(|&x| (alpha * x < cut) as u32).sum()
+crate::multiversion! {
+    /// How many training values `x` of `xs` have `alpha * x < cut`.
+    fn count_below / count_below_baseline(xs: &[f32], alpha: f32, cut: f32) -> u32 {
+        xs.iter().map(|&x| (alpha * x < cut) as u32).sum()
+    }
+}
+
+crate::multiversion! {
+    /// `lb[i] = min(lb[i], src[i])`.
+    fn min_into / min_into_baseline(lb: &mut [f32], src: &[f32]) {
+        for (l, &s) in lb.iter_mut().zip(src) {
+            *l = l.min(s);
+        }
+    }
+}
+
+/// How many of `xs` are below `v` (for a sorted `xs`, the place where `v`
+/// goes before its equals): a branch-free count that vectorizes, faster than
+/// bisection on windows this short. Inlined into [`sliding_rank`]'s builds.
+#[inline(always)]
+fn count_lt(xs: &[f32], v: f32) -> usize {
+    xs.iter().map(|&x| (x < v) as u32).sum::<u32>() as usize
+}
+
+/// How many of `xs` are at most `v` (see [`count_lt`]).
+#[inline(always)]
+fn count_le(xs: &[f32], v: f32) -> usize {
+    xs.iter().map(|&x| (x <= v) as u32).sum::<u32>() as usize
+}
+
+crate::multiversion! {
+    /// The `j`-th smallest (0-based) of `row[c - hr ..= c + hr]` for the
+    /// `out.len()` centres `c = c0, c0 + 1, ..`, with `sorted` (`2 hr + 1` long)
+    /// as the sliding window kept in order.
+    fn sliding_rank / sliding_rank_baseline(
+        row: &[f32],
+        c0: usize,
+        hr: usize,
+        j: usize,
+        sorted: &mut [f32],
+        out: &mut [f32],
+    ) {
+        let s = sorted;
+        s.copy_from_slice(&row[c0 - hr..=c0 + hr]);
+        s.sort_unstable_by(f32::total_cmp);
+        out[0] = s[j];
+        let last = s.len() - 1;
+        for (i, o) in out.iter_mut().enumerate().skip(1) {
+            let c = c0 + i;
+            let old = row[c - 1 - hr];
+            let new = row[c + hr];
+            // Replace `old` by `new` keeping `s` sorted: find both places by
+            // counting and move the values between them in one memmove (an
+            // element-by-element shift, then bisection, was the CFAR's hottest loop).
+            let p = count_lt(s, old).min(last);
+            if new >= old {
+                // Values after p that are below `new` move one place left.
+                let q = p + count_lt(&s[p + 1..], new);
+                s.copy_within(p + 1..=q, p);
+                s[q] = new;
+            } else {
+                // Values before p that are above `new` move one place right.
+                let q = count_le(&s[..p], new);
+                s.copy_within(q..p, q + 1);
+                s[q] = new;
+            }
+            *o = s[j];
+        }
+    }
 }
 
 impl OsCfar {
@@ -190,33 +256,7 @@ impl OsCfar {
         for d in 0..self.rows {
             let row = &map[d * self.cols..(d + 1) * self.cols];
             let out = &mut self.lb_rows[d * ncut..(d + 1) * ncut];
-            let c0 = self.cut.start;
-            self.sorted.copy_from_slice(&row[c0 - hr..=c0 + hr]);
-            self.sorted.sort_unstable_by(f32::total_cmp);
-            out[0] = self.sorted[j];
-            let s = &mut self.sorted;
-            let last = s.len() - 1;
-            for (i, o) in out.iter_mut().enumerate().skip(1) {
-                let c = c0 + i;
-                let old = row[c - 1 - hr];
-                let new = row[c + hr];
-                // Replace `old` by `new` keeping `s` sorted: find both places by
-                // bisection and move the values between them in one memmove
-                // (an element-by-element shift was the CFAR's hottest loop).
-                let p = s.partition_point(|&v| v < old).min(last);
-                if new >= old {
-                    // Values after p that are below `new` move one place left.
-                    let q = p + s[p + 1..].partition_point(|&v| v < new);
-                    s.copy_within(p + 1..=q, p);
-                    s[q] = new;
-                } else {
-                    // Values before p that are above `new` move one place right.
-                    let q = s[..p].partition_point(|&v| v <= new);
-                    s.copy_within(q..p, q + 1);
-                    s[q] = new;
-                }
-                *o = s[j];
-            }
+            sliding_rank(row, self.cut.start, hr, j, &mut self.sorted, out);
         }
     }
 
@@ -288,10 +328,7 @@ impl OsCfar {
                 .copy_from_slice(&self.lb_rows[first * ncut..(first + 1) * ncut]);
             for dd in 1..=2 * hd {
                 let r = (first + dd) % self.rows;
-                let src = &self.lb_rows[r * ncut..(r + 1) * ncut];
-                for (l, &s) in self.lb.iter_mut().zip(src) {
-                    *l = l.min(s);
-                }
+                min_into(&mut self.lb, &self.lb_rows[r * ncut..(r + 1) * ncut]);
             }
             let row = &map[d * self.cols..(d + 1) * self.cols];
             for i in 0..ncut {
@@ -434,6 +471,48 @@ mod tests {
             }
         }
         map
+    }
+
+    #[test]
+    fn sliding_rank_builds_agree_with_sorting_each_window() {
+        let mut rng = ChaCha8Rng::seed_from_u64(21);
+        // Exponential powers, with ties (a quarter drawn from 8 levels).
+        let row: Vec<f32> = (0..600)
+            .map(|i| {
+                let x: f64 = Exp1.sample(&mut rng);
+                if i % 4 == 0 {
+                    (x * 2.0).floor() as f32
+                } else {
+                    x as f32
+                }
+            })
+            .collect();
+        let (hr, j, c0, n) = (42, 54, 42, 600 - 84);
+        let mut sorted = vec![0.0; 2 * hr + 1];
+        let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
+        sliding_rank(&row, c0, hr, j, &mut sorted, &mut a);
+        sliding_rank_baseline(&row, c0, hr, j, &mut sorted, &mut b);
+        for (i, (&x, &y)) in a.iter().zip(&b).enumerate() {
+            let mut w = row[c0 + i - hr..=c0 + i + hr].to_vec();
+            w.sort_by(f32::total_cmp);
+            assert_eq!(
+                (x.to_bits(), y.to_bits()),
+                (w[j].to_bits(), w[j].to_bits()),
+                "centre {i}"
+            );
+        }
+        assert_eq!(
+            count_lt(&row, 1.0),
+            row.iter().filter(|&&x| x < 1.0).count()
+        );
+        assert_eq!(
+            count_le(&row, 1.0),
+            row.iter().filter(|&&x| x <= 1.0).count()
+        );
+        assert_eq!(
+            count_below(&row, 2.0, 3.0),
+            count_below_baseline(&row, 2.0, 3.0)
+        );
     }
 
     #[test]

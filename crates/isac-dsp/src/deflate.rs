@@ -60,13 +60,24 @@ pub struct Deflator {
     lowpass_scratch: Vec<Complex64>,
 }
 
-/// `acc += conj(a) * s` elementwise (the `H^H u` accumulation; the compiler
-/// vectorizes this one well, unlike [`dot`]).
-#[inline]
-fn axpy_conj(acc: &mut [Complex32], a: &[Complex32], s: Complex32) {
-    for (y, x) in acc.iter_mut().zip(a) {
-        y.re += x.re * s.re + x.im * s.im;
-        y.im += x.re * s.im - x.im * s.re;
+crate::multiversion! {
+    /// `acc += conj(a) * s` elementwise (the `H^H u` accumulation; the compiler
+    /// vectorizes this one well, unlike [`dot`]).
+    fn axpy_conj / axpy_conj_baseline(acc: &mut [Complex32], a: &[Complex32], s: Complex32) {
+        for (y, x) in acc.iter_mut().zip(a) {
+            y.re += x.re * s.re + x.im * s.im;
+            y.im += x.re * s.im - x.im * s.re;
+        }
+    }
+}
+
+crate::multiversion! {
+    /// `out += w * s` elementwise (one direction's share of a deflated row).
+    fn axpy / axpy_baseline(out: &mut [Complex32], w: &[Complex32], s: Complex32) {
+        for (o, x) in out.iter_mut().zip(w) {
+            o.re += x.re * s.re - x.im * s.im;
+            o.im += x.re * s.im + x.im * s.re;
+        }
     }
 }
 
@@ -163,6 +174,84 @@ mod sse2 {
     }
 }
 
+/// `(dot(a0, b), dot(a1, b))` in one pass: two rows against the same vector.
+/// With AVX2 the two rows ride in the two 128-bit halves of one register, each
+/// half doing the SSE2 path's operations in its order, so the bits are [`dot`]'s.
+#[inline]
+fn dot2(a0: &[Complex32], a1: &[Complex32], b: &[Complex32]) -> (Complex32, Complex32) {
+    #[cfg(target_arch = "x86_64")]
+    if crate::simd::has_avx2() {
+        // SAFETY: the CPU has AVX2 (checked just above).
+        return unsafe { avx2::dot2(a0, a1, b) };
+    }
+    (dot(a0, b), dot(a1, b))
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use num_complex::Complex32;
+    use std::arch::x86_64::*;
+
+    /// See [`super::dot2`].
+    ///
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn dot2(
+        a0: &[Complex32],
+        a1: &[Complex32],
+        b: &[Complex32],
+    ) -> (Complex32, Complex32) {
+        let len = a0.len().min(a1.len()).min(b.len());
+        let n = len / 4 * 4;
+        let (p0, p1, pb) = (
+            a0.as_ptr() as *const f32,
+            a1.as_ptr() as *const f32,
+            b.as_ptr() as *const f32,
+        );
+        let mut re = _mm256_setzero_ps();
+        let mut im = _mm256_setzero_ps();
+        for j in (0..n).step_by(4) {
+            // SAFETY: elements j..j+4 of all three slices exist (j + 4 <= n <=
+            // every length); `Complex32` is `repr(C)` {re, im}; unaligned loads.
+            unsafe {
+                let lo = _mm256_loadu2_m128(p1.add(2 * j), p0.add(2 * j));
+                let hi = _mm256_loadu2_m128(p1.add(2 * j + 4), p0.add(2 * j + 4));
+                let xr = _mm256_shuffle_ps::<0b10_00_10_00>(lo, hi);
+                let xi = _mm256_shuffle_ps::<0b11_01_11_01>(lo, hi);
+                let blo = _mm_loadu_ps(pb.add(2 * j));
+                let bhi = _mm_loadu_ps(pb.add(2 * j + 4));
+                let yr = _mm_shuffle_ps::<0b10_00_10_00>(blo, bhi);
+                let yi = _mm_shuffle_ps::<0b11_01_11_01>(blo, bhi);
+                let yr = _mm256_set_m128(yr, yr);
+                let yi = _mm256_set_m128(yi, yi);
+                re = _mm256_add_ps(
+                    re,
+                    _mm256_sub_ps(_mm256_mul_ps(xr, yr), _mm256_mul_ps(xi, yi)),
+                );
+                im = _mm256_add_ps(
+                    im,
+                    _mm256_add_ps(_mm256_mul_ps(xr, yi), _mm256_mul_ps(xi, yr)),
+                );
+            }
+        }
+        let mut lr = [0f32; 8];
+        let mut li = [0f32; 8];
+        // SAFETY: both arrays are 8 f32; unaligned stores.
+        unsafe {
+            _mm256_storeu_ps(lr.as_mut_ptr(), re);
+            _mm256_storeu_ps(li.as_mut_ptr(), im);
+        }
+        let mut s0 = Complex32::new(lr[..4].iter().sum(), li[..4].iter().sum());
+        let mut s1 = Complex32::new(lr[4..].iter().sum(), li[4..].iter().sum());
+        for ((x0, x1), y) in a0[n..len].iter().zip(&a1[n..len]).zip(&b[n..len]) {
+            s0 += x0 * y;
+            s1 += x1 * y;
+        }
+        (s0, s1)
+    }
+}
+
 impl Deflator {
     /// Plan a deflation of `rank` directions of `rows x cols` matrices.
     ///
@@ -223,7 +312,14 @@ impl Deflator {
 
     /// `tmp_rows = H_c tmp_cols` for the matrix deflated by the first `c` directions.
     fn apply(&mut self, h: &MatrixView, c: usize) {
-        for r in 0..self.rows {
+        let mut r = 0;
+        while r + 1 < self.rows {
+            let (d0, d1) = dot2(h.row(r), h.row(r + 1), &self.tmp_cols);
+            self.tmp_rows[r] = d0;
+            self.tmp_rows[r + 1] = d1;
+            r += 2;
+        }
+        if r < self.rows {
             self.tmp_rows[r] = dot(h.row(r), &self.tmp_cols);
         }
         for d in 0..c {
@@ -380,11 +476,7 @@ impl Deflator {
         out.copy_from_slice(row);
         for c in 0..self.rank {
             let s = -self.u[c * self.rows + r];
-            let w = &self.w[c * self.cols..(c + 1) * self.cols];
-            for (o, x) in out.iter_mut().zip(w) {
-                o.re += x.re * s.re - x.im * s.im;
-                o.im += x.re * s.im + x.im * s.re;
-            }
+            axpy(out, &self.w[c * self.cols..(c + 1) * self.cols], s);
         }
     }
 }
@@ -392,6 +484,31 @@ impl Deflator {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn avx2_and_baseline_axpys_agree_bit_for_bit() {
+        let mut rng = ChaCha8Rng::seed_from_u64(12);
+        let g = Normal::new(0.0f32, 3.0).unwrap();
+        let mut c = || Complex32::new(g.sample(&mut rng), g.sample(&mut rng));
+        let a: Vec<Complex32> = (0..625).map(|_| c()).collect();
+        let y0: Vec<Complex32> = (0..625).map(|_| c()).collect();
+        let s = c();
+        let bits = |v: &[Complex32]| {
+            v.iter()
+                .map(|z| (z.re.to_bits(), z.im.to_bits()))
+                .collect::<Vec<_>>()
+        };
+        let (mut x, mut y) = (y0.clone(), y0.clone());
+        axpy_conj(&mut x, &a, s);
+        axpy_conj_baseline(&mut y, &a, s);
+        assert_eq!(bits(&x), bits(&y));
+        assert_eq!(x[3].re, y0[3].re + (a[3].re * s.re + a[3].im * s.im));
+        let (mut x, mut y) = (y0.clone(), y0.clone());
+        axpy(&mut x, &a, s);
+        axpy_baseline(&mut y, &a, s);
+        assert_eq!(bits(&x), bits(&y));
+        assert_eq!(x[4].im, y0[4].im + (a[4].re * s.im + a[4].im * s.re));
+    }
 
     #[test]
     fn vector_dot_is_bit_identical_to_the_scalar_reference() {
@@ -402,6 +519,14 @@ mod tests {
             let a: Vec<Complex32> = (0..len).map(|_| c()).collect();
             let b: Vec<Complex32> = (0..len).map(|_| c()).collect();
             let (d, r) = (dot(&a, &b), dot_scalar(&a, &b));
+            let a1: Vec<Complex32> = a.iter().rev().copied().collect();
+            let (p0, p1) = dot2(&a, &a1, &b);
+            let r1 = dot_scalar(&a1, &b);
+            assert_eq!(
+                [p0.re, p0.im, p1.re, p1.im].map(f32::to_bits),
+                [r.re, r.im, r1.re, r1.im].map(f32::to_bits),
+                "dot2, len {len}"
+            );
             assert_eq!(
                 (d.re.to_bits(), d.im.to_bits()),
                 (r.re.to_bits(), r.im.to_bits()),

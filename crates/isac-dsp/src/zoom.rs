@@ -233,9 +233,7 @@ impl ZoomIdft {
         match &self.method {
             Method::Full { fft } => {
                 let work = &mut work[..self.size];
-                for ((w, &x), &p) in work.iter_mut().zip(input).zip(premul) {
-                    *w = x * p;
-                }
+                mul_into(&mut work[..k], input, premul);
                 work[k..].fill(Complex32::new(0.0, 0.0));
                 fft.process_with_scratch(work, scratch);
                 let s = start % self.size;
@@ -253,19 +251,31 @@ impl ZoomIdft {
                 ..
             } => {
                 let work = &mut work[..*len];
-                for ((w, &x), &p) in work.iter_mut().zip(input).zip(premul) {
-                    *w = x * p;
-                }
+                mul_into(&mut work[..k], input, premul);
                 work[k..].fill(Complex32::new(0.0, 0.0));
                 fwd.process_with_scratch(work, scratch);
-                for (w, &f) in work.iter_mut().zip(filter) {
-                    *w *= f;
-                }
+                mul_in_place(work, filter);
                 inv.process_with_scratch(work, scratch);
-                for ((o, &w), &c) in out.iter_mut().zip(work.iter()).zip(post) {
-                    *o = w * c;
-                }
+                mul_into(out, work, post);
             }
+        }
+    }
+}
+
+crate::multiversion! {
+    /// `out[i] = a[i] * b[i]` (complex), over the shortest of the three.
+    fn mul_into / mul_into_baseline(out: &mut [Complex32], a: &[Complex32], b: &[Complex32]) {
+        for ((o, &x), &y) in out.iter_mut().zip(a).zip(b) {
+            *o = x * y;
+        }
+    }
+}
+
+crate::multiversion! {
+    /// `a[i] *= b[i]` (complex).
+    fn mul_in_place / mul_in_place_baseline(a: &mut [Complex32], b: &[Complex32]) {
+        for (x, &y) in a.iter_mut().zip(b) {
+            *x *= y;
         }
     }
 }

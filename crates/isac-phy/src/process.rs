@@ -157,18 +157,13 @@ impl PhyStage {
 
         // 6. Non-coherent sum over ports into power[d][c].
         let t = Instant::now();
-        for c in 0..m {
-            self.power_col.fill(0.0);
-            for p in 0..self.ports {
-                let col = &self.dop[(p * m + c) * nd..(p * m + c + 1) * nd];
-                for (a, z) in self.power_col.iter_mut().zip(col) {
-                    *a += z.norm_sqr();
-                }
-            }
-            for (d, &v) in self.power_col.iter().enumerate() {
-                self.power[d * m + c] = v;
-            }
-        }
+        port_power_sum(
+            &self.dop,
+            m,
+            self.ports,
+            &mut self.power_col,
+            &mut self.power,
+        );
         times.power_ms = ms(t);
 
         // 7. OS-CFAR over the gate, notch rows untested.
@@ -354,5 +349,53 @@ impl PhyStage {
             range_bin: abs_bin.rem_euclid(self.range_size as i64) as u32,
             doppler_bin: row as u32,
         })
+    }
+}
+
+isac_dsp::multiversion! {
+    /// `power[d][c] = sum_p |dop[p][c][d]|^2` for the `m` map columns, ports
+    /// summed in order (`dop` is `ports x m x nd`, `col` is `nd` of working memory).
+    fn port_power_sum / port_power_sum_baseline(
+        dop: &[Complex32],
+        m: usize,
+        ports: usize,
+        col: &mut [f32],
+        power: &mut [f32],
+    ) {
+        let nd = col.len();
+        for c in 0..m {
+            col.fill(0.0);
+            for p in 0..ports {
+                let z = &dop[(p * m + c) * nd..(p * m + c + 1) * nd];
+                for (a, z) in col.iter_mut().zip(z) {
+                    *a += z.norm_sqr();
+                }
+            }
+            for (d, &v) in col.iter().enumerate() {
+                power[d * m + c] = v;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn port_power_sum_builds_agree_and_sum_the_ports() {
+        let (m, ports, nd) = (5, 3, 16);
+        let dop: Vec<Complex32> = (0..ports * m * nd)
+            .map(|i| Complex32::new((i as f32 * 0.37).sin(), (i as f32 * 0.11).cos()))
+            .collect();
+        let mut col = vec![0.0; nd];
+        let (mut a, mut b) = (vec![0.0; nd * m], vec![0.0; nd * m]);
+        port_power_sum(&dop, m, ports, &mut col, &mut a);
+        port_power_sum_baseline(&dop, m, ports, &mut col, &mut b);
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&a), bits(&b));
+        let (d, c) = (7, 2);
+        let want = (0..ports).fold(0.0f32, |s, p| s + dop[(p * m + c) * nd + d].norm_sqr());
+        assert_eq!(a[d * m + c], want);
     }
 }
