@@ -29,7 +29,7 @@ use rand_distr::StandardNormal;
 use serde::Serialize;
 use std::f64::consts::PI;
 
-const BLOCK: usize = 16;
+use crate::kernels::{self, BLOCK};
 
 /// Receiver impairments in force (zero = off).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -314,11 +314,14 @@ impl ChannelEmulator {
             );
             rays.clear();
             self.source.dynamic_rays(t, &mut rays);
+            let mut staged = 0;
             for r in &rays {
                 if let Some(r) = self.realism.echo(r, t) {
-                    self.add_ray(&r);
+                    self.stage_ray(staged, &r);
+                    staged += 1;
                 }
             }
+            self.add_staged(staged);
             self.finish_occasion(n, &mut imp, frame);
         }
         self.rays = rays;
@@ -350,6 +353,20 @@ impl ChannelEmulator {
 
     /// Accumulate one ray into `acc_*`.
     pub(crate) fn add_ray(&mut self, r: &Ray) {
+        self.stage_ray(0, r);
+        self.add_staged(1);
+    }
+
+    /// Tone phasors and port gains of path `r` into staging slot `slot`
+    /// (slots grow on demand; allocation-free once the scene's path count is seen).
+    fn stage_ray(&mut self, slot: usize, r: &Ray) {
+        let (t, ports) = (self.tones, self.ports);
+        if self.tone_re.len() < (slot + 1) * t {
+            self.tone_re.resize((slot + 1) * t, 0.0);
+            self.tone_im.resize((slot + 1) * t, 0.0);
+            self.steer
+                .resize((slot + 1) * ports, Complex32::new(0.0, 0.0));
+        }
         let tau = r.length_m / SPEED_OF_LIGHT_MPS;
         // Phase of tone 0 in cycles, reduced before it becomes an angle.
         let cycles0 = ((self.carrier_hz + self.f0_hz) * tau).fract();
@@ -358,39 +375,32 @@ impl ChannelEmulator {
         for (i, z) in pw.iter_mut().enumerate() {
             *z = Complex64::from_polar(1.0, step * i as f64);
         }
-        let block_step = Complex64::from_polar(1.0, step * BLOCK as f64);
-        let mut base = Complex64::from_polar(1.0, -2.0 * PI * cycles0);
-        for (bi, (tr, ti)) in self
-            .tone_re
-            .chunks_mut(BLOCK)
-            .zip(self.tone_im.chunks_mut(BLOCK))
-            .enumerate()
-        {
-            if bi % 8 == 0 {
-                // Re-anchor exactly every 128 tones: no drift of the recurrence.
-                let ph = -2.0 * PI * cycles0 + step * (bi * BLOCK) as f64;
-                base = Complex64::from_polar(1.0, ph);
-            }
-            for i in 0..tr.len() {
-                let z = base * pw[i];
-                tr[i] = z.re as f32;
-                ti[i] = z.im as f32;
-            }
-            base *= block_step;
-        }
-        self.array
-            .steering_into(r.cos_col, r.cos_row, r.amplitude, &mut self.steer);
-        let t = self.tones;
-        for (p, s) in self.steer.iter().enumerate() {
-            let ar = &mut self.acc_re[p * t..(p + 1) * t];
-            let ai = &mut self.acc_im[p * t..(p + 1) * t];
-            let (sr, si) = (s.re, s.im);
-            let tones = self.tone_re.iter().zip(&self.tone_im);
-            for ((a, b), (&xr, &xi)) in ar.iter_mut().zip(ai.iter_mut()).zip(tones) {
-                *a += sr * xr - si * xi;
-                *b += sr * xi + si * xr;
-            }
-        }
+        kernels::tone_phasors(
+            -2.0 * PI * cycles0,
+            step,
+            &pw,
+            &mut self.tone_re[slot * t..(slot + 1) * t],
+            &mut self.tone_im[slot * t..(slot + 1) * t],
+        );
+        self.array.steering_into(
+            r.cos_col,
+            r.cos_row,
+            r.amplitude,
+            &mut self.steer[slot * ports..(slot + 1) * ports],
+        );
+    }
+
+    /// Add the first `rays` staged paths to `acc_*`, in slot order.
+    fn add_staged(&mut self, rays: usize) {
+        let (t, ports) = (self.tones, self.ports);
+        kernels::accumulate_rays(
+            &self.steer[..rays * ports],
+            ports,
+            &self.tone_re[..rays * t],
+            &self.tone_im[..rays * t],
+            &mut self.acc_re[..ports * t],
+            &mut self.acc_im[..ports * t],
+        );
     }
 
     /// Apply impairments to `acc_*`, add noise, write occasion `n` of `frame`.
@@ -410,14 +420,12 @@ impl ChannelEmulator {
                 let z = Complex64::from_polar(1.0, start + step * k as f64);
                 *r = (z.re as f32, z.im as f32);
             }
-            let acc = self.acc_re.chunks_mut(t).zip(self.acc_im.chunks_mut(t));
-            for (re, im) in acc.take(self.ports) {
-                for ((a, b), &(zr, zi)) in re.iter_mut().zip(im.iter_mut()).zip(&self.ramp) {
-                    let (x, y) = (*a, *b);
-                    *a = x * zr - y * zi;
-                    *b = x * zi + y * zr;
-                }
-            }
+            let n_acc = self.ports * t;
+            kernels::rotate_rows_in_place(
+                &self.ramp,
+                &mut self.acc_re[..n_acc],
+                &mut self.acc_im[..n_acc],
+            );
         }
         let sigma = self.noise_sigma;
         for p in 0..self.ports {
@@ -427,14 +435,9 @@ impl ChannelEmulator {
             let ai = &self.acc_im[p * t..(p + 1) * t];
             if self.noise_on {
                 self.zig.fill(&mut self.rngs[p], &mut self.normals);
-                let w = &self.normals;
-                for k in 0..t {
-                    out[k] = Complex32::new(ar[k] + sigma * w[2 * k], ai[k] + sigma * w[2 * k + 1]);
-                }
+                kernels::write_noisy(ar, ai, sigma, &self.normals, out);
             } else {
-                for k in 0..t {
-                    out[k] = Complex32::new(ar[k], ai[k]);
-                }
+                kernels::write_clean(ar, ai, out);
             }
         }
     }

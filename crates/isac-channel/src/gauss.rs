@@ -20,6 +20,8 @@ pub struct Ziggurat {
     wn: [f32; LAYERS],
     fnv: [f32; LAYERS],
     buf: Vec<u32>,
+    /// Indices of this fill's words that failed the rectangle test (AVX2 path).
+    slow_at: Vec<u32>,
 }
 
 impl Default for Ziggurat {
@@ -55,6 +57,7 @@ impl Ziggurat {
             wn,
             fnv,
             buf: Vec::new(),
+            slow_at: Vec::new(),
         }
     }
 
@@ -99,8 +102,25 @@ impl Ziggurat {
     /// Fill `out` with independent standard-normal samples drawn from `rng`.
     pub fn fill(&mut self, rng: &mut impl RngCore, out: &mut [f32]) {
         self.buf.resize(out.len(), 0);
-        // Bulk words (little-endian on every platform: rand's `Fill` for [u32]).
         rand::Rng::fill(rng, &mut self.buf[..]);
+        #[cfg(target_arch = "x86_64")]
+        if isac_dsp::simd::has_avx2() {
+            self.slow_at.clear();
+            // SAFETY: the CPU has AVX2 (checked just above).
+            unsafe { avx2::fast_layers(&self.kn, &self.wn, &self.buf, out, &mut self.slow_at) };
+            // The rejections in index order, as the scalar loop meets them:
+            // the same draws from `rng` in the same order, so the same bits.
+            for &i in &self.slow_at {
+                let i = i as usize;
+                out[i] = self.slow(self.buf[i], rng);
+            }
+            return;
+        }
+        self.fill_baseline(rng, out);
+    }
+
+    /// [`Ziggurat::fill`]'s scalar loop over words already in `self.buf`.
+    fn fill_baseline(&self, rng: &mut impl RngCore, out: &mut [f32]) {
         for (o, &w) in out.iter_mut().zip(&self.buf) {
             let iz = (w & 127) as usize;
             let hz = (w as i32) >> 7;
@@ -113,11 +133,90 @@ impl Ziggurat {
     }
 }
 
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::LAYERS;
+    use std::arch::x86_64::*;
+
+    /// The ziggurat's rectangle test eight words at a time: `out[i]` gets
+    /// `hz * wn[iz]` where `|hz| < kn[iz]`, and `i` goes to `slow_at` where not
+    /// (its `out[i]` is then to be overwritten). `kn` and `|hz|` are below
+    /// 2^25, so a signed compare is the scalar path's unsigned one.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn fast_layers(
+        kn: &[u32; LAYERS],
+        wn: &[f32; LAYERS],
+        words: &[u32],
+        out: &mut [f32],
+        slow_at: &mut Vec<u32>,
+    ) {
+        let n = words.len().min(out.len());
+        let lanes = n / 8 * 8;
+        let mask = _mm256_set1_epi32(LAYERS as i32 - 1);
+        for j in (0..lanes).step_by(8) {
+            // SAFETY: `j + 8 <= n` for both slices; unaligned loads and stores;
+            // gather indices are `w & 127`, inside the 128-entry tables.
+            let bad = unsafe {
+                let w = _mm256_loadu_si256(words.as_ptr().add(j) as *const __m256i);
+                let iz = _mm256_and_si256(w, mask);
+                let hz = _mm256_srai_epi32::<7>(w);
+                let k = _mm256_i32gather_epi32::<4>(kn.as_ptr() as *const i32, iz);
+                let ok = _mm256_cmpgt_epi32(k, _mm256_abs_epi32(hz));
+                let x = _mm256_mul_ps(
+                    _mm256_cvtepi32_ps(hz),
+                    _mm256_i32gather_ps::<4>(wn.as_ptr(), iz),
+                );
+                _mm256_storeu_ps(out.as_mut_ptr().add(j), x);
+                !_mm256_movemask_ps(_mm256_castsi256_ps(ok)) & 0xff
+            };
+            let mut bad = bad as u32;
+            while bad != 0 {
+                slow_at.push((j + bad.trailing_zeros() as usize) as u32);
+                bad &= bad - 1;
+            }
+        }
+        for i in lanes..n {
+            let w = words[i];
+            let iz = (w & 127) as usize;
+            let hz = (w as i32) >> 7;
+            if hz.unsigned_abs() < kn[iz] {
+                out[i] = hz as f32 * wn[iz];
+            } else {
+                slow_at.push(i as u32);
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn the_avx2_fill_is_the_scalar_fill_bit_for_bit() {
+        let mut z = Ziggurat::new();
+        for (seed, len) in [(1u64, 1249usize), (2, 8), (3, 7), (4, 100_000)] {
+            let (mut a, mut b) = (
+                ChaCha8Rng::seed_from_u64(seed),
+                ChaCha8Rng::seed_from_u64(seed),
+            );
+            let mut x = vec![0f32; len];
+            z.fill(&mut a, &mut x);
+            let mut y = vec![0f32; len];
+            z.buf.resize(len, 0);
+            rand::Rng::fill(&mut b, &mut z.buf[..]);
+            z.fill_baseline(&mut b, &mut y);
+            let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&x), bits(&y), "seed {seed}");
+            // The rejections drew the same words afterwards.
+            assert_eq!(a.next_u64(), b.next_u64());
+        }
+    }
 
     #[test]
     fn moments_and_tails_of_a_standard_normal() {

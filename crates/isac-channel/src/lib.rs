@@ -27,6 +27,7 @@ pub mod emulator;
 mod error;
 pub mod gauss;
 pub mod ground;
+mod kernels;
 pub mod noise;
 pub mod ofdm;
 pub mod pathfile;

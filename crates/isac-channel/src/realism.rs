@@ -90,8 +90,9 @@ pub struct Realism {
     echo_on: bool,
     /// SRS tones per port.
     tones: usize,
-    /// Working memory of [`Realism::write_static`]: the occasion's tone ramp.
-    ramp: Vec<(f32, f32)>,
+    /// Working memory of [`Realism::write_static`]: the occasion's tone ramp
+    /// (real, imaginary).
+    ramp: (Vec<f32>, Vec<f32>),
 }
 
 impl Realism {
@@ -125,7 +126,10 @@ impl Realism {
             gains: vec![[Complex64::new(1.0, 0.0); CLASSES]; scenario.targets.len()],
             walk_s: vec![0.0; scenario.waveform.occasions_per_cpi],
             tones: scenario.waveform.srs_tones,
-            ramp: vec![(1.0, 0.0); scenario.waveform.srs_tones],
+            ramp: (
+                vec![1.0; scenario.waveform.srs_tones],
+                vec![0.0; scenario.waveform.srs_tones],
+            ),
             cfg,
         })
     }
@@ -224,25 +228,20 @@ impl Realism {
             return;
         }
         let t = self.tones;
-        // The ramp once per occasion, then one contiguous pass per port (a
-        // tone-major walk strided by `tones` through every port was slow).
-        let ramp = &mut self.ramp;
-        ramp.resize(t, (0.0, 0.0));
-        for (k, z) in ramp.iter_mut().enumerate() {
-            let ph = -2.0 * PI * (f0_hz + k as f64 * df_hz) * dt;
-            *z = (ph.cos() as f32, ph.sin() as f32);
+        // The ramp `exp(-j 2 pi (f0 + k df) dt)` once per occasion, by the tone
+        // recurrence of the moving paths (a sin/cos per tone was 5 % of a
+        // run), then one contiguous pass per port (a tone-major walk strided
+        // by `tones` through every port was slow).
+        let (rr, ri) = &mut self.ramp;
+        rr.resize(t, 0.0);
+        ri.resize(t, 0.0);
+        let step = -2.0 * PI * df_hz * dt;
+        let mut pw = [num_complex::Complex64::new(0.0, 0.0); crate::kernels::BLOCK];
+        for (i, z) in pw.iter_mut().enumerate() {
+            *z = num_complex::Complex64::from_polar(1.0, step * i as f64);
         }
-        let rows = sr.chunks(t).zip(si.chunks(t));
-        for ((r_in, i_in), (r_out, i_out)) in rows.zip(ar.chunks_mut(t).zip(ai.chunks_mut(t))) {
-            for ((&(zr, zi), (&a, &b)), (or, oi)) in ramp
-                .iter()
-                .zip(r_in.iter().zip(i_in))
-                .zip(r_out.iter_mut().zip(i_out.iter_mut()))
-            {
-                *or = a * zr - b * zi;
-                *oi = a * zi + b * zr;
-            }
-        }
+        crate::kernels::tone_phasors(-2.0 * PI * f0_hz * dt, step, &pw, rr, ri);
+        crate::kernels::rotate_rows((rr, ri), sr, si, ar, ai);
     }
 }
 

@@ -1,0 +1,291 @@
+//! The synthesis' inner loops as free functions over split real / imaginary
+//! `f32` rows, each built twice by [`isac_dsp::multiversion!`] (baseline and
+//! AVX2, the same bits: element-wise arithmetic, no reduction, no FMA).
+
+use num_complex::{Complex32, Complex64};
+
+/// Tones per block of the tone-phasor recurrence (16 exact phasors, then one
+/// multiply per tone).
+pub(crate) const BLOCK: usize = 16;
+
+/// Blocks between exact re-anchors of the recurrence (every 128 tones: no drift).
+const ANCHOR_BLOCKS: usize = 8;
+
+isac_dsp::multiversion! {
+    /// Tone phasors `exp(j (phase0_rad + k step_rad))` of one path into `tr`, `ti`:
+    /// the `BLOCK` phasors `pw` of the first block times the block's base
+    /// phasor, re-anchored exactly every `ANCHOR_BLOCKS` blocks.
+    pub(crate) fn tone_phasors / tone_phasors_baseline(
+        phase0_rad: f64,
+        step_rad: f64,
+        pw: &[Complex64; BLOCK],
+        tr: &mut [f32],
+        ti: &mut [f32],
+    ) {
+        let block_step = Complex64::from_polar(1.0, step_rad * BLOCK as f64);
+        let mut base = Complex64::from_polar(1.0, phase0_rad);
+        for (bi, (tr, ti)) in tr.chunks_mut(BLOCK).zip(ti.chunks_mut(BLOCK)).enumerate() {
+            if bi % ANCHOR_BLOCKS == 0 {
+                let ph = phase0_rad + step_rad * (bi * BLOCK) as f64;
+                base = Complex64::from_polar(1.0, ph);
+            }
+            for ((r, i), w) in tr.iter_mut().zip(ti.iter_mut()).zip(pw) {
+                let z = base * w;
+                *r = z.re as f32;
+                *i = z.im as f32;
+            }
+            base *= block_step;
+        }
+    }
+}
+
+isac_dsp::multiversion! {
+    /// `acc[p] += steer[p] * tone` for every port row `p` of `acc_re`, `acc_im`
+    /// (rows `tones` long, `tones = tr.len()`): one path at a time, the
+    /// reference of [`accumulate_rays`].
+    #[cfg(test)]
+    pub(crate) fn accumulate_ports / accumulate_ports_baseline(
+        steer: &[Complex32],
+        tr: &[f32],
+        ti: &[f32],
+        acc_re: &mut [f32],
+        acc_im: &mut [f32],
+    ) {
+        let t = tr.len();
+        let rows = acc_re.chunks_mut(t).zip(acc_im.chunks_mut(t));
+        for (s, (ar, ai)) in steer.iter().zip(rows) {
+            let (sr, si) = (s.re, s.im);
+            for ((a, b), (&xr, &xi)) in ar.iter_mut().zip(ai.iter_mut()).zip(tr.iter().zip(ti)) {
+                *a += sr * xr - si * xi;
+                *b += sr * xi + si * xr;
+            }
+        }
+    }
+}
+
+/// Tones per register block of [`accumulate_rays`].
+const LANES: usize = 8;
+
+isac_dsp::multiversion! {
+    /// `acc[p] += sum_r steer[r][p] * tone[r]`, rays added in order: the same
+    /// operations per element as [`accumulate_ports`] ray after ray, but each
+    /// block of `LANES` tones of a port row stays in registers over all rays
+    /// (`steer` is `rays x ports`, `tr`/`ti` are `rays x tones`, `acc_*` are
+    /// `ports x tones`, `tones = acc_re.len() / ports`).
+    pub(crate) fn accumulate_rays / accumulate_rays_baseline(
+        steer: &[Complex32],
+        ports: usize,
+        tr: &[f32],
+        ti: &[f32],
+        acc_re: &mut [f32],
+        acc_im: &mut [f32],
+    ) {
+        let t = acc_re.len() / ports;
+        let rays = steer.len() / ports;
+        let blocks = t / LANES * LANES;
+        let rows = acc_re.chunks_exact_mut(t).zip(acc_im.chunks_exact_mut(t));
+        for (p, (ar, ai)) in rows.enumerate() {
+            for k0 in (0..blocks).step_by(LANES) {
+                let mut a: [f32; LANES] = ar[k0..k0 + LANES].try_into().expect("block");
+                let mut b: [f32; LANES] = ai[k0..k0 + LANES].try_into().expect("block");
+                for r in 0..rays {
+                    let s = steer[r * ports + p];
+                    let xr = &tr[r * t + k0..r * t + k0 + LANES];
+                    let xi = &ti[r * t + k0..r * t + k0 + LANES];
+                    for l in 0..LANES {
+                        a[l] += s.re * xr[l] - s.im * xi[l];
+                        b[l] += s.re * xi[l] + s.im * xr[l];
+                    }
+                }
+                ar[k0..k0 + LANES].copy_from_slice(&a);
+                ai[k0..k0 + LANES].copy_from_slice(&b);
+            }
+            for k in blocks..t {
+                for r in 0..rays {
+                    let s = steer[r * ports + p];
+                    let (xr, xi) = (tr[r * t + k], ti[r * t + k]);
+                    ar[k] += s.re * xr - s.im * xi;
+                    ai[k] += s.re * xi + s.im * xr;
+                }
+            }
+        }
+    }
+}
+
+isac_dsp::multiversion! {
+    /// `out = input * ramp`, tone by tone, for every row (`ramp.0.len()` tones)
+    /// of the split inputs; `ramp` is (real, imaginary).
+    pub(crate) fn rotate_rows / rotate_rows_baseline(
+        ramp: (&[f32], &[f32]),
+        in_re: &[f32],
+        in_im: &[f32],
+        out_re: &mut [f32],
+        out_im: &mut [f32],
+    ) {
+        let (zr, zi) = ramp;
+        let t = zr.len();
+        let rows = in_re.chunks(t).zip(in_im.chunks(t));
+        for ((r_in, i_in), (r_out, i_out)) in rows.zip(out_re.chunks_mut(t).zip(out_im.chunks_mut(t))) {
+            for (((&zr, &zi), (&a, &b)), (or, oi)) in zr
+                .iter()
+                .zip(zi)
+                .zip(r_in.iter().zip(i_in))
+                .zip(r_out.iter_mut().zip(i_out.iter_mut()))
+            {
+                *or = a * zr - b * zi;
+                *oi = a * zi + b * zr;
+            }
+        }
+    }
+}
+
+isac_dsp::multiversion! {
+    /// In place `acc *= ramp`, tone by tone, for every row (`ramp.len()` tones).
+    pub(crate) fn rotate_rows_in_place / rotate_rows_in_place_baseline(
+        ramp: &[(f32, f32)],
+        re: &mut [f32],
+        im: &mut [f32],
+    ) {
+        let t = ramp.len();
+        for (re, im) in re.chunks_mut(t).zip(im.chunks_mut(t)) {
+            for ((a, b), &(zr, zi)) in re.iter_mut().zip(im.iter_mut()).zip(ramp) {
+                let (x, y) = (*a, *b);
+                *a = x * zr - y * zi;
+                *b = x * zi + y * zr;
+            }
+        }
+    }
+}
+
+isac_dsp::multiversion! {
+    /// `out[k] = (re[k] + sigma w[2k], im[k] + sigma w[2k + 1])`: one port's
+    /// occasion with its noise, interleaved into the frame.
+    pub(crate) fn write_noisy / write_noisy_baseline(
+        re: &[f32],
+        im: &[f32],
+        sigma: f32,
+        normals: &[f32],
+        out: &mut [Complex32],
+    ) {
+        for (((o, &a), &b), w) in out.iter_mut().zip(re).zip(im).zip(normals.chunks_exact(2)) {
+            *o = Complex32::new(a + sigma * w[0], b + sigma * w[1]);
+        }
+    }
+}
+
+isac_dsp::multiversion! {
+    /// `out[k] = (re[k], im[k])`: one port's occasion interleaved into the frame.
+    pub(crate) fn write_clean / write_clean_baseline(re: &[f32], im: &[f32], out: &mut [Complex32]) {
+        for ((o, &a), &b) in out.iter_mut().zip(re).zip(im) {
+            *o = Complex32::new(a, b);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn bits(v: &[f32]) -> Vec<u32> {
+        v.iter().map(|x| x.to_bits()).collect()
+    }
+
+    fn cbits(v: &[Complex32]) -> Vec<(u32, u32)> {
+        v.iter().map(|z| (z.re.to_bits(), z.im.to_bits())).collect()
+    }
+
+    fn row(n: usize, seed: f32) -> Vec<f32> {
+        (0..n)
+            .map(|i| (i as f32 * seed).sin() * (1.0 + seed))
+            .collect()
+    }
+
+    const T: usize = 624;
+
+    #[test]
+    fn tone_phasors_builds_agree_and_match_the_exact_phasor() {
+        let step = -2.0 * std::f64::consts::PI * 60e3 * 2.1e-7;
+        let mut pw = [Complex64::new(0.0, 0.0); BLOCK];
+        for (i, z) in pw.iter_mut().enumerate() {
+            *z = Complex64::from_polar(1.0, step * i as f64);
+        }
+        let (mut a, mut b) = (vec![0.0; T], vec![0.0; T]);
+        let (mut c, mut d) = (vec![0.0; T], vec![0.0; T]);
+        tone_phasors(0.7, step, &pw, &mut a, &mut b);
+        tone_phasors_baseline(0.7, step, &pw, &mut c, &mut d);
+        assert_eq!((bits(&a), bits(&b)), (bits(&c), bits(&d)));
+        for k in [0, 1, 127, 128, 500, T - 1] {
+            let z = Complex64::from_polar(1.0, 0.7 + step * k as f64);
+            assert!((a[k] as f64 - z.re).abs() < 1e-6 && (b[k] as f64 - z.im).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn port_and_row_kernels_builds_agree_bit_for_bit() {
+        let ports = 8;
+        let steer: Vec<Complex32> = (0..ports)
+            .map(|p| Complex32::new((p as f32).cos(), (p as f32 * 0.3).sin()))
+            .collect();
+        let (tr, ti) = (row(T, 0.11), row(T, 0.29));
+        let (mut ar, mut ai) = (row(ports * T, 0.013), row(ports * T, 0.017));
+        let (mut br, mut bi) = (ar.clone(), ai.clone());
+        accumulate_ports(&steer, &tr, &ti, &mut ar, &mut ai);
+        accumulate_ports_baseline(&steer, &tr, &ti, &mut br, &mut bi);
+        assert_eq!((bits(&ar), bits(&ai)), (bits(&br), bits(&bi)));
+        let before = row(ports * T, 0.013)[3 * T + 5];
+        assert_eq!(
+            br[3 * T + 5],
+            before + (steer[3].re * tr[5] - steer[3].im * ti[5])
+        );
+
+        // Three rays at once, blocked, against ray after ray (T and T + 3 tones:
+        // with and without a remainder after the register blocks).
+        for t in [T, T + 3] {
+            let rays = 3;
+            let st: Vec<Complex32> = (0..rays * ports)
+                .map(|i| Complex32::new((i as f32 * 0.7).cos(), (i as f32 * 0.9).sin()))
+                .collect();
+            let (xr, xi) = (row(rays * t, 0.21), row(rays * t, 0.43));
+            let (mut cr, mut ci) = (row(ports * t, 0.05), row(ports * t, 0.06));
+            let (mut dr, mut di) = (cr.clone(), ci.clone());
+            let (mut er, mut ei) = (cr.clone(), ci.clone());
+            accumulate_rays(&st, ports, &xr, &xi, &mut cr, &mut ci);
+            accumulate_rays_baseline(&st, ports, &xr, &xi, &mut er, &mut ei);
+            for r in 0..rays {
+                let (rr, ri) = (&xr[r * t..(r + 1) * t], &xi[r * t..(r + 1) * t]);
+                accumulate_ports(&st[r * ports..(r + 1) * ports], rr, ri, &mut dr, &mut di);
+            }
+            assert_eq!((bits(&cr), bits(&ci)), (bits(&dr), bits(&di)), "{t} tones");
+            assert_eq!((bits(&cr), bits(&ci)), (bits(&er), bits(&ei)), "{t} tones");
+        }
+
+        let ramp: Vec<(f32, f32)> = (0..T)
+            .map(|k| ((k as f32).cos(), (k as f32).sin()))
+            .collect();
+        let (mut or, mut oi) = (vec![0.0; ports * T], vec![0.0; ports * T]);
+        let (mut pr, mut pi) = (vec![0.0; ports * T], vec![0.0; ports * T]);
+        let (zr, zi): (Vec<f32>, Vec<f32>) = ramp.iter().copied().unzip();
+        rotate_rows((&zr, &zi), &ar, &ai, &mut or, &mut oi);
+        rotate_rows_baseline((&zr, &zi), &ar, &ai, &mut pr, &mut pi);
+        assert_eq!((bits(&or), bits(&oi)), (bits(&pr), bits(&pi)));
+        rotate_rows_in_place(&ramp, &mut ar, &mut ai);
+        rotate_rows_in_place_baseline(&ramp, &mut br, &mut bi);
+        assert_eq!((bits(&ar), bits(&ai)), (bits(&br), bits(&bi)));
+        assert_eq!((bits(&ar), bits(&ai)), (bits(&or), bits(&oi)));
+
+        let w = row(2 * T, 0.7);
+        let mut x = vec![Complex32::new(0.0, 0.0); T];
+        let mut y = x.clone();
+        write_noisy(&ar[..T], &ai[..T], 0.25, &w, &mut x);
+        write_noisy_baseline(&ar[..T], &ai[..T], 0.25, &w, &mut y);
+        assert_eq!(cbits(&x), cbits(&y));
+        assert_eq!(
+            x[7],
+            Complex32::new(ar[7] + 0.25 * w[14], ai[7] + 0.25 * w[15])
+        );
+        write_clean(&ar[..T], &ai[..T], &mut x);
+        write_clean_baseline(&ar[..T], &ai[..T], &mut y);
+        assert_eq!(cbits(&x), cbits(&y));
+        assert_eq!(x[9], Complex32::new(ar[9], ai[9]));
+    }
+}
