@@ -13,8 +13,26 @@
 //! `norr` (the EKF told the range rate is worthless, sigma 100 m/s),
 //! `truthlin_norr` and `splitN` (Huber's 3-way Gaussian-sum split of the
 //! prior along its N largest eigenvectors, second-order EKF per component,
-//! reduced to one Gaussian after each update). Results: docs/tracker.md,
-//! "Transit consistency".
+//! reduced to one Gaussian after each update), `slrN` / `slr5_N` (iterated
+//! posterior linearization by statistical linear regression with the third-
+//! or fifth-degree cubature rule, N iterations), `seq` / `seqso` (range and
+//! angles first, then the range rate, cubature / second-order EKF),
+//! `flat` / `flat5` (the cubature update done in flat coordinates
+//! `(p, v . g(p), v . b, v . c)`, in which the range rate is a state
+//! component: prior mapped in and posterior mapped back by the third- /
+//! fifth-degree rule), `flat5iN` / `flatiterN` (the same with N posterior
+//! relinearizations), `flatseq` (range and angles in Cartesian first),
+//! `carry` / `carry5` (the Gaussian kept in flat coordinates from CPI to
+//! CPI, the frame `b, c` re-anchored at each predicted mean, the prediction
+//! by the cubature rule over state and process noise; `carryy` / `carry5y`
+//! score it in its own flat coordinates) and `coloured` (the second-order
+//! EKF with the range rate's linearization error carried as an AR(1) noise
+//! state, its variance and lag-one covariance from the filter's own `P`:
+//! see `Coloured`). An optional third argument is the seed (default 21):
+//! independent 400-run batches measure how often even a consistent filter
+//! leaves the per-CPI band somewhere. Each run prints the count of CPIs
+//! outside the per-CPI 95 % band and outside the simultaneous band (each
+//! CPI at `1 - 0.05 / 64`). Results: docs/tracker.md, "Transit consistency".
 use isac_tracker::synth::paper_geometry;
 use isac_tracker::{
     Bistatic3d, BistaticModel, ConstantVelocity, CubatureKalmanUpdater, ExtendedKalmanUpdater,
@@ -117,6 +135,391 @@ fn split_update(
     GaussianState::new(mean, (cov + cov.transpose()) * 0.5, pred.t_s)
 }
 
+/// Cubature points and weights of `N(m, p)`: the third-degree rule (2N
+/// points) or, with `fifth`, the fifth-degree rule (2N^2 + 1 points).
+fn rule(m: &Vector<6>, p: &Matrix<6, 6>, fifth: bool) -> Vec<(f64, Vector<6>)> {
+    let l = nalgebra::Cholesky::new(*p).expect("PD").l();
+    let n: f64 = 6.0;
+    let mut out = Vec::new();
+    if !fifth {
+        for i in 0..6 {
+            let c = l.column(i).into_owned() * n.sqrt();
+            out.push((1.0 / 12.0, m + c));
+            out.push((1.0 / 12.0, m - c));
+        }
+        return out;
+    }
+    let (w0, w1, w2) = (
+        2.0 / (n + 2.0),
+        (4.0 - n) / (2.0 * (n + 2.0).powi(2)),
+        1.0 / (n + 2.0).powi(2),
+    );
+    out.push((w0, *m));
+    let a = (n + 2.0).sqrt();
+    let b = ((n + 2.0) / 2.0).sqrt();
+    for i in 0..6 {
+        let c = l.column(i).into_owned();
+        out.push((w1, m + c * a));
+        out.push((w1, m - c * a));
+        for j in (i + 1)..6 {
+            let d = l.column(j).into_owned();
+            for (si, sj) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+                out.push((w2, m + (c * si + d * sj) * b));
+            }
+        }
+    }
+    out
+}
+
+/// Statistical linear regression of `h` about `N(m, p)`: `z ~ A x + b + e`,
+/// `e ~ N(0, omega)`.
+fn slr(
+    model: &Bistatic3d,
+    m: &Vector<6>,
+    p: &Matrix<6, 6>,
+    fifth: bool,
+) -> (Matrix<4, 6>, Vector<4>, Matrix<4, 4>) {
+    let pts = rule(m, p, fifth);
+    let c = model.function(m);
+    let dz: Vec<Vector<4>> = pts
+        .iter()
+        .map(|(_, x)| model.residual(&model.function(x), &c))
+        .collect();
+    let zb = pts
+        .iter()
+        .zip(&dz)
+        .fold(Vector::<4>::zeros(), |a, ((w, _), d)| a + d * *w);
+    let mut pzz = Matrix::<4, 4>::zeros();
+    let mut pxz = Matrix::<6, 4>::zeros();
+    for ((w, x), d) in pts.iter().zip(&dz) {
+        let e = d - zb;
+        pzz += e * e.transpose() * *w;
+        pxz += (x - m) * e.transpose() * *w;
+    }
+    let a = pxz.transpose() * p.try_inverse().unwrap();
+    let omega = pzz - a * p * a.transpose();
+    (a, c + zb - a * m, (omega + omega.transpose()) * 0.5)
+}
+
+/// Iterated posterior linearization with sigma-point SLR (Garcia-Fernandez
+/// et al. 2015): regress `h` about the current posterior, update the prior.
+fn iplf_slr(
+    pred: &GaussianState<6>,
+    z: &Vector<4>,
+    model: &Bistatic3d,
+    iters: usize,
+    fifth: bool,
+) -> GaussianState<6> {
+    let r = model.noise_covariance();
+    let (xp, p) = (pred.mean, pred.covariance);
+    let (mut m, mut pj) = (xp, p);
+    for _ in 0..iters.max(1) {
+        let (a, b, omega) = slr(model, &m, &pj, fifth);
+        let nu = model.residual(z, &(a * xp + b));
+        let s = a * p * a.transpose() + r + omega;
+        let k = p * a.transpose() * s.try_inverse().unwrap();
+        m = xp + k * nu;
+        pj = p - k * s * k.transpose();
+        pj = (pj + pj.transpose()) * 0.5;
+    }
+    GaussianState::new(m, pj, pred.t_s)
+}
+
+type V3 = nalgebra::Vector3<f64>;
+
+/// The range-rate gradient `g(p) = u_G + u_U` of the pair.
+fn grad(model: &Bistatic3d, p: &V3) -> V3 {
+    let gnb = model.geometry.gnb_m.to_array();
+    let ue = model.geometry.ue_m.to_array();
+    let (a, b) = (p - V3::from(gnb), p - V3::from(ue));
+    a / a.norm() + b / b.norm()
+}
+
+/// Flat coordinates `y = (p, v . g(p), v . b, v . c)`: the range rate is a
+/// state component.
+#[derive(Clone, Copy)]
+struct Flat {
+    model: Bistatic3d,
+    b: V3,
+    c: V3,
+}
+
+impl Flat {
+    fn at(model: &Bistatic3d, x: &Vector<6>) -> Flat {
+        let g = grad(model, &V3::new(x[0], x[1], x[2])).normalize();
+        let t = if g.z.abs() < 0.9 { V3::z() } else { V3::x() };
+        let b = (t - g * g.dot(&t)).normalize();
+        Flat {
+            model: *model,
+            b,
+            c: g.cross(&b),
+        }
+    }
+    fn to_y(&self, x: &Vector<6>) -> Vector<6> {
+        let p = V3::new(x[0], x[1], x[2]);
+        let v = V3::new(x[3], x[4], x[5]);
+        let g = grad(&self.model, &p);
+        Vector::<6>::from_column_slice(&[
+            x[0],
+            x[1],
+            x[2],
+            v.dot(&g),
+            v.dot(&self.b),
+            v.dot(&self.c),
+        ])
+    }
+    fn to_x(&self, y: &Vector<6>) -> Vector<6> {
+        let p = V3::new(y[0], y[1], y[2]);
+        let g = grad(&self.model, &p);
+        let a =
+            nalgebra::Matrix3::from_rows(&[g.transpose(), self.b.transpose(), self.c.transpose()]);
+        let v = a.try_inverse().unwrap() * V3::new(y[3], y[4], y[5]);
+        Vector::<6>::from_column_slice(&[y[0], y[1], y[2], v.x, v.y, v.z])
+    }
+}
+
+impl MeasurementModel<6, 4> for Flat {
+    fn function(&self, y: &Vector<6>) -> Vector<4> {
+        self.model.function(&self.to_x(y))
+    }
+    fn jacobian(&self, y: &Vector<6>) -> Matrix<4, 6> {
+        let mut j = Matrix::<4, 6>::zeros();
+        for k in 0..6 {
+            let mut d = Vector::<6>::zeros();
+            d[k] = 1e-6;
+            let col = (self.function(&(y + d)) - self.function(&(y - d))) / 2e-6;
+            j.set_column(k, &col);
+        }
+        j
+    }
+    fn residual(&self, z: &Vector<4>, p: &Vector<4>) -> Vector<4> {
+        self.model.residual(z, p)
+    }
+    fn noise_covariance(&self) -> Matrix<4, 4> {
+        self.model.noise_covariance()
+    }
+}
+
+/// Moments of `f(x)`, `x ~ N(m, p)`, by the cubature rule.
+fn transform(
+    m: &Vector<6>,
+    p: &Matrix<6, 6>,
+    f: impl Fn(&Vector<6>) -> Vector<6>,
+    fifth: bool,
+) -> (Vector<6>, Matrix<6, 6>) {
+    let pts = rule(m, p, fifth);
+    let ys: Vec<Vector<6>> = pts.iter().map(|(_, x)| f(x)).collect();
+    let mean = pts
+        .iter()
+        .zip(&ys)
+        .fold(Vector::<6>::zeros(), |a, ((w, _), y)| a + y * *w);
+    let cov = pts
+        .iter()
+        .zip(&ys)
+        .fold(Matrix::<6, 6>::zeros(), |a, ((w, _), y)| {
+            let d = y - mean;
+            a + d * d.transpose() * *w
+        });
+    (mean, (cov + cov.transpose()) * 0.5)
+}
+
+/// Cubature update in flat coordinates: prior to `y`, update, back.
+fn flat_update(
+    pred: &GaussianState<6>,
+    z: &Vector<4>,
+    model: &Bistatic3d,
+    fifth: bool,
+) -> GaussianState<6> {
+    let fl = Flat::at(model, &pred.mean);
+    let (my, py) = transform(&pred.mean, &pred.covariance, |x| fl.to_y(x), fifth);
+    let gy = GaussianState::new(my, py, pred.t_s);
+    let u = CubatureKalmanUpdater;
+    let mp = Updater::<6, 4>::predict_measurement(&u, &gy, &fl).expect("PD");
+    let post = u.update(&gy, &mp, &fl.residual(z, &mp.mean), &fl);
+    let (mx, px) = transform(&post.mean, &post.covariance, |y| fl.to_x(y), fifth);
+    GaussianState::new(mx, px, pred.t_s)
+}
+
+/// Prediction of a flat-coordinate Gaussian: `y -> x -> F x + w -> y` by
+/// the cubature rule over the augmented `(y, w)`, `w ~ N(0, q)`.
+fn flat_predict(
+    fl: &Flat,
+    to: &Flat,
+    y: &GaussianState<6>,
+    f: &Matrix<6, 6>,
+    q: &Matrix<6, 6>,
+    t_s: f64,
+) -> GaussianState<6> {
+    let mut pa = nalgebra::SMatrix::<f64, 12, 12>::zeros();
+    pa.fixed_view_mut::<6, 6>(0, 0).copy_from(&y.covariance);
+    pa.fixed_view_mut::<6, 6>(6, 6).copy_from(q);
+    let l = nalgebra::Cholesky::new(pa).expect("PD").l() * 12f64.sqrt();
+    let mut ys = Vec::new();
+    for i in 0..12 {
+        for sgn in [1.0, -1.0] {
+            let d = l.column(i).into_owned() * sgn;
+            let yy = y.mean + d.fixed_rows::<6>(0).into_owned();
+            let w = d.fixed_rows::<6>(6).into_owned();
+            ys.push(to.to_y(&(f * fl.to_x(&yy) + w)));
+        }
+    }
+    let w = 1.0 / 24.0;
+    let mean = ys.iter().fold(Vector::<6>::zeros(), |a, v| a + v * w);
+    let cov = ys.iter().fold(Matrix::<6, 6>::zeros(), |a, v| {
+        a + (v - mean) * (v - mean).transpose() * w
+    });
+    GaussianState::new(mean, (cov + cov.transpose()) * 0.5, t_s)
+}
+
+/// IPLF in flat coordinates: SLR of `h o to_x` about the current flat posterior.
+fn flat_iter(
+    pred: &GaussianState<6>,
+    z: &Vector<4>,
+    model: &Bistatic3d,
+    iters: usize,
+    fifth: bool,
+) -> GaussianState<6> {
+    let fl = Flat::at(model, &pred.mean);
+    let (yp, p) = transform(&pred.mean, &pred.covariance, |x| fl.to_y(x), fifth);
+    let (m, pj) = y_update(&yp, &p, z, &fl, iters, fifth);
+    let (mx, px) = transform(&m, &pj, |y| fl.to_x(y), fifth);
+    GaussianState::new(mx, px, pred.t_s)
+}
+
+/// Posterior-linearized update (`iters` SLR passes) of a flat-coordinate
+/// Gaussian `(yp, p)`.
+fn y_update(
+    yp: &Vector<6>,
+    p: &Matrix<6, 6>,
+    z: &Vector<4>,
+    fl: &Flat,
+    iters: usize,
+    fifth: bool,
+) -> (Vector<6>, Matrix<6, 6>) {
+    let (yp, p) = (*yp, *p);
+    let r = fl.model.noise_covariance();
+    let (mut m, mut pj) = (yp, p);
+    for _ in 0..iters.max(1) {
+        let pts = rule(&m, &pj, fifth);
+        let c = fl.function(&m);
+        let dz: Vec<Vector<4>> = pts
+            .iter()
+            .map(|(_, x)| fl.residual(&fl.function(x), &c))
+            .collect();
+        let zb = pts
+            .iter()
+            .zip(&dz)
+            .fold(Vector::<4>::zeros(), |a, ((w, _), d)| a + d * *w);
+        let mut pzz = Matrix::<4, 4>::zeros();
+        let mut pxz = Matrix::<6, 4>::zeros();
+        for ((w, x), d) in pts.iter().zip(&dz) {
+            let e = d - zb;
+            pzz += e * e.transpose() * *w;
+            pxz += (x - m) * e.transpose() * *w;
+        }
+        let a = pxz.transpose() * pj.try_inverse().unwrap();
+        let omega = pzz - a * pj * a.transpose();
+        let b = c + zb - a * m;
+        let nu = fl.residual(z, &(a * yp + b));
+        let s = a * p * a.transpose() + r + omega;
+        let k = p * a.transpose() * s.try_inverse().unwrap();
+        m = yp + k * nu;
+        pj = p - k * s * k.transpose();
+        pj = (pj + pj.transpose()) * 0.5;
+    }
+    (m, pj)
+}
+
+type M7 = nalgebra::SMatrix<f64, 7, 7>;
+
+/// The range-rate linearization error carried as a coloured noise state:
+/// `eps_k = phi_k eps_{k-1} + xi_k`, its variance `C_k = 1/2 tr(A P A P)`
+/// (`A` the range-rate Hessian, `P` the prior) and its lag-one covariance
+/// `1/2 tr(A_k S A_{k-1} S^T)` from the filter's own cross covariance
+/// `S = E[e_k e_{k-1}^T] = F [(I - K H) P]_{xx}` of successive prior errors.
+struct Coloured {
+    mean: nalgebra::SVector<f64, 7>,
+    cov: M7,
+    /// `(A_{k-1}, [(I - K H) P^a]_{xx}, C_{k-1})`.
+    prev: Option<(Matrix<6, 6>, Matrix<6, 6>, f64)>,
+    t_s: f64,
+}
+
+impl Coloured {
+    fn new(x: &GaussianState<6>) -> Self {
+        let mut mean = nalgebra::SVector::<f64, 7>::zeros();
+        mean.fixed_rows_mut::<6>(0).copy_from(&x.mean);
+        let mut cov = M7::zeros();
+        cov.fixed_view_mut::<6, 6>(0, 0).copy_from(&x.covariance);
+        Coloured {
+            mean,
+            cov,
+            prev: None,
+            t_s: x.t_s,
+        }
+    }
+    fn state(&self) -> GaussianState<6> {
+        GaussianState::new(
+            self.mean.fixed_rows::<6>(0).into_owned(),
+            self.cov.fixed_view::<6, 6>(0, 0).into_owned(),
+            self.t_s,
+        )
+    }
+    fn step(
+        &mut self,
+        model: &Bistatic3d,
+        f: &Matrix<6, 6>,
+        q: &Matrix<6, 6>,
+        z: &Vector<4>,
+        t_s: f64,
+    ) {
+        let x = f * self.mean.fixed_rows::<6>(0).into_owned();
+        let pxx = f * self.cov.fixed_view::<6, 6>(0, 0).into_owned() * f.transpose() + q;
+        let pxe = f * self.cov.fixed_view::<6, 1>(0, 6).into_owned();
+        let a = model.hessians(&x)[1];
+        let c = 0.5 * (a * pxx * a * pxx).trace();
+        let phi = match &self.prev {
+            Some((ap, g, cp)) if *cp > 0.0 => {
+                let sg = f * g;
+                0.5 * (a * sg * ap * sg.transpose()).trace() / cp
+            }
+            _ => 0.0,
+        };
+        let cp = self.prev.as_ref().map_or(0.0, |p| p.2);
+        let xi = (c - phi * phi * cp).max(0.0);
+        let mut pa = M7::zeros();
+        pa.fixed_view_mut::<6, 6>(0, 0).copy_from(&pxx);
+        pa.fixed_view_mut::<6, 1>(0, 6).copy_from(&(pxe * phi));
+        pa.fixed_view_mut::<1, 6>(6, 0)
+            .copy_from(&(pxe * phi).transpose());
+        pa[(6, 6)] = phi * phi * self.cov[(6, 6)] + xi;
+        let mut ma = nalgebra::SVector::<f64, 7>::zeros();
+        ma.fixed_rows_mut::<6>(0).copy_from(&x);
+        ma[6] = phi * self.mean[6];
+        let (bias, mut omega) = isac_tracker::updater::second_order_terms(&pxx, model, &x);
+        for j in 0..4 {
+            omega[(1, j)] = 0.0;
+            omega[(j, 1)] = 0.0;
+        }
+        let mut ha = nalgebra::SMatrix::<f64, 4, 7>::zeros();
+        ha.fixed_view_mut::<4, 6>(0, 0)
+            .copy_from(&model.jacobian(&x));
+        ha[(1, 6)] = 1.0;
+        let rr = model.noise_covariance() + omega;
+        let zhat = model.function(&x) + bias + Vector::<4>::new(0.0, ma[6], 0.0, 0.0);
+        let nu = model.residual(z, &zhat);
+        let s = ha * pa * ha.transpose() + rr;
+        let k = pa * ha.transpose() * s.try_inverse().unwrap();
+        let ikh = M7::identity() - k * ha;
+        let g = (ikh * pa).fixed_view::<6, 6>(0, 0).into_owned();
+        self.mean = ma + k * nu;
+        let post = ikh * pa * ikh.transpose() + k * rr * k.transpose();
+        self.cov = (post + post.transpose()) * 0.5;
+        self.prev = Some((a, g, c));
+        self.t_s = t_s;
+    }
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let arm = args.first().cloned().unwrap_or("ekf".into());
@@ -124,7 +527,15 @@ fn main() {
     let iplf_ok = arm
         .strip_prefix("iplf")
         .is_some_and(|n| n.parse::<usize>().is_ok_and(|n| n > 0));
-    if !known.contains(&arm.as_str()) && !iplf_ok && !arm.starts_with("split") {
+    if !known.contains(&arm.as_str())
+        && !iplf_ok
+        && !arm.starts_with("split")
+        && !arm.starts_with("slr")
+        && !arm.starts_with("seq")
+        && !arm.starts_with("flat")
+        && !arm.starts_with("carry")
+        && arm != "coloured"
+    {
         eprintln!("unknown arm {arm:?}: one of {known:?} or iplfN (N >= 1)");
         std::process::exit(2);
     }
@@ -164,7 +575,15 @@ fn main() {
         cv.process_noise::<6>(dt),
         model.noise_covariance(),
     );
-    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    let seed: u64 = match args.get(2).map(|a| a.parse::<u64>()) {
+        None => 21,
+        Some(Ok(s)) => s,
+        Some(Err(_)) => {
+            eprintln!("seed must be a non-negative integer");
+            std::process::exit(2);
+        }
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let cpis = 64;
     let mut per = vec![[0.0f64; 3]; cpis + 1];
     for _ in 0..runs {
@@ -196,6 +615,40 @@ fn main() {
             per[k][2] += (ev.transpose() * vv * ev)[(0, 0)];
         };
         rec(0, &est, &truth, &mut per);
+        if arm == "coloured" {
+            let mut c = Coloured::new(&est);
+            for k in 1..=cpis {
+                truth = fm * truth + gaussian(&mut rng, &q);
+                let z = model.function(&truth) + gaussian(&mut rng, &r);
+                c.step(&model, &fm, &q, &z, k as f64 * dt);
+                rec(k, &c.state(), &truth, &mut per);
+            }
+            continue;
+        }
+        if arm.starts_with("carry") {
+            let fifth = arm.starts_with("carry5");
+            let mut fl = Flat::at(&model, &est.mean);
+            let (my, py) = transform(&est.mean, &est.covariance, |x| fl.to_y(x), false);
+            let mut ey = GaussianState::new(my, py, 0.0);
+            for k in 1..=cpis {
+                truth = fm * truth + gaussian(&mut rng, &q);
+                let z = model.function(&truth) + gaussian(&mut rng, &r);
+                // Re-anchor the frame at the predicted mean.
+                let to = Flat::at(&model, &(fm * fl.to_x(&ey.mean)));
+                let pred = flat_predict(&fl, &to, &ey, &fm, &q, k as f64 * dt);
+                fl = to;
+                let (my, py) = y_update(&pred.mean, &pred.covariance, &z, &fl, 1, fifth);
+                ey = GaussianState::new(my, py, pred.t_s);
+                if arm.ends_with('y') {
+                    // Scored in its own (flat) coordinates.
+                    rec(k, &ey, &fl.to_y(&truth), &mut per);
+                    continue;
+                }
+                let (mx, px) = transform(&ey.mean, &ey.covariance, |y| fl.to_x(y), fifth);
+                rec(k, &GaussianState::new(mx, px, ey.t_s), &truth, &mut per);
+            }
+            continue;
+        }
         for k in 1..=cpis {
             truth = fm * truth + gaussian(&mut rng, &q);
             let z = model.function(&truth) + gaussian(&mut rng, &r);
@@ -225,6 +678,53 @@ fn main() {
                 });
                 let mp = u.predict_measurement(&pred, &m2).expect("PD");
                 est = u.update(&pred, &mp, &m2.residual(&z, &mp.mean), &m2);
+            } else if arm == "flatseq" {
+                let big = 1e6;
+                let m1 = model.with_sigmas(Sigmas {
+                    range_rate_mps: big,
+                    ..model.sigmas
+                });
+                let m2 = model.with_sigmas(Sigmas {
+                    range_m: big,
+                    azimuth_rad: big,
+                    elevation_rad: big,
+                    ..model.sigmas
+                });
+                let uu = CubatureKalmanUpdater;
+                let mp = Updater::<6, 4>::predict_measurement(&uu, &pred, &m1).expect("PD");
+                let mid = uu.update(&pred, &mp, &m1.residual(&z, &mp.mean), &m1);
+                est = flat_update(&mid, &z, &m2, false);
+            } else if let Some(d) = arm.strip_prefix("flat5i") {
+                est = flat_iter(&pred, &z, &model, d.parse().unwrap_or(1), true);
+            } else if let Some(d) = arm.strip_prefix("flatiter") {
+                est = flat_iter(&pred, &z, &model, d.parse().unwrap_or(1), false);
+            } else if arm.starts_with("flat") {
+                est = flat_update(&pred, &z, &model, arm == "flat5");
+            } else if let Some(d) = arm.strip_prefix("slr5_") {
+                est = iplf_slr(&pred, &z, &model, d.parse().unwrap_or(1), true);
+            } else if let Some(d) = arm.strip_prefix("slr") {
+                est = iplf_slr(&pred, &z, &model, d.parse().unwrap_or(1), false);
+            } else if arm.starts_with("seq") {
+                let big = 1e6;
+                let m1 = model.with_sigmas(Sigmas {
+                    range_rate_mps: big,
+                    ..model.sigmas
+                });
+                let m2 = model.with_sigmas(Sigmas {
+                    range_m: big,
+                    azimuth_rad: big,
+                    elevation_rad: big,
+                    ..model.sigmas
+                });
+                let uu: &dyn Updater<6, 4> = if arm == "seqso" {
+                    &so
+                } else {
+                    &CubatureKalmanUpdater
+                };
+                let mp = uu.predict_measurement(&pred, &m1).expect("PD");
+                let mid = uu.update(&pred, &mp, &m1.residual(&z, &mp.mean), &m1);
+                let mp = uu.predict_measurement(&mid, &m2).expect("PD");
+                est = uu.update(&mid, &mp, &m2.residual(&z, &mp.mean), &m2);
             } else if let Some(d) = arm.strip_prefix("split") {
                 est = split_update(&pred, &z, &model, d.parse().unwrap_or(1));
             } else if let Some(iters) = arm
@@ -246,7 +746,7 @@ fn main() {
         if k > 0 && (v < lo || v > hi) {
             out += 1;
         }
-        if k < 12 || k % 8 == 0 {
+        if k < 12 || k % 4 == 0 {
             println!(
                 "cpi {k:3} ANEES {:.2} pos {:.2} vel {:.2}",
                 v,
@@ -255,5 +755,21 @@ fn main() {
             );
         }
     }
-    println!("{arm}: band [{lo:.2}, {hi:.2}], {out} of {cpis} outside");
+    // The simultaneous band: each CPI at 1 - 0.05 / cpis (Bonferroni), so
+    // a consistent filter is outside at any of the CPIs with probability
+    // at most 0.05.
+    let tail = 0.025 / cpis as f64;
+    let (slo, shi) = (
+        isac_types::special::chi2_quantile(6 * runs, tail) / runs as f64,
+        isac_types::special::chi2_quantile(6 * runs, 1.0 - tail) / runs as f64,
+    );
+    let sim_out = per
+        .iter()
+        .skip(1)
+        .map(|a| a[0] / runs as f64)
+        .filter(|v| *v > shi || *v < slo)
+        .count();
+    println!(
+        "{arm}: band [{lo:.2}, {hi:.2}], {out} of {cpis} outside; simultaneous band [{slo:.2}, {shi:.2}], {sim_out} outside"
+    );
 }

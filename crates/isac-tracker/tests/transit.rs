@@ -4,15 +4,17 @@
 //! paper-profile sigmas x `sensor_floor_scale`), each run started from the
 //! birth covariance of the first measurement (the initiator's inversion) with
 //! the initial error drawn from it. The per-CPI ANEES is printed for the EKF,
-//! the second-order EKF and the cubature updater; see docs/tracker.md
-//! ("Transit consistency") for what is asserted and why.
+//! the second-order EKF and the cubature updater, with the number of CPIs
+//! outside the per-CPI 95 % band and outside the simultaneous band; the
+//! harness itself is checked with the filter linearized at the true state.
+//! See docs/tracker.md ("Transit consistency") for what is asserted and why.
 
 use isac_tracker::synth::paper_geometry;
 use isac_tracker::{
     Bistatic3d, BistaticModel, ConstantVelocity, CubatureKalmanUpdater, ExtendedKalmanUpdater,
     GaussianState, Matrix, MeasurementModel, Predictor, Sigmas, TrackerConfig, Updater, Vector,
 };
-use isac_types::special::average_band_95;
+use isac_types::special::{average_band_95, chi2_quantile};
 use isac_types::MeasurementSigmas;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -43,8 +45,12 @@ fn default_model() -> (Bistatic3d, ConstantVelocity) {
     (model, cv)
 }
 
-/// Per-CPI ANEES over `RUNS` transits.
-fn profile(updater: &dyn Updater<6, 4>, seed: u64) -> Vec<f64> {
+/// Per-CPI ANEES over `RUNS` transits, each CPI's posterior from
+/// `step(prediction, measurement, truth)`.
+fn profile_with(
+    seed: u64,
+    step: impl Fn(&GaussianState<6>, &Vector<4>, &Vector<6>) -> GaussianState<6>,
+) -> Vec<f64> {
     let (model, cv) = default_model();
     let cfg = TrackerConfig::default();
     let dt = 0.64;
@@ -66,10 +72,7 @@ fn profile(updater: &dyn Updater<6, 4>, seed: u64) -> Vec<f64> {
             truth = f * truth + gaussian(&mut rng, &q);
             let z = model.function(&truth) + gaussian(&mut rng, &r);
             let pred = cv.predict(&est, (k + 1) as f64 * dt);
-            let mp = updater
-                .predict_measurement(&pred, &model)
-                .expect("PD innovation");
-            est = updater.update(&pred, &mp, &model.residual(&z, &mp.mean), &model);
+            est = step(&pred, &z, &truth);
             let e = truth - est.mean;
             *acc += (e.transpose() * est.covariance.try_inverse().expect("invertible") * e)[(0, 0)];
         }
@@ -77,9 +80,67 @@ fn profile(updater: &dyn Updater<6, 4>, seed: u64) -> Vec<f64> {
     per.iter().map(|a| a / RUNS as f64).collect()
 }
 
+/// Per-CPI ANEES over `RUNS` transits with a filter's own updater.
+fn profile(updater: &dyn Updater<6, 4>, seed: u64) -> Vec<f64> {
+    let (model, _) = default_model();
+    profile_with(seed, |pred, z, _| {
+        let mp = updater
+            .predict_measurement(pred, &model)
+            .expect("PD innovation");
+        updater.update(pred, &mp, &model.residual(z, &mp.mean), &model)
+    })
+}
+
+/// The simultaneous band over the transit: each CPI's two-sided band at
+/// `1 - 0.05 / CPIS` (Bonferroni), so a consistent filter leaves it at any
+/// CPI with probability at most 0.05. The per-CPI 95 % band is left by a
+/// consistent filter at about 5 % of the CPIs (3.1 of 64 on average, at
+/// least one in 79 of 100 independent batches: docs/tracker.md).
+fn simultaneous_band(dof: usize, runs: usize, cpis: usize) -> (f64, f64) {
+    let tail = 0.025 / cpis as f64;
+    (
+        chi2_quantile(dof * runs, tail) / runs as f64,
+        chi2_quantile(dof * runs, 1.0 - tail) / runs as f64,
+    )
+}
+
+/// The set-up itself is consistent: the EKF linearized at the true state
+/// (no linearization error; not a filter, a check of the birth covariance,
+/// the process noise and `R` of the harness) stays inside the simultaneous
+/// band at every CPI. Its per-CPI 95 % band count is printed, not asserted.
+#[test]
+fn transit_harness_is_consistent_without_linearization_error() {
+    let (model, _) = default_model();
+    let r = model.noise_covariance();
+    let p = profile_with(21, |pred, z, truth| {
+        let h = model.jacobian(truth);
+        let zhat = model.function(truth) + h * (pred.mean - truth);
+        let nu = model.residual(z, &zhat);
+        let s = h * pred.covariance * h.transpose() + r;
+        let k = pred.covariance * h.transpose() * s.try_inverse().expect("PD innovation");
+        let a = Matrix::<6, 6>::identity() - k * h;
+        let pc = a * pred.covariance * a.transpose() + k * r * k.transpose();
+        GaussianState::new(pred.mean + k * nu, (pc + pc.transpose()) * 0.5, pred.t_s)
+    });
+    let (lo, hi) = average_band_95(6, RUNS);
+    let (slo, shi) = simultaneous_band(6, RUNS, CPIS);
+    let per_cpi = p.iter().filter(|a| **a < lo || **a > hi).count();
+    let sim: Vec<usize> = (0..CPIS).filter(|k| p[*k] < slo || p[*k] > shi).collect();
+    println!(
+        "truth-linearized: per-CPI band [{lo:.2}, {hi:.2}] left at {per_cpi} of {CPIS} CPIs, \
+         simultaneous band [{slo:.2}, {shi:.2}] left at {} ({sim:?})",
+        sim.len()
+    );
+    assert!(
+        sim.is_empty(),
+        "the harness without linearization error leaves the simultaneous band at CPIs {sim:?}"
+    );
+}
+
 #[test]
 fn transit_anees_profiles() {
     let (lo, hi) = average_band_95(6, RUNS);
+    let (slo, shi) = simultaneous_band(6, RUNS, CPIS);
     let ekf = ExtendedKalmanUpdater::plain(true);
     let so = ExtendedKalmanUpdater {
         second_order: true,
@@ -94,10 +155,11 @@ fn transit_anees_profiles() {
     for (label, u) in arms {
         let p = profile(u, 21);
         let outside = p.iter().filter(|a| **a < lo || **a > hi).count();
+        let sim = p.iter().filter(|a| **a < slo || **a > shi).count();
         let worst = p.iter().cloned().fold(0.0, f64::max);
         println!(
             "{label}: band [{lo:.2}, {hi:.2}], CPI 10 / 20 / 40 / 64: {:.2} / {:.2} / {:.2} / {:.2}, \
-             max {worst:.2}, {outside} of {CPIS} CPIs outside",
+             max {worst:.2}, {outside} of {CPIS} CPIs outside (simultaneous band: {sim})",
             p[9], p[19], p[39], p[63]
         );
         out.push((label, p, outside));
