@@ -255,7 +255,7 @@ impl Flat {
             c: g.cross(&b),
         }
     }
-    fn to_y(&self, x: &Vector<6>) -> Vector<6> {
+    fn flat_of(&self, x: &Vector<6>) -> Vector<6> {
         let p = V3::new(x[0], x[1], x[2]);
         let v = V3::new(x[3], x[4], x[5]);
         let g = grad(&self.model, &p);
@@ -268,7 +268,7 @@ impl Flat {
             v.dot(&self.c),
         ])
     }
-    fn to_x(&self, y: &Vector<6>) -> Vector<6> {
+    fn cartesian_of(&self, y: &Vector<6>) -> Vector<6> {
         let p = V3::new(y[0], y[1], y[2]);
         let g = grad(&self.model, &p);
         let a =
@@ -280,7 +280,7 @@ impl Flat {
 
 impl MeasurementModel<6, 4> for Flat {
     fn function(&self, y: &Vector<6>) -> Vector<4> {
-        self.model.function(&self.to_x(y))
+        self.model.function(&self.cartesian_of(y))
     }
     fn jacobian(&self, y: &Vector<6>) -> Matrix<4, 6> {
         let mut j = Matrix::<4, 6>::zeros();
@@ -331,12 +331,12 @@ fn flat_update(
     fifth: bool,
 ) -> GaussianState<6> {
     let fl = Flat::at(model, &pred.mean);
-    let (my, py) = transform(&pred.mean, &pred.covariance, |x| fl.to_y(x), fifth);
+    let (my, py) = transform(&pred.mean, &pred.covariance, |x| fl.flat_of(x), fifth);
     let gy = GaussianState::new(my, py, pred.t_s);
     let u = CubatureKalmanUpdater;
     let mp = Updater::<6, 4>::predict_measurement(&u, &gy, &fl).expect("PD");
     let post = u.update(&gy, &mp, &fl.residual(z, &mp.mean), &fl);
-    let (mx, px) = transform(&post.mean, &post.covariance, |y| fl.to_x(y), fifth);
+    let (mx, px) = transform(&post.mean, &post.covariance, |y| fl.cartesian_of(y), fifth);
     GaussianState::new(mx, px, pred.t_s)
 }
 
@@ -360,7 +360,7 @@ fn flat_predict(
             let d = l.column(i).into_owned() * sgn;
             let yy = y.mean + d.fixed_rows::<6>(0).into_owned();
             let w = d.fixed_rows::<6>(6).into_owned();
-            ys.push(to.to_y(&(f * fl.to_x(&yy) + w)));
+            ys.push(to.flat_of(&(f * fl.cartesian_of(&yy) + w)));
         }
     }
     let w = 1.0 / 24.0;
@@ -380,9 +380,9 @@ fn flat_iter(
     fifth: bool,
 ) -> GaussianState<6> {
     let fl = Flat::at(model, &pred.mean);
-    let (yp, p) = transform(&pred.mean, &pred.covariance, |x| fl.to_y(x), fifth);
+    let (yp, p) = transform(&pred.mean, &pred.covariance, |x| fl.flat_of(x), fifth);
     let (m, pj) = y_update(&yp, &p, z, &fl, iters, fifth);
-    let (mx, px) = transform(&m, &pj, |y| fl.to_x(y), fifth);
+    let (mx, px) = transform(&m, &pj, |y| fl.cartesian_of(y), fifth);
     GaussianState::new(mx, px, pred.t_s)
 }
 
@@ -465,6 +465,7 @@ impl Coloured {
             self.t_s,
         )
     }
+    /// One CPI: predict, update; the measurement's likelihood.
     fn step(
         &mut self,
         model: &Bistatic3d,
@@ -472,7 +473,7 @@ impl Coloured {
         q: &Matrix<6, 6>,
         z: &Vector<4>,
         t_s: f64,
-    ) {
+    ) -> f64 {
         let x = f * self.mean.fixed_rows::<6>(0).into_owned();
         let pxx = f * self.cov.fixed_view::<6, 6>(0, 0).into_owned() * f.transpose() + q;
         let pxe = f * self.cov.fixed_view::<6, 1>(0, 6).into_owned();
@@ -509,7 +510,10 @@ impl Coloured {
         let zhat = model.function(&x) + bias + Vector::<4>::new(0.0, ma[6], 0.0, 0.0);
         let nu = model.residual(z, &zhat);
         let s = ha * pa * ha.transpose() + rr;
-        let k = pa * ha.transpose() * s.try_inverse().unwrap();
+        let si = s.try_inverse().unwrap();
+        let like = (-0.5 * (nu.transpose() * si * nu)[(0, 0)]).exp()
+            / ((2.0 * std::f64::consts::PI).powi(4) * s.determinant()).sqrt();
+        let k = pa * ha.transpose() * si;
         let ikh = M7::identity() - k * ha;
         let g = (ikh * pa).fixed_view::<6, 6>(0, 0).into_owned();
         self.mean = ma + k * nu;
@@ -517,7 +521,70 @@ impl Coloured {
         self.cov = (post + post.transpose()) * 0.5;
         self.prev = Some((a, g, c));
         self.t_s = t_s;
+        like
     }
+}
+
+/// A Gaussian sum of the birth state carried (never reduced) through the
+/// transit: the velocity prior split on an `n x n` grid along its two
+/// largest eigenvectors (weights the spread's density at the grid), every component updated by `u`, weights by
+/// their likelihoods. The reported state is the moment-matched mixture.
+fn birth_mixture(est: &GaussianState<6>, n: usize) -> Vec<(f64, GaussianState<6>)> {
+    let pv = est.covariance.fixed_view::<3, 3>(3, 3).into_owned();
+    let eig = nalgebra::SymmetricEigen::new(pv);
+    let mut idx = [0usize, 1, 2];
+    idx.sort_by(|a, b| eig.eigenvalues[*b].total_cmp(&eig.eigenvalues[*a]));
+    // Component sigma `shrink`, grid step 1.5 of it, the grid out to 2.5
+    // sigma of the spread; positions rescaled so the mixture's variance is
+    // the prior's exactly.
+    let h = (n as f64 - 1.0) / 2.0;
+    let shrink = 2.5 / ((1.5 * h).powi(2) + 6.25).sqrt();
+    let spread2 = 1.0 - shrink * shrink;
+    let grid: Vec<(f64, f64)> = (0..n)
+        .map(|i| {
+            let a = (i as f64 - h) * 1.5 * shrink;
+            (a, (-0.5 * a * a / spread2).exp())
+        })
+        .collect();
+    let wsum: f64 = grid.iter().map(|g| g.1).sum();
+    let var: f64 = grid.iter().map(|g| g.1 * g.0 * g.0).sum::<f64>() / wsum;
+    let scale = (spread2 / var).sqrt();
+    let mut comps = Vec::new();
+    let mut cov = est.covariance;
+    let dirs: Vec<(Vector<6>, f64)> = idx[..2]
+        .iter()
+        .map(|i| {
+            let u = eig.eigenvectors.column(*i).into_owned();
+            let mut d = Vector::<6>::zeros();
+            d.fixed_rows_mut::<3>(3).copy_from(&u);
+            (d, eig.eigenvalues[*i].sqrt())
+        })
+        .collect();
+    for (d, sd) in &dirs {
+        cov -= d * d.transpose() * (sd * sd * (1.0 - shrink * shrink));
+    }
+    for (a, wa) in &grid {
+        for (b, wb) in &grid {
+            let m = est.mean
+                + dirs[0].0 * (a * scale * dirs[0].1)
+                + dirs[1].0 * (b * scale * dirs[1].1);
+            comps.push((wa * wb, GaussianState::new(m, cov, est.t_s)));
+        }
+    }
+    let tot: f64 = comps.iter().map(|c| c.0).sum();
+    comps.iter_mut().for_each(|c| c.0 /= tot);
+    comps
+}
+
+fn reduce(comps: &[(f64, GaussianState<6>)]) -> GaussianState<6> {
+    let mean = comps
+        .iter()
+        .fold(Vector::<6>::zeros(), |a, (w, c)| a + c.mean * *w);
+    let cov = comps.iter().fold(Matrix::<6, 6>::zeros(), |a, (w, c)| {
+        let d = c.mean - mean;
+        a + (c.covariance + d * d.transpose()) * *w
+    });
+    GaussianState::new(mean, (cov + cov.transpose()) * 0.5, comps[0].1.t_s)
 }
 
 fn main() {
@@ -535,6 +602,7 @@ fn main() {
         && !arm.starts_with("flat")
         && !arm.starts_with("carry")
         && arm != "coloured"
+        && !arm.starts_with("mix")
     {
         eprintln!("unknown arm {arm:?}: one of {known:?} or iplfN (N >= 1)");
         std::process::exit(2);
@@ -615,6 +683,51 @@ fn main() {
             per[k][2] += (ev.transpose() * vv * ev)[(0, 0)];
         };
         rec(0, &est, &truth, &mut per);
+        if let Some(n) = arm.strip_prefix("mixcol") {
+            // Birth mixture, each component the coloured-error filter.
+            let mut comps: Vec<(f64, Coloured)> = birth_mixture(&est, n.parse().unwrap_or(5))
+                .into_iter()
+                .map(|(w, c)| (w, Coloured::new(&c)))
+                .collect();
+            for k in 1..=cpis {
+                truth = fm * truth + gaussian(&mut rng, &q);
+                let z = model.function(&truth) + gaussian(&mut rng, &r);
+                let mut tot = 0.0;
+                for (w, c) in comps.iter_mut() {
+                    *w *= c.step(&model, &fm, &q, &z, k as f64 * dt);
+                    tot += *w;
+                }
+                comps.iter_mut().for_each(|c| c.0 /= tot);
+                let states: Vec<(f64, GaussianState<6>)> =
+                    comps.iter().map(|(w, c)| (*w, c.state())).collect();
+                rec(k, &reduce(&states), &truth, &mut per);
+            }
+            continue;
+        }
+        if let Some(n) = arm.strip_prefix("mix") {
+            // `mixN` (cubature per component) or `mixsoN` (second order).
+            let (uu, n): (&dyn Updater<6, 4>, usize) = match n.strip_prefix("so") {
+                Some(m) => (&so, m.parse().unwrap_or(5)),
+                None => (&CubatureKalmanUpdater, n.parse().unwrap_or(5)),
+            };
+            let mut comps = birth_mixture(&est, n);
+            for k in 1..=cpis {
+                truth = fm * truth + gaussian(&mut rng, &q);
+                let z = model.function(&truth) + gaussian(&mut rng, &r);
+                let mut tot = 0.0;
+                for (w, c) in comps.iter_mut() {
+                    let pred = cv.predict(c, k as f64 * dt);
+                    let mp = uu.predict_measurement(&pred, &model).expect("PD");
+                    let nu = model.residual(&z, &mp.mean);
+                    *w *= mp.likelihood(&nu);
+                    tot += *w;
+                    *c = uu.update(&pred, &mp, &nu, &model);
+                }
+                comps.iter_mut().for_each(|c| c.0 /= tot);
+                rec(k, &reduce(&comps), &truth, &mut per);
+            }
+            continue;
+        }
         if arm == "coloured" {
             let mut c = Coloured::new(&est);
             for k in 1..=cpis {
@@ -628,23 +741,23 @@ fn main() {
         if arm.starts_with("carry") {
             let fifth = arm.starts_with("carry5");
             let mut fl = Flat::at(&model, &est.mean);
-            let (my, py) = transform(&est.mean, &est.covariance, |x| fl.to_y(x), false);
+            let (my, py) = transform(&est.mean, &est.covariance, |x| fl.flat_of(x), false);
             let mut ey = GaussianState::new(my, py, 0.0);
             for k in 1..=cpis {
                 truth = fm * truth + gaussian(&mut rng, &q);
                 let z = model.function(&truth) + gaussian(&mut rng, &r);
                 // Re-anchor the frame at the predicted mean.
-                let to = Flat::at(&model, &(fm * fl.to_x(&ey.mean)));
+                let to = Flat::at(&model, &(fm * fl.cartesian_of(&ey.mean)));
                 let pred = flat_predict(&fl, &to, &ey, &fm, &q, k as f64 * dt);
                 fl = to;
                 let (my, py) = y_update(&pred.mean, &pred.covariance, &z, &fl, 1, fifth);
                 ey = GaussianState::new(my, py, pred.t_s);
                 if arm.ends_with('y') {
                     // Scored in its own (flat) coordinates.
-                    rec(k, &ey, &fl.to_y(&truth), &mut per);
+                    rec(k, &ey, &fl.flat_of(&truth), &mut per);
                     continue;
                 }
-                let (mx, px) = transform(&ey.mean, &ey.covariance, |y| fl.to_x(y), fifth);
+                let (mx, px) = transform(&ey.mean, &ey.covariance, |y| fl.cartesian_of(y), fifth);
                 rec(k, &GaussianState::new(mx, px, ey.t_s), &truth, &mut per);
             }
             continue;
