@@ -28,7 +28,11 @@
 //! score it in its own flat coordinates) and `coloured` (the second-order
 //! EKF with the range rate's linearization error carried as an AR(1) noise
 //! state, its variance and lag-one covariance from the filter's own `P`:
-//! see `Coloured`). An optional third argument is the seed (default 21):
+//! see `Coloured`), `mixN` / `mixsoN` (a Gaussian sum of the birth on an
+//! `N x N` grid over the two unobserved velocity axes, carried, cubature /
+//! second-order EKF per component), `mixcolN` (the same sum, `coloured` per
+//! component) and `mixcolpN` (also split three ways along each component's
+//! largest position axis). An optional third argument is the seed (default 21):
 //! independent 400-run batches measure how often even a consistent filter
 //! leaves the per-CPI band somewhere. Each run prints the count of CPIs
 //! outside the per-CPI 95 % band and outside the simultaneous band (each
@@ -576,6 +580,34 @@ fn birth_mixture(est: &GaussianState<6>, n: usize) -> Vec<(f64, GaussianState<6>
     comps
 }
 
+/// Each component split three ways (Huber) along its largest position
+/// eigenvector.
+fn split_position(comps: Vec<(f64, GaussianState<6>)>) -> Vec<(f64, GaussianState<6>)> {
+    let (w3, off, shrink) = (
+        [0.2252246249, 0.5495507502, 0.2252246249],
+        [-1.0575154615, 0.0, 1.0575154615],
+        0.6715662887,
+    );
+    let mut out = Vec::new();
+    for (w, c) in comps {
+        let pp = c.covariance.fixed_view::<3, 3>(0, 0).into_owned();
+        let eig = nalgebra::SymmetricEigen::new(pp);
+        let i = eig.eigenvalues.imax();
+        let mut u = Vector::<6>::zeros();
+        u.fixed_rows_mut::<3>(0)
+            .copy_from(&eig.eigenvectors.column(i).into_owned());
+        let sd = eig.eigenvalues[i].sqrt();
+        let cov = c.covariance - u * u.transpose() * (sd * sd * (1.0 - shrink * shrink));
+        for k in 0..3 {
+            out.push((
+                w * w3[k],
+                GaussianState::new(c.mean + u * (off[k] * sd), cov, c.t_s),
+            ));
+        }
+    }
+    out
+}
+
 fn reduce(comps: &[(f64, GaussianState<6>)]) -> GaussianState<6> {
     let mean = comps
         .iter()
@@ -684,8 +716,17 @@ fn main() {
         };
         rec(0, &est, &truth, &mut per);
         if let Some(n) = arm.strip_prefix("mixcol") {
-            // Birth mixture, each component the coloured-error filter.
-            let mut comps: Vec<(f64, Coloured)> = birth_mixture(&est, n.parse().unwrap_or(5))
+            // Birth mixture, each component the coloured-error filter;
+            // `mixcolpN` also splits position three ways.
+            let (pos, n) = match n.strip_prefix('p') {
+                Some(m) => (true, m),
+                None => (false, n),
+            };
+            let mut birth = birth_mixture(&est, n.parse().unwrap_or(5));
+            if pos {
+                birth = split_position(birth);
+            }
+            let mut comps: Vec<(f64, Coloured)> = birth
                 .into_iter()
                 .map(|(w, c)| (w, Coloured::new(&c)))
                 .collect();
