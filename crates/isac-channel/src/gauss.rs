@@ -158,17 +158,20 @@ mod avx2 {
         let mask = _mm256_set1_epi32(LAYERS as i32 - 1);
         for j in (0..lanes).step_by(8) {
             // SAFETY: `j + 8 <= n` for both slices; unaligned loads and stores;
-            // gather indices are `w & 127`, inside the 128-entry tables.
+            // table indices are `w & 127`, inside the 128-entry tables.
             let bad = unsafe {
                 let w = _mm256_loadu_si256(words.as_ptr().add(j) as *const __m256i);
                 let iz = _mm256_and_si256(w, mask);
                 let hz = _mm256_srai_epi32::<7>(w);
-                let k = _mm256_i32gather_epi32::<4>(kn.as_ptr() as *const i32, iz);
+                // Table look-ups by scalar loads: the AVX2 gathers were slower here.
+                let mut ix = [0u32; 8];
+                _mm256_storeu_si256(ix.as_mut_ptr() as *mut __m256i, iz);
+                let kk: [u32; 8] = ix.map(|i| kn[i as usize]);
+                let ww: [f32; 8] = ix.map(|i| wn[i as usize]);
+                let k = _mm256_loadu_si256(kk.as_ptr() as *const __m256i);
+                let wv = _mm256_loadu_ps(ww.as_ptr());
                 let ok = _mm256_cmpgt_epi32(k, _mm256_abs_epi32(hz));
-                let x = _mm256_mul_ps(
-                    _mm256_cvtepi32_ps(hz),
-                    _mm256_i32gather_ps::<4>(wn.as_ptr(), iz),
-                );
+                let x = _mm256_mul_ps(_mm256_cvtepi32_ps(hz), wv);
                 _mm256_storeu_ps(out.as_mut_ptr().add(j), x);
                 !_mm256_movemask_ps(_mm256_castsi256_ps(ok)) & 0xff
             };
