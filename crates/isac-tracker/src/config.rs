@@ -230,6 +230,19 @@ pub struct TrackerConfig {
     /// Longest a confirmed track may coast on blind-zone misses since its
     /// last hit before they count like any other miss, s.
     pub blind_coast_max_s: f64,
+    /// Unresolved-target-aware detection model: a track whose predicted
+    /// excess range and range rate lie within the detector's suppression
+    /// window of a stronger confirmed track's expects no detection of its
+    /// own (the NMS keeps the stronger peak), in its missed weight, its
+    /// existence update and the miss rules ([`crate::unresolved`]).
+    /// `false` is the paper's behaviour.
+    pub unresolved_aware: bool,
+    /// Suppression half-window in range bins of the report (must equal
+    /// `detector.nms_range_bins`).
+    pub unresolved_range_bins: f64,
+    /// Suppression half-window in range-rate bins of the report (must equal
+    /// `detector.nms_doppler_bins`).
+    pub unresolved_range_rate_bins: f64,
 }
 
 impl TrackerConfig {
@@ -318,6 +331,9 @@ pub(crate) fn base() -> TrackerConfig {
         notch_aware: true,
         notch_margin_sigmas: 0.0,
         blind_coast_max_s: 10.0,
+        unresolved_aware: false,
+        unresolved_range_bins: 14.0,
+        unresolved_range_rate_bins: 5.0,
     }
 }
 
@@ -361,6 +377,8 @@ impl TrackerConfig {
             ("blind_coast_max_s", t.blind_coast_max_s),
             ("sensor_crb_scale", t.sensor_crb_scale),
             ("sensor_floor_scale", t.sensor_floor_scale),
+            ("unresolved_range_bins", t.unresolved_range_bins),
+            ("unresolved_range_rate_bins", t.unresolved_range_rate_bins),
         ] {
             FieldError::positive(f, v)?;
         }

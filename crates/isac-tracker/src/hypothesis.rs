@@ -46,6 +46,10 @@ pub struct Observations<const M: usize> {
     /// (`DetectionReport::operating`); when set it replaces the half-width of
     /// the hypothesiser's [`DopplerNotch`].
     pub notch_halfwidth_mps: Option<f64>,
+    /// The report's range bin and range-rate bin, `(m, m/s)`
+    /// (`DetectionReport::operating`), which scale the unresolved-target
+    /// window ([`crate::unresolved`]); `None` = no such model this report.
+    pub bins: Option<(f64, f64)>,
     /// Per-detection sigmas (the sensor noise model), aligned with
     /// `measurements`; empty = the model's constant `R` for every detection.
     pub sigmas: Vec<Sigmas>,

@@ -42,6 +42,7 @@ pub mod state;
 pub mod synth;
 pub mod track;
 mod tracker;
+pub mod unresolved;
 pub mod updater;
 
 pub use associate::{Association, DataAssociator, Gnn, Jpda, Pda};
@@ -66,4 +67,5 @@ pub use noise::SensorNoise;
 pub use state::{GaussianState, Matrix, Vector};
 pub use track::Track;
 pub use tracker::{Tracker, TrackerStats};
+pub use unresolved::UnresolvedModel;
 pub use updater::{ExtendedKalmanUpdater, MeasurementPrediction, Updater};

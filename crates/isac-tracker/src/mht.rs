@@ -87,6 +87,20 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> MultiTargetTracker<
             track.state = own;
             hyps.push(per_branch);
         }
+        if let Some(u) = &self.unresolved {
+            // Each track's resolution from its own best (first) branch and
+            // the others' first branches, folded into all its branches.
+            let firsts: Vec<TrackHypotheses<N, M>> =
+                hyps.iter().filter_map(|b| b.first().cloned()).collect();
+            if firsts.len() == hyps.len() {
+                let resolved = u.resolved_probabilities(&self.tracks, &firsts, obs);
+                for (per_branch, p) in hyps.iter_mut().zip(resolved) {
+                    for th in per_branch.iter_mut() {
+                        u.fold(th, p);
+                    }
+                }
+            }
+        }
         if self.management.incumbent_priority {
             self.yield_all_branches(&mut hyps, obs.len());
         }

@@ -75,6 +75,8 @@ pub struct MultiTargetTracker<const N: usize, const M: usize, O: BistaticModel<N
     pub associator: Box<dyn DataAssociator<N, M>>,
     /// Track-oriented MHT in place of `associator` (`tracker.association = "mht"`).
     pub mht: Option<crate::mht::MhtTracks<N>>,
+    /// Unresolved-target model (`tracker.unresolved_aware`; `None` = off).
+    pub unresolved: Option<crate::unresolved::UnresolvedModel>,
     /// Births.
     pub initiator: Box<dyn Initiator<N, M, O>>,
     /// Deaths.
@@ -115,6 +117,9 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> MultiTargetTracker<
             .iter()
             .map(|t| self.hypothesiser.hypothesise(t, model, obs, t_s))
             .collect();
+        if let Some(u) = &self.unresolved {
+            u.apply(&self.tracks, &mut hyps, obs);
+        }
         if self.management.incumbent_priority {
             yield_to_confirmed(&self.tracks, &mut hyps, obs.len());
         }

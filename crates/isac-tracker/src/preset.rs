@@ -94,6 +94,9 @@ pub fn best() -> TrackerConfig {
         association: AssociationKind::Jpda,
         jpda_fallback: JpdaFallback::Lbp,
         birth_model: BirthModel::Existence,
+        // A target merged into a stronger one's detection (NMS) is an
+        // expected miss, as in the notch.
+        unresolved_aware: true,
         ..base()
     }
 }
@@ -128,6 +131,7 @@ mod tests {
         assert_eq!(p.height_prior_m, 55.0, "height prior 55 m");
         assert_eq!(p.noise_model, NoiseModel::Constant, "R = diag(sigma^2)");
         assert!(!p.notch_aware && !p.incumbent_priority && p.duplicate_distance2 == 0.0);
+        assert!(!p.unresolved_aware, "no unresolved-target model");
         assert!(p.validate().is_ok());
     }
 

@@ -18,6 +18,7 @@ use crate::mht::MhtTracks;
 use crate::motion::ConstantVelocity;
 use crate::multi::{Management, MultiTargetTracker, StepCounts};
 use crate::noise::SensorNoise;
+use crate::unresolved::UnresolvedModel;
 use crate::updater::{ExtendedKalmanUpdater, Updater};
 use isac_types::special::chi2_cdf;
 use isac_types::{DetectionReport, TrackRecord};
@@ -116,6 +117,11 @@ where
         }),
         associator,
         mht,
+        unresolved: cfg.unresolved_aware.then_some(UnresolvedModel {
+            range_bins: cfg.unresolved_range_bins,
+            range_rate_bins: cfg.unresolved_range_rate_bins,
+            clutter_density: cfg.clutter_density,
+        }),
         initiator: Box::new(InhibitingInitiator {
             updater,
             gate: cfg.gate,
@@ -173,6 +179,10 @@ fn observations<const N: usize, const M: usize, O: BistaticModel<N, M>>(
 ) -> Observations<M> {
     let mut obs = Observations {
         notch_halfwidth_mps: Some(report.operating.notch_halfwidth_mps),
+        bins: Some((
+            report.operating.range_bin_m,
+            report.operating.range_rate_bin_mps,
+        )),
         ..Observations::default()
     };
     for d in &report.detections {

@@ -1,0 +1,162 @@
+//! Unresolved targets (`tracker.unresolved_aware`): a track whose echo the
+//! detector cannot separate from a stronger one expects no detection of its
+//! own.
+//!
+//! The detector's non-maximum suppression keeps one peak per neighbourhood
+//! of the range-Doppler map: a cell within `nms_range_bins` range bins and
+//! `nms_doppler_bins` Doppler bins of a larger cell is never reported. Two
+//! targets that close in excess range and range rate give one detection, at
+//! the stronger echo (the paper's "NMS-merged" pairs, sec. mt:heading). For
+//! the weaker track that CPI's miss is expected, exactly as in the Doppler
+//! notch, and the same mechanism carries it: its effective detection
+//! probability is multiplied by the probability that it is resolved,
+//!
+//! `P_res,i = prod_j (1 - r_j P(|dR_ij| < w_R) P(|dv_ij| < w_v))`
+//!
+//! over the confirmed tracks `j` with a stronger echo-strength estimate
+//! (`Track::snr_db`), `r_j` their predicted existence, `dR` and `dv` the
+//! difference of the two predicted measurements with the sum of their
+//! state-only variances (as the notch model, the detector's own error is far
+//! below the window), and `w` the suppression window of the report
+//! (`range_bin_m x unresolved_range_bins`,
+//! `range_rate_bin_mps x unresolved_range_rate_bins`). It enters the missed
+//! weight `lambda (1 - r P_D')` and so the existence update (a shadowed
+//! track keeps its existence through the miss), and a track with
+//! `P_res < 1/2` counts as blind for the miss rules. Detection weights are
+//! unchanged: the merged detection may still be the weaker track's.
+
+use crate::hypothesis::{Hypothesis, Observations, TrackHypotheses};
+use crate::measurement::RANGE_RATE_ROW;
+use crate::track::Track;
+use isac_types::special::normal_cdf;
+use isac_types::TrackStatus;
+
+/// Row of the total (or excess) range in every bistatic measurement vector.
+const RANGE_ROW: usize = 0;
+
+/// The detector's suppression window as the tracker models it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UnresolvedModel {
+    /// Half-width of the window in range bins of the report (the detector's
+    /// `nms_range_bins`).
+    pub range_bins: f64,
+    /// Half-width of the window in range-rate bins of the report (the
+    /// detector's `nms_doppler_bins`).
+    pub range_rate_bins: f64,
+    /// Clutter density `lambda` of the missed weight (the hypothesiser's).
+    pub clutter_density: f64,
+}
+
+/// `P(|x| < w)` for `x ~ N(mean, var)`; a step at zero variance.
+fn probability_within(mean: f64, var: f64, w: f64) -> f64 {
+    if var.is_nan() || var <= 1e-24 {
+        return if mean.abs() < w { 1.0 } else { 0.0 };
+    }
+    let s = var.sqrt();
+    (normal_cdf((w - mean) / s) - normal_cdf((-w - mean) / s)).clamp(0.0, 1.0)
+}
+
+/// Predicted range and range rate with their state-only variances.
+fn range_and_rate<const N: usize, const M: usize>(
+    th: &TrackHypotheses<N, M>,
+) -> Option<[(f64, f64); 2]> {
+    let mp = th.measurement_prediction.as_ref()?;
+    let at = |k: usize| {
+        (
+            mp.mean[k],
+            (mp.covariance[(k, k)] - mp.noise[(k, k)]).max(0.0),
+        )
+    };
+    Some([at(RANGE_ROW), at(RANGE_RATE_ROW)])
+}
+
+impl UnresolvedModel {
+    /// Probability that each track's echo is resolved from every stronger
+    /// confirmed track's (1 when the report carries no bin sizes).
+    pub fn resolved_probabilities<const N: usize, const M: usize>(
+        &self,
+        tracks: &[Track<N>],
+        hyps: &[TrackHypotheses<N, M>],
+        obs: &Observations<M>,
+    ) -> Vec<f64> {
+        let mut out = vec![1.0; tracks.len()];
+        let Some((range_bin_m, rate_bin_mps)) = obs.bins else {
+            return out;
+        };
+        let (w_r, w_v) = (
+            self.range_bins * range_bin_m,
+            self.range_rate_bins * rate_bin_mps,
+        );
+        let predicted: Vec<_> = hyps.iter().map(range_and_rate).collect();
+        for (i, p_i) in out.iter_mut().enumerate() {
+            let Some([(r_i, vr_i), (v_i, vv_i)]) = predicted[i] else {
+                continue;
+            };
+            for (j, t_j) in tracks.iter().enumerate() {
+                let stronger = t_j.snr_db > tracks[i].snr_db;
+                if j == i || !stronger || t_j.status != TrackStatus::Confirmed {
+                    continue;
+                }
+                let Some([(r_j, vr_j), (v_j, vv_j)]) = predicted[j] else {
+                    continue;
+                };
+                let merged = probability_within(r_i - r_j, vr_i + vr_j, w_r)
+                    * probability_within(v_i - v_j, vv_i + vv_j, w_v);
+                *p_i *= 1.0 - hyps[j].existence_prior.clamp(0.0, 1.0) * merged;
+                tracing::trace!(
+                    weaker = tracks[i].id,
+                    stronger = t_j.id,
+                    d_range_m = r_i - r_j,
+                    d_rate_mps = v_i - v_j,
+                    sigma_range_m = (vr_i + vr_j).sqrt(),
+                    sigma_rate_mps = (vv_i + vv_j).sqrt(),
+                    merged,
+                    "unresolved pair"
+                );
+            }
+        }
+        out
+    }
+
+    /// Fold a resolution probability `p` into one track's hypotheses: its
+    /// effective detection probability and missed weight; a track more
+    /// likely merged than not is marked blind.
+    pub fn fold<const N: usize, const M: usize>(&self, th: &mut TrackHypotheses<N, M>, p: f64) {
+        if p >= 1.0 {
+            return;
+        }
+        th.pd_effective *= p;
+        let missed = self.clutter_density * (1.0 - th.existence_prior * th.pd_effective);
+        if let Some(Hypothesis::Missed { weight }) = th.hypotheses.first_mut() {
+            *weight = missed;
+        }
+        th.blind |= p < 0.5;
+    }
+
+    /// [`UnresolvedModel::resolved_probabilities`] folded into every
+    /// track's hypotheses.
+    pub fn apply<const N: usize, const M: usize>(
+        &self,
+        tracks: &[Track<N>],
+        hyps: &mut [TrackHypotheses<N, M>],
+        obs: &Observations<M>,
+    ) {
+        let resolved = self.resolved_probabilities(tracks, hyps, obs);
+        for (th, p) in hyps.iter_mut().zip(resolved) {
+            self.fold(th, p);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn window_probability_is_a_step_without_uncertainty() {
+        assert_eq!(probability_within(3.0, 0.0, 5.0), 1.0);
+        assert_eq!(probability_within(6.0, 0.0, 5.0), 0.0);
+        // Centred on the edge: half inside.
+        assert!((probability_within(5.0, 4.0, 5.0) - 0.5).abs() < 1e-3);
+    }
+}

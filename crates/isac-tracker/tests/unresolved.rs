@@ -1,0 +1,159 @@
+//! Unresolved targets (`tracker.unresolved_aware`): a track inside the
+//! detector's suppression window of a stronger confirmed track expects no
+//! detection of its own, so its missed weight and existence treat the miss
+//! as expected (hand-built tracks on the paper geometry).
+
+use isac_scenario::TrackerConfig;
+use isac_tracker::synth::paper_geometry;
+use isac_tracker::{
+    Bistatic3d, BistaticModel, ConstantVelocity, DistanceHypothesiser, ExtendedKalmanUpdater,
+    GaussianState, Hypothesiser, Matrix, MeasurementModel, Observations, Track, TrackHypotheses,
+    UnresolvedModel, Vector,
+};
+use isac_types::TrackStatus;
+use std::sync::Arc;
+
+const LAMBDA: f64 = 1e-4;
+const PD: f64 = 0.8;
+const PG: f64 = 0.9995;
+/// The paper profile's report: 1.2199 m range bins, 0.0706 m/s rate bins.
+const BINS: (f64, f64) = (1.219_858_634_440_104_1, 0.070_552_841_783_696_02);
+
+fn hypothesiser() -> DistanceHypothesiser<6, 4> {
+    DistanceHypothesiser {
+        predictor: Arc::new(ConstantVelocity {
+            sigma_accel_mps2: 0.5,
+        }),
+        updater: Arc::new(ExtendedKalmanUpdater::plain(true)),
+        gate: 20.0,
+        pd: PD,
+        clutter_density: LAMBDA,
+        gate_probability: PG,
+        fingerprint_sigma_db: None,
+        notch: None,
+        survival_probability: None,
+    }
+}
+
+fn model_for_detector() -> UnresolvedModel {
+    UnresolvedModel {
+        range_bins: 14.0,
+        range_rate_bins: 5.0,
+        clutter_density: LAMBDA,
+    }
+}
+
+/// A confirmed track at `(x, y, z)` moving with `v`, echo strength `snr_db`.
+fn track(id: u64, p: [f64; 3], v: [f64; 3], snr_db: f64) -> Track<6> {
+    let x = Vector::<6>::from_column_slice(&[p[0], p[1], p[2], v[0], v[1], v[2]]);
+    // Converged: 0.1 m per position axis, 0.01 m/s per velocity axis.
+    let mut cov = Matrix::<6, 6>::identity() * 0.01;
+    for i in 3..6 {
+        cov[(i, i)] = 1e-4;
+    }
+    let mut t = Track::born(id, GaussianState::new(x, cov, 0.0), snr_db, 0.0);
+    t.status = TrackStatus::Confirmed;
+    t
+}
+
+fn hypotheses(tracks: &[Track<6>], obs: &Observations<4>) -> Vec<TrackHypotheses<6, 4>> {
+    let model = Bistatic3d::new(paper_geometry(), &TrackerConfig::baseline());
+    tracks
+        .iter()
+        .map(|t| hypothesiser().hypothesise(t, &model, obs, 0.0))
+        .collect()
+}
+
+/// Predicted (total range, range rate) of a track's state.
+fn range_and_rate(t: &Track<6>) -> (f64, f64) {
+    let model = Bistatic3d::new(paper_geometry(), &TrackerConfig::baseline());
+    let z = model.function(&t.state.mean);
+    (z[0], z[1])
+}
+
+fn report() -> Observations<4> {
+    Observations {
+        bins: Some(BINS),
+        ..Observations::default()
+    }
+}
+
+/// UAV-A and UAV-B of the diagonal scene at 9.9 s (seed 2 of
+/// `isac campaign scenarios/paper-3uav-diagonal.toml`): B 13.1 m nearer in
+/// range, 0.19 m/s apart in range rate, both inside one NMS neighbourhood
+/// (17.1 m, 0.35 m/s), A the stronger echo.
+fn merged_pair() -> Vec<Track<6>> {
+    vec![
+        track(1, [27.0, -19.5, 55.0], [0.0, 2.0, 0.0], 23.0),
+        track(2, [-14.3, -22.3, 50.0], [2.1213, 2.1213, 0.0], 17.0),
+    ]
+}
+
+#[test]
+fn the_weaker_of_a_merged_pair_expects_no_detection() {
+    let tracks = merged_pair();
+    let (ra, va) = range_and_rate(&tracks[0]);
+    let (rb, vb) = range_and_rate(&tracks[1]);
+    let (w_r, w_v) = (14.0 * BINS.0, 5.0 * BINS.1);
+    assert!(
+        (ra - rb).abs() < w_r - 3.0 && (va - vb).abs() < w_v - 0.15,
+        "the pair is not inside one window: dR {} dv {}",
+        ra - rb,
+        va - vb
+    );
+    let obs = report();
+    let mut hyps = hypotheses(&tracks, &obs);
+    let plain = hyps.clone();
+    let u = model_for_detector();
+    let p = u.resolved_probabilities(&tracks, &hyps, &obs);
+    assert_eq!(p[0], 1.0, "the stronger track is never shadowed");
+    assert!(
+        p[1] < 1e-6,
+        "resolution probability of the weaker: {}",
+        p[1]
+    );
+    u.apply(&tracks, &mut hyps, &obs);
+    assert_eq!(hyps[0], plain[0]);
+    assert!(hyps[1].blind && !plain[1].blind);
+    assert!(hyps[1].pd_effective < 1e-6);
+    let missed = hyps[1].hypotheses[0].weight();
+    assert!((missed - LAMBDA).abs() < 1e-9 * LAMBDA, "{missed}");
+    assert!((plain[1].hypotheses[0].weight() - LAMBDA * (1.0 - PD * PG)).abs() < 1e-15);
+    // The existence update (JIPDA) keeps the weaker one through the miss
+    // (`r- = 0.9`): 0.9 instead of 0.9 x 0.2 / 0.28 = 0.643.
+    let mut with_prior = hyps[1].clone();
+    with_prior.existence_prior = 0.9;
+    assert!((with_prior.posterior_existence(1.0) - 0.9).abs() < 1e-6);
+    let mut without = plain[1].clone();
+    without.existence_prior = 0.9;
+    let pd = PD * PG;
+    let expected = 0.9 * (1.0 - pd) / (1.0 - 0.9 * pd);
+    assert!((without.posterior_existence(1.0) - expected).abs() < 1e-12);
+}
+
+#[test]
+fn the_stronger_echo_decides_and_separation_resolves() {
+    // Swap the echo strengths: now track 1 is the shadowed one.
+    let mut tracks = merged_pair();
+    tracks[0].snr_db = 10.0;
+    let obs = report();
+    let hyps = hypotheses(&tracks, &obs);
+    let u = model_for_detector();
+    let p = u.resolved_probabilities(&tracks, &hyps, &obs);
+    assert!(p[0] < 1e-6 && p[1] == 1.0, "{p:?}");
+    // A tentative stronger track shadows nothing (it may be clutter).
+    tracks[1].status = TrackStatus::Tentative;
+    let p = u.resolved_probabilities(&tracks, &hypotheses(&tracks, &obs), &obs);
+    assert_eq!(p, vec![1.0, 1.0]);
+    // Far apart in range rate (B flying the other way): resolved.
+    let mut apart = merged_pair();
+    apart[1].state.mean[3] = -2.12;
+    apart[1].state.mean[4] = -2.12;
+    let hyps = hypotheses(&apart, &obs);
+    let p = u.resolved_probabilities(&apart, &hyps, &obs);
+    assert!(p[1] > 1.0 - 1e-9, "{p:?}");
+    // A report without bin sizes: no model.
+    let none = Observations::<4>::default();
+    let p = u.resolved_probabilities(&tracks, &hypotheses(&tracks, &none), &none);
+    assert_eq!(p, vec![1.0, 1.0]);
+}
