@@ -157,3 +157,29 @@ fn the_stronger_echo_decides_and_separation_resolves() {
     let p = u.resolved_probabilities(&tracks, &hypotheses(&tracks, &none), &none);
     assert_eq!(p, vec![1.0, 1.0]);
 }
+
+#[test]
+fn the_window_is_validated_and_only_the_default_preset_models_it() {
+    let d = TrackerConfig::default();
+    assert!(d.unresolved_aware);
+    assert!(!TrackerConfig::paper().unresolved_aware);
+    assert!(!TrackerConfig::baseline().unresolved_aware);
+    for (key, cfg) in [
+        (
+            "unresolved_range_bins",
+            TrackerConfig {
+                unresolved_range_bins: 0.0,
+                ..d.clone()
+            },
+        ),
+        (
+            "unresolved_range_rate_bins",
+            TrackerConfig {
+                unresolved_range_rate_bins: f64::NAN,
+                ..d.clone()
+            },
+        ),
+    ] {
+        assert_eq!(cfg.validate().unwrap_err().key, key);
+    }
+}
