@@ -177,8 +177,8 @@ fn rule(m: &Vector<6>, p: &Matrix<6, 6>, fifth: bool) -> Vec<(f64, Vector<6>)> {
 
 /// Statistical linear regression of `h` about `N(m, p)`: `z ~ A x + b + e`,
 /// `e ~ N(0, omega)`.
-fn slr(
-    model: &Bistatic3d,
+fn slr<M: MeasurementModel<6, 4>>(
+    model: &M,
     m: &Vector<6>,
     p: &Matrix<6, 6>,
     fifth: bool,
@@ -214,18 +214,15 @@ fn iplf_slr(
     iters: usize,
     fifth: bool,
 ) -> GaussianState<6> {
-    let r = model.noise_covariance();
-    let (xp, p) = (pred.mean, pred.covariance);
-    let (mut m, mut pj) = (xp, p);
-    for _ in 0..iters.max(1) {
-        let (a, b, omega) = slr(model, &m, &pj, fifth);
-        let nu = model.residual(z, &(a * xp + b));
-        let s = a * p * a.transpose() + r + omega;
-        let k = p * a.transpose() * s.try_inverse().unwrap();
-        m = xp + k * nu;
-        pj = p - k * s * k.transpose();
-        pj = (pj + pj.transpose()) * 0.5;
-    }
+    let (m, pj) = y_update(
+        &pred.mean,
+        &pred.covariance,
+        z,
+        model,
+        &model.noise_covariance(),
+        iters,
+        fifth,
+    );
     GaussianState::new(m, pj, pred.t_s)
 }
 
@@ -385,46 +382,27 @@ fn flat_iter(
 ) -> GaussianState<6> {
     let fl = Flat::at(model, &pred.mean);
     let (yp, p) = transform(&pred.mean, &pred.covariance, |x| fl.flat_of(x), fifth);
-    let (m, pj) = y_update(&yp, &p, z, &fl, iters, fifth);
+    let (m, pj) = y_update(&yp, &p, z, &fl, &fl.model.noise_covariance(), iters, fifth);
     let (mx, px) = transform(&m, &pj, |y| fl.cartesian_of(y), fifth);
     GaussianState::new(mx, px, pred.t_s)
 }
 
-/// Posterior-linearized update (`iters` SLR passes) of a flat-coordinate
-/// Gaussian `(yp, p)`.
-fn y_update(
+/// Posterior-linearized update (`iters` SLR passes) of a Gaussian `(yp, p)`
+/// through `model` (Cartesian or flat coordinates) with noise covariance `r`.
+fn y_update<M: MeasurementModel<6, 4>>(
     yp: &Vector<6>,
     p: &Matrix<6, 6>,
     z: &Vector<4>,
-    fl: &Flat,
+    model: &M,
+    r: &Matrix<4, 4>,
     iters: usize,
     fifth: bool,
 ) -> (Vector<6>, Matrix<6, 6>) {
     let (yp, p) = (*yp, *p);
-    let r = fl.model.noise_covariance();
     let (mut m, mut pj) = (yp, p);
     for _ in 0..iters.max(1) {
-        let pts = rule(&m, &pj, fifth);
-        let c = fl.function(&m);
-        let dz: Vec<Vector<4>> = pts
-            .iter()
-            .map(|(_, x)| fl.residual(&fl.function(x), &c))
-            .collect();
-        let zb = pts
-            .iter()
-            .zip(&dz)
-            .fold(Vector::<4>::zeros(), |a, ((w, _), d)| a + d * *w);
-        let mut pzz = Matrix::<4, 4>::zeros();
-        let mut pxz = Matrix::<6, 4>::zeros();
-        for ((w, x), d) in pts.iter().zip(&dz) {
-            let e = d - zb;
-            pzz += e * e.transpose() * *w;
-            pxz += (x - m) * e.transpose() * *w;
-        }
-        let a = pxz.transpose() * pj.try_inverse().unwrap();
-        let omega = pzz - a * pj * a.transpose();
-        let b = c + zb - a * m;
-        let nu = fl.residual(z, &(a * yp + b));
+        let (a, b, omega) = slr(model, &m, &pj, fifth);
+        let nu = model.residual(z, &(a * yp + b));
         let s = a * p * a.transpose() + r + omega;
         let k = p * a.transpose() * s.try_inverse().unwrap();
         m = yp + k * nu;
@@ -619,6 +597,23 @@ fn reduce(comps: &[(f64, GaussianState<6>)]) -> GaussianState<6> {
     GaussianState::new(mean, (cov + cov.transpose()) * 0.5, comps[0].1.t_s)
 }
 
+/// The model split for a sequential update: `m1` without the range rate,
+/// `m2` with the range rate alone (the other sigmas made uninformative).
+fn split_models(model: &Bistatic3d) -> (Bistatic3d, Bistatic3d) {
+    let big = 1e6;
+    let m1 = model.with_sigmas(Sigmas {
+        range_rate_mps: big,
+        ..model.sigmas
+    });
+    let m2 = model.with_sigmas(Sigmas {
+        range_m: big,
+        azimuth_rad: big,
+        elevation_rad: big,
+        ..model.sigmas
+    });
+    (m1, m2)
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let arm = args.first().cloned().unwrap_or("ekf".into());
@@ -791,7 +786,8 @@ fn main() {
                 let to = Flat::at(&model, &(fm * fl.cartesian_of(&ey.mean)));
                 let pred = flat_predict(&fl, &to, &ey, &fm, &q, k as f64 * dt);
                 fl = to;
-                let (my, py) = y_update(&pred.mean, &pred.covariance, &z, &fl, 1, fifth);
+                let r = fl.model.noise_covariance();
+                let (my, py) = y_update(&pred.mean, &pred.covariance, &z, &fl, &r, 1, fifth);
                 ey = GaussianState::new(my, py, pred.t_s);
                 if arm.ends_with('y') {
                     // Scored in its own (flat) coordinates.
@@ -833,17 +829,7 @@ fn main() {
                 let mp = u.predict_measurement(&pred, &m2).expect("PD");
                 est = u.update(&pred, &mp, &m2.residual(&z, &mp.mean), &m2);
             } else if arm == "flatseq" {
-                let big = 1e6;
-                let m1 = model.with_sigmas(Sigmas {
-                    range_rate_mps: big,
-                    ..model.sigmas
-                });
-                let m2 = model.with_sigmas(Sigmas {
-                    range_m: big,
-                    azimuth_rad: big,
-                    elevation_rad: big,
-                    ..model.sigmas
-                });
+                let (m1, m2) = split_models(&model);
                 let uu = CubatureKalmanUpdater;
                 let mp = Updater::<6, 4>::predict_measurement(&uu, &pred, &m1).expect("PD");
                 let mid = uu.update(&pred, &mp, &m1.residual(&z, &mp.mean), &m1);
@@ -859,17 +845,7 @@ fn main() {
             } else if let Some(d) = arm.strip_prefix("slr") {
                 est = iplf_slr(&pred, &z, &model, d.parse().unwrap_or(1), false);
             } else if arm.starts_with("seq") {
-                let big = 1e6;
-                let m1 = model.with_sigmas(Sigmas {
-                    range_rate_mps: big,
-                    ..model.sigmas
-                });
-                let m2 = model.with_sigmas(Sigmas {
-                    range_m: big,
-                    azimuth_rad: big,
-                    elevation_rad: big,
-                    ..model.sigmas
-                });
+                let (m1, m2) = split_models(&model);
                 let uu: &dyn Updater<6, 4> = if arm == "seqso" {
                     &so
                 } else {
