@@ -29,7 +29,7 @@ use rand_distr::StandardNormal;
 use serde::Serialize;
 use std::f64::consts::PI;
 
-use crate::kernels::{self, BLOCK};
+use crate::kernels;
 
 /// Receiver impairments in force (zero = off).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -371,14 +371,9 @@ impl ChannelEmulator {
         // Phase of tone 0 in cycles, reduced before it becomes an angle.
         let cycles0 = ((self.carrier_hz + self.f0_hz) * tau).fract();
         let step = -2.0 * PI * self.df_hz * tau;
-        let mut pw = [Complex64::new(0.0, 0.0); BLOCK];
-        for (i, z) in pw.iter_mut().enumerate() {
-            *z = Complex64::from_polar(1.0, step * i as f64);
-        }
         kernels::tone_phasors(
             -2.0 * PI * cycles0,
             step,
-            &pw,
             &mut self.tone_re[slot * t..(slot + 1) * t],
             &mut self.tone_im[slot * t..(slot + 1) * t],
         );

@@ -6,30 +6,34 @@ use num_complex::{Complex32, Complex64};
 
 /// Tones per block of the tone-phasor recurrence (16 exact phasors, then one
 /// multiply per tone).
-pub(crate) const BLOCK: usize = 16;
+const BLOCK: usize = 16;
 
 /// Blocks between exact re-anchors of the recurrence (every 128 tones: no drift).
 const ANCHOR_BLOCKS: usize = 8;
 
 isac_dsp::multiversion! {
     /// Tone phasors `exp(j (phase0_rad + k step_rad))` of one path into `tr`, `ti`:
-    /// the `BLOCK` phasors `pw` of the first block times the block's base
+    /// the `BLOCK` exact phasors of the first block's tones times each block's base
     /// phasor, re-anchored exactly every `ANCHOR_BLOCKS` blocks.
     pub(crate) fn tone_phasors / tone_phasors_baseline(
         phase0_rad: f64,
         step_rad: f64,
-        pw: &[Complex64; BLOCK],
         tr: &mut [f32],
         ti: &mut [f32],
     ) {
+        let mut pw = [Complex64::new(0.0, 0.0); BLOCK];
+        for (i, z) in pw.iter_mut().enumerate() {
+            *z = Complex64::from_polar(1.0, step_rad * i as f64);
+        }
         let block_step = Complex64::from_polar(1.0, step_rad * BLOCK as f64);
-        let mut base = Complex64::from_polar(1.0, phase0_rad);
+        // Anchored exactly at block 0 (and every `ANCHOR_BLOCKS` after).
+        let mut base = Complex64::new(1.0, 0.0);
         for (bi, (tr, ti)) in tr.chunks_mut(BLOCK).zip(ti.chunks_mut(BLOCK)).enumerate() {
             if bi % ANCHOR_BLOCKS == 0 {
                 let ph = phase0_rad + step_rad * (bi * BLOCK) as f64;
                 base = Complex64::from_polar(1.0, ph);
             }
-            for ((r, i), w) in tr.iter_mut().zip(ti.iter_mut()).zip(pw) {
+            for ((r, i), w) in tr.iter_mut().zip(ti.iter_mut()).zip(&pw) {
                 let z = base * w;
                 *r = z.re as f32;
                 *i = z.im as f32;
@@ -205,14 +209,10 @@ mod tests {
     #[test]
     fn tone_phasors_builds_agree_and_match_the_exact_phasor() {
         let step = -2.0 * std::f64::consts::PI * 60e3 * 2.1e-7;
-        let mut pw = [Complex64::new(0.0, 0.0); BLOCK];
-        for (i, z) in pw.iter_mut().enumerate() {
-            *z = Complex64::from_polar(1.0, step * i as f64);
-        }
         let (mut a, mut b) = (vec![0.0; T], vec![0.0; T]);
         let (mut c, mut d) = (vec![0.0; T], vec![0.0; T]);
-        tone_phasors(0.7, step, &pw, &mut a, &mut b);
-        tone_phasors_baseline(0.7, step, &pw, &mut c, &mut d);
+        tone_phasors(0.7, step, &mut a, &mut b);
+        tone_phasors_baseline(0.7, step, &mut c, &mut d);
         assert_eq!((bits(&a), bits(&b)), (bits(&c), bits(&d)));
         for k in [0, 1, 127, 128, 500, T - 1] {
             let z = Complex64::from_polar(1.0, 0.7 + step * k as f64);

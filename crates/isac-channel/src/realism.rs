@@ -236,11 +236,7 @@ impl Realism {
         rr.resize(t, 0.0);
         ri.resize(t, 0.0);
         let step = -2.0 * PI * df_hz * dt;
-        let mut pw = [num_complex::Complex64::new(0.0, 0.0); crate::kernels::BLOCK];
-        for (i, z) in pw.iter_mut().enumerate() {
-            *z = num_complex::Complex64::from_polar(1.0, step * i as f64);
-        }
-        crate::kernels::tone_phasors(-2.0 * PI * f0_hz * dt, step, &pw, rr, ri);
+        crate::kernels::tone_phasors(-2.0 * PI * f0_hz * dt, step, rr, ri);
         crate::kernels::rotate_rows((rr, ri), sr, si, ar, ai);
     }
 }
