@@ -76,20 +76,46 @@ pub fn run_with(a: RunArgs, json: bool, observer: &mut dyn RunObserver) -> Resul
     println!();
     println!("detections (own detection under a one-to-one assignment, gate at the truth):");
     println!(
-        "{:<10} {:>5} {:>8} {:>8} {:>9} {:>10} {:>8} {:>8}",
-        "target", "live", "avail", "SNR dB", "|dR| m", "|dv| m/s", "|daz|", "|del|"
+        "{:<10} {:>5} {:>8} {:>8} {:>10} {:>8} {:>9} {:>10} {:>8} {:>8}",
+        "target",
+        "live",
+        "avail",
+        "resolv",
+        "avail|res",
+        "SNR dB",
+        "|dR| m",
+        "|dv| m/s",
+        "|daz|",
+        "|del|"
     );
     for d in &o.detections {
         println!(
-            "{:<10} {:>5} {:>8} {:>8.1} {:>9.2} {:>10.3} {:>8.2} {:>8.2}",
+            "{:<10} {:>5} {:>8} {:>8} {:>10} {:>8.1} {:>9.2} {:>10.3} {:>8.2} {:>8.2}",
             d.name,
             d.live_cpis,
             pct(d.availability),
+            pct(d.resolvable),
+            pct(d.availability_when_resolvable),
             d.snr_db_median,
             d.range_error_median_m,
             d.range_rate_error_median_mps,
             d.azimuth_error_median_deg,
             d.elevation_error_median_deg
+        );
+    }
+    let live: u64 = o.detections.iter().map(|d| d.live_cpis).sum();
+    if live > 0 {
+        let share = |f: fn(&isac_pipeline::detsummary::TargetDetections) -> f64| {
+            o.detections
+                .iter()
+                .map(|d| f(d) * d.live_cpis as f64)
+                .sum::<f64>()
+                / live as f64
+        };
+        println!(
+            "all target-CPIs: available {}, resolvable {} (in the gate, outside the notch, not in a stronger echo's NMS window)",
+            pct(share(|d| d.availability)),
+            pct(share(|d| d.resolvable)),
         );
     }
     println!();

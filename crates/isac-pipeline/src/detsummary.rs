@@ -1,8 +1,11 @@
 //! The per-target detection summary `isac run` prints after the PHY stage:
 //! in how many live CPIs a target has a detection of its own under a
 //! one-to-one assignment (gate at the truth, in the tracker's measurement-sigma
-//! units), and the median SNR and errors of those detections.
+//! units), and the median SNR and errors of those detections; beside it, in
+//! how many the detector could report the target at all
+//! ([`crate::resolvable`]), and how often it did then.
 
+use crate::resolvable::{bistatic_strength, resolvable, Echo, MapLimits};
 use isac_eval::assign_detections;
 use isac_scenario::Scenario;
 use isac_types::{DetectionReport, Vec3};
@@ -17,6 +20,13 @@ pub struct TargetDetections {
     pub live_cpis: u64,
     /// Fraction of live CPIs with a detection of its own.
     pub availability: f64,
+    /// Fraction of live CPIs in which its echo is reportable: in the gate,
+    /// outside the notch, not inside a stronger echo's NMS window
+    /// ([`crate::resolvable`]); the ceiling of `availability`.
+    pub resolvable: f64,
+    /// Fraction of the reportable CPIs with a detection of its own (NaN when
+    /// it is never reportable).
+    pub availability_when_resolvable: f64,
     /// Median SNR of its detections, dB.
     pub snr_db_median: f64,
     /// Median |error| in total range (after the tracker's bias correction), m.
@@ -39,8 +49,24 @@ pub struct DetectionSummary {
 struct Acc {
     name: String,
     live: u64,
+    resolvable: u64,
+    detected_resolvable: u64,
     snr: Vec<f64>,
     err: [Vec<f64>; 4],
+}
+
+/// The report's map and the scenario's NMS window in physical units.
+fn map_limits(s: &Scenario, report: &DetectionReport) -> MapLimits {
+    let op = &report.operating;
+    MapLimits {
+        window_range_m: s.detector.nms_range_bins as f64 * op.range_bin_m,
+        window_range_rate_mps: s.detector.nms_doppler_bins as f64 * op.range_rate_bin_mps,
+        span_range_rate_mps: s.waveform.doppler_fft_size as f64 * op.range_rate_bin_mps,
+        notch_halfwidth_mps: op.notch_halfwidth_mps,
+        range_gate_m: op.range_gate_m,
+        range_resolution_m: op.range_resolution_m,
+        range_rate_resolution_mps: op.range_rate_resolution_mps,
+    }
 }
 
 fn median(v: &[f64]) -> f64 {
@@ -76,9 +102,25 @@ impl DetectionSummary {
             .unzip();
         let sigmas = crate::scoring::scoring_settings(tr).sigmas;
         let assignment = assign_detections(&states, report, &sigmas, tr.range_bias_m, tr.gate);
-        for ((t, (p, v)), slot) in idx.iter().zip(&states).zip(assignment) {
+        let echoes: Vec<Echo> = idx
+            .iter()
+            .zip(&states)
+            .map(|(&t, &(p, v))| Echo {
+                excess_range_m: g.excess_range_m(p),
+                range_rate_mps: g.range_rate_mps(p, v),
+                strength: bistatic_strength(
+                    s.targets[t].rcs_dbsm,
+                    (p - g.ue_m).norm(),
+                    (p - g.gnb_m).norm(),
+                ),
+            })
+            .collect();
+        let seen = resolvable(&echoes, &map_limits(s, report));
+        for (((t, (p, v)), slot), seen) in idx.iter().zip(&states).zip(assignment).zip(seen) {
             let a = &mut self.acc[*t];
             a.live += 1;
+            a.resolvable += u64::from(seen);
+            a.detected_resolvable += u64::from(seen && slot.is_some());
             if let Some(j) = slot {
                 let h = g.measure(*p, *v);
                 let z = report.detections[j].to_measurement(&g, tr.range_bias_m);
@@ -103,6 +145,16 @@ impl DetectionSummary {
                 } else {
                     a.snr.len() as f64 / a.live as f64
                 },
+                resolvable: if a.live == 0 {
+                    0.0
+                } else {
+                    a.resolvable as f64 / a.live as f64
+                },
+                availability_when_resolvable: if a.resolvable == 0 {
+                    f64::NAN
+                } else {
+                    a.detected_resolvable as f64 / a.resolvable as f64
+                },
                 snr_db_median: median(&a.snr),
                 range_error_median_m: median(&a.err[0]),
                 range_rate_error_median_mps: median(&a.err[1]),
@@ -110,5 +162,50 @@ impl DetectionSummary {
                 elevation_error_median_deg: median(&a.err[3]),
             })
             .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use isac_types::DetectorOperatingData;
+
+    fn report_at(s: &Scenario, t: f64) -> DetectionReport {
+        DetectionReport::empty(
+            "gnb-1",
+            0,
+            0,
+            t,
+            s.geometry(),
+            DetectorOperatingData::paper_reference(),
+        )
+    }
+
+    /// The diagonal scene at 9.9 s: UAV-B 13.1 m nearer than UAV-A in excess
+    /// range and 0.19 m/s apart in range rate, inside A's NMS window
+    /// (14 x 1.22 m, 5 x 0.0705 m/s), A the stronger echo (-8 against -14 dBsm,
+    /// nearer the gNB); UAV-C far from both. At 2 s all three are apart.
+    #[test]
+    fn the_weaker_of_the_diagonal_merge_is_not_resolvable() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../scenarios/paper-3uav-diagonal.toml"
+        );
+        let s = Scenario::load(path, &[]).unwrap();
+        let mut sum = DetectionSummary::new(&s);
+        sum.add(&s, &report_at(&s, 9.9));
+        let rows = sum.rows();
+        let by = |n: &str| rows.iter().find(|r| r.name == n).unwrap();
+        assert_eq!(by("UAV-A").resolvable, 1.0);
+        assert_eq!(by("UAV-B").resolvable, 0.0);
+        assert_eq!(by("UAV-C").resolvable, 1.0);
+        // No detections in the report: nothing is available, and the
+        // availability of resolvable CPIs is 0 where defined, NaN where not.
+        assert_eq!(by("UAV-A").availability_when_resolvable, 0.0);
+        assert!(by("UAV-B").availability_when_resolvable.is_nan());
+        sum.add(&s, &report_at(&s, 2.0));
+        let rows = sum.rows();
+        let b = rows.iter().find(|r| r.name == "UAV-B").unwrap();
+        assert_eq!((b.live_cpis, b.resolvable), (2, 0.5));
     }
 }

@@ -12,6 +12,7 @@ pub mod manifest;
 pub mod observe;
 pub mod rdmap;
 pub mod replay;
+pub mod resolvable;
 pub mod run;
 pub mod rundir;
 pub mod runner;

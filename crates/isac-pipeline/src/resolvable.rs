@@ -1,0 +1,221 @@
+//! Which targets the detector can report at all, from the truth alone.
+//!
+//! A target's echo can give a detection of its own only if its cell is on the
+//! processed map and is not suppressed: inside the excess-range gate, outside
+//! the zero-Doppler notch (on the aliased Doppler axis), and not within the
+//! non-maximum-suppression window of a stronger echo (`nms_range_bins` range
+//! bins and `nms_doppler_bins` Doppler bins, the window the detector and
+//! `tracker.unresolved_aware` use). The local-maximum NMS compares map cells,
+//! crossing or not, so a stronger echo inside the notch still suppresses, and
+//! so does one just outside the window whose main lobe reaches into it above
+//! the weaker peak: the stronger echo's power at the window cell nearest to
+//! it is modelled with the Hann window's response in range and in Doppler
+//! ([`hann_power_response`], the detector's default windows). Echo strength is the bistatic radar
+//! equation's `sigma / (R_tx^2 R_rx^2)`, which ranks two echoes the way the
+//! map does when their array gains are alike. The fraction of live CPIs in
+//! which a target passes is the ceiling its availability can reach with this
+//! waveform and detector, whatever the tracker does; `detection_summary.json`
+//! reports it beside the availability.
+
+/// One live target's echo as the detector's map sees it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Echo {
+    /// Excess (bistatic minus baseline) range, m.
+    pub excess_range_m: f64,
+    /// Bistatic range rate (unwrapped), m/s.
+    pub range_rate_mps: f64,
+    /// Relative echo power, any linear unit (only compared).
+    pub strength: f64,
+}
+
+/// The map's extent and suppression window, in physical units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MapLimits {
+    /// NMS half-window in range, m (`nms_range_bins x range_bin_m`).
+    pub window_range_m: f64,
+    /// NMS half-window in range rate, m/s (`nms_doppler_bins x range_rate_bin_mps`).
+    pub window_range_rate_mps: f64,
+    /// Unambiguous range-rate span, m/s (`doppler_fft_size x range_rate_bin_mps`);
+    /// range rates are compared modulo it, as the Doppler transform folds them.
+    pub span_range_rate_mps: f64,
+    /// Zero-Doppler notch half-width, m/s.
+    pub notch_halfwidth_mps: f64,
+    /// Processed excess-range gate `[min, max]`, m.
+    pub range_gate_m: [f64; 2],
+    /// Range resolution `c / B`, m: the Hann response's unit in range.
+    pub range_resolution_m: f64,
+    /// Range-rate resolution `lambda / T_CPI`, m/s: its unit in range rate.
+    pub range_rate_resolution_mps: f64,
+}
+
+impl MapLimits {
+    /// `x` folded into `[-span/2, span/2)`.
+    fn fold(&self, x: f64) -> f64 {
+        let s = self.span_range_rate_mps;
+        if s > 0.0 && s.is_finite() {
+            x - s * (x / s + 0.5).floor()
+        } else {
+            x
+        }
+    }
+}
+
+/// Power of a Hann-windowed transform `x` resolution cells from its peak,
+/// relative to the peak: `(sinc(x) / (1 - x^2))^2`, 1/4 at one cell, first
+/// null at two, sidelobes from -31.5 dB.
+pub fn hann_power_response(x: f64) -> f64 {
+    let x = x.abs();
+    if x < 1e-9 {
+        return 1.0;
+    }
+    if (x - 1.0).abs() < 1e-9 {
+        return 0.25;
+    }
+    let px = std::f64::consts::PI * x;
+    let a = px.sin() / px / (1.0 - x * x);
+    a * a
+}
+
+/// Echo power of a target of `rcs_dbsm` at `r_tx_m` from the transmitter and
+/// `r_rx_m` from the receiver, up to a constant.
+pub fn bistatic_strength(rcs_dbsm: f64, r_tx_m: f64, r_rx_m: f64) -> f64 {
+    10f64.powf(rcs_dbsm / 10.0) / (r_tx_m * r_tx_m * r_rx_m * r_rx_m).max(1e-12)
+}
+
+/// For each echo, whether the detector can report it: inside the gate,
+/// outside the notch, and no echo inside the gate (notch or not) puts more
+/// power than its peak into its NMS window (of equal power, the earlier one
+/// wins).
+pub fn resolvable(echoes: &[Echo], lim: &MapLimits) -> Vec<bool> {
+    let in_gate = |e: &Echo| {
+        e.excess_range_m >= lim.range_gate_m[0] && e.excess_range_m <= lim.range_gate_m[1]
+    };
+    echoes
+        .iter()
+        .enumerate()
+        .map(|(i, e)| {
+            in_gate(e)
+                && lim.fold(e.range_rate_mps).abs() >= lim.notch_halfwidth_mps
+                && !echoes.iter().enumerate().any(|(j, o)| {
+                    // `o`'s power at the cell of `e`'s window nearest to it.
+                    let out_r =
+                        ((o.excess_range_m - e.excess_range_m).abs() - lim.window_range_m).max(0.0);
+                    let out_v = (lim.fold(o.range_rate_mps - e.range_rate_mps).abs()
+                        - lim.window_range_rate_mps)
+                        .max(0.0);
+                    let reach = o.strength
+                        * hann_power_response(out_r / lim.range_resolution_m)
+                        * hann_power_response(out_v / lim.range_rate_resolution_mps);
+                    j != i && in_gate(o) && (reach > e.strength || (reach == e.strength && j < i))
+                })
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The reference map: 1.22 m range bins x 14, 0.0705 m/s Doppler bins x 5,
+    /// 128 Doppler bins, a 0.42 m/s notch, a [2, 150] m gate.
+    fn lim() -> MapLimits {
+        MapLimits {
+            window_range_m: 14.0 * 1.22,
+            window_range_rate_mps: 5.0 * 0.0705,
+            span_range_rate_mps: 128.0 * 0.0705,
+            notch_halfwidth_mps: 0.42,
+            range_gate_m: [2.0, 150.0],
+            range_resolution_m: 8.0,
+            range_rate_resolution_mps: 0.141,
+        }
+    }
+
+    fn echo(r: f64, v: f64, s: f64) -> Echo {
+        Echo {
+            excess_range_m: r,
+            range_rate_mps: v,
+            strength: s,
+        }
+    }
+
+    #[test]
+    fn the_weaker_of_two_echoes_in_one_window_is_suppressed() {
+        // 10 m and 0.2 m/s apart: inside 17.08 m x 0.3525 m/s.
+        let e = [echo(40.0, 2.0, 1.0), echo(50.0, 2.2, 3.0)];
+        assert_eq!(resolvable(&e, &lim()), vec![false, true]);
+    }
+
+    #[test]
+    fn echoes_a_main_lobe_apart_past_the_window_are_both_resolvable() {
+        // 33.08 m apart in range: 16 m = two 8 m cells past the 17.08 m
+        // window, the Hann response's first null.
+        let e = [echo(40.0, 2.0, 1.0), echo(73.08, 2.0, 1e3)];
+        assert_eq!(resolvable(&e, &lim()), vec![true, true]);
+        // 0.6345 m/s apart: two 0.141 m/s cells past the 0.3525 m/s window.
+        let e = [echo(40.0, 2.0, 1.0), echo(40.0, 2.6345, 1e3)];
+        assert_eq!(resolvable(&e, &lim()), vec![true, true]);
+    }
+
+    #[test]
+    fn a_stronger_main_lobe_reaching_into_the_window_suppresses() {
+        // One 8 m cell past the window the response is 1/4 (-6 dB): an echo
+        // 4.1x stronger suppresses, 3.9x does not.
+        let e = [echo(40.0, 2.0, 1.0), echo(65.08, 2.0, 4.1)];
+        assert_eq!(resolvable(&e, &lim()), vec![false, true]);
+        let e = [echo(40.0, 2.0, 1.0), echo(65.08, 2.0, 3.9)];
+        assert_eq!(resolvable(&e, &lim()), vec![true, true]);
+    }
+
+    #[test]
+    fn the_hann_response_has_its_closed_form_values() {
+        assert_eq!(hann_power_response(0.0), 1.0);
+        assert_eq!(hann_power_response(1.0), 0.25);
+        assert!(hann_power_response(2.0) < 1e-30, "first null at two cells");
+        // First sidelobe peak at 2.362 cells, -31.47 dB.
+        let db = 10.0 * hann_power_response(2.362).log10();
+        assert!((db + 31.47).abs() < 0.02, "{db}");
+        // Just off one cell the closed form meets its limit.
+        assert!((hann_power_response(1.0 + 1e-6) - 0.25).abs() < 1e-6);
+    }
+
+    #[test]
+    fn range_rates_one_span_apart_fold_onto_one_cell() {
+        // Span 9.024 m/s: 2.0 and 11.1 m/s differ by 0.076 m/s after folding.
+        let e = [echo(40.0, 2.0, 1.0), echo(45.0, 11.1, 3.0)];
+        assert_eq!(resolvable(&e, &lim()), vec![false, true]);
+    }
+
+    #[test]
+    fn the_notch_hides_an_echo_that_still_suppresses() {
+        // 0.3 m/s is inside the 0.42 m/s notch, and its main lobe is in the
+        // 0.5 m/s echo's window; 9.0 m/s folds to -0.024 m/s.
+        let e = [echo(40.0, 0.3, 9.0), echo(45.0, 0.5, 1.0)];
+        assert_eq!(resolvable(&e, &lim()), vec![false, false]);
+        assert_eq!(resolvable(&[echo(40.0, 9.0, 1.0)], &lim()), vec![false]);
+    }
+
+    #[test]
+    fn an_echo_off_the_gate_is_hidden_and_suppresses_nothing() {
+        // Beyond the 150 m gate, and below its 2 m start.
+        assert_eq!(
+            resolvable(&[echo(151.0, 2.0, 1.0), echo(1.0, 2.0, 1.0)], &lim()),
+            vec![false, false]
+        );
+        let e = [echo(155.0, 2.0, 9.0), echo(145.0, 2.0, 1.0)];
+        assert_eq!(resolvable(&e, &lim()), vec![false, true]);
+    }
+
+    #[test]
+    fn equal_echoes_let_the_first_win() {
+        let e = [echo(40.0, 2.0, 1.0), echo(41.0, 2.0, 1.0)];
+        assert_eq!(resolvable(&e, &lim()), vec![true, false]);
+    }
+
+    #[test]
+    fn strength_follows_the_bistatic_radar_equation() {
+        // 10 dB more RCS is 10x; twice the distance on one leg is 1/4.
+        let a = bistatic_strength(-10.0, 50.0, 80.0);
+        assert!((bistatic_strength(0.0, 50.0, 80.0) / a - 10.0).abs() < 1e-12);
+        assert!((bistatic_strength(-10.0, 100.0, 80.0) / a - 0.25).abs() < 1e-12);
+    }
+}
