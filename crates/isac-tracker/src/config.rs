@@ -243,6 +243,12 @@ pub struct TrackerConfig {
     /// Suppression half-window in range-rate bins of the report (must equal
     /// `detector.nms_doppler_bins`).
     pub unresolved_range_rate_bins: f64,
+    /// Widen the window by the stronger echo's main-lobe reach: the
+    /// detector's local-maximum NMS compares every cell of the window, so a
+    /// stronger echo just outside it still suppresses while its Hann main
+    /// lobe there exceeds the weaker peak (the reach grows with the two
+    /// tracks' SNR difference, up to two resolution cells).
+    pub unresolved_mainlobe_reach: bool,
 }
 
 impl TrackerConfig {
@@ -334,6 +340,7 @@ pub(crate) fn base() -> TrackerConfig {
         unresolved_aware: false,
         unresolved_range_bins: 14.0,
         unresolved_range_rate_bins: 5.0,
+        unresolved_mainlobe_reach: true,
     }
 }
 

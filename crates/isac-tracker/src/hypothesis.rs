@@ -50,6 +50,10 @@ pub struct Observations<const M: usize> {
     /// (`DetectionReport::operating`), which scale the unresolved-target
     /// window ([`crate::unresolved`]); `None` = no such model this report.
     pub bins: Option<(f64, f64)>,
+    /// The report's resolution in range and range rate, `(m, m/s)`
+    /// (`DetectionReport::operating`): the unit of the main-lobe reach in
+    /// [`crate::unresolved`]; `None` = no reach.
+    pub resolution: Option<(f64, f64)>,
     /// Per-detection sigmas (the sensor noise model), aligned with
     /// `measurements`; empty = the model's constant `R` for every detection.
     pub sigmas: Vec<Sigmas>,

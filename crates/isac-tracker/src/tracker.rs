@@ -120,6 +120,7 @@ where
         unresolved: cfg.unresolved_aware.then_some(UnresolvedModel {
             range_bins: cfg.unresolved_range_bins,
             range_rate_bins: cfg.unresolved_range_rate_bins,
+            mainlobe_reach: cfg.unresolved_mainlobe_reach,
             clutter_density: cfg.clutter_density,
         }),
         initiator: Box::new(InhibitingInitiator {
@@ -182,6 +183,10 @@ fn observations<const N: usize, const M: usize, O: BistaticModel<N, M>>(
         bins: Some((
             report.operating.range_bin_m,
             report.operating.range_rate_bin_mps,
+        )),
+        resolution: Some((
+            report.operating.range_resolution_m,
+            report.operating.range_rate_resolution_mps,
         )),
         ..Observations::default()
     };

@@ -19,7 +19,13 @@
 //! state-only variances (as the notch model, the detector's own error is far
 //! below the window), and `w` the suppression window of the report
 //! (`range_bin_m x unresolved_range_bins`,
-//! `range_rate_bin_mps x unresolved_range_rate_bins`). It enters the missed
+//! `range_rate_bin_mps x unresolved_range_rate_bins`), widened with
+//! `unresolved_mainlobe_reach` by the stronger echo's main-lobe reach: the
+//! local-maximum NMS compares every cell of the window, so track `j` still
+//! suppresses `i` from `x` resolution cells past the window while its Hann
+//! response there, `(sinc x / (1 - x^2))^2`, exceeds the SNR ratio
+//! `10^((snr_i - snr_j) / 10)` ([`mainlobe_reach_cells`]; per axis, so the
+//! corners are counted as reached). It enters the missed
 //! weight `lambda (1 - r P_D')` and so the existence update (a shadowed
 //! track keeps its existence through the miss), and a track with
 //! `P_res < 1/2` counts as blind for the miss rules. Detection weights are
@@ -43,8 +49,48 @@ pub struct UnresolvedModel {
     /// Half-width of the window in range-rate bins of the report (the
     /// detector's `nms_doppler_bins`).
     pub range_rate_bins: f64,
+    /// Widen the window by the stronger echo's main-lobe reach (in the
+    /// report's resolution cells) when the report carries its resolution.
+    pub mainlobe_reach: bool,
     /// Clutter density `lambda` of the missed weight (the hypothesiser's).
     pub clutter_density: f64,
+}
+
+/// Power of a Hann-windowed transform `x` resolution cells from its peak,
+/// relative to the peak (1/4 at one cell, first null at two).
+fn hann_power_response(x: f64) -> f64 {
+    let x = x.abs();
+    if x < 1e-9 {
+        return 1.0;
+    }
+    if (x - 1.0).abs() < 1e-9 {
+        return 0.25;
+    }
+    let px = std::f64::consts::PI * x;
+    let a = px.sin() / px / (1.0 - x * x);
+    a * a
+}
+
+/// How many resolution cells past the NMS window an echo `ratio_db` above
+/// a weaker one still puts more power than the weaker peak: the `x` in
+/// `[0, 2]` (the main lobe; the -31 dB sidelobes are left out) where the
+/// Hann response falls to `10^(-ratio_db / 10)`; 0 for a ratio of 0 dB or
+/// less.
+pub fn mainlobe_reach_cells(ratio_db: f64) -> f64 {
+    if ratio_db.is_nan() || ratio_db <= 0.0 {
+        return 0.0;
+    }
+    let level = 10f64.powf(-ratio_db / 10.0);
+    let (mut lo, mut hi) = (0.0, 2.0);
+    for _ in 0..40 {
+        let mid = 0.5 * (lo + hi);
+        if hann_power_response(mid) > level {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
 }
 
 /// `P(|x| < w)` for `x ~ N(mean, var)`; a step at zero variance.
@@ -100,8 +146,15 @@ impl UnresolvedModel {
                 let Some([(r_j, vr_j), (v_j, vv_j)]) = predicted[j] else {
                     continue;
                 };
-                let merged = probability_within(r_i - r_j, vr_i + vr_j, w_r)
-                    * probability_within(v_i - v_j, vv_i + vv_j, w_v);
+                let (reach_r, reach_v) = match (self.mainlobe_reach, obs.resolution) {
+                    (true, Some((res_r, res_v))) => {
+                        let x = mainlobe_reach_cells(t_j.snr_db - tracks[i].snr_db);
+                        (x * res_r, x * res_v)
+                    }
+                    _ => (0.0, 0.0),
+                };
+                let merged = probability_within(r_i - r_j, vr_i + vr_j, w_r + reach_r)
+                    * probability_within(v_i - v_j, vv_i + vv_j, w_v + reach_v);
                 *p_i *= 1.0 - hyps[j].existence_prior.clamp(0.0, 1.0) * merged;
                 tracing::trace!(
                     weaker = tracks[i].id,
@@ -158,5 +211,20 @@ mod tests {
         assert_eq!(probability_within(6.0, 0.0, 5.0), 0.0);
         // Centred on the edge: half inside.
         assert!((probability_within(5.0, 4.0, 5.0) - 0.5).abs() < 1e-3);
+    }
+
+    #[test]
+    fn mainlobe_reach_solves_the_hann_response() {
+        assert_eq!(mainlobe_reach_cells(0.0), 0.0);
+        assert_eq!(mainlobe_reach_cells(-3.0), 0.0);
+        // 1/4 of the peak at one cell: 6.02 dB reaches one cell.
+        assert!((mainlobe_reach_cells(10.0 * 4f64.log10()) - 1.0).abs() < 1e-9);
+        // Half a cell out the response is 0.72051 (-1.423 dB).
+        let db = -10.0 * hann_power_response(0.5).log10();
+        assert!((mainlobe_reach_cells(db) - 0.5).abs() < 1e-9);
+        // The main lobe ends at the first null, two cells out.
+        let r60 = mainlobe_reach_cells(60.0);
+        assert!(r60 < 2.0 && r60 > 1.9, "{r60}");
+        assert!(mainlobe_reach_cells(20.0) < r60);
     }
 }

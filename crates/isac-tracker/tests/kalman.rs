@@ -145,6 +145,7 @@ fn pda_and_jpda_with_one_detection_pd1_no_clutter_are_the_kalman_filter() {
         elevation_rad: vec![0.0],
         notch_halfwidth_mps: None,
         bins: None,
+        resolution: None,
         sigmas: Vec::new(),
     };
     let th = hypothesiser(1.0, 0.0).hypothesise(&track(), &model(), &obs, 0.64);
@@ -175,6 +176,7 @@ fn pda_weights_match_closed_form() {
         elevation_rad: vec![0.0, 0.0],
         notch_halfwidth_mps: None,
         bins: None,
+        resolution: None,
         sigmas: Vec::new(),
     };
     let (pd, lambda) = (0.8, 0.01);
@@ -205,6 +207,7 @@ fn jpda_marginals_sum_to_one_and_match_hand_enumeration() {
         elevation_rad: vec![0.0, 0.0],
         notch_halfwidth_mps: None,
         bins: None,
+        resolution: None,
         sigmas: Vec::new(),
     };
     let h = hypothesiser(0.9, 0.002);

@@ -5,6 +5,7 @@
 
 use isac_scenario::TrackerConfig;
 use isac_tracker::synth::paper_geometry;
+use isac_tracker::unresolved::mainlobe_reach_cells;
 use isac_tracker::{
     Bistatic3d, BistaticModel, ConstantVelocity, DistanceHypothesiser, ExtendedKalmanUpdater,
     GaussianState, Hypothesiser, Matrix, MeasurementModel, Observations, Track, TrackHypotheses,
@@ -39,6 +40,7 @@ fn model_for_detector() -> UnresolvedModel {
     UnresolvedModel {
         range_bins: 14.0,
         range_rate_bins: 5.0,
+        mainlobe_reach: true,
         clutter_density: LAMBDA,
     }
 }
@@ -182,4 +184,56 @@ fn the_window_is_validated_and_only_the_default_preset_models_it() {
     ] {
         assert_eq!(cfg.validate().unwrap_err().key, key);
     }
+}
+
+/// The paper profile's resolution: `c / B` = 8.007 m, `lambda / T_CPI` = 0.1411 m/s.
+const RESOLUTION: (f64, f64) = (8.006_922_856_6, 2.0 * BINS.1);
+
+#[test]
+fn a_stronger_main_lobe_reaches_past_the_window() {
+    // B at A's position, its velocity moved until the range rates differ by
+    // the window (5 x 0.0706 m/s) plus 0.8 resolution cells (0.113 m/s);
+    // both tracks 10x tighter than `track`'s (rate sigma under 0.003 m/s).
+    let mut pair = merged_pair();
+    pair[1].state.mean = pair[0].state.mean;
+    for t in pair.iter_mut() {
+        t.state.covariance *= 0.01;
+    }
+    let d = [1.0, -0.5, 0.2];
+    let (_, v0) = range_and_rate(&pair[1]);
+    for (k, dk) in d.iter().enumerate() {
+        pair[1].state.mean[3 + k] += dk;
+    }
+    let (_, v1) = range_and_rate(&pair[1]);
+    let target = 5.0 * BINS.1 + 0.8 * RESOLUTION.1;
+    let scale = target / (v1 - v0) - 1.0;
+    for (k, dk) in d.iter().enumerate() {
+        pair[1].state.mean[3 + k] += scale * dk;
+    }
+    let (_, va) = range_and_rate(&pair[0]);
+    let (_, vb) = range_and_rate(&pair[1]);
+    assert!(((vb - va).abs() - target).abs() < 1e-9, "{}", vb - va);
+    // A 16 dB stronger (33 against 17 dB): its main lobe stays above B's
+    // peak for 1.52 cells past its own centre, so it reaches past 0.8.
+    pair[0].snr_db = 33.0;
+    assert!((mainlobe_reach_cells(16.0) - 1.522).abs() < 1e-3);
+    let u = model_for_detector();
+    let obs = Observations {
+        resolution: Some(RESOLUTION),
+        ..report()
+    };
+    let hyps = hypotheses(&pair, &obs);
+    let p = u.resolved_probabilities(&pair, &hyps, &obs);
+    assert_eq!(p[0], 1.0);
+    assert!(p[1] < 1e-6, "merged by the main lobe: {p:?}");
+    // Without the reach, or without the report's resolution, B is outside
+    // the window (0.113 m/s past it).
+    let plain = UnresolvedModel {
+        mainlobe_reach: false,
+        ..u
+    };
+    assert!(plain.resolved_probabilities(&pair, &hyps, &obs)[1] > 0.999);
+    let obs = report();
+    let hyps = hypotheses(&pair, &obs);
+    assert!(u.resolved_probabilities(&pair, &hyps, &obs)[1] > 0.999);
 }
