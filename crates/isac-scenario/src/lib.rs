@@ -8,7 +8,10 @@
 //! Each stage owns its settings and their one validator (`isac_phy::DetectorConfig`,
 //! `isac_tracker::TrackerConfig`); this crate composes them into the file
 //! format, applies overrides, calls each stage's validator before anything
-//! runs, and builds the stages' inputs ([`Scenario::phy_settings`]). The
+//! runs, and builds the stages' inputs ([`Scenario::phy_settings`]). Where
+//! one stage models another's setting the scenario ties them: the tracker's
+//! unresolved-target window is taken from the detector's NMS radii unless
+//! the file writes it, and then it must equal them (`nms_window`). The
 //! channel emulator's settings ([`ChannelConfig`]) live here because the
 //! emulator is the scene itself.
 #![deny(missing_docs)]
@@ -17,6 +20,7 @@ pub mod channel;
 pub mod design;
 pub mod design_mc;
 mod error;
+mod nms_window;
 pub mod overrides;
 pub mod raw;
 pub mod realism;

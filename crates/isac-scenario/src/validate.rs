@@ -231,14 +231,21 @@ impl Scenario {
             overrides::apply(&mut table, &k, overrides::parse_value(&v))?;
             keys.push((k, o.trim().to_string()));
         }
+        // Before the preset is laid under: its table holds every key.
+        let written = crate::nms_window::written(&table);
         crate::tracker_preset::apply_preset(&mut table, file)
             .map_err(|e| attribute_to_override(e, &keys))?;
-        Scenario::from_table(table, file).map_err(|e| attribute_to_override(e, &keys))
+        Scenario::from_table(table, file, written).map_err(|e| attribute_to_override(e, &keys))
     }
 
-    /// Deserialize and validate a TOML tree.
-    fn from_table(table: toml::Table, file: &str) -> Result<Scenario, ScenarioError> {
-        let raw: RawScenario = serde_path_to_error::deserialize(toml::Value::Table(table))
+    /// Deserialize a TOML tree, take the tracker keys it does not write from
+    /// the stages they model (`written`: those it writes), and validate.
+    fn from_table(
+        table: toml::Table,
+        file: &str,
+        written: crate::nms_window::Written,
+    ) -> Result<Scenario, ScenarioError> {
+        let mut raw: RawScenario = serde_path_to_error::deserialize(toml::Value::Table(table))
             .map_err(|e| {
                 let field = e.path().to_string();
                 ScenarioError::Field {
@@ -251,10 +258,13 @@ impl Scenario {
                     message: e.into_inner().message().to_string(),
                 }
             })?;
+        crate::nms_window::derive(&mut raw, written);
         Scenario::validate(raw, file)
     }
 
-    /// Turn a raw file into a validated scenario.
+    /// Turn a raw file into a validated scenario. The tracker's
+    /// unresolved-target window must already equal the detector's NMS radii
+    /// ([`Scenario::from_toml_str`] fills the keys a file leaves out).
     pub fn validate(raw: RawScenario, file: &str) -> Result<Scenario, ScenarioError> {
         let c = Ctx { file };
         if raw.name.trim().is_empty() {
@@ -402,6 +412,7 @@ impl Scenario {
             .validate()
             .map_err(|e| section("detector", e))?;
         raw.tracker.validate().map_err(|e| section("tracker", e))?;
+        crate::nms_window::check(&raw.tracker, &raw.detector, file)?;
         validate_channel(&c, &raw.channel)?;
         let names: Vec<&str> = raw.targets.iter().map(|t| t.name.as_str()).collect();
         raw.channel

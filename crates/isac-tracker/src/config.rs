@@ -237,11 +237,16 @@ pub struct TrackerConfig {
     /// existence update and the miss rules ([`crate::unresolved`]).
     /// `false` is the paper's behaviour.
     pub unresolved_aware: bool,
-    /// Suppression half-window in range bins of the report (must equal
-    /// `detector.nms_range_bins`).
+    /// Suppression half-window in range bins of the report, >= 0 (0: the
+    /// detector suppresses no neighbour). Must equal
+    /// `detector.nms_range_bins`, which reports do not carry: a scenario
+    /// that leaves the key out takes the detector's value, and one that
+    /// writes another value is refused (`isac_scenario`). 14 here is the
+    /// detector's default, for a tracker built without a scenario.
     pub unresolved_range_bins: f64,
-    /// Suppression half-window in range-rate bins of the report (must equal
-    /// `detector.nms_doppler_bins`).
+    /// Suppression half-window in range-rate bins of the report, >= 0. Must
+    /// equal `detector.nms_doppler_bins`, tied by the scenario as
+    /// `unresolved_range_bins` is; 5 here is the detector's default.
     pub unresolved_range_rate_bins: f64,
 }
 
@@ -377,8 +382,6 @@ impl TrackerConfig {
             ("blind_coast_max_s", t.blind_coast_max_s),
             ("sensor_crb_scale", t.sensor_crb_scale),
             ("sensor_floor_scale", t.sensor_floor_scale),
-            ("unresolved_range_bins", t.unresolved_range_bins),
-            ("unresolved_range_rate_bins", t.unresolved_range_rate_bins),
         ] {
             FieldError::positive(f, v)?;
         }
@@ -393,6 +396,9 @@ impl TrackerConfig {
             ),
             ("duplicate_distance2", t.duplicate_distance2),
             ("notch_margin_sigmas", t.notch_margin_sigmas),
+            // The detector's NMS radii, which may be 0.
+            ("unresolved_range_bins", t.unresolved_range_bins),
+            ("unresolved_range_rate_bins", t.unresolved_range_rate_bins),
         ] {
             FieldError::non_negative(f, v)?;
         }

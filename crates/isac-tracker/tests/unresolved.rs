@@ -168,7 +168,7 @@ fn the_window_is_validated_and_only_the_default_preset_models_it() {
         (
             "unresolved_range_bins",
             TrackerConfig {
-                unresolved_range_bins: 0.0,
+                unresolved_range_bins: -1.0,
                 ..d.clone()
             },
         ),
@@ -182,4 +182,25 @@ fn the_window_is_validated_and_only_the_default_preset_models_it() {
     ] {
         assert_eq!(cfg.validate().unwrap_err().key, key);
     }
+}
+
+#[test]
+fn a_zero_window_is_a_detector_that_suppresses_no_neighbour() {
+    // `detector.nms_range_bins = 0` is a valid detector, and the scenario
+    // hands its radii to the tracker: the window is valid and shadows nothing.
+    let zero = TrackerConfig {
+        unresolved_range_bins: 0.0,
+        unresolved_range_rate_bins: 0.0,
+        ..TrackerConfig::default()
+    };
+    assert!(zero.validate().is_ok());
+    let u = UnresolvedModel {
+        range_bins: 0.0,
+        range_rate_bins: 0.0,
+        ..model_for_detector()
+    };
+    let tracks = merged_pair();
+    let obs = report();
+    let p = u.resolved_probabilities(&tracks, &hypotheses(&tracks, &obs), &obs);
+    assert_eq!(p, vec![1.0, 1.0]);
 }
