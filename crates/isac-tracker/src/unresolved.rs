@@ -129,6 +129,10 @@ impl UnresolvedModel {
         let Some((range_bin_m, rate_bin_mps)) = obs.bins else {
             return out;
         };
+        if self.range_bins <= 0.0 && self.range_rate_bins <= 0.0 {
+            // The window is the peak cell alone: nothing is suppressed.
+            return out;
+        }
         let (w_r, w_v) = (
             self.range_bins * range_bin_m,
             self.range_rate_bins * rate_bin_mps,
