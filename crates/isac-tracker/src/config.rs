@@ -252,7 +252,9 @@ pub struct TrackerConfig {
     /// detector's local-maximum NMS compares every cell of the window, so a
     /// stronger echo just outside it still suppresses while its Hann main
     /// lobe there exceeds the weaker peak (the reach grows with the two
-    /// tracks' SNR difference, up to two resolution cells).
+    /// tracks' SNR difference, up to two resolution cells). Off by default:
+    /// paired on the 10 seeds of paper-3uav, its diagonal and swarm-20 it
+    /// changed no identity count for the better (docs/tracker.md).
     pub unresolved_mainlobe_reach: bool,
 }
 
@@ -345,7 +347,7 @@ pub(crate) fn base() -> TrackerConfig {
         unresolved_aware: false,
         unresolved_range_bins: 14.0,
         unresolved_range_rate_bins: 5.0,
-        unresolved_mainlobe_reach: true,
+        unresolved_mainlobe_reach: false,
     }
 }
 
