@@ -21,8 +21,9 @@ pub struct TargetDetections {
     /// Fraction of live CPIs with a detection of its own.
     pub availability: f64,
     /// Fraction of live CPIs in which its echo is reportable: in the gate,
-    /// outside the notch, not inside a stronger echo's NMS window
-    /// ([`crate::resolvable`]); the ceiling of `availability`.
+    /// outside the notch, no other echo's main lobe above its peak inside its
+    /// NMS window ([`crate::resolvable`]); the expected ceiling of
+    /// `availability` (the radar-equation ranking of a close pair can err).
     pub resolvable: f64,
     /// Fraction of the reportable CPIs with a detection of its own (NaN when
     /// it is never reportable).
@@ -181,10 +182,10 @@ mod tests {
         )
     }
 
-    /// The diagonal scene at 9.9 s: UAV-B 13.1 m nearer than UAV-A in excess
-    /// range and 0.19 m/s apart in range rate, inside A's NMS window
-    /// (14 x 1.22 m, 5 x 0.0705 m/s), A the stronger echo (-8 against -14 dBsm,
-    /// nearer the gNB); UAV-C far from both. At 2 s all three are apart.
+    /// The diagonal scene at 9.9 s, where UAV-A and UAV-B cross (the merge
+    /// the tracker's unresolved-target tests build from seed 2's tracks):
+    /// B inside A's NMS window, A the stronger echo (-8 against -14 dBsm);
+    /// UAV-C far from both. At 2 s all three are apart.
     #[test]
     fn the_weaker_of_the_diagonal_merge_is_not_resolvable() {
         let path = concat!(

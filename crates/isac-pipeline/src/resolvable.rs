@@ -10,12 +10,15 @@
 //! so does one just outside the window whose main lobe reaches into it above
 //! the weaker peak: the stronger echo's power at the window cell nearest to
 //! it is modelled with the Hann window's response in range and in Doppler
-//! ([`hann_power_response`], the detector's default windows). Echo strength is the bistatic radar
+//! (`isac_types::special::hann_power_response`, the detector's default
+//! windows). Echo strength is the bistatic radar
 //! equation's `sigma / (R_tx^2 R_rx^2)`, which ranks two echoes the way the
 //! map does when their array gains are alike. The fraction of live CPIs in
 //! which a target passes is the ceiling its availability can reach with this
 //! waveform and detector, whatever the tracker does; `detection_summary.json`
 //! reports it beside the availability.
+
+use isac_types::special::hann_power_response;
 
 /// One live target's echo as the detector's map sees it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -58,22 +61,6 @@ impl MapLimits {
             x
         }
     }
-}
-
-/// Power of a Hann-windowed transform `x` resolution cells from its peak,
-/// relative to the peak: `(sinc(x) / (1 - x^2))^2`, 1/4 at one cell, first
-/// null at two, sidelobes from -31.5 dB.
-pub fn hann_power_response(x: f64) -> f64 {
-    let x = x.abs();
-    if x < 1e-9 {
-        return 1.0;
-    }
-    if (x - 1.0).abs() < 1e-9 {
-        return 0.25;
-    }
-    let px = std::f64::consts::PI * x;
-    let a = px.sin() / px / (1.0 - x * x);
-    a * a
 }
 
 /// Echo power of a target of `rcs_dbsm` at `r_tx_m` from the transmitter and
@@ -164,18 +151,6 @@ mod tests {
         assert_eq!(resolvable(&e, &lim()), vec![false, true]);
         let e = [echo(40.0, 2.0, 1.0), echo(65.08, 2.0, 3.9)];
         assert_eq!(resolvable(&e, &lim()), vec![true, true]);
-    }
-
-    #[test]
-    fn the_hann_response_has_its_closed_form_values() {
-        assert_eq!(hann_power_response(0.0), 1.0);
-        assert_eq!(hann_power_response(1.0), 0.25);
-        assert!(hann_power_response(2.0) < 1e-30, "first null at two cells");
-        // First sidelobe peak at 2.362 cells, -31.47 dB.
-        let db = 10.0 * hann_power_response(2.362).log10();
-        assert!((db + 31.47).abs() < 0.02, "{db}");
-        // Just off one cell the closed form meets its limit.
-        assert!((hann_power_response(1.0 + 1e-6) - 0.25).abs() < 1e-6);
     }
 
     #[test]

@@ -34,7 +34,7 @@
 use crate::hypothesis::{Hypothesis, Observations, TrackHypotheses};
 use crate::measurement::RANGE_RATE_ROW;
 use crate::track::Track;
-use isac_types::special::normal_cdf;
+use isac_types::special::{hann_power_response, normal_cdf};
 use isac_types::TrackStatus;
 
 /// Row of the total (or excess) range in every bistatic measurement vector.
@@ -54,21 +54,6 @@ pub struct UnresolvedModel {
     pub mainlobe_reach: bool,
     /// Clutter density `lambda` of the missed weight (the hypothesiser's).
     pub clutter_density: f64,
-}
-
-/// Power of a Hann-windowed transform `x` resolution cells from its peak,
-/// relative to the peak (1/4 at one cell, first null at two).
-fn hann_power_response(x: f64) -> f64 {
-    let x = x.abs();
-    if x < 1e-9 {
-        return 1.0;
-    }
-    if (x - 1.0).abs() < 1e-9 {
-        return 0.25;
-    }
-    let px = std::f64::consts::PI * x;
-    let a = px.sin() / px / (1.0 - x * x);
-    a * a
 }
 
 /// How many resolution cells past the NMS window an echo `ratio_db` above

@@ -242,9 +242,40 @@ pub fn median(v: &[f64]) -> Option<f64> {
     })
 }
 
+/// Power of a Hann-windowed transform `x` resolution cells from its peak,
+/// relative to the peak: `(sinc(x) / (1 - x^2))^2` (the window's continuous
+/// transform, within 0.5 % of a 624-point one inside the main lobe): 1/4 at
+/// one cell, first null at two, first sidelobe -31.47 dB at 2.362 cells.
+/// Used wherever an echo's main lobe is weighed against a neighbour's peak
+/// (truth-side resolvability, the tracker's unresolved-target window).
+pub fn hann_power_response(x: f64) -> f64 {
+    let x = x.abs();
+    if x < 1e-9 {
+        return 1.0;
+    }
+    if (x - 1.0).abs() < 1e-9 {
+        return 0.25;
+    }
+    let px = std::f64::consts::PI * x;
+    let a = px.sin() / px / (1.0 - x * x);
+    a * a
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_hann_response_has_its_closed_form_values() {
+        assert_eq!(hann_power_response(0.0), 1.0);
+        assert_eq!(hann_power_response(1.0), 0.25);
+        assert!(hann_power_response(2.0) < 1e-30, "first null at two cells");
+        // First sidelobe peak at 2.362 cells, -31.47 dB.
+        let db = 10.0 * hann_power_response(2.362).log10();
+        assert!((db + 31.47).abs() < 0.02, "{db}");
+        // Just off one cell the closed form meets its limit.
+        assert!((hann_power_response(1.0 + 1e-6) - 0.25).abs() < 1e-6);
+    }
 
     #[test]
     fn cdf_matches_closed_forms() {
