@@ -191,6 +191,18 @@ impl DetectorConfig {
         }
         FieldError::nonzero("cfar_train_range", d.cfar_train_range)?;
         FieldError::nonzero("power_iterations", d.power_iterations)?;
+        // The NMS runs on u32 map coordinates: a wider radius must not wrap.
+        for (key, r) in [
+            ("nms_range_bins", d.nms_range_bins),
+            ("nms_doppler_bins", d.nms_doppler_bins),
+        ] {
+            if u32::try_from(r).is_err() {
+                return Err(FieldError::new(
+                    key,
+                    format!("{r} bins does not fit the map's 32-bit cell index"),
+                ));
+            }
+        }
         FieldError::finite("range_gate_min_m", d.range_gate_min_m)?;
         if let Some(m) = d.range_gate_max_m {
             FieldError::positive("range_gate_max_m", m)?;

@@ -126,3 +126,10 @@ fn written_keys_must_equal_the_detector() {
         "{e}"
     );
 }
+
+#[test]
+fn a_radius_past_the_map_index_is_refused_not_wrapped() {
+    let e = load(BASE, &["detector.nms_doppler_bins=4294967296"]).unwrap_err();
+    assert!(e.contains("`detector.nms_doppler_bins`"), "{e}");
+    assert!(e.contains("32-bit"), "{e}");
+}
