@@ -102,8 +102,8 @@ pub struct ChannelEmulator {
     rngs: Vec<ChaCha8Rng>,
     zig: Ziggurat,
     normals: Vec<f32>,
-    /// This occasion's impairment ramp over tones (working memory).
-    ramp: Vec<(f32, f32)>,
+    /// This occasion's impairment ramp over tones (real, imaginary; working memory).
+    ramp: (Vec<f32>, Vec<f32>),
     realism: crate::realism::Realism,
     pub(crate) scenario: Scenario,
 }
@@ -174,7 +174,7 @@ impl ChannelEmulator {
             rngs: Vec::with_capacity(ports),
             zig: Ziggurat::new(),
             normals: vec![0.0; 2 * tones],
-            ramp: vec![(1.0, 0.0); tones],
+            ramp: (vec![1.0; tones], vec![0.0; tones]),
             realism,
             scenario: scenario.clone(),
             source,
@@ -276,9 +276,10 @@ impl ChannelEmulator {
         let mut rays = std::mem::take(&mut self.rays);
         rays.clear();
         self.source.static_rays(&mut rays);
-        for r in &rays {
-            self.add_ray(r);
+        for (slot, r) in rays.iter().enumerate() {
+            self.stage_ray(slot, r);
         }
+        self.add_staged(rays.len());
         self.rays = rays;
         self.static_re.copy_from_slice(&self.acc_re);
         self.static_im.copy_from_slice(&self.acc_im);
@@ -351,12 +352,6 @@ impl ChannelEmulator {
         }
     }
 
-    /// Accumulate one ray into `acc_*`.
-    pub(crate) fn add_ray(&mut self, r: &Ray) {
-        self.stage_ray(0, r);
-        self.add_staged(1);
-    }
-
     /// Tone phasors and port gains of path `r` into staging slot `slot`
     /// (slots grow on demand; allocation-free once the scene's path count is seen).
     fn stage_ray(&mut self, slot: usize, r: &Ray) {
@@ -411,13 +406,14 @@ impl ChannelEmulator {
             let step = -2.0 * PI * self.df_hz * delay;
             let start = phase - 2.0 * PI * self.f0_hz * delay;
             // The ramp once, then one contiguous pass per port.
-            for (k, r) in self.ramp.iter_mut().enumerate() {
+            let (rr, ri) = &mut self.ramp;
+            for (k, (r, i)) in rr.iter_mut().zip(ri.iter_mut()).enumerate() {
                 let z = Complex64::from_polar(1.0, start + step * k as f64);
-                *r = (z.re as f32, z.im as f32);
+                (*r, *i) = (z.re as f32, z.im as f32);
             }
             let n_acc = self.ports * t;
             kernels::rotate_rows_in_place(
-                &self.ramp,
+                (&self.ramp.0, &self.ramp.1),
                 &mut self.acc_re[..n_acc],
                 &mut self.acc_im[..n_acc],
             );

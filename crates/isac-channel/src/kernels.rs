@@ -144,15 +144,17 @@ isac_dsp::multiversion! {
 }
 
 isac_dsp::multiversion! {
-    /// In place `acc *= ramp`, tone by tone, for every row (`ramp.len()` tones).
+    /// In place `acc *= ramp`, tone by tone, for every row (`ramp.0.len()`
+    /// tones); `ramp` is (real, imaginary), as for [`rotate_rows`].
     pub(crate) fn rotate_rows_in_place / rotate_rows_in_place_baseline(
-        ramp: &[(f32, f32)],
+        ramp: (&[f32], &[f32]),
         re: &mut [f32],
         im: &mut [f32],
     ) {
-        let t = ramp.len();
+        let (zr, zi) = ramp;
+        let t = zr.len();
         for (re, im) in re.chunks_mut(t).zip(im.chunks_mut(t)) {
-            for ((a, b), &(zr, zi)) in re.iter_mut().zip(im.iter_mut()).zip(ramp) {
+            for ((a, b), (&zr, &zi)) in re.iter_mut().zip(im.iter_mut()).zip(zr.iter().zip(zi)) {
                 let (x, y) = (*a, *b);
                 *a = x * zr - y * zi;
                 *b = x * zi + y * zr;
@@ -259,17 +261,15 @@ mod tests {
             assert_eq!((bits(&cr), bits(&ci)), (bits(&er), bits(&ei)), "{t} tones");
         }
 
-        let ramp: Vec<(f32, f32)> = (0..T)
-            .map(|k| ((k as f32).cos(), (k as f32).sin()))
-            .collect();
+        let (zr, zi): (Vec<f32>, Vec<f32>) =
+            (0..T).map(|k| ((k as f32).cos(), (k as f32).sin())).unzip();
         let (mut or, mut oi) = (vec![0.0; ports * T], vec![0.0; ports * T]);
         let (mut pr, mut pi) = (vec![0.0; ports * T], vec![0.0; ports * T]);
-        let (zr, zi): (Vec<f32>, Vec<f32>) = ramp.iter().copied().unzip();
         rotate_rows((&zr, &zi), &ar, &ai, &mut or, &mut oi);
         rotate_rows_baseline((&zr, &zi), &ar, &ai, &mut pr, &mut pi);
         assert_eq!((bits(&or), bits(&oi)), (bits(&pr), bits(&pi)));
-        rotate_rows_in_place(&ramp, &mut ar, &mut ai);
-        rotate_rows_in_place_baseline(&ramp, &mut br, &mut bi);
+        rotate_rows_in_place((&zr, &zi), &mut ar, &mut ai);
+        rotate_rows_in_place_baseline((&zr, &zi), &mut br, &mut bi);
         assert_eq!((bits(&ar), bits(&ai)), (bits(&br), bits(&bi)));
         assert_eq!((bits(&ar), bits(&ai)), (bits(&or), bits(&oi)));
 
