@@ -13,11 +13,9 @@ use isac_tracker::{
 };
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, StandardNormal};
 
 fn gaussian<const D: usize>(rng: &mut ChaCha8Rng, cov: &Matrix<D, D>) -> Vector<D> {
-    let l = nalgebra::Cholesky::new(*cov).expect("PD").l();
-    l * Vector::<D>::from_fn(|_, _| StandardNormal.sample(rng))
+    isac_tracker::synth::draw_gaussian(rng, cov).expect("PD")
 }
 
 fn main() {

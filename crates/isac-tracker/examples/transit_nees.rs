@@ -45,11 +45,9 @@ use isac_tracker::{
 use isac_types::MeasurementSigmas;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, StandardNormal};
 
 fn gaussian<const D: usize>(rng: &mut ChaCha8Rng, cov: &Matrix<D, D>) -> Vector<D> {
-    let l = nalgebra::Cholesky::new(*cov).expect("PD").l();
-    l * Vector::<D>::from_fn(|_, _| StandardNormal.sample(rng))
+    isac_tracker::synth::draw_gaussian(rng, cov).expect("PD")
 }
 
 /// Iterated posterior linearization (Taylor form): relinearize at the
@@ -888,11 +886,7 @@ fn main() {
     // The simultaneous band: each CPI at 1 - 0.05 / cpis (Bonferroni), so
     // a consistent filter is outside at any of the CPIs with probability
     // at most 0.05.
-    let tail = 0.025 / cpis as f64;
-    let (slo, shi) = (
-        isac_types::special::chi2_quantile(6 * runs, tail) / runs as f64,
-        isac_types::special::chi2_quantile(6 * runs, 1.0 - tail) / runs as f64,
-    );
+    let (slo, shi) = isac_types::special::average_band(6, runs, 0.05 / cpis as f64);
     let sim_out = per
         .iter()
         .skip(1)

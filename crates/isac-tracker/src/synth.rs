@@ -129,6 +129,17 @@ impl SynthRun {
     }
 }
 
+/// A zero-mean normal draw with covariance `cov` (`L z`, `L` its Cholesky
+/// factor, `z` standard normal drawn in element order), for Monte Carlo
+/// truth and measurement noise; `None` when `cov` is not positive definite.
+pub fn draw_gaussian<const D: usize>(
+    rng: &mut impl Rng,
+    cov: &crate::Matrix<D, D>,
+) -> Option<crate::Vector<D>> {
+    let l = nalgebra::Cholesky::new(*cov)?.l();
+    Some(l * crate::Vector::<D>::from_fn(|_, _| rng.sample(rand_distr::StandardNormal)))
+}
+
 /// gNB (-75, 0, 10), UE (55, 0, 1.5), boresight +x (DESIGN.md section 2).
 pub fn paper_geometry() -> BistaticGeometry {
     BistaticGeometry::new(Vec3::new(-75.0, 0.0, 10.0), Vec3::new(55.0, 0.0, 1.5))

@@ -14,18 +14,16 @@ use isac_tracker::{
     Bistatic3d, BistaticModel, ConstantVelocity, CubatureKalmanUpdater, ExtendedKalmanUpdater,
     GaussianState, Matrix, MeasurementModel, Predictor, Sigmas, TrackerConfig, Updater, Vector,
 };
-use isac_types::special::{average_band_95, chi2_quantile};
+use isac_types::special::{average_band, average_band_95};
 use isac_types::MeasurementSigmas;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, StandardNormal};
 
 const RUNS: usize = 400;
 const CPIS: usize = 64;
 
 fn gaussian<const D: usize>(rng: &mut ChaCha8Rng, cov: &Matrix<D, D>) -> Vector<D> {
-    let l = nalgebra::Cholesky::new(*cov).expect("PD").l();
-    l * Vector::<D>::from_fn(|_, _| StandardNormal.sample(rng))
+    isac_tracker::synth::draw_gaussian(rng, cov).expect("PD")
 }
 
 /// The default preset's filter model on the paper geometry.
@@ -97,11 +95,7 @@ fn profile(updater: &dyn Updater<6, 4>, seed: u64) -> Vec<f64> {
 /// consistent filter at about 5 % of the CPIs (3.1 of 64 on average, at
 /// least one in 79 of 100 independent batches: docs/tracker.md).
 fn simultaneous_band(dof: usize, runs: usize, cpis: usize) -> (f64, f64) {
-    let tail = 0.025 / cpis as f64;
-    (
-        chi2_quantile(dof * runs, tail) / runs as f64,
-        chi2_quantile(dof * runs, 1.0 - tail) / runs as f64,
-    )
+    average_band(dof, runs, 0.05 / cpis as f64)
 }
 
 /// The set-up itself is consistent: the EKF linearized at the true state

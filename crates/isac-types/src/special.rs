@@ -219,10 +219,18 @@ pub fn chi2_wilson_hilferty(dof: usize, p: f64) -> f64 {
 /// `runs` independent chi-square(`dof`) statistics (NEES / NIS averaged over
 /// runs or time steps).
 pub fn average_band_95(dof: usize, runs: usize) -> (f64, f64) {
+    average_band(dof, runs, 0.05)
+}
+
+/// Two-sided band `[q(alpha / 2), q(1 - alpha / 2)] / runs` for an average of
+/// `runs` independent chi-square(`dof`) statistics. With `alpha = 0.05 / K`
+/// it is the simultaneous (Bonferroni) band over `K` steps: a consistent
+/// filter leaves it at any of them with probability at most 0.05.
+pub fn average_band(dof: usize, runs: usize, alpha: f64) -> (f64, f64) {
     let n = dof * runs;
     (
-        chi2_quantile(n, 0.025) / runs as f64,
-        chi2_quantile(n, 0.975) / runs as f64,
+        chi2_quantile(n, 0.5 * alpha) / runs as f64,
+        chi2_quantile(n, 1.0 - 0.5 * alpha) / runs as f64,
     )
 }
 
@@ -353,6 +361,15 @@ mod tests {
         let (lo, hi) = average_band_95(6, 100);
         assert!(lo < 6.0 && hi > 6.0);
         assert!(lo > 5.0 && hi < 7.0);
+        // The transit's simultaneous band (6-D state, 400 runs, 64 CPIs):
+        // scipy's chi2.ppf(0.025 / 64, 2400) / 400 = 5.4352 and
+        // chi2.ppf(1 - 0.025 / 64, 2400) / 400 = 6.5991 (docs/tracker.md: [5.44, 6.60]).
+        let (slo, shi) = average_band(6, 400, 0.05 / 64.0);
+        assert!(
+            (slo - 5.4352).abs() < 1e-3 && (shi - 6.5991).abs() < 1e-3,
+            "{slo} {shi}"
+        );
+        assert_eq!(average_band(6, 100, 0.05), (lo, hi));
     }
 }
 
