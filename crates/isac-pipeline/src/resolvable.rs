@@ -66,7 +66,7 @@ impl MapLimits {
 /// Echo power of a target of `rcs_dbsm` at `r_tx_m` from the transmitter and
 /// `r_rx_m` from the receiver, up to a constant.
 pub fn bistatic_strength(rcs_dbsm: f64, r_tx_m: f64, r_rx_m: f64) -> f64 {
-    10f64.powf(rcs_dbsm / 10.0) / (r_tx_m * r_tx_m * r_rx_m * r_rx_m).max(1e-12)
+    isac_types::consts::db_to_lin(rcs_dbsm) / (r_tx_m * r_tx_m * r_rx_m * r_rx_m).max(1e-12)
 }
 
 /// For each echo, whether the detector can report it: inside the gate,

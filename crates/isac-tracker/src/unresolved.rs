@@ -65,7 +65,7 @@ pub fn mainlobe_reach_cells(ratio_db: f64) -> f64 {
     if ratio_db.is_nan() || ratio_db <= 0.0 {
         return 0.0;
     }
-    let level = 10f64.powf(-ratio_db / 10.0);
+    let level = isac_types::consts::db_to_lin(-ratio_db);
     let (mut lo, mut hi) = (0.0, 2.0);
     for _ in 0..40 {
         let mid = 0.5 * (lo + hi);
