@@ -96,11 +96,18 @@ class Bistatic(NonLinearGaussianMeasurement, ReversibleModel):
     def inverse_function(self, detection, **kwargs):
         z = np.asarray(detection.state_vector, dtype=float).ravel()
         total, sa, se = z[0], math.sin(z[2]), math.sin(z[3])
-        along = math.sqrt(max(0.0, 1.0 - sa * sa - se * se))
+        rest = 1.0 - sa * sa - se * se
+        if not rest > 0.0:
+            raise ValueError(f"azimuth {z[2]:.4f} rad and elevation {z[3]:.4f} rad "
+                             "name no direction in front of the array")
+        along = math.sqrt(rest)
         u = sa * self.column_axis + se * self.row_axis + along * self.boresight
         b = self.gnb - self.ue
         # |r u + b| = total - r  =>  r = (total^2 - |b|^2) / (2 (total + u . b))
-        r = (total * total - float(b @ b)) / (2.0 * (total + float(u @ b)))
+        den = 2.0 * (total + float(u @ b))
+        if not (total > math.sqrt(float(b @ b)) and den > 0.0):
+            raise ValueError(f"total range {total:.3f} m is not beyond the baseline")
+        r = (total * total - float(b @ b)) / den
         p = self.gnb + r * u
         ours = np.concatenate([p, np.zeros(3)])
         return StateVector(ours[TO_SS])
@@ -133,7 +140,8 @@ def detections_of(report: dict, model: Bistatic) -> list:
             Bearing(math.radians(d["azimuth_deg"])),
             Elevation(math.radians(d["elevation_deg"])),
         ])
-        out.append(Detection(z, timestamp=when(report["t"]), measurement_model=model))
+        out.append(Detection(z, timestamp=when(report["t"]), measurement_model=model,
+                             metadata={"snr_db": d["snr_db"]}))
     return out
 
 

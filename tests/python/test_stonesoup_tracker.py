@@ -27,6 +27,7 @@ and deletion are ours in both; the filter and the association are compared.
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -230,3 +231,27 @@ def test_stone_soup_jpda_matches_ours_step_by_step(isac_bin, tmp_path):
     assert compared >= 100
     assert shared_cpis >= 10, "too few shared-gate CPIs for the check to test JPDA"
     assert not_pda >= 10, "JPDA hardly differs from PDA here: the check would not see it"
+
+
+def test_stone_soup_baseline_tracks_the_three_uavs(isac_bin, tmp_path):
+    """The independent baseline (`stonesoup_baseline.py`: Stone Soup's own
+    initiation, JPDA and deletion) on one recorded run of the exact-channel
+    three-UAV scene, with the detector's characterized sigmas from each
+    report, scored by `isac score`: every UAV gets a track, and the Doppler
+    notch that the textbook tracker has no model of shows as each target's
+    track being lost mid-transit and re-born (our default bridges it)."""
+    import stonesoup_baseline as baseline
+
+    run = tmp_path / "run"
+    reports, _ = record_run(isac_bin, SCENARIO_3UAV, run, [])
+    records = baseline.run_arm(reports, "jpda", sigmas="report", sigma_accel=0.15)
+    path = tmp_path / "ss-jpda.jsonl"
+    path.write_text("".join(json.dumps(r) + "\n" for r in records))
+    ss = baseline.score(isac_bin, SCENARIO_3UAV, run, path)
+    ours = baseline.score(isac_bin, SCENARIO_3UAV, run, run / "tracks.jsonl")
+    for name, target in ss["targets"].items():
+        print(f"{name}: Stone Soup coverage {target['coverage']:.3f}, identifiers "
+              f"{target['identifiers']}; ours {ours['targets'][name]['coverage']:.3f}, "
+              f"{ours['targets'][name]['identifiers']}")
+        assert target["coverage"] > 0.4, f"{name}: Stone Soup coverage {target['coverage']}"
+    assert ss["identifiers_per_target"] > ours["identifiers_per_target"]
