@@ -82,6 +82,24 @@ pub enum UpdaterKind {
     Cubature,
 }
 
+/// Which direction the altitude variance floor (`altitude_variance_floor`)
+/// raises.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AltitudeFloorDirection {
+    /// The paper's (sec. measmodel:elcorr): `P_zz` raised to one elevation
+    /// look with the horizontal position held, by scaling row and column `z`.
+    /// The bistatic range gradient has a large vertical part at high
+    /// elevation, so this also widens the predicted range: a floored track
+    /// gates detections well outside the range the reports pin.
+    Vertical,
+    /// One elevation look at the track's own total range and azimuth: the
+    /// position variance along `dp/d(el)` (range and azimuth held) raised to
+    /// `(sigma_el |dp/d(el)|)^2`; the variance of the measured range and
+    /// azimuth is unchanged.
+    Elevation,
+}
+
 /// Filter dimension.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum TrackerMode {
@@ -191,6 +209,9 @@ pub struct TrackerConfig {
     pub altitude_gate_sigmas: f64,
     /// Floor the altitude variance at what one elevation look supports.
     pub altitude_variance_floor: bool,
+    /// `vertical` (the paper's) or `elevation` (at the track's range and
+    /// azimuth): see [`AltitudeFloorDirection`].
+    pub altitude_floor_direction: AltitudeFloorDirection,
     /// Initial velocity sigma for a born track, m/s.
     pub birth_velocity_sigma_mps: f64,
     /// Weight of each new associated detection's SNR in the track's running
@@ -333,6 +354,7 @@ pub(crate) fn base() -> TrackerConfig {
         altitude_gate: true,
         altitude_gate_sigmas: 2.0,
         altitude_variance_floor: true,
+        altitude_floor_direction: AltitudeFloorDirection::Vertical,
         birth_velocity_sigma_mps: 3.0,
         snr_average_weight: 0.25,
         jpda_max_events: 50_000,

@@ -13,6 +13,7 @@
 //! elevation by more than a separation angle ignore that incumbent's vetoes.
 //! Births of the same CPI inhibit one another the same way, strongest first.
 
+use crate::config::AltitudeFloorDirection;
 use crate::hypothesis::{Observations, TrackHypotheses};
 use crate::measurement::BistaticModel;
 use crate::state::{GaussianState, Vector};
@@ -72,8 +73,9 @@ pub struct InhibitingInitiator<const N: usize, const M: usize> {
     pub escape_separation_rad: Option<f64>,
     /// Sigma of the velocity components the range rate does not fix, m/s.
     pub velocity_sigma_mps: f64,
-    /// Floor the newborn's altitude variance at one elevation look.
-    pub altitude_floor: bool,
+    /// Floor the newborn's altitude variance at one elevation look, in this
+    /// direction (`None` = off).
+    pub altitude_floor: Option<AltitudeFloorDirection>,
     /// Existence-weighted birth (`None` = every unused detection may be born).
     pub existence: Option<ExistenceBirth>,
     /// Inhibition multiple of the gate around a birth of the same CPI (the
@@ -113,6 +115,55 @@ impl<const N: usize, const M: usize> InhibitingInitiator<N, M> {
                 && (birth_xy.0 - inc.x).hypot(birth_xy.1 - inc.y) < self.ground_veto_m;
             near_in_measurement || near_on_ground
         })
+    }
+}
+
+/// The altitude variance floor of `model` at `s` in `direction` (nothing
+/// where the model has no altitude or the state names no direction).
+pub(crate) fn floor_altitude<const N: usize, const M: usize, O: BistaticModel<N, M>>(
+    model: &O,
+    s: &mut GaussianState<N>,
+    direction: AltitudeFloorDirection,
+) {
+    match direction {
+        AltitudeFloorDirection::Vertical => {
+            if let Some(f) = model.altitude_variance_floor_m2(&s.mean) {
+                apply_altitude_floor(s, f);
+            }
+        }
+        AltitudeFloorDirection::Elevation => {
+            if let Some((dir, var_m2)) = model.elevation_look(&s.mean) {
+                apply_direction_floor(s, dir, var_m2);
+            }
+        }
+    }
+}
+
+/// Raise the position variance along the unit vector `dir` (ENU, state
+/// indices 0-2) to `floor_m2` by adding `(floor - d^T P d) d d^T`: PSD is
+/// kept and the variance of every direction orthogonal to `dir` is unchanged.
+pub fn apply_direction_floor<const N: usize>(
+    s: &mut GaussianState<N>,
+    dir: [f64; 3],
+    floor_m2: f64,
+) {
+    if N < 3 || !floor_m2.is_finite() {
+        return;
+    }
+    let mut v = 0.0;
+    for i in 0..3 {
+        for k in 0..3 {
+            v += dir[i] * s.covariance[(i, k)] * dir[k];
+        }
+    }
+    if v.is_nan() || v >= floor_m2 {
+        return;
+    }
+    let add = floor_m2 - v;
+    for i in 0..3 {
+        for k in 0..3 {
+            s.covariance[(i, k)] += add * dir[i] * dir[k];
+        }
     }
 }
 
@@ -204,10 +255,8 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Initiator<N, M, O>
                 continue;
             }
             let mut state = GaussianState::new(mean, cov, t_s);
-            if self.altitude_floor {
-                if let Some(f) = model.altitude_variance_floor_m2(&state.mean) {
-                    apply_altitude_floor(&mut state, f);
-                }
+            if let Some(direction) = self.altitude_floor {
+                floor_altitude(model, &mut state, direction);
             }
             incumbents.push(Incumbent {
                 gates: self.newborn_gates,

@@ -48,8 +48,8 @@ pub mod updater;
 pub use associate::{Association, DataAssociator, Gnn, Jpda, Pda};
 pub use bench::{bench, BenchConfig, BenchReport};
 pub use config::{
-    AssociationKind, BirthModel, JpdaFallback, NoiseModel, TrackerConfig, TrackerMode,
-    TrackerPreset, UpdaterKind,
+    AltitudeFloorDirection, AssociationKind, BirthModel, JpdaFallback, NoiseModel, TrackerConfig,
+    TrackerMode, TrackerPreset, UpdaterKind,
 };
 pub use cubature::CubatureKalmanUpdater;
 pub use deleter::{Deleter, MissDeleter};

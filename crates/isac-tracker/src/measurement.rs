@@ -176,6 +176,11 @@ pub trait BistaticModel<const N: usize, const M: usize>: MeasurementModel<N, M> 
     /// Floor on the altitude variance that one elevation look supports,
     /// m^2 (`None` when there is no altitude state).
     fn altitude_variance_floor_m2(&self, x: &Vector<N>) -> Option<f64>;
+    /// One elevation look at the state's own total range and azimuth: the
+    /// unit direction (ENU) in which the elevation moves the position with
+    /// those held, and the look's variance along it, m^2 (`None` without an
+    /// altitude state or where the angles name no direction).
+    fn elevation_look(&self, x: &Vector<N>) -> Option<([f64; 3], f64)>;
     /// State and covariance as the 6-D published record.
     fn publish(&self, s: &GaussianState<N>) -> ([f64; 6], [[f64; 6]; 6]);
     /// True for the 3-D model (altitude estimated), false for the height prior.
@@ -325,6 +330,23 @@ impl BistaticModel<6, 4> for Bistatic3d {
 
     fn altitude_variance_floor_m2(&self, x: &Vector<6>) -> Option<f64> {
         self.single_look_altitude_variance_m2(split6(x).0)
+    }
+
+    fn elevation_look(&self, x: &Vector<6>) -> Option<([f64; 3], f64)> {
+        let z = self.function(x);
+        // Central difference of the inverse (total range, azimuth, elevation)
+        // -> position in elevation: exact to O(h^2) on a smooth map.
+        let h = 1e-5;
+        let up = self.geometry.position_from(z[0], z[2], z[3] + h)?;
+        let down = self.geometry.position_from(z[0], z[2], z[3] - h)?;
+        let d = (up - down) * (0.5 / h);
+        let norm = d.norm();
+        if !(norm.is_finite() && norm > 0.0) {
+            return None;
+        }
+        let u = (d * (1.0 / norm)).to_array();
+        let s = self.sigmas.elevation_rad * norm;
+        Some((u, s * s))
     }
 
     fn publish(&self, s: &GaussianState<6>) -> ([f64; 6], [[f64; 6]; 6]) {
@@ -512,6 +534,10 @@ impl BistaticModel<4, 3> for Bistatic2d {
     }
 
     fn altitude_variance_floor_m2(&self, _x: &Vector<4>) -> Option<f64> {
+        None
+    }
+
+    fn elevation_look(&self, _x: &Vector<4>) -> Option<([f64; 3], f64)> {
         None
     }
 

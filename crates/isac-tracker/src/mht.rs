@@ -189,10 +189,8 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> MultiTargetTracker<
             return parent.clone();
         };
         let mut post = self.updater.update(&th.prediction, mp, residual, model);
-        if self.management.altitude_floor {
-            if let Some(f) = model.altitude_variance_floor_m2(&post.mean) {
-                crate::initiator::apply_altitude_floor(&mut post, f);
-            }
+        if let Some(direction) = self.management.altitude_floor {
+            crate::initiator::floor_altitude(model, &mut post, direction);
         }
         post
     }

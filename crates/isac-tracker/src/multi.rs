@@ -3,9 +3,10 @@
 //! GNN, PDA and JPDA differ only in the `associator` plugged in.
 
 use crate::associate::{Association, DataAssociator};
+use crate::config::AltitudeFloorDirection;
 use crate::deleter::Deleter;
 use crate::hypothesis::{Hypothesis, Hypothesiser, Observations, TrackHypotheses};
-use crate::initiator::{apply_altitude_floor, Initiator};
+use crate::initiator::{floor_altitude, Initiator};
 use crate::measurement::BistaticModel;
 use crate::motion::Predictor;
 use crate::state::{reduce_mixture, GaussianState};
@@ -23,8 +24,9 @@ pub struct Management {
     pub confirm_n: usize,
     /// Weight of a new SNR in the running fingerprint average.
     pub snr_alpha: f64,
-    /// Floor the altitude variance after every update.
-    pub altitude_floor: bool,
+    /// Floor the altitude variance after every update, in this direction
+    /// (`None` = off).
+    pub altitude_floor: Option<AltitudeFloorDirection>,
     /// Altitude gate threshold on the measured elevation, rad (`None` = off).
     pub altitude_gate_rad: Option<f64>,
     /// Coast-bridging horizon, s (`None` = off).
@@ -358,10 +360,8 @@ pub(crate) fn absorb<const N: usize, const M: usize, O: BistaticModel<N, M>>(
     }
     if detected > 0.0 {
         let mut post = reduce_mixture(&components);
-        if mgmt.altitude_floor {
-            if let Some(f) = model.altitude_variance_floor_m2(&post.mean) {
-                apply_altitude_floor(&mut post, f);
-            }
+        if let Some(direction) = mgmt.altitude_floor {
+            floor_altitude(model, &mut post, direction);
         }
         track.state = post;
     }

@@ -12,8 +12,8 @@
 //! `tracker.association = "jpda"` is the paper's tracker with JPDA.
 
 use crate::config::{
-    base, AssociationKind, BirthModel, JpdaFallback, NoiseModel, TrackerConfig, TrackerMode,
-    TrackerPreset, UpdaterKind,
+    base, AltitudeFloorDirection, AssociationKind, BirthModel, JpdaFallback, NoiseModel,
+    TrackerConfig, TrackerMode, TrackerPreset, UpdaterKind,
 };
 
 /// The paper's tracker. Each value names its Table params row; values the
@@ -61,6 +61,7 @@ pub fn paper() -> TrackerConfig {
         coast_bridging: true,
         coast_bridge_max_s: 8.0,
         altitude_variance_floor: true,
+        altitude_floor_direction: AltitudeFloorDirection::Vertical,
         altitude_gate: false,
         snr_fingerprint: true,
         // None of ours.
@@ -130,6 +131,15 @@ mod tests {
         assert_eq!(p.delete_after_misses, 5, "coast limit 5 CPIs");
         assert_eq!(p.height_prior_m, 55.0, "height prior 55 m");
         assert_eq!(p.noise_model, NoiseModel::Constant, "R = diag(sigma^2)");
+        assert!(
+            p.altitude_variance_floor,
+            "altitude floor (sec. measmodel:elcorr)"
+        );
+        assert_eq!(
+            p.altitude_floor_direction,
+            AltitudeFloorDirection::Vertical,
+            "P_zz raised with the horizontal position held"
+        );
         assert!(!p.notch_aware && !p.incumbent_priority && p.duplicate_distance2 == 0.0);
         assert!(!p.unresolved_aware, "no unresolved-target model");
         assert!(p.validate().is_ok());

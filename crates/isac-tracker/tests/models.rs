@@ -2,9 +2,12 @@
 //! inversion against the forward model, angle wrapping.
 
 use isac_scenario::TrackerConfig;
+use isac_tracker::initiator::{apply_altitude_floor, apply_direction_floor};
 use isac_tracker::measurement::wrap_angle_rad;
 use isac_tracker::synth::paper_geometry;
-use isac_tracker::{Bistatic2d, Bistatic3d, BistaticModel, MeasurementModel, Vector};
+use isac_tracker::{
+    Bistatic2d, Bistatic3d, BistaticModel, GaussianState, Matrix, MeasurementModel, Vector,
+};
 use isac_types::{ArrayFrame, Vec3};
 use proptest::prelude::*;
 
@@ -133,4 +136,66 @@ fn altitude_floor_is_one_elevation_look() {
     // z = z_G + r_g tan(el) => dz/d(el) = r_g / cos^2(el).
     let el = (45.0f64 / 102.0).atan();
     assert!((102.0 / el.cos().powi(2) * 9.3f64.to_radians() - want).abs() < 1e-9);
+}
+
+#[test]
+fn elevation_look_keeps_the_measured_range_and_azimuth() {
+    // UAV-A at closest approach, at rest. The look's direction moves the
+    // position in elevation with the total range and azimuth held, so it is
+    // orthogonal to both gradients; flooring a zero covariance along it gives
+    // the EKF's predicted elevation exactly sigma_el^2 and the range and
+    // azimuth nothing.
+    let m = Bistatic3d::new(paper_geometry(), &TrackerConfig::baseline());
+    let x = Vector::<6>::from_column_slice(&[27.0, 0.0, 55.0, 0.0, 2.0, 0.0]);
+    let (dir, var) = m.elevation_look(&x).expect("off zenith");
+    let norm: f64 = dir.iter().map(|d| d * d).sum::<f64>().sqrt();
+    assert!((norm - 1.0).abs() < 1e-12);
+    let h = m.jacobian(&x);
+    for row in [0, 2] {
+        let dot: f64 = (0..3).map(|k| h[(row, k)] * dir[k]).sum();
+        assert!(dot.abs() < 1e-8, "row {row}: gradient . direction = {dot}");
+    }
+    let mut s = GaussianState::new(x, Matrix::<6, 6>::zeros(), 0.0);
+    apply_direction_floor(&mut s, dir, var);
+    let p = h * s.covariance * h.transpose();
+    let sigma_el = 9.3f64.to_radians();
+    assert!((p[(3, 3)] - sigma_el * sigma_el).abs() < 1e-9 * sigma_el * sigma_el);
+    assert!(p[(0, 0)].abs() < 1e-12 && p[(2, 2)].abs() < 1e-12);
+    // The paper's vertical floor at the same point widens the total range:
+    // P_zz = (19.78 m)^2 seen through the range gradient's vertical part.
+    let mut v = GaussianState::new(x, Matrix::<6, 6>::identity() * 1e-6, 0.0);
+    apply_altitude_floor(&mut v, m.altitude_variance_floor_m2(&x).expect("floor"));
+    let pv = h * v.covariance * h.transpose();
+    let range_sd = pv[(0, 0)].sqrt();
+    let want = h[(0, 2)].abs() * 19.78;
+    assert!(
+        (range_sd - want).abs() < 0.02 * want,
+        "{range_sd} vs {want}"
+    );
+}
+
+#[test]
+fn direction_floor_raises_one_direction_only() {
+    // P = diag(4, 9, 16) in position; floor 50 along (1, 1, 0)/sqrt 2, whose
+    // variance is (4 + 9) / 2 = 6.5: it becomes 50, the orthogonal
+    // (1, -1, 0)/sqrt 2 keeps 6.5 and z keeps 16; already above: untouched.
+    let mut cov = Matrix::<6, 6>::identity();
+    cov[(0, 0)] = 4.0;
+    cov[(1, 1)] = 9.0;
+    cov[(2, 2)] = 16.0;
+    let mut s = GaussianState::new(Vector::<6>::zeros(), cov, 0.0);
+    let r = 0.5f64.sqrt();
+    apply_direction_floor(&mut s, [r, r, 0.0], 50.0);
+    let along = |c: &Matrix<6, 6>, d: [f64; 3]| -> f64 {
+        (0..3)
+            .map(|i| (0..3).map(|k| d[i] * c[(i, k)] * d[k]).sum::<f64>())
+            .sum()
+    };
+    assert!((along(&s.covariance, [r, r, 0.0]) - 50.0).abs() < 1e-12);
+    assert!((along(&s.covariance, [r, -r, 0.0]) - 6.5).abs() < 1e-12);
+    assert!((s.covariance[(2, 2)] - 16.0).abs() < 1e-12);
+    assert_eq!(s.covariance[(3, 3)], 1.0);
+    let before = s.covariance;
+    apply_direction_floor(&mut s, [0.0, 0.0, 1.0], 10.0);
+    assert_eq!(s.covariance, before, "16 >= 10: no change");
 }
