@@ -70,6 +70,155 @@ pub fn suppress_local(
     kept.len() - start
 }
 
+/// The lobe rule of [`is_lobe_resolved`]: a weaker peak inside a stronger
+/// peak's NMS window is a second echo, and kept, when its power exceeds what
+/// the stronger peak's taper response predicts at that offset by `margin`.
+#[derive(Clone, Copy, Debug)]
+pub struct LobeRule {
+    /// Range bins per resolution cell (the zero-padding factor).
+    pub range_bins_per_cell: f64,
+    /// Doppler bins per resolution cell.
+    pub doppler_bins_per_cell: f64,
+    /// Linear power ratio (> 1) by which a second echo must exceed the
+    /// stronger peak's predicted response.
+    pub margin: f64,
+    /// Power response of the taper `x` resolution cells from a peak,
+    /// relative to the peak (1 at 0).
+    pub response: fn(f64) -> f64,
+}
+
+/// True when `v` at `(r, col)` outranks `v0` at `c` (ties: the lower
+/// `(row, col)` wins).
+fn outranks(v: f32, r: u32, col: u32, v0: f32, c: &Crosser) -> bool {
+    v > v0 || (v == v0 && (r, col) < (c.row, c.col))
+}
+
+/// True when `(row, col)` is the largest cell of its 3 x 3 neighbourhood.
+fn is_peak(map: &PowerMap, row: u32, col: u32) -> bool {
+    let c = Crosser {
+        row,
+        col,
+        power: map.power[(row * map.cols + col) as usize],
+    };
+    is_local_maximum(&c, map, 1, 1)
+}
+
+/// From `(row, col)`, step to the largest cell of the 3 x 3 neighbourhood
+/// until a peak: that peak and the signed Doppler rows walked (the map is
+/// cyclic in Doppler). At most `rows + cols` steps (every step strictly rises
+/// in the tie order, so a peak is reached well before).
+fn climb(map: &PowerMap, mut row: u32, mut col: u32) -> (u32, u32, i64) {
+    let (rows, cols) = (map.rows, map.cols);
+    let mut walked = 0i64;
+    for _ in 0..(rows + cols) {
+        let here = map.power[(row * cols + col) as usize];
+        let mut best = (here, row, col, 0i64);
+        for dr in [-1i64, 0, 1] {
+            let r = ((row as i64 + dr).rem_euclid(rows as i64)) as u32;
+            for dc in [-1i64, 0, 1] {
+                let cc = col as i64 + dc;
+                if cc < 0 || cc >= cols as i64 {
+                    continue;
+                }
+                let v = map.power[(r * cols + cc as u32) as usize];
+                let probe = Crosser {
+                    row: best.1,
+                    col: best.2,
+                    power: best.0,
+                };
+                if outranks(v, r, cc as u32, best.0, &probe) {
+                    best = (v, r, cc as u32, dr);
+                }
+            }
+        }
+        if (best.1, best.2) == (row, col) {
+            break;
+        }
+        walked += best.3;
+        row = best.1;
+        col = best.2;
+    }
+    (row, col, walked)
+}
+
+/// True when `c` is a peak of its own 3 x 3 neighbourhood and no stronger
+/// echo explains it: every cell inside its `(2 range_bins + 1) x
+/// (2 doppler_bins + 1)` window that outranks it is followed uphill to its
+/// peak `P` (which may lie outside the window), and `c` is kept only if
+/// `v0 > margin P response(dr / range_bins_per_cell) response(dd /
+/// doppler_bins_per_cell)` for every such `P` at `(dr, dd)` bins from `c`.
+/// A stronger echo's own flank or sidelobe is what the rule predicts, so it
+/// is not split off; a second echo that stands above the prediction is kept
+/// (two echoes closer than the window, e.g. diagonal neighbours in range and
+/// Doppler, which [`is_local_maximum`] merges).
+///
+/// # Panics
+/// If the map is smaller than `rows * cols` or `c` lies outside it.
+pub fn is_lobe_resolved(
+    c: &Crosser,
+    map: &PowerMap,
+    range_bins: u32,
+    doppler_bins: u32,
+    rule: &LobeRule,
+) -> bool {
+    let (rows, cols) = (map.rows, map.cols);
+    assert!(
+        c.row < rows && c.col < cols,
+        "localmax: cell outside the map"
+    );
+    if !is_peak(map, c.row, c.col) {
+        return false;
+    }
+    let v0 = map.power[(c.row * cols + c.col) as usize];
+    let c_lo = c.col.saturating_sub(range_bins);
+    let c_hi = (c.col + range_bins).min(cols - 1);
+    let span = (2 * doppler_bins + 1).min(rows);
+    let mut explained_by: Vec<(u32, u32)> = Vec::new();
+    for i in 0..span {
+        let r = (c.row + rows - (doppler_bins % rows) + i) % rows;
+        let line = &map.power[(r * cols) as usize..((r + 1) * cols) as usize];
+        for col in c_lo..=c_hi {
+            if !outranks(line[col as usize], r, col, v0, c) {
+                continue;
+            }
+            let (pr, pc, walked) = climb(map, r, col);
+            if explained_by.contains(&(pr, pc)) {
+                continue;
+            }
+            explained_by.push((pr, pc));
+            let peak = f64::from(map.power[(pr * cols + pc) as usize]);
+            let dd = f64::from(i) - f64::from(doppler_bins) + walked as f64;
+            let dr = f64::from(pc) - f64::from(c.col);
+            let predicted = peak
+                * (rule.response)(dr / rule.range_bins_per_cell)
+                * (rule.response)(dd / rule.doppler_bins_per_cell);
+            if f64::from(v0) <= rule.margin * predicted {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+/// Append to `kept` every cell of `cells` that [`is_lobe_resolved`] keeps,
+/// preserving the order of `cells`. Returns the number kept.
+pub fn suppress_lobe(
+    cells: &[Crosser],
+    map: &PowerMap,
+    range_bins: u32,
+    doppler_bins: u32,
+    rule: &LobeRule,
+    kept: &mut Vec<Crosser>,
+) -> usize {
+    let start = kept.len();
+    kept.extend(
+        cells
+            .iter()
+            .filter(|c| is_lobe_resolved(c, map, range_bins, doppler_bins, rule)),
+    );
+    kept.len() - start
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -115,5 +264,110 @@ mod tests {
         assert!(!is_local_maximum(&c(7, 5, 9.0), &map, 1, 2));
         // Outside the Doppler window both survive.
         assert!(is_local_maximum(&c(7, 5, 9.0), &map, 1, 1));
+    }
+
+    fn hann(x: f64) -> f64 {
+        let x = x.abs();
+        if x < 1e-9 {
+            return 1.0;
+        }
+        if (x - 1.0).abs() < 1e-9 {
+            return 0.25;
+        }
+        let px = std::f64::consts::PI * x;
+        let a = px.sin() / px / (1.0 - x * x);
+        a * a
+    }
+
+    const RULE: LobeRule = LobeRule {
+        range_bins_per_cell: 6.5,
+        doppler_bins_per_cell: 2.0,
+        margin: 2.0,
+        response: hann,
+    };
+
+    /// Ideal echoes `(row, col, power)` on a 32 x 120 map, each the
+    /// separable Hann response in bins, plus a floor of 1e-9.
+    fn echoes(list: &[(f64, f64, f64)]) -> Vec<f32> {
+        let (rows, cols) = (32usize, 120usize);
+        let mut p = vec![1e-9f32; rows * cols];
+        for r in 0..rows {
+            for c in 0..cols {
+                for &(er, ec, ep) in list {
+                    let v = ep
+                        * hann((c as f64 - ec) / RULE.range_bins_per_cell)
+                        * hann((r as f64 - er) / RULE.doppler_bins_per_cell);
+                    p[r * cols + c] += v as f32;
+                }
+            }
+        }
+        p
+    }
+
+    fn crossings(p: &[f32], cols: u32, above: f32) -> Vec<Crosser> {
+        p.iter()
+            .enumerate()
+            .filter(|(_, &v)| v > above)
+            .map(|(i, &v)| c(i as u32 / cols, i as u32 % cols, v))
+            .collect()
+    }
+
+    #[test]
+    fn lobe_rule_keeps_a_second_echo_the_window_merges() {
+        // Echoes 1.5 cells apart in range (9.75 bins) and 1.5 in Doppler
+        // (3 bins), 6 dB apart: both stand as peaks, the window keeps only
+        // the stronger. (In range alone the Hann main lobe, two cells to its
+        // null, leaves no second peak this close.)
+        let p = echoes(&[(16.0, 40.0, 1.0), (19.0, 49.75, 0.25)]);
+        let map = PowerMap {
+            power: &p,
+            rows: 32,
+            cols: 120,
+        };
+        let cells = crossings(&p, 120, 1e-3);
+        let (mut window, mut lobe) = (Vec::new(), Vec::new());
+        assert_eq!(suppress_local(&cells, &map, 14, 5, &mut window), 1);
+        assert_eq!(suppress_lobe(&cells, &map, 14, 5, &RULE, &mut lobe), 2);
+        assert_eq!((lobe[0].row, lobe[0].col), (16, 40));
+        assert_eq!((lobe[1].row, lobe[1].col), (19, 50));
+    }
+
+    #[test]
+    fn lobe_rule_does_not_split_one_echo() {
+        // One echo off the bin grid: its flanks and sidelobes are exactly
+        // what the rule predicts, so only the peak survives, even with every
+        // cell above -60 dB a crossing.
+        let p = echoes(&[(16.3, 40.4, 1.0)]);
+        let map = PowerMap {
+            power: &p,
+            rows: 32,
+            cols: 120,
+        };
+        let cells = crossings(&p, 120, 1e-6);
+        let mut kept = Vec::new();
+        let n = suppress_lobe(&cells, &map, 14, 5, &RULE, &mut kept);
+        // Range sidelobes beyond the 14-bin radius (2.36 cells = 15.3 bins)
+        // are outside every window, as for the window rule.
+        let mut window = Vec::new();
+        let w = suppress_local(&cells, &map, 14, 5, &mut window);
+        assert_eq!(n, w, "lobe {kept:?} vs window {window:?}");
+        assert!(kept.iter().any(|k| (k.row, k.col) == (16, 40)));
+        assert!(kept
+            .iter()
+            .all(|k| (k.col as i64 - 40).abs() > 14 || (k.row, k.col) == (16, 40)));
+    }
+
+    #[test]
+    fn lobe_rule_drops_an_echo_buried_in_the_main_lobe() {
+        // 20 dB weaker, one cell away: no peak of its own, nothing to keep.
+        let p = echoes(&[(16.0, 40.0, 1.0), (16.0, 46.5, 0.01)]);
+        let map = PowerMap {
+            power: &p,
+            rows: 32,
+            cols: 120,
+        };
+        let cells = crossings(&p, 120, 1e-3);
+        let mut kept = Vec::new();
+        assert_eq!(suppress_lobe(&cells, &map, 14, 5, &RULE, &mut kept), 1);
     }
 }

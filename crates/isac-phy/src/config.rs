@@ -27,6 +27,12 @@ pub enum NmsMode {
     /// Greedy over crossings only: the strongest crossing suppresses weaker
     /// crossings within the radius (the chain's behaviour before issue 11).
     Greedy,
+    /// Local maxima of their 3 x 3 neighbourhood, kept unless a stronger
+    /// echo's Hann response predicts them to within `nms_lobe_margin_db`
+    /// ([`isac_dsp::localmax::is_lobe_resolved`]): separates echoes closer
+    /// than the window (diagonal neighbours in range and Doppler) without
+    /// splitting one echo's flanks. Needs Hann windows on both axes.
+    Lobe,
 }
 
 /// Taper applied before a transform.
@@ -82,8 +88,11 @@ pub struct DetectorConfig {
     pub nms_range_bins: usize,
     /// NMS radius in Doppler bins (the Doppler window).
     pub nms_doppler_bins: usize,
-    /// NMS rule: `local-max` (default) or `greedy`.
+    /// NMS rule: `local-max` (default), `greedy` or `lobe`.
     pub nms_mode: NmsMode,
+    /// `lobe` NMS: how far above a stronger echo's predicted response (dB) a
+    /// peak must stand to be reported as a second echo.
+    pub nms_lobe_margin_db: f64,
     /// Restrict the deflation's slow-time direction to the bins inside the
     /// zero-Doppler notch, so a moving echo cannot leak into the static estimate
     /// and leave a ghost at the direct path's range (default on; docs/phy.md).
@@ -136,6 +145,7 @@ impl Default for DetectorConfig {
             nms_range_bins: 14,
             nms_doppler_bins: 5,
             nms_mode: NmsMode::LocalMax,
+            nms_lobe_margin_db: 3.0,
             deflation_lowpass: true,
             capacity_mode: CapacityMode::Adaptive,
             declared_targets: 3,
@@ -191,6 +201,21 @@ impl DetectorConfig {
         }
         FieldError::nonzero("cfar_train_range", d.cfar_train_range)?;
         FieldError::nonzero("power_iterations", d.power_iterations)?;
+        FieldError::finite("nms_lobe_margin_db", d.nms_lobe_margin_db)?;
+        if d.nms_mode == NmsMode::Lobe {
+            FieldError::positive("nms_lobe_margin_db", d.nms_lobe_margin_db)?;
+            for (key, w) in [
+                ("range_window", d.range_window),
+                ("doppler_window", d.doppler_window),
+            ] {
+                if w != WindowKind::Hann {
+                    return Err(FieldError::new(
+                        key,
+                        "nms_mode = \"lobe\" predicts a Hann window's response; set hann",
+                    ));
+                }
+            }
+        }
         // The NMS runs on u32 map coordinates: a wider radius must not wrap.
         for (key, r) in [
             ("nms_range_bins", d.nms_range_bins),

@@ -185,7 +185,21 @@ impl PhyStage {
             }
         }
         self.kept.clear();
-        if self.nms_local {
+        if let Some(rule) = &self.nms_lobe {
+            let map = isac_dsp::localmax::PowerMap {
+                power: &self.power,
+                rows: nd as u32,
+                cols: m as u32,
+            };
+            isac_dsp::localmax::suppress_lobe(
+                &self.crossers,
+                &map,
+                self.nms_range,
+                self.nms_doppler,
+                rule,
+                &mut self.kept,
+            );
+        } else if self.nms_local {
             let map = isac_dsp::localmax::PowerMap {
                 power: &self.power,
                 rows: nd as u32,

@@ -119,6 +119,8 @@ pub struct PhyStage {
     pub(crate) nms_range: u32,
     pub(crate) nms_doppler: u32,
     pub(crate) nms_local: bool,
+    /// The `lobe` NMS rule (`None` for the other modes).
+    pub(crate) nms_lobe: Option<isac_dsp::localmax::LobeRule>,
     pub(crate) notch_mps: f64,
     pub(crate) map_start: i64,
     pub(crate) last: CpiStats,
@@ -273,6 +275,15 @@ impl PhyStage {
             nms_range: d.nms_range_bins as u32,
             nms_doppler: d.nms_doppler_bins as u32,
             nms_local: d.nms_mode == crate::config::NmsMode::LocalMax,
+            nms_lobe: (d.nms_mode == crate::config::NmsMode::Lobe).then(|| {
+                isac_dsp::localmax::LobeRule {
+                    range_bins_per_cell: settings.range_resolution_m / settings.range_bin_m,
+                    doppler_bins_per_cell: settings.doppler_resolution_mps
+                        / settings.doppler_bin_mps,
+                    margin: isac_types::consts::db_to_lin(d.nms_lobe_margin_db),
+                    response: isac_types::special::hann_power_response,
+                }
+            }),
             notch_mps: d.notch_halfwidth_mps,
             map_start: 0,
             last: CpiStats::default(),

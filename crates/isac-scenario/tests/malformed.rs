@@ -283,3 +283,19 @@ fn one_row_or_column_array_cannot_measure_both_angles() {
     expect(&["gnb.rows=1"], "gnb.rows", "at least 2 rows");
     expect(&["gnb.columns=1"], "gnb.columns", "at least 2 columns");
 }
+
+#[test]
+fn lobe_nms_needs_hann_windows_and_a_positive_margin() {
+    expect(
+        &["detector.nms_mode=lobe", "detector.range_window=rect"],
+        "range_window",
+        "Hann",
+    );
+    expect(
+        &["detector.nms_mode=lobe", "detector.nms_lobe_margin_db=0"],
+        "nms_lobe_margin_db",
+        "positive",
+    );
+    let o = vec!["detector.nms_mode=lobe".to_string()];
+    assert!(Scenario::from_toml_str(BASE, "ok.toml", &o).is_ok());
+}
