@@ -87,10 +87,10 @@ pub struct LobeRule {
     pub response: fn(f64) -> f64,
 }
 
-/// True when `v` at `(r, col)` outranks `v0` at `c` (ties: the lower
-/// `(row, col)` wins).
-fn outranks(v: f32, r: u32, col: u32, v0: f32, c: &Crosser) -> bool {
-    v > v0 || (v == v0 && (r, col) < (c.row, c.col))
+/// True when `v` at `at` outranks `v0` at `at0` (ties: the lower
+/// `(row, col)` wins), the order of [`is_local_maximum`].
+fn outranks(v: f32, at: (u32, u32), v0: f32, at0: (u32, u32)) -> bool {
+    v > v0 || (v == v0 && at < at0)
 }
 
 /// True when `(row, col)` is the largest cell of its 3 x 3 neighbourhood.
@@ -121,12 +121,7 @@ fn climb(map: &PowerMap, mut row: u32, mut col: u32) -> (u32, u32, i64) {
                     continue;
                 }
                 let v = map.power[(r * cols + cc as u32) as usize];
-                let probe = Crosser {
-                    row: best.1,
-                    col: best.2,
-                    power: best.0,
-                };
-                if outranks(v, r, cc as u32, best.0, &probe) {
+                if outranks(v, (r, cc as u32), best.0, (best.1, best.2)) {
                     best = (v, r, cc as u32, dr);
                 }
             }
@@ -178,7 +173,7 @@ pub fn is_lobe_resolved(
         let r = (c.row + rows - (doppler_bins % rows) + i) % rows;
         let line = &map.power[(r * cols) as usize..((r + 1) * cols) as usize];
         for col in c_lo..=c_hi {
-            if !outranks(line[col as usize], r, col, v0, c) {
+            if !outranks(line[col as usize], (r, col), v0, (c.row, c.col)) {
                 continue;
             }
             let (pr, pc, walked) = climb(map, r, col);
@@ -266,24 +261,11 @@ mod tests {
         assert!(is_local_maximum(&c(7, 5, 9.0), &map, 1, 1));
     }
 
-    fn hann(x: f64) -> f64 {
-        let x = x.abs();
-        if x < 1e-9 {
-            return 1.0;
-        }
-        if (x - 1.0).abs() < 1e-9 {
-            return 0.25;
-        }
-        let px = std::f64::consts::PI * x;
-        let a = px.sin() / px / (1.0 - x * x);
-        a * a
-    }
-
     const RULE: LobeRule = LobeRule {
         range_bins_per_cell: 6.5,
         doppler_bins_per_cell: 2.0,
         margin: 2.0,
-        response: hann,
+        response: isac_types::special::hann_power_response,
     };
 
     /// Ideal echoes `(row, col, power)` on a 32 x 120 map, each the
@@ -295,13 +277,21 @@ mod tests {
             for c in 0..cols {
                 for &(er, ec, ep) in list {
                     let v = ep
-                        * hann((c as f64 - ec) / RULE.range_bins_per_cell)
-                        * hann((r as f64 - er) / RULE.doppler_bins_per_cell);
+                        * (RULE.response)((c as f64 - ec) / RULE.range_bins_per_cell)
+                        * (RULE.response)((r as f64 - er) / RULE.doppler_bins_per_cell);
                     p[r * cols + c] += v as f32;
                 }
             }
         }
         p
+    }
+
+    fn map_of(p: &[f32]) -> PowerMap<'_> {
+        PowerMap {
+            power: p,
+            rows: 32,
+            cols: 120,
+        }
     }
 
     fn crossings(p: &[f32], cols: u32, above: f32) -> Vec<Crosser> {
@@ -319,11 +309,7 @@ mod tests {
         // the stronger. (In range alone the Hann main lobe, two cells to its
         // null, leaves no second peak this close.)
         let p = echoes(&[(16.0, 40.0, 1.0), (19.0, 49.75, 0.25)]);
-        let map = PowerMap {
-            power: &p,
-            rows: 32,
-            cols: 120,
-        };
+        let map = map_of(&p);
         let cells = crossings(&p, 120, 1e-3);
         let (mut window, mut lobe) = (Vec::new(), Vec::new());
         assert_eq!(suppress_local(&cells, &map, 14, 5, &mut window), 1);
@@ -338,11 +324,7 @@ mod tests {
         // what the rule predicts, so only the peak survives, even with every
         // cell above -60 dB a crossing.
         let p = echoes(&[(16.3, 40.4, 1.0)]);
-        let map = PowerMap {
-            power: &p,
-            rows: 32,
-            cols: 120,
-        };
+        let map = map_of(&p);
         let cells = crossings(&p, 120, 1e-6);
         let mut kept = Vec::new();
         let n = suppress_lobe(&cells, &map, 14, 5, &RULE, &mut kept);
@@ -361,11 +343,7 @@ mod tests {
     fn lobe_rule_drops_an_echo_buried_in_the_main_lobe() {
         // 20 dB weaker, one cell away: no peak of its own, nothing to keep.
         let p = echoes(&[(16.0, 40.0, 1.0), (16.0, 46.5, 0.01)]);
-        let map = PowerMap {
-            power: &p,
-            rows: 32,
-            cols: 120,
-        };
+        let map = map_of(&p);
         let cells = crossings(&p, 120, 1e-3);
         let mut kept = Vec::new();
         assert_eq!(suppress_lobe(&cells, &map, 14, 5, &RULE, &mut kept), 1);

@@ -5,12 +5,12 @@
 //! reuses that too).
 
 use crate::error::PhyError;
-use crate::stage::{signed_bin, PartTimes, PhyStage};
+use crate::stage::{signed_bin, NmsRule, PartTimes, PhyStage};
 use isac_dsp::angle::interferometric_angles;
 use isac_dsp::deflate::MatrixView;
 use isac_dsp::interp::log_parabolic_offset;
-use isac_dsp::nms;
 use isac_dsp::sync;
+use isac_dsp::{localmax, nms};
 use isac_types::{CpiFrame, Detection, DetectionReport};
 use num_complex::Complex32;
 use std::time::Instant;
@@ -185,41 +185,22 @@ impl PhyStage {
             }
         }
         self.kept.clear();
-        if let Some(rule) = &self.nms_lobe {
-            let map = isac_dsp::localmax::PowerMap {
-                power: &self.power,
-                rows: nd as u32,
-                cols: m as u32,
-            };
-            isac_dsp::localmax::suppress_lobe(
-                &self.crossers,
-                &map,
-                self.nms_range,
-                self.nms_doppler,
-                rule,
-                &mut self.kept,
-            );
-        } else if self.nms_local {
-            let map = isac_dsp::localmax::PowerMap {
-                power: &self.power,
-                rows: nd as u32,
-                cols: m as u32,
-            };
-            isac_dsp::localmax::suppress_local(
-                &self.crossers,
-                &map,
-                self.nms_range,
-                self.nms_doppler,
-                &mut self.kept,
-            );
-        } else {
-            nms::suppress(
-                &self.crossers,
-                self.nms_range,
-                self.nms_doppler,
-                nd as u32,
-                &mut self.kept,
-            );
+        let map = isac_dsp::localmax::PowerMap {
+            power: &self.power,
+            rows: nd as u32,
+            cols: m as u32,
+        };
+        let (cells, range, doppler) = (&self.crossers, self.nms_range, self.nms_doppler);
+        match &self.nms {
+            NmsRule::Lobe(rule) => {
+                localmax::suppress_lobe(cells, &map, range, doppler, rule, &mut self.kept);
+            }
+            NmsRule::LocalMax => {
+                localmax::suppress_local(cells, &map, range, doppler, &mut self.kept);
+            }
+            NmsRule::Greedy => {
+                nms::suppress(cells, range, doppler, nd as u32, &mut self.kept);
+            }
         }
         report.detections.clear();
         for i in 0..self.kept.len() {

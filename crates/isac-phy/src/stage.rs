@@ -63,6 +63,17 @@ pub struct CpiStats {
     pub times: PartTimes,
 }
 
+/// The NMS rule of `detector.nms_mode`, with what the `lobe` rule needs.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum NmsRule {
+    /// `greedy`: over crossings only.
+    Greedy,
+    /// `local-max`: the paper's "NMS-merged".
+    LocalMax,
+    /// `lobe`, with the waveform's bins per cell and the margin.
+    Lobe(isac_dsp::localmax::LobeRule),
+}
+
 /// The PHY sensing stage: `CpiFrame -> DetectionReport`, built once from its settings.
 pub struct PhyStage {
     pub(crate) geometry: BistaticGeometry,
@@ -118,9 +129,7 @@ pub struct PhyStage {
     pub(crate) report_cap: usize,
     pub(crate) nms_range: u32,
     pub(crate) nms_doppler: u32,
-    pub(crate) nms_local: bool,
-    /// The `lobe` NMS rule (`None` for the other modes).
-    pub(crate) nms_lobe: Option<isac_dsp::localmax::LobeRule>,
+    pub(crate) nms: NmsRule,
     pub(crate) notch_mps: f64,
     pub(crate) map_start: i64,
     pub(crate) last: CpiStats,
@@ -274,16 +283,17 @@ impl PhyStage {
             report_cap,
             nms_range: d.nms_range_bins as u32,
             nms_doppler: d.nms_doppler_bins as u32,
-            nms_local: d.nms_mode == crate::config::NmsMode::LocalMax,
-            nms_lobe: (d.nms_mode == crate::config::NmsMode::Lobe).then(|| {
-                isac_dsp::localmax::LobeRule {
+            nms: match d.nms_mode {
+                crate::config::NmsMode::Greedy => NmsRule::Greedy,
+                crate::config::NmsMode::LocalMax => NmsRule::LocalMax,
+                crate::config::NmsMode::Lobe => NmsRule::Lobe(isac_dsp::localmax::LobeRule {
                     range_bins_per_cell: settings.range_resolution_m / settings.range_bin_m,
                     doppler_bins_per_cell: settings.doppler_resolution_mps
                         / settings.doppler_bin_mps,
                     margin: isac_types::consts::db_to_lin(d.nms_lobe_margin_db),
                     response: isac_types::special::hann_power_response,
-                }
-            }),
+                }),
+            },
             notch_mps: d.notch_halfwidth_mps,
             map_start: 0,
             last: CpiStats::default(),
