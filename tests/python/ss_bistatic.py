@@ -1,4 +1,4 @@
-"""Our bistatic measurement model and report reader, written for Stone Soup.
+"""Our bistatic measurement model, report reader and textbook filter parts, written for Stone Soup.
 
 Shared by the Stone Soup cross-checks (`test_stonesoup_tracker.py`) and the
 independent multi-target baseline (`stonesoup_baseline.py`). Nothing here
@@ -16,17 +16,30 @@ import subprocess
 from pathlib import Path
 
 import numpy as np
+from scipy.stats import chi2
 
 from stonesoup.base import Property
+from stonesoup.hypothesiser.probability import PDAHypothesiser
 from stonesoup.models.base import ReversibleModel
 from stonesoup.models.measurement.nonlinear import NonLinearGaussianMeasurement
+from stonesoup.models.transition.linear import (
+    CombinedLinearGaussianTransitionModel,
+    ConstantVelocity,
+)
+from stonesoup.predictor.kalman import ExtendedKalmanPredictor
 from stonesoup.types.angle import Bearing, Elevation
 from stonesoup.types.array import CovarianceMatrix, StateVector
 from stonesoup.types.detection import Detection
+from stonesoup.updater.kalman import ExtendedKalmanUpdater
 
 #: Stone Soup order [x vx y vy z vz] from ours [x y z vx vy vz], and back.
 TO_SS = [0, 3, 1, 4, 2, 5]
 FROM_SS = [0, 2, 4, 1, 3, 5]
+#: The paper preset's association constants: P_D, clutter density, gate
+#: (also P_G = chi2_4(gate)).
+PD = 0.8
+CLUTTER = 1e-4
+GATE = 20.0
 #: Sensor time zero as a Stone Soup timestamp.
 EPOCH = datetime.datetime(2026, 1, 1)
 
@@ -160,3 +173,43 @@ def record_run(isac_bin: Path, scenario: Path, out: Path, settings: list[str],
                           cwd=Path(__file__).resolve().parents[2])
     assert proc.returncode == 0, proc.stderr
     return read_jsonl(out / "detections.jsonl"), read_jsonl(out / "tracks.jsonl")
+
+
+def ekf_pda_parts(sigma_accel: float, joseph: bool = False):
+    """Stone Soup's EKF predictor (`ConstantVelocity` per axis, q =
+    sigma_accel^2), EKF updater and PDA hypothesiser at the paper preset's
+    P_D, clutter density and gate."""
+    transition = CombinedLinearGaussianTransitionModel([ConstantVelocity(sigma_accel ** 2)] * 3)
+    predictor = ExtendedKalmanPredictor(transition)
+    updater = ExtendedKalmanUpdater(measurement_model=None, use_joseph_cov=joseph)
+    hypothesiser = PDAHypothesiser(
+        predictor=predictor,
+        updater=updater,
+        clutter_spatial_density=CLUTTER,
+        prob_detect=PD,
+        prob_gate=float(chi2.cdf(GATE, 4)),
+    )
+    return predictor, updater, hypothesiser
+
+
+def gated_clusters(tracks: list, hyps: dict) -> list[list]:
+    """Tracks linked through shared gated detections (`hyps`: track ->
+    its hypotheses). JPDA factorises over them exactly, and Stone Soup's JPDA
+    enumerates every track jointly, which is exponential in the scene's
+    track count; run it per cluster instead."""
+    gated = [{id(h.measurement) for h in hyps[tr] if h} for tr in tracks]
+    parent = list(range(len(tracks)))
+
+    def root(i):
+        while parent[i] != i:
+            i = parent[i]
+        return i
+
+    for i in range(len(tracks)):
+        for j in range(i):
+            if gated[i] & gated[j]:
+                parent[root(i)] = root(j)
+    groups: dict[int, list] = {}
+    for i, tr in enumerate(tracks):
+        groups.setdefault(root(i), []).append(tr)
+    return list(groups.values())

@@ -41,36 +41,35 @@ import sys
 from pathlib import Path
 
 import numpy as np
-from scipy.stats import chi2
 
 from stonesoup.dataassociator.neighbour import GNNWith2DAssignment
 from stonesoup.dataassociator.probability import JPDA, PDA
 from stonesoup.deleter.time import UpdateTimeStepsDeleter
 from stonesoup.hypothesiser.distance import DistanceHypothesiser
-from stonesoup.hypothesiser.probability import PDAHypothesiser
 from stonesoup.initiator.base import Initiator
 from stonesoup.initiator.simple import MultiMeasurementInitiator
 from stonesoup.measures import Mahalanobis
-from stonesoup.models.transition.linear import (
-    CombinedLinearGaussianTransitionModel,
-    ConstantVelocity,
-)
-from stonesoup.predictor.kalman import ExtendedKalmanPredictor
 from stonesoup.tracker.simple import MultiTargetMixtureTracker
 from stonesoup.types.array import CovarianceMatrix, StateVector
 from stonesoup.types.hypothesis import SingleHypothesis
 from stonesoup.types.state import GaussianState
 from stonesoup.types.track import Track
 from stonesoup.types.update import GaussianStateUpdate, Update
-from stonesoup.updater.kalman import ExtendedKalmanUpdater
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from ss_bistatic import FROM_SS, TO_SS, detections_of, model_for, read_jsonl, when  # noqa: E402
+from ss_bistatic import (  # noqa: E402
+    FROM_SS,
+    GATE,
+    TO_SS,
+    detections_of,
+    ekf_pda_parts,
+    gated_clusters,
+    model_for,
+    read_jsonl,
+    when,
+)
 
 REPO = Path(__file__).resolve().parents[2]
-PD = 0.8
-CLUTTER = 1e-4
-GATE = 20.0
 SIGMA_ACCEL = 0.5
 SIGMAS = (6.0, 0.89, math.radians(6.0), math.radians(9.3))
 BIRTH_VELOCITY_SIGMA = 3.0
@@ -137,22 +136,8 @@ class ClusteredJPDA(JPDA):
     def associate(self, tracks, detections, timestamp, **kwargs):
         tracks = list(tracks)
         hyps = self.generate_hypotheses(tracks, detections, timestamp, **kwargs)
-        gated = [{id(h.measurement) for h in hyps[t] if h} for t in tracks]
-        parent = list(range(len(tracks)))
-
-        def root(i):
-            while parent[i] != i:
-                i = parent[i]
-            return i
-
-        for i, j in itertools.combinations(range(len(tracks)), 2):
-            if gated[i] & gated[j]:
-                parent[root(j)] = root(i)
-        groups: dict[int, list] = {}
-        for i, t in enumerate(tracks):
-            groups.setdefault(root(i), []).append(t)
         out = {}
-        for members in groups.values():
+        for members in gated_clusters(tracks, hyps):
             out.update(super().associate(set(members), detections, timestamp, **kwargs))
         return out
 
@@ -169,12 +154,7 @@ def build_tracker(reports: list[dict], kind: str, sigmas: str = "paper",
                   sigma_accel: float = SIGMA_ACCEL) -> MultiTargetMixtureTracker:
     """Stone Soup's tracker over the reports; `sigmas` "paper" (Table
     params) or "report" (each report's characterized sigmas)."""
-    transition = CombinedLinearGaussianTransitionModel([ConstantVelocity(sigma_accel ** 2)] * 3)
-    predictor = ExtendedKalmanPredictor(transition)
-    updater = ExtendedKalmanUpdater(measurement_model=None)
-    hypothesiser = PDAHypothesiser(predictor=predictor, updater=updater,
-                                   clutter_spatial_density=CLUTTER, prob_detect=PD,
-                                   prob_gate=float(chi2.cdf(GATE, 4)))
+    predictor, updater, hypothesiser = ekf_pda_parts(sigma_accel)
     associator = ClusteredJPDA(hypothesiser=hypothesiser) if kind == "jpda" \
         else PDA(hypothesiser=hypothesiser)
     holding = GNNWith2DAssignment(DistanceHypothesiser(
@@ -308,7 +288,7 @@ def main() -> None:
             for arm, v in row.items()
         }
         for arm in ("ss-pda", "ss-jpda", "ours-vs"):
-            if arm in row and arm != "ours":
+            if arm in row:
                 d = np.array(row[arm]) - np.array(row["ours"])
                 table[name][arm]["minus_ours"] = float(d.mean())
                 table[name][arm]["p"] = sign_flip_p(d)

@@ -31,24 +31,25 @@ import json
 import math
 
 import numpy as np
-from scipy.stats import chi2
 
 from stonesoup.dataassociator.probability import JPDA, PDA
 from stonesoup.functions import gm_reduce_single
-from stonesoup.hypothesiser.probability import PDAHypothesiser
-from stonesoup.models.transition.linear import (
-    CombinedLinearGaussianTransitionModel,
-    ConstantVelocity,
-)
-from stonesoup.predictor.kalman import ExtendedKalmanPredictor
 from stonesoup.types.array import CovarianceMatrix, StateVector, StateVectors
 from stonesoup.types.state import GaussianState
 from stonesoup.types.track import Track
 from stonesoup.types.update import GaussianStateUpdate
-from stonesoup.updater.kalman import ExtendedKalmanUpdater
 
 from conftest import REPO
-from ss_bistatic import FROM_SS, TO_SS, detections_of, model_for, record_run, when
+from ss_bistatic import (
+    FROM_SS,
+    TO_SS,
+    detections_of,
+    ekf_pda_parts,
+    gated_clusters,
+    model_for,
+    record_run,
+    when,
+)
 
 SCENARIO = REPO / "scenarios" / "single-target-ideal.toml"
 #: The tracker settings of the run (docs/tracker.md, "Stone Soup baseline").
@@ -58,28 +59,14 @@ SETTINGS = [
     "tracker.altitude_variance_floor=false",
     "tracker.joseph=true",
 ]
-PD = 0.8
-CLUTTER = 1e-4
-GATE = 20.0
 SIGMA_ACCEL = 0.5
 SIGMAS = (6.0, 0.89, math.radians(6.0), math.radians(9.3))
 
 
 def filter_parts():
-    """Stone Soup's EKF predictor / updater and PDA hypothesiser at the
-    paper preset's values."""
-    transition = CombinedLinearGaussianTransitionModel(
-        [ConstantVelocity(SIGMA_ACCEL ** 2)] * 3)
-    predictor = ExtendedKalmanPredictor(transition)
-    updater = ExtendedKalmanUpdater(measurement_model=None, use_joseph_cov=True)
-    hypothesiser = PDAHypothesiser(
-        predictor=predictor,
-        updater=updater,
-        clutter_spatial_density=CLUTTER,
-        prob_detect=PD,
-        prob_gate=float(chi2.cdf(GATE, 4)),
-    )
-    return predictor, updater, hypothesiser
+    """Stone Soup's EKF (Joseph form) and PDA hypothesiser at the paper
+    preset's values."""
+    return ekf_pda_parts(SIGMA_ACCEL, joseph=True)
 
 
 def reduce(hyps, updater):
@@ -151,31 +138,6 @@ SCENARIO_3UAV = REPO / "scenarios" / "paper-3uav-ideal.toml"
 SETTINGS_JPDA = SETTINGS + ["tracker.association=jpda", "tracker.birth_inhibition_gates=0"]
 
 
-def gated_clusters(tracks: list, dets: list, hypothesiser, t) -> list[list]:
-    """Tracks linked through shared gated detections (JPDA factorises over
-    them exactly; Stone Soup's JPDA enumerates every track jointly, which
-    would be exponential in the whole scene's track count)."""
-    gated = []
-    for tr in tracks:
-        hyps = hypothesiser.hypothesise(tr, set(dets), when(t))
-        gated.append({id(h.measurement) for h in hyps if h})
-    parent = list(range(len(tracks)))
-
-    def root(i):
-        while parent[i] != i:
-            i = parent[i]
-        return i
-
-    for i in range(len(tracks)):
-        for j in range(i):
-            if gated[i] & gated[j]:
-                parent[root(i)] = root(j)
-    groups: dict[int, list] = {}
-    for i, tr in enumerate(tracks):
-        groups.setdefault(root(i), []).append(tr)
-    return list(groups.values())
-
-
 def test_stone_soup_jpda_matches_ours_step_by_step(isac_bin, tmp_path):
     """Each CPI, Stone Soup's JPDA updates the tracks we held at the CPI
     before (their published states and covariances) with this CPI's
@@ -203,7 +165,9 @@ def test_stone_soup_jpda_matches_ours_step_by_step(isac_bin, tmp_path):
                 tracks[tid] = Track([GaussianState(StateVector(mean), CovarianceMatrix(cov),
                                                    timestamp=when(rec["t"]))])
             ids = {id(tr): tid for tid, tr in tracks.items()}
-            clusters = gated_clusters(list(tracks.values()), dets, hypothesiser, t)
+            hyps_now = {tr: hypothesiser.hypothesise(tr, set(dets), when(t))
+                        for tr in tracks.values()}
+            clusters = gated_clusters(list(tracks.values()), hyps_now)
             if any(len(c) > 1 for c in clusters):
                 shared_cpis += 1
             for cluster in clusters:
