@@ -31,7 +31,8 @@ macro_rules! outln {
 pub struct ReplayArgs {
     /// Run directory written by `isac run` (or by a replay).
     pub run_dir: PathBuf,
-    /// Change a tracker or evaluation setting: `tracker.KEY=V` or `eval.KEY=V`.
+    /// Change a tracker or evaluation setting: `tracker.KEY=V` or `eval.KEY=V`
+    /// (`eval.oracle=own|nearest`: one tracker per target, fed by the truth).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
     /// Clock of publication and scoring [default: sensor; wall when --dilation is given].
@@ -237,6 +238,18 @@ pub fn replay_cmd(a: ReplayArgs) -> Result<()> {
         st.ttl_s,
         fmt(o.result.coverage_ceiling.map(|c| 100.0 * c), 1)
     );
+    if st.oracle != isac_pipeline::oracle::Oracle::Off {
+        let c = o.result.summary.tracker.as_ref();
+        let n = |k: &str| c.and_then(|c| c[k].as_u64()).unwrap_or(0);
+        outln!(
+            "oracle association ({}): one tracker per target; target-CPIs {}, fed {}, detections shared {}, detections unused {}",
+            st.oracle,
+            n("target_cpis"),
+            n("fed"),
+            n("shared"),
+            n("unused")
+        );
+    }
     let replayed = flatten_summary(&o.result.summary);
     let original = isac_pipeline::campaign::read_summary(&a.run_dir.join("summary.json"))
         .ok()

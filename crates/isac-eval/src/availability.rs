@@ -84,6 +84,27 @@ pub fn assign_detections(
     assign(&d2, states.len(), report.detections.len(), gate)
 }
 
+/// Each true state's nearest gating detection (elevation included), shared
+/// or not: with merged echoes one detection may serve several targets, which
+/// the one-to-one [`assign_detections`] does not allow.
+pub fn nearest_detections(
+    states: &[(Vec3, Vec3)],
+    report: &DetectionReport,
+    sigmas: &MeasurementSigmas,
+    range_bias_m: f64,
+    gate: f64,
+) -> Vec<Option<usize>> {
+    let d2 = distances(states, report, sigmas, range_bias_m, true);
+    let m = report.detections.len();
+    (0..states.len())
+        .map(|i| {
+            (0..m)
+                .filter(|&k| d2[i * m + k] <= gate)
+                .min_by(|&a, &b| d2[i * m + a].total_cmp(&d2[i * m + b]))
+        })
+        .collect()
+}
+
 fn one_side(d2: &[f64], n: usize, m: usize, gate: f64) -> (Vec<bool>, Option<bool>) {
     let feasible: Vec<bool> = d2.iter().map(|&d| d <= gate).collect();
     let a = assign(d2, n, m, gate);
@@ -160,6 +181,30 @@ mod tests {
             operating: isac_types::DetectorOperatingData::paper_reference(),
             wall_s: None,
         }
+    }
+
+    #[test]
+    fn nearest_shares_one_detection_where_the_assignment_gives_it_to_one() {
+        let g = geom();
+        let sig = MeasurementSigmas::PAPER;
+        let v = Vec3::new(0.0, 2.0, 0.0);
+        let a = (Vec3::new(27.0, 0.0, 55.0), v);
+        let b = (Vec3::new(27.0, 1.0, 55.0), v);
+        let far = (Vec3::new(-20.0, -60.0, 40.0), v);
+        // Detection 0 on b (gates a too), detection 1 far from both.
+        let r = report(vec![
+            det_at(&g, b.0, b.1, 0.0),
+            det_at(&g, Vec3::new(60.0, 80.0, 30.0), v, 0.0),
+        ]);
+        let own = assign_detections(&[a, b, far], &r, &sig, 0.0, 20.0);
+        assert_eq!(own.iter().filter(|x| **x == Some(0)).count(), 1);
+        assert_eq!(own[2], None);
+        let near = nearest_detections(&[a, b, far], &r, &sig, 0.0, 20.0);
+        assert_eq!(near, vec![Some(0), Some(0), None]);
+        // With two detections each target takes the one nearer to it.
+        let r = report(vec![det_at(&g, b.0, b.1, 0.0), det_at(&g, a.0, a.1, 0.0)]);
+        let near = nearest_detections(&[a, b], &r, &sig, 0.0, 20.0);
+        assert_eq!(near, vec![Some(1), Some(0)]);
     }
 
     #[test]

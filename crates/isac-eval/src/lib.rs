@@ -45,7 +45,9 @@ pub mod stats;
 pub mod summary;
 pub mod visibility;
 
-pub use availability::{assign_detections, availability_frame, AvailabilityFrame};
+pub use availability::{
+    assign_detections, availability_frame, nearest_detections, AvailabilityFrame,
+};
 pub use campaign::{
     campaign_summary, campaign_summary_with, flatten, flatten_summary, CampaignSummary, Comparison,
     MetricStats,

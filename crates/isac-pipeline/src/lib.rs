@@ -10,6 +10,7 @@ pub mod detsummary;
 pub mod live;
 pub mod manifest;
 pub mod observe;
+pub mod oracle;
 pub mod rdmap;
 pub mod replay;
 pub mod resolvable;

@@ -8,7 +8,8 @@
 //! would change the detections, which a replay does not regenerate.
 //!
 //! `eval.*` keys: `eval.timeline` (`sensor` | `wall`), `eval.dilation`,
-//! `eval.ttl_s`, `eval.poll_s`, and any field of `isac_eval::EvalConfig`
+//! `eval.ttl_s`, `eval.poll_s`, `eval.oracle` (`off` | `own` | `nearest`:
+//! one tracker per target fed by the truth, [`crate::oracle`]), and any field of `isac_eval::EvalConfig`
 //! (`eval.scoring_gate_m`, `eval.gospa.c_m`, `eval.distance`, ...).
 //!
 //! On the sensor timeline the tracker steps CPI by CPI exactly as in the run
@@ -17,6 +18,7 @@
 //! timeline is in [`crate::wall`].
 
 use crate::manifest::Manifest;
+use crate::oracle::{oracle_tracks, Oracle};
 use crate::run::all_truth;
 use crate::wall::{ceiling_over_gaps, replay_wall, WallTimeline};
 use anyhow::{Context, Result};
@@ -102,6 +104,9 @@ pub struct ReplaySettings {
     pub poll_s: f64,
     /// Scoring constants.
     pub eval: EvalConfig,
+    /// Sensor timeline only: one tracker per target fed by the truth (`eval.oracle`).
+    #[serde(default)]
+    pub oracle: Oracle,
 }
 
 impl Default for ReplaySettings {
@@ -112,6 +117,7 @@ impl Default for ReplaySettings {
             ttl_s: 5.0,
             poll_s: 1.0,
             eval: EvalConfig::default(),
+            oracle: Oracle::Off,
         }
     }
 }
@@ -181,6 +187,12 @@ impl ReplaySettings {
                 "dilation" => self.dilation = Some(positive_seconds("eval.dilation", v)?),
                 "ttl_s" => self.ttl_s = positive_seconds("eval.ttl_s", v)?,
                 "poll_s" => self.poll_s = positive_seconds("eval.poll_s", v)?,
+                "oracle" => {
+                    self.oracle = v.parse().map_err(|m| ReplayError::Setting {
+                        field: "eval.oracle".into(),
+                        message: m,
+                    })?
+                }
                 _ => self.eval = set_eval_field(&self.eval, k, v)?,
             }
         }
@@ -196,6 +208,13 @@ impl ReplaySettings {
                     message: format!("must be positive and finite, got {v}"),
                 });
             }
+        }
+        if self.oracle != Oracle::Off && self.timeline == Timeline::Wall {
+            return Err(ReplayError::Setting {
+                field: "eval.oracle".into(),
+                message: "the oracle replays the sensor timeline only (drop eval.timeline=wall)"
+                    .into(),
+            });
         }
         if let Some(x) = self.dilation {
             if self.timeline == Timeline::Sensor {
@@ -366,11 +385,20 @@ pub fn replay_records(
     };
     match settings.timeline {
         Timeline::Sensor => {
-            let mut tracker = Tracker::new(&s.tracker)?;
-            let mut tracks = Vec::new();
-            for r in reports {
-                tracks.extend(tracker.step(r.t, r)?);
-            }
+            let (tracks, counters) = if settings.oracle == Oracle::Off {
+                let mut tracker = Tracker::new(&s.tracker)?;
+                let mut tracks = Vec::new();
+                for r in reports {
+                    tracks.extend(tracker.step(r.t, r)?);
+                }
+                (tracks, serde_json::to_value(tracker.stats())?)
+            } else {
+                let gate = settings.eval.availability_gate.unwrap_or(s.tracker.gate);
+                let (tracks, counts) = oracle_tracks(s, reports, settings.oracle, gate)?;
+                let mut v = serde_json::to_value(counts)?;
+                v["oracle"] = serde_json::to_value(settings.oracle)?;
+                (tracks, v)
+            };
             let truth = all_truth(s);
             let g = s.geometry();
             let mut summary = score(
@@ -383,8 +411,8 @@ pub fn replay_records(
                 },
                 &settings.eval,
             )?;
-            // The tracker's counters, as the run writes them.
-            summary.tracker = Some(serde_json::to_value(tracker.stats())?);
+            // The tracker's counters, as the run writes them (the oracle: its feed counts).
+            summary.tracker = Some(counters);
             let gaps: Vec<f64> = reports.windows(2).map(|w| w[1].t - w[0].t).collect();
             let (gap_mean_s, gap_max_s) = gap_stats(&gaps);
             Ok(ReplayResult {
@@ -632,5 +660,21 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("scoring_gate_m"), "{e}");
+        let mut st = ReplaySettings::default();
+        st.apply(&[("oracle".into(), "nearest".into())]).unwrap();
+        assert_eq!(st.oracle, Oracle::Nearest);
+        let e = ReplaySettings::default()
+            .apply(&[("oracle".into(), "truth".into())])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("eval.oracle") && e.contains("`truth`"), "{e}");
+        let e = ReplaySettings::default()
+            .apply(&[
+                ("timeline".into(), "wall".into()),
+                ("oracle".into(), "own".into()),
+            ])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("eval.oracle") && e.contains("sensor"), "{e}");
     }
 }

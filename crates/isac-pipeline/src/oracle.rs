@@ -1,0 +1,145 @@
+//! Oracle association (`eval.oracle`): the run's tracker with the association
+//! problem taken away, as a reference for how much of a scene's shortfall is
+//! the detector's and how much the tracker's.
+//!
+//! Each true target gets a tracker of its own, built from the run's
+//! `tracker.*` settings, and each CPI that tracker is fed only the
+//! detections the truth gives its target:
+//!
+//! - `own`: the detection the availability assignment gives the target
+//!   (one-to-one, `isac_eval::assign_detections`), so a target is fed exactly
+//!   when it is *available*;
+//! - `nearest`: the target's nearest gating detection, shared or not
+//!   (`isac_eval::nearest_detections`), so one merged detection may feed two
+//!   targets.
+//!
+//! Clutter and the other targets' detections never reach a tracker, so there
+//! is nothing to confuse, but birth, confirmation, coasting, the notch and
+//! deletion are the tracker's own. Track ids are offset by [`ID_STRIDE`] per
+//! target (target index plus one, times the stride), so a target's track that
+//! is deleted and re-born still counts as a new identifier. It is a
+//! reference, not a bound: another filter or motion model could coast
+//! further, and an associator that lets a merged detection serve two targets
+//! can feed more than `own` does (`nearest` is that case).
+
+use anyhow::Result;
+use isac_eval::{assign_detections, nearest_detections};
+use isac_scenario::Scenario;
+use isac_tracker::Tracker;
+use isac_types::{DetectionReport, TrackRecord, Vec3};
+use serde::{Deserialize, Serialize};
+
+/// Which detections each target's own tracker is fed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Oracle {
+    /// No oracle: the run's tracker on every detection.
+    #[default]
+    Off,
+    /// The detection the one-to-one availability assignment gives the target.
+    Own,
+    /// The target's nearest gating detection, even when another target shares it.
+    Nearest,
+}
+
+impl std::str::FromStr for Oracle {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.trim().trim_matches('"') {
+            "off" => Ok(Oracle::Off),
+            "own" => Ok(Oracle::Own),
+            "nearest" => Ok(Oracle::Nearest),
+            other => Err(format!("expected `off`, `own` or `nearest`, got `{other}`")),
+        }
+    }
+}
+
+impl std::fmt::Display for Oracle {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Oracle::Off => "off",
+            Oracle::Own => "own",
+            Oracle::Nearest => "nearest",
+        })
+    }
+}
+
+/// Id offset per target: target `i`'s tracks are numbered from `(i + 1) x` this.
+pub const ID_STRIDE: u64 = 1_000_000;
+
+/// What the oracle fed its trackers.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct OracleCounts {
+    /// Target-CPIs with the target live.
+    pub target_cpis: u64,
+    /// Of those, CPIs on which the target's tracker was fed a detection.
+    pub fed: u64,
+    /// Detections fed to two or more targets' trackers at once (`nearest` only).
+    pub shared: u64,
+    /// Recorded detections no target was fed (clutter, sidelobes, unassigned).
+    pub unused: u64,
+}
+
+/// Run one tracker per target of `s` over `reports`, each fed its target's
+/// detections by `mode` (which must not be [`Oracle::Off`]), gating at
+/// `gate` (squared sigma units; the evaluation's availability gate, so that
+/// `own` feeds a target exactly when it is available). Returns every
+/// published record, renumbered by [`ID_STRIDE`], and the feed counts.
+pub fn oracle_tracks(
+    s: &Scenario,
+    reports: &[DetectionReport],
+    mode: Oracle,
+    gate: f64,
+) -> Result<(Vec<TrackRecord>, OracleCounts)> {
+    anyhow::ensure!(
+        mode != Oracle::Off,
+        "oracle_tracks needs `own` or `nearest`"
+    );
+    let mut trackers = s
+        .targets
+        .iter()
+        .map(|_| Tracker::new(&s.tracker))
+        .collect::<Result<Vec<_>, _>>()?;
+    let sigmas = crate::scoring::scoring_settings(&s.tracker).sigmas;
+    let bias = s.tracker.range_bias_m;
+    let mut counts = OracleCounts::default();
+    let mut out = Vec::new();
+    for r in reports {
+        let (idx, states): (Vec<usize>, Vec<(Vec3, Vec3)>) = s
+            .targets
+            .iter()
+            .enumerate()
+            .filter_map(|(i, t)| Some((i, t.trajectory.state_at(r.t)?)))
+            .unzip();
+        let slots = match mode {
+            Oracle::Nearest => nearest_detections(&states, r, &sigmas, bias, gate),
+            _ => assign_detections(&states, r, &sigmas, bias, gate),
+        };
+        let mut feed: Vec<Option<usize>> = vec![None; s.targets.len()];
+        for (&i, slot) in idx.iter().zip(&slots) {
+            feed[i] = *slot;
+        }
+        counts.target_cpis += idx.len() as u64;
+        let mut uses = vec![0u32; r.detections.len()];
+        for &k in feed.iter().flatten() {
+            uses[k] += 1;
+        }
+        counts.fed += feed.iter().flatten().count() as u64;
+        counts.shared += uses.iter().filter(|&&u| u >= 2).count() as u64;
+        counts.unused += uses.iter().filter(|&&u| u == 0).count() as u64;
+        let mut sub = DetectionReport {
+            detections: Vec::with_capacity(1),
+            ..r.clone()
+        };
+        for (i, tracker) in trackers.iter_mut().enumerate() {
+            sub.detections.clear();
+            sub.detections.extend(feed[i].map(|k| r.detections[k]));
+            let offset = (i as u64 + 1) * ID_STRIDE;
+            out.extend(tracker.step(r.t, &sub)?.into_iter().map(|mut rec| {
+                rec.id += offset;
+                rec
+            }));
+        }
+    }
+    Ok((out, counts))
+}
