@@ -113,7 +113,7 @@ pub fn run_with(a: RunArgs, json: bool, observer: &mut dyn RunObserver) -> Resul
                 / live as f64
         };
         println!(
-            "all target-CPIs: available {}, resolvable {} (in the gate, outside the notch, no stronger main lobe in its NMS window)",
+            "all target-CPIs: available {}, resolvable {} (in the gate, outside the notch, not suppressed by the detector's NMS rule)",
             pct(share(|d| d.availability)),
             pct(share(|d| d.resolvable)),
         );

@@ -5,8 +5,11 @@
 //! how many the detector could report the target at all
 //! ([`crate::resolvable`]), and how often it did then.
 
-use crate::resolvable::{bistatic_strength, resolvable, Echo, MapLimits};
+use crate::resolvable::{
+    bistatic_strength, resolvable, resolvable_lobe, Echo, LobeLimits, MapLimits,
+};
 use isac_eval::assign_detections;
+use isac_phy::NmsMode;
 use isac_scenario::Scenario;
 use isac_types::{DetectionReport, Vec3};
 use serde::Serialize;
@@ -116,7 +119,19 @@ impl DetectionSummary {
                 ),
             })
             .collect();
-        let seen = resolvable(&echoes, &map_limits(s, report));
+        let lim = map_limits(s, report);
+        let seen = match s.detector.nms_mode {
+            NmsMode::Lobe => resolvable_lobe(
+                &echoes,
+                &lim,
+                &LobeLimits {
+                    range_bin_m: report.operating.range_bin_m,
+                    range_rate_bin_mps: report.operating.range_rate_bin_mps,
+                    margin: isac_types::consts::db_to_lin(s.detector.nms_lobe_margin_db),
+                },
+            ),
+            NmsMode::LocalMax | NmsMode::Greedy => resolvable(&echoes, &lim),
+        };
         for (((t, (p, v)), slot), seen) in idx.iter().zip(&states).zip(assignment).zip(seen) {
             let a = &mut self.acc[*t];
             a.live += 1;

@@ -99,6 +99,110 @@ pub fn resolvable(echoes: &[Echo], lim: &MapLimits) -> Vec<bool> {
         .collect()
 }
 
+/// The lobe rule's parameters (`detector.nms_mode = "lobe"`), in physical units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LobeLimits {
+    /// Range bin of the map, m: the 3 x 3 peak test's step in range.
+    pub range_bin_m: f64,
+    /// Range-rate bin of the map, m/s: its step in range rate.
+    pub range_rate_bin_mps: f64,
+    /// `10^(nms_lobe_margin_db / 10)`: how far above a stronger echo's
+    /// predicted response a peak must stand.
+    pub margin: f64,
+}
+
+/// The same question for the lobe rule ([`isac_dsp::localmax::is_lobe_resolved`]),
+/// asked of a model map: every in-gate echo (notched or not) adds its
+/// strength times the Hann response in range and in range rate.
+///
+/// Each echo climbs the model map in bin steps to its peak (a 3 x 3 maximum).
+/// An echo in the gate and outside the notch is reportable when its climb
+/// ends on a peak of its own (one that no stronger echo's climb also reaches;
+/// of equal strengths the earlier echo owns it) and, for every other echo's
+/// peak whose power at the nearest cell of this peak's NMS window outranks
+/// this peak's power `v0`, `v0 > margin x` that peak's power `x` its Hann
+/// response at the offset between the two peaks.
+pub fn resolvable_lobe(echoes: &[Echo], lim: &MapLimits, lobe: &LobeLimits) -> Vec<bool> {
+    let in_gate = |e: &Echo| {
+        e.excess_range_m >= lim.range_gate_m[0] && e.excess_range_m <= lim.range_gate_m[1]
+    };
+    let on_map: Vec<&Echo> = echoes.iter().filter(|e| in_gate(e)).collect();
+    let response = |dr_m: f64, dv_mps: f64| {
+        hann_power_response(dr_m / lim.range_resolution_m)
+            * hann_power_response(lim.fold(dv_mps) / lim.range_rate_resolution_mps)
+    };
+    let power_at = |p: (f64, f64)| -> f64 {
+        on_map
+            .iter()
+            .map(|o| o.strength * response(p.0 - o.excess_range_m, p.1 - o.range_rate_mps))
+            .sum()
+    };
+    let (br, bv) = (lobe.range_bin_m, lobe.range_rate_bin_mps);
+    // Uphill in bin steps to a 3 x 3 maximum: ((range, range rate), power).
+    let climb = |e: &Echo| {
+        let mut at = (e.excess_range_m, e.range_rate_mps);
+        let mut v = power_at(at);
+        for _ in 0..256 {
+            let mut best = (at, v);
+            for a in [-1.0, 0.0, 1.0] {
+                for b in [-1.0, 0.0, 1.0] {
+                    let q = (at.0 + a * br, at.1 + b * bv);
+                    let w = power_at(q);
+                    if w > best.1 {
+                        best = (q, w);
+                    }
+                }
+            }
+            if best.0 == at {
+                break;
+            }
+            (at, v) = best;
+        }
+        (at, v)
+    };
+    let peaks: Vec<Option<((f64, f64), f64)>> = echoes
+        .iter()
+        .map(|e| in_gate(e).then(|| climb(e)))
+        .collect();
+    let same = |a: (f64, f64), b: (f64, f64)| {
+        (a.0 - b.0).abs() < 0.5 * br && lim.fold(a.1 - b.1).abs() < 0.5 * bv
+    };
+    echoes
+        .iter()
+        .enumerate()
+        .map(|(i, e)| {
+            let Some((m, v0)) = peaks[i] else {
+                return false;
+            };
+            if lim.fold(e.range_rate_mps).abs() < lim.notch_halfwidth_mps {
+                return false;
+            }
+            let owned_by_other = echoes.iter().enumerate().any(|(j, o)| {
+                peaks[j].is_some_and(|(mj, _)| {
+                    j != i
+                        && same(m, mj)
+                        && (o.strength > e.strength || (o.strength == e.strength && j < i))
+                })
+            });
+            !owned_by_other
+                && peaks.iter().enumerate().all(|(j, pj)| {
+                    let Some((mj, vj)) = *pj else { return true };
+                    if j == i || same(m, mj) {
+                        return true;
+                    }
+                    let dr = mj.0 - m.0;
+                    let dv = lim.fold(mj.1 - m.1);
+                    // The cell of this peak's window nearest to the other peak.
+                    let near = (
+                        m.0 + dr.signum() * dr.abs().min(lim.window_range_m),
+                        m.1 + dv.signum() * dv.abs().min(lim.window_range_rate_mps),
+                    );
+                    power_at(near) <= v0 || v0 > lobe.margin * vj * response(dr, dv)
+                })
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -184,6 +288,65 @@ mod tests {
     fn equal_echoes_let_the_first_win() {
         let e = [echo(40.0, 2.0, 1.0), echo(41.0, 2.0, 1.0)];
         assert_eq!(resolvable(&e, &lim()), vec![true, false]);
+    }
+
+    /// 1.22 m x 0.0705 m/s bins, 3 dB.
+    fn lobe() -> LobeLimits {
+        LobeLimits {
+            range_bin_m: 1.22,
+            range_rate_bin_mps: 0.0705,
+            margin: 10f64.powf(0.3),
+        }
+    }
+
+    #[test]
+    fn lobe_keeps_diagonal_neighbours_the_window_merges() {
+        // 1.5 cells apart in range and in range rate, 2x apart in strength:
+        // inside one window (local-max keeps one), but each stands far above
+        // the other's response there (1.5 cells: -15.4 dB per axis).
+        let e = [echo(40.0, 2.0, 1.0), echo(52.0, 2.2115, 2.0)];
+        assert_eq!(resolvable(&e, &lim()), vec![false, true]);
+        assert_eq!(resolvable_lobe(&e, &lim(), &lobe()), vec![true, true]);
+    }
+
+    #[test]
+    fn lobe_drops_an_echo_on_a_stronger_main_lobe() {
+        // Half a cell away in range, 10 dB weaker: no peak of its own.
+        let e = [echo(40.0, 2.0, 10.0), echo(44.0, 2.0, 1.0)];
+        assert_eq!(resolvable_lobe(&e, &lim(), &lobe()), vec![true, false]);
+    }
+
+    #[test]
+    fn lobe_needs_the_margin_above_the_predicted_sidelobe() {
+        // One cell apart in range, 4 dB weaker: the weaker climbs onto the
+        // merged peak of the two, so only one is reported.
+        let strong = echo(40.0, 2.0, 100.0);
+        let e = [strong, echo(48.0, 2.0, 40.0)];
+        assert_eq!(resolvable_lobe(&e, &lim(), &lobe()), vec![true, false]);
+        // Two and a half cells away, past the first null: the sidelobe there
+        // is below -31 dB, so an echo 20 dB weaker is a peak of its own and
+        // stands above the prediction; local-max NMS (window 17.08 m) drops it.
+        let e = [strong, echo(60.0, 2.0, 1.0)];
+        assert!(hann_power_response(2.5) < 1e-3);
+        assert_eq!(resolvable_lobe(&e, &lim(), &lobe()), vec![true, true]);
+        assert_eq!(resolvable(&e, &lim()), vec![true, false]);
+        // 40 dB weaker it still has a peak of its own (on the sidelobe's
+        // slope) but no longer 3 dB above the predicted sidelobe.
+        let e = [strong, echo(60.0, 2.0, 0.01)];
+        assert_eq!(resolvable_lobe(&e, &lim(), &lobe()), vec![true, false]);
+    }
+
+    #[test]
+    fn lobe_keeps_the_gate_and_notch_rules() {
+        let e = [
+            echo(40.0, 0.3, 9.0),
+            echo(151.0, 2.0, 1.0),
+            echo(80.0, 2.0, 1.0),
+        ];
+        assert_eq!(
+            resolvable_lobe(&e, &lim(), &lobe()),
+            vec![false, false, true]
+        );
     }
 
     #[test]
