@@ -4,6 +4,10 @@
 //! `expected.json` ({name: pycrate-shaped value}).
 //! `e2_vectors decode FILE...`: decode each file and print JSON
 //! {file: {"ok": bool, "value": .., "reencoded": "hex", "error": ..}}.
+//! `e2_vectors sens-write OUT_DIR` / `sens-decode TYPE FILE...`: the same for
+//! the SM-SENS service-model types (`sens_expected.json` gives each vector's
+//! ASN.1 type and value; TYPE is an ASN.1 type name of docs/sm-sens.md).
+use isac_e2::smsens_vectors::{sample_sens, SensValue, SENS_TYPES};
 use isac_e2::vectors::sample_pdus;
 use isac_e2::E2apPdu;
 use serde_json::{json, Map, Value};
@@ -26,6 +30,42 @@ fn main() {
             )
             .expect("write expected.json");
         }
+        Some("sens-write") if args.len() == 2 => {
+            let dir = std::path::Path::new(&args[1]);
+            std::fs::create_dir_all(dir).expect("create OUT_DIR");
+            let mut expected = Map::new();
+            for (name, v) in sample_sens() {
+                std::fs::write(dir.join(format!("{name}.aper")), v.encode()).expect("write vector");
+                expected.insert(
+                    name.to_string(),
+                    json!({"type": v.type_name(), "value": v.to_pyval()}),
+                );
+            }
+            std::fs::write(
+                dir.join("sens_expected.json"),
+                serde_json::to_string_pretty(&Value::Object(expected)).unwrap(),
+            )
+            .expect("write sens_expected.json");
+        }
+        Some("sens-decode") if args.len() >= 2 => {
+            let mut out = Map::new();
+            for f in &args[2..] {
+                let bytes = std::fs::read(f).expect("read file");
+                let v = match SensValue::decode(&args[1], &bytes) {
+                    None => {
+                        eprintln!("unknown type {:?}: one of {SENS_TYPES:?}", args[1]);
+                        std::process::exit(2);
+                    }
+                    Some(Ok(v)) => {
+                        let re: String = v.encode().iter().map(|b| format!("{b:02x}")).collect();
+                        json!({"ok": true, "value": v.to_pyval(), "reencoded": re})
+                    }
+                    Some(Err(e)) => json!({"ok": false, "error": e.to_string()}),
+                };
+                out.insert(f.clone(), v);
+            }
+            println!("{}", serde_json::to_string(&Value::Object(out)).unwrap());
+        }
         Some("decode") => {
             let mut out = Map::new();
             for f in &args[1..] {
@@ -42,7 +82,9 @@ fn main() {
             println!("{}", serde_json::to_string(&Value::Object(out)).unwrap());
         }
         _ => {
-            eprintln!("usage: e2_vectors write OUT_DIR | e2_vectors decode FILE...");
+            eprintln!(
+                "usage: e2_vectors write OUT_DIR | decode FILE... | sens-write OUT_DIR | sens-decode TYPE FILE..."
+            );
             std::process::exit(2);
         }
     }

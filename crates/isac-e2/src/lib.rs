@@ -46,6 +46,7 @@ pub mod node;
 pub mod pcap;
 pub mod per;
 pub mod smsens;
+pub mod smsens_vectors;
 pub mod stats;
 pub mod transport;
 pub mod vectors;

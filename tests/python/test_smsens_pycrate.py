@@ -1,0 +1,122 @@
+"""SM-SENS: our service-model codec (crates/isac-e2/src/smsens.rs) against
+pycrate compiling the ASN.1 module as docs/sm-sens.md publishes it.
+
+The module is taken from the document's ```asn1 block, so the document, our
+hand-written APER and an independent APER codec must all agree. Two
+directions:
+
+1. Every SM-SENS type we emit (`e2_vectors sens-write`) decodes in pycrate to
+   the values we meant (`sens_expected.json`, in the shape of pycrate's
+   `get_val()`), and pycrate re-encodes it byte-identically.
+2. Values built here, independently of our samples, and encoded by pycrate
+   decode in ours (`e2_vectors sens-decode`) to the same values, and our
+   re-encode is byte-identical to pycrate's bytes.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import random
+import re
+import struct
+from pathlib import Path
+
+import pytest
+
+from test_e2ap_pycrate import REPO, example, norm
+
+asnproc = pytest.importorskip("pycrate_asn1c.asnproc", reason="pycrate is in tests/python/requirements.txt")
+
+
+@pytest.fixture(scope="module")
+def sens(tmp_path_factory):
+    """The E2SM-SENS-IEs module, compiled by pycrate from docs/sm-sens.md."""
+    text = (REPO / "docs" / "sm-sens.md").read_text()
+    blocks = re.findall(r"```asn1\n(.*?)```", text, re.S)
+    assert len(blocks) == 1, "docs/sm-sens.md must hold exactly one ```asn1 block"
+    asnproc.compile_text(blocks[0])
+    out = tmp_path_factory.mktemp("smsens") / "smsens_mod.py"
+    asnproc.generate_modules(asnproc.PycrateGenerator, str(out))
+    spec = importlib.util.spec_from_file_location("smsens_mod", out)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod.E2SM_SENS_IEs
+
+
+def asn_type(sens, name: str):
+    return getattr(sens, name.replace("-", "_"))
+
+
+@pytest.fixture(scope="module")
+def vectors(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("sens_vectors")
+    example("sens-write", str(out))
+    return out
+
+
+def test_pycrate_decodes_every_sm_sens_type_we_emit(sens, vectors):
+    expected = json.loads((vectors / "sens_expected.json").read_text())
+    types = {e["type"] for e in expected.values()}
+    assert len(types) == 5, types
+    for name, e in expected.items():
+        t = asn_type(sens, e["type"])
+        ours = (vectors / f"{name}.aper").read_bytes()
+        t.from_aper(ours)
+        assert norm(t.get_val()) == e["value"], name
+        assert t.to_aper() == ours, f"{name}: pycrate re-encodes differently"
+
+
+def f64(x: float) -> bytes:
+    return struct.pack(">d", x)
+
+
+def independent_values():
+    """Values of every type, not derived from our samples."""
+    rng = random.Random(7)
+    vec = lambda: {"x": f64(rng.uniform(-500, 500)), "y": f64(rng.uniform(-500, 500)), "z": f64(rng.uniform(0, 120))}
+    operating = {k: f64(rng.uniform(1e-4, 300)) for k in (
+        "notchHalfwidth", "pfaNominal", "rangeResolution", "rangeBin", "rangeRateResolution",
+        "rangeRateBin", "rangeGateMin", "rangeGateMax", "sigmaRange", "sigmaRangeRate",
+        "sigmaAzimuth", "sigmaElevation")}
+    operating |= {"arrayRows": 3, "arrayColumns": 16, "arraySpacing": f64(0.05), "arrayWavelength": f64(0.1)}
+    header = {
+        "schemaVersion": 9, "nodeId": "gNB-pycrate-\u00e9", "sequence": 2**40 + 3, "cpiIndex": 77,
+        "sensorTime": f64(49.28), "handoffTime": 2**63 + 11, "firstSequence": 0, "part": 2, "parts": 3,
+        "geometry": {"gnb": vec(), "ue": vec(), "boresight": vec(), "columnAxis": vec(), "rowAxis": vec()},
+        "operating": operating,
+    }
+    dets = [{
+        "excessRange": f64(rng.uniform(2, 250)), "rangeRate": f64(rng.uniform(-4.5, 4.5)),
+        "azimuth": f64(rng.uniform(-60, 60)), "elevation": f64(rng.uniform(0, 80)),
+        "snr": f64(rng.uniform(10, 40)), "power": f64(rng.uniform(-90, -20)),
+        "rangeBin": rng.randrange(0, 2**32), "dopplerBin": rng.randrange(0, 128),
+    } for _ in range(5)]
+    return [
+        ("E2SM-SENS-RANfunction-Definition", {
+            "ranFunction-Name": {"ranFunction-ShortName": "SENS-B", "ranFunction-E2SM-OID": "1.3.6.1.4.1.99999.1",
+                                 "ranFunction-Description": "independent"},
+            "ric-EventTriggerStyle-List": [{"ric-Style-Type": 1, "ric-Style-Name": "every CPI"},
+                                           {"ric-Style-Type": 255, "ric-Style-Name": "x"}],
+            "ric-ReportStyle-List": [{"ric-Style-Type": 0, "ric-Style-Name": "per-CPI"}],
+        }),
+        ("E2SM-SENS-EventTriggerDefinition", ("everyCpi", 0)),
+        ("E2SM-SENS-ActionDefinition", {"ric-Style-Type": 200, "maxDetectionsPerIndication": 1}),
+        ("E2SM-SENS-IndicationHeader", header),
+        ("E2SM-SENS-IndicationHeader", header | {"wallTime": f64(1.7e9 + 0.5)}),
+        ("E2SM-SENS-IndicationMessage", ("detections", {"crossers": 2**64 - 1, "dropped": 4, "detections": dets})),
+        ("E2SM-SENS-IndicationMessage", ("endOfStream", {"nextSequence": 1, "reports": 0, "lostCpis": 0})),
+    ]
+
+
+def test_we_decode_what_pycrate_encodes(sens, tmp_path):
+    for i, (type_name, value) in enumerate(independent_values()):
+        t = asn_type(sens, type_name)
+        t.set_val(value)
+        theirs = t.to_aper()
+        f = tmp_path / f"v{i}.aper"
+        f.write_bytes(theirs)
+        got = json.loads(example("sens-decode", type_name, str(f)))[str(f)]
+        assert got["ok"], f"{type_name} #{i}: {got.get('error')}"
+        assert got["value"] == norm(value), f"{type_name} #{i}"
+        assert got["reencoded"] == theirs.hex(), f"{type_name} #{i}: our re-encode differs"
