@@ -104,6 +104,11 @@ def independent_values():
         ("E2SM-SENS-ActionDefinition", {"ric-Style-Type": 200, "maxDetectionsPerIndication": 1}),
         ("E2SM-SENS-IndicationHeader", header),
         ("E2SM-SENS-IndicationHeader", header | {"wallTime": f64(1.7e9 + 0.5)}),
+        # The extension addition `nms`, which a reader of the root alone skips.
+        ("E2SM-SENS-IndicationHeader", header | {"operating": operating | {"nms": {
+            "rangeBins": 9, "dopplerBins": 2**32 - 1, "rule": "greedy", "lobeMargin": f64(0.0)}}}),
+        ("E2SM-SENS-IndicationHeader", header | {"operating": operating | {"nms": {
+            "rangeBins": 0, "dopplerBins": 3, "rule": "lobe", "lobeMargin": f64(4.5)}}}),
         ("E2SM-SENS-IndicationMessage", ("detections", {"crossers": 2**64 - 1, "dropped": 4, "detections": dets})),
         ("E2SM-SENS-IndicationMessage", ("endOfStream", {"nextSequence": 1, "reports": 0, "lostCpis": 0})),
     ]

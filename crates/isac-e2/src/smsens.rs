@@ -24,7 +24,7 @@ use crate::codec::RicIndication;
 use crate::per::{DResult, DecodeError, DecodeErrorKind, PerReader, PerWriter};
 use isac_types::{
     ArrayFrame, ArrayGeometry, BistaticGeometry, Detection, DetectionReport, DetectorOperatingData,
-    MeasurementSigmas, Vec3,
+    MeasurementSigmas, NmsRuleKind, NmsWindow, Vec3,
 };
 
 /// The SM-SENS OID: an ITU-T X.667 UUID arc (`2.25.<uuid>`), usable without
@@ -85,6 +85,75 @@ fn done<T>(r: &PerReader, v: T) -> DResult<T> {
         return Err(r.invalid("SM-SENS", "trailing octets after the value"));
     }
     Ok(v)
+}
+
+/// `NmsWindow` (docs/sm-sens.md), the detector's non-maximum suppression.
+fn nms_w(w: &mut PerWriter, n: &NmsWindow) {
+    w.bit(false);
+    w.constrained(n.range_bins as u64, 0, U32MAX);
+    w.constrained(n.doppler_bins as u64, 0, U32MAX);
+    // NmsRule ::= ENUMERATED { localMax, greedy, lobe, ... }
+    w.bit(false);
+    let index = match n.rule {
+        NmsRuleKind::LocalMax => 0,
+        NmsRuleKind::Greedy => 1,
+        NmsRuleKind::Lobe => 2,
+    };
+    w.constrained(index, 0, 2);
+    f64w(w, n.lobe_margin_db);
+}
+
+fn nms_r(r: &mut PerReader) -> DResult<NmsWindow> {
+    let ext = r.bit("NmsWindow")?;
+    let range_bins = r.constrained(0, U32MAX, "rangeBins")? as u32;
+    let doppler_bins = r.constrained(0, U32MAX, "dopplerBins")? as u32;
+    if r.bit("NmsRule")? {
+        return Err(r.unsupported("NmsRule", "extension value"));
+    }
+    let rule = match r.constrained(0, 2, "NmsRule")? {
+        0 => NmsRuleKind::LocalMax,
+        1 => NmsRuleKind::Greedy,
+        2 => NmsRuleKind::Lobe,
+        k => return Err(r.invalid("NmsRule", format!("index {k} of 0..=2"))),
+    };
+    let lobe_margin_db = f64r(r, "lobeMargin")?;
+    ext_end(r, ext, "NmsWindow")?;
+    Ok(NmsWindow {
+        range_bins,
+        doppler_bins,
+        rule,
+        lobe_margin_db,
+    })
+}
+
+/// The extension additions of `DetectorOperatingData` after its extension
+/// bit: the presence bitmap, then an open type per present addition. The
+/// first is `nms`; later ones (a newer peer's) are skipped.
+fn operating_extensions(r: &mut PerReader) -> DResult<Option<NmsWindow>> {
+    let what = "DetectorOperatingData";
+    let n = r.normally_small(what)? as usize + 1;
+    if n > r.remaining_bits() {
+        return Err(r.err(what, DecodeErrorKind::Truncated));
+    }
+    let mut present = Vec::with_capacity(n.min(64));
+    for _ in 0..n {
+        present.push(r.bit(what)?);
+    }
+    let mut nms = None;
+    for (i, &p) in present.iter().enumerate() {
+        if !p {
+            continue;
+        }
+        let bytes = r.open("nms")?;
+        if i == 0 {
+            let mut inner = PerReader::new(&bytes);
+            nms = Some(nms_r(&mut inner)?);
+            if inner.remaining_bits() >= 8 {
+                return Err(inner.invalid("nms", "trailing octets in the open type"));
+            }
+        }
+    }
+    Ok(nms)
 }
 
 /// E2SM-SENS-RANfunction-Definition.
@@ -313,9 +382,9 @@ impl IndicationHeader {
         vec3w(w, self.geometry.array.boresight);
         vec3w(w, self.geometry.array.column_axis);
         vec3w(w, self.geometry.array.row_axis);
-        // DetectorOperatingData
+        // DetectorOperatingData (its one extension addition: nms)
         let o = &self.operating;
-        w.bit(false);
+        w.bit(o.nms.is_some());
         for v in [
             o.notch_halfwidth_mps,
             o.pfa_nominal,
@@ -336,6 +405,12 @@ impl IndicationHeader {
         w.constrained(o.array.columns as u64, 0, U32MAX);
         f64w(w, o.array.spacing_m);
         f64w(w, o.array.wavelength_m);
+        if let Some(n) = &o.nms {
+            // One addition in the bitmap, present, as an open type.
+            w.normally_small(0);
+            w.bit(true);
+            w.open(|w| nms_w(w, n));
+        }
         std::mem::take(w).finish()
     }
 
@@ -379,7 +454,7 @@ impl IndicationHeader {
         let columns = r.constrained(0, U32MAX, "columns")? as u32;
         let spacing_m = f64r(r, "spacing")?;
         let wavelength_m = f64r(r, "wavelength")?;
-        ext_end(r, oext, "DetectorOperatingData")?;
+        let nms = if oext { operating_extensions(r)? } else { None };
         ext_end(r, ext, what)?;
         done(
             r,
@@ -423,6 +498,7 @@ impl IndicationHeader {
                         spacing_m,
                         wavelength_m,
                     },
+                    nms,
                 },
             },
         )

@@ -13,7 +13,7 @@ use crate::smsens::{
     ActionDefinition, EventTrigger, IndicationHeader, IndicationMessage, RanFunctionDefinition,
 };
 use crate::vectors::sample_report;
-use isac_types::{DetectorOperatingData, Vec3};
+use isac_types::{DetectorOperatingData, NmsRuleKind, NmsWindow, Vec3};
 use serde_json::{json, Map, Value};
 
 /// One SM-SENS value of any of the module's top-level types.
@@ -61,7 +61,7 @@ fn styles(s: &[(u8, String)]) -> Value {
 }
 
 fn operating(o: &DetectorOperatingData) -> Value {
-    json!({
+    let mut v = json!({
         "notchHalfwidth": hex(o.notch_halfwidth_mps),
         "pfaNominal": hex(o.pfa_nominal),
         "rangeResolution": hex(o.range_resolution_m),
@@ -78,7 +78,21 @@ fn operating(o: &DetectorOperatingData) -> Value {
         "arrayColumns": o.array.columns,
         "arraySpacing": hex(o.array.spacing_m),
         "arrayWavelength": hex(o.array.wavelength_m),
-    })
+    });
+    if let Some(n) = &o.nms {
+        let rule = match n.rule {
+            NmsRuleKind::LocalMax => "localMax",
+            NmsRuleKind::Greedy => "greedy",
+            NmsRuleKind::Lobe => "lobe",
+        };
+        v["nms"] = json!({
+            "rangeBins": n.range_bins,
+            "dopplerBins": n.doppler_bins,
+            "rule": rule,
+            "lobeMargin": hex(n.lobe_margin_db),
+        });
+    }
+    v
 }
 
 impl SensValue {
@@ -199,8 +213,15 @@ impl SensValue {
 }
 
 /// One header of a report, as a node sends its first part.
-fn header_of(seq: u64, handoff_unix_ns: u64, part: u16, parts: u16) -> IndicationHeader {
-    let r = sample_report(seq, 0);
+fn header_of(
+    seq: u64,
+    handoff_unix_ns: u64,
+    part: u16,
+    parts: u16,
+    nms: Option<NmsWindow>,
+) -> IndicationHeader {
+    let mut r = sample_report(seq, 0);
+    r.operating.nms = nms;
     IndicationHeader {
         schema_version: r.schema_version,
         node_id: r.node_id,
@@ -240,11 +261,37 @@ pub fn sample_sens() -> Vec<(&'static str, SensValue)> {
         ),
         (
             "sens_header_wall",
-            SensValue::Header(Box::new(header_of(4, 1_765_000_000_123_456_789, 0, 1))),
+            SensValue::Header(Box::new(header_of(
+                4,
+                1_765_000_000_123_456_789,
+                0,
+                1,
+                Some(NmsWindow {
+                    range_bins: 14,
+                    doppler_bins: 5,
+                    rule: NmsRuleKind::Lobe,
+                    lobe_margin_db: 3.0,
+                }),
+            ))),
         ),
         (
             "sens_header_nowall",
-            SensValue::Header(Box::new(header_of(5, u64::MAX, 65534, 65535))),
+            SensValue::Header(Box::new(header_of(5, u64::MAX, 65534, 65535, None))),
+        ),
+        (
+            "sens_header_localmax",
+            SensValue::Header(Box::new(header_of(
+                6,
+                0,
+                1,
+                2,
+                Some(NmsWindow {
+                    range_bins: u32::MAX,
+                    doppler_bins: 0,
+                    rule: NmsRuleKind::LocalMax,
+                    lobe_margin_db: 0.0,
+                }),
+            ))),
         ),
         (
             "sens_detections",

@@ -10,7 +10,7 @@ use isac_dsp::gamma::OrderStatistic;
 use isac_dsp::sync::ToneGrid;
 use isac_dsp::window::Window;
 use isac_dsp::zoom::ZoomIdft;
-use isac_types::{ArrayGeometry, BistaticGeometry, DetectorOperatingData};
+use isac_types::{ArrayGeometry, BistaticGeometry, DetectorOperatingData, NmsRuleKind, NmsWindow};
 use num_complex::Complex32;
 use rustfft::{Fft, FftPlanner};
 use serde::Serialize;
@@ -207,6 +207,19 @@ impl PhyStage {
                 spacing_m: settings.spacing_wavelengths * settings.wavelength_m,
                 wavelength_m: settings.wavelength_m,
             },
+            nms: Some(NmsWindow {
+                range_bins: d.nms_range_bins as u32,
+                doppler_bins: d.nms_doppler_bins as u32,
+                rule: match d.nms_mode {
+                    crate::config::NmsMode::Greedy => NmsRuleKind::Greedy,
+                    crate::config::NmsMode::LocalMax => NmsRuleKind::LocalMax,
+                    crate::config::NmsMode::Lobe => NmsRuleKind::Lobe,
+                },
+                lobe_margin_db: match d.nms_mode {
+                    crate::config::NmsMode::Lobe => d.nms_lobe_margin_db,
+                    _ => 0.0,
+                },
+            }),
         };
         Ok(PhyStage {
             geometry: settings.geometry,

@@ -95,3 +95,52 @@ fn gnn_pda_jpda_on_the_same_recorded_detections() {
         );
     }
 }
+
+/// The recorded reports predate `operating.nms`. Stating a window in them
+/// must act exactly as configuring that window: the tracker takes the
+/// report's over its own `unresolved_range_bins` / `unresolved_range_rate_bins`
+/// (the path of an `isac xapp` run without a scenario).
+#[test]
+fn a_window_stated_in_the_reports_replaces_the_configured_one() {
+    let scenario_file = format!(
+        "{}/../../scenarios/paper-3uav-ideal.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let reports = read_reports(&data("paper-3uav-seed1.detections.jsonl")).unwrap();
+    assert!(reports.iter().all(|r| r.operating.nms.is_none()));
+    let run = |cfg: &isac_tracker::TrackerConfig, reports: &[isac_types::DetectionReport]| {
+        let mut t = Tracker::new(cfg).unwrap();
+        let mut out = Vec::new();
+        for r in reports {
+            out.extend(t.step(r.t, r).unwrap());
+        }
+        out
+    };
+    let (s, _) = load(&scenario_file, &[]).unwrap();
+    let (narrow, _) = load(
+        &scenario_file,
+        &[
+            "detector.nms_range_bins=3".into(),
+            "detector.nms_doppler_bins=1".into(),
+        ],
+    )
+    .unwrap();
+    assert_eq!(narrow.tracker.unresolved_range_bins, 3.0);
+    let stated: Vec<_> = reports
+        .iter()
+        .cloned()
+        .map(|mut r| {
+            r.operating.nms = Some(isac_types::NmsWindow {
+                range_bins: 3,
+                doppler_bins: 1,
+                rule: isac_types::NmsRuleKind::LocalMax,
+                lobe_margin_db: 0.0,
+            });
+            r
+        })
+        .collect();
+    let configured = run(&narrow.tracker, &reports);
+    assert_eq!(run(&s.tracker, &stated), configured);
+    // And the window matters on these detections, so the check is not void.
+    assert_ne!(run(&s.tracker, &reports), configured);
+}

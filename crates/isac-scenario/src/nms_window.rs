@@ -2,8 +2,10 @@
 //!
 //! `tracker.unresolved_range_bins` / `tracker.unresolved_range_rate_bins`
 //! model the suppression window of the detector's non-maximum suppression
-//! (`detector.nms_range_bins` / `detector.nms_doppler_bins`); the detection
-//! report does not carry the radii, so the scenario ties them. A tracker key
+//! (`detector.nms_range_bins` / `detector.nms_doppler_bins`). Reports now
+//! state the window themselves (`DetectorOperatingData::nms`), which the
+//! tracker prefers; the keys serve reports that do not (recorded before),
+//! and the scenario ties them so the two can never disagree. A tracker key
 //! the scenario (file plus `--set`) does not write is taken from `[detector]`;
 //! one it writes must equal the detector's, or loading fails naming both.
 //!

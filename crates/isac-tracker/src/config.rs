@@ -259,11 +259,11 @@ pub struct TrackerConfig {
     /// `false` is the paper's behaviour.
     pub unresolved_aware: bool,
     /// Suppression half-window in range bins of the report, >= 0 (0: the
-    /// detector suppresses no neighbour). Must equal
-    /// `detector.nms_range_bins`, which reports do not carry: a scenario
-    /// that leaves the key out takes the detector's value, and one that
-    /// writes another value is refused (`isac_scenario`). 14 here is the
-    /// detector's default, for a tracker built without a scenario.
+    /// detector suppresses no neighbour), for reports that do not state
+    /// their own (`DetectorOperatingData::nms`, which replaces it). Must
+    /// equal `detector.nms_range_bins`: a scenario that leaves the key out
+    /// takes the detector's value, and one that writes another value is
+    /// refused (`isac_scenario`). 14 here is the detector's default.
     pub unresolved_range_bins: f64,
     /// Suppression half-window in range-rate bins of the report, >= 0. Must
     /// equal `detector.nms_doppler_bins`, tied by the scenario as

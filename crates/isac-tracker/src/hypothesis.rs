@@ -50,6 +50,10 @@ pub struct Observations<const M: usize> {
     /// (`DetectionReport::operating`), which scale the unresolved-target
     /// window ([`crate::unresolved`]); `None` = no such model this report.
     pub bins: Option<(f64, f64)>,
+    /// The detector's NMS half-window in (range, range-rate) bins as the
+    /// report states it (`DetectorOperatingData::nms`); when set it replaces
+    /// the configured window of [`crate::unresolved`].
+    pub nms_window_bins: Option<(f64, f64)>,
     /// The report's resolution in range and range rate, `(m, m/s)`
     /// (`DetectionReport::operating`): the unit of the main-lobe reach in
     /// [`crate::unresolved`]; `None` = no reach.

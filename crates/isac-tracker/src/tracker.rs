@@ -192,6 +192,10 @@ fn observations<const N: usize, const M: usize, O: BistaticModel<N, M>>(
             report.operating.range_resolution_m,
             report.operating.range_rate_resolution_mps,
         )),
+        nms_window_bins: report
+            .operating
+            .nms
+            .map(|n| (f64::from(n.range_bins), f64::from(n.doppler_bins))),
         ..Observations::default()
     };
     for d in &report.detections {

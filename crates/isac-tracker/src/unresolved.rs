@@ -18,8 +18,9 @@
 //! difference of the two predicted measurements with the sum of their
 //! state-only variances (as the notch model, the detector's own error is far
 //! below the window), and `w` the suppression window of the report
-//! (`range_bin_m x unresolved_range_bins`,
-//! `range_rate_bin_mps x unresolved_range_rate_bins`), widened with
+//! (`range_bin_m x` its stated NMS range bins, `range_rate_bin_mps x` its
+//! Doppler bins; `unresolved_range_bins` / `unresolved_range_rate_bins` for
+//! a report that states none), widened with
 //! `unresolved_mainlobe_reach` by the stronger echo's main-lobe reach: the
 //! local-maximum NMS compares every cell of the window, so track `j` still
 //! suppresses `i` from `x` resolution cells past the window while its Hann
@@ -114,14 +115,15 @@ impl UnresolvedModel {
         let Some((range_bin_m, rate_bin_mps)) = obs.bins else {
             return out;
         };
-        if self.range_bins <= 0.0 && self.range_rate_bins <= 0.0 {
+        // The report's own window when it states one, else the configured.
+        let (range_bins, rate_bins) = obs
+            .nms_window_bins
+            .unwrap_or((self.range_bins, self.range_rate_bins));
+        if range_bins <= 0.0 && rate_bins <= 0.0 {
             // The window is the peak cell alone: nothing is suppressed.
             return out;
         }
-        let (w_r, w_v) = (
-            self.range_bins * range_bin_m,
-            self.range_rate_bins * rate_bin_mps,
-        );
+        let (w_r, w_v) = (range_bins * range_bin_m, rate_bins * rate_bin_mps);
         let predicted: Vec<_> = hyps.iter().map(range_and_rate).collect();
         for (i, p_i) in out.iter_mut().enumerate() {
             let Some([(r_i, vr_i), (v_i, vv_i)]) = predicted[i] else {

@@ -145,6 +145,7 @@ fn pda_and_jpda_with_one_detection_pd1_no_clutter_are_the_kalman_filter() {
         elevation_rad: vec![0.0],
         notch_halfwidth_mps: None,
         bins: None,
+        nms_window_bins: None,
         resolution: None,
         sigmas: Vec::new(),
     };
@@ -176,6 +177,7 @@ fn pda_weights_match_closed_form() {
         elevation_rad: vec![0.0, 0.0],
         notch_halfwidth_mps: None,
         bins: None,
+        nms_window_bins: None,
         resolution: None,
         sigmas: Vec::new(),
     };
@@ -207,6 +209,7 @@ fn jpda_marginals_sum_to_one_and_match_hand_enumeration() {
         elevation_rad: vec![0.0, 0.0],
         notch_halfwidth_mps: None,
         bins: None,
+        nms_window_bins: None,
         resolution: None,
         sigmas: Vec::new(),
     };

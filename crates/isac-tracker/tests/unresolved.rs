@@ -265,3 +265,31 @@ fn a_zero_window_is_a_detector_that_suppresses_no_neighbour() {
     let p = u.resolved_probabilities(&tracks, &hypotheses(&tracks, &obs), &obs);
     assert_eq!(p, vec![1.0, 1.0]);
 }
+
+#[test]
+fn the_reports_stated_window_replaces_the_configured_one() {
+    // The merged pair (dR 13.1 m, dv 0.19 m/s) under the configured 14 x 5
+    // bins is merged. A report that states a 5 x 1 bin window (6.1 m,
+    // 0.071 m/s) resolves it; one that states 14 x 5 merges it even when the
+    // tracker was configured with no window at all.
+    let tracks = merged_pair();
+    let u = model_for_detector();
+    let stated = |bins: (f64, f64)| Observations {
+        nms_window_bins: Some(bins),
+        ..report()
+    };
+    let narrow = stated((5.0, 1.0));
+    let p = u.resolved_probabilities(&tracks, &hypotheses(&tracks, &narrow), &narrow);
+    assert!(p[1] > 0.999, "{p:?}");
+    let none = UnresolvedModel {
+        range_bins: 0.0,
+        range_rate_bins: 0.0,
+        ..u
+    };
+    let obs = report();
+    let p = none.resolved_probabilities(&tracks, &hypotheses(&tracks, &obs), &obs);
+    assert_eq!(p, vec![1.0, 1.0]);
+    let wide = stated((14.0, 5.0));
+    let p = none.resolved_probabilities(&tracks, &hypotheses(&tracks, &wide), &wide);
+    assert!(p[1] < 1e-6, "{p:?}");
+}

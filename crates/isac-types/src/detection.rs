@@ -93,6 +93,35 @@ pub struct ArrayGeometry {
     pub wavelength_m: f64,
 }
 
+/// Which non-maximum-suppression rule the detector runs (its
+/// `detector.nms_mode`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum NmsRuleKind {
+    /// No map cell of the window around a crossing is larger (the paper's "NMS-merged").
+    LocalMax,
+    /// The strongest crossing suppresses weaker crossings within the window.
+    Greedy,
+    /// 3 x 3 peaks, kept unless a stronger echo's Hann response predicts them
+    /// to within `lobe_margin_db`.
+    Lobe,
+}
+
+/// The detector's non-maximum suppression, as a consumer needs it to know
+/// which of two close targets can be reported (a tracker's unresolved-target
+/// model).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct NmsWindow {
+    /// Half-window in range bins of the map.
+    pub range_bins: u32,
+    /// Half-window in Doppler (range-rate) bins of the map.
+    pub doppler_bins: u32,
+    /// The rule.
+    pub rule: NmsRuleKind,
+    /// The lobe rule's margin, dB (0 under the other rules).
+    pub lobe_margin_db: f64,
+}
+
 /// What the detector tells its consumers about how it operates: what a
 /// tracker or C2 adapter behind a real sensing node would learn from the
 /// node, never from the scenario or the truth.
@@ -116,6 +145,10 @@ pub struct DetectorOperatingData {
     pub sigmas: MeasurementSigmas,
     /// The receive array.
     pub array: ArrayGeometry,
+    /// Its non-maximum suppression (absent in reports written before it was
+    /// carried, and in synthetic reports no detector produced).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub nms: Option<NmsWindow>,
 }
 
 impl DetectorOperatingData {
@@ -141,6 +174,7 @@ impl DetectorOperatingData {
                 spacing_m: 0.5 * wavelength_m,
                 wavelength_m,
             },
+            nms: None,
         }
     }
 }

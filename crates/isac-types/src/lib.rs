@@ -24,7 +24,7 @@ pub use config::FieldError;
 pub use curve::{PdCurve, PdCurvePoint};
 pub use detection::{
     ArrayGeometry, Detection, DetectionReport, DetectorOperatingData, MeasurementSigmas,
-    DETECTION_SCHEMA_VERSION,
+    NmsRuleKind, NmsWindow, DETECTION_SCHEMA_VERSION,
 };
 pub use frame::CpiFrame;
 pub use geometry::{ArrayFrame, BistaticGeometry, Measurement};
