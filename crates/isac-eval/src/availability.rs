@@ -95,8 +95,12 @@ pub fn nearest_detections(
     gate: f64,
 ) -> Vec<Option<usize>> {
     let d2 = distances(states, report, sigmas, range_bias_m, true);
-    let m = report.detections.len();
-    (0..states.len())
+    nearest(&d2, states.len(), report.detections.len(), gate)
+}
+
+/// Per row of the `n x m` distances, the nearest column within `gate`.
+fn nearest(d2: &[f64], n: usize, m: usize, gate: f64) -> Vec<Option<usize>> {
+    (0..n)
         .map(|i| {
             (0..m)
                 .filter(|&k| d2[i * m + k] <= gate)
@@ -106,17 +110,10 @@ pub fn nearest_detections(
 }
 
 fn one_side(d2: &[f64], n: usize, m: usize, gate: f64) -> (Vec<bool>, Option<bool>) {
-    let feasible: Vec<bool> = d2.iter().map(|&d| d <= gate).collect();
     let a = assign(d2, n, m, gate);
     let available = a.iter().map(|s| s.is_some()).collect();
     let contested = (n >= 2).then(|| {
-        let nearest: Vec<Option<usize>> = (0..n)
-            .map(|i| {
-                (0..m)
-                    .filter(|&k| feasible[i * m + k])
-                    .min_by(|&a, &b| d2[i * m + a].total_cmp(&d2[i * m + b]))
-            })
-            .collect();
+        let nearest = nearest(d2, n, m, gate);
         (0..n).any(|i| nearest[i].is_some() && (i + 1..n).any(|j| nearest[j] == nearest[i]))
     });
     (available, contested)

@@ -11,7 +11,7 @@ use crate::resolvable::{
 use isac_eval::assign_detections;
 use isac_phy::NmsMode;
 use isac_scenario::Scenario;
-use isac_types::{DetectionReport, Vec3};
+use isac_types::DetectionReport;
 use serde::Serialize;
 
 /// One target's row.
@@ -98,12 +98,7 @@ impl DetectionSummary {
     pub fn add(&mut self, s: &Scenario, report: &DetectionReport) {
         let g = report.geometry;
         let tr = &s.tracker;
-        let (idx, states): (Vec<usize>, Vec<(Vec3, Vec3)>) = s
-            .targets
-            .iter()
-            .enumerate()
-            .filter_map(|(i, t)| Some((i, t.trajectory.state_at(report.t)?)))
-            .unzip();
+        let (idx, states) = s.live_states_at(report.t);
         let sigmas = crate::scoring::scoring_settings(tr).sigmas;
         let assignment = assign_detections(&states, report, &sigmas, tr.range_bias_m, tr.gate);
         let echoes: Vec<Echo> = idx

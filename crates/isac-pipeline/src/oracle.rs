@@ -26,7 +26,7 @@ use anyhow::Result;
 use isac_eval::{assign_detections, nearest_detections};
 use isac_scenario::Scenario;
 use isac_tracker::Tracker;
-use isac_types::{DetectionReport, TrackRecord, Vec3};
+use isac_types::{DetectionReport, TrackRecord};
 use serde::{Deserialize, Serialize};
 
 /// Which detections each target's own tracker is fed.
@@ -105,12 +105,7 @@ pub fn oracle_tracks(
     let mut counts = OracleCounts::default();
     let mut out = Vec::new();
     for r in reports {
-        let (idx, states): (Vec<usize>, Vec<(Vec3, Vec3)>) = s
-            .targets
-            .iter()
-            .enumerate()
-            .filter_map(|(i, t)| Some((i, t.trajectory.state_at(r.t)?)))
-            .unzip();
+        let (idx, states) = s.live_states_at(r.t);
         let slots = match mode {
             Oracle::Nearest => nearest_detections(&states, r, &sigmas, bias, gate),
             _ => assign_detections(&states, r, &sigmas, bias, gate),

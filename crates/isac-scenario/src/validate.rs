@@ -541,6 +541,16 @@ impl Scenario {
         }
     }
 
+    /// The targets live at `t_s`: their indices into `targets` and their
+    /// true `(position m, velocity m/s)`, in target order.
+    pub fn live_states_at(&self, t_s: f64) -> (Vec<usize>, Vec<(Vec3, Vec3)>) {
+        self.targets
+            .iter()
+            .enumerate()
+            .filter_map(|(i, t)| Some((i, t.trajectory.state_at(t_s)?)))
+            .unzip()
+    }
+
     /// Truth of every live target at the reference time of CPI `cpi`.
     pub fn truth_at_cpi(&self, cpi: u64) -> Vec<isac_types::TruthSample> {
         let t = self.cpi_time_s(cpi);
