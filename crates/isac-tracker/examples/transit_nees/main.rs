@@ -11,7 +11,9 @@
 //! current posterior, N iterations), `truthlin` (the EKF linearized at the
 //! true state: what the filter would report with no linearization error),
 //! `norr` (the EKF told the range rate is worthless, sigma 100 m/s),
-//! `truthlin_norr` and `splitN` (Huber's 3-way Gaussian-sum split of the
+//! `truthlin_norr`, `consider` (range and angles first, then the range rate
+//! with its gain on the velocity only, its position columns considered in
+//! the innovation variance) and `splitN` (Huber's 3-way Gaussian-sum split of the
 //! prior along its N largest eigenvectors, second-order EKF per component,
 //! reduced to one Gaussian after each update), `slrN` / `slr5_N` (iterated
 //! posterior linearization by statistical linear regression with the third-
@@ -77,10 +79,41 @@ fn split_models(model: &Bistatic3d) -> (Bistatic3d, Bistatic3d) {
     (m1, m2)
 }
 
+/// The range-rate row alone, with its gain on the velocity only: the
+/// position columns of its Jacobian enter the innovation variance and the
+/// Joseph-form covariance, but the range rate no longer moves the position.
+fn consider_range_rate(
+    prior: &GaussianState<6>,
+    z: &Vector<4>,
+    model: &Bistatic3d,
+) -> GaussianState<6> {
+    use isac_tracker::RANGE_RATE_ROW as RR;
+    let h = model.jacobian(&prior.mean).row(RR).into_owned();
+    let r = model.noise_covariance()[(RR, RR)];
+    let p = &prior.covariance;
+    let s = (h * p * h.transpose())[(0, 0)] + r;
+    let nu = model.residual(z, &model.function(&prior.mean))[RR];
+    let mut k = p * h.transpose() / s;
+    for i in 0..3 {
+        k[i] = 0.0;
+    }
+    let a = Matrix::<6, 6>::identity() - k * h;
+    let pc = a * p * a.transpose() + k * k.transpose() * r;
+    GaussianState::new(prior.mean + k * nu, (pc + pc.transpose()) * 0.5, prior.t_s)
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let arm = args.first().cloned().unwrap_or("ekf".into());
-    let known = ["ekf", "so", "ckf", "norr", "truthlin", "truthlin_norr"];
+    let known = [
+        "ekf",
+        "so",
+        "ckf",
+        "norr",
+        "truthlin",
+        "truthlin_norr",
+        "consider",
+    ];
     let iplf_ok = arm
         .strip_prefix("iplf")
         .is_some_and(|n| n.parse::<usize>().is_ok_and(|n| n > 0));
@@ -284,6 +317,14 @@ fn main() {
                 let a = Matrix::<6, 6>::identity() - k * h;
                 let pc = a * pred.covariance * a.transpose() + k * rr * k.transpose();
                 est = GaussianState::new(pred.mean + k * nu, (pc + pc.transpose()) * 0.5, pred.t_s);
+            } else if arm == "consider" {
+                // Range and angles first; then the range rate updates the
+                // velocity only, its position columns "considered" (in the
+                // innovation variance, not the gain).
+                let (m1, _) = split_models(&model);
+                let mp = ekf.predict_measurement(&pred, &m1).expect("PD");
+                let mid = ekf.update(&pred, &mp, &m1.residual(&z, &mp.mean), &m1);
+                est = consider_range_rate(&mid, &z, &model);
             } else if arm == "norr" {
                 let m2 = model.with_sigmas(Sigmas {
                     range_rate_mps: 100.0,
