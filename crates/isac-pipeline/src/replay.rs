@@ -9,8 +9,9 @@
 //!
 //! `eval.*` keys: `eval.timeline` (`sensor` | `wall`), `eval.dilation`,
 //! `eval.ttl_s`, `eval.poll_s`, `eval.oracle` (`off` | `own` | `nearest`:
-//! one tracker per target fed by the truth, [`crate::oracle`]), and any field of `isac_eval::EvalConfig`
-//! (`eval.scoring_gate_m`, `eval.gospa.c_m`, `eval.distance`, ...).
+//! one tracker per target fed by the truth, [`crate::oracle`]), and any
+//! field of `isac_eval::EvalConfig` (`eval.scoring_gate_m`, `eval.gospa.c_m`,
+//! `eval.distance`, ...).
 //!
 //! On the sensor timeline the tracker steps CPI by CPI exactly as in the run
 //! and every published record is scored at its CPI time, so a replay with
