@@ -30,12 +30,32 @@ pub struct PowerMap<'a> {
 /// # Panics
 /// If the map is smaller than `rows * cols` or `c` lies outside it.
 pub fn is_local_maximum(c: &Crosser, map: &PowerMap, range_bins: u32, doppler_bins: u32) -> bool {
+    let v0 = map.power[(c.row * map.cols + c.col) as usize];
+    all_in_window(c, map, range_bins, doppler_bins, |_, r, col, v| {
+        !outranks(v, (r, col), v0, (c.row, c.col))
+    })
+}
+
+/// Visit the cells of `c`'s `(2 range_bins + 1) x (2 doppler_bins + 1)`
+/// window, Doppler row by row (cyclic) and range column by column (clipped),
+/// as `f(i, row, col, power)` with `i` the window row (0 = `doppler_bins`
+/// rows below `c`); stop at the first `false`. True when every visit was.
+///
+/// # Panics
+/// If the map is smaller than `rows * cols` or `c` lies outside it.
+#[inline]
+fn all_in_window(
+    c: &Crosser,
+    map: &PowerMap,
+    range_bins: u32,
+    doppler_bins: u32,
+    mut f: impl FnMut(u32, u32, u32, f32) -> bool,
+) -> bool {
     let (rows, cols) = (map.rows, map.cols);
     assert!(
         c.row < rows && c.col < cols,
         "localmax: cell outside the map"
     );
-    let v0 = map.power[(c.row * cols + c.col) as usize];
     let c_lo = c.col.saturating_sub(range_bins);
     let c_hi = (c.col + range_bins).min(cols - 1);
     let span = (2 * doppler_bins + 1).min(rows);
@@ -43,8 +63,7 @@ pub fn is_local_maximum(c: &Crosser, map: &PowerMap, range_bins: u32, doppler_bi
         let r = (c.row + rows - (doppler_bins % rows) + i) % rows;
         let line = &map.power[(r * cols) as usize..((r + 1) * cols) as usize];
         for col in c_lo..=c_hi {
-            let v = line[col as usize];
-            if v > v0 || (v == v0 && (r, col) < (c.row, c.col)) {
+            if !f(i, r, col, line[col as usize]) {
                 return false;
             }
         }
@@ -156,43 +175,33 @@ pub fn is_lobe_resolved(
     doppler_bins: u32,
     rule: &LobeRule,
 ) -> bool {
-    let (rows, cols) = (map.rows, map.cols);
     assert!(
-        c.row < rows && c.col < cols,
+        c.row < map.rows && c.col < map.cols,
         "localmax: cell outside the map"
     );
     if !is_peak(map, c.row, c.col) {
         return false;
     }
+    let cols = map.cols;
     let v0 = map.power[(c.row * cols + c.col) as usize];
-    let c_lo = c.col.saturating_sub(range_bins);
-    let c_hi = (c.col + range_bins).min(cols - 1);
-    let span = (2 * doppler_bins + 1).min(rows);
     let mut explained_by: Vec<(u32, u32)> = Vec::new();
-    for i in 0..span {
-        let r = (c.row + rows - (doppler_bins % rows) + i) % rows;
-        let line = &map.power[(r * cols) as usize..((r + 1) * cols) as usize];
-        for col in c_lo..=c_hi {
-            if !outranks(line[col as usize], (r, col), v0, (c.row, c.col)) {
-                continue;
-            }
-            let (pr, pc, walked) = climb(map, r, col);
-            if explained_by.contains(&(pr, pc)) {
-                continue;
-            }
-            explained_by.push((pr, pc));
-            let peak = f64::from(map.power[(pr * cols + pc) as usize]);
-            let dd = f64::from(i) - f64::from(doppler_bins) + walked as f64;
-            let dr = f64::from(pc) - f64::from(c.col);
-            let predicted = peak
-                * (rule.response)(dr / rule.range_bins_per_cell)
-                * (rule.response)(dd / rule.doppler_bins_per_cell);
-            if f64::from(v0) <= rule.margin * predicted {
-                return false;
-            }
+    all_in_window(c, map, range_bins, doppler_bins, |i, r, col, v| {
+        if !outranks(v, (r, col), v0, (c.row, c.col)) {
+            return true;
         }
-    }
-    true
+        let (pr, pc, walked) = climb(map, r, col);
+        if explained_by.contains(&(pr, pc)) {
+            return true;
+        }
+        explained_by.push((pr, pc));
+        let peak = f64::from(map.power[(pr * cols + pc) as usize]);
+        let dd = f64::from(i) - f64::from(doppler_bins) + walked as f64;
+        let dr = f64::from(pc) - f64::from(c.col);
+        let predicted = peak
+            * (rule.response)(dr / rule.range_bins_per_cell)
+            * (rule.response)(dd / rule.doppler_bins_per_cell);
+        f64::from(v0) > rule.margin * predicted
+    })
 }
 
 /// Append to `kept` every cell of `cells` that [`is_lobe_resolved`] keeps,

@@ -508,24 +508,35 @@ impl<'a> PerReader<'a> {
         self.unconstrained_octets(what)
     }
 
-    /// Skip the extension additions of a SEQUENCE whose extension bit was
-    /// set: the presence bitmap, then one open type per present addition.
-    /// Returns how many were skipped.
-    pub fn skip_extensions(&mut self, what: &str) -> DResult<usize> {
+    /// The extension additions of a SEQUENCE whose extension bit was set:
+    /// the presence bitmap, then one open type per present addition. One
+    /// entry per bit of the bitmap, with the addition's octets when present.
+    pub fn extension_additions(
+        &mut self,
+        what: &str,
+    ) -> DResult<Vec<Option<std::borrow::Cow<'a, [u8]>>>> {
         let n = self.normally_small(what)? as usize + 1;
         if n > self.remaining_bits() {
             return Err(self.err(what, DecodeErrorKind::Truncated));
         }
-        let mut present = 0;
+        let mut present = Vec::with_capacity(n);
         for _ in 0..n {
-            if self.bit(what)? {
-                present += 1;
-            }
+            present.push(self.bit(what)?);
         }
-        for _ in 0..present {
-            self.open(what)?;
-        }
-        Ok(present)
+        present
+            .into_iter()
+            .map(|p| p.then(|| self.open(what)).transpose())
+            .collect()
+    }
+
+    /// Skip the extension additions of a SEQUENCE whose extension bit was
+    /// set ([`PerReader::extension_additions`]). Returns how many were skipped.
+    pub fn skip_extensions(&mut self, what: &str) -> DResult<usize> {
+        Ok(self
+            .extension_additions(what)?
+            .iter()
+            .filter(|a| a.is_some())
+            .count())
     }
 
     /// A SEQUENCE OF count with `SIZE(lb..=ub)`, checked against the input

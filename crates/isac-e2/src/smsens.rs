@@ -24,7 +24,7 @@ use crate::codec::RicIndication;
 use crate::per::{DResult, DecodeError, DecodeErrorKind, PerReader, PerWriter};
 use isac_types::{
     ArrayFrame, ArrayGeometry, BistaticGeometry, Detection, DetectionReport, DetectorOperatingData,
-    MeasurementSigmas, NmsRuleKind, NmsWindow, Vec3,
+    MeasurementSigmas, NmsMode, NmsWindow, Vec3,
 };
 
 /// The SM-SENS OID: an ITU-T X.667 UUID arc (`2.25.<uuid>`), usable without
@@ -95,9 +95,9 @@ fn nms_w(w: &mut PerWriter, n: &NmsWindow) {
     // NmsRule ::= ENUMERATED { localMax, greedy, lobe, ... }
     w.bit(false);
     let index = match n.rule {
-        NmsRuleKind::LocalMax => 0,
-        NmsRuleKind::Greedy => 1,
-        NmsRuleKind::Lobe => 2,
+        NmsMode::LocalMax => 0,
+        NmsMode::Greedy => 1,
+        NmsMode::Lobe => 2,
     };
     w.constrained(index, 0, 2);
     f64w(w, n.lobe_margin_db);
@@ -111,9 +111,9 @@ fn nms_r(r: &mut PerReader) -> DResult<NmsWindow> {
         return Err(r.unsupported("NmsRule", "extension value"));
     }
     let rule = match r.constrained(0, 2, "NmsRule")? {
-        0 => NmsRuleKind::LocalMax,
-        1 => NmsRuleKind::Greedy,
-        2 => NmsRuleKind::Lobe,
+        0 => NmsMode::LocalMax,
+        1 => NmsMode::Greedy,
+        2 => NmsMode::Lobe,
         k => return Err(r.invalid("NmsRule", format!("index {k} of 0..=2"))),
     };
     let lobe_margin_db = f64r(r, "lobeMargin")?;
@@ -130,30 +130,15 @@ fn nms_r(r: &mut PerReader) -> DResult<NmsWindow> {
 /// bit: the presence bitmap, then an open type per present addition. The
 /// first is `nms`; later ones (a newer peer's) are skipped.
 fn operating_extensions(r: &mut PerReader) -> DResult<Option<NmsWindow>> {
-    let what = "DetectorOperatingData";
-    let n = r.normally_small(what)? as usize + 1;
-    if n > r.remaining_bits() {
-        return Err(r.err(what, DecodeErrorKind::Truncated));
-    }
-    let mut present = Vec::with_capacity(n.min(64));
-    for _ in 0..n {
-        present.push(r.bit(what)?);
-    }
-    let mut nms = None;
-    for (i, &p) in present.iter().enumerate() {
-        if !p {
-            continue;
+    let additions = r.extension_additions("DetectorOperatingData")?;
+    match additions.first() {
+        Some(Some(bytes)) => {
+            let mut inner = PerReader::new(bytes);
+            let nms = nms_r(&mut inner)?;
+            done(&inner, nms).map(Some)
         }
-        let bytes = r.open("nms")?;
-        if i == 0 {
-            let mut inner = PerReader::new(&bytes);
-            nms = Some(nms_r(&mut inner)?);
-            if inner.remaining_bits() >= 8 {
-                return Err(inner.invalid("nms", "trailing octets in the open type"));
-            }
-        }
+        _ => Ok(None),
     }
-    Ok(nms)
 }
 
 /// E2SM-SENS-RANfunction-Definition.

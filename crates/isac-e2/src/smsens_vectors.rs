@@ -13,7 +13,7 @@ use crate::smsens::{
     ActionDefinition, EventTrigger, IndicationHeader, IndicationMessage, RanFunctionDefinition,
 };
 use crate::vectors::sample_report;
-use isac_types::{DetectorOperatingData, NmsRuleKind, NmsWindow, Vec3};
+use isac_types::{DetectorOperatingData, NmsMode, NmsWindow, Vec3};
 use serde_json::{json, Map, Value};
 
 /// One SM-SENS value of any of the module's top-level types.
@@ -81,9 +81,9 @@ fn operating(o: &DetectorOperatingData) -> Value {
     });
     if let Some(n) = &o.nms {
         let rule = match n.rule {
-            NmsRuleKind::LocalMax => "localMax",
-            NmsRuleKind::Greedy => "greedy",
-            NmsRuleKind::Lobe => "lobe",
+            NmsMode::LocalMax => "localMax",
+            NmsMode::Greedy => "greedy",
+            NmsMode::Lobe => "lobe",
         };
         v["nms"] = json!({
             "rangeBins": n.range_bins,
@@ -269,7 +269,7 @@ pub fn sample_sens() -> Vec<(&'static str, SensValue)> {
                 Some(NmsWindow {
                     range_bins: 14,
                     doppler_bins: 5,
-                    rule: NmsRuleKind::Lobe,
+                    rule: NmsMode::Lobe,
                     lobe_margin_db: 3.0,
                 }),
             ))),
@@ -288,7 +288,7 @@ pub fn sample_sens() -> Vec<(&'static str, SensValue)> {
                 Some(NmsWindow {
                     range_bins: u32::MAX,
                     doppler_bins: 0,
-                    rule: NmsRuleKind::LocalMax,
+                    rule: NmsMode::LocalMax,
                     lobe_margin_db: 0.0,
                 }),
             ))),

@@ -17,23 +17,9 @@ pub enum CapacityMode {
     Adaptive,
 }
 
-/// How NMS merges CFAR crossings (`detector.nms_mode`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum NmsMode {
-    /// A crossing survives only if no cell of the map in its NMS window,
-    /// crossing or not, is larger (the paper's "NMS-merged"; the default).
-    LocalMax,
-    /// Greedy over crossings only: the strongest crossing suppresses weaker
-    /// crossings within the radius (the chain's behaviour before issue 11).
-    Greedy,
-    /// Local maxima of their 3 x 3 neighbourhood, kept unless a stronger
-    /// echo's Hann response predicts them to within `nms_lobe_margin_db`
-    /// ([`isac_dsp::localmax::is_lobe_resolved`]): separates echoes closer
-    /// than the window (diagonal neighbours in range and Doppler) without
-    /// splitting one echo's flanks. Needs Hann windows on both axes.
-    Lobe,
-}
+/// How NMS merges CFAR crossings (`detector.nms_mode`); the reports state
+/// it in their operating data, so the type is `isac_types`'.
+pub use isac_types::NmsMode;
 
 /// Taper applied before a transform.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

@@ -10,7 +10,7 @@ use isac_dsp::gamma::OrderStatistic;
 use isac_dsp::sync::ToneGrid;
 use isac_dsp::window::Window;
 use isac_dsp::zoom::ZoomIdft;
-use isac_types::{ArrayGeometry, BistaticGeometry, DetectorOperatingData, NmsRuleKind, NmsWindow};
+use isac_types::{ArrayGeometry, BistaticGeometry, DetectorOperatingData, NmsWindow};
 use num_complex::Complex32;
 use rustfft::{Fft, FftPlanner};
 use serde::Serialize;
@@ -210,11 +210,7 @@ impl PhyStage {
             nms: Some(NmsWindow {
                 range_bins: d.nms_range_bins as u32,
                 doppler_bins: d.nms_doppler_bins as u32,
-                rule: match d.nms_mode {
-                    crate::config::NmsMode::Greedy => NmsRuleKind::Greedy,
-                    crate::config::NmsMode::LocalMax => NmsRuleKind::LocalMax,
-                    crate::config::NmsMode::Lobe => NmsRuleKind::Lobe,
-                },
+                rule: d.nms_mode,
                 lobe_margin_db: match d.nms_mode {
                     crate::config::NmsMode::Lobe => d.nms_lobe_margin_db,
                     _ => 0.0,

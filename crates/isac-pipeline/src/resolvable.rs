@@ -52,6 +52,16 @@ pub struct MapLimits {
 }
 
 impl MapLimits {
+    /// True when the echo lies inside the processed excess-range gate.
+    fn on_map(&self, e: &Echo) -> bool {
+        e.excess_range_m >= self.range_gate_m[0] && e.excess_range_m <= self.range_gate_m[1]
+    }
+
+    /// True when the echo's (folded) range rate is inside the zero-Doppler notch.
+    fn in_notch(&self, e: &Echo) -> bool {
+        self.fold(e.range_rate_mps).abs() < self.notch_halfwidth_mps
+    }
+
     /// `x` folded into `[-span/2, span/2)`.
     fn fold(&self, x: f64) -> f64 {
         let s = self.span_range_rate_mps;
@@ -74,15 +84,12 @@ pub fn bistatic_strength(rcs_dbsm: f64, r_tx_m: f64, r_rx_m: f64) -> f64 {
 /// power than its peak into its NMS window (of equal power, the earlier one
 /// wins).
 pub fn resolvable(echoes: &[Echo], lim: &MapLimits) -> Vec<bool> {
-    let in_gate = |e: &Echo| {
-        e.excess_range_m >= lim.range_gate_m[0] && e.excess_range_m <= lim.range_gate_m[1]
-    };
     echoes
         .iter()
         .enumerate()
         .map(|(i, e)| {
-            in_gate(e)
-                && lim.fold(e.range_rate_mps).abs() >= lim.notch_halfwidth_mps
+            lim.on_map(e)
+                && !lim.in_notch(e)
                 && !echoes.iter().enumerate().any(|(j, o)| {
                     // `o`'s power at the cell of `e`'s window nearest to it.
                     let out_r =
@@ -93,7 +100,9 @@ pub fn resolvable(echoes: &[Echo], lim: &MapLimits) -> Vec<bool> {
                     let reach = o.strength
                         * hann_power_response(out_r / lim.range_resolution_m)
                         * hann_power_response(out_v / lim.range_rate_resolution_mps);
-                    j != i && in_gate(o) && (reach > e.strength || (reach == e.strength && j < i))
+                    j != i
+                        && lim.on_map(o)
+                        && (reach > e.strength || (reach == e.strength && j < i))
                 })
         })
         .collect()
@@ -123,10 +132,7 @@ pub struct LobeLimits {
 /// this peak's power `v0`, `v0 > margin x` that peak's power `x` its Hann
 /// response at the offset between the two peaks.
 pub fn resolvable_lobe(echoes: &[Echo], lim: &MapLimits, lobe: &LobeLimits) -> Vec<bool> {
-    let in_gate = |e: &Echo| {
-        e.excess_range_m >= lim.range_gate_m[0] && e.excess_range_m <= lim.range_gate_m[1]
-    };
-    let on_map: Vec<&Echo> = echoes.iter().filter(|e| in_gate(e)).collect();
+    let on_map: Vec<&Echo> = echoes.iter().filter(|e| lim.on_map(e)).collect();
     let response = |dr_m: f64, dv_mps: f64| {
         hann_power_response(dr_m / lim.range_resolution_m)
             * hann_power_response(lim.fold(dv_mps) / lim.range_rate_resolution_mps)
@@ -162,7 +168,7 @@ pub fn resolvable_lobe(echoes: &[Echo], lim: &MapLimits, lobe: &LobeLimits) -> V
     };
     let peaks: Vec<Option<((f64, f64), f64)>> = echoes
         .iter()
-        .map(|e| in_gate(e).then(|| climb(e)))
+        .map(|e| lim.on_map(e).then(|| climb(e)))
         .collect();
     let same = |a: (f64, f64), b: (f64, f64)| {
         (a.0 - b.0).abs() < 0.5 * br && lim.fold(a.1 - b.1).abs() < 0.5 * bv
@@ -174,7 +180,7 @@ pub fn resolvable_lobe(echoes: &[Echo], lim: &MapLimits, lobe: &LobeLimits) -> V
             let Some((m, v0)) = peaks[i] else {
                 return false;
             };
-            if lim.fold(e.range_rate_mps).abs() < lim.notch_halfwidth_mps {
+            if lim.in_notch(e) {
                 return false;
             }
             let owned_by_other = echoes.iter().enumerate().any(|(j, o)| {

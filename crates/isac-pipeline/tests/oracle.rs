@@ -10,17 +10,11 @@ use isac_types::{DetectionReport, Vec3};
 use std::path::Path;
 
 fn run_to(scene: &str, dir: &Path, seed: u64) {
+    let file = format!("{}/../../scenarios/{scene}", env!("CARGO_MANIFEST_DIR"));
     run(&RunOptions {
-        scenario_file: format!("{}/../../scenarios/{scene}", env!("CARGO_MANIFEST_DIR")),
         overrides: vec!["scene.duration_s=12.8".into()],
-        seed,
         out_dir: Some(dir.to_path_buf()),
-        progress: false,
-        e2: Default::default(),
-        c2: Default::default(),
-        pd_curve: None,
-        force: false,
-        budget: Default::default(),
+        ..RunOptions::new(file, seed)
     })
     .unwrap();
 }

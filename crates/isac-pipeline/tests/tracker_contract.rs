@@ -133,7 +133,7 @@ fn a_window_stated_in_the_reports_replaces_the_configured_one() {
             r.operating.nms = Some(isac_types::NmsWindow {
                 range_bins: 3,
                 doppler_bins: 1,
-                rule: isac_types::NmsRuleKind::LocalMax,
+                rule: isac_types::NmsMode::LocalMax,
                 lobe_margin_db: 0.0,
             });
             r

@@ -392,6 +392,13 @@ impl TrackerConfig {
         }
     }
 
+    /// The altitude variance floor in force: its direction, or `None` when
+    /// `altitude_variance_floor` is off.
+    pub fn altitude_floor(&self) -> Option<AltitudeFloorDirection> {
+        self.altitude_variance_floor
+            .then_some(self.altitude_floor_direction)
+    }
+
     /// Check every field; the error names the first unusable key (relative
     /// to `[tracker]`).
     pub fn validate(&self) -> Result<(), FieldError> {

@@ -131,9 +131,7 @@ where
             escape_separation_rad: (escape_allowed && cfg.elevation_birth_escape)
                 .then_some(cfg.elevation_birth_separation_deg.to_radians()),
             velocity_sigma_mps: cfg.birth_velocity_sigma_mps,
-            altitude_floor: cfg
-                .altitude_variance_floor
-                .then_some(cfg.altitude_floor_direction),
+            altitude_floor: cfg.altitude_floor(),
             existence: existence.then_some(ExistenceBirth {
                 birth_existence: cfg.birth_existence,
                 min_existence: cfg.birth_min_existence,
@@ -157,9 +155,7 @@ where
             confirm_m: cfg.confirm_m,
             confirm_n: cfg.confirm_n,
             snr_alpha: cfg.snr_average_weight,
-            altitude_floor: cfg
-                .altitude_variance_floor
-                .then_some(cfg.altitude_floor_direction),
+            altitude_floor: cfg.altitude_floor(),
             altitude_gate_rad: cfg
                 .altitude_gate
                 .then_some(cfg.altitude_gate_sigmas * cfg.sigma_elevation_deg.to_radians()),

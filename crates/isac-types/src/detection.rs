@@ -93,17 +93,22 @@ pub struct ArrayGeometry {
     pub wavelength_m: f64,
 }
 
-/// Which non-maximum-suppression rule the detector runs (its
-/// `detector.nms_mode`).
+/// How the detector's non-maximum suppression merges CFAR crossings
+/// (`detector.nms_mode`, and what a report states of it).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
-pub enum NmsRuleKind {
-    /// No map cell of the window around a crossing is larger (the paper's "NMS-merged").
+pub enum NmsMode {
+    /// A crossing survives only if no cell of the map in its NMS window,
+    /// crossing or not, is larger (the paper's "NMS-merged"; the default).
     LocalMax,
-    /// The strongest crossing suppresses weaker crossings within the window.
+    /// Greedy over crossings only: the strongest crossing suppresses weaker
+    /// crossings within the radius (the chain's behaviour before issue 11).
     Greedy,
-    /// 3 x 3 peaks, kept unless a stronger echo's Hann response predicts them
-    /// to within `lobe_margin_db`.
+    /// Local maxima of their 3 x 3 neighbourhood, kept unless a stronger
+    /// echo's Hann response predicts them to within the lobe margin
+    /// (`isac_dsp::localmax::is_lobe_resolved`): separates echoes closer
+    /// than the window (diagonal neighbours in range and Doppler) without
+    /// splitting one echo's flanks. Needs Hann windows on both axes.
     Lobe,
 }
 
@@ -117,7 +122,7 @@ pub struct NmsWindow {
     /// Half-window in Doppler (range-rate) bins of the map.
     pub doppler_bins: u32,
     /// The rule.
-    pub rule: NmsRuleKind,
+    pub rule: NmsMode,
     /// The lobe rule's margin, dB (0 under the other rules).
     pub lobe_margin_db: f64,
 }
