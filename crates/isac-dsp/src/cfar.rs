@@ -18,9 +18,11 @@
 //!    Each row holds at most `j-1` values below `LB`, so fewer than `k` values
 //!    of `R` are below it: `X_(k)(R) >= LB`; and `W` is a subset of `R`, so
 //!    `X_(k)(W) >= X_(k)(R) >= LB`. Hence `cut <= alpha LB` proves "no
-//!    crossing". The `m_i` are 1-D sliding order statistics (a sorted window
-//!    updated by one replace-and-shift per step) and `LB` a sliding minimum
-//!    over rows.
+//!    crossing". Any value not above `m_i` keeps the proof, so each `m_i` is
+//!    taken as the floor of the histogram bucket that holds it
+//!    ([`crate::rankbound`]: a sliding count over buckets a factor `1 + 2^-4`
+//!    wide, far cheaper than keeping each window sorted); `LB` is their
+//!    minimum over rows.
 //! 2. **Exact count.** For the remaining cells, because `x -> alpha * x` is
 //!    monotone in floating point, `alpha X_(k) < cut` iff at least `k` training
 //!    values satisfy `alpha * x < cut`: a branch-free count over contiguous
@@ -29,6 +31,7 @@
 //! Both steps give exactly the brute-force decision (the tests compare them on
 //! every cell). Maps must be NaN-free for exactness; a NaN never panics.
 
+use crate::rankbound::SlidingRankBound;
 use std::ops::Range;
 
 /// Guard and training half-widths of the 2-D window, in cells each side.
@@ -96,7 +99,7 @@ pub struct OsCfar {
     row_rank: usize,
     lb_rows: Vec<f32>,
     lb: Vec<f32>,
-    sorted: Vec<f32>,
+    rank_bound: SlidingRankBound,
     gather: Vec<f32>,
 }
 
@@ -112,61 +115,6 @@ crate::multiversion! {
     fn min_into / min_into_baseline(lb: &mut [f32], src: &[f32]) {
         for (l, &s) in lb.iter_mut().zip(src) {
             *l = l.min(s);
-        }
-    }
-}
-
-/// How many of `xs` are below `v` (for a sorted `xs`, the place where `v`
-/// goes before its equals): a branch-free count that vectorizes, faster than
-/// bisection on windows this short. Inlined into [`sliding_rank`]'s builds.
-#[inline(always)]
-fn count_lt(xs: &[f32], v: f32) -> usize {
-    xs.iter().map(|&x| (x < v) as u32).sum::<u32>() as usize
-}
-
-/// How many of `xs` are at most `v` (see [`count_lt`]).
-#[inline(always)]
-fn count_le(xs: &[f32], v: f32) -> usize {
-    xs.iter().map(|&x| (x <= v) as u32).sum::<u32>() as usize
-}
-
-crate::multiversion! {
-    /// The `j`-th smallest (0-based) of `row[c - hr ..= c + hr]` for the
-    /// `out.len()` centres `c = c0, c0 + 1, ..`, with `sorted` (`2 hr + 1` long)
-    /// as the sliding window kept in order.
-    fn sliding_rank / sliding_rank_baseline(
-        row: &[f32],
-        c0: usize,
-        hr: usize,
-        j: usize,
-        sorted: &mut [f32],
-        out: &mut [f32],
-    ) {
-        let s = sorted;
-        s.copy_from_slice(&row[c0 - hr..=c0 + hr]);
-        s.sort_unstable_by(f32::total_cmp);
-        out[0] = s[j];
-        let last = s.len() - 1;
-        for (i, o) in out.iter_mut().enumerate().skip(1) {
-            let c = c0 + i;
-            let old = row[c - 1 - hr];
-            let new = row[c + hr];
-            // Replace `old` by `new` keeping `s` sorted: find both places by
-            // counting and move the values between them in one memmove (an
-            // element-by-element shift, then bisection, was the CFAR's hottest loop).
-            let p = count_lt(s, old).min(last);
-            if new >= old {
-                // Values after p that are below `new` move one place left.
-                let q = p + count_lt(&s[p + 1..], new);
-                s.copy_within(p + 1..=q, p);
-                s[q] = new;
-            } else {
-                // Values before p that are above `new` move one place right.
-                let q = count_le(&s[..p], new);
-                s.copy_within(q..p, q + 1);
-                s[q] = new;
-            }
-            *o = s[j];
         }
     }
 }
@@ -213,7 +161,7 @@ impl OsCfar {
             row_rank,
             lb_rows: vec![0.0; rows * ncut],
             lb: vec![0.0; ncut],
-            sorted: vec![0.0; 2 * hr + 1],
+            rank_bound: SlidingRankBound::new(),
             gather: vec![0.0; n],
         }
     }
@@ -248,7 +196,7 @@ impl OsCfar {
         );
     }
 
-    /// Sliding `j`-th smallest of every row segment `[c - hr, c + hr]`, `c` in the gate.
+    /// A lower bound on the `j`-th smallest of every row segment `[c - hr, c + hr]`, `c` in the gate.
     fn row_bounds(&mut self, map: &[f32]) {
         let hr = self.window.half_range();
         let ncut = self.cut.len();
@@ -256,7 +204,7 @@ impl OsCfar {
         for d in 0..self.rows {
             let row = &map[d * self.cols..(d + 1) * self.cols];
             let out = &mut self.lb_rows[d * ncut..(d + 1) * ncut];
-            sliding_rank(row, self.cut.start, hr, j, &mut self.sorted, out);
+            self.rank_bound.run(row, self.cut.start, hr, j, out);
         }
     }
 
@@ -474,45 +422,14 @@ mod tests {
     }
 
     #[test]
-    fn sliding_rank_builds_agree_with_sorting_each_window() {
+    fn count_below_builds_agree_and_count() {
         let mut rng = ChaCha8Rng::seed_from_u64(21);
-        // Exponential powers, with ties (a quarter drawn from 8 levels).
-        let row: Vec<f32> = (0..600)
-            .map(|i| {
-                let x: f64 = Exp1.sample(&mut rng);
-                if i % 4 == 0 {
-                    (x * 2.0).floor() as f32
-                } else {
-                    x as f32
-                }
-            })
-            .collect();
-        let (hr, j, c0, n) = (42, 54, 42, 600 - 84);
-        let mut sorted = vec![0.0; 2 * hr + 1];
-        let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
-        sliding_rank(&row, c0, hr, j, &mut sorted, &mut a);
-        sliding_rank_baseline(&row, c0, hr, j, &mut sorted, &mut b);
-        for (i, (&x, &y)) in a.iter().zip(&b).enumerate() {
-            let mut w = row[c0 + i - hr..=c0 + i + hr].to_vec();
-            w.sort_by(f32::total_cmp);
-            assert_eq!(
-                (x.to_bits(), y.to_bits()),
-                (w[j].to_bits(), w[j].to_bits()),
-                "centre {i}"
-            );
+        let xs: Vec<f32> = (0..601).map(|_| -> f32 { Exp1.sample(&mut rng) }).collect();
+        for (alpha, cut) in [(2.0, 3.0), (2.9, 0.5), (1.0, 1e9)] {
+            let want = xs.iter().filter(|&&x| alpha * x < cut).count() as u32;
+            assert_eq!(count_below(&xs, alpha, cut), want);
+            assert_eq!(count_below_baseline(&xs, alpha, cut), want);
         }
-        assert_eq!(
-            count_lt(&row, 1.0),
-            row.iter().filter(|&&x| x < 1.0).count()
-        );
-        assert_eq!(
-            count_le(&row, 1.0),
-            row.iter().filter(|&&x| x <= 1.0).count()
-        );
-        assert_eq!(
-            count_below(&row, 2.0, 3.0),
-            count_below_baseline(&row, 2.0, 3.0)
-        );
     }
 
     #[test]

@@ -14,6 +14,7 @@
 //! | [`zoom`] | zero-padded inverse DFT evaluated on a contiguous band of bins (chirp-z or full FFT) |
 //! | [`gamma`] | order-statistic false-alarm integral and the closed-form OS-CFAR multiplier |
 //! | [`cfar`] | exact 2-D OS-CFAR over a gate with a provable lower-bound prefilter |
+//! | [`rankbound`] | sliding lower bound on a window's order statistic (bucket histogram), the CFAR prefilter's row bound |
 //! | [`nms`] | greedy non-maximum suppression with a cyclic Doppler axis |
 //! | [`localmax`] | local-maximum NMS (a crossing survives only if nothing in its window is larger) |
 //! | [`slowtime`] | slow-time low-pass of a deflation direction (no deflation ghost) |
@@ -30,6 +31,7 @@ pub mod gamma;
 pub mod interp;
 pub mod localmax;
 pub mod nms;
+pub mod rankbound;
 pub mod simd;
 pub mod slowtime;
 pub mod sync;
