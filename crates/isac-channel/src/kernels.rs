@@ -67,16 +67,92 @@ isac_dsp::multiversion! {
     }
 }
 
-/// Tones per register block of [`accumulate_rays`].
+/// Tones per register block of [`accumulate_rays_baseline`].
 const LANES: usize = 8;
 
-isac_dsp::multiversion! {
-    /// `acc[p] += sum_r steer[r][p] * tone[r]`, rays added in order: the same
-    /// operations per element as [`accumulate_ports`] ray after ray, but each
-    /// block of `LANES` tones of a port row stays in registers over all rays
-    /// (`steer` is `rays x ports`, `tr`/`ti` are `rays x tones`, `acc_*` are
-    /// `ports x tones`, `tones = acc_re.len() / ports`).
-    pub(crate) fn accumulate_rays / accumulate_rays_baseline(
+/// [`accumulate_rays`] in plain Rust, one register block at a time: the
+/// path without AVX2, and the reference of the AVX2 kernel. The same
+/// operations per element as [`accumulate_ports`] ray after ray, but each
+/// block of `LANES` tones of a port row stays in registers over all rays
+/// (`steer` is `rays x ports`, `tr`/`ti` are `rays x tones`, `acc_*` are
+/// `ports x tones`, `tones = acc_re.len() / ports`).
+pub(crate) fn accumulate_rays_baseline(
+    steer: &[Complex32],
+    ports: usize,
+    tr: &[f32],
+    ti: &[f32],
+    acc_re: &mut [f32],
+    acc_im: &mut [f32],
+) {
+    let t = acc_re.len() / ports;
+    let rays = steer.len() / ports;
+    let blocks = t / LANES * LANES;
+    let rows = acc_re.chunks_exact_mut(t).zip(acc_im.chunks_exact_mut(t));
+    for (p, (ar, ai)) in rows.enumerate() {
+        for k0 in (0..blocks).step_by(LANES) {
+            let mut a: [f32; LANES] = ar[k0..k0 + LANES].try_into().expect("block");
+            let mut b: [f32; LANES] = ai[k0..k0 + LANES].try_into().expect("block");
+            for r in 0..rays {
+                let s = steer[r * ports + p];
+                let xr = &tr[r * t + k0..r * t + k0 + LANES];
+                let xi = &ti[r * t + k0..r * t + k0 + LANES];
+                for l in 0..LANES {
+                    a[l] += s.re * xr[l] - s.im * xi[l];
+                    b[l] += s.re * xi[l] + s.im * xr[l];
+                }
+            }
+            ar[k0..k0 + LANES].copy_from_slice(&a);
+            ai[k0..k0 + LANES].copy_from_slice(&b);
+        }
+        for k in blocks..t {
+            for r in 0..rays {
+                let s = steer[r * ports + p];
+                let (xr, xi) = (tr[r * t + k], ti[r * t + k]);
+                ar[k] += s.re * xr - s.im * xi;
+                ai[k] += s.re * xi + s.im * xr;
+            }
+        }
+    }
+}
+
+/// `acc[p] += sum_r steer[r][p] * tone[r]`, rays added in order, with the same
+/// operations per element as [`accumulate_ports`] ray after ray (so the same
+/// bits as [`accumulate_rays_baseline`]). On AVX2 four 8-tone blocks of a port
+/// row stay in registers over all rays: the additions over rays are one
+/// dependency chain per block, and four chains keep the adder busy where one
+/// waits on its own latency (the compiler does not find this from plain Rust).
+pub(crate) fn accumulate_rays(
+    steer: &[Complex32],
+    ports: usize,
+    tr: &[f32],
+    ti: &[f32],
+    acc_re: &mut [f32],
+    acc_im: &mut [f32],
+) {
+    #[cfg(target_arch = "x86_64")]
+    if isac_dsp::simd::has_avx2() {
+        // SAFETY: the CPU has AVX2 (checked just above).
+        unsafe { avx2::accumulate_rays(steer, ports, tr, ti, acc_re, acc_im) };
+        return;
+    }
+    accumulate_rays_baseline(steer, ports, tr, ti, acc_re, acc_im);
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use num_complex::Complex32;
+    use std::arch::x86_64::*;
+
+    /// 8-tone blocks carried through the rays together.
+    const GROUP: usize = 4;
+
+    /// The AVX2 body of [`super::accumulate_rays`] (same shapes; the slices
+    /// are checked here once, so the loads below stay in bounds).
+    ///
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn accumulate_rays(
         steer: &[Complex32],
         ports: usize,
         tr: &[f32],
@@ -86,31 +162,50 @@ isac_dsp::multiversion! {
     ) {
         let t = acc_re.len() / ports;
         let rays = steer.len() / ports;
-        let blocks = t / LANES * LANES;
-        let rows = acc_re.chunks_exact_mut(t).zip(acc_im.chunks_exact_mut(t));
-        for (p, (ar, ai)) in rows.enumerate() {
-            for k0 in (0..blocks).step_by(LANES) {
-                let mut a: [f32; LANES] = ar[k0..k0 + LANES].try_into().expect("block");
-                let mut b: [f32; LANES] = ai[k0..k0 + LANES].try_into().expect("block");
+        assert!(acc_im.len() >= ports * t && tr.len() >= rays * t && ti.len() >= rays * t);
+        let grouped = t / (8 * GROUP) * (8 * GROUP);
+        for p in 0..ports {
+            let (ar, ai) = (
+                acc_re.as_mut_ptr().add(p * t),
+                acc_im.as_mut_ptr().add(p * t),
+            );
+            for k0 in (0..grouped).step_by(8 * GROUP) {
+                // SAFETY: `k0 + 32 <= t` within row `p` of `acc_*` and row `r` of `tr`/`ti`.
+                let mut a = [_mm256_setzero_ps(); GROUP];
+                let mut b = [_mm256_setzero_ps(); GROUP];
+                for g in 0..GROUP {
+                    a[g] = _mm256_loadu_ps(ar.add(k0 + 8 * g));
+                    b[g] = _mm256_loadu_ps(ai.add(k0 + 8 * g));
+                }
                 for r in 0..rays {
                     let s = steer[r * ports + p];
-                    let xr = &tr[r * t + k0..r * t + k0 + LANES];
-                    let xi = &ti[r * t + k0..r * t + k0 + LANES];
-                    for l in 0..LANES {
-                        a[l] += s.re * xr[l] - s.im * xi[l];
-                        b[l] += s.re * xi[l] + s.im * xr[l];
+                    let (sr, si) = (_mm256_set1_ps(s.re), _mm256_set1_ps(s.im));
+                    let (xr, xi) = (tr.as_ptr().add(r * t + k0), ti.as_ptr().add(r * t + k0));
+                    for g in 0..GROUP {
+                        let x = _mm256_loadu_ps(xr.add(8 * g));
+                        let y = _mm256_loadu_ps(xi.add(8 * g));
+                        let re = _mm256_sub_ps(_mm256_mul_ps(sr, x), _mm256_mul_ps(si, y));
+                        let im = _mm256_add_ps(_mm256_mul_ps(sr, y), _mm256_mul_ps(si, x));
+                        a[g] = _mm256_add_ps(a[g], re);
+                        b[g] = _mm256_add_ps(b[g], im);
                     }
                 }
-                ar[k0..k0 + LANES].copy_from_slice(&a);
-                ai[k0..k0 + LANES].copy_from_slice(&b);
+                for g in 0..GROUP {
+                    _mm256_storeu_ps(ar.add(k0 + 8 * g), a[g]);
+                    _mm256_storeu_ps(ai.add(k0 + 8 * g), b[g]);
+                }
             }
-            for k in blocks..t {
+            // The tail, tone by tone in the same order.
+            for k in grouped..t {
+                let (mut x, mut y) = (*ar.add(k), *ai.add(k));
                 for r in 0..rays {
                     let s = steer[r * ports + p];
-                    let (xr, xi) = (tr[r * t + k], ti[r * t + k]);
-                    ar[k] += s.re * xr - s.im * xi;
-                    ai[k] += s.re * xi + s.im * xr;
+                    let (u, v) = (tr[r * t + k], ti[r * t + k]);
+                    x += s.re * u - s.im * v;
+                    y += s.re * v + s.im * u;
                 }
+                *ar.add(k) = x;
+                *ai.add(k) = y;
             }
         }
     }
@@ -242,7 +337,7 @@ mod tests {
 
         // Three rays at once, blocked, against ray after ray (T and T + 3 tones:
         // with and without a remainder after the register blocks).
-        for t in [T, T + 3] {
+        for t in [T, T + 3, T + 40] {
             let rays = 3;
             let st: Vec<Complex32> = (0..rays * ports)
                 .map(|i| Complex32::new((i as f32 * 0.7).cos(), (i as f32 * 0.9).sin()))
