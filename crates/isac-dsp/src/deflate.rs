@@ -61,17 +61,6 @@ pub struct Deflator {
 }
 
 crate::multiversion! {
-    /// `acc += conj(a) * s` elementwise (the `H^H u` accumulation; the compiler
-    /// vectorizes this one well, unlike [`dot`]).
-    fn axpy_conj / axpy_conj_baseline(acc: &mut [Complex32], a: &[Complex32], s: Complex32) {
-        for (y, x) in acc.iter_mut().zip(a) {
-            y.re += x.re * s.re + x.im * s.im;
-            y.im += x.re * s.im - x.im * s.re;
-        }
-    }
-}
-
-crate::multiversion! {
     /// `out += w * s` elementwise (one direction's share of a deflated row).
     fn axpy / axpy_baseline(out: &mut [Complex32], w: &[Complex32], s: Complex32) {
         for (o, x) in out.iter_mut().zip(w) {
@@ -333,11 +322,7 @@ impl Deflator {
 
     /// `v = H_{c}^H u` where `u` is `self.tmp_rows`, written into `self.tmp_cols`.
     fn apply_adjoint(&mut self, h: &MatrixView, c: usize) {
-        self.tmp_cols.fill(Complex32::new(0.0, 0.0));
-        for r in 0..self.rows {
-            let s = self.tmp_rows[r];
-            axpy_conj(&mut self.tmp_cols, h.row(r), s);
-        }
+        crate::cplx::conj_combine(|r| h.row(r), &self.tmp_rows, &mut self.tmp_cols);
         for d in 0..c {
             // subtract conj(w_d) * (u_d^H u)
             let ud = &self.u[d * self.rows..(d + 1) * self.rows];
@@ -486,7 +471,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn avx2_and_baseline_axpys_agree_bit_for_bit() {
+    fn avx2_and_baseline_axpy_agree_bit_for_bit() {
         let mut rng = ChaCha8Rng::seed_from_u64(12);
         let g = Normal::new(0.0f32, 3.0).unwrap();
         let mut c = || Complex32::new(g.sample(&mut rng), g.sample(&mut rng));
@@ -498,11 +483,6 @@ mod tests {
                 .map(|z| (z.re.to_bits(), z.im.to_bits()))
                 .collect::<Vec<_>>()
         };
-        let (mut x, mut y) = (y0.clone(), y0.clone());
-        axpy_conj(&mut x, &a, s);
-        axpy_conj_baseline(&mut y, &a, s);
-        assert_eq!(bits(&x), bits(&y));
-        assert_eq!(x[3].re, y0[3].re + (a[3].re * s.re + a[3].im * s.im));
         let (mut x, mut y) = (y0.clone(), y0.clone());
         axpy(&mut x, &a, s);
         axpy_baseline(&mut y, &a, s);

@@ -10,6 +10,7 @@
 //! | module | kernel |
 //! |---|---|
 //! | [`window`] | tapers (rect, Hann, Blackman-Harris) |
+//! | [`cplx`] | interleaved-complex AVX2 kernels with the scalar reference's bits |
 //! | [`deflate`] | rank-K slow-time subspace removal by power iteration |
 //! | [`zoom`] | zero-padded inverse DFT evaluated on a contiguous band of bins (chirp-z or full FFT) |
 //! | [`gamma`] | order-statistic false-alarm integral and the closed-form OS-CFAR multiplier |
@@ -26,6 +27,7 @@
 
 pub mod angle;
 pub mod cfar;
+pub mod cplx;
 pub mod deflate;
 pub mod gamma;
 pub mod interp;

@@ -21,6 +21,7 @@
 //! is prepared once per CPI by [`ZoomIdft::prepare`] into a caller buffer and
 //! reused for every (occasion, port) row.
 
+use crate::cplx::{mul_in_place, mul_into};
 use num_complex::Complex32;
 use rustfft::{Fft, FftPlanner};
 use std::f64::consts::PI;
@@ -258,24 +259,6 @@ impl ZoomIdft {
                 inv.process_with_scratch(work, scratch);
                 mul_into(out, work, post);
             }
-        }
-    }
-}
-
-crate::multiversion! {
-    /// `out[i] = a[i] * b[i]` (complex), over the shortest of the three.
-    fn mul_into / mul_into_baseline(out: &mut [Complex32], a: &[Complex32], b: &[Complex32]) {
-        for ((o, &x), &y) in out.iter_mut().zip(a).zip(b) {
-            *o = x * y;
-        }
-    }
-}
-
-crate::multiversion! {
-    /// `a[i] *= b[i]` (complex).
-    fn mul_in_place / mul_in_place_baseline(a: &mut [Complex32], b: &[Complex32]) {
-        for (x, &y) in a.iter_mut().zip(b) {
-            *x *= y;
         }
     }
 }
