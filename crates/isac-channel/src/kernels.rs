@@ -104,13 +104,30 @@ pub(crate) fn accumulate_rays_baseline(
             ar[k0..k0 + LANES].copy_from_slice(&a);
             ai[k0..k0 + LANES].copy_from_slice(&b);
         }
-        for k in blocks..t {
-            for r in 0..rays {
-                let s = steer[r * ports + p];
-                let (xr, xi) = (tr[r * t + k], ti[r * t + k]);
-                ar[k] += s.re * xr - s.im * xi;
-                ai[k] += s.re * xi + s.im * xr;
-            }
+        accumulate_tones(steer, ports, p, blocks, tr, ti, ar, ai);
+    }
+}
+
+/// Tones `from..` of port row `p` (`ar`, `ai`), tone by tone, rays in order:
+/// the tail after the register blocks, in both builds.
+#[allow(clippy::too_many_arguments)]
+fn accumulate_tones(
+    steer: &[Complex32],
+    ports: usize,
+    p: usize,
+    from: usize,
+    tr: &[f32],
+    ti: &[f32],
+    ar: &mut [f32],
+    ai: &mut [f32],
+) {
+    let t = ar.len();
+    for k in from..t {
+        for r in 0..steer.len() / ports {
+            let s = steer[r * ports + p];
+            let (xr, xi) = (tr[r * t + k], ti[r * t + k]);
+            ar[k] += s.re * xr - s.im * xi;
+            ai[k] += s.re * xi + s.im * xr;
         }
     }
 }
@@ -195,18 +212,11 @@ mod avx2 {
                     _mm256_storeu_ps(ai.add(k0 + 8 * g), b[g]);
                 }
             }
-            // The tail, tone by tone in the same order.
-            for k in grouped..t {
-                let (mut x, mut y) = (*ar.add(k), *ai.add(k));
-                for r in 0..rays {
-                    let s = steer[r * ports + p];
-                    let (u, v) = (tr[r * t + k], ti[r * t + k]);
-                    x += s.re * u - s.im * v;
-                    y += s.re * v + s.im * u;
-                }
-                *ar.add(k) = x;
-                *ai.add(k) = y;
-            }
+            let (ar, ai) = (
+                &mut acc_re[p * t..(p + 1) * t],
+                &mut acc_im[p * t..(p + 1) * t],
+            );
+            super::accumulate_tones(steer, ports, p, grouped, tr, ti, ar, ai);
         }
     }
 }
