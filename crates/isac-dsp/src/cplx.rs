@@ -14,7 +14,9 @@ use num_complex::Complex32;
 /// `out[k] = sum_r conj(rows(r)[k]) * s[r]`, rows added in order from zero,
 /// each term `(x.re s.re + x.im s.im, x.re s.im - x.im s.re)` as the scalar
 /// `acc += conj(x) * s` computes it (the power iteration's `H^H u`).
-/// `rows(r)` must be at least `out.len()` long.
+///
+/// # Panics
+/// If a row `rows(r)`, `r < s.len()`, is shorter than `out`.
 pub fn conj_combine<'a>(
     rows: impl Fn(usize) -> &'a [Complex32],
     s: &[Complex32],
