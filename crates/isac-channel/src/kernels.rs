@@ -345,8 +345,9 @@ mod tests {
             before + (steer[3].re * tr[5] - steer[3].im * ti[5])
         );
 
-        // Three rays at once, blocked, against ray after ray (T and T + 3 tones:
-        // with and without a remainder after the register blocks).
+        // Three rays at once, blocked, against ray after ray (T, T + 3 and
+        // T + 40 tones: single blocks after the AVX2 groups, a tone-by-tone
+        // remainder, and both).
         for t in [T, T + 3, T + 40] {
             let rays = 3;
             let st: Vec<Complex32> = (0..rays * ports)

@@ -59,16 +59,13 @@ fn conj_combine_scalar<'a>(
 pub fn mul_into(out: &mut [Complex32], a: &[Complex32], b: &[Complex32]) {
     let n = out.len().min(a.len()).min(b.len());
     let (out, a, b) = (&mut out[..n], &a[..n], &b[..n]);
+    let mut done = 0;
     #[cfg(target_arch = "x86_64")]
     if crate::simd::has_avx2() {
         // SAFETY: the CPU has AVX2 (checked just above); all three are `n` long.
-        let done = unsafe { avx2::mul(out.as_mut_ptr(), a.as_ptr(), b.as_ptr(), n) };
-        for ((o, &x), &y) in out[done..].iter_mut().zip(&a[done..]).zip(&b[done..]) {
-            *o = x * y;
-        }
-        return;
+        done = unsafe { avx2::mul(out.as_mut_ptr(), a.as_ptr(), b.as_ptr(), n) };
     }
-    for ((o, &x), &y) in out.iter_mut().zip(a).zip(b) {
+    for ((o, &x), &y) in out[done..].iter_mut().zip(&a[done..]).zip(&b[done..]) {
         *o = x * y;
     }
 }
@@ -77,18 +74,15 @@ pub fn mul_into(out: &mut [Complex32], a: &[Complex32], b: &[Complex32]) {
 pub fn mul_in_place(a: &mut [Complex32], b: &[Complex32]) {
     let n = a.len().min(b.len());
     let (a, b) = (&mut a[..n], &b[..n]);
+    let mut done = 0;
     #[cfg(target_arch = "x86_64")]
     if crate::simd::has_avx2() {
         let p = a.as_mut_ptr();
         // SAFETY: the CPU has AVX2 (checked just above); both are `n` long, and
         // each register is loaded before the same place is stored.
-        let done = unsafe { avx2::mul(p, p, b.as_ptr(), n) };
-        for (x, &y) in a[done..].iter_mut().zip(&b[done..]) {
-            *x *= y;
-        }
-        return;
+        done = unsafe { avx2::mul(p, p, b.as_ptr(), n) };
     }
-    for (x, &y) in a.iter_mut().zip(b) {
+    for (x, &y) in a[done..].iter_mut().zip(&b[done..]) {
         *x *= y;
     }
 }

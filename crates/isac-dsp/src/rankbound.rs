@@ -52,6 +52,20 @@ fn bucket_floor(b: usize) -> f32 {
     }
 }
 
+/// Move the cursor `cur` (with `below`, the count of values in buckets under
+/// it) to the bucket holding the `j`-th smallest: `below <= j < below + h[cur]`.
+#[inline(always)]
+fn settle(h: &[u32], j: usize, cur: &mut usize, below: &mut usize) {
+    while *below > j {
+        *cur -= 1;
+        *below -= h[*cur] as usize;
+    }
+    while *below + h[*cur] as usize <= j {
+        *below += h[*cur] as usize;
+        *cur += 1;
+    }
+}
+
 /// Working memory of [`SlidingRankBound::run`]: the bucket histogram, left
 /// all zero between calls.
 pub struct SlidingRankBound {
@@ -99,13 +113,8 @@ impl SlidingRankBound {
             h[b] += 1;
             cur = cur.min(b);
         }
-        // Invariant: `below` values lie in buckets under `cur`, and
-        // below <= j < below + h[cur].
         let mut below = 0usize;
-        while below + h[cur] as usize <= j {
-            below += h[cur] as usize;
-            cur += 1;
-        }
+        settle(h, j, &mut cur, &mut below);
         out[0] = bucket_floor(cur);
         for (i, o) in out.iter_mut().enumerate().skip(1) {
             let c = c0 + i;
@@ -114,14 +123,7 @@ impl SlidingRankBound {
             h[old] -= 1;
             h[new] += 1;
             below = below + usize::from(new < cur) - usize::from(old < cur);
-            while below > j {
-                cur -= 1;
-                below -= h[cur] as usize;
-            }
-            while below + h[cur] as usize <= j {
-                below += h[cur] as usize;
-                cur += 1;
-            }
+            settle(h, j, &mut cur, &mut below);
             *o = bucket_floor(cur);
         }
         // Leave the histogram empty for the next row.
