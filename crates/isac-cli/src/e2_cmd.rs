@@ -4,10 +4,11 @@
 //! the tracks.
 
 use anyhow::{bail, Context, Result};
-use isac_pipeline::runner::{Sensing, StageSeconds};
-use isac_runtime::{DetectionSink, DetectionSource, TrackSink};
-use isac_tracker::Tracker;
-use isac_types::TrackSet;
+use isac_pipeline::engine::{
+    Chain, ChainError, CpiSink, Discard, Link, Quiet, Sensing, Source, Tracking,
+};
+use isac_runtime::TrackSink;
+use isac_types::{DetectionReport, TrackSet};
 use std::net::SocketAddr;
 use std::path::PathBuf;
 
@@ -29,23 +30,37 @@ pub fn gnb(
     pcap: Option<PathBuf>,
 ) -> Result<()> {
     let (s, _) = isac_pipeline::run::load(&scenario, &set)?;
-    let mut sensing = Sensing::new(&s, seed)?;
+    let sensing = Sensing::new(&s, seed)?;
     let cfg = isac_e2::NodeConfig {
         transport: transport(&e2_transport)?,
         pcap,
         ..isac_e2::NodeConfig::default()
     };
-    let (mut node, stats) = isac_e2::E2Node::connect(ric, cfg)?;
+    let (node, stats) = isac_e2::E2Node::connect(ric, cfg)?;
     tracing::info!(%ric, cpis = s.cpi_count, "gnb start");
-    let mut times = StageSeconds::default();
-    for k in 0..s.cpi_count {
-        let report = sensing.step(k, &mut times)?;
-        node.send_report(&report)?;
-    }
-    node.finish()?;
+    let mut chain = Chain::new(Source::Sensing(Box::new(sensing)));
+    chain.scenario = Some(&s);
+    chain.link = Link::Node(Box::new(node));
+    chain.run(&mut Discard, &mut Quiet)?;
     let st = stats.snapshot();
     println!("{}", serde_json::to_string_pretty(&st)?);
     Ok(())
+}
+
+/// The tracks of the xApp's stream into `tracks.csv` / `tracks.jsonl`.
+struct TrackFiles(isac_record::TracksFiles);
+
+impl CpiSink for TrackFiles {
+    fn cpi(&mut self, _: &DetectionReport, tracks: Option<&TrackSet>) -> Result<(), ChainError> {
+        if let Some(t) = tracks {
+            self.0.publish(t)?;
+        }
+        Ok(())
+    }
+
+    fn finish(&mut self) -> Result<(), ChainError> {
+        Ok(self.0.finish()?)
+    }
 }
 
 /// `isac xapp`: listen for E2 nodes, subscribe to SM-SENS, track and write
@@ -62,25 +77,19 @@ pub fn xapp(
         None if set.is_empty() => isac_tracker::TrackerConfig::default(),
         None => bail!("--set needs --scenario (the overrides apply to its [tracker] section)"),
     };
-    let mut tracker = Tracker::new(&tracker_cfg)?;
+    let tracking = Tracking::from_config(&tracker_cfg)?;
     std::fs::create_dir_all(&out).with_context(|| format!("{}: cannot create", out.display()))?;
     let cfg = isac_e2::XAppConfig {
         transport: transport(&e2_transport)?,
-        pcap: Some(out.join("e2.pcap")),
+        pcap: Some(out.join(isac_record::RunFile::E2Pcap.name())),
         ..isac_e2::XAppConfig::default()
     };
-    let (mut source, stats) = isac_e2::XApp::listen(listen, cfg)?;
+    let (source, stats) = isac_e2::XApp::listen(listen, cfg)?;
     eprintln!("xapp listening on {}", source.local_addr());
-    let mut files = isac_record::TracksFiles::create(&out)?;
-    while let Some(report) = source.next_report()? {
-        let records = tracker.step(report.t, &report)?;
-        files.publish(&TrackSet {
-            cpi: report.cpi,
-            t: report.t,
-            records,
-        })?;
-    }
-    files.finish()?;
+    let mut files = TrackFiles(isac_record::TracksFiles::create(&out)?);
+    let mut chain = Chain::new(Source::Remote(Box::new(source)));
+    chain.tracking = Some(Box::new(tracking));
+    chain.run(&mut files, &mut Quiet)?;
     let summary = stats.snapshot().summary(None);
     println!("{}", serde_json::to_string_pretty(&summary)?);
     Ok(())

@@ -4,10 +4,10 @@
 use anyhow::{bail, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use isac_eval::Summary;
+use isac_pipeline::engine::Observer;
 use isac_pipeline::live::{run_live_observed, Links, LiveOptions};
 use isac_pipeline::observe::{Both, RunObserver};
-use isac_pipeline::run::{C2Link, RunOptions, Timing};
-use isac_pipeline::runner::Observer;
+use isac_pipeline::run::{C2Link, RunOptions};
 use isac_store::{StoreClock, StoreSpec};
 use std::io::IsTerminal;
 
@@ -114,6 +114,7 @@ fn staged(
         store: StoreSpec::parse(&live.store).map_err(anyhow::Error::msg)?,
         store_clock: StoreClock::parse(&live.store_clock).map_err(anyhow::Error::msg)?,
         store_ttl_s: live.store_ttl_s,
+        stop: crate::signals::stop_flag(),
         ..LiveOptions::default()
     };
     let mut progress = Progress::new();
@@ -121,7 +122,7 @@ fn staged(
     progress.0.finish_and_clear();
     if json {
         let v: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(o.dir.join("summary.json"))?)?;
+            isac_record::RunDir::open(&o.dir)?.read_json(isac_record::RunFile::Summary)?;
         println!("{}", serde_json::to_string_pretty(&v)?);
         return Ok(());
     }
@@ -147,7 +148,10 @@ fn staged(
     println!();
     print!("{}", metric_table(&o.summary));
     print!("{}", link_lines(&o.summary));
-    println!("summary: {}", o.dir.join("summary.json").display());
+    println!(
+        "summary: {}",
+        o.dir.join(isac_record::RunFile::Summary.name()).display()
+    );
     Ok(())
 }
 
@@ -177,18 +181,6 @@ impl Observer for Progress {
 }
 
 impl RunObserver for Progress {}
-
-/// The in-process run's speed line: RTF and ms per CPI of each stage.
-pub fn speed_line(t: &Timing) -> String {
-    let ms = |s: f64| 1e3 * s / (t.cpis.max(1) as f64);
-    format!(
-        "{:.1}x real time; ms per CPI: channel {:.2}, phy {:.2}, tracker {:.3}",
-        t.realtime_factor,
-        ms(t.channel_s),
-        ms(t.phy_s),
-        ms(t.tracker_s)
-    )
-}
 
 fn opt(v: Option<f64>, unit: &str) -> String {
     match v {

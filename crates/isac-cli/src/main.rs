@@ -10,6 +10,7 @@ mod live_cmd;
 mod plot_cmd;
 mod run_cmd;
 mod scenarios_cmd;
+mod signals;
 mod view_cmd;
 
 use anyhow::Result;
@@ -88,10 +89,10 @@ enum Command {
         #[arg(long)]
         force: bool,
         /// Refuse a run of more CPIs (checked before anything is written).
-        #[arg(long, value_name = "N", default_value_t = isac_pipeline::rundir::Budget::default().max_cpis)]
+        #[arg(long, value_name = "N", default_value_t = isac_pipeline::budget::Budget::default().max_cpis)]
         max_cpis: u64,
         /// Refuse a run whose projected output exceeds this many MB.
-        #[arg(long, value_name = "MB", default_value_t = isac_pipeline::rundir::Budget::default().max_output_bytes / 1_000_000)]
+        #[arg(long, value_name = "MB", default_value_t = isac_pipeline::budget::Budget::default().max_output_bytes / 1_000_000)]
         max_output_mb: u64,
     },
     /// Serve a finished run directory on the browser dashboard (CPI slider).
@@ -291,7 +292,9 @@ fn main() -> ExitCode {
         .with_writer(std::io::stderr)
         .init();
     match run(cli.command) {
-        Ok(()) => ExitCode::SUCCESS,
+        // A run stopped by a signal is written (marked interrupted); the
+        // exit code still says it was stopped.
+        Ok(()) => signals::exit_code().map_or(ExitCode::SUCCESS, ExitCode::from),
         Err(e) => {
             eprintln!("error: {}", one_line(&e));
             ExitCode::FAILURE
@@ -373,7 +376,7 @@ fn run(cmd: Command) -> Result<()> {
                 c2,
                 pd_curve,
                 force,
-                budget: isac_pipeline::rundir::Budget {
+                budget: isac_pipeline::budget::Budget {
                     max_cpis,
                     max_output_bytes: max_output_mb.saturating_mul(1_000_000),
                 },

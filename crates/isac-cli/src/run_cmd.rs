@@ -20,7 +20,7 @@ pub struct RunArgs {
     pub c2: String,
     pub pd_curve: Option<PathBuf>,
     pub force: bool,
-    pub budget: isac_pipeline::rundir::Budget,
+    pub budget: isac_pipeline::budget::Budget,
 }
 
 /// `isac run` (the one-loop chain), with `observer` told about the run as it goes (the dashboard).
@@ -61,12 +61,7 @@ pub fn run_with(a: RunArgs, json: bool, observer: &mut dyn RunObserver) -> Resul
         println!("{}", serde_json::to_string_pretty(&o.summary)?);
         return Ok(());
     }
-    let t = &o.timing;
-    println!(
-        "wrote {}: {} CPIs ({:.1} s of sensor time) in {:.2} s, {:.1}x real time (channel {:.2} s, PHY {:.2} s, tracker {:.3} s)",
-        o.dir.display(), o.cpis, t.sensor_s, t.total_s, t.realtime_factor, t.channel_s, t.phy_s, t.tracker_s
-    );
-    println!("{}", crate::live_cmd::speed_line(t));
+    println!("wrote {}: {}", o.dir.display(), o.timing.line());
     if o.dropped > 0 {
         println!(
             "detector capacity caps dropped {} cells (see `dropped` in detections.jsonl)",
@@ -122,6 +117,9 @@ pub fn run_with(a: RunArgs, json: bool, observer: &mut dyn RunObserver) -> Resul
     print!("{}", crate::live_cmd::metric_table(&o.summary));
     println!("{}", isac_eval::summary_line(&o.summary));
     print!("{}", crate::live_cmd::link_lines(&o.summary));
-    println!("summary: {}", o.dir.join("summary.json").display());
+    println!(
+        "summary: {}",
+        o.dir.join(isac_record::RunFile::Summary.name()).display()
+    );
     Ok(())
 }

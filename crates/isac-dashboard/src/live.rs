@@ -5,8 +5,8 @@
 use crate::frame::{Frame, FrameInput, RdJson, Scene};
 use crate::hub::Hub;
 use isac_eval::{EvalConfig, IncrementalScorer};
+use isac_pipeline::engine::{CpiView, Observer};
 use isac_pipeline::observe::RunObserver;
-use isac_pipeline::runner::{CpiView, Observer};
 use isac_scenario::Scenario;
 use isac_types::{BistaticGeometry, PdCurve, TrackRecord};
 use std::collections::{BTreeMap, VecDeque};
@@ -60,10 +60,6 @@ impl Observer for LiveObserver {
         true
     }
 
-    fn wants_rd_map(&self) -> bool {
-        self.last_map.is_none_or(|t| t.elapsed() >= Self::MAP_EVERY)
-    }
-
     fn cpi_view(&mut self, v: &CpiView<'_>) {
         let Some(run) = self.run.as_mut() else {
             return;
@@ -86,8 +82,10 @@ impl Observer for LiveObserver {
             curve: &self.curve,
             object_ids: &ids,
         });
-        if let Some(m) = v.rd_map {
-            let rd = RdJson::of(m);
+        // The run's own PHY product, throttled: a map at most every MAP_EVERY.
+        let due = self.last_map.is_none_or(|t| t.elapsed() >= Self::MAP_EVERY);
+        if let Some(phy) = v.phy.filter(|_| due) {
+            let rd = RdJson::of(&isac_pipeline::rdmap::RdMap::from_phy(phy, v.report));
             self.last_rd = Some(rd.clone());
             f.rd = Some(rd);
             self.last_map = Some(Instant::now());

@@ -179,7 +179,7 @@ fn default_dir(name: &str, overrides: &[String], vs: &[String]) -> PathBuf {
         n += &format!("-vs-{}", vs.join("-"));
     }
     // One safe component, shortened with a hash when long.
-    Path::new("campaigns").join(crate::rundir::sanitize_component(&n))
+    Path::new("campaigns").join(isac_record::sanitize_component(&n))
 }
 
 /// The arm-B kind the `--vs` keys call for; errors on a mix of `eval.*` and scene keys.
@@ -275,7 +275,7 @@ pub fn campaign(opts: &CampaignOptions) -> Result<CampaignOutput> {
         bail!("--set `{k}`: eval.* keys are replay settings; use them with --vs or `isac replay`");
     }
     let (scenario, source) = load(&opts.scenario_file, &opts.overrides)?;
-    crate::rundir::check_budget(&scenario, &crate::rundir::Budget::default())?;
+    crate::budget::check_budget(&scenario, &crate::budget::Budget::default())?;
     let arm_b = arm_b_kind(&opts.vs)?;
     // Check the arm-B settings before running anything.
     match arm_b {

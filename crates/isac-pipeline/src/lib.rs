@@ -3,22 +3,23 @@
 //! tests drive exactly what the `isac` binary runs without a subprocess.
 #![deny(missing_docs)]
 
+pub mod budget;
 pub mod calibrate;
 pub mod campaign;
 pub mod characterize;
 pub mod detsummary;
+pub mod engine;
+pub mod export;
 pub mod live;
 pub mod manifest;
 pub mod observe;
 pub mod oracle;
 pub mod rdmap;
+pub mod recorder;
 pub mod replay;
 pub mod resolvable;
 pub mod run;
-pub mod rundir;
-pub mod runner;
 pub mod scenarios;
 pub mod scoring;
-pub mod stages;
 pub mod timing;
 pub mod wall;

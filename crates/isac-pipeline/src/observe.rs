@@ -1,8 +1,8 @@
 //! What `isac run` tells an outside observer (a dashboard) beyond the
-//! runner's per-CPI [`Observer`] calls: the scenario it loaded, the SAPIENT
+//! engine's per-CPI [`Observer`] calls: the scenario it loaded, the SAPIENT
 //! exporter's live counters, and the end of the run.
 
-use crate::runner::{CpiView, Observer};
+use crate::engine::{CpiView, Observer};
 use isac_scenario::Scenario;
 
 /// An observer of a whole `isac run`; every call defaults to nothing.
@@ -31,10 +31,6 @@ impl<A: Observer + ?Sized, B: Observer + ?Sized> Observer for Both<'_, A, B> {
     }
     fn wants_views(&self) -> bool {
         self.0.wants_views() || self.1.wants_views()
-    }
-    fn wants_rd_map(&self) -> bool {
-        (self.0.wants_views() && self.0.wants_rd_map())
-            || (self.1.wants_views() && self.1.wants_rd_map())
     }
     fn cpi_view(&mut self, view: &CpiView<'_>) {
         if self.0.wants_views() {
@@ -70,9 +66,6 @@ impl Observer for CpisOnly<'_> {
     }
     fn wants_views(&self) -> bool {
         self.0.wants_views()
-    }
-    fn wants_rd_map(&self) -> bool {
-        self.0.wants_rd_map()
     }
     fn cpi_view(&mut self, view: &CpiView<'_>) {
         self.0.cpi_view(view);

@@ -22,11 +22,12 @@
 //! further, and an associator that lets a merged detection serve two targets
 //! can feed more than `own` does (`nearest` is that case).
 
+use crate::engine::{ChainError, TrackStage, TrackerCounters};
 use anyhow::Result;
 use isac_eval::{assign_detections, nearest_detections};
 use isac_scenario::Scenario;
 use isac_tracker::Tracker;
-use isac_types::{DetectionReport, TrackRecord};
+use isac_types::{DetectionReport, TrackSet};
 use serde::{Deserialize, Serialize};
 
 /// Which detections each target's own tracker is fed.
@@ -80,40 +81,55 @@ pub struct OracleCounts {
     pub unused: u64,
 }
 
-/// Run one tracker per target of `s` over `reports`, each fed its target's
-/// detections by `mode` (which must not be [`Oracle::Off`]), gating at
-/// `gate` (squared sigma units; the evaluation's availability gate, so that
-/// `own` feeds a target exactly when it is available). Returns every
-/// published record, renumbered by [`ID_STRIDE`], and the feed counts.
-pub fn oracle_tracks(
-    s: &Scenario,
-    reports: &[DetectionReport],
+/// One tracker per target of a scenario, each fed its target's detections
+/// by `mode` (never [`Oracle::Off`]), gating at `gate` (squared sigma units;
+/// the evaluation's availability gate, so that `own` feeds a target exactly
+/// when it is available): a tracking stage of the engine. Every published
+/// record is renumbered by [`ID_STRIDE`]; the counters are the feed counts.
+pub struct OracleTracking<'s> {
+    scenario: &'s Scenario,
     mode: Oracle,
     gate: f64,
-) -> Result<(Vec<TrackRecord>, OracleCounts)> {
-    anyhow::ensure!(
-        mode != Oracle::Off,
-        "oracle_tracks needs `own` or `nearest`"
-    );
-    let mut trackers = s
-        .targets
-        .iter()
-        .map(|_| Tracker::new(&s.tracker))
-        .collect::<Result<Vec<_>, _>>()?;
-    let sigmas = crate::scoring::scoring_settings(&s.tracker).sigmas;
-    let bias = s.tracker.range_bias_m;
-    let mut counts = OracleCounts::default();
-    let mut out = Vec::new();
-    for r in reports {
+    trackers: Vec<Tracker>,
+    sigmas: isac_types::MeasurementSigmas,
+    bias: f64,
+    counts: OracleCounts,
+}
+
+impl<'s> OracleTracking<'s> {
+    /// The trackers of `s`'s targets, built from its `tracker.*` settings.
+    pub fn new(s: &'s Scenario, mode: Oracle, gate: f64) -> Result<OracleTracking<'s>> {
+        anyhow::ensure!(mode != Oracle::Off, "the oracle needs `own` or `nearest`");
+        let trackers = s
+            .targets
+            .iter()
+            .map(|_| Tracker::new(&s.tracker))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(OracleTracking {
+            scenario: s,
+            mode,
+            gate,
+            trackers,
+            sigmas: crate::scoring::scoring_settings(&s.tracker).sigmas,
+            bias: s.tracker.range_bias_m,
+            counts: OracleCounts::default(),
+        })
+    }
+}
+
+impl TrackStage for OracleTracking<'_> {
+    fn step(&mut self, r: &DetectionReport) -> Result<TrackSet, ChainError> {
+        let s = self.scenario;
         let (idx, states) = s.live_states_at(r.t);
-        let slots = match mode {
-            Oracle::Nearest => nearest_detections(&states, r, &sigmas, bias, gate),
-            _ => assign_detections(&states, r, &sigmas, bias, gate),
+        let slots = match self.mode {
+            Oracle::Nearest => nearest_detections(&states, r, &self.sigmas, self.bias, self.gate),
+            _ => assign_detections(&states, r, &self.sigmas, self.bias, self.gate),
         };
         let mut feed: Vec<Option<usize>> = vec![None; s.targets.len()];
         for (&i, slot) in idx.iter().zip(&slots) {
             feed[i] = *slot;
         }
+        let counts = &mut self.counts;
         counts.target_cpis += idx.len() as u64;
         let mut uses = vec![0u32; r.detections.len()];
         for &k in feed.iter().flatten() {
@@ -126,15 +142,26 @@ pub fn oracle_tracks(
             detections: Vec::with_capacity(1),
             ..r.clone()
         };
-        for (i, tracker) in trackers.iter_mut().enumerate() {
+        let mut records = Vec::new();
+        for (i, tracker) in self.trackers.iter_mut().enumerate() {
             sub.detections.clear();
             sub.detections.extend(feed[i].map(|k| r.detections[k]));
             let offset = (i as u64 + 1) * ID_STRIDE;
-            out.extend(tracker.step(r.t, &sub)?.into_iter().map(|mut rec| {
+            records.extend(tracker.step(r.t, &sub)?.into_iter().map(|mut rec| {
                 rec.id += offset;
                 rec
             }));
         }
+        Ok(TrackSet {
+            cpi: r.cpi,
+            t: r.t,
+            records,
+        })
     }
-    Ok((out, counts))
+
+    fn counters(&self) -> TrackerCounters {
+        let mut v = serde_json::to_value(&self.counts).unwrap_or_default();
+        v["oracle"] = serde_json::to_value(self.mode).unwrap_or_default();
+        v
+    }
 }

@@ -7,7 +7,7 @@
 //! (each CPI's noise is keyed by seed, CPI and port), so [`RdMap::recompute`]
 //! rebuilds the map of any CPI exactly from the run's manifest.
 
-use crate::runner::{ChainError, Sensing, StageSeconds};
+use crate::engine::{ChainError, Sensing, StageSeconds};
 use isac_phy::PhyStage;
 use isac_scenario::Scenario;
 use isac_types::DetectionReport;

@@ -18,18 +18,19 @@
 //! nothing changed reproduces the run's `summary.json` exactly. The wall
 //! timeline is in [`crate::wall`].
 
+use crate::engine::{Chain, Quiet, Source, TrackStage, Tracking};
 use crate::manifest::Manifest;
-use crate::oracle::{oracle_tracks, Oracle};
+use crate::oracle::{Oracle, OracleTracking};
+use crate::recorder::Scoring;
 use crate::run::all_truth;
 use crate::wall::{ceiling_over_gaps, replay_wall, WallTimeline};
 use anyhow::{Context, Result};
-use isac_eval::{score, EvalConfig, RunData, Summary};
+use isac_eval::{EvalConfig, Summary};
 use isac_record::{
-    read_reports, write_json, write_tracks_csv, write_tracks_jsonl, write_truth_csv,
+    write_tracks_csv, write_tracks_jsonl, write_truth_csv, RunDir, RunDirWriter, RunFile,
 };
 use isac_scenario::overrides::{parse_override, parse_value};
 use isac_scenario::Scenario;
-use isac_tracker::Tracker;
 use isac_types::{DetectionReport, TrackRecord};
 use serde::{Deserialize, Serialize};
 use std::fs;
@@ -295,16 +296,9 @@ pub struct RecordedRun {
 /// Read `manifest.json` and `detections.jsonl` of a run directory; errors name
 /// the file and line.
 pub fn read_run(dir: &Path) -> Result<RecordedRun> {
-    isac_record::check_complete(dir)?;
-    let mpath = dir.join("manifest.json");
-    let text =
-        fs::read_to_string(&mpath).with_context(|| format!("{}: cannot read", mpath.display()))?;
-    let manifest: Manifest = serde_json::from_str(&text).map_err(|e| ReplayError::Input {
-        file: mpath.display().to_string(),
-        line: e.line(),
-        message: e.to_string(),
-    })?;
-    let reports = read_reports(&dir.join("detections.jsonl"))?;
+    let run = RunDir::open(dir)?;
+    let manifest: Manifest = run.read_json(RunFile::Manifest)?;
+    let reports = run.reports()?;
     Ok(RecordedRun {
         dir: dir.to_path_buf(),
         manifest,
@@ -322,11 +316,11 @@ impl RecordedRun {
             || {
                 format!(
                     "{}: scenario_source",
-                    self.dir.join("manifest.json").display()
+                    self.dir.join(RunFile::Manifest.name()).display()
                 )
             },
         )?;
-        let det = self.dir.join("detections.jsonl");
+        let det = self.dir.join(RunFile::Detections.name());
         if self.reports.len() as u64 != s.cpi_count {
             anyhow::bail!(
                 "{}: {} reports, but the scenario has {} CPIs (truncated run?)",
@@ -386,34 +380,20 @@ pub fn replay_records(
     };
     match settings.timeline {
         Timeline::Sensor => {
-            let (tracks, counters) = if settings.oracle == Oracle::Off {
-                let mut tracker = Tracker::new(&s.tracker)?;
-                let mut tracks = Vec::new();
-                for r in reports {
-                    tracks.extend(tracker.step(r.t, r)?);
-                }
-                (tracks, serde_json::to_value(tracker.stats())?)
+            let tracking: Box<dyn TrackStage + '_> = if settings.oracle == Oracle::Off {
+                Box::new(Tracking::new(s)?)
             } else {
                 let gate = settings.eval.availability_gate.unwrap_or(s.tracker.gate);
-                let (tracks, counts) = oracle_tracks(s, reports, settings.oracle, gate)?;
-                let mut v = serde_json::to_value(counts)?;
-                v["oracle"] = serde_json::to_value(settings.oracle)?;
-                (tracks, v)
+                Box::new(OracleTracking::new(s, settings.oracle, gate)?)
             };
-            let truth = all_truth(s);
-            let g = s.geometry();
-            let mut summary = score(
-                &RunData {
-                    truth: &truth,
-                    tracks: &tracks,
-                    detections: reports,
-                    geometry: &g,
-                    scoring: &crate::scoring::scoring_settings(&s.tracker),
-                },
-                &settings.eval,
-            )?;
+            let mut chain = Chain::new(Source::Recorded(reports.to_vec()));
+            chain.scenario = Some(s);
+            chain.tracking = Some(tracking);
+            let mut scoring = Scoring::new(s, &settings.eval)?;
+            let stats = chain.run(&mut scoring, &mut Quiet)?;
+            let (tracks, mut summary) = scoring.finish_scores();
             // The tracker's counters, as the run writes them (the oracle: its feed counts).
-            summary.tracker = Some(counters);
+            summary.tracker = stats.tracker;
             let gaps: Vec<f64> = reports.windows(2).map(|w| w[1].t - w[0].t).collect();
             let (gap_mean_s, gap_max_s) = gap_stats(&gaps);
             Ok(ReplayResult {
@@ -509,9 +489,9 @@ pub fn default_replay_dir_with(
         .file_name()
         .map(|s| s.to_string_lossy().to_string())
         .unwrap_or_default();
-    d.with_file_name(crate::rundir::sanitize_component(&format!(
+    d.with_file_name(isac_record::sanitize_component(&format!(
         "{name}-set-{}",
-        crate::rundir::short_hash(overrides)
+        isac_record::short_hash(overrides)
     )))
 }
 
@@ -547,9 +527,7 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutput> {
             dir.display()
         );
     }
-    let staging = crate::rundir::Staging::begin(&dir, opts.force)?;
-    let final_dir = dir;
-    let dir = staging.path().to_path_buf();
+    let out = RunDirWriter::create(&dir, opts.force)?;
     let m = &run.manifest;
     let info = ReplayInfo {
         replay_of: opts.run_dir.display().to_string(),
@@ -578,29 +556,25 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutput> {
             "the run was recorded by another build; a replay reproduces it only if the tracker and scorer are unchanged"
         );
     }
-    write_json(&dir.join("manifest.json"), &manifest)?;
-    let create = |name: &str| -> Result<BufWriter<fs::File>> {
-        let p = dir.join(name);
+    out.write_json(RunFile::Manifest, &manifest)?;
+    let create = |f: RunFile| -> Result<BufWriter<fs::File>> {
+        let p = out.file(f);
         Ok(BufWriter::new(fs::File::create(&p).with_context(|| {
             format!("{}: cannot create", p.display())
         })?))
     };
-    for name in ["detections.jsonl", "detection_summary.json"] {
-        let from = opts.run_dir.join(name);
-        if from.exists() {
-            fs::copy(&from, dir.join(name))
-                .with_context(|| format!("{}: cannot copy", from.display()))?;
-        }
+    let recorded = RunDir::open(&opts.run_dir)?;
+    for f in [RunFile::Detections, RunFile::DetectionSummary] {
+        out.copy_from(&recorded, f)?;
     }
-    write_truth_csv(create("truth.csv")?, &all_truth(&s))?;
-    write_tracks_csv(create("tracks.csv")?, &result.tracks)?;
-    write_tracks_jsonl(create("tracks.jsonl")?, &result.tracks)?;
+    write_truth_csv(create(RunFile::Truth)?, &all_truth(&s))?;
+    write_tracks_csv(create(RunFile::TracksCsv)?, &result.tracks)?;
+    write_tracks_jsonl(create(RunFile::TracksJsonl)?, &result.tracks)?;
     if let Some(v) = &result.visible {
-        write_tracks_jsonl(create("visible.jsonl")?, v)?;
+        write_tracks_jsonl(create(RunFile::Visible)?, v)?;
     }
-    write_json(&dir.join("summary.json"), &result.summary)?;
-    let dir = staging.commit()?;
-    debug_assert_eq!(dir, final_dir);
+    out.write_json(RunFile::Summary, &result.summary)?;
+    let dir = out.commit()?;
     Ok(ReplayOutput { dir, result, info })
 }
 

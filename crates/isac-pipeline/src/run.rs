@@ -2,21 +2,21 @@
 //! CPI by CPI on the sensor timeline, scores the result and writes the run
 //! directory (DESIGN.md section 4).
 
-use crate::detsummary::{DetectionSummary, TargetDetections};
+use crate::detsummary::TargetDetections;
+use crate::engine::{Chain, Link, Observer, Pacing, Sensing, Source, Threading, Tracking};
 use crate::manifest::Manifest;
-use crate::runner::{run_chain, run_chain_over_link, Observer, Sensing, Tracking};
+use crate::recorder::{Recorder, Records};
+use crate::timing::Speed;
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use isac_eval::{EvalConfig, RunData, Summary};
-use isac_record::{write_json, write_truth_csv};
-use isac_record::{DetectionsFile, TracksFiles};
-use isac_runtime::{Collect, DetectionSink, TrackSink};
+use isac_record::{RunDirWriter, RunFile};
+use isac_runtime::TrackSink;
 use isac_scenario::Scenario;
-use isac_types::{DetectionReport, PdCurve, PdCurvePoint, TrackRecord, TrackSet, TruthSample};
+use isac_store::open_store;
+use isac_types::{DetectionReport, PdCurve, PdCurvePoint, TrackRecord, TruthSample};
 use serde::Serialize;
-use std::fs;
-use std::io::BufWriter;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 /// What to run.
@@ -43,7 +43,7 @@ pub struct RunOptions {
     /// Replace a non-empty output directory (only a run directory).
     pub force: bool,
     /// Size limits checked before anything is written.
-    pub budget: crate::rundir::Budget,
+    pub budget: crate::budget::Budget,
 }
 
 /// How the detection reports reach the tracker.
@@ -84,7 +84,7 @@ impl RunOptions {
             c2: C2Link::Off,
             pd_curve: None,
             force: false,
-            budget: crate::rundir::Budget::default(),
+            budget: crate::budget::Budget::default(),
         }
     }
 }
@@ -144,25 +144,6 @@ pub fn asm_config(s: &Scenario, seed: u64) -> isac_sapient::AsmConfig {
     }
 }
 
-/// Wall-clock cost of a run, per stage.
-#[derive(Debug, Clone, Default, Serialize)]
-pub struct Timing {
-    /// CPIs processed.
-    pub cpis: u64,
-    /// Sensor time covered, s.
-    pub sensor_s: f64,
-    /// Channel synthesis, s.
-    pub channel_s: f64,
-    /// PHY sensing, s.
-    pub phy_s: f64,
-    /// Tracker, s.
-    pub tracker_s: f64,
-    /// Whole run including scoring and I/O, s.
-    pub total_s: f64,
-    /// Sensor time / total wall time (> 1: faster than real time).
-    pub realtime_factor: f64,
-}
-
 /// What a run produced.
 #[derive(Debug, Clone)]
 pub struct RunOutput {
@@ -174,8 +155,8 @@ pub struct RunOutput {
     pub summary: Summary,
     /// Per-target detection summary.
     pub detections: Vec<TargetDetections>,
-    /// Timing.
-    pub timing: Timing,
+    /// The run's speed (also `timing.json`).
+    pub timing: Speed,
     /// Detections the detector dropped to a capacity cap, summed over CPIs.
     pub dropped: u64,
 }
@@ -200,17 +181,42 @@ pub fn score_run(
     tracks: &[TrackRecord],
     reports: &[DetectionReport],
 ) -> Result<Summary> {
-    Ok(score_run_with_table(s, truth, tracks, reports)?.0)
+    let g = s.geometry();
+    let data = RunData {
+        truth,
+        tracks,
+        detections: reports,
+        geometry: &g,
+        scoring: &crate::scoring::scoring_settings(&s.tracker),
+    };
+    Ok(isac_eval::score(&data, &EvalConfig::default())?)
 }
 
-/// A progress bar as a runner observer.
+/// A progress bar as a run observer (hidden unless asked for).
 struct Progress(ProgressBar);
+
+impl Progress {
+    fn new(show: bool, total: u64) -> Progress {
+        let bar = if show {
+            ProgressBar::new(total)
+        } else {
+            ProgressBar::hidden()
+        };
+        bar.set_style(
+            ProgressStyle::with_template("{bar:40} {pos}/{len} CPIs ({per_sec}, {eta})")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        Progress(bar)
+    }
+}
 
 impl Observer for Progress {
     fn cpi_done(&mut self, _cpi: u64, _total: u64) {
         self.0.inc(1);
     }
 }
+
+impl crate::observe::RunObserver for Progress {}
 
 /// Run the chain and write the run directory.
 pub fn run(opts: &RunOptions) -> Result<RunOutput> {
@@ -222,21 +228,83 @@ pub fn run_observed(
     opts: &RunOptions,
     observer: &mut dyn crate::observe::RunObserver,
 ) -> Result<RunOutput> {
+    Ok(execute(opts, None, observer)?.0)
+}
+
+/// The E2 link of a run with both ends in this process: an xApp listening
+/// on loopback (capturing into `pcap`) and an E2 node connected to it.
+fn loopback_e2(
+    pcap: PathBuf,
+    queue_depth: Option<usize>,
+) -> Result<(
+    Link<'static>,
+    isac_e2::StatsHandle<isac_e2::XAppStats>,
+    isac_e2::StatsHandle<isac_e2::NodeStats>,
+)> {
+    let mut xcfg = isac_e2::XAppConfig {
+        pcap: Some(pcap),
+        ..isac_e2::XAppConfig::default()
+    };
+    let mut ncfg = isac_e2::NodeConfig::default();
+    if let Some(q) = queue_depth {
+        xcfg.queue_depth = q.max(1);
+        ncfg.queue_depth = q.max(1);
+    }
+    let (xapp, xapp_stats) = isac_e2::XApp::listen("127.0.0.1:0".parse()?, xcfg)?;
+    let (node, node_stats) = isac_e2::E2Node::connect(xapp.local_addr(), ncfg)?;
+    Ok((
+        Link::E2 {
+            node: Box::new(node),
+            xapp: Box::new(xapp),
+        },
+        xapp_stats,
+        node_stats,
+    ))
+}
+
+/// The typed `summary.json` of a run: the metrics, the links' blocks (in
+/// the summary), the speed, and a staged run's `live` block.
+#[derive(Debug, Serialize)]
+struct RunReport<'a> {
+    #[serde(flatten)]
+    summary: &'a Summary,
+    realtime_factor: f64,
+    stage_ms_per_cpi: crate::timing::StageMs,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    interrupted: Option<bool>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    cpis: Option<u64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    live: Option<&'a crate::live::LiveReport>,
+}
+
+/// Every mode of `isac run`: the one-thread in-process chain, E2 over
+/// loopback TCP, and the staged chain (`live`: track store, paced or not).
+pub(crate) fn execute(
+    opts: &RunOptions,
+    live: Option<&crate::live::LiveOptions>,
+    observer: &mut dyn crate::observe::RunObserver,
+) -> Result<(RunOutput, Option<crate::live::LiveReport>)> {
     let t_start = Instant::now();
+    if let Some(x) = live.and_then(|l| l.speed) {
+        if !(x.is_finite() && x > 0.0) {
+            anyhow::bail!("--speed: must be a positive factor, got {x}");
+        }
+    }
     let (scenario, source) = load(&opts.scenario_file, &opts.overrides)?;
     let s = &scenario;
     // Every stage's settings and the run's size are checked before anything exists.
-    let projected = crate::rundir::check_budget(s, &opts.budget)?;
+    let projected = crate::budget::check_budget(s, &opts.budget)?;
     let sensing = Sensing::new(s, opts.seed)?;
     let tracking = Tracking::new(s)?;
     let final_dir = opts
         .out_dir
         .clone()
-        .unwrap_or_else(|| crate::rundir::default_run_dir(&s.name, opts.seed, &opts.overrides));
-    let staging = crate::rundir::Staging::begin(&final_dir, opts.force)?;
-    let dir = staging.path().to_path_buf();
+        .unwrap_or_else(|| isac_record::default_run_dir(&s.name, opts.seed, &opts.overrides));
+    let dir = RunDirWriter::create(&final_dir, opts.force)?;
     tracing::info!(scenario = %s.name, seed = opts.seed, cpis = s.cpi_count,
-        projected_mb = projected.output_bytes / 1_000_000, dir = %final_dir.display(), "run start");
+        projected_mb = projected.output_bytes / 1_000_000, dir = %final_dir.display(),
+        live = live.is_some(), "run start");
     let channel = serde_json::to_value(sensing.channel().manifest())?;
     let manifest = Manifest::new(
         s,
@@ -246,84 +314,90 @@ pub fn run_observed(
         opts.seed,
         channel,
     );
-    write_json(&dir.join("manifest.json"), &manifest)?;
+    dir.write_json(RunFile::Manifest, &manifest)?;
+    observer.run_started(s, opts.seed, dir.staging_path());
 
-    let mut det_file = DetectionsFile::create(&dir.join("detections.jsonl"))?;
-    let mut track_files = TracksFiles::create(&dir)?;
-    let mut sets: Collect<TrackSet> = Collect::default();
-    let bar = if opts.progress {
-        ProgressBar::new(s.cpi_count)
-    } else {
-        ProgressBar::hidden()
-    };
-    bar.set_style(
-        ProgressStyle::with_template("{bar:40} {pos}/{len} CPIs ({per_sec}, {eta})")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    let mut progress = Progress(bar);
-    observer.run_started(s, opts.seed, &dir);
-
-    // SAPIENT: a fusion node (embedded or external) and our ASM as a track sink.
+    // Everything that can refuse (store, sockets) before the first CPI.
     let (fusion, c2_addr) = start_c2(&opts.c2, &dir)?;
-    let mut exporter = match &c2_addr {
-        Some(addr) => Some(isac_sapient::SapientExporter::spawn(
-            asm_config(s, opts.seed),
-            opts.pd_curve.clone().unwrap_or_else(default_pd_curve),
-            addr.clone(),
-        )?),
+    let exporter = match &c2_addr {
+        Some(addr) => {
+            let mut cfg = asm_config(s, opts.seed);
+            if let Some(l) = live {
+                cfg.channel_cpis = l.sapient_channel_cpis.max(1);
+                cfg.buffer_reports = l.sapient_buffer_reports.max(1);
+            }
+            Some(isac_sapient::SapientExporter::spawn(
+                cfg,
+                opts.pd_curve.clone().unwrap_or_else(default_pd_curve),
+                addr.clone(),
+            )?)
+        }
         None => None,
     };
     if let Some(x) = &exporter {
         observer.sapient_attached(x.live());
     }
-
-    let mut e2_summary = None;
-    let (stats, reports) = {
-        let mut sinks: Vec<&mut dyn TrackSink> = vec![&mut track_files, &mut sets];
-        if let Some(x) = exporter.as_mut() {
-            sinks.push(x);
-        }
-        match opts.e2 {
-            E2Link::InProcess => {
-                let mut reports: Collect<DetectionReport> = Collect::default();
-                let stats = run_chain(
-                    sensing,
-                    tracking,
-                    &mut [&mut det_file, &mut reports],
-                    &mut sinks,
-                    &mut crate::observe::Both(&mut progress, &mut *observer),
-                )?;
-                (stats, reports.items)
-            }
-            E2Link::Tcp => {
-                let loopback: std::net::SocketAddr = "127.0.0.1:0".parse()?;
-                let (mut xapp, xapp_stats) = isac_e2::XApp::listen(
-                    loopback,
-                    isac_e2::XAppConfig {
-                        pcap: Some(dir.join("e2.pcap")),
-                        ..isac_e2::XAppConfig::default()
-                    },
-                )?;
-                let (node, node_stats) =
-                    isac_e2::E2Node::connect(xapp.local_addr(), isac_e2::NodeConfig::default())?;
-                let (stats, reports) = run_chain_over_link(
-                    sensing,
-                    tracking,
-                    node,
-                    &mut xapp,
-                    &mut sinks,
-                    &mut crate::observe::Both(&mut progress, &mut *observer),
-                )?;
-                for r in &reports {
-                    det_file.send_report(r)?;
-                }
-                det_file.finish()?;
-                xapp.shutdown();
-                e2_summary = Some(xapp_stats.snapshot().summary(Some(&node_stats.snapshot())));
-                (stats, reports)
-            }
-        }
+    let real_e2 = match live {
+        Some(l) => l.links == crate::live::Links::Real,
+        None => opts.e2 == E2Link::Tcp,
     };
+    let (link, e2_stats) = if real_e2 {
+        let (link, xs, ns) = loopback_e2(dir.file(RunFile::E2Pcap), live.map(|l| l.queue_cpis))?;
+        (link, Some((xs, ns)))
+    } else {
+        (Link::InProcess, None)
+    };
+    let threading = match live {
+        Some(l) => Threading::StagePerThread {
+            queue_cpis: l.queue_cpis,
+        },
+        None if real_e2 => Threading::StagePerThread {
+            queue_cpis: isac_e2::XAppConfig::default().queue_depth,
+        },
+        None => Threading::OneThread,
+    };
+    let mut direct = None;
+    let mut staged = None;
+    match live {
+        Some(l) => {
+            let prefix = format!("isac:{}-seed{}", s.name, opts.seed);
+            let store = open_store(&l.store, l.store_ttl_s, l.store_clock, &prefix)?;
+            staged = Some(crate::export::StoreExport::new(
+                store,
+                l.store_clock,
+                exporter,
+                l.sapient_queue_cpis,
+                l.sapient_finish_wait,
+            )?);
+        }
+        None => direct = exporter,
+    }
+    let mut track_sinks: Vec<Box<dyn TrackSink + Send + '_>> = Vec::new();
+    if let Some(x) = direct.as_mut() {
+        track_sinks.push(Box::new(x));
+    }
+    if let Some(x) = staged.as_mut() {
+        track_sinks.push(Box::new(x));
+    }
+    let mut recorder = Recorder::create(&dir, s, &EvalConfig::default(), Records::default())?;
+    let chain = Chain {
+        source: Source::Sensing(Box::new(sensing)),
+        scenario: Some(s),
+        pacing: match live.and_then(|l| l.speed) {
+            Some(speed) => Pacing::Sensor { speed },
+            None => Pacing::Unpaced,
+        },
+        stop: live.map(|l| l.stop.clone()),
+        link,
+        tracking: Some(Box::new(tracking)),
+        track_sinks,
+        threading,
+    };
+    let mut progress = Progress::new(opts.progress, s.cpi_count);
+    let stats = chain.run(
+        &mut recorder,
+        &mut crate::observe::Both(&mut progress, &mut *observer),
+    )?;
     progress.0.finish_and_clear();
     if stats.dropped > 0 {
         tracing::warn!(
@@ -331,67 +405,97 @@ pub fn run_observed(
             "detector capacity caps dropped cells; see detections.jsonl `dropped`"
         );
     }
-    let tracks: Vec<TrackRecord> = sets.items.into_iter().flat_map(|t| t.records).collect();
-    let mut detsum = DetectionSummary::new(s);
-    for r in &reports {
-        detsum.add(s, r);
+    let (mut summary, detections) = recorder.finish_scores();
+    summary.tracker = stats.tracker.clone();
+    if let Some((xs, ns)) = &e2_stats {
+        summary.e2 = Some(serde_json::to_value(
+            xs.snapshot().summary(Some(&ns.snapshot())),
+        )?);
     }
-
-    let truth = all_truth(s);
-    write_truth_csv(
-        BufWriter::new(fs::File::create(dir.join("truth.csv"))?),
-        &truth,
-    )?;
-    let (mut summary, rows) = score_run_with_table(s, &truth, &tracks, &reports)?;
-    write_metrics_per_cpi(&dir.join("metrics_per_cpi.csv"), &rows)?;
-    summary.e2 = e2_summary.map(serde_json::to_value).transpose()?;
-    summary.tracker = Some(serde_json::to_value(stats.tracker)?);
-    if let Some(x) = exporter {
-        let outcome = x.outcome();
-        let fusion_summary = fusion.map(|f| f.stop());
-        summary.sapient = Some(sapient_block(&summary, &outcome, fusion_summary.as_ref())?);
+    let fusion_summary = fusion.map(|f| f.stop());
+    let mut stages = stats.stages;
+    if let Some(x) = direct {
+        summary.sapient = Some(sapient_block(
+            &summary,
+            &x.outcome(),
+            fusion_summary.as_ref(),
+        )?);
     }
-    let speed = crate::timing::chain_speed(&stats, t_start.elapsed().as_secs_f64());
-    crate::timing::write_summary(&dir, &summary, &speed)?;
-    let detections = detsum.rows();
-    write_json(&dir.join("detection_summary.json"), &detections)?;
-    let mut timing = Timing {
+    let mut store_out = None;
+    if let Some(mut st) = staged {
+        store_out = Some(st.store_out());
+        if let Some(out) = st.take_sapient() {
+            stages.export_s += out.sapient_s;
+            summary.sapient = Some(match &out.outcome {
+                Some(o) => sapient_block(&summary, o, fusion_summary.as_ref())?,
+                None => serde_json::json!({ "finish_timed_out": true }),
+            });
+        }
+    }
+    dir.write_json(RunFile::DetectionSummary, &detections)?;
+    let speed = Speed::from_stages(
+        stats.cpis,
+        stats.sensor_s,
+        &stages,
+        t_start.elapsed().as_secs_f64(),
+    );
+    let was_interrupted = stats.stopped || stats.cpis < s.cpi_count;
+    let live_report = live.map(|l| crate::live::LiveReport {
+        interrupted: was_interrupted,
+        cpis_planned: s.cpi_count,
         cpis: stats.cpis,
-        sensor_s: stats.sensor_s,
-        channel_s: stats.stages.channel_s,
-        phy_s: stats.stages.phy_s,
-        tracker_s: stats.stages.tracker_s,
-        ..Timing::default()
-    };
-    timing.total_s = t_start.elapsed().as_secs_f64();
-    timing.realtime_factor = timing.sensor_s / timing.total_s.max(1e-9);
-    write_json(&dir.join("timing.json"), &timing)?;
-    let dir = staging.commit()?;
+        links: l.links,
+        speed: l.speed,
+        store: l.store.to_string(),
+        store_clock: l.store_clock,
+        store_ttl_s: l.store_ttl_s,
+        store_stats: store_out.unwrap_or_default(),
+        queue_cpis: l.queue_cpis,
+        paced_s: stats.stages.paced_s,
+        speed_report: speed.clone(),
+    });
+    dir.write_json(
+        RunFile::Summary,
+        &RunReport {
+            summary: &summary,
+            realtime_factor: speed.realtime_factor,
+            stage_ms_per_cpi: speed.stage_ms_per_cpi,
+            interrupted: live.map(|_| was_interrupted),
+            cpis: live.map(|_| stats.cpis),
+            live: live_report.as_ref(),
+        },
+    )?;
+    dir.write_json(RunFile::Timing, &speed)?;
+    let dir = dir.commit()?;
     observer.run_finished(&dir);
-    tracing::info!(dir = %dir.display(), cpis = s.cpi_count, realtime_factor = timing.realtime_factor, "run end");
-    Ok(RunOutput {
-        dir,
-        cpis: s.cpi_count,
-        summary,
-        detections,
-        timing,
-        dropped: stats.dropped,
-    })
+    tracing::info!(dir = %dir.display(), cpis = stats.cpis, interrupted = was_interrupted,
+        realtime_factor = speed.realtime_factor, "run end");
+    Ok((
+        RunOutput {
+            dir,
+            cpis: stats.cpis,
+            summary,
+            detections,
+            timing: speed,
+            dropped: stats.dropped,
+        },
+        live_report,
+    ))
 }
 
 /// The SAPIENT side of a run: the embedded fusion node (capturing into
-/// `dir`) when asked for, and the address the exporter connects to.
+/// the run directory) when asked for, and the address the exporter connects to.
 pub(crate) fn start_c2(
     c2: &C2Link,
-    dir: &Path,
+    dir: &RunDirWriter,
 ) -> Result<(Option<isac_sapient::RunningFusion>, Option<String>)> {
     let fusion = match c2 {
         C2Link::Embedded => Some(
             isac_sapient::RunningFusion::start(
                 "127.0.0.1:0",
                 isac_sapient::FusionConfig {
-                    capture: Some(dir.join("sapient.capture")),
-                    jsonl: Some(dir.join("sapient.jsonl")),
+                    capture: Some(dir.file(RunFile::SapientCapture)),
+                    jsonl: Some(dir.file(RunFile::SapientJsonl)),
                     ..isac_sapient::FusionConfig::default()
                 },
             )
@@ -445,36 +549,4 @@ pub(crate) fn sapient_block(
         obj.insert("fusion_node".into(), serde_json::to_value(f)?);
     }
     Ok(v)
-}
-
-/// Score and also return the per-CPI rows of `metrics_per_cpi.csv`.
-pub fn score_run_with_table(
-    s: &Scenario,
-    truth: &[TruthSample],
-    tracks: &[TrackRecord],
-    reports: &[DetectionReport],
-) -> Result<(Summary, Vec<isac_eval::PerCpiRow>)> {
-    let g = s.geometry();
-    let data = RunData {
-        truth,
-        tracks,
-        detections: reports,
-        geometry: &g,
-        scoring: &crate::scoring::scoring_settings(&s.tracker),
-    };
-    Ok(isac_eval::score_with_table(&data, &EvalConfig::default())?)
-}
-
-/// Write `metrics_per_cpi.csv`: one row per CPI (GOSPA and its parts,
-/// coverage, live and confirmed track counts; docs/metrics.md).
-pub fn write_metrics_per_cpi(path: &Path, rows: &[isac_eval::PerCpiRow]) -> Result<()> {
-    let f = fs::File::create(path).with_context(|| format!("{}: cannot create", path.display()))?;
-    let mut w = csv::WriterBuilder::new()
-        .terminator(csv::Terminator::Any(b'\n'))
-        .from_writer(BufWriter::new(f));
-    for r in rows {
-        w.serialize(r)?;
-    }
-    w.flush()?;
-    Ok(())
 }

@@ -1,15 +1,32 @@
-//! What every run reports about its own speed: the real-time factor and the
-//! wall time per CPI of each stage, printed and written into `summary.json`
-//! (`realtime_factor`, `stage_ms_per_cpi`).
+//! What every run reports about its own speed: one [`Speed`] with a fixed
+//! stage list, printed, written into `summary.json` (`realtime_factor`,
+//! `stage_ms_per_cpi`) and, whole, as `timing.json`.
 
-use anyhow::Result;
-use isac_eval::Summary;
-use serde::Serialize;
-use std::collections::BTreeMap;
-use std::path::Path;
+use crate::engine::{ChainStats, StageSeconds};
+use serde::{Deserialize, Serialize};
+
+/// Wall time per CPI of each stage, ms (summed wall time / CPIs). Every run
+/// reports every stage; a stage a run did not have reads 0.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct StageMs {
+    /// Channel synthesis.
+    pub channel: f64,
+    /// PHY sensing.
+    pub phy: f64,
+    /// Handing reports to the E2 link.
+    pub e2: f64,
+    /// Tracker.
+    pub tracker: f64,
+    /// Track store, SAPIENT and other track consumers.
+    pub export: f64,
+    /// Run directory and incremental scoring.
+    pub record: f64,
+    /// Waiting for the pace.
+    pub paced: f64,
+}
 
 /// Speed of one run.
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Speed {
     /// CPIs processed (fewer than planned after an interrupt).
     pub cpis: u64,
@@ -17,90 +34,67 @@ pub struct Speed {
     pub sensor_s: f64,
     /// Wall time of the whole run, set-up, scoring and writing included, s.
     pub wall_s: f64,
-    /// Wall time per CPI of each stage, ms (summed wall time / CPIs).
-    pub stage_ms_per_cpi: BTreeMap<String, f64>,
+    /// Sensor time / wall time (> 1: faster than real time).
+    pub realtime_factor: f64,
+    /// Wall time per CPI of each stage, ms.
+    pub stage_ms_per_cpi: StageMs,
 }
 
 impl Speed {
-    /// Sensor time / wall time (> 1: faster than real time).
-    pub fn realtime_factor(&self) -> f64 {
-        self.sensor_s / self.wall_s.max(1e-9)
+    /// The speed of a run from its chain stats and its whole wall time.
+    pub fn of(stats: &ChainStats, wall_s: f64) -> Speed {
+        Speed::from_stages(stats.cpis, stats.sensor_s, &stats.stages, wall_s)
     }
 
-    /// Add stage `name` from its total wall time `total_s`.
-    pub fn stage(&mut self, name: &str, total_s: f64) {
-        let ms = if self.cpis > 0 {
-            1e3 * total_s / self.cpis as f64
-        } else {
-            0.0
+    /// The speed of `cpis` CPIs covering `sensor_s` with per-stage totals `t`.
+    pub fn from_stages(cpis: u64, sensor_s: f64, t: &StageSeconds, wall_s: f64) -> Speed {
+        let ms = |s: f64| {
+            if cpis > 0 {
+                1e3 * s / cpis as f64
+            } else {
+                0.0
+            }
         };
-        self.stage_ms_per_cpi.insert(name.to_string(), ms);
+        Speed {
+            cpis,
+            sensor_s,
+            wall_s,
+            realtime_factor: sensor_s / wall_s.max(1e-9),
+            stage_ms_per_cpi: StageMs {
+                channel: ms(t.channel_s),
+                phy: ms(t.phy_s),
+                e2: ms(t.e2_s),
+                tracker: ms(t.tracker_s),
+                export: ms(t.export_s),
+                record: ms(t.record_s),
+                paced: ms(t.paced_s),
+            },
+        }
     }
 
     /// One line: RTF and every stage's ms per CPI.
     pub fn line(&self) -> String {
-        let stages: Vec<String> = self
-            .stage_ms_per_cpi
-            .iter()
-            .map(|(k, v)| format!("{k} {v:.2}"))
-            .collect();
+        let m = &self.stage_ms_per_cpi;
         format!(
-            "{} CPIs ({:.1} s of sensor time) in {:.2} s: {:.1}x real time; ms per CPI: {}",
+            "{} CPIs ({:.1} s of sensor time) in {:.2} s: {:.1}x real time; ms per CPI: \
+             channel {:.2}, phy {:.2}, e2 {:.2}, tracker {:.3}, export {:.2}, record {:.2}{}",
             self.cpis,
             self.sensor_s,
             self.wall_s,
-            self.realtime_factor(),
-            stages.join(", ")
+            self.realtime_factor,
+            m.channel,
+            m.phy,
+            m.e2,
+            m.tracker,
+            m.export,
+            m.record,
+            if m.paced > 0.0 {
+                format!(", paced {:.2}", m.paced)
+            } else {
+                String::new()
+            }
         )
     }
-}
-
-/// `summary` (a [`Summary`], or any value serializing as an object) as JSON
-/// with `realtime_factor`, `stage_ms_per_cpi` and every entry of `extra`
-/// added at the top level.
-pub fn summary_with_speed<T: Serialize>(
-    summary: &T,
-    speed: &Speed,
-    extra: &[(&str, serde_json::Value)],
-) -> Result<serde_json::Value> {
-    let mut v = serde_json::to_value(summary)?;
-    let obj = v
-        .as_object_mut()
-        .ok_or_else(|| anyhow::anyhow!("summary does not serialize as an object"))?;
-    obj.insert(
-        "realtime_factor".into(),
-        serde_json::to_value(speed.realtime_factor())?,
-    );
-    obj.insert(
-        "stage_ms_per_cpi".into(),
-        serde_json::to_value(&speed.stage_ms_per_cpi)?,
-    );
-    for (k, x) in extra {
-        obj.insert((*k).to_string(), x.clone());
-    }
-    Ok(v)
-}
-
-/// Write `summary.json` into `dir` with the speed block.
-pub fn write_summary(dir: &Path, summary: &Summary, speed: &Speed) -> Result<()> {
-    let v = summary_with_speed(summary, speed, &[])?;
-    isac_record::write_json(&dir.join("summary.json"), &v)?;
-    Ok(())
-}
-
-/// The speed of an in-process run from its chain stats.
-pub fn chain_speed(stats: &crate::runner::ChainStats, wall_s: f64) -> Speed {
-    let mut s = Speed {
-        cpis: stats.cpis,
-        sensor_s: stats.sensor_s,
-        wall_s,
-        ..Speed::default()
-    };
-    s.stage("channel", stats.stages.channel_s);
-    s.stage("phy", stats.stages.phy_s);
-    s.stage("tracker", stats.stages.tracker_s);
-    s.stage("sinks", stats.stages.sinks_s);
-    s
 }
 
 #[cfg(test)]
@@ -108,24 +102,23 @@ mod tests {
     use super::*;
 
     #[test]
-    fn speed_block_lands_in_the_summary() {
-        let mut sp = Speed {
-            cpis: 10,
-            sensor_s: 6.4,
-            wall_s: 0.1,
-            ..Speed::default()
+    fn per_cpi_figures_are_totals_over_cpis() {
+        let t = StageSeconds {
+            phy_s: 0.05,
+            tracker_s: 0.001,
+            ..StageSeconds::default()
         };
-        sp.stage("phy", 0.05);
-        let v = summary_with_speed(
-            &serde_json::json!({ "coverage": 0.5 }),
-            &sp,
-            &[("interrupted", serde_json::json!(true))],
-        )
-        .unwrap();
-        assert!((v["realtime_factor"].as_f64().unwrap() - 64.0).abs() < 1e-9);
-        assert!((v["stage_ms_per_cpi"]["phy"].as_f64().unwrap() - 5.0).abs() < 1e-9);
-        assert_eq!(v["interrupted"], true);
-        assert_eq!(v["coverage"], 0.5);
+        let sp = Speed::from_stages(10, 6.4, &t, 0.1);
+        assert!((sp.realtime_factor - 64.0).abs() < 1e-9);
+        assert!((sp.stage_ms_per_cpi.phy - 5.0).abs() < 1e-12);
+        assert!((sp.stage_ms_per_cpi.tracker - 0.1).abs() < 1e-12);
+        assert_eq!(sp.stage_ms_per_cpi.channel, 0.0);
         assert!(sp.line().contains("64.0x real time"), "{}", sp.line());
+        assert_eq!(
+            Speed::from_stages(0, 0.0, &t, 1.0).stage_ms_per_cpi.phy,
+            0.0
+        );
+        let v = serde_json::to_value(&sp).unwrap();
+        assert_eq!(v["stage_ms_per_cpi"]["phy"], 5.0);
     }
 }

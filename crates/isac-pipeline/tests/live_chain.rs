@@ -3,9 +3,9 @@
 //! run, a stop drains the stages through the normal end-of-run writing, and
 //! a slow fusion node is throttled and counted rather than buffered.
 
+use isac_pipeline::engine::{Observer, Quiet};
 use isac_pipeline::live::{run_live, Links, LiveOptions};
 use isac_pipeline::run::{run, C2Link, RunOptions};
-use isac_pipeline::runner::{Observer, Quiet};
 use isac_store::server::RedisServer;
 use isac_store::StoreSpec;
 use isac_types::DetectionReport;
@@ -36,7 +36,6 @@ fn unpaced(links: Links, store: StoreSpec) -> LiveOptions {
     LiveOptions {
         links,
         store,
-        ctrl_c: false,
         ..LiveOptions::default()
     }
 }

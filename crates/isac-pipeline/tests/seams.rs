@@ -2,12 +2,32 @@
 //! path, the in-force settings in the manifest, and the in-process runner
 //! over plain sinks. Each test names the defect it guards against.
 
+use isac_pipeline::engine::{
+    Chain, ChainError, CpiSink, Quiet, Sensing, Source, Threading, Tracking,
+};
 use isac_pipeline::run::{run, RunOptions};
-use isac_pipeline::runner::{run_chain, Quiet, Sensing, Tracking};
 use isac_runtime::Collect;
 use isac_scenario::Scenario;
 use isac_types::{DetectionReport, TrackSet};
 use std::path::Path;
+
+/// Every report that reaches the chain's sink, and whether it was finished.
+#[derive(Default)]
+struct Reports {
+    items: Vec<DetectionReport>,
+    finished: bool,
+}
+
+impl CpiSink for Reports {
+    fn cpi(&mut self, r: &DetectionReport, _: Option<&TrackSet>) -> Result<(), ChainError> {
+        self.items.push(r.clone());
+        Ok(())
+    }
+    fn finish(&mut self) -> Result<(), ChainError> {
+        self.finished = true;
+        Ok(())
+    }
+}
 
 fn scenario_path(name: &str) -> String {
     format!("{}/../../scenarios/{name}", env!("CARGO_MANIFEST_DIR"))
@@ -108,16 +128,13 @@ fn the_runner_feeds_plain_sinks_and_matches_the_recorded_run() {
     let dir = tempfile::tempdir().unwrap();
     let out = run_to(dir.path(), &["scene.duration_s=3.2"]);
     let s = load("paper-3uav-ideal.toml", &["scene.duration_s=3.2"]);
-    let mut reports: Collect<DetectionReport> = Collect::default();
+    let mut reports = Reports::default();
     let mut tracks: Collect<TrackSet> = Collect::default();
-    let stats = run_chain(
-        Sensing::new(&s, 1).unwrap(),
-        Tracking::new(&s).unwrap(),
-        &mut [&mut reports],
-        &mut [&mut tracks],
-        &mut Quiet,
-    )
-    .unwrap();
+    let mut chain = Chain::new(Source::Sensing(Box::new(Sensing::new(&s, 1).unwrap())));
+    chain.scenario = Some(&s);
+    chain.tracking = Some(Box::new(Tracking::new(&s).unwrap()));
+    chain.track_sinks.push(Box::new(&mut tracks));
+    let stats = chain.run(&mut reports, &mut Quiet).unwrap();
     assert!(reports.finished && tracks.finished);
     assert_eq!(stats.cpis, out.cpis);
     assert_eq!(reports.items.len() as u64, s.cpi_count);
@@ -202,4 +219,40 @@ fn e2_over_tcp_and_the_sapient_export_leave_the_chain_unchanged() {
     assert!(!base.dir.join("sapient.capture").exists());
     assert!(!base.dir.join("e2.pcap").exists());
     assert!(base.dir.join("metrics_per_cpi.csv").exists());
+}
+
+#[test]
+fn one_engine_gives_the_same_cpis_on_one_thread_and_on_a_thread_per_side() {
+    // The batch run and the staged run were two loops that drifted; now
+    // both are one engine with a threading choice, which must not change
+    // what reaches the sink.
+    let s = load("paper-3uav-ideal.toml", &["scene.duration_s=3.2"]);
+    let run_with = |threading: Threading| {
+        let mut reports = Reports::default();
+        let mut tracks: Collect<TrackSet> = Collect::default();
+        let mut chain = Chain::new(Source::Sensing(Box::new(Sensing::new(&s, 3).unwrap())));
+        chain.scenario = Some(&s);
+        chain.tracking = Some(Box::new(Tracking::new(&s).unwrap()));
+        chain.track_sinks.push(Box::new(&mut tracks));
+        chain.threading = threading;
+        let stats = chain.run(&mut reports, &mut Quiet).unwrap();
+        assert_eq!(stats.cpis, s.cpi_count);
+        assert_eq!(stats.lost_on_link, 0);
+        let strip: Vec<DetectionReport> = reports
+            .items
+            .into_iter()
+            .map(|r| DetectionReport { wall_s: None, ..r })
+            .collect();
+        (strip, tracks.items)
+    };
+    let (r1, t1) = run_with(Threading::OneThread);
+    let (r2, t2) = run_with(Threading::StagePerThread { queue_cpis: 2 });
+    assert_eq!(r1, r2);
+    assert_eq!(t1, t2);
+    assert!(t1.iter().any(|t| !t.records.is_empty()));
+    // A chain whose parts do not fit is refused, not run.
+    let mut chain = Chain::new(Source::Recorded(r1));
+    chain.threading = Threading::StagePerThread { queue_cpis: 2 };
+    let e = chain.run(&mut Reports::default(), &mut Quiet).unwrap_err();
+    assert!(e.to_string().contains("tracking stage"), "{e}");
 }

@@ -36,6 +36,22 @@ pub enum RecordError {
         /// The marker's file name.
         marker: &'static str,
     },
+    /// An output directory that cannot be used.
+    #[error("{dir}: {message}")]
+    Dest {
+        /// The directory.
+        dir: String,
+        /// Why.
+        message: String,
+    },
+    /// Another writer holds the run directory.
+    #[error("{dir}: another isac process ({holder}) is writing this run directory; wait for it, or choose another --out")]
+    Locked {
+        /// The destination directory.
+        dir: String,
+        /// Who holds it (`pid N`).
+        holder: String,
+    },
 }
 
 impl RecordError {

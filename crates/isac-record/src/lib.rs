@@ -18,17 +18,26 @@
 mod complete;
 mod detections;
 mod error;
+mod layout;
+mod rundir;
+mod staging;
 mod tracks;
 mod truth;
 
 pub use complete::{check_complete, check_file_complete, INCOMPLETE_MARKER};
 pub use detections::{parse_reports, read_reports, write_report_line, DetectionsFile};
 pub use error::RecordError;
+pub use layout::RunFile;
+pub use rundir::{CsvRows, RunDir, RunDirWriter};
+pub use staging::{
+    check_dest, default_run_dir, is_run_dir, sanitize_component, short_hash, Staging,
+    MAX_NAME_BYTES,
+};
 pub use tracks::{
     parse_tracks_csv, read_tracks_csv, read_tracks_jsonl, write_tracks_csv, write_tracks_jsonl,
     TrackCsvRow, TracksFiles, TRACKS_HEADER,
 };
-pub use truth::{read_truth_csv, write_truth_csv, TRUTH_HEADER};
+pub use truth::{read_truth_csv, write_truth_csv, TruthFile, TRUTH_HEADER};
 
 use std::io::Write;
 use std::path::Path;

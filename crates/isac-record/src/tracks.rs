@@ -183,8 +183,8 @@ pub struct TracksFiles {
 impl TracksFiles {
     /// Create (truncate) `tracks.csv` and `tracks.jsonl` in `dir`.
     pub fn create(dir: &Path) -> Result<TracksFiles, RecordError> {
-        let csv_path = dir.join("tracks.csv");
-        let jsonl_path = dir.join("tracks.jsonl");
+        let csv_path = dir.join(crate::RunFile::TracksCsv.name());
+        let jsonl_path = dir.join(crate::RunFile::TracksJsonl.name());
         let f = File::create(&csv_path).map_err(|e| RecordError::io(&csv_path, e))?;
         let mut csv = csv_writer(BufWriter::new(f));
         csv.write_record(TRACKS_HEADER.split(','))

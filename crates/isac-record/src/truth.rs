@@ -2,34 +2,80 @@
 
 use crate::error::RecordError;
 use isac_types::{TruthSample, Vec3};
-use std::io::Write;
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
 
 /// Header of `truth.csv`.
 pub const TRUTH_HEADER: &str = "t,target,x,y,z,vx,vy,vz";
 
+/// One truth sample as its `truth.csv` row.
+fn truth_row(r: &TruthSample) -> [String; 8] {
+    let (p, v) = (r.position_m, r.velocity_mps);
+    [
+        format!("{:.3}", r.t),
+        r.target.clone(),
+        format!("{:.4}", p.x),
+        format!("{:.4}", p.y),
+        format!("{:.4}", p.z),
+        format!("{:.4}", v.x),
+        format!("{:.4}", v.y),
+        format!("{:.4}", v.z),
+    ]
+}
+
+fn truth_writer<W: Write>(w: W) -> csv::Writer<W> {
+    csv::WriterBuilder::new()
+        .terminator(csv::Terminator::Any(b'\n'))
+        .from_writer(w)
+}
+
 /// Write truth rows (`t,target,x,y,z,vx,vy,vz`); a target name with a comma
 /// or quote is quoted.
 pub fn write_truth_csv<W: Write>(w: W, rows: &[TruthSample]) -> std::io::Result<()> {
-    let mut c = csv::WriterBuilder::new()
-        .terminator(csv::Terminator::Any(b'\n'))
-        .from_writer(w);
+    let mut c = truth_writer(w);
     let io = |e: csv::Error| std::io::Error::other(e);
     c.write_record(TRUTH_HEADER.split(',')).map_err(io)?;
     for r in rows {
-        let (p, v) = (r.position_m, r.velocity_mps);
-        c.write_record([
-            format!("{:.3}", r.t),
-            r.target.clone(),
-            format!("{:.4}", p.x),
-            format!("{:.4}", p.y),
-            format!("{:.4}", p.z),
-            format!("{:.4}", v.x),
-            format!("{:.4}", v.y),
-            format!("{:.4}", v.z),
-        ])
-        .map_err(io)?;
+        c.write_record(truth_row(r)).map_err(io)?;
     }
     c.flush()
+}
+
+/// `truth.csv` written CPI by CPI (the header at creation), as
+/// [`write_truth_csv`] writes it whole.
+pub struct TruthFile {
+    path: PathBuf,
+    csv: csv::Writer<BufWriter<File>>,
+}
+
+impl TruthFile {
+    /// Create (truncate) the file and write its header.
+    pub fn create(path: &Path) -> Result<TruthFile, RecordError> {
+        let f = File::create(path).map_err(|e| RecordError::io(path, e))?;
+        let mut csv = truth_writer(BufWriter::new(f));
+        csv.write_record(TRUTH_HEADER.split(','))
+            .map_err(|e| RecordError::io(path, std::io::Error::other(e)))?;
+        Ok(TruthFile {
+            path: path.to_path_buf(),
+            csv,
+        })
+    }
+
+    /// Append one CPI's samples.
+    pub fn write(&mut self, rows: &[TruthSample]) -> Result<(), RecordError> {
+        for r in rows {
+            self.csv
+                .write_record(truth_row(r))
+                .map_err(|e| RecordError::io(&self.path, std::io::Error::other(e)))?;
+        }
+        Ok(())
+    }
+
+    /// Flush to disk.
+    pub fn finish(&mut self) -> Result<(), RecordError> {
+        self.csv.flush().map_err(|e| RecordError::io(&self.path, e))
+    }
 }
 
 /// Read `truth.csv` text back; `file` names it in errors.

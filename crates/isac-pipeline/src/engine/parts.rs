@@ -1,0 +1,179 @@
+//! The chain's stage objects: the sensing source (channel + PHY), a
+//! recorded source, the tracking stage and the in-process E2 queue. Each is
+//! plain: no thread, no file, no socket; [`crate::engine::Chain`] decides
+//! where each runs.
+
+use crate::engine::ChainError;
+use isac_channel::ChannelEmulator;
+use isac_phy::PhyStage;
+use isac_runtime::{DetectionSink, DetectionSource, RuntimeError};
+use isac_scenario::Scenario;
+use isac_tracker::{Tracker, TrackerStats};
+use isac_types::{CpiFrame, DetectionReport, TrackSet};
+use serde::Serialize;
+use std::sync::mpsc::{Receiver, SyncSender};
+use std::time::{Instant, SystemTime, UNIX_EPOCH};
+
+/// Wall-clock now, Unix seconds (0 if the clock is before 1970).
+pub fn unix_now_s() -> f64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map(|d| d.as_secs_f64())
+        .unwrap_or(0.0)
+}
+
+/// Wall time spent in each stage of a run, summed over its CPIs, s. The
+/// stage list is fixed: every run reports every stage (zero where it had none).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct StageSeconds {
+    /// Channel synthesis.
+    pub channel_s: f64,
+    /// PHY sensing.
+    pub phy_s: f64,
+    /// Handing reports to the E2 link.
+    pub e2_s: f64,
+    /// Tracker.
+    pub tracker_s: f64,
+    /// Track sinks: the track store, SAPIENT export and any other consumer.
+    pub export_s: f64,
+    /// The run directory and the incremental scoring.
+    pub record_s: f64,
+    /// Waiting for the pace (a paced run), s.
+    pub paced_s: f64,
+}
+
+/// The gNB side: channel emulator and PHY sensing stage of a scenario.
+pub struct Sensing<'a> {
+    scenario: &'a Scenario,
+    channel: ChannelEmulator,
+    phy: PhyStage,
+    frame: CpiFrame,
+}
+
+impl<'a> Sensing<'a> {
+    /// Build both stages for `scenario` with every random stream seeded by `seed`.
+    pub fn new(scenario: &'a Scenario, seed: u64) -> Result<Sensing<'a>, ChainError> {
+        let channel = ChannelEmulator::new(scenario, seed)?;
+        let phy = PhyStage::new(&scenario.phy_settings())?;
+        let frame = channel.new_frame(0);
+        Ok(Sensing {
+            scenario,
+            channel,
+            phy,
+            frame,
+        })
+    }
+
+    /// The emulator (for its manifest).
+    pub fn channel(&self) -> &ChannelEmulator {
+        &self.channel
+    }
+
+    /// The PHY stage (its last power map, its operating data and counters).
+    pub fn phy(&self) -> &PhyStage {
+        &self.phy
+    }
+
+    /// The scenario sensed.
+    pub fn scenario(&self) -> &'a Scenario {
+        self.scenario
+    }
+
+    /// Synthesize and detect CPI `cpi`, adding the time of each to `times`.
+    /// The report is stamped with the CPI's sensor time and the wall clock.
+    pub fn step(
+        &mut self,
+        cpi: u64,
+        times: &mut StageSeconds,
+    ) -> Result<DetectionReport, ChainError> {
+        let c0 = Instant::now();
+        // The configured path: frequency-domain synthesis, or the OFDM
+        // time-domain path with `channel.ofdm_time_domain`.
+        self.channel.synthesize_configured(cpi, &mut self.frame)?;
+        let c1 = Instant::now();
+        let mut report = self.phy.process(&self.frame, self.scenario.cpi_time_s(cpi));
+        report.wall_s = Some(unix_now_s());
+        times.channel_s += (c1 - c0).as_secs_f64();
+        times.phy_s += c1.elapsed().as_secs_f64();
+        Ok(report)
+    }
+}
+
+/// What the tracking stage counted over the run (the summary's `tracker` block).
+pub type TrackerCounters = serde_json::Value;
+
+/// The tracking stage: one report in, the CPI's published records out.
+pub trait TrackStage: Send {
+    /// Track one report.
+    fn step(&mut self, report: &DetectionReport) -> Result<TrackSet, ChainError>;
+    /// The counters so far (births, confirmations, ... or an oracle's feed counts).
+    fn counters(&self) -> TrackerCounters;
+}
+
+/// The multi-target tracker as a tracking stage.
+pub struct Tracking {
+    tracker: Tracker,
+}
+
+impl Tracking {
+    /// Build the tracker of `scenario`.
+    pub fn new(scenario: &Scenario) -> Result<Tracking, ChainError> {
+        Ok(Tracking {
+            tracker: Tracker::new(&scenario.tracker)?,
+        })
+    }
+
+    /// A tracker from its own settings (an xApp without a scenario).
+    pub fn from_config(cfg: &isac_tracker::TrackerConfig) -> Result<Tracking, ChainError> {
+        Ok(Tracking {
+            tracker: Tracker::new(cfg)?,
+        })
+    }
+
+    /// The tracker's counters.
+    pub fn stats(&self) -> TrackerStats {
+        self.tracker.stats()
+    }
+}
+
+impl TrackStage for Tracking {
+    fn step(&mut self, report: &DetectionReport) -> Result<TrackSet, ChainError> {
+        let records = self.tracker.step(report.t, report)?;
+        Ok(TrackSet {
+            cpi: report.cpi,
+            t: report.t,
+            records,
+        })
+    }
+
+    fn counters(&self) -> TrackerCounters {
+        serde_json::to_value(self.tracker.stats()).unwrap_or_default()
+    }
+}
+
+/// The in-process E2 arrow across threads: a bounded queue to the tracking side.
+pub struct QueueLink(pub SyncSender<DetectionReport>);
+
+impl DetectionSink for QueueLink {
+    fn send_report(&mut self, report: &DetectionReport) -> Result<(), RuntimeError> {
+        self.0
+            .send(report.clone())
+            .map_err(|_| RuntimeError::Disconnected {
+                what: "tracking stage".into(),
+            })
+    }
+}
+
+/// The in-process E2 arrow, tracking side.
+pub struct QueueSource(pub Receiver<DetectionReport>);
+
+impl DetectionSource for QueueSource {
+    fn next_report(&mut self) -> Result<Option<DetectionReport>, RuntimeError> {
+        Ok(self.0.recv().ok())
+    }
+}
+
+/// A bounded queue of `depth` (at least 1) between two stages.
+pub fn queue<T>(depth: usize) -> (SyncSender<T>, Receiver<T>) {
+    std::sync::mpsc::sync_channel(depth.max(1))
+}

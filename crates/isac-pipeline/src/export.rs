@@ -1,0 +1,172 @@
+//! The track consumers of a staged run, as one track sink: each CPI's
+//! records go into the track store (TTL on the sensor or wall clock), and
+//! what the store holds alive is handed to SAPIENT on a worker thread of
+//! its own through a bounded queue that never waits: a view that finds it
+//! full is dropped and counted, so a slow fusion node never holds the chain.
+
+use isac_runtime::{RuntimeError, TrackSink, TrackStore};
+use isac_store::StoreClock;
+use isac_types::TrackSet;
+use serde::Serialize;
+use std::sync::mpsc::{Receiver, SyncSender, TrySendError};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+/// What the store counted.
+#[derive(Debug, Default, Clone, Copy, Serialize)]
+pub struct StoreOut {
+    /// Wall time in the store (writes and the read for SAPIENT), s.
+    #[serde(skip)]
+    pub store_s: f64,
+    /// Records written.
+    pub puts: u64,
+    /// Keys that expired.
+    pub expired: u64,
+    /// CPIs whose store view SAPIENT was too slow to take (dropped, not queued).
+    pub sapient_throttled_cpis: u64,
+    /// Records in those dropped views.
+    pub sapient_throttled_records: u64,
+}
+
+/// What the SAPIENT worker did.
+#[derive(Debug, Default)]
+pub struct SapientOut {
+    /// Wall time mapping and handing over, s.
+    pub sapient_s: f64,
+    /// The exporter's outcome (`None` if its finish did not end in time).
+    pub outcome: Option<isac_sapient::AsmOutcome>,
+}
+
+/// The track store, then SAPIENT, as one track sink.
+pub struct StoreExport {
+    store: Box<dyn TrackStore + Send>,
+    clock: StoreClock,
+    start: Instant,
+    out: StoreOut,
+    sapient: Option<(
+        SyncSender<TrackSet>,
+        JoinHandle<Result<SapientOut, RuntimeError>>,
+    )>,
+    sapient_out: Option<SapientOut>,
+}
+
+/// Export each store view; at the end flush and say GOODBYE, giving up
+/// after `finish_wait` (a stalled fusion node cannot hold the run).
+fn sapient_worker(
+    mut exporter: isac_sapient::SapientExporter,
+    rx: Receiver<TrackSet>,
+    finish_wait: Duration,
+) -> Result<SapientOut, RuntimeError> {
+    let mut out = SapientOut::default();
+    while let Ok(view) = rx.recv() {
+        let s0 = Instant::now();
+        exporter.publish(&view)?;
+        out.sapient_s += s0.elapsed().as_secs_f64();
+    }
+    let (done_tx, done_rx) = std::sync::mpsc::channel();
+    std::thread::Builder::new()
+        .name("sapient-finish".into())
+        .spawn(move || {
+            let r = exporter.finish().map(|_| exporter.outcome());
+            let _ = done_tx.send(r);
+        })
+        .map_err(|e| RuntimeError::io("sapient finish thread", e))?;
+    match done_rx.recv_timeout(finish_wait) {
+        Ok(r) => out.outcome = Some(r?),
+        Err(_) => tracing::error!(
+            wait_s = finish_wait.as_secs_f64(),
+            "sapient: the fusion node did not take the last reports in time; their count is unknown"
+        ),
+    }
+    Ok(out)
+}
+
+impl StoreExport {
+    /// A store on `clock` (wall seconds count from now), and SAPIENT behind
+    /// it when `exporter` is given, with a queue of `queue_cpis` views.
+    pub fn new(
+        store: Box<dyn TrackStore + Send>,
+        clock: StoreClock,
+        exporter: Option<isac_sapient::SapientExporter>,
+        queue_cpis: usize,
+        finish_wait: Duration,
+    ) -> Result<StoreExport, RuntimeError> {
+        let sapient = match exporter {
+            Some(x) => {
+                let (tx, rx) = std::sync::mpsc::sync_channel(queue_cpis.max(1));
+                let h = std::thread::Builder::new()
+                    .name("isac-sapient".into())
+                    .spawn(move || sapient_worker(x, rx, finish_wait))
+                    .map_err(|e| RuntimeError::io("sapient thread", e))?;
+                Some((tx, h))
+            }
+            None => None,
+        };
+        Ok(StoreExport {
+            store,
+            clock,
+            start: Instant::now(),
+            out: StoreOut::default(),
+            sapient,
+            sapient_out: None,
+        })
+    }
+
+    /// The store's counters.
+    pub fn store_out(&self) -> StoreOut {
+        self.out
+    }
+
+    /// The SAPIENT worker's outcome, after [`TrackSink::finish`].
+    pub fn take_sapient(&mut self) -> Option<SapientOut> {
+        self.sapient_out.take()
+    }
+}
+
+impl TrackSink for StoreExport {
+    fn publish(&mut self, set: &TrackSet) -> Result<(), RuntimeError> {
+        let s0 = Instant::now();
+        let now = match self.clock {
+            StoreClock::Sensor => set.t,
+            StoreClock::Wall => self.start.elapsed().as_secs_f64(),
+        };
+        for r in &set.records {
+            self.store.put(r, now)?;
+        }
+        if let Some((tx, _)) = &self.sapient {
+            let view = TrackSet {
+                cpi: set.cpi,
+                t: set.t,
+                records: self.store.live(now)?,
+            };
+            match tx.try_send(view) {
+                Ok(()) => {}
+                Err(TrySendError::Full(v)) => {
+                    self.out.sapient_throttled_cpis += 1;
+                    self.out.sapient_throttled_records += v.records.len() as u64;
+                }
+                Err(TrySendError::Disconnected(_)) => {
+                    return Err(RuntimeError::Disconnected {
+                        what: "sapient worker".into(),
+                    })
+                }
+            }
+        }
+        self.out.store_s += s0.elapsed().as_secs_f64();
+        Ok(())
+    }
+
+    fn finish(&mut self) -> Result<(), RuntimeError> {
+        let st = self.store.stats();
+        self.out.puts = st.puts;
+        self.out.expired = st.expired;
+        if let Some((tx, h)) = self.sapient.take() {
+            drop(tx);
+            let out = h
+                .join()
+                .unwrap_or_else(|_| Err(RuntimeError::stage("sapient", "thread panicked")))?;
+            self.sapient_out = Some(out);
+        }
+        Ok(())
+    }
+}
