@@ -9,6 +9,8 @@
 //!   definition, event trigger, action definition, indication header and
 //!   message; reports are split across indications to stay under FlexRIC's
 //!   32 KiB buffer and reassembled by the receiver.
+//! * [`integrity`]: the CRC-32 each SM-SENS indication carries (an
+//!   extension addition), checked by the xApp before a report is delivered.
 //! * [`pcap`]: `e2.pcap` of every PDU, dissected by `tshark -r` as E2AP.
 //! * [`transport`]: SCTP (standard, PPID 70, port 36421) where the kernel
 //!   has it, and a **non-standard** TCP framing with a 4-byte length prefix.
@@ -42,6 +44,7 @@
 #![deny(missing_docs)]
 
 pub mod codec;
+pub mod integrity;
 pub mod node;
 pub mod pcap;
 pub mod per;

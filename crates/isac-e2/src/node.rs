@@ -7,6 +7,7 @@
 //! without bound and never dropped silently.
 
 use crate::codec::*;
+use crate::integrity;
 use crate::pcap::PcapWriter;
 use crate::smsens::{
     self, ActionDefinition, EventTrigger, IndicationHeader, IndicationMessage, SplitPolicy,
@@ -594,14 +595,16 @@ impl NodeTask {
         m: &IndicationMessage,
     ) -> E2apPdu {
         self.sn = self.sn.wrapping_add(1);
+        let header = h.encode();
+        let message = integrity::seal(&header, m);
         E2apPdu::RicIndication(RicIndication {
             request_id: s.request_id,
             ran_function_id: self.cfg.ran_function_id,
             action_id: s.action_id,
             sn: Some(self.sn),
             indication_type: RicIndicationType::Report,
-            header: h.encode(),
-            message: m.encode(),
+            header,
+            message,
             call_process_id: None,
         })
     }

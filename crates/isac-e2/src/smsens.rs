@@ -141,6 +141,32 @@ fn operating_extensions(r: &mut PerReader) -> DResult<Option<NmsWindow>> {
     }
 }
 
+/// The `crc32` extension addition of `DetectionsPart` / `EndOfStream`:
+/// one addition in the bitmap, present, as an open type.
+fn crc_w(w: &mut PerWriter, crc32: Option<u32>) {
+    if let Some(c) = crc32 {
+        w.normally_small(0);
+        w.bit(true);
+        w.open(|w| w.constrained(c as u64, 0, U32MAX));
+    }
+}
+
+/// The extension additions after an extension bit: the first is `crc32`;
+/// later ones (a newer peer's) are skipped.
+fn crc_r(r: &mut PerReader, ext: bool, what: &str) -> DResult<Option<u32>> {
+    if !ext {
+        return Ok(None);
+    }
+    match r.extension_additions(what)?.first() {
+        Some(Some(bytes)) => {
+            let mut inner = PerReader::new(bytes);
+            let c = inner.constrained(0, U32MAX, "crc32")? as u32;
+            done(&inner, c).map(Some)
+        }
+        _ => Ok(None),
+    }
+}
+
 /// E2SM-SENS-RANfunction-Definition.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct RanFunctionDefinition {
@@ -518,8 +544,15 @@ pub enum IndicationMessage {
 const DETECTION_MAX_BYTES: usize = 1 + 48 + 2 * 5;
 
 impl IndicationMessage {
-    /// APER encoding.
+    /// APER encoding, without the `crc32` extension addition (see
+    /// [`crate::integrity::SealedMessage`] for the sealed form).
     pub fn encode(&self) -> Vec<u8> {
+        self.encode_with(None)
+    }
+
+    /// APER encoding with the `crc32` extension addition when `crc32` is
+    /// set (the same addition in either alternative).
+    pub(crate) fn encode_with(&self, crc32: Option<u32>) -> Vec<u8> {
         let mut w = PerWriter::new();
         let w = &mut w;
         w.bit(false);
@@ -530,7 +563,7 @@ impl IndicationMessage {
                 detections,
             } => {
                 w.constrained(0, 0, 1);
-                w.bit(false);
+                w.bit(crc32.is_some());
                 w.constrained(*crossers, 0, U64MAX);
                 w.constrained(*dropped, 0, U64MAX);
                 w.constrained(detections.len() as u64, 0, MAX_DETECTIONS_PER_PART as u64);
@@ -549,6 +582,7 @@ impl IndicationMessage {
                     w.constrained(d.range_bin as u64, 0, U32MAX);
                     w.constrained(d.doppler_bin as u64, 0, U32MAX);
                 }
+                crc_w(w, crc32);
             }
             IndicationMessage::EndOfStream {
                 next_sequence,
@@ -556,17 +590,24 @@ impl IndicationMessage {
                 lost_cpis,
             } => {
                 w.constrained(1, 0, 1);
-                w.bit(false);
+                w.bit(crc32.is_some());
                 w.constrained(*next_sequence, 0, U64MAX);
                 w.constrained(*reports, 0, U64MAX);
                 w.constrained(*lost_cpis, 0, U64MAX);
+                crc_w(w, crc32);
             }
         }
         std::mem::take(w).finish()
     }
 
-    /// Decode untrusted bytes.
+    /// Decode untrusted bytes (a `crc32` addition is read and not checked:
+    /// see [`crate::integrity::SealedMessage::decode`]).
     pub fn decode(b: &[u8]) -> DResult<IndicationMessage> {
+        Self::decode_with(b).map(|(m, _)| m)
+    }
+
+    /// Decode untrusted bytes and the `crc32` addition when present.
+    pub(crate) fn decode_with(b: &[u8]) -> DResult<(IndicationMessage, Option<u32>)> {
         let mut r = PerReader::new(b);
         let r = &mut r;
         let what = "E2SM-SENS-IndicationMessage";
@@ -600,23 +641,25 @@ impl IndicationMessage {
                     doppler_bin,
                 });
             }
-            ext_end(r, ext, "DetectionsPart")?;
-            IndicationMessage::Detections {
+            let crc = crc_r(r, ext, "DetectionsPart")?;
+            let m = IndicationMessage::Detections {
                 crossers,
                 dropped,
                 detections,
-            }
+            };
+            (m, crc)
         } else {
             let ext = r.bit("EndOfStream")?;
             let next_sequence = r.constrained(0, U64MAX, "nextSequence")?;
             let reports = r.constrained(0, U64MAX, "reports")?;
             let lost_cpis = r.constrained(0, U64MAX, "lostCpis")?;
-            ext_end(r, ext, "EndOfStream")?;
-            IndicationMessage::EndOfStream {
+            let crc = crc_r(r, ext, "EndOfStream")?;
+            let m = IndicationMessage::EndOfStream {
                 next_sequence,
                 reports,
                 lost_cpis,
-            }
+            };
+            (m, crc)
         };
         done(r, m)
     }

@@ -35,12 +35,24 @@ pub struct NodeStats {
 pub struct XAppStats {
     /// Connections accepted.
     pub connections: u64,
+    /// Connections refused: over `max_connections` (closed at once) or over
+    /// `max_connections_per_node` for their GlobalE2node-ID (E2 Setup
+    /// Failure).
+    pub connections_refused: u64,
+    /// Connections closed for silence: no E2 Setup within `setup_timeout`,
+    /// or no whole PDU (or a send blocked) for `idle_timeout` after it.
+    pub closed_idle: u64,
     /// E2 setups answered with success.
     pub setups: u64,
     /// Setups from a node already seen (a reconnect), each resubscribed.
     pub reconnects: u64,
+    /// Node streams that started over (sequence or sensor time went back):
+    /// each a new stream epoch for the consumer.
+    pub restarts: u64,
     /// Subscriptions confirmed by a node.
     pub subscriptions: u64,
+    /// Subscriptions deleted on shutdown and confirmed by the node.
+    pub subscriptions_deleted: u64,
     /// RIC indications decoded.
     pub indications: u64,
     /// Reports delivered to the source (after reassembly).
@@ -50,8 +62,15 @@ pub struct XAppStats {
     pub lost_cpis: u64,
     /// Split reports abandoned for a missing part (also in `lost_cpis`).
     pub incomplete_reports: u64,
-    /// Malformed PDUs received (each answered with an Error Indication).
+    /// Malformed PDUs or SM-SENS content received (each dropped; a PDU
+    /// answered with an Error Indication).
     pub malformed: u64,
+    /// Indications whose SM-SENS `crc32` was missing or wrong (dropped; the
+    /// CPI counts in `lost_cpis`).
+    pub integrity_failures: u64,
+    /// PDUs that decode but do not fit the procedure (answered with an
+    /// Error Indication), indications of an unknown request id included.
+    pub unexpected_pdus: u64,
     /// Connections closed for a framing error.
     pub framing_errors: u64,
     /// Per-report transport latency, ms (hand-off at the node -> decoded here).
@@ -72,6 +91,39 @@ pub struct E2Summary {
     pub latency_ms_median: Option<f64>,
     /// 95th percentile, ms.
     pub latency_ms_p95: Option<f64>,
+    /// Reports delivered by the xApp.
+    #[serde(default)]
+    pub reports: u64,
+    /// Connections the xApp accepted.
+    #[serde(default)]
+    pub connections: u64,
+    /// Connections it refused (over a cap).
+    #[serde(default)]
+    pub connections_refused: u64,
+    /// Connections it closed for silence.
+    #[serde(default)]
+    pub closed_idle: u64,
+    /// Node streams that started over.
+    #[serde(default)]
+    pub restarts: u64,
+    /// Subscriptions deleted on shutdown.
+    #[serde(default)]
+    pub subscriptions_deleted: u64,
+    /// Malformed PDUs or SM-SENS content.
+    #[serde(default)]
+    pub malformed: u64,
+    /// Indications failing the SM-SENS integrity check.
+    #[serde(default)]
+    pub integrity_failures: u64,
+    /// PDUs out of procedure.
+    #[serde(default)]
+    pub unexpected_pdus: u64,
+    /// Connections closed for a framing error.
+    #[serde(default)]
+    pub framing_errors: u64,
+    /// Split reports abandoned for a missing part.
+    #[serde(default)]
+    pub incomplete_reports: u64,
 }
 
 /// Linear-interpolated quantile (numpy's default) of unsorted samples.
@@ -97,7 +149,31 @@ impl XAppStats {
             reconnects: self.reconnects.max(node.map_or(0, |n| n.reconnects)),
             latency_ms_median: quantile(&self.latency_ms, 0.5),
             latency_ms_p95: quantile(&self.latency_ms, 0.95),
+            reports: self.reports,
+            connections: self.connections,
+            connections_refused: self.connections_refused,
+            closed_idle: self.closed_idle,
+            restarts: self.restarts,
+            subscriptions_deleted: self.subscriptions_deleted,
+            malformed: self.malformed,
+            integrity_failures: self.integrity_failures,
+            unexpected_pdus: self.unexpected_pdus,
+            framing_errors: self.framing_errors,
+            incomplete_reports: self.incomplete_reports,
         }
+    }
+
+    /// Whether the link lost data it was meant to deliver: CPIs missing from
+    /// a node's sequence (integrity failures and abandoned split reports
+    /// included). A caller exits non-zero on it.
+    pub fn lost_data(&self) -> bool {
+        self.lost_cpis > 0 || self.incomplete_reports > 0 || self.integrity_failures > 0
+    }
+
+    /// Whether peers sent what the xApp had to refuse: malformed or
+    /// out-of-procedure PDUs, framing errors, failed integrity checks.
+    pub fn saw_bad_input(&self) -> bool {
+        self.malformed + self.unexpected_pdus + self.framing_errors + self.integrity_failures > 0
     }
 }
 

@@ -24,6 +24,14 @@ use isac_types::{DetectionReport, TrackSet};
 pub trait DetectionSource {
     /// The next report, `Ok(None)` at the end of the stream.
     fn next_report(&mut self) -> Result<Option<DetectionReport>, RuntimeError>;
+    /// The stream epoch of the report `next_report` returned last: 0 for
+    /// its node's first stream, one more each time that node's stream
+    /// started over (a restarted node: its sequence or clock went back). A
+    /// consumer re-bases what it keeps per node (clock, tracks) when the
+    /// epoch of a node changes. Sources that never restart keep 0.
+    fn stream_epoch(&self) -> u64 {
+        0
+    }
 }
 
 /// Where per-CPI detection reports go: the tracker's input, the recorder,
