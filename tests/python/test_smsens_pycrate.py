@@ -11,6 +11,12 @@ directions:
 2. Values built here, independently of our samples, and encoded by pycrate
    decode in ours (`e2_vectors sens-decode`) to the same values, and our
    re-encode is byte-identical to pycrate's bytes.
+
+The indication message's `crc32` extension addition is checked with zlib's
+CRC-32 both ways: the CRC in our sealed vectors equals zlib's over the
+header vector and pycrate's encoding of the message without the addition,
+and messages sealed here (zlib over pycrate's encodings) pass our check
+(`e2_vectors sens-verify`), and fail it with one header octet changed.
 """
 
 from __future__ import annotations
@@ -20,6 +26,7 @@ import json
 import random
 import re
 import struct
+import zlib
 from pathlib import Path
 
 import pytest
@@ -67,6 +74,26 @@ def test_pycrate_decodes_every_sm_sens_type_we_emit(sens, vectors):
         assert t.to_aper() == ours, f"{name}: pycrate re-encodes differently"
 
 
+def without_crc(value):
+    """A message value (pycrate shape) with its crc32 addition left out."""
+    alternative, inner = value
+    return (alternative, {k: v for k, v in inner.items() if k != "crc32"})
+
+
+def test_our_crc32_is_zlibs_over_header_and_the_root_message(sens, vectors):
+    expected = json.loads((vectors / "sens_expected.json").read_text())
+    sealed = {n: e for n, e in expected.items() if "sealedFor" in e}
+    assert len(sealed) == 2, sorted(sealed)
+    msg = asn_type(sens, "E2SM-SENS-IndicationMessage")
+    for name, e in sealed.items():
+        header = (vectors / f"{e['sealedFor']}.aper").read_bytes()
+        msg.from_aper((vectors / f"{name}.aper").read_bytes())
+        value = msg.get_val()
+        carried = value[1]["crc32"]
+        msg.set_val(without_crc(value))
+        assert zlib.crc32(header + msg.to_aper()) == carried, name
+
+
 def f64(x: float) -> bytes:
     return struct.pack(">d", x)
 
@@ -111,7 +138,44 @@ def independent_values():
             "rangeBins": 0, "dopplerBins": 3, "rule": "lobe", "lobeMargin": f64(4.5)}}}),
         ("E2SM-SENS-IndicationMessage", ("detections", {"crossers": 2**64 - 1, "dropped": 4, "detections": dets})),
         ("E2SM-SENS-IndicationMessage", ("endOfStream", {"nextSequence": 1, "reports": 0, "lostCpis": 0})),
+        # The extension addition `crc32` (any value decodes; the check is
+        # test_messages_sealed_here_pass_our_integrity_check's).
+        ("E2SM-SENS-IndicationMessage", ("detections", {"crossers": 0, "dropped": 0, "detections": dets[:2],
+                                                        "crc32": 2**32 - 1})),
+        ("E2SM-SENS-IndicationMessage", ("endOfStream", {"nextSequence": 2**64 - 1, "reports": 3, "lostCpis": 2,
+                                                         "crc32": 0x1234})),
     ]
+
+
+def seal(sens, header_value, message_value):
+    """(header octets, message value with zlib's crc32), both by pycrate."""
+    h = asn_type(sens, "E2SM-SENS-IndicationHeader")
+    h.set_val(header_value)
+    header = h.to_aper()
+    m = asn_type(sens, "E2SM-SENS-IndicationMessage")
+    m.set_val(message_value)
+    alternative, inner = message_value
+    return header, (alternative, inner | {"crc32": zlib.crc32(header + m.to_aper())})
+
+
+def test_messages_sealed_here_pass_our_integrity_check(sens, tmp_path):
+    values = independent_values()
+    header = next(v for t, v in values if t == "E2SM-SENS-IndicationHeader")
+    messages = [without_crc(v) for t, v in values if t == "E2SM-SENS-IndicationMessage"]
+    assert len(messages) >= 2
+    m = asn_type(sens, "E2SM-SENS-IndicationMessage")
+    for i, message in enumerate(messages):
+        header_octets, sealed = seal(sens, header, message)
+        m.set_val(sealed)
+        hf, mf = tmp_path / f"h{i}.aper", tmp_path / f"m{i}.aper"
+        hf.write_bytes(header_octets)
+        mf.write_bytes(m.to_aper())
+        got = json.loads(example("sens-verify", str(hf), str(mf)))
+        assert got == {"ok": True}, f"#{i}: {got}"
+        # One header octet changed: the CRC no longer matches.
+        hf.write_bytes(header_octets[:-1] + bytes([header_octets[-1] ^ 0x01]))
+        got = json.loads(example("sens-verify", str(hf), str(mf)))
+        assert not got["ok"] and "crc32" in got["error"], f"#{i}: {got}"
 
 
 def test_we_decode_what_pycrate_encodes(sens, tmp_path):

@@ -6,8 +6,12 @@
 //! {file: {"ok": bool, "value": .., "reencoded": "hex", "error": ..}}.
 //! `e2_vectors sens-write OUT_DIR` / `sens-decode TYPE FILE...`: the same for
 //! the SM-SENS service-model types (`sens_expected.json` gives each vector's
-//! ASN.1 type and value; TYPE is an ASN.1 type name of docs/sm-sens.md).
-use isac_e2::smsens_vectors::{sample_sens, SensValue, SENS_TYPES};
+//! ASN.1 type and value; TYPE is an ASN.1 type name of docs/sm-sens.md; a
+//! sealed message names the header vector its `crc32` covers, `sealedFor`).
+//! `e2_vectors sens-verify HEADER_FILE MESSAGE_FILE`: check the message's
+//! `crc32` against the header octets; prints {"ok": bool, "error": ..}.
+use isac_e2::integrity::SealedMessage;
+use isac_e2::smsens_vectors::{sample_sens, SensValue, SEALED_FOR, SENS_TYPES};
 use isac_e2::vectors::sample_pdus;
 use isac_e2::E2apPdu;
 use serde_json::{json, Map, Value};
@@ -36,10 +40,11 @@ fn main() {
             let mut expected = Map::new();
             for (name, v) in sample_sens() {
                 std::fs::write(dir.join(format!("{name}.aper")), v.encode()).expect("write vector");
-                expected.insert(
-                    name.to_string(),
-                    json!({"type": v.type_name(), "value": v.to_pyval()}),
-                );
+                let mut e = json!({"type": v.type_name(), "value": v.to_pyval()});
+                if name.ends_with("_sealed") {
+                    e["sealedFor"] = json!(SEALED_FOR);
+                }
+                expected.insert(name.to_string(), e);
             }
             std::fs::write(
                 dir.join("sens_expected.json"),
@@ -66,6 +71,18 @@ fn main() {
             }
             println!("{}", serde_json::to_string(&Value::Object(out)).unwrap());
         }
+        Some("sens-verify") if args.len() == 3 => {
+            let header = std::fs::read(&args[1]).expect("read HEADER_FILE");
+            let message = std::fs::read(&args[2]).expect("read MESSAGE_FILE");
+            let v = match SealedMessage::decode(&message) {
+                Ok(m) => match m.verify(&header, true) {
+                    Ok(()) => json!({"ok": true}),
+                    Err(e) => json!({"ok": false, "error": e.to_string()}),
+                },
+                Err(e) => json!({"ok": false, "error": e.to_string()}),
+            };
+            println!("{v}");
+        }
         Some("decode") => {
             let mut out = Map::new();
             for f in &args[1..] {
@@ -83,7 +100,7 @@ fn main() {
         }
         _ => {
             eprintln!(
-                "usage: e2_vectors write OUT_DIR | decode FILE... | sens-write OUT_DIR | sens-decode TYPE FILE..."
+                "usage: e2_vectors write OUT_DIR | decode FILE... | sens-write OUT_DIR | sens-decode TYPE FILE... | sens-verify HEADER_FILE MESSAGE_FILE"
             );
             std::process::exit(2);
         }

@@ -6,8 +6,10 @@
 //! The JSON shape is pycrate's `get_val()`: a SEQUENCE is an object keyed by
 //! the ASN.1 field names (absent OPTIONAL fields left out), a CHOICE is
 //! `[alternative, value]`, NULL is 0, an OCTET STRING (every `Float64`) is
-//! `"hex:<big-endian bytes>"`.
+//! `"hex:<big-endian bytes>"`. A sealed message's `crc32` is an integer
+//! field of its alternative.
 
+use crate::integrity::SealedMessage;
 use crate::per::DResult;
 use crate::smsens::{
     ActionDefinition, EventTrigger, IndicationHeader, IndicationMessage, RanFunctionDefinition,
@@ -27,8 +29,8 @@ pub enum SensValue {
     Action(ActionDefinition),
     /// E2SM-SENS-IndicationHeader.
     Header(Box<IndicationHeader>),
-    /// E2SM-SENS-IndicationMessage.
-    Message(IndicationMessage),
+    /// E2SM-SENS-IndicationMessage, with or without its `crc32`.
+    Message(SealedMessage),
 }
 
 /// The ASN.1 type names, as `sens-decode` takes them.
@@ -127,7 +129,7 @@ impl SensValue {
             n if n == SENS_TYPES[3] => {
                 IndicationHeader::decode(bytes).map(|h| Self::Header(Box::new(h)))
             }
-            n if n == SENS_TYPES[4] => IndicationMessage::decode(bytes).map(Self::Message),
+            n if n == SENS_TYPES[4] => SealedMessage::decode(bytes).map(Self::Message),
             _ => return None,
         })
     }
@@ -181,33 +183,47 @@ impl SensValue {
                 m.insert("operating".into(), operating(&h.operating));
                 Value::Object(m)
             }
-            SensValue::Message(IndicationMessage::Detections {
-                crossers,
-                dropped,
-                detections,
-            }) => json!(["detections", {
-                "crossers": crossers,
-                "dropped": dropped,
-                "detections": detections.iter().map(|d| json!({
-                    "excessRange": hex(d.excess_range_m),
-                    "rangeRate": hex(d.range_rate_mps),
-                    "azimuth": hex(d.azimuth_deg),
-                    "elevation": hex(d.elevation_deg),
-                    "snr": hex(d.snr_db),
-                    "power": hex(d.power_db),
-                    "rangeBin": d.range_bin,
-                    "dopplerBin": d.doppler_bin,
-                })).collect::<Vec<_>>(),
-            }]),
-            SensValue::Message(IndicationMessage::EndOfStream {
-                next_sequence,
-                reports,
-                lost_cpis,
-            }) => json!(["endOfStream", {
-                "nextSequence": next_sequence,
-                "reports": reports,
-                "lostCpis": lost_cpis,
-            }]),
+            SensValue::Message(sealed) => {
+                let (alternative, mut v) = match &sealed.message {
+                    IndicationMessage::Detections {
+                        crossers,
+                        dropped,
+                        detections,
+                    } => (
+                        "detections",
+                        json!({
+                            "crossers": crossers,
+                            "dropped": dropped,
+                            "detections": detections.iter().map(|d| json!({
+                                "excessRange": hex(d.excess_range_m),
+                                "rangeRate": hex(d.range_rate_mps),
+                                "azimuth": hex(d.azimuth_deg),
+                                "elevation": hex(d.elevation_deg),
+                                "snr": hex(d.snr_db),
+                                "power": hex(d.power_db),
+                                "rangeBin": d.range_bin,
+                                "dopplerBin": d.doppler_bin,
+                            })).collect::<Vec<_>>(),
+                        }),
+                    ),
+                    IndicationMessage::EndOfStream {
+                        next_sequence,
+                        reports,
+                        lost_cpis,
+                    } => (
+                        "endOfStream",
+                        json!({
+                            "nextSequence": next_sequence,
+                            "reports": reports,
+                            "lostCpis": lost_cpis,
+                        }),
+                    ),
+                };
+                if let Some(c) = sealed.crc32 {
+                    v["crc32"] = json!(c);
+                }
+                json!([alternative, v])
+            }
         }
     }
 }
@@ -238,10 +254,38 @@ fn header_of(
     }
 }
 
+/// The sample whose encoding the `*_sealed` samples' `crc32` covers.
+pub const SEALED_FOR: &str = "sens_header_wall";
+
+fn sealed_header() -> IndicationHeader {
+    header_of(
+        4,
+        1_765_000_000_123_456_789,
+        0,
+        1,
+        Some(NmsWindow {
+            range_bins: 14,
+            doppler_bins: 5,
+            rule: NmsMode::Lobe,
+            lobe_margin_db: 3.0,
+        }),
+    )
+}
+
 /// Every top-level SM-SENS type, with the optional fields both present and
 /// absent and the integer fields at their bounds.
 pub fn sample_sens() -> Vec<(&'static str, SensValue)> {
     let r = sample_report(5, 3);
+    let detections = IndicationMessage::Detections {
+        crossers: r.crossers as u64,
+        dropped: r.dropped as u64,
+        detections: r.detections,
+    };
+    let end = IndicationMessage::EndOfStream {
+        next_sequence: 12,
+        reports: 9,
+        lost_cpis: 1,
+    };
     vec![
         (
             "sens_ranfunction",
@@ -261,18 +305,7 @@ pub fn sample_sens() -> Vec<(&'static str, SensValue)> {
         ),
         (
             "sens_header_wall",
-            SensValue::Header(Box::new(header_of(
-                4,
-                1_765_000_000_123_456_789,
-                0,
-                1,
-                Some(NmsWindow {
-                    range_bins: 14,
-                    doppler_bins: 5,
-                    rule: NmsMode::Lobe,
-                    lobe_margin_db: 3.0,
-                }),
-            ))),
+            SensValue::Header(Box::new(sealed_header())),
         ),
         (
             "sens_header_nowall",
@@ -295,26 +328,46 @@ pub fn sample_sens() -> Vec<(&'static str, SensValue)> {
         ),
         (
             "sens_detections",
-            SensValue::Message(IndicationMessage::Detections {
-                crossers: r.crossers as u64,
-                dropped: r.dropped as u64,
-                detections: r.detections,
+            SensValue::Message(SealedMessage {
+                message: detections.clone(),
+                crc32: None,
             }),
         ),
         (
+            "sens_detections_sealed",
+            SensValue::Message(SealedMessage::seal(&sealed_header().encode(), detections)),
+        ),
+        (
             "sens_detections_empty",
-            SensValue::Message(IndicationMessage::Detections {
-                crossers: 0,
-                dropped: u64::MAX,
-                detections: vec![],
+            SensValue::Message(SealedMessage {
+                message: IndicationMessage::Detections {
+                    crossers: 0,
+                    dropped: u64::MAX,
+                    detections: vec![],
+                },
+                crc32: Some(u32::MAX),
             }),
         ),
         (
             "sens_end",
-            SensValue::Message(IndicationMessage::EndOfStream {
-                next_sequence: 12,
-                reports: 9,
-                lost_cpis: 1,
+            SensValue::Message(SealedMessage {
+                message: end.clone(),
+                crc32: Some(0),
+            }),
+        ),
+        (
+            "sens_end_sealed",
+            SensValue::Message(SealedMessage::seal(&sealed_header().encode(), end)),
+        ),
+        (
+            "sens_end_root",
+            SensValue::Message(SealedMessage {
+                message: IndicationMessage::EndOfStream {
+                    next_sequence: 1,
+                    reports: 1,
+                    lost_cpis: 0,
+                },
+                crc32: None,
             }),
         ),
     ]
@@ -332,6 +385,15 @@ mod tests {
                 .expect("known type")
                 .unwrap_or_else(|e| panic!("{name}: {e}"));
             assert_eq!(back, v, "{name}");
+        }
+        // The sealed samples verify against the header they name.
+        let all = sample_sens();
+        let header = &all.iter().find(|(n, _)| *n == SEALED_FOR).unwrap().1;
+        for (name, v) in &all {
+            if let SensValue::Message(m) = v {
+                let ok = m.verify(&header.encode(), true).is_ok();
+                assert_eq!(ok, name.ends_with("_sealed"), "{name}");
+            }
         }
         assert!(SensValue::decode("E2SM-SENS-Nothing", &[]).is_none());
     }

@@ -56,13 +56,16 @@ impl Streams {
         self.tick += 1;
         self.make_room(node);
         let tick = self.tick;
+        // A NaN time neither breaks nor continues a clock: only a time
+        // known to be earlier counts as going back.
+        let clock_back = |last: f64| t_s.partial_cmp(&last) == Some(std::cmp::Ordering::Less);
         let step = match self.map.get(node) {
             None => Step {
                 epoch: 0,
                 gap: seq.saturating_sub(first),
                 restart: false,
             },
-            Some(s) if seq > s.last_seq && !(t_s < s.last_t_s) => Step {
+            Some(s) if seq > s.last_seq && !clock_back(s.last_t_s) => Step {
                 epoch: s.epoch,
                 gap: seq - s.last_seq - 1,
                 restart: false,
