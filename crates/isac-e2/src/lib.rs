@@ -30,9 +30,16 @@
 //!     node.send_report(&r).unwrap();
 //! }
 //! node.finish().unwrap(); // flush, end of stream, close
+//! // A Ctrl-C handler calls `stop.shutdown()`: subscriptions are deleted
+//! // and the loop below ends once the queued reports are taken.
+//! let stop = xapp.shutdown_handle();
 //! while let Some(r) = xapp.next_report().unwrap() {
+//!     // A new epoch for r.node_id means that node restarted: re-base it.
+//!     let _epoch = xapp.stream_epoch();
 //!     // track r
 //! }
+//! // Counters to print; a non-zero exit when data was lost.
+//! let lost = xapp_stats.snapshot().lost_data();
 //! // The `e2` record of summary.json:
 //! let summary = xapp_stats.snapshot().summary(Some(&node_stats.snapshot()));
 //! ```
