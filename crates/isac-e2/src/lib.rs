@@ -9,6 +9,8 @@
 //!   definition, event trigger, action definition, indication header and
 //!   message; reports are split across indications to stay under FlexRIC's
 //!   32 KiB buffer and reassembled by the receiver.
+//! * [`integrity`]: the CRC-32 each SM-SENS indication carries (an
+//!   extension addition), checked by the xApp before a report is delivered.
 //! * [`pcap`]: `e2.pcap` of every PDU, dissected by `tshark -r` as E2AP.
 //! * [`transport`]: SCTP (standard, PPID 70, port 36421) where the kernel
 //!   has it, and a **non-standard** TCP framing with a 4-byte length prefix.
@@ -28,9 +30,16 @@
 //!     node.send_report(&r).unwrap();
 //! }
 //! node.finish().unwrap(); // flush, end of stream, close
+//! // A Ctrl-C handler calls `stop.shutdown()`: subscriptions are deleted
+//! // and the loop below ends once the queued reports are taken.
+//! let stop = xapp.shutdown_handle();
 //! while let Some(r) = xapp.next_report().unwrap() {
+//!     // A new epoch for r.node_id means that node restarted: re-base it.
+//!     let _epoch = xapp.stream_epoch();
 //!     // track r
 //! }
+//! // Counters to print; a non-zero exit when data was lost.
+//! let lost = xapp_stats.snapshot().lost_data();
 //! // The `e2` record of summary.json:
 //! let summary = xapp_stats.snapshot().summary(Some(&node_stats.snapshot()));
 //! ```
@@ -42,6 +51,7 @@
 #![deny(missing_docs)]
 
 pub mod codec;
+pub mod integrity;
 pub mod node;
 pub mod pcap;
 pub mod per;
