@@ -155,7 +155,7 @@ pub fn characterize(
         ..ch::CharacterizeOptions::default()
     };
     let c = ch::characterize(&opts)?;
-    let path = out.join("characterization.json");
+    let path = out.join(isac_record::RunFile::Characterization.name());
     ch::write_characterization(&path, &c)?;
     crate::print_or_json(json, &c, || {
         let mut s = format!(

@@ -5,20 +5,13 @@
 
 use anyhow::{bail, Context, Result};
 use isac_pipeline::engine::{
-    Chain, ChainError, CpiSink, Discard, Link, Quiet, Sensing, Source, Tracking,
+    Chain, ChainError, CpiSink, Discard, Link, Quiet, Sensing, Source, TrackStage, TrackerCounters,
+    Tracking,
 };
 use isac_runtime::TrackSink;
 use isac_types::{DetectionReport, TrackSet};
 use std::net::SocketAddr;
 use std::path::PathBuf;
-
-fn transport(name: &str) -> Result<isac_e2::Transport> {
-    Ok(match name {
-        "tcp" => isac_e2::Transport::Tcp,
-        "sctp" => isac_e2::Transport::Sctp,
-        other => bail!("--e2-transport: `{other}` is neither `tcp` nor `sctp`"),
-    })
-}
 
 /// `isac gnb`: sense the scenario CPI by CPI and report each over E2.
 pub fn gnb(
@@ -26,13 +19,13 @@ pub fn gnb(
     set: Vec<String>,
     seed: u64,
     ric: SocketAddr,
-    e2_transport: String,
+    e2_transport: crate::args::TransportArg,
     pcap: Option<PathBuf>,
 ) -> Result<()> {
     let (s, _) = isac_pipeline::run::load(&scenario, &set)?;
     let sensing = Sensing::new(&s, seed)?;
     let cfg = isac_e2::NodeConfig {
-        transport: transport(&e2_transport)?,
+        transport: e2_transport.into(),
         pcap,
         ..isac_e2::NodeConfig::default()
     };
@@ -41,10 +34,55 @@ pub fn gnb(
     let mut chain = Chain::new(Source::Sensing(Box::new(sensing)));
     chain.scenario = Some(&s);
     chain.link = Link::Node(Box::new(node));
-    chain.run(&mut Discard, &mut Quiet)?;
+    chain.stop = Some(crate::signals::stop_flag());
+    let ran = chain.run(&mut Discard, &mut Quiet)?;
     let st = stats.snapshot();
     println!("{}", serde_json::to_string_pretty(&st)?);
+    // A link that lost what it was meant to deliver is a failure, even
+    // when every CPI was sensed.
+    if st.setups == 0 {
+        bail!(
+            "E2: no E2 Setup with {ric} succeeded; none of the {} CPIs was delivered",
+            ran.cpis
+        );
+    }
+    if st.lost_cpis > 0 {
+        bail!(
+            "E2: {} of {} CPIs were not delivered to {ric} (reconnects {})",
+            st.lost_cpis,
+            ran.cpis,
+            st.reconnects
+        );
+    }
     Ok(())
+}
+
+/// The tracker over a stream that may restart: a node that reconnects and
+/// begins again (its time going back) is a new stream, tracked by a fresh
+/// tracker, never a step backwards for the old one.
+struct PerStream {
+    cfg: isac_tracker::TrackerConfig,
+    tracking: Tracking,
+    last_t: Option<f64>,
+    restarts: u64,
+}
+
+impl TrackStage for PerStream {
+    fn step(&mut self, report: &DetectionReport) -> Result<TrackSet, ChainError> {
+        if self.last_t.is_some_and(|t| report.t < t) {
+            tracing::warn!(node = %report.node_id, t = report.t, "a new stream: the node restarted; tracking it afresh");
+            self.tracking = Tracking::from_config(&self.cfg)?;
+            self.restarts += 1;
+        }
+        self.last_t = Some(report.t);
+        self.tracking.step(report)
+    }
+
+    fn counters(&self) -> TrackerCounters {
+        let mut v = self.tracking.counters();
+        v["streams_restarted"] = self.restarts.into();
+        v
+    }
 }
 
 /// The tracks of the xApp's stream into `tracks.csv` / `tracks.jsonl`.
@@ -70,27 +108,47 @@ pub fn xapp(
     scenario: Option<String>,
     set: Vec<String>,
     out: PathBuf,
-    e2_transport: String,
+    e2_transport: crate::args::TransportArg,
 ) -> Result<()> {
     let tracker_cfg = match &scenario {
         Some(f) => isac_pipeline::run::load(f, &set)?.0.tracker,
         None if set.is_empty() => isac_tracker::TrackerConfig::default(),
         None => bail!("--set needs --scenario (the overrides apply to its [tracker] section)"),
     };
-    let tracking = Tracking::from_config(&tracker_cfg)?;
+    let tracking = PerStream {
+        tracking: Tracking::from_config(&tracker_cfg)?,
+        cfg: tracker_cfg,
+        last_t: None,
+        restarts: 0,
+    };
     std::fs::create_dir_all(&out).with_context(|| format!("{}: cannot create", out.display()))?;
     let cfg = isac_e2::XAppConfig {
-        transport: transport(&e2_transport)?,
+        transport: e2_transport.into(),
         pcap: Some(out.join(isac_record::RunFile::E2Pcap.name())),
         ..isac_e2::XAppConfig::default()
     };
     let (source, stats) = isac_e2::XApp::listen(listen, cfg)?;
     eprintln!("xapp listening on {}", source.local_addr());
+    // Ctrl-C / SIGTERM: the xApp deletes its subscriptions and ends the
+    // stream, so the run ends through its normal path with its summary.
+    let stop = source.shutdown_handle();
+    crate::signals::on_signal_do(move || stop.shutdown());
     let mut files = TrackFiles(isac_record::TracksFiles::create(&out)?);
     let mut chain = Chain::new(Source::Remote(Box::new(source)));
     chain.tracking = Some(Box::new(tracking));
-    chain.run(&mut files, &mut Quiet)?;
-    let summary = stats.snapshot().summary(None);
+    let ran = chain.run(&mut files, &mut Quiet)?;
+    let st = stats.snapshot();
+    let mut summary = serde_json::to_value(st.summary(None))?;
+    summary["tracker"] = ran.tracker.unwrap_or_default();
+    summary["cpis_tracked"] = ran.cpis.into();
     println!("{}", serde_json::to_string_pretty(&summary)?);
+    if st.lost_data() {
+        bail!(
+            "E2: CPIs were lost on the way in (lost {}, incomplete {}, integrity failures {})",
+            st.lost_cpis,
+            st.incomplete_reports,
+            st.integrity_failures
+        );
+    }
     Ok(())
 }

@@ -251,15 +251,20 @@ pub fn replay_cmd(a: ReplayArgs) -> Result<()> {
         );
     }
     let replayed = flatten_summary(&o.result.summary);
-    let original = isac_pipeline::campaign::read_summary(&a.run_dir.join("summary.json"))
-        .ok()
-        .map(|s| flatten_summary(&s));
+    let original = isac_pipeline::campaign::read_summary(
+        &a.run_dir.join(isac_record::RunFile::Summary.name()),
+    )
+    .ok()
+    .map(|s| flatten_summary(&s));
     let targets = target_names(&o.result.summary);
     match &original {
         Some(orig) => print_run_table(&[("run", orig), ("replay", &replayed)], &targets),
         None => print_run_table(&[("replay", &replayed)], &targets),
     }
-    outln!("summary: {}", o.dir.join("summary.json").display());
+    outln!(
+        "summary: {}",
+        o.dir.join(isac_record::RunFile::Summary.name()).display()
+    );
     Ok(())
 }
 
@@ -360,7 +365,10 @@ pub fn campaign_cmd(c: CampaignCmd) -> Result<()> {
                 o.elapsed_s
             );
             print_campaign_table(s, &o.spec.targets);
-            outln!("summary: {}", o.dir.join("summary.json").display());
+            outln!(
+                "summary: {}",
+                o.dir.join(isac_record::RunFile::Summary.name()).display()
+            );
         }
     }
     Ok(())
@@ -380,7 +388,10 @@ pub fn merge_cmd(m: MergeArgs) -> Result<()> {
         o.dir.display()
     );
     print_campaign_table(&o.summary, &o.spec.targets);
-    outln!("summary: {}", o.dir.join("summary.json").display());
+    outln!(
+        "summary: {}",
+        o.dir.join(isac_record::RunFile::Summary.name()).display()
+    );
     Ok(())
 }
 

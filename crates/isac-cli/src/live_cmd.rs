@@ -7,7 +7,7 @@ use isac_eval::Summary;
 use isac_pipeline::engine::Observer;
 use isac_pipeline::live::{run_live_observed, Links, LiveOptions};
 use isac_pipeline::observe::{Both, RunObserver};
-use isac_pipeline::run::{C2Link, RunOptions};
+use isac_pipeline::run::RunOptions;
 use isac_store::{StoreClock, StoreSpec};
 use std::io::IsTerminal;
 
@@ -25,14 +25,14 @@ pub struct LiveArgs {
     /// `real` or `in-process` E2 in the staged chain; without --live, `real`
     /// runs the real links unpaced [default: real with --live; without
     /// --live and --links, the one-loop in-process run].
-    #[arg(long, value_name = "LINKS")]
-    pub links: Option<String>,
+    #[arg(long, value_name = "LINKS", value_enum)]
+    pub links: Option<crate::args::LinksArg>,
     /// Track store of the staged chain: `memory` (embedded) or redis://HOST:PORT.
-    #[arg(long, value_name = "STORE", default_value = "memory")]
-    pub store: String,
+    #[arg(long, value_name = "STORE", default_value = "memory", value_parser = crate::args::parse_store)]
+    pub store: StoreSpec,
     /// Clock of the store's TTL: `sensor` or `wall`.
-    #[arg(long, value_name = "CLOCK", default_value = "sensor")]
-    pub store_clock: String,
+    #[arg(long, value_name = "CLOCK", default_value = "sensor", value_parser = crate::args::parse_store_clock)]
+    pub store_clock: StoreClock,
     /// TTL of a published track record in the store, s.
     #[arg(long, value_name = "SECONDS", default_value_t = 5.0)]
     pub store_ttl_s: f64,
@@ -41,7 +41,7 @@ pub struct LiveArgs {
 impl LiveArgs {
     /// Whether the staged chain runs (any of its options given).
     fn engaged(&self) -> bool {
-        self.live || self.links.is_some() || self.store != "memory"
+        self.live || self.links.is_some() || self.store != StoreSpec::Memory
     }
 }
 
@@ -67,29 +67,17 @@ fn staged(
     json: bool,
     observer: &mut dyn RunObserver,
 ) -> Result<()> {
-    if a.e2 != "in-process" {
-        bail!(
-            "--e2 {}: the staged chain takes its E2 link from --links",
-            a.e2
-        );
+    if a.e2 != crate::args::E2Arg::InProcess {
+        bail!("--e2 tcp: the staged chain takes its E2 link from --links");
     }
-    let links = match live.links.as_deref() {
-        None | Some("real") => Links::Real,
-        Some("in-process") => Links::InProcess,
-        Some(other) => bail!("--links: `{other}` is neither `real` nor `in-process`"),
-    };
+    let links: Links = live.links.map_or(Links::Real, Into::into);
     if !(live.speed.is_finite() && live.speed > 0.0) {
         bail!(
             "--speed: must be a positive factor (1 = real time), got {}",
             live.speed
         );
     }
-    let c2 = match a.c2.as_str() {
-        "embedded" => C2Link::Embedded,
-        "none" => C2Link::Off,
-        addr if addr.contains(':') => C2Link::External(addr.to_string()),
-        other => bail!("--c2: `{other}` is neither `embedded`, `none` nor HOST:PORT"),
-    };
+    let c2 = a.c2;
     let pd_curve = match &a.pd_curve {
         Some(p) => Some(isac_pipeline::run::pd_curve_of(
             &isac_pipeline::characterize::read_characterization(p)?,
@@ -111,8 +99,8 @@ fn staged(
     let lo = LiveOptions {
         links,
         speed: live.live.then_some(live.speed),
-        store: StoreSpec::parse(&live.store).map_err(anyhow::Error::msg)?,
-        store_clock: StoreClock::parse(&live.store_clock).map_err(anyhow::Error::msg)?,
+        store: live.store,
+        store_clock: live.store_clock,
         store_ttl_s: live.store_ttl_s,
         stop: crate::signals::stop_flag(),
         ..LiveOptions::default()

@@ -1,6 +1,7 @@
 //! `isac`: the command-line front of isac-uav. Glue only: every subcommand
 //! parses its arguments, calls one library function and prints its result.
 
+mod args;
 mod bench_cmd;
 mod c2_cmd;
 mod design_cmd;
@@ -62,12 +63,12 @@ enum Command {
         json: bool,
         /// The E2 arrow: `in-process` (a function call) or `tcp` (E2AP over a
         /// loopback socket, non-standard length framing; writes e2.pcap).
-        #[arg(long, value_name = "LINK", default_value = "in-process")]
-        e2: String,
+        #[arg(long, value_name = "LINK", value_enum, default_value_t = args::E2Arg::InProcess)]
+        e2: args::E2Arg,
         /// SAPIENT export: `embedded` (a validating fusion node on loopback,
         /// writing sapient.capture), `none`, or HOST:PORT of an external one.
-        #[arg(long, value_name = "TARGET", default_value = "embedded")]
-        c2: String,
+        #[arg(long, value_name = "TARGET", default_value = "embedded", value_parser = args::parse_c2)]
+        c2: isac_pipeline::run::C2Link,
         /// characterization.json whose Pd(S/N) curve gives the SAPIENT
         /// confidence [default: the paper profile's, shipped with isac].
         #[arg(long, value_name = "FILE")]
@@ -111,8 +112,8 @@ enum Command {
         ric: SocketAddr,
         /// `sctp` (the standard, where the kernel has it) or `tcp`
         /// (non-standard 4-byte length framing).
-        #[arg(long, default_value = "tcp")]
-        e2_transport: String,
+        #[arg(long, value_enum, default_value_t = args::TransportArg::Tcp)]
+        e2_transport: args::TransportArg,
         /// Write every E2AP PDU of the node to this pcap.
         #[arg(long)]
         pcap: Option<PathBuf>,
@@ -136,8 +137,8 @@ enum Command {
         #[arg(long, default_value = "runs/xapp")]
         out: PathBuf,
         /// `sctp` or `tcp` (non-standard framing).
-        #[arg(long, default_value = "tcp")]
-        e2_transport: String,
+        #[arg(long, value_enum, default_value_t = args::TransportArg::Tcp)]
+        e2_transport: args::TransportArg,
         /// Override any scenario key (with --scenario).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,

@@ -1,6 +1,6 @@
 //! `isac run`: the main job, and its printed summary.
 
-use anyhow::{bail, Result};
+use anyhow::Result;
 use isac_pipeline::observe::RunObserver;
 use isac_pipeline::run::{run_observed as run_chain, C2Link, E2Link, RunOptions};
 use std::io::IsTerminal;
@@ -16,8 +16,8 @@ pub struct RunArgs {
     pub seed: u64,
     pub out: Option<PathBuf>,
     pub set: Vec<String>,
-    pub e2: String,
-    pub c2: String,
+    pub e2: crate::args::E2Arg,
+    pub c2: C2Link,
     pub pd_curve: Option<PathBuf>,
     pub force: bool,
     pub budget: isac_pipeline::budget::Budget,
@@ -25,17 +25,8 @@ pub struct RunArgs {
 
 /// `isac run` (the one-loop chain), with `observer` told about the run as it goes (the dashboard).
 pub fn run_with(a: RunArgs, json: bool, observer: &mut dyn RunObserver) -> Result<()> {
-    let e2 = match a.e2.as_str() {
-        "in-process" => E2Link::InProcess,
-        "tcp" => E2Link::Tcp,
-        other => bail!("--e2: `{other}` is not a link; use `in-process` or `tcp`"),
-    };
-    let c2 = match a.c2.as_str() {
-        "embedded" => C2Link::Embedded,
-        "none" => C2Link::Off,
-        addr if addr.contains(':') => C2Link::External(addr.to_string()),
-        other => bail!("--c2: `{other}` is neither `embedded`, `none` nor HOST:PORT"),
-    };
+    let e2: E2Link = a.e2.into();
+    let c2 = a.c2;
     let pd_curve = match &a.pd_curve {
         Some(p) => Some(isac_pipeline::run::pd_curve_of(
             &isac_pipeline::characterize::read_characterization(p)?,

@@ -35,23 +35,25 @@ fn install() {
 /// A stop flag raised when SIGINT or SIGTERM arrives (handlers installed on
 /// the first call; a watcher thread polls every 20 ms).
 pub fn stop_flag() -> Arc<AtomicBool> {
-    install();
     let flag = Arc::new(AtomicBool::new(false));
     let f = flag.clone();
+    on_signal_do(move || f.store(true, Ordering::SeqCst));
+    flag
+}
+
+/// Run `action` once, on a watcher thread, when SIGINT or SIGTERM arrives
+/// (handlers installed on the first call; polled every 20 ms).
+pub fn on_signal_do(action: impl FnOnce() + Send + 'static) {
+    install();
     let _ = std::thread::Builder::new()
         .name("isac-signals".into())
-        .spawn(move || loop {
-            if RECEIVED.load(Ordering::SeqCst) != 0 {
-                tracing::warn!("signal received: stopping the source, draining the stages");
-                f.store(true, Ordering::SeqCst);
-                return;
+        .spawn(move || {
+            while RECEIVED.load(Ordering::SeqCst) == 0 {
+                std::thread::sleep(Duration::from_millis(20));
             }
-            if Arc::strong_count(&f) == 1 {
-                return;
-            }
-            std::thread::sleep(Duration::from_millis(20));
+            tracing::warn!("signal received: stopping the source, draining the stages");
+            action();
         });
-    flag
 }
 
 /// The exit code a received signal asks for (130 SIGINT, 143 SIGTERM).

@@ -217,8 +217,10 @@ fn ctrl_c_stops_a_live_run_and_still_writes_a_marked_run_directory() {
     let rc = unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) };
     assert_eq!(rc, 0);
     let out = child.wait_with_output().unwrap();
-    assert!(
-        out.status.success(),
+    // Written and marked, and the exit code still says it was interrupted.
+    assert_eq!(
+        out.status.code(),
+        Some(130),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );

@@ -65,11 +65,11 @@ pub fn calibrate(s: &Scenario, dirs: &[&Path], window_cells: f64) -> Result<Cali
     let mut unmatched = 0usize;
     for dir in dirs {
         isac_record::check_complete(dir)?;
-        let tpath = dir.join("truth.csv");
+        let tpath = dir.join(isac_record::RunFile::Truth.name());
         let text = std::fs::read_to_string(&tpath)
             .with_context(|| format!("{}: cannot read", tpath.display()))?;
         let truth = read_truth_csv(&text, &tpath.display().to_string())?;
-        let reports = read_reports(&dir.join("detections.jsonl"))?;
+        let reports = read_reports(&dir.join(isac_record::RunFile::Detections.name()))?;
         for r in &reports {
             let live: Vec<(Vec3, Vec3)> = truth
                 .iter()

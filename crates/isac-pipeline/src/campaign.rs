@@ -213,7 +213,7 @@ pub fn read_summary(path: &Path) -> Result<Summary> {
 
 /// A seed directory is finished when its `summary.json` reads back.
 fn finished(dir: &Path) -> bool {
-    let p = dir.join("summary.json");
+    let p = dir.join(isac_record::RunFile::Summary.name());
     match read_summary(&p) {
         Ok(_) => true,
         Err(e) => {
@@ -240,9 +240,15 @@ fn aggregate(spec: &CampaignSpec, locate: impl Fn(u64) -> PathBuf) -> Result<Cam
     let mut b = Vec::new();
     for seed in spec.seed_list() {
         let (da, db) = seed_dirs(&locate(seed), seed);
-        a.push((seed, read_summary(&da.join("summary.json"))?));
+        a.push((
+            seed,
+            read_summary(&da.join(isac_record::RunFile::Summary.name()))?,
+        ));
         if spec.arm_b.is_some() {
-            b.push((seed, read_summary(&db.join("summary.json"))?));
+            b.push((
+                seed,
+                read_summary(&db.join(isac_record::RunFile::Summary.name()))?,
+            ));
         }
     }
     let paired = spec.arm_b == Some(ArmB::Replay);
@@ -325,7 +331,7 @@ pub fn campaign(opts: &CampaignOptions) -> Result<CampaignOutput> {
         .clone()
         .unwrap_or_else(|| default_dir(&spec.scenario_name, &spec.overrides, &spec.vs));
     fs::create_dir_all(&dir).with_context(|| format!("{}: cannot create", dir.display()))?;
-    let spec_path = dir.join("campaign.json");
+    let spec_path = dir.join(isac_record::RunFile::Campaign.name());
     if spec_path.exists() {
         let text = fs::read_to_string(&spec_path)
             .with_context(|| format!("{}: cannot read", spec_path.display()))?;
@@ -390,7 +396,7 @@ pub fn campaign(opts: &CampaignOptions) -> Result<CampaignOutput> {
         }
         None => {
             let s = aggregate(&spec, |_| dir.clone())?;
-            write_json(&dir.join("summary.json"), &s)?;
+            write_json(&dir.join(isac_record::RunFile::Summary.name()), &s)?;
             Some(s)
         }
     };
@@ -551,8 +557,8 @@ pub fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<MergeOutput> {
     })?;
     let dir = out.map_or_else(|| first_dir.clone(), Path::to_path_buf);
     fs::create_dir_all(&dir).with_context(|| format!("{}: cannot create", dir.display()))?;
-    write_json(&dir.join("campaign.json"), &spec)?;
-    write_json(&dir.join("summary.json"), &summary)?;
+    write_json(&dir.join(isac_record::RunFile::Campaign.name()), &spec)?;
+    write_json(&dir.join(isac_record::RunFile::Summary.name()), &summary)?;
     Ok(MergeOutput {
         dir,
         spec,
@@ -575,7 +581,7 @@ pub struct ReportOutput {
 /// Write `DIR/report.md` for a run (or replay) directory or a campaign directory.
 pub fn write_report(dir: &Path) -> Result<ReportOutput> {
     isac_record::check_complete(dir)?;
-    let sp = dir.join("summary.json");
+    let sp = dir.join(isac_record::RunFile::Summary.name());
     let text = fs::read_to_string(&sp).with_context(|| format!("{}: cannot read", sp.display()))?;
     let value: serde_json::Value = serde_json::from_str(&text)
         .map_err(|e| anyhow::anyhow!("{}: line {}: {e}", sp.display(), e.line()))?;
@@ -590,7 +596,7 @@ pub fn write_report(dir: &Path) -> Result<ReportOutput> {
     };
     let (kind, markdown) = if is_campaign {
         let c: CampaignSummary = serde_json::from_value(value).map_err(parse_err)?;
-        let cp = dir.join("campaign.json");
+        let cp = dir.join(isac_record::RunFile::Campaign.name());
         if let Ok(t) = fs::read_to_string(&cp) {
             let spec: CampaignSpec = serde_json::from_str(&t)
                 .map_err(|e| anyhow::anyhow!("{}: line {}: {e}", cp.display(), e.line()))?;
@@ -608,7 +614,7 @@ pub fn write_report(dir: &Path) -> Result<ReportOutput> {
         )
     } else {
         let s: Summary = serde_json::from_value(value).map_err(parse_err)?;
-        let mp = dir.join("manifest.json");
+        let mp = dir.join(isac_record::RunFile::Manifest.name());
         if let Ok(t) = fs::read_to_string(&mp) {
             let m: serde_json::Value = serde_json::from_str(&t)
                 .map_err(|e| anyhow::anyhow!("{}: line {}: {e}", mp.display(), e.line()))?;
@@ -634,7 +640,7 @@ pub fn write_report(dir: &Path) -> Result<ReportOutput> {
         }
         ("run", report_markdown(ReportSource::Run(&s), &opts))
     };
-    let path = dir.join("report.md");
+    let path = dir.join(isac_record::RunFile::Report.name());
     fs::write(&path, &markdown).with_context(|| format!("{}: cannot write", path.display()))?;
     Ok(ReportOutput {
         path,

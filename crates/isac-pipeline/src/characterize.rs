@@ -21,8 +21,8 @@
 //! The result is written as JSON ([`write_characterization`]) for the SAPIENT
 //! exporter's confidence model ([`read_characterization`]).
 
+use crate::engine::{Chain, CpiView, Discard, Observer, Sensing, Source};
 use anyhow::{Context, Result};
-use isac_channel::ChannelEmulator;
 use isac_phy::PhyStage;
 use isac_scenario::Scenario;
 use rayon::prelude::*;
@@ -123,37 +123,43 @@ struct Tally {
     snrs: Vec<f64>,
 }
 
-/// Run channel -> PHY over every CPI of `s` with `seed`, scoring the first target (if any).
-fn run_one(s: &Scenario, seed: u64, opts: &CharacterizeOptions) -> Result<Tally> {
-    let mut ch =
-        ChannelEmulator::new(s, seed).with_context(|| format!("channel for `{}`", s.name))?;
-    let mut phy =
-        PhyStage::new(&s.phy_settings()).with_context(|| format!("PHY for `{}`", s.name))?;
-    let mut frame = ch.new_frame(0);
-    let g = s.geometry();
-    let notch = s.detector.notch_halfwidth_mps;
-    let mut t = Tally::default();
-    for cpi in 0..s.cpi_count {
-        ch.synthesize(cpi, &mut frame);
-        let tc = s.cpi_time_s(cpi);
-        let rep = phy.process(&frame, tc);
-        let st = phy.last_stats();
-        t.crossers += st.crossers as u64;
-        t.cells += st.cells_tested as u64;
+/// Tallies each CPI of a detector-only chain: the PHY's raw counters and
+/// whether the first target (if any) is observable and detected.
+struct Tallier<'a> {
+    s: &'a Scenario,
+    g: isac_types::BistaticGeometry,
+    opts: &'a CharacterizeOptions,
+    t: Tally,
+}
+
+impl Observer for Tallier<'_> {
+    fn wants_views(&self) -> bool {
+        true
+    }
+
+    fn cpi_view(&mut self, v: &CpiView<'_>) {
+        let (s, opts, t) = (self.s, self.opts, &mut self.t);
+        if let Some(phy) = v.phy {
+            let st = phy.last_stats();
+            t.crossers += st.crossers as u64;
+            t.cells += st.cells_tested as u64;
+        }
         t.cpis += 1;
-        t.detections += rep.detections.len() as u64;
+        t.detections += v.report.detections.len() as u64;
+        let tc = s.cpi_time_s(v.cpi);
         let Some(target) = s.targets.first() else {
-            continue;
+            return;
         };
-        let Some((p, v)) = target.trajectory.state_at(tc) else {
-            continue;
+        let Some((p, vel)) = target.trajectory.state_at(tc) else {
+            return;
         };
-        let (dr, rr) = (g.excess_range_m(p), g.range_rate_mps(p, v));
-        if rr.abs() < notch {
-            continue;
+        let (dr, rr) = (self.g.excess_range_m(p), self.g.range_rate_mps(p, vel));
+        if rr.abs() < s.detector.notch_halfwidth_mps {
+            return;
         }
         t.observable += 1;
-        let best = rep
+        let best = v
+            .report
             .detections
             .iter()
             .filter(|d| {
@@ -172,7 +178,22 @@ fn run_one(s: &Scenario, seed: u64, opts: &CharacterizeOptions) -> Result<Tally>
             t.snrs.push(d.snr_db);
         }
     }
-    Ok(t)
+}
+
+/// Run channel -> PHY over every CPI of `s` with `seed` (the engine, no
+/// tracker), scoring the first target (if any).
+fn run_one(s: &Scenario, seed: u64, opts: &CharacterizeOptions) -> Result<Tally> {
+    let sensing = Sensing::new(s, seed).with_context(|| format!("sensing for `{}`", s.name))?;
+    let mut chain = Chain::new(Source::Sensing(Box::new(sensing)));
+    chain.scenario = Some(s);
+    let mut tallier = Tallier {
+        s,
+        g: s.geometry(),
+        opts,
+        t: Tally::default(),
+    };
+    chain.run(&mut Discard, &mut tallier)?;
+    Ok(tallier.t)
 }
 
 fn median(v: &mut [f64]) -> Option<f64> {

@@ -37,16 +37,19 @@ pub struct SapientOut {
     pub outcome: Option<isac_sapient::AsmOutcome>,
 }
 
+/// The queue into the SAPIENT worker and the worker itself.
+type SapientWorker = (
+    SyncSender<TrackSet>,
+    JoinHandle<Result<SapientOut, RuntimeError>>,
+);
+
 /// The track store, then SAPIENT, as one track sink.
 pub struct StoreExport {
     store: Box<dyn TrackStore + Send>,
     clock: StoreClock,
     start: Instant,
     out: StoreOut,
-    sapient: Option<(
-        SyncSender<TrackSet>,
-        JoinHandle<Result<SapientOut, RuntimeError>>,
-    )>,
+    sapient: Option<SapientWorker>,
     sapient_out: Option<SapientOut>,
 }
 

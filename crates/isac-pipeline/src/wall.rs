@@ -38,13 +38,13 @@ impl WallTimeline {
         let mut wall = Vec::with_capacity(reports.len());
         for (i, r) in reports.iter().enumerate() {
             let w = r.wall_s.ok_or_else(|| ReplayError::Input {
-                file: "detections.jsonl".into(),
+                file: isac_record::RunFile::Detections.name().into(),
                 line: i + 1,
                 message: "no `wall_s` recorded; use --dilation X for a simulated wall clock".into(),
             })?;
             if !w.is_finite() {
                 return Err(ReplayError::Input {
-                    file: "detections.jsonl".into(),
+                    file: isac_record::RunFile::Detections.name().into(),
                     line: i + 1,
                     message: format!("`wall_s` must be finite, got {w}"),
                 });
@@ -52,7 +52,7 @@ impl WallTimeline {
             if let Some(&prev) = wall.last() {
                 if w < prev {
                     return Err(ReplayError::Input {
-                        file: "detections.jsonl".into(),
+                        file: isac_record::RunFile::Detections.name().into(),
                         line: i + 1,
                         message: format!("`wall_s` {w} goes backwards (previous {prev})"),
                     });

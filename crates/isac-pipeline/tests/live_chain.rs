@@ -101,7 +101,9 @@ fn the_staged_chain_scores_exactly_as_the_one_loop_run() {
     assert_eq!(v["interrupted"], false);
     assert_eq!(v["cpis"], 10);
     assert!(v["realtime_factor"].as_f64().unwrap() > 0.0);
-    for stage in ["channel", "phy", "e2", "tracker", "store", "record_score"] {
+    for stage in [
+        "channel", "phy", "e2", "tracker", "export", "record", "paced",
+    ] {
         assert!(
             v["stage_ms_per_cpi"][stage].as_f64().is_some(),
             "no {stage} in {}",

@@ -19,7 +19,7 @@ const MAX_METRICS: usize = 24;
 
 /// Read a campaign's `summary.json`.
 pub fn read_campaign(dir: &Path) -> Result<CampaignSummary> {
-    let p = dir.join("summary.json");
+    let p = dir.join(isac_record::RunFile::Summary.name());
     let text =
         std::fs::read_to_string(&p).with_context(|| format!("{}: cannot read", p.display()))?;
     serde_json::from_str(&text).with_context(|| format!("{}: not a campaign summary", p.display()))

@@ -112,7 +112,7 @@ pub fn plot_run(run: &RunDir, out: &Path, opts: &PlotOptions) -> Result<Vec<Figu
 /// The Pd(S/N) curve for a run: its directory's `characterization.json`
 /// if there is one, else the paper profile's shipped with isac.
 pub fn pd_curve_for(dir: &Path) -> Result<(isac_types::PdCurve, String)> {
-    let own = dir.join("characterization.json");
+    let own = dir.join(isac_record::RunFile::Characterization.name());
     if own.is_file() {
         let c = isac_pipeline::characterize::read_characterization(&own)?;
         return Ok((
@@ -145,7 +145,7 @@ pub fn plot_campaign(dir: &Path, out: &Path) -> Result<Vec<Figure>> {
 
 /// A run directory (`manifest.json`) or a campaign (`campaign.json`).
 pub fn plot_dir(dir: &Path, out: &Path, opts: &PlotOptions) -> Result<Vec<Figure>> {
-    if dir.join("campaign.json").is_file() {
+    if dir.join(isac_record::RunFile::Campaign.name()).is_file() {
         plot_campaign(dir, out)
     } else {
         let run = RunDir::load(dir)?;

@@ -74,25 +74,34 @@ pub struct RunDir {
 impl RunDir {
     /// Read `dir`; errors name the file and the line or field.
     pub fn load(dir: &Path) -> Result<RunDir> {
-        if !dir.join("manifest.json").is_file() {
+        if !dir.join(isac_record::RunFile::Manifest.name()).is_file() {
             bail!("{}: not a run directory (no manifest.json)", dir.display());
         }
-        let manifest: Manifest = isac_record::read_json(&dir.join("manifest.json"))?;
+        let manifest: Manifest =
+            isac_record::read_json(&dir.join(isac_record::RunFile::Manifest.name()))?;
         let scenario = Scenario::from_toml_str(
             &manifest.scenario_source,
             &manifest.scenario_file,
             &manifest.overrides,
         )
-        .with_context(|| format!("{}: scenario_source", dir.join("manifest.json").display()))?;
-        let truth_path = dir.join("truth.csv");
+        .with_context(|| {
+            format!(
+                "{}: scenario_source",
+                dir.join(isac_record::RunFile::Manifest.name()).display()
+            )
+        })?;
+        let truth_path = dir.join(isac_record::RunFile::Truth.name());
         let text = std::fs::read_to_string(&truth_path)
             .with_context(|| format!("{}: cannot read", truth_path.display()))?;
         let truth = isac_record::read_truth_csv(&text, &truth_path.display().to_string())?;
-        let tracks = isac_record::read_tracks_jsonl(&dir.join("tracks.jsonl"))?;
-        let reports = isac_record::read_reports(&dir.join("detections.jsonl"))?;
-        let metrics = read_metrics(&dir.join("metrics_per_cpi.csv"))?;
-        let summary: serde_json::Value = isac_record::read_json(&dir.join("summary.json"))?;
-        let capture = dir.join("sapient.capture");
+        let tracks =
+            isac_record::read_tracks_jsonl(&dir.join(isac_record::RunFile::TracksJsonl.name()))?;
+        let reports =
+            isac_record::read_reports(&dir.join(isac_record::RunFile::Detections.name()))?;
+        let metrics = read_metrics(&dir.join(isac_record::RunFile::MetricsPerCpi.name()))?;
+        let summary: serde_json::Value =
+            isac_record::read_json(&dir.join(isac_record::RunFile::Summary.name()))?;
+        let capture = dir.join(isac_record::RunFile::SapientCapture.name());
         let feed = if capture.is_file() {
             read_capture(&capture)?
         } else {

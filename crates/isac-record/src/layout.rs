@@ -107,3 +107,57 @@ mod tests {
         assert_eq!(RunFile::Detections.to_string(), "detections.jsonl");
     }
 }
+
+#[cfg(test)]
+mod no_names_elsewhere {
+    use super::RunFile;
+    use std::path::Path;
+
+    /// Every `.rs` file under `dir`.
+    fn rust_files(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
+        for e in std::fs::read_dir(dir).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                rust_files(&p, out);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                out.push(p);
+            }
+        }
+    }
+
+    #[test]
+    fn no_other_crate_spells_a_run_file_name() {
+        // Plot, replay and calibrate each used to read a run their own way,
+        // with the names written out in 10 files of 3 crates.
+        let crates = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let mut files = Vec::new();
+        for e in std::fs::read_dir(&crates).unwrap().flatten() {
+            let src = e.path().join("src");
+            if e.file_name() != "isac-record" && src.is_dir() {
+                rust_files(&src, &mut files);
+            }
+        }
+        assert!(files.len() > 50, "found only {} source files", files.len());
+        let mut hits = Vec::new();
+        for f in &files {
+            let text = std::fs::read_to_string(f).unwrap();
+            // Unit tests may build directories by hand.
+            let code = text.split("#[cfg(test)]").next().unwrap_or("");
+            for (i, line) in code.lines().enumerate() {
+                if line.trim_start().starts_with("//") {
+                    continue;
+                }
+                for rf in RunFile::ALL {
+                    if line.contains(&format!("\"{}\"", rf.name())) {
+                        hits.push(format!("{}:{}: {}", f.display(), i + 1, line.trim()));
+                    }
+                }
+            }
+        }
+        assert!(
+            hits.is_empty(),
+            "run-file names outside isac-record:\n{}",
+            hits.join("\n")
+        );
+    }
+}

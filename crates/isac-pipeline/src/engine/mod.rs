@@ -125,7 +125,7 @@ pub struct CpiView<'a> {
     pub total: u64,
     /// The detection report the tracker took.
     pub report: &'a DetectionReport,
-    /// The tracks published for this CPI.
+    /// The tracks published for this CPI (empty without a tracking stage).
     pub tracks: &'a TrackSet,
     /// Truth of every target at this CPI.
     pub truth: &'a [TruthSample],

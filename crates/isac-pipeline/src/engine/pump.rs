@@ -221,9 +221,19 @@ pub(super) fn one_thread(
                 tracks = set.as_ref().map_or(0, |s| s.records.len()),
                 "cpi"
             );
-            if let Some(set) = &set {
-                tell(observer, scenario, total, &report, set, feed.phy());
-            }
+            let none = TrackSet {
+                cpi: report.cpi,
+                t: report.t,
+                records: Vec::new(),
+            };
+            tell(
+                observer,
+                scenario,
+                total,
+                &report,
+                set.as_ref().unwrap_or(&none),
+                feed.phy(),
+            );
             observer.cpi_done(k, total);
             st.cpis += 1;
             k += 1;
