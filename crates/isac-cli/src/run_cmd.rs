@@ -105,7 +105,7 @@ pub fn run_with(a: RunArgs, json: bool, observer: &mut dyn RunObserver) -> Resul
     }
     let live: u64 = o.detections.iter().map(|d| d.live_cpis).sum();
     if live > 0 {
-        let share = |f: fn(&isac_pipeline::detsummary::TargetDetections) -> f64| {
+        let share = |f: fn(&isac_eval::detector::TargetDetections) -> f64| {
             o.detections
                 .iter()
                 .map(|d| f(d) * d.live_cpis as f64)

@@ -2,7 +2,7 @@
 
 use anyhow::{bail, Result};
 use clap::{Args, Subcommand};
-use isac_pipeline::scenarios::{description, embedded, EMBEDDED};
+use isac_scenario::catalog::{description, embedded, names, EMBEDDED};
 
 /// `isac scenarios` arguments.
 #[derive(Debug, Args)]
@@ -35,13 +35,10 @@ pub fn scenarios(a: ScenariosArgs) -> Result<()> {
                 print!("{}", e.toml);
                 Ok(())
             }
-            None => {
-                let names: Vec<&str> = EMBEDDED.iter().map(|e| e.name).collect();
-                bail!(
-                    "`{name}` is not an embedded scenario; they are: {}",
-                    names.join(", ")
-                )
-            }
+            None => bail!(
+                "`{name}` is not an embedded scenario; they are: {}",
+                names().join(", ")
+            ),
         },
     }
 }

@@ -1,6 +1,6 @@
 //! The JSON the page draws: one `scene` per run, one `frame` per CPI.
 
-use isac_pipeline::rdmap::RdMap;
+use isac_phy::RdMap;
 use isac_scenario::Scenario;
 use isac_types::{BistaticGeometry, DetectionReport, PdCurve, TrackRecord, TruthSample};
 use serde::Serialize;

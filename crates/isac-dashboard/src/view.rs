@@ -135,11 +135,7 @@ impl RunView {
             let map = match hit {
                 Some(m) => m,
                 None => {
-                    let m = RdJson::of(&isac_pipeline::rdmap::RdMap::recompute(
-                        s,
-                        self.run.seed,
-                        k,
-                    )?);
+                    let m = RdJson::of(&isac_pipeline::rdmap::recompute(s, self.run.seed, k)?);
                     *cache = Some(m.clone());
                     m
                 }

@@ -16,6 +16,8 @@
 //! * [`campaign_summary`] aggregates per-seed summaries (mean, SD, per-seed
 //!   values under dotted names from [`flatten`]) and compares two arms with the
 //!   exact paired sign-flip test or Welch's t, plus a bootstrap interval.
+//! * [`detector`] evaluates the detector alone: per-target availability and
+//!   the ceiling its NMS rule sets (`detection_summary.json`).
 //! * [`report_markdown`] renders the paper's tables with our numbers beside
 //!   the paper's ([`paper`]).
 //!
@@ -31,6 +33,7 @@ pub mod bench;
 pub mod campaign;
 pub mod config;
 pub mod consistency;
+pub mod detector;
 mod error;
 mod frames;
 pub mod gospa;

@@ -20,6 +20,9 @@
 //!    excess range and range rate, interferometric azimuth and elevation,
 //!    cell SNR against the CFAR noise estimate.
 //!
+//! [`RdMap::from_phy`] is the stage's display product: the last CPI's
+//! range-Doppler map, downsampled, in dB.
+//!
 //! Design notes, formulas and measurements are in `docs/phy.md`.
 #![deny(missing_docs)]
 
@@ -27,6 +30,7 @@ pub mod bench;
 pub mod config;
 mod error;
 mod process;
+pub mod rdmap;
 mod settings;
 mod stage;
 pub mod testsignal;
@@ -34,5 +38,6 @@ pub mod testsignal;
 pub use bench::{bench, bench_frame, PhyBench};
 pub use config::{CapacityMode, DetectorConfig, NmsMode, WindowKind};
 pub use error::PhyError;
+pub use rdmap::RdMap;
 pub use settings::PhySettings;
 pub use stage::{CpiStats, PartTimes, PhyStage, POWER_ITERATION_TOLERANCE};

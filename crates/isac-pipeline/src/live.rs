@@ -7,13 +7,13 @@
 //! sensing stream; the stages drain and the run directory is written as for
 //! a complete run, with `"interrupted": true` and the CPIs reached.
 
-use crate::detsummary::DetectionSummary;
 use crate::manifest::Manifest;
 use crate::run::{asm_config, default_pd_curve, load, RunOptions, RunOutput, Timing};
 use crate::runner::{Observer, Tracking};
 use crate::stages::{self, Pace, QueueLink, QueueSource};
 use crate::timing::{summary_with_speed, Speed};
 use anyhow::{anyhow, Context, Result};
+use isac_eval::detector::DetectionSummary;
 use isac_eval::{CpiInput, EvalConfig, IncrementalScorer};
 use isac_record::{write_json, DetectionsFile, TracksFiles};
 use isac_runtime::{DetectionSink, DetectionSource, TrackSink};
@@ -309,7 +309,7 @@ pub fn run_live_observed(
             &crate::scoring::scoring_settings(&s.tracker),
             &g,
         )?;
-        let mut detsum = DetectionSummary::new(s);
+        let mut detsum = crate::detsummary::for_scenario(s);
         let mut pending: Option<TrackSet> = None;
         let (mut n, mut dropped) = (0u64, 0u64);
         while let Some(report) = rec_det_rx.blocking_recv() {
@@ -349,7 +349,7 @@ pub fn run_live_observed(
                 report: Some(&report),
             })?;
             metrics.serialize(&row)?;
-            detsum.add(s, &report);
+            crate::detsummary::add(&mut detsum, s, &report);
             dropped += report.dropped as u64;
             record_s += r0.elapsed().as_secs_f64();
             if observer.wants_views() {

@@ -2,11 +2,11 @@
 //! CPI by CPI on the sensor timeline, scores the result and writes the run
 //! directory (DESIGN.md section 4).
 
-use crate::detsummary::{DetectionSummary, TargetDetections};
 use crate::manifest::Manifest;
 use crate::runner::{run_chain, run_chain_over_link, Observer, Sensing, Tracking};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
+use isac_eval::detector::TargetDetections;
 use isac_eval::{EvalConfig, RunData, Summary};
 use isac_record::{write_json, write_truth_csv};
 use isac_record::{DetectionsFile, TracksFiles};
@@ -183,9 +183,7 @@ pub struct RunOutput {
 /// Load a scenario (a file, or the name of an embedded one) with overrides,
 /// returning it and its source text.
 pub fn load(file: &str, overrides: &[String]) -> Result<(Scenario, String)> {
-    let text = crate::scenarios::scenario_text(file)?;
-    let s = Scenario::from_toml_str(&text, file, overrides)?;
-    Ok((s, text))
+    Ok(isac_scenario::catalog::load(file, overrides)?)
 }
 
 /// Truth of every CPI of the run.
@@ -332,9 +330,9 @@ pub fn run_observed(
         );
     }
     let tracks: Vec<TrackRecord> = sets.items.into_iter().flat_map(|t| t.records).collect();
-    let mut detsum = DetectionSummary::new(s);
+    let mut detsum = crate::detsummary::for_scenario(s);
     for r in &reports {
-        detsum.add(s, r);
+        crate::detsummary::add(&mut detsum, s, r);
     }
 
     let truth = all_truth(s);

@@ -67,7 +67,7 @@ pub struct CpiView<'a> {
     /// Truth of every target at this CPI.
     pub truth: &'a [TruthSample],
     /// The PHY's range-Doppler map, when asked for and available.
-    pub rd_map: Option<&'a crate::rdmap::RdMap>,
+    pub rd_map: Option<&'a isac_phy::RdMap>,
 }
 
 /// Call `observer` with one CPI's view if it wants views.
@@ -76,7 +76,7 @@ fn tell(
     scenario: &Scenario,
     report: &DetectionReport,
     tracks: &TrackSet,
-    rd_map: Option<&crate::rdmap::RdMap>,
+    rd_map: Option<&isac_phy::RdMap>,
 ) {
     if !observer.wants_views() {
         return;
@@ -260,7 +260,7 @@ pub fn run_chain(
                 "cpi"
             );
             let map = (observer.wants_views() && observer.wants_rd_map())
-                .then(|| crate::rdmap::RdMap::from_phy(sensing.phy(), &report));
+                .then(|| isac_phy::RdMap::from_phy(sensing.phy(), &report));
             tell(observer, scenario, &report, &set, map.as_ref());
             observer.cpi_done(k, scenario.cpi_count);
         }

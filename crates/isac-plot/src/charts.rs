@@ -4,7 +4,7 @@
 use crate::style::{heat, init_fonts, padded, pe};
 use anyhow::{bail, Result};
 use isac_eval::PerCpiRow;
-use isac_pipeline::rdmap::RdMap;
+use isac_phy::RdMap;
 use isac_types::PdCurve;
 use plotters::prelude::*;
 use std::path::Path;

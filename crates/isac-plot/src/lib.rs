@@ -77,7 +77,7 @@ pub fn plot_run(run: &RunDir, out: &Path, opts: &PlotOptions) -> Result<Vec<Figu
         )?;
     }
     let k = opts.rd_cpi.unwrap_or_else(|| busiest_cpi(run));
-    let map = isac_pipeline::rdmap::RdMap::recompute(&run.scenario, run.seed, k)
+    let map = isac_pipeline::rdmap::recompute(&run.scenario, run.seed, k)
         .with_context(|| format!("range-Doppler map of CPI {k}"))?;
     charts::rd_map(
         &map,

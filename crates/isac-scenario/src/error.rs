@@ -11,6 +11,14 @@ pub enum ScenarioError {
         /// Underlying error.
         source: std::io::Error,
     },
+    /// A scenario argument is neither a file nor an embedded scene.
+    #[error("{arg}: no such file, and not an embedded scenario ({embedded}; `isac scenarios` lists them)")]
+    NotFound {
+        /// The argument as given.
+        arg: String,
+        /// The embedded names, comma-separated.
+        embedded: String,
+    },
     /// The file is not TOML at all.
     #[error("{file}: not valid TOML: {message}")]
     Syntax {

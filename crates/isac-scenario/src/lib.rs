@@ -13,9 +13,11 @@
 //! unresolved-target window is taken from the detector's NMS radii unless
 //! the file writes it, and then it must equal them (`nms_window`). The
 //! channel emulator's settings ([`ChannelConfig`]) live here because the
-//! emulator is the scene itself.
+//! emulator is the scene itself. The reference scenes are embedded
+//! ([`catalog`]); [`catalog::load`] takes a file or an embedded name.
 #![deny(missing_docs)]
 
+pub mod catalog;
 pub mod channel;
 pub mod design;
 pub mod design_mc;

@@ -1,9 +1,10 @@
-//! The reference scenarios, embedded in the binary so that `isac run
-//! paper-3uav` works from any directory: a scenario argument is a file when
-//! one exists at that path, else the name of an embedded scene (with or
-//! without `scenarios/` and `.toml`).
+//! The reference scenarios, embedded in every binary that links this crate
+//! so that `isac run paper-3uav` works from any directory: a scenario
+//! argument is a file when one exists at that path, else the name of an
+//! embedded scene (with or without `scenarios/` and `.toml`). [`load`] is
+//! the one entry point that takes such an argument.
 
-use anyhow::{bail, Context, Result};
+use crate::{Scenario, ScenarioError};
 use std::path::Path;
 
 /// One embedded scenario.
@@ -51,22 +52,36 @@ pub fn description(e: &Embedded) -> String {
         .unwrap_or_default()
 }
 
+/// The names of every embedded scenario, in [`EMBEDDED`] order.
+pub fn names() -> Vec<&'static str> {
+    EMBEDDED.iter().map(|e| e.name).collect()
+}
+
 /// The text of scenario `arg`: the file when it exists, else the embedded
 /// scene of that name. Errors list the embedded names.
-pub fn scenario_text(arg: &str) -> Result<String> {
+pub fn scenario_text(arg: &str) -> Result<String, ScenarioError> {
     if Path::new(arg).is_file() {
-        return std::fs::read_to_string(arg).with_context(|| format!("{arg}: cannot read"));
+        return std::fs::read_to_string(arg).map_err(|source| ScenarioError::Io {
+            file: arg.to_string(),
+            source,
+        });
     }
     match embedded(arg) {
         Some(e) => Ok(e.toml.to_string()),
-        None => {
-            let names: Vec<&str> = EMBEDDED.iter().map(|e| e.name).collect();
-            bail!(
-                "{arg}: no such file, and not an embedded scenario ({}; `isac scenarios` lists them)",
-                names.join(", ")
-            )
-        }
+        None => Err(ScenarioError::NotFound {
+            arg: arg.to_string(),
+            embedded: names().join(", "),
+        }),
     }
+}
+
+/// Load scenario `arg` (a file, or the name of an embedded one) with
+/// `--set` overrides, returning it and its source text (`arg` names it in
+/// errors and is the file name the scenario records).
+pub fn load(arg: &str, overrides: &[String]) -> Result<(Scenario, String), ScenarioError> {
+    let text = scenario_text(arg)?;
+    let s = Scenario::from_toml_str(&text, arg, overrides)?;
+    Ok((s, text))
 }
 
 #[cfg(test)]
@@ -76,7 +91,8 @@ mod tests {
     #[test]
     fn every_embedded_scene_validates_and_is_found_by_each_spelling() {
         for e in EMBEDDED {
-            let s = isac_scenario::Scenario::from_toml_str(e.toml, e.name, &[]).unwrap();
+            let (s, text) = load(e.name, &[]).unwrap();
+            assert_eq!(text, e.toml);
             assert_eq!(s.name, e.name, "the file stem is the scenario name");
             assert!(!description(e).is_empty());
         }

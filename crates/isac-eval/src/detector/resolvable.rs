@@ -120,7 +120,7 @@ pub struct LobeLimits {
     pub margin: f64,
 }
 
-/// The same question for the lobe rule ([`isac_dsp::localmax::is_lobe_resolved`]),
+/// The same question for the lobe rule (`isac_dsp::localmax::is_lobe_resolved`),
 /// asked of a model map: every in-gate echo (notched or not) adds its
 /// strength times the Hann response in range and in range rate.
 ///

@@ -1,0 +1,310 @@
+//! The per-target detection summary `isac run` prints after the PHY stage:
+//! in how many live CPIs a target has a detection of its own under a
+//! one-to-one assignment (gate at the truth, in the tracker's measurement-sigma
+//! units), and the median SNR and errors of those detections; beside it, in
+//! how many the detector could report the target at all
+//! ([`super::resolvable`]), and how often it did then.
+//!
+//! Inputs are plain: the targets' names and RCS, the detector's NMS facts,
+//! the scoring settings, and per CPI the report with the live targets'
+//! truth at its time.
+
+use super::resolvable::{
+    bistatic_strength, resolvable, resolvable_lobe, Echo, LobeLimits, MapLimits,
+};
+use crate::{assign_detections, ScoringSettings};
+use isac_types::{DetectionReport, Vec3};
+use serde::Serialize;
+
+/// One target's row.
+#[derive(Debug, Clone, Serialize)]
+pub struct TargetDetections {
+    /// Target name.
+    pub name: String,
+    /// CPIs in which the target is live.
+    pub live_cpis: u64,
+    /// Fraction of live CPIs with a detection of its own.
+    pub availability: f64,
+    /// Fraction of live CPIs in which its echo is reportable: in the gate,
+    /// outside the notch, no other echo's main lobe above its peak inside its
+    /// NMS window ([`super::resolvable`]); the expected ceiling of
+    /// `availability` (the radar-equation ranking of a close pair can err).
+    pub resolvable: f64,
+    /// Fraction of the reportable CPIs with a detection of its own (NaN when
+    /// it is never reportable).
+    pub availability_when_resolvable: f64,
+    /// Median SNR of its detections, dB.
+    pub snr_db_median: f64,
+    /// Median |error| in total range (after the tracker's bias correction), m.
+    pub range_error_median_m: f64,
+    /// Median |error| in range rate, m/s.
+    pub range_rate_error_median_mps: f64,
+    /// Median |error| in azimuth, deg.
+    pub azimuth_error_median_deg: f64,
+    /// Median |error| in elevation, deg.
+    pub elevation_error_median_deg: f64,
+}
+
+/// One target the summary follows.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SummaryTarget {
+    /// Target name.
+    pub name: String,
+    /// Radar cross-section, dBsm (ranks echoes by the bistatic radar equation).
+    pub rcs_dbsm: f64,
+}
+
+/// The detector's non-maximum-suppression rule, as the summary models it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum NmsRule {
+    /// Local-maximum or greedy NMS: the window rule ([`resolvable`]).
+    Window,
+    /// The lobe rule ([`resolvable_lobe`]) with its margin, dB.
+    Lobe {
+        /// `detector.nms_lobe_margin_db`.
+        margin_db: f64,
+    },
+}
+
+/// What the summary needs to know of the detector, in its own units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DetectorFacts {
+    /// NMS half-window in range bins.
+    pub nms_range_bins: usize,
+    /// NMS half-window in Doppler bins.
+    pub nms_doppler_bins: usize,
+    /// Doppler FFT size (the map's range-rate span in bins).
+    pub doppler_fft_size: usize,
+    /// The NMS rule.
+    pub rule: NmsRule,
+}
+
+/// Accumulates the summary CPI by CPI.
+#[derive(Debug, Clone)]
+pub struct DetectionSummary {
+    acc: Vec<Acc>,
+    rcs_dbsm: Vec<f64>,
+    detector: DetectorFacts,
+    scoring: ScoringSettings,
+}
+
+#[derive(Debug, Clone, Default)]
+struct Acc {
+    name: String,
+    live: u64,
+    resolvable: u64,
+    detected_resolvable: u64,
+    snr: Vec<f64>,
+    err: [Vec<f64>; 4],
+}
+
+/// The report's map and the detector's NMS window in physical units.
+fn map_limits(d: &DetectorFacts, report: &DetectionReport) -> MapLimits {
+    let op = &report.operating;
+    MapLimits {
+        window_range_m: d.nms_range_bins as f64 * op.range_bin_m,
+        window_range_rate_mps: d.nms_doppler_bins as f64 * op.range_rate_bin_mps,
+        span_range_rate_mps: d.doppler_fft_size as f64 * op.range_rate_bin_mps,
+        notch_halfwidth_mps: op.notch_halfwidth_mps,
+        range_gate_m: op.range_gate_m,
+        range_resolution_m: op.range_resolution_m,
+        range_rate_resolution_mps: op.range_rate_resolution_mps,
+    }
+}
+
+fn median(v: &[f64]) -> f64 {
+    isac_types::special::median(v).unwrap_or(f64::NAN)
+}
+
+impl DetectionSummary {
+    /// Empty summary for `targets`; detections are assigned to the truth with
+    /// `scoring`'s sigmas, range bias and gate (its `sigma_source` is not
+    /// consulted), as the evaluation's availability does.
+    pub fn new(
+        targets: &[SummaryTarget],
+        detector: DetectorFacts,
+        scoring: ScoringSettings,
+    ) -> Self {
+        DetectionSummary {
+            acc: targets
+                .iter()
+                .map(|t| Acc {
+                    name: t.name.clone(),
+                    ..Acc::default()
+                })
+                .collect(),
+            rcs_dbsm: targets.iter().map(|t| t.rcs_dbsm).collect(),
+            detector,
+            scoring,
+        }
+    }
+
+    /// Add one CPI's report with the truth at the report's time: `live[i]`
+    /// is the index (into the targets given to [`DetectionSummary::new`]) of
+    /// the target whose position and velocity are `states[i]`.
+    /// The assignment is the evaluation's own ([`assign_detections`]), so the
+    /// availability is the one `summary.json` scores.
+    ///
+    /// # Panics
+    /// When `live` and `states` differ in length or `live` names a target
+    /// the summary was not built with (a caller's bug, not bad data).
+    pub fn add(&mut self, report: &DetectionReport, live: &[usize], states: &[(Vec3, Vec3)]) {
+        assert_eq!(live.len(), states.len(), "one state per live target");
+        let g = report.geometry;
+        let sc = &self.scoring;
+        let assignment = assign_detections(states, report, &sc.sigmas, sc.range_bias_m, sc.gate);
+        let echoes: Vec<Echo> = live
+            .iter()
+            .zip(states)
+            .map(|(&t, &(p, v))| Echo {
+                excess_range_m: g.excess_range_m(p),
+                range_rate_mps: g.range_rate_mps(p, v),
+                strength: bistatic_strength(
+                    self.rcs_dbsm[t],
+                    (p - g.ue_m).norm(),
+                    (p - g.gnb_m).norm(),
+                ),
+            })
+            .collect();
+        let lim = map_limits(&self.detector, report);
+        let seen = match self.detector.rule {
+            NmsRule::Lobe { margin_db } => resolvable_lobe(
+                &echoes,
+                &lim,
+                &LobeLimits {
+                    range_bin_m: report.operating.range_bin_m,
+                    range_rate_bin_mps: report.operating.range_rate_bin_mps,
+                    margin: isac_types::consts::db_to_lin(margin_db),
+                },
+            ),
+            NmsRule::Window => resolvable(&echoes, &lim),
+        };
+        for (((t, (p, v)), slot), seen) in live.iter().zip(states).zip(assignment).zip(seen) {
+            let a = &mut self.acc[*t];
+            a.live += 1;
+            a.resolvable += u64::from(seen);
+            a.detected_resolvable += u64::from(seen && slot.is_some());
+            if let Some(j) = slot {
+                let h = g.measure(*p, *v);
+                let z = report.detections[j].to_measurement(&g, sc.range_bias_m);
+                a.snr.push(report.detections[j].snr_db);
+                a.err[0].push((z.total_range_m - h.total_range_m).abs());
+                a.err[1].push((z.range_rate_mps - h.range_rate_mps).abs());
+                a.err[2].push((z.azimuth_rad - h.azimuth_rad).abs().to_degrees());
+                a.err[3].push((z.elevation_rad - h.elevation_rad).abs().to_degrees());
+            }
+        }
+    }
+
+    /// The rows.
+    pub fn rows(&self) -> Vec<TargetDetections> {
+        self.acc
+            .iter()
+            .map(|a| TargetDetections {
+                name: a.name.clone(),
+                live_cpis: a.live,
+                availability: if a.live == 0 {
+                    0.0
+                } else {
+                    a.snr.len() as f64 / a.live as f64
+                },
+                resolvable: if a.live == 0 {
+                    0.0
+                } else {
+                    a.resolvable as f64 / a.live as f64
+                },
+                availability_when_resolvable: if a.resolvable == 0 {
+                    f64::NAN
+                } else {
+                    a.detected_resolvable as f64 / a.resolvable as f64
+                },
+                snr_db_median: median(&a.snr),
+                range_error_median_m: median(&a.err[0]),
+                range_rate_error_median_mps: median(&a.err[1]),
+                azimuth_error_median_deg: median(&a.err[2]),
+                elevation_error_median_deg: median(&a.err[3]),
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use isac_types::{BistaticGeometry, Detection, DetectorOperatingData, MeasurementSigmas};
+
+    fn geom() -> BistaticGeometry {
+        BistaticGeometry::new(Vec3::new(-75.0, 0.0, 10.0), Vec3::new(55.0, 0.0, 1.5))
+    }
+
+    fn det_at(g: &BistaticGeometry, p: Vec3, v: Vec3) -> Detection {
+        let m = g.measure(p, v);
+        Detection {
+            excess_range_m: m.total_range_m - g.baseline_m(),
+            range_rate_mps: m.range_rate_mps,
+            azimuth_deg: m.azimuth_rad.to_degrees(),
+            elevation_deg: m.elevation_rad.to_degrees(),
+            snr_db: 20.0,
+            power_db: 0.0,
+            range_bin: 0,
+            doppler_bin: 0,
+        }
+    }
+
+    fn summary(rule: NmsRule) -> DetectionSummary {
+        let t = |name: &str, rcs_dbsm| SummaryTarget {
+            name: name.to_string(),
+            rcs_dbsm,
+        };
+        DetectionSummary::new(
+            &[t("A", 0.0), t("B", -10.0), t("C", 0.0)],
+            DetectorFacts {
+                nms_range_bins: 14,
+                nms_doppler_bins: 5,
+                doppler_fft_size: 128,
+                rule,
+            },
+            ScoringSettings::new(MeasurementSigmas::PAPER, 0.0, 20.0),
+        )
+    }
+
+    /// A and B a metre apart (one NMS window, B 10 dB weaker), C far from
+    /// both; the report holds one detection, on A. A second CPI without B.
+    #[test]
+    fn rows_count_live_resolvable_and_own_detections() {
+        let g = geom();
+        let v = Vec3::new(0.0, 5.0, 0.0);
+        let a = (Vec3::new(27.0, 10.0, 55.0), v);
+        let b = (Vec3::new(27.0, 11.0, 55.0), v);
+        let c = (Vec3::new(-20.0, -60.0, 40.0), v);
+        let mut report = DetectionReport::empty(
+            "gnb-1",
+            0,
+            0,
+            0.0,
+            g,
+            DetectorOperatingData::paper_reference(),
+        );
+        report.detections.push(det_at(&g, a.0, a.1));
+        for rule in [NmsRule::Window, NmsRule::Lobe { margin_db: 3.0 }] {
+            let mut sum = summary(rule);
+            sum.add(&report, &[0, 1, 2], &[a, b, c]);
+            sum.add(&report, &[0, 2], &[a, c]);
+            let rows = sum.rows();
+            let by = |n: &str| rows.iter().find(|r| r.name == n).unwrap();
+            let (ra, rb, rc) = (by("A"), by("B"), by("C"));
+            assert_eq!((ra.live_cpis, rb.live_cpis, rc.live_cpis), (2, 1, 2));
+            assert_eq!((ra.availability, ra.resolvable), (1.0, 1.0), "{rule:?}");
+            assert_eq!(ra.availability_when_resolvable, 1.0);
+            assert_eq!(ra.snr_db_median, 20.0);
+            assert!(ra.range_error_median_m < 1e-9 && ra.elevation_error_median_deg < 1e-9);
+            // B sits in A's window, weaker: never reportable, so the
+            // availability of its reportable CPIs is undefined.
+            assert_eq!((rb.availability, rb.resolvable), (0.0, 0.0), "{rule:?}");
+            assert!(rb.availability_when_resolvable.is_nan() && rb.snr_db_median.is_nan());
+            // C is reportable but the report holds nothing of it.
+            assert_eq!((rc.availability, rc.resolvable), (0.0, 1.0), "{rule:?}");
+            assert_eq!(rc.availability_when_resolvable, 0.0);
+        }
+    }
+}
