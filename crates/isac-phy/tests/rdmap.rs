@@ -28,7 +28,13 @@ fn the_brightest_cell_off_the_notch_is_the_detection() {
     };
     let sig = TestSignal {
         paths: vec![
-            path(0.0, 0.0, g.azimuth_rad(g.ue_m), g.elevation_rad(g.ue_m), 30.0),
+            path(
+                0.0,
+                0.0,
+                g.azimuth_rad(g.ue_m),
+                g.elevation_rad(g.ue_m),
+                30.0,
+            ),
             path(47.3, 1.37, 0.21, 0.33, 0.05),
         ],
         noise_sigma: 1.0,
@@ -47,7 +53,10 @@ fn the_brightest_cell_off_the_notch_is_the_detection() {
     assert_eq!(map.power_db.len(), map.rows * map.cols);
     assert!(map.excess_range_step_m > 0.0 && map.range_rate_step_mps > 0.0);
     let d = report.detections[0];
-    assert_eq!(map.detections, vec![[d.excess_range_m, d.range_rate_mps, d.snr_db]]);
+    assert_eq!(
+        map.detections,
+        vec![[d.excess_range_m, d.range_rate_mps, d.snr_db]]
+    );
 
     // The brightest cell among rows outside the zero-Doppler notch.
     let notch = report.operating.notch_halfwidth_mps;
