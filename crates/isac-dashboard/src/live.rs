@@ -85,7 +85,7 @@ impl Observer for LiveObserver {
         // The run's own PHY product, throttled: a map at most every MAP_EVERY.
         let due = self.last_map.is_none_or(|t| t.elapsed() >= Self::MAP_EVERY);
         if let Some(phy) = v.phy.filter(|_| due) {
-            let rd = RdJson::of(&isac_pipeline::rdmap::RdMap::from_phy(phy, v.report));
+            let rd = RdJson::of(&isac_phy::RdMap::from_phy(phy, v.report));
             self.last_rd = Some(rd.clone());
             f.rd = Some(rd);
             self.last_map = Some(Instant::now());

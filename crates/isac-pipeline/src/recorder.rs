@@ -4,8 +4,8 @@
 //! per-target summary, so nothing of a run is held in memory to be written
 //! at the end.
 
-use crate::detsummary::{DetectionSummary, TargetDetections};
 use crate::engine::{ChainError, CpiSink};
+use isac_eval::detector::{DetectionSummary, TargetDetections};
 use isac_eval::{CpiInput, EvalConfig, IncrementalScorer, PerCpiRow, Summary};
 use isac_record::{CsvRows, DetectionsFile, RunDirWriter, RunFile, TracksFiles, TruthFile};
 use isac_runtime::{DetectionSink, RuntimeError, TrackSink};
@@ -54,7 +54,7 @@ impl<'s> Recorder<'s> {
             &g,
         )?;
         let detections = if records.detections {
-            Some((dir.detections()?, DetectionSummary::new(scenario)))
+            Some((dir.detections()?, crate::detsummary::for_scenario(scenario)))
         } else {
             None
         };
@@ -86,7 +86,7 @@ impl CpiSink for Recorder<'_> {
         let k = report.cpi;
         if let Some((file, summary)) = self.detections.as_mut() {
             file.send_report(report)?;
-            summary.add(s, report);
+            crate::detsummary::add(summary, s, report);
         }
         let empty = TrackSet {
             cpi: k,

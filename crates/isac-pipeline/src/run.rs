@@ -2,13 +2,13 @@
 //! CPI by CPI on the sensor timeline, scores the result and writes the run
 //! directory (DESIGN.md section 4).
 
-use crate::detsummary::TargetDetections;
 use crate::engine::{Chain, Link, Observer, Pacing, Sensing, Source, Threading, Tracking};
 use crate::manifest::Manifest;
 use crate::recorder::{Recorder, Records};
 use crate::timing::Speed;
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
+use isac_eval::detector::TargetDetections;
 use isac_eval::{EvalConfig, RunData, Summary};
 use isac_record::{RunDirWriter, RunFile};
 use isac_runtime::TrackSink;
@@ -164,9 +164,7 @@ pub struct RunOutput {
 /// Load a scenario (a file, or the name of an embedded one) with overrides,
 /// returning it and its source text.
 pub fn load(file: &str, overrides: &[String]) -> Result<(Scenario, String)> {
-    let text = crate::scenarios::scenario_text(file)?;
-    let s = Scenario::from_toml_str(&text, file, overrides)?;
-    Ok((s, text))
+    Ok(isac_scenario::catalog::load(file, overrides)?)
 }
 
 /// Truth of every CPI of the run.
