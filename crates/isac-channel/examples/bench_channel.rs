@@ -9,7 +9,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .unwrap_or_else(|| "scenarios/paper-3uav.toml".into());
     let iterations: usize = args.next().map(|s| s.parse()).transpose()?.unwrap_or(50);
     let s = isac_scenario::Scenario::load(&path, &[])?;
-    let r = isac_channel::bench(&s, iterations)?;
+    let r = isac_channel::bench(&s.channel_settings(), iterations)?;
     print!("{}", isac_channel::render_bench(&r));
     println!("{}", serde_json::to_string_pretty(&r)?);
     Ok(())

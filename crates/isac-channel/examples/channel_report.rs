@@ -12,12 +12,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let s = isac_scenario::Scenario::load(&path, &[])?;
     print!(
         "{}",
-        isac_channel::render_link_budget(&isac_channel::link_budget(&s)?)
+        isac_channel::render_link_budget(&isac_channel::link_budget(
+            &s.channel_settings(),
+            &s.budget_detector()
+        )?)
     );
     println!();
     print!(
         "{}",
-        isac_channel::render_paths(&isac_channel::paths_at(&s, t_s)?)
+        isac_channel::render_paths(&isac_channel::paths_at(&s.channel_settings(), t_s)?)
     );
     Ok(())
 }

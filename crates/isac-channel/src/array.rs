@@ -2,7 +2,7 @@
 //!
 //! # Convention (the PHY reads this)
 //!
-//! * Port index `p = row * columns + column` (as in `isac-scenario`).
+//! * Port index `p = row * columns + column` (as in the PHY).
 //! * Element `(row, column)` sits at
 //!   `r = d ((column - (C-1)/2) c + (row - (R-1)/2) z)` from the phase centre
 //!   `p_G`, with `c` the array's column axis (+y for boresight +x), `z` its row
@@ -25,7 +25,7 @@
 //! The phase is separable: `a_p = col_phase[column] * row_phase[row]`, which
 //! is how [`UpaArray::steering_into`] evaluates it.
 
-use isac_scenario::Gnb;
+use crate::settings::ReceiveArray;
 use isac_types::{ArrayFrame, Vec3};
 use num_complex::{Complex32, Complex64};
 use std::f64::consts::PI;
@@ -46,14 +46,14 @@ pub struct UpaArray {
 }
 
 impl UpaArray {
-    /// The array of a validated scenario's gNB at carrier wavelength `wavelength_m`.
-    pub fn new(gnb: &Gnb, wavelength_m: f64) -> Self {
+    /// The array `shape` in orientation `frame` at carrier wavelength `wavelength_m`.
+    pub fn new(shape: &ReceiveArray, frame: ArrayFrame, wavelength_m: f64) -> Self {
         UpaArray {
-            rows: gnb.rows,
-            columns: gnb.columns,
-            spacing_m: gnb.spacing_wavelengths * wavelength_m,
+            rows: shape.rows,
+            columns: shape.columns,
+            spacing_m: shape.spacing_wavelengths * wavelength_m,
             wavelength_m,
-            frame: gnb.array,
+            frame,
         }
     }
 

@@ -3,7 +3,7 @@
 use crate::emulator::ChannelEmulator;
 use crate::error::ChannelError;
 use crate::paths::Ray;
-use isac_scenario::Scenario;
+use crate::settings::ChannelSettings;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::time::Instant;
@@ -39,19 +39,19 @@ pub struct BenchReport {
     pub threads: usize,
 }
 
-/// Time `iterations` CPIs (cycling over the scenario's CPIs, after one warm-up)
+/// Time `iterations` CPIs (cycling over the run's CPIs, after one warm-up)
 /// with every path kind on and noise on, single thread.
-pub fn bench(scenario: &Scenario, iterations: usize) -> Result<BenchReport, ChannelError> {
+pub fn bench(settings: &ChannelSettings, iterations: usize) -> Result<BenchReport, ChannelError> {
     let iterations = iterations.max(1);
-    let mut emu = ChannelEmulator::new(scenario, 1)?;
+    let mut emu = ChannelEmulator::new(settings, 1)?;
     emu.enable_all_paths();
     emu.set_noise(true);
     let mut frame = emu.new_frame(0);
     let mut rays: Vec<Ray> = Vec::new();
     emu.source()
-        .rays_at(scenario.occasion_time_s(0, 0), &mut rays);
+        .rays_at(settings.occasion_time_s(0, 0), &mut rays);
     emu.synthesize(0, &mut frame);
-    let n = scenario.cpi_count.max(1);
+    let n = settings.cpi_count.max(1);
     let mut ms = Vec::with_capacity(iterations);
     for i in 0..iterations {
         let cpi = i as u64 % n;
@@ -66,9 +66,9 @@ pub fn bench(scenario: &Scenario, iterations: usize) -> Result<BenchReport, Chan
     } else {
         0.5 * (ms[ms.len() / 2 - 1] + ms[ms.len() / 2])
     };
-    let cpi_duration_s = scenario.waveform.cpi_duration_s;
+    let cpi_duration_s = settings.waveform.cpi_duration_s;
     Ok(BenchReport {
-        scenario: scenario.name.clone(),
+        scenario: settings.name.clone(),
         occasions: frame.occasions,
         ports: frame.ports,
         tones: frame.tones,

@@ -3,7 +3,8 @@
 use crate::error::ChannelError;
 use crate::noise::{noise_power_w, w_to_dbm};
 use crate::paths::{GeometricModel, PathKind, Ray};
-use isac_scenario::Scenario;
+use crate::settings::{BudgetDetector, ChannelSettings};
+use isac_dsp::window::Window;
 use serde::Serialize;
 use std::fmt::Write as _;
 
@@ -80,14 +81,15 @@ pub struct LinkBudget {
     pub absent_targets: Vec<String>,
 }
 
-/// Compute the link budget of a scenario with the built-in propagation model
-/// (the path file, if any, is not consulted: the budget is the closed form).
-pub fn link_budget(s: &Scenario) -> Result<LinkBudget, ChannelError> {
+/// Compute the link budget of a scene with the built-in propagation model
+/// (the path file, if any, is not consulted: the budget is the closed form),
+/// for a detector with the windows and notch of `det`.
+pub fn link_budget(s: &ChannelSettings, det: &BudgetDetector) -> Result<LinkBudget, ChannelError> {
     let w = &s.waveform;
-    let nf = s.gnb.noise_figure_db;
-    let p_tx = s.ue.tx_power_dbm;
+    let nf = s.array.noise_figure_db;
+    let p_tx = s.tx_power_dbm;
     let tones = w.srs_tones;
-    let realism = s.channel.realism.resolve(s.channel.profile);
+    let realism = s.realism();
     // Per-tone power under the scenario's power convention (full carrier: 1272 tones).
     let per_tone_tx = p_tx
         - 10.0
@@ -113,15 +115,15 @@ pub fn link_budget(s: &Scenario) -> Result<LinkBudget, ChannelError> {
     let los_db = pow_db(PathKind::Los, &rays);
     let ground_db = pow_db(PathKind::Ground, &rays);
     let processing_gain_db = 10.0 * ((tones * w.occasions_per_cpi) as f64).log10();
-    let array_gain_db = 10.0 * (s.gnb.ports() as f64).log10();
-    let window_loss_db = window_loss_db(s.detector.range_window, tones)
-        + window_loss_db(s.detector.doppler_window, w.occasions_per_cpi);
-    let g = s.geometry();
+    let array_gain_db = 10.0 * (s.array.ports() as f64).log10();
+    let window_loss_db = window_loss_db(det.range_window, tones)
+        + window_loss_db(det.doppler_window, w.occasions_per_cpi);
+    let g = s.geometry;
     let mut targets = Vec::new();
     let mut absent_targets = Vec::new();
     for (i, t) in s.targets.iter().enumerate() {
         // Scan the sensor timeline at the SRS period for the minimum total range.
-        let steps = (s.scene.duration_s / w.srs_period_s).floor() as u64;
+        let steps = (s.duration_s / w.srs_period_s).floor() as u64;
         let mut best: Option<(f64, f64)> = None;
         for j in 0..=steps {
             let ts = j as f64 * w.srs_period_s;
@@ -155,7 +157,7 @@ pub fn link_budget(s: &Scenario) -> Result<LinkBudget, ChannelError> {
                 .iter()
                 .find(|x| x.kind == PathKind::Target && x.target == Some(i))
             {
-                if x.length_rate_mps.abs() >= s.detector.notch_halfwidth_mps {
+                if x.length_rate_mps.abs() >= det.notch_halfwidth_mps {
                     observable.push(
                         per_tone_tx + 10.0 * x.amplitude.norm_sqr().log10() - n_tone
                             + processing_gain_db
@@ -203,7 +205,7 @@ pub fn link_budget(s: &Scenario) -> Result<LinkBudget, ChannelError> {
         ground_path_dbm: p_tx + ground_db,
         tones,
         occasions: w.occasions_per_cpi,
-        ports: s.gnb.ports(),
+        ports: s.array.ports(),
         processing_gain_db,
         array_gain_db,
         window_loss_db,
@@ -215,16 +217,16 @@ pub fn link_budget(s: &Scenario) -> Result<LinkBudget, ChannelError> {
 /// SNR loss of an `n`-point window, `10 log10((sum w)^2 / (n sum w^2))`, dB,
 /// with the detector's window formulas (`isac_dsp::window`: the symmetric form
 /// without zero end points, `w[i] = f((i + 1) / (n + 1))`).
-pub fn window_loss_db(kind: isac_scenario::WindowKind, n: usize) -> f64 {
-    use isac_scenario::WindowKind as K;
+pub fn window_loss_db(kind: Window, n: usize) -> f64 {
     use std::f64::consts::PI;
+    use Window as K;
     let (mut s1, mut s2) = (0.0, 0.0);
     for i in 0..n {
         let x = (i + 1) as f64 / (n + 1) as f64;
         let w = match kind {
             K::Rect => 1.0,
             K::Hann => 0.5 - 0.5 * (2.0 * PI * x).cos(),
-            K::Blackman => {
+            K::BlackmanHarris => {
                 0.35875 - 0.48829 * (2.0 * PI * x).cos() + 0.14128 * (4.0 * PI * x).cos()
                     - 0.01168 * (6.0 * PI * x).cos()
             }

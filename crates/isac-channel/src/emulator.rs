@@ -1,7 +1,7 @@
 //! Per-CPI channel synthesis in the frequency domain (the default, fast path).
 //!
 //! `H[n][p][k] = sum_paths g exp(-j 2 pi (f_c + f_k) tau(t_n)) a_p(u(t_n)) + w`,
-//! with `t_n = scenario.occasion_time_s(cpi, n)`, every path re-evaluated at
+//! with `t_n = settings.occasion_time_s(cpi, n)`, every path re-evaluated at
 //! each occasion (targets move within a CPI), `a_p` the array phase of
 //! [`crate::array`], and `w` the calibrated AWGN of [`crate::noise`].
 //!
@@ -18,8 +18,8 @@ use crate::error::ChannelError;
 use crate::gauss::Ziggurat;
 use crate::noise::{estimate_noise_variance, impairment_rng, port_rng};
 use crate::paths::Ray;
+use crate::settings::ChannelSettings;
 use crate::source::RaySource;
-use isac_scenario::Scenario;
 use isac_types::consts::SPEED_OF_LIGHT_MPS;
 use isac_types::CpiFrame;
 use num_complex::{Complex32, Complex64};
@@ -70,10 +70,10 @@ pub struct ChannelManifest {
     /// Occasions x ports x tones.
     pub shape: [usize; 3],
     /// Channel profile and realism effects in force (docs/channel.md).
-    pub realism: isac_scenario::ResolvedRealism,
+    pub realism: crate::profile::ResolvedRealism,
 }
 
-/// The SRS channel emulator of one scenario.
+/// The SRS channel emulator of one scene.
 pub struct ChannelEmulator {
     pub(crate) source: RaySource,
     pub(crate) array: UpaArray,
@@ -105,25 +105,25 @@ pub struct ChannelEmulator {
     /// This occasion's impairment ramp over tones (real, imaginary; working memory).
     ramp: (Vec<f32>, Vec<f32>),
     realism: crate::realism::Realism,
-    pub(crate) scenario: Scenario,
+    pub(crate) settings: ChannelSettings,
 }
 
 impl ChannelEmulator {
-    /// Build the emulator of a validated scenario; `seed` keys the noise and
-    /// impairment streams.
-    pub fn new(scenario: &Scenario, seed: u64) -> Result<Self, ChannelError> {
-        let source = RaySource::new(scenario)?;
-        Self::with_source(scenario, source, seed)
+    /// Build the emulator of `settings` (`Scenario::channel_settings`);
+    /// `seed` keys the noise and impairment streams.
+    pub fn new(settings: &ChannelSettings, seed: u64) -> Result<Self, ChannelError> {
+        let source = RaySource::new(settings)?;
+        Self::with_source(settings, source, seed)
     }
 
     /// Build with an explicit path source (e.g. one with every path enabled).
     pub fn with_source(
-        scenario: &Scenario,
+        settings: &ChannelSettings,
         source: RaySource,
         seed: u64,
     ) -> Result<Self, ChannelError> {
-        let w = &scenario.waveform;
-        let imp = &scenario.channel.impairments;
+        let w = &settings.waveform;
+        let imp = &settings.channel.impairments;
         for (f, v) in [
             ("channel.impairments.cfo_sigma_hz", imp.cfo_sigma_hz),
             ("channel.impairments.timing_sigma_s", imp.timing_sigma_s),
@@ -136,18 +136,18 @@ impl ChannelEmulator {
             }
         }
         let tones = w.srs_tones;
-        let ports = scenario.gnb.ports();
+        let ports = settings.array.ports();
         let builtin = matches!(source, RaySource::Builtin(_));
-        let realism = crate::realism::Realism::new(scenario, seed, builtin)?;
+        let realism = crate::realism::Realism::new(settings, seed, builtin)?;
         let var =
             estimate_noise_variance(
                 w.scs_hz,
-                scenario.gnb.noise_figure_db,
-                scenario.ue.tx_power_dbm,
+                settings.array.noise_figure_db,
+                settings.tx_power_dbm,
                 tones,
             ) * crate::realism::noise_variance_factor(realism.resolved(), w.carrier_prbs, tones);
         let mut emu = ChannelEmulator {
-            array: UpaArray::new(&scenario.gnb, w.wavelength_m),
+            array: UpaArray::new(&settings.array, settings.geometry.array, w.wavelength_m),
             occasions: w.occasions_per_cpi,
             ports,
             tones,
@@ -155,10 +155,10 @@ impl ChannelEmulator {
             f0_hz: w.tone_offset_hz(0),
             df_hz: w.tone_spacing_hz,
             period_s: w.srs_period_s,
-            cpi_count: scenario.cpi_count,
+            cpi_count: settings.cpi_count,
             seed,
             noise_sigma: (var / 2.0).sqrt() as f32,
-            noise_on: scenario.channel.noise,
+            noise_on: settings.channel.noise,
             impairments: Impairments {
                 cfo_sigma_hz: imp.cfo_sigma_hz,
                 timing_sigma_s: imp.timing_sigma_s,
@@ -176,7 +176,7 @@ impl ChannelEmulator {
             normals: vec![0.0; 2 * tones],
             ramp: (vec![1.0; tones], vec![0.0; tones]),
             realism,
-            scenario: scenario.clone(),
+            settings: settings.clone(),
             source,
         };
         emu.rebuild_static();
@@ -204,7 +204,7 @@ impl ChannelEmulator {
         &self.source
     }
 
-    /// Number of CPIs of the scenario.
+    /// Number of CPIs of the run.
     pub fn cpi_count(&self) -> u64 {
         self.cpi_count
     }
@@ -219,7 +219,7 @@ impl ChannelEmulator {
 
     /// The settings in force (echo this into the run manifest).
     pub fn manifest(&self) -> ChannelManifest {
-        let c = &self.scenario.channel;
+        let c = &self.settings.channel;
         let eta = crate::ground::Ground::new(
             c.ground_relative_permittivity,
             c.ground_conductivity_s_per_m,
@@ -263,7 +263,7 @@ impl ChannelEmulator {
     pub fn new_frame(&self, cpi: u64) -> CpiFrame {
         CpiFrame::zeros(
             cpi,
-            self.scenario.occasion_time_s(cpi, 0),
+            self.settings.occasion_time_s(cpi, 0),
             self.occasions,
             self.ports,
             self.tones,
@@ -287,7 +287,7 @@ impl ChannelEmulator {
 
     pub(crate) fn shape_frame(&self, cpi: u64, frame: &mut CpiFrame) {
         frame.cpi = cpi;
-        frame.t0_s = self.scenario.occasion_time_s(cpi, 0);
+        frame.t0_s = self.settings.occasion_time_s(cpi, 0);
         frame.occasions = self.occasions;
         frame.ports = self.ports;
         frame.tones = self.tones;
@@ -298,7 +298,7 @@ impl ChannelEmulator {
     }
 
     /// Synthesize CPI `cpi` into `frame` (reshaped if needed; allocation-free
-    /// once it has the right size). A CPI beyond the scenario is synthesized
+    /// once it has the right size). A CPI beyond the run is synthesized
     /// all the same (targets are absent once their trajectories end).
     pub fn synthesize(&mut self, cpi: u64, frame: &mut CpiFrame) {
         self.shape_frame(cpi, frame);
@@ -306,7 +306,7 @@ impl ChannelEmulator {
         let mut imp = ImpairmentState::new(self.seed, cpi, self.impairments, self.period_s);
         let mut rays = std::mem::take(&mut self.rays);
         for n in 0..self.occasions {
-            let t = self.scenario.occasion_time_s(cpi, n);
+            let t = self.settings.occasion_time_s(cpi, n);
             self.realism.write_static(
                 n,
                 (self.f0_hz, self.df_hz),
@@ -328,7 +328,7 @@ impl ChannelEmulator {
         self.rays = rays;
     }
 
-    /// Synthesize with the path the scenario selects (`channel.ofdm_time_domain`):
+    /// Synthesize with the path the settings select (`channel.ofdm_time_domain`):
     /// [`ChannelEmulator::synthesize`] by default, else
     /// [`ChannelEmulator::synthesize_ofdm`].
     pub fn synthesize_configured(
@@ -336,7 +336,7 @@ impl ChannelEmulator {
         cpi: u64,
         frame: &mut CpiFrame,
     ) -> Result<(), ChannelError> {
-        if self.scenario.channel.ofdm_time_domain {
+        if self.settings.channel.ofdm_time_domain {
             self.synthesize_ofdm(cpi, frame)
         } else {
             self.synthesize(cpi, frame);

@@ -1,6 +1,7 @@
 //! The SRS channel emulator of isac-uav.
 //!
-//! Turns a validated [`isac_scenario::Scenario`] into per-CPI channel
+//! Turns [`ChannelSettings`] (the `[channel]` section of a scenario, [`config`],
+//! plus the scene it emulates) into per-CPI channel
 //! estimates `H[occasion][port][tone]` ([`isac_types::CpiFrame`]) the way the
 //! paper's Sionna-RT emulator fed the OAI gNB, but ~1000x faster:
 //!
@@ -17,12 +18,14 @@
 //!   delayed Doppler-rotated copies, FFT, LS);
 //! * [`budget`]: `isac link-budget`; [`bench`](mod@bench): `isac bench channel`.
 //!
-//! Conventions and normalisation are in `docs/channel.md`.
+//! Conventions and normalisation are in `docs/channel.md`. The crate never
+//! reads the scenario format: the scenario reader builds the settings.
 #![deny(missing_docs)]
 
 pub mod array;
 pub mod bench;
 pub mod budget;
+pub mod config;
 pub mod emulator;
 mod error;
 pub mod gauss;
@@ -32,16 +35,21 @@ pub mod noise;
 pub mod ofdm;
 pub mod pathfile;
 pub mod paths;
+pub mod profile;
 pub mod realism;
 pub mod record;
+pub mod settings;
 pub mod source;
 pub mod srs;
 
 pub use bench::{bench, render_bench, BenchReport};
 pub use budget::{link_budget, render_link_budget, LinkBudget, TargetBudget};
+pub use config::{ChannelConfig, ImpairmentConfig, ScattererConfig};
 pub use emulator::{ChannelEmulator, ChannelManifest};
 pub use error::ChannelError;
 pub use pathfile::{PathFile, PathStep};
 pub use paths::{PathKind, Ray};
+pub use profile::{ChannelProfile, Fluctuation, PowerReference, RealismConfig, ResolvedRealism};
 pub use record::{paths_at, render_paths, PathRecord, PathsReport};
+pub use settings::{BudgetDetector, ChannelSettings, ChannelTarget, ReceiveArray, SrsWaveform};
 pub use source::RaySource;

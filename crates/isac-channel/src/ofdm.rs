@@ -80,12 +80,12 @@ impl ChannelEmulator {
     /// `--ofdm`). Noise and impairments as in [`ChannelEmulator::synthesize`].
     /// Errors when a path's delay does not fit in the cyclic prefix.
     pub fn synthesize_ofdm(&mut self, cpi: u64, frame: &mut CpiFrame) -> Result<(), ChannelError> {
-        let sc_total = 12 * self.scenario.waveform.carrier_prbs;
+        let sc_total = 12 * self.settings.waveform.carrier_prbs;
         let grid = OfdmGrid::for_subcarriers(sc_total);
         let (n, ncp) = (grid.fft_size, grid.cp_len);
-        let scs = self.scenario.waveform.scs_hz;
+        let scs = self.settings.waveform.scs_hz;
         let fs = n as f64 * scs;
-        let srs = SrsSequence::for_waveform(&self.scenario.waveform)?;
+        let srs = SrsSequence::for_waveform(&self.settings.waveform)?;
         let centre = sc_total as f64 / 2.0;
         let bins: Vec<usize> = srs
             .subcarriers
@@ -109,7 +109,7 @@ impl ChannelEmulator {
             self.seed(),
             cpi,
             self.impairments(),
-            self.scenario.waveform.srs_period_s,
+            self.settings.waveform.srs_period_s,
         );
         let lam = SPEED_OF_LIGHT_MPS / self.carrier_hz;
         let mut rx = vec![vec![Complex64::new(0.0, 0.0); n]; self.ports];
@@ -119,7 +119,7 @@ impl ChannelEmulator {
         let mut taps = vec![0.0f64; 2 * INTERP_HALF_TAPS];
         let i0b = bessel_i0(KAISER_BETA);
         for occ in 0..self.occasions {
-            let t = self.scenario.occasion_time_s(cpi, occ);
+            let t = self.settings.occasion_time_s(cpi, occ);
             rays.clear();
             self.source.rays_at(t, &mut rays);
             rx.iter_mut()

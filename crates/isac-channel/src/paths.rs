@@ -22,9 +22,9 @@
 
 use crate::error::ChannelError;
 use crate::ground::{grazing_angle_rad, image, Ground, Polarization};
-use isac_scenario::Scenario;
+use crate::settings::ChannelSettings;
 use isac_types::consts::{db_to_lin, SPEED_OF_LIGHT_MPS};
-use isac_types::{BistaticGeometry, Vec3};
+use isac_types::{BistaticGeometry, Trajectory, Vec3};
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -74,7 +74,7 @@ impl PathKind {
 pub struct Ray {
     /// Kind.
     pub kind: PathKind,
-    /// Index of the target in `scenario.targets` (target kinds only).
+    /// Index of the target in `ChannelSettings::targets` (target kinds only).
     pub target: Option<usize>,
     /// Complex amplitude without the propagation phase (`|.|^2` = power ratio).
     pub amplitude: Complex64,
@@ -125,8 +125,8 @@ pub struct PathSwitches {
 }
 
 impl PathSwitches {
-    /// From a scenario's channel config.
-    pub fn from_scenario(s: &Scenario) -> Self {
+    /// From the `[channel]` switches of `s`.
+    pub fn from_settings(s: &ChannelSettings) -> Self {
         let c = &s.channel;
         PathSwitches {
             los: c.los,
@@ -153,11 +153,11 @@ impl PathSwitches {
 
 struct PointTarget {
     rcs_m2: f64,
-    trajectory: Option<isac_scenario::Trajectory>,
+    trajectory: Option<Trajectory>,
     position_m: Vec3,
 }
 
-/// The built-in geometric propagation model of one scenario.
+/// The built-in geometric propagation model of one scene.
 pub struct GeometricModel {
     geometry: BistaticGeometry,
     wavelength_m: f64,
@@ -168,7 +168,7 @@ pub struct GeometricModel {
 }
 
 /// Parse `channel.polarization`.
-pub fn polarization_of(s: &Scenario) -> Result<Polarization, ChannelError> {
+pub fn polarization_of(s: &ChannelSettings) -> Result<Polarization, ChannelError> {
     match s.channel.polarization.as_str() {
         "vertical" => Ok(Polarization::Vertical),
         "horizontal" => Ok(Polarization::Horizontal),
@@ -180,8 +180,8 @@ pub fn polarization_of(s: &Scenario) -> Result<Polarization, ChannelError> {
 }
 
 impl GeometricModel {
-    /// The model of a validated scenario.
-    pub fn new(s: &Scenario) -> Result<Self, ChannelError> {
+    /// The model of the scene of `s`.
+    pub fn new(s: &ChannelSettings) -> Result<Self, ChannelError> {
         let ground = Ground::new(
             s.channel.ground_relative_permittivity,
             s.channel.ground_conductivity_s_per_m,
@@ -204,10 +204,10 @@ impl GeometricModel {
             });
         }
         Ok(GeometricModel {
-            geometry: s.geometry(),
+            geometry: s.geometry,
             wavelength_m: s.waveform.wavelength_m,
             ground,
-            switches: PathSwitches::from_scenario(s),
+            switches: PathSwitches::from_settings(s),
             targets: s
                 .targets
                 .iter()

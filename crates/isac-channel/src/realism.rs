@@ -11,8 +11,9 @@ use crate::error::ChannelError;
 use crate::ground::image;
 use crate::noise::realism_rng;
 use crate::paths::{PathKind, Ray};
-use isac_scenario::{Fluctuation, PowerReference, ResolvedRealism, Scenario};
-use isac_types::{BistaticGeometry, Vec3};
+use crate::profile::{Fluctuation, PowerReference, ResolvedRealism};
+use crate::settings::ChannelSettings;
+use isac_types::{BistaticGeometry, Trajectory, Vec3};
 use num_complex::Complex64;
 use rand::Rng;
 use rand_distr::StandardNormal;
@@ -79,7 +80,7 @@ pub struct Realism {
     geometry: BistaticGeometry,
     /// Sphere radius per target index, m (0: point target).
     radius_m: Vec<f64>,
-    trajectories: Vec<isac_scenario::Trajectory>,
+    trajectories: Vec<Trajectory>,
     /// Builtin model in force (sphere shift applies only to built-in rays).
     builtin: bool,
     /// This CPI's gain per target per class (0 when dropped).
@@ -96,10 +97,10 @@ pub struct Realism {
 }
 
 impl Realism {
-    /// The realism of `scenario`, keyed by `seed`.
-    pub fn new(scenario: &Scenario, seed: u64, builtin: bool) -> Result<Self, ChannelError> {
-        let ch = &scenario.channel;
-        let cfg = ch.realism.resolve(ch.profile);
+    /// The realism of `settings`, keyed by `seed`.
+    pub fn new(settings: &ChannelSettings, seed: u64, builtin: bool) -> Result<Self, ChannelError> {
+        let ch = &settings.channel;
+        let cfg = settings.realism();
         if !cfg.is_ideal() && ch.ofdm_time_domain {
             return Err(ChannelError::config(
                 "channel.ofdm_time_domain",
@@ -107,7 +108,7 @@ impl Realism {
                  use channel.profile = \"ideal\" with the time-domain check",
             ));
         }
-        let radius_m = scenario
+        let radius_m = settings
             .targets
             .iter()
             .map(|t| cfg.sphere_radius_m.get(&t.name).copied().unwrap_or(0.0))
@@ -115,20 +116,20 @@ impl Realism {
         Ok(Realism {
             echo_on: cfg.fluctuation != Fluctuation::Steady || cfg.dropout_probability > 0.0,
             seed,
-            geometry: scenario.geometry(),
+            geometry: settings.geometry,
             radius_m,
-            trajectories: scenario
+            trajectories: settings
                 .targets
                 .iter()
                 .map(|t| t.trajectory.clone())
                 .collect(),
             builtin,
-            gains: vec![[Complex64::new(1.0, 0.0); CLASSES]; scenario.targets.len()],
-            walk_s: vec![0.0; scenario.waveform.occasions_per_cpi],
-            tones: scenario.waveform.srs_tones,
+            gains: vec![[Complex64::new(1.0, 0.0); CLASSES]; settings.targets.len()],
+            walk_s: vec![0.0; settings.waveform.occasions_per_cpi],
+            tones: settings.waveform.srs_tones,
             ramp: (
-                vec![1.0; scenario.waveform.srs_tones],
-                vec![0.0; scenario.waveform.srs_tones],
+                vec![1.0; settings.waveform.srs_tones],
+                vec![0.0; settings.waveform.srs_tones],
             ),
             cfg,
         })

@@ -2,8 +2,8 @@
 
 use crate::error::ChannelError;
 use crate::paths::{PathKind, Ray};
+use crate::settings::ChannelSettings;
 use crate::source::RaySource;
-use isac_scenario::Scenario;
 use isac_types::consts::SPEED_OF_LIGHT_MPS;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
@@ -78,35 +78,35 @@ pub struct PathsReport {
     pub paths: Vec<PathRecord>,
 }
 
-/// `isac paths SCENARIO --t SECONDS`: the paths of the scenario's configured
-/// model (built-in, or the replayed `channel.path_file`) at `t_s`.
-/// Errors on a time outside `[0, scene.duration_s]`; a scene without targets
+/// `isac paths SCENARIO --t SECONDS`: the paths of the configured model
+/// (built-in, or the replayed `channel.path_file`) at `t_s`.
+/// Errors on a time outside `[0, duration_s]`; a scene without targets
 /// gives only its static paths.
-pub fn paths_at(scenario: &Scenario, t_s: f64) -> Result<PathsReport, ChannelError> {
-    let source = RaySource::new(scenario)?;
-    paths_from_source(scenario, &source, t_s)
+pub fn paths_at(settings: &ChannelSettings, t_s: f64) -> Result<PathsReport, ChannelError> {
+    let source = RaySource::new(settings)?;
+    paths_from_source(settings, &source, t_s)
 }
 
 /// [`paths_at`] with an already-built source.
 pub fn paths_from_source(
-    scenario: &Scenario,
+    settings: &ChannelSettings,
     source: &RaySource,
     t_s: f64,
 ) -> Result<PathsReport, ChannelError> {
-    let duration_s = scenario.scene.duration_s;
+    let duration_s = settings.duration_s;
     if !t_s.is_finite() || t_s < 0.0 || t_s > duration_s {
         return Err(ChannelError::TimeOutOfRange { t_s, duration_s });
     }
     let mut rays = Vec::new();
     source.rays_at(t_s, &mut rays);
-    let names: Vec<String> = scenario.targets.iter().map(|t| t.name.clone()).collect();
-    let lam = scenario.waveform.wavelength_m;
-    let baseline_m = scenario.geometry().baseline_m();
+    let names = settings.target_names();
+    let lam = settings.waveform.wavelength_m;
+    let baseline_m = settings.geometry.baseline_m();
     Ok(PathsReport {
-        scenario: scenario.name.clone(),
+        scenario: settings.name.clone(),
         t_s,
         model: source.describe(),
-        carrier_hz: scenario.waveform.carrier_hz,
+        carrier_hz: settings.waveform.carrier_hz,
         baseline_m,
         paths: rays
             .iter()

@@ -3,9 +3,9 @@
 use crate::error::ChannelError;
 use crate::pathfile::{PathFile, Replay};
 use crate::paths::{GeometricModel, PathSwitches, Ray};
-use isac_scenario::Scenario;
+use crate::settings::ChannelSettings;
 
-/// The propagation model in force for a scenario.
+/// The propagation model in force for a scene.
 pub enum RaySource {
     /// Built-in image-method / radar-equation model.
     Builtin(GeometricModel),
@@ -19,13 +19,13 @@ pub enum RaySource {
 }
 
 impl RaySource {
-    /// The model of a validated scenario (`channel.path_file` selects replay).
-    pub fn new(s: &Scenario) -> Result<Self, ChannelError> {
+    /// The model of `s` (`channel.path_file` selects replay).
+    pub fn new(s: &ChannelSettings) -> Result<Self, ChannelError> {
         match &s.channel.path_file {
             None => Ok(RaySource::Builtin(GeometricModel::new(s)?)),
             Some(f) => {
                 let pf = PathFile::load(f)?;
-                let names: Vec<String> = s.targets.iter().map(|t| t.name.clone()).collect();
+                let names = s.target_names();
                 let end_s = s.occasion_time_s(
                     s.cpi_count.saturating_sub(1),
                     s.waveform.occasions_per_cpi - 1,
@@ -33,7 +33,7 @@ impl RaySource {
                 let replay = Replay::new(&pf, f, s.waveform.carrier_hz, &names, end_s)?;
                 Ok(RaySource::Replay {
                     replay,
-                    switches: PathSwitches::from_scenario(s),
+                    switches: PathSwitches::from_settings(s),
                 })
             }
         }

@@ -13,7 +13,7 @@
 //!   `alpha = 2 pi n_cs / n_cs_max`, `n_cs_max` = 8 (comb 2), 12 (comb 4), 6 (comb 8).
 //! * Mapping (6.4.1.4.3): sequence element `k'` goes to subcarrier
 //!   `K_TC k' + k_0` with `k_0 = 12 * srs_start_prb + comb_offset`; the baseband
-//!   frequency of that tone is [`Waveform::tone_offset_hz`]. One SRS symbol per
+//!   frequency of that tone is [`SrsWaveform::tone_offset_hz`]. One SRS symbol per
 //!   occasion, one occasion every `srs_period_s` (10 ms by default).
 //!
 //! Every element has unit modulus, so the LS estimate `Y / X` divides the
@@ -21,7 +21,7 @@
 //! it, and the OFDM path ([`crate::ofdm`]) uses it to be honest.
 
 use crate::error::ChannelError;
-use isac_scenario::Waveform;
+use crate::settings::SrsWaveform;
 use num_complex::Complex64;
 use std::f64::consts::PI;
 
@@ -117,7 +117,7 @@ pub fn low_papr_sequence(
 
 impl SrsSequence {
     /// The SRS of a validated waveform (single port, hopping off).
-    pub fn for_waveform(w: &Waveform) -> Result<Self, ChannelError> {
+    pub fn for_waveform(w: &SrsWaveform) -> Result<Self, ChannelError> {
         let n_cs_max = max_cyclic_shifts(w.comb).ok_or_else(|| {
             ChannelError::config(
                 "waveform.comb",

@@ -17,7 +17,7 @@ fn img(p: Vec3) -> Vec3 {
 #[test]
 fn los_delay_is_baseline_over_c() {
     let s = scenario("paper-3uav-ideal", &[]);
-    let r = paths_at(&s, 0.0).unwrap();
+    let r = paths_at(&s.channel_settings(), 0.0).unwrap();
     let los = r.paths.iter().find(|p| p.kind == PathKind::Los).unwrap();
     let l = (s.ue.position_m - s.gnb.position_m).norm();
     assert!((los.delay_s - l / SPEED_OF_LIGHT_MPS).abs() < 1e-15);
@@ -42,7 +42,7 @@ fn target_paths_match_the_bistatic_conventions() {
     let g = s.geometry();
     let lam = s.waveform.wavelength_m;
     for t_s in [0.0, 7.3, 20.5, 33.0] {
-        let r = paths_at(&s, t_s).unwrap();
+        let r = paths_at(&s.channel_settings(), t_s).unwrap();
         for (i, tgt) in s.targets.iter().enumerate() {
             let Some((p, v)) = tgt.trajectory.state_at(t_s) else {
                 continue;
@@ -101,12 +101,12 @@ fn doppler_sign_shows_in_the_synthesized_phase_progression() {
             "channel.noise=false",
         ],
     );
-    let mut emu = ChannelEmulator::new(&s, 3).unwrap();
+    let mut emu = ChannelEmulator::new(&s.channel_settings(), 3).unwrap();
     let cpi = 5;
     let mut f = emu.new_frame(cpi);
     emu.synthesize(cpi, &mut f);
     let t = s.occasion_time_s(cpi, 10);
-    let r = paths_at(&s, t).unwrap();
+    let r = paths_at(&s.channel_settings(), t).unwrap();
     let fd = r.paths[0].doppler_hz;
     assert!(fd.abs() > 1.0, "the target must be moving in range: {fd}");
     let k = 300;
@@ -134,7 +134,7 @@ fn interferometric_estimator_recovers_cone_angle_and_elevation_from_the_frame() 
         ],
     );
     // Only UAV-A (B and C start after the scene): one plane wave per tone.
-    let mut emu = ChannelEmulator::new(&s, 1).unwrap();
+    let mut emu = ChannelEmulator::new(&s.channel_settings(), 1).unwrap();
     let g = s.geometry();
     for cpi in [0u64, 20, 45] {
         let mut f = emu.new_frame(cpi);
@@ -165,11 +165,11 @@ fn interferometric_estimator_recovers_cone_angle_and_elevation_from_the_frame() 
 #[test]
 fn no_targets_gives_only_static_paths_and_bad_times_are_errors() {
     let s = scenario("target-absent", &[]);
-    let r = paths_at(&s, 10.0).unwrap();
+    let r = paths_at(&s.channel_settings(), 10.0).unwrap();
     let kinds: Vec<PathKind> = r.paths.iter().map(|p| p.kind).collect();
     assert_eq!(kinds, vec![PathKind::Los, PathKind::Ground]);
     for t in [-0.001, s.scene.duration_s + 0.01, f64::NAN, f64::INFINITY] {
-        let e = paths_at(&s, t).unwrap_err();
+        let e = paths_at(&s.channel_settings(), t).unwrap_err();
         assert!(
             e.to_string().contains("outside the scenario timeline"),
             "{e}"
@@ -198,7 +198,7 @@ fn scatterers_are_static_bistatic_points() {
         "target-absent",
         &["channel.scatterers=[{ position_m = [0.0, 30.0, 5.0], rcs_dbsm = 10.0 }]"],
     );
-    let m = GeometricModel::new(&s).unwrap();
+    let m = GeometricModel::new(&s.channel_settings()).unwrap();
     let mut rays: Vec<Ray> = Vec::new();
     m.rays_at(3.0, &mut rays);
     let sc = rays.iter().find(|r| r.kind == PathKind::Scatterer).unwrap();

@@ -2,13 +2,13 @@
 //! draws are seeded; a dropout removes every echo of the CPI.
 
 mod common;
-use common::scenario;
+use common::{scenario, settings};
 use isac_channel::ChannelEmulator;
 use isac_scenario::Scenario;
 use isac_types::CpiFrame;
 
 fn frame(s: &Scenario, seed: u64, cpi: u64) -> CpiFrame {
-    let mut emu = ChannelEmulator::new(s, seed).unwrap();
+    let mut emu = ChannelEmulator::new(&s.channel_settings(), seed).unwrap();
     let mut f = emu.new_frame(cpi);
     emu.synthesize(cpi, &mut f);
     f
@@ -57,9 +57,9 @@ fn a_dropped_cpi_has_no_echo_and_keeps_the_noise() {
 
 #[test]
 fn full_carrier_reference_lowers_the_snr_by_1272_over_624() {
-    let comb = ChannelEmulator::new(&scenario("single-target-ideal", &[]), 1).unwrap();
+    let comb = ChannelEmulator::new(&settings("single-target-ideal", &[]), 1).unwrap();
     let full = ChannelEmulator::new(
-        &scenario(
+        &settings(
             "single-target-ideal",
             &["channel.realism.power_reference=full-carrier"],
         ),

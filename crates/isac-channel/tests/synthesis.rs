@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{nmse_db, scenario};
+use common::{nmse_db, scenario, settings};
 use isac_channel::ground::{grazing_angle_rad, Ground, Polarization};
 use isac_channel::noise::estimate_noise_variance;
 use isac_channel::pathfile::{PathFile, PATH_FILE_FORMAT, PATH_FILE_VERSION};
@@ -43,7 +43,7 @@ fn ground_coefficient_matches_hand_computed_fresnel_at_the_scene_grazing_angle()
         "{z}"
     );
     // And the `ground` path carries it: power = |Gamma|^2 (lambda / 4 pi d')^2.
-    let r = paths_at(&s, 0.0).unwrap();
+    let r = paths_at(&s.channel_settings(), 0.0).unwrap();
     let g = r.paths.iter().find(|p| p.kind == PathKind::Ground).unwrap();
     let d = g.delay_s * isac_types::consts::SPEED_OF_LIGHT_MPS;
     let want =
@@ -63,7 +63,7 @@ fn ofdm_time_domain_matches_frequency_domain_synthesis() {
         let mut o = vec!["channel.noise=false"];
         o.extend(extra);
         let s = scenario("paper-3uav-ideal", &o);
-        let mut emu = ChannelEmulator::new(&s, 9).unwrap();
+        let mut emu = ChannelEmulator::new(&s.channel_settings(), 9).unwrap();
         let cpi = 30;
         let mut fd = emu.new_frame(cpi);
         let mut td = emu.new_frame(cpi);
@@ -81,7 +81,7 @@ fn noise_has_the_calibrated_variance() {
         "target-absent",
         &["channel.los=false", "channel.ground_reflection=false"],
     );
-    let mut emu = ChannelEmulator::new(&s, 11).unwrap();
+    let mut emu = ChannelEmulator::new(&s.channel_settings(), 11).unwrap();
     let mut f = emu.new_frame(0);
     emu.synthesize(0, &mut f);
     let var: f64 = f.data.iter().map(|z| z.norm_sqr() as f64).sum::<f64>() / f.data.len() as f64;
@@ -102,7 +102,7 @@ fn noise_is_a_pure_function_of_seed_cpi_and_port() {
     let b = scenario("target-absent", &[]);
     let cpi = 12;
     let noise_of = |s: &isac_scenario::Scenario| {
-        let mut e = ChannelEmulator::new(s, 42).unwrap();
+        let mut e = ChannelEmulator::new(&s.channel_settings(), 42).unwrap();
         let mut noisy = e.new_frame(cpi);
         e.synthesize(cpi, &mut noisy);
         e.set_noise(false);
@@ -117,7 +117,9 @@ fn noise_is_a_pure_function_of_seed_cpi_and_port() {
     };
     let na = noise_of(&a);
     let nb = noise_of(&b);
-    let sigma = ChannelEmulator::new(&a, 42).unwrap().noise_sigma();
+    let sigma = ChannelEmulator::new(&a.channel_settings(), 42)
+        .unwrap()
+        .noise_sigma();
     let worst = na
         .iter()
         .zip(&nb)
@@ -125,7 +127,7 @@ fn noise_is_a_pure_function_of_seed_cpi_and_port() {
         .fold(0.0f32, f32::max);
     assert!(worst < 1e-3 * sigma, "worst {worst} vs sigma {sigma}");
     // A different seed or CPI gives different noise; the same seed repeats it.
-    let mut e = ChannelEmulator::new(&a, 42).unwrap();
+    let mut e = ChannelEmulator::new(&a.channel_settings(), 42).unwrap();
     let mut f1 = e.new_frame(cpi);
     let mut f2 = e.new_frame(cpi);
     e.synthesize(cpi, &mut f1);
@@ -147,7 +149,7 @@ fn path_file_replay_reproduces_the_builtin_model() {
             let t = i as f64 * 0.04;
             PathStep {
                 t_s: t,
-                paths: paths_at(&s, t).unwrap().paths,
+                paths: paths_at(&s.channel_settings(), t).unwrap().paths,
             }
         })
         .collect();
@@ -163,8 +165,8 @@ fn path_file_replay_reproduces_the_builtin_model() {
     std::fs::write(&file, serde_json::to_string(&pf).unwrap()).unwrap();
     let mut r = s.clone();
     r.channel.path_file = Some(file.to_string_lossy().into_owned());
-    let mut builtin = ChannelEmulator::new(&s, 5).unwrap();
-    let mut replay = ChannelEmulator::new(&r, 5).unwrap();
+    let mut builtin = ChannelEmulator::new(&s.channel_settings(), 5).unwrap();
+    let mut replay = ChannelEmulator::new(&r.channel_settings(), 5).unwrap();
     assert!(replay.source().describe().starts_with("replay:"));
     for cpi in [0u64, 1] {
         let mut a = builtin.new_frame(cpi);
@@ -181,8 +183,8 @@ fn path_file_replay_reproduces_the_builtin_model() {
     let mut s2 = s.clone();
     s2.channel.los = false;
     s2.channel.ground_reflection = false;
-    let mut a = ChannelEmulator::new(&s2, 5).unwrap();
-    let mut b = ChannelEmulator::new(&r2, 5).unwrap();
+    let mut a = ChannelEmulator::new(&s2.channel_settings(), 5).unwrap();
+    let mut b = ChannelEmulator::new(&r2.channel_settings(), 5).unwrap();
     let (mut fa, mut fb) = (a.new_frame(1), b.new_frame(1));
     a.synthesize(1, &mut fa);
     b.synthesize(1, &mut fb);
@@ -200,7 +202,7 @@ fn path_file_errors_name_the_problem() {
         carrier_hz: s.waveform.carrier_hz,
         steps: vec![PathStep {
             t_s: 0.0,
-            paths: paths_at(&s, 0.0).unwrap().paths,
+            paths: paths_at(&s.channel_settings(), 0.0).unwrap().paths,
         }],
     };
     let dir = tempfile::tempdir().unwrap();
@@ -212,7 +214,7 @@ fn path_file_errors_name_the_problem() {
         std::fs::write(&file, body).unwrap();
         let mut r = s.clone();
         r.channel.path_file = Some(file.to_string_lossy().into_owned());
-        let e = ChannelEmulator::new(&r, 0)
+        let e = ChannelEmulator::new(&r.channel_settings(), 0)
             .err()
             .expect("must fail")
             .to_string();
@@ -235,7 +237,7 @@ fn path_file_errors_name_the_problem() {
     check(&good, None, "ends before");
     let mut r = s.clone();
     r.channel.path_file = Some("/nonexistent/paths.json".into());
-    assert!(ChannelEmulator::new(&r, 0)
+    assert!(ChannelEmulator::new(&r.channel_settings(), 0)
         .err()
         .unwrap()
         .to_string()
@@ -245,7 +247,7 @@ fn path_file_errors_name_the_problem() {
 #[test]
 fn link_budget_of_the_paper_scene() {
     let s = scenario("paper-3uav-ideal", &[]);
-    let b = link_budget(&s).unwrap();
+    let b = link_budget(&s.channel_settings(), &s.budget_detector()).unwrap();
     assert!(
         (b.noise_floor_dbm - -93.2).abs() < 0.1,
         "{}",
@@ -301,7 +303,8 @@ fn link_budget_of_the_paper_scene() {
         assert!(!j["targets"][0][k].is_null(), "{k}");
     }
     // No targets is fine.
-    let e = link_budget(&scenario("target-absent", &[])).unwrap();
+    let absent = scenario("target-absent", &[]);
+    let e = link_budget(&absent.channel_settings(), &absent.budget_detector()).unwrap();
     assert!(e.targets.is_empty());
 }
 
@@ -316,8 +319,8 @@ fn impairments_are_off_by_default_and_seeded_when_on() {
             "channel.impairments.cfo_sigma_hz=5.0",
         ],
     );
-    let mut a = ChannelEmulator::new(&s, 4).unwrap();
-    let mut b = ChannelEmulator::new(&t, 4).unwrap();
+    let mut a = ChannelEmulator::new(&s.channel_settings(), 4).unwrap();
+    let mut b = ChannelEmulator::new(&t.channel_settings(), 4).unwrap();
     let (mut fa, mut fb) = (a.new_frame(3), b.new_frame(3));
     a.synthesize(3, &mut fa);
     b.synthesize(3, &mut fb);
@@ -331,8 +334,8 @@ fn impairments_are_off_by_default_and_seeded_when_on() {
         "single-target-ideal",
         &["channel.impairments.timing_sigma_s=2e-9"],
     );
-    let mut c = ChannelEmulator::new(&n, 4).unwrap();
-    let mut d = ChannelEmulator::new(&scenario("single-target-ideal", &[]), 4).unwrap();
+    let mut c = ChannelEmulator::new(&n.channel_settings(), 4).unwrap();
+    let mut d = ChannelEmulator::new(&settings("single-target-ideal", &[]), 4).unwrap();
     let (mut fc, mut fd) = (c.new_frame(3), d.new_frame(3));
     c.synthesize(3, &mut fc);
     d.synthesize(3, &mut fd);
@@ -352,12 +355,14 @@ fn impairments_are_off_by_default_and_seeded_when_on() {
 #[test]
 fn bench_report_has_the_cli_keys() {
     let s = scenario("paper-3uav-ideal", &[]);
-    let m = ChannelEmulator::new(&s, 7).unwrap().manifest();
+    let m = ChannelEmulator::new(&s.channel_settings(), 7)
+        .unwrap()
+        .manifest();
     assert_eq!(m.model, "builtin");
     assert_eq!(m.path_kinds.len(), 6);
     assert!((m.noise_variance_db - -119.252).abs() < 0.001);
     assert!((m.ground_eta_im - -0.016_704).abs() < 1e-5);
-    let r = isac_channel::bench(&s, 3).unwrap();
+    let r = isac_channel::bench(&s.channel_settings(), 3).unwrap();
     assert_eq!((r.occasions, r.ports, r.tones), (64, 8, 624));
     assert_eq!(r.paths_first_occasion, 11);
     assert!(r.cpi_ms_median > 0.0 && r.realtime_factor > 0.0);

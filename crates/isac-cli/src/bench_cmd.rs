@@ -46,7 +46,7 @@ pub fn bench(stage: BenchStage) -> Result<()> {
             json,
         }) => {
             let (s, _) = isac_pipeline::run::load(&scenario, &[])?;
-            let r = isac_channel::bench(&s, iterations.max(1))?;
+            let r = isac_channel::bench(&s.channel_settings(), iterations.max(1))?;
             crate::print_or_json(json, &r, || isac_channel::render_bench(&r))
         }
         BenchStage::Phy(StageArgs {
@@ -57,7 +57,7 @@ pub fn bench(stage: BenchStage) -> Result<()> {
             // Time the chain on a real emulated CPI of the scene (CPI 16: all
             // targets present), not only on the built-in test signal.
             let (s, _) = isac_pipeline::run::load(&scenario, &[])?;
-            let mut emu = isac_channel::ChannelEmulator::new(&s, 1)?;
+            let mut emu = isac_channel::ChannelEmulator::new(&s.channel_settings(), 1)?;
             let cpi = 16.min(s.cpi_count.saturating_sub(1));
             let mut frame = emu.new_frame(cpi);
             emu.synthesize(cpi, &mut frame);

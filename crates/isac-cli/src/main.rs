@@ -410,7 +410,7 @@ fn run(cmd: Command) -> Result<()> {
             set,
         } => {
             let (s, _) = isac_pipeline::run::load(&scenario, &set)?;
-            let r = isac_channel::paths_at(&s, t)?;
+            let r = isac_channel::paths_at(&s.channel_settings(), t)?;
             print_or_json(json, &r, || isac_channel::render_paths(&r))
         }
         Command::LinkBudget {
@@ -419,7 +419,7 @@ fn run(cmd: Command) -> Result<()> {
             set,
         } => {
             let (s, _) = isac_pipeline::run::load(&scenario, &set)?;
-            let r = isac_channel::link_budget(&s)?;
+            let r = isac_channel::link_budget(&s.channel_settings(), &s.budget_detector())?;
             print_or_json(json, &r, || isac_channel::render_link_budget(&r))
         }
         Command::Bench { stage } => bench_cmd::bench(stage),

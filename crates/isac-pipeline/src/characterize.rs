@@ -125,8 +125,8 @@ struct Tally {
 
 /// Run channel -> PHY over every CPI of `s` with `seed`, scoring the first target (if any).
 fn run_one(s: &Scenario, seed: u64, opts: &CharacterizeOptions) -> Result<Tally> {
-    let mut ch =
-        ChannelEmulator::new(s, seed).with_context(|| format!("channel for `{}`", s.name))?;
+    let mut ch = ChannelEmulator::new(&s.channel_settings(), seed)
+        .with_context(|| format!("channel for `{}`", s.name))?;
     let mut phy =
         PhyStage::new(&s.phy_settings()).with_context(|| format!("PHY for `{}`", s.name))?;
     let mut frame = ch.new_frame(0);

@@ -145,7 +145,7 @@ pub struct Sensing<'a> {
 impl<'a> Sensing<'a> {
     /// Build both stages for `scenario` with every random stream seeded by `seed`.
     pub fn new(scenario: &'a Scenario, seed: u64) -> Result<Sensing<'a>, ChainError> {
-        let channel = ChannelEmulator::new(scenario, seed)?;
+        let channel = ChannelEmulator::new(&scenario.channel_settings(), seed)?;
         let phy = PhyStage::new(&scenario.phy_settings())?;
         let frame = channel.new_frame(0);
         Ok(Sensing {

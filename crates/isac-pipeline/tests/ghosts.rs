@@ -18,7 +18,7 @@ fn scenario(file: &str, overrides: &[&str]) -> Scenario {
 
 /// (observable CPIs, CPIs with the target detected, ghost detections).
 fn ghosts(s: &Scenario, seed: u64) -> (u64, u64, u64) {
-    let mut ch = ChannelEmulator::new(s, seed).unwrap();
+    let mut ch = ChannelEmulator::new(&s.channel_settings(), seed).unwrap();
     let mut phy = PhyStage::new(&s.phy_settings()).unwrap();
     let mut frame = ch.new_frame(0);
     let g = s.geometry();

@@ -17,7 +17,7 @@ fn scenario(file: &str, overrides: &[&str]) -> Scenario {
 /// Per target: (observable CPIs, CPIs with a detection in the 5 m / 0.35 m/s gate, median SNR),
 /// plus total crossers and drops.
 fn per_target(s: &Scenario, seed: u64, every: u64) -> (Vec<(u64, u64, f64)>, usize, usize, usize) {
-    let mut ch = ChannelEmulator::new(s, seed).unwrap();
+    let mut ch = ChannelEmulator::new(&s.channel_settings(), seed).unwrap();
     let mut phy = PhyStage::new(&s.phy_settings()).unwrap();
     let mut frame = ch.new_frame(0);
     let g = s.geometry();

@@ -5,15 +5,14 @@
 //! its name). [`Scenario::from_toml_str`] applies `--set key=value` overrides to
 //! the TOML tree, deserializes, and validates into a [`Scenario`] with derived
 //! quantities (wavelength, tone spacing, range and Doppler bins, CPI count, ...).
-//! Each stage owns its settings and their one validator (`isac_phy::DetectorConfig`,
-//! `isac_tracker::TrackerConfig`); this crate composes them into the file
-//! format, applies overrides, calls each stage's validator before anything
-//! runs, and builds the stages' inputs ([`Scenario::phy_settings`]). Where
+//! Each stage owns its settings (`isac_channel::ChannelConfig`,
+//! `isac_phy::DetectorConfig`, `isac_tracker::TrackerConfig`); this crate
+//! composes them into the file format, applies overrides, calls each stage's
+//! validator before anything runs, and builds the stages' inputs
+//! ([`Scenario::channel_settings`], [`Scenario::phy_settings`]). Where
 //! one stage models another's setting the scenario ties them: the tracker's
 //! unresolved-target window is taken from the detector's NMS radii unless
-//! the file writes it, and then it must equal them (`nms_window`). The
-//! channel emulator's settings ([`ChannelConfig`]) live here because the
-//! emulator is the scene itself.
+//! the file writes it, and then it must equal them (`nms_window`).
 #![deny(missing_docs)]
 
 pub mod channel;
@@ -30,6 +29,7 @@ mod validate;
 
 pub use channel::{ChannelConfig, ImpairmentConfig, ScattererConfig};
 pub use error::ScenarioError;
+pub use isac_channel::{BudgetDetector, ChannelSettings};
 pub use isac_phy::{CapacityMode, DetectorConfig, NmsMode, PhySettings, WindowKind};
 pub use isac_tracker::{AssociationKind, TrackerConfig, TrackerMode};
 pub use realism::{ChannelProfile, Fluctuation, PowerReference, RealismConfig, ResolvedRealism};

@@ -5,8 +5,10 @@ use crate::error::ScenarioError;
 use crate::overrides;
 use crate::raw::{RawScenario, RawTarget, RawWaveform};
 use crate::trajectory::Trajectory;
+use isac_channel::{BudgetDetector, ChannelSettings, ChannelTarget, ReceiveArray, SrsWaveform};
+use isac_dsp::window::Window;
 use isac_phy::testsignal::TestTarget;
-use isac_phy::{DetectorConfig, PhySettings};
+use isac_phy::{DetectorConfig, PhySettings, WindowKind};
 use isac_tracker::TrackerConfig;
 use isac_types::consts::SPEED_OF_LIGHT_MPS;
 use isac_types::{ArrayFrame, BistaticGeometry, FieldError, Vec3};
@@ -538,6 +540,67 @@ impl Scenario {
             doppler_bin_mps: w.doppler_bin_mps,
             doppler_resolution_mps: w.doppler_resolution_mps,
             range_gate_m: self.range_gate_m(),
+        }
+    }
+
+    /// The channel emulator's settings: `[channel]` plus the scene it
+    /// emulates (waveform, array, bistatic pair, targets, timeline).
+    pub fn channel_settings(&self) -> ChannelSettings {
+        let w = &self.waveform;
+        ChannelSettings {
+            name: self.name.clone(),
+            channel: self.channel.clone(),
+            waveform: SrsWaveform {
+                carrier_hz: w.carrier_hz,
+                wavelength_m: w.wavelength_m,
+                scs_hz: w.scs_hz,
+                carrier_prbs: w.carrier_prbs,
+                srs_start_prb: w.srs_start_prb,
+                comb: w.comb,
+                comb_offset: w.comb_offset,
+                cyclic_shift: w.cyclic_shift,
+                sequence_group: w.sequence_group,
+                srs_tones: w.srs_tones,
+                tone_spacing_hz: w.tone_spacing_hz,
+                occupied_bandwidth_hz: w.occupied_bandwidth_hz,
+                srs_period_s: w.srs_period_s,
+                occasions_per_cpi: w.occasions_per_cpi,
+                cpi_duration_s: w.cpi_duration_s,
+            },
+            array: ReceiveArray {
+                rows: self.gnb.rows,
+                columns: self.gnb.columns,
+                spacing_wavelengths: self.gnb.spacing_wavelengths,
+                noise_figure_db: self.gnb.noise_figure_db,
+            },
+            geometry: self.geometry(),
+            tx_power_dbm: self.ue.tx_power_dbm,
+            targets: self
+                .targets
+                .iter()
+                .map(|t| ChannelTarget {
+                    name: t.name.clone(),
+                    rcs_dbsm: t.rcs_dbsm,
+                    trajectory: t.trajectory.clone(),
+                })
+                .collect(),
+            cpi_count: self.cpi_count,
+            duration_s: self.scene.duration_s,
+        }
+    }
+
+    /// The detector facts `isac_channel::link_budget` predicts the cell S/N
+    /// with: the `[detector]` windows and zero-Doppler notch.
+    pub fn budget_detector(&self) -> BudgetDetector {
+        let taper = |k: WindowKind| match k {
+            WindowKind::Rect => Window::Rect,
+            WindowKind::Hann => Window::Hann,
+            WindowKind::Blackman => Window::BlackmanHarris,
+        };
+        BudgetDetector {
+            range_window: taper(self.detector.range_window),
+            doppler_window: taper(self.detector.doppler_window),
+            notch_halfwidth_mps: self.detector.notch_halfwidth_mps,
         }
     }
 

@@ -3,8 +3,8 @@
 //! Everything here is a value type with no behaviour beyond geometry: the ENU
 //! vector, the bistatic geometry conventions the paper learned the hard way
 //! (excess vs. total range, cone-angle azimuth, elevation), the per-CPI frame of
-//! channel estimates, the per-CPI detection report, published track records and
-//! ground-truth samples, and the one numeric toolbox ([`special`]). Each stage depends on this crate and on nothing else of
+//! channel estimates, the per-CPI detection report, published track records,
+//! target trajectories and ground-truth samples, and the one numeric toolbox ([`special`]). Each stage depends on this crate and on nothing else of
 //! the others' internals, so any arrow of the chain can be fed from a recording.
 #![deny(missing_docs)]
 
@@ -17,6 +17,7 @@ pub mod frame;
 pub mod geometry;
 pub mod special;
 pub mod track;
+pub mod trajectory;
 pub mod truth;
 pub mod vec3;
 
@@ -29,5 +30,6 @@ pub use detection::{
 pub use frame::CpiFrame;
 pub use geometry::{ArrayFrame, BistaticGeometry, Measurement};
 pub use track::{AltitudeSource, TrackRecord, TrackSet, TrackStatus};
+pub use trajectory::Trajectory;
 pub use truth::TruthSample;
 pub use vec3::Vec3;

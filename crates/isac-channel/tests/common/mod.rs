@@ -1,6 +1,7 @@
 //! Shared helpers for the integration tests.
 #![allow(dead_code)]
 
+use isac_channel::ChannelSettings;
 use isac_scenario::Scenario;
 use num_complex::Complex32;
 
@@ -9,6 +10,11 @@ pub fn scenario(name: &str, overrides: &[&str]) -> Scenario {
     let path = format!("{}/../../scenarios/{name}.toml", env!("CARGO_MANIFEST_DIR"));
     let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
     Scenario::load(&path, &o).expect("scenario loads")
+}
+
+/// The channel settings of a shipped scenario with overrides.
+pub fn settings(name: &str, overrides: &[&str]) -> ChannelSettings {
+    scenario(name, overrides).channel_settings()
 }
 
 /// Normalised mean-square error `sum |a - b|^2 / sum |b|^2`, dB.
