@@ -7,8 +7,9 @@
 //! quantities (wavelength, tone spacing, range and Doppler bins, CPI count, ...).
 //! Each stage owns its settings (`isac_channel::ChannelConfig`,
 //! `isac_phy::DetectorConfig`, `isac_tracker::TrackerConfig`); this crate
-//! composes them into the file format, applies overrides, calls each stage's
-//! validator before anything runs, and builds the stages' inputs
+//! composes them into the file format, applies overrides, validates every
+//! section before anything runs (the `[channel]` checks are still made here,
+//! the other stages' by their own validators), and builds the stages' inputs
 //! ([`Scenario::channel_settings`], [`Scenario::phy_settings`]). Where
 //! one stage models another's setting the scenario ties them: the tracker's
 //! unresolved-target window is taken from the detector's NMS radii unless
