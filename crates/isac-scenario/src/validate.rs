@@ -159,6 +159,10 @@ pub struct Scenario {
     pub targets: Vec<Target>,
     /// Number of whole CPIs in the run.
     pub cpi_count: u64,
+    /// The deprecated `[tracker]` keys the file or `--set` used, each with
+    /// its new spelling (also logged as warnings).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub tracker_deprecations: Vec<isac_tracker::Deprecation>,
 }
 
 struct Ctx<'a> {
@@ -233,9 +237,13 @@ impl Scenario {
         }
         // Before the preset is laid under: its table holds every key.
         let written = crate::nms_window::written(&table);
-        crate::tracker_preset::apply_preset(&mut table, file)
+        let notes = crate::tracker_preset::apply_preset(&mut table, file)
             .map_err(|e| attribute_to_override(e, &keys))?;
-        Scenario::from_table(table, file, written).map_err(|e| attribute_to_override(e, &keys))
+        let mut s = Scenario::from_table(table, file, written).map_err(|e| {
+            attribute_to_override(crate::tracker_preset::name_as_written(e, &notes), &keys)
+        })?;
+        s.tracker_deprecations = notes;
+        Ok(s)
     }
 
     /// Deserialize a TOML tree, take the tracker keys it does not write from
@@ -505,6 +513,7 @@ impl Scenario {
             tracker: raw.tracker,
             targets,
             cpi_count,
+            tracker_deprecations: Vec::new(),
         };
         // The stages' cross-section checks (CFAR window against the
         // transforms, gate against the range transform, ...), before any

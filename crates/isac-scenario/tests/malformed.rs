@@ -102,9 +102,16 @@ fn bad_enum_value() {
 
 #[test]
 fn confirm_m_above_n() {
+    // M-of-N is the confirmer of the paper preset (the default's is the
+    // existence, which has no M), in the old spelling and the new.
     expect(
-        &["tracker.confirm_m=9"],
+        &["tracker.preset=paper", "tracker.confirm_m=9"],
         "tracker.confirm_m",
+        "must not exceed",
+    );
+    expect(
+        &["tracker.preset=paper", "tracker.confirmer.m=9"],
+        "tracker.confirmer.m",
         "must not exceed",
     );
 }

@@ -2,7 +2,7 @@
 //! detections (3 UAVs of the paper scene; a swarm), for each association
 //! mode, plus one EKF predict + update. Returns a serializable record.
 
-use crate::config::{AssociationKind, TrackerConfig};
+use crate::config::{AssociationConfig, AssociationKind, TrackerConfig};
 use crate::measurement::{Bistatic3d, BistaticModel};
 use crate::motion::{ConstantVelocity, Predictor};
 use crate::state::{GaussianState, Matrix, Vector};
@@ -193,7 +193,7 @@ pub fn bench(cfg: &BenchConfig) -> BenchReport {
             AssociationKind::Mht,
         ] {
             let tc = TrackerConfig {
-                association: kind,
+                association: AssociationConfig::of_kind(kind),
                 ..TrackerConfig::baseline()
             };
             let label = format!("{kind:?}").to_lowercase();

@@ -9,6 +9,11 @@
 use isac_types::FieldError;
 use serde::{Deserialize, Serialize};
 
+pub use crate::groups::{
+    AssociationConfig, ConfirmerConfig, ExistenceSettings, JpdaSettings, MOfNSettings, MhtSettings,
+    NoSettings, NoiseConfig, SensorSettings,
+};
+
 /// Which data associator the tracker composes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -120,29 +125,13 @@ pub struct TrackerConfig {
     /// the scenario reader before deserializing (see [`crate::preset`]);
     /// kept here so the manifest records it.
     pub preset: TrackerPreset,
-    /// `constant` (the `sigma_*` keys) or `sensor` (per detection, from the report).
-    pub noise_model: NoiseModel,
-    /// Sensor noise model: multiplier of the Cramer-Rao-type term (1 = the
-    /// bound of an unwindowed transform; >1 for the Hann windows' wider
-    /// main lobe and any interpolation loss).
-    pub sensor_crb_scale: f64,
-    /// Sensor noise model: multiplier of the detector's characterized
-    /// residual sigmas used as the floor (1 = as reported).
-    pub sensor_floor_scale: f64,
-    /// `inhibition` (the paper's) or `existence` (JIPDA-style).
-    pub birth_model: BirthModel,
-    /// Existence: probability a target survives one CPI.
-    pub survival_probability: f64,
-    /// Existence: prior existence of a birth from a detection no track explains.
-    pub birth_existence: f64,
-    /// Existence: no birth whose weighted existence would fall below this.
-    pub birth_min_existence: f64,
-    /// Existence: a tentative track is confirmed when its existence reaches this.
-    pub confirm_existence: f64,
-    /// Existence: a track is deleted when its existence falls below this.
-    pub delete_existence: f64,
-    /// JPDA: what a cluster over `jpda_max_events` uses (`pda` or `lbp`).
-    pub jpda_fallback: JpdaFallback,
+    /// Noise model: `{ kind = "constant" }` (the `sigma_*` keys) or
+    /// `{ kind = "sensor", crb_scale, floor_scale }` (per detection, from the report).
+    pub noise: NoiseConfig,
+    /// Confirmer: `{ kind = "m_of_n", m, n }` (the paper's, with birth
+    /// inhibition and deletion on misses) or `{ kind = "existence", ... }`
+    /// (JIPDA-style existence, which also weights births and decides deletion).
+    pub confirmer: ConfirmerConfig,
     /// `3d` or `2d`.
     pub mode: TrackerMode,
     /// Height prior for the 2-D mode, m.
@@ -162,8 +151,9 @@ pub struct TrackerConfig {
     /// chain measures excess range against the direct path and has no such
     /// offset, so the default is 0 (see docs/scenario.md).
     pub range_bias_m: f64,
-    /// Association algorithm.
-    pub association: AssociationKind,
+    /// Association: `{ kind = "pda" | "jpda" | "gnn" | "mht", ... }` with
+    /// the kind's own settings ([`AssociationConfig`]).
+    pub association: AssociationConfig,
     /// Mahalanobis gate (squared distance) for association.
     pub gate: f64,
     /// Detection probability assumed by PDA / JPDA.
@@ -181,10 +171,6 @@ pub struct TrackerConfig {
     /// linearization error of the measurement function to the predicted
     /// measurement and its covariance. See docs/tracker.md.
     pub second_order_update: bool,
-    /// Confirmation: M hits ...
-    pub confirm_m: usize,
-    /// ... in the last N CPIs.
-    pub confirm_n: usize,
     /// Delete a track after this many consecutive missed CPIs.
     pub delete_after_misses: usize,
     /// Birth inhibition: no birth from a detection within k x the gate of a live track.
@@ -217,20 +203,6 @@ pub struct TrackerConfig {
     /// Weight of each new associated detection's SNR in the track's running
     /// echo-strength average (exponential smoothing), in (0, 1].
     pub snr_average_weight: f64,
-    /// JPDA: work budget per cluster, in edges of the exact hypothesis net
-    /// (bounded before it is built; an enumeration of `E` joint events has
-    /// at least `E` edges); past it the cluster uses `jpda_fallback`
-    /// (counted as inexact), >= 1.
-    pub jpda_max_events: usize,
-    /// MHT: N of N-scan pruning, the scans an assignment stays open
-    /// (1 = decided at once, GNN's assignment), in 1..=[`MAX_MHT_SCANS`].
-    pub mht_scans: usize,
-    /// MHT: branches (track hypotheses) kept per track after each scan's
-    /// expansion, >= 1; counted in `mht_branch_limited` when it binds.
-    pub mht_max_branches: usize,
-    /// MHT: children visited per cluster by the search for the best global
-    /// hypothesis, >= 1; counted in `mht_search_limited` when it binds.
-    pub mht_max_search_nodes: usize,
     /// Incumbent priority: a tentative track may not use a detection that lies
     /// inside a confirmed track's gate (stops clutter-born tracks from walking
     /// onto a confirmed target and duplicating it).
@@ -314,16 +286,8 @@ impl Default for TrackerConfig {
 pub(crate) fn base() -> TrackerConfig {
     TrackerConfig {
         preset: TrackerPreset::Default,
-        noise_model: NoiseModel::Constant,
-        sensor_crb_scale: 1.0,
-        sensor_floor_scale: 1.0,
-        birth_model: BirthModel::Inhibition,
-        survival_probability: 0.99,
-        birth_existence: 0.1,
-        birth_min_existence: 0.01,
-        confirm_existence: 0.9,
-        delete_existence: 0.05,
-        jpda_fallback: JpdaFallback::Pda,
+        noise: NoiseConfig::Constant(NoSettings {}),
+        confirmer: ConfirmerConfig::MOfN(MOfNSettings::default()),
         mode: TrackerMode::ThreeD,
         height_prior_m: 55.0,
         sigma_accel_mps2: 0.5,
@@ -332,7 +296,7 @@ pub(crate) fn base() -> TrackerConfig {
         sigma_azimuth_deg: 6.2,
         sigma_elevation_deg: 9.3,
         range_bias_m: 0.0,
-        association: AssociationKind::Pda,
+        association: AssociationConfig::Pda(NoSettings {}),
         gate: 20.0,
         pd: 0.8,
         clutter_density: 1e-4,
@@ -340,8 +304,6 @@ pub(crate) fn base() -> TrackerConfig {
         joseph: true,
         iterated_updates: 0,
         second_order_update: false,
-        confirm_m: 4,
-        confirm_n: 5,
         delete_after_misses: 5,
         birth_inhibition_gates: 2.0,
         ground_veto_m: 10.0,
@@ -357,10 +319,6 @@ pub(crate) fn base() -> TrackerConfig {
         altitude_floor_direction: AltitudeFloorDirection::Vertical,
         birth_velocity_sigma_mps: 3.0,
         snr_average_weight: 0.25,
-        jpda_max_events: 50_000,
-        mht_scans: 3,
-        mht_max_branches: 12,
-        mht_max_search_nodes: 100_000,
         incumbent_priority: true,
         duplicate_distance2: 4.0,
         notch_aware: true,
@@ -400,7 +358,7 @@ impl TrackerConfig {
     }
 
     /// Check every field; the error names the first unusable key (relative
-    /// to `[tracker]`).
+    /// to `[tracker]`, a group's keys dotted: `association.max_events`).
     pub fn validate(&self) -> Result<(), FieldError> {
         let t = self;
         for (f, v) in [
@@ -418,8 +376,6 @@ impl TrackerConfig {
             ("snr_fingerprint_sigma_db", t.snr_fingerprint_sigma_db),
             ("snr_average_weight", t.snr_average_weight),
             ("blind_coast_max_s", t.blind_coast_max_s),
-            ("sensor_crb_scale", t.sensor_crb_scale),
-            ("sensor_floor_scale", t.sensor_floor_scale),
         ] {
             FieldError::positive(f, v)?;
         }
@@ -448,68 +404,16 @@ impl TrackerConfig {
                 format!("must be in (0, 1], got {}", t.pd),
             ));
         }
-        for (f, v) in [
-            ("survival_probability", t.survival_probability),
-            ("birth_existence", t.birth_existence),
-            ("confirm_existence", t.confirm_existence),
-        ] {
-            if !(v > 0.0 && v <= 1.0) {
-                return Err(FieldError::new(f, format!("must be in (0, 1], got {v}")));
-            }
-        }
-        for (f, v) in [
-            ("birth_min_existence", t.birth_min_existence),
-            ("delete_existence", t.delete_existence),
-        ] {
-            if !(0.0..1.0).contains(&v) {
-                return Err(FieldError::new(f, format!("must be in [0, 1), got {v}")));
-            }
-        }
-        if t.birth_existence <= t.delete_existence {
-            return Err(FieldError::new(
-                "birth_existence",
-                format!(
-                    "must exceed delete_existence ({}) or every birth dies at once, got {}",
-                    t.delete_existence, t.birth_existence
-                ),
-            ));
-        }
-        if t.delete_existence >= t.confirm_existence {
-            return Err(FieldError::new(
-                "delete_existence",
-                format!(
-                    "must be below confirm_existence ({}), got {}",
-                    t.confirm_existence, t.delete_existence
-                ),
-            ));
-        }
         if t.snr_average_weight > 1.0 {
             return Err(FieldError::new(
                 "snr_average_weight",
                 format!("must be in (0, 1], got {}", t.snr_average_weight),
             ));
         }
-        FieldError::nonzero("confirm_n", t.confirm_n)?;
-        FieldError::nonzero("confirm_m", t.confirm_m)?;
-        if t.confirm_m > t.confirm_n {
-            return Err(FieldError::new(
-                "confirm_m",
-                format!(
-                    "must not exceed confirm_n ({}), got {}",
-                    t.confirm_n, t.confirm_m
-                ),
-            ));
-        }
+        t.noise.validate()?;
+        t.confirmer.validate()?;
         FieldError::nonzero("delete_after_misses", t.delete_after_misses)?;
-        FieldError::nonzero("jpda_max_events", t.jpda_max_events)?;
-        FieldError::nonzero("mht_max_branches", t.mht_max_branches)?;
-        FieldError::nonzero("mht_max_search_nodes", t.mht_max_search_nodes)?;
-        if !(1..=MAX_MHT_SCANS).contains(&t.mht_scans) {
-            return Err(FieldError::new(
-                "mht_scans",
-                format!("must be in 1..={MAX_MHT_SCANS}, got {}", t.mht_scans),
-            ));
-        }
+        t.association.validate()?;
         if t.iterated_updates > MAX_ITERATED_UPDATES {
             return Err(FieldError::new(
                 "iterated_updates",

@@ -1,12 +1,19 @@
 //! The [`Deleter`] role: when a track ends.
 
+use crate::confirmer::Confirmer;
 use crate::track::Track;
 use isac_types::TrackStatus;
 
 /// Role: decide which tracks are deleted after this CPI.
 pub trait Deleter<const N: usize>: Send + Sync {
     /// One flag per track of `tracks`: true when it is removed at `t_s`.
-    fn delete_tracks(&self, tracks: &[Track<N>], t_s: f64) -> Vec<bool>;
+    /// `confirmer` says whether a tentative track can still be confirmed.
+    fn delete_tracks(
+        &self,
+        tracks: &[Track<N>],
+        confirmer: &dyn Confirmer<N>,
+        t_s: f64,
+    ) -> Vec<bool>;
 }
 
 /// Deletion on consecutive misses, on a failed M-of-N confirmation, and,
@@ -22,10 +29,6 @@ pub trait Deleter<const N: usize>: Send + Sync {
 pub struct MissDeleter {
     /// Consecutive missed CPIs that end a track.
     pub delete_after_misses: usize,
-    /// Confirmation M.
-    pub confirm_m: usize,
-    /// Confirmation N.
-    pub confirm_n: usize,
     /// Coast-bridging horizon for confirmed tracks, s (`None` = off).
     pub bridge_max_s: Option<f64>,
     /// Squared distance under which two tracks are duplicates (0 = off).
@@ -40,7 +43,12 @@ pub struct MissDeleter {
 }
 
 impl MissDeleter {
-    fn expired<const N: usize>(&self, track: &Track<N>, t_s: f64) -> bool {
+    fn expired<const N: usize>(
+        &self,
+        track: &Track<N>,
+        confirmer: &dyn Confirmer<N>,
+        t_s: f64,
+    ) -> bool {
         if let Some(threshold) = self.existence_delete {
             let low = track.existence < threshold;
             return match track.status {
@@ -54,9 +62,7 @@ impl MissDeleter {
         }
         let missed_out = track.consecutive_misses >= self.delete_after_misses;
         match track.status {
-            TrackStatus::Tentative => {
-                missed_out || !track.can_still_confirm(self.confirm_m, self.confirm_n)
-            }
+            TrackStatus::Tentative => missed_out || !confirmer.can_still_confirm(track),
             TrackStatus::Confirmed => {
                 let since_hit_s = t_s - track.last_hit_t_s;
                 let counted_out = track.counted_misses >= self.delete_after_misses
@@ -88,8 +94,16 @@ fn duplicates<const N: usize>(a: &Track<N>, b: &Track<N>, t_s: f64, gate: f64) -
 }
 
 impl<const N: usize> Deleter<N> for MissDeleter {
-    fn delete_tracks(&self, tracks: &[Track<N>], t_s: f64) -> Vec<bool> {
-        let mut out: Vec<bool> = tracks.iter().map(|t| self.expired(t, t_s)).collect();
+    fn delete_tracks(
+        &self,
+        tracks: &[Track<N>],
+        confirmer: &dyn Confirmer<N>,
+        t_s: f64,
+    ) -> Vec<bool> {
+        let mut out: Vec<bool> = tracks
+            .iter()
+            .map(|t| self.expired(t, confirmer, t_s))
+            .collect();
         if self.duplicate_distance2 > 0.0 {
             for i in 0..tracks.len() {
                 for j in 0..tracks.len() {
@@ -111,7 +125,15 @@ impl<const N: usize> Deleter<N> for MissDeleter {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::confirmer::MOfN;
     use crate::state::{GaussianState, Matrix, Vector};
+
+    impl MissDeleter {
+        /// Under the 3-of-5 confirmer.
+        fn delete_tracks_m(&self, tracks: &[Track<4>], t_s: f64) -> Vec<bool> {
+            self.delete_tracks(tracks, &MOfN { m: 3, n: 5 }, t_s)
+        }
+    }
 
     fn confirmed() -> Track<4> {
         let mut t = Track::born(
@@ -128,8 +150,6 @@ mod tests {
     fn bridging_keeps_confirmed_track_until_horizon() {
         let d = MissDeleter {
             delete_after_misses: 5,
-            confirm_m: 3,
-            confirm_n: 5,
             bridge_max_s: Some(8.0),
             duplicate_distance2: 0.0,
             blind_coast_max_s: None,
@@ -137,25 +157,23 @@ mod tests {
         };
         let mut t = confirmed();
         for _ in 0..5 {
-            t.record(false, 3, 5);
+            t.record(false, 5);
         }
         let one = std::slice::from_ref(&t);
-        assert_eq!(d.delete_tracks(one, 3.2), vec![false]);
-        assert_eq!(d.delete_tracks(one, 8.0), vec![false]);
-        assert_eq!(d.delete_tracks(one, 8.01), vec![true]);
+        assert_eq!(d.delete_tracks_m(one, 3.2), vec![false]);
+        assert_eq!(d.delete_tracks_m(one, 8.0), vec![false]);
+        assert_eq!(d.delete_tracks_m(one, 8.01), vec![true]);
         let no_bridge = MissDeleter {
             bridge_max_s: None,
             ..d
         };
-        assert_eq!(no_bridge.delete_tracks(one, 3.2), vec![true]);
+        assert_eq!(no_bridge.delete_tracks_m(one, 3.2), vec![true]);
     }
 
     #[test]
     fn blind_misses_coast_until_the_cap() {
         let d = MissDeleter {
             delete_after_misses: 5,
-            confirm_m: 3,
-            confirm_n: 5,
             bridge_max_s: None,
             duplicate_distance2: 0.0,
             blind_coast_max_s: Some(10.0),
@@ -163,31 +181,32 @@ mod tests {
         };
         let mut t = confirmed();
         for _ in 0..12 {
-            t.record_outcome(false, true, 3, 5);
+            t.record_outcome(false, true, 5);
         }
         let one = std::slice::from_ref(&t);
         // 12 excused misses, 7.68 s after the last hit (t = 0): kept.
-        assert_eq!(d.delete_tracks(one, 7.68), vec![false]);
-        assert_eq!(d.delete_tracks(one, 10.0), vec![false]);
+        assert_eq!(d.delete_tracks_m(one, 7.68), vec![false]);
+        assert_eq!(d.delete_tracks_m(one, 10.0), vec![false]);
         // Past the cap every consecutive miss counts.
-        assert_eq!(d.delete_tracks(one, 10.01), vec![true]);
+        assert_eq!(d.delete_tracks_m(one, 10.01), vec![true]);
         // Five misses outside the blind zone end it at once.
         let mut u = confirmed();
         for _ in 0..3 {
-            u.record_outcome(false, true, 3, 5);
+            u.record_outcome(false, true, 5);
         }
         for _ in 0..5 {
-            u.record(false, 3, 5);
+            u.record(false, 5);
         }
-        assert_eq!(d.delete_tracks(std::slice::from_ref(&u), 5.12), vec![true]);
+        assert_eq!(
+            d.delete_tracks_m(std::slice::from_ref(&u), 5.12),
+            vec![true]
+        );
     }
 
     #[test]
     fn younger_duplicate_is_deleted() {
         let d = MissDeleter {
             delete_after_misses: 5,
-            confirm_m: 3,
-            confirm_n: 5,
             bridge_max_s: None,
             duplicate_distance2: 4.0,
             blind_coast_max_s: None,
@@ -202,7 +221,7 @@ mod tests {
         c.state.mean[0] = 10.0; // d^2 = 50 from a
         c.state.mean[1] = 10.0;
         assert_eq!(
-            d.delete_tracks(&[b.clone(), a.clone(), c.clone()], 0.0),
+            d.delete_tracks_m(&[b.clone(), a.clone(), c.clone()], 0.0),
             vec![true, false, false]
         );
         let off = MissDeleter {
@@ -210,7 +229,7 @@ mod tests {
             ..d
         };
         assert_eq!(
-            off.delete_tracks(&[b, a, c], 0.0),
+            off.delete_tracks_m(&[b, a, c], 0.0),
             vec![false, false, false]
         );
     }

@@ -2,7 +2,9 @@
 //! measmodel and appendix app:obs).
 //!
 //! The architecture follows Stone Soup: small role traits with one verb each,
-//! composed by [`MultiTargetTracker`]:
+//! composed into a [`MultiTargetTracker`] (the one verb: a report in, the
+//! published tracks out): [`SingleScanTracker`] (GNN, PDA, JPDA) or
+//! [`MhtTracker`], both built on the shared parts of [`Lifecycle`]:
 //!
 //! | role | trait | implementation here |
 //! |---|---|---|
@@ -11,9 +13,10 @@
 //! | update | [`Updater`] | [`ExtendedKalmanUpdater`] (Joseph form optional), [`CubatureKalmanUpdater`] |
 //! | noise | [`MeasurementModel::noise_covariance_with`] | constant `R`, or [`SensorNoise`] per detection |
 //! | gating | [`Hypothesiser`] | [`DistanceHypothesiser`] (`d^2 < gate`, missed always enumerated) |
-//! | association | [`DataAssociator`] | [`Pda`], [`Jpda`] (exact, or belief propagation past its budget), [`Gnn`]; track-oriented MHT with N-scan pruning ([`mht`]) |
+//! | association | [`DataAssociator`] | [`Pda`], [`Jpda`] (exact, or belief propagation past its budget), [`Gnn`]; track-oriented MHT with N-scan pruning ([`MhtTracker`]) |
 //! | birth | [`Initiator`] | [`InhibitingInitiator`] (inversion, inhibition, ground veto, elevation escape; or existence-weighted) |
-//! | death | [`Deleter`] | [`MissDeleter`] (misses, M-of-N, coast-bridging horizon; or existence) |
+//! | confirmation | [`Confirmer`] | [`MOfN`], [`Existence`] (JIPDA) |
+//! | death | [`Deleter`] | [`MissDeleter`] (misses, a tentative track the confirmer gives up on, coast-bridging horizon; or existence) |
 //!
 //! [`preset`] holds the two named configurations (`tracker.preset`): the
 //! paper's and the default.
@@ -27,11 +30,15 @@
 pub mod associate;
 pub mod bench;
 pub mod config;
+pub mod confirmer;
 pub mod cubature;
 pub mod deleter;
 mod error;
+pub mod groups;
 pub mod hypothesis;
 pub mod initiator;
+pub mod legacy;
+pub mod lifecycle;
 pub mod measurement;
 pub mod mht;
 pub mod motion;
@@ -48,9 +55,12 @@ pub mod updater;
 pub use associate::{Association, DataAssociator, Gnn, Jpda, Pda};
 pub use bench::{bench, BenchConfig, BenchReport};
 pub use config::{
-    AltitudeFloorDirection, AssociationKind, BirthModel, JpdaFallback, NoiseModel, TrackerConfig,
-    TrackerMode, TrackerPreset, UpdaterKind,
+    AltitudeFloorDirection, AssociationConfig, AssociationKind, BirthModel, ConfirmerConfig,
+    ExistenceSettings, JpdaFallback, JpdaSettings, MOfNSettings, MhtSettings, NoSettings,
+    NoiseConfig, NoiseModel, SensorSettings, TrackerConfig, TrackerMode, TrackerPreset,
+    UpdaterKind,
 };
+pub use confirmer::{Confirmer, Existence, MOfN};
 pub use cubature::CubatureKalmanUpdater;
 pub use deleter::{Deleter, MissDeleter};
 pub use error::TrackerError;
@@ -58,14 +68,17 @@ pub use hypothesis::{
     DistanceHypothesiser, DopplerNotch, Hypothesis, Hypothesiser, Observations, TrackHypotheses,
 };
 pub use initiator::{Birth, ExistenceBirth, InhibitingInitiator, Initiator};
+pub use legacy::{Deprecation, LegacyKey, LEGACY_KEYS};
+pub use lifecycle::{Lifecycle, ReportReader};
 pub use measurement::{
     Bistatic2d, Bistatic3d, BistaticModel, MeasurementModel, Sigmas, RANGE_RATE_ROW,
 };
+pub use mht::MhtTracker;
 pub use motion::{ConstantVelocity, Predictor};
-pub use multi::{Management, MultiTargetTracker, StepCounts};
+pub use multi::{Management, MultiTargetTracker, SingleScanTracker, StepCounts, TrackerStats};
 pub use noise::SensorNoise;
 pub use state::{GaussianState, Matrix, Vector};
 pub use track::Track;
-pub use tracker::{Tracker, TrackerStats};
+pub use tracker::Tracker;
 pub use unresolved::UnresolvedModel;
 pub use updater::{ExtendedKalmanUpdater, MeasurementPrediction, Updater};

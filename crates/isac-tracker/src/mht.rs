@@ -1,5 +1,7 @@
-//! `tracker.association = "mht"`: the track-oriented MHT of
-//! [`crate::associate::mht`] inside [`MultiTargetTracker`]. Each track keeps
+//! `association = { kind = "mht" }`: [`MhtTracker`], the track-oriented
+//! MHT of [`crate::associate::mht`] composed with the shared parts of
+//! [`Lifecycle`], beside the single-scan tracker behind the same
+//! [`MultiTargetTracker`] trait. Each track keeps
 //! its branches (one Gaussian per open assignment sequence); the track's own
 //! state, status, existence and echo strength follow the branch of the best
 //! global hypothesis of each scan, so publication, birth and deletion are
@@ -9,10 +11,11 @@ use crate::associate::mht::{Decision, Expansion, MhtConfig, TrackTree};
 use crate::associate::Association;
 use crate::hypothesis::Observations;
 use crate::hypothesis::{Hypothesis, TrackHypotheses};
+use crate::lifecycle::{absorb, Lifecycle};
 use crate::measurement::BistaticModel;
-use crate::multi::{absorb, MultiTargetTracker};
+use crate::multi::{MultiTargetTracker, TrackerStats};
 use crate::state::GaussianState;
-use isac_types::TrackStatus;
+use isac_types::{DetectionReport, TrackRecord, TrackStatus};
 use std::collections::HashMap;
 
 /// Smallest weight whose logarithm a branch score takes (a zero weight is
@@ -52,18 +55,56 @@ pub(crate) struct MhtScan<const N: usize, const M: usize> {
     pub explained: Vec<f64>,
 }
 
-impl<const N: usize, const M: usize, O: BistaticModel<N, M>> MultiTargetTracker<N, M, O> {
+/// The MHT tracker: the shared parts with the MHT's branches in place of a
+/// single-scan associator.
+pub struct MhtTracker<const N: usize, const M: usize, O: BistaticModel<N, M>> {
+    /// Every other part, and the tracks.
+    pub life: Lifecycle<N, M, O>,
+    /// The branches and the N-scan window.
+    pub mht: MhtTracks<N>,
+}
+
+impl<const N: usize, const M: usize, O: BistaticModel<N, M> + Send + 'static> MultiTargetTracker
+    for MhtTracker<N, M, O>
+{
+    fn step(&mut self, t_s: f64, report: &DetectionReport) -> Vec<TrackRecord> {
+        let (model, obs) = self.life.read(report);
+        self.scan(&model, &obs, t_s);
+        self.life.publish_report(model, t_s)
+    }
+
+    fn publish_bridged(&self, t_s: f64) -> Vec<TrackRecord> {
+        self.life.publish_bridged(t_s)
+    }
+
+    fn stats(&self) -> TrackerStats {
+        self.life.stats()
+    }
+
+    fn live_tracks(&self) -> usize {
+        self.life.tracks.len()
+    }
+}
+
+impl<const N: usize, const M: usize, O: BistaticModel<N, M>> MhtTracker<N, M, O> {
+    /// One report's observations under `model`: the MHT scan, then births
+    /// and deletions; deleted tracks' branches go with them.
+    pub fn scan(&mut self, model: &O, obs: &Observations<M>, t_s: f64) {
+        let scan = self.associate(model, obs, t_s);
+        self.life
+            .birth_and_death(model, obs, &scan.used, &scan.explained, &scan.hyps, t_s);
+        let live: std::collections::HashSet<u64> = self.life.tracks.iter().map(|t| t.id).collect();
+        self.mht.trees.retain(|id, _| live.contains(id));
+    }
+
     /// One MHT scan: expand every branch, decide, prune, and fold the
     /// chosen branch into each track.
-    pub(crate) fn associate_mht(
-        &mut self,
-        model: &O,
-        obs: &Observations<M>,
-        t_s: f64,
-    ) -> MhtScan<N, M> {
-        let mut mht = self.mht.take().expect("associate_mht with the MHT on");
+    fn associate(&mut self, model: &O, obs: &Observations<M>, t_s: f64) -> MhtScan<N, M> {
+        let config = self.mht.config;
+        let mut mht = std::mem::replace(&mut self.mht, MhtTracks::new(config));
         let scan = mht.scan;
         let trees: Vec<TrackTree<GaussianState<N>>> = self
+            .life
             .tracks
             .iter()
             .map(|t| {
@@ -74,26 +115,26 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> MultiTargetTracker<
             .collect();
         // Hypotheses of every branch, predicted from the branch's own state.
         let mut hyps: Vec<Vec<TrackHypotheses<N, M>>> = Vec::with_capacity(trees.len());
-        for (track, tree) in self.tracks.iter_mut().zip(&trees) {
+        for (track, tree) in self.life.tracks.iter_mut().zip(&trees) {
             let own = track.state.clone();
             let per_branch = tree
                 .branches
                 .iter()
                 .map(|b| {
                     track.state = b.payload.clone();
-                    self.hypothesiser.hypothesise(track, model, obs, t_s)
+                    self.life.hypothesiser.hypothesise(track, model, obs, t_s)
                 })
                 .collect();
             track.state = own;
             hyps.push(per_branch);
         }
-        if let Some(u) = &self.unresolved {
+        if let Some(u) = &self.life.unresolved {
             // Each track's resolution from its own best (first) branch and
             // the others' first branches, folded into all its branches.
             let firsts: Vec<TrackHypotheses<N, M>> =
                 hyps.iter().filter_map(|b| b.first().cloned()).collect();
             if firsts.len() == hyps.len() {
-                let resolved = u.resolved_probabilities(&self.tracks, &firsts, obs);
+                let resolved = u.resolved_probabilities(&self.life.tracks, &firsts, obs);
                 for (per_branch, p) in hyps.iter_mut().zip(resolved) {
                     for th in per_branch.iter_mut() {
                         u.fold(th, p);
@@ -101,7 +142,7 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> MultiTargetTracker<
                 }
             }
         }
-        if self.management.incumbent_priority {
+        if self.life.management.incumbent_priority {
             self.yield_all_branches(&mut hyps, obs.len());
         }
         let expansions: Vec<Vec<Expansion>> = hyps
@@ -115,8 +156,8 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> MultiTargetTracker<
             })
             .collect();
         let decision = mht.config.decide(&trees, expansions, scan);
-        self.counts.mht_branch_limited += decision.counts.branch_limited_tracks;
-        self.counts.mht_search_limited += decision.counts.search_limited_clusters;
+        self.life.counts.mht_branch_limited += decision.counts.branch_limited_tracks;
+        self.life.counts.mht_search_limited += decision.counts.search_limited_clusters;
         let mut out = MhtScan {
             hyps: Vec::with_capacity(trees.len()),
             used: vec![false; obs.len()],
@@ -133,16 +174,16 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> MultiTargetTracker<
                 .iter()
                 .position(|&k| k == decision.chosen[i])
                 .expect("the chosen child survives its own pruning");
-            next.branches[slot].payload = self.tracks[i].state.clone();
+            next.branches[slot].payload = self.life.tracks[i].state.clone();
             mark_detections(&decision, i, &mut out.used, &mut out.explained);
             let chosen = decision.children[i][decision.chosen[i]];
             out.hyps.push(hyps[i][chosen.parent].clone());
-            mht.trees.insert(self.tracks[i].id, next);
+            mht.trees.insert(self.life.tracks[i].id, next);
         }
         let inexact = decision.counts.search_limited_tracks + decision.counts.conflicted_tracks;
-        self.counts.inexact_associations += inexact;
+        self.life.counts.inexact_associations += inexact;
         mht.scan += 1;
-        self.mht = Some(mht);
+        self.mht = mht;
         out
     }
 
@@ -150,7 +191,7 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> MultiTargetTracker<
     /// drop detections any branch of a confirmed track gates.
     fn yield_all_branches(&self, hyps: &mut [Vec<TrackHypotheses<N, M>>], detections: usize) {
         let mut claimed = vec![false; detections];
-        for (t, per_branch) in self.tracks.iter().zip(hyps.iter()) {
+        for (t, per_branch) in self.life.tracks.iter().zip(hyps.iter()) {
             if t.status == TrackStatus::Confirmed {
                 for th in per_branch {
                     for j in th.hypotheses.iter().filter_map(|h| h.detection()) {
@@ -159,7 +200,7 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> MultiTargetTracker<
                 }
             }
         }
-        for (t, per_branch) in self.tracks.iter().zip(hyps.iter_mut()) {
+        for (t, per_branch) in self.life.tracks.iter().zip(hyps.iter_mut()) {
             if t.status == TrackStatus::Tentative {
                 for th in per_branch.iter_mut() {
                     th.drop_claimed(&claimed);
@@ -188,8 +229,11 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> MultiTargetTracker<
         let Some(mp) = th.prediction_for(e.tag) else {
             return parent.clone();
         };
-        let mut post = self.updater.update(&th.prediction, mp, residual, model);
-        if let Some(direction) = self.management.altitude_floor {
+        let mut post = self
+            .life
+            .updater
+            .update(&th.prediction, mp, residual, model);
+        if let Some(direction) = self.life.management.altitude_floor {
             crate::initiator::floor_altitude(model, &mut post, direction);
         }
         post
@@ -214,7 +258,8 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> MultiTargetTracker<
             weights,
             exact: true,
         };
-        let track = &mut self.tracks[i];
+        let life = &mut self.life;
+        let track = &mut life.tracks[i];
         track.state = tree.branches[chosen.parent].payload.clone();
         let was = track.status;
         absorb(
@@ -223,12 +268,13 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> MultiTargetTracker<
             &a,
             model,
             obs,
-            self.updater.as_ref(),
-            &self.management,
+            life.updater.as_ref(),
+            &life.management,
+            life.confirmer.as_ref(),
         );
-        self.counts.confirmed += u64::from(was != track.status);
-        self.counts.not_positive_definite += u64::from(th.measurement_prediction.is_none());
-        self.counts.blind_misses += u64::from(track.blind_last_step);
+        life.counts.confirmed += u64::from(was != track.status);
+        life.counts.not_positive_definite += u64::from(th.measurement_prediction.is_none());
+        life.counts.blind_misses += u64::from(track.blind_last_step);
     }
 }
 

@@ -24,7 +24,7 @@
 //! good as the characterization says and no better; a weak one is worse, by
 //! the bound.
 
-use crate::config::TrackerConfig;
+use crate::config::{NoiseConfig, SensorSettings, TrackerConfig};
 use crate::measurement::Sigmas;
 use isac_types::{DetectorOperatingData, MeasurementSigmas};
 
@@ -57,9 +57,17 @@ fn tone_factor(n: Option<u32>) -> Option<f64> {
 impl SensorNoise {
     /// From the tracker config.
     pub fn from_config(cfg: &TrackerConfig) -> Self {
+        match &cfg.noise {
+            NoiseConfig::Sensor(s) => SensorNoise::from_settings(s),
+            NoiseConfig::Constant(_) => SensorNoise::from_settings(&SensorSettings::default()),
+        }
+    }
+
+    /// The model of `noise = { kind = "sensor", ... }`.
+    pub fn from_settings(s: &SensorSettings) -> Self {
         SensorNoise {
-            crb_scale: cfg.sensor_crb_scale,
-            floor_scale: cfg.sensor_floor_scale,
+            crb_scale: s.crb_scale,
+            floor_scale: s.floor_scale,
         }
     }
 

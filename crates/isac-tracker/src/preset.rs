@@ -9,10 +9,11 @@
 //! A scenario's `[tracker]` keys (and `--set tracker.*`) override the
 //! preset's value key by key; the scenario reader applies the preset first
 //! (`isac_scenario`), so `tracker.preset = "paper"` with
-//! `tracker.association = "jpda"` is the paper's tracker with JPDA.
+//! `tracker.association = { kind = "jpda" }` is the paper's tracker with JPDA.
 
 use crate::config::{
-    base, AltitudeFloorDirection, AssociationKind, BirthModel, JpdaFallback, NoiseModel,
+    base, AltitudeFloorDirection, AssociationConfig, ConfirmerConfig, ExistenceSettings,
+    JpdaFallback, JpdaSettings, MOfNSettings, NoSettings, NoiseConfig, SensorSettings,
     TrackerConfig, TrackerMode, TrackerPreset, UpdaterKind,
 };
 
@@ -42,7 +43,7 @@ pub fn paper() -> TrackerConfig {
         // inhibition and a 16 deg elevation birth separation"; the escape is
         // disabled "in the configuration all other results use" (sec.
         // assoc:birth), the separation kept at its value.
-        association: AssociationKind::Pda,
+        association: AssociationConfig::Pda(NoSettings {}),
         birth_inhibition_gates: 2.0,
         elevation_birth_escape: false,
         elevation_birth_separation_deg: 16.0,
@@ -51,10 +52,9 @@ pub fn paper() -> TrackerConfig {
         // "Coast limit: 5 CPIs".
         delete_after_misses: 5,
         // Constant R = diag(sigma^2) (app. Observation Model), EKF.
-        noise_model: NoiseModel::Constant,
+        noise: NoiseConfig::Constant(NoSettings {}),
         updater: UpdaterKind::Ekf,
-        birth_model: BirthModel::Inhibition,
-        jpda_fallback: JpdaFallback::Pda,
+        confirmer: ConfirmerConfig::MOfN(MOfNSettings { m: 4, n: 5 }),
         // Coast-bridging capped at 8 s (sec. frag); the altitude variance
         // floor in force (app. calib); the altitude gate "not enabled in
         // these campaigns"; the echo-strength fingerprint (sec. association).
@@ -83,18 +83,21 @@ pub fn paper() -> TrackerConfig {
 pub fn best() -> TrackerConfig {
     TrackerConfig {
         preset: TrackerPreset::Default,
-        noise_model: NoiseModel::Sensor,
-        sensor_floor_scale: 0.8,
-        sensor_crb_scale: 0.25,
+        noise: NoiseConfig::Sensor(SensorSettings {
+            floor_scale: 0.8,
+            crb_scale: 0.25,
+        }),
         sigma_accel_mps2: 0.15,
         // The scenes' availability (53-71 % per target), not the detector's
         // 0.95 plateau: a CPI without a detection is routine, and the bridge
         // keeps a confirmed identity through the notch and the A-B merges.
         pd: 0.6,
         coast_bridge_max_s: 15.0,
-        association: AssociationKind::Jpda,
-        jpda_fallback: JpdaFallback::Lbp,
-        birth_model: BirthModel::Existence,
+        association: AssociationConfig::Jpda(JpdaSettings {
+            max_events: 50_000,
+            fallback: JpdaFallback::Lbp,
+        }),
+        confirmer: ConfirmerConfig::Existence(ExistenceSettings::default()),
         // A target merged into a stronger one's detection (NMS) is an
         // expected miss, as in the notch.
         unresolved_aware: true,
@@ -119,10 +122,14 @@ mod tests {
         assert_eq!(p.sigma_azimuth_deg, 6.0, "EKF sigma_az 6 deg");
         assert_eq!(p.sigma_accel_mps2, 0.5, "EKF sigma_a 0.5 m/s^2");
         assert_eq!(p.gate, 20.0, "Mahalanobis gate 20");
-        assert_eq!(p.association, AssociationKind::Pda, "PDA");
+        assert_eq!(p.association, AssociationConfig::Pda(NoSettings {}), "PDA");
         assert!(p.birth_inhibition_gates > 0.0, "with birth inhibition");
         assert_eq!(p.birth_inhibition_gates, 2.0, "k = 2 (sec. assoc:ablation)");
-        assert_eq!(p.birth_model, BirthModel::Inhibition);
+        assert_eq!(
+            p.confirmer,
+            ConfirmerConfig::MOfN(MOfNSettings { m: 4, n: 5 }),
+            "M-of-N confirmation with birth inhibition"
+        );
         assert_eq!(p.elevation_birth_separation_deg, 16.0, "16 deg separation");
         assert!(
             !p.elevation_birth_escape,
@@ -130,7 +137,11 @@ mod tests {
         );
         assert_eq!(p.delete_after_misses, 5, "coast limit 5 CPIs");
         assert_eq!(p.height_prior_m, 55.0, "height prior 55 m");
-        assert_eq!(p.noise_model, NoiseModel::Constant, "R = diag(sigma^2)");
+        assert_eq!(
+            p.noise,
+            NoiseConfig::Constant(NoSettings {}),
+            "R = diag(sigma^2)"
+        );
         assert!(
             p.altitude_variance_floor,
             "altitude floor (sec. measmodel:elcorr)"
@@ -152,16 +163,22 @@ mod tests {
         assert_eq!(d.preset, TrackerPreset::Default);
         assert!(d.validate().is_ok());
         assert_ne!(d, paper());
-        let dead_births = TrackerConfig {
-            delete_existence: 0.2,
-            ..d.clone()
+        let existence = |f: fn(&mut ExistenceSettings)| {
+            let mut e = ExistenceSettings::default();
+            f(&mut e);
+            TrackerConfig {
+                confirmer: ConfirmerConfig::Existence(e),
+                ..d.clone()
+            }
         };
-        let e = dead_births.validate().unwrap_err();
-        assert_eq!(e.key, "birth_existence");
-        let bad = TrackerConfig {
-            survival_probability: 1.5,
-            ..d
-        };
-        assert_eq!(bad.validate().unwrap_err().key, "survival_probability");
+        let e = existence(|e| e.delete_existence = 0.2)
+            .validate()
+            .unwrap_err();
+        assert_eq!(e.key, "confirmer.birth_existence");
+        let bad = existence(|e| e.survival_probability = 1.5);
+        assert_eq!(
+            bad.validate().unwrap_err().key,
+            "confirmer.survival_probability"
+        );
     }
 }

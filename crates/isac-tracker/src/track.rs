@@ -66,19 +66,20 @@ impl<const N: usize> Track<N> {
         self.window.iter().filter(|h| **h).count()
     }
 
-    /// Record one CPI's outcome and apply the M-of-N confirmation rule.
-    pub fn record(&mut self, hit: bool, confirm_m: usize, confirm_n: usize) {
-        self.record_outcome(hit, false, confirm_m, confirm_n);
+    /// Record one CPI's outcome, keeping `window_cpis` of hit history. The
+    /// status is the confirmer's (`crate::confirmer`).
+    pub fn record(&mut self, hit: bool, window_cpis: usize) {
+        self.record_outcome(hit, false, window_cpis);
     }
 
     /// As [`Track::record`], with `excused`: a miss the Doppler blind zone
     /// explains, which does not add to `counted_misses` (ignored on a hit).
-    pub fn record_outcome(&mut self, hit: bool, excused: bool, confirm_m: usize, confirm_n: usize) {
+    pub fn record_outcome(&mut self, hit: bool, excused: bool, window_cpis: usize) {
         self.age_cpis += 1;
         self.hit_last_step = hit;
         self.blind_last_step = !hit && excused;
         self.window.push_back(hit);
-        while self.window.len() > confirm_n {
+        while self.window.len() > window_cpis {
             self.window.pop_front();
         }
         if hit {
@@ -87,9 +88,6 @@ impl<const N: usize> Track<N> {
         } else {
             self.consecutive_misses += 1;
             self.counted_misses += usize::from(!excused);
-        }
-        if self.status == TrackStatus::Tentative && self.hits_in_window() >= confirm_m {
-            self.status = TrackStatus::Confirmed;
         }
     }
 
@@ -122,22 +120,23 @@ mod tests {
     }
 
     #[test]
-    fn three_of_five_confirms_on_third_hit() {
+    fn outcomes_fill_a_bounded_window_and_leave_the_status_alone() {
         let mut t = track();
-        t.record(false, 3, 5);
-        t.record(true, 3, 5);
-        assert_eq!(t.status, TrackStatus::Tentative);
-        t.record(true, 3, 5);
-        assert_eq!(t.status, TrackStatus::Confirmed);
+        for _ in 0..6 {
+            t.record(true, 3);
+        }
+        assert_eq!(t.window.len(), 3);
+        assert_eq!((t.hits_in_window(), t.age_cpis), (3, 7));
+        assert_eq!(t.status, TrackStatus::Tentative, "the confirmer's call");
     }
 
     #[test]
     fn cannot_confirm_after_three_misses_of_five() {
         let mut t = track();
-        t.record(false, 3, 5);
-        t.record(false, 3, 5);
+        t.record(false, 5);
+        t.record(false, 5);
         assert!(t.can_still_confirm(3, 5));
-        t.record(false, 3, 5);
+        t.record(false, 5);
         // 1 hit, 1 CPI left: cannot reach 3.
         assert!(!t.can_still_confirm(3, 5));
         assert_eq!(t.consecutive_misses, 3);
@@ -146,12 +145,12 @@ mod tests {
     #[test]
     fn excused_misses_do_not_count() {
         let mut t = track();
-        t.record(false, 3, 5);
-        t.record_outcome(false, true, 3, 5);
-        t.record_outcome(false, true, 3, 5);
+        t.record(false, 5);
+        t.record_outcome(false, true, 5);
+        t.record_outcome(false, true, 5);
         assert_eq!((t.consecutive_misses, t.counted_misses), (3, 1));
         assert!(t.blind_last_step);
-        t.record_outcome(true, true, 3, 5);
+        t.record_outcome(true, true, 5);
         assert_eq!((t.consecutive_misses, t.counted_misses), (0, 0));
         assert!(!t.blind_last_step);
     }

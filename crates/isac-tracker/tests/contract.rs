@@ -116,7 +116,11 @@ fn three_uav_contract_gnn_pda_jpda() {
         AssociationKind::Jpda,
     ] {
         let cfg = TrackerConfig {
-            association: kind,
+            association: match kind {
+                // The default preset's JPDA (its fallback), as before the groups.
+                AssociationKind::Jpda => TrackerConfig::default().association,
+                k => isac_tracker::AssociationConfig::of_kind(k),
+            },
             sigma_range_m: 3.0,
             sigma_range_rate_mps: 0.445,
             sigma_azimuth_deg: 3.1,

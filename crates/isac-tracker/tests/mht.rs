@@ -4,7 +4,7 @@
 
 use isac_tracker::associate::mht::{Decision, Expansion, MhtConfig, TrackTree};
 use isac_tracker::synth::{generate, paper_three_uav, SynthConfig};
-use isac_tracker::{AssociationKind, Tracker, TrackerConfig};
+use isac_tracker::{AssociationConfig, AssociationKind, MhtSettings, Tracker, TrackerConfig};
 
 fn child(parent: usize, detection: Option<usize>, w: f64) -> Expansion {
     Expansion {
@@ -234,12 +234,14 @@ fn one_scan_mht_is_gnn() {
     // assignment, so the same tracks, bit for bit.
     for seed in 1..=3 {
         let gnn = TrackerConfig {
-            association: AssociationKind::Gnn,
+            association: AssociationConfig::of_kind(AssociationKind::Gnn),
             ..TrackerConfig::default()
         };
         let mht = TrackerConfig {
-            association: AssociationKind::Mht,
-            mht_scans: 1,
+            association: AssociationConfig::Mht(MhtSettings {
+                scans: 1,
+                ..MhtSettings::default()
+            }),
             ..TrackerConfig::default()
         };
         let (a, _) = records(&gnn, seed);
@@ -253,7 +255,7 @@ fn one_scan_mht_is_gnn() {
 #[test]
 fn mht_is_deterministic_and_counts_its_budget() {
     let cfg = TrackerConfig {
-        association: AssociationKind::Mht,
+        association: AssociationConfig::of_kind(AssociationKind::Mht),
         ..TrackerConfig::default()
     };
     let (a, sa) = records(&cfg, 4);
@@ -263,7 +265,10 @@ fn mht_is_deterministic_and_counts_its_budget() {
     assert_eq!(sa, sb);
     // One branch per track binds on every track with a gated detection.
     let tight = TrackerConfig {
-        mht_max_branches: 1,
+        association: AssociationConfig::Mht(MhtSettings {
+            max_branches: 1,
+            ..MhtSettings::default()
+        }),
         ..cfg
     };
     let (_, st) = records(&tight, 4);
@@ -280,31 +285,43 @@ fn bad_mht_budgets_name_their_field() {
     for (cfg, key) in [
         (
             TrackerConfig {
-                mht_scans: 0,
+                association: AssociationConfig::Mht(MhtSettings {
+                    scans: 0,
+                    ..MhtSettings::default()
+                }),
                 ..TrackerConfig::default()
             },
-            "tracker.mht_scans",
+            "tracker.association.scans",
         ),
         (
             TrackerConfig {
-                mht_scans: 11,
+                association: AssociationConfig::Mht(MhtSettings {
+                    scans: 11,
+                    ..MhtSettings::default()
+                }),
                 ..TrackerConfig::default()
             },
-            "tracker.mht_scans",
+            "tracker.association.scans",
         ),
         (
             TrackerConfig {
-                mht_max_branches: 0,
+                association: AssociationConfig::Mht(MhtSettings {
+                    max_branches: 0,
+                    ..MhtSettings::default()
+                }),
                 ..TrackerConfig::default()
             },
-            "tracker.mht_max_branches",
+            "tracker.association.max_branches",
         ),
         (
             TrackerConfig {
-                mht_max_search_nodes: 0,
+                association: AssociationConfig::Mht(MhtSettings {
+                    max_search_nodes: 0,
+                    ..MhtSettings::default()
+                }),
                 ..TrackerConfig::default()
             },
-            "tracker.mht_max_search_nodes",
+            "tracker.association.max_search_nodes",
         ),
     ] {
         let e = Tracker::new(&cfg).err().expect("refused");

@@ -29,7 +29,7 @@ fn gaussian<const D: usize>(rng: &mut ChaCha8Rng, cov: &Matrix<D, D>) -> Vector<
 /// The default preset's filter model on the paper geometry.
 fn default_model() -> (Bistatic3d, ConstantVelocity) {
     let cfg = TrackerConfig::default();
-    let f = cfg.sensor_floor_scale;
+    let f = isac_tracker::SensorNoise::from_config(&cfg).floor_scale;
     let floor = MeasurementSigmas {
         range_m: 3.4 * f,
         range_rate_mps: 0.031 * f,

@@ -139,7 +139,7 @@ fn main() {
         }
     };
     let cfg = TrackerConfig::default();
-    let f = cfg.sensor_floor_scale;
+    let f = isac_tracker::SensorNoise::from_config(&cfg).floor_scale;
     let floor = MeasurementSigmas {
         range_m: 3.4 * f,
         range_rate_mps: 0.031 * f,

@@ -1,0 +1,430 @@
+//! [`Lifecycle`]: the parts and the track list every multi-target tracker
+//! shares (single-scan in [`crate::multi`], MHT in [`crate::mht`]): reading
+//! a report, folding an association into a track, confirmation, births,
+//! deletions and publication. The two trackers differ only in how they
+//! associate.
+
+use crate::associate::Association;
+use crate::config::{AltitudeFloorDirection, TrackerConfig};
+use crate::confirmer::Confirmer;
+use crate::deleter::Deleter;
+use crate::hypothesis::{Hypothesis, Hypothesiser, Observations, TrackHypotheses};
+use crate::initiator::{floor_altitude, Initiator};
+use crate::measurement::{BistaticModel, Sigmas};
+use crate::motion::Predictor;
+use crate::noise::SensorNoise;
+use crate::state::{reduce_mixture, GaussianState};
+use crate::track::Track;
+use crate::unresolved::UnresolvedModel;
+use crate::updater::Updater;
+use isac_types::{AltitudeSource, DetectionReport, TrackRecord, TrackStatus};
+use serde::Serialize;
+use std::sync::Arc;
+
+/// Track-management settings the composition applies itself.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Management {
+    /// Weight of a new SNR in the running fingerprint average.
+    pub snr_alpha: f64,
+    /// Floor the altitude variance after every update, in this direction
+    /// (`None` = off).
+    pub altitude_floor: Option<AltitudeFloorDirection>,
+    /// Altitude gate threshold on the measured elevation, rad (`None` = off).
+    pub altitude_gate_rad: Option<f64>,
+    /// Coast-bridging horizon, s (`None` = off).
+    pub bridge_max_s: Option<f64>,
+    /// Tentative tracks may not use detections inside a confirmed track's gate.
+    pub incumbent_priority: bool,
+    /// Blind-zone coasting cap, s (`None` = notch model off): a confirmed
+    /// track's miss in the blind zone is excused within it.
+    pub blind_coast_max_s: Option<f64>,
+}
+
+/// Counters of one tracker run.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct StepCounts {
+    /// Tracks born.
+    pub born: u64,
+    /// Tracks that reached confirmation.
+    pub confirmed: u64,
+    /// Tracks deleted.
+    pub deleted: u64,
+    /// Track-report pairs whose innovation covariance was not positive definite.
+    pub not_positive_definite: u64,
+    /// JPDA clusters that exceeded the event budget (per track).
+    pub inexact_associations: u64,
+    /// Track-CPIs whose miss the Doppler blind zone excused.
+    pub blind_misses: u64,
+    /// MHT: track-CPIs whose children exceeded `tracker.mht_max_branches`
+    /// (the lowest-scoring were dropped).
+    pub mht_branch_limited: u64,
+    /// MHT: cluster-CPIs whose global-hypothesis search reached
+    /// `tracker.mht_max_search_nodes` (the best hypothesis found so far was
+    /// used; its tracks are also counted in `inexact_associations`).
+    pub mht_search_limited: u64,
+}
+
+/// Run counters, for the manifest and the summary.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct TrackerStats {
+    /// Reports processed.
+    pub reports: u64,
+    /// Detections received.
+    pub detections: u64,
+    /// Detections dropped for a non-finite field.
+    pub detections_dropped: u64,
+    /// Track counters.
+    pub tracks: StepCounts,
+}
+
+/// How a report becomes a measurement model and observations: the
+/// configuration the model reads, the range-bias correction and the
+/// per-detection noise model.
+pub struct ReportReader {
+    /// The configuration the measurement model is built from.
+    pub config: TrackerConfig,
+    /// Per-detection noise (`None` = the constant `R` of `sigma_*`).
+    pub noise: Option<SensorNoise>,
+}
+
+impl ReportReader {
+    /// The measurement model of one report: the config's constant sigmas,
+    /// or with the sensor noise model the detector's characterized floor
+    /// (used by the altitude floor and any detection without sigmas of its
+    /// own).
+    pub fn model<const N: usize, const M: usize, O: BistaticModel<N, M>>(
+        &self,
+        report: &DetectionReport,
+    ) -> O {
+        let model = O::new(report.geometry, &self.config);
+        match &self.noise {
+            Some(n) => model.with_sigmas(Sigmas::from(n.floor(&report.operating))),
+            None => model,
+        }
+    }
+
+    /// Convert a report's detections with `model`, dropping (and counting)
+    /// non-finite ones.
+    pub fn observations<const N: usize, const M: usize, O: BistaticModel<N, M>>(
+        &self,
+        model: &O,
+        report: &DetectionReport,
+        stats: &mut TrackerStats,
+    ) -> Observations<M> {
+        let mut obs = Observations {
+            notch_halfwidth_mps: Some(report.operating.notch_halfwidth_mps),
+            bins: Some((
+                report.operating.range_bin_m,
+                report.operating.range_rate_bin_mps,
+            )),
+            resolution: Some((
+                report.operating.range_resolution_m,
+                report.operating.range_rate_resolution_mps,
+            )),
+            nms_window_bins: report
+                .operating
+                .nms
+                .map(|n| (f64::from(n.range_bins), f64::from(n.doppler_bins))),
+            ..Observations::default()
+        };
+        for d in &report.detections {
+            stats.detections += 1;
+            let finite = [
+                d.excess_range_m,
+                d.range_rate_mps,
+                d.azimuth_deg,
+                d.elevation_deg,
+                d.snr_db,
+            ]
+            .iter()
+            .all(|v| v.is_finite());
+            if !finite {
+                stats.detections_dropped += 1;
+                continue;
+            }
+            let m = d.to_measurement(&report.geometry, self.config.range_bias_m);
+            obs.measurements.push(model.measurement(&m));
+            obs.snr_db.push(d.snr_db);
+            obs.elevation_rad.push(m.elevation_rad);
+            if let Some(n) = &self.noise {
+                obs.sigmas.push(n.sigmas(
+                    &report.operating,
+                    d.snr_db,
+                    d.azimuth_deg,
+                    d.elevation_deg,
+                ));
+            }
+        }
+        obs
+    }
+}
+
+/// The shared parts and state of a multi-target tracker.
+pub struct Lifecycle<const N: usize, const M: usize, O: BistaticModel<N, M>> {
+    /// Report to model and observations.
+    pub reader: ReportReader,
+    /// Motion model (also used to publish predictions).
+    pub predictor: Arc<dyn Predictor<N>>,
+    /// Measurement update.
+    pub updater: Arc<dyn Updater<N, M>>,
+    /// Gating and hypothesis weights.
+    pub hypothesiser: Box<dyn Hypothesiser<N, M>>,
+    /// Unresolved-target model (`tracker.unresolved_aware`; `None` = off).
+    pub unresolved: Option<UnresolvedModel>,
+    /// Births.
+    pub initiator: Box<dyn Initiator<N, M, O>>,
+    /// Confirmation (M-of-N or existence).
+    pub confirmer: Box<dyn Confirmer<N>>,
+    /// Deaths.
+    pub deleter: Box<dyn Deleter<N>>,
+    /// Fingerprint, altitude, bridging and priority rules.
+    pub management: Management,
+    /// Live tracks.
+    pub tracks: Vec<Track<N>>,
+    /// Last identifier issued (identifiers start at 1 and never repeat).
+    pub last_id: u64,
+    /// Track counters.
+    pub counts: StepCounts,
+    /// Report counters (`tracks` filled in by [`Lifecycle::stats`]).
+    pub report_stats: TrackerStats,
+    /// The model of the latest report (for time-driven coast-bridging).
+    pub last_model: Option<O>,
+}
+
+impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Lifecycle<N, M, O> {
+    /// Count the report and read it: its model and observations.
+    pub fn read(&mut self, report: &DetectionReport) -> (O, Observations<M>) {
+        self.report_stats.reports += 1;
+        let model: O = self.reader.model(report);
+        let obs = self
+            .reader
+            .observations(&model, report, &mut self.report_stats);
+        (model, obs)
+    }
+
+    /// Counters so far.
+    pub fn stats(&self) -> TrackerStats {
+        TrackerStats {
+            tracks: self.counts,
+            ..self.report_stats
+        }
+    }
+
+    /// Publish after a report at `t_s` whose model is `model` (kept for
+    /// coast-bridging).
+    pub fn publish_report(&mut self, model: O, t_s: f64) -> Vec<TrackRecord> {
+        let records = self.publish(&model, t_s, false);
+        self.last_model = Some(model);
+        records
+    }
+
+    /// Time-driven coast-bridging at `t_s`: empty before the first report.
+    pub fn publish_bridged(&self, t_s: f64) -> Vec<TrackRecord> {
+        match &self.last_model {
+            Some(m) => self.publish(m, t_s, true),
+            None => Vec::new(),
+        }
+    }
+
+    /// Births from what the tracks left unexplained, then deletions.
+    pub(crate) fn birth_and_death(
+        &mut self,
+        model: &O,
+        obs: &Observations<M>,
+        used: &[bool],
+        explained: &[f64],
+        hyps: &[TrackHypotheses<N, M>],
+        t_s: f64,
+    ) {
+        for b in self
+            .initiator
+            .initiate(model, obs, used, explained, hyps, t_s)
+        {
+            self.last_id += 1;
+            self.counts.born += 1;
+            let (snr, el) = (obs.snr_db[b.detection], obs.elevation_rad[b.detection]);
+            tracing::debug!(
+                t_s,
+                track = self.last_id,
+                detection = b.detection,
+                snr_db = snr,
+                existence = b.existence,
+                "track born"
+            );
+            let mut born = Track::born(self.last_id, b.state, snr, el);
+            born.existence = b.existence;
+            self.tracks.push(born);
+        }
+        let doomed = self
+            .deleter
+            .delete_tracks(&self.tracks, self.confirmer.as_ref(), t_s);
+        for (t, _) in self.tracks.iter().zip(&doomed).filter(|(_, d)| **d) {
+            // The deleter's rules (deleter.rs): a track hit this CPI can only
+            // be a duplicate; otherwise misses ended it (or, tentative, it
+            // can no longer pass M-of-N).
+            let reason = match (t.hit_last_step, t.status) {
+                (true, _) => "duplicate of an older track",
+                (false, TrackStatus::Tentative) => {
+                    "tentative: misses, failed M-of-N, or existence below its threshold"
+                }
+                (false, TrackStatus::Confirmed) => {
+                    "confirmed: misses past the coast limit, or existence below its threshold"
+                }
+            };
+            tracing::debug!(
+                t_s,
+                track = t.id,
+                misses = t.consecutive_misses,
+                since_hit_s = t_s - t.last_hit_t_s,
+                existence = t.existence,
+                reason,
+                "track deleted"
+            );
+        }
+        let mut flags = doomed.iter();
+        self.tracks
+            .retain(|_| !flags.next().copied().unwrap_or(false));
+        self.counts.deleted += doomed.iter().filter(|d| **d).count() as u64;
+    }
+
+    /// Records of every live track at `t_s`: predictions read from the filter
+    /// state, which is never advanced by publication. With `bridging_only`,
+    /// only confirmed tracks inside the coast-bridging horizon, all flagged coasted.
+    pub fn publish(&self, model: &O, t_s: f64, bridging_only: bool) -> Vec<TrackRecord> {
+        let mut out = Vec::with_capacity(self.tracks.len());
+        for t in &self.tracks {
+            let coasted = bridging_only || !t.hit_last_step;
+            if bridging_only {
+                let since_hit_s = t_s - t.last_hit_t_s;
+                let bridged = self
+                    .management
+                    .bridge_max_s
+                    .is_some_and(|b| since_hit_s <= b);
+                let blind = t.blind_last_step
+                    && self
+                        .management
+                        .blind_coast_max_s
+                        .is_some_and(|c| since_hit_s <= c);
+                let inside = bridged || blind;
+                if t.status != TrackStatus::Confirmed || !inside {
+                    continue;
+                }
+            }
+            let pred = self.predictor.predict(&t.state, t_s.max(t.state.t_s));
+            let (state, covariance) = model.publish(&pred);
+            let altitude_source = if !model.estimates_altitude() {
+                AltitudeSource::Prior
+            } else {
+                match self.management.altitude_gate_rad {
+                    Some(g) if t.last_elevation_rad.abs() <= g => AltitudeSource::Withheld,
+                    _ => AltitudeSource::Measured,
+                }
+            };
+            out.push(TrackRecord {
+                t: t_s,
+                id: t.id,
+                state,
+                covariance,
+                status: t.status,
+                coasted,
+                altitude_source,
+                last_snr_db: t.last_snr_db,
+            });
+        }
+        out
+    }
+}
+
+/// Incumbent priority: drop tentative tracks' hypotheses on detections that
+/// a confirmed track gates, so a track born from clutter cannot walk onto a
+/// confirmed target and become its duplicate (the association-time analogue
+/// of birth inhibition).
+pub(crate) fn yield_to_confirmed<const N: usize, const M: usize>(
+    tracks: &[Track<N>],
+    hyps: &mut [TrackHypotheses<N, M>],
+    detections: usize,
+) {
+    let mut claimed = vec![false; detections];
+    for (t, th) in tracks.iter().zip(hyps.iter()) {
+        if t.status == TrackStatus::Confirmed {
+            for j in th.hypotheses.iter().filter_map(|h| h.detection()) {
+                claimed[j] = true;
+            }
+        }
+    }
+    for (t, th) in tracks.iter().zip(hyps.iter_mut()) {
+        if t.status == TrackStatus::Tentative {
+            th.drop_claimed(&claimed);
+        }
+    }
+}
+
+/// Fold one association into a track: the weighted mixture of the missed
+/// (prediction) and detection (EKF update) posteriors, reduced to one
+/// Gaussian. With no detection weight the posterior is left untouched. A
+/// confirmed track's miss while blind (and within the blind-coast cap) is
+/// recorded as excused.
+pub(crate) fn absorb<const N: usize, const M: usize, O: BistaticModel<N, M>>(
+    track: &mut Track<N>,
+    th: &TrackHypotheses<N, M>,
+    a: &Association,
+    model: &O,
+    obs: &Observations<M>,
+    updater: &dyn Updater<N, M>,
+    mgmt: &Management,
+    confirmer: &dyn Confirmer<N>,
+) {
+    let mut components: Vec<(f64, GaussianState<N>)> = Vec::with_capacity(th.hypotheses.len());
+    let mut detected = 0.0;
+    let mut best: Option<(f64, usize)> = None;
+    for (k, (h, &w)) in th.hypotheses.iter().zip(&a.weights).enumerate() {
+        if w <= 0.0 {
+            continue;
+        }
+        match (h, &th.measurement_prediction) {
+            (Hypothesis::Missed { .. }, _) => components.push((w, th.prediction.clone())),
+            (
+                Hypothesis::Detection {
+                    detection,
+                    residual,
+                    ..
+                },
+                Some(_),
+            ) => {
+                let Some(mp) = th.prediction_for(k) else {
+                    continue;
+                };
+                components.push((w, updater.update(&th.prediction, mp, residual, model)));
+                detected += w;
+                match best {
+                    Some((bw, _)) if bw >= w => {}
+                    _ => best = Some((w, *detection)),
+                }
+            }
+            (Hypothesis::Detection { .. }, None) => {}
+        }
+    }
+    if detected > 0.0 {
+        let mut post = reduce_mixture(&components);
+        if let Some(direction) = mgmt.altitude_floor {
+            floor_altitude(model, &mut post, direction);
+        }
+        track.state = post;
+    }
+    let hit = detected >= 0.5;
+    if let (true, Some((_, j))) = (hit, best) {
+        track.absorb_snr(obs.snr_db[j], mgmt.snr_alpha);
+        track.last_elevation_rad = obs.elevation_rad[j];
+        track.last_hit_t_s = th.prediction.t_s;
+    }
+    let excused = th.blind
+        && track.status == TrackStatus::Confirmed
+        && mgmt
+            .blind_coast_max_s
+            .is_some_and(|c| th.prediction.t_s - track.last_hit_t_s <= c);
+    track.record_outcome(hit, excused, confirmer.window_cpis());
+    confirmer.confirm(
+        track,
+        th.posterior_existence(a.weights.first().copied().unwrap_or(1.0)),
+    );
+}
