@@ -18,7 +18,7 @@ fn step(c: &mut Criterion) {
             AssociationKind::Jpda,
         ] {
             let cfg = TrackerConfig {
-                association: kind,
+                association: isac_tracker::AssociationConfig::of_kind(kind),
                 ..TrackerConfig::baseline()
             };
             // One whole 24-CPI run per iteration; the throughput makes

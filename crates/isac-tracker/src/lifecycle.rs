@@ -359,21 +359,32 @@ pub(crate) fn yield_to_confirmed<const N: usize, const M: usize>(
     }
 }
 
+/// The parts [`absorb`] folds with.
+#[derive(Clone, Copy)]
+pub(crate) struct FoldParts<'a, const N: usize, const M: usize> {
+    pub updater: &'a dyn Updater<N, M>,
+    pub management: &'a Management,
+    pub confirmer: &'a dyn Confirmer<N>,
+}
+
 /// Fold one association into a track: the weighted mixture of the missed
 /// (prediction) and detection (EKF update) posteriors, reduced to one
 /// Gaussian. With no detection weight the posterior is left untouched. A
 /// confirmed track's miss while blind (and within the blind-coast cap) is
-/// recorded as excused.
+/// recorded as excused; the confirmer then decides the status.
 pub(crate) fn absorb<const N: usize, const M: usize, O: BistaticModel<N, M>>(
     track: &mut Track<N>,
     th: &TrackHypotheses<N, M>,
     a: &Association,
     model: &O,
     obs: &Observations<M>,
-    updater: &dyn Updater<N, M>,
-    mgmt: &Management,
-    confirmer: &dyn Confirmer<N>,
+    parts: FoldParts<'_, N, M>,
 ) {
+    let FoldParts {
+        updater,
+        management: mgmt,
+        confirmer,
+    } = parts;
     let mut components: Vec<(f64, GaussianState<N>)> = Vec::with_capacity(th.hypotheses.len());
     let mut detected = 0.0;
     let mut best: Option<(f64, usize)> = None;

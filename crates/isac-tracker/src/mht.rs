@@ -11,7 +11,7 @@ use crate::associate::mht::{Decision, Expansion, MhtConfig, TrackTree};
 use crate::associate::Association;
 use crate::hypothesis::Observations;
 use crate::hypothesis::{Hypothesis, TrackHypotheses};
-use crate::lifecycle::{absorb, Lifecycle};
+use crate::lifecycle::{absorb, FoldParts, Lifecycle};
 use crate::measurement::BistaticModel;
 use crate::multi::{MultiTargetTracker, TrackerStats};
 use crate::state::GaussianState;
@@ -268,9 +268,11 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> MhtTracker<N, M, O>
             &a,
             model,
             obs,
-            life.updater.as_ref(),
-            &life.management,
-            life.confirmer.as_ref(),
+            FoldParts {
+                updater: life.updater.as_ref(),
+                management: &life.management,
+                confirmer: life.confirmer.as_ref(),
+            },
         );
         life.counts.confirmed += u64::from(was != track.status);
         life.counts.not_positive_definite += u64::from(th.measurement_prediction.is_none());

@@ -6,7 +6,7 @@
 
 use crate::associate::DataAssociator;
 use crate::hypothesis::{Observations, TrackHypotheses};
-use crate::lifecycle::{absorb, yield_to_confirmed, Lifecycle};
+use crate::lifecycle::{absorb, yield_to_confirmed, FoldParts, Lifecycle};
 use crate::measurement::BistaticModel;
 use isac_types::{DetectionReport, TrackRecord};
 
@@ -94,9 +94,11 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> SingleScanTracker<N
                 a,
                 model,
                 obs,
-                life.updater.as_ref(),
-                &life.management,
-                life.confirmer.as_ref(),
+                FoldParts {
+                    updater: life.updater.as_ref(),
+                    management: &life.management,
+                    confirmer: life.confirmer.as_ref(),
+                },
             );
             life.counts.confirmed += u64::from(was != track.status);
             if was != track.status {
