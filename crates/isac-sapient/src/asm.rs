@@ -6,7 +6,7 @@
 
 use crate::frame::{self, FrameReader};
 use crate::ids::UlidGen;
-use crate::mapping::{self, envelope, AsmConfig, CpiBatch, Mapper};
+use crate::mapping::{self, envelope, AsmConfig, CpiBatch, Mapper, TimestampClock};
 use crate::proto::{sapient_message::Content, status_report, DetectionReport, SapientMessage};
 use isac_runtime::{RuntimeError, TrackSink};
 use isac_types::{PdCurve, TrackSet};
@@ -29,8 +29,13 @@ pub struct SapientStats {
     pub detection_reports: u64,
     /// StatusReports written (GOODBYE included).
     pub status_reports: u64,
-    /// Error messages received from the fusion node, plus rejections.
+    /// Error messages received from the fusion node (a C2's validation
+    /// rejections, read until the connection closes after GOODBYE), plus a
+    /// refused registration. Non-zero means the C2 did not take everything.
     pub errors: u64,
+    /// The first error the fusion node reported, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub first_error: Option<String>,
     /// Distinct object ids minted.
     pub object_ids: u64,
     /// DetectionReports produced but never sent (buffer overflow while
@@ -271,6 +276,22 @@ impl Asm {
         mapping::timestamp_from_unix(now)
     }
 
+    /// A message from the fusion node: Errors are counted.
+    fn incoming(&self, m: SapientMessage) {
+        match m.content {
+            Some(Content::Error(e)) => {
+                let text = e.error_message.join("; ");
+                tracing::warn!("sapient: fusion node reports an error: {text}");
+                self.stat(|s| {
+                    s.errors += 1;
+                    s.first_error.get_or_insert(text);
+                });
+            }
+            Some(c) => tracing::debug!("sapient: received {}", crate::content_name(&c)),
+            None => {}
+        }
+    }
+
     fn handle_cmd(&mut self, cmd: Option<Cmd>) {
         match cmd {
             Some(Cmd::Batch(b)) => self.buffer(b),
@@ -400,7 +421,11 @@ async fn send_status(
 /// Send everything buffered; on failure the unsent report stays buffered.
 async fn flush(asm: &mut Asm, sess: &mut Session) -> Result<(), String> {
     while let Some((ts, rep)) = asm.buf.pop_front() {
-        let msg = envelope(&asm.cfg.node_id, ts, Content::DetectionReport(rep.clone()));
+        let stamp = match asm.cfg.clock {
+            TimestampClock::Sensor => ts,
+            TimestampClock::Wall => asm.wall_stamp(),
+        };
+        let msg = envelope(&asm.cfg.node_id, stamp, Content::DetectionReport(rep.clone()));
         match frame::write_message(&mut sess.writer, &msg, asm.cfg.max_frame).await {
             Ok(_) => asm.stat(|s| s.detection_reports += 1),
             Err(frame::FrameError::Io(e)) => {
@@ -467,6 +492,7 @@ async fn run_asm(
                 );
                 asm.stat(|s| {
                     s.errors += 1;
+                    s.first_error.get_or_insert(reason.clone());
                     s.rejected = Some(reason);
                 });
                 // Stop sending: everything produced from here on is dropped.
@@ -511,6 +537,15 @@ async fn run_asm(
             if asm.finishing {
                 let _ = send_status(&mut asm, &mut sess, status_report::System::Goodbye).await;
                 let _ = sess.writer.shutdown().await;
+                // The C2's answers to the last messages (Errors refusing
+                // them) are still on their way: count them until it closes.
+                let drain = Duration::from_millis(asm.cfg.drain_ms);
+                let _ = timeout(drain, async {
+                    while let Some(Some(m)) = sess.incoming.recv().await {
+                        asm.incoming(m);
+                    }
+                })
+                .await;
                 sess.reader.abort();
                 break 'outer;
             }
@@ -523,14 +558,7 @@ async fn run_asm(
                     lost = send_status(&mut asm, &mut sess, status_report::System::Ok).await.err();
                 }
                 inc = sess.incoming.recv() => match inc {
-                    Some(Some(m)) => match m.content {
-                        Some(Content::Error(e)) => {
-                            tracing::warn!("sapient: fusion node reports an error: {}", e.error_message.join("; "));
-                            asm.stat(|s| s.errors += 1);
-                        }
-                        Some(c) => tracing::debug!("sapient: received {}", crate::content_name(&c)),
-                        None => {}
-                    },
+                    Some(Some(m)) => asm.incoming(m),
                     _ => lost = Some("fusion node closed the connection".into()),
                 },
             }

@@ -10,7 +10,9 @@
 
 use crate::proto::SapientMessage;
 use prost::Message;
+use std::time::Duration;
 use tokio::io::{AsyncRead, AsyncReadExt, AsyncWrite, AsyncWriteExt};
+use tokio::time::Instant;
 
 /// Default maximum payload size: 1 MiB (Apex's shipped `messageMaxSizeKb`).
 pub const DEFAULT_MAX_FRAME: usize = 1 << 20;
@@ -44,6 +46,21 @@ pub enum FrameError {
     /// Socket error.
     #[error("i/o: {0}")]
     Io(#[from] std::io::Error),
+    /// Nothing arrived between frames for the idle timeout.
+    #[error("idle timeout: nothing received for {idle_s} s")]
+    Idle {
+        /// The idle timeout in force, s.
+        idle_s: f64,
+    },
+    /// A frame was started but not completed within the frame timeout (a
+    /// slow or stalled sender).
+    #[error("frame timeout: {buffered} bytes of a frame in {frame_s} s, not a whole frame")]
+    Stalled {
+        /// Bytes of the partial frame.
+        buffered: usize,
+        /// The frame timeout in force, s.
+        frame_s: f64,
+    },
 }
 
 /// Is a whole frame at the front of `buf`? `Ok(Some(n))` with `n` the total
@@ -99,6 +116,8 @@ pub struct FrameReader<R> {
     inner: R,
     buf: Vec<u8>,
     max_frame: usize,
+    /// When the first byte of the frame being buffered arrived.
+    started: Option<Instant>,
 }
 
 impl<R: AsyncRead + Unpin> FrameReader<R> {
@@ -108,39 +127,100 @@ impl<R: AsyncRead + Unpin> FrameReader<R> {
             inner,
             buf: Vec::with_capacity(8 * 1024),
             max_frame,
+            started: None,
         }
+    }
+
+    /// Bytes of a partial frame buffered now.
+    pub fn buffered(&self) -> usize {
+        self.buf.len()
+    }
+
+    /// The next whole frame, like [`FrameReader::read_frame`], with two
+    /// deadlines: `idle` while nothing of a frame has arrived, and `frame`
+    /// from a frame's first byte to its last (so a sender trickling one
+    /// byte at a time is cut off). Cancel-safe: a partial frame and its
+    /// start time are kept across calls.
+    pub async fn read_frame_timed(
+        &mut self,
+        idle: Duration,
+        frame: Duration,
+    ) -> Result<Option<Vec<u8>>, FrameError> {
+        let idle_from = Instant::now();
+        loop {
+            if let Some(n) = check_frame(&self.buf, self.max_frame)? {
+                return Ok(Some(self.take(n)));
+            }
+            let deadline = match self.started {
+                Some(t0) => t0 + frame,
+                None => idle_from + idle,
+            };
+            match tokio::time::timeout_at(deadline, self.read_some()).await {
+                Ok(r) => {
+                    if !r? {
+                        return Ok(None);
+                    }
+                }
+                Err(_) if self.buf.is_empty() => {
+                    return Err(FrameError::Idle {
+                        idle_s: idle.as_secs_f64(),
+                    })
+                }
+                Err(_) => {
+                    return Err(FrameError::Stalled {
+                        buffered: self.buf.len(),
+                        frame_s: frame.as_secs_f64(),
+                    })
+                }
+            }
+        }
+    }
+
+    fn take(&mut self, n: usize) -> Vec<u8> {
+        let rest = self.buf.split_off(n);
+        self.started = (!rest.is_empty()).then(Instant::now);
+        std::mem::replace(&mut self.buf, rest)
+    }
+
+    /// One read of at most the rest of the current frame (or header), so the
+    /// buffer never holds more than one frame; `false` on a clean end of
+    /// stream between frames. Cancel-safe.
+    async fn read_some(&mut self) -> Result<bool, FrameError> {
+        let mut chunk = [0u8; 8 * 1024];
+        let want = if self.buf.len() < HEADER_LEN {
+            HEADER_LEN - self.buf.len()
+        } else {
+            let len =
+                u32::from_le_bytes([self.buf[0], self.buf[1], self.buf[2], self.buf[3]]) as usize;
+            HEADER_LEN + len - self.buf.len()
+        };
+        let want = want.min(chunk.len());
+        let n = self.inner.read(&mut chunk[..want]).await?;
+        if n == 0 {
+            if self.buf.is_empty() {
+                return Ok(false);
+            }
+            return Err(FrameError::Truncated {
+                buffered: self.buf.len(),
+            });
+        }
+        if self.buf.is_empty() {
+            self.started = Some(Instant::now());
+        }
+        self.buf.extend_from_slice(&chunk[..n]);
+        Ok(true)
     }
 
     /// The next whole frame (header included), `Ok(None)` on a clean end of
     /// stream between frames.
     pub async fn read_frame(&mut self) -> Result<Option<Vec<u8>>, FrameError> {
-        let mut chunk = [0u8; 8 * 1024];
         loop {
             if let Some(n) = check_frame(&self.buf, self.max_frame)? {
-                let rest = self.buf.split_off(n);
-                let frame = std::mem::replace(&mut self.buf, rest);
-                return Ok(Some(frame));
+                return Ok(Some(self.take(n)));
             }
-            // Read no further than the end of the current frame (or header),
-            // so the buffer never holds more than one frame.
-            let want = if self.buf.len() < HEADER_LEN {
-                HEADER_LEN - self.buf.len()
-            } else {
-                let len = u32::from_le_bytes([self.buf[0], self.buf[1], self.buf[2], self.buf[3]])
-                    as usize;
-                HEADER_LEN + len - self.buf.len()
-            };
-            let want = want.min(chunk.len());
-            let n = self.inner.read(&mut chunk[..want]).await?;
-            if n == 0 {
-                if self.buf.is_empty() {
-                    return Ok(None);
-                }
-                return Err(FrameError::Truncated {
-                    buffered: self.buf.len(),
-                });
+            if !self.read_some().await? {
+                return Ok(None);
             }
-            self.buf.extend_from_slice(&chunk[..n]);
         }
     }
 

@@ -3,7 +3,18 @@
 //! validates everything edge nodes send, answers RegistrationAck or Error,
 //! records the exact received bytes to a capture file and a decoded JSONL,
 //! and summarizes. [`check_capture`] re-reads a capture and re-validates it.
+//!
+//! Every connection is bounded in time: one silent between frames for
+//! `idle_timeout_s` is closed, and so is one whose frame takes longer than
+//! `frame_timeout_s` from its first byte to its last (a sender trickling a
+//! byte at a time). At the connection cap a new connection evicts the
+//! oldest connection that has not registered (a registered node is never
+//! evicted); only when every slot holds a registered node is the new one
+//! refused. Both are counted. What the summary keeps per closed connection
+//! is bounded (`max_closed_kept`); the counts are always exact.
 
+pub use crate::capture::check_capture;
+use crate::capture::Recorder;
 use crate::frame::{self, FrameError, FrameReader, HEADER_LEN};
 use crate::mapping::{envelope, timestamp_from_unix, unix_now};
 use crate::proto::{
@@ -13,14 +24,13 @@ use crate::validate::{check_message, check_schema, content_name, dynamic, NodeSt
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::future::Future;
-use std::io::{Read, Write};
 use std::net::SocketAddr;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 use tokio::net::{TcpListener, TcpStream};
-use tokio::sync::{oneshot, watch, Semaphore};
+use tokio::sync::{oneshot, watch};
 
 /// How the fusion node answers a registration it refuses by policy (a test
 /// hook standing in for a C2 that refuses the sensor).
@@ -39,7 +49,8 @@ pub enum RejectWith {
 pub struct FusionConfig {
     /// Maximum frame payload, bytes.
     pub max_frame: usize,
-    /// Simultaneous connections; more are accepted and closed at once.
+    /// Simultaneous connections. At the cap a new connection evicts the
+    /// oldest one that has not registered, or is refused if all have.
     pub max_connections: usize,
     /// Where to write the exact received bytes (`sapient.capture`).
     pub capture: Option<PathBuf>,
@@ -49,8 +60,14 @@ pub struct FusionConfig {
     pub reject: Option<RejectWith>,
     /// Validation errors kept in the summary (the count is always exact).
     pub max_errors_kept: usize,
-    /// A connection silent this long is closed, s.
+    /// Abnormal-close reasons kept in the summary (the count is exact).
+    pub max_closed_kept: usize,
+    /// A connection silent this long between frames is closed, s. An ASM
+    /// heartbeats every `status_interval_s` (1 s by default).
     pub idle_timeout_s: f64,
+    /// A frame (header and payload) must arrive within this long of its
+    /// first byte, s; a slower sender is closed.
+    pub frame_timeout_s: f64,
 }
 
 impl Default for FusionConfig {
@@ -62,8 +79,28 @@ impl Default for FusionConfig {
             jsonl: None,
             reject: None,
             max_errors_kept: 10_000,
-            idle_timeout_s: 3600.0,
+            max_closed_kept: 100,
+            idle_timeout_s: 10.0,
+            frame_timeout_s: 5.0,
         }
+    }
+}
+
+impl FusionConfig {
+    /// Check the settings (timeouts positive and finite, a cap of at least 1).
+    pub fn validate(&self) -> Result<(), String> {
+        for (name, v) in [
+            ("idle_timeout_s", self.idle_timeout_s),
+            ("frame_timeout_s", self.frame_timeout_s),
+        ] {
+            if !(v > 0.0 && v <= 1e6) {
+                return Err(format!("{name} must be in (0, 1e6] s, got {v}"));
+            }
+        }
+        if self.max_connections == 0 || self.max_frame == 0 {
+            return Err("max_connections and max_frame must be > 0".into());
+        }
+        Ok(())
     }
 }
 
@@ -80,6 +117,10 @@ pub struct ValidationError {
     pub message_type: Option<String>,
     /// What is wrong, field path first.
     pub error: String,
+}
+
+fn is_zero(n: &u64) -> bool {
+    *n == 0
 }
 
 /// What the fusion node saw.
@@ -103,12 +144,29 @@ pub struct FusionSummary {
     pub node_ids: BTreeSet<String>,
     /// Connections accepted.
     pub connections: u64,
-    /// Connections refused at the cap.
+    /// Connections refused at the cap (every slot held a registered node).
     pub refused_connections: u64,
     /// Connections closed because the same node id registered on a newer one.
     pub superseded: u64,
-    /// Why connections were closed abnormally (framing errors and the like).
+    /// Why connections were closed abnormally (the first `max_closed_kept`).
     pub closed: Vec<String>,
+    /// Connections closed abnormally (exact; `closed` keeps the first few).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub closed_count: u64,
+    /// Abnormal closes by kind: `idle_timeout`, `frame_timeout`, `framing`,
+    /// `io`, `superseded`, `evicted`, `undecodable`, `reply_failed`.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub closed_by_kind: BTreeMap<String, u64>,
+    /// Unregistered connections closed to make room at the cap.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub evicted_connections: u64,
+    /// Failed writes to the capture or JSONL (a full disk); the frame was
+    /// still validated and answered.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub write_errors: u64,
+    /// The first write error, naming the file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub first_write_error: Option<String>,
     /// Total validation errors.
     pub validation_error_count: u64,
     /// The validation errors (the first `max_errors_kept`).
@@ -116,14 +174,14 @@ pub struct FusionSummary {
 }
 
 impl FusionSummary {
-    fn error(&mut self, keep: usize, e: ValidationError) {
+    pub(crate) fn error(&mut self, keep: usize, e: ValidationError) {
         self.validation_error_count += 1;
         if self.validation_errors.len() < keep {
             self.validation_errors.push(e);
         }
     }
 
-    fn count(&mut self, msg: &SapientMessage) {
+    pub(crate) fn count(&mut self, msg: &SapientMessage) {
         let ty = msg.content.as_ref().map(content_name).unwrap_or("none");
         *self.messages_by_type.entry(ty.to_string()).or_default() += 1;
         if let Some(Content::DetectionReport(d)) = &msg.content {
@@ -133,58 +191,65 @@ impl FusionSummary {
             }
         }
     }
-}
 
-struct Recorder {
-    capture: Option<std::io::BufWriter<std::fs::File>>,
-    jsonl: Option<std::io::BufWriter<std::fs::File>>,
-}
-
-impl Recorder {
-    fn open(cfg: &FusionConfig) -> std::io::Result<Recorder> {
-        let open = |p: &Option<PathBuf>| -> std::io::Result<_> {
-            p.as_ref()
-                .map(|p| std::fs::File::create(p).map(std::io::BufWriter::new))
-                .transpose()
-        };
-        Ok(Recorder {
-            capture: open(&cfg.capture)?,
-            jsonl: open(&cfg.jsonl)?,
-        })
+    fn closed(&mut self, keep: usize, kind: &str, why: String) {
+        self.closed_count += 1;
+        *self.closed_by_kind.entry(kind.to_string()).or_default() += 1;
+        if self.closed.len() < keep {
+            self.closed.push(why);
+        }
     }
+}
 
-    fn record(&mut self, raw: &[u8], line: serde_json::Value) {
-        if let Some(c) = &mut self.capture {
-            if let Err(e) = c.write_all(raw) {
-                tracing::error!("fusion: capture write failed: {e}");
+/// Why a connection is told to close from outside its task.
+#[derive(Debug, Clone, Copy)]
+enum Kill {
+    Superseded,
+    Evicted,
+}
+
+/// One open connection.
+struct Conn {
+    registered: bool,
+    kill: Option<oneshot::Sender<Kill>>,
+}
+
+/// The open connections (at most `max_connections`) and which connection
+/// each registered node id is on.
+#[derive(Default)]
+struct Table {
+    conns: BTreeMap<u64, Conn>,
+    nodes: HashMap<String, u64>,
+}
+
+impl Table {
+    /// Make room for one more connection: `Ok(evicted)` or `Err(())` when
+    /// every slot holds a registered node.
+    fn admit(&mut self, cap: usize) -> Result<bool, ()> {
+        if self.conns.len() < cap.max(1) {
+            return Ok(false);
+        }
+        let oldest = self
+            .conns
+            .iter()
+            .find(|(_, c)| !c.registered)
+            .map(|(id, _)| *id)
+            .ok_or(())?;
+        if let Some(mut c) = self.conns.remove(&oldest) {
+            if let Some(k) = c.kill.take() {
+                let _ = k.send(Kill::Evicted);
             }
         }
-        if let Some(j) = &mut self.jsonl {
-            if let Err(e) = writeln!(j, "{line}") {
-                tracing::error!("fusion: jsonl write failed: {e}");
-            }
-        }
-    }
-
-    fn flush(&mut self) {
-        if let Some(c) = &mut self.capture {
-            let _ = c.flush();
-        }
-        if let Some(j) = &mut self.jsonl {
-            let _ = j.flush();
-        }
+        Ok(true)
     }
 }
-
-/// node id -> (connection, how to close it)
-type NodeRegistry = HashMap<String, (u64, Option<oneshot::Sender<()>>)>;
 
 struct Shared {
     cfg: FusionConfig,
     summary: Mutex<FusionSummary>,
     recorder: Mutex<Recorder>,
     frame_index: AtomicU64,
-    nodes: Mutex<NodeRegistry>,
+    table: Mutex<Table>,
 }
 
 /// A running view of the summary (clone it from another task).
@@ -195,6 +260,16 @@ impl SummaryHandle {
     /// The summary so far.
     pub fn get(&self) -> FusionSummary {
         self.0.summary.lock().expect("summary").clone()
+    }
+
+    /// Connections open now (at most `max_connections`).
+    pub fn open_connections(&self) -> usize {
+        self.0.table.lock().expect("table").conns.len()
+    }
+
+    /// Node ids registered on an open connection now.
+    pub fn registered_nodes(&self) -> usize {
+        self.0.table.lock().expect("table").nodes.len()
     }
 }
 
@@ -207,8 +282,10 @@ pub struct FusionNode {
 impl FusionNode {
     /// Bind `addr` (port 0 for any) and open the capture files.
     pub async fn bind(addr: &str, cfg: FusionConfig) -> std::io::Result<FusionNode> {
+        cfg.validate()
+            .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidInput, e))?;
         let listener = TcpListener::bind(addr).await?;
-        let recorder = Recorder::open(&cfg)?;
+        let recorder = Recorder::open(cfg.capture.as_ref(), cfg.jsonl.as_ref())?;
         Ok(FusionNode {
             listener,
             shared: Arc::new(Shared {
@@ -216,7 +293,7 @@ impl FusionNode {
                 summary: Mutex::new(FusionSummary::default()),
                 recorder: Mutex::new(recorder),
                 frame_index: AtomicU64::new(0),
-                nodes: Mutex::new(HashMap::new()),
+                table: Mutex::new(Table::default()),
             }),
         })
     }
@@ -231,11 +308,11 @@ impl FusionNode {
         SummaryHandle(self.shared.clone())
     }
 
-    /// Serve until `shutdown` resolves; then close every connection, flush
-    /// the files and return the summary.
+    /// Serve until `shutdown` resolves; then close every connection (each
+    /// still reads what is in flight for up to a second) and return the
+    /// summary. The files are flushed after every frame.
     pub async fn run(self, shutdown: impl Future<Output = ()>) -> FusionSummary {
         let (stop_tx, stop_rx) = watch::channel(false);
-        let permits = Arc::new(Semaphore::new(self.shared.cfg.max_connections.max(1)));
         let mut tasks = tokio::task::JoinSet::new();
         let mut conn_id = 0u64;
         tokio::pin!(shutdown);
@@ -251,20 +328,34 @@ impl FusionNode {
                             continue;
                         }
                     };
-                    match permits.clone().try_acquire_owned() {
-                        Ok(permit) => {
+                    let (kill_tx, kill_rx) = oneshot::channel();
+                    let admitted = {
+                        let mut t = self.shared.table.lock().expect("table");
+                        let a = t.admit(self.shared.cfg.max_connections);
+                        if a.is_ok() {
                             conn_id += 1;
-                            self.shared.summary.lock().expect("summary").connections += 1;
+                            t.conns.insert(conn_id, Conn { registered: false, kill: Some(kill_tx) });
+                        }
+                        a
+                    };
+                    match admitted {
+                        Ok(evicted) => {
+                            let mut s = self.shared.summary.lock().expect("summary");
+                            s.connections += 1;
+                            if evicted {
+                                s.evicted_connections += 1;
+                            }
+                            drop(s);
                             let shared = self.shared.clone();
                             let stop = stop_rx.clone();
                             let id = conn_id;
                             tasks.spawn(async move {
-                                serve(id, stream, peer, shared, stop).await;
-                                drop(permit);
+                                serve(id, stream, peer, shared.clone(), stop, kill_rx).await;
+                                forget(&shared, id);
                             });
                         }
-                        Err(_) => {
-                            tracing::warn!("fusion: connection from {peer} refused: at the cap");
+                        Err(()) => {
+                            tracing::warn!("fusion: connection from {peer} refused: every slot holds a registered node");
                             self.shared.summary.lock().expect("summary").refused_connections += 1;
                             drop(stream);
                         }
@@ -281,10 +372,16 @@ impl FusionNode {
         {
             tasks.abort_all();
         }
-        self.shared.recorder.lock().expect("recorder").flush();
         let s = self.shared.summary.lock().expect("summary").clone();
         s
     }
+}
+
+/// Drop a finished connection from the table (and its node, if still ours).
+fn forget(shared: &Shared, conn: u64) {
+    let mut t = shared.table.lock().expect("table");
+    t.conns.remove(&conn);
+    t.nodes.retain(|_, c| *c != conn);
 }
 
 fn reply_error(node: &str, packet: &[u8], reasons: Vec<String>) -> SapientMessage {
@@ -304,59 +401,73 @@ fn fusion_id() -> &'static str {
     ID.get_or_init(crate::ids::new_node_id)
 }
 
+/// How a connection ended abnormally: a kind for the counters and the text.
+type Closed = (&'static str, String);
+
+fn framing_kind(e: &FrameError) -> &'static str {
+    match e {
+        FrameError::Idle { .. } => "idle_timeout",
+        FrameError::Stalled { .. } => "frame_timeout",
+        FrameError::Io(_) => "io",
+        _ => "framing",
+    }
+}
+
 async fn serve(
     conn: u64,
     stream: TcpStream,
     peer: SocketAddr,
     shared: Arc<Shared>,
     mut stop: watch::Receiver<bool>,
+    mut kill: oneshot::Receiver<Kill>,
 ) {
     let _ = stream.set_nodelay(true);
     let (rd, mut wr) = stream.into_split();
     let mut reader = FrameReader::new(rd, shared.cfg.max_frame);
     let mut state = NodeState::default();
-    let (sup_tx, mut sup_rx) = oneshot::channel::<()>();
-    let mut sup_tx = Some(sup_tx);
-    let idle = Duration::from_secs_f64(shared.cfg.idle_timeout_s.max(0.001));
+    let idle = Duration::from_secs_f64(shared.cfg.idle_timeout_s);
+    let frame_timeout = Duration::from_secs_f64(shared.cfg.frame_timeout_s);
     let keep = shared.cfg.max_errors_kept;
-    let close = |why: String| {
-        tracing::warn!("fusion: closing connection {conn} from {peer}: {why}");
-        shared
-            .summary
-            .lock()
-            .expect("summary")
-            .closed
-            .push(format!("conn {conn} ({peer}): {why}"));
-    };
     // On shutdown, frames already on their way are still read until the
     // peer is quiet for a moment, so a stop right after the edge node's last
     // write loses nothing.
     let mut stopping: Option<tokio::time::Instant> = None;
-    let reason: Option<String> = loop {
+    let mut kill_open = true;
+    let reason: Option<Closed> = loop {
         let wait = match stopping {
             Some(deadline) => deadline
                 .saturating_duration_since(tokio::time::Instant::now())
                 .min(Duration::from_millis(100)),
-            None => idle,
+            None => idle + frame_timeout,
         };
         let next = tokio::select! {
-            r = tokio::time::timeout(wait, reader.read_frame()) => r,
+            r = tokio::time::timeout(wait, reader.read_frame_timed(idle, frame_timeout)) => r,
             _ = stop.changed(), if stopping.is_none() => {
                 stopping = Some(tokio::time::Instant::now() + Duration::from_secs(1));
                 continue;
             }
-            _ = &mut sup_rx => {
-                shared.summary.lock().expect("summary").superseded += 1;
-                break Some("superseded: the same node id registered on a newer connection".into());
-            }
+            k = &mut kill, if kill_open => match k {
+                Ok(Kill::Superseded) => {
+                    shared.summary.lock().expect("summary").superseded += 1;
+                    break Some(("superseded", "superseded: the same node id registered on a newer connection".into()));
+                }
+                Ok(Kill::Evicted) => break Some(("evicted", "evicted: the oldest unregistered connection, to make room at the cap".into())),
+                // The table let go of this connection's entry: nothing to wait for.
+                Err(_) => {
+                    kill_open = false;
+                    continue;
+                }
+            },
         };
         let raw = match next {
             Err(_) if stopping.is_some() => break None,
-            Err(_) => break Some("idle timeout".into()),
+            Err(_) => break Some(("idle_timeout", "idle timeout".into())),
             Ok(Ok(Some(raw))) => raw,
             Ok(Ok(None)) => break None,
+            Ok(Err(_)) if stopping.is_some() => break None,
             Ok(Err(e)) => {
-                if !matches!(e, FrameError::Io(_)) {
+                let kind = framing_kind(&e);
+                if kind == "framing" {
                     shared.summary.lock().expect("summary").error(
                         keep,
                         ValidationError {
@@ -368,7 +479,7 @@ async fn serve(
                         },
                     );
                 }
-                break Some(e.to_string());
+                break Some((kind, e.to_string()));
             }
         };
         let idx = shared.frame_index.fetch_add(1, Ordering::SeqCst);
@@ -407,17 +518,17 @@ async fn serve(
                     s.registrations_accepted += 1;
                     s.node_ids.insert(node.clone());
                     drop(s);
-                    let mut nodes = shared.nodes.lock().expect("nodes");
-                    if let Some((old, tx)) = nodes.get_mut(&node) {
-                        if *old != conn {
-                            if let Some(tx) = tx.take() {
-                                tracing::warn!("fusion: node {node} re-registered on connection {conn}; closing connection {old}");
-                                let _ = tx.send(());
+                    let mut t = shared.table.lock().expect("table");
+                    if let Some(old) = t.nodes.insert(node.clone(), conn) {
+                        if old != conn {
+                            tracing::warn!("fusion: node {node} re-registered on connection {conn}; closing connection {old}");
+                            if let Some(k) = t.conns.get_mut(&old).and_then(|c| c.kill.take()) {
+                                let _ = k.send(Kill::Superseded);
                             }
                         }
                     }
-                    if nodes.get(&node).map(|(c, _)| *c) != Some(conn) {
-                        nodes.insert(node.clone(), (conn, sup_tx.take()));
+                    if let Some(c) = t.conns.get_mut(&conn) {
+                        c.registered = true;
                     }
                 } else {
                     shared
@@ -446,7 +557,7 @@ async fn serve(
             }
         } else {
             reply = Some(reply_error(fusion_id(), payload, all.clone()));
-            close_after = Some(format!("undecodable payload: {}", all.join("; ")));
+            close_after = Some(("undecodable", format!("undecodable payload: {}", all.join("; "))));
         }
         {
             let mut s = shared.summary.lock().expect("summary");
@@ -481,118 +592,34 @@ async fn serve(
             "errors": all,
             "message": json,
         });
-        shared.recorder.lock().expect("recorder").record(&raw, line);
+        let write_errs = shared.recorder.lock().expect("recorder").record(&raw, &line);
+        if !write_errs.is_empty() {
+            let mut s = shared.summary.lock().expect("summary");
+            for e in write_errs {
+                if s.write_errors == 0 {
+                    tracing::error!("fusion: {e} (further write errors are counted)");
+                    s.first_write_error = Some(e);
+                }
+                s.write_errors += 1;
+            }
+        }
         if let Some(r) = reply {
             if let Err(e) = frame::write_message(&mut wr, &r, shared.cfg.max_frame).await {
-                break Some(format!("reply failed: {e}"));
+                break Some(("reply_failed", format!("reply failed: {e}")));
             }
         }
         if let Some(why) = close_after {
             break Some(why);
         }
     };
-    if let Some(why) = reason {
-        close(why);
+    if let Some((kind, why)) = reason {
+        tracing::warn!("fusion: closing connection {conn} from {peer}: {why}");
+        shared.summary.lock().expect("summary").closed(
+            shared.cfg.max_closed_kept,
+            kind,
+            format!("conn {conn} ({peer}): {why}"),
+        );
     }
-    // Forget this connection's node registration if it is still ours.
-    if let Some(node) = &state.node_id {
-        let mut nodes = shared.nodes.lock().expect("nodes");
-        if nodes.get(node).map(|(c, _)| *c) == Some(conn) {
-            nodes.remove(node);
-        }
-    }
-}
-
-/// Re-read a capture file and re-validate every frame (order rules keyed by
-/// node id, every valid registration taken as accepted).
-pub fn check_capture(path: &Path, max_frame: usize) -> std::io::Result<FusionSummary> {
-    let mut f = std::io::BufReader::new(std::fs::File::open(path)?);
-    let mut summary = FusionSummary::default();
-    let mut states: HashMap<String, NodeState> = HashMap::new();
-    let keep = usize::MAX;
-    let mut idx = 0u64;
-    loop {
-        let mut hdr = [0u8; HEADER_LEN];
-        let mut got = 0;
-        while got < HEADER_LEN {
-            let n = f.read(&mut hdr[got..])?;
-            if n == 0 {
-                break;
-            }
-            got += n;
-        }
-        if got == 0 {
-            break;
-        }
-        let bad = |summary: &mut FusionSummary, e: String| {
-            summary.error(
-                keep,
-                ValidationError {
-                    frame: Some(idx),
-                    conn: 0,
-                    node_id: None,
-                    message_type: None,
-                    error: e,
-                },
-            )
-        };
-        if got < HEADER_LEN {
-            bad(
-                &mut summary,
-                format!("framing: truncated header ({got} bytes)"),
-            );
-            break;
-        }
-        let len = match frame::check_frame(&hdr, max_frame) {
-            Err(e) => {
-                bad(&mut summary, format!("framing: {e}"));
-                break;
-            }
-            Ok(_) => u32::from_le_bytes(hdr) as usize,
-        };
-        let mut raw = hdr.to_vec();
-        raw.resize(HEADER_LEN + len, 0);
-        if let Err(e) = f.read_exact(&mut raw[HEADER_LEN..]) {
-            bad(&mut summary, format!("framing: truncated payload: {e}"));
-            break;
-        }
-        summary.frames += 1;
-        summary.bytes += raw.len() as u64;
-        match frame::decode_frame(&raw) {
-            Err(e) => bad(&mut summary, format!("payload: {e}")),
-            Ok(m) => {
-                let mut errs = check_schema(&raw[HEADER_LEN..]);
-                errs.extend(check_message(&m));
-                let node = m.node_id.clone().unwrap_or_default();
-                let st = states.entry(node.clone()).or_default();
-                let ok = errs.is_empty();
-                errs.extend(st.check_order(&m, ok, true));
-                if let Some(Content::Registration(_)) = &m.content {
-                    if errs.is_empty() {
-                        summary.registrations_accepted += 1;
-                        summary.node_ids.insert(node.clone());
-                    } else {
-                        summary.registrations_rejected += 1;
-                    }
-                }
-                summary.count(&m);
-                for e in errs {
-                    summary.error(
-                        keep,
-                        ValidationError {
-                            frame: Some(idx),
-                            conn: 0,
-                            node_id: m.node_id.clone(),
-                            message_type: m.content.as_ref().map(|c| content_name(c).to_string()),
-                            error: e,
-                        },
-                    );
-                }
-            }
-        }
-        idx += 1;
-    }
-    Ok(summary)
 }
 
 /// A fusion node running on a thread of its own (for a synchronous caller
@@ -666,22 +693,60 @@ impl Drop for RunningFusion {
     }
 }
 
-/// Run a fusion node on `addr` until Ctrl-C; the summary (for `isac c2`).
-pub fn run_until_ctrl_c(
+/// The signal that stopped [`run_until_signal`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StopSignal {
+    /// SIGINT (Ctrl-C).
+    Interrupt,
+    /// SIGTERM.
+    Terminate,
+}
+
+impl StopSignal {
+    /// The conventional exit status of a process ended by it: 130 or 143.
+    pub fn exit_code(self) -> i32 {
+        match self {
+            StopSignal::Interrupt => 130,
+            StopSignal::Terminate => 143,
+        }
+    }
+}
+
+/// Run a fusion node on `addr` until SIGINT or SIGTERM (for `isac c2`):
+/// the summary and which signal ended it. The handlers are installed
+/// before `on_bound` is called.
+pub fn run_until_signal(
     addr: &str,
     cfg: FusionConfig,
     on_bound: impl FnOnce(SocketAddr),
-) -> std::io::Result<FusionSummary> {
+) -> std::io::Result<(FusionSummary, StopSignal)> {
     let rt = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()?;
     rt.block_on(async {
         let node = FusionNode::bind(addr, cfg).await?;
-        on_bound(node.local_addr());
-        Ok(node
-            .run(async {
+        #[cfg(unix)]
+        let (mut int, mut term) = {
+            use tokio::signal::unix::{signal, SignalKind};
+            (signal(SignalKind::interrupt())?, signal(SignalKind::terminate())?)
+        };
+        let got = Arc::new(Mutex::new(StopSignal::Interrupt));
+        let seen = got.clone();
+        let stopped = async move {
+            #[cfg(unix)]
+            tokio::select! {
+                _ = int.recv() => {}
+                _ = term.recv() => *seen.lock().expect("signal") = StopSignal::Terminate,
+            }
+            #[cfg(not(unix))]
+            {
                 let _ = tokio::signal::ctrl_c().await;
-            })
-            .await)
+                drop(seen);
+            }
+        };
+        on_bound(node.local_addr());
+        let summary = node.run(stopped).await;
+        let sig = *got.lock().expect("signal");
+        Ok((summary, sig))
     })
 }

@@ -16,6 +16,7 @@
 #![deny(missing_docs)]
 
 pub mod asm;
+pub mod capture;
 pub mod frame;
 pub mod fusion;
 pub mod geo;
@@ -28,9 +29,9 @@ pub use sapient_rs::bsi_flex_335_v2_0 as proto;
 
 pub use asm::{AsmOutcome, SapientExporter, SapientLive, SapientStats};
 pub use fusion::{
-    check_capture, run_until_ctrl_c, FusionConfig, FusionNode, FusionSummary, RejectWith,
-    RunningFusion, SummaryHandle, ValidationError,
+    check_capture, run_until_signal, FusionConfig, FusionNode, FusionSummary, RejectWith,
+    RunningFusion, StopSignal, SummaryHandle, ValidationError,
 };
 pub use geo::Geodetic;
-pub use mapping::{AsmConfig, Mapper, ICD_VERSION};
+pub use mapping::{AsmConfig, Mapper, TimestampClock, ICD_VERSION};
 pub use validate::content_name;

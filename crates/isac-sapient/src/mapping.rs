@@ -22,6 +22,29 @@ pub const MODE_NAME: &str = "default";
 /// The status-report entry type that carries the dropped-report count.
 pub const DROPPED_STATUS_TYPE: &str = "dropped_reports";
 
+/// The `track_info` type that carries a report's sensor time under the
+/// wall clock ([`TimestampClock::Wall`]).
+pub const SENSOR_TIME_TYPE: &str = "sensor_time";
+
+/// Which clock stamps the envelope (`SapientMessage.timestamp`) of a
+/// DetectionReport. Registration and StatusReport envelopes are always
+/// stamped with the wall clock at send time.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TimestampClock {
+    /// The CPI's measurement time (`epoch_unix_s` + sensor time). Exact for
+    /// a paced run; an unpaced run runs ahead of real time, so a C2 that
+    /// checks message timestamps against its clock (Apex strict mode:
+    /// within 100 ms) refuses the reports. The embedded node's default.
+    #[default]
+    Sensor,
+    /// The wall clock when the message is written to the socket (never
+    /// going backwards); the CPI's measurement time is kept in the report as
+    /// `track_info` entry `sensor_time` (Unix seconds, UTC, nanosecond
+    /// digits), declared in the Registration. For an external C2.
+    Wall,
+}
+
 /// The sensor-side configuration of the ASM.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -65,12 +88,18 @@ pub struct AsmConfig {
     pub ack_timeout_ms: u64,
     /// How long `finish` may take to flush and say GOODBYE, ms.
     pub finish_timeout_ms: u64,
+    /// After GOODBYE, how long to keep reading the fusion node's answers
+    /// (Errors are counted) before closing, ms; the embedded node closes at
+    /// once.
+    pub drain_ms: u64,
     /// Maximum frame payload, bytes.
     pub max_frame: usize,
     /// UTC (Unix seconds) of sensor time 0. `None`: the first CPI is stamped
     /// with the wall clock at which it is published and later ones follow the
     /// sensor timeline from there.
     pub epoch_unix_s: Option<f64>,
+    /// Which clock stamps DetectionReport envelopes.
+    pub clock: TimestampClock,
 }
 
 impl Default for AsmConfig {
@@ -94,8 +123,10 @@ impl Default for AsmConfig {
             reconnect_max_ms: 5_000,
             ack_timeout_ms: 5_000,
             finish_timeout_ms: 5_000,
+            drain_ms: 1_000,
             max_frame: crate::frame::DEFAULT_MAX_FRAME,
             epoch_unix_s: None,
+            clock: TimestampClock::Sensor,
         }
     }
 }
@@ -210,10 +241,16 @@ pub fn registration(cfg: &AsmConfig) -> Registration {
         } else {
             range_bearing_location_type()
         }),
-        detection_report: vec![
-            track_field("altitude_source", "measured|withheld|prior"),
-            track_field("coasted", "bool"),
-        ],
+        detection_report: {
+            let mut v = vec![
+                track_field("altitude_source", "measured|withheld|prior"),
+                track_field("coasted", "bool"),
+            ];
+            if cfg.clock == TimestampClock::Wall {
+                v.push(track_field(SENSOR_TIME_TYPE, "s since the Unix epoch, UTC"));
+            }
+            v
+        },
         velocity_type: Some(VelocityType {
             velocity_units_oneof: Some(velocity_type::VelocityUnitsOneof::EnuVelocityUnits(
                 EnuVelocityUnits {
@@ -495,7 +532,15 @@ impl Mapper {
             }
             let object_id = st.object_id.clone().expect("set above");
             let report_id = self.ids.next_string();
-            reports.push(self.report(rec, report_id, object_id, first_record));
+            let mut r = self.report(rec, report_id, object_id, first_record);
+            if self.cfg.clock == TimestampClock::Wall {
+                r.track_info.push(detection_report::TrackObjectInfo {
+                    r#type: s(SENSOR_TIME_TYPE),
+                    value: Some(format!("{}.{:09}", timestamp.seconds, timestamp.nanos)),
+                    error: None,
+                });
+            }
+            reports.push(r);
         }
         CpiBatch {
             cpi: set.cpi,
