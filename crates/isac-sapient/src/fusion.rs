@@ -750,3 +750,33 @@ pub fn run_until_signal(
         Ok((summary, sig))
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_cap_evicts_the_oldest_unregistered_and_refuses_when_all_registered() {
+        let mut t = Table::default();
+        let mut kills = Vec::new();
+        for id in 1..=3 {
+            let (tx, rx) = oneshot::channel();
+            kills.push(rx);
+            t.conns.insert(
+                id,
+                Conn {
+                    registered: id == 1,
+                    kill: Some(tx),
+                },
+            );
+        }
+        assert_eq!(t.admit(4), Ok(false));
+        // Full: connection 2 is the oldest that has not registered.
+        assert_eq!(t.admit(3), Ok(true));
+        assert!(!t.conns.contains_key(&2) && t.conns.len() == 2);
+        assert!(matches!(kills[1].try_recv(), Ok(Kill::Evicted)));
+        t.conns.get_mut(&3).unwrap().registered = true;
+        assert_eq!(t.admit(2), Err(()));
+        assert_eq!(t.conns.len(), 2);
+    }
+}
