@@ -87,7 +87,8 @@ pub fn c2(a: C2Args) -> Result<()> {
         max_connections: a.max_connections,
         ..FusionConfig::default()
     };
-    cfg.validate().map_err(|e| anyhow::anyhow!("isac c2: {e}"))?;
+    cfg.validate()
+        .map_err(|e| anyhow::anyhow!("isac c2: {e}"))?;
     let (summary, signal) = run_until_signal(&a.listen, cfg, |addr| {
         eprintln!("fusion node listening on {addr} (Ctrl-C or SIGTERM to stop)")
     })

@@ -14,12 +14,14 @@
 //! ([`HubStats::dropped_slow`]).
 #![deny(missing_docs)]
 
+pub mod accept;
 pub mod frame;
 pub mod hub;
 pub mod live;
 pub mod server;
 pub mod view;
 
+pub use accept::{ServerLimits, ServerStats};
 pub use hub::{Hub, HubStats};
 pub use live::LiveObserver;
 pub use server::Dashboard;
@@ -42,6 +44,15 @@ pub fn live_hub() -> Arc<Hub> {
 /// Serve the finished run directory `dir` on `addr`: the scene, every
 /// metric row, the last CPI's frame, and `/api/frame/{cpi}` for the rest.
 pub fn serve_run_dir(dir: &std::path::Path, addr: SocketAddr) -> Result<Dashboard> {
+    serve_run_dir_with_limits(dir, addr, ServerLimits::default())
+}
+
+/// [`serve_run_dir`] with explicit server bounds.
+pub fn serve_run_dir_with_limits(
+    dir: &std::path::Path,
+    addr: SocketAddr,
+    limits: ServerLimits,
+) -> Result<Dashboard> {
     let view = Arc::new(RunView::load(dir)?);
     let history = view.history();
     let hub = Hub::new(CLIENT_QUEUE, history.len());
@@ -57,7 +68,7 @@ pub fn serve_run_dir(dir: &std::path::Path, addr: SocketAddr) -> Result<Dashboar
     }
     hub.publish_frame(&json, final_row);
     hub.finish(&serde_json::json!({ "dir": dir.display().to_string() }).to_string());
-    Dashboard::start(addr, hub, Some(view))
+    Dashboard::start_with_limits(addr, hub, Some(view), limits)
 }
 
 /// Block until Ctrl-C (SIGINT).

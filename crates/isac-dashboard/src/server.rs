@@ -10,7 +10,12 @@
 //! | `/api/state` | the last frame JSON |
 //! | `/api/stats` | the hub's counters (clients, slow clients dropped, ...) |
 //! | `/api/frame/{cpi}` | a finished run's frame of one CPI, with its map |
+//! | `/api/server` | the server's counters (connections, refusals, frame pool) |
+//!
+//! Connections and frame computations are bounded ([`ServerLimits`]; see
+//! [`crate::accept`]).
 
+use crate::accept::{Guard, ServerLimits, ServerStats};
 use crate::hub::Hub;
 use crate::view::RunView;
 use anyhow::{Context, Result};
@@ -31,12 +36,14 @@ const APP_JS: &str = include_str!("../assets/app.js");
 struct AppState {
     hub: Arc<Hub>,
     view: Option<Arc<RunView>>,
+    guard: Arc<Guard>,
 }
 
 /// A running dashboard server; [`Dashboard::stop`] (or drop) ends it.
 pub struct Dashboard {
     addr: SocketAddr,
     hub: Arc<Hub>,
+    guard: Arc<Guard>,
     stop: Option<tokio::sync::oneshot::Sender<()>>,
     thread: Option<std::thread::JoinHandle<()>>,
 }
@@ -46,6 +53,19 @@ impl Dashboard {
     /// (port 0 for any free port). Non-loopback addresses are served but
     /// warned about: the dashboard has no authentication.
     pub fn start(addr: SocketAddr, hub: Arc<Hub>, view: Option<Arc<RunView>>) -> Result<Dashboard> {
+        Dashboard::start_with_limits(addr, hub, view, ServerLimits::default())
+    }
+
+    /// [`Dashboard::start`] with explicit bounds.
+    pub fn start_with_limits(
+        addr: SocketAddr,
+        hub: Arc<Hub>,
+        view: Option<Arc<RunView>>,
+        limits: ServerLimits,
+    ) -> Result<Dashboard> {
+        limits
+            .validate()
+            .map_err(|e| anyhow::anyhow!("dashboard: {e}"))?;
         if !addr.ip().is_loopback() {
             tracing::warn!(%addr, "dashboard: serving beyond loopback, without authentication");
         }
@@ -53,15 +73,20 @@ impl Dashboard {
             std::net::TcpListener::bind(addr).with_context(|| format!("dashboard: bind {addr}"))?;
         std_listener.set_nonblocking(true)?;
         let local = std_listener.local_addr()?;
+        // Blocking threads are only the frame pool's (plus one spare).
         let rt = tokio::runtime::Builder::new_current_thread()
             .enable_all()
+            .max_blocking_threads(limits.frame_workers + 1)
             .build()
             .context("dashboard runtime")?;
+        let guard = Arc::new(Guard::new(limits));
         let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
         let state = Arc::new(AppState {
             hub: hub.clone(),
             view,
+            guard: guard.clone(),
         });
+        let serve_guard = guard.clone();
         let thread = std::thread::Builder::new()
             .name("dashboard".into())
             .spawn(move || {
@@ -75,11 +100,7 @@ impl Dashboard {
                     };
                     let app = router(state);
                     tokio::select! {
-                        r = axum::serve(listener, app) => {
-                            if let Err(e) = r {
-                                tracing::error!("dashboard: server: {e}");
-                            }
-                        }
+                        _ = crate::accept::serve(listener, app, serve_guard) => {}
                         _ = stop_rx => {}
                     }
                 });
@@ -90,6 +111,7 @@ impl Dashboard {
         Ok(Dashboard {
             addr: local,
             hub,
+            guard,
             stop: Some(stop_tx),
             thread: Some(thread),
         })
@@ -103,6 +125,11 @@ impl Dashboard {
     /// The hub it serves.
     pub fn hub(&self) -> &Arc<Hub> {
         &self.hub
+    }
+
+    /// The server's counters (connections, refusals, the frame pool).
+    pub fn server_stats(&self) -> ServerStats {
+        self.guard.stats()
     }
 
     /// Stop serving and wait for the server thread.
@@ -135,6 +162,7 @@ fn router(state: Arc<AppState>) -> Router {
         .route("/api/state", get(last_state))
         .route("/api/stats", get(stats))
         .route("/api/frame/{cpi}", get(frame))
+        .route("/api/server", get(server_stats))
         .with_state(state)
 }
 
@@ -194,6 +222,10 @@ async fn stats(State(st): State<Arc<AppState>>) -> Response {
     json_response(serde_json::to_string(&st.hub.stats()).unwrap_or_default())
 }
 
+async fn server_stats(State(st): State<Arc<AppState>>) -> Response {
+    json_response(serde_json::to_string(&st.guard.stats()).unwrap_or_default())
+}
+
 async fn frame(State(st): State<Arc<AppState>>, Path(cpi): Path<String>) -> Response {
     let Some(view) = st.view.clone() else {
         return (
@@ -209,7 +241,19 @@ async fn frame(State(st): State<Arc<AppState>>, Path(cpi): Path<String>) -> Resp
         )
             .into_response();
     };
+    // A place in the fixed pool or its queue, else 503 at once.
+    let Some(_ticket) = st.guard.pool.enter() else {
+        st.guard.frame_refused();
+        return (
+            StatusCode::SERVICE_UNAVAILABLE,
+            [(header::RETRY_AFTER, "1")],
+            "busy: every frame worker is taken and the queue is full; retry",
+        )
+            .into_response();
+    };
+    let worker = st.guard.pool.worker().await;
     let r = tokio::task::spawn_blocking(move || {
+        let _worker = worker;
         view.frame(k, true)
             .and_then(|f| serde_json::to_string(&f).map_err(anyhow::Error::from))
     })

@@ -425,7 +425,11 @@ async fn flush(asm: &mut Asm, sess: &mut Session) -> Result<(), String> {
             TimestampClock::Sensor => ts,
             TimestampClock::Wall => asm.wall_stamp(),
         };
-        let msg = envelope(&asm.cfg.node_id, stamp, Content::DetectionReport(rep.clone()));
+        let msg = envelope(
+            &asm.cfg.node_id,
+            stamp,
+            Content::DetectionReport(rep.clone()),
+        );
         match frame::write_message(&mut sess.writer, &msg, asm.cfg.max_frame).await {
             Ok(_) => asm.stat(|s| s.detection_reports += 1),
             Err(frame::FrameError::Io(e)) => {

@@ -43,7 +43,10 @@ impl Sink {
 
 impl Recorder {
     /// Open (create or truncate) the configured files.
-    pub(crate) fn open(capture: Option<&PathBuf>, jsonl: Option<&PathBuf>) -> std::io::Result<Self> {
+    pub(crate) fn open(
+        capture: Option<&PathBuf>,
+        jsonl: Option<&PathBuf>,
+    ) -> std::io::Result<Self> {
         let open = |p: Option<&PathBuf>| p.map(|p| Sink::create(p)).transpose();
         Ok(Recorder {
             capture: open(capture)?,
@@ -233,7 +236,10 @@ mod tests {
         let errs = r.record(&[1, 0, 0, 0, 0x18], &serde_json::json!({"frame": 0}));
         assert_eq!(errs.len(), 1, "{errs:?}");
         assert!(errs[0].starts_with("cap: write failed"), "{errs:?}");
-        assert_eq!(r.record(&[1, 0, 0, 0, 0x18], &serde_json::json!({})).len(), 1);
+        assert_eq!(
+            r.record(&[1, 0, 0, 0, 0x18], &serde_json::json!({})).len(),
+            1
+        );
     }
 
     #[test]
@@ -260,7 +266,8 @@ mod tests {
         let s = check_capture(&hdr, 64).unwrap();
         let last = s.validation_errors.last().unwrap();
         assert!(
-            last.error.contains("truncated header at byte offset 5: 2 of 4"),
+            last.error
+                .contains("truncated header at byte offset 5: 2 of 4"),
             "{last:?}"
         );
     }

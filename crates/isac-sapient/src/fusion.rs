@@ -557,7 +557,10 @@ async fn serve(
             }
         } else {
             reply = Some(reply_error(fusion_id(), payload, all.clone()));
-            close_after = Some(("undecodable", format!("undecodable payload: {}", all.join("; "))));
+            close_after = Some((
+                "undecodable",
+                format!("undecodable payload: {}", all.join("; ")),
+            ));
         }
         {
             let mut s = shared.summary.lock().expect("summary");
@@ -592,7 +595,11 @@ async fn serve(
             "errors": all,
             "message": json,
         });
-        let write_errs = shared.recorder.lock().expect("recorder").record(&raw, &line);
+        let write_errs = shared
+            .recorder
+            .lock()
+            .expect("recorder")
+            .record(&raw, &line);
         if !write_errs.is_empty() {
             let mut s = shared.summary.lock().expect("summary");
             for e in write_errs {
@@ -728,7 +735,10 @@ pub fn run_until_signal(
         #[cfg(unix)]
         let (mut int, mut term) = {
             use tokio::signal::unix::{signal, SignalKind};
-            (signal(SignalKind::interrupt())?, signal(SignalKind::terminate())?)
+            (
+                signal(SignalKind::interrupt())?,
+                signal(SignalKind::terminate())?,
+            )
         };
         let got = Arc::new(Mutex::new(StopSignal::Interrupt));
         let seen = got.clone();

@@ -174,7 +174,10 @@ fn the_wall_clock_stamps_reports_now_and_keeps_sensor_time() {
     for m in read_capture(&cap) {
         let ts = m.timestamp.unwrap();
         let t = ts.seconds as f64 + ts.nanos as f64 * 1e-9;
-        assert!((now - t).abs() < 30.0, "envelope {t} is not the wall clock {now}");
+        assert!(
+            (now - t).abs() < 30.0,
+            "envelope {t} is not the wall clock {now}"
+        );
         if let Some(Content::DetectionReport(d)) = m.content {
             let st = d
                 .track_info
