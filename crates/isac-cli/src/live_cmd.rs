@@ -140,6 +140,9 @@ fn staged(
         "summary: {}",
         o.dir.join(isac_record::RunFile::Summary.name()).display()
     );
+    if let Some(why) = link_failures(&o.summary) {
+        bail!("{why} (the run is written to {})", o.dir.display());
+    }
     Ok(())
 }
 
@@ -201,6 +204,33 @@ pub fn metric_table(s: &Summary) -> String {
         out.push_str(&format!("  {k:<32} {v:>12}\n"));
     }
     out
+}
+
+/// What a run's links failed to deliver, if anything: the C2's errors and
+/// the reports it never got, CPIs the E2 link lost. The run directory is
+/// written either way; the exit code says so.
+pub fn link_failures(s: &Summary) -> Option<String> {
+    let n = |v: Option<&serde_json::Value>, k: &str| {
+        v.and_then(|b| b.get(k))
+            .and_then(|x| x.as_u64())
+            .unwrap_or(0)
+    };
+    let mut out = Vec::new();
+    let (errors, dropped) = (
+        n(s.sapient.as_ref(), "errors"),
+        n(s.sapient.as_ref(), "dropped"),
+    );
+    if errors > 0 {
+        out.push(format!("the C2 reported {errors} SAPIENT errors"));
+    }
+    if dropped > 0 {
+        out.push(format!("{dropped} SAPIENT reports were never delivered"));
+    }
+    let lost = n(s.e2.as_ref(), "lost_cpis");
+    if lost > 0 {
+        out.push(format!("the E2 link lost {lost} CPIs"));
+    }
+    (!out.is_empty()).then(|| out.join("; "))
 }
 
 /// The tracker, E2 and SAPIENT lines of a run's closing report (each

@@ -50,6 +50,9 @@ pub fn run_with(a: RunArgs, json: bool, observer: &mut dyn RunObserver) -> Resul
     )?;
     if json {
         println!("{}", serde_json::to_string_pretty(&o.summary)?);
+        if let Some(why) = crate::live_cmd::link_failures(&o.summary) {
+            anyhow::bail!("{why} (the run is written to {})", o.dir.display());
+        }
         return Ok(());
     }
     println!("wrote {}: {}", o.dir.display(), o.timing.line());
@@ -112,5 +115,8 @@ pub fn run_with(a: RunArgs, json: bool, observer: &mut dyn RunObserver) -> Resul
         "summary: {}",
         o.dir.join(isac_record::RunFile::Summary.name()).display()
     );
+    if let Some(why) = crate::live_cmd::link_failures(&o.summary) {
+        anyhow::bail!("{why} (the run is written to {})", o.dir.display());
+    }
     Ok(())
 }

@@ -320,6 +320,11 @@ pub(crate) fn execute(
     let exporter = match &c2_addr {
         Some(addr) => {
             let mut cfg = asm_config(s, opts.seed);
+            // An external C2 checks message times against its own clock; an
+            // unpaced run's sensor time runs far ahead of it.
+            if matches!(opts.c2, C2Link::External(_)) {
+                cfg.clock = isac_sapient::TimestampClock::Wall;
+            }
             if let Some(l) = live {
                 cfg.channel_cpis = l.sapient_channel_cpis.max(1);
                 cfg.buffer_reports = l.sapient_buffer_reports.max(1);
