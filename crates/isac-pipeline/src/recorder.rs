@@ -39,6 +39,25 @@ fn record_err(e: isac_record::RecordError) -> ChainError {
     ChainError::Runtime(RuntimeError::stage("recorder", e))
 }
 
+/// Score one CPI: its truth (returned, for truth.csv) against its records.
+fn score_cpi(
+    scorer: &mut IncrementalScorer,
+    s: &Scenario,
+    report: &DetectionReport,
+    records: &[isac_types::TrackRecord],
+) -> Result<(Vec<isac_types::TruthSample>, PerCpiRow), ChainError> {
+    let truth = s.truth_at_cpi(report.cpi);
+    let row = scorer
+        .observe(&CpiInput {
+            t: s.cpi_time_s(report.cpi),
+            truth: &truth,
+            tracks: records,
+            report: Some(report),
+        })
+        .map_err(|e| ChainError::Runtime(RuntimeError::stage("scorer", e)))?;
+    Ok((truth, row))
+}
+
 impl<'s> Recorder<'s> {
     /// Create the per-CPI files in `dir` for `scenario`, scoring with `eval`.
     pub fn create(
@@ -95,17 +114,8 @@ impl CpiSink for Recorder<'_> {
         };
         let set = tracks.unwrap_or(&empty);
         self.tracks.publish(set)?;
-        let truth = s.truth_at_cpi(k);
+        let (truth, row) = score_cpi(&mut self.scorer, s, report, &set.records)?;
         self.truth.write(&truth).map_err(record_err)?;
-        let row = self
-            .scorer
-            .observe(&CpiInput {
-                t: s.cpi_time_s(k),
-                truth: &truth,
-                tracks: &set.records,
-                report: Some(report),
-            })
-            .map_err(|e| ChainError::Runtime(RuntimeError::stage("scorer", e)))?;
         self.metrics.write(&row).map_err(record_err)?;
         Ok(())
     }
@@ -158,15 +168,7 @@ impl CpiSink for Scoring<'_> {
     ) -> Result<(), ChainError> {
         let s = self.scenario;
         let records = tracks.map(|t| &t.records[..]).unwrap_or(&[]);
-        let truth = s.truth_at_cpi(report.cpi);
-        self.scorer
-            .observe(&CpiInput {
-                t: s.cpi_time_s(report.cpi),
-                truth: &truth,
-                tracks: records,
-                report: Some(report),
-            })
-            .map_err(|e| ChainError::Runtime(RuntimeError::stage("scorer", e)))?;
+        score_cpi(&mut self.scorer, s, report, records)?;
         self.tracks.extend_from_slice(records);
         Ok(())
     }

@@ -55,12 +55,45 @@ impl<'s> Feed<'s> {
         }
     }
 
+    /// The next report at its pace, or why there is none: the stop flag
+    /// (checked first) or the end of the source. A scenario's CPI is held
+    /// before it is made; any other report once it has arrived.
+    fn pull(
+        &mut self,
+        k: u64,
+        pacer: &mut Pacer,
+        stop: Option<&AtomicBool>,
+        times: &mut StageSeconds,
+    ) -> Result<Pull, ChainError> {
+        if stopped(stop) {
+            return Ok(Pull::Stopped);
+        }
+        let due = self.due_time_s(k);
+        if let Some(t) = due {
+            pacer.wait(t, stop, times);
+        }
+        let Some(report) = self.next(k, times)? else {
+            return Ok(Pull::Ended);
+        };
+        if due.is_none() {
+            pacer.wait(report.t, stop, times);
+        }
+        Ok(Pull::Report(Box::new(report)))
+    }
+
     fn phy(&self) -> Option<&isac_phy::PhyStage> {
         match self {
             Feed::Sensing(s) => Some(s.phy()),
             _ => None,
         }
     }
+}
+
+/// What [`Feed::pull`] got.
+enum Pull {
+    Report(Box<DetectionReport>),
+    Stopped,
+    Ended,
 }
 
 /// Sensor-clock pacing: holds each CPI until its due wall time.
@@ -179,19 +212,14 @@ pub(super) fn one_thread(
     let result = (|| -> Result<(), ChainError> {
         let mut k = 0u64;
         loop {
-            if stopped(stop) {
-                st.stopped = true;
-                break;
-            }
-            if let Some(t) = feed.due_time_s(k) {
-                pacer.wait(t, stop, &mut st.stages);
-            }
-            let Some(report) = feed.next(k, &mut st.stages)? else {
-                break;
+            let report = match feed.pull(k, &mut pacer, stop, &mut st.stages)? {
+                Pull::Report(r) => *r,
+                Pull::Stopped => {
+                    st.stopped = true;
+                    break;
+                }
+                Pull::Ended => break,
             };
-            if feed.due_time_s(k).is_none() {
-                pacer.wait(report.t, stop, &mut st.stages);
-            }
             st.dropped += report.dropped as u64;
             if let Some(n) = node.as_mut() {
                 let s0 = Instant::now();
@@ -347,16 +375,14 @@ pub(super) fn stage_per_thread(
                 let result = (|| -> Result<(), ChainError> {
                     let mut k = 0u64;
                     loop {
-                        if stopped(stop) {
-                            tracing::info!(cpi = k, "gnb: stop requested, ending the stream");
-                            out.stopped = true;
-                            break;
-                        }
-                        if let Some(t) = feed.due_time_s(k) {
-                            pacer.wait(t, stop, &mut out.times);
-                        }
-                        let Some(report) = feed.next(k, &mut out.times)? else {
-                            break;
+                        let report = match feed.pull(k, &mut pacer, stop, &mut out.times)? {
+                            Pull::Report(r) => *r,
+                            Pull::Stopped => {
+                                tracing::info!(cpi = k, "gnb: stop requested, ending the stream");
+                                out.stopped = true;
+                                break;
+                            }
+                            Pull::Ended => break,
                         };
                         out.dropped += report.dropped as u64;
                         let s0 = Instant::now();
