@@ -58,7 +58,10 @@ fn register(addr: SocketAddr) -> TcpStream {
 fn wait_for(secs: f64, what: &str, mut f: impl FnMut() -> bool) {
     let t0 = Instant::now();
     while !f() {
-        assert!(t0.elapsed().as_secs_f64() < secs, "timed out waiting for {what}");
+        assert!(
+            t0.elapsed().as_secs_f64() < secs,
+            "timed out waiting for {what}"
+        );
         std::thread::sleep(Duration::from_millis(20));
     }
 }
@@ -72,16 +75,26 @@ fn stop(mut child: Child, sig: i32) -> (i32, String) {
         if let Some(st) = child.try_wait().unwrap() {
             break st;
         }
-        assert!(t0.elapsed() < Duration::from_secs(30), "isac c2 did not stop");
+        assert!(
+            t0.elapsed() < Duration::from_secs(30),
+            "isac c2 did not stop"
+        );
         std::thread::sleep(Duration::from_millis(20));
     };
     let mut out = String::new();
-    child.stdout.take().unwrap().read_to_string(&mut out).unwrap();
+    child
+        .stdout
+        .take()
+        .unwrap()
+        .read_to_string(&mut out)
+        .unwrap();
     (status.code().expect("exited, not killed"), out)
 }
 
 fn lines(p: &Path) -> usize {
-    std::fs::read_to_string(p).map(|t| t.lines().count()).unwrap_or(0)
+    std::fs::read_to_string(p)
+        .map(|t| t.lines().count())
+        .unwrap_or(0)
 }
 
 #[test]
@@ -128,11 +141,17 @@ fn a_failing_write_is_counted_and_fails_the_exit() {
     drop(conn);
     let (got, out) = stop(child, libc::SIGTERM);
     assert_ne!(got, 0, "{out}");
-    assert_ne!(got, 143, "a write error must not look like a clean signal stop");
+    assert_ne!(
+        got, 143,
+        "a write error must not look like a clean signal stop"
+    );
     let s: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert!(s["write_errors"].as_u64().unwrap() >= 1, "{s}");
     assert!(
-        s["first_write_error"].as_str().unwrap().contains("/dev/full"),
+        s["first_write_error"]
+            .as_str()
+            .unwrap()
+            .contains("/dev/full"),
         "{s}"
     );
 }
