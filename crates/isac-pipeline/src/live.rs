@@ -97,6 +97,9 @@ pub struct LiveReport {
     pub store_ttl_s: f64,
     /// Store and SAPIENT hand-over counters.
     pub store_stats: StoreOut,
+    /// Reports that reached the recorder without tracks because the E2 link
+    /// lost them on the way to the tracker.
+    pub lost_on_link: u64,
     /// Depth of every inter-stage queue, CPIs.
     pub queue_cpis: usize,
     /// Wall time the sensing stage waited for its pace, s.

@@ -453,6 +453,7 @@ pub(crate) fn execute(
         store_clock: l.store_clock,
         store_ttl_s: l.store_ttl_s,
         store_stats: store_out.unwrap_or_default(),
+        lost_on_link: stats.lost_on_link,
         queue_cpis: l.queue_cpis,
         paced_s: stats.stages.paced_s,
         speed_report: speed.clone(),

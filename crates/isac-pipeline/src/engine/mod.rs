@@ -183,8 +183,6 @@ impl CpiSink for Discard {
 pub struct ChainStats {
     /// CPIs that reached the [`CpiSink`].
     pub cpis: u64,
-    /// CPIs the source planned (`None`: a remote source).
-    pub cpis_planned: Option<u64>,
     /// Sensor time covered by those CPIs, s.
     pub sensor_s: f64,
     /// Detections the detector dropped to a capacity cap, summed over CPIs.

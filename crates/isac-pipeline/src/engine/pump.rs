@@ -200,15 +200,11 @@ pub(super) fn one_thread(
             ))
         }
     };
-    let planned = source.planned();
-    let total = planned.unwrap_or(0);
+    let total = source.planned().unwrap_or(0);
     let mut feed = Feed::of(source);
     let mut pacer = Pacer::new(pacing);
     let stop = stop.as_deref();
-    let mut st = ChainStats {
-        cpis_planned: planned,
-        ..ChainStats::default()
-    };
+    let mut st = ChainStats::default();
     let result = (|| -> Result<(), ChainError> {
         let mut k = 0u64;
         loop {
@@ -350,16 +346,12 @@ pub(super) fn stage_per_thread(
             ))
         }
     };
-    let planned = source.planned();
-    let total = planned.unwrap_or(0);
+    let total = source.planned().unwrap_or(0);
     let mut feed = Feed::of(source);
     let stop: Option<Arc<AtomicBool>> = stop;
     let (rec_det_tx, rec_det_rx) = queue::<DetectionReport>(q);
     let (rec_set_tx, rec_set_rx) = queue::<TrackSet>(q);
-    let mut st = ChainStats {
-        cpis_planned: planned,
-        ..ChainStats::default()
-    };
+    let mut st = ChainStats::default();
     let mut record_s = 0.0;
     let (gnb, xapp, recorded) = std::thread::scope(|scope| {
         let gnb = std::thread::Builder::new()
