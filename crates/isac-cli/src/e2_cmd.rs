@@ -141,6 +141,9 @@ pub fn xapp(
     let mut summary = serde_json::to_value(st.summary(None))?;
     summary["tracker"] = ran.tracker.unwrap_or_default();
     summary["cpis_tracked"] = ran.cpis.into();
+    // Stream by stream, so a caller can balance each against its node.
+    summary["streams"] = serde_json::to_value(&st.streams)?;
+    summary["streams_untracked"] = st.streams_untracked.into();
     println!("{}", serde_json::to_string_pretty(&summary)?);
     if st.lost_data() {
         bail!(

@@ -64,6 +64,6 @@ pub mod xapp;
 
 pub use codec::E2apPdu;
 pub use node::{E2Node, E2NodeSink, NodeConfig};
-pub use stats::{E2Summary, NodeStats, StatsHandle, XAppStats};
+pub use stats::{E2Summary, NodeStats, StatsHandle, StreamAccount, XAppStats, MAX_STREAM_ACCOUNTS};
 pub use transport::Transport;
 pub use xapp::{XApp, XAppConfig, XAppSource};

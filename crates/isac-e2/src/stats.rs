@@ -76,6 +76,34 @@ pub struct XAppStats {
     /// Per-report transport latency, ms (hand-off at the node -> decoded here).
     #[serde(skip)]
     pub latency_ms: Vec<f64>,
+    /// Each node stream (a node id's epoch) this xApp heard, in the order
+    /// first heard: at most [`MAX_STREAM_ACCOUNTS`].
+    #[serde(default)]
+    pub streams: Vec<StreamAccount>,
+    /// Streams heard beyond [`MAX_STREAM_ACCOUNTS`] (in the totals only).
+    #[serde(default)]
+    pub streams_untracked: u64,
+}
+
+/// Node streams an xApp accounts one by one.
+pub const MAX_STREAM_ACCOUNTS: usize = 1024;
+
+/// One node stream as the xApp saw it: what it delivered and lost, so a
+/// caller can balance it against the node's own count
+/// (`node reports = delivered + lost here + the node's lost_cpis`).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct StreamAccount {
+    /// The node's id (the reports' `node_id`).
+    pub node_id: String,
+    /// The stream epoch (0: the node's first stream heard here).
+    pub epoch: u64,
+    /// Reports delivered.
+    pub reports: u64,
+    /// CPIs missing from the stream's subscriptions (sequence gaps and the
+    /// tail before its end of stream).
+    pub lost_cpis: u64,
+    /// The node ended the stream (its end-of-stream indication arrived).
+    pub ended: bool,
 }
 
 /// The `e2` record of `summary.json`.
@@ -140,6 +168,31 @@ pub fn quantile(samples: &[f64], q: f64) -> Option<f64> {
 }
 
 impl XAppStats {
+    /// The account of `node`'s stream `epoch`, opened if new; `None` once
+    /// [`MAX_STREAM_ACCOUNTS`] are open (counted in `streams_untracked`).
+    pub(crate) fn stream(&mut self, node: &str, epoch: u64) -> Option<&mut StreamAccount> {
+        // The stream heard last is the one a report most likely continues.
+        let at = self
+            .streams
+            .iter()
+            .rposition(|a| a.epoch == epoch && a.node_id == node);
+        match at {
+            Some(i) => Some(&mut self.streams[i]),
+            None if self.streams.len() < MAX_STREAM_ACCOUNTS => {
+                self.streams.push(StreamAccount {
+                    node_id: node.to_string(),
+                    epoch,
+                    ..StreamAccount::default()
+                });
+                self.streams.last_mut()
+            }
+            None => {
+                self.streams_untracked += 1;
+                None
+            }
+        }
+    }
+
     /// The summary record, taking the node's reconnects into account when
     /// the node runs in the same process.
     pub fn summary(&self, node: Option<&NodeStats>) -> E2Summary {
@@ -211,5 +264,28 @@ mod tests {
         assert_eq!(quantile(&[3.0, 1.0, 2.0, 4.0], 0.5), Some(2.5));
         assert_eq!(quantile(&[1.0], 0.95), Some(1.0));
         assert_eq!(quantile(&[], 0.5), None);
+    }
+}
+
+#[cfg(test)]
+mod stream_tests {
+    use super::*;
+
+    #[test]
+    fn stream_accounts_are_found_again_and_bounded() {
+        let mut x = XAppStats::default();
+        x.stream("a", 0).unwrap().reports += 2;
+        x.stream("b", 0).unwrap().reports += 1;
+        x.stream("a", 1).unwrap().lost_cpis += 4;
+        x.stream("a", 0).unwrap().reports += 1;
+        let a0 = &x.streams[0];
+        assert_eq!((a0.node_id.as_str(), a0.epoch, a0.reports), ("a", 0, 3));
+        assert_eq!((x.streams[2].epoch, x.streams[2].lost_cpis), (1, 4));
+        for k in 0..MAX_STREAM_ACCOUNTS as u64 {
+            x.stream("c", k);
+        }
+        assert_eq!(x.streams.len(), MAX_STREAM_ACCOUNTS);
+        assert!(x.stream("d", 0).is_none());
+        assert_eq!(x.streams_untracked, 1 + 3);
     }
 }

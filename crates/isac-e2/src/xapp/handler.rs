@@ -384,6 +384,10 @@ impl Handler {
                             s.reports += 1;
                             s.lost_cpis += step.gap;
                             s.restarts += step.restart as u64;
+                            if let Some(a) = s.stream(&report.node_id, step.epoch) {
+                                a.reports += 1;
+                                a.lost_cpis += step.gap;
+                            }
                             if s.latency_ms.len() < 1_000_000 {
                                 s.latency_ms.push(latency_ms);
                             }
@@ -407,12 +411,18 @@ impl Handler {
                 reports,
                 lost_cpis,
             } => {
-                let trailing =
+                let (epoch, trailing) =
                     self.s
                         .shared()
                         .streams
                         .end(&h.node_id, next_sequence, h.first_sequence);
-                self.s.stats.update(|s| s.lost_cpis += trailing);
+                self.s.stats.update(|s| {
+                    s.lost_cpis += trailing;
+                    if let Some(a) = s.stream(&h.node_id, epoch) {
+                        a.lost_cpis += trailing;
+                        a.ended = true;
+                    }
+                });
                 tracing::info!(node = %h.node_id, reports, node_lost = lost_cpis, trailing_lost = trailing, "xapp: E2 node ended its stream");
                 if self.s.cfg.end_on_stream_end {
                     let _ = self.s.tx.send(Event::End).await;

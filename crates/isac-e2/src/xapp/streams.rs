@@ -88,9 +88,9 @@ impl Streams {
         step
     }
 
-    /// Account a node's end of stream; returns the CPIs lost at its tail
-    /// (after the last report received, before `next_sequence`).
-    pub(crate) fn end(&mut self, node: &str, next_sequence: u64, first: u64) -> u64 {
+    /// Account a node's end of stream; returns its epoch and the CPIs lost
+    /// at its tail (after the last report received, before `next_sequence`).
+    pub(crate) fn end(&mut self, node: &str, next_sequence: u64, first: u64) -> (u64, u64) {
         self.tick += 1;
         let tick = self.tick;
         match self.map.get_mut(node) {
@@ -100,7 +100,7 @@ impl Streams {
                     s.last_seq = s.last_seq.max(next_sequence - 1);
                 }
                 s.touched = tick;
-                trailing
+                (s.epoch, trailing)
             }
             None => {
                 let trailing = next_sequence.saturating_sub(first);
@@ -116,7 +116,7 @@ impl Streams {
                         },
                     );
                 }
-                trailing
+                (0, trailing)
             }
         }
     }
@@ -140,8 +140,8 @@ mod tests {
         assert!(s.report("a", 1, 0, -1.0).restart);
         // Another node is its own stream.
         assert_eq!(s.report("b", 0, 0, 9.0).epoch, 0);
-        assert_eq!(s.end("a", 5, 0), 3);
-        assert_eq!(s.end("c", 4, 1), 3);
+        assert_eq!(s.end("a", 5, 0), (2, 3));
+        assert_eq!(s.end("c", 4, 1), (0, 3));
     }
 
     #[test]
