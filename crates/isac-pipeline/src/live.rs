@@ -53,6 +53,9 @@ pub struct LiveOptions {
     pub sapient_buffer_reports: usize,
     /// How long the SAPIENT finish may take before it is abandoned.
     pub sapient_finish_wait: Duration,
+    /// How long the exporter waits for the fusion node's RegistrationAck
+    /// before it reconnects (a slow C2 may need longer).
+    pub sapient_ack_timeout: Duration,
     /// Raise to stop the run (what the CLI's Ctrl-C handler does).
     pub stop: Arc<AtomicBool>,
 }
@@ -70,6 +73,9 @@ impl Default for LiveOptions {
             sapient_channel_cpis: 64,
             sapient_buffer_reports: 4096,
             sapient_finish_wait: Duration::from_secs(10),
+            sapient_ack_timeout: Duration::from_millis(
+                isac_sapient::AsmConfig::default().ack_timeout_ms,
+            ),
             stop: Arc::new(AtomicBool::new(false)),
         }
     }

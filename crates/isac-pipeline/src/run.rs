@@ -328,6 +328,8 @@ pub(crate) fn execute(
             if let Some(l) = live {
                 cfg.channel_cpis = l.sapient_channel_cpis.max(1);
                 cfg.buffer_reports = l.sapient_buffer_reports.max(1);
+                cfg.ack_timeout_ms =
+                    l.sapient_ack_timeout.as_millis().clamp(1, u64::MAX as u128) as u64;
             }
             Some(isac_sapient::SapientExporter::spawn(
                 cfg,

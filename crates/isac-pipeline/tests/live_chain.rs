@@ -185,20 +185,20 @@ fn a_stop_drains_the_stages_and_writes_a_marked_run() {
         speed: Some(20.0),
         ..unpaced(Links::Real, StoreSpec::Memory)
     };
+    // A scene far longer than the stop point: however far the sensing side
+    // runs ahead of the recorder on a loaded machine (bounded queues), the
+    // stop lands before its end.
+    let mut o = opts(&dir.path().join("stopped"), C2Link::Embedded);
+    o.overrides = vec!["scene.duration_s=64".into()];
     let mut obs = StopAfter {
         after: 3,
         stop: live.stop.clone(),
         seen: 0,
     };
-    let (out, report) = run_live(
-        &opts(&dir.path().join("stopped"), C2Link::Embedded),
-        &live,
-        &mut obs,
-    )
-    .unwrap();
+    let (out, report) = run_live(&o, &live, &mut obs).unwrap();
     assert!(report.interrupted);
     assert!(
-        (3..10).contains(&report.cpis),
+        (3..100).contains(&report.cpis),
         "stopped at {} CPIs",
         report.cpis
     );
@@ -283,7 +283,6 @@ fn a_slow_fusion_node_is_throttled_and_counted_never_buffered() {
     let release = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     let (addr, node) = slow_fusion_node(release.clone());
     let mut o = opts(&dir.path().join("slow"), C2Link::External(addr.to_string()));
-    // Short enough to end before the exporter's 5 s registration timeout.
     o.scenario_file = scenario_path("swarm-20.toml");
     o.overrides = vec!["scene.duration_s=6.4".into()];
     let live = LiveOptions {
@@ -291,6 +290,10 @@ fn a_slow_fusion_node_is_throttled_and_counted_never_buffered() {
         sapient_channel_cpis: 1,
         sapient_buffer_reports: 4,
         sapient_finish_wait: std::time::Duration::from_secs(20),
+        // The node answers the registration only at the run's end: however
+        // long a loaded machine takes to get there, the exporter must not
+        // give up and reconnect (the node accepts once).
+        sapient_ack_timeout: std::time::Duration::from_secs(120),
         ..unpaced(Links::InProcess, StoreSpec::Memory)
     };
     let (out, report) = run_live(&o, &live, &mut ReleaseAtEnd(release)).unwrap();
