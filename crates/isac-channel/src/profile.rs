@@ -83,6 +83,41 @@ pub struct ResolvedRealism {
 }
 
 impl ResolvedRealism {
+    /// The effects in force, one phrase each, for a reader of the paths:
+    /// what moves a path (named first) and what varies per CPI.
+    pub fn effects(&self) -> Vec<String> {
+        let mut e = Vec::new();
+        for (name, r) in &self.sphere_radius_m {
+            if *r > 0.0 {
+                e.push(format!(
+                    "{name}: echo from the specular point of a {r} m sphere (paths shown there)"
+                ));
+            }
+        }
+        if self.fluctuation != Fluctuation::Steady {
+            e.push(format!(
+                "echo gain fluctuates per CPI ({:?}; gains shown are the mean)",
+                self.fluctuation
+            ));
+        }
+        if self.dropout_probability > 0.0 {
+            e.push(format!(
+                "each target's echo drops out of a whole CPI with probability {}",
+                self.dropout_probability
+            ));
+        }
+        if self.timing_walk_step_s > 0.0 {
+            e.push(format!(
+                "static paths' timing wanders by {} s per occasion (random walk)",
+                self.timing_walk_step_s
+            ));
+        }
+        if self.power_reference != PowerReference::Comb {
+            e.push(format!("power reference {:?}", self.power_reference));
+        }
+        e
+    }
+
     /// True when every effect is off (the channel is the ideal one).
     pub fn is_ideal(&self) -> bool {
         self.fluctuation == Fluctuation::Steady

@@ -191,6 +191,20 @@ impl Realism {
         Some(out)
     }
 
+    /// The ray's deterministic part as synthesized: a target ray moved to
+    /// its sphere's specular point (built-in geometry only); gains, dropouts
+    /// and the timing walk, which are drawn per CPI, left out.
+    pub fn geometric(&self, r: &Ray, t_s: f64) -> Ray {
+        let mut out = *r;
+        if let (Some(_), Some(i)) = (class_of(r.kind), r.target) {
+            let radius = self.radius_m.get(i).copied().unwrap_or(0.0);
+            if radius > 0.0 && self.builtin {
+                self.move_to_surface(&mut out, i, radius, t_s);
+            }
+        }
+        out
+    }
+
     fn move_to_surface(&self, r: &mut Ray, i: usize, radius_m: f64, t_s: f64) {
         let Some((c, _)) = self.trajectories[i].state_at(t_s) else {
             return;

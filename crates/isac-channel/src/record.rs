@@ -74,7 +74,13 @@ pub struct PathsReport {
     pub carrier_hz: f64,
     /// UE-gNB baseline, m.
     pub baseline_m: f64,
-    /// The paths (static first, then targets in scenario order).
+    /// The channel profile (`ideal` or `paper`).
+    pub profile: String,
+    /// The profile's effects in force ([`crate::ResolvedRealism::effects`]);
+    /// empty on the ideal profile.
+    pub effects: Vec<String>,
+    /// The paths as synthesized (static first, then targets in scenario
+    /// order): target echoes at the point the profile puts them.
     pub paths: Vec<PathRecord>,
 }
 
@@ -99,6 +105,14 @@ pub fn paths_from_source(
     }
     let mut rays = Vec::new();
     source.rays_at(t_s, &mut rays);
+    // What the emulator synthesizes, not the bare geometry: the profile's
+    // deterministic moves applied (the per-CPI draws are named, not drawn).
+    let builtin = matches!(source, RaySource::Builtin(_));
+    let realism = crate::realism::Realism::new(settings, 0, builtin)?;
+    for r in rays.iter_mut() {
+        *r = realism.geometric(r, t_s);
+    }
+    let resolved = realism.resolved();
     let names = settings.target_names();
     let lam = settings.waveform.wavelength_m;
     let baseline_m = settings.geometry.baseline_m();
@@ -108,6 +122,8 @@ pub fn paths_from_source(
         model: source.describe(),
         carrier_hz: settings.waveform.carrier_hz,
         baseline_m,
+        profile: format!("{:?}", resolved.profile).to_lowercase(),
+        effects: resolved.effects(),
         paths: rays
             .iter()
             .map(|r| PathRecord::from_ray(r, &names, lam, baseline_m))
@@ -128,6 +144,10 @@ pub fn render_paths(r: &PathsReport) -> String {
         r.baseline_m,
         r.paths.len()
     );
+    let _ = writeln!(s, "profile {}", r.profile);
+    for e in &r.effects {
+        let _ = writeln!(s, "  {e}");
+    }
     let _ = writeln!(
         s,
         "{:<14} {:<10} {:>11} {:>10} {:>10} {:>9} {:>8} {:>8}",

@@ -206,3 +206,67 @@ fn scatterers_are_static_bistatic_points() {
     assert!((sc.length_m - s.geometry().total_range_m(p)).abs() < 1e-9);
     assert_eq!(sc.length_rate_mps, 0.0);
 }
+
+/// Under the paper profile the paths are the synthesized ones: a target with
+/// a sphere radius echoes from the sphere's specular point (shorter than the
+/// centre's path, by the closed form `specular_point` gives), and the
+/// profile's per-CPI effects are named.
+#[test]
+fn paths_list_the_echo_the_paper_profile_synthesizes() {
+    let paper = scenario("paper-3uav", &[]);
+    let ideal = scenario("paper-3uav-ideal", &[]);
+    let t_s = 10.0;
+    let (rp, ri) = (
+        paths_at(&paper.channel_settings(), t_s).unwrap(),
+        paths_at(&ideal.channel_settings(), t_s).unwrap(),
+    );
+    assert_eq!(
+        (rp.profile.as_str(), ri.profile.as_str()),
+        ("paper", "ideal")
+    );
+    assert!(ri.effects.is_empty(), "{:?}", ri.effects);
+    assert!(
+        rp.effects.iter().any(|e| e.contains("specular point")),
+        "{:?}",
+        rp.effects
+    );
+    assert!(
+        rp.effects.iter().any(|e| e.contains("drops out")),
+        "{:?}",
+        rp.effects
+    );
+    let g = paper.geometry();
+    let radii = &paper.channel_settings().realism().sphere_radius_m;
+    let mut moved = 0;
+    for tgt in &paper.targets {
+        let Some((c, _)) = tgt.trajectory.state_at(t_s) else {
+            continue;
+        };
+        let find = |r: &isac_channel::PathsReport| {
+            r.paths
+                .iter()
+                .find(|p| p.kind == PathKind::Target && p.target.as_deref() == Some(&tgt.name))
+                .unwrap()
+                .excess_range_m
+        };
+        let (p_m, i_m) = (find(&rp), find(&ri));
+        assert!((i_m - g.excess_range_m(c)).abs() < 1e-6, "{}", tgt.name);
+        let r = radii.get(&tgt.name).copied().unwrap_or(0.0);
+        let want = if r > 0.0 {
+            moved += 1;
+            let sp = isac_channel::realism::specular_point(c, r, g.ue_m, g.gnb_m);
+            g.excess_range_m(sp)
+        } else {
+            i_m
+        };
+        assert!((p_m - want).abs() < 1e-6, "{}: {p_m} vs {want}", tgt.name);
+        if r > 0.0 {
+            assert!(
+                p_m < i_m - 0.5,
+                "{}: the specular point is nearer",
+                tgt.name
+            );
+        }
+    }
+    assert!(moved > 0, "paper-3uav gives at least one target a sphere");
+}
