@@ -130,7 +130,7 @@ enum Command {
         /// Address to listen on (loopback by default).
         #[arg(long, default_value = "127.0.0.1:36421")]
         e2_listen: SocketAddr,
-        /// Scenario whose [tracker] section to use [default: the paper's tracker].
+        /// Scenario whose [tracker] section to use [default: the default tracker preset].
         #[arg(long)]
         scenario: Option<String>,
         /// Output directory.
@@ -288,9 +288,13 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    // Colour only on a terminal: a log written to a file or a pipe stays plain.
+    let ansi = std::io::IsTerminal::is_terminal(&std::io::stderr())
+        && std::env::var_os("NO_COLOR").is_none();
     tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr)
+        .with_ansi(ansi)
         .init();
     match run(cli.command) {
         // A run stopped by a signal is written (marked interrupted); the

@@ -39,6 +39,32 @@ pub struct ReportOptions {
     /// Whether the scenario is one of the paper's (`paper-3uav*`): only
     /// then are the paper's values printed beside ours.
     pub paper_scenario: bool,
+    /// Our arm A's tracker: its preset and any `tracker.*` overrides, e.g.
+    /// `default` or `paper + tracker.association.kind=jpda` (`None`: unknown).
+    pub tracker_a: Option<String>,
+    /// Arm B's tracker, when a `--vs` arm exists.
+    pub tracker_b: Option<String>,
+}
+
+/// The sentence naming the trackers compared (the paper's columns come from
+/// the paper's own tracker, which is `tracker.preset = "paper"` here).
+fn tracker_sentence(opts: &ReportOptions) -> Option<String> {
+    let a = opts.tracker_a.as_deref()?;
+    let b = match opts.tracker_b.as_deref() {
+        Some(b) if b != a => format!(", arm B `{b}`"),
+        _ => String::new(),
+    };
+    let differs = opts.paper_scenario && (a != "paper" || !b.is_empty());
+    Some(format!(
+        "Our tracker (`tracker.preset` and overrides): `{a}`{b}.{}\n",
+        if differs {
+            " The paper's columns are the paper's own tracker (`tracker.preset = \"paper\"` \
+             here), so where ours is another, a row compares trackers as well as chains; \
+             rerun with `--set tracker.preset=paper` to compare like with like."
+        } else {
+            ""
+        }
+    ))
 }
 
 /// The published paper's tables, in its numbering (the order of the
@@ -82,6 +108,8 @@ impl Default for ReportOptions {
             arm_b: "ours B".into(),
             targets: vec!["UAV-A".into(), "UAV-B".into(), "UAV-C".into()],
             paper_scenario: true,
+            tracker_a: None,
+            tracker_b: None,
         }
     }
 }
@@ -292,6 +320,9 @@ pub fn report_markdown(source: ReportSource, opts: &ReportOptions) -> String {
             "This scenario is not one of the paper's (paper-3uav*), so the paper columns are \
              left empty (—): the paper's values describe other scenes. Fractions are in %.\n"
         );
+    }
+    if let Some(t) = tracker_sentence(opts) {
+        let _ = writeln!(out, "{t}");
     }
     let pct = 100.0;
     let ab = ["a", "b", "c"];
@@ -770,4 +801,37 @@ pub fn report_markdown(source: ReportSource, opts: &ReportOptions) -> String {
     }
     table(&mut out, &view, opts, &["paper"], &rows);
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn opts(a: Option<&str>, b: Option<&str>, paper: bool) -> ReportOptions {
+        ReportOptions {
+            tracker_a: a.map(String::from),
+            tracker_b: b.map(String::from),
+            paper_scenario: paper,
+            ..ReportOptions::default()
+        }
+    }
+
+    #[test]
+    fn the_report_names_the_trackers_and_warns_when_they_differ_from_the_papers() {
+        assert_eq!(tracker_sentence(&opts(None, None, true)), None);
+        let same = tracker_sentence(&opts(Some("paper"), None, true)).unwrap();
+        assert_eq!(
+            same,
+            "Our tracker (`tracker.preset` and overrides): `paper`.\n"
+        );
+        let other = tracker_sentence(&opts(Some("default"), None, true)).unwrap();
+        assert!(other.contains("`default`."), "{other}");
+        assert!(other.contains("compares trackers"), "{other}");
+        let vs = tracker_sentence(&opts(Some("paper"), Some("default"), true)).unwrap();
+        assert!(vs.contains("`paper`, arm B `default`."), "{vs}");
+        assert!(vs.contains("compares trackers"), "{vs}");
+        // Not the paper's scene: no paper columns to warn about.
+        let own = tracker_sentence(&opts(Some("default"), None, false)).unwrap();
+        assert!(!own.contains("compares trackers"), "{own}");
+    }
 }

@@ -578,6 +578,37 @@ pub struct ReportOutput {
     pub markdown: String,
 }
 
+/// `preset` and the `tracker.*` keys among `overrides` (the tracker a
+/// report's arm ran), e.g. `paper + tracker.association.kind=jpda`.
+fn tracker_label(preset: &str, overrides: &[String]) -> String {
+    let keys: Vec<&str> = overrides
+        .iter()
+        .map(String::as_str)
+        .filter(|o| o.starts_with("tracker.") && !o.starts_with("tracker.preset="))
+        .collect();
+    if keys.is_empty() {
+        preset.to_string()
+    } else {
+        format!("{preset} + {}", keys.join(" "))
+    }
+}
+
+/// The tracker of a campaign arm run with `overrides`: the scenario read
+/// again from its recorded source (`None` if it no longer reads).
+fn arm_tracker(spec: &CampaignSpec, overrides: &[String]) -> Option<String> {
+    // `eval.*` keys are the scoring's, not the scenario's.
+    let scene: Vec<String> = overrides
+        .iter()
+        .filter(|o| parse_override(o).is_ok_and(|(k, _)| !k.starts_with("eval.")))
+        .cloned()
+        .collect();
+    let s =
+        isac_scenario::Scenario::from_toml_str(&spec.scenario_source, &spec.scenario_file, &scene)
+            .ok()?;
+    let preset = serde_json::to_value(s.tracker.preset).ok()?;
+    Some(tracker_label(preset.as_str()?, overrides))
+}
+
 /// Write `DIR/report.md` for a run (or replay) directory or a campaign directory.
 pub fn write_report(dir: &Path) -> Result<ReportOutput> {
     isac_record::check_complete(dir)?;
@@ -604,8 +635,11 @@ pub fn write_report(dir: &Path) -> Result<ReportOutput> {
                 opts.targets = spec.targets.clone();
             }
             opts.paper_scenario = isac_eval::is_paper_scenario(&spec.scenario_name);
+            opts.tracker_a = arm_tracker(&spec, &spec.overrides);
             if !spec.vs.is_empty() {
                 opts.arm_b = format!("ours {}", spec.vs.join(" "));
+                let b: Vec<String> = spec.overrides.iter().chain(&spec.vs).cloned().collect();
+                opts.tracker_b = arm_tracker(&spec, &b);
             }
         }
         (
@@ -631,6 +665,14 @@ pub fn write_report(dir: &Path) -> Result<ReportOutput> {
                     opts.targets = names;
                 }
             }
+            let overrides: Vec<String> = m
+                .get("overrides")
+                .and_then(|o| serde_json::from_value(o.clone()).ok())
+                .unwrap_or_default();
+            opts.tracker_a = m
+                .pointer("/stages/tracker/preset")
+                .and_then(|p| p.as_str())
+                .map(|p| tracker_label(p, &overrides));
             if let Some(tl) = m
                 .pointer("/replay/settings/timeline")
                 .and_then(|v| v.as_str())
