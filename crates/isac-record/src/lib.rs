@@ -19,6 +19,7 @@ mod complete;
 mod detections;
 mod error;
 mod layout;
+mod preflight;
 mod rundir;
 mod staging;
 mod tracks;
@@ -28,6 +29,7 @@ pub use complete::{check_complete, check_file_complete, INCOMPLETE_MARKER};
 pub use detections::{parse_reports, read_reports, write_report_line, DetectionsFile};
 pub use error::RecordError;
 pub use layout::RunFile;
+pub use preflight::{check_free_space, free_bytes, is_mount_point, prepare_out_dir};
 pub use rundir::{CsvRows, RunDir, RunDirWriter};
 pub use staging::{
     check_dest, default_run_dir, is_run_dir, sanitize_component, short_hash, Staging,

@@ -8,6 +8,7 @@
 use crate::complete::INCOMPLETE_MARKER;
 use crate::error::RecordError;
 use crate::layout::RunFile;
+use crate::preflight::{can_modify, check_replaceable};
 use std::fs::{self, File};
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
@@ -64,7 +65,7 @@ pub fn default_run_dir(scenario_name: &str, seed: u64, overrides: &[String]) -> 
     Path::new("runs").join(sanitize_component(&n))
 }
 
-fn dest_err(dir: &Path, message: impl Into<String>) -> RecordError {
+pub(crate) fn dest_err(dir: &Path, message: impl Into<String>) -> RecordError {
     RecordError::Dest {
         dir: dir.display().to_string(),
         message: message.into(),
@@ -89,10 +90,18 @@ pub fn is_run_dir(dir: &Path) -> bool {
 }
 
 /// Refuse `dest` when it exists and is not empty, unless `force` (and then
-/// only when it is a run directory, never an arbitrary one).
+/// only when it is a run directory, never an arbitrary one), or when it
+/// exists and could not be replaced at the end of the run (a mount point, a
+/// read-only directory).
 pub fn check_dest(dest: &Path, force: bool) -> Result<(), RecordError> {
     if dest.exists() && !dest.is_dir() {
-        return Err(dest_err(dest, "exists and is not a directory"));
+        return Err(dest_err(
+            dest,
+            "exists and is not a directory; --out must name a directory (new or a run's)",
+        ));
+    }
+    if dest.is_dir() {
+        check_replaceable(dest)?;
     }
     if is_empty_dir(dest)? {
         return Ok(());
@@ -167,6 +176,12 @@ impl Staging {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),
         };
+        if parent.exists() && !parent.is_dir() {
+            return Err(dest_err(
+                &parent,
+                "is not a directory, so the output cannot be created in it",
+            ));
+        }
         let tmp = parent.join(format!("{}.incomplete", name.to_string_lossy()));
         let marker = tmp.join(INCOMPLETE_MARKER);
         if tmp.exists() {
@@ -192,6 +207,7 @@ impl Staging {
         check_dest(dest, force)?;
         fs::create_dir_all(&parent)
             .map_err(|e| dest_err(&parent, format!("cannot create ({e})")))?;
+        can_modify(&parent).map_err(|e| dest_err(&parent, format!("is not writable ({e})")))?;
         if tmp.exists() {
             fs::remove_dir_all(&tmp).map_err(|e| {
                 dest_err(
@@ -368,5 +384,59 @@ mod tests {
         let st = Staging::begin(&dest, false).unwrap();
         assert!(!st.path().join("truth.csv").exists());
         st.commit().unwrap();
+    }
+
+    #[test]
+    fn unusable_outputs_are_refused_at_begin_naming_the_path() {
+        let root = tempfile::tempdir().unwrap();
+        // An --out that is an existing file.
+        let file = root.path().join("notes.txt");
+        fs::write(&file, "mine").unwrap();
+        let e = Staging::begin(&file, true).unwrap_err().to_string();
+        assert!(
+            e.contains("notes.txt") && e.contains("not a directory"),
+            "{e}"
+        );
+        assert_eq!(fs::read_to_string(&file).unwrap(), "mine");
+        // An --out under a regular file.
+        let e = Staging::begin(&file.join("run"), false)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("notes.txt") && e.contains("not a directory"),
+            "{e}"
+        );
+        // An --out where nothing may be created, even by root.
+        let e = Staging::begin(Path::new("/proc/isac-test/run"), false)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("/proc/isac-test"), "{e}");
+        // An --out that is a mount point (refused for its replace, even with --force).
+        if Path::new("/proc").is_dir() {
+            let e = Staging::begin(Path::new("/proc"), true)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("mount point"), "{e}");
+        }
+    }
+
+    #[test]
+    fn a_read_only_parent_is_refused_at_begin() {
+        use std::os::unix::fs::PermissionsExt;
+        let root = tempfile::tempdir().unwrap();
+        let ro = root.path().join("ro");
+        fs::create_dir(&ro).unwrap();
+        fs::set_permissions(&ro, fs::Permissions::from_mode(0o555)).unwrap();
+        if can_modify(&ro).is_ok() {
+            // Root writes through permission bits; the /proc case above
+            // covers a parent that refuses even root.
+            eprintln!("skipping: running as root, chmod 555 does not stop writes");
+            return;
+        }
+        let e = Staging::begin(&ro.join("run"), false)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("ro") && e.contains("not writable"), "{e}");
+        fs::set_permissions(&ro, fs::Permissions::from_mode(0o755)).unwrap();
     }
 }
