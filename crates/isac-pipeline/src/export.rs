@@ -3,6 +3,11 @@
 //! what the store holds alive is handed to SAPIENT on a worker thread of
 //! its own through a bounded queue that never waits: a view that finds it
 //! full is dropped and counted, so a slow fusion node never holds the chain.
+//!
+//! A store that fails (its own retries spent) does not fail the run: the
+//! sink stops using it, counts every record it could not write from then on
+//! and names itself in [`StoreExport::failure`], so the run's own files are
+//! still written and the summary says which sink lost what.
 
 use isac_runtime::{RuntimeError, TrackSink, TrackStore};
 use isac_store::StoreClock;
@@ -28,6 +33,24 @@ pub struct StoreOut {
     pub sapient_throttled_records: u64,
 }
 
+/// A sink that failed during a run and was given up (the `sinks_failed`
+/// entries of `summary.json`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SinkFailure {
+    /// Which sink: `track store memory` or `track store redis://HOST:PORT`.
+    pub sink: String,
+    /// Its first error, after its retries.
+    pub error: String,
+    /// CPI at which it failed.
+    pub at_cpi: u64,
+    /// Track records published to it that it never stored (the failing
+    /// write's and every later one's).
+    pub writes_lost: u64,
+    /// CPIs from the failure on: their records were not stored and their
+    /// store views never reached SAPIENT.
+    pub cpis_lost: u64,
+}
+
 /// What the SAPIENT worker did.
 #[derive(Debug, Default)]
 pub struct SapientOut {
@@ -46,6 +69,10 @@ type SapientWorker = (
 /// The track store, then SAPIENT, as one track sink.
 pub struct StoreExport {
     store: Box<dyn TrackStore + Send>,
+    /// The store's name in a failure (`track store ...`).
+    store_name: String,
+    /// Set once the store failed: it is not used again.
+    failure: Option<SinkFailure>,
     clock: StoreClock,
     start: Instant,
     out: StoreOut,
@@ -85,10 +112,12 @@ fn sapient_worker(
 }
 
 impl StoreExport {
-    /// A store on `clock` (wall seconds count from now), and SAPIENT behind
-    /// it when `exporter` is given, with a queue of `queue_cpis` views.
+    /// A store (named `store_name` in a failure, e.g. its URL) on `clock`
+    /// (wall seconds count from now), and SAPIENT behind it when `exporter`
+    /// is given, with a queue of `queue_cpis` views.
     pub fn new(
         store: Box<dyn TrackStore + Send>,
+        store_name: &str,
         clock: StoreClock,
         exporter: Option<isac_sapient::SapientExporter>,
         queue_cpis: usize,
@@ -107,6 +136,8 @@ impl StoreExport {
         };
         Ok(StoreExport {
             store,
+            store_name: format!("track store {store_name}"),
+            failure: None,
             clock,
             start: Instant::now(),
             out: StoreOut::default(),
@@ -120,6 +151,30 @@ impl StoreExport {
         self.out
     }
 
+    /// The store's failure, if it failed during the run.
+    pub fn failure(&self) -> Option<&SinkFailure> {
+        self.failure.as_ref()
+    }
+
+    /// Write `set` into the store and read back its live view for SAPIENT
+    /// (when there is a SAPIENT side); `Err` is the store's error and how
+    /// many of the set's records were not written.
+    fn store_cpi(
+        &mut self,
+        set: &TrackSet,
+        now: f64,
+    ) -> Result<Option<Vec<isac_types::TrackRecord>>, (RuntimeError, u64)> {
+        for (i, r) in set.records.iter().enumerate() {
+            self.store
+                .put(r, now)
+                .map_err(|e| (e, (set.records.len() - i) as u64))?;
+        }
+        if self.sapient.is_none() {
+            return Ok(None);
+        }
+        self.store.live(now).map(Some).map_err(|e| (e, 0))
+    }
+
     /// The SAPIENT worker's outcome, after [`TrackSink::finish`].
     pub fn take_sapient(&mut self) -> Option<SapientOut> {
         self.sapient_out.take()
@@ -128,19 +183,37 @@ impl StoreExport {
 
 impl TrackSink for StoreExport {
     fn publish(&mut self, set: &TrackSet) -> Result<(), RuntimeError> {
+        if let Some(f) = self.failure.as_mut() {
+            f.writes_lost += set.records.len() as u64;
+            f.cpis_lost += 1;
+            return Ok(());
+        }
         let s0 = Instant::now();
         let now = match self.clock {
             StoreClock::Sensor => set.t,
             StoreClock::Wall => self.start.elapsed().as_secs_f64(),
         };
-        for r in &set.records {
-            self.store.put(r, now)?;
-        }
-        if let Some((tx, _)) = &self.sapient {
+        let view = match self.store_cpi(set, now) {
+            Ok(v) => v,
+            Err((e, unwritten)) => {
+                tracing::error!(sink = %self.store_name, cpi = set.cpi, error = %e,
+                    "the track store failed; the run goes on without it and counts what it loses");
+                self.failure = Some(SinkFailure {
+                    sink: self.store_name.clone(),
+                    error: e.to_string(),
+                    at_cpi: set.cpi,
+                    writes_lost: unwritten,
+                    cpis_lost: 1,
+                });
+                self.out.store_s += s0.elapsed().as_secs_f64();
+                return Ok(());
+            }
+        };
+        if let (Some((tx, _)), Some(records)) = (&self.sapient, view) {
             let view = TrackSet {
                 cpi: set.cpi,
                 t: set.t,
-                records: self.store.live(now)?,
+                records,
             };
             match tx.try_send(view) {
                 Ok(()) => {}

@@ -12,7 +12,7 @@ use crate::observe::RunObserver;
 use crate::run::{RunOptions, RunOutput};
 use crate::timing::Speed;
 use anyhow::Result;
-use isac_store::{StoreClock, StoreSpec};
+use isac_store::{RedisLimits, StoreClock, StoreSpec};
 use serde::Serialize;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
@@ -42,6 +42,8 @@ pub struct LiveOptions {
     pub store_clock: StoreClock,
     /// TTL of a published record, s (the paper's 5 s).
     pub store_ttl_s: f64,
+    /// Timeouts and retries of a Redis store's connection.
+    pub store_limits: RedisLimits,
     /// Depth of each queue between stages, CPIs.
     pub queue_cpis: usize,
     /// Depth of the store -> SAPIENT queue, CPIs; a view that finds it full
@@ -65,6 +67,7 @@ impl Default for LiveOptions {
             store: StoreSpec::Memory,
             store_clock: StoreClock::Sensor,
             store_ttl_s: 5.0,
+            store_limits: RedisLimits::default(),
             queue_cpis: 4,
             sapient_queue_cpis: 64,
             sapient_channel_cpis: 64,

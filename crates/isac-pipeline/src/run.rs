@@ -159,6 +159,9 @@ pub struct RunOutput {
     pub timing: Speed,
     /// Detections the detector dropped to a capacity cap, summed over CPIs.
     pub dropped: u64,
+    /// Sinks that failed during the run and were given up (also in
+    /// `summary.json`); the run's own files are complete regardless.
+    pub sinks_failed: Vec<crate::export::SinkFailure>,
 }
 
 /// Load a scenario (a file, or the name of an embedded one) with overrides,
@@ -274,6 +277,9 @@ struct RunReport<'a> {
     cpis: Option<u64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     live: Option<&'a crate::live::LiveReport>,
+    /// Sinks given up mid-run, with what they lost (absent when none failed).
+    #[serde(skip_serializing_if = "<[_]>::is_empty")]
+    sinks_failed: &'a [crate::export::SinkFailure],
 }
 
 /// Every mode of `isac run`: the one-thread in-process chain, E2 over
@@ -289,6 +295,10 @@ pub(crate) fn execute(
             anyhow::bail!("--speed: must be a positive factor, got {x}");
         }
     }
+    if let Some(l) = live {
+        isac_store::check_store_settings(&l.store, l.store_ttl_s, &l.store_limits)
+            .map_err(anyhow::Error::msg)?;
+    }
     let (scenario, source) = load(&opts.scenario_file, &opts.overrides)?;
     let s = &scenario;
     // Every stage's settings and the run's size are checked before anything exists.
@@ -300,6 +310,8 @@ pub(crate) fn execute(
         .clone()
         .unwrap_or_else(|| isac_record::default_run_dir(&s.name, opts.seed, &opts.overrides));
     let dir = RunDirWriter::create(&final_dir, opts.force)?;
+    // A full disk is refused now, not after the last CPI.
+    isac_record::check_free_space(dir.staging_path(), projected.output_bytes)?;
     tracing::info!(scenario = %s.name, seed = opts.seed, cpis = s.cpi_count,
         projected_mb = projected.output_bytes / 1_000_000, dir = %final_dir.display(),
         live = live.is_some(), "run start");
@@ -364,9 +376,16 @@ pub(crate) fn execute(
     match live {
         Some(l) => {
             let prefix = format!("isac:{}-seed{}", s.name, opts.seed);
-            let store = open_store(&l.store, l.store_ttl_s, l.store_clock, &prefix)?;
+            let store = open_store(
+                &l.store,
+                l.store_ttl_s,
+                l.store_clock,
+                &prefix,
+                l.store_limits,
+            )?;
             staged = Some(crate::export::StoreExport::new(
                 store,
+                &l.store.to_string(),
                 l.store_clock,
                 exporter,
                 l.sapient_queue_cpis,
@@ -425,8 +444,10 @@ pub(crate) fn execute(
         )?);
     }
     let mut store_out = None;
+    let mut sinks_failed = Vec::new();
     if let Some(mut st) = staged {
         store_out = Some(st.store_out());
+        sinks_failed.extend(st.failure().cloned());
         if let Some(out) = st.take_sapient() {
             stages.export_s += out.sapient_s;
             summary.sapient = Some(match &out.outcome {
@@ -467,6 +488,7 @@ pub(crate) fn execute(
             interrupted: live.map(|_| was_interrupted),
             cpis: live.map(|_| stats.cpis),
             live: live_report.as_ref(),
+            sinks_failed: &sinks_failed,
         },
     )?;
     dir.write_json(RunFile::Timing, &speed)?;
@@ -482,6 +504,7 @@ pub(crate) fn execute(
             detections,
             timing: speed,
             dropped: stats.dropped,
+            sinks_failed,
         },
         live_report,
     ))

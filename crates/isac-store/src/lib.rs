@@ -11,4 +11,6 @@ pub mod server;
 pub mod spec;
 
 pub use redis_store::{RedisTrackStore, StoredRecord};
-pub use spec::{open_store, StoreClock, StoreSpec};
+pub use spec::{
+    check_store_settings, check_ttl_s, open_store, RedisLimits, StoreClock, StoreSpec, MAX_TTL_S,
+};

@@ -2,9 +2,21 @@
 //! rule and counts as the embedded store, keys an outside reader can decode.
 
 use isac_runtime::{MemoryTrackStore, TrackStore};
-use isac_store::server::RedisServer;
-use isac_store::{RedisTrackStore, StoreClock, StoredRecord};
+use isac_store::server::{RedisServer, SilentServer, StallingProxy};
+use isac_store::{RedisLimits, RedisTrackStore, StoreClock, StoredRecord};
 use isac_types::{AltitudeSource, TrackRecord, TrackStatus};
+use std::time::{Duration, Instant};
+
+/// Limits short enough for a test: 300 ms timeouts, 3 attempts, 1.5 s budget.
+fn quick() -> RedisLimits {
+    RedisLimits {
+        connect_timeout: Duration::from_millis(300),
+        io_timeout: Duration::from_millis(300),
+        attempts: 3,
+        backoff: Duration::from_millis(20),
+        budget: Duration::from_millis(1500),
+    }
+}
 
 fn rec(id: u64, t: f64) -> TrackRecord {
     TrackRecord {
@@ -149,4 +161,113 @@ fn an_unreachable_server_is_a_named_error() {
         .expect("nothing listens there")
         .to_string();
     assert!(e.contains(&url), "{e}");
+}
+
+#[test]
+fn a_server_that_never_answers_fails_the_connect_in_bounded_time() {
+    let silent = SilentServer::start().unwrap();
+    let t0 = Instant::now();
+    let e = RedisTrackStore::connect_with(&silent.url(), "x", 5.0, StoreClock::Sensor, quick())
+        .err()
+        .expect("a silent server is no store")
+        .to_string();
+    let took = t0.elapsed();
+    assert!(
+        e.contains(&silent.url()) && e.contains("gave up after 3 attempts"),
+        "{e}"
+    );
+    // Three attempts of at most one 300 ms connect-and-handshake each, plus backoff.
+    assert!(took < Duration::from_secs(3), "took {took:?}");
+}
+
+#[test]
+fn a_server_that_stalls_mid_run_fails_the_write_in_bounded_time() {
+    let Some(server) = RedisServer::start_for_test() else {
+        return;
+    };
+    let proxy = StallingProxy::start(([127, 0, 0, 1], server.port()).into()).unwrap();
+    let mut store =
+        RedisTrackStore::connect_with(&proxy.url(), "test:s", 5.0, StoreClock::Sensor, quick())
+            .unwrap();
+    store.put(&rec(1, 0.0), 0.0).unwrap();
+    proxy.stall();
+    let t0 = Instant::now();
+    let e = store.put(&rec(1, 0.64), 0.64).unwrap_err().to_string();
+    assert!(
+        e.contains(&proxy.url()) && e.contains("write a track"),
+        "{e}"
+    );
+    assert!(
+        t0.elapsed() < Duration::from_secs(3),
+        "took {:?}",
+        t0.elapsed()
+    );
+    assert_eq!(
+        store.stats().puts,
+        1,
+        "the failed write is not counted as done"
+    );
+}
+
+#[test]
+fn a_dropped_connection_is_reopened_and_the_write_goes_through() {
+    let Some(server) = RedisServer::start_for_test() else {
+        return;
+    };
+    let mut store =
+        RedisTrackStore::connect_with(&server.url(), "test:r", 5.0, StoreClock::Sensor, quick())
+            .unwrap();
+    store.put(&rec(1, 0.0), 0.0).unwrap();
+    // The server drops every other client (what a restart or a proxy does).
+    let client = redis::Client::open(server.url()).unwrap();
+    let mut admin = client.get_connection().unwrap();
+    let killed: i64 = redis::cmd("CLIENT")
+        .arg("KILL")
+        .arg("TYPE")
+        .arg("normal")
+        .arg("SKIPME")
+        .arg("yes")
+        .query(&mut admin)
+        .unwrap();
+    assert_eq!(killed, 1);
+    store.put(&rec(2, 0.64), 0.64).unwrap();
+    assert_eq!(store.reconnects(), 1);
+    let ids: Vec<u64> = redis::cmd("SMEMBERS")
+        .arg("test:r:tracks")
+        .query(&mut admin)
+        .unwrap();
+    assert_eq!(ids, vec![1, 2]);
+}
+
+#[test]
+fn a_killed_server_fails_the_write_after_bounded_retries() {
+    let Some(mut server) = RedisServer::start_for_test() else {
+        return;
+    };
+    let url = server.url();
+    let mut store =
+        RedisTrackStore::connect_with(&url, "test:k", 5.0, StoreClock::Sensor, quick()).unwrap();
+    store.put(&rec(1, 0.0), 0.0).unwrap();
+    server.kill();
+    let t0 = Instant::now();
+    let e = store.put(&rec(1, 0.64), 0.64).unwrap_err().to_string();
+    assert!(
+        e.contains(&url) && e.contains("gave up after 3 attempts"),
+        "{e}"
+    );
+    assert!(
+        t0.elapsed() < Duration::from_secs(3),
+        "took {:?}",
+        t0.elapsed()
+    );
+}
+
+#[test]
+fn a_ttl_redis_cannot_keep_is_refused_before_connecting() {
+    // Nothing listens here: the TTL is refused before any connect.
+    let e = RedisTrackStore::connect("redis://127.0.0.1:1", "x", 1e308, StoreClock::Wall)
+        .err()
+        .expect("1e308 s is no TTL")
+        .to_string();
+    assert!(e.contains("--store-ttl-s") && e.contains("1e308"), "{e}");
 }
