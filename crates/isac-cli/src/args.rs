@@ -80,6 +80,32 @@ pub fn parse_store(s: &str) -> Result<StoreSpec, String> {
     StoreSpec::parse(s)
 }
 
+/// `--store-ttl-s`: a positive, finite number of seconds Redis can keep as
+/// an expiry (see [`isac_store::check_ttl_s`]).
+pub fn parse_store_ttl_s(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a number of seconds"))?;
+    isac_store::check_ttl_s(v)?;
+    Ok(v)
+}
+
+/// `--store-timeout-s`: the Redis store's connect, read and write timeout,
+/// more than 0 and at most 60 s.
+pub fn parse_store_timeout_s(s: &str) -> Result<std::time::Duration, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a number of seconds"))?;
+    if !(1e-3..=60.0).contains(&v) {
+        return Err(format!(
+            "--store-timeout-s: `{s}` must be between 0.001 and 60 seconds"
+        ));
+    }
+    Ok(std::time::Duration::from_secs_f64(v))
+}
+
 /// `--store-clock`: `sensor` or `wall`.
 pub fn parse_store_clock(s: &str) -> Result<StoreClock, String> {
     StoreClock::parse(s)
@@ -100,6 +126,24 @@ mod tests {
         for bad in ["nowhere", ":5020", "host:port", "host:70000"] {
             let e = parse_c2(bad).unwrap_err();
             assert!(e.contains(bad) && e.contains("HOST:PORT"), "{e}");
+        }
+    }
+
+    #[test]
+    fn store_ttls_are_checked_at_the_command_line() {
+        assert_eq!(parse_store_ttl_s("5"), Ok(5.0));
+        assert!(parse_store_ttl_s("soon").unwrap_err().contains("`soon`"));
+        for bad in ["0", "-1", "nan", "inf", "1e308"] {
+            let e = parse_store_ttl_s(bad).unwrap_err();
+            assert!(e.contains("--store-ttl-s"), "{bad}: {e}");
+        }
+        assert_eq!(
+            parse_store_timeout_s("0.5"),
+            Ok(std::time::Duration::from_millis(500))
+        );
+        for bad in ["0", "-1", "nan", "61", "x"] {
+            let e = parse_store_timeout_s(bad).unwrap_err();
+            assert!(e.contains(&format!("`{bad}`")), "{bad}: {e}");
         }
     }
 }

@@ -3,7 +3,7 @@
 //! terminates E2 on the RIC side for SM-SENS, subscribes, tracks and writes
 //! the tracks.
 
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use isac_pipeline::engine::{
     Chain, ChainError, CpiSink, Discard, Link, Quiet, Sensing, Source, TrackStage, TrackerCounters,
     Tracking,
@@ -121,7 +121,8 @@ pub fn xapp(
         last_t: None,
         restarts: 0,
     };
-    std::fs::create_dir_all(&out).with_context(|| format!("{}: cannot create", out.display()))?;
+    // Refused now if it cannot take files, not after the work.
+    isac_record::prepare_out_dir(&out)?;
     let cfg = isac_e2::XAppConfig {
         transport: e2_transport.into(),
         pcap: Some(out.join(isac_record::RunFile::E2Pcap.name())),

@@ -33,9 +33,16 @@ pub struct LiveArgs {
     /// Clock of the store's TTL: `sensor` or `wall`.
     #[arg(long, value_name = "CLOCK", default_value = "sensor", value_parser = crate::args::parse_store_clock)]
     pub store_clock: StoreClock,
-    /// TTL of a published track record in the store, s.
-    #[arg(long, value_name = "SECONDS", default_value_t = 5.0)]
+    /// TTL of a published track record in the store, s (positive, at most 1e12).
+    #[arg(long, value_name = "SECONDS", default_value = "5", value_parser = crate::args::parse_store_ttl_s)]
     pub store_ttl_s: f64,
+    /// Connect, read and write timeout of a Redis store, s; a command that
+    /// times out or loses its connection is retried on a new one (3
+    /// attempts, doubling backoff, within 5 s), then the store is given up
+    /// and named in summary.json `sinks_failed` (the run's files are kept,
+    /// the exit code is non-zero).
+    #[arg(long, value_name = "SECONDS", default_value = "2", value_parser = crate::args::parse_store_timeout_s)]
+    pub store_timeout_s: std::time::Duration,
 }
 
 impl LiveArgs {
@@ -102,16 +109,25 @@ fn staged(
         store: live.store,
         store_clock: live.store_clock,
         store_ttl_s: live.store_ttl_s,
+        store_limits: isac_store::RedisLimits {
+            connect_timeout: live.store_timeout_s,
+            io_timeout: live.store_timeout_s,
+            ..isac_store::RedisLimits::default()
+        },
         stop: crate::signals::stop_flag(),
         ..LiveOptions::default()
     };
     let mut progress = Progress::new();
     let (o, report) = run_live_observed(&opts, &lo, &mut Both(&mut progress, observer))?;
     progress.0.finish_and_clear();
+    let failed = run_failures(&o);
     if json {
         let v: serde_json::Value =
             isac_record::RunDir::open(&o.dir)?.read_json(isac_record::RunFile::Summary)?;
         println!("{}", serde_json::to_string_pretty(&v)?);
+        if let Some(why) = failed {
+            bail!("{why} (the run is written to {})", o.dir.display());
+        }
         return Ok(());
     }
     println!(
@@ -140,10 +156,29 @@ fn staged(
         "summary: {}",
         o.dir.join(isac_record::RunFile::Summary.name()).display()
     );
-    if let Some(why) = link_failures(&o.summary) {
+    for f in &o.sinks_failed {
+        println!(
+            "{} failed at CPI {}: {} ({} track writes and {} CPIs lost)",
+            f.sink, f.at_cpi, f.error, f.writes_lost, f.cpis_lost
+        );
+    }
+    if let Some(why) = failed {
         bail!("{why} (the run is written to {})", o.dir.display());
     }
     Ok(())
+}
+
+/// What a run failed to deliver: its links' losses ([`link_failures`]) and
+/// the sinks it gave up mid-run (`sinks_failed` in `summary.json`).
+pub fn run_failures(o: &isac_pipeline::run::RunOutput) -> Option<String> {
+    let mut out: Vec<String> = link_failures(&o.summary).into_iter().collect();
+    for f in &o.sinks_failed {
+        out.push(format!(
+            "{} failed at CPI {} and lost {} track writes",
+            f.sink, f.at_cpi, f.writes_lost
+        ));
+    }
+    (!out.is_empty()).then(|| out.join("; "))
 }
 
 /// A progress bar on stderr (hidden when it is not a terminal).

@@ -50,7 +50,7 @@ pub fn run_with(a: RunArgs, json: bool, observer: &mut dyn RunObserver) -> Resul
     )?;
     if json {
         println!("{}", serde_json::to_string_pretty(&o.summary)?);
-        if let Some(why) = crate::live_cmd::link_failures(&o.summary) {
+        if let Some(why) = crate::live_cmd::run_failures(&o) {
             anyhow::bail!("{why} (the run is written to {})", o.dir.display());
         }
         return Ok(());
@@ -115,7 +115,7 @@ pub fn run_with(a: RunArgs, json: bool, observer: &mut dyn RunObserver) -> Resul
         "summary: {}",
         o.dir.join(isac_record::RunFile::Summary.name()).display()
     );
-    if let Some(why) = crate::live_cmd::link_failures(&o.summary) {
+    if let Some(why) = crate::live_cmd::run_failures(&o) {
         anyhow::bail!("{why} (the run is written to {})", o.dir.display());
     }
     Ok(())

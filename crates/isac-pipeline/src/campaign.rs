@@ -330,7 +330,8 @@ pub fn campaign(opts: &CampaignOptions) -> Result<CampaignOutput> {
         .out_dir
         .clone()
         .unwrap_or_else(|| default_dir(&spec.scenario_name, &spec.overrides, &spec.vs));
-    fs::create_dir_all(&dir).with_context(|| format!("{}: cannot create", dir.display()))?;
+    // Refused now if it cannot take files, not after the work.
+    isac_record::prepare_out_dir(&dir)?;
     let spec_path = dir.join(isac_record::RunFile::Campaign.name());
     if spec_path.exists() {
         let text = fs::read_to_string(&spec_path)
@@ -556,7 +557,8 @@ pub fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<MergeOutput> {
         owner[&shard_of(seed, spec.seed_start, count)].clone()
     })?;
     let dir = out.map_or_else(|| first_dir.clone(), Path::to_path_buf);
-    fs::create_dir_all(&dir).with_context(|| format!("{}: cannot create", dir.display()))?;
+    // Refused now if it cannot take files, not after the work.
+    isac_record::prepare_out_dir(&dir)?;
     write_json(&dir.join(isac_record::RunFile::Campaign.name()), &spec)?;
     write_json(&dir.join(isac_record::RunFile::Summary.name()), &summary)?;
     Ok(MergeOutput {
