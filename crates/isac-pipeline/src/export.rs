@@ -200,7 +200,11 @@ impl TrackSink for StoreExport {
                     "the track store failed; the run goes on without it and counts what it loses");
                 self.failure = Some(SinkFailure {
                     sink: self.store_name.clone(),
-                    error: e.to_string(),
+                    // The sink is named once, in `sink`.
+                    error: match e {
+                        RuntimeError::Stage { message, .. } => message,
+                        e => e.to_string(),
+                    },
                     at_cpi: set.cpi,
                     writes_lost: unwritten,
                     cpis_lost: 1,
