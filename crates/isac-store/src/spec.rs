@@ -23,6 +23,17 @@ impl StoreSpec {
         match s {
             "memory" | "embedded" => Ok(StoreSpec::Memory),
             url if url.starts_with("redis://") => {
+                // HOST:PORT spelled out (the client would quietly default a missing port).
+                let authority = url["redis://".len()..].split('/').next().unwrap_or("");
+                let host_port = authority.rsplit('@').next().unwrap_or("");
+                let explicit = host_port
+                    .rsplit_once(':')
+                    .is_some_and(|(h, p)| !h.is_empty() && p.parse::<u16>().is_ok_and(|p| p > 0));
+                if !explicit {
+                    return Err(format!(
+                        "--store: `{url}` has no HOST:PORT; give redis://HOST:PORT[/DB]"
+                    ));
+                }
                 redis::Client::open(url).map_err(|e| format!("--store: `{url}`: {e}"))?;
                 Ok(StoreSpec::Redis(url.to_string()))
             }
@@ -198,6 +209,17 @@ mod tests {
             StoreSpec::parse("redis://127.0.0.1:6380").unwrap(),
             StoreSpec::Redis("redis://127.0.0.1:6380".into())
         );
+        for bad in [
+            "redis://127.0.0.1:",
+            "redis://127.0.0.1",
+            "redis://:6379",
+            "redis://h:0",
+        ] {
+            let e = StoreSpec::parse(bad).unwrap_err();
+            assert!(e.contains("HOST:PORT") && e.contains(bad), "{e}");
+        }
+        StoreSpec::parse("redis://user:pw@127.0.0.1:6380/2").unwrap();
+        StoreSpec::parse("redis://[::1]:6380").unwrap();
         let e = StoreSpec::parse("postgres://x").unwrap_err();
         assert!(e.contains("--store") && e.contains("postgres://x"), "{e}");
         assert_eq!(StoreClock::parse("wall").unwrap(), StoreClock::Wall);
