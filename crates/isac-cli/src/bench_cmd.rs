@@ -54,14 +54,7 @@ pub fn bench(stage: BenchStage) -> Result<()> {
             iterations,
             json,
         }) => {
-            // Time the chain on a real emulated CPI of the scene (CPI 16: all
-            // targets present), not only on the built-in test signal.
-            let (s, _) = isac_pipeline::run::load(&scenario, &[])?;
-            let mut emu = isac_channel::ChannelEmulator::new(&s.channel_settings(), 1)?;
-            let cpi = 16.min(s.cpi_count.saturating_sub(1));
-            let mut frame = emu.new_frame(cpi);
-            emu.synthesize(cpi, &mut frame);
-            let r = isac_phy::bench_frame(&s.name, &s.phy_settings(), &frame, iterations.max(1))?;
+            let r = phy_bench(&scenario, iterations)?;
             crate::print_or_json(json, &r, || {
                 format!(
                     "PHY chain: median {:.2} ms per CPI, bare FFT floor {:.2} ms (chain/FFT {:.2}), {:.1}x real time, {:.1}x faster than the paper's 141 ms\n",
@@ -93,6 +86,23 @@ pub fn bench(stage: BenchStage) -> Result<()> {
             })
         }
     }
+}
+
+/// `isac bench phy`: the PHY chain and the bare FFT floor timed on a real
+/// emulated CPI of the scene (CPI 16: all targets present), not only on the
+/// built-in test signal.
+pub fn phy_bench(scenario: &str, iterations: usize) -> Result<isac_phy::PhyBench> {
+    let (s, _) = isac_pipeline::run::load(scenario, &[])?;
+    let mut emu = isac_channel::ChannelEmulator::new(&s.channel_settings(), 1)?;
+    let cpi = 16.min(s.cpi_count.saturating_sub(1));
+    let mut frame = emu.new_frame(cpi);
+    emu.synthesize(cpi, &mut frame);
+    Ok(isac_phy::bench_frame(
+        &s.name,
+        &s.phy_settings(),
+        &frame,
+        iterations.max(1),
+    )?)
 }
 
 /// The tracker benchmark as a table.

@@ -9,6 +9,8 @@ mod e2_cmd;
 mod eval_cmd;
 mod live_cmd;
 mod plot_cmd;
+mod results_cmd;
+mod results_page;
 mod run_cmd;
 mod scenarios_cmd;
 mod signals;
@@ -169,7 +171,7 @@ enum Command {
         set: Vec<String>,
     },
     /// Detector characterization: realized Pfa on the target-absent scene and Pd
-    /// against RCS and cell SNR on the single-target scene (paper appendix).
+    /// against RCS and cell SNR on the single-target scene (the paper's appendix).
     Characterize {
         /// Target-absent scenario.
         #[arg(long, default_value = "target-absent")]
@@ -178,7 +180,8 @@ enum Command {
         #[arg(long, default_value = "single-target")]
         target: String,
         /// RCS levels of the sweep, dBsm (comma-separated; default the paper's band,
-        /// +20 .. -20 dBsm in its 10 dB steps, app detchar).
+        /// +20 .. -20 dBsm in its 10 dB steps, as in the paper's appendix on
+        /// detector characterization).
         #[arg(long, value_delimiter = ',', default_values_t = vec![20.0, 10.0, 0.0, -10.0, -20.0])]
         rcs_dbsm: Vec<f64>,
         /// Channel seeds (comma-separated).
@@ -239,6 +242,8 @@ enum Command {
     CampaignMerge(eval_cmd::MergeArgs),
     /// Write DIR/report.md (the paper's tables beside ours) for a run or campaign directory.
     Report(eval_cmd::ReportArgs),
+    /// Regenerate docs/results.md and docs/figures from fresh runs (`--quick`: CI's short form).
+    Results(results_cmd::ResultsArgs),
     /// SAPIENT mock fusion node: validate what edge nodes send (or `--check` a capture).
     C2(c2_cmd::C2Args),
     /// Closed-form design screens of a scenario (no simulation).
@@ -248,10 +253,12 @@ enum Command {
         /// Print JSON instead of tables.
         #[arg(long)]
         json: bool,
-        /// Azimuth limit of the elevation/azimuth bound (eq. elaz), degrees.
+        /// Azimuth limit of the elevation/azimuth bound (the paper's section
+        /// "Birth Admission Under Stacked Targets"), degrees.
         #[arg(long, default_value_t = 30.0)]
         azimuth_limit_deg: f64,
-        /// Instead: Monte Carlo over N drawn scenes per draw (paper sec assoc:availability).
+        /// Instead: Monte Carlo over N drawn scenes per draw (the paper's section
+        /// "Availability and the Role of Contention").
         #[arg(long, value_name = "N")]
         monte_carlo: Option<usize>,
         /// Independent draws for the Monte Carlo spread.
@@ -473,6 +480,7 @@ fn run(cmd: Command) -> Result<()> {
         Command::Campaign(c) => eval_cmd::campaign_cmd(c),
         Command::CampaignMerge(m) => eval_cmd::merge_cmd(m),
         Command::Report(a) => eval_cmd::report_cmd(a),
+        Command::Results(a) => results_cmd::results(a),
         Command::C2(a) => c2_cmd::c2(a),
         Command::Score {
             scenario,

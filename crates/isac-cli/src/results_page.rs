@@ -1,0 +1,611 @@
+//! The page `isac results` writes: every table from the measured values,
+//! each stamped with the command that regenerates it alone. No number is
+//! written that was not measured in the same call (or read from the
+//! paper's values in `isac_eval::paper`); an undefined value prints `-`.
+
+use isac_eval::paper::paper;
+use isac_eval::report::paper_table;
+use isac_eval::CampaignSummary;
+use isac_pipeline::characterize::Characterization;
+use isac_pipeline::timing::Speed;
+use std::fmt::Write as _;
+
+/// One whole-chain run's speed and its command.
+pub struct SpeedRow {
+    /// What ran.
+    pub label: String,
+    /// Its command line.
+    pub command: String,
+    /// Its speed.
+    pub speed: Speed,
+}
+
+/// Everything one `isac results` call measured, with the commands.
+pub struct Measured {
+    /// The generator's command line.
+    pub command: String,
+    /// Short commit of the code that ran.
+    pub commit: String,
+    /// `isac bench phy` command line.
+    pub bench_cmd: String,
+    /// Its result (the FFT floor).
+    pub bench: isac_phy::PhyBench,
+    /// Whole-chain runs.
+    pub speed: Vec<SpeedRow>,
+    /// paper-3uav: paper preset (arm A), default preset (arm B, paired).
+    pub presets_3uav: (String, CampaignSummary),
+    /// paper-3uav-ideal, paper preset.
+    pub ideal: (String, CampaignSummary),
+    /// paper-3uav-diagonal: paper preset against default.
+    pub presets_diag: (String, CampaignSummary),
+    /// paper-3uav: default against oracle association.
+    pub oracle_3uav: (String, CampaignSummary),
+    /// paper-3uav-diagonal: default against oracle association.
+    pub oracle_diag: (String, CampaignSummary),
+    /// swarm-50: default against oracle association.
+    pub swarm: (String, CampaignSummary),
+    /// paper-3uav without coast bridging: sensor timeline against the wall clock x 17.
+    pub wall: (String, CampaignSummary),
+    /// `isac characterize` command line.
+    pub char_cmd: String,
+    /// Its result.
+    pub characterization: Characterization,
+    /// The command that draws the figures.
+    pub figure_cmd: String,
+    /// (name, path relative to the page) of each figure.
+    pub figures: Vec<(String, String)>,
+}
+
+/// A finite number with `dp` decimals, else `-`.
+fn num(v: Option<f64>, dp: usize) -> String {
+    match v {
+        Some(x) if x.is_finite() => {
+            let s = format!("{x:.dp$}");
+            // `-0.0` reads as a sign that is not there.
+            if s.trim_start_matches('-')
+                .chars()
+                .all(|c| c == '0' || c == '.')
+            {
+                s.trim_start_matches('-').to_string()
+            } else {
+                s
+            }
+        }
+        _ => "-".into(),
+    }
+}
+
+/// Which arm of a campaign.
+#[derive(Clone, Copy)]
+enum Arm {
+    A,
+    B,
+}
+
+/// Mean of `key` in one arm, scaled.
+fn mean(c: &CampaignSummary, arm: Arm, key: &str, scale: f64) -> Option<f64> {
+    let m = match arm {
+        Arm::A => Some(&c.metrics),
+        Arm::B => c.metrics_b.as_ref(),
+    }?;
+    m.get(key).map(|s| s.mean * scale)
+}
+
+/// `mean ± sd` of `key` in arm A, scaled.
+fn mean_sd(c: &CampaignSummary, key: &str, scale: f64, dp: usize) -> String {
+    match c.metrics.get(key) {
+        None => "-".into(),
+        Some(m) => match m.sd {
+            Some(sd) if sd.is_finite() => format!(
+                "{} ± {}",
+                num(Some(m.mean * scale), dp),
+                num(Some(sd * scale), dp)
+            ),
+            _ => num(Some(m.mean * scale), dp),
+        },
+    }
+}
+
+/// The paired p of `key` (B against A).
+fn p(c: &CampaignSummary, key: &str) -> String {
+    c.comparison
+        .as_ref()
+        .and_then(|m| m.get(key))
+        .and_then(|x| x.p_value)
+        .map_or_else(|| "-".into(), |v| num(Some(v), 3))
+}
+
+/// The mean over targets of arm A's per-target `field` means.
+fn target_mean(c: &CampaignSummary, arm: Arm, field: &str) -> Option<f64> {
+    let m = match arm {
+        Arm::A => Some(&c.metrics),
+        Arm::B => c.metrics_b.as_ref(),
+    }?;
+    let v: Vec<f64> = m
+        .iter()
+        .filter(|(k, _)| k.starts_with("targets.") && k.ends_with(&format!(".{field}")))
+        .map(|(_, s)| s.mean)
+        .filter(|x| x.is_finite())
+        .collect();
+    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+}
+
+/// "N seed(s)".
+fn seeds(n: usize) -> String {
+    format!("{n} seed{}", if n == 1 { "" } else { "s" })
+}
+
+/// The regenerate stamp under a table.
+fn stamp(out: &mut String, cmds: &[&str]) {
+    stamp_as(out, "this table", cmds);
+}
+
+/// The regenerate stamp under `what`.
+fn stamp_as(out: &mut String, what: &str, cmds: &[&str]) {
+    let _ = write!(out, "\nRegenerate {what} alone:\n\n```\n");
+    for c in cmds {
+        out.push_str(c);
+        out.push('\n');
+    }
+    out.push_str("```\n\n");
+}
+
+fn speed_section(out: &mut String, m: &Measured) {
+    let floor = m.bench.fft_floor_ms_median;
+    let x = |ms: f64| {
+        if floor > 0.0 {
+            format!("{}x", num(Some(ms / floor), 2))
+        } else {
+            "-".into()
+        }
+    };
+    out.push_str("## Speed\n\n");
+    out.push_str(
+        "Real-time factor (sensor time over wall time, > 1 is faster than real time) and \
+         each stage's wall time per CPI as a multiple of the FFT floor measured in this \
+         same call (the bare range and Doppler FFTs of one CPI, `isac bench phy`).\n\n",
+    );
+    out.push_str(
+        "| run | real-time factor | channel / FFT floor | PHY / FFT floor | tracker / FFT floor |\n\
+         |---|---|---|---|---|\n",
+    );
+    let _ = writeln!(
+        out,
+        "| PHY chain alone, one CPI (median of {}) | {}x | | {} | |",
+        m.bench.iterations,
+        num(Some(m.bench.realtime_factor), 1),
+        x(m.bench.cpi_ms_median)
+    );
+    for r in &m.speed {
+        let s = &r.speed.stage_ms_per_cpi;
+        let _ = writeln!(
+            out,
+            "| {} | {}x | {} | {} | {} |",
+            r.label,
+            num(Some(r.speed.realtime_factor), 1),
+            x(s.channel),
+            x(s.phy),
+            x(s.tracker)
+        );
+    }
+    let mut cmds = vec![m.bench_cmd.as_str()];
+    cmds.extend(m.speed.iter().map(|r| r.command.as_str()));
+    stamp(out, &cmds);
+}
+
+fn paper_section(out: &mut String, m: &Measured) {
+    let (cmd_p, p3) = &m.presets_3uav;
+    let (cmd_i, id) = &m.ideal;
+    out.push_str("## The paper's tables beside ours\n\n");
+    let _ = writeln!(
+        out,
+        "Mean ± sd over {}, the paper's tracker (`tracker.preset=paper`) on the \
+         paper-fidelity channel (`paper-3uav`) and on the exact one (`paper-3uav-ideal`). \
+         The paper's values are its 3-D arm ({} and its set-level and availability \
+         text); every other table of the paper is in `isac report DIR` of a campaign \
+         directory.\n",
+        seeds(p3.runs),
+        paper_table("tab:mt:basecmp")
+    );
+    out.push_str(
+        "| metric | paper | ours, paper profile | ours, ideal profile |\n|---|---|---|---|\n",
+    );
+    let rows: &[(&str, &str, &str, f64, usize)] = &[
+        ("coverage %", "MTcovPooled", "coverage", 100.0, 1),
+        ("IDF1", "MTidfOne", "idf1", 1.0, 3),
+        (
+            "identifiers / target",
+            "MTidentifiers",
+            "identifiers_per_target",
+            1.0,
+            2,
+        ),
+        (
+            "identity switches / run",
+            "MTidsw",
+            "identity_switches",
+            1.0,
+            1,
+        ),
+        ("horizontal RMSE m", "MTrmse", "horizontal_rmse_m", 1.0, 2),
+        (
+            "primary-identity RMSE m",
+            "MTprimaryRmse",
+            "primary_identity_rmse_m",
+            1.0,
+            2,
+        ),
+        ("GOSPA m", "MTgospa", "gospa.mean_m", 1.0, 2),
+        (
+            "GOSPA localisation m",
+            "MTgospaLoc",
+            "gospa.localisation_m",
+            1.0,
+            2,
+        ),
+        ("GOSPA missed m", "MTgospaMissed", "gospa.missed_m", 1.0, 2),
+        ("GOSPA false m", "MTgospaFalse", "gospa.false_m", 1.0, 2),
+        (
+            "UAV-A availability %",
+            "MTaPd",
+            "targets.UAV-A.availability",
+            100.0,
+            1,
+        ),
+        (
+            "UAV-B availability %",
+            "MTbPd",
+            "targets.UAV-B.availability",
+            100.0,
+            1,
+        ),
+        (
+            "UAV-C availability %",
+            "MTcPd",
+            "targets.UAV-C.availability",
+            100.0,
+            1,
+        ),
+        (
+            "UAV-C served %",
+            "MTcservedGtGated",
+            "targets.UAV-C.served_fraction",
+            100.0,
+            1,
+        ),
+        (
+            "contested %, with elevation",
+            "MTcontested",
+            "contested_fraction",
+            100.0,
+            1,
+        ),
+        (
+            "contested %, without elevation",
+            "MTcontestedNoEl",
+            "contested_fraction_no_elevation",
+            100.0,
+            1,
+        ),
+    ];
+    for (label, macro_name, key, scale, dp) in rows {
+        let _ = writeln!(
+            out,
+            "| {label} | {} | {} | {} |",
+            paper(macro_name),
+            mean_sd(p3, key, *scale, *dp),
+            mean_sd(id, key, *scale, *dp)
+        );
+    }
+    // The paper-profile column is arm A of the presets campaign: the same
+    // runs as this command without its --vs.
+    let alone = cmd_p
+        .split(" --vs ")
+        .next()
+        .unwrap_or(cmd_p.as_str())
+        .to_string();
+    stamp(out, &[&alone, cmd_i]);
+}
+
+fn characterization_section(out: &mut String, m: &Measured) {
+    let c = &m.characterization;
+    out.push_str("## Detector characterization\n\n");
+    let _ = writeln!(
+        out,
+        "Pd against RCS on the single-target scene and the realized false-alarm rate on \
+         the target-absent scene, both on the paper profile, over channel seeds {} \
+         (the procedure of the paper's appendix on detector characterization).\n",
+        c.seeds
+            .iter()
+            .map(u64::to_string)
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    out.push_str(
+        "| RCS dBsm | Pd | median cell S/N dB | detected / observable CPIs |\n|---|---|---|---|\n",
+    );
+    let row = |out: &mut String, label: String, pt: &isac_pipeline::characterize::PdPoint| {
+        let _ = writeln!(
+            out,
+            "| {label} | {} | {} | {} / {} |",
+            num(Some(pt.pd), 3),
+            num(pt.snr_db_median, 1),
+            pt.detected_cpis,
+            pt.observable_cpis
+        );
+    };
+    for pt in &c.pd_curve {
+        row(out, num(Some(pt.rcs_dbsm), 1), pt);
+    }
+    row(
+        out,
+        format!(
+            "{} (operating point)",
+            num(Some(c.operating_point.rcs_dbsm), 1)
+        ),
+        &c.operating_point,
+    );
+    let _ = writeln!(
+        out,
+        "\nRealized Pfa {:.2e} at nominal {:.0e} ({} threshold crossings in {} cells over {} \
+         target-absent CPIs); {} false detections per CPI after non-maximum suppression.",
+        c.pfa_realized,
+        c.pfa_nominal,
+        c.false_crossers,
+        c.cells_tested,
+        c.absent_cpis,
+        num(Some(c.false_detections_per_cpi), 2)
+    );
+    stamp(out, &[&m.char_cmd]);
+}
+
+fn presets_section(out: &mut String, m: &Measured) {
+    let (cmd_a, a) = &m.presets_3uav;
+    let (cmd_d, d) = &m.presets_diag;
+    out.push_str("## Tracker presets: default vs paper\n\n");
+    let _ = writeln!(
+        out,
+        "The paper's tracker (`tracker.preset=paper`, arm A) against the default preset \
+         (arm B) on the same detections, {}; p is the exact paired sign-flip p the \
+         campaign computes (`-`: no spread to test). Swaps are `track_quality.swaps`.\n",
+        seeds(a.runs)
+    );
+    out.push_str(
+        "| metric | paper-3uav: paper | default | p | diagonal: paper | default | p |\n\
+         |---|---|---|---|---|---|---|\n",
+    );
+    let rows: &[(&str, &str, f64, usize)] = &[
+        ("coverage %", "coverage", 100.0, 1),
+        ("IDF1", "idf1", 1.0, 3),
+        ("identifiers / target", "identifiers_per_target", 1.0, 2),
+        ("track swaps / run", "track_quality.swaps", 1.0, 2),
+        ("identity switches / run", "identity_switches", 1.0, 2),
+        ("GOSPA m", "gospa.mean_m", 1.0, 2),
+    ];
+    for (label, key, scale, dp) in rows {
+        let _ = writeln!(
+            out,
+            "| {label} | {} | {} | {} | {} | {} | {} |",
+            num(mean(a, Arm::A, key, *scale), *dp),
+            num(mean(a, Arm::B, key, *scale), *dp),
+            p(a, key),
+            num(mean(d, Arm::A, key, *scale), *dp),
+            num(mean(d, Arm::B, key, *scale), *dp),
+            p(d, key)
+        );
+    }
+    stamp(out, &[cmd_a, cmd_d]);
+}
+
+fn swarm_section(out: &mut String, m: &Measured) {
+    let (cmd, s) = &m.swarm;
+    out.push_str("## Swarm-50\n\n");
+    let _ = writeln!(
+        out,
+        "The default chain on 50 UAVs (`scenarios/swarm-50.toml`), mean over {}. \
+         Target availability is the mean over the targets of the share of their CPIs \
+         with an own detection: what the detector leaves the tracker.\n",
+        seeds(s.runs)
+    );
+    out.push_str("| metric | default |\n|---|---|\n");
+    let rows: &[(&str, Option<f64>, usize)] = &[
+        ("coverage %", mean(s, Arm::A, "coverage", 100.0), 1),
+        ("IDF1", mean(s, Arm::A, "idf1", 1.0), 3),
+        (
+            "identifiers / target",
+            mean(s, Arm::A, "identifiers_per_target", 1.0),
+            2,
+        ),
+        (
+            "identity switches / run",
+            mean(s, Arm::A, "identity_switches", 1.0),
+            1,
+        ),
+        ("GOSPA m", mean(s, Arm::A, "gospa.mean_m", 1.0), 2),
+        (
+            "target availability %",
+            target_mean(s, Arm::A, "availability").map(|v| 100.0 * v),
+            1,
+        ),
+    ];
+    for (label, v, dp) in rows {
+        let _ = writeln!(out, "| {label} | {} |", num(*v, *dp));
+    }
+    let alone = cmd
+        .split(" --vs ")
+        .next()
+        .unwrap_or(cmd.as_str())
+        .to_string();
+    stamp(out, &[&alone]);
+}
+
+fn oracle_section(out: &mut String, m: &Measured) {
+    out.push_str("## Oracle association\n\n");
+    out.push_str(
+        "`eval.oracle=own` replays each run with one tracker per UAV fed only the detection \
+         the truth assigns to it, so association cannot fail while birth, coasting and \
+         deletion stay the default's: the gap between the columns is the association's \
+         share of the shortfall. Paired on the same detections; p of the coverage.\n\n",
+    );
+    out.push_str(
+        "| scene | seeds | default: coverage % / IDF1 / identifiers | oracle: coverage % / IDF1 / identifiers | p (coverage) |\n\
+         |---|---|---|---|---|\n",
+    );
+    let cell = |c: &CampaignSummary, arm: Arm| {
+        format!(
+            "{} / {} / {}",
+            num(mean(c, arm, "coverage", 100.0), 1),
+            num(mean(c, arm, "idf1", 1.0), 3),
+            num(mean(c, arm, "identifiers_per_target", 1.0), 2)
+        )
+    };
+    let scenes = [
+        ("paper-3uav", &m.oracle_3uav),
+        ("paper-3uav-diagonal", &m.oracle_diag),
+        ("swarm-50", &m.swarm),
+    ];
+    for (name, (_, c)) in scenes {
+        let _ = writeln!(
+            out,
+            "| {name} | {} | {} | {} | {} |",
+            c.runs,
+            cell(c, Arm::A),
+            cell(c, Arm::B),
+            p(c, "coverage")
+        );
+    }
+    stamp(out, &scenes.map(|(_, (cmd, _))| cmd.as_str()));
+}
+
+fn wall_section(out: &mut String, m: &Measured) {
+    let (cmd, c) = &m.wall;
+    out.push_str("## Wall-clock replay\n\n");
+    let _ = writeln!(
+        out,
+        "Each run of paper-3uav (coast bridging off, as in the paper's cadence \
+         experiment) replayed on the wall clock at 17x sensor time, the paper's \
+         dilation, with a 5 s track-store TTL and 1 s polls, against the same \
+         detections scored on the sensor timeline; mean over {}, paired. The \
+         sensor timeline scores every CPI, so it has no coverage ceiling (the paper \
+         prints 100). The paper's values are its {}.\n",
+        seeds(c.runs),
+        paper_table("tab:cadence")
+    );
+    out.push_str(
+        "| metric | paper, sensor | ours, sensor | paper, wall | ours, wall | p |\n\
+         |---|---|---|---|---|---|\n",
+    );
+    let rows: &[(&str, &str, &str, &str, f64, usize)] = &[
+        (
+            "coverage ceiling %",
+            "MTceilingSim",
+            "MTceilingWall",
+            "coverage_ceiling",
+            100.0,
+            1,
+        ),
+        ("coverage %", "MTcovSim", "MTcovWall", "coverage", 100.0, 1),
+        ("IDF1", "MTidfSim", "MTidfWall", "idf1", 1.0, 3),
+        (
+            "identifiers / target",
+            "MTidsPerTgtSim",
+            "MTidsPerTgtWall",
+            "identifiers_per_target",
+            1.0,
+            2,
+        ),
+        (
+            "fragmentations / run",
+            "MTfmSim",
+            "MTfmWall",
+            "fragmentations",
+            1.0,
+            1,
+        ),
+        (
+            "GOSPA missed m",
+            "MTgospaMissedSim",
+            "MTgospaMissedWall",
+            "gospa.missed_m",
+            1.0,
+            2,
+        ),
+    ];
+    for (label, sim, wall, key, scale, dp) in rows {
+        let _ = writeln!(
+            out,
+            "| {label} | {} | {} | {} | {} | {} |",
+            paper(sim),
+            num(mean(c, Arm::A, key, *scale), *dp),
+            paper(wall),
+            num(mean(c, Arm::B, key, *scale), *dp),
+            p(c, key)
+        );
+    }
+    stamp(out, &[cmd]);
+}
+
+fn figures_section(out: &mut String, m: &Measured) {
+    out.push_str("## Figures\n\n");
+    out.push_str("The figures of the README and docs: paper-3uav, seed 1, the default chain.\n\n");
+    for (name, path) in &m.figures {
+        if path.ends_with(".png") {
+            let _ = writeln!(out, "![{name}]({path})\n");
+        } else {
+            let _ = writeln!(out, "- [{name}]({path})\n");
+        }
+    }
+    stamp_as(out, "these figures", &[&m.figure_cmd]);
+}
+
+/// The whole page.
+pub fn render(m: &Measured) -> String {
+    let mut out = String::new();
+    out.push_str("# Results\n\n");
+    let _ = writeln!(
+        out,
+        "<!-- Generated by `{}`; edit the generator (crates/isac-cli/src/results_cmd.rs), not this page. -->\n",
+        m.command
+    );
+    let _ = writeln!(
+        out,
+        "Every table and figure the README and docs quote, measured from fresh runs by \
+         `{}`. Commit `{}`. FFT floor of this machine in this call: {} ms \
+         (`isac bench phy`, `fft_floor_ms_median`); speed is stated only as ratios to it \
+         and to real time, which are comparable across machines where absolute times are not. \
+         Each table names the command that regenerates it alone; `-` marks a value \
+         undefined on every seed. How to read these against the paper: \
+         [notes/paper-comparison.md](notes/paper-comparison.md); Stone Soup's tracker on the \
+         same detections (needs Python): [notes/stonesoup.md](notes/stonesoup.md).\n",
+        m.command,
+        m.commit,
+        num(Some(m.bench.fft_floor_ms_median), 2)
+    );
+    speed_section(&mut out, m);
+    paper_section(&mut out, m);
+    characterization_section(&mut out, m);
+    presets_section(&mut out, m);
+    swarm_section(&mut out, m);
+    oracle_section(&mut out, m);
+    wall_section(&mut out, m);
+    figures_section(&mut out, m);
+    while out.ends_with("\n\n") {
+        out.pop();
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_never_print_nan_or_a_negative_zero() {
+        assert_eq!(num(Some(f64::NAN), 2), "-");
+        assert_eq!(num(Some(f64::INFINITY), 2), "-");
+        assert_eq!(num(None, 1), "-");
+        assert_eq!(num(Some(-0.0001), 2), "0.00");
+        assert_eq!(num(Some(-1.5), 1), "-1.5");
+        assert_eq!(num(Some(0.9550000000000001), 3), "0.955");
+    }
+}
