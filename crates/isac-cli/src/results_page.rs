@@ -135,6 +135,11 @@ fn seeds(n: usize) -> String {
     format!("{n} seed{}", if n == 1 { "" } else { "s" })
 }
 
+/// A campaign command without its `--vs` arm: the runs of its arm A alone.
+fn without_vs(cmd: &str) -> String {
+    cmd.split(" --vs ").next().unwrap_or(cmd).to_string()
+}
+
 /// The regenerate stamp under a table.
 fn stamp(out: &mut String, cmds: &[&str]) {
     stamp_as(out, "this table", cmds);
@@ -299,12 +304,7 @@ fn paper_section(out: &mut String, m: &Measured) {
     }
     // The paper-profile column is arm A of the presets campaign: the same
     // runs as this command without its --vs.
-    let alone = cmd_p
-        .split(" --vs ")
-        .next()
-        .unwrap_or(cmd_p.as_str())
-        .to_string();
-    stamp(out, &[&alone, cmd_i]);
+    stamp(out, &[&without_vs(cmd_p), cmd_i]);
 }
 
 fn characterization_section(out: &mut String, m: &Measured) {
@@ -408,35 +408,20 @@ fn swarm_section(out: &mut String, m: &Measured) {
         seeds(s.runs)
     );
     out.push_str("| metric | default |\n|---|---|\n");
-    let rows: &[(&str, Option<f64>, usize)] = &[
-        ("coverage %", mean(s, Arm::A, "coverage", 100.0), 1),
-        ("IDF1", mean(s, Arm::A, "idf1", 1.0), 3),
-        (
-            "identifiers / target",
-            mean(s, Arm::A, "identifiers_per_target", 1.0),
-            2,
-        ),
-        (
-            "identity switches / run",
-            mean(s, Arm::A, "identity_switches", 1.0),
-            1,
-        ),
-        ("GOSPA m", mean(s, Arm::A, "gospa.mean_m", 1.0), 2),
-        (
-            "target availability %",
-            target_mean(s, Arm::A, "availability").map(|v| 100.0 * v),
-            1,
-        ),
+    let rows: &[(&str, &str, f64, usize)] = &[
+        ("coverage %", "coverage", 100.0, 1),
+        ("IDF1", "idf1", 1.0, 3),
+        ("identifiers / target", "identifiers_per_target", 1.0, 2),
+        ("identity switches / run", "identity_switches", 1.0, 1),
+        ("GOSPA m", "gospa.mean_m", 1.0, 2),
     ];
-    for (label, v, dp) in rows {
-        let _ = writeln!(out, "| {label} | {} |", num(*v, *dp));
+    for (label, key, scale, dp) in rows {
+        let v = num(mean(s, Arm::A, key, *scale), *dp);
+        let _ = writeln!(out, "| {label} | {v} |");
     }
-    let alone = cmd
-        .split(" --vs ")
-        .next()
-        .unwrap_or(cmd.as_str())
-        .to_string();
-    stamp(out, &[&alone]);
+    let avail = target_mean(s, Arm::A, "availability").map(|v| 100.0 * v);
+    let _ = writeln!(out, "| target availability % | {} |", num(avail, 1));
+    stamp(out, &[&without_vs(cmd)]);
 }
 
 fn oracle_section(out: &mut String, m: &Measured) {

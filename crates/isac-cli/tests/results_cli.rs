@@ -42,9 +42,10 @@ fn quick_results_write_every_section_stamp_and_figure() {
     assert_eq!(
         page.matches("Regenerate this table alone:\n\n```\nisac ")
             .count(),
-        8,
+        7,
         "{page}"
     );
+    assert!(page.contains("Regenerate these figures alone:\n\n```\nisac run "));
     for cmd in [
         "isac bench phy ",
         "isac run ",
