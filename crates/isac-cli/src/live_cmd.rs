@@ -130,6 +130,12 @@ fn staged(
         }
         return Ok(());
     }
+    if crate::quiet() {
+        if let Some(why) = failed {
+            bail!("{why} (the run is written to {})", o.dir.display());
+        }
+        return Ok(());
+    }
     println!(
         "wrote {}{}",
         o.dir.display(),

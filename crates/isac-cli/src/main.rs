@@ -38,7 +38,8 @@ struct Cli {
     /// More log output (repeat for more).
     #[arg(short, long, global = true, action = clap::ArgAction::Count, conflicts_with = "quiet")]
     verbose: u8,
-    /// Only errors on stderr.
+    /// Only errors: no log lines below error on stderr and no printed
+    /// summary on stdout (`--json` output, asked for, still prints).
     #[arg(short, long, global = true)]
     quiet: bool,
     #[command(subcommand)]
@@ -285,9 +286,18 @@ fn restore_sigpipe() {
     }
 }
 
+/// `-q`: commands print no summary of their own on stdout.
+static QUIET: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Whether `-q` was given (a command skips its printed summary).
+pub(crate) fn quiet() -> bool {
+    QUIET.load(std::sync::atomic::Ordering::Relaxed)
+}
+
 fn main() -> ExitCode {
     restore_sigpipe();
     let cli = Cli::parse();
+    QUIET.store(cli.quiet, std::sync::atomic::Ordering::Relaxed);
     let filter = match log_filter(cli.log.as_deref(), cli.verbose, cli.quiet) {
         Ok(f) => f,
         Err(e) => {

@@ -55,6 +55,12 @@ pub fn run_with(a: RunArgs, json: bool, observer: &mut dyn RunObserver) -> Resul
         }
         return Ok(());
     }
+    if crate::quiet() {
+        if let Some(why) = crate::live_cmd::run_failures(&o) {
+            anyhow::bail!("{why} (the run is written to {})", o.dir.display());
+        }
+        return Ok(());
+    }
     println!("wrote {}: {}", o.dir.display(), o.timing.line());
     if o.dropped > 0 {
         println!(

@@ -241,3 +241,89 @@ fn ctrl_c_stops_a_live_run_and_still_writes_a_marked_run_directory() {
     assert_eq!(dets.lines().count() as u64, cpis);
     assert!(v["stage_ms_per_cpi"]["phy"].as_f64().unwrap() > 0.0);
 }
+
+/// `-q` prints nothing on stdout; logs to a pipe carry no colour escapes;
+/// `isac report` of the run names its tracker beside the paper's.
+#[test]
+fn quiet_runs_print_nothing_logs_stay_plain_and_the_report_names_the_tracker() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    let short = "scene.duration_s=3.84";
+    let out = isac(&[
+        "-q",
+        "run",
+        "scenarios/paper-3uav.toml",
+        "--set",
+        short,
+        "--c2",
+        "none",
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        out.stdout.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    let loud = isac(&[
+        "-v",
+        "run",
+        "scenarios/paper-3uav.toml",
+        "--set",
+        short,
+        "--c2",
+        "none",
+        "--out",
+        dir.path().join("loud").to_str().unwrap(),
+    ]);
+    assert!(loud.status.success());
+    assert!(!loud.stderr.is_empty(), "-v logs something");
+    assert!(
+        !loud.stderr.contains(&0x1b),
+        "no ANSI escapes off a terminal"
+    );
+    let rep = isac(&["report", run.to_str().unwrap()]);
+    assert!(
+        rep.status.success(),
+        "{}",
+        String::from_utf8_lossy(&rep.stderr)
+    );
+    let md = std::fs::read_to_string(run.join("report.md")).unwrap();
+    assert!(
+        md.contains("Our tracker (`tracker.preset` and overrides): `default`."),
+        "{md}"
+    );
+    assert!(md.contains("compares trackers"), "{md}");
+}
+
+/// `isac paths` under the paper profile names the profile's effects and
+/// lists the echo where it is synthesized.
+#[test]
+fn paths_name_the_profile_and_its_effects() {
+    let out = isac(&["paths", "scenarios/paper-3uav.toml", "--t", "10", "--json"]);
+    let v = json(&out);
+    assert_eq!(v["profile"], "paper");
+    let effects: Vec<&str> = v["effects"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e.as_str().unwrap())
+        .collect();
+    assert!(
+        effects
+            .iter()
+            .any(|e| e.starts_with("UAV-A: echo from the specular point")),
+        "{effects:?}"
+    );
+    let text = isac(&["paths", "scenarios/paper-3uav.toml", "--t", "10"]);
+    let t = String::from_utf8_lossy(&text.stdout);
+    assert!(
+        t.contains("profile paper") && t.contains("specular point"),
+        "{t}"
+    );
+}
