@@ -217,6 +217,8 @@ impl RunObserver for Progress {}
 fn opt(v: Option<f64>, unit: &str) -> String {
     match v {
         Some(x) if unit == "%" => format!("{:.1} %", 100.0 * x),
+        // A ratio, printed as the paper and the summary line print it.
+        Some(x) if unit.is_empty() => format!("{x:.3}"),
         Some(x) => format!("{x:.2} {unit}"),
         None => "-".into(),
     }
@@ -228,7 +230,7 @@ pub fn metric_table(s: &Summary) -> String {
         ("GOSPA (mean)", opt(s.gospa.mean_m, "m")),
         ("coverage", opt(s.coverage, "%")),
         ("continuity", opt(s.continuity, "%")),
-        ("IDF1", opt(s.idf1, "%")),
+        ("IDF1", opt(s.idf1, "")),
         ("horizontal RMSE", opt(s.horizontal_rmse_m, "m")),
         ("altitude RMSE", opt(s.altitude_rmse_m, "m")),
         ("identity switches", s.identity_switches.to_string()),

@@ -183,10 +183,15 @@ enum Command {
         /// RCS levels of the sweep, dBsm (comma-separated; default the paper's band,
         /// +20 .. -20 dBsm in its 10 dB steps, as in the paper's appendix on
         /// detector characterization).
-        #[arg(long, value_delimiter = ',', default_values_t = vec![20.0, 10.0, 0.0, -10.0, -20.0])]
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "20,10,0,-10,-20",
+            allow_hyphen_values = true
+        )]
         rcs_dbsm: Vec<f64>,
         /// Channel seeds (comma-separated).
-        #[arg(long, value_delimiter = ',', default_values_t = vec![1u64, 2, 3])]
+        #[arg(long, value_delimiter = ',', default_value = "1,2,3")]
         seeds: Vec<u64>,
         /// Write characterization.json (the Pd(SNR) curve the SAPIENT confidence reads) into DIR.
         #[arg(long, default_value = "runs/characterize")]

@@ -327,3 +327,43 @@ fn paths_name_the_profile_and_its_effects() {
         "{t}"
     );
 }
+
+/// Small things a newcomer meets first: a directory given as the scenario,
+/// a default list shown as it is typed, a missing scenario file replaced by
+/// the embedded scene loudly and recorded as such, the swarms embedded.
+#[test]
+fn first_contact_messages_say_what_happened() {
+    let d = isac(&["run", "crates"]);
+    assert!(!d.status.success());
+    let e = String::from_utf8_lossy(&d.stderr);
+    assert!(e.contains("crates") && e.contains("is a directory"), "{e}");
+    let help = isac(&["characterize", "--help"]);
+    let h = String::from_utf8_lossy(&help.stdout);
+    assert!(h.contains("20,10,0,-10,-20"), "{h}");
+    let list = isac(&["scenarios"]);
+    let l = String::from_utf8_lossy(&list.stdout);
+    assert!(l.contains("swarm-20") && l.contains("swarm-50"), "{l}");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    // Outside the repository `scenarios/paper-3uav.toml` does not exist.
+    let r = std::process::Command::new(env!("CARGO_BIN_EXE_isac"))
+        .args([
+            "run",
+            "scenarios/paper-3uav.toml",
+            "--set",
+            "scene.duration_s=1.28",
+        ])
+        .args(["--c2", "none", "--out", out.to_str().unwrap()])
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let w = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        w.contains("does not exist") && w.contains("embedded"),
+        "{w}"
+    );
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(m["scenario_file"], "embedded:paper-3uav");
+}

@@ -12,7 +12,7 @@ fn opt(v: Option<f64>, dp: usize) -> String {
 /// One line naming the set-level numbers, every track swap (with the truths
 /// the track moved between) and every target never tracked, e.g.
 /// `tracks: GOSPA 14.14 m (loc 0.00, missed 14.14, false 0.00; with switching 14.14), IDF1 0.667,
-/// identifiers/target 1.00, switches 0, coverage 0.500, swaps 1 (track 1: UAV-A -> UAV-C),
+/// identifiers/target 1.00, switches 0, coverage 50.0 %, swaps 1 (track 1: UAV-A -> UAV-C),
 /// never tracked: UAV-B`. Undefined values print as `-`.
 pub fn summary_line(s: &Summary) -> String {
     let g = &s.gospa;
@@ -27,7 +27,11 @@ pub fn summary_line(s: &Summary) -> String {
         opt(s.idf1, 3),
         opt(s.identifiers_per_target, 2),
         s.identity_switches,
-        opt(s.coverage, 3),
+        match s.coverage {
+            // A fraction in %, as every table of the run prints it.
+            Some(c) if c.is_finite() => format!("{:.1} %", 100.0 * c),
+            _ => "-".to_string(),
+        },
     );
     let q = &s.track_quality;
     let swapped: Vec<String> = q

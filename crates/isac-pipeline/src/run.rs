@@ -167,6 +167,13 @@ pub struct RunOutput {
 /// Load a scenario (a file, or the name of an embedded one) with overrides,
 /// returning it and its source text.
 pub fn load(file: &str, overrides: &[String]) -> Result<(Scenario, String)> {
+    if isac_scenario::catalog::stands_in_for_missing_file(file) {
+        tracing::warn!(
+            "{file} does not exist: using the scenario of that name embedded in this binary \
+             (the manifest records {})",
+            isac_scenario::catalog::origin(file)
+        );
+    }
     Ok(isac_scenario::catalog::load(file, overrides)?)
 }
 
@@ -318,7 +325,7 @@ pub(crate) fn execute(
     let channel = serde_json::to_value(sensing.channel().manifest())?;
     let manifest = Manifest::new(
         s,
-        &opts.scenario_file,
+        &isac_scenario::catalog::origin(&opts.scenario_file),
         &source,
         &opts.overrides,
         opts.seed,

@@ -34,6 +34,8 @@ pub const EMBEDDED: &[Embedded] = &[
     scene!("single-target"),
     scene!("single-target-ideal"),
     scene!("target-absent"),
+    scene!("swarm-20"),
+    scene!("swarm-50"),
 ];
 
 /// The embedded scenario `arg` names: `paper-3uav`, `paper-3uav.toml` or
@@ -60,6 +62,14 @@ pub fn names() -> Vec<&'static str> {
 /// The text of scenario `arg`: the file when it exists, else the embedded
 /// scene of that name. Errors list the embedded names.
 pub fn scenario_text(arg: &str) -> Result<String, ScenarioError> {
+    if Path::new(arg).is_dir() {
+        return Err(ScenarioError::Io {
+            file: arg.to_string(),
+            source: std::io::Error::other(
+                "is a directory, not a scenario file (TOML); `isac scenarios` lists the embedded ones",
+            ),
+        });
+    }
     if Path::new(arg).is_file() {
         return std::fs::read_to_string(arg).map_err(|source| ScenarioError::Io {
             file: arg.to_string(),
@@ -73,6 +83,23 @@ pub fn scenario_text(arg: &str) -> Result<String, ScenarioError> {
             embedded: names().join(", "),
         }),
     }
+}
+
+/// Where scenario `arg` is read from: `arg` itself when it is a file,
+/// `embedded:NAME` when the embedded scene is used (what a manifest records).
+pub fn origin(arg: &str) -> String {
+    match embedded(arg) {
+        Some(e) if !Path::new(arg).is_file() => format!("embedded:{}", e.name),
+        _ => arg.to_string(),
+    }
+}
+
+/// Whether `arg` was written as a path (a directory part or `.toml`) that
+/// does not exist, so that the embedded scene of its name stands in for it.
+pub fn stands_in_for_missing_file(arg: &str) -> bool {
+    (arg.contains('/') || arg.ends_with(".toml"))
+        && !Path::new(arg).exists()
+        && embedded(arg).is_some()
 }
 
 /// Load scenario `arg` (a file, or the name of an embedded one) with
@@ -99,6 +126,14 @@ mod tests {
         for a in ["paper-3uav", "paper-3uav.toml", "scenarios/paper-3uav.toml"] {
             assert_eq!(embedded(a).map(|e| e.name), Some("paper-3uav"));
         }
+        assert_eq!(origin("paper-3uav"), "embedded:paper-3uav");
+        // (The test runs in the crate's directory: no scenarios/ here.)
+        assert!(stands_in_for_missing_file("scenarios/paper-3uav.toml"));
+        assert!(!stands_in_for_missing_file("paper-3uav"));
+        let d = scenario_text(env!("CARGO_MANIFEST_DIR"))
+            .unwrap_err()
+            .to_string();
+        assert!(d.contains("is a directory"), "{d}");
         let e = scenario_text("no-such-scene").unwrap_err().to_string();
         assert!(
             e.contains("paper-3uav") && e.contains("isac scenarios"),
