@@ -328,7 +328,7 @@ pub fn results(a: ResultsArgs) -> Result<()> {
         jobs: a.jobs,
         ids: std::cell::Cell::new(0),
     };
-    let steps = Steps::new(14);
+    let steps = Steps::new(15);
     let commit = commit();
 
     let (bench_cmd, bench) = steps.step("PHY benchmark (the FFT floor)", || {
@@ -441,6 +441,36 @@ pub fn results(a: ResultsArgs) -> Result<()> {
         )?;
         Ok((cmd, c))
     })?;
+    let pfa_no_walk = steps.step("false alarms without the timing wander", || {
+        let set = vec![
+            "channel.profile=paper".to_string(),
+            "channel.realism.timing_walk_step_s=0".to_string(),
+        ];
+        let (absent, target) = (ctx.scenario("target-absent"), ctx.scenario("single-target"));
+        let out = a.work.join("characterize-no-walk");
+        let cmd = format!(
+            "isac characterize --absent {} --target {} --seeds {} --rcs-dbsm=20{} --out {}",
+            word(&absent),
+            word(&target),
+            plan.char_seeds
+                .iter()
+                .map(u64::to_string)
+                .collect::<Vec<_>>()
+                .join(","),
+            flags("--set", &set),
+            word(&out.display().to_string())
+        );
+        let c = ch::characterize(&ch::CharacterizeOptions {
+            absent_scenario: absent,
+            target_scenario: target,
+            overrides: set,
+            rcs_levels_dbsm: vec![20.0],
+            seeds: plan.char_seeds.clone(),
+            ..ch::CharacterizeOptions::default()
+        })?;
+        ch::write_characterization(&out.join(isac_record::RunFile::Characterization.name()), &c)?;
+        Ok((cmd, c.pfa_realized))
+    })?;
 
     let m = Measured {
         command: plan.command.clone(),
@@ -457,6 +487,7 @@ pub fn results(a: ResultsArgs) -> Result<()> {
         wall,
         char_cmd,
         characterization,
+        pfa_no_walk,
         figure_cmd,
         figures: figs
             .iter()

@@ -50,6 +50,9 @@ pub struct Measured {
     pub char_cmd: String,
     /// Its result.
     pub characterization: Characterization,
+    /// The same target-absent measurement with the paper profile's timing
+    /// wander of the static paths off: its command line and realized Pfa.
+    pub pfa_no_walk: (String, f64),
     /// The command that draws the figures.
     pub figure_cmd: String,
     /// (name, path relative to the page) of each figure.
@@ -356,7 +359,15 @@ fn characterization_section(out: &mut String, m: &Measured) {
         c.absent_cpis,
         num(Some(c.false_detections_per_cpi), 2)
     );
-    stamp(out, &[&m.char_cmd]);
+    let _ = writeln!(
+        out,
+        "\nWith the profile's timing wander of the static paths off \
+         (`--set channel.realism.timing_walk_step_s=0`) the realized Pfa is {:.2e}: the excess \
+         over that is the wander's residual, the part of the direct and ground paths that \
+         changes from occasion to occasion and so is not removed by the deflation.",
+        m.pfa_no_walk.1
+    );
+    stamp(out, &[&m.char_cmd, &m.pfa_no_walk.0]);
 }
 
 fn presets_section(out: &mut String, m: &Measured) {

@@ -54,6 +54,7 @@ fn quick_results_write_every_section_stamp_and_figure() {
         "--set tracker.preset=paper --vs tracker.preset=default",
         "--vs eval.oracle=own",
         "isac characterize ",
+        "--set channel.realism.timing_walk_step_s=0",
         "isac plot ",
         "--seeds 2",
     ] {
