@@ -47,7 +47,7 @@ pub struct ReplayArgs {
     /// Metric poll period on the wall clock, s.
     #[arg(long, default_value_t = 1.0)]
     pub poll_s: f64,
-    /// Output directory [default: <RUN_DIR>-replay-<timeline>[-set-<hash of --set>]].
+    /// Output directory [default: <RUN_DIR>-replay-<timeline>[-set-<the --set values>]].
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Replace the output directory when it holds an earlier replay.

@@ -276,7 +276,7 @@ pub struct ReplayOptions {
     pub overrides: Vec<String>,
     /// Timeline, TTL, polls and scoring (before `eval.*` overrides).
     pub settings: ReplaySettings,
-    /// Output directory (default `<RUN_DIR>-replay-<timeline>[-set-<hash>]`).
+    /// Output directory (default `<RUN_DIR>-replay-<timeline>[-set-<overrides>]`).
     pub out_dir: Option<PathBuf>,
     /// Replace a non-empty output directory (only a run directory).
     pub force: bool,
@@ -475,7 +475,7 @@ pub struct ReplayOutput {
 }
 
 /// Default output directory of a replay: `<RUN_DIR>-replay-<timeline>`, with
-/// `-set-<hash>` of the overrides when there are any.
+/// `-set-<overrides>` when there are any (readable, as a run's).
 pub fn default_replay_dir_with(
     run_dir: &Path,
     settings: &ReplaySettings,
@@ -490,8 +490,8 @@ pub fn default_replay_dir_with(
         .map(|s| s.to_string_lossy().to_string())
         .unwrap_or_default();
     d.with_file_name(isac_record::sanitize_component(&format!(
-        "{name}-set-{}",
-        isac_record::short_hash(overrides)
+        "{name}{}",
+        isac_record::readable_set(overrides)
     )))
 }
 

@@ -55,14 +55,28 @@ pub fn sanitize_component(s: &str) -> String {
     format!("{}-{h}", &out[..MAX_NAME_BYTES - h.len() - 1])
 }
 
-/// `runs/<scenario>-seed<N>`, with `-set-<hash>` of the overrides when there
-/// are any (so runs with other settings never share a directory).
+/// `runs/<scenario>-seed<N>`, with `-set-<overrides>` when there are any,
+/// readable as a campaign's name is (`-set-tracker.gate=9`), so runs with
+/// other settings never share a directory.
 pub fn default_run_dir(scenario_name: &str, seed: u64, overrides: &[String]) -> PathBuf {
     let mut n = format!("{scenario_name}-seed{seed}");
     if !overrides.is_empty() {
-        n += &format!("-set-{}", short_hash(overrides));
+        n += &readable_set(overrides);
     }
     Path::new("runs").join(sanitize_component(&n))
+}
+
+/// `-set-<overrides joined by ->`, with their hash appended when making
+/// them a path component had to replace characters (so two settings that
+/// differ only there still get two names).
+pub fn readable_set(overrides: &[String]) -> String {
+    let joined = overrides.join("-");
+    let safe = sanitize_component(&joined);
+    if safe == joined {
+        format!("-set-{joined}")
+    } else {
+        format!("-set-{safe}-{}", short_hash(overrides))
+    }
 }
 
 pub(crate) fn dest_err(dir: &Path, message: impl Into<String>) -> RecordError {
@@ -310,9 +324,15 @@ mod tests {
         let a = default_run_dir("paper-3uav", 1, &["tracker.gate=9".into()]);
         let b = default_run_dir("paper-3uav", 1, &["tracker.gate=10".into()]);
         assert_ne!(a, b);
-        assert!(a
+        assert_eq!(a, Path::new("runs/paper-3uav-seed1-set-tracker.gate=9"));
+        // Characters a path cannot hold are replaced, and the hash keeps
+        // settings apart that differ only there.
+        let c = default_run_dir("paper-3uav", 1, &["x.y=\"a b\"".into()]);
+        let d = default_run_dir("paper-3uav", 1, &["x.y=\"a_b\"".into()]);
+        assert_ne!(c, d);
+        assert!(c
             .to_string_lossy()
-            .starts_with("runs/paper-3uav-seed1-set-"));
+            .starts_with("runs/paper-3uav-seed1-set-x.y=_a_b_-"));
     }
 
     #[test]
