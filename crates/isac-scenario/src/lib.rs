@@ -25,6 +25,7 @@ pub mod design_mc;
 mod error;
 mod nms_window;
 pub mod overrides;
+pub mod ranges;
 pub mod raw;
 pub mod realism;
 pub mod tracker_preset;

@@ -303,6 +303,7 @@ impl Scenario {
         let gnb_pos = c.vec3("gnb.position_m", g.position_m)?;
         c.nonzero("gnb.rows", g.rows)?;
         c.nonzero("gnb.columns", g.columns)?;
+        crate::ranges::check_array(file, g.rows, g.columns)?;
         c.positive("gnb.spacing_wavelengths", g.spacing_wavelengths)?;
         c.finite("gnb.boresight_deg", g.boresight_deg)?;
         c.finite("gnb.noise_figure_db", g.noise_figure_db)?;
@@ -317,8 +318,9 @@ impl Scenario {
 
         // Waveform.
         let w = &raw.waveform;
-        c.positive("waveform.carrier_hz", w.carrier_hz)?;
+        crate::ranges::check_carrier(file, w.carrier_hz)?;
         c.positive("waveform.scs_hz", w.scs_hz)?;
+        c.positive("waveform.srs_period_s", w.srs_period_s)?;
         c.nonzero("waveform.carrier_prbs", w.carrier_prbs)?;
         if w.carrier_prbs > MAX_CARRIER_PRBS {
             return Err(c.err(
@@ -370,7 +372,7 @@ impl Scenario {
         if w.sequence_group >= 30 {
             return Err(c.err("waveform.sequence_group", "must be below 30"));
         }
-        c.positive("waveform.srs_period_s", w.srs_period_s)?;
+        crate::ranges::check_numerology(file, w)?;
         c.nonzero("waveform.occasions_per_cpi", w.occasions_per_cpi)?;
         let tones = w.srs_prbs * 12 / w.comb;
         if w.range_fft_size < tones {
@@ -398,6 +400,7 @@ impl Scenario {
                 ),
             ));
         }
+        crate::ranges::check_cpi_working_set(file, w, g.rows * g.columns, tones)?;
         let wavelength_m = SPEED_OF_LIGHT_MPS / w.carrier_hz;
         let tone_spacing_hz = w.scs_hz * w.comb as f64;
         let srs_bandwidth_hz = tones as f64 * tone_spacing_hz;
@@ -450,6 +453,7 @@ impl Scenario {
             }
             targets.push(tgt);
         }
+        crate::ranges::check_physical(file, &raw)?;
         let duration_s = match s.duration_s {
             Some(d) => c.positive("scene.duration_s", d)?,
             None => {
