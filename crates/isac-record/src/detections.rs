@@ -14,7 +14,7 @@ pub fn write_report_line<W: Write>(w: &mut W, r: &DetectionReport) -> std::io::R
 }
 
 /// Read `detections.jsonl`: every line a report of this build's schema,
-/// times never going backwards.
+/// its values in range ([`crate::check_report`]), times never going backwards.
 pub fn read_reports(path: &Path) -> Result<Vec<DetectionReport>, RecordError> {
     crate::check_file_complete(path)?;
     let text = std::fs::read_to_string(path).map_err(|e| RecordError::io(path, e))?;
@@ -26,10 +26,15 @@ pub fn parse_reports(text: &str, file: &str) -> Result<Vec<DetectionReport>, Rec
     let mut out: Vec<DetectionReport> = Vec::new();
     for (i, line) in text.lines().enumerate() {
         if line.trim().is_empty() {
-            continue;
+            return Err(RecordError::malformed(
+                file,
+                i + 1,
+                "empty line: every line is one CPI's report",
+            ));
         }
         let r: DetectionReport = serde_json::from_str(line)
             .map_err(|e| RecordError::malformed(file, i + 1, e.to_string()))?;
+        crate::checks::check_report(&r, file, i + 1)?;
         if r.schema_version != DETECTION_SCHEMA_VERSION {
             return Err(RecordError::malformed(
                 file,

@@ -9,12 +9,17 @@
 //! | `tracks.csv` | `t,track,x,y,z,vx,vy,vz,status,coasted,altitude_source` | [`TracksFiles`] | [`read_tracks_csv`] |
 //! | `tracks.jsonl` | one [`isac_types::TrackRecord`] per line | [`TracksFiles`] | [`read_tracks_jsonl`] |
 //!
-//! Every reader names the file and line of anything malformed. CSV goes
+//! Every reader names the file and line of anything malformed, and checks
+//! each value's physical range; against a scenario's CPI grid
+//! ([`CpiGrid`]) the `check_*_on_grid` functions refuse a missing,
+//! misnumbered, off-grid or backwards record (replay and `isac score`
+//! both call them). CSV goes
 //! through the `csv` crate, so a field with a comma is quoted, not split.
 //! A directory holding the [`INCOMPLETE_MARKER`] (a run that did not finish)
 //! is refused by every reader of a file in it.
 #![deny(missing_docs)]
 
+mod checks;
 mod complete;
 mod detections;
 mod error;
@@ -24,6 +29,10 @@ mod staging;
 mod tracks;
 mod truth;
 
+pub use checks::{
+    check_report, check_reports_on_grid, check_track, check_tracks_on_grid, check_truth_on_grid,
+    CpiGrid, CSV_TIME_TOLERANCE_S, JSON_TIME_TOLERANCE_S, MAX_RECORD_RANGE_M, MAX_RECORD_SPEED_MPS,
+};
 pub use complete::{check_complete, check_file_complete, INCOMPLETE_MARKER};
 pub use detections::{parse_reports, read_reports, write_report_line, DetectionsFile};
 pub use error::RecordError;
@@ -34,8 +43,8 @@ pub use staging::{
     MAX_NAME_BYTES,
 };
 pub use tracks::{
-    parse_tracks_csv, read_tracks_csv, read_tracks_jsonl, write_tracks_csv, write_tracks_jsonl,
-    TrackCsvRow, TracksFiles, TRACKS_HEADER,
+    parse_tracks_csv, parse_tracks_jsonl, read_tracks_csv, read_tracks_jsonl, write_tracks_csv,
+    write_tracks_jsonl, TrackCsvRow, TracksFiles, TRACKS_HEADER,
 };
 pub use truth::{read_truth_csv, write_truth_csv, TruthFile, TRUTH_HEADER};
 

@@ -161,12 +161,26 @@ pub fn parse_tracks_csv(text: &str, file: &str) -> Result<Vec<TrackCsvRow>, Reco
 pub fn read_tracks_jsonl(path: &Path) -> Result<Vec<TrackRecord>, RecordError> {
     crate::check_file_complete(path)?;
     let text = std::fs::read_to_string(path).map_err(|e| RecordError::io(path, e))?;
-    let file = path.display().to_string();
+    parse_tracks_jsonl(&text, &path.display().to_string())
+}
+
+/// Parse `tracks.jsonl` text, every record's values in range
+/// ([`crate::check_track`]); `file` names it in errors.
+pub fn parse_tracks_jsonl(text: &str, file: &str) -> Result<Vec<TrackRecord>, RecordError> {
     text.lines()
         .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty())
         .map(|(i, l)| {
-            serde_json::from_str(l).map_err(|e| RecordError::malformed(&file, i + 1, e.to_string()))
+            if l.trim().is_empty() {
+                return Err(RecordError::malformed(
+                    file,
+                    i + 1,
+                    "empty line: every line is one track record",
+                ));
+            }
+            let r: TrackRecord = serde_json::from_str(l)
+                .map_err(|e| RecordError::malformed(file, i + 1, e.to_string()))?;
+            crate::checks::check_track(&r, file, i + 1)?;
+            Ok(r)
         })
         .collect()
 }
@@ -233,7 +247,7 @@ mod tests {
             t,
             id,
             state: [1.23456, -2.0, 55.0, 0.1, 2.0, 0.0],
-            covariance: [[0.0; 6]; 6],
+            covariance: std::array::from_fn(|i| std::array::from_fn(|j| f64::from(i == j))),
             status: TrackStatus::Confirmed,
             coasted: true,
             altitude_source: AltitudeSource::Withheld,
