@@ -1,14 +1,14 @@
-//! `isac replay`, `isac campaign` (and `campaign merge`), `isac report`:
+//! `isac replay`, `isac campaign` (and `campaign merge`), `isac report`, `isac score`:
 //! argument structs, one library call each, and the printed tables.
 
-use anyhow::{bail, Result};
+use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
 use isac_eval::{flatten_summary, CampaignSummary, Summary};
 use isac_pipeline::campaign::{campaign, merge, write_report, CampaignOptions, Shard};
 use isac_pipeline::replay::{replay, ReplayOptions, ReplaySettings, Timeline};
 use std::collections::BTreeMap;
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// `print!` that ignores a closed stdout (`isac ... | head`) instead of panicking.
 macro_rules! out {
@@ -131,6 +131,16 @@ pub struct ReportArgs {
     /// Also print the markdown.
     #[arg(long)]
     pub print: bool,
+}
+
+/// A printed result: `v` to `dp` decimals with `unit`, or `n/a` when it is
+/// undefined (a table's note then says why); never `NaN`.
+pub(crate) fn cell(v: f64, dp: usize, unit: &str) -> String {
+    if v.is_finite() {
+        format!("{v:.dp$}{unit}")
+    } else {
+        "n/a".into()
+    }
 }
 
 fn fmt(v: Option<f64>, dp: usize) -> String {
@@ -407,5 +417,42 @@ pub fn report_cmd(a: ReportArgs) -> Result<()> {
         o.path.display(),
         o.kind
     );
+    Ok(())
+}
+
+/// `isac score`: the files checked as replay checks a run directory (each
+/// value in range, every record on the scenario's CPI grid, the detections
+/// every CPI once and in order), then scored; a bad record is refused
+/// naming its file, line and field, never dropped.
+pub fn score_cmd(
+    scenario: &str,
+    truth: &Path,
+    tracks: &Path,
+    detections: Option<&Path>,
+    set: &[String],
+) -> Result<()> {
+    let (s, _) = isac_pipeline::run::load(scenario, set)?;
+    let grid = isac_pipeline::replay::cpi_grid(&s);
+    isac_record::check_file_complete(truth)?;
+    let text = std::fs::read_to_string(truth)
+        .with_context(|| format!("{}: cannot read", truth.display()))?;
+    let name = truth.display().to_string();
+    let truth_rows = isac_record::read_truth_csv(&text, &name)?;
+    isac_record::check_truth_on_grid(&truth_rows, &name, &grid)?;
+    let track_rows = isac_record::read_tracks_jsonl(tracks)?;
+    isac_record::check_tracks_on_grid(&track_rows, &tracks.display().to_string(), &grid)?;
+    let reports = match detections {
+        Some(d) => {
+            let r = isac_record::read_reports(d)?;
+            isac_record::check_reports_on_grid(&r, &d.display().to_string(), &grid)?;
+            r
+        }
+        None => Vec::new(),
+    };
+    let sum = isac_pipeline::run::score_run(&s, &truth_rows, &track_rows, &reports)?;
+    // The one-line summary (swaps, never-tracked targets) for a reader, on
+    // stderr so that stdout stays JSON.
+    eprintln!("{}", isac_eval::summary_line(&sum));
+    outln!("{}", serde_json::to_string_pretty(&sum)?);
     Ok(())
 }

@@ -480,25 +480,7 @@ fn run(cmd: Command) -> Result<()> {
             tracks,
             detections,
             set,
-        } => {
-            use anyhow::Context;
-            let (s, _) = isac_pipeline::run::load(&scenario, &set)?;
-            isac_record::check_file_complete(&truth)?;
-            let text = std::fs::read_to_string(&truth)
-                .with_context(|| format!("{}: cannot read", truth.display()))?;
-            let truth_rows = isac_record::read_truth_csv(&text, &truth.display().to_string())?;
-            let track_rows = isac_record::read_tracks_jsonl(&tracks)?;
-            let reports = match detections {
-                Some(d) => isac_record::read_reports(&d)?,
-                None => Vec::new(),
-            };
-            let sum = isac_pipeline::run::score_run(&s, &truth_rows, &track_rows, &reports)?;
-            // The one-line summary (swaps, never-tracked targets) for a reader,
-            // on stderr so that stdout stays JSON.
-            eprintln!("{}", isac_eval::summary_line(&sum));
-            println!("{}", serde_json::to_string_pretty(&sum)?);
-            Ok(())
-        }
+        } => eval_cmd::score_cmd(&scenario, &truth, &tracks, detections.as_deref(), &set),
         Command::Characterize {
             absent,
             target,

@@ -321,29 +321,21 @@ impl RecordedRun {
             },
         )?;
         let det = self.dir.join(RunFile::Detections.name());
-        if self.reports.len() as u64 != s.cpi_count {
-            anyhow::bail!(
-                "{}: {} reports, but the scenario has {} CPIs (truncated run?)",
-                det.display(),
-                self.reports.len(),
-                s.cpi_count
-            );
-        }
-        for (i, r) in self.reports.iter().enumerate() {
-            let t = s.cpi_time_s(i as u64);
-            if r.cpi != i as u64 || (r.t - t).abs() > 1e-6 {
-                return Err(ReplayError::Input {
-                    file: det.display().to_string(),
-                    line: i + 1,
-                    message: format!(
-                        "report (cpi {}, t {}) is not CPI {i} at t {t} of the scenario",
-                        r.cpi, r.t
-                    ),
-                }
-                .into());
-            }
-        }
+        isac_record::check_reports_on_grid(
+            &self.reports,
+            &det.display().to_string(),
+            &cpi_grid(&s),
+        )?;
         Ok((s, all))
+    }
+}
+
+/// The CPI reference times of `s`, which every record of its runs lies on.
+pub fn cpi_grid(s: &Scenario) -> isac_record::CpiGrid {
+    isac_record::CpiGrid {
+        cpis: s.cpi_count,
+        first_s: s.cpi_time_s(0),
+        step_s: s.waveform.cpi_duration_s,
     }
 }
 
