@@ -53,6 +53,13 @@ pub fn design(s: &Scenario, az_limit_deg: f64, json: bool) -> Result<()> {
         "r bounds m"
     );
     for t in &r.targets {
+        if t.live_cpis == 0 {
+            println!(
+                "{:<8} {:>6} {:>6.1} n/a (never live in the run: no look to screen)",
+                t.name, "n/a", t.rcs_dbsm
+            );
+            continue;
+        }
         println!(
             "{:<8} {:>6.1} {:>6.1} {:>5.1} ({:>4.1}..{:>4.1}) {:>5.1}..{:<6.1} {:>5.2}..{:<6.2} {:>6.1}..{:<7.1} {:>6.1}..{:<7.1} {:>7} {:>6.2} {:>5} {:>6.0} < r < {:<4.0}",
             t.name, t.altitude_m, t.rcs_dbsm, t.elevation_median_deg, t.elevation_min_deg, t.elevation_max_deg,
@@ -69,6 +76,13 @@ pub fn design(s: &Scenario, az_limit_deg: f64, json: bool) -> Result<()> {
             "pair", "daz med", "del med", "neither", "NMS-merged", "resolvable", "el-decides"
         );
         for p in &r.pairs {
+            if p.joint_cpis == 0 {
+                println!(
+                    "{:<15} n/a (never live together)",
+                    format!("{}/{}", p.a, p.b)
+                );
+                continue;
+            }
             println!(
                 "{:<15} {:>9.1} {:>9.1} {:>10} {:>10} {:>11} {:>10}",
                 format!("{}/{}", p.a, p.b),

@@ -7,7 +7,7 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 
 fn pct(v: f64) -> String {
-    format!("{:5.1} %", 100.0 * v)
+    format!("{:>7}", crate::eval_cmd::cell(v * 100.0, 1, " %"))
 }
 
 /// The arguments of `isac run` that shape the run.
@@ -78,19 +78,23 @@ pub fn run_with(a: RunArgs, json: bool, observer: &mut dyn RunObserver) -> Resul
         "|del|"
     );
     for d in &o.detections {
+        let n = crate::eval_cmd::cell;
         println!(
-            "{:<10} {:>5} {:>8} {:>8} {:>10} {:>8.1} {:>9.2} {:>10.3} {:>8.2} {:>8.2}",
+            "{:<10} {:>5} {:>8} {:>8} {:>10} {:>8} {:>9} {:>10} {:>8} {:>8}",
             d.name,
             d.live_cpis,
             pct(d.availability),
             pct(d.resolvable),
             pct(d.availability_when_resolvable),
-            d.snr_db_median,
-            d.range_error_median_m,
-            d.range_rate_error_median_mps,
-            d.azimuth_error_median_deg,
-            d.elevation_error_median_deg
+            n(d.snr_db_median, 1, ""),
+            n(d.range_error_median_m, 2, ""),
+            n(d.range_rate_error_median_mps, 3, ""),
+            n(d.azimuth_error_median_deg, 2, ""),
+            n(d.elevation_error_median_deg, 2, "")
         );
+    }
+    for note in o.detections.iter().filter_map(|d| d.not_observable_note()) {
+        println!("  {note}");
     }
     let live: u64 = o.detections.iter().map(|d| d.live_cpis).sum();
     if live > 0 {

@@ -70,46 +70,65 @@ pub struct TargetDesign {
     /// Target name.
     pub name: String,
     /// Median altitude, m.
+    #[serde(skip_serializing_if = "not_finite")]
     pub altitude_m: f64,
     /// Declared RCS, dBsm.
+    #[serde(skip_serializing_if = "not_finite")]
     pub rcs_dbsm: f64,
     /// Live CPIs.
     pub live_cpis: u64,
     /// Elevation median, deg.
+    #[serde(skip_serializing_if = "not_finite")]
     pub elevation_median_deg: f64,
     /// Elevation minimum, deg.
+    #[serde(skip_serializing_if = "not_finite")]
     pub elevation_min_deg: f64,
     /// Elevation maximum, deg.
+    #[serde(skip_serializing_if = "not_finite")]
     pub elevation_max_deg: f64,
     /// Excess range minimum, m.
+    #[serde(skip_serializing_if = "not_finite")]
     pub excess_range_min_m: f64,
     /// Excess range maximum, m.
+    #[serde(skip_serializing_if = "not_finite")]
     pub excess_range_max_m: f64,
     /// Range rate minimum, m/s.
+    #[serde(skip_serializing_if = "not_finite")]
     pub range_rate_min_mps: f64,
     /// Range rate maximum, m/s.
+    #[serde(skip_serializing_if = "not_finite")]
     pub range_rate_max_mps: f64,
     /// Cone-angle azimuth minimum, deg.
+    #[serde(skip_serializing_if = "not_finite")]
     pub azimuth_min_deg: f64,
     /// Cone-angle azimuth maximum, deg.
+    #[serde(skip_serializing_if = "not_finite")]
     pub azimuth_max_deg: f64,
     /// Ground-bearing minimum, deg.
+    #[serde(skip_serializing_if = "not_finite")]
     pub ground_bearing_min_deg: f64,
     /// Ground-bearing maximum, deg.
+    #[serde(skip_serializing_if = "not_finite")]
     pub ground_bearing_max_deg: f64,
     /// Fraction of live CPIs inside the zero-Doppler notch (0..1).
+    #[serde(skip_serializing_if = "not_finite")]
     pub notch_fraction: f64,
     /// Median elevation over sigma_el.
+    #[serde(skip_serializing_if = "not_finite")]
     pub elevation_to_error_ratio: f64,
     /// Median elevation exceeds k sigma_el (eq. elobs).
     pub altitude_observable: bool,
     /// Eq. elobs: largest ground range at which the elevation clears k sigma_el at this height, m.
+    #[serde(skip_serializing_if = "not_finite")]
     pub ground_range_max_for_elevation_m: f64,
     /// Eq. elaz: smallest ground range keeping the excursion within the azimuth limit, m.
+    #[serde(skip_serializing_if = "not_finite")]
     pub ground_range_min_for_azimuth_m: f64,
     /// Eq. elaz: lowest height at which some ground range satisfies both, m.
+    #[serde(skip_serializing_if = "not_finite")]
     pub altitude_min_for_both_m: f64,
     /// Median ground range, m.
+    #[serde(skip_serializing_if = "not_finite")]
     pub ground_range_median_m: f64,
 }
 
@@ -123,16 +142,22 @@ pub struct PairDesign {
     /// CPIs with both live.
     pub joint_cpis: u64,
     /// Median |azimuth difference|, deg.
+    #[serde(skip_serializing_if = "not_finite")]
     pub azimuth_sep_median_deg: f64,
     /// Median |elevation difference|, deg.
+    #[serde(skip_serializing_if = "not_finite")]
     pub elevation_sep_median_deg: f64,
     /// Separated by neither angle against the tracker's angle sigmas (0..1).
+    #[serde(skip_serializing_if = "not_finite")]
     pub neither_separated_fraction: f64,
     /// Merged by the detector's NMS window (0..1).
+    #[serde(skip_serializing_if = "not_finite")]
     pub nms_merged_fraction: f64,
     /// Resolvable in range or Doppler (0..1).
+    #[serde(skip_serializing_if = "not_finite")]
     pub resolvable_fraction: f64,
     /// Elevation-decisive (0..1).
+    #[serde(skip_serializing_if = "not_finite")]
     pub elevation_decisive_fraction: f64,
 }
 
@@ -257,6 +282,12 @@ fn frac(num: u64, den: u64) -> f64 {
     } else {
         num as f64 / den as f64
     }
+}
+
+/// Undefined quantities (a target never live, a pair never live together)
+/// are NaN in memory and omitted from JSON, never `null`.
+fn not_finite(v: &f64) -> bool {
+    !v.is_finite()
 }
 
 /// Every target's look at every CPI (`None` where not live).

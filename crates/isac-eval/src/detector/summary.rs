@@ -30,19 +30,53 @@ pub struct TargetDetections {
     /// NMS window ([`super::resolvable`]); the expected ceiling of
     /// `availability` (the radar-equation ranking of a close pair can err).
     pub resolvable: f64,
-    /// Fraction of the reportable CPIs with a detection of its own (NaN when
-    /// it is never reportable).
+    /// Fraction of the reportable CPIs with a detection of its own (NaN,
+    /// and omitted from JSON, when it is never reportable).
+    #[serde(skip_serializing_if = "not_finite")]
     pub availability_when_resolvable: f64,
-    /// Median SNR of its detections, dB.
+    /// Median SNR of its detections, dB. This and the medians below are NaN,
+    /// and omitted from JSON, when the target has no detection of its own.
+    #[serde(skip_serializing_if = "not_finite")]
     pub snr_db_median: f64,
     /// Median |error| in total range (after the tracker's bias correction), m.
+    #[serde(skip_serializing_if = "not_finite")]
     pub range_error_median_m: f64,
     /// Median |error| in range rate, m/s.
+    #[serde(skip_serializing_if = "not_finite")]
     pub range_rate_error_median_mps: f64,
     /// Median |error| in azimuth, deg.
+    #[serde(skip_serializing_if = "not_finite")]
     pub azimuth_error_median_deg: f64,
     /// Median |error| in elevation, deg.
+    #[serde(skip_serializing_if = "not_finite")]
     pub elevation_error_median_deg: f64,
+}
+
+fn not_finite(v: &f64) -> bool {
+    !v.is_finite()
+}
+
+impl TargetDetections {
+    /// Why some of this row's quantities are undefined (printed as `n/a`),
+    /// or `None` when every one is defined.
+    pub fn not_observable_note(&self) -> Option<String> {
+        let mut why = Vec::new();
+        if self.live_cpis == 0 {
+            why.push("never live in the run".to_string());
+        } else {
+            if !self.availability_when_resolvable.is_finite() {
+                why.push(
+                    "avail|res n/a (never reportable: outside the gate, in the notch or under \
+                     another echo's lobe in every live CPI)"
+                        .to_string(),
+                );
+            }
+            if !self.snr_db_median.is_finite() {
+                why.push("SNR and error medians n/a (no detection of its own)".to_string());
+            }
+        }
+        (!why.is_empty()).then(|| format!("{}: {}", self.name, why.join("; ")))
+    }
 }
 
 /// One target the summary follows.
@@ -302,6 +336,19 @@ mod tests {
             // availability of its reportable CPIs is undefined.
             assert_eq!((rb.availability, rb.resolvable), (0.0, 0.0), "{rule:?}");
             assert!(rb.availability_when_resolvable.is_nan() && rb.snr_db_median.is_nan());
+            // Undefined quantities are omitted from JSON, never `null`, and
+            // the printed note says why.
+            let json = serde_json::to_string(rb).unwrap();
+            assert!(
+                !json.contains("null") && !json.contains("snr_db_median"),
+                "{json}"
+            );
+            let note = rb.not_observable_note().unwrap();
+            assert!(
+                note.contains("never reportable") && note.contains("no detection"),
+                "{note}"
+            );
+            assert_eq!(ra.not_observable_note(), None);
             // C is reportable but the report holds nothing of it.
             assert_eq!((rc.availability, rc.resolvable), (0.0, 1.0), "{rule:?}");
             assert_eq!(rc.availability_when_resolvable, 0.0);
