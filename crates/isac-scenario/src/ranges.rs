@@ -62,8 +62,22 @@ fn closed(file: &str, (field, v, lo, hi, unit): Closed) -> Result<(), ScenarioEr
         Err(err(
             file,
             field,
-            format!("{v} {unit} is outside the supported range {lo} .. {hi} {unit}"),
+            format!(
+                "{} {unit} is outside the supported range {} .. {} {unit}",
+                num(v),
+                num(lo),
+                num(hi)
+            ),
         ))
+    }
+}
+
+/// A value as a user would write it: plain when moderate, else `1e-320`.
+fn num(v: f64) -> String {
+    if v == 0.0 || (v.abs() >= 1e-4 && v.abs() < 1e15) || !v.is_finite() {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
     }
 }
 
@@ -104,7 +118,8 @@ pub fn check_carrier(file: &str, carrier_hz: f64) -> Result<(), ScenarioError> {
         file,
         "waveform.carrier_hz",
         format!(
-            "{carrier_hz} Hz is outside NR FR1 ({} .. {}) and FR2 ({} .. {}) (TS 38.104){hint}",
+            "{} Hz is outside NR FR1 ({} .. {}) and FR2 ({} .. {}) (TS 38.104){hint}",
+            num(carrier_hz),
             hz(FR1_HZ.0),
             hz(FR1_HZ.1),
             hz(FR2_HZ.0),
@@ -171,8 +186,10 @@ pub fn check_numerology(file: &str, w: &RawWaveform) -> Result<(), ScenarioError
             "waveform.srs_period_s",
             format!(
                 "{} s is outside the SRS periodicities of 1 .. {MAX_SRS_PERIOD_SLOTS} slots \
-                 ({lo} .. {hi} s at {})",
-                w.srs_period_s,
+                 ({} .. {} s at {})",
+                num(w.srs_period_s),
+                num(lo),
+                num(hi),
                 hz(w.scs_hz)
             ),
         ));
@@ -335,6 +352,10 @@ pub fn check_physical(file: &str, r: &RawScenario) -> Result<(), ScenarioError> 
     for (i, sc) in ch.scatterers.iter().enumerate() {
         let f = format!("channel.scatterers[{i}].rcs_dbsm");
         closed(file, (&f, sc.rcs_dbsm, -80.0, 80.0, "dBsm"))?;
+        for (a, v) in ["x", "y", "z"].iter().zip(sc.position_m) {
+            let f = format!("channel.scatterers[{i}].position_m.{a}");
+            closed(file, (&f, v, -x, x, "m"))?;
+        }
     }
     if r.targets.len() > MAX_TARGETS {
         return Err(err(

@@ -168,6 +168,10 @@ fn plain_physical_fields_have_ranges() {
             "channel.impairments.cfo_sigma_hz",
         ),
         (
+            "channel.scatterers=[{ position_m = [0.0, 1e9, 5.0], rcs_dbsm = 10.0 }]",
+            "channel.scatterers[0].position_m.y",
+        ),
+        (
             "channel.impairments.timing_sigma_s=1",
             "channel.impairments.timing_sigma_s",
         ),
