@@ -41,6 +41,8 @@ pub const MAX_TARGETS: usize = 1000;
 pub const MAX_WAYPOINTS: usize = 10_000;
 /// Most static scatterers of one scene.
 pub const MAX_SCATTERERS: usize = 1000;
+/// Most power-iteration steps per deflated direction.
+pub const MAX_POWER_ITERATIONS: usize = 1000;
 /// Latest start time of a target, s.
 pub const MAX_START_TIME_S: f64 = 1e7;
 
@@ -334,6 +336,31 @@ pub fn check_physical(file: &str, r: &RawScenario) -> Result<(), ScenarioError> 
             0.0,
             1e-4,
             "s",
+        ),
+    ]);
+    // Stage keys their own validators leave unbounded: the CFAR multiplier
+    // must stay finite, each power-iteration step is a pass over the CPI.
+    plain.extend([
+        (
+            "detector.cfar_offset_db",
+            r.detector.cfar_offset_db,
+            -60.0,
+            60.0,
+            "dB",
+        ),
+        (
+            "detector.power_iterations",
+            r.detector.power_iterations as f64,
+            1.0,
+            MAX_POWER_ITERATIONS as f64,
+            "steps",
+        ),
+        (
+            "tracker.range_bias_m",
+            r.tracker.range_bias_m,
+            -1e3,
+            1e3,
+            "m",
         ),
     ]);
     for c in plain {

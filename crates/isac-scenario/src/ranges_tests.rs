@@ -171,6 +171,12 @@ fn plain_physical_fields_have_ranges() {
             "channel.scatterers=[{ position_m = [0.0, 1e9, 5.0], rcs_dbsm = 10.0 }]",
             "channel.scatterers[0].position_m.y",
         ),
+        ("detector.cfar_offset_db=1e300", "detector.cfar_offset_db"),
+        (
+            "detector.power_iterations=1000000000000",
+            "detector.power_iterations",
+        ),
+        ("tracker.range_bias_m=1e300", "tracker.range_bias_m"),
         (
             "channel.impairments.timing_sigma_s=1",
             "channel.impairments.timing_sigma_s",
