@@ -370,9 +370,14 @@ fn swapped_track(truth_csv: &str, t_swap: f64) -> String {
             .or_default()
             .push((f[1].to_string(), [v[0], v[1], v[2], v[3], v[4], v[5]]));
     }
+    // In time order, as a run writes tracks.jsonl (the keys sort as text).
+    let mut by_t: Vec<(f64, Vec<(String, [f64; 6])>)> = by_t
+        .into_iter()
+        .map(|(t, r)| (t.parse().unwrap(), r))
+        .collect();
+    by_t.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut out = String::new();
-    for (t, rows) in by_t {
-        let tt: f64 = t.parse().unwrap();
+    for (tt, rows) in by_t {
         let want = if tt < t_swap { "UAV-A" } else { "UAV-C" };
         if let Some((_, s)) = rows.iter().find(|(n, _)| n == want) {
             let mut cov = vec![vec![0.0; 6]; 6];
