@@ -16,7 +16,7 @@ import json
 import math
 import os
 import subprocess
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +24,10 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[2]
 SCENARIO = REPO / "scenarios" / "paper-3uav-ideal.toml"
+
+#: CPI grid of SCENARIO: CPI k's reference time is CPI_T0_S + k CPI_S.
+CPI_T0_S = 0.315
+CPI_S = 0.64
 
 #: Scoring gate, metres (docs/metrics.md, `scoring_gate_m`).
 GATE_M = 20.0
@@ -89,6 +93,18 @@ def horizontal_m(a: tuple[float, float, float], b: tuple[float, float, float]) -
     return math.hypot(a[0] - b[0], a[1] - b[1])
 
 
+def on_cpi_grid(run: Run) -> Run:
+    """The run with its i-th distinct time moved to CPI i of SCENARIO and its
+    records in time order, as a run writes them (`isac score` refuses records
+    off the scenario's CPI grid or going backwards). Frames keep their
+    contents and their order, so no metric checked here changes."""
+    times = sorted({s.t for s in run.truth} | {r.t for r in run.tracks})
+    at = {t: CPI_T0_S + CPI_S * i for i, t in enumerate(times)}
+    truth = sorted((replace(s, t=at[s.t]) for s in run.truth), key=lambda s: s.t)
+    tracks = sorted((replace(r, t=at[r.t]) for r in run.tracks), key=lambda r: r.t)
+    return Run(truth, tracks)
+
+
 def write_truth_csv(path: Path, truth: list[Truth]) -> None:
     """truth.csv with the header `t,target,x,y,z,vx,vy,vz` (repr floats round-trip)."""
     lines = ["t,target,x,y,z,vx,vy,vz"]
@@ -145,8 +161,9 @@ def score(isac_bin: Path, tmp_path: Path):
         k = next(counter)
         truth_path = tmp_path / f"truth{k}.csv"
         tracks_path = tmp_path / f"tracks{k}.jsonl"
-        write_truth_csv(truth_path, run.truth)
-        write_tracks_jsonl(tracks_path, run.tracks)
+        gridded = on_cpi_grid(run)
+        write_truth_csv(truth_path, gridded.truth)
+        write_tracks_jsonl(tracks_path, gridded.tracks)
         cmd = [
             str(isac_bin),
             "score",
