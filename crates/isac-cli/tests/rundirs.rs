@@ -371,9 +371,9 @@ fn swapped_track(truth_csv: &str, t_swap: f64) -> String {
             .push((f[1].to_string(), [v[0], v[1], v[2], v[3], v[4], v[5]]));
     }
     // In time order, as a run writes tracks.jsonl (the keys sort as text).
-    let mut by_t: Vec<(f64, Vec<(String, [f64; 6])>)> = by_t
+    let mut by_t: Vec<_> = by_t
         .into_iter()
-        .map(|(t, r)| (t.parse().unwrap(), r))
+        .map(|(t, r)| (t.parse::<f64>().unwrap(), r))
         .collect();
     by_t.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut out = String::new();
