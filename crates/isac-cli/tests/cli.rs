@@ -240,6 +240,28 @@ fn ctrl_c_stops_a_live_run_and_still_writes_a_marked_run_directory() {
     let dets = std::fs::read_to_string(out_dir.join("detections.jsonl")).unwrap();
     assert_eq!(dets.lines().count() as u64, cpis);
     assert!(v["stage_ms_per_cpi"]["phy"].as_f64().unwrap() > 0.0);
+    // The interrupted run replays over the CPIs it reached.
+    let replay = dir.path().join("replay");
+    let r = isac(&[
+        "replay",
+        out_dir.to_str().unwrap(),
+        "--out",
+        replay.to_str().unwrap(),
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let truth = std::fs::read_to_string(replay.join("truth.csv")).unwrap();
+    let last_t: f64 = truth
+        .lines()
+        .last()
+        .and_then(|l| l.split(',').next())
+        .and_then(|t| t.parse().ok())
+        .unwrap();
+    let last_det: serde_json::Value = serde_json::from_str(dets.lines().last().unwrap()).unwrap();
+    let stop_t = last_det["t"].as_f64().unwrap();
+    assert!(
+        (last_t - stop_t).abs() < 1e-9,
+        "truth ends where the run stopped: {last_t} vs {stop_t}"
+    );
 }
 
 /// `-q` prints nothing on stdout; logs to a pipe carry no colour escapes;

@@ -291,6 +291,17 @@ pub struct RecordedRun {
     pub manifest: Manifest,
     /// Its detection reports, in CPI order.
     pub reports: Vec<DetectionReport>,
+    /// `Some(n)`: the run was interrupted after `n` CPIs (its summary says
+    /// `"interrupted": true`); a replay covers those CPIs only.
+    pub interrupted_at: Option<u64>,
+}
+
+/// What a run's `summary.json` says of an interruption.
+#[derive(Deserialize)]
+struct Interruption {
+    #[serde(default)]
+    interrupted: bool,
+    cpis: Option<u64>,
 }
 
 /// Read `manifest.json` and `detections.jsonl` of a run directory; errors name
@@ -299,9 +310,13 @@ pub fn read_run(dir: &Path) -> Result<RecordedRun> {
     let run = RunDir::open(dir)?;
     let manifest: Manifest = run.read_json(RunFile::Manifest)?;
     let reports = run.reports()?;
+    let stop: Interruption = run.read_json(RunFile::Summary)?;
     Ok(RecordedRun {
         dir: dir.to_path_buf(),
         manifest,
+        interrupted_at: stop
+            .interrupted
+            .then(|| stop.cpis.unwrap_or(reports.len() as u64)),
         reports,
     })
 }
@@ -312,15 +327,26 @@ impl RecordedRun {
         let m = &self.manifest;
         let mut all = m.overrides.clone();
         all.extend(extra.iter().cloned());
-        let s = Scenario::from_toml_str(&m.scenario_source, &m.scenario_file, &all).with_context(
-            || {
+        let mut s = Scenario::from_toml_str(&m.scenario_source, &m.scenario_file, &all)
+            .with_context(|| {
                 format!(
                     "{}: scenario_source",
                     self.dir.join(RunFile::Manifest.name()).display()
                 )
-            },
-        )?;
+            })?;
         let det = self.dir.join(RunFile::Detections.name());
+        if let Some(n) = self.interrupted_at {
+            // An interrupted run is replayed over the CPIs it reached: the
+            // scenario ends there, so truth and scores end there too.
+            if n != self.reports.len() as u64 || n > s.cpi_count {
+                anyhow::bail!(
+                    "{}: the run stopped after {n} CPIs (summary.json) but holds {} reports",
+                    det.display(),
+                    self.reports.len()
+                );
+            }
+            s.cpi_count = n;
+        }
         isac_record::check_reports_on_grid(
             &self.reports,
             &det.display().to_string(),
