@@ -78,52 +78,53 @@ pub struct XAppStats {
     pub latency_ms: Vec<f64>,
 }
 
-/// The `e2` record of `summary.json`.
+/// The `e2` block of `summary.json` (fields in the order the file writes
+/// them: by name). Counts are the xApp's unless said otherwise.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct E2Summary {
-    /// RIC indications decoded at the xApp.
-    pub indications: u64,
-    /// CPIs lost (the xApp's sequence accounting).
-    pub lost_cpis: u64,
-    /// Reconnects (the larger of the node's and the xApp's count).
-    pub reconnects: u64,
-    /// Median per-report transport latency, ms (None without samples).
-    pub latency_ms_median: Option<f64>,
-    /// 95th percentile, ms.
-    pub latency_ms_p95: Option<f64>,
-    /// Reports delivered by the xApp.
+    /// Connections the xApp closed for silence.
     #[serde(default)]
-    pub reports: u64,
+    pub closed_idle: u64,
     /// Connections the xApp accepted.
     #[serde(default)]
     pub connections: u64,
     /// Connections it refused (over a cap).
     #[serde(default)]
     pub connections_refused: u64,
-    /// Connections it closed for silence.
-    #[serde(default)]
-    pub closed_idle: u64,
-    /// Node streams that started over.
-    #[serde(default)]
-    pub restarts: u64,
-    /// Subscriptions deleted on shutdown.
-    #[serde(default)]
-    pub subscriptions_deleted: u64,
-    /// Malformed PDUs or SM-SENS content.
-    #[serde(default)]
-    pub malformed: u64,
-    /// Indications failing the SM-SENS integrity check.
-    #[serde(default)]
-    pub integrity_failures: u64,
-    /// PDUs out of procedure.
-    #[serde(default)]
-    pub unexpected_pdus: u64,
     /// Connections closed for a framing error.
     #[serde(default)]
     pub framing_errors: u64,
     /// Split reports abandoned for a missing part.
     #[serde(default)]
     pub incomplete_reports: u64,
+    /// RIC indications decoded at the xApp.
+    pub indications: u64,
+    /// Indications failing the SM-SENS integrity check.
+    #[serde(default)]
+    pub integrity_failures: u64,
+    /// Median per-report transport latency, ms (None without samples).
+    pub latency_ms_median: Option<f64>,
+    /// 95th percentile of the same, ms.
+    pub latency_ms_p95: Option<f64>,
+    /// CPIs lost (the xApp's sequence accounting).
+    pub lost_cpis: u64,
+    /// Malformed PDUs or SM-SENS content.
+    #[serde(default)]
+    pub malformed: u64,
+    /// Reconnects (the larger of the node's and the xApp's count).
+    pub reconnects: u64,
+    /// Reports delivered by the xApp.
+    #[serde(default)]
+    pub reports: u64,
+    /// Node streams that started over.
+    #[serde(default)]
+    pub restarts: u64,
+    /// Subscriptions deleted on shutdown.
+    #[serde(default)]
+    pub subscriptions_deleted: u64,
+    /// PDUs out of procedure.
+    #[serde(default)]
+    pub unexpected_pdus: u64,
 }
 
 /// Linear-interpolated quantile (numpy's default) of unsorted samples.

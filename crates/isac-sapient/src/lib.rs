@@ -22,6 +22,7 @@ pub mod fusion;
 pub mod geo;
 pub mod ids;
 pub mod mapping;
+pub mod report;
 pub mod validate;
 
 /// The BSI Flex 335 v2.0 message types.
@@ -34,4 +35,5 @@ pub use fusion::{
 };
 pub use geo::Geodetic;
 pub use mapping::{AsmConfig, Mapper, TimestampClock, ICD_VERSION};
+pub use report::{SapientBlock, SapientReport};
 pub use validate::content_name;

@@ -18,7 +18,7 @@ use crate::track::Track;
 use crate::unresolved::UnresolvedModel;
 use crate::updater::Updater;
 use isac_types::{AltitudeSource, DetectionReport, TrackRecord, TrackStatus};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
 /// Track-management settings the composition applies itself.
@@ -40,21 +40,20 @@ pub struct Management {
     pub blind_coast_max_s: Option<f64>,
 }
 
-/// Counters of one tracker run.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+/// Counters of one tracker run (fields in the order `summary.json` writes
+/// them: by name).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct StepCounts {
+    /// Track-CPIs whose miss the Doppler blind zone excused.
+    pub blind_misses: u64,
     /// Tracks born.
     pub born: u64,
     /// Tracks that reached confirmation.
     pub confirmed: u64,
     /// Tracks deleted.
     pub deleted: u64,
-    /// Track-report pairs whose innovation covariance was not positive definite.
-    pub not_positive_definite: u64,
     /// JPDA clusters that exceeded the event budget (per track).
     pub inexact_associations: u64,
-    /// Track-CPIs whose miss the Doppler blind zone excused.
-    pub blind_misses: u64,
     /// MHT: track-CPIs whose children exceeded `tracker.mht_max_branches`
     /// (the lowest-scoring were dropped).
     pub mht_branch_limited: u64,
@@ -62,17 +61,20 @@ pub struct StepCounts {
     /// `tracker.mht_max_search_nodes` (the best hypothesis found so far was
     /// used; its tracks are also counted in `inexact_associations`).
     pub mht_search_limited: u64,
+    /// Track-report pairs whose innovation covariance was not positive definite.
+    pub not_positive_definite: u64,
 }
 
-/// Run counters, for the manifest and the summary.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+/// Run counters: the `tracker` block of `summary.json` (fields in the
+/// order the file writes them: by name).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct TrackerStats {
-    /// Reports processed.
-    pub reports: u64,
     /// Detections received.
     pub detections: u64,
     /// Detections dropped for a non-finite field.
     pub detections_dropped: u64,
+    /// Reports processed.
+    pub reports: u64,
     /// Track counters.
     pub tracks: StepCounts,
 }
