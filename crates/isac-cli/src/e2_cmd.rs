@@ -5,8 +5,8 @@
 
 use anyhow::{bail, Context, Result};
 use isac_pipeline::engine::{
-    Chain, ChainError, CpiSink, Discard, Link, Quiet, Sensing, Source, TrackStage, TrackerCounters,
-    Tracking,
+    Chain, ChainError, CpiSink, Discard, Link, Quiet, RestartingCounters, Sensing, Source,
+    TrackStage, TrackerCounters, Tracking,
 };
 use isac_runtime::TrackSink;
 use isac_types::{DetectionReport, TrackSet};
@@ -79,9 +79,10 @@ impl TrackStage for PerStream {
     }
 
     fn counters(&self) -> TrackerCounters {
-        let mut v = self.tracking.counters();
-        v["streams_restarted"] = self.restarts.into();
-        v
+        TrackerCounters::Restarting(RestartingCounters {
+            tracker: self.tracking.stats(),
+            streams_restarted: self.restarts,
+        })
     }
 }
 
@@ -139,7 +140,7 @@ pub fn xapp(
     let ran = chain.run(&mut files, &mut Quiet)?;
     let st = stats.snapshot();
     let mut summary = serde_json::to_value(st.summary(None))?;
-    summary["tracker"] = ran.tracker.unwrap_or_default();
+    summary["tracker"] = serde_json::to_value(ran.tracker)?;
     summary["cpis_tracked"] = ran.cpis.into();
     println!("{}", serde_json::to_string_pretty(&summary)?);
     if st.lost_data() {

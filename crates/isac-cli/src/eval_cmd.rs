@@ -239,15 +239,20 @@ pub fn replay_cmd(a: ReplayArgs) -> Result<()> {
         fmt(o.result.coverage_ceiling.map(|c| 100.0 * c), 1)
     );
     if st.oracle != isac_pipeline::oracle::Oracle::Off {
-        let c = o.result.summary.tracker.as_ref();
-        let n = |k: &str| c.and_then(|c| c[k].as_u64()).unwrap_or(0);
+        let c = o
+            .result
+            .tracker
+            .as_ref()
+            .and_then(|c| c.oracle())
+            .cloned()
+            .unwrap_or_default();
         outln!(
             "oracle association ({}): one tracker per target; target-CPIs {}, fed {}, detections shared {}, detections unused {}",
             st.oracle,
-            n("target_cpis"),
-            n("fed"),
-            n("shared"),
-            n("unused")
+            c.target_cpis,
+            c.fed,
+            c.shared,
+            c.unused
         );
     }
     let replayed = flatten_summary(&o.result.summary);

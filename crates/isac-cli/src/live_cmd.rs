@@ -7,6 +7,7 @@ use isac_eval::Summary;
 use isac_pipeline::engine::Observer;
 use isac_pipeline::live::{run_live_observed, Links, LiveOptions};
 use isac_pipeline::observe::{Both, RunObserver};
+use isac_pipeline::report::RunBlocks;
 use isac_pipeline::run::RunOptions;
 use isac_store::{StoreClock, StoreSpec};
 use std::io::IsTerminal;
@@ -135,12 +136,12 @@ fn staged(
     );
     println!();
     print!("{}", metric_table(&o.summary));
-    print!("{}", link_lines(&o.summary));
+    print!("{}", link_lines(&o.blocks));
     println!(
         "summary: {}",
         o.dir.join(isac_record::RunFile::Summary.name()).display()
     );
-    if let Some(why) = link_failures(&o.summary) {
+    if let Some(why) = link_failures(&o.blocks) {
         bail!("{why} (the run is written to {})", o.dir.display());
     }
     Ok(())
@@ -209,24 +210,18 @@ pub fn metric_table(s: &Summary) -> String {
 /// What a run's links failed to deliver, if anything: the C2's errors and
 /// the reports it never got, CPIs the E2 link lost. The run directory is
 /// written either way; the exit code says so.
-pub fn link_failures(s: &Summary) -> Option<String> {
-    let n = |v: Option<&serde_json::Value>, k: &str| {
-        v.and_then(|b| b.get(k))
-            .and_then(|x| x.as_u64())
-            .unwrap_or(0)
-    };
+pub fn link_failures(s: &RunBlocks) -> Option<String> {
     let mut out = Vec::new();
-    let (errors, dropped) = (
-        n(s.sapient.as_ref(), "errors"),
-        n(s.sapient.as_ref(), "dropped"),
-    );
+    let (errors, dropped) = s
+        .sapient_finished()
+        .map_or((0, 0), |b| (b.errors, b.dropped));
     if errors > 0 {
         out.push(format!("the C2 reported {errors} SAPIENT errors"));
     }
     if dropped > 0 {
         out.push(format!("{dropped} SAPIENT reports were never delivered"));
     }
-    let lost = n(s.e2.as_ref(), "lost_cpis");
+    let lost = s.e2.as_ref().map_or(0, |e| e.lost_cpis);
     if lost > 0 {
         out.push(format!("the E2 link lost {lost} CPIs"));
     }
@@ -235,38 +230,42 @@ pub fn link_failures(s: &Summary) -> Option<String> {
 
 /// The tracker, E2 and SAPIENT lines of a run's closing report (each
 /// absent when its block is: a rescoring, a link that was off).
-pub fn link_lines(s: &Summary) -> String {
+pub fn link_lines(s: &RunBlocks) -> String {
     let mut out = String::new();
-    if let Some(t) = s.tracker.as_ref().and_then(|t| t.get("tracks")) {
-        let g = |k: &str| t.get(k).cloned().unwrap_or_default();
+    if let Some(t) = s
+        .tracker
+        .as_ref()
+        .and_then(|t| t.tracker())
+        .map(|t| t.tracks)
+    {
         out += &format!(
             "tracker: born {}, confirmed {}, deleted {}, inexact associations {} (track-CPIs an associator approximated), MHT branch budget hits {}, search budget hits {}\n",
-            g("born"),
-            g("confirmed"),
-            g("deleted"),
-            g("inexact_associations"),
-            g("mht_branch_limited"),
-            g("mht_search_limited")
+            t.born,
+            t.confirmed,
+            t.deleted,
+            t.inexact_associations,
+            t.mht_branch_limited,
+            t.mht_search_limited
         );
     }
     if let Some(e2) = &s.e2 {
-        out += &format!("e2: {e2}\n");
+        let line = serde_json::to_string(e2).unwrap_or_default();
+        out += &format!("e2: {line}\n");
     }
-    if let Some(sp) = &s.sapient {
-        let g = |k: &str| sp.get(k).cloned().unwrap_or_default();
+    if let Some(sp) = s.sapient_finished() {
         out += &format!(
             "sapient: registrations {}, detection reports {} of {} produced, status reports {}, errors {}, object ids {}, dropped {}; validation errors at the fusion node {}\n",
-            g("registrations"),
-            g("detection_reports"),
-            g("produced"),
-            g("status_reports"),
-            g("errors"),
-            g("object_ids"),
-            g("dropped"),
-            sp.get("fusion_node")
-                .and_then(|f| f.get("validation_error_count"))
-                .cloned()
-                .unwrap_or_default()
+            sp.registrations,
+            sp.detection_reports,
+            sp.produced,
+            sp.status_reports,
+            sp.errors,
+            sp.object_ids,
+            sp.dropped,
+            // An external C2's validation is its own: not known here.
+            sp.fusion_node
+                .as_ref()
+                .map_or("null".to_string(), |f| f.validation_error_count.to_string())
         );
     }
     out

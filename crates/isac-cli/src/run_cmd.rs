@@ -50,7 +50,7 @@ pub fn run_with(a: RunArgs, json: bool, observer: &mut dyn RunObserver) -> Resul
     )?;
     if json {
         println!("{}", serde_json::to_string_pretty(&o.summary)?);
-        if let Some(why) = crate::live_cmd::link_failures(&o.summary) {
+        if let Some(why) = crate::live_cmd::link_failures(&o.blocks) {
             anyhow::bail!("{why} (the run is written to {})", o.dir.display());
         }
         return Ok(());
@@ -110,12 +110,12 @@ pub fn run_with(a: RunArgs, json: bool, observer: &mut dyn RunObserver) -> Resul
     println!();
     print!("{}", crate::live_cmd::metric_table(&o.summary));
     println!("{}", isac_eval::summary_line(&o.summary));
-    print!("{}", crate::live_cmd::link_lines(&o.summary));
+    print!("{}", crate::live_cmd::link_lines(&o.blocks));
     println!(
         "summary: {}",
         o.dir.join(isac_record::RunFile::Summary.name()).display()
     );
-    if let Some(why) = crate::live_cmd::link_failures(&o.summary) {
+    if let Some(why) = crate::live_cmd::link_failures(&o.blocks) {
         anyhow::bail!("{why} (the run is written to {})", o.dir.display());
     }
     Ok(())

@@ -125,11 +125,15 @@ pub struct CampaignSummary {
 }
 
 /// Key an arm by seed; a seed given twice must carry the same summary.
+/// One seed's metrics by dotted name: a summary [`flatten`]ed, with any
+/// blocks of the run report the caller flattened beside it.
+pub type SeedMetrics = BTreeMap<String, f64>;
+
 fn by_seed<'a>(
-    arm: &'a [(u64, Summary)],
+    arm: &'a [(u64, SeedMetrics)],
     name: &str,
-) -> Result<BTreeMap<u64, &'a Summary>, EvalError> {
-    let mut out: BTreeMap<u64, &Summary> = BTreeMap::new();
+) -> Result<BTreeMap<u64, &'a SeedMetrics>, EvalError> {
+    let mut out: BTreeMap<u64, &SeedMetrics> = BTreeMap::new();
     for (seed, s) in arm {
         if let Some(prev) = out.insert(*seed, s) {
             if prev != s {
@@ -142,11 +146,11 @@ fn by_seed<'a>(
     Ok(out)
 }
 
-fn arm_metrics(arm: &BTreeMap<u64, &Summary>) -> BTreeMap<String, MetricStats> {
+fn arm_metrics(arm: &BTreeMap<u64, &SeedMetrics>) -> BTreeMap<String, MetricStats> {
     let mut per: BTreeMap<String, BTreeMap<u64, f64>> = BTreeMap::new();
     for (seed, s) in arm {
-        for (k, v) in flatten_summary(s) {
-            per.entry(k).or_default().insert(*seed, v);
+        for (k, v) in s.iter() {
+            per.entry(k.clone()).or_default().insert(*seed, *v);
         }
     }
     per.into_iter()
@@ -264,6 +268,21 @@ pub fn campaign_summary(
 pub fn campaign_summary_with(
     per_seed: &[(u64, Summary)],
     comparison: Option<&[(u64, Summary)]>,
+    paired: bool,
+    cfg: &StatsConfig,
+) -> Result<CampaignSummary, EvalError> {
+    let flat = |arm: &[(u64, Summary)]| -> Vec<(u64, SeedMetrics)> {
+        arm.iter().map(|(k, s)| (*k, flatten_summary(s))).collect()
+    };
+    let b = comparison.map(flat);
+    campaign_of_metrics(&flat(per_seed), b.as_deref(), paired, cfg)
+}
+
+/// [`campaign_summary_with`] over metrics already flattened per seed (a
+/// run report's blocks included).
+pub fn campaign_of_metrics(
+    per_seed: &[(u64, SeedMetrics)],
+    comparison: Option<&[(u64, SeedMetrics)]>,
     paired: bool,
     cfg: &StatsConfig,
 ) -> Result<CampaignSummary, EvalError> {

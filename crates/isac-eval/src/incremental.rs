@@ -445,9 +445,6 @@ impl IncrementalScorer {
                 contention_frames: av.contention_frames,
             },
             track_quality: q.summary,
-            e2: None,
-            sapient: None,
-            tracker: None,
         }
     }
 

@@ -52,8 +52,8 @@ pub use availability::{
     assign_detections, availability_frame, nearest_detections, AvailabilityFrame,
 };
 pub use campaign::{
-    campaign_summary, campaign_summary_with, flatten, flatten_summary, CampaignSummary, Comparison,
-    MetricStats,
+    campaign_of_metrics, campaign_summary, campaign_summary_with, flatten, flatten_summary,
+    CampaignSummary, Comparison, MetricStats, SeedMetrics,
 };
 pub use config::{DistanceMode, EvalConfig, GospaConfig};
 pub use consistency::{nis, Consistency, InnovationSample};

@@ -1,4 +1,5 @@
-//! The one record shape every run's metrics come back in (`summary.json`).
+//! The one record shape every run's metrics come back in (`summary.json`;
+//! a run's report adds the blocks of the parts that ran after these keys).
 //! Keys marked *contract* are promised to the CLI, campaigns and reports; the
 //! others are additions. A value that averages over an empty set is `null`.
 
@@ -221,19 +222,4 @@ pub struct Summary {
     /// Track swaps, divergence, redundancy, never-tracked targets (absent in old files).
     #[serde(default)]
     pub track_quality: TrackQualitySummary,
-    /// The E2 link's counters (`indications`, `lost_cpis`, `reconnects`,
-    /// latency median / p95), filled by the runner when the run went over
-    /// E2; absent for an in-process run and for a rescoring.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub e2: Option<serde_json::Value>,
-    /// The tracker's counters (`reports`, `detections`, `tracks`: born,
-    /// confirmed, deleted, `inexact_associations` = track-CPIs an
-    /// associator approximated, MHT budget hits), filled by the runner;
-    /// absent for a rescoring.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub tracker: Option<serde_json::Value>,
-    /// The SAPIENT export's counters and object ids (per track and per true
-    /// target), filled by the runner when the run exported; absent otherwise.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub sapient: Option<serde_json::Value>,
 }

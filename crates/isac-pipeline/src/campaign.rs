@@ -23,7 +23,7 @@ use crate::run::{load, run, RunOptions};
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use isac_eval::{
-    campaign_summary, report_markdown, CampaignSummary, ReportOptions, ReportSource, Summary,
+    campaign_of_metrics, report_markdown, CampaignSummary, ReportOptions, ReportSource, Summary,
 };
 use isac_record::write_json;
 use isac_scenario::overrides::parse_override;
@@ -211,6 +211,23 @@ pub fn read_summary(path: &Path) -> Result<Summary> {
         .map_err(|e| anyhow::anyhow!("{}: line {}: {e}", path.display(), e.line()))
 }
 
+/// Read a per-seed `summary.json` as the run report wrote it; errors name
+/// the file and line.
+pub fn read_report(path: &Path) -> Result<crate::report::RunReport> {
+    let text =
+        fs::read_to_string(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    serde_json::from_str(&text)
+        .map_err(|e| anyhow::anyhow!("{}: line {}: {e}", path.display(), e.line()))
+}
+
+/// One seed's campaign metrics: its summary and its parts' blocks (tracker
+/// counters, links), flattened by name; the run's speed is not a metric.
+fn seed_metrics(path: &Path) -> Result<isac_eval::SeedMetrics> {
+    let r = read_report(path)?;
+    let scored = crate::report::RunReport::scored(r.summary, r.blocks);
+    Ok(isac_eval::flatten(&serde_json::to_value(&scored)?))
+}
+
 /// A seed directory is finished when its `summary.json` reads back.
 fn finished(dir: &Path) -> bool {
     let p = dir.join(isac_record::RunFile::Summary.name());
@@ -242,20 +259,21 @@ fn aggregate(spec: &CampaignSpec, locate: impl Fn(u64) -> PathBuf) -> Result<Cam
         let (da, db) = seed_dirs(&locate(seed), seed);
         a.push((
             seed,
-            read_summary(&da.join(isac_record::RunFile::Summary.name()))?,
+            seed_metrics(&da.join(isac_record::RunFile::Summary.name()))?,
         ));
         if spec.arm_b.is_some() {
             b.push((
                 seed,
-                read_summary(&db.join(isac_record::RunFile::Summary.name()))?,
+                seed_metrics(&db.join(isac_record::RunFile::Summary.name()))?,
             ));
         }
     }
     let paired = spec.arm_b == Some(ArmB::Replay);
-    Ok(campaign_summary(
+    Ok(campaign_of_metrics(
         &a,
         spec.arm_b.map(|_| b.as_slice()),
         paired,
+        &Default::default(),
     )?)
 }
 

@@ -7,13 +7,13 @@
 use isac_runtime::{RuntimeError, TrackSink, TrackStore};
 use isac_store::StoreClock;
 use isac_types::TrackSet;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::sync::mpsc::{Receiver, SyncSender, TrySendError};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 /// What the store counted.
-#[derive(Debug, Default, Clone, Copy, Serialize)]
+#[derive(Debug, Default, Clone, Copy, Serialize, Deserialize)]
 pub struct StoreOut {
     /// Wall time in the store (writes and the read for SAPIENT), s.
     #[serde(skip)]

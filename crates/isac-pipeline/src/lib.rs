@@ -17,6 +17,7 @@ pub mod oracle;
 pub mod rdmap;
 pub mod recorder;
 pub mod replay;
+pub mod report;
 pub mod run;
 pub mod scoring;
 pub mod timing;

@@ -13,13 +13,13 @@ use crate::run::{RunOptions, RunOutput};
 use crate::timing::Speed;
 use anyhow::Result;
 use isac_store::{StoreClock, StoreSpec};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::Duration;
 
 /// How the E2 arrow is carried in the live chain.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Links {
     /// E2AP over loopback TCP between an E2 node and the xApp (`e2.pcap`).
@@ -77,7 +77,7 @@ impl Default for LiveOptions {
 
 /// What the live chain reports beyond [`RunOutput`] (the `live` block of
 /// `summary.json`).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct LiveReport {
     /// The run was stopped before its last CPI.
     pub interrupted: bool,

@@ -68,15 +68,18 @@ impl std::fmt::Display for Oracle {
 /// Id offset per target: target `i`'s tracks are numbered from `(i + 1) x` this.
 pub const ID_STRIDE: u64 = 1_000_000;
 
-/// What the oracle fed its trackers.
+/// What the oracle fed its trackers: the `tracker` block of a replay with
+/// an oracle (fields in the order `summary.json` writes them: by name).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct OracleCounts {
-    /// Target-CPIs with the target live.
-    pub target_cpis: u64,
-    /// Of those, CPIs on which the target's tracker was fed a detection.
+    /// Of `target_cpis`, CPIs on which the target's tracker was fed a detection.
     pub fed: u64,
+    /// Which detections each target's tracker was fed.
+    pub oracle: Oracle,
     /// Detections fed to two or more targets' trackers at once (`nearest` only).
     pub shared: u64,
+    /// Target-CPIs with the target live.
+    pub target_cpis: u64,
     /// Recorded detections no target was fed (clutter, sidelobes, unassigned).
     pub unused: u64,
 }
@@ -160,8 +163,9 @@ impl TrackStage for OracleTracking<'_> {
     }
 
     fn counters(&self) -> TrackerCounters {
-        let mut v = serde_json::to_value(&self.counts).unwrap_or_default();
-        v["oracle"] = serde_json::to_value(self.mode).unwrap_or_default();
-        v
+        TrackerCounters::Oracle(OracleCounts {
+            oracle: self.mode,
+            ..self.counts.clone()
+        })
     }
 }

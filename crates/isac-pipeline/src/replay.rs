@@ -18,7 +18,7 @@
 //! nothing changed reproduces the run's `summary.json` exactly. The wall
 //! timeline is in [`crate::wall`].
 
-use crate::engine::{Chain, Quiet, Source, TrackStage, Tracking};
+use crate::engine::{Chain, Quiet, Source, TrackStage, TrackerCounters, Tracking};
 use crate::manifest::Manifest;
 use crate::oracle::{Oracle, OracleTracking};
 use crate::recorder::Scoring;
@@ -356,6 +356,9 @@ pub struct ReplayResult {
     pub visible: Option<Vec<TrackRecord>>,
     /// The scored summary.
     pub summary: Summary,
+    /// The tracking stage's counters, as the run writes them (the oracle:
+    /// its feed counts).
+    pub tracker: Option<TrackerCounters>,
     /// `sum(min(gap, TTL)) / sum(gap)` over the CPI gaps on the timeline's clock.
     pub coverage_ceiling: Option<f64>,
     /// Metric polls (wall timeline), or CPIs scored (sensor timeline).
@@ -391,15 +394,14 @@ pub fn replay_records(
             chain.tracking = Some(tracking);
             let mut scoring = Scoring::new(s, &settings.eval)?;
             let stats = chain.run(&mut scoring, &mut Quiet)?;
-            let (tracks, mut summary) = scoring.finish_scores();
-            // The tracker's counters, as the run writes them (the oracle: its feed counts).
-            summary.tracker = stats.tracker;
+            let (tracks, summary) = scoring.finish_scores();
             let gaps: Vec<f64> = reports.windows(2).map(|w| w[1].t - w[0].t).collect();
             let (gap_mean_s, gap_max_s) = gap_stats(&gaps);
             Ok(ReplayResult {
                 tracks,
                 visible: None,
                 summary,
+                tracker: stats.tracker,
                 coverage_ceiling: ceiling_over_gaps(&gaps, settings.ttl_s),
                 polls: reports.len(),
                 gap_mean_s,
@@ -424,6 +426,7 @@ pub fn replay_records(
                 tracks: w.tracks,
                 visible: Some(w.visible),
                 summary: w.summary,
+                tracker: Some(TrackerCounters::Tracker(w.tracker)),
                 coverage_ceiling: w.coverage_ceiling,
                 polls: w.polls.len(),
                 gap_mean_s,
@@ -573,7 +576,14 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutput> {
     if let Some(v) = &result.visible {
         write_tracks_jsonl(create(RunFile::Visible)?, v)?;
     }
-    out.write_json(RunFile::Summary, &result.summary)?;
+    let report = crate::report::RunReport::scored(
+        result.summary.clone(),
+        crate::report::RunBlocks {
+            tracker: result.tracker.clone(),
+            ..Default::default()
+        },
+    );
+    out.write_json(RunFile::Summary, &report)?;
     let dir = out.commit()?;
     Ok(ReplayOutput { dir, result, info })
 }

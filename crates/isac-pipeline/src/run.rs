@@ -5,6 +5,7 @@
 use crate::engine::{Chain, Link, Observer, Pacing, Sensing, Source, Threading, Tracking};
 use crate::manifest::Manifest;
 use crate::recorder::{Recorder, Records};
+use crate::report::{sapient_block, RunBlocks, RunReport};
 use crate::timing::Speed;
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -15,7 +16,6 @@ use isac_runtime::TrackSink;
 use isac_scenario::Scenario;
 use isac_store::open_store;
 use isac_types::{DetectionReport, PdCurve, PdCurvePoint, TrackRecord, TruthSample};
-use serde::Serialize;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -153,6 +153,8 @@ pub struct RunOutput {
     pub cpis: u64,
     /// The scored summary (also in `summary.json`).
     pub summary: Summary,
+    /// The blocks of the parts that ran (also in `summary.json`).
+    pub blocks: RunBlocks,
     /// Per-target detection summary.
     pub detections: Vec<TargetDetections>,
     /// The run's speed (also `timing.json`).
@@ -258,22 +260,6 @@ fn loopback_e2(
         xapp_stats,
         node_stats,
     ))
-}
-
-/// The typed `summary.json` of a run: the metrics, the links' blocks (in
-/// the summary), the speed, and a staged run's `live` block.
-#[derive(Debug, Serialize)]
-struct RunReport<'a> {
-    #[serde(flatten)]
-    summary: &'a Summary,
-    realtime_factor: f64,
-    stage_ms_per_cpi: crate::timing::StageMs,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    interrupted: Option<bool>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    cpis: Option<u64>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    live: Option<&'a crate::live::LiveReport>,
 }
 
 /// Every mode of `isac run`: the one-thread in-process chain, E2 over
@@ -408,30 +394,33 @@ pub(crate) fn execute(
             "detector capacity caps dropped cells; see detections.jsonl `dropped`"
         );
     }
-    let (mut summary, detections) = recorder.finish_scores();
-    summary.tracker = stats.tracker.clone();
-    if let Some((xs, ns)) = &e2_stats {
-        summary.e2 = Some(serde_json::to_value(
-            xs.snapshot().summary(Some(&ns.snapshot())),
-        )?);
-    }
+    let (summary, detections) = recorder.finish_scores();
+    let mut blocks = RunBlocks {
+        tracker: stats.tracker.clone(),
+        e2: e2_stats
+            .as_ref()
+            .map(|(xs, ns)| xs.snapshot().summary(Some(&ns.snapshot()))),
+        sapient: None,
+    };
     let fusion_summary = fusion.map(|f| f.stop());
     let mut stages = stats.stages;
     if let Some(x) = direct {
-        summary.sapient = Some(sapient_block(
+        blocks.sapient = Some(sapient_block(
             &summary,
             &x.outcome(),
             fusion_summary.as_ref(),
-        )?);
+        ));
     }
     let mut store_out = None;
     if let Some(mut st) = staged {
         store_out = Some(st.store_out());
         if let Some(out) = st.take_sapient() {
             stages.export_s += out.sapient_s;
-            summary.sapient = Some(match &out.outcome {
-                Some(o) => sapient_block(&summary, o, fusion_summary.as_ref())?,
-                None => serde_json::json!({ "finish_timed_out": true }),
+            blocks.sapient = Some(match &out.outcome {
+                Some(o) => sapient_block(&summary, o, fusion_summary.as_ref()),
+                None => isac_sapient::SapientReport::TimedOut {
+                    finish_timed_out: true,
+                },
             });
         }
     }
@@ -458,17 +447,8 @@ pub(crate) fn execute(
         paced_s: stats.stages.paced_s,
         speed_report: speed.clone(),
     });
-    dir.write_json(
-        RunFile::Summary,
-        &RunReport {
-            summary: &summary,
-            realtime_factor: speed.realtime_factor,
-            stage_ms_per_cpi: speed.stage_ms_per_cpi,
-            interrupted: live.map(|_| was_interrupted),
-            cpis: live.map(|_| stats.cpis),
-            live: live_report.as_ref(),
-        },
-    )?;
+    let report = RunReport::of_run(summary, blocks, &speed, live_report);
+    dir.write_json(RunFile::Summary, &report)?;
     dir.write_json(RunFile::Timing, &speed)?;
     let dir = dir.commit()?;
     observer.run_finished(&dir);
@@ -478,12 +458,13 @@ pub(crate) fn execute(
         RunOutput {
             dir,
             cpis: stats.cpis,
-            summary,
+            summary: report.summary,
+            blocks: report.blocks,
             detections,
             timing: speed,
             dropped: stats.dropped,
         },
-        live_report,
+        report.live,
     ))
 }
 
@@ -513,44 +494,4 @@ pub(crate) fn start_c2(
         _ => None,
     };
     Ok((fusion, addr))
-}
-
-/// The `sapient` block of `summary.json`: the ASM's counters, the object
-/// ids per track and per true target (through the tracks' scored truths),
-/// and the fusion node's validation summary when it was ours.
-pub(crate) fn sapient_block(
-    summary: &Summary,
-    outcome: &isac_sapient::AsmOutcome,
-    fusion: Option<&isac_sapient::FusionSummary>,
-) -> Result<serde_json::Value> {
-    let mut per_target: std::collections::BTreeMap<String, std::collections::BTreeSet<String>> =
-        summary
-            .targets
-            .keys()
-            .map(|k| (k.clone(), Default::default()))
-            .collect();
-    for t in &summary.track_quality.tracks {
-        if let Some(ids) = outcome.object_ids_by_track.get(&t.id) {
-            for truth in &t.truths {
-                per_target
-                    .entry(truth.clone())
-                    .or_default()
-                    .extend(ids.iter().cloned());
-            }
-        }
-    }
-    let mut v = serde_json::to_value(&outcome.stats)?;
-    let obj = v.as_object_mut().expect("stats serialize as an object");
-    obj.insert(
-        "object_ids_by_track".into(),
-        serde_json::to_value(&outcome.object_ids_by_track)?,
-    );
-    obj.insert(
-        "object_ids_by_target".into(),
-        serde_json::to_value(&per_target)?,
-    );
-    if let Some(f) = fusion {
-        obj.insert("fusion_node".into(), serde_json::to_value(f)?);
-    }
-    Ok(v)
 }

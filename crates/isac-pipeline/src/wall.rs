@@ -147,6 +147,8 @@ pub struct WallRun {
     pub polls: Vec<Poll>,
     /// The scored summary (with `coverage_ceiling`).
     pub summary: Summary,
+    /// The tracker's counters at the end of the replay.
+    pub tracker: isac_tracker::TrackerStats,
     /// Coverage ceiling over the CPIs' wall gaps.
     pub coverage_ceiling: Option<f64>,
 }
@@ -303,12 +305,12 @@ pub fn replay_wall(
     summary.counts.detection_reports = cpi.counts.detection_reports;
     let coverage_ceiling = ceiling_over_gaps(&clock.gaps_s(), ttl_s);
     summary.coverage_ceiling = coverage_ceiling;
-    summary.tracker = Some(serde_json::to_value(tracker.stats())?);
     Ok(WallRun {
         tracks: published.into_iter().map(|(_, r)| r).collect(),
         visible,
         polls,
         summary,
+        tracker: tracker.stats(),
         coverage_ceiling,
     })
 }

@@ -72,9 +72,10 @@ fn one_target_oracle_is_the_tracker_on_its_own_detections() {
             })
             .collect();
         assert_eq!(o.tracks, shifted, "{mode:?}");
-        let c = o.summary.tracker.as_ref().unwrap();
-        assert_eq!(c["unused"].as_u64().unwrap(), dropped as u64, "{mode:?}");
-        assert_eq!(c["shared"].as_u64().unwrap(), 0);
+        let c = o.tracker.as_ref().and_then(|c| c.oracle()).unwrap();
+        assert_eq!(c.oracle, mode);
+        assert_eq!(c.unused, dropped as u64, "{mode:?}");
+        assert_eq!(c.shared, 0);
         // Same tracks, same truth: the scores agree too.
         assert_eq!(o.summary.coverage, plain.summary.coverage);
         assert_eq!(o.summary.idf1, plain.summary.idf1);
@@ -90,9 +91,10 @@ fn own_feeds_every_available_target_cpi_and_nearest_at_least_as_many() {
     let (s, _) = rec.scenario(&[]).unwrap();
     let own = replay_records(&s, &rec.reports, &with_oracle(Oracle::Own)).unwrap();
     let near = replay_records(&s, &rec.reports, &with_oracle(Oracle::Nearest)).unwrap();
-    let count = |o: &isac_pipeline::replay::ReplayResult, k: &str| {
-        o.summary.tracker.as_ref().unwrap()[k].as_u64().unwrap()
+    let counts = |o: &isac_pipeline::replay::ReplayResult| {
+        o.tracker.as_ref().and_then(|c| c.oracle()).unwrap().clone()
     };
+    let (own_c, near_c) = (counts(&own), counts(&near));
     // The run's availability, from the same assignment: available target-CPIs.
     let rows: serde_json::Value =
         serde_json::from_slice(&std::fs::read(rd.join("detection_summary.json")).unwrap()).unwrap();
@@ -103,12 +105,12 @@ fn own_feeds_every_available_target_cpi_and_nearest_at_least_as_many() {
         .map(|t| t["availability"].as_f64().unwrap() * t["live_cpis"].as_f64().unwrap())
         .sum();
     assert!(available > 10.0, "{available}");
-    assert_eq!(count(&own, "fed") as f64, available.round());
-    assert_eq!(count(&own, "target_cpis"), 3 * rec.reports.len() as u64);
-    assert_eq!(count(&own, "shared"), 0);
-    assert!(count(&near, "fed") >= count(&own, "fed"));
+    assert_eq!(own_c.fed as f64, available.round());
+    assert_eq!(own_c.target_cpis, 3 * rec.reports.len() as u64);
+    assert_eq!(own_c.shared, 0);
+    assert!(near_c.fed >= own_c.fed);
     let total: u64 = rec.reports.iter().map(|r| r.detections.len() as u64).sum();
-    assert_eq!(count(&own, "fed") + count(&own, "unused"), total);
+    assert_eq!(own_c.fed + own_c.unused, total);
     // Every track belongs to one of the three targets' trackers.
     for o in [&own, &near] {
         assert!(!o.tracks.is_empty());

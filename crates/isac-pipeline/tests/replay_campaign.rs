@@ -82,6 +82,7 @@ fn sensor_replay_with_nothing_changed_reproduces_the_summary_exactly() {
         ReplaySettings::default(),
     );
     assert_eq!(o.result.summary, r.summary);
+    assert_eq!(o.result.tracker, r.blocks.tracker);
     // Identical but for the two wall-clock keys (the run's own speed).
     let results = |p: &std::path::Path| {
         let mut v: serde_json::Value =

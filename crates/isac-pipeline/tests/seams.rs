@@ -192,22 +192,32 @@ fn e2_over_tcp_and_the_sapient_export_leave_the_chain_unchanged() {
         std::fs::read(base.dir.join("tracks.csv")).unwrap(),
         std::fs::read(linked.dir.join("tracks.csv")).unwrap()
     );
-    let mut plain = linked.summary.clone();
-    plain.e2 = None;
-    plain.sapient = None;
-    assert_eq!(plain, base.summary);
+    assert_eq!(linked.summary, base.summary);
+    assert_eq!(linked.blocks.tracker, base.blocks.tracker);
+    assert!(base.blocks.e2.is_none() && base.blocks.sapient.is_none());
     // Every CPI went over E2 and is accounted for.
-    let e2 = linked.summary.e2.as_ref().expect("e2 block");
-    assert_eq!(e2["lost_cpis"], 0);
-    assert!(e2["indications"].as_u64().unwrap() >= linked.cpis, "{e2}");
+    let e2 = linked.blocks.e2.as_ref().expect("e2 block");
+    assert_eq!(e2.lost_cpis, 0);
+    assert!(e2.indications >= linked.cpis, "{e2:?}");
     assert!(linked.dir.join("e2.pcap").metadata().unwrap().len() > 0);
     // The SAPIENT feed registered once and validated clean, and the capture
     // re-validates frame by frame.
-    let sp = linked.summary.sapient.as_ref().expect("sapient block");
-    assert_eq!(sp["registrations"], 1, "{sp}");
-    assert_eq!(sp["errors"], 0, "{sp}");
-    assert_eq!(sp["dropped"], 0, "{sp}");
-    assert_eq!(sp["fusion_node"]["validation_error_count"], 0, "{sp}");
+    let sp = linked.blocks.sapient_finished().expect("sapient block");
+    assert_eq!(sp.registrations, 1, "{sp:?}");
+    assert_eq!(sp.errors, 0, "{sp:?}");
+    assert_eq!(sp.dropped, 0, "{sp:?}");
+    let fusion = sp
+        .fusion_node
+        .as_ref()
+        .expect("the embedded node's summary");
+    assert_eq!(fusion.validation_error_count, 0, "{sp:?}");
+    // summary.json reads back into the typed report and writes the same bytes.
+    let text =
+        std::fs::read_to_string(linked.dir.join(isac_record::RunFile::Summary.name())).unwrap();
+    let report: isac_pipeline::report::RunReport = serde_json::from_str(&text).unwrap();
+    assert_eq!(report.summary, linked.summary);
+    assert_eq!(report.blocks, linked.blocks);
+    assert_eq!(serde_json::to_string_pretty(&report).unwrap() + "\n", text);
     let check = isac_sapient::check_capture(
         &linked.dir.join("sapient.capture"),
         isac_sapient::frame::DEFAULT_MAX_FRAME,

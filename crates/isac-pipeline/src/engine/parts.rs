@@ -10,7 +10,7 @@ use isac_runtime::{DetectionSink, DetectionSource, RuntimeError};
 use isac_scenario::Scenario;
 use isac_tracker::{Tracker, TrackerStats};
 use isac_types::{CpiFrame, DetectionReport, TrackSet};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::sync::mpsc::{Receiver, SyncSender};
 use std::time::{Instant, SystemTime, UNIX_EPOCH};
 
@@ -99,8 +99,48 @@ impl<'a> Sensing<'a> {
     }
 }
 
-/// What the tracking stage counted over the run (the summary's `tracker` block).
-pub type TrackerCounters = serde_json::Value;
+/// What the tracking stage counted over the run: the `tracker` block of
+/// `summary.json`, in the shape of the stage that counted it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum TrackerCounters {
+    /// A tracker over a stream that may restart (the xApp's).
+    Restarting(RestartingCounters),
+    /// The multi-target tracker's counters.
+    Tracker(TrackerStats),
+    /// An oracle's feed counts (a replay with `oracle`).
+    Oracle(crate::oracle::OracleCounts),
+}
+
+impl TrackerCounters {
+    /// The multi-target tracker's counters, when a tracker (not an oracle) counted.
+    pub fn tracker(&self) -> Option<&TrackerStats> {
+        match self {
+            TrackerCounters::Restarting(r) => Some(&r.tracker),
+            TrackerCounters::Tracker(t) => Some(t),
+            TrackerCounters::Oracle(_) => None,
+        }
+    }
+
+    /// The oracle's feed counts, when an oracle counted.
+    pub fn oracle(&self) -> Option<&crate::oracle::OracleCounts> {
+        match self {
+            TrackerCounters::Oracle(o) => Some(o),
+            _ => None,
+        }
+    }
+}
+
+/// The counters of a tracker that starts afresh on each new stream: the
+/// current stream's tracker and how many streams restarted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RestartingCounters {
+    /// The current stream's tracker counters.
+    #[serde(flatten)]
+    pub tracker: TrackerStats,
+    /// Streams that started over (each tracked by a fresh tracker).
+    pub streams_restarted: u64,
+}
 
 /// The tracking stage: one report in, the CPI's published records out.
 pub trait TrackStage: Send {
@@ -147,7 +187,7 @@ impl TrackStage for Tracking {
     }
 
     fn counters(&self) -> TrackerCounters {
-        serde_json::to_value(self.tracker.stats()).unwrap_or_default()
+        TrackerCounters::Tracker(self.tracker.stats())
     }
 }
 

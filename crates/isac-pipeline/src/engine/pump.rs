@@ -287,7 +287,7 @@ struct GnbOut {
 struct XappOut {
     tracker_s: f64,
     export_s: f64,
-    counters: super::TrackerCounters,
+    counters: Option<super::TrackerCounters>,
 }
 
 /// Join a stage's thread, a panic or a failed spawn as the stage's error.
@@ -401,7 +401,7 @@ pub(super) fn stage_per_thread(
                 let mut out = XappOut {
                     tracker_s: 0.0,
                     export_s: 0.0,
-                    counters: Default::default(),
+                    counters: None,
                 };
                 let result = (|| -> Result<(), ChainError> {
                     while let Some(report) = far.next_report()? {
@@ -424,7 +424,7 @@ pub(super) fn stage_per_thread(
                 let finished = finish_sinks(&mut track_sinks);
                 out.export_s += s0.elapsed().as_secs_f64();
                 result.and(finished)?;
-                out.counters = tracking.counters();
+                out.counters = Some(tracking.counters());
                 Ok(out)
             });
         // The sink pairs each report with its CPI's tracks on this thread.
@@ -479,6 +479,6 @@ pub(super) fn stage_per_thread(
     st.dropped = gnb.dropped;
     st.stopped = gnb.stopped;
     st.sensor_s = sensor_s(scenario, st.cpis);
-    st.tracker = Some(xapp.counters);
+    st.tracker = xapp.counters;
     Ok(st)
 }
