@@ -218,7 +218,14 @@ pub fn replay_cmd(a: ReplayArgs) -> Result<()> {
         force: a.force,
     })?;
     if a.json {
-        outln!("{}", serde_json::to_string_pretty(&o.result.summary)?);
+        let scored = isac_pipeline::report::RunReport::scored(
+            o.result.summary.clone(),
+            isac_pipeline::report::RunBlocks {
+                tracker: o.result.tracker.clone(),
+                ..Default::default()
+            },
+        );
+        outln!("{}", serde_json::to_string_pretty(&scored)?);
         return Ok(());
     }
     let st = &o.info.settings;

@@ -49,7 +49,9 @@ pub fn run_with(a: RunArgs, json: bool, observer: &mut dyn RunObserver) -> Resul
         observer,
     )?;
     if json {
-        println!("{}", serde_json::to_string_pretty(&o.summary)?);
+        // The metrics and the parts' blocks (the speed is in the file only).
+        let scored = isac_pipeline::report::RunReport::scored(o.summary.clone(), o.blocks.clone());
+        println!("{}", serde_json::to_string_pretty(&scored)?);
         if let Some(why) = crate::live_cmd::link_failures(&o.blocks) {
             anyhow::bail!("{why} (the run is written to {})", o.dir.display());
         }
