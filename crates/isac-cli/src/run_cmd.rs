@@ -49,7 +49,9 @@ pub fn run_with(a: RunArgs, json: bool, observer: &mut dyn RunObserver) -> Resul
         observer,
     )?;
     if json {
-        println!("{}", serde_json::to_string_pretty(&o.summary)?);
+        // The metrics and the parts' blocks (the speed is in the file only).
+        let scored = isac_pipeline::report::RunReport::scored(o.summary.clone(), o.blocks.clone());
+        println!("{}", serde_json::to_string_pretty(&scored)?);
         if let Some(why) = crate::live_cmd::run_failures(&o) {
             anyhow::bail!("{why} (the run is written to {})", o.dir.display());
         }
@@ -120,7 +122,7 @@ pub fn run_with(a: RunArgs, json: bool, observer: &mut dyn RunObserver) -> Resul
     println!();
     print!("{}", crate::live_cmd::metric_table(&o.summary));
     println!("{}", isac_eval::summary_line(&o.summary));
-    print!("{}", crate::live_cmd::link_lines(&o.summary));
+    print!("{}", crate::live_cmd::link_lines(&o.blocks));
     println!(
         "summary: {}",
         o.dir.join(isac_record::RunFile::Summary.name()).display()

@@ -12,13 +12,13 @@
 use isac_runtime::{RuntimeError, TrackSink, TrackStore};
 use isac_store::StoreClock;
 use isac_types::TrackSet;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::sync::mpsc::{Receiver, SyncSender, TrySendError};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 /// What the store counted.
-#[derive(Debug, Default, Clone, Copy, Serialize)]
+#[derive(Debug, Default, Clone, Copy, Serialize, Deserialize)]
 pub struct StoreOut {
     /// Wall time in the store (writes and the read for SAPIENT), s.
     #[serde(skip)]
@@ -35,7 +35,7 @@ pub struct StoreOut {
 
 /// A sink that failed during a run and was given up (the `sinks_failed`
 /// entries of `summary.json`).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct SinkFailure {
     /// Which sink: `track store memory` or `track store redis://HOST:PORT`.
     pub sink: String,
