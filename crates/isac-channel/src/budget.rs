@@ -292,13 +292,13 @@ pub fn render_link_budget(b: &LinkBudget) -> String {
         "echo_dBm",
         "tone_dB",
         "cell_dB",
-        "cell8_dB",
+        "coh_dB",
         "med_dB"
     );
     for t in &b.targets {
         let _ = writeln!(
             s,
-            "  {:<10} {:>7.1} {:>8.2} {:>8.2} {:>10.2} {:>9.2} {:>9.2} {:>10.2} {:>9.2}",
+            "  {:<10} {:>7.1} {:>8.2} {:>8.2} {:>10.2} {:>9.2} {:>9.2} {:>10.2} {:>9}",
             t.name,
             t.rcs_dbsm,
             t.closest_approach_t_s,
@@ -307,9 +307,19 @@ pub fn render_link_budget(b: &LinkBudget) -> String {
             t.per_tone_snr_db,
             t.expected_cell_snr_db,
             t.expected_cell_snr_coherent_ports_db,
-            t.expected_cell_snr_median_db.unwrap_or(f64::NAN)
+            t.expected_cell_snr_median_db
+                .map_or_else(|| "n/a".to_string(), |m| format!("{m:.2}"))
         );
     }
+    let _ = writeln!(
+        s,
+        "  t_ca_s: time of closest approach (least bistatic range), s; dR_m: excess range \
+         there; echo_dBm: echo power over the whole SRS; tone_dB: S/N of one tone at one port; \
+         cell_dB: expected range-Doppler cell S/N at the peak (the PHY's estimate; a power sum \
+         over ports keeps it); coh_dB: the same with the ports combined coherently; med_dB: the \
+         median expected cell S/N over the CPIs the target is live and outside the zero-Doppler \
+         notch (n/a: none)."
+    );
     for n in &b.absent_targets {
         let _ = writeln!(s, "  {n}: never inside the scene timeline");
     }

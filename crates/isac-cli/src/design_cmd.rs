@@ -10,6 +10,18 @@ fn pct(f: f64) -> String {
     format!("{:.1} %", 100.0 * f)
 }
 
+/// `lo < r < hi` of the ground ranges that satisfy both bounds, or `none`
+/// when they leave no range (or a bound is undefined).
+fn range_window(lo_m: f64, hi_m: f64) -> String {
+    if lo_m.is_finite() && hi_m.is_finite() && lo_m < hi_m {
+        format!("{lo_m:.0} < r < {hi_m:.0}")
+    } else if lo_m.is_finite() && hi_m.is_finite() {
+        format!("none ({lo_m:.0} > {hi_m:.0})")
+    } else {
+        "n/a".to_string()
+    }
+}
+
 pub fn design(s: &Scenario, az_limit_deg: f64, json: bool) -> Result<()> {
     if !(az_limit_deg > 0.0 && az_limit_deg < 90.0) {
         bail!("--azimuth-limit-deg must be between 0 and 90, got {az_limit_deg}");
@@ -61,14 +73,21 @@ pub fn design(s: &Scenario, az_limit_deg: f64, json: bool) -> Result<()> {
             continue;
         }
         println!(
-            "{:<8} {:>6.1} {:>6.1} {:>5.1} ({:>4.1}..{:>4.1}) {:>5.1}..{:<6.1} {:>5.2}..{:<6.2} {:>6.1}..{:<7.1} {:>6.1}..{:<7.1} {:>7} {:>6.2} {:>5} {:>6.0} < r < {:<4.0}",
+            "{:<8} {:>6.1} {:>6.1} {:>5.1} ({:>4.1}..{:>4.1}) {:>5.1}..{:<6.1} {:>5.2}..{:<6.2} {:>6.1}..{:<7.1} {:>6.1}..{:<7.1} {:>7} {:>6.2} {:>5} {:>16}",
             t.name, t.altitude_m, t.rcs_dbsm, t.elevation_median_deg, t.elevation_min_deg, t.elevation_max_deg,
             t.excess_range_min_m, t.excess_range_max_m, t.range_rate_min_mps, t.range_rate_max_mps,
             t.azimuth_min_deg, t.azimuth_max_deg, t.ground_bearing_min_deg, t.ground_bearing_max_deg,
             pct(t.notch_fraction), t.elevation_to_error_ratio, if t.altitude_observable { "yes" } else { "no" },
-            t.ground_range_min_for_azimuth_m, t.ground_range_max_for_elevation_m
+            range_window(t.ground_range_min_for_azimuth_m, t.ground_range_max_for_elevation_m)
         );
     }
+    println!();
+    println!(
+        "el/sd: median elevation over the elevation error sigma_el; obs: that median clears \
+         the altitude gate (k sigma_el); r bounds m: the ground ranges r where both the azimuth \
+         stays within +-{az_limit_deg} deg (r above the lower bound) and the elevation clears \
+         k sigma_el at this height (r below the upper); none when no range does."
+    );
     if !r.pairs.is_empty() {
         println!();
         println!(
@@ -133,4 +152,16 @@ pub fn monte_carlo(s: &Scenario, scenes: usize, draws: usize, seed: u64, json: b
         pct(r.elevation_decisive_fraction_range.1)
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::range_window;
+
+    #[test]
+    fn an_empty_range_window_says_none() {
+        assert_eq!(range_window(59.0, 92.0), "59 < r < 92");
+        assert_eq!(range_window(92.0, 59.0), "none (92 > 59)");
+        assert_eq!(range_window(f64::NAN, 59.0), "n/a");
+    }
 }
