@@ -28,6 +28,7 @@ pub mod overrides;
 pub mod ranges;
 pub mod raw;
 pub mod realism;
+mod suggest;
 pub mod tracker_preset;
 pub mod trajectory;
 mod validate;

@@ -265,7 +265,7 @@ impl Scenario {
                     } else {
                         field
                     },
-                    message: e.into_inner().message().to_string(),
+                    message: crate::suggest::did_you_mean(e.into_inner().message()),
                 }
             })?;
         crate::nms_window::derive(&mut raw, written);
