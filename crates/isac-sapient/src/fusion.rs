@@ -351,8 +351,11 @@ impl FusionNode {
                             let stop = stop_rx.clone();
                             let id = conn_id;
                             tasks.spawn(async move {
-                                serve(id, stream, peer, shared.clone(), stop, kill_rx).await;
+                                let why = serve(id, stream, peer, shared.clone(), stop, kill_rx).await;
+                                // Out of the table first, then counted closed:
+                                // a reader that sees the close sees it gone.
                                 forget(&shared, id);
+                                record_close(&shared, id, peer, why);
                             });
                         }
                         Err(()) => {
@@ -421,7 +424,7 @@ async fn serve(
     shared: Arc<Shared>,
     mut stop: watch::Receiver<bool>,
     mut kill: oneshot::Receiver<Kill>,
-) {
+) -> Option<Closed> {
     let _ = stream.set_nodelay(true);
     let (rd, mut wr) = stream.into_split();
     let mut reader = FrameReader::new(rd, shared.cfg.max_frame);
@@ -620,6 +623,11 @@ async fn serve(
             break Some(why);
         }
     };
+    reason
+}
+
+/// Count an abnormal close (kind and text) in the summary.
+fn record_close(shared: &Shared, conn: u64, peer: SocketAddr, reason: Option<Closed>) {
     if let Some((kind, why)) = reason {
         tracing::warn!("fusion: closing connection {conn} from {peer}: {why}");
         shared.summary.lock().expect("summary").closed(
