@@ -16,6 +16,12 @@
 //!   has it, and a **non-standard** TCP framing with a 4-byte length prefix.
 //! * [`node`] / [`xapp`]: the two endpoints behind the runtime seams.
 //!
+//! With the `testkit` feature (tests, fuzz seeds and the pycrate
+//! cross-check only; product builds leave it off): `vectors` and
+//! `smsens_vectors`, sample values of every PDU and SM-SENS type,
+//! `E2apPdu::to_pyval`, their rendering in pycrate's value shape, and
+//! `E2NodeSink::kill`, a simulated crash.
+//!
 //! # Use
 //!
 //! ```no_run
@@ -56,9 +62,11 @@ pub mod node;
 pub mod pcap;
 pub mod per;
 pub mod smsens;
+#[cfg(feature = "testkit")]
 pub mod smsens_vectors;
 pub mod stats;
 pub mod transport;
+#[cfg(feature = "testkit")]
 pub mod vectors;
 pub mod xapp;
 

@@ -160,7 +160,8 @@ impl E2NodeSink {
     }
 
     /// Simulate a crash: stop at once, without flushing or an end of stream
-    /// (for tests of the peer's recovery).
+    /// (for tests of the peer's recovery; `testkit` feature).
+    #[cfg(feature = "testkit")]
     pub fn kill(mut self) {
         self.tx = None;
         if let Some(rt) = self.rt.take() {

@@ -1,17 +1,7 @@
 //! The information elements of the subset: typed values with their PER
-//! encoders, decoders and pycrate renderings.
+//! encoders and decoders (their pycrate renderings are in `pyval`).
 
 use crate::per::{DResult, PerReader, PerWriter};
-use serde_json::{json, Value};
-
-pub(super) fn hex(b: &[u8]) -> Value {
-    let mut s = String::with_capacity(4 + 2 * b.len());
-    s.push_str("hex:");
-    for x in b {
-        s.push_str(&format!("{x:02x}"));
-    }
-    Value::String(s)
-}
 
 macro_rules! aper_enum {
     ($(#[$m:meta])* $name:ident, ext = $ext:expr, [$($(#[$vm:meta])* $v:ident = $s:literal),+ $(,)?]) => {
@@ -204,16 +194,6 @@ impl Cause {
             _ => Cause::Misc(CauseMisc::dec(r)?),
         })
     }
-    pub(super) fn pyval(&self) -> Value {
-        match self {
-            Cause::RicRequest(c) => json!(["ricRequest", c.asn1_name()]),
-            Cause::RicService(c) => json!(["ricService", c.asn1_name()]),
-            Cause::E2Node(c) => json!(["e2Node", c.asn1_name()]),
-            Cause::Transport(c) => json!(["transport", c.asn1_name()]),
-            Cause::Protocol(c) => json!(["protocol", c.asn1_name()]),
-            Cause::Misc(c) => json!(["misc", c.asn1_name()]),
-        }
-    }
 }
 
 /// PLMN-Identity: three octets (MCC / MNC in BCD).
@@ -274,9 +254,6 @@ impl GlobalGnbId {
                 bits: n as u8,
             },
         })
-    }
-    pub(super) fn pyval(&self, plmn_key: &str, id_key: &str, alt: &str) -> Value {
-        json!({plmn_key: hex(&self.plmn.0), id_key: [alt, [self.gnb_id.value, self.gnb_id.bits]]})
     }
 }
 
@@ -364,26 +341,6 @@ impl GlobalE2NodeId {
             cu_up_id,
             du_id,
         })
-    }
-    pub(super) fn pyval(&self) -> Value {
-        let mut m = serde_json::Map::new();
-        m.insert(
-            "global-gNB-ID".into(),
-            self.gnb.pyval("plmn-id", "gnb-id", "gnb-ID"),
-        );
-        if let Some(e) = &self.en_gnb {
-            m.insert(
-                "global-en-gNB-ID".into(),
-                e.pyval("pLMN-Identity", "gNB-ID", "gNB-ID"),
-            );
-        }
-        if let Some(v) = self.cu_up_id {
-            m.insert("gNB-CU-UP-ID".into(), json!(v));
-        }
-        if let Some(v) = self.du_id {
-            m.insert("gNB-DU-ID".into(), json!(v));
-        }
-        json!(["gNB", m])
     }
 }
 
@@ -510,25 +467,6 @@ impl ComponentId {
         }
         Ok(v)
     }
-    pub(super) fn pyval(&self) -> Value {
-        match self {
-            ComponentId::Ng { amf_name } => {
-                json!(["e2nodeComponentInterfaceTypeNG", {"amf-name": amf_name}])
-            }
-            ComponentId::E1 { gnb_cu_up_id } => {
-                json!(["e2nodeComponentInterfaceTypeE1", {"gNB-CU-UP-ID": gnb_cu_up_id}])
-            }
-            ComponentId::F1 { gnb_du_id } => {
-                json!(["e2nodeComponentInterfaceTypeF1", {"gNB-DU-ID": gnb_du_id}])
-            }
-            ComponentId::W1 { ng_enb_du_id } => {
-                json!(["e2nodeComponentInterfaceTypeW1", {"ng-eNB-DU-ID": ng_enb_du_id}])
-            }
-            ComponentId::S1 { mme_name } => {
-                json!(["e2nodeComponentInterfaceTypeS1", {"mme-name": mme_name}])
-            }
-        }
-    }
 }
 
 /// E2nodeComponentConfigAddition-Item.
@@ -583,9 +521,6 @@ impl RicRequestId {
             requestor,
             instance,
         })
-    }
-    pub(super) fn pyval(&self) -> Value {
-        json!({"ricRequestorID": self.requestor, "ricInstanceID": self.instance})
     }
 }
 

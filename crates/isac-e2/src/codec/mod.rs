@@ -21,13 +21,14 @@
 //! SEQUENCEs are skipped; extension values of CHOICEs and ENUMERATEDs and
 //! the non-gNB E2 node types are refused.
 //!
-//! [`E2apPdu::to_pyval`] renders a PDU in the shape of pycrate's
-//! `get_val()` (tuples as arrays, octets as `"hex:.."` strings), for the
-//! cross-implementation tests.
+//! With the `testkit` feature, `E2apPdu::to_pyval` renders a PDU in the
+//! shape of pycrate's `get_val()` (tuples as arrays, octets as `"hex:.."`
+//! strings), for the cross-implementation tests.
 
 mod decode;
 mod encode;
 mod ies;
+#[cfg(feature = "testkit")]
 mod pyval;
 
 pub use ies::*;

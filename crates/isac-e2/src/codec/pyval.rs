@@ -1,6 +1,5 @@
 //! [`E2apPdu::to_pyval`]: the PDU in the shape of pycrate's `get_val()`.
 
-use super::ies::hex;
 use super::*;
 use serde_json::{json, Value};
 use Criticality::{Ignore, Reject};
@@ -324,5 +323,85 @@ impl E2apPdu {
             "unsuccessfulOutcome",
         ][choice as usize];
         json!([alt, {"procedureCode": code, "criticality": crit.asn1_name(), "value": [name, {"protocolIEs": ies}]}])
+    }
+}
+
+/// An OCTET STRING as pycrate spells it: `"hex:"` and two digits per octet.
+fn hex(b: &[u8]) -> Value {
+    let mut s = String::with_capacity(4 + 2 * b.len());
+    s.push_str("hex:");
+    for x in b {
+        s.push_str(&format!("{x:02x}"));
+    }
+    Value::String(s)
+}
+
+impl Cause {
+    fn pyval(&self) -> Value {
+        match self {
+            Cause::RicRequest(c) => json!(["ricRequest", c.asn1_name()]),
+            Cause::RicService(c) => json!(["ricService", c.asn1_name()]),
+            Cause::E2Node(c) => json!(["e2Node", c.asn1_name()]),
+            Cause::Transport(c) => json!(["transport", c.asn1_name()]),
+            Cause::Protocol(c) => json!(["protocol", c.asn1_name()]),
+            Cause::Misc(c) => json!(["misc", c.asn1_name()]),
+        }
+    }
+}
+
+impl GlobalGnbId {
+    fn pyval(&self, plmn_key: &str, id_key: &str, alt: &str) -> Value {
+        json!({plmn_key: hex(&self.plmn.0), id_key: [alt, [self.gnb_id.value, self.gnb_id.bits]]})
+    }
+}
+
+impl GlobalE2NodeId {
+    fn pyval(&self) -> Value {
+        let mut m = serde_json::Map::new();
+        m.insert(
+            "global-gNB-ID".into(),
+            self.gnb.pyval("plmn-id", "gnb-id", "gnb-ID"),
+        );
+        if let Some(e) = &self.en_gnb {
+            m.insert(
+                "global-en-gNB-ID".into(),
+                e.pyval("pLMN-Identity", "gNB-ID", "gNB-ID"),
+            );
+        }
+        if let Some(v) = self.cu_up_id {
+            m.insert("gNB-CU-UP-ID".into(), json!(v));
+        }
+        if let Some(v) = self.du_id {
+            m.insert("gNB-DU-ID".into(), json!(v));
+        }
+        json!(["gNB", m])
+    }
+}
+
+impl ComponentId {
+    fn pyval(&self) -> Value {
+        match self {
+            ComponentId::Ng { amf_name } => {
+                json!(["e2nodeComponentInterfaceTypeNG", {"amf-name": amf_name}])
+            }
+            ComponentId::E1 { gnb_cu_up_id } => {
+                json!(["e2nodeComponentInterfaceTypeE1", {"gNB-CU-UP-ID": gnb_cu_up_id}])
+            }
+            ComponentId::F1 { gnb_du_id } => {
+                json!(["e2nodeComponentInterfaceTypeF1", {"gNB-DU-ID": gnb_du_id}])
+            }
+            ComponentId::W1 { ng_enb_du_id } => {
+                json!(["e2nodeComponentInterfaceTypeW1", {"ng-eNB-DU-ID": ng_enb_du_id}])
+            }
+            ComponentId::S1 { mme_name } => {
+                json!(["e2nodeComponentInterfaceTypeS1", {"mme-name": mme_name}])
+            }
+        }
+    }
+}
+
+impl RicRequestId {
+    fn pyval(&self) -> Value {
+        json!({"ricRequestorID": self.requestor, "ricInstanceID": self.instance})
     }
 }
