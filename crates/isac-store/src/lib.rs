@@ -4,9 +4,14 @@
 //! ([`RedisTrackStore`]), chosen by a [`StoreSpec`]. The keys and values are
 //! documented in `docs/store.md` so that a consumer outside the process can
 //! read them.
+//!
+//! With the `testkit` feature (tests only; product builds leave it off):
+//! `server`, a throwaway `redis-server` and the fault servers the tests put
+//! in front of the store.
 #![deny(missing_docs)]
 
 pub mod redis_store;
+#[cfg(feature = "testkit")]
 pub mod server;
 pub mod spec;
 
