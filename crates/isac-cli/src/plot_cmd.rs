@@ -19,6 +19,9 @@ pub struct PlotArgs {
     /// Skip the transit GIF.
     #[arg(long)]
     pub no_gif: bool,
+    /// Figure format: png or svg (the transit animation is always GIF).
+    #[arg(long, default_value = "png", value_parser = ["png", "svg"])]
+    pub format: String,
 }
 
 /// Draw and list the figures.
@@ -28,6 +31,7 @@ pub fn plot(a: PlotArgs) -> Result<()> {
         &a.dir,
         &out,
         &isac_plot::PlotOptions {
+            format: a.format.parse().map_err(anyhow::Error::msg)?,
             rd_cpi: a.cpi,
             no_gif: a.no_gif,
         },

@@ -1,11 +1,12 @@
 //! The range-Doppler map of one CPI, the Pd(S/N) curve and the per-CPI
 //! metrics over time.
 
-use crate::style::{heat, init_fonts, padded, pe};
+use crate::style::{heat, init_fonts, padded, pe, render};
 use anyhow::{bail, Result};
 use isac_eval::PerCpiRow;
 use isac_phy::RdMap;
 use isac_types::PdCurve;
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -25,7 +26,15 @@ pub fn rd_map(map: &RdMap, title: &str, path: &Path) -> Result<()> {
         bail!("range-Doppler map of CPI {} is empty", map.cpi);
     }
     init_fonts();
-    let root = BitMapBackend::new(path, RD_SIZE).into_drawing_area();
+    render!(path, RD_SIZE, root => draw_rd(&root, map, title));
+    Ok(())
+}
+
+fn draw_rd<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    map: &RdMap,
+    title: &str,
+) -> Result<()> {
     root.fill(&WHITE).map_err(pe)?;
     let (plot, bar) = root.split_horizontally(RD_SIZE.0 - 90);
     let r0 = map.excess_range_m0 - 0.5 * map.excess_range_step_m;
@@ -90,7 +99,6 @@ pub fn rd_map(map: &RdMap, title: &str, path: &Path) -> Result<()> {
         Rectangle::new([(0.0, a), (1.0, b)], heat(s as f64 / steps as f64).filled())
     }))
     .map_err(pe)?;
-    root.present().map_err(pe)?;
     Ok(())
 }
 
@@ -100,10 +108,18 @@ pub fn pd_curve(curve: &PdCurve, title: &str, path: &Path) -> Result<()> {
         bail!("the Pd(S/N) curve has no points");
     }
     init_fonts();
-    let root = BitMapBackend::new(path, PD_SIZE).into_drawing_area();
+    render!(path, PD_SIZE, root => draw_pd(&root, curve, title));
+    Ok(())
+}
+
+fn draw_pd<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    curve: &PdCurve,
+    title: &str,
+) -> Result<()> {
     root.fill(&WHITE).map_err(pe)?;
     let (s0, s1) = padded(curve.points.iter().map(|p| p.snr_db), 0.05);
-    let mut ch = ChartBuilder::on(&root)
+    let mut ch = ChartBuilder::on(root)
         .caption(title, ("sans-serif", 17))
         .margin(10)
         .x_label_area_size(36)
@@ -130,7 +146,6 @@ pub fn pd_curve(curve: &PdCurve, title: &str, path: &Path) -> Result<()> {
             .map(|p| Circle::new((p.snr_db, p.pd), 5, blue.filled())),
     )
     .map_err(pe)?;
-    root.present().map_err(pe)?;
     Ok(())
 }
 
@@ -140,7 +155,15 @@ pub fn metrics(rows: &[PerCpiRow], title: &str, path: &Path) -> Result<()> {
         bail!("no per-CPI metric rows (metrics_per_cpi.csv)");
     }
     init_fonts();
-    let root = BitMapBackend::new(path, METRICS_SIZE).into_drawing_area();
+    render!(path, METRICS_SIZE, root => draw_metrics(&root, rows, title));
+    Ok(())
+}
+
+fn draw_metrics<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    rows: &[PerCpiRow],
+    title: &str,
+) -> Result<()> {
     root.fill(&WHITE).map_err(pe)?;
     let root = root.titled(title, ("sans-serif", 18)).map_err(pe)?;
     let panels = root.split_evenly((3, 1));
@@ -243,6 +266,5 @@ pub fn metrics(rows: &[PerCpiRow], title: &str, path: &Path) -> Result<()> {
             .draw()
             .map_err(pe)?;
     }
-    root.present().map_err(pe)?;
     Ok(())
 }

@@ -4,8 +4,9 @@
 //! and the message timeline.
 
 use crate::rundir::RunDir;
-use crate::style::{fade, hash_id, id_colour, init_fonts, padded, pe};
+use crate::style::{fade, hash_id, id_colour, init_fonts, padded, pe, render};
 use anyhow::{bail, Result};
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -21,8 +22,12 @@ pub fn sapient_feed(run: &RunDir, path: &Path) -> Result<()> {
         );
     }
     init_fonts();
+    render!(path, FEED_SIZE, root => draw_feed(&root, run));
+    Ok(())
+}
+
+fn draw_feed<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, run: &RunDir) -> Result<()> {
     let g = run.scenario.geometry();
-    let root = BitMapBackend::new(path, FEED_SIZE).into_drawing_area();
     root.fill(&WHITE).map_err(pe)?;
     let (left, right) = root.split_horizontally(560);
     let dets: Vec<_> = run
@@ -136,7 +141,6 @@ pub fn sapient_feed(run: &RunDir, path: &Path) -> Result<()> {
         )
     }))
     .map_err(pe)?;
-    root.present().map_err(pe)?;
     Ok(())
 }
 

@@ -1,5 +1,5 @@
-//! Figures of isac-uav runs and campaigns, drawn with plotters into PNG (and
-//! one GIF) with an embedded font, so no system font is needed.
+//! Figures of isac-uav runs and campaigns, drawn with plotters into PNG or
+//! SVG (and one GIF) with an embedded font, so no system font is needed.
 //!
 //! * [`plot_run`]: the track overlay, the SAPIENT feed, a range-Doppler map
 //!   of one CPI (recomputed from the manifest, see [`isac_pipeline::rdmap`]),
@@ -14,6 +14,7 @@ pub mod feed;
 pub mod overlay;
 pub mod rundir;
 pub mod style;
+pub mod text;
 
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
@@ -31,9 +32,42 @@ pub struct Figure {
     pub size: (u32, u32),
 }
 
+/// The file format of the figures (the transit animation is always GIF).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum Format {
+    /// Raster, `.png`.
+    #[default]
+    Png,
+    /// Vector, `.svg` (text stays text).
+    Svg,
+}
+
+impl Format {
+    /// `stem` with this format's extension.
+    pub fn file(self, stem: &str) -> String {
+        match self {
+            Format::Png => format!("{stem}.png"),
+            Format::Svg => format!("{stem}.svg"),
+        }
+    }
+}
+
+impl std::str::FromStr for Format {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Format, String> {
+        match s.to_ascii_lowercase().as_str() {
+            "png" => Ok(Format::Png),
+            "svg" => Ok(Format::Svg),
+            other => Err(format!("format: {other:?} is neither png nor svg")),
+        }
+    }
+}
+
 /// What to draw beyond the defaults.
 #[derive(Debug, Clone, Default)]
 pub struct PlotOptions {
+    /// PNG or SVG [default: PNG].
+    pub format: Format,
     /// CPI of the range-Doppler map [default: the CPI with most detections].
     pub rd_cpi: Option<u64>,
     /// Skip the GIF (the slowest figure).
@@ -66,14 +100,22 @@ pub fn plot_run(run: &RunDir, out: &Path, opts: &PlotOptions) -> Result<Vec<Figu
     };
     overlay::track_overlay(
         run,
-        &add("track_overlay", "track_overlay.png", overlay::OVERLAY_SIZE),
+        &add(
+            "track_overlay",
+            &opts.format.file("track_overlay"),
+            overlay::OVERLAY_SIZE,
+        ),
     )?;
     if run.feed.is_empty() {
         tracing::warn!(dir = %run.dir.display(), "no sapient.capture: no SAPIENT feed figure");
     } else {
         feed::sapient_feed(
             run,
-            &add("sapient_feed", "sapient_feed.png", feed::FEED_SIZE),
+            &add(
+                "sapient_feed",
+                &opts.format.file("sapient_feed"),
+                feed::FEED_SIZE,
+            ),
         )?;
     }
     let k = opts.rd_cpi.unwrap_or_else(|| busiest_cpi(run));
@@ -86,13 +128,13 @@ pub fn plot_run(run: &RunDir, out: &Path, opts: &PlotOptions) -> Result<Vec<Figu
             run.scenario.name,
             run.scenario.cpi_time_s(k)
         ),
-        &add("rd_map", "rd_map.png", charts::RD_SIZE),
+        &add("rd_map", &opts.format.file("rd_map"), charts::RD_SIZE),
     )?;
     let (curve, source) = pd_curve_for(&run.dir)?;
     charts::pd_curve(
         &curve,
         &format!("detector Pd against cell S/N ({source})"),
-        &add("pd_curve", "pd_curve.png", charts::PD_SIZE),
+        &add("pd_curve", &opts.format.file("pd_curve"), charts::PD_SIZE),
     )?;
     if run.metrics.is_empty() {
         tracing::warn!(dir = %run.dir.display(), "no metrics_per_cpi.csv: no metrics figure");
@@ -100,7 +142,11 @@ pub fn plot_run(run: &RunDir, out: &Path, opts: &PlotOptions) -> Result<Vec<Figu
         charts::metrics(
             &run.metrics,
             &format!("{}: per-CPI metrics", run.scenario.name),
-            &add("metrics", "metrics.png", charts::METRICS_SIZE),
+            &add(
+                "metrics",
+                &opts.format.file("metrics"),
+                charts::METRICS_SIZE,
+            ),
         )?;
     }
     if !opts.no_gif {
@@ -126,27 +172,23 @@ pub fn pd_curve_for(dir: &Path) -> Result<(isac_types::PdCurve, String)> {
     ))
 }
 
-/// Draw a campaign's figure into `out`.
-pub fn plot_campaign(dir: &Path, out: &Path) -> Result<Vec<Figure>> {
+/// Draw a campaign's figure into `out` (`campaign.png` or `.svg`).
+pub fn plot_campaign(dir: &Path, out: &Path, format: Format) -> Result<Vec<Figure>> {
     std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
     let c = campaign::read_campaign(dir)?;
-    let path = out.join("campaign.png");
+    let path = out.join(format.file("campaign"));
     let n = campaign::campaign_figure(&c, &path)?;
-    let rows = n.div_ceil(3) as u32;
     Ok(vec![Figure {
         name: "campaign".into(),
         path,
-        size: (
-            campaign::CAMPAIGN_WIDTH,
-            50 + rows * campaign::CAMPAIGN_ROW_HEIGHT,
-        ),
+        size: campaign::campaign_size(n),
     }])
 }
 
 /// A run directory (`manifest.json`) or a campaign (`campaign.json`).
 pub fn plot_dir(dir: &Path, out: &Path, opts: &PlotOptions) -> Result<Vec<Figure>> {
     if dir.join(isac_record::RunFile::Campaign.name()).is_file() {
-        plot_campaign(dir, out)
+        plot_campaign(dir, out, opts.format)
     } else {
         let run = RunDir::load(dir)?;
         plot_run(&run, out, opts)

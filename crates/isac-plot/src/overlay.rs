@@ -3,7 +3,8 @@
 //! altitude against y; also every frame of the transit GIF.
 
 use crate::rundir::RunDir;
-use crate::style::{id_colour, init_fonts, padded, pe, truth_colour};
+use crate::style::{id_colour, init_fonts, padded, pe, render, truth_colour};
+use crate::text::CrispText;
 use anyhow::Result;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -39,9 +40,7 @@ pub fn detection_points(run: &RunDir, upto: Option<u64>) -> Vec<(u64, [f64; 3])>
 /// Write the overlay of the whole run to `path`.
 pub fn track_overlay(run: &RunDir, path: &Path) -> Result<()> {
     init_fonts();
-    let root = BitMapBackend::new(path, OVERLAY_SIZE).into_drawing_area();
-    draw(&root, run, None, true)?;
-    root.present().map_err(pe)?;
+    render!(path, OVERLAY_SIZE, root => draw(&root, run, None, true));
     Ok(())
 }
 
@@ -50,9 +49,7 @@ pub fn transit_gif(run: &RunDir, path: &Path) -> Result<()> {
     init_fonts();
     let n = run.scenario.cpi_count.max(1);
     let step = n.div_ceil(GIF_MAX_FRAMES).max(1);
-    let root = BitMapBackend::gif(path, GIF_SIZE, 160)
-        .map_err(pe)?
-        .into_drawing_area();
+    let root = CrispText(BitMapBackend::gif(path, GIF_SIZE, 160).map_err(pe)?).into_drawing_area();
     let mut k = 0;
     while k < n {
         draw(&root, run, Some(k), false)?;

@@ -108,3 +108,29 @@ pub fn padded(values: impl IntoIterator<Item = f64>, pad: f64) -> (f64, f64) {
     let span = (hi - lo).max(1.0);
     (lo - pad * span, hi + pad * span)
 }
+
+/// Whether `path` asks for SVG (its extension is `svg`); PNG otherwise.
+pub fn is_svg(path: &std::path::Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("svg"))
+}
+
+/// Draw `$draw` (an expression using the drawing area `$root`) into
+/// `$path`, SVG or PNG by its extension, and present it. PNG text goes
+/// through [`crate::text::CrispText`].
+macro_rules! render {
+    ($path:expr, $size:expr, $root:ident => $draw:expr) => {{
+        let path: &std::path::Path = $path;
+        if $crate::style::is_svg(path) {
+            let $root = plotters::prelude::SVGBackend::new(path, $size).into_drawing_area();
+            $draw?;
+            $root.present().map_err($crate::style::pe)?;
+        } else {
+            let $root = $crate::text::CrispText(plotters::prelude::BitMapBackend::new(path, $size))
+                .into_drawing_area();
+            $draw?;
+            $root.present().map_err($crate::style::pe)?;
+        }
+    }};
+}
+pub(crate) use render;

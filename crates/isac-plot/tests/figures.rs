@@ -124,6 +124,7 @@ fn the_rd_map_of_a_chosen_cpi_and_a_missing_capture_are_handled() {
     let opts = PlotOptions {
         rd_cpi: Some(3),
         no_gif: true,
+        ..PlotOptions::default()
     };
     let figs = plot_dir(run_dir(), out.path(), &opts).unwrap();
     assert!(figs.iter().all(|f| f.name != "transit"));
@@ -136,6 +137,7 @@ fn the_rd_map_of_a_chosen_cpi_and_a_missing_capture_are_handled() {
         &PlotOptions {
             rd_cpi: Some(10_000),
             no_gif: true,
+            ..PlotOptions::default()
         },
     )
     .unwrap_err();
@@ -166,4 +168,26 @@ fn a_campaign_gets_its_paired_difference_figure() {
     assert_eq!(figs.len(), 1);
     assert_eq!(figs[0].name, "campaign");
     check_png(&figs[0], 0.02);
+}
+
+#[test]
+fn svg_figures_are_vector_files_with_real_text() {
+    let out = tempfile::tempdir().unwrap();
+    let opts = PlotOptions {
+        format: isac_plot::Format::Svg,
+        no_gif: true,
+        ..PlotOptions::default()
+    };
+    let figs = plot_dir(run_dir(), out.path(), &opts).unwrap();
+    assert!(figs.len() >= 4, "{figs:?}");
+    for f in &figs {
+        assert_eq!(f.path.extension().unwrap(), "svg", "{}", f.name);
+        let text = std::fs::read_to_string(&f.path).unwrap();
+        assert!(text.starts_with("<svg"), "{}: not SVG", f.name);
+        let dims = format!("width=\"{}\" height=\"{}\"", f.size.0, f.size.1);
+        assert!(text.contains(&dims), "{}: not {dims}", f.name);
+        // Text stays text (the viewer's font draws it), not pixels.
+        assert!(text.contains("<text"), "{}: no text element", f.name);
+    }
+    assert!(!out.path().join("track_overlay.png").exists());
 }
