@@ -4,7 +4,7 @@
 //! by meaning ([`select_metrics`]): the headline metrics first, metrics
 //! that do not vary across seeds left out and counted in the title.
 
-use crate::style::{init_fonts, padded, pe, render};
+use crate::style::{init_fonts, padded, pe, render, round_tick};
 use anyhow::{bail, Context, Result};
 use isac_eval::CampaignSummary;
 use plotters::coord::Shift;
@@ -304,6 +304,7 @@ fn draw_campaign<DB: DrawingBackend>(
             .disable_mesh()
             .disable_y_axis()
             .x_labels(5)
+            .x_label_formatter(&|v| round_tick(*v))
             .label_style(("sans-serif", 11))
             .draw()
             .map_err(pe)?;

@@ -1,7 +1,7 @@
 //! The range-Doppler map of one CPI, the Pd(S/N) curve and the per-CPI
 //! metrics over time.
 
-use crate::style::{heat, init_fonts, padded, pe, render};
+use crate::style::{heat, init_fonts, padded, pe, render, round_tick};
 use anyhow::{bail, Result};
 use isac_eval::PerCpiRow;
 use isac_phy::RdMap;
@@ -240,6 +240,8 @@ fn draw_metrics<DB: DrawingBackend>(
             .x_desc("sensor time, s")
             .y_desc(*ylabel)
             .label_style(("sans-serif", 12))
+            .x_label_formatter(&|v| round_tick(*v))
+            .y_label_formatter(&|v| round_tick(*v))
             .light_line_style(WHITE.mix(0.0))
             .draw()
             .map_err(pe)?;

@@ -11,6 +11,7 @@
 pub mod campaign;
 pub mod charts;
 pub mod feed;
+pub mod labels;
 pub mod overlay;
 pub mod rundir;
 pub mod style;

@@ -1,9 +1,12 @@
 //! The track overlay (the paper's Fig. track_overlay): plan view with gNB,
 //! UE, ground truth dashed, tracks coloured by identity and detections, and
-//! altitude against y; also every frame of the transit GIF.
+//! altitude against y (dashed where the altitude is withheld, not
+//! measured); also every frame of the transit GIF. Labels are placed beside
+//! the markers ([`crate::labels`]), not on them.
 
+use crate::labels::{around, place, PxBox};
 use crate::rundir::RunDir;
-use crate::style::{id_colour, init_fonts, padded, pe, render, truth_colour};
+use crate::style::{id_colour, init_fonts, padded, pe, render, round_tick, truth_colour};
 use crate::text::CrispText;
 use anyhow::Result;
 use plotters::coord::Shift;
@@ -63,18 +66,40 @@ pub fn transit_gif(run: &RunDir, path: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Tracks' (x, y, z) points by id, confirmed records only, up to `upto`.
-fn track_paths(run: &RunDir, upto: Option<u64>) -> BTreeMap<u64, Vec<[f64; 3]>> {
+/// One point of a track: ENU position, m, and whether its altitude is
+/// withheld (elevation not measured: `z` is the tracker's assumption).
+type TrackPoint = ([f64; 3], bool);
+
+/// Tracks' points by id, confirmed records only, up to `upto`.
+fn track_paths(run: &RunDir, upto: Option<u64>) -> BTreeMap<u64, Vec<TrackPoint>> {
     let dt = run.scenario.waveform.cpi_duration_s;
     let t_end = upto.map(|k| run.scenario.cpi_time_s(k) + 0.5 * dt);
-    let mut out: BTreeMap<u64, Vec<[f64; 3]>> = BTreeMap::new();
+    let mut out: BTreeMap<u64, Vec<TrackPoint>> = BTreeMap::new();
     for r in &run.tracks {
         if r.status != isac_types::TrackStatus::Confirmed || t_end.is_some_and(|t| r.t > t) {
             continue;
         }
+        let withheld = r.altitude_source == isac_types::AltitudeSource::Withheld;
         out.entry(r.id)
             .or_default()
-            .push([r.state[0], r.state[1], r.state[2]]);
+            .push(([r.state[0], r.state[1], r.state[2]], withheld));
+    }
+    out
+}
+
+/// `path` cut into runs of equal withheld flag; neighbouring runs share
+/// their boundary point so the line stays unbroken.
+fn runs_by_source(path: &[TrackPoint]) -> Vec<(bool, Vec<[f64; 3]>)> {
+    let mut out: Vec<(bool, Vec<[f64; 3]>)> = Vec::new();
+    for &(p, w) in path {
+        match out.last_mut() {
+            Some((lw, pts)) if *lw == w => pts.push(p),
+            Some((_, pts)) => {
+                let joint = *pts.last().expect("a run is never empty");
+                out.push((w, vec![joint, p]));
+            }
+            None => out.push((w, vec![p])),
+        }
     }
     out
 }
@@ -135,12 +160,14 @@ fn draw<DB: DrawingBackend>(
         .caption(title, ("sans-serif", font + 2))
         .margin(8)
         .x_label_area_size(34)
-        .y_label_area_size(46)
+        .y_label_area_size(58)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(pe)?;
     plan.configure_mesh()
         .x_desc("x (east), m")
         .y_desc("y (north), m")
+        .x_label_formatter(&|v| round_tick(*v))
+        .y_label_formatter(&|v| round_tick(*v))
         .label_style(("sans-serif", font - 2))
         .light_line_style(WHITE.mix(0.0))
         .draw()
@@ -157,6 +184,9 @@ fn draw<DB: DrawingBackend>(
     .label("detections")
     .legend(|(x, y)| Circle::new((x + 8, y), 3, RGBColor(150, 150, 150).filled()));
     // Truth: the whole path dashed, and the current position.
+    // Labels beside markers: (anchor px, text), and every marker's box.
+    let mut labels: Vec<((i32, i32), String)> = Vec::new();
+    let mut markers: Vec<PxBox> = Vec::new();
     for (i, (name, path)) in all_truth.iter().enumerate() {
         let c = truth_colour(i);
         plan.draw_series(DashedLineSeries::new(
@@ -165,7 +195,14 @@ fn draw<DB: DrawingBackend>(
             4,
             c.stroke_width(1),
         ))
-        .map_err(pe)?;
+        .map_err(pe)?
+        .label(format!("{name} truth (x: now)"))
+        .legend(move |(x, y)| {
+            EmptyElement::at((x, y))
+                + PathElement::new(vec![(0, 0), (5, 0)], c.stroke_width(1))
+                + PathElement::new(vec![(11, 0), (16, 0)], c.stroke_width(1))
+                + Cross::new((8, 0), 4, c.stroke_width(2))
+        });
         if let Some(p) = truth[i].1.last() {
             plan.draw_series(std::iter::once(Cross::new(
                 (p[0], p[1]),
@@ -173,13 +210,10 @@ fn draw<DB: DrawingBackend>(
                 c.stroke_width(2),
             )))
             .map_err(pe)?;
+            let at = plan.backend_coord(&(p[0], p[1]));
+            markers.push(around(at, 6));
             if full {
-                plan.draw_series(std::iter::once(Text::new(
-                    name.clone(),
-                    (p[0], p[1]),
-                    ("sans-serif", font - 3).into_font(),
-                )))
-                .map_err(pe)?;
+                labels.push((at, name.clone()));
             }
         }
     }
@@ -187,17 +221,24 @@ fn draw<DB: DrawingBackend>(
     for (id, path) in &tracks {
         let c = id_colour(*id);
         plan.draw_series(LineSeries::new(
-            path.iter().map(|p| (p[0], p[1])),
+            path.iter().map(|(p, _)| (p[0], p[1])),
             c.stroke_width(2),
         ))
         .map_err(pe)?
         .label(format!("track {id}"))
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], c.stroke_width(2)));
-        if let Some(p) = path.last() {
+        if let Some((p, _)) = path.last() {
             plan.draw_series(std::iter::once(Circle::new((p[0], p[1]), 4, c.filled())))
                 .map_err(pe)?;
+            let at = plan.backend_coord(&(p[0], p[1]));
+            markers.push(around(at, 5));
+            if full {
+                labels.push((at, format!("track {id}")));
+            }
         }
     }
+    markers.push(around(plan.backend_coord(&(g.gnb_m.x, g.gnb_m.y)), 9));
+    markers.push(around(plan.backend_coord(&(g.ue_m.x, g.ue_m.y)), 7));
     // gNB and UE.
     plan.draw_series(std::iter::once(TriangleMarker::new(
         (g.gnb_m.x, g.gnb_m.y),
@@ -230,25 +271,47 @@ fn draw<DB: DrawingBackend>(
             .position(SeriesLabelPosition::LowerLeft)
             .draw()
             .map_err(pe)?;
+        let size = f64::from(font - 3);
+        let sizes: Vec<(i32, i32)> = labels
+            .iter()
+            .map(|(_, t)| {
+                let (_, w, h) = crate::text::layout(t, size, plotters::style::FontStyle::Normal);
+                (w.ceil() as i32, h.ceil() as i32)
+            })
+            .collect();
+        let anchors: Vec<(i32, i32)> = labels.iter().map(|(a, _)| *a).collect();
+        let (xr, yr) = plan.plotting_area().get_pixel_range();
+        let bounds = (xr.start, yr.start, xr.end, yr.end);
+        let at = place(&anchors, &sizes, &markers, bounds);
+        for ((_, t), (x, y)) in labels.iter().zip(at) {
+            root.draw(&Text::new(
+                t.clone(),
+                (x, y),
+                ("sans-serif", size).into_font(),
+            ))
+            .map_err(pe)?;
+        }
     }
 
     // Altitude against y.
     let zs = all_truth
         .iter()
         .flat_map(|(_, v)| v.iter().map(|p| p[2]))
-        .chain(tracks.values().flat_map(|v| v.iter().map(|p| p[2])))
+        .chain(tracks.values().flat_map(|v| v.iter().map(|(p, _)| p[2])))
         .chain([0.0]);
     let (z0, z1) = padded(zs, 0.1);
     let mut alt = ChartBuilder::on(&right)
         .caption("altitude against y", ("sans-serif", font + 2))
         .margin(8)
         .x_label_area_size(34)
-        .y_label_area_size(46)
+        .y_label_area_size(58)
         .build_cartesian_2d(y0..y1, z0.min(0.0)..z1)
         .map_err(pe)?;
     alt.configure_mesh()
         .x_desc("y (north), m")
         .y_desc("z (up), m")
+        .x_label_formatter(&|v| round_tick(*v))
+        .y_label_formatter(&|v| round_tick(*v))
         .label_style(("sans-serif", font - 2))
         .light_line_style(WHITE.mix(0.0))
         .draw()
@@ -271,17 +334,87 @@ fn draw<DB: DrawingBackend>(
             .map_err(pe)?;
         }
     }
+    let mut any_withheld = false;
     for (id, path) in &tracks {
         let c = id_colour(*id);
-        alt.draw_series(LineSeries::new(
-            path.iter().map(|p| (p[1], p[2])),
-            c.stroke_width(2),
-        ))
-        .map_err(pe)?;
-        if let Some(p) = path.last() {
-            alt.draw_series(std::iter::once(Circle::new((p[1], p[2]), 4, c.filled())))
+        for (withheld, pts) in runs_by_source(path) {
+            let line = pts.iter().map(|p| (p[1], p[2]));
+            if withheld {
+                any_withheld = true;
+                alt.draw_series(DashedLineSeries::new(line, 3, 4, c.stroke_width(2)))
+                    .map_err(pe)?;
+            } else {
+                alt.draw_series(LineSeries::new(line, c.stroke_width(2)))
+                    .map_err(pe)?;
+            }
+        }
+        if let Some((p, withheld)) = path.last() {
+            // Hollow: the altitude is the tracker's assumption, not measured.
+            let style = if *withheld {
+                c.stroke_width(2)
+            } else {
+                c.filled()
+            };
+            alt.draw_series(std::iter::once(Circle::new((p[1], p[2]), 4, style)))
                 .map_err(pe)?;
         }
     }
+    if full {
+        let grey = RGBColor(90, 90, 90);
+        alt.draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
+            .map_err(pe)?
+            .label("track altitude, measured")
+            .legend(move |(x, y)| {
+                EmptyElement::at((x, y))
+                    + PathElement::new(vec![(0, 0), (12, 0)], grey.stroke_width(2))
+                    + Circle::new((16, 0), 4, grey.filled())
+            });
+        if any_withheld {
+            alt.draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
+                .map_err(pe)?
+                .label("altitude withheld (elevation not measured)")
+                .legend(move |(x, y)| {
+                    EmptyElement::at((x, y))
+                        + PathElement::new(vec![(0, 0), (3, 0)], grey.stroke_width(2))
+                        + PathElement::new(vec![(7, 0), (10, 0)], grey.stroke_width(2))
+                        + Circle::new((16, 0), 4, grey.stroke_width(2))
+                });
+        }
+        alt.draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
+            .map_err(pe)?
+            .label("truth")
+            .legend(move |(x, y)| {
+                EmptyElement::at((x, y))
+                    + PathElement::new(vec![(0, 0), (5, 0)], grey.stroke_width(1))
+                    + PathElement::new(vec![(11, 0), (16, 0)], grey.stroke_width(1))
+                    + Cross::new((8, 0), 4, grey.stroke_width(2))
+            });
+        alt.configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", font - 3))
+            .position(SeriesLabelPosition::LowerLeft)
+            .draw()
+            .map_err(pe)?;
+    }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn withheld_runs_are_cut_where_the_source_changes_and_stay_joined() {
+        let p = |y: f64, w: bool| ([0.0, y, 10.0], w);
+        let runs = runs_by_source(&[p(0.0, false), p(1.0, false), p(2.0, true), p(3.0, false)]);
+        let flags: Vec<bool> = runs.iter().map(|r| r.0).collect();
+        assert_eq!(flags, [false, true, false]);
+        let ys: Vec<Vec<f64>> = runs
+            .iter()
+            .map(|r| r.1.iter().map(|q| q[1]).collect())
+            .collect();
+        assert_eq!(ys, [vec![0.0, 1.0], vec![1.0, 2.0], vec![2.0, 3.0]]);
+        assert!(runs_by_source(&[]).is_empty());
+    }
 }

@@ -109,6 +109,16 @@ pub fn padded(values: impl IntoIterator<Item = f64>, pad: f64) -> (f64, f64) {
     (lo - pad * span, hi + pad * span)
 }
 
+/// A tick label without a trailing `.0` for whole values (`40`, `-2.5`).
+pub fn round_tick(v: f64) -> String {
+    if (v - v.round()).abs() < 1e-9 {
+        format!("{:.0}", v.round() + 0.0)
+    } else {
+        let s = format!("{v:.3}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    }
+}
+
 /// Whether `path` asks for SVG (its extension is `svg`); PNG otherwise.
 pub fn is_svg(path: &std::path::Path) -> bool {
     path.extension()
@@ -134,3 +144,16 @@ macro_rules! render {
     }};
 }
 pub(crate) use render;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn whole_ticks_have_no_decimals() {
+        assert_eq!(round_tick(40.0), "40");
+        assert_eq!(round_tick(-0.0), "0");
+        assert_eq!(round_tick(-2.5), "-2.5");
+        assert_eq!(round_tick(0.25), "0.25");
+    }
+}
