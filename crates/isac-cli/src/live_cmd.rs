@@ -64,7 +64,10 @@ pub fn dispatch(
         return crate::view_cmd::run_maybe_dashboard(a, json, dashboard);
     }
     let pd_file = a.pd_curve.clone();
-    crate::view_cmd::with_dashboard(dashboard, pd_file.as_deref(), |o| staged(live, a, json, o))
+    let paced = live.live;
+    crate::view_cmd::with_dashboard(dashboard, pd_file.as_deref(), paced, |o| {
+        staged(live, a, json, o)
+    })
 }
 
 /// The staged chain (`--live` / `--links` / `--store`).

@@ -52,17 +52,19 @@ pub fn run_maybe_dashboard(
     dashboard: Option<DashboardArgs>,
 ) -> Result<()> {
     let pd_curve = args.pd_curve.clone();
-    with_dashboard(dashboard, pd_curve.as_deref(), |o| {
+    with_dashboard(dashboard, pd_curve.as_deref(), false, |o| {
         run_cmd::run_with(args, json, o)
     })
 }
 
 /// Run `body` with the dashboard's observer when `dashboard` is given (and
 /// with an observer of nothing otherwise): the one-loop run and the live
-/// chain both publish through it.
+/// chain both publish through it. `paced`: the run keeps real time
+/// (`--live`), which the page's header says.
 pub fn with_dashboard(
     dashboard: Option<DashboardArgs>,
     pd_curve: Option<&std::path::Path>,
+    paced: bool,
     body: impl FnOnce(&mut dyn RunObserver) -> Result<()>,
 ) -> Result<()> {
     let Some(DashboardArgs { addr, hold, wait }) = dashboard else {
@@ -86,7 +88,7 @@ pub fn with_dashboard(
             eprintln!("dashboard: no page connected in {WAIT_FOR_PAGE:?}; running anyway");
         }
     }
-    let mut observer = isac_dashboard::LiveObserver::new(hub, curve);
+    let mut observer = isac_dashboard::LiveObserver::new(hub, curve).paced(paced);
     let result = body(&mut observer);
     if let Err(e) = &result {
         // End the pages' event streams with the reason.

@@ -185,6 +185,40 @@ fn the_page_of_a_live_run_shows_its_tracks_cpi_by_cpi() {
         "distinct confirmed track ids: page {seen}, run {ids:?}"
     );
     assert_eq!(text_of(&dom, "status").as_deref(), Some("run complete"));
+    // Every CPI's metric row reached the page, the last one included
+    // (it comes with the final frame), CPIs numbered from 0 as in the files.
+    let attr = |id: &str, name: &str| -> Option<String> {
+        let at = dom.find(&format!("id=\"{id}\""))?;
+        let tag = &dom[dom[..at].rfind('<')?..at + dom[at..].find('>')?];
+        Some(
+            tag.split(&format!("{name}=\""))
+                .nth(1)?
+                .split('"')
+                .next()?
+                .to_string(),
+        )
+    };
+    let rows: usize = attr("metrics", "data-rows")
+        .expect("the metrics canvas counts its rows")
+        .parse()
+        .unwrap();
+    assert_eq!(
+        rows,
+        confirmed.len(),
+        "metric rows on the page against the run's"
+    );
+    let last = confirmed.len() - 1;
+    assert_eq!(attr("metrics", "data-last-cpi"), Some(last.to_string()));
+    let header = text_of(&dom, "cpi").unwrap();
+    assert!(
+        header.starts_with(&format!("CPI {last} of 0-{last}")),
+        "{header}"
+    );
+    // `isac run` is not paced: the header does not claim a live run.
+    assert_eq!(
+        text_of(&dom, "mode").as_deref(),
+        Some("batch run, finished")
+    );
     assert!(dom.contains("class=\"track\""), "track rows in the table");
 
     // A screenshot of the page (the run is over; the page stays up with --dashboard-hold).

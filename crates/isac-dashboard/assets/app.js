@@ -4,8 +4,12 @@
 
 const MAX_TRAIL = 300;     // points per track trail
 const MAX_HISTORY = 4096;  // metric rows
+// Track colours by id modulo 20: ten hues, then the ten again lighter, so
+// neighbouring ids always differ in hue (the figures use the same palette).
 const COLOURS = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd",
-                 "#8c564b", "#e377c2", "#17becf", "#bcbd22", "#7f7f7f"];
+                 "#8c564b", "#e377c2", "#17becf", "#bcbd22", "#7f7f7f",
+                 "#6baed6", "#fdae6b", "#74c476", "#f28e8c", "#bca8d8",
+                 "#c49c94", "#f7b6d2", "#7fd8e3", "#dbdb8d", "#b0b0b0"];
 const TRUTH = ["#3c3c3c", "#783c00", "#005a78", "#6e006e", "#006e28"];
 
 let scene = null;
@@ -36,7 +40,7 @@ function extent() {
 // Map data to a canvas box keeping equal scales when `equal`; `box` is the
 // drawn data area in px.
 function mapper(cv, xr, yr, equal) {
-  const m = { l: 46, r: 10, t: 10, b: 30 };
+  const m = { l: 62, r: 10, t: 10, b: 34 };
   const W = cv.width - m.l - m.r, H = cv.height - m.t - m.b;
   let sx = W / (xr[1] - xr[0]), sy = H / (yr[1] - yr[0]);
   if (equal) { sx = sy = Math.min(sx, sy); }
@@ -45,17 +49,36 @@ function mapper(cv, xr, yr, equal) {
   return { f: (x, y) => [l + (x - xr[0]) * sx, t + h - (y - yr[0]) * sy], xr, yr, box: { l, t, w, h } };
 }
 
+// Round tick values in [lo, hi]: a step of 1, 2 or 5 times a power of ten
+// giving about `n` ticks (returned as [value, label] pairs).
+function ticks(lo, hi, n) {
+  const raw = (hi - lo) / Math.max(n, 1), p = Math.pow(10, Math.floor(Math.log10(raw)));
+  // The candidate step nearest `raw` on a log scale.
+  const step = [1, 2, 5, 10].map((k) => k * p)
+    .reduce((b, s) => (Math.abs(Math.log(s / raw)) < Math.abs(Math.log(b / raw)) ? s : b));
+  const out = [];
+  for (let v = Math.ceil(lo / step) * step; v <= hi + 1e-9 * step; v += step) out.push(Math.abs(v) < 1e-9 * step ? 0 : v);
+  const digits = Math.max(0, -Math.floor(Math.log10(step)));
+  return out.map((v) => [v, v.toFixed(digits)]);
+}
+
 function axes(ctx, cv, mp, xl, yl) {
-  const b = mp.box;
+  const b = mp.box, sx = b.w / (mp.xr[1] - mp.xr[0]), sy = b.h / (mp.yr[1] - mp.yr[0]);
   ctx.strokeStyle = "#999"; ctx.fillStyle = "#444"; ctx.font = "11px sans-serif";
   ctx.strokeRect(b.l, b.t, b.w, b.h);
-  for (let i = 0; i <= 4; i++) {
-    const x = mp.xr[0] + (mp.xr[1] - mp.xr[0]) * i / 4, y = mp.yr[0] + (mp.yr[1] - mp.yr[0]) * i / 4;
-    ctx.fillText(x.toFixed(0), b.l + b.w * i / 4 - 10, b.t + b.h + 13);
-    ctx.fillText(y.toFixed(0), b.l - 40, b.t + b.h - b.h * i / 4 + 4);
+  ctx.textAlign = "center";
+  for (const [v, t] of ticks(mp.xr[0], mp.xr[1], 5)) ctx.fillText(t, b.l + (v - mp.xr[0]) * sx, b.t + b.h + 13);
+  ctx.fillText(xl, b.l + b.w / 2, b.t + b.h + 28);
+  // Tick labels right-aligned against the axis; the title left of the widest.
+  ctx.textAlign = "right";
+  let widest = 0;
+  for (const [v, t] of ticks(mp.yr[0], mp.yr[1], 5)) {
+    ctx.fillText(t, b.l - 4, b.t + b.h - (v - mp.yr[0]) * sy + 4);
+    widest = Math.max(widest, ctx.measureText(t).width);
   }
-  ctx.fillText(xl, b.l + b.w / 2 - 30, b.t + b.h + 26);
-  ctx.save(); ctx.translate(11, b.t + b.h / 2 + 30); ctx.rotate(-Math.PI / 2); ctx.fillText(yl, 0, 0); ctx.restore();
+  ctx.textAlign = "center";
+  ctx.save(); ctx.translate(Math.max(10, b.l - 4 - widest - 8), b.t + b.h / 2); ctx.rotate(-Math.PI / 2); ctx.fillText(yl, 0, 0); ctx.restore();
+  ctx.textAlign = "left";
 }
 
 function polyline(ctx, pts, f, dashed) {
@@ -179,6 +202,8 @@ function drawRd() {
 function drawMetrics() {
   const cv = $("metrics"), ctx = cv.getContext("2d");
   ctx.clearRect(0, 0, cv.width, cv.height);
+  cv.dataset.rows = String(history.length);
+  cv.dataset.lastCpi = history.length ? String(history[history.length - 1].cpi) : "";
   if (!history.length) return;
   const t0 = history[0].t_s, t1 = Math.max(history[history.length - 1].t_s, t0 + 1e-3);
   const top = { x: 0, y: 0, w: cv.width, h: cv.height * 0.55 }, bot = { x: 0, y: cv.height * 0.55, w: cv.width, h: cv.height * 0.45 };
@@ -186,8 +211,11 @@ function drawMetrics() {
     const l = 46, r = 130, t = box.y + 8, h = box.h - 26, w = box.w - l - r;
     ctx.strokeStyle = "#999"; ctx.strokeRect(l, t, w, h);
     ctx.fillStyle = "#444"; ctx.font = "11px sans-serif";
-    ctx.fillText(ymax.toFixed(ymax < 2 ? 2 : 0), 4, t + 8); ctx.fillText("0", 4, t + h);
-    ctx.fillText(`${t0.toFixed(1)} s`, l, t + h + 12); ctx.fillText(`${t1.toFixed(1)} s`, l + w - 30, t + h + 12);
+    ctx.textAlign = "right";
+    for (const [v, txt] of ticks(0, ymax, 3)) ctx.fillText(txt, l - 4, t + h - v / ymax * h + 4);
+    ctx.textAlign = "center";
+    for (const [v, txt] of ticks(t0, t1, 6)) ctx.fillText(`${txt} s`, l + (v - t0) / (t1 - t0) * w, t + h + 12);
+    ctx.textAlign = "left";
     series.forEach(([name, col, get, scale], i) => {
       ctx.strokeStyle = col; ctx.lineWidth = 1.5; ctx.beginPath();
       let pen = false;
@@ -245,7 +273,8 @@ function drawTables() {
 
 function render() {
   if (frame) {
-    $("cpi").textContent = `CPI ${frame.cpi + 1} / ${frame.total}, t = ${frame.t_s.toFixed(2)} s${frame.done ? " (run complete)" : ""}`;
+    // CPIs are 0-based everywhere, as in the run's files.
+    $("cpi").textContent = `CPI ${frame.cpi} of 0-${frame.total - 1}, t = ${frame.t_s.toFixed(2)} s${frame.done ? " (run complete)" : ""}`;
     drawTables();
   }
   drawPlan(); drawAlt(); drawRd(); drawMetrics();
@@ -275,10 +304,12 @@ function onFrame(f) {
       const live = new Set(f.tracks.map((t) => t.id));
       for (const k of trails.keys()) if (!live.has(k)) { trails.delete(k); if (trails.size <= 64) break; }
     }
-    if (f.metrics && (!history.length || f.metrics.cpi > history[history.length - 1].cpi)) {
-      history.push(f.metrics);
-      if (history.length > MAX_HISTORY) history.shift();
-    }
+  }
+  // Every frame's row joins the history, the last one (which carries the
+  // trails) included; a frame already in the history adds nothing.
+  if (f.metrics && (!history.length || f.metrics.cpi > history[history.length - 1].cpi)) {
+    history.push(f.metrics);
+    if (history.length > MAX_HISTORY) history.shift();
   }
   if (f.rd) lastMap = f.rd;
   if (!pending) { pending = true; requestAnimationFrame(() => { pending = false; render(); }); }
@@ -317,20 +348,25 @@ async function hubStats() {
     if (!r.ok) return;
     const s = await r.json(), tb = $("hubstats").querySelector("tbody");
     tb.replaceChildren();
-    for (const k of ["clients", "subscribed", "dropped_slow", "published"]) {
-      const tr = document.createElement("tr"); tr.append(cell(k.replace("_", " "), "l"), cell(String(s[k]))); tb.append(tr);
+    // A page is a client while its event stream is open; a finished run
+    // ends the streams once each page has everything.
+    const rows = [["streams_open", "clients (event stream open)"], ["subscribed", "pages connected, ever"],
+                  ["dropped_slow", "dropped (too slow)"], ["published", "events published"]];
+    for (const [k, label] of rows) {
+      const tr = document.createElement("tr"); tr.dataset.key = k;
+      tr.append(cell(label, "l"), cell(String(s[k]))); tb.append(tr);
     }
   } catch (_) { /* the server is gone; the event stream says so */ }
 }
 
 function connect() {
   const es = new EventSource("/events");
-  es.addEventListener("open", () => status("connected", true));
+  es.addEventListener("open", () => { status("connected", true); hubStats(); });
   es.addEventListener("error", () => status("disconnected (retrying)", false));
   es.addEventListener("scene", (e) => {
     scene = JSON.parse(e.data);
     $("title").textContent = `isac-uav: ${scene.name}`;
-    $("mode").textContent = scene.mode === "view" ? "finished run" : "live run";
+    $("mode").textContent = { view: "finished run", live: "live run", batch: "batch run" }[scene.mode] || scene.mode;
     if (scene.mode === "view") setupView();
     render();
   });
@@ -342,10 +378,10 @@ function connect() {
     es.close();
     const d = JSON.parse(e.data);
     status(d.error ? `run failed: ${d.error}` : "run complete", !d.error);
+    if (scene && scene.mode !== "view") $("mode").textContent = `${scene.mode} run, finished`;
     hubStats();
   });
 }
 
 connect();
-hubStats();
 setInterval(hubStats, 2000);

@@ -14,7 +14,8 @@ const MAX_PATH_POINTS: u64 = 400;
 pub struct Scene {
     /// Scenario name.
     pub name: String,
-    /// `live` (a run in progress) or `view` (a finished run directory).
+    /// `live` (a run paced in real time), `batch` (a run as fast as it
+    /// goes) or `view` (a finished run directory).
     pub mode: &'static str,
     /// CPIs in the run.
     pub cpi_count: u64,

@@ -14,8 +14,10 @@ pub type Message = Arc<str>;
 /// Counters of the hub, for `/api/stats` and the page.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
 pub struct HubStats {
-    /// Clients connected now.
+    /// Clients the hub still sends to (a finished run has none).
     pub clients: u64,
+    /// Event streams being served now: pages with their `/events` open.
+    pub streams_open: u64,
     /// Clients ever subscribed.
     pub subscribed: u64,
     /// Clients dropped because their queue was full (too slow).
@@ -46,9 +48,20 @@ pub struct Hub {
     history_len: usize,
     inner: Mutex<Inner>,
     subscribed: AtomicU64,
+    streams_open: Arc<AtomicU64>,
     dropped_slow: AtomicU64,
     published: AtomicU64,
     queued: AtomicU64,
+}
+
+/// An open event stream, counted in [`HubStats::streams_open`] while alive.
+#[derive(Debug)]
+pub struct StreamGuard(Arc<AtomicU64>);
+
+impl Drop for StreamGuard {
+    fn drop(&mut self) {
+        self.0.fetch_sub(1, Ordering::Relaxed);
+    }
 }
 
 /// Encode one SSE message of type `event` with JSON `data` (one line).
@@ -73,6 +86,7 @@ impl Hub {
                 done: None,
             }),
             subscribed: AtomicU64::new(0),
+            streams_open: Arc::new(AtomicU64::new(0)),
             dropped_slow: AtomicU64::new(0),
             published: AtomicU64::new(0),
             queued: AtomicU64::new(0),
@@ -191,6 +205,13 @@ impl Hub {
         (id, rx)
     }
 
+    /// Count one event stream as open until the guard is dropped (the
+    /// server holds it in the response body).
+    pub fn stream_opened(&self) -> StreamGuard {
+        self.streams_open.fetch_add(1, Ordering::Relaxed);
+        StreamGuard(self.streams_open.clone())
+    }
+
     /// The counters now.
     pub fn stats(&self) -> HubStats {
         let clients = {
@@ -201,6 +222,7 @@ impl Hub {
         HubStats {
             clients,
             subscribed: self.subscribed.load(Ordering::Relaxed),
+            streams_open: self.streams_open.load(Ordering::Relaxed),
             dropped_slow: self.dropped_slow.load(Ordering::Relaxed),
             published: self.published.load(Ordering::Relaxed),
             queued: self.queued.load(Ordering::Relaxed),
@@ -231,6 +253,11 @@ mod tests {
         assert_eq!(s.dropped_slow, 1, "{s:?}");
         assert_eq!(s.clients, 1);
         assert_eq!(s.subscribed, 2);
+        assert_eq!(s.streams_open, 0, "no server stream was opened");
+        let g = hub.stream_opened();
+        assert_eq!(hub.stats().streams_open, 1);
+        drop(g);
+        assert_eq!(hub.stats().streams_open, 0);
         drop(slow);
         // A late joiner gets the scene, the bounded history and the last frame.
         let (_c, mut late) = hub.subscribe();

@@ -1,6 +1,9 @@
 //! The live feed: a run observer that turns every CPI into a frame on the
 //! hub, with the incremental metrics, the SAPIENT counters and, at most every
-//! [`LiveObserver::MAP_EVERY`] of wall time, the range-Doppler map.
+//! [`LiveObserver::MAP_EVERY`] of wall time, the range-Doppler map: the
+//! run's own PHY product when the chain hands it over, else (the staged
+//! chain, whose PHY runs behind E2) the map of that CPI recomputed from the
+//! scenario and seed, at most every [`LiveObserver::RECOMPUTE_EVERY`].
 
 use crate::frame::{Frame, FrameInput, RdJson, Scene};
 use crate::hub::Hub;
@@ -23,6 +26,7 @@ pub struct LiveObserver {
     last_rd: Option<RdJson>,
     trails: BTreeMap<u64, (u64, VecDeque<[f64; 3]>)>,
     snapshot_every: u64,
+    mode: &'static str,
 }
 
 /// Most points kept per track trail (for the last frame's late joiners).
@@ -31,6 +35,8 @@ const MAX_TRAIL: usize = 300;
 const TRAIL_KEEP_CPIS: u64 = 64;
 
 struct RunState {
+    scenario: Scenario,
+    seed: u64,
     geometry: BistaticGeometry,
     range_bias_m: f64,
     scorer: Option<IncrementalScorer>,
@@ -39,6 +45,9 @@ struct RunState {
 impl LiveObserver {
     /// Wall time between two range-Doppler maps on the page.
     pub const MAP_EVERY: Duration = Duration::from_millis(150);
+    /// Wall time between two recomputed maps (a CPI of channel and PHY
+    /// each: kept rare so the page does not slow the run).
+    pub const RECOMPUTE_EVERY: Duration = Duration::from_millis(1000);
 
     /// An observer publishing to `hub`; `curve` gives the confidence column.
     pub fn new(hub: Arc<Hub>, curve: PdCurve) -> LiveObserver {
@@ -51,7 +60,17 @@ impl LiveObserver {
             last_rd: None,
             trails: BTreeMap::new(),
             snapshot_every: 8,
+            mode: "batch",
         }
+    }
+}
+
+impl LiveObserver {
+    /// The run is paced in real time (`isac run --live`): the page says
+    /// "live run" rather than "batch run".
+    pub fn paced(mut self, paced: bool) -> LiveObserver {
+        self.mode = if paced { "live" } else { "batch" };
+        self
     }
 }
 
@@ -83,12 +102,26 @@ impl Observer for LiveObserver {
             object_ids: &ids,
         });
         // The run's own PHY product, throttled: a map at most every MAP_EVERY.
-        let due = self.last_map.is_none_or(|t| t.elapsed() >= Self::MAP_EVERY);
-        if let Some(phy) = v.phy.filter(|_| due) {
-            let rd = RdJson::of(&isac_phy::RdMap::from_phy(phy, v.report));
-            self.last_rd = Some(rd.clone());
-            f.rd = Some(rd);
-            self.last_map = Some(Instant::now());
+        let every = if v.phy.is_some() {
+            Self::MAP_EVERY
+        } else {
+            Self::RECOMPUTE_EVERY
+        };
+        let last = v.cpi + 1 == v.total;
+        let due = last || self.last_map.is_none_or(|t| t.elapsed() >= every);
+        if due {
+            let map = match v.phy {
+                Some(phy) => Some(isac_phy::RdMap::from_phy(phy, v.report)),
+                None => isac_pipeline::rdmap::recompute(&run.scenario, run.seed, v.cpi)
+                    .map_err(|e| tracing::warn!("dashboard: no map of CPI {}: {e}", v.cpi))
+                    .ok(),
+            };
+            if let Some(m) = map {
+                let rd = RdJson::of(&m);
+                self.last_rd = Some(rd.clone());
+                f.rd = Some(rd);
+                self.last_map = Some(Instant::now());
+            }
         }
         for r in recs
             .iter()
@@ -150,7 +183,7 @@ impl Observer for LiveObserver {
 }
 
 impl RunObserver for LiveObserver {
-    fn run_started(&mut self, s: &Scenario, _seed: u64, _dir: &std::path::Path) {
+    fn run_started(&mut self, s: &Scenario, seed: u64, _dir: &std::path::Path) {
         let geometry = s.geometry();
         let scorer = IncrementalScorer::new(
             &EvalConfig::default(),
@@ -160,11 +193,13 @@ impl RunObserver for LiveObserver {
         .map_err(|e| tracing::warn!("dashboard: no incremental metrics: {e}"))
         .ok();
         self.run = Some(RunState {
+            scenario: s.clone(),
+            seed,
             geometry,
             range_bias_m: s.tracker.range_bias_m,
             scorer,
         });
-        match serde_json::to_string(&Scene::of(s, "live")) {
+        match serde_json::to_string(&Scene::of(s, self.mode)) {
             Ok(json) => self.hub.set_scene(&json),
             Err(e) => tracing::warn!("dashboard: scene not encoded: {e}"),
         }

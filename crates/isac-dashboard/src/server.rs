@@ -195,8 +195,12 @@ fn data_of(m: &str) -> String {
 async fn events(State(st): State<Arc<AppState>>) -> Response {
     let (id, rx) = st.hub.subscribe();
     tracing::debug!(client = id, "dashboard: client subscribed");
-    let stream = tokio_stream::wrappers::ReceiverStream::new(rx)
-        .map(|m| Ok::<Bytes, Infallible>(Bytes::from(m.as_bytes().to_vec())));
+    // Counted open until the body (and so the guard) is dropped.
+    let open = st.hub.stream_opened();
+    let stream = tokio_stream::wrappers::ReceiverStream::new(rx).map(move |m| {
+        let _ = &open;
+        Ok::<Bytes, Infallible>(Bytes::from(m.as_bytes().to_vec()))
+    });
     Response::builder()
         .header(header::CONTENT_TYPE, "text/event-stream")
         .header(header::CACHE_CONTROL, "no-cache")

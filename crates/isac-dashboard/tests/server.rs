@@ -109,10 +109,21 @@ fn a_live_run_streams_every_cpi_with_metrics_map_and_sapient_counters() {
         assert!(t0.elapsed() < Duration::from_secs(30), "no subscription");
         std::thread::sleep(Duration::from_millis(5));
     }
+    // The page's open stream counts as a client (the handler counts it
+    // right after subscribing).
+    while hub.stats().streams_open != 1 {
+        assert!(t0.elapsed() < Duration::from_secs(30), "{:?}", hub.stats());
+        std::thread::sleep(Duration::from_millis(5));
+    }
     let mut obs = LiveObserver::new(hub.clone(), isac_pipeline::run::default_pd_curve());
     let out = run_observed(&opts(&tmp.path().join("run")), &mut obs).unwrap();
-    // The stream ends by itself after `done`.
+    // The stream ends by itself after `done`, and stops counting.
     let (status, headers, body) = reader.join().unwrap();
+    let t1 = Instant::now();
+    while hub.stats().streams_open != 0 {
+        assert!(t1.elapsed() < Duration::from_secs(30), "{:?}", hub.stats());
+        std::thread::sleep(Duration::from_millis(5));
+    }
     assert_eq!(status, 200);
     assert!(
         headers.contains("content-type: text/event-stream"),
@@ -121,6 +132,8 @@ fn a_live_run_streams_every_cpi_with_metrics_map_and_sapient_counters() {
     let ev = events(&body);
     assert_eq!(ev[0].0, "scene");
     assert_eq!(ev[0].1["name"], "paper-3uav");
+    // An unpaced run says so (the header reads "batch run").
+    assert_eq!(ev[0].1["mode"], "batch");
     assert_eq!(ev[0].1["truth_paths"].as_array().unwrap().len(), 3);
     let frames: Vec<&serde_json::Value> =
         ev.iter().filter(|e| e.0 == "frame").map(|e| &e.1).collect();

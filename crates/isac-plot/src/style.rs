@@ -21,9 +21,11 @@ pub fn pe<E: std::fmt::Display>(e: E) -> anyhow::Error {
     anyhow::anyhow!("plot: {e}")
 }
 
-/// The colour of identity `id` (tracks by id, SAPIENT objects by hash).
+/// The colour of identity `id` (tracks by id, SAPIENT objects by hash):
+/// ten hues, then the same ten lighter, indexed by `id` modulo 20, so
+/// neighbouring ids differ in hue. The dashboard uses the same palette.
 pub fn id_colour(id: u64) -> RGBColor {
-    const P: [(u8, u8, u8); 10] = [
+    const P: [(u8, u8, u8); 20] = [
         (31, 119, 180),
         (255, 127, 14),
         (44, 160, 44),
@@ -34,6 +36,16 @@ pub fn id_colour(id: u64) -> RGBColor {
         (23, 190, 207),
         (188, 189, 34),
         (127, 127, 127),
+        (107, 174, 214),
+        (253, 174, 107),
+        (116, 196, 118),
+        (242, 142, 140),
+        (188, 168, 216),
+        (196, 156, 148),
+        (247, 182, 210),
+        (127, 216, 227),
+        (219, 219, 141),
+        (176, 176, 176),
     ];
     let (r, g, b) = P[(id % P.len() as u64) as usize];
     RGBColor(r, g, b)
@@ -148,6 +160,15 @@ pub(crate) use render;
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn neighbouring_ids_get_distinct_colours() {
+        for id in 0..200u64 {
+            assert_ne!(id_colour(id), id_colour(id + 1), "ids {id}, {}", id + 1);
+            assert_ne!(id_colour(id), id_colour(id + 10), "ids {id}, {}", id + 10);
+        }
+        assert_eq!(id_colour(3), id_colour(23));
+    }
 
     #[test]
     fn whole_ticks_have_no_decimals() {
