@@ -57,6 +57,30 @@ fn plot_and_report_write_and_link_the_figures() {
     }
     assert!(!out.join("transit.gif").exists());
 
+    // --format svg: the same figures as SVG files; a bad format is refused.
+    let svg = tmp.path().join("svg");
+    let o = isac(&[
+        "plot",
+        run_s,
+        "--out",
+        svg.to_str().unwrap(),
+        "--no-gif",
+        "--format",
+        "svg",
+    ]);
+    let text = String::from_utf8(o.stdout).unwrap();
+    for f in ["track_overlay", "rd_map", "metrics"] {
+        assert!(text.contains(&format!("{f}.svg")), "{text}");
+        let body = std::fs::read_to_string(svg.join(format!("{f}.svg"))).unwrap();
+        assert!(body.starts_with("<svg"), "{f}.svg");
+    }
+    let o = Command::new(env!("CARGO_BIN_EXE_isac"))
+        .args(["plot", run_s, "--format", "jpeg"])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("jpeg"));
+
     let o = isac(&["report", run_s]);
     let text = String::from_utf8(o.stdout).unwrap();
     assert!(text.contains("6 figures"), "{text}");
