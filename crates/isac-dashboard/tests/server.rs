@@ -233,3 +233,35 @@ fn a_finished_run_is_served_by_cpi() {
     assert_eq!(kinds, ["scene", "history", "frame", "done"]);
     d.stop();
 }
+
+/// The staged chain keeps its PHY behind E2: the observer gets no PHY
+/// product, and recomputes the map so the page still shows one.
+#[test]
+fn the_staged_chain_still_gets_a_range_doppler_map() {
+    use isac_pipeline::live::{run_live_observed, Links, LiveOptions};
+    let tmp = tempfile::tempdir().unwrap();
+    let hub = Hub::new(1024, 1024);
+    let mut obs = LiveObserver::new(hub.clone(), isac_pipeline::run::default_pd_curve());
+    let live = LiveOptions {
+        links: Links::InProcess,
+        ..LiveOptions::default()
+    };
+    let (out, _) = run_live_observed(&opts(&tmp.path().join("run")), &live, &mut obs).unwrap();
+    let last = hub.last_frame().expect("a last frame");
+    let data = last.lines().find_map(|l| l.strip_prefix("data: ")).unwrap();
+    let f: serde_json::Value = serde_json::from_str(data).unwrap();
+    assert_eq!(f["cpi"], out.cpis - 1);
+    let rd = &f["rd"];
+    assert!(rd.is_object(), "no map in the last frame");
+    // The last CPI always gets its own map, recomputed exactly.
+    assert_eq!(rd["cpi"], out.cpis - 1);
+    assert!(rd["rows"].as_u64().unwrap() > 0 && rd["cols"].as_u64().unwrap() > 0);
+    // Its detections are the ones the run recorded for that CPI.
+    let text = std::fs::read_to_string(tmp.path().join("run/detections.jsonl")).unwrap();
+    let report: serde_json::Value = serde_json::from_str(text.lines().last().unwrap()).unwrap();
+    assert_eq!(report["cpi"], out.cpis - 1);
+    assert_eq!(
+        rd["detections"].as_array().unwrap().len(),
+        report["detections"].as_array().unwrap().len()
+    );
+}
