@@ -44,7 +44,7 @@ fn draw_rd<DB: DrawingBackend>(
     let mut ch = ChartBuilder::on(&plot)
         .caption(title, ("sans-serif", 17))
         .margin(8)
-        .x_label_area_size(36)
+        .x_label_area_size(42)
         .y_label_area_size(52)
         .build_cartesian_2d(r0..r1, v0..v1)
         .map_err(pe)?;
@@ -53,6 +53,8 @@ fn draw_rd<DB: DrawingBackend>(
         .x_desc("excess range, m")
         .y_desc("range rate, m/s")
         .label_style(("sans-serif", 13))
+        .x_label_formatter(&|v| round_tick(*v))
+        .y_label_formatter(&|v| round_tick(*v))
         .draw()
         .map_err(pe)?;
     let (_, hi) = map.db_range();
@@ -90,6 +92,7 @@ fn draw_rd<DB: DrawingBackend>(
         .disable_x_axis()
         .y_desc("dB")
         .label_style(("sans-serif", 12))
+        .y_label_formatter(&|v| round_tick(*v))
         .draw()
         .map_err(pe)?;
     let steps = 64;
@@ -122,7 +125,7 @@ fn draw_pd<DB: DrawingBackend>(
     let mut ch = ChartBuilder::on(root)
         .caption(title, ("sans-serif", 17))
         .margin(10)
-        .x_label_area_size(36)
+        .x_label_area_size(42)
         .y_label_area_size(46)
         .build_cartesian_2d(s0..s1, 0.0..1.05)
         .map_err(pe)?;
@@ -130,6 +133,8 @@ fn draw_pd<DB: DrawingBackend>(
         .x_desc("cell S/N, dB (median over the observable CPIs)")
         .y_desc("Pd")
         .label_style(("sans-serif", 13))
+        .x_label_formatter(&|v| round_tick(*v))
+        .y_label_formatter(&|v| round_tick(*v))
         .light_line_style(WHITE.mix(0.0))
         .draw()
         .map_err(pe)?;
@@ -232,7 +237,7 @@ fn draw_metrics<DB: DrawingBackend>(
         }
         let mut ch = ChartBuilder::on(area)
             .margin(6)
-            .x_label_area_size(30)
+            .x_label_area_size(40)
             .y_label_area_size(52)
             .build_cartesian_2d(t0..t1.max(t0 + 1e-3), y0.min(0.0)..y1)
             .map_err(pe)?;

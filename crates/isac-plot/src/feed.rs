@@ -56,7 +56,7 @@ fn draw_feed<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, run: &RunDir) ->
             ("sans-serif", 17),
         )
         .margin(8)
-        .x_label_area_size(34)
+        .x_label_area_size(40)
         .y_label_area_size(46)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(pe)?;
@@ -102,7 +102,7 @@ fn draw_feed<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, run: &RunDir) ->
     let mut tl = ChartBuilder::on(&right)
         .caption("message timeline", ("sans-serif", 17))
         .margin(8)
-        .x_label_area_size(34)
+        .x_label_area_size(40)
         .y_label_area_size(150)
         .build_cartesian_2d(ta..tb, -0.5..(n_rows as f64 - 0.5))
         .map_err(pe)?;

@@ -159,7 +159,7 @@ fn draw<DB: DrawingBackend>(
     let mut plan = ChartBuilder::on(&left)
         .caption(title, ("sans-serif", font + 2))
         .margin(8)
-        .x_label_area_size(34)
+        .x_label_area_size(40)
         .y_label_area_size(58)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(pe)?;
@@ -303,7 +303,7 @@ fn draw<DB: DrawingBackend>(
     let mut alt = ChartBuilder::on(&right)
         .caption("altitude against y", ("sans-serif", font + 2))
         .margin(8)
-        .x_label_area_size(34)
+        .x_label_area_size(40)
         .y_label_area_size(58)
         .build_cartesian_2d(y0..y1, z0.min(0.0)..z1)
         .map_err(pe)?;
