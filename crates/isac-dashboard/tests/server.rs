@@ -109,10 +109,21 @@ fn a_live_run_streams_every_cpi_with_metrics_map_and_sapient_counters() {
         assert!(t0.elapsed() < Duration::from_secs(30), "no subscription");
         std::thread::sleep(Duration::from_millis(5));
     }
+    // The page's open stream counts as a client (the handler counts it
+    // right after subscribing).
+    while hub.stats().streams_open != 1 {
+        assert!(t0.elapsed() < Duration::from_secs(30), "{:?}", hub.stats());
+        std::thread::sleep(Duration::from_millis(5));
+    }
     let mut obs = LiveObserver::new(hub.clone(), isac_pipeline::run::default_pd_curve());
     let out = run_observed(&opts(&tmp.path().join("run")), &mut obs).unwrap();
-    // The stream ends by itself after `done`.
+    // The stream ends by itself after `done`, and stops counting.
     let (status, headers, body) = reader.join().unwrap();
+    let t1 = Instant::now();
+    while hub.stats().streams_open != 0 {
+        assert!(t1.elapsed() < Duration::from_secs(30), "{:?}", hub.stats());
+        std::thread::sleep(Duration::from_millis(5));
+    }
     assert_eq!(status, 200);
     assert!(
         headers.contains("content-type: text/event-stream"),
@@ -121,6 +132,8 @@ fn a_live_run_streams_every_cpi_with_metrics_map_and_sapient_counters() {
     let ev = events(&body);
     assert_eq!(ev[0].0, "scene");
     assert_eq!(ev[0].1["name"], "paper-3uav");
+    // An unpaced run says so (the header reads "batch run").
+    assert_eq!(ev[0].1["mode"], "batch");
     assert_eq!(ev[0].1["truth_paths"].as_array().unwrap().len(), 3);
     let frames: Vec<&serde_json::Value> =
         ev.iter().filter(|e| e.0 == "frame").map(|e| &e.1).collect();
@@ -219,4 +232,36 @@ fn a_finished_run_is_served_by_cpi() {
     let kinds: Vec<String> = events(&body).into_iter().map(|e| e.0).collect();
     assert_eq!(kinds, ["scene", "history", "frame", "done"]);
     d.stop();
+}
+
+/// The staged chain keeps its PHY behind E2: the observer gets no PHY
+/// product, and recomputes the map so the page still shows one.
+#[test]
+fn the_staged_chain_still_gets_a_range_doppler_map() {
+    use isac_pipeline::live::{run_live_observed, Links, LiveOptions};
+    let tmp = tempfile::tempdir().unwrap();
+    let hub = Hub::new(1024, 1024);
+    let mut obs = LiveObserver::new(hub.clone(), isac_pipeline::run::default_pd_curve());
+    let live = LiveOptions {
+        links: Links::InProcess,
+        ..LiveOptions::default()
+    };
+    let (out, _) = run_live_observed(&opts(&tmp.path().join("run")), &live, &mut obs).unwrap();
+    let last = hub.last_frame().expect("a last frame");
+    let data = last.lines().find_map(|l| l.strip_prefix("data: ")).unwrap();
+    let f: serde_json::Value = serde_json::from_str(data).unwrap();
+    assert_eq!(f["cpi"], out.cpis - 1);
+    let rd = &f["rd"];
+    assert!(rd.is_object(), "no map in the last frame");
+    // The last CPI always gets its own map, recomputed exactly.
+    assert_eq!(rd["cpi"], out.cpis - 1);
+    assert!(rd["rows"].as_u64().unwrap() > 0 && rd["cols"].as_u64().unwrap() > 0);
+    // Its detections are the ones the run recorded for that CPI.
+    let text = std::fs::read_to_string(tmp.path().join("run/detections.jsonl")).unwrap();
+    let report: serde_json::Value = serde_json::from_str(text.lines().last().unwrap()).unwrap();
+    assert_eq!(report["cpi"], out.cpis - 1);
+    assert_eq!(
+        rd["detections"].as_array().unwrap().len(),
+        report["detections"].as_array().unwrap().len()
+    );
 }

@@ -1,11 +1,12 @@
 //! The range-Doppler map of one CPI, the Pd(S/N) curve and the per-CPI
 //! metrics over time.
 
-use crate::style::{heat, init_fonts, padded, pe};
+use crate::style::{heat, init_fonts, padded, pe, render, round_tick};
 use anyhow::{bail, Result};
 use isac_eval::PerCpiRow;
 use isac_phy::RdMap;
 use isac_types::PdCurve;
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -25,7 +26,15 @@ pub fn rd_map(map: &RdMap, title: &str, path: &Path) -> Result<()> {
         bail!("range-Doppler map of CPI {} is empty", map.cpi);
     }
     init_fonts();
-    let root = BitMapBackend::new(path, RD_SIZE).into_drawing_area();
+    render!(path, RD_SIZE, root => draw_rd(&root, map, title));
+    Ok(())
+}
+
+fn draw_rd<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    map: &RdMap,
+    title: &str,
+) -> Result<()> {
     root.fill(&WHITE).map_err(pe)?;
     let (plot, bar) = root.split_horizontally(RD_SIZE.0 - 90);
     let r0 = map.excess_range_m0 - 0.5 * map.excess_range_step_m;
@@ -35,7 +44,7 @@ pub fn rd_map(map: &RdMap, title: &str, path: &Path) -> Result<()> {
     let mut ch = ChartBuilder::on(&plot)
         .caption(title, ("sans-serif", 17))
         .margin(8)
-        .x_label_area_size(36)
+        .x_label_area_size(42)
         .y_label_area_size(52)
         .build_cartesian_2d(r0..r1, v0..v1)
         .map_err(pe)?;
@@ -44,6 +53,8 @@ pub fn rd_map(map: &RdMap, title: &str, path: &Path) -> Result<()> {
         .x_desc("excess range, m")
         .y_desc("range rate, m/s")
         .label_style(("sans-serif", 13))
+        .x_label_formatter(&|v| round_tick(*v))
+        .y_label_formatter(&|v| round_tick(*v))
         .draw()
         .map_err(pe)?;
     let (_, hi) = map.db_range();
@@ -81,6 +92,7 @@ pub fn rd_map(map: &RdMap, title: &str, path: &Path) -> Result<()> {
         .disable_x_axis()
         .y_desc("dB")
         .label_style(("sans-serif", 12))
+        .y_label_formatter(&|v| round_tick(*v))
         .draw()
         .map_err(pe)?;
     let steps = 64;
@@ -90,7 +102,6 @@ pub fn rd_map(map: &RdMap, title: &str, path: &Path) -> Result<()> {
         Rectangle::new([(0.0, a), (1.0, b)], heat(s as f64 / steps as f64).filled())
     }))
     .map_err(pe)?;
-    root.present().map_err(pe)?;
     Ok(())
 }
 
@@ -100,13 +111,21 @@ pub fn pd_curve(curve: &PdCurve, title: &str, path: &Path) -> Result<()> {
         bail!("the Pd(S/N) curve has no points");
     }
     init_fonts();
-    let root = BitMapBackend::new(path, PD_SIZE).into_drawing_area();
+    render!(path, PD_SIZE, root => draw_pd(&root, curve, title));
+    Ok(())
+}
+
+fn draw_pd<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    curve: &PdCurve,
+    title: &str,
+) -> Result<()> {
     root.fill(&WHITE).map_err(pe)?;
     let (s0, s1) = padded(curve.points.iter().map(|p| p.snr_db), 0.05);
-    let mut ch = ChartBuilder::on(&root)
+    let mut ch = ChartBuilder::on(root)
         .caption(title, ("sans-serif", 17))
         .margin(10)
-        .x_label_area_size(36)
+        .x_label_area_size(42)
         .y_label_area_size(46)
         .build_cartesian_2d(s0..s1, 0.0..1.05)
         .map_err(pe)?;
@@ -114,6 +133,8 @@ pub fn pd_curve(curve: &PdCurve, title: &str, path: &Path) -> Result<()> {
         .x_desc("cell S/N, dB (median over the observable CPIs)")
         .y_desc("Pd")
         .label_style(("sans-serif", 13))
+        .x_label_formatter(&|v| round_tick(*v))
+        .y_label_formatter(&|v| round_tick(*v))
         .light_line_style(WHITE.mix(0.0))
         .draw()
         .map_err(pe)?;
@@ -130,7 +151,6 @@ pub fn pd_curve(curve: &PdCurve, title: &str, path: &Path) -> Result<()> {
             .map(|p| Circle::new((p.snr_db, p.pd), 5, blue.filled())),
     )
     .map_err(pe)?;
-    root.present().map_err(pe)?;
     Ok(())
 }
 
@@ -140,7 +160,15 @@ pub fn metrics(rows: &[PerCpiRow], title: &str, path: &Path) -> Result<()> {
         bail!("no per-CPI metric rows (metrics_per_cpi.csv)");
     }
     init_fonts();
-    let root = BitMapBackend::new(path, METRICS_SIZE).into_drawing_area();
+    render!(path, METRICS_SIZE, root => draw_metrics(&root, rows, title));
+    Ok(())
+}
+
+fn draw_metrics<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    rows: &[PerCpiRow],
+    title: &str,
+) -> Result<()> {
     root.fill(&WHITE).map_err(pe)?;
     let root = root.titled(title, ("sans-serif", 18)).map_err(pe)?;
     let panels = root.split_evenly((3, 1));
@@ -209,7 +237,7 @@ pub fn metrics(rows: &[PerCpiRow], title: &str, path: &Path) -> Result<()> {
         }
         let mut ch = ChartBuilder::on(area)
             .margin(6)
-            .x_label_area_size(30)
+            .x_label_area_size(40)
             .y_label_area_size(52)
             .build_cartesian_2d(t0..t1.max(t0 + 1e-3), y0.min(0.0)..y1)
             .map_err(pe)?;
@@ -217,6 +245,8 @@ pub fn metrics(rows: &[PerCpiRow], title: &str, path: &Path) -> Result<()> {
             .x_desc("sensor time, s")
             .y_desc(*ylabel)
             .label_style(("sans-serif", 12))
+            .x_label_formatter(&|v| round_tick(*v))
+            .y_label_formatter(&|v| round_tick(*v))
             .light_line_style(WHITE.mix(0.0))
             .draw()
             .map_err(pe)?;
@@ -243,6 +273,5 @@ pub fn metrics(rows: &[PerCpiRow], title: &str, path: &Path) -> Result<()> {
             .draw()
             .map_err(pe)?;
     }
-    root.present().map_err(pe)?;
     Ok(())
 }

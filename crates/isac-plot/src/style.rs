@@ -21,9 +21,11 @@ pub fn pe<E: std::fmt::Display>(e: E) -> anyhow::Error {
     anyhow::anyhow!("plot: {e}")
 }
 
-/// The colour of identity `id` (tracks by id, SAPIENT objects by hash).
+/// The colour of identity `id` (tracks by id, SAPIENT objects by hash):
+/// ten hues, then the same ten lighter, indexed by `id` modulo 20, so
+/// neighbouring ids differ in hue. The dashboard uses the same palette.
 pub fn id_colour(id: u64) -> RGBColor {
-    const P: [(u8, u8, u8); 10] = [
+    const P: [(u8, u8, u8); 20] = [
         (31, 119, 180),
         (255, 127, 14),
         (44, 160, 44),
@@ -34,6 +36,16 @@ pub fn id_colour(id: u64) -> RGBColor {
         (23, 190, 207),
         (188, 189, 34),
         (127, 127, 127),
+        (107, 174, 214),
+        (253, 174, 107),
+        (116, 196, 118),
+        (242, 142, 140),
+        (188, 168, 216),
+        (196, 156, 148),
+        (247, 182, 210),
+        (127, 216, 227),
+        (219, 219, 141),
+        (176, 176, 176),
     ];
     let (r, g, b) = P[(id % P.len() as u64) as usize];
     RGBColor(r, g, b)
@@ -107,4 +119,62 @@ pub fn padded(values: impl IntoIterator<Item = f64>, pad: f64) -> (f64, f64) {
     }
     let span = (hi - lo).max(1.0);
     (lo - pad * span, hi + pad * span)
+}
+
+/// A tick label without a trailing `.0` for whole values (`40`, `-2.5`).
+pub fn round_tick(v: f64) -> String {
+    if (v - v.round()).abs() < 1e-9 {
+        format!("{:.0}", v.round() + 0.0)
+    } else {
+        let s = format!("{v:.3}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    }
+}
+
+/// Whether `path` asks for SVG (its extension is `svg`); PNG otherwise.
+pub fn is_svg(path: &std::path::Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("svg"))
+}
+
+/// Draw `$draw` (an expression using the drawing area `$root`) into
+/// `$path`, SVG or PNG by its extension, and present it. PNG text goes
+/// through [`crate::text::CrispText`].
+macro_rules! render {
+    ($path:expr, $size:expr, $root:ident => $draw:expr) => {{
+        let path: &std::path::Path = $path;
+        if $crate::style::is_svg(path) {
+            let $root = plotters::prelude::SVGBackend::new(path, $size).into_drawing_area();
+            $draw?;
+            $root.present().map_err($crate::style::pe)?;
+        } else {
+            let $root = $crate::text::CrispText(plotters::prelude::BitMapBackend::new(path, $size))
+                .into_drawing_area();
+            $draw?;
+            $root.present().map_err($crate::style::pe)?;
+        }
+    }};
+}
+pub(crate) use render;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn neighbouring_ids_get_distinct_colours() {
+        for id in 0..200u64 {
+            assert_ne!(id_colour(id), id_colour(id + 1), "ids {id}, {}", id + 1);
+            assert_ne!(id_colour(id), id_colour(id + 10), "ids {id}, {}", id + 10);
+        }
+        assert_eq!(id_colour(3), id_colour(23));
+    }
+
+    #[test]
+    fn whole_ticks_have_no_decimals() {
+        assert_eq!(round_tick(40.0), "40");
+        assert_eq!(round_tick(-0.0), "0");
+        assert_eq!(round_tick(-2.5), "-2.5");
+        assert_eq!(round_tick(0.25), "0.25");
+    }
 }
