@@ -425,9 +425,10 @@ pub fn report_cmd(a: ReportArgs) -> Result<()> {
         out!("{}", o.markdown);
     }
     outln!(
-        "wrote {} ({} report, {figures} figures)",
+        "wrote {} ({} report, {figures} figure{})",
         o.path.display(),
-        o.kind
+        o.kind,
+        if figures == 1 { "" } else { "s" }
     );
     Ok(())
 }

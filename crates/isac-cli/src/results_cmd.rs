@@ -508,9 +508,10 @@ pub fn results(a: ResultsArgs) -> Result<()> {
     })?;
     steps.bar.finish_and_clear();
     println!(
-        "wrote {} and {} figures in {} ({:.0} s; scratch runs in {})",
+        "wrote {} and {} figure{} in {} ({:.0} s; scratch runs in {})",
         page.display(),
         m.figures.len(),
+        if m.figures.len() == 1 { "" } else { "s" },
         figures.display(),
         steps.started.elapsed().as_secs_f64(),
         a.work.display()
