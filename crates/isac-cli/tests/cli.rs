@@ -145,6 +145,13 @@ fn run_writes_the_run_directory() {
         tracks.lines().next().unwrap(),
         "t,track,x,y,z,vx,vy,vz,status,coasted,altitude_source"
     );
+    // CPI times read as the grid's times (0.955, not 0.9550000000000001).
+    let rows = std::fs::read_to_string(out_dir.join("metrics_per_cpi.csv")).unwrap();
+    for line in rows.lines().skip(1) {
+        let t = line.split(',').nth(1).unwrap();
+        let decimals = t.split('.').nth(1).map_or(0, str::len);
+        assert!(decimals <= 9, "CPI time {t} in {line}");
+    }
 }
 
 #[test]

@@ -42,7 +42,9 @@ pub fn per_cpi_row(cpi: &CpiFrameView<'_>) -> PerCpiRow {
     let covered = m.covered.iter().filter(|c| **c).count();
     PerCpiRow {
         cpi: cpi.index,
-        t_s: cpi.t,
+        // To the nanosecond: the CPI grid's sum `t0 + k T` reads 0.955, not
+        // 0.9550000000000001, in the file.
+        t_s: (cpi.t * 1e9).round() / 1e9,
         truths: n,
         live_tracks: cpi.live_tracks,
         confirmed_tracks: cpi.confirmed_tracks,
