@@ -440,7 +440,7 @@ fn the_summary_names_track_swaps_and_targets_never_tracked() {
     // Every run writes the per-CPI table.
     let table = fs::read_to_string(d.join("r/metrics_per_cpi.csv")).unwrap();
     assert!(
-        table.starts_with("cpi,t_s,truths,live_tracks,confirmed_tracks,gospa_m"),
+        table.starts_with("cpi,t,truths,live_tracks,confirmed_tracks,gospa_m"),
         "{table}"
     );
     assert_eq!(table.lines().count(), 1 + 40);

@@ -205,7 +205,7 @@ function drawMetrics() {
   cv.dataset.rows = String(history.length);
   cv.dataset.lastCpi = history.length ? String(history[history.length - 1].cpi) : "";
   if (!history.length) return;
-  const t0 = history[0].t_s, t1 = Math.max(history[history.length - 1].t_s, t0 + 1e-3);
+  const t0 = history[0].t, t1 = Math.max(history[history.length - 1].t, t0 + 1e-3);
   const top = { x: 0, y: 0, w: cv.width, h: cv.height * 0.55 }, bot = { x: 0, y: cv.height * 0.55, w: cv.width, h: cv.height * 0.45 };
   const panel = (box, series, ymax) => {
     const l = 46, r = 130, t = box.y + 8, h = box.h - 26, w = box.w - l - r;
@@ -222,7 +222,7 @@ function drawMetrics() {
       for (const row of history) {
         const v = get(row);
         if (v === null || v === undefined || !isFinite(v)) { pen = false; continue; }
-        const x = l + (row.t_s - t0) / (t1 - t0) * w, y = t + h - Math.min(v * (scale || 1) / ymax, 1) * h;
+        const x = l + (row.t - t0) / (t1 - t0) * w, y = t + h - Math.min(v * (scale || 1) / ymax, 1) * h;
         pen ? ctx.lineTo(x, y) : ctx.moveTo(x, y); pen = true;
       }
       ctx.stroke();

@@ -9,7 +9,9 @@ use serde::{Deserialize, Serialize};
 pub struct PerCpiRow {
     /// Frame number, from 0.
     pub cpi: u64,
-    /// CPI reference time, s.
+    /// CPI reference time, s (`t` in the file, as in truth.csv and
+    /// tracks.csv; `t_s` still read).
+    #[serde(rename = "t", alias = "t_s")]
     pub t_s: f64,
     /// Targets present.
     pub truths: usize,
