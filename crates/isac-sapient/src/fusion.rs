@@ -351,11 +351,8 @@ impl FusionNode {
                             let stop = stop_rx.clone();
                             let id = conn_id;
                             tasks.spawn(async move {
-                                let why = serve(id, stream, peer, shared.clone(), stop, kill_rx).await;
-                                // Out of the table first, then counted closed:
-                                // a reader that sees the close sees it gone.
+                                serve(id, stream, peer, shared.clone(), stop, kill_rx).await;
                                 forget(&shared, id);
-                                record_close(&shared, id, peer, why);
                             });
                         }
                         Err(()) => {
@@ -424,7 +421,7 @@ async fn serve(
     shared: Arc<Shared>,
     mut stop: watch::Receiver<bool>,
     mut kill: oneshot::Receiver<Kill>,
-) -> Option<Closed> {
+) {
     let _ = stream.set_nodelay(true);
     let (rd, mut wr) = stream.into_split();
     let mut reader = FrameReader::new(rd, shared.cfg.max_frame);
@@ -623,7 +620,11 @@ async fn serve(
             break Some(why);
         }
     };
-    reason
+    // Out of the table, then counted closed, and only then is the socket
+    // dropped: a reader that sees the close sees the connection gone, and
+    // a peer that sees EOF finds its close already counted.
+    forget(&shared, conn);
+    record_close(&shared, conn, peer, reason);
 }
 
 /// Count an abnormal close (kind and text) in the summary.
