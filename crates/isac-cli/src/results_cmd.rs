@@ -133,6 +133,11 @@ impl Steps {
 
     /// Run one step, logging and showing it.
     fn step<T>(&self, what: &str, f: impl FnOnce() -> Result<T>) -> Result<T> {
+        // A step that runs a staged chain installs the signal handlers; from
+        // then on Ctrl-C / SIGTERM only raise a flag, so look at it here.
+        if crate::signals::exit_code().is_some() {
+            anyhow::bail!("results: stopped by a signal before `{what}`; docs left as they were");
+        }
         self.bar.set_message(what.to_string());
         tracing::info!("results: {what}");
         let t = Instant::now();
@@ -318,6 +323,12 @@ pub fn results(a: ResultsArgs) -> Result<()> {
             a.scenarios.display()
         );
     }
+    // One `isac results` per scratch directory: a second would remove the
+    // first's runs from under it.
+    let _lock = isac_record::ExclusiveLock::acquire(
+        &a.work.with_extension("lock"),
+        &format!("--work {}", a.work.display()),
+    )?;
     fresh_work_dir(&a.work)?;
     let figures = a.out.join("figures");
     std::fs::create_dir_all(&figures)

@@ -41,8 +41,8 @@ pub use layout::RunFile;
 pub use preflight::{check_free_space, free_bytes, is_mount_point, prepare_out_dir};
 pub use rundir::{CsvRows, RunDir, RunDirWriter};
 pub use staging::{
-    check_dest, default_run_dir, is_run_dir, readable_set, sanitize_component, short_hash, Staging,
-    MAX_NAME_BYTES,
+    check_dest, default_run_dir, is_run_dir, readable_set, sanitize_component, short_hash,
+    ExclusiveLock, Staging, MAX_NAME_BYTES,
 };
 pub use tracks::{
     parse_tracks_csv, parse_tracks_jsonl, read_tracks_csv, read_tracks_jsonl, write_tracks_csv,

@@ -153,6 +153,43 @@ fn try_lock(file: &File) -> std::io::Result<bool> {
     }
 }
 
+/// An exclusive lock on a file beside a directory a long job owns (a
+/// scratch directory it replaces): held for the job's life, released when
+/// dropped or when the process dies. A second job is refused naming the
+/// holder's pid.
+#[derive(Debug)]
+pub struct ExclusiveLock {
+    _file: File,
+}
+
+impl ExclusiveLock {
+    /// Take the lock `path` (created if missing) for `what`, or say who holds it.
+    pub fn acquire(path: &Path, what: &str) -> Result<ExclusiveLock, RecordError> {
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            fs::create_dir_all(dir).map_err(|e| dest_err(dir, format!("cannot create ({e})")))?;
+        }
+        let mut file = fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(path)
+            .map_err(|e| dest_err(path, format!("cannot open the lock ({e})")))?;
+        match try_lock(&file) {
+            Ok(true) => {}
+            Ok(false) => {
+                let who = holder_pid(path).map_or("another process".into(), |p| format!("pid {p}"));
+                return Err(dest_err(path, format!("{what} is in use by {who}")));
+            }
+            Err(e) => return Err(dest_err(path, format!("cannot lock ({e})"))),
+        }
+        file.set_len(0)
+            .and_then(|_| writeln!(file, "{what} (pid {})", std::process::id()))
+            .map_err(|e| dest_err(path, format!("cannot write the lock ({e})")))?;
+        Ok(ExclusiveLock { _file: file })
+    }
+}
+
 /// The pid a marker names (`... (pid N) ...`), if any.
 fn holder_pid(marker: &Path) -> Option<u32> {
     let mut text = String::new();
@@ -333,6 +370,19 @@ mod tests {
         assert!(c
             .to_string_lossy()
             .starts_with("runs/paper-3uav-seed1-set-x.y=_a_b_-"));
+    }
+
+    #[test]
+    fn an_exclusive_lock_refuses_a_second_holder_naming_the_first() {
+        let root = tempfile::tempdir().unwrap();
+        let p = root.path().join("work.lock");
+        let held = ExclusiveLock::acquire(&p, "scratch").unwrap();
+        let e = ExclusiveLock::acquire(&p, "scratch")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(&format!("pid {}", std::process::id())), "{e}");
+        drop(held);
+        ExclusiveLock::acquire(&p, "scratch").unwrap();
     }
 
     #[test]
