@@ -152,6 +152,38 @@ impl Steps {
     }
 }
 
+/// `isac characterize` of the reference scenes over `seeds` and `rcs_dbsm`
+/// with `set`, written into `out`: its command line and result.
+fn characterize(
+    ctx: &Ctx,
+    out: &Path,
+    seeds: &[u64],
+    rcs_dbsm: &[f64],
+    set: Vec<String>,
+) -> Result<(String, ch::Characterization)> {
+    let join = |v: Vec<String>| v.join(",");
+    let (absent, target) = (ctx.scenario("target-absent"), ctx.scenario("single-target"));
+    let cmd = format!(
+        "isac characterize --absent {} --target {} --seeds {} --rcs-dbsm={}{} --out {}",
+        word(&absent),
+        word(&target),
+        join(seeds.iter().map(u64::to_string).collect()),
+        join(rcs_dbsm.iter().map(|r| format!("{r}")).collect()),
+        flags("--set", &set),
+        word(&out.display().to_string())
+    );
+    let c = ch::characterize(&ch::CharacterizeOptions {
+        absent_scenario: absent,
+        target_scenario: target,
+        overrides: set,
+        rcs_levels_dbsm: rcs_dbsm.to_vec(),
+        seeds: seeds.to_vec(),
+        ..ch::CharacterizeOptions::default()
+    })?;
+    ch::write_characterization(&out.join(isac_record::RunFile::Characterization.name()), &c)?;
+    Ok((cmd, c))
+}
+
 /// Replace the scratch directory: only one this command made (marked) or an empty one.
 fn fresh_work_dir(work: &Path) -> Result<()> {
     if work.exists() {
@@ -423,63 +455,23 @@ pub fn results(a: ResultsArgs) -> Result<()> {
             ],
         )
     })?;
+    let paper = "channel.profile=paper".to_string();
     let (char_cmd, characterization) = steps.step("detector characterization", || {
-        let set = vec!["channel.profile=paper".to_string()];
-        let join = |v: Vec<String>| v.join(",");
-        let (absent, target) = (ctx.scenario("target-absent"), ctx.scenario("single-target"));
-        let cmd = format!(
-            "isac characterize --absent {} --target {} --seeds {} --rcs-dbsm={}{} --out {}",
-            word(&absent),
-            word(&target),
-            join(plan.char_seeds.iter().map(u64::to_string).collect()),
-            join(plan.rcs_dbsm.iter().map(|r| format!("{r}")).collect()),
-            flags("--set", &set),
-            word(&a.work.join("characterize").display().to_string())
-        );
-        let c = ch::characterize(&ch::CharacterizeOptions {
-            absent_scenario: absent,
-            target_scenario: target,
-            overrides: set,
-            rcs_levels_dbsm: plan.rcs_dbsm.clone(),
-            seeds: plan.char_seeds.clone(),
-            ..ch::CharacterizeOptions::default()
-        })?;
-        ch::write_characterization(
-            &a.work
-                .join("characterize")
-                .join(isac_record::RunFile::Characterization.name()),
-            &c,
-        )?;
-        Ok((cmd, c))
+        characterize(
+            &ctx,
+            &a.work.join("characterize"),
+            &plan.char_seeds,
+            &plan.rcs_dbsm,
+            vec![paper.clone()],
+        )
     })?;
     let pfa_no_walk = steps.step("false alarms without the timing wander", || {
         let set = vec![
-            "channel.profile=paper".to_string(),
+            paper.clone(),
             "channel.realism.timing_walk_step_s=0".to_string(),
         ];
-        let (absent, target) = (ctx.scenario("target-absent"), ctx.scenario("single-target"));
         let out = a.work.join("characterize-no-walk");
-        let cmd = format!(
-            "isac characterize --absent {} --target {} --seeds {} --rcs-dbsm=20{} --out {}",
-            word(&absent),
-            word(&target),
-            plan.char_seeds
-                .iter()
-                .map(u64::to_string)
-                .collect::<Vec<_>>()
-                .join(","),
-            flags("--set", &set),
-            word(&out.display().to_string())
-        );
-        let c = ch::characterize(&ch::CharacterizeOptions {
-            absent_scenario: absent,
-            target_scenario: target,
-            overrides: set,
-            rcs_levels_dbsm: vec![20.0],
-            seeds: plan.char_seeds.clone(),
-            ..ch::CharacterizeOptions::default()
-        })?;
-        ch::write_characterization(&out.join(isac_record::RunFile::Characterization.name()), &c)?;
+        let (cmd, c) = characterize(&ctx, &out, &plan.char_seeds, &[20.0], set)?;
         Ok((cmd, c.pfa_realized))
     })?;
 
