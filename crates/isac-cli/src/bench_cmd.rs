@@ -45,7 +45,7 @@ pub fn bench(stage: BenchStage) -> Result<()> {
             iterations,
             json,
         }) => {
-            let (s, _) = isac_pipeline::run::load(&scenario, &[])?;
+            let (s, _) = isac_scenario::catalog::load(&scenario, &[])?;
             let r = isac_channel::bench(&s.channel_settings(), iterations.max(1))?;
             crate::print_or_json(json, &r, || isac_channel::render_bench(&r))
         }
@@ -92,7 +92,7 @@ pub fn bench(stage: BenchStage) -> Result<()> {
 /// emulated CPI of the scene (CPI 16: all targets present), not only on the
 /// built-in test signal.
 pub fn phy_bench(scenario: &str, iterations: usize) -> Result<isac_phy::PhyBench> {
-    let (s, _) = isac_pipeline::run::load(scenario, &[])?;
+    let (s, _) = isac_scenario::catalog::load(scenario, &[])?;
     let mut emu = isac_channel::ChannelEmulator::new(&s.channel_settings(), 1)?;
     let cpi = 16.min(s.cpi_count.saturating_sub(1));
     let mut frame = emu.new_frame(cpi);

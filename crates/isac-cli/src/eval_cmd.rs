@@ -444,8 +444,8 @@ pub fn score_cmd(
     detections: Option<&Path>,
     set: &[String],
 ) -> Result<()> {
-    let (s, _) = isac_pipeline::run::load(scenario, set)?;
-    let grid = isac_pipeline::replay::cpi_grid(&s);
+    let (s, _) = isac_scenario::catalog::load(scenario, set)?;
+    let grid = s.cpi_grid();
     isac_record::check_file_complete(truth)?;
     let text = std::fs::read_to_string(truth)
         .with_context(|| format!("{}: cannot read", truth.display()))?;

@@ -93,10 +93,10 @@ enum Command {
         #[arg(long)]
         force: bool,
         /// Refuse a run of more CPIs (checked before anything is written).
-        #[arg(long, value_name = "N", default_value_t = isac_pipeline::budget::Budget::default().max_cpis)]
+        #[arg(long, value_name = "N", default_value_t = isac_scenario::budget::Budget::default().max_cpis)]
         max_cpis: u64,
         /// Refuse a run whose projected output exceeds this many MB.
-        #[arg(long, value_name = "MB", default_value_t = isac_pipeline::budget::Budget::default().max_output_bytes / 1_000_000)]
+        #[arg(long, value_name = "MB", default_value_t = isac_scenario::budget::Budget::default().max_output_bytes / 1_000_000)]
         max_output_mb: u64,
     },
     /// Serve a finished run directory on the browser dashboard (CPI slider).
@@ -404,7 +404,7 @@ fn run(cmd: Command) -> Result<()> {
                 c2,
                 pd_curve,
                 force,
-                budget: isac_pipeline::budget::Budget {
+                budget: isac_scenario::budget::Budget {
                     max_cpis,
                     max_output_bytes: max_output_mb.saturating_mul(1_000_000),
                 },
@@ -440,7 +440,7 @@ fn run(cmd: Command) -> Result<()> {
             json,
             set,
         } => {
-            let (s, _) = isac_pipeline::run::load(&scenario, &set)?;
+            let (s, _) = isac_scenario::catalog::load(&scenario, &set)?;
             let r = isac_channel::paths_at(&s.channel_settings(), t)?;
             print_or_json(json, &r, || isac_channel::render_paths(&r))
         }
@@ -449,7 +449,7 @@ fn run(cmd: Command) -> Result<()> {
             json,
             set,
         } => {
-            let (s, _) = isac_pipeline::run::load(&scenario, &set)?;
+            let (s, _) = isac_scenario::catalog::load(&scenario, &set)?;
             let r = isac_channel::link_budget(&s.channel_settings(), &s.budget_detector())?;
             print_or_json(json, &r, || isac_channel::render_link_budget(&r))
         }
@@ -463,7 +463,7 @@ fn run(cmd: Command) -> Result<()> {
             if !(window_cells > 0.0 && window_cells.is_finite()) {
                 anyhow::bail!("--window-cells must be positive, got {window_cells}");
             }
-            let (s, _) = isac_pipeline::run::load(&scenario, &[])?;
+            let (s, _) = isac_scenario::catalog::load(&scenario, &[])?;
             let dirs: Vec<&std::path::Path> = runs.iter().map(|p| p.as_path()).collect();
             let c = isac_pipeline::calibrate::calibrate(&s, &dirs, window_cells)?;
             print_or_json(json, &c, || {
@@ -527,7 +527,7 @@ fn run(cmd: Command) -> Result<()> {
             seed,
             set,
         } => {
-            let (s, _) = isac_pipeline::run::load(&scenario, &set)?;
+            let (s, _) = isac_scenario::catalog::load(&scenario, &set)?;
             match monte_carlo {
                 Some(n) => design_cmd::monte_carlo(&s, n, draws, seed, json),
                 None => design_cmd::design(&s, azimuth_limit_deg, json),

@@ -20,7 +20,7 @@ pub struct RunArgs {
     pub c2: C2Link,
     pub pd_curve: Option<PathBuf>,
     pub force: bool,
-    pub budget: isac_pipeline::budget::Budget,
+    pub budget: isac_scenario::budget::Budget,
 }
 
 /// `isac run` (the one-loop chain), with `observer` told about the run as it goes (the dashboard).

@@ -1,5 +1,7 @@
 //! The live feed: a run observer that turns every CPI into a frame on the
-//! hub, with the incremental metrics, the SAPIENT counters and, at most every
+//! hub, with the run recorder's own per-CPI scores (the engine hands them
+//! over in [`CpiView::scores`]; the dashboard scores nothing itself), the
+//! SAPIENT counters and, at most every
 //! [`LiveObserver::MAP_EVERY`] of wall time, the range-Doppler map: the
 //! run's own PHY product when the chain hands it over, else (the staged
 //! chain, whose PHY runs behind E2) the map of that CPI recomputed from the
@@ -7,7 +9,6 @@
 
 use crate::frame::{Frame, FrameInput, RdJson, Scene};
 use crate::hub::Hub;
-use isac_eval::{EvalConfig, IncrementalScorer};
 use isac_pipeline::engine::{CpiView, Observer};
 use isac_pipeline::observe::RunObserver;
 use isac_scenario::Scenario;
@@ -39,7 +40,6 @@ struct RunState {
     seed: u64,
     geometry: BistaticGeometry,
     range_bias_m: f64,
-    scorer: Option<IncrementalScorer>,
 }
 
 impl LiveObserver {
@@ -136,24 +136,10 @@ impl Observer for LiveObserver {
         }
         self.trails
             .retain(|_, (last, _)| *last + TRAIL_KEEP_CPIS >= v.cpi);
-        if let Some(scorer) = run.scorer.as_mut() {
-            let input = isac_eval::CpiInput {
-                t: v.tracks.t,
-                truth: v.truth,
-                tracks: &v.tracks.records,
-                report: Some(v.report),
-            };
-            match scorer.observe(&input) {
-                Ok(row) => f.metrics = Some(row),
-                Err(e) => {
-                    tracing::warn!("dashboard: incremental metrics stopped: {e}");
-                    run.scorer = None;
-                }
-            }
-            if let Some(s) = &run.scorer {
-                if v.cpi.is_multiple_of(self.snapshot_every) || v.cpi + 1 == v.total {
-                    f.summary_line = Some(isac_eval::summary_line(&s.snapshot()));
-                }
+        if let Some(scores) = v.scores {
+            f.metrics = Some(scores.row.clone());
+            if v.cpi.is_multiple_of(self.snapshot_every) || v.cpi + 1 == v.total {
+                f.summary_line = Some(isac_eval::summary_line(&scores.scorer.snapshot()));
             }
         }
         f.sapient = self.sapient.as_ref().map(|s| s.stats());
@@ -185,19 +171,11 @@ impl Observer for LiveObserver {
 impl RunObserver for LiveObserver {
     fn run_started(&mut self, s: &Scenario, seed: u64, _dir: &std::path::Path) {
         let geometry = s.geometry();
-        let scorer = IncrementalScorer::new(
-            &EvalConfig::default(),
-            &isac_pipeline::scoring::scoring_settings(&s.tracker),
-            &geometry,
-        )
-        .map_err(|e| tracing::warn!("dashboard: no incremental metrics: {e}"))
-        .ok();
         self.run = Some(RunState {
             scenario: s.clone(),
             seed,
             geometry,
             range_bias_m: s.tracker.range_bias_m,
-            scorer,
         });
         match serde_json::to_string(&Scene::of(s, self.mode)) {
             Ok(json) => self.hub.set_scene(&json),

@@ -19,13 +19,14 @@
 //! `summary.json` byte for byte.
 
 use crate::replay::{is_replay_key, replay, split_overrides, ReplayOptions, ReplaySettings};
-use crate::run::{load, run, RunOptions};
+use crate::run::{run, RunOptions};
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use isac_eval::{
     campaign_of_metrics, report_markdown, CampaignSummary, ReportOptions, ReportSource, Summary,
 };
 use isac_record::write_json;
+use isac_scenario::catalog::load;
 use isac_scenario::overrides::parse_override;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -299,7 +300,7 @@ pub fn campaign(opts: &CampaignOptions) -> Result<CampaignOutput> {
         bail!("--set `{k}`: eval.* keys are replay settings; use them with --vs or `isac replay`");
     }
     let (scenario, source) = load(&opts.scenario_file, &opts.overrides)?;
-    crate::budget::check_budget(&scenario, &crate::budget::Budget::default())?;
+    isac_scenario::budget::check_budget(&scenario, &isac_scenario::budget::Budget::default())?;
     let arm_b = arm_b_kind(&opts.vs)?;
     // Check the arm-B settings before running anything.
     match arm_b {

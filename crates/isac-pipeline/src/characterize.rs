@@ -220,8 +220,8 @@ fn point(rcs_dbsm: f64, tallies: Vec<Tally>) -> PdPoint {
 /// Load the two scenario files of `opts` and characterize.
 pub fn characterize(opts: &CharacterizeOptions) -> Result<Characterization> {
     // Files or embedded scenario names, so the defaults work from any directory.
-    let (absent, _) = crate::run::load(&opts.absent_scenario, &opts.overrides)?;
-    let (target, _) = crate::run::load(&opts.target_scenario, &opts.overrides)?;
+    let (absent, _) = isac_scenario::catalog::load(&opts.absent_scenario, &opts.overrides)?;
+    let (target, _) = isac_scenario::catalog::load(&opts.target_scenario, &opts.overrides)?;
     characterize_scenarios(&absent, &target, opts)
 }
 

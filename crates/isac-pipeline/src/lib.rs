@@ -1,24 +1,23 @@
 //! In-process glue for the whole chain: scenario -> channel -> PHY -> tracker
-//! -> evaluation, plus the run directory it writes. A library, so integration
-//! tests drive exactly what the `isac` binary runs without a subprocess.
+//! -> evaluation. The run directory's files and recorder are isac-record's
+//! ([`record`] puts them on the engine's seams); scenario lookup, the budget
+//! check and the scenario's projections for scoring are isac-scenario's. A
+//! library, so integration tests drive exactly what the `isac` binary runs
+//! without a subprocess.
 #![deny(missing_docs)]
 
-pub mod budget;
 pub mod calibrate;
 pub mod campaign;
 pub mod characterize;
-pub mod detsummary;
 pub mod engine;
 pub mod export;
 pub mod live;
-pub mod manifest;
 pub mod observe;
 pub mod oracle;
 pub mod rdmap;
-pub mod recorder;
+pub mod record;
 pub mod replay;
 pub mod report;
 pub mod run;
-pub mod scoring;
 pub mod timing;
 pub mod wall;

@@ -113,7 +113,7 @@ impl<'s> OracleTracking<'s> {
             mode,
             gate,
             trackers,
-            sigmas: crate::scoring::scoring_settings(&s.tracker).sigmas,
+            sigmas: isac_scenario::scoring::scoring_settings(&s.tracker).sigmas,
             bias: s.tracker.range_bias_m,
             counts: OracleCounts::default(),
         })

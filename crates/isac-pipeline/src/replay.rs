@@ -19,13 +19,13 @@
 //! timeline is in [`crate::wall`].
 
 use crate::engine::{Chain, Quiet, Source, TrackStage, TrackerCounters, Tracking};
-use crate::manifest::Manifest;
 use crate::oracle::{Oracle, OracleTracking};
-use crate::recorder::Scoring;
-use crate::run::all_truth;
+use crate::record::{ManifestOf, ScoringOf};
 use crate::wall::{ceiling_over_gaps, replay_wall, WallTimeline};
 use anyhow::{Context, Result};
 use isac_eval::{EvalConfig, Summary};
+use isac_record::Manifest;
+use isac_record::Scoring;
 use isac_record::{
     write_tracks_csv, write_tracks_jsonl, write_truth_csv, RunDir, RunDirWriter, RunFile,
 };
@@ -350,18 +350,9 @@ impl RecordedRun {
         isac_record::check_reports_on_grid(
             &self.reports,
             &det.display().to_string(),
-            &cpi_grid(&s),
+            &s.cpi_grid(),
         )?;
         Ok((s, all))
-    }
-}
-
-/// The CPI reference times of `s`, which every record of its runs lies on.
-pub fn cpi_grid(s: &Scenario) -> isac_record::CpiGrid {
-    isac_record::CpiGrid {
-        cpis: s.cpi_count,
-        first_s: s.cpi_time_s(0),
-        step_s: s.waveform.cpi_duration_s,
     }
 }
 
@@ -588,7 +579,7 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutput> {
     for f in [RunFile::Detections, RunFile::DetectionSummary] {
         out.copy_from(&recorded, f)?;
     }
-    write_truth_csv(create(RunFile::Truth)?, &all_truth(&s))?;
+    write_truth_csv(create(RunFile::Truth)?, &s.all_truth())?;
     write_tracks_csv(create(RunFile::TracksCsv)?, &result.tracks)?;
     write_tracks_jsonl(create(RunFile::TracksJsonl)?, &result.tracks)?;
     if let Some(v) = &result.visible {

@@ -3,14 +3,15 @@
 //! directory (DESIGN.md section 4).
 
 use crate::engine::{Chain, Link, Observer, Pacing, Sensing, Source, Threading, Tracking};
-use crate::manifest::Manifest;
-use crate::recorder::{Recorder, Records};
+use crate::record::ManifestOf;
 use crate::report::{sapient_block, RunBlocks, RunReport};
 use crate::timing::Speed;
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use isac_eval::detector::TargetDetections;
 use isac_eval::{EvalConfig, RunData, Summary};
+use isac_record::Manifest;
+use isac_record::Records;
 use isac_record::{RunDirWriter, RunFile};
 use isac_runtime::TrackSink;
 use isac_scenario::Scenario;
@@ -43,7 +44,7 @@ pub struct RunOptions {
     /// Replace a non-empty output directory (only a run directory).
     pub force: bool,
     /// Size limits checked before anything is written.
-    pub budget: crate::budget::Budget,
+    pub budget: isac_scenario::budget::Budget,
 }
 
 /// How the detection reports reach the tracker.
@@ -84,7 +85,7 @@ impl RunOptions {
             c2: C2Link::Off,
             pd_curve: None,
             force: false,
-            budget: crate::budget::Budget::default(),
+            budget: isac_scenario::budget::Budget::default(),
         }
     }
 }
@@ -166,24 +167,6 @@ pub struct RunOutput {
     pub sinks_failed: Vec<crate::export::SinkFailure>,
 }
 
-/// Load a scenario (a file, or the name of an embedded one) with overrides,
-/// returning it and its source text.
-pub fn load(file: &str, overrides: &[String]) -> Result<(Scenario, String)> {
-    if isac_scenario::catalog::stands_in_for_missing_file(file) {
-        tracing::warn!(
-            "{file} does not exist: using the scenario of that name embedded in this binary \
-             (the manifest records {})",
-            isac_scenario::catalog::origin(file)
-        );
-    }
-    Ok(isac_scenario::catalog::load(file, overrides)?)
-}
-
-/// Truth of every CPI of the run.
-pub fn all_truth(s: &Scenario) -> Vec<TruthSample> {
-    (0..s.cpi_count).flat_map(|k| s.truth_at_cpi(k)).collect()
-}
-
 /// Score tracks against truth and detections with the scenario's settings.
 pub fn score_run(
     s: &Scenario,
@@ -197,7 +180,7 @@ pub fn score_run(
         tracks,
         detections: reports,
         geometry: &g,
-        scoring: &crate::scoring::scoring_settings(&s.tracker),
+        scoring: &isac_scenario::scoring::scoring_settings(&s.tracker),
     };
     Ok(isac_eval::score(&data, &EvalConfig::default())?)
 }
@@ -289,10 +272,10 @@ pub(crate) fn execute(
         isac_store::check_store_settings(&l.store, l.store_ttl_s, &l.store_limits)
             .map_err(anyhow::Error::msg)?;
     }
-    let (scenario, source) = load(&opts.scenario_file, &opts.overrides)?;
+    let (scenario, source) = isac_scenario::catalog::load(&opts.scenario_file, &opts.overrides)?;
     let s = &scenario;
     // Every stage's settings and the run's size are checked before anything exists.
-    let projected = crate::budget::check_budget(s, &opts.budget)?;
+    let projected = isac_scenario::budget::check_budget(s, &opts.budget)?;
     let sensing = Sensing::new(s, opts.seed)?;
     let tracking = Tracking::new(s)?;
     let final_dir = opts
@@ -393,7 +376,8 @@ pub(crate) fn execute(
     if let Some(x) = staged.as_mut() {
         track_sinks.push(Box::new(x));
     }
-    let mut recorder = Recorder::create(&dir, s, &EvalConfig::default(), Records::default())?;
+    let mut recorder =
+        crate::record::recorder(&dir, s, &EvalConfig::default(), Records::default())?;
     let chain = Chain {
         source: Source::Sensing(Box::new(sensing)),
         scenario: Some(s),

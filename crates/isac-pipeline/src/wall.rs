@@ -13,7 +13,6 @@
 //! as the paper's once-per-second maintenance pass did.
 
 use crate::replay::ReplayError;
-use crate::run::all_truth;
 use anyhow::Result;
 use isac_eval::{score, visible_at_polls, EvalConfig, Poll, RunData, Summary};
 use isac_scenario::Scenario;
@@ -278,18 +277,18 @@ pub fn replay_wall(
             tracks: &visible,
             detections: &view_reports,
             geometry: &g,
-            scoring: &crate::scoring::scoring_settings(&s.tracker),
+            scoring: &isac_scenario::scoring::scoring_settings(&s.tracker),
         },
         eval,
     )?;
-    let cpi_truth = all_truth(s);
+    let cpi_truth = s.all_truth();
     let cpi = score(
         &RunData {
             truth: &cpi_truth,
             tracks: &[],
             detections: reports,
             geometry: &g,
-            scoring: &crate::scoring::scoring_settings(&s.tracker),
+            scoring: &isac_scenario::scoring::scoring_settings(&s.tracker),
         },
         eval,
     )?;

@@ -34,7 +34,7 @@ fn one_target_oracle_is_the_tracker_on_its_own_detections() {
     let rec = read_run(&rd).unwrap();
     let (s, _) = rec.scenario(&[]).unwrap();
     assert_eq!(s.targets.len(), 1);
-    let sig = isac_pipeline::scoring::scoring_settings(&s.tracker).sigmas;
+    let sig = isac_scenario::scoring::scoring_settings(&s.tracker).sigmas;
     // The target's nearest gating detection, kept by hand; everything else dropped.
     let mut dropped = 0;
     let filtered: Vec<DetectionReport> = rec

@@ -4,7 +4,7 @@
 
 use anyhow::{bail, Context, Result};
 use isac_eval::PerCpiRow;
-use isac_pipeline::manifest::Manifest;
+use isac_record::Manifest;
 use isac_sapient::proto::sapient_message::Content;
 use isac_scenario::Scenario;
 use isac_types::{DetectionReport, TrackRecord, TruthSample};

@@ -17,6 +17,10 @@
 //! through the `csv` crate, so a field with a comma is quoted, not split.
 //! A directory holding the [`INCOMPLETE_MARKER`] (a run that did not finish)
 //! is refused by every reader of a file in it.
+//!
+//! [`Recorder`] writes a run CPI by CPI (report, tracks, truth, per-CPI
+//! metrics, the detector summary) from a [`RunTruth`] of its scene;
+//! [`Manifest`] is `manifest.json`, read back by [`RunDir::manifest`].
 #![deny(missing_docs)]
 
 mod checks;
@@ -24,7 +28,9 @@ mod complete;
 mod detections;
 mod error;
 mod layout;
+mod manifest;
 mod preflight;
+mod recorder;
 mod rundir;
 mod staging;
 mod tracks;
@@ -38,7 +44,9 @@ pub use complete::{check_complete, check_file_complete, INCOMPLETE_MARKER};
 pub use detections::{parse_reports, read_reports, write_report_line, DetectionsFile};
 pub use error::RecordError;
 pub use layout::RunFile;
+pub use manifest::{InForce, Manifest, StageSettings};
 pub use preflight::{check_free_space, free_bytes, is_mount_point, prepare_out_dir};
+pub use recorder::{Recorder, Records, RunTruth, Scoring};
 pub use rundir::{CsvRows, RunDir, RunDirWriter};
 pub use staging::{
     check_dest, default_run_dir, is_run_dir, readable_set, sanitize_component, short_hash,

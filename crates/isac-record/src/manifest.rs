@@ -1,13 +1,14 @@
 //! `manifest.json`: what a run was, so that it can be reproduced and so that
-//! every configuration value is shown as the value actually in force.
+//! every configuration value is shown as the value actually in force. Built
+//! from a scenario by `isac_scenario::Scenario::manifest`; read back by
+//! [`crate::RunDir::manifest`].
 
-use isac_scenario::Scenario;
 use serde::{Deserialize, Serialize};
 
 /// The run manifest.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Manifest {
-    /// `isac-pipeline` crate version.
+    /// Workspace (crate) version of the binary.
     pub version: String,
     /// Git revision the binary was built from (`-dirty` when the tree had changes), if known.
     pub git_revision: Option<String>,
@@ -52,45 +53,4 @@ pub struct InForce {
     pub clutter_rank: usize,
     /// Detector capacity mode.
     pub capacity_mode: String,
-}
-
-impl Manifest {
-    /// Build the manifest of a run; `channel` is the emulator's own
-    /// `ChannelManifest` as JSON (a replay passes the recorded one on).
-    pub fn new(
-        scenario: &Scenario,
-        scenario_file: &str,
-        scenario_source: &str,
-        overrides: &[String],
-        seed: u64,
-        channel: serde_json::Value,
-    ) -> Manifest {
-        let json = |v: serde_json::Result<serde_json::Value>| v.unwrap_or(serde_json::Value::Null);
-        let rev = env!("ISAC_GIT_REVISION");
-        let value = serde_json::to_value(scenario).unwrap_or(serde_json::Value::Null);
-        let name = |v: serde_json::Value| v.as_str().unwrap_or_default().to_string();
-        Manifest {
-            version: env!("CARGO_PKG_VERSION").to_string(),
-            git_revision: (!rev.is_empty()).then(|| rev.to_string()),
-            scenario_file: scenario_file.to_string(),
-            scenario_source: scenario_source.to_string(),
-            overrides: overrides.to_vec(),
-            seed,
-            scenario: value,
-            in_force: InForce {
-                range_bias_m: scenario.tracker.range_bias_m,
-                tracker_mode: name(serde_json::to_value(scenario.tracker.mode).unwrap_or_default()),
-                baseline_m: scenario.geometry().baseline_m(),
-                clutter_rank: scenario.detector.clutter_rank,
-                capacity_mode: name(
-                    serde_json::to_value(scenario.detector.capacity_mode).unwrap_or_default(),
-                ),
-            },
-            stages: StageSettings {
-                channel,
-                phy: json(serde_json::to_value(scenario.phy_settings())),
-                tracker: json(serde_json::to_value(&scenario.tracker)),
-            },
-        }
-    }
 }

@@ -1,16 +1,28 @@
-//! The run directory's recorder: the [`CpiSink`] that writes each CPI's
-//! report, tracks and truth as it arrives, scores it with the incremental
-//! scorer (`metrics_per_cpi.csv` row by row) and accumulates the detector's
-//! per-target summary, so nothing of a run is held in memory to be written
-//! at the end.
+//! The run directory's recorder: writes each CPI's report, tracks and truth
+//! as it arrives, scores it with the incremental scorer
+//! (`metrics_per_cpi.csv` row by row, each row handed back to the caller so a
+//! dashboard shows the recorder's scores rather than its own) and
+//! accumulates the detector's per-target summary, so nothing of a run is
+//! held in memory to be written at the end.
+//!
+//! The scene comes in as a [`RunTruth`]: the truth per CPI and the CPI clock,
+//! nothing of the scenario format.
 
-use crate::engine::{ChainError, CpiSink};
+use crate::{CsvRows, DetectionsFile, RecordError, RunDirWriter, RunFile, TracksFiles, TruthFile};
 use isac_eval::detector::{DetectionSummary, TargetDetections};
-use isac_eval::{CpiInput, EvalConfig, IncrementalScorer, PerCpiRow, Summary};
-use isac_record::{CsvRows, DetectionsFile, RunDirWriter, RunFile, TracksFiles, TruthFile};
+use isac_eval::{CpiInput, IncrementalScorer, PerCpiRow, Summary};
 use isac_runtime::{DetectionSink, RuntimeError, TrackSink};
-use isac_scenario::Scenario;
-use isac_types::{DetectionReport, TrackSet};
+use isac_types::{DetectionReport, TrackRecord, TrackSet, TruthSample, Vec3};
+
+/// What the recorder and the scorer need of a run's scene.
+pub trait RunTruth {
+    /// Truth of every target live at CPI `cpi`.
+    fn truth_at_cpi(&self, cpi: u64) -> Vec<TruthSample>;
+    /// Sensor time of CPI `cpi`, s.
+    fn cpi_time_s(&self, cpi: u64) -> f64;
+    /// The targets live at `t_s` (indices) and their (position, velocity).
+    fn live_states_at(&self, t_s: f64) -> (Vec<usize>, Vec<(Vec3, Vec3)>);
+}
 
 /// Which of a run's per-CPI files the recorder writes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -27,64 +39,109 @@ impl Default for Records {
 
 /// Writes and scores a run CPI by CPI into a staged run directory.
 pub struct Recorder<'s> {
-    scenario: &'s Scenario,
+    scene: &'s dyn RunTruth,
     detections: Option<(DetectionsFile, DetectionSummary)>,
     tracks: TracksFiles,
     truth: TruthFile,
     metrics: CsvRows<PerCpiRow>,
     scorer: IncrementalScorer,
+    last: Option<PerCpiRow>,
 }
 
-fn record_err(e: isac_record::RecordError) -> ChainError {
-    ChainError::Runtime(RuntimeError::stage("recorder", e))
+fn record_err(e: RecordError) -> RuntimeError {
+    RuntimeError::stage("recorder", e)
 }
 
 /// Score one CPI: its truth (returned, for truth.csv) against its records.
 fn score_cpi(
     scorer: &mut IncrementalScorer,
-    s: &Scenario,
+    scene: &dyn RunTruth,
     report: &DetectionReport,
-    records: &[isac_types::TrackRecord],
-) -> Result<(Vec<isac_types::TruthSample>, PerCpiRow), ChainError> {
-    let truth = s.truth_at_cpi(report.cpi);
+    records: &[TrackRecord],
+) -> Result<(Vec<TruthSample>, PerCpiRow), RuntimeError> {
+    let truth = scene.truth_at_cpi(report.cpi);
     let row = scorer
         .observe(&CpiInput {
-            t: s.cpi_time_s(report.cpi),
+            t: scene.cpi_time_s(report.cpi),
             truth: &truth,
             tracks: records,
             report: Some(report),
         })
-        .map_err(|e| ChainError::Runtime(RuntimeError::stage("scorer", e)))?;
+        .map_err(|e| RuntimeError::stage("scorer", e))?;
     Ok((truth, row))
 }
 
 impl<'s> Recorder<'s> {
-    /// Create the per-CPI files in `dir` for `scenario`, scoring with `eval`.
+    /// Create the per-CPI files in `dir` for `scene`, scoring with `scorer`;
+    /// `detections` is the empty detector summary when the run records
+    /// `detections.jsonl` ([`Records::detections`]), else `None`.
     pub fn create(
         dir: &RunDirWriter,
-        scenario: &'s Scenario,
-        eval: &EvalConfig,
-        records: Records,
-    ) -> anyhow::Result<Recorder<'s>> {
-        let g = scenario.geometry();
-        let scorer = IncrementalScorer::new(
-            eval,
-            &crate::scoring::scoring_settings(&scenario.tracker),
-            &g,
-        )?;
-        let detections = if records.detections {
-            Some((dir.detections()?, crate::detsummary::for_scenario(scenario)))
-        } else {
-            None
+        scene: &'s dyn RunTruth,
+        scorer: IncrementalScorer,
+        detections: Option<DetectionSummary>,
+    ) -> Result<Recorder<'s>, RecordError> {
+        let detections = match detections {
+            Some(summary) => Some((dir.detections()?, summary)),
+            None => None,
         };
         Ok(Recorder {
-            scenario,
+            scene,
             detections,
             tracks: dir.tracks()?,
             truth: dir.truth()?,
             metrics: dir.csv_rows(RunFile::MetricsPerCpi)?,
             scorer,
+            last: None,
         })
+    }
+
+    /// Record and score one CPI: its report, the tracks published for it
+    /// (`None`: no tracking stage, an empty set is written) and its truth.
+    /// Returns the CPI's metrics row, as written to `metrics_per_cpi.csv`.
+    pub fn cpi(
+        &mut self,
+        report: &DetectionReport,
+        tracks: Option<&TrackSet>,
+    ) -> Result<&PerCpiRow, RuntimeError> {
+        let k = report.cpi;
+        if let Some((file, summary)) = self.detections.as_mut() {
+            file.send_report(report)?;
+            let (live, states) = self.scene.live_states_at(report.t);
+            summary.add(report, &live, &states);
+        }
+        let empty = TrackSet {
+            cpi: k,
+            t: report.t,
+            records: Vec::new(),
+        };
+        let set = tracks.unwrap_or(&empty);
+        self.tracks.publish(set)?;
+        let (truth, row) = score_cpi(&mut self.scorer, self.scene, report, &set.records)?;
+        self.truth.write(&truth).map_err(record_err)?;
+        self.metrics.write(&row).map_err(record_err)?;
+        Ok(self.last.insert(row))
+    }
+
+    /// The metrics row of the last CPI recorded.
+    pub fn last_row(&self) -> Option<&PerCpiRow> {
+        self.last.as_ref()
+    }
+
+    /// The scorer, with the scores so far ([`IncrementalScorer::snapshot`]).
+    pub fn scorer(&self) -> &IncrementalScorer {
+        &self.scorer
+    }
+
+    /// Close every file (also after an error, best effort).
+    pub fn finish(&mut self) -> Result<(), RuntimeError> {
+        if let Some((file, _)) = self.detections.as_mut() {
+            file.finish()?;
+        }
+        self.tracks.finish()?;
+        self.truth.finish().map_err(record_err)?;
+        self.metrics.finish().map_err(record_err)?;
+        Ok(())
     }
 
     /// The scored summary and the detector's per-target rows (empty when
@@ -95,81 +152,38 @@ impl<'s> Recorder<'s> {
     }
 }
 
-impl CpiSink for Recorder<'_> {
-    fn cpi(
-        &mut self,
-        report: &DetectionReport,
-        tracks: Option<&TrackSet>,
-    ) -> Result<(), ChainError> {
-        let s = self.scenario;
-        let k = report.cpi;
-        if let Some((file, summary)) = self.detections.as_mut() {
-            file.send_report(report)?;
-            crate::detsummary::add(summary, s, report);
-        }
-        let empty = TrackSet {
-            cpi: k,
-            t: report.t,
-            records: Vec::new(),
-        };
-        let set = tracks.unwrap_or(&empty);
-        self.tracks.publish(set)?;
-        let (truth, row) = score_cpi(&mut self.scorer, s, report, &set.records)?;
-        self.truth.write(&truth).map_err(record_err)?;
-        self.metrics.write(&row).map_err(record_err)?;
-        Ok(())
-    }
-
-    fn finish(&mut self) -> Result<(), ChainError> {
-        if let Some((file, _)) = self.detections.as_mut() {
-            file.finish()?;
-        }
-        self.tracks.finish()?;
-        self.truth.finish().map_err(record_err)?;
-        self.metrics.finish().map_err(record_err)?;
-        Ok(())
-    }
-}
-
 /// Scores a chain CPI by CPI without writing anything, keeping every
 /// published record (a replay, which writes its files afterwards).
 pub struct Scoring<'s> {
-    scenario: &'s Scenario,
+    scene: &'s dyn RunTruth,
     scorer: IncrementalScorer,
-    tracks: Vec<isac_types::TrackRecord>,
+    tracks: Vec<TrackRecord>,
 }
 
 impl<'s> Scoring<'s> {
-    /// A scorer for `scenario` with `eval`.
-    pub fn new(scenario: &'s Scenario, eval: &EvalConfig) -> anyhow::Result<Scoring<'s>> {
-        let g = scenario.geometry();
-        Ok(Scoring {
-            scenario,
-            scorer: IncrementalScorer::new(
-                eval,
-                &crate::scoring::scoring_settings(&scenario.tracker),
-                &g,
-            )?,
+    /// A scorer of `scene`'s truth.
+    pub fn with_scorer(scene: &'s dyn RunTruth, scorer: IncrementalScorer) -> Scoring<'s> {
+        Scoring {
+            scene,
+            scorer,
             tracks: Vec::new(),
-        })
+        }
     }
 
-    /// Every published record, and the summary.
-    pub fn finish_scores(self) -> (Vec<isac_types::TrackRecord>, Summary) {
-        (self.tracks, self.scorer.finish())
-    }
-}
-
-impl CpiSink for Scoring<'_> {
-    fn cpi(
+    /// Score one CPI and keep its records; returns its metrics row.
+    pub fn cpi(
         &mut self,
         report: &DetectionReport,
         tracks: Option<&TrackSet>,
-    ) -> Result<(), ChainError> {
-        let s = self.scenario;
+    ) -> Result<PerCpiRow, RuntimeError> {
         let records = tracks.map(|t| &t.records[..]).unwrap_or(&[]);
-        score_cpi(&mut self.scorer, s, report, records)?;
+        let (_, row) = score_cpi(&mut self.scorer, self.scene, report, records)?;
         self.tracks.extend_from_slice(records);
-        Ok(())
+        Ok(row)
+    }
+
+    /// Every published record, and the summary.
+    pub fn finish_scores(self) -> (Vec<TrackRecord>, Summary) {
+        (self.tracks, self.scorer.finish())
     }
 }

@@ -62,6 +62,11 @@ impl RunDir {
         crate::read_json(&self.file(file))
     }
 
+    /// `manifest.json`: what the run was.
+    pub fn manifest(&self) -> Result<crate::Manifest, RecordError> {
+        self.read_json(RunFile::Manifest)
+    }
+
     /// `detections.jsonl`, in file order.
     pub fn reports(&self) -> Result<Vec<DetectionReport>, RecordError> {
         crate::read_reports(&self.file(RunFile::Detections))

@@ -2,8 +2,13 @@
 //! output it is projected to write, against limits the user can raise.
 //! (The run directory itself is isac-record's `RunDirWriter`.)
 
-use anyhow::{bail, Result};
-use isac_scenario::Scenario;
+use crate::Scenario;
+
+/// A run that does not fit its [`Budget`]: the message names the key that
+/// sets the size and the limit it passed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct BudgetError(pub String);
 
 /// Output bytes a run writes per CPI on top of the per-target share
 /// (detections.jsonl header fields, metrics_per_cpi.csv, SAPIENT status): the
@@ -96,7 +101,7 @@ pub fn human_s(s: f64) -> String {
 
 /// Check `s` against `budget`; the error names the key that sets the size and
 /// the flag that raises the limit.
-pub fn check_budget(s: &Scenario, budget: &Budget) -> Result<Projection> {
+pub fn check_budget(s: &Scenario, budget: &Budget) -> Result<Projection, BudgetError> {
     let p = project(s);
     let what = format!(
         "scene.duration_s = {} s is {} CPIs of {} range-Doppler cells (projected {} of output, ~{} of compute)",
@@ -107,16 +112,16 @@ pub fn check_budget(s: &Scenario, budget: &Budget) -> Result<Projection> {
         human_s(p.wall_s)
     );
     if p.cpis > budget.max_cpis {
-        bail!(
+        return Err(BudgetError(format!(
             "{what}: more than the limit of {} CPIs; shorten scene.duration_s or raise --max-cpis",
             budget.max_cpis
-        );
+        )));
     }
     if p.output_bytes > budget.max_output_bytes {
-        bail!(
+        return Err(BudgetError(format!(
             "{what}: more than the limit of {}; shorten scene.duration_s or raise --max-output-mb",
             mb(budget.max_output_bytes)
-        );
+        )));
     }
     Ok(p)
 }

@@ -106,6 +106,13 @@ pub fn stands_in_for_missing_file(arg: &str) -> bool {
 /// `--set` overrides, returning it and its source text (`arg` names it in
 /// errors and is the file name the scenario records).
 pub fn load(arg: &str, overrides: &[String]) -> Result<(Scenario, String), ScenarioError> {
+    if stands_in_for_missing_file(arg) {
+        tracing::warn!(
+            "{arg} does not exist: using the scenario of that name embedded in this binary \
+             (the manifest records {})",
+            origin(arg)
+        );
+    }
     let text = scenario_text(arg)?;
     let s = Scenario::from_toml_str(&text, arg, overrides)?;
     Ok((s, text))

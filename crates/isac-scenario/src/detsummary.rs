@@ -2,9 +2,9 @@
 //! run: its inputs built from the scenario (targets and RCS, the detector's
 //! NMS facts, the tracker's scoring settings, the live truth per report).
 
+use crate::Scenario;
 use isac_eval::detector::{DetectionSummary, DetectorFacts, NmsRule, SummaryTarget};
 use isac_phy::NmsMode;
-use isac_scenario::Scenario;
 use isac_types::DetectionReport;
 
 /// An empty detection summary for the scenario's targets and detector.

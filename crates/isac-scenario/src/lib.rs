@@ -18,16 +18,20 @@
 //! file or an embedded name.
 #![deny(missing_docs)]
 
+pub mod budget;
 pub mod catalog;
 pub mod channel;
 pub mod design;
 pub mod design_mc;
+pub mod detsummary;
 mod error;
 mod nms_window;
 pub mod overrides;
 pub mod ranges;
 pub mod raw;
 pub mod realism;
+mod record;
+pub mod scoring;
 mod suggest;
 pub mod tracker_preset;
 pub mod trajectory;

@@ -1,8 +1,8 @@
 //! The evaluation's measurement-model settings, built from a scenario's
 //! tracker block (the sigmas it assumes, its range-bias correction and gate).
 
+use crate::TrackerConfig;
 use isac_eval::ScoringSettings;
-use isac_scenario::TrackerConfig;
 use isac_types::MeasurementSigmas;
 
 /// [`ScoringSettings`] with the tracker's sigmas, range bias and gate.

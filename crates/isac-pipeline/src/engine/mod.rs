@@ -21,6 +21,7 @@ pub use parts::{
 };
 
 use isac_channel::ChannelError;
+use isac_eval::{IncrementalScorer, PerCpiRow};
 use isac_phy::{PhyError, PhyStage};
 use isac_runtime::{DetectionSink, DetectionSource, RuntimeError, TrackSink};
 use isac_scenario::Scenario;
@@ -132,6 +133,18 @@ pub struct CpiView<'a> {
     /// The PHY stage that made the report, when it ran on the calling
     /// thread (its power map, its counters); `None` across threads.
     pub phy: Option<&'a PhyStage>,
+    /// The [`CpiSink`]'s scores of this CPI (the recorder's), when it scores.
+    pub scores: Option<CpiScores<'a>>,
+}
+
+/// A scoring sink's view of the CPI it just took: the row it wrote to
+/// `metrics_per_cpi.csv` and its scorer, for a snapshot of the run so far.
+#[derive(Clone, Copy)]
+pub struct CpiScores<'a> {
+    /// This CPI's metrics row.
+    pub row: &'a PerCpiRow,
+    /// The scorer, every CPI so far in it.
+    pub scorer: &'a IncrementalScorer,
 }
 
 /// Told after every CPI, on the calling thread; every call defaults to nothing.
@@ -163,6 +176,11 @@ pub trait CpiSink {
         report: &DetectionReport,
         tracks: Option<&TrackSet>,
     ) -> Result<(), ChainError>;
+    /// The scores of the CPI last taken, if this sink scores (observers get
+    /// them in [`CpiView::scores`] rather than scoring a second time).
+    fn scores(&self) -> Option<CpiScores<'_>> {
+        None
+    }
     /// The run is over (also after an error, best effort).
     fn finish(&mut self) -> Result<(), ChainError> {
         Ok(())

@@ -3,8 +3,8 @@
 //! calling thread.
 
 use super::{
-    queue, Chain, ChainError, ChainStats, CpiSink, CpiView, Link, Observer, Pacing, QueueLink,
-    QueueSource, Sensing, Source, StageSeconds,
+    queue, Chain, ChainError, ChainStats, CpiScores, CpiSink, CpiView, Link, Observer, Pacing,
+    QueueLink, QueueSource, Sensing, Source, StageSeconds,
 };
 use isac_runtime::{DetectionSink, DetectionSource, RuntimeError, TrackSink};
 use isac_scenario::Scenario;
@@ -143,6 +143,7 @@ fn tell(
     report: &DetectionReport,
     tracks: &TrackSet,
     phy: Option<&isac_phy::PhyStage>,
+    scores: Option<CpiScores<'_>>,
 ) {
     if !observer.wants_views() {
         return;
@@ -157,6 +158,7 @@ fn tell(
         tracks,
         truth: &truth,
         phy,
+        scores,
     });
 }
 
@@ -257,6 +259,7 @@ pub(super) fn one_thread(
                 &report,
                 set.as_ref().unwrap_or(&none),
                 feed.phy(),
+                sink.scores(),
             );
             observer.cpi_done(k, total);
             st.cpis += 1;
@@ -452,7 +455,15 @@ pub(super) fn stage_per_thread(
                 let r0 = Instant::now();
                 sink.cpi(&report, Some(&set))?;
                 record_s += r0.elapsed().as_secs_f64();
-                tell(observer, scenario, total, &report, &set, None);
+                tell(
+                    observer,
+                    scenario,
+                    total,
+                    &report,
+                    &set,
+                    None,
+                    sink.scores(),
+                );
                 observer.cpi_done(n, total);
                 n += 1;
             }

@@ -1,0 +1,121 @@
+//! The run directory's writers on the engine's seams: isac-record's
+//! [`Recorder`] and [`Scoring`] as [`CpiSink`]s, built from a scenario
+//! (its truth, its tracker's scoring settings, its detector's NMS facts),
+//! and the manifest with the binary's git revision.
+
+use crate::engine::{ChainError, CpiScores, CpiSink};
+use isac_eval::{EvalConfig, IncrementalScorer};
+use isac_record::{Manifest, Recorder, Records, RunDirWriter, Scoring};
+use isac_scenario::Scenario;
+use isac_types::{DetectionReport, TrackSet};
+
+/// The git revision the binary was built from (`-dirty` when the tree had
+/// changes), if known.
+pub fn git_revision() -> Option<String> {
+    let rev = env!("ISAC_GIT_REVISION");
+    (!rev.is_empty()).then(|| rev.to_string())
+}
+
+/// The incremental scorer of a run of `s` with `eval`.
+pub fn scorer(s: &Scenario, eval: &EvalConfig) -> anyhow::Result<IncrementalScorer> {
+    let settings = isac_scenario::scoring::scoring_settings(&s.tracker);
+    Ok(IncrementalScorer::new(eval, &settings, &s.geometry())?)
+}
+
+/// A run's manifest built from its scenario (see `Scenario::manifest`),
+/// stamped with [`git_revision`].
+pub trait ManifestOf {
+    /// The manifest of a run of `scenario`; `channel` is the emulator's own
+    /// `ChannelManifest` as JSON (a replay passes the recorded one on).
+    fn new(
+        scenario: &Scenario,
+        scenario_file: &str,
+        scenario_source: &str,
+        overrides: &[String],
+        seed: u64,
+        channel: serde_json::Value,
+    ) -> Manifest;
+}
+
+impl ManifestOf for Manifest {
+    fn new(
+        scenario: &Scenario,
+        scenario_file: &str,
+        scenario_source: &str,
+        overrides: &[String],
+        seed: u64,
+        channel: serde_json::Value,
+    ) -> Manifest {
+        scenario.manifest(
+            scenario_file,
+            scenario_source,
+            overrides,
+            seed,
+            channel,
+            git_revision(),
+        )
+    }
+}
+
+/// A recorder of a run of `scenario` into `dir`, scoring with `eval`.
+pub fn recorder<'s>(
+    dir: &RunDirWriter,
+    scenario: &'s Scenario,
+    eval: &EvalConfig,
+    records: Records,
+) -> anyhow::Result<Recorder<'s>> {
+    let detections = records
+        .detections
+        .then(|| isac_scenario::detsummary::for_scenario(scenario));
+    Ok(Recorder::create(
+        dir,
+        scenario,
+        scorer(scenario, eval)?,
+        detections,
+    )?)
+}
+
+/// A scorer (no files) of a run of a scenario.
+pub trait ScoringOf<'s>: Sized {
+    /// A scorer for `scenario` with `eval`.
+    fn new(scenario: &'s Scenario, eval: &EvalConfig) -> anyhow::Result<Self>;
+}
+
+impl<'s> ScoringOf<'s> for Scoring<'s> {
+    fn new(scenario: &'s Scenario, eval: &EvalConfig) -> anyhow::Result<Scoring<'s>> {
+        Ok(Scoring::with_scorer(scenario, scorer(scenario, eval)?))
+    }
+}
+
+impl CpiSink for Recorder<'_> {
+    fn cpi(
+        &mut self,
+        report: &DetectionReport,
+        tracks: Option<&TrackSet>,
+    ) -> Result<(), ChainError> {
+        Recorder::cpi(self, report, tracks)?;
+        Ok(())
+    }
+
+    fn scores(&self) -> Option<CpiScores<'_>> {
+        Some(CpiScores {
+            row: self.last_row()?,
+            scorer: self.scorer(),
+        })
+    }
+
+    fn finish(&mut self) -> Result<(), ChainError> {
+        Ok(Recorder::finish(self)?)
+    }
+}
+
+impl CpiSink for Scoring<'_> {
+    fn cpi(
+        &mut self,
+        report: &DetectionReport,
+        tracks: Option<&TrackSet>,
+    ) -> Result<(), ChainError> {
+        Scoring::cpi(self, report, tracks)?;
+        Ok(())
+    }
+}
