@@ -5,7 +5,8 @@
 //! publish well-formed records with monotonic identifiers, and track the
 //! well-sited UAV-A.
 
-use isac_pipeline::run::{load, score_run};
+use isac_pipeline::run::score_run;
+use isac_scenario::catalog::load;
 use isac_record::read_reports;
 use isac_record::read_truth_csv;
 use isac_tracker::Tracker;
