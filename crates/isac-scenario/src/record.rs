@@ -80,8 +80,6 @@ impl Scenario {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
-
     #[test]
     fn the_grid_and_the_truth_cover_every_cpi() {
         let (s, _) = crate::catalog::load("paper-3uav", &[]).unwrap();
