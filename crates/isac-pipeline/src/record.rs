@@ -24,7 +24,7 @@ pub fn scorer(s: &Scenario, eval: &EvalConfig) -> anyhow::Result<IncrementalScor
 
 /// A run's manifest built from its scenario (see `Scenario::manifest`),
 /// stamped with [`git_revision`].
-pub trait ManifestOf {
+pub trait ManifestOf: Sized {
     /// The manifest of a run of `scenario`; `channel` is the emulator's own
     /// `ChannelManifest` as JSON (a replay passes the recorded one on).
     fn new(
@@ -34,7 +34,7 @@ pub trait ManifestOf {
         overrides: &[String],
         seed: u64,
         channel: serde_json::Value,
-    ) -> Manifest;
+    ) -> Self;
 }
 
 impl ManifestOf for Manifest {

@@ -6,9 +6,9 @@
 //! well-sited UAV-A.
 
 use isac_pipeline::run::score_run;
-use isac_scenario::catalog::load;
 use isac_record::read_reports;
 use isac_record::read_truth_csv;
+use isac_scenario::catalog::load;
 use isac_tracker::Tracker;
 use std::collections::BTreeSet;
 use std::path::Path;
