@@ -4,8 +4,34 @@ use crate::confirmer::Confirmer;
 use crate::track::Track;
 use isac_types::TrackStatus;
 
+/// How long a confirmed track may coast without a hit: the deleter's
+/// horizons, which publication and the miss bookkeeping read too.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct CoastLimits {
+    /// Coast-bridging horizon for confirmed tracks, s (`None` = off).
+    pub bridge_max_s: Option<f64>,
+    /// Cap on coasting through the Doppler blind zone since the last hit, s
+    /// (`None` = notch model off).
+    pub blind_coast_max_s: Option<f64>,
+}
+
+impl CoastLimits {
+    /// Whether `since_hit_s` after its last hit is inside the bridging horizon.
+    pub fn bridged(&self, since_hit_s: f64) -> bool {
+        self.bridge_max_s.is_some_and(|b| since_hit_s <= b)
+    }
+
+    /// Whether `since_hit_s` after its last hit a blind miss is still excused.
+    pub fn blind_excused(&self, since_hit_s: f64) -> bool {
+        self.blind_coast_max_s.is_some_and(|c| since_hit_s <= c)
+    }
+}
+
 /// Role: decide which tracks are deleted after this CPI.
 pub trait Deleter<const N: usize>: Send + Sync {
+    /// The coasting horizons this deleter keeps confirmed tracks alive for.
+    fn coast_limits(&self) -> CoastLimits;
+
     /// One flag per track of `tracks`: true when it is removed at `t_s`.
     /// `confirmer` says whether a tentative track can still be confirmed.
     fn delete_tracks(
@@ -29,13 +55,10 @@ pub trait Deleter<const N: usize>: Send + Sync {
 pub struct MissDeleter {
     /// Consecutive missed CPIs that end a track.
     pub delete_after_misses: usize,
-    /// Coast-bridging horizon for confirmed tracks, s (`None` = off).
-    pub bridge_max_s: Option<f64>,
+    /// Coast-bridging horizon and blind-zone cap.
+    pub coast: CoastLimits,
     /// Squared distance under which two tracks are duplicates (0 = off).
     pub duplicate_distance2: f64,
-    /// Cap on coasting through the blind zone since the last hit, s
-    /// (`None` = notch model off).
-    pub blind_coast_max_s: Option<f64>,
     /// Existence model: delete a track whose existence fell below this
     /// (a confirmed one only past the coast-bridging horizon); `None` = the
     /// miss rules above.
@@ -55,6 +78,7 @@ impl MissDeleter {
                 TrackStatus::Tentative => low,
                 TrackStatus::Confirmed => {
                     low && self
+                        .coast
                         .bridge_max_s
                         .is_none_or(|b| t_s - track.last_hit_t_s > b)
                 }
@@ -66,8 +90,9 @@ impl MissDeleter {
             TrackStatus::Confirmed => {
                 let since_hit_s = t_s - track.last_hit_t_s;
                 let counted_out = track.counted_misses >= self.delete_after_misses
-                    && self.bridge_max_s.is_none_or(|b| since_hit_s > b);
+                    && self.coast.bridge_max_s.is_none_or(|b| since_hit_s > b);
                 let blind_out = self
+                    .coast
                     .blind_coast_max_s
                     .is_some_and(|c| missed_out && since_hit_s > c);
                 counted_out || blind_out
@@ -94,6 +119,10 @@ fn duplicates<const N: usize>(a: &Track<N>, b: &Track<N>, t_s: f64, gate: f64) -
 }
 
 impl<const N: usize> Deleter<N> for MissDeleter {
+    fn coast_limits(&self) -> CoastLimits {
+        self.coast
+    }
+
     fn delete_tracks(
         &self,
         tracks: &[Track<N>],
@@ -150,9 +179,11 @@ mod tests {
     fn bridging_keeps_confirmed_track_until_horizon() {
         let d = MissDeleter {
             delete_after_misses: 5,
-            bridge_max_s: Some(8.0),
+            coast: CoastLimits {
+                bridge_max_s: Some(8.0),
+                blind_coast_max_s: None,
+            },
             duplicate_distance2: 0.0,
-            blind_coast_max_s: None,
             existence_delete: None,
         };
         let mut t = confirmed();
@@ -164,7 +195,7 @@ mod tests {
         assert_eq!(d.delete_tracks_m(one, 8.0), vec![false]);
         assert_eq!(d.delete_tracks_m(one, 8.01), vec![true]);
         let no_bridge = MissDeleter {
-            bridge_max_s: None,
+            coast: CoastLimits::default(),
             ..d
         };
         assert_eq!(no_bridge.delete_tracks_m(one, 3.2), vec![true]);
@@ -174,9 +205,11 @@ mod tests {
     fn blind_misses_coast_until_the_cap() {
         let d = MissDeleter {
             delete_after_misses: 5,
-            bridge_max_s: None,
+            coast: CoastLimits {
+                bridge_max_s: None,
+                blind_coast_max_s: Some(10.0),
+            },
             duplicate_distance2: 0.0,
-            blind_coast_max_s: Some(10.0),
             existence_delete: None,
         };
         let mut t = confirmed();
@@ -207,9 +240,8 @@ mod tests {
     fn younger_duplicate_is_deleted() {
         let d = MissDeleter {
             delete_after_misses: 5,
-            bridge_max_s: None,
+            coast: CoastLimits::default(),
             duplicate_distance2: 4.0,
-            blind_coast_max_s: None,
             existence_delete: None,
         };
         let a = confirmed();

@@ -3,8 +3,10 @@
 //!
 //! The architecture follows Stone Soup: small role traits with one verb each,
 //! composed into a [`MultiTargetTracker`] (the one verb: a report in, the
-//! published tracks out): [`SingleScanTracker`] (GNN, PDA, JPDA) or
-//! [`MhtTracker`], both built on the shared parts of [`Lifecycle`]:
+//! published tracks out). Its one implementation, [`ScanTracker`], holds the
+//! shared parts of [`Lifecycle`] and a pluggable [`ScanStep`]:
+//! [`SingleScan`] (GNN, PDA, JPDA: [`SingleScanTracker`]) or the MHT's
+//! branches ([`MhtTracks`]: [`MhtTracker`]).
 //!
 //! | role | trait | implementation here |
 //! |---|---|---|
@@ -62,7 +64,7 @@ pub use config::{
 };
 pub use confirmer::{Confirmer, Existence, MOfN};
 pub use cubature::CubatureKalmanUpdater;
-pub use deleter::{Deleter, MissDeleter};
+pub use deleter::{CoastLimits, Deleter, MissDeleter};
 pub use error::TrackerError;
 pub use hypothesis::{
     DistanceHypothesiser, DopplerNotch, Hypothesis, Hypothesiser, Observations, TrackHypotheses,
@@ -73,9 +75,12 @@ pub use lifecycle::{Lifecycle, ReportReader};
 pub use measurement::{
     Bistatic2d, Bistatic3d, BistaticModel, MeasurementModel, Sigmas, RANGE_RATE_ROW,
 };
-pub use mht::MhtTracker;
+pub use mht::{MhtTracker, MhtTracks};
 pub use motion::{ConstantVelocity, Predictor};
-pub use multi::{Management, MultiTargetTracker, SingleScanTracker, StepCounts, TrackerStats};
+pub use multi::{
+    Management, MultiTargetTracker, ScanOutcome, ScanStep, ScanTracker, SingleScan,
+    SingleScanTracker, StepCounts, TrackerStats,
+};
 pub use noise::SensorNoise;
 pub use state::{GaussianState, Matrix, Vector};
 pub use track::Track;

@@ -1,13 +1,13 @@
 //! [`Lifecycle`]: the parts and the track list every multi-target tracker
-//! shares (single-scan in [`crate::multi`], MHT in [`crate::mht`]): reading
-//! a report, folding an association into a track, confirmation, births,
-//! deletions and publication. The two trackers differ only in how they
-//! associate.
+//! shares (the [`crate::multi::ScanTracker`] holds it beside its scan step:
+//! single-scan in [`crate::multi`], MHT in [`crate::mht`]): reading a
+//! report, folding an association into a track, confirmation, births,
+//! deletions and publication.
 
 use crate::associate::Association;
 use crate::config::{AltitudeFloorDirection, TrackerConfig};
 use crate::confirmer::Confirmer;
-use crate::deleter::Deleter;
+use crate::deleter::{CoastLimits, Deleter};
 use crate::hypothesis::{Hypothesis, Hypothesiser, Observations, TrackHypotheses};
 use crate::initiator::{floor_altitude, Initiator};
 use crate::measurement::{BistaticModel, Sigmas};
@@ -21,7 +21,9 @@ use isac_types::{AltitudeSource, DetectionReport, TrackRecord, TrackStatus};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
-/// Track-management settings the composition applies itself.
+/// Track-management settings the composition applies itself (the coasting
+/// horizons are the deleter's, [`Deleter::coast_limits`]; confirmation is the
+/// confirmer's).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Management {
     /// Weight of a new SNR in the running fingerprint average.
@@ -31,13 +33,8 @@ pub struct Management {
     pub altitude_floor: Option<AltitudeFloorDirection>,
     /// Altitude gate threshold on the measured elevation, rad (`None` = off).
     pub altitude_gate_rad: Option<f64>,
-    /// Coast-bridging horizon, s (`None` = off).
-    pub bridge_max_s: Option<f64>,
     /// Tentative tracks may not use detections inside a confirmed track's gate.
     pub incumbent_priority: bool,
-    /// Blind-zone coasting cap, s (`None` = notch model off): a confirmed
-    /// track's miss in the blind zone is excused within it.
-    pub blind_coast_max_s: Option<f64>,
 }
 
 /// Counters of one tracker run (fields in the order `summary.json` writes
@@ -228,6 +225,50 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Lifecycle<N, M, O> 
         }
     }
 
+    /// Fold association `a` over hypotheses `th` into track `i` (see
+    /// [`absorb`]) and count what it changed.
+    pub(crate) fn fold(
+        &mut self,
+        i: usize,
+        th: &TrackHypotheses<N, M>,
+        a: &Association,
+        model: &O,
+        obs: &Observations<M>,
+        t_s: f64,
+    ) {
+        let parts = FoldParts {
+            updater: self.updater.as_ref(),
+            management: &self.management,
+            confirmer: self.confirmer.as_ref(),
+            coast: self.deleter.coast_limits(),
+        };
+        let track = &mut self.tracks[i];
+        let was = track.status;
+        absorb(track, th, a, model, obs, parts);
+        if was != track.status {
+            self.counts.confirmed += 1;
+            tracing::debug!(
+                t_s,
+                track = track.id,
+                age_cpis = track.age_cpis,
+                "track confirmed"
+            );
+        }
+        if !track.hit_last_step {
+            tracing::debug!(
+                t_s,
+                track = track.id,
+                status = track.status.as_str(),
+                misses = track.consecutive_misses,
+                blind = track.blind_last_step,
+                "track coasted"
+            );
+        }
+        self.counts.not_positive_definite += u64::from(th.measurement_prediction.is_none());
+        self.counts.inexact_associations += u64::from(!a.exact);
+        self.counts.blind_misses += u64::from(track.blind_last_step);
+    }
+
     /// Births from what the tracks left unexplained, then deletions.
     pub(crate) fn birth_and_death(
         &mut self,
@@ -294,20 +335,13 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Lifecycle<N, M, O> 
     /// only confirmed tracks inside the coast-bridging horizon, all flagged coasted.
     pub fn publish(&self, model: &O, t_s: f64, bridging_only: bool) -> Vec<TrackRecord> {
         let mut out = Vec::with_capacity(self.tracks.len());
+        let coast = self.deleter.coast_limits();
         for t in &self.tracks {
             let coasted = bridging_only || !t.hit_last_step;
             if bridging_only {
                 let since_hit_s = t_s - t.last_hit_t_s;
-                let bridged = self
-                    .management
-                    .bridge_max_s
-                    .is_some_and(|b| since_hit_s <= b);
-                let blind = t.blind_last_step
-                    && self
-                        .management
-                        .blind_coast_max_s
-                        .is_some_and(|c| since_hit_s <= c);
-                let inside = bridged || blind;
+                let inside = coast.bridged(since_hit_s)
+                    || (t.blind_last_step && coast.blind_excused(since_hit_s));
                 if t.status != TrackStatus::Confirmed || !inside {
                     continue;
                 }
@@ -363,10 +397,11 @@ pub(crate) fn yield_to_confirmed<const N: usize, const M: usize>(
 
 /// The parts [`absorb`] folds with.
 #[derive(Clone, Copy)]
-pub(crate) struct FoldParts<'a, const N: usize, const M: usize> {
+struct FoldParts<'a, const N: usize, const M: usize> {
     pub updater: &'a dyn Updater<N, M>,
     pub management: &'a Management,
     pub confirmer: &'a dyn Confirmer<N>,
+    pub coast: CoastLimits,
 }
 
 /// Fold one association into a track: the weighted mixture of the missed
@@ -374,7 +409,7 @@ pub(crate) struct FoldParts<'a, const N: usize, const M: usize> {
 /// Gaussian. With no detection weight the posterior is left untouched. A
 /// confirmed track's miss while blind (and within the blind-coast cap) is
 /// recorded as excused; the confirmer then decides the status.
-pub(crate) fn absorb<const N: usize, const M: usize, O: BistaticModel<N, M>>(
+fn absorb<const N: usize, const M: usize, O: BistaticModel<N, M>>(
     track: &mut Track<N>,
     th: &TrackHypotheses<N, M>,
     a: &Association,
@@ -386,6 +421,7 @@ pub(crate) fn absorb<const N: usize, const M: usize, O: BistaticModel<N, M>>(
         updater,
         management: mgmt,
         confirmer,
+        coast,
     } = parts;
     let mut components: Vec<(f64, GaussianState<N>)> = Vec::with_capacity(th.hypotheses.len());
     let mut detected = 0.0;
@@ -432,9 +468,7 @@ pub(crate) fn absorb<const N: usize, const M: usize, O: BistaticModel<N, M>>(
     }
     let excused = th.blind
         && track.status == TrackStatus::Confirmed
-        && mgmt
-            .blind_coast_max_s
-            .is_some_and(|c| th.prediction.t_s - track.last_hit_t_s <= c);
+        && coast.blind_excused(th.prediction.t_s - track.last_hit_t_s);
     track.record_outcome(hit, excused, confirmer.window_cpis());
     confirmer.confirm(
         track,

@@ -1,13 +1,16 @@
 //! [`MultiTargetTracker`]: the one verb every tracker answers (a report in,
-//! the published tracks out), and [`SingleScanTracker`], the composition of
-//! the roles whose association is decided scan by scan. GNN, PDA and JPDA
-//! differ only in the `associator` plugged in; the track-oriented MHT
-//! ([`crate::mht::MhtTracker`]) implements the same trait beside it.
+//! the published tracks out), and [`ScanTracker`], its one implementation:
+//! the shared parts of [`Lifecycle`] plus a pluggable [`ScanStep`] that
+//! associates each report with the tracks. [`SingleScan`] decides scan by
+//! scan (GNN, PDA and JPDA differ only in the associator plugged in); the
+//! track-oriented MHT ([`crate::mht::MhtTracks`]) keeps branches across
+//! scans. Births, deletions and publication are the same for both.
 
 use crate::associate::DataAssociator;
 use crate::hypothesis::{Observations, TrackHypotheses};
-use crate::lifecycle::{absorb, yield_to_confirmed, FoldParts, Lifecycle};
+use crate::lifecycle::{yield_to_confirmed, Lifecycle};
 use crate::measurement::BistaticModel;
+use crate::track::Track;
 use isac_types::{DetectionReport, TrackRecord};
 
 pub use crate::lifecycle::{Management, StepCounts, TrackerStats};
@@ -30,105 +33,64 @@ pub trait MultiTargetTracker: Send {
     fn live_tracks(&self) -> usize;
 }
 
-/// The single-scan tracker: hypothesise, associate (the swappable part),
-/// update, confirm, initiate, delete.
-pub struct SingleScanTracker<const N: usize, const M: usize, O: BistaticModel<N, M>> {
-    /// Every other part, and the tracks.
-    pub life: Lifecycle<N, M, O>,
-    /// GNN, PDA or JPDA.
-    pub associator: Box<dyn DataAssociator<N, M>>,
+/// What a scan step hands to the common birth and death step.
+pub struct ScanOutcome<const N: usize, const M: usize> {
+    /// Each track's hypotheses (birth inhibition reads their gates).
+    pub hyps: Vec<TrackHypotheses<N, M>>,
+    /// Detections some track uses.
+    pub used: Vec<bool>,
+    /// Per detection, how much of it the tracks explain (summed weights).
+    pub explained: Vec<f64>,
 }
 
-impl<const N: usize, const M: usize, O: BistaticModel<N, M>> SingleScanTracker<N, M, O> {
-    /// One report's observations under `model`: associate, update, confirm,
-    /// then births and deletions.
-    pub fn scan(&mut self, model: &O, obs: &Observations<M>, t_s: f64) {
-        let (hyps, used, explained) = self.associate(model, obs, t_s);
-        self.life
-            .birth_and_death(model, obs, &used, &explained, &hyps, t_s);
-    }
-
-    /// Hypothesise and associate with the single-scan associator, folding
-    /// each track's association in; returns the hypotheses, the detections
-    /// used and how much of each the tracks explain.
+/// Role: the association part of a tracker. It gates the tracks of `life`
+/// against one report's observations, decides the associations and folds
+/// them into the tracks ([`Lifecycle::fold`]); births and deletions follow.
+pub trait ScanStep<const N: usize, const M: usize, O: BistaticModel<N, M>>: Send {
+    /// Associate `obs` (under `model`, at `t_s`) with `life.tracks` and
+    /// update them.
     fn associate(
         &mut self,
+        life: &mut Lifecycle<N, M, O>,
         model: &O,
         obs: &Observations<M>,
         t_s: f64,
-    ) -> (Vec<TrackHypotheses<N, M>>, Vec<bool>, Vec<f64>) {
-        let mut hyps: Vec<TrackHypotheses<N, M>> = self
-            .life
-            .tracks
-            .iter()
-            .map(|t| self.life.hypothesiser.hypothesise(t, model, obs, t_s))
-            .collect();
-        if let Some(u) = &self.life.unresolved {
-            u.apply(&self.life.tracks, &mut hyps, obs);
-        }
-        if self.life.management.incumbent_priority {
-            yield_to_confirmed(&self.life.tracks, &mut hyps, obs.len());
-        }
-        let life = &mut self.life;
-        let associations = self.associator.associate(&hyps, obs.len());
-        let mut used = vec![false; obs.len()];
-        let mut explained = vec![0.0; obs.len()];
-        for ((track, th), a) in life.tracks.iter_mut().zip(&hyps).zip(&associations) {
-            for (h, w) in th.hypotheses.iter().zip(&a.weights) {
-                if let (Some(j), true) = (h.detection(), *w > 0.0) {
-                    used[j] = true;
-                    explained[j] += *w;
-                    tracing::trace!(
-                        t_s,
-                        track = track.id,
-                        detection = j,
-                        weight = *w,
-                        "association"
-                    );
-                }
-            }
-            let was = track.status;
-            absorb(
-                track,
-                th,
-                a,
-                model,
-                obs,
-                FoldParts {
-                    updater: life.updater.as_ref(),
-                    management: &life.management,
-                    confirmer: life.confirmer.as_ref(),
-                },
-            );
-            life.counts.confirmed += u64::from(was != track.status);
-            if was != track.status {
-                tracing::debug!(
-                    t_s,
-                    track = track.id,
-                    age_cpis = track.age_cpis,
-                    "track confirmed"
-                );
-            }
-            if !track.hit_last_step {
-                tracing::debug!(
-                    t_s,
-                    track = track.id,
-                    status = track.status.as_str(),
-                    misses = track.consecutive_misses,
-                    blind = track.blind_last_step,
-                    "track coasted"
-                );
-            }
-            life.counts.not_positive_definite += u64::from(th.measurement_prediction.is_none());
-            life.counts.inexact_associations += u64::from(!a.exact);
-            life.counts.blind_misses += u64::from(track.blind_last_step);
-        }
-        (hyps, used, explained)
+    ) -> ScanOutcome<N, M>;
+    /// After births and deletions: drop any state kept for tracks no longer
+    /// in `live`.
+    fn retain(&mut self, live: &[Track<N>]);
+}
+
+/// The tracker: hypothesise and associate (the scan step), then confirm,
+/// initiate, delete and publish (the lifecycle).
+pub struct ScanTracker<const N: usize, const M: usize, O: BistaticModel<N, M>, S> {
+    /// Every other part, and the tracks.
+    pub life: Lifecycle<N, M, O>,
+    /// Single-scan association or MHT hypothesis management.
+    pub step: S,
+}
+
+/// The single-scan tracker (GNN, PDA, JPDA).
+pub type SingleScanTracker<const N: usize, const M: usize, O> =
+    ScanTracker<N, M, O, SingleScan<N, M>>;
+
+impl<const N: usize, const M: usize, O: BistaticModel<N, M>, S: ScanStep<N, M, O>>
+    ScanTracker<N, M, O, S>
+{
+    /// One report's observations under `model`: the scan step, then births
+    /// and deletions.
+    pub fn scan(&mut self, model: &O, obs: &Observations<M>, t_s: f64) {
+        let out = self.step.associate(&mut self.life, model, obs, t_s);
+        self.life
+            .birth_and_death(model, obs, &out.used, &out.explained, &out.hyps, t_s);
+        self.step.retain(&self.life.tracks);
     }
 }
 
-impl<const N: usize, const M: usize, O: BistaticModel<N, M> + Send + 'static> MultiTargetTracker
-    for SingleScanTracker<N, M, O>
+impl<const N: usize, const M: usize, O, S> MultiTargetTracker for ScanTracker<N, M, O, S>
+where
+    O: BistaticModel<N, M> + Send + 'static,
+    S: ScanStep<N, M, O>,
 {
     fn step(&mut self, t_s: f64, report: &DetectionReport) -> Vec<TrackRecord> {
         let (model, obs) = self.life.read(report);
@@ -147,4 +109,61 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M> + Send + 'static> Mu
     fn live_tracks(&self) -> usize {
         self.life.tracks.len()
     }
+}
+
+/// Association decided scan by scan by one [`DataAssociator`].
+pub struct SingleScan<const N: usize, const M: usize> {
+    /// GNN, PDA or JPDA.
+    pub associator: Box<dyn DataAssociator<N, M>>,
+}
+
+impl<const N: usize, const M: usize, O: BistaticModel<N, M>> ScanStep<N, M, O>
+    for SingleScan<N, M>
+{
+    fn associate(
+        &mut self,
+        life: &mut Lifecycle<N, M, O>,
+        model: &O,
+        obs: &Observations<M>,
+        t_s: f64,
+    ) -> ScanOutcome<N, M> {
+        let mut hyps: Vec<TrackHypotheses<N, M>> = life
+            .tracks
+            .iter()
+            .map(|t| life.hypothesiser.hypothesise(t, model, obs, t_s))
+            .collect();
+        if let Some(u) = &life.unresolved {
+            u.apply(&life.tracks, &mut hyps, obs);
+        }
+        if life.management.incumbent_priority {
+            yield_to_confirmed(&life.tracks, &mut hyps, obs.len());
+        }
+        let associations = self.associator.associate(&hyps, obs.len());
+        let mut used = vec![false; obs.len()];
+        let mut explained = vec![0.0; obs.len()];
+        for (i, (th, a)) in hyps.iter().zip(&associations).enumerate() {
+            for (h, w) in th.hypotheses.iter().zip(&a.weights) {
+                if let (Some(j), true) = (h.detection(), *w > 0.0) {
+                    used[j] = true;
+                    explained[j] += *w;
+                    tracing::trace!(
+                        t_s,
+                        track = life.tracks[i].id,
+                        detection = j,
+                        weight = *w,
+                        "association"
+                    );
+                }
+            }
+            life.fold(i, th, a, model, obs, t_s);
+        }
+        ScanOutcome {
+            hyps,
+            used,
+            explained,
+        }
+    }
+
+    /// A single-scan associator keeps nothing across scans.
+    fn retain(&mut self, _live: &[Track<N>]) {}
 }

@@ -2,8 +2,8 @@
 //! [`DetectionReport`] per CPI (live or recorded alike), it publishes
 //! [`TrackRecord`]s. The report carries its own bistatic geometry, so the
 //! tracker knows nothing of the scene. Behind it is the
-//! [`MultiTargetTracker`] the configuration composes: the single-scan
-//! tracker with the configured associator, or the MHT tracker.
+//! [`MultiTargetTracker`] the configuration composes: a [`ScanTracker`]
+//! whose scan step is the configured single-scan associator or the MHT.
 
 use crate::associate::mht::MhtConfig;
 use crate::associate::{DataAssociator, Gnn, Jpda, Pda};
@@ -12,15 +12,17 @@ use crate::config::{
 };
 use crate::confirmer::{Confirmer, Existence, MOfN};
 use crate::cubature::CubatureKalmanUpdater;
-use crate::deleter::MissDeleter;
+use crate::deleter::{CoastLimits, MissDeleter};
 use crate::error::TrackerError;
 use crate::hypothesis::{DistanceHypothesiser, DopplerNotch};
 use crate::initiator::{ExistenceBirth, InhibitingInitiator};
 use crate::lifecycle::{Lifecycle, ReportReader};
 use crate::measurement::{Bistatic2d, Bistatic3d, BistaticModel};
-use crate::mht::{MhtTracker, MhtTracks};
+use crate::mht::MhtTracks;
 use crate::motion::ConstantVelocity;
-use crate::multi::{Management, MultiTargetTracker, SingleScanTracker, StepCounts, TrackerStats};
+use crate::multi::{
+    Management, MultiTargetTracker, ScanTracker, SingleScan, StepCounts, TrackerStats,
+};
 use crate::noise::SensorNoise;
 use crate::unresolved::UnresolvedModel;
 use crate::updater::{ExtendedKalmanUpdater, Updater};
@@ -54,7 +56,6 @@ where
         }),
         UpdaterKind::Cubature => Arc::new(CubatureKalmanUpdater),
     };
-    let bridge = cfg.coast_bridging.then_some(cfg.coast_bridge_max_s);
     let existence = cfg.confirmer.existence().copied();
     let confirmer: Box<dyn Confirmer<N>> = match cfg.confirmer {
         ConfirmerConfig::MOfN(c) => Box::new(MOfN { m: c.m, n: c.n }),
@@ -70,7 +71,6 @@ where
         halfwidth_mps: 0.0,
         margin_sigmas: cfg.notch_margin_sigmas,
     });
-    let blind_cap = cfg.notch_aware.then_some(cfg.blind_coast_max_s);
     Lifecycle {
         reader: ReportReader {
             config: cfg.clone(),
@@ -120,9 +120,11 @@ where
         confirmer,
         deleter: Box::new(MissDeleter {
             delete_after_misses: cfg.delete_after_misses,
-            bridge_max_s: bridge,
+            coast: CoastLimits {
+                bridge_max_s: cfg.coast_bridging.then_some(cfg.coast_bridge_max_s),
+                blind_coast_max_s: cfg.notch_aware.then_some(cfg.blind_coast_max_s),
+            },
             duplicate_distance2: cfg.duplicate_distance2,
-            blind_coast_max_s: blind_cap,
             existence_delete: existence.map(|e| e.delete_existence),
         }),
         management: Management {
@@ -131,9 +133,7 @@ where
             altitude_gate_rad: cfg
                 .altitude_gate
                 .then_some(cfg.altitude_gate_sigmas * cfg.sigma_elevation_deg.to_radians()),
-            bridge_max_s: bridge,
             incumbent_priority: cfg.incumbent_priority,
-            blind_coast_max_s: blind_cap,
         },
         tracks: Vec::new(),
         last_id: 0,
@@ -143,8 +143,8 @@ where
     }
 }
 
-/// The tracker the association names: the single-scan tracker with its
-/// associator, or the MHT tracker.
+/// The tracker the association names: the shared parts with the
+/// single-scan step and its associator, or with the MHT's branches.
 fn compose<const N: usize, const M: usize, O: BistaticModel<N, M> + Send + 'static>(
     cfg: &TrackerConfig,
     escape_allowed: bool,
@@ -161,17 +161,18 @@ where
         }),
         AssociationConfig::Pda(_) => Box::new(Pda),
         AssociationConfig::Mht(m) => {
-            return Box::new(MhtTracker {
-                life,
-                mht: MhtTracks::new(MhtConfig {
-                    scans: m.scans,
-                    max_branches: m.max_branches,
-                    max_search_nodes: m.max_search_nodes,
-                }),
-            })
+            let step = MhtTracks::new(MhtConfig {
+                scans: m.scans,
+                max_branches: m.max_branches,
+                max_search_nodes: m.max_search_nodes,
+            });
+            return Box::new(ScanTracker { life, step });
         }
     };
-    Box::new(SingleScanTracker { life, associator })
+    Box::new(ScanTracker {
+        life,
+        step: SingleScan { associator },
+    })
 }
 
 impl Tracker {
