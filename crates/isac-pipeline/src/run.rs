@@ -140,6 +140,12 @@ pub fn asm_config(s: &Scenario, seed: u64) -> isac_sapient::AsmConfig {
         ue_enu_m: [g.ue_m.x, g.ue_m.y, g.ue_m.z],
         array_boresight_deg: s.gnb.boresight_deg,
         max_excess_range_m: gate_max,
+        volume_m: s.tracker.volume.bounds.map(|b| {
+            [
+                [b.x_min_m, b.y_min_m, 0.0],
+                [b.x_max_m, b.y_max_m, b.z_max_m],
+            ]
+        }),
         ..isac_sapient::AsmConfig::default()
     }
 }

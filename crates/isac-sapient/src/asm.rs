@@ -47,6 +47,10 @@ pub struct SapientStats {
     pub reconnects: u64,
     /// Why the fusion node rejected the registration, if it did.
     pub rejected: Option<String>,
+    /// Confirmed track records withheld for lying outside the surveillance
+    /// volume or the range gate (`AsmConfig::volume_m`).
+    #[serde(default)]
+    pub outside_volume: u64,
 }
 
 /// Everything the lead puts in the run summary.
@@ -171,6 +175,7 @@ impl TrackSink for SapientExporter {
         {
             let mut st = self.stats.lock().expect("stats lock");
             st.produced += batch.reports.len() as u64;
+            st.outside_volume = self.mapper.outside_volume();
             st.object_ids = self
                 .mapper
                 .object_ids()

@@ -69,6 +69,11 @@ pub struct AsmConfig {
     pub fov_vertical_deg: f64,
     /// Upper end of the detector's excess-range gate, m.
     pub max_excess_range_m: f64,
+    /// The surveillance volume, scene ENU metres: `[min, max]` corners (the
+    /// ground plane is `min[2] = 0`). A confirmed track outside it, or past
+    /// `max_excess_range_m`, is never reported (counted in
+    /// `SapientStats::outside_volume`). `None`: only the range gate holds.
+    pub volume_m: Option<[[f64; 3]; 2]>,
     /// Surveyed WGS84 position of the array phase centre, if known.
     pub sensor_origin: Option<Geodetic>,
     /// Report a geodetic location (needs `sensor_origin`) instead of
@@ -114,6 +119,7 @@ impl Default for AsmConfig {
             fov_horizontal_deg: 120.0,
             fov_vertical_deg: 120.0,
             max_excess_range_m: 250.0,
+            volume_m: None,
             sensor_origin: None,
             geodetic: false,
             status_interval_s: 1.0,
@@ -477,6 +483,7 @@ pub struct Mapper {
     object_ids: BTreeMap<u64, Vec<String>>,
     epoch_unix_s: Option<f64>,
     last_ts: Option<prost_types::Timestamp>,
+    outside_volume: u64,
 }
 
 impl Mapper {
@@ -490,7 +497,32 @@ impl Mapper {
             tracks: HashMap::new(),
             object_ids: BTreeMap::new(),
             last_ts: None,
+            outside_volume: 0,
         }
+    }
+
+    /// Confirmed track records withheld so far for lying outside the
+    /// surveillance volume or the range gate.
+    pub fn outside_volume(&self) -> u64 {
+        self.outside_volume
+    }
+
+    /// Whether a record's position is inside the volume and the range gate.
+    fn inside(&self, rec: &TrackRecord) -> bool {
+        let p = [rec.state[0], rec.state[1], rec.state[2]];
+        let in_box = self
+            .cfg
+            .volume_m
+            .is_none_or(|[lo, hi]| (0..3).all(|k| p[k] >= lo[k] && p[k] <= hi[k]));
+        let dist = |a: [f64; 3]| {
+            ((p[0] - a[0]).powi(2) + (p[1] - a[1]).powi(2) + (p[2] - a[2]).powi(2)).sqrt()
+        };
+        let (g, u) = (self.cfg.gnb_enu_m, self.cfg.ue_enu_m);
+        let excess_range_m = dist(g) + dist(u) - {
+            let d = [g[0] - u[0], g[1] - u[1], g[2] - u[2]];
+            (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+        };
+        in_box && excess_range_m <= self.cfg.max_excess_range_m
     }
 
     /// The object ids each track was exported under, by track id.
@@ -515,10 +547,15 @@ impl Mapper {
         self.last_ts = Some(timestamp);
         let mut reports = Vec::new();
         for rec in &set.records {
+            let inside = self.inside(rec);
             let st = self.tracks.entry(rec.id).or_default();
             st.records_seen += 1;
             let first_record = st.records_seen == 1;
             if rec.status != TrackStatus::Confirmed {
+                continue;
+            }
+            if !inside {
+                self.outside_volume += 1;
                 continue;
             }
             if st.object_id.is_none() {

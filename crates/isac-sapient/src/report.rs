@@ -56,6 +56,10 @@ pub struct SapientBlock {
     /// The object ids each track was exported under, keyed by the track id
     /// in decimal (JSON object keys are text, and sort as text).
     pub object_ids_by_track: BTreeMap<String, Vec<String>>,
+    /// Confirmed track records withheld for lying outside the surveillance
+    /// volume or the range gate.
+    #[serde(default)]
+    pub outside_volume: u64,
     /// DetectionReports produced: `detection_reports + dropped` once finished.
     pub produced: u64,
     /// Connections lost after a successful registration.
@@ -86,6 +90,7 @@ impl SapientBlock {
             fusion_node,
             object_ids: s.object_ids,
             object_ids_by_target,
+            outside_volume: s.outside_volume,
             object_ids_by_track: outcome
                 .object_ids_by_track
                 .iter()

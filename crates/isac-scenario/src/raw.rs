@@ -56,6 +56,10 @@ pub struct RawScene {
     /// Run length, s. Default: until the last target's trajectory ends.
     #[serde(default)]
     pub duration_s: Option<f64>,
+    /// The surveillance volume the tracker holds its tracks to
+    /// (`[scene.volume]`). Default: the scene's extent up to `z_max_m`.
+    #[serde(default)]
+    pub volume: Option<isac_tracker::VolumeBox>,
 }
 
 fn default_ceiling() -> f64 {

@@ -297,6 +297,19 @@ impl Scenario {
             return Err(c.err("scene.y_max_m", "must exceed scene.y_min_m"));
         }
         c.positive("scene.z_max_m", s.z_max_m)?;
+        let volume = s.volume.unwrap_or(isac_tracker::VolumeBox {
+            x_min_m: s.x_min_m,
+            x_max_m: s.x_max_m,
+            y_min_m: s.y_min_m,
+            y_max_m: s.y_max_m,
+            z_max_m: s.z_max_m,
+        });
+        isac_tracker::VolumeSettings {
+            bounds: Some(volume),
+            ..isac_tracker::VolumeSettings::default()
+        }
+        .validate()
+        .map_err(|e| c.err(e.key.replace("volume.bounds.", "scene.volume."), e.message))?;
 
         // gNB and UE.
         let g = &raw.gnb;
@@ -516,7 +529,15 @@ impl Scenario {
             waveform,
             channel: raw.channel,
             detector: raw.detector,
-            tracker: raw.tracker,
+            // The scene declares the volume unless `[tracker.volume]`
+            // gives its own box.
+            tracker: isac_tracker::TrackerConfig {
+                volume: isac_tracker::VolumeSettings {
+                    bounds: raw.tracker.volume.bounds.or(Some(volume)),
+                    ..raw.tracker.volume
+                },
+                ..raw.tracker
+            },
             targets,
             cpi_count,
             tracker_deprecations: Vec::new(),

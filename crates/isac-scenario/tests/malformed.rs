@@ -306,3 +306,33 @@ fn lobe_nms_needs_hann_windows_and_a_positive_margin() {
     let o = vec!["detector.nms_mode=lobe".to_string()];
     assert!(Scenario::from_toml_str(BASE, "ok.toml", &o).is_ok());
 }
+
+#[test]
+fn the_surveillance_volume_defaults_to_the_scene_and_a_declared_one_is_checked() {
+    let s = Scenario::from_toml_str(BASE, "paper-3uav-ideal.toml", &[]).unwrap();
+    let b = s.tracker.volume.bounds.expect("the scene's extent");
+    assert_eq!(
+        [b.x_min_m, b.x_max_m, b.y_min_m, b.y_max_m, b.z_max_m],
+        [
+            s.scene.x_min_m,
+            s.scene.x_max_m,
+            s.scene.y_min_m,
+            s.scene.y_max_m,
+            s.scene.z_max_m
+        ]
+    );
+    let declared = [
+        "scene.volume.x_min_m=-50",
+        "scene.volume.x_max_m=50",
+        "scene.volume.y_min_m=-40",
+        "scene.volume.y_max_m=40",
+        "scene.volume.z_max_m=90",
+    ];
+    let o: Vec<String> = declared.iter().map(|s| s.to_string()).collect();
+    let s = Scenario::from_toml_str(BASE, "v.toml", &o).unwrap();
+    assert_eq!(s.tracker.volume.bounds.map(|b| b.y_max_m), Some(40.0));
+    let mut bad = declared;
+    bad[3] = "scene.volume.y_max_m=-45";
+    expect(&bad, "scene.volume.y_max_m", "must exceed");
+    expect(&declared[..2], "scene.volume", "missing field");
+}

@@ -33,8 +33,11 @@ fn the_default_scene_keeps_14_and_5() {
         (s.detector.nms_range_bins, s.detector.nms_doppler_bins),
         (14, 5)
     );
-    // Nothing else of the default tracker moves.
-    assert_eq!(s.tracker, TrackerConfig::default());
+    // Nothing else of the default tracker moves but the volume the scene
+    // declares.
+    let mut t = s.tracker.clone();
+    assert!(t.volume.bounds.take().is_some());
+    assert_eq!(t, TrackerConfig::default());
 }
 
 #[test]

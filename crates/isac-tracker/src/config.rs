@@ -6,6 +6,7 @@
 //! The notch half-width is not a tracker setting: the tracker reads the
 //! detector's from each report (`DetectionReport::operating`).
 
+use crate::volume::VolumeSettings;
 use isac_types::FieldError;
 use serde::{Deserialize, Serialize};
 
@@ -249,6 +250,9 @@ pub struct TrackerConfig {
     /// paired on the 10 seeds of paper-3uav, its diagonal and swarm-20 it
     /// changed no identity count for the better (docs/tracker.md).
     pub unresolved_mainlobe_reach: bool,
+    /// The surveillance volume: a track whose prediction leaves it is
+    /// deleted (`[tracker.volume]`; the scenario sets its box).
+    pub volume: VolumeSettings,
 }
 
 impl TrackerConfig {
@@ -328,6 +332,7 @@ pub(crate) fn base() -> TrackerConfig {
         unresolved_range_bins: 14.0,
         unresolved_range_rate_bins: 5.0,
         unresolved_mainlobe_reach: false,
+        volume: VolumeSettings::default(),
     }
 }
 
@@ -414,6 +419,7 @@ impl TrackerConfig {
         t.confirmer.validate()?;
         FieldError::nonzero("delete_after_misses", t.delete_after_misses)?;
         t.association.validate()?;
+        t.volume.validate()?;
         if t.iterated_updates > MAX_ITERATED_UPDATES {
             return Err(FieldError::new(
                 "iterated_updates",

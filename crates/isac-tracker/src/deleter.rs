@@ -2,6 +2,7 @@
 
 use crate::confirmer::Confirmer;
 use crate::track::Track;
+use crate::volume::Exit;
 use isac_types::TrackStatus;
 
 /// How long a confirmed track may coast without a hit: the deleter's
@@ -33,10 +34,13 @@ pub trait Deleter<const N: usize>: Send + Sync {
     fn coast_limits(&self) -> CoastLimits;
 
     /// One flag per track of `tracks`: true when it is removed at `t_s`.
-    /// `confirmer` says whether a tentative track can still be confirmed.
+    /// `exits` says, per track, where its prediction left the surveillance
+    /// volume (a track that left it is always removed); `confirmer` whether
+    /// a tentative track can still be confirmed.
     fn delete_tracks(
         &self,
         tracks: &[Track<N>],
+        exits: &[Option<Exit>],
         confirmer: &dyn Confirmer<N>,
         t_s: f64,
     ) -> Vec<bool>;
@@ -126,12 +130,16 @@ impl<const N: usize> Deleter<N> for MissDeleter {
     fn delete_tracks(
         &self,
         tracks: &[Track<N>],
+        exits: &[Option<Exit>],
         confirmer: &dyn Confirmer<N>,
         t_s: f64,
     ) -> Vec<bool> {
         let mut out: Vec<bool> = tracks
             .iter()
-            .map(|t| self.expired(t, confirmer, t_s))
+            .enumerate()
+            .map(|(i, t)| {
+                exits.get(i).is_some_and(Option::is_some) || self.expired(t, confirmer, t_s)
+            })
             .collect();
         if self.duplicate_distance2 > 0.0 {
             for i in 0..tracks.len() {
@@ -160,7 +168,7 @@ mod tests {
     impl MissDeleter {
         /// Under the 3-of-5 confirmer.
         fn delete_tracks_m(&self, tracks: &[Track<4>], t_s: f64) -> Vec<bool> {
-            self.delete_tracks(tracks, &MOfN { m: 3, n: 5 }, t_s)
+            self.delete_tracks(tracks, &[], &MOfN { m: 3, n: 5 }, t_s)
         }
     }
 
@@ -233,6 +241,35 @@ mod tests {
         assert_eq!(
             d.delete_tracks_m(std::slice::from_ref(&u), 5.12),
             vec![true]
+        );
+    }
+
+    #[test]
+    fn a_track_that_left_the_volume_is_deleted_whatever_its_misses() {
+        let d = MissDeleter {
+            delete_after_misses: 5,
+            coast: CoastLimits {
+                bridge_max_s: Some(15.0),
+                blind_coast_max_s: None,
+            },
+            duplicate_distance2: 0.0,
+            existence_delete: None,
+        };
+        let mut coasting = confirmed();
+        coasting.record(false, 5);
+        let tracks = [confirmed(), coasting];
+        let c = MOfN { m: 3, n: 5 };
+        assert_eq!(
+            d.delete_tracks(&tracks, &[None, None], &c, 0.64),
+            vec![false, false]
+        );
+        assert_eq!(
+            d.delete_tracks(&tracks, &[None, Some(Exit::Box)], &c, 0.64),
+            vec![false, true]
+        );
+        assert_eq!(
+            d.delete_tracks(&tracks, &[Some(Exit::Ground), None], &c, 0.64),
+            vec![true, false]
         );
     }
 

@@ -61,6 +61,8 @@ pub struct Observations<const M: usize> {
     /// Per-detection sigmas (the sensor noise model), aligned with
     /// `measurements`; empty = the model's constant `R` for every detection.
     pub sigmas: Vec<Sigmas>,
+    /// The detector's excess-range gate `[min, max]`, m (`None` = unknown).
+    pub range_gate_m: Option<[f64; 2]>,
 }
 
 impl<const M: usize> Observations<M> {

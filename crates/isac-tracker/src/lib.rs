@@ -18,7 +18,7 @@
 //! | association | [`DataAssociator`] | [`Pda`], [`Jpda`] (exact, or belief propagation past its budget), [`Gnn`]; track-oriented MHT with N-scan pruning ([`MhtTracker`]) |
 //! | birth | [`Initiator`] | [`InhibitingInitiator`] (inversion, inhibition, ground veto, elevation escape; or existence-weighted) |
 //! | confirmation | [`Confirmer`] | [`MOfN`], [`Existence`] (JIPDA) |
-//! | death | [`Deleter`] | [`MissDeleter`] (misses, a tentative track the confirmer gives up on, coast-bridging horizon; or existence) |
+//! | death | [`Deleter`] | [`MissDeleter`] (misses, a tentative track the confirmer gives up on, coast-bridging horizon; or existence; a prediction outside the [`VolumeSettings`] surveillance volume) |
 //!
 //! [`preset`] holds the two named configurations (`tracker.preset`): the
 //! paper's and the default.
@@ -53,6 +53,7 @@ pub mod track;
 mod tracker;
 pub mod unresolved;
 pub mod updater;
+pub mod volume;
 
 pub use associate::{Association, DataAssociator, Gnn, Jpda, Pda};
 pub use bench::{bench, BenchConfig, BenchReport};
@@ -87,3 +88,4 @@ pub use track::Track;
 pub use tracker::Tracker;
 pub use unresolved::UnresolvedModel;
 pub use updater::{ExtendedKalmanUpdater, MeasurementPrediction, Updater};
+pub use volume::{Exit, VolumeBox, VolumeSettings};

@@ -17,7 +17,8 @@ use crate::state::{reduce_mixture, GaussianState};
 use crate::track::Track;
 use crate::unresolved::UnresolvedModel;
 use crate::updater::Updater;
-use isac_types::{AltitudeSource, DetectionReport, TrackRecord, TrackStatus};
+use crate::volume::{Exit, VolumeSettings};
+use isac_types::{AltitudeSource, BistaticGeometry, DetectionReport, TrackRecord, TrackStatus};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
@@ -47,8 +48,14 @@ pub struct StepCounts {
     pub born: u64,
     /// Tracks that reached confirmation.
     pub confirmed: u64,
-    /// Tracks deleted.
+    /// Tracks deleted (for every reason, the three below included).
     pub deleted: u64,
+    /// Tracks deleted because their prediction went below the ground plane.
+    pub deleted_below_ground: u64,
+    /// Tracks deleted because their prediction left the declared box.
+    pub deleted_outside_box: u64,
+    /// Tracks deleted because their prediction left the detector's range gate.
+    pub deleted_outside_range_gate: u64,
     /// JPDA clusters that exceeded the event budget (per track).
     pub inexact_associations: u64,
     /// MHT: track-CPIs whose children exceeded `tracker.mht_max_branches`
@@ -120,6 +127,7 @@ impl ReportReader {
                 report.operating.range_resolution_m,
                 report.operating.range_rate_resolution_mps,
             )),
+            range_gate_m: Some(report.operating.range_gate_m),
             nms_window_bins: report
                 .operating
                 .nms
@@ -176,8 +184,13 @@ pub struct Lifecycle<const N: usize, const M: usize, O: BistaticModel<N, M>> {
     pub confirmer: Box<dyn Confirmer<N>>,
     /// Deaths.
     pub deleter: Box<dyn Deleter<N>>,
-    /// Fingerprint, altitude, bridging and priority rules.
+    /// Fingerprint, altitude and priority rules.
     pub management: Management,
+    /// Where a track may be (the deleter removes those that leave it).
+    pub volume: VolumeSettings,
+    /// The geometry and range gate of the latest report (the volume's
+    /// range gate between reports).
+    pub last_geometry: Option<(BistaticGeometry, [f64; 2])>,
     /// Live tracks.
     pub tracks: Vec<Track<N>>,
     /// Last identifier issued (identifiers start at 1 and never repeat).
@@ -194,6 +207,7 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Lifecycle<N, M, O> 
     /// Count the report and read it: its model and observations.
     pub fn read(&mut self, report: &DetectionReport) -> (O, Observations<M>) {
         self.report_stats.reports += 1;
+        self.last_geometry = Some((report.geometry, report.operating.range_gate_m));
         let model: O = self.reader.model(report);
         let obs = self
             .reader
@@ -298,19 +312,41 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Lifecycle<N, M, O> 
             born.existence = b.existence;
             self.tracks.push(born);
         }
+        let exits: Vec<Option<Exit>> = if self.volume.delete_on_exit {
+            self.tracks
+                .iter()
+                .map(|t| self.exit(model, t, t_s))
+                .collect()
+        } else {
+            Vec::new()
+        };
         let doomed = self
             .deleter
-            .delete_tracks(&self.tracks, self.confirmer.as_ref(), t_s);
-        for (t, _) in self.tracks.iter().zip(&doomed).filter(|(_, d)| **d) {
-            // The deleter's rules (deleter.rs): a track hit this CPI can only
-            // be a duplicate; otherwise misses ended it (or, tentative, it
-            // can no longer pass M-of-N).
-            let reason = match (t.hit_last_step, t.status) {
-                (true, _) => "duplicate of an older track",
-                (false, TrackStatus::Tentative) => {
+            .delete_tracks(&self.tracks, &exits, self.confirmer.as_ref(), t_s);
+        for e in exits
+            .iter()
+            .zip(&doomed)
+            .filter_map(|(e, d)| e.filter(|_| *d))
+        {
+            match e {
+                Exit::Ground => self.counts.deleted_below_ground += 1,
+                Exit::Box => self.counts.deleted_outside_box += 1,
+                Exit::RangeGate => self.counts.deleted_outside_range_gate += 1,
+            }
+        }
+        for (i, t) in self.tracks.iter().enumerate().filter(|(i, _)| doomed[*i]) {
+            // The deleter's rules (deleter.rs): a track that left the volume;
+            // else a track hit this CPI can only be a duplicate; otherwise
+            // misses ended it (or, tentative, it can no longer pass M-of-N).
+            let reason = match (exits.get(i).copied().flatten(), t.hit_last_step, t.status) {
+                (Some(Exit::Ground), ..) => "prediction below the ground plane",
+                (Some(Exit::Box), ..) => "prediction outside the declared volume",
+                (Some(Exit::RangeGate), ..) => "prediction outside the detector's range gate",
+                (None, true, _) => "duplicate of an older track",
+                (None, false, TrackStatus::Tentative) => {
                     "tentative: misses, failed M-of-N, or existence below its threshold"
                 }
-                (false, TrackStatus::Confirmed) => {
+                (None, false, TrackStatus::Confirmed) => {
                     "confirmed: misses past the coast limit, or existence below its threshold"
                 }
             };
@@ -330,6 +366,23 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Lifecycle<N, M, O> 
         self.counts.deleted += doomed.iter().filter(|d| **d).count() as u64;
     }
 
+    /// Where track `t`'s prediction at `t_s` is outside the volume, if it is
+    /// (the range gate from the latest report).
+    fn exit(&self, model: &O, t: &Track<N>, t_s: f64) -> Option<Exit> {
+        let pred = self.predictor.predict(&t.state, t_s.max(t.state.t_s));
+        let p = model.position(&pred.mean);
+        let (_, covariance) = model.publish(&pred);
+        let gate = self
+            .last_geometry
+            .map(|(g, gate)| (g.excess_range_m(p), gate));
+        self.volume.exit(
+            p.to_array(),
+            covariance[2][2].max(0.0).sqrt(),
+            gate.map_or(0.0, |(r, _)| r),
+            gate.map(|(_, g)| g),
+        )
+    }
+
     /// Records of every live track at `t_s`: predictions read from the filter
     /// state, which is never advanced by publication. With `bridging_only`,
     /// only confirmed tracks inside the coast-bridging horizon, all flagged coasted.
@@ -343,6 +396,11 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Lifecycle<N, M, O> 
                 let inside = coast.bridged(since_hit_s)
                     || (t.blind_last_step && coast.blind_excused(since_hit_s));
                 if t.status != TrackStatus::Confirmed || !inside {
+                    continue;
+                }
+                // Between reports nothing deletes: a bridged prediction
+                // outside the volume is withheld.
+                if self.volume.delete_on_exit && self.exit(model, t, t_s).is_some() {
                     continue;
                 }
             }

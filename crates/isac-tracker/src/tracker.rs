@@ -135,6 +135,8 @@ where
                 .then_some(cfg.altitude_gate_sigmas * cfg.sigma_elevation_deg.to_radians()),
             incumbent_priority: cfg.incumbent_priority,
         },
+        volume: cfg.volume,
+        last_geometry: None,
         tracks: Vec::new(),
         last_id: 0,
         counts: StepCounts::default(),

@@ -148,6 +148,7 @@ fn pda_and_jpda_with_one_detection_pd1_no_clutter_are_the_kalman_filter() {
         nms_window_bins: None,
         resolution: None,
         sigmas: Vec::new(),
+        range_gate_m: None,
     };
     let th = hypothesiser(1.0, 0.0).hypothesise(&track(), &model(), &obs, 0.64);
     assert_eq!(th.hypotheses.len(), 2);
@@ -180,6 +181,7 @@ fn pda_weights_match_closed_form() {
         nms_window_bins: None,
         resolution: None,
         sigmas: Vec::new(),
+        range_gate_m: None,
     };
     let (pd, lambda) = (0.8, 0.01);
     let th = hypothesiser(pd, lambda).hypothesise(&track(), &model(), &obs, 0.64);
@@ -212,6 +214,7 @@ fn jpda_marginals_sum_to_one_and_match_hand_enumeration() {
         nms_window_bins: None,
         resolution: None,
         sigmas: Vec::new(),
+        range_gate_m: None,
     };
     let h = hypothesiser(0.9, 0.002);
     let ths = vec![
