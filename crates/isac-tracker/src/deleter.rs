@@ -2,15 +2,45 @@
 
 use crate::confirmer::Confirmer;
 use crate::track::Track;
+use crate::volume::Exit;
 use isac_types::TrackStatus;
+
+/// How long a confirmed track may coast without a hit: the deleter's
+/// horizons, which publication and the miss bookkeeping read too.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct CoastLimits {
+    /// Coast-bridging horizon for confirmed tracks, s (`None` = off).
+    pub bridge_max_s: Option<f64>,
+    /// Cap on coasting through the Doppler blind zone since the last hit, s
+    /// (`None` = notch model off).
+    pub blind_coast_max_s: Option<f64>,
+}
+
+impl CoastLimits {
+    /// Whether `since_hit_s` after its last hit is inside the bridging horizon.
+    pub fn bridged(&self, since_hit_s: f64) -> bool {
+        self.bridge_max_s.is_some_and(|b| since_hit_s <= b)
+    }
+
+    /// Whether `since_hit_s` after its last hit a blind miss is still excused.
+    pub fn blind_excused(&self, since_hit_s: f64) -> bool {
+        self.blind_coast_max_s.is_some_and(|c| since_hit_s <= c)
+    }
+}
 
 /// Role: decide which tracks are deleted after this CPI.
 pub trait Deleter<const N: usize>: Send + Sync {
+    /// The coasting horizons this deleter keeps confirmed tracks alive for.
+    fn coast_limits(&self) -> CoastLimits;
+
     /// One flag per track of `tracks`: true when it is removed at `t_s`.
-    /// `confirmer` says whether a tentative track can still be confirmed.
+    /// `exits` says, per track, where its prediction left the surveillance
+    /// volume (a track that left it is always removed); `confirmer` whether
+    /// a tentative track can still be confirmed.
     fn delete_tracks(
         &self,
         tracks: &[Track<N>],
+        exits: &[Option<Exit>],
         confirmer: &dyn Confirmer<N>,
         t_s: f64,
     ) -> Vec<bool>;
@@ -29,13 +59,10 @@ pub trait Deleter<const N: usize>: Send + Sync {
 pub struct MissDeleter {
     /// Consecutive missed CPIs that end a track.
     pub delete_after_misses: usize,
-    /// Coast-bridging horizon for confirmed tracks, s (`None` = off).
-    pub bridge_max_s: Option<f64>,
+    /// Coast-bridging horizon and blind-zone cap.
+    pub coast: CoastLimits,
     /// Squared distance under which two tracks are duplicates (0 = off).
     pub duplicate_distance2: f64,
-    /// Cap on coasting through the blind zone since the last hit, s
-    /// (`None` = notch model off).
-    pub blind_coast_max_s: Option<f64>,
     /// Existence model: delete a track whose existence fell below this
     /// (a confirmed one only past the coast-bridging horizon); `None` = the
     /// miss rules above.
@@ -55,6 +82,7 @@ impl MissDeleter {
                 TrackStatus::Tentative => low,
                 TrackStatus::Confirmed => {
                     low && self
+                        .coast
                         .bridge_max_s
                         .is_none_or(|b| t_s - track.last_hit_t_s > b)
                 }
@@ -66,8 +94,9 @@ impl MissDeleter {
             TrackStatus::Confirmed => {
                 let since_hit_s = t_s - track.last_hit_t_s;
                 let counted_out = track.counted_misses >= self.delete_after_misses
-                    && self.bridge_max_s.is_none_or(|b| since_hit_s > b);
+                    && self.coast.bridge_max_s.is_none_or(|b| since_hit_s > b);
                 let blind_out = self
+                    .coast
                     .blind_coast_max_s
                     .is_some_and(|c| missed_out && since_hit_s > c);
                 counted_out || blind_out
@@ -94,15 +123,23 @@ fn duplicates<const N: usize>(a: &Track<N>, b: &Track<N>, t_s: f64, gate: f64) -
 }
 
 impl<const N: usize> Deleter<N> for MissDeleter {
+    fn coast_limits(&self) -> CoastLimits {
+        self.coast
+    }
+
     fn delete_tracks(
         &self,
         tracks: &[Track<N>],
+        exits: &[Option<Exit>],
         confirmer: &dyn Confirmer<N>,
         t_s: f64,
     ) -> Vec<bool> {
         let mut out: Vec<bool> = tracks
             .iter()
-            .map(|t| self.expired(t, confirmer, t_s))
+            .enumerate()
+            .map(|(i, t)| {
+                exits.get(i).is_some_and(Option::is_some) || self.expired(t, confirmer, t_s)
+            })
             .collect();
         if self.duplicate_distance2 > 0.0 {
             for i in 0..tracks.len() {
@@ -131,7 +168,7 @@ mod tests {
     impl MissDeleter {
         /// Under the 3-of-5 confirmer.
         fn delete_tracks_m(&self, tracks: &[Track<4>], t_s: f64) -> Vec<bool> {
-            self.delete_tracks(tracks, &MOfN { m: 3, n: 5 }, t_s)
+            self.delete_tracks(tracks, &[], &MOfN { m: 3, n: 5 }, t_s)
         }
     }
 
@@ -150,9 +187,11 @@ mod tests {
     fn bridging_keeps_confirmed_track_until_horizon() {
         let d = MissDeleter {
             delete_after_misses: 5,
-            bridge_max_s: Some(8.0),
+            coast: CoastLimits {
+                bridge_max_s: Some(8.0),
+                blind_coast_max_s: None,
+            },
             duplicate_distance2: 0.0,
-            blind_coast_max_s: None,
             existence_delete: None,
         };
         let mut t = confirmed();
@@ -164,7 +203,7 @@ mod tests {
         assert_eq!(d.delete_tracks_m(one, 8.0), vec![false]);
         assert_eq!(d.delete_tracks_m(one, 8.01), vec![true]);
         let no_bridge = MissDeleter {
-            bridge_max_s: None,
+            coast: CoastLimits::default(),
             ..d
         };
         assert_eq!(no_bridge.delete_tracks_m(one, 3.2), vec![true]);
@@ -174,9 +213,11 @@ mod tests {
     fn blind_misses_coast_until_the_cap() {
         let d = MissDeleter {
             delete_after_misses: 5,
-            bridge_max_s: None,
+            coast: CoastLimits {
+                bridge_max_s: None,
+                blind_coast_max_s: Some(10.0),
+            },
             duplicate_distance2: 0.0,
-            blind_coast_max_s: Some(10.0),
             existence_delete: None,
         };
         let mut t = confirmed();
@@ -204,12 +245,40 @@ mod tests {
     }
 
     #[test]
+    fn a_track_that_left_the_volume_is_deleted_whatever_its_misses() {
+        let d = MissDeleter {
+            delete_after_misses: 5,
+            coast: CoastLimits {
+                bridge_max_s: Some(15.0),
+                blind_coast_max_s: None,
+            },
+            duplicate_distance2: 0.0,
+            existence_delete: None,
+        };
+        let mut coasting = confirmed();
+        coasting.record(false, 5);
+        let tracks = [confirmed(), coasting];
+        let c = MOfN { m: 3, n: 5 };
+        assert_eq!(
+            d.delete_tracks(&tracks, &[None, None], &c, 0.64),
+            vec![false, false]
+        );
+        assert_eq!(
+            d.delete_tracks(&tracks, &[None, Some(Exit::Box)], &c, 0.64),
+            vec![false, true]
+        );
+        assert_eq!(
+            d.delete_tracks(&tracks, &[Some(Exit::Ground), None], &c, 0.64),
+            vec![true, false]
+        );
+    }
+
+    #[test]
     fn younger_duplicate_is_deleted() {
         let d = MissDeleter {
             delete_after_misses: 5,
-            bridge_max_s: None,
+            coast: CoastLimits::default(),
             duplicate_distance2: 4.0,
-            blind_coast_max_s: None,
             existence_delete: None,
         };
         let a = confirmed();

@@ -3,8 +3,10 @@
 //!
 //! The architecture follows Stone Soup: small role traits with one verb each,
 //! composed into a [`MultiTargetTracker`] (the one verb: a report in, the
-//! published tracks out): [`SingleScanTracker`] (GNN, PDA, JPDA) or
-//! [`MhtTracker`], both built on the shared parts of [`Lifecycle`]:
+//! published tracks out). Its one implementation, [`ScanTracker`], holds the
+//! shared parts of [`Lifecycle`] and a pluggable [`ScanStep`]:
+//! [`SingleScan`] (GNN, PDA, JPDA: [`SingleScanTracker`]) or the MHT's
+//! branches ([`MhtTracks`]: [`MhtTracker`]).
 //!
 //! | role | trait | implementation here |
 //! |---|---|---|
@@ -16,7 +18,7 @@
 //! | association | [`DataAssociator`] | [`Pda`], [`Jpda`] (exact, or belief propagation past its budget), [`Gnn`]; track-oriented MHT with N-scan pruning ([`MhtTracker`]) |
 //! | birth | [`Initiator`] | [`InhibitingInitiator`] (inversion, inhibition, ground veto, elevation escape; or existence-weighted) |
 //! | confirmation | [`Confirmer`] | [`MOfN`], [`Existence`] (JIPDA) |
-//! | death | [`Deleter`] | [`MissDeleter`] (misses, a tentative track the confirmer gives up on, coast-bridging horizon; or existence) |
+//! | death | [`Deleter`] | [`MissDeleter`] (misses, a tentative track the confirmer gives up on, coast-bridging horizon; or existence; a prediction outside the [`VolumeSettings`] surveillance volume) |
 //!
 //! [`preset`] holds the two named configurations (`tracker.preset`): the
 //! paper's and the default.
@@ -51,6 +53,7 @@ pub mod track;
 mod tracker;
 pub mod unresolved;
 pub mod updater;
+pub mod volume;
 
 pub use associate::{Association, DataAssociator, Gnn, Jpda, Pda};
 pub use bench::{bench, BenchConfig, BenchReport};
@@ -62,7 +65,7 @@ pub use config::{
 };
 pub use confirmer::{Confirmer, Existence, MOfN};
 pub use cubature::CubatureKalmanUpdater;
-pub use deleter::{Deleter, MissDeleter};
+pub use deleter::{CoastLimits, Deleter, MissDeleter};
 pub use error::TrackerError;
 pub use hypothesis::{
     DistanceHypothesiser, DopplerNotch, Hypothesis, Hypothesiser, Observations, TrackHypotheses,
@@ -73,12 +76,16 @@ pub use lifecycle::{Lifecycle, ReportReader};
 pub use measurement::{
     Bistatic2d, Bistatic3d, BistaticModel, MeasurementModel, Sigmas, RANGE_RATE_ROW,
 };
-pub use mht::MhtTracker;
+pub use mht::{MhtTracker, MhtTracks};
 pub use motion::{ConstantVelocity, Predictor};
-pub use multi::{Management, MultiTargetTracker, SingleScanTracker, StepCounts, TrackerStats};
+pub use multi::{
+    Management, MultiTargetTracker, ScanOutcome, ScanStep, ScanTracker, SingleScan,
+    SingleScanTracker, StepCounts, TrackerStats,
+};
 pub use noise::SensorNoise;
 pub use state::{GaussianState, Matrix, Vector};
 pub use track::Track;
 pub use tracker::Tracker;
 pub use unresolved::UnresolvedModel;
 pub use updater::{ExtendedKalmanUpdater, MeasurementPrediction, Updater};
+pub use volume::{Exit, VolumeBox, VolumeSettings};

@@ -1,13 +1,13 @@
 //! [`Lifecycle`]: the parts and the track list every multi-target tracker
-//! shares (single-scan in [`crate::multi`], MHT in [`crate::mht`]): reading
-//! a report, folding an association into a track, confirmation, births,
-//! deletions and publication. The two trackers differ only in how they
-//! associate.
+//! shares (the [`crate::multi::ScanTracker`] holds it beside its scan step:
+//! single-scan in [`crate::multi`], MHT in [`crate::mht`]): reading a
+//! report, folding an association into a track, confirmation, births,
+//! deletions and publication.
 
 use crate::associate::Association;
 use crate::config::{AltitudeFloorDirection, TrackerConfig};
 use crate::confirmer::Confirmer;
-use crate::deleter::Deleter;
+use crate::deleter::{CoastLimits, Deleter};
 use crate::hypothesis::{Hypothesis, Hypothesiser, Observations, TrackHypotheses};
 use crate::initiator::{floor_altitude, Initiator};
 use crate::measurement::{BistaticModel, Sigmas};
@@ -17,11 +17,14 @@ use crate::state::{reduce_mixture, GaussianState};
 use crate::track::Track;
 use crate::unresolved::UnresolvedModel;
 use crate::updater::Updater;
-use isac_types::{AltitudeSource, DetectionReport, TrackRecord, TrackStatus};
+use crate::volume::{Exit, VolumeSettings};
+use isac_types::{AltitudeSource, BistaticGeometry, DetectionReport, TrackRecord, TrackStatus};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
-/// Track-management settings the composition applies itself.
+/// Track-management settings the composition applies itself (the coasting
+/// horizons are the deleter's, [`Deleter::coast_limits`]; confirmation is the
+/// confirmer's).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Management {
     /// Weight of a new SNR in the running fingerprint average.
@@ -31,13 +34,8 @@ pub struct Management {
     pub altitude_floor: Option<AltitudeFloorDirection>,
     /// Altitude gate threshold on the measured elevation, rad (`None` = off).
     pub altitude_gate_rad: Option<f64>,
-    /// Coast-bridging horizon, s (`None` = off).
-    pub bridge_max_s: Option<f64>,
     /// Tentative tracks may not use detections inside a confirmed track's gate.
     pub incumbent_priority: bool,
-    /// Blind-zone coasting cap, s (`None` = notch model off): a confirmed
-    /// track's miss in the blind zone is excused within it.
-    pub blind_coast_max_s: Option<f64>,
 }
 
 /// Counters of one tracker run (fields in the order `summary.json` writes
@@ -50,8 +48,14 @@ pub struct StepCounts {
     pub born: u64,
     /// Tracks that reached confirmation.
     pub confirmed: u64,
-    /// Tracks deleted.
+    /// Tracks deleted (for every reason, the three below included).
     pub deleted: u64,
+    /// Tracks deleted because their prediction went below the ground plane.
+    pub deleted_below_ground: u64,
+    /// Tracks deleted because their prediction left the declared box.
+    pub deleted_outside_box: u64,
+    /// Tracks deleted because their prediction left the detector's range gate.
+    pub deleted_outside_range_gate: u64,
     /// JPDA clusters that exceeded the event budget (per track).
     pub inexact_associations: u64,
     /// MHT: track-CPIs whose children exceeded `tracker.mht_max_branches`
@@ -123,6 +127,7 @@ impl ReportReader {
                 report.operating.range_resolution_m,
                 report.operating.range_rate_resolution_mps,
             )),
+            range_gate_m: Some(report.operating.range_gate_m),
             nms_window_bins: report
                 .operating
                 .nms
@@ -179,8 +184,13 @@ pub struct Lifecycle<const N: usize, const M: usize, O: BistaticModel<N, M>> {
     pub confirmer: Box<dyn Confirmer<N>>,
     /// Deaths.
     pub deleter: Box<dyn Deleter<N>>,
-    /// Fingerprint, altitude, bridging and priority rules.
+    /// Fingerprint, altitude and priority rules.
     pub management: Management,
+    /// Where a track may be (the deleter removes those that leave it).
+    pub volume: VolumeSettings,
+    /// The geometry and range gate of the latest report (the volume's
+    /// range gate between reports).
+    pub last_geometry: Option<(BistaticGeometry, [f64; 2])>,
     /// Live tracks.
     pub tracks: Vec<Track<N>>,
     /// Last identifier issued (identifiers start at 1 and never repeat).
@@ -197,6 +207,7 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Lifecycle<N, M, O> 
     /// Count the report and read it: its model and observations.
     pub fn read(&mut self, report: &DetectionReport) -> (O, Observations<M>) {
         self.report_stats.reports += 1;
+        self.last_geometry = Some((report.geometry, report.operating.range_gate_m));
         let model: O = self.reader.model(report);
         let obs = self
             .reader
@@ -228,6 +239,50 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Lifecycle<N, M, O> 
         }
     }
 
+    /// Fold association `a` over hypotheses `th` into track `i` (see
+    /// [`absorb`]) and count what it changed.
+    pub(crate) fn fold(
+        &mut self,
+        i: usize,
+        th: &TrackHypotheses<N, M>,
+        a: &Association,
+        model: &O,
+        obs: &Observations<M>,
+        t_s: f64,
+    ) {
+        let parts = FoldParts {
+            updater: self.updater.as_ref(),
+            management: &self.management,
+            confirmer: self.confirmer.as_ref(),
+            coast: self.deleter.coast_limits(),
+        };
+        let track = &mut self.tracks[i];
+        let was = track.status;
+        absorb(track, th, a, model, obs, parts);
+        if was != track.status {
+            self.counts.confirmed += 1;
+            tracing::debug!(
+                t_s,
+                track = track.id,
+                age_cpis = track.age_cpis,
+                "track confirmed"
+            );
+        }
+        if !track.hit_last_step {
+            tracing::debug!(
+                t_s,
+                track = track.id,
+                status = track.status.as_str(),
+                misses = track.consecutive_misses,
+                blind = track.blind_last_step,
+                "track coasted"
+            );
+        }
+        self.counts.not_positive_definite += u64::from(th.measurement_prediction.is_none());
+        self.counts.inexact_associations += u64::from(!a.exact);
+        self.counts.blind_misses += u64::from(track.blind_last_step);
+    }
+
     /// Births from what the tracks left unexplained, then deletions.
     pub(crate) fn birth_and_death(
         &mut self,
@@ -257,19 +312,41 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Lifecycle<N, M, O> 
             born.existence = b.existence;
             self.tracks.push(born);
         }
+        let exits: Vec<Option<Exit>> = if self.volume.delete_on_exit {
+            self.tracks
+                .iter()
+                .map(|t| self.exit(model, t, t_s))
+                .collect()
+        } else {
+            Vec::new()
+        };
         let doomed = self
             .deleter
-            .delete_tracks(&self.tracks, self.confirmer.as_ref(), t_s);
-        for (t, _) in self.tracks.iter().zip(&doomed).filter(|(_, d)| **d) {
-            // The deleter's rules (deleter.rs): a track hit this CPI can only
-            // be a duplicate; otherwise misses ended it (or, tentative, it
-            // can no longer pass M-of-N).
-            let reason = match (t.hit_last_step, t.status) {
-                (true, _) => "duplicate of an older track",
-                (false, TrackStatus::Tentative) => {
+            .delete_tracks(&self.tracks, &exits, self.confirmer.as_ref(), t_s);
+        for e in exits
+            .iter()
+            .zip(&doomed)
+            .filter_map(|(e, d)| e.filter(|_| *d))
+        {
+            match e {
+                Exit::Ground => self.counts.deleted_below_ground += 1,
+                Exit::Box => self.counts.deleted_outside_box += 1,
+                Exit::RangeGate => self.counts.deleted_outside_range_gate += 1,
+            }
+        }
+        for (i, t) in self.tracks.iter().enumerate().filter(|(i, _)| doomed[*i]) {
+            // The deleter's rules (deleter.rs): a track that left the volume;
+            // else a track hit this CPI can only be a duplicate; otherwise
+            // misses ended it (or, tentative, it can no longer pass M-of-N).
+            let reason = match (exits.get(i).copied().flatten(), t.hit_last_step, t.status) {
+                (Some(Exit::Ground), ..) => "prediction below the ground plane",
+                (Some(Exit::Box), ..) => "prediction outside the declared volume",
+                (Some(Exit::RangeGate), ..) => "prediction outside the detector's range gate",
+                (None, true, _) => "duplicate of an older track",
+                (None, false, TrackStatus::Tentative) => {
                     "tentative: misses, failed M-of-N, or existence below its threshold"
                 }
-                (false, TrackStatus::Confirmed) => {
+                (None, false, TrackStatus::Confirmed) => {
                     "confirmed: misses past the coast limit, or existence below its threshold"
                 }
             };
@@ -289,26 +366,41 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Lifecycle<N, M, O> 
         self.counts.deleted += doomed.iter().filter(|d| **d).count() as u64;
     }
 
+    /// Where track `t`'s prediction at `t_s` is outside the volume, if it is
+    /// (the range gate from the latest report).
+    fn exit(&self, model: &O, t: &Track<N>, t_s: f64) -> Option<Exit> {
+        let pred = self.predictor.predict(&t.state, t_s.max(t.state.t_s));
+        let p = model.position(&pred.mean);
+        let (_, covariance) = model.publish(&pred);
+        let gate = self
+            .last_geometry
+            .map(|(g, gate)| (g.excess_range_m(p), gate));
+        self.volume.exit(
+            p.to_array(),
+            covariance[2][2].max(0.0).sqrt(),
+            gate.map_or(0.0, |(r, _)| r),
+            gate.map(|(_, g)| g),
+        )
+    }
+
     /// Records of every live track at `t_s`: predictions read from the filter
     /// state, which is never advanced by publication. With `bridging_only`,
     /// only confirmed tracks inside the coast-bridging horizon, all flagged coasted.
     pub fn publish(&self, model: &O, t_s: f64, bridging_only: bool) -> Vec<TrackRecord> {
         let mut out = Vec::with_capacity(self.tracks.len());
+        let coast = self.deleter.coast_limits();
         for t in &self.tracks {
             let coasted = bridging_only || !t.hit_last_step;
             if bridging_only {
                 let since_hit_s = t_s - t.last_hit_t_s;
-                let bridged = self
-                    .management
-                    .bridge_max_s
-                    .is_some_and(|b| since_hit_s <= b);
-                let blind = t.blind_last_step
-                    && self
-                        .management
-                        .blind_coast_max_s
-                        .is_some_and(|c| since_hit_s <= c);
-                let inside = bridged || blind;
+                let inside = coast.bridged(since_hit_s)
+                    || (t.blind_last_step && coast.blind_excused(since_hit_s));
                 if t.status != TrackStatus::Confirmed || !inside {
+                    continue;
+                }
+                // Between reports nothing deletes: a bridged prediction
+                // outside the volume is withheld.
+                if self.volume.delete_on_exit && self.exit(model, t, t_s).is_some() {
                     continue;
                 }
             }
@@ -363,10 +455,11 @@ pub(crate) fn yield_to_confirmed<const N: usize, const M: usize>(
 
 /// The parts [`absorb`] folds with.
 #[derive(Clone, Copy)]
-pub(crate) struct FoldParts<'a, const N: usize, const M: usize> {
+struct FoldParts<'a, const N: usize, const M: usize> {
     pub updater: &'a dyn Updater<N, M>,
     pub management: &'a Management,
     pub confirmer: &'a dyn Confirmer<N>,
+    pub coast: CoastLimits,
 }
 
 /// Fold one association into a track: the weighted mixture of the missed
@@ -374,7 +467,7 @@ pub(crate) struct FoldParts<'a, const N: usize, const M: usize> {
 /// Gaussian. With no detection weight the posterior is left untouched. A
 /// confirmed track's miss while blind (and within the blind-coast cap) is
 /// recorded as excused; the confirmer then decides the status.
-pub(crate) fn absorb<const N: usize, const M: usize, O: BistaticModel<N, M>>(
+fn absorb<const N: usize, const M: usize, O: BistaticModel<N, M>>(
     track: &mut Track<N>,
     th: &TrackHypotheses<N, M>,
     a: &Association,
@@ -386,6 +479,7 @@ pub(crate) fn absorb<const N: usize, const M: usize, O: BistaticModel<N, M>>(
         updater,
         management: mgmt,
         confirmer,
+        coast,
     } = parts;
     let mut components: Vec<(f64, GaussianState<N>)> = Vec::with_capacity(th.hypotheses.len());
     let mut detected = 0.0;
@@ -432,9 +526,7 @@ pub(crate) fn absorb<const N: usize, const M: usize, O: BistaticModel<N, M>>(
     }
     let excused = th.blind
         && track.status == TrackStatus::Confirmed
-        && mgmt
-            .blind_coast_max_s
-            .is_some_and(|c| th.prediction.t_s - track.last_hit_t_s <= c);
+        && coast.blind_excused(th.prediction.t_s - track.last_hit_t_s);
     track.record_outcome(hit, excused, confirmer.window_cpis());
     confirmer.confirm(
         track,
