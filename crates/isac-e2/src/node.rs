@@ -332,6 +332,7 @@ impl NodeTask {
     async fn session(&mut self, conn: &mut Conn) -> Ended {
         // E2 Setup.
         self.transaction = self.transaction.wrapping_add(1);
+        let (request_part, response_part) = smsens::component_configuration();
         let setup = E2apPdu::E2SetupRequest(E2SetupRequest {
             transaction_id: self.transaction,
             node_id: self.cfg.node_id,
@@ -346,8 +347,8 @@ impl NodeTask {
                 component_id: ComponentId::Ng {
                     amf_name: "isac-uav-amf".into(),
                 },
-                request_part: Vec::new(),
-                response_part: Vec::new(),
+                request_part,
+                response_part,
             }],
         });
         if let Err(e) = self.send(conn, &setup).await {

@@ -6,7 +6,7 @@
 //!
 //! Each record carries the IPv4 source and destination of the PDU
 //! (exported-PDU tags 20 / 21; IPv6 peers are written as 0.0.0.0), then
-//! the PDU octets.
+//! the PDU octets. [`read`] reads such a file back (`isac e2 dump`).
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -93,4 +93,115 @@ impl PcapWriter {
             tracing::warn!(error = %e, "e2.pcap: write failed");
         }
     }
+}
+
+/// One record of an `e2.pcap`: when, between which IPv4 peers, which PDU.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct PcapRecord {
+    /// Capture time, seconds and microseconds since the Unix epoch.
+    pub time: (u32, u32),
+    /// Source address (the exported-PDU tags carry no port).
+    pub src: Ipv4Addr,
+    /// Destination address.
+    pub dst: Ipv4Addr,
+    /// The E2AP PDU octets.
+    pub pdu: Vec<u8>,
+}
+
+/// A malformed pcap file: what is wrong at which byte offset.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("pcap byte {offset}: {what}")]
+pub struct PcapError {
+    /// Byte offset in the file.
+    pub offset: usize,
+    /// What is wrong there.
+    pub what: String,
+}
+
+fn le32(b: &[u8], at: usize) -> Result<u32, PcapError> {
+    b.get(at..at + 4)
+        .map(|x| u32::from_le_bytes([x[0], x[1], x[2], x[3]]))
+        .ok_or_else(|| PcapError {
+            offset: at,
+            what: "file ends inside a header".into(),
+        })
+}
+
+/// Parse an `e2.pcap` as [`PcapWriter`] writes it (little-endian pcap,
+/// link type 252, exported-PDU tags then the PDU).
+///
+/// # Errors
+/// A [`PcapError`] naming the byte offset of the first thing that is not
+/// such a file: the magic, the link type, a record running past the end, a
+/// tag list without its end tag, or a dissector other than `e2ap`.
+pub fn parse(b: &[u8]) -> Result<Vec<PcapRecord>, PcapError> {
+    let err = |offset, what: &str| PcapError {
+        offset,
+        what: what.to_string(),
+    };
+    if le32(b, 0)? != 0xa1b2_c3d4 {
+        return Err(err(0, "not a little-endian microsecond pcap (magic)"));
+    }
+    if le32(b, 20)? != LINKTYPE_WIRESHARK_UPPER_PDU {
+        return Err(err(20, "link type is not 252 (Wireshark exported PDU)"));
+    }
+    let mut out = Vec::new();
+    let mut at = 24;
+    while at < b.len() {
+        let (sec, usec, len) = (le32(b, at)?, le32(b, at + 4)?, le32(b, at + 8)? as usize);
+        let start = at + 16;
+        let rec = b
+            .get(start..start.saturating_add(len))
+            .ok_or_else(|| err(at + 8, "record length runs past the end of the file"))?;
+        let (mut src, mut dst, mut name_ok) = (Ipv4Addr::UNSPECIFIED, Ipv4Addr::UNSPECIFIED, false);
+        let mut p = 0;
+        loop {
+            let Some(h) = rec.get(p..p + 4) else {
+                return Err(err(start + p, "exported-PDU tags end without an end tag"));
+            };
+            let (tag, n) = (
+                u16::from_be_bytes([h[0], h[1]]),
+                u16::from_be_bytes([h[2], h[3]]) as usize,
+            );
+            p += 4;
+            if tag == TAG_END_OF_OPT {
+                break;
+            }
+            let v = rec
+                .get(p..p + n)
+                .ok_or_else(|| err(start + p, "an exported-PDU tag runs past its record"))?;
+            match (tag, n) {
+                (TAG_DISSECTOR_NAME, _) => {
+                    if v.split(|c| *c == 0).next() != Some(b"e2ap".as_slice()) {
+                        return Err(err(start + p, "dissector name is not e2ap"));
+                    }
+                    name_ok = true;
+                }
+                (TAG_IPV4_SRC, 4) => src = Ipv4Addr::new(v[0], v[1], v[2], v[3]),
+                (TAG_IPV4_DST, 4) => dst = Ipv4Addr::new(v[0], v[1], v[2], v[3]),
+                _ => {}
+            }
+            p += n.div_ceil(4) * 4;
+        }
+        if !name_ok {
+            return Err(err(start, "record without the e2ap dissector name"));
+        }
+        out.push(PcapRecord {
+            time: (sec, usec),
+            src,
+            dst,
+            pdu: rec.get(p..).unwrap_or_default().to_vec(),
+        });
+        at = start + len;
+    }
+    Ok(out)
+}
+
+/// Read and [`parse`] `path`.
+///
+/// # Errors
+/// The file's I/O error, or its [`PcapError`] as `InvalidData`.
+pub fn read(path: &Path) -> std::io::Result<Vec<PcapRecord>> {
+    let b = std::fs::read(path)?;
+    parse(&b).map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))
 }

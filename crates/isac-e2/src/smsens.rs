@@ -255,6 +255,19 @@ impl RanFunctionDefinition {
     }
 }
 
+/// The E2nodeComponentConfiguration the node reports in E2 Setup for its
+/// sensing component, as (request part, response part): the SM-SENS RAN
+/// function definition it offers, and the action definition it applies to
+/// a subscription that carries none (report style 1, no cap). Both are
+/// SM-SENS encodings, so a reader of the capture can decode them; both are
+/// non-empty, as FlexRIC's decoder requires.
+pub fn component_configuration() -> (Vec<u8>, Vec<u8>) {
+    (
+        RanFunctionDefinition::default().encode(),
+        ActionDefinition::default().encode(),
+    )
+}
+
 /// E2SM-SENS-EventTriggerDefinition: CHOICE { everyCpi NULL, ... }.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum EventTrigger {

@@ -21,6 +21,11 @@
 //! SEQUENCEs are skipped; extension values of CHOICEs and ENUMERATEDs and
 //! the non-gNB E2 node types are refused.
 //!
+//! [`E2apPdu::decode_strict`] with [`Strictness::FlexRic`] also refuses,
+//! naming the IE, what FlexRIC's v2.03 decoder asserts beyond the ASN.1
+//! (non-empty strings, IE positions and criticalities, id ranges; see
+//! `docs/e2-interop.md`).
+//!
 //! With the `testkit` feature, `E2apPdu::to_pyval` renders a PDU in the
 //! shape of pycrate's `get_val()` (tuples as arrays, octets as `"hex:.."`
 //! strings), for the cross-implementation tests.
@@ -30,8 +35,13 @@ mod encode;
 mod ies;
 #[cfg(feature = "testkit")]
 mod pyval;
+mod strict;
 
 pub use ies::*;
+pub use strict::{
+    check_flexric, StrictDecodeError, StrictError, Strictness, FLEXRIC_MAX_RAN_FUNCTION_ID,
+    FLEXRIC_RECV_BUFFER,
+};
 
 /// Procedure codes (E2AP-Constants).
 pub mod proc_code {
