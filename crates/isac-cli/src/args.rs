@@ -43,19 +43,12 @@ impl From<LinksArg> for isac_pipeline::live::Links {
 /// `--e2-transport`: the E2 endpoints' transport.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum TransportArg {
+    /// SCTP where the kernel offers it, else the TCP framing (said in one line).
+    Auto,
     /// TCP with a non-standard 4-byte length framing.
     Tcp,
-    /// SCTP, the standard (where the kernel has it).
+    /// SCTP, the standard (an error where the kernel lacks it).
     Sctp,
-}
-
-impl From<TransportArg> for isac_e2::Transport {
-    fn from(a: TransportArg) -> Self {
-        match a {
-            TransportArg::Tcp => isac_e2::Transport::Tcp,
-            TransportArg::Sctp => isac_e2::Transport::Sctp,
-        }
-    }
 }
 
 /// `--c2`: `embedded`, `none` or HOST:PORT.

@@ -3,7 +3,9 @@
 //! terminates E2 on the RIC side for SM-SENS, subscribes, tracks and writes
 //! the tracks.
 
+use crate::args::TransportArg;
 use anyhow::{bail, Result};
+use isac_e2::Transport;
 use isac_pipeline::engine::{
     Chain, ChainError, CpiSink, Discard, Link, Quiet, RestartingCounters, Sensing, Source,
     TrackStage, TrackerCounters, Tracking,
@@ -13,23 +15,51 @@ use isac_types::{DetectionReport, TrackSet};
 use std::net::SocketAddr;
 use std::path::PathBuf;
 
+/// The transport `arg` asks for on this machine. `auto` probes the kernel
+/// for SCTP and, where it has none, says in one line on stderr that it
+/// falls back to the TCP framing and why; an explicit `sctp` without the
+/// kernel's SCTP is an error saying so.
+pub fn select_transport(arg: TransportArg, who: &str) -> Result<Transport> {
+    let probe = isac_e2::transport::sctp_available();
+    Ok(match (arg, probe) {
+        (TransportArg::Tcp, _) => Transport::Tcp,
+        (TransportArg::Sctp | TransportArg::Auto, Ok(())) => Transport::Sctp,
+        (TransportArg::Sctp, Err(e)) => bail!(
+            "--e2-transport sctp: this kernel offers no SCTP sockets ({e}); load its sctp module or use --e2-transport tcp (non-standard framing)"
+        ),
+        (TransportArg::Auto, Err(e)) => {
+            eprintln!(
+                "{who}: E2 over TCP with a 4-byte length framing (non-standard; no stock RIC speaks it): this kernel offers no SCTP sockets ({e})"
+            );
+            Transport::Tcp
+        }
+    })
+}
+
 /// `isac gnb`: sense the scenario CPI by CPI and report each over E2.
 pub fn gnb(
     scenario: String,
     set: Vec<String>,
     seed: u64,
     ric: SocketAddr,
-    e2_transport: crate::args::TransportArg,
+    e2_transport: TransportArg,
     pcap: Option<PathBuf>,
 ) -> Result<()> {
     let (s, _) = isac_pipeline::run::load(&scenario, &set)?;
     let sensing = Sensing::new(&s, seed)?;
     let cfg = isac_e2::NodeConfig {
-        transport: e2_transport.into(),
+        transport: select_transport(e2_transport, "isac gnb")?,
         pcap,
         ..isac_e2::NodeConfig::default()
     };
+    let wait_s = cfg.startup_wait.as_secs_f64();
     let (node, stats) = isac_e2::E2Node::connect(ric, cfg)?;
+    if !node.is_subscribed() {
+        eprintln!(
+            "isac gnb: warning: no subscription from the RIC at {ric} within {wait_s} s (setups so far: {}); CPIs sensed before one are lost, and the run fails if no E2 setup ever succeeds",
+            stats.snapshot().setups
+        );
+    }
     tracing::info!(%ric, cpis = s.cpi_count, "gnb start");
     let mut chain = Chain::new(Source::Sensing(Box::new(sensing)));
     chain.scenario = Some(&s);
@@ -109,7 +139,7 @@ pub fn xapp(
     scenario: Option<String>,
     set: Vec<String>,
     out: PathBuf,
-    e2_transport: crate::args::TransportArg,
+    e2_transport: TransportArg,
 ) -> Result<()> {
     let tracker_cfg = match &scenario {
         Some(f) => isac_pipeline::run::load(f, &set)?.0.tracker,
@@ -125,7 +155,7 @@ pub fn xapp(
     // Refused now if it cannot take files, not after the work.
     isac_record::prepare_out_dir(&out)?;
     let cfg = isac_e2::XAppConfig {
-        transport: e2_transport.into(),
+        transport: select_transport(e2_transport, "isac xapp")?,
         pcap: Some(out.join(isac_record::RunFile::E2Pcap.name())),
         ..isac_e2::XAppConfig::default()
     };

@@ -6,6 +6,7 @@ mod bench_cmd;
 mod c2_cmd;
 mod design_cmd;
 mod e2_cmd;
+mod e2_dump;
 mod eval_cmd;
 mod live_cmd;
 mod plot_cmd;
@@ -105,6 +106,8 @@ enum Command {
     Plot(plot_cmd::PlotArgs),
     /// List the reference scenarios embedded in the binary, or `show NAME`.
     Scenarios(scenarios_cmd::ScenariosArgs),
+    /// E2 tools: `isac e2 dump FILE.pcap` prints every PDU of a capture decoded.
+    E2(e2_dump::E2Args),
     /// The sensing E2 node: channel + PHY, one SM-SENS RIC indication per CPI
     /// to a RIC or xApp (reconnects with backoff, re-runs setup).
     Gnb {
@@ -113,9 +116,10 @@ enum Command {
         /// Address of the RIC / xApp, e.g. 127.0.0.1:36421.
         #[arg(long)]
         ric: SocketAddr,
-        /// `sctp` (the standard, where the kernel has it) or `tcp`
-        /// (non-standard 4-byte length framing).
-        #[arg(long, value_enum, default_value_t = args::TransportArg::Tcp)]
+        /// `auto` (SCTP where the kernel offers it, else `tcp`, said in one
+        /// line), `sctp` (the standard) or `tcp` (non-standard 4-byte length
+        /// framing).
+        #[arg(long, value_enum, default_value_t = args::TransportArg::Auto)]
         e2_transport: args::TransportArg,
         /// Write every E2AP PDU of the node to this pcap.
         #[arg(long)]
@@ -139,8 +143,9 @@ enum Command {
         /// Output directory.
         #[arg(long, default_value = "runs/xapp")]
         out: PathBuf,
-        /// `sctp` or `tcp` (non-standard framing).
-        #[arg(long, value_enum, default_value_t = args::TransportArg::Tcp)]
+        /// `auto` (SCTP where the kernel offers it, else `tcp`), `sctp` or
+        /// `tcp` (non-standard framing).
+        #[arg(long, value_enum, default_value_t = args::TransportArg::Auto)]
         e2_transport: args::TransportArg,
         /// Override any scenario key (with --scenario).
         #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -419,6 +424,7 @@ fn run(cmd: Command) -> Result<()> {
         Command::View(a) => view_cmd::view(a),
         Command::Plot(a) => plot_cmd::plot(a),
         Command::Scenarios(a) => scenarios_cmd::scenarios(a),
+        Command::E2(a) => e2_dump::e2(a),
         Command::Gnb {
             scenario,
             ric,
