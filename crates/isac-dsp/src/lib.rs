@@ -20,12 +20,15 @@
 //! | [`localmax`] | local-maximum NMS (a crossing survives only if nothing in its window is larger) |
 //! | [`slowtime`] | slow-time low-pass of a deflation direction (no deflation ghost) |
 //! | [`angle`] | interferometric azimuth / elevation on a planar array |
+//! | [`arrayfit`] | several plane waves in one array snapshot (alternating-projection ML, order test) |
+//! | [`response`] | a windowed point echo's range x Doppler response (successive cancellation) |
 //! | [`interp`] | sub-bin peak interpolation |
 //! | [`sync`] | per-occasion timing / common-phase estimation against a reference |
 //! | [`simd`] | run-time choice of an AVX2 build of a hot loop (same bits as the baseline) |
 #![deny(missing_docs)]
 
 pub mod angle;
+pub mod arrayfit;
 pub mod cfar;
 pub mod cplx;
 pub mod deflate;
@@ -34,6 +37,7 @@ pub mod interp;
 pub mod localmax;
 pub mod nms;
 pub mod rankbound;
+pub mod response;
 pub mod simd;
 pub mod slowtime;
 pub mod sync;
