@@ -235,7 +235,9 @@ impl ArrayFitter {
             if n == 1 {
                 vec![0.0]
             } else {
-                (0..n).map(|i| -1.0 + 2.0 * i as f64 / (n - 1) as f64).collect()
+                (0..n)
+                    .map(|i| -1.0 + 2.0 * i as f64 / (n - 1) as f64)
+                    .collect()
             }
         };
         let (au, av) = (axis(nu), axis(nv));
@@ -384,12 +386,7 @@ impl ArrayFitter {
 
     /// Fit exactly `k` sources (OMP start from `start`, then alternating
     /// projection); returns directions, amplitudes and the residual.
-    fn fit_order(
-        &self,
-        x: &[Complex64],
-        start: &[(f64, f64)],
-        k: usize,
-    ) -> (Vec<Source>, f64) {
+    fn fit_order(&self, x: &[Complex64], start: &[(f64, f64)], k: usize) -> (Vec<Source>, f64) {
         let mut dirs: Vec<(f64, f64)> = start.to_vec();
         while dirs.len() < k {
             let d = self.place(x, &dirs);
@@ -428,6 +425,29 @@ impl ArrayFitter {
         (sources, norm_sqr(&r))
     }
 
+    /// Least-squares amplitudes of snapshot `x` on the fixed directions `dirs`.
+    ///
+    /// # Panics
+    /// If `x.len()` is not the array's port count.
+    pub fn amplitudes(&self, dirs: &[(f64, f64)], x: &[Complex32]) -> Vec<Complex64> {
+        assert_eq!(
+            x.len(),
+            self.ports(),
+            "ArrayFitter::amplitudes: snapshot length"
+        );
+        let x: Vec<Complex64> = x
+            .iter()
+            .map(|z| Complex64::new(z.re as f64, z.im as f64))
+            .collect();
+        let a: Vec<Vec<Complex64>> = dirs.iter().map(|&(u, v)| self.steer(u, v)).collect();
+        amplitudes(&a, &x)
+    }
+
+    /// The steering vector `a(u, v)` of this array.
+    pub fn steering_vector(&self, u: f64, v: f64) -> Vec<Complex64> {
+        self.steer(u, v)
+    }
+
     /// Fit one snapshot (`ports` values) with the order test `test`
     /// (module doc); at most `max_sources` (1 ..= [`MAX_SOURCES`]) sources.
     ///
@@ -456,7 +476,8 @@ impl ArrayFitter {
                 .map(|s| ports * s.amplitude.norm_sqr())
                 .fold(f64::INFINITY, f64::min);
             let explained = best_r - next_r;
-            if weakest < test.min_source_power || explained < self.step_quantile * test.noise_per_port
+            if weakest < test.min_source_power
+                || explained < self.step_quantile * test.noise_per_port
             {
                 break;
             }

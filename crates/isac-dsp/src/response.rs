@@ -129,7 +129,10 @@ mod tests {
             .enumerate()
             .map(|(k, &wk)| Complex64::from_polar(wk as f64, x * (k as f64 - c)))
             .sum();
-        assert!(s.im.abs() < 1e-3 * s.norm().max(1.0), "centred kernel is real");
+        assert!(
+            s.im.abs() < 1e-3 * s.norm().max(1.0),
+            "centred kernel is real"
+        );
         s.re
     }
 
@@ -141,7 +144,10 @@ mod tests {
                     let x = -3.0 + 6.0 * i as f64 / 199.0;
                     let got = cosine_sum_kernel(window_coefficients(window), len, x);
                     let want = direct(window, len, x);
-                    assert!((got - want).abs() < 1e-3, "{window:?} {len} {x}: {got} vs {want}");
+                    assert!(
+                        (got - want).abs() < 1e-3,
+                        "{window:?} {len} {x}: {got} vs {want}"
+                    );
                 }
                 let at0 = cosine_sum_kernel(window_coefficients(window), len, 0.0);
                 assert!((at0 - direct(window, len, 0.0)).abs() < 1e-3);

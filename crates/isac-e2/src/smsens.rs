@@ -639,6 +639,7 @@ impl IndicationMessage {
                     power_db: f[5],
                     range_bin,
                     doppler_bin,
+                    resolution: None,
                 });
             }
             let crc = crc_r(r, ext, "DetectionsPart")?;

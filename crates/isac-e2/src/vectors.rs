@@ -35,6 +35,7 @@ pub fn sample_report(sequence: u64, n: usize) -> DetectionReport {
             power_db: -40.0 + x / 7.0,
             range_bin: 10 + k as u32,
             doppler_bin: (64 + k as u32) % 128,
+            resolution: None,
         });
     }
     r

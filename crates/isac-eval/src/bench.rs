@@ -106,6 +106,7 @@ pub fn synthetic_run(
                     power_db: 0.0,
                     range_bin: 0,
                     doppler_bin: 0,
+                    resolution: None,
                 }
             })
             .collect();

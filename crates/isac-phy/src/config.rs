@@ -21,6 +21,30 @@ pub enum CapacityMode {
 /// it in their operating data, so the type is `isac_types`'.
 pub use isac_types::NmsMode;
 
+/// How the detector turns CFAR crossings into detections (`detector.resolve`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ResolveMode {
+    /// One detection per NMS survivor, one interferometric angle each (the default).
+    #[default]
+    LocalMax,
+    /// Per NMS survivor, an array fit of 1 to 3 sources (model order by a
+    /// residual test against the cell's noise): one detection per source.
+    Angle,
+    /// Successive cancellation: the strongest remaining crossing is fitted
+    /// as in `angle`, each source's full range x Doppler response is
+    /// subtracted from the cube, and the crossings are looked at again.
+    Clean,
+}
+
+impl ResolveMode {
+    /// True for the default (kept out of serialized settings, so outputs of
+    /// the default are unchanged).
+    pub fn is_local_max(&self) -> bool {
+        *self == ResolveMode::LocalMax
+    }
+}
+
 /// Taper applied before a transform.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -76,6 +100,9 @@ pub struct DetectorConfig {
     pub nms_doppler_bins: usize,
     /// NMS rule: `local-max` (default), `greedy` or `lobe`.
     pub nms_mode: NmsMode,
+    /// Resolution rule: `local-max` (default), `angle` or `clean`.
+    #[serde(skip_serializing_if = "ResolveMode::is_local_max")]
+    pub resolve: ResolveMode,
     /// `lobe` NMS: how far above a stronger echo's predicted response (dB) a
     /// peak must stand to be reported as a second echo.
     pub nms_lobe_margin_db: f64,
@@ -131,6 +158,7 @@ impl Default for DetectorConfig {
             nms_range_bins: 14,
             nms_doppler_bins: 5,
             nms_mode: NmsMode::LocalMax,
+            resolve: ResolveMode::LocalMax,
             nms_lobe_margin_db: 3.0,
             deflation_lowpass: true,
             capacity_mode: CapacityMode::Adaptive,

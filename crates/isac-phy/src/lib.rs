@@ -31,12 +31,13 @@ pub mod config;
 mod error;
 mod process;
 pub mod rdmap;
+mod resolve;
 mod settings;
 mod stage;
 pub mod testsignal;
 
 pub use bench::{bench, bench_frame, PhyBench};
-pub use config::{CapacityMode, DetectorConfig, NmsMode, WindowKind};
+pub use config::{CapacityMode, DetectorConfig, NmsMode, ResolveMode, WindowKind};
 pub use error::PhyError;
 pub use rdmap::RdMap;
 pub use settings::PhySettings;

@@ -4,6 +4,7 @@
 //! returned report's detection list is new, and [`PhyStage::process_into`]
 //! reuses that too).
 
+use crate::config::ResolveMode;
 use crate::error::PhyError;
 use crate::stage::{signed_bin, NmsRule, PartTimes, PhyStage};
 use isac_dsp::angle::interferometric_angles;
@@ -191,7 +192,9 @@ impl PhyStage {
             cols: m as u32,
         };
         let (cells, range, doppler) = (&self.crossers, self.nms_range, self.nms_doppler);
+        let mode = self.resolver.as_ref().map(|r| r.mode);
         match &self.nms {
+            _ if mode == Some(ResolveMode::Clean) => {}
             NmsRule::Lobe(rule) => {
                 localmax::suppress_lobe(cells, &map, range, doppler, rule, &mut self.kept);
             }
@@ -203,10 +206,21 @@ impl PhyStage {
             }
         }
         report.detections.clear();
-        for i in 0..self.kept.len() {
-            let cell = self.kept[i];
-            if let Some(det) = self.estimate(cell.row as usize, cell.col as usize, direct_bin) {
-                report.detections.push(det);
+        match mode {
+            Some(ResolveMode::Clean) => {
+                let most = 3 * self.crossers.len();
+                self.resolve_clean(direct_bin, most, &mut report.detections);
+            }
+            Some(ResolveMode::Angle) => self.resolve_kept(direct_bin, &mut report.detections),
+            _ => {
+                for i in 0..self.kept.len() {
+                    let cell = self.kept[i];
+                    if let Some(det) =
+                        self.estimate(cell.row as usize, cell.col as usize, direct_bin)
+                    {
+                        report.detections.push(det);
+                    }
+                }
             }
         }
         let mut dropped_report = 0;
@@ -343,6 +357,7 @@ impl PhyStage {
             power_db: 10.0 * (p0 as f64).log10(),
             range_bin: abs_bin.rem_euclid(self.range_size as i64) as u32,
             doppler_bin: row as u32,
+            resolution: None,
         })
     }
 }

@@ -133,6 +133,8 @@ pub struct PhyStage {
     pub(crate) notch_mps: f64,
     pub(crate) map_start: i64,
     pub(crate) last: CpiStats,
+    /// The array-resolving rules' plans (`detector.resolve` other than `local-max`).
+    pub(crate) resolver: Option<crate::resolve::Resolver>,
 }
 
 fn window_of(kind: WindowKind) -> Window {
@@ -264,7 +266,7 @@ impl PhyStage {
                 df
             },
             doppler_scratch: vec![zero; doppler_fft.get_inplace_scratch_len()],
-            doppler_fft,
+            doppler_fft: doppler_fft.clone(),
             dop: vec![zero; ports * map_cols * nd],
             power: vec![0.0; nd * map_cols],
             power_col: vec![0.0; nd],
@@ -306,6 +308,26 @@ impl PhyStage {
             notch_mps: d.notch_halfwidth_mps,
             map_start: 0,
             last: CpiStats::default(),
+            resolver: (!d.resolve.is_local_max()).then(|| {
+                let t = settings.srs_period_s;
+                let v_max = nd as f64 / 2.0 * doppler_bin_mps;
+                crate::resolve::Resolver::new(
+                    d.resolve,
+                    settings.rows,
+                    settings.columns,
+                    settings.spacing_wavelengths,
+                    window_of(d.range_window),
+                    tones,
+                    nr,
+                    settings.range_resolution_m / settings.range_bin_m,
+                    t / settings.range_bin_m,
+                    v_max * t * occasions as f64 / (2.0 * settings.range_bin_m),
+                    (alpha / noise_scale - 1.0).max(1.0),
+                    doppler_fft.clone(),
+                    nd * map_cols,
+                    nd,
+                )
+            }),
         })
     }
 

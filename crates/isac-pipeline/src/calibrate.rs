@@ -223,6 +223,7 @@ mod tests {
                 power_db: 0.0,
                 range_bin: 0,
                 doppler_bin: 0,
+                resolution: None,
             };
             let r = DetectionReport {
                 schema_version: isac_types::DETECTION_SCHEMA_VERSION,

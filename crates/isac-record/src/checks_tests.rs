@@ -28,6 +28,7 @@ fn report(k: u64) -> DetectionReport {
         power_db: -40.0,
         range_bin: 140,
         doppler_bin: 3,
+        resolution: None,
     });
     r
 }

@@ -113,6 +113,7 @@ mod tests {
             power_db: -40.0,
             range_bin: 140,
             doppler_bin: 3,
+            resolution: None,
         });
         r.crossers = 10;
         r

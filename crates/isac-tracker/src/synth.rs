@@ -238,6 +238,7 @@ pub fn generate(cfg: &SynthConfig, targets: &[SynthTarget]) -> SynthRun {
                 power_db: 0.0,
                 range_bin: 0,
                 doppler_bin: 0,
+                resolution: None,
             };
             dets.push((det, Some(k)));
         }
@@ -258,6 +259,7 @@ pub fn generate(cfg: &SynthConfig, targets: &[SynthTarget]) -> SynthRun {
                 power_db: 0.0,
                 range_bin: 0,
                 doppler_bin: 0,
+                resolution: None,
             };
             dets.push((det, None));
         }

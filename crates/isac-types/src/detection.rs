@@ -26,6 +26,21 @@ pub struct Detection {
     /// Doppler bin of the peak cell (0 .. N_dop, FFT order).
     #[serde(default)]
     pub doppler_bin: u32,
+    /// How the array resolved this detection's cell; `None` for the
+    /// one-detection-per-peak rule (and in files written before the field).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub resolution: Option<CellResolution>,
+}
+
+/// How a range-Doppler cell's snapshot was resolved into sources by the
+/// array (`detector.resolve = "angle"` or `"clean"`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CellResolution {
+    /// Sources fitted in the cell: 1 = alone, N > 1 = one of N.
+    pub sources: u32,
+    /// The fit's residual energy over the cell's noise (ports x per-port noise), dB.
+    pub residual_db: f64,
 }
 
 impl Detection {

@@ -66,7 +66,11 @@ fn the_projection_of_one_plane_wave_peaks_at_its_direction() {
     for &(az, el) in &[(0.0, 0.0), (20.0, 10.0), (-40.0, 25.0), (55.0, -15.0)] {
         let x = snapshot(&[(az, el, 1.0, 0.4)], 0.0, &mut rng);
         let fit = f.fit(&x, test_at(1e-6), 3);
-        assert_eq!(fit.sources.len(), 1, "noise-free single wave stays one source");
+        assert_eq!(
+            fit.sources.len(),
+            1,
+            "noise-free single wave stays one source"
+        );
         let s = fit.sources[0];
         assert!((s.u.asin().to_degrees() - az).abs() < 0.05, "{az}: {s:?}");
         assert!((s.v.asin().to_degrees() - el).abs() < 0.05, "{el}: {s:?}");
@@ -106,7 +110,11 @@ fn two_wave_rate(sep_deg: f64, snr_db: f64, trials: usize, tol_deg: f64) -> f64 
         if fit.sources.len() != 2 {
             continue;
         }
-        let mut az: Vec<f64> = fit.sources.iter().map(|s| s.u.asin().to_degrees()).collect();
+        let mut az: Vec<f64> = fit
+            .sources
+            .iter()
+            .map(|s| s.u.asin().to_degrees())
+            .collect();
         az.sort_by(f64::total_cmp);
         if (az[0] - a1).abs() <= tol_deg && (az[1] - a2).abs() <= tol_deg {
             ok += 1;
@@ -169,13 +177,21 @@ fn three_separated_waves_are_found() {
     let f = fitter();
     let mut rng = ChaCha8Rng::seed_from_u64(9);
     let x = snapshot(
-        &[(-40.0, 0.0, 30.0, 0.0), (0.0, 20.0, 25.0, 1.0), (40.0, -10.0, 20.0, 2.0)],
+        &[
+            (-40.0, 0.0, 30.0, 0.0),
+            (0.0, 20.0, 25.0, 1.0),
+            (40.0, -10.0, 20.0, 2.0),
+        ],
         1.0,
         &mut rng,
     );
     let fit = f.fit(&x, test_at(1.0), 3);
     assert_eq!(fit.sources.len(), 3);
-    let mut az: Vec<f64> = fit.sources.iter().map(|s| s.u.asin().to_degrees()).collect();
+    let mut az: Vec<f64> = fit
+        .sources
+        .iter()
+        .map(|s| s.u.asin().to_degrees())
+        .collect();
     az.sort_by(f64::total_cmp);
     for (got, want) in az.iter().zip([-40.0, 0.0, 40.0]) {
         assert!((got - want).abs() < 3.0, "{az:?}");

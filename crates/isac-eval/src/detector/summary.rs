@@ -282,7 +282,9 @@ mod tests {
             power_db: 0.0,
             range_bin: 0,
             doppler_bin: 0,
+            resolution: None,
         }
+        resolution: None,
     }
 
     fn summary(rule: NmsRule) -> DetectionSummary {

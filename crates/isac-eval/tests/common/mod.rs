@@ -71,7 +71,9 @@ pub fn detection_at(p: Vec3) -> Detection {
         power_db: 0.0,
         range_bin: 0,
         doppler_bin: 0,
+        resolution: None,
     }
+    resolution: None,
 }
 
 pub fn report(k: usize, detections: Vec<Detection>) -> DetectionReport {
