@@ -163,7 +163,6 @@ mod tests {
             doppler_bin: 0,
             resolution: None,
         }
-        resolution: None,
     }
 
     fn report(dets: Vec<Detection>) -> DetectionReport {

@@ -284,7 +284,6 @@ mod tests {
             doppler_bin: 0,
             resolution: None,
         }
-        resolution: None,
     }
 
     fn summary(rule: NmsRule) -> DetectionSummary {

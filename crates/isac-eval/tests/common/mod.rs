@@ -73,7 +73,6 @@ pub fn detection_at(p: Vec3) -> Detection {
         doppler_bin: 0,
         resolution: None,
     }
-    resolution: None,
 }
 
 pub fn report(k: usize, detections: Vec<Detection>) -> DetectionReport {
