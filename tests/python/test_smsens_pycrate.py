@@ -138,6 +138,10 @@ def independent_values():
             "rangeBins": 0, "dopplerBins": 3, "rule": "lobe", "lobeMargin": f64(4.5)}}}),
         ("E2SM-SENS-IndicationMessage", ("detections", {"crossers": 2**64 - 1, "dropped": 4, "detections": dets})),
         ("E2SM-SENS-IndicationMessage", ("endOfStream", {"nextSequence": 1, "reports": 0, "lostCpis": 0})),
+        # The extension addition `resolution` of a detection.
+        ("E2SM-SENS-IndicationMessage", ("detections", {"crossers": 3, "dropped": 0, "detections": [
+            dets[0] | {"resolution": {"sources": 3, "residual": f64(-1.5)}}, dets[1],
+            dets[2] | {"resolution": {"sources": 1, "residual": f64(12.0)}}]})),
         # The extension addition `crc32` (any value decodes; the check is
         # test_messages_sealed_here_pass_our_integrity_check's).
         ("E2SM-SENS-IndicationMessage", ("detections", {"crossers": 0, "dropped": 0, "detections": dets[:2],

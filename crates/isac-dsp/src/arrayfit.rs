@@ -190,12 +190,12 @@ fn amplitudes(a: &[Vec<Complex64>], x: &[Complex64]) -> Vec<Complex64> {
         if d.norm() < 1e-12 {
             continue;
         }
-        for row in 0..k {
+        let pivot_row = m[col].clone();
+        for (row, line) in m.iter_mut().enumerate() {
             if row != col {
-                let f = m[row][col] / d;
-                for j in col..=k {
-                    let t = m[col][j];
-                    m[row][j] -= f * t;
+                let f = line[col] / d;
+                for (x, &t) in line[col..].iter_mut().zip(&pivot_row[col..]) {
+                    *x -= f * t;
                 }
             }
         }

@@ -23,7 +23,7 @@
 use crate::codec::RicIndication;
 use crate::per::{DResult, DecodeError, DecodeErrorKind, PerReader, PerWriter};
 use isac_types::{
-    ArrayFrame, ArrayGeometry, BistaticGeometry, Detection, DetectionReport, DetectorOperatingData,
+    ArrayFrame, ArrayGeometry, BistaticGeometry, CellResolution, Detection, DetectionReport, DetectorOperatingData,
     MeasurementSigmas, NmsMode, NmsWindow, Vec3,
 };
 
@@ -136,6 +136,40 @@ fn operating_extensions(r: &mut PerReader) -> DResult<Option<NmsWindow>> {
             let mut inner = PerReader::new(bytes);
             let nms = nms_r(&mut inner)?;
             done(&inner, nms).map(Some)
+        }
+        _ => Ok(None),
+    }
+}
+
+/// `CellResolution` (docs/sm-sens.md): how the array resolved a detection's cell.
+fn resolution_w(w: &mut PerWriter, c: &CellResolution) {
+    w.bit(false);
+    w.constrained(c.sources as u64, 0, U32MAX);
+    f64w(w, c.residual_db);
+}
+
+fn resolution_r(r: &mut PerReader) -> DResult<CellResolution> {
+    let ext = r.bit("CellResolution")?;
+    let sources = r.constrained(0, U32MAX, "sources")? as u32;
+    let residual_db = f64r(r, "residual")?;
+    ext_end(r, ext, "CellResolution")?;
+    Ok(CellResolution {
+        sources,
+        residual_db,
+    })
+}
+
+/// The extension additions of `Detection` after its extension bit: the
+/// first is `resolution`; later ones (a newer peer's) are skipped.
+fn detection_extensions(r: &mut PerReader, ext: bool) -> DResult<Option<CellResolution>> {
+    if !ext {
+        return Ok(None);
+    }
+    match r.extension_additions("Detection")?.first() {
+        Some(Some(bytes)) => {
+            let mut inner = PerReader::new(bytes);
+            let c = resolution_r(&mut inner)?;
+            done(&inner, c).map(Some)
         }
         _ => Ok(None),
     }
@@ -542,6 +576,10 @@ pub enum IndicationMessage {
 /// Encoded size of one detection: ext bit + 6 x 8 octets + 2 x (2-bit
 /// length + up to 4 octets), rounded up.
 const DETECTION_MAX_BYTES: usize = 1 + 48 + 2 * 5;
+/// Encoded size of a detection's `resolution` addition: bitmap and presence
+/// bit (1 octet), open-type length (1), ext bit + `sources` (5) + `residual`
+/// (8), rounded up.
+const RESOLUTION_MAX_BYTES: usize = 1 + 1 + 5 + 8 + 1;
 
 impl IndicationMessage {
     /// APER encoding, without the `crc32` extension addition (see
@@ -568,7 +606,7 @@ impl IndicationMessage {
                 w.constrained(*dropped, 0, U64MAX);
                 w.constrained(detections.len() as u64, 0, MAX_DETECTIONS_PER_PART as u64);
                 for d in detections {
-                    w.bit(false);
+                    w.bit(d.resolution.is_some());
                     for v in [
                         d.excess_range_m,
                         d.range_rate_mps,
@@ -581,6 +619,12 @@ impl IndicationMessage {
                     }
                     w.constrained(d.range_bin as u64, 0, U32MAX);
                     w.constrained(d.doppler_bin as u64, 0, U32MAX);
+                    if let Some(c) = &d.resolution {
+                        // One addition in the bitmap, present, as an open type.
+                        w.normally_small(0);
+                        w.bit(true);
+                        w.open(|w| resolution_w(w, c));
+                    }
                 }
                 crc_w(w, crc32);
             }
@@ -629,7 +673,7 @@ impl IndicationMessage {
                 }
                 let range_bin = r.constrained(0, U32MAX, "rangeBin")? as u32;
                 let doppler_bin = r.constrained(0, U32MAX, "dopplerBin")? as u32;
-                ext_end(r, dext, "Detection")?;
+                let resolution = detection_extensions(r, dext)?;
                 detections.push(Detection {
                     excess_range_m: f[0],
                     range_rate_mps: f[1],
@@ -639,7 +683,7 @@ impl IndicationMessage {
                     power_db: f[5],
                     range_bin,
                     doppler_bin,
-                    resolution: None,
+                    resolution,
                 });
             }
             let crc = crc_r(r, ext, "DetectionsPart")?;
@@ -718,7 +762,12 @@ pub fn split_report(
     let budget = policy
         .max_pdu_bytes
         .saturating_sub(header_len + INDICATION_OVERHEAD + 40);
-    let by_size = (budget / DETECTION_MAX_BYTES).max(1);
+    let per_detection = if report.detections.iter().any(|d| d.resolution.is_some()) {
+        DETECTION_MAX_BYTES + RESOLUTION_MAX_BYTES
+    } else {
+        DETECTION_MAX_BYTES
+    };
+    let by_size = (budget / per_detection).max(1);
     let per_part = by_size
         .min(MAX_DETECTIONS_PER_PART)
         .min(policy.max_detections.unwrap_or(usize::MAX))

@@ -15,7 +15,7 @@ use crate::smsens::{
     ActionDefinition, EventTrigger, IndicationHeader, IndicationMessage, RanFunctionDefinition,
 };
 use crate::vectors::sample_report;
-use isac_types::{DetectorOperatingData, NmsMode, NmsWindow, Vec3};
+use isac_types::{CellResolution, DetectorOperatingData, NmsMode, NmsWindow, Vec3};
 use serde_json::{json, Map, Value};
 
 /// One SM-SENS value of any of the module's top-level types.
@@ -194,16 +194,25 @@ impl SensValue {
                         json!({
                             "crossers": crossers,
                             "dropped": dropped,
-                            "detections": detections.iter().map(|d| json!({
-                                "excessRange": hex(d.excess_range_m),
-                                "rangeRate": hex(d.range_rate_mps),
-                                "azimuth": hex(d.azimuth_deg),
-                                "elevation": hex(d.elevation_deg),
-                                "snr": hex(d.snr_db),
-                                "power": hex(d.power_db),
-                                "rangeBin": d.range_bin,
-                                "dopplerBin": d.doppler_bin,
-                            })).collect::<Vec<_>>(),
+                            "detections": detections.iter().map(|d| {
+                                let mut v = json!({
+                                    "excessRange": hex(d.excess_range_m),
+                                    "rangeRate": hex(d.range_rate_mps),
+                                    "azimuth": hex(d.azimuth_deg),
+                                    "elevation": hex(d.elevation_deg),
+                                    "snr": hex(d.snr_db),
+                                    "power": hex(d.power_db),
+                                    "rangeBin": d.range_bin,
+                                    "dopplerBin": d.doppler_bin,
+                                });
+                                if let Some(c) = &d.resolution {
+                                    v["resolution"] = json!({
+                                        "sources": c.sources,
+                                        "residual": hex(c.residual_db),
+                                    });
+                                }
+                                v
+                            }).collect::<Vec<_>>(),
                         }),
                     ),
                     IndicationMessage::EndOfStream {
@@ -281,6 +290,15 @@ pub fn sample_sens() -> Vec<(&'static str, SensValue)> {
         dropped: r.dropped as u64,
         detections: r.detections,
     };
+    let mut resolved = sample_report(6, 3).detections;
+    resolved[0].resolution = Some(CellResolution {
+        sources: 2,
+        residual_db: 3.25,
+    });
+    resolved[2].resolution = Some(CellResolution {
+        sources: u32::MAX,
+        residual_db: -0.0,
+    });
     let end = IndicationMessage::EndOfStream {
         next_sequence: 12,
         reports: 9,
@@ -336,6 +354,18 @@ pub fn sample_sens() -> Vec<(&'static str, SensValue)> {
         (
             "sens_detections_sealed",
             SensValue::Message(SealedMessage::seal(&sealed_header().encode(), detections)),
+        ),
+        (
+            // The extension addition `resolution` on some detections.
+            "sens_detections_resolved",
+            SensValue::Message(SealedMessage {
+                message: IndicationMessage::Detections {
+                    crossers: 7,
+                    dropped: 0,
+                    detections: resolved,
+                },
+                crc32: Some(17),
+            }),
         ),
         (
             "sens_detections_empty",

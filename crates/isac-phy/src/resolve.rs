@@ -305,11 +305,11 @@ impl PhyStage {
         // Unit model M(c, d) over the patch, column by column.
         for c in lo..=hi {
             let z = &mut r.column;
-            for n in 0..occ {
+            for (n, (zn, &w)) in z[..occ].iter_mut().zip(&self.doppler_window).enumerate() {
                 let u = c as f64 - (centre + beta * (n as f64 - mid));
                 let ph = 2.0 * std::f64::consts::PI * n as f64 * d0 / nd as f64;
-                let k = r.kernel.at(u) * self.doppler_window[n];
-                z[n] = Complex32::new(k * ph.cos() as f32, k * ph.sin() as f32);
+                let k = r.kernel.at(u) * w;
+                *zn = Complex32::new(k * ph.cos() as f32, k * ph.sin() as f32);
             }
             z[occ..].fill(Complex32::new(0.0, 0.0));
             r.fft.process_with_scratch(z, &mut r.fft_scratch);
