@@ -23,8 +23,8 @@
 use crate::codec::RicIndication;
 use crate::per::{DResult, DecodeError, DecodeErrorKind, PerReader, PerWriter};
 use isac_types::{
-    ArrayFrame, ArrayGeometry, BistaticGeometry, CellResolution, Detection, DetectionReport, DetectorOperatingData,
-    MeasurementSigmas, NmsMode, NmsWindow, Vec3,
+    ArrayFrame, ArrayGeometry, BistaticGeometry, CellResolution, Detection, DetectionReport,
+    DetectorOperatingData, MeasurementSigmas, NmsMode, NmsWindow, Vec3,
 };
 
 /// The SM-SENS OID: an ITU-T X.667 UUID arc (`2.25.<uuid>`), usable without
