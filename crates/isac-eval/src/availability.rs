@@ -161,6 +161,7 @@ mod tests {
             power_db: 0.0,
             range_bin: 0,
             doppler_bin: 0,
+            resolution: None,
         }
     }
 
