@@ -28,6 +28,15 @@ pub enum RuntimeError {
         /// Which link.
         what: String,
     },
+    /// A blocking call was made from inside the async runtime, where it
+    /// would stall a worker (tokio panics on a nested `block_on`).
+    #[error(
+        "{what}: a blocking call made from inside the async runtime (call it from a plain thread)"
+    )]
+    InsideRuntime {
+        /// The call.
+        what: String,
+    },
     /// A stage failed while processing (its own error, as text).
     #[error("{stage}: {message}")]
     Stage {

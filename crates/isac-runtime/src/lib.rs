@@ -6,11 +6,13 @@
 //! [`DetectionSink`] fed by the PHY stage, an xApp a [`DetectionSource`]
 //! feeding the tracker, a SAPIENT exporter a [`TrackSink`] that reads the
 //! [`TrackStore`], and the recorder one more sink of each kind. Nothing here is
-//! async: a service that needs a socket runs its own tasks behind the trait.
+//! async: a service that needs a socket runs its tasks on the application's
+//! one runtime ([`rt::AppRuntime`]) behind the trait.
 #![deny(missing_docs)]
 
 pub mod clock;
 pub mod error;
+pub mod rt;
 pub mod store;
 
 pub use clock::{Clock, DilatedClock, SensorClock, WallClock};
