@@ -57,7 +57,7 @@ pub struct C2Args {
 }
 
 /// Run `isac c2`.
-pub fn c2(a: C2Args) -> Result<()> {
+pub fn c2(rt: &isac_runtime::rt::Handle, a: C2Args) -> Result<()> {
     if let Some(path) = &a.check {
         let summary = check_capture(path, a.max_frame)
             .with_context(|| format!("reading {}", path.display()))?;
@@ -89,7 +89,7 @@ pub fn c2(a: C2Args) -> Result<()> {
     };
     cfg.validate()
         .map_err(|e| anyhow::anyhow!("isac c2: {e}"))?;
-    let (summary, signal) = run_until_signal(&a.listen, cfg, |addr| {
+    let (summary, signal) = run_until_signal(rt, &a.listen, cfg, |addr| {
         eprintln!("fusion node listening on {addr} (Ctrl-C or SIGTERM to stop)")
     })
     .with_context(|| format!("fusion node on {}", a.listen))?;

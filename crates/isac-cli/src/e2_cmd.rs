@@ -15,6 +15,7 @@ use std::path::PathBuf;
 
 /// `isac gnb`: sense the scenario CPI by CPI and report each over E2.
 pub fn gnb(
+    rt: &isac_runtime::rt::Handle,
     scenario: String,
     set: Vec<String>,
     seed: u64,
@@ -29,7 +30,7 @@ pub fn gnb(
         pcap,
         ..isac_e2::NodeConfig::default()
     };
-    let (node, stats) = isac_e2::E2Node::connect(ric, cfg)?;
+    let (node, stats) = isac_e2::E2Node::connect(rt, ric, cfg)?;
     tracing::info!(%ric, cpis = s.cpi_count, "gnb start");
     let mut chain = Chain::new(Source::Sensing(Box::new(sensing)));
     chain.scenario = Some(&s);
@@ -105,6 +106,7 @@ impl CpiSink for TrackFiles {
 /// `isac xapp`: listen for E2 nodes, subscribe to SM-SENS, track and write
 /// `tracks.csv` / `tracks.jsonl` into `out` until the node ends its stream.
 pub fn xapp(
+    rt: &isac_runtime::rt::Handle,
     listen: SocketAddr,
     scenario: Option<String>,
     set: Vec<String>,
@@ -129,7 +131,7 @@ pub fn xapp(
         pcap: Some(out.join(isac_record::RunFile::E2Pcap.name())),
         ..isac_e2::XAppConfig::default()
     };
-    let (source, stats) = isac_e2::XApp::listen(listen, cfg)?;
+    let (source, stats) = isac_e2::XApp::listen(rt, listen, cfg)?;
     eprintln!("xapp listening on {}", source.local_addr());
     // Ctrl-C / SIGTERM: the xApp deletes its subscriptions and ends the
     // stream, so the run ends through its normal path with its summary.

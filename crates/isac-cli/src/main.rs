@@ -318,7 +318,15 @@ fn main() -> ExitCode {
         .with_writer(std::io::stderr)
         .with_ansi(ansi)
         .init();
-    match run(cli.command) {
+    // The process's one tokio runtime: every service spawns onto it.
+    let runtime = match isac_runtime::rt::AppRuntime::get() {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    match run(cli.command, runtime.handle()) {
         // A run stopped by a signal is written (marked interrupted); the
         // exit code still says it was stopped.
         Ok(()) => signals::exit_code().map_or(ExitCode::SUCCESS, ExitCode::from),
@@ -375,7 +383,7 @@ fn one_line(e: &anyhow::Error) -> String {
     parts.join(": ").replace('\n', " ")
 }
 
-fn run(cmd: Command) -> Result<()> {
+fn run(cmd: Command, rt: &isac_runtime::rt::Handle) -> Result<()> {
     match cmd {
         Command::Run {
             scenario,
@@ -416,7 +424,7 @@ fn run(cmd: Command) -> Result<()> {
                 wait: dashboard_wait,
             }),
         ),
-        Command::View(a) => view_cmd::view(a),
+        Command::View(a) => view_cmd::view(rt, a),
         Command::Plot(a) => plot_cmd::plot(a),
         Command::Scenarios(a) => scenarios_cmd::scenarios(a),
         Command::Gnb {
@@ -426,14 +434,14 @@ fn run(cmd: Command) -> Result<()> {
             pcap,
             seed,
             set,
-        } => e2_cmd::gnb(scenario, set, seed, ric, e2_transport, pcap),
+        } => e2_cmd::gnb(rt, scenario, set, seed, ric, e2_transport, pcap),
         Command::Xapp {
             e2_listen,
             scenario,
             out,
             e2_transport,
             set,
-        } => e2_cmd::xapp(e2_listen, scenario, set, out, e2_transport),
+        } => e2_cmd::xapp(rt, e2_listen, scenario, set, out, e2_transport),
         Command::Paths {
             scenario,
             t,
@@ -501,7 +509,7 @@ fn run(cmd: Command) -> Result<()> {
         Command::CampaignMerge(m) => eval_cmd::merge_cmd(m),
         Command::Report(a) => eval_cmd::report_cmd(a),
         Command::Results(a) => results_cmd::results(a),
-        Command::C2(a) => c2_cmd::c2(a),
+        Command::C2(a) => c2_cmd::c2(rt, a),
         Command::Score {
             scenario,
             truth,

@@ -18,14 +18,14 @@ pub struct ViewArgs {
 }
 
 /// Serve a finished run until Ctrl-C.
-pub fn view(a: ViewArgs) -> Result<()> {
-    let d = isac_dashboard::serve_run_dir(&a.run_dir, a.addr)?;
+pub fn view(rt: &isac_runtime::rt::Handle, a: ViewArgs) -> Result<()> {
+    let d = isac_dashboard::serve_run_dir(rt, &a.run_dir, a.addr)?;
     eprintln!(
         "dashboard: http://{}/ ({}; Ctrl-C to stop)",
         d.addr(),
         a.run_dir.display()
     );
-    isac_dashboard::wait_for_ctrl_c()?;
+    isac_dashboard::wait_for_ctrl_c(rt)?;
     d.stop();
     Ok(())
 }
@@ -77,7 +77,8 @@ pub fn with_dashboard(
         None => isac_pipeline::run::default_pd_curve(),
     };
     let hub = isac_dashboard::live_hub();
-    let d = isac_dashboard::Dashboard::start(addr, hub.clone(), None)?;
+    let d =
+        isac_dashboard::Dashboard::start(&isac_runtime::rt::handle()?, addr, hub.clone(), None)?;
     eprintln!("dashboard: http://{}/", d.addr());
     if wait {
         let t0 = std::time::Instant::now();
@@ -106,7 +107,7 @@ pub fn with_dashboard(
                 d.addr()
             ),
         }
-        isac_dashboard::wait_for_ctrl_c()?;
+        isac_dashboard::wait_for_ctrl_c(&isac_runtime::rt::handle()?)?;
     }
     let stats = d.hub().stats();
     if stats.dropped_slow > 0 {

@@ -204,12 +204,18 @@ const BUSY: &[u8] = b"HTTP/1.1 503 Service Unavailable\r\nRetry-After: 1\r\n\
 Content-Type: text/plain\r\nContent-Length: 25\r\nConnection: close\r\n\r\n\
 connection limit reached\n";
 
-/// Accept and serve connections until the runtime ends.
+/// Accept and serve connections until dropped; dropping it ends every
+/// connection it accepted (they are tasks of its own set).
 pub(crate) async fn serve(listener: TcpListener, app: Router, guard: Arc<Guard>) {
     let header_timeout = Duration::from_secs_f64(guard.limits.header_timeout_s);
     let mut next_id = 0u64;
+    let mut conns = tokio::task::JoinSet::new();
     loop {
-        let (stream, peer) = match listener.accept().await {
+        let accepted = tokio::select! {
+            a = listener.accept() => a,
+            Some(_) = conns.join_next(), if !conns.is_empty() => continue,
+        };
+        let (stream, peer) = match accepted {
             Ok(x) => x,
             Err(e) => {
                 tracing::warn!("dashboard: accept failed: {e}");
@@ -245,7 +251,7 @@ pub(crate) async fn serve(listener: TcpListener, app: Router, guard: Arc<Guard>)
         let id = next_id;
         let tower = TowerToHyperService::new(app.clone());
         let slots = guard.slots.clone();
-        tokio::spawn(async move {
+        conns.spawn(async move {
             let svc = hyper::service::service_fn(move |req: hyper::Request<Incoming>| {
                 requested.store(true, Ordering::SeqCst);
                 hyper::service::Service::call(&tower, req)

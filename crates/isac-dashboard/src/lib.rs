@@ -24,10 +24,11 @@ pub mod view;
 pub use accept::{ServerLimits, ServerStats};
 pub use hub::{Hub, HubStats};
 pub use live::LiveObserver;
-pub use server::Dashboard;
+pub use server::{run, Dashboard};
 pub use view::RunView;
 
 use anyhow::Result;
+use isac_runtime::rt::Handle;
 use std::net::SocketAddr;
 use std::sync::Arc;
 
@@ -43,12 +44,18 @@ pub fn live_hub() -> Arc<Hub> {
 
 /// Serve the finished run directory `dir` on `addr`: the scene, every
 /// metric row, the last CPI's frame, and `/api/frame/{cpi}` for the rest.
-pub fn serve_run_dir(dir: &std::path::Path, addr: SocketAddr) -> Result<Dashboard> {
-    serve_run_dir_with_limits(dir, addr, ServerLimits::default())
+/// The server is a task on `runtime`.
+pub fn serve_run_dir(
+    runtime: &Handle,
+    dir: &std::path::Path,
+    addr: SocketAddr,
+) -> Result<Dashboard> {
+    serve_run_dir_with_limits(runtime, dir, addr, ServerLimits::default())
 }
 
 /// [`serve_run_dir`] with explicit server bounds.
 pub fn serve_run_dir_with_limits(
+    runtime: &Handle,
     dir: &std::path::Path,
     addr: SocketAddr,
     limits: ServerLimits,
@@ -68,14 +75,12 @@ pub fn serve_run_dir_with_limits(
     }
     hub.publish_frame(&json, final_row);
     hub.finish(&serde_json::json!({ "dir": dir.display().to_string() }).to_string());
-    Dashboard::start_with_limits(addr, hub, Some(view), limits)
+    Dashboard::start_with_limits(runtime, addr, hub, Some(view), limits)
 }
 
-/// Block until Ctrl-C (SIGINT).
-pub fn wait_for_ctrl_c() -> Result<()> {
-    let rt = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()?;
-    rt.block_on(tokio::signal::ctrl_c())?;
+/// Block the calling thread until Ctrl-C (SIGINT), waiting on `runtime`
+/// (call it from a plain thread).
+pub fn wait_for_ctrl_c(runtime: &Handle) -> Result<()> {
+    isac_runtime::rt::block_on(runtime, "wait for Ctrl-C", tokio::signal::ctrl_c())??;
     Ok(())
 }

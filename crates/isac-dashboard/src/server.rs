@@ -1,6 +1,6 @@
 //! The HTTP side: the page (embedded, no build step), the event stream and
-//! a small JSON API, on a runtime of its own so a synchronous run can feed
-//! it from its own thread.
+//! a small JSON API, served by a task on the application's runtime so a
+//! synchronous run can feed it from its own thread.
 //!
 //! | path | what |
 //! | --- | --- |
@@ -25,7 +25,9 @@ use axum::http::{header, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::routing::get;
 use axum::Router;
+use isac_runtime::rt::Handle;
 use std::convert::Infallible;
+use std::future::Future;
 use std::net::SocketAddr;
 use std::sync::Arc;
 use tokio_stream::StreamExt;
@@ -39,25 +41,34 @@ struct AppState {
     guard: Arc<Guard>,
 }
 
-/// A running dashboard server; [`Dashboard::stop`] (or drop) ends it.
+/// A running dashboard server, a task on the application's runtime;
+/// [`Dashboard::stop`] (or drop) ends it.
 pub struct Dashboard {
     addr: SocketAddr,
     hub: Arc<Hub>,
     guard: Arc<Guard>,
+    runtime: Handle,
     stop: Option<tokio::sync::oneshot::Sender<()>>,
-    thread: Option<std::thread::JoinHandle<()>>,
+    task: Option<tokio::task::JoinHandle<()>>,
 }
 
 impl Dashboard {
     /// Serve `hub` (and a finished run's frames, with `view`) on `addr`
-    /// (port 0 for any free port). Non-loopback addresses are served but
-    /// warned about: the dashboard has no authentication.
-    pub fn start(addr: SocketAddr, hub: Arc<Hub>, view: Option<Arc<RunView>>) -> Result<Dashboard> {
-        Dashboard::start_with_limits(addr, hub, view, ServerLimits::default())
+    /// (port 0 for any free port) as a task on `runtime`. Non-loopback
+    /// addresses are served but warned about: the dashboard has no
+    /// authentication.
+    pub fn start(
+        runtime: &Handle,
+        addr: SocketAddr,
+        hub: Arc<Hub>,
+        view: Option<Arc<RunView>>,
+    ) -> Result<Dashboard> {
+        Dashboard::start_with_limits(runtime, addr, hub, view, ServerLimits::default())
     }
 
     /// [`Dashboard::start`] with explicit bounds.
     pub fn start_with_limits(
+        runtime: &Handle,
         addr: SocketAddr,
         hub: Arc<Hub>,
         view: Option<Arc<RunView>>,
@@ -66,19 +77,8 @@ impl Dashboard {
         limits
             .validate()
             .map_err(|e| anyhow::anyhow!("dashboard: {e}"))?;
-        if !addr.ip().is_loopback() {
-            tracing::warn!(%addr, "dashboard: serving beyond loopback, without authentication");
-        }
-        let std_listener =
-            std::net::TcpListener::bind(addr).with_context(|| format!("dashboard: bind {addr}"))?;
-        std_listener.set_nonblocking(true)?;
-        let local = std_listener.local_addr()?;
-        // Blocking threads are only the frame pool's (plus one spare).
-        let rt = tokio::runtime::Builder::new_current_thread()
-            .enable_all()
-            .max_blocking_threads(limits.frame_workers + 1)
-            .build()
-            .context("dashboard runtime")?;
+        let listener = bind(runtime, addr)?;
+        let local = listener.local_addr()?;
         let guard = Arc::new(Guard::new(limits));
         let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
         let state = Arc::new(AppState {
@@ -86,34 +86,17 @@ impl Dashboard {
             view,
             guard: guard.clone(),
         });
-        let serve_guard = guard.clone();
-        let thread = std::thread::Builder::new()
-            .name("dashboard".into())
-            .spawn(move || {
-                rt.block_on(async move {
-                    let listener = match tokio::net::TcpListener::from_std(std_listener) {
-                        Ok(l) => l,
-                        Err(e) => {
-                            tracing::error!("dashboard: listener: {e}");
-                            return;
-                        }
-                    };
-                    let app = router(state);
-                    tokio::select! {
-                        _ = crate::accept::serve(listener, app, serve_guard) => {}
-                        _ = stop_rx => {}
-                    }
-                });
-                // Dropping the runtime here ends every open event stream.
-            })
-            .context("dashboard thread")?;
+        let task = runtime.spawn(serve_until(listener, state, async move {
+            let _ = stop_rx.await;
+        }));
         tracing::info!(addr = %local, "dashboard serving");
         Ok(Dashboard {
             addr: local,
             hub,
             guard,
+            runtime: runtime.clone(),
             stop: Some(stop_tx),
-            thread: Some(thread),
+            task: Some(task),
         })
     }
 
@@ -132,7 +115,9 @@ impl Dashboard {
         self.guard.stats()
     }
 
-    /// Stop serving and wait for the server thread.
+    /// Stop serving: every open connection and event stream ends. Waits
+    /// for the server's task from a plain thread; from inside a runtime it
+    /// only signals the stop.
     pub fn stop(mut self) {
         self.shutdown();
     }
@@ -141,9 +126,58 @@ impl Dashboard {
         if let Some(s) = self.stop.take() {
             let _ = s.send(());
         }
-        if let Some(t) = self.thread.take() {
-            let _ = t.join();
+        if let Some(t) = self.task.take() {
+            if let Err(e) = isac_runtime::rt::block_on(&self.runtime, "dashboard stop", t) {
+                tracing::debug!("{e}");
+            }
         }
+    }
+}
+
+/// Bind `addr` for the server (a plain socket, registered with `runtime`).
+fn bind(runtime: &Handle, addr: SocketAddr) -> Result<tokio::net::TcpListener> {
+    if !addr.ip().is_loopback() {
+        tracing::warn!(%addr, "dashboard: serving beyond loopback, without authentication");
+    }
+    let std_listener =
+        std::net::TcpListener::bind(addr).with_context(|| format!("dashboard: bind {addr}"))?;
+    std_listener.set_nonblocking(true)?;
+    let _entered = runtime.enter();
+    tokio::net::TcpListener::from_std(std_listener).context("dashboard: listener")
+}
+
+/// Serve `hub` (and a finished run's frames, with `view`) on `listener`
+/// until `shutdown` resolves, in the mini-redis shape. When it returns,
+/// every connection and event stream it opened has ended.
+pub async fn run(
+    listener: tokio::net::TcpListener,
+    hub: Arc<Hub>,
+    view: Option<Arc<RunView>>,
+    limits: ServerLimits,
+    shutdown: impl Future<Output = ()>,
+) -> Result<()> {
+    limits
+        .validate()
+        .map_err(|e| anyhow::anyhow!("dashboard: {e}"))?;
+    let state = Arc::new(AppState {
+        hub,
+        view,
+        guard: Arc::new(Guard::new(limits)),
+    });
+    serve_until(listener, state, shutdown).await;
+    Ok(())
+}
+
+async fn serve_until(
+    listener: tokio::net::TcpListener,
+    state: Arc<AppState>,
+    shutdown: impl Future<Output = ()>,
+) {
+    let guard = state.guard.clone();
+    let app = router(state);
+    tokio::select! {
+        _ = crate::accept::serve(listener, app, guard) => {}
+        _ = shutdown => {}
     }
 }
 

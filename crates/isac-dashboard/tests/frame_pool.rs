@@ -9,6 +9,11 @@ use std::io::{BufRead, BufReader, Write};
 use std::net::TcpStream;
 use std::time::{Duration, Instant};
 
+/// The process's one runtime, which the server spawns onto.
+fn rt() -> isac_runtime::rt::Handle {
+    isac_runtime::rt::handle().expect("runtime")
+}
+
 fn threads() -> usize {
     std::fs::read_dir("/proc/self/task").unwrap().count()
 }
@@ -31,8 +36,13 @@ fn two_hundred_frame_requests_run_on_a_fixed_pool() {
         frame_queue: 4,
         ..ServerLimits::default()
     };
-    let d = isac_dashboard::serve_run_dir_with_limits(&dir, "127.0.0.1:0".parse().unwrap(), limits)
-        .unwrap();
+    let d = isac_dashboard::serve_run_dir_with_limits(
+        &rt(),
+        &dir,
+        "127.0.0.1:0".parse().unwrap(),
+        limits,
+    )
+    .unwrap();
     let before = threads();
     let t0 = Instant::now();
     // Every request written before any answer is read; CPIs vary so the

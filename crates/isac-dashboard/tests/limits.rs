@@ -7,8 +7,20 @@ use std::io::{BufRead, BufReader, Read, Write};
 use std::net::{SocketAddr, TcpStream};
 use std::time::{Duration, Instant};
 
+/// The process's one runtime, which the server spawns onto.
+fn rt() -> isac_runtime::rt::Handle {
+    isac_runtime::rt::handle().expect("runtime")
+}
+
 fn start(limits: ServerLimits) -> Dashboard {
-    Dashboard::start_with_limits("127.0.0.1:0".parse().unwrap(), live_hub(), None, limits).unwrap()
+    Dashboard::start_with_limits(
+        &rt(),
+        "127.0.0.1:0".parse().unwrap(),
+        live_hub(),
+        None,
+        limits,
+    )
+    .unwrap()
 }
 
 /// Send a GET and read the status line and headers (lower-case).

@@ -9,6 +9,11 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
+/// The process's one runtime, which the server spawns onto.
+fn rt() -> isac_runtime::rt::Handle {
+    isac_runtime::rt::handle().expect("runtime")
+}
+
 fn scenario(name: &str) -> String {
     format!("{}/../../scenarios/{name}", env!("CARGO_MANIFEST_DIR"))
 }
@@ -100,7 +105,7 @@ fn a_live_run_streams_every_cpi_with_metrics_map_and_sapient_counters() {
     let tmp = tempfile::tempdir().unwrap();
     // A queue longer than the run, so this reader is never the slow one.
     let hub = Hub::new(1024, 1024);
-    let d = Dashboard::start("127.0.0.1:0".parse().unwrap(), hub.clone(), None).unwrap();
+    let d = Dashboard::start(&rt(), "127.0.0.1:0".parse().unwrap(), hub.clone(), None).unwrap();
     let addr = d.addr();
     let reader = std::thread::spawn(move || get(addr, "/events"));
     // The reader is subscribed before the first CPI.
@@ -169,7 +174,7 @@ fn a_live_run_streams_every_cpi_with_metrics_map_and_sapient_counters() {
 fn a_slow_client_is_dropped_and_counted_and_others_are_served() {
     let hub = Hub::new(4, 16);
     hub.set_scene("{\"name\":\"slow\"}");
-    let d = Dashboard::start("127.0.0.1:0".parse().unwrap(), hub.clone(), None).unwrap();
+    let d = Dashboard::start(&rt(), "127.0.0.1:0".parse().unwrap(), hub.clone(), None).unwrap();
     // A client that asks for the stream and never reads it.
     let mut slow = TcpStream::connect(d.addr()).unwrap();
     write!(slow, "GET /events HTTP/1.1\r\nHost: t\r\n\r\n").unwrap();
@@ -200,7 +205,8 @@ fn a_slow_client_is_dropped_and_counted_and_others_are_served() {
 
 #[test]
 fn a_finished_run_is_served_by_cpi() {
-    let d = isac_dashboard::serve_run_dir(finished_run(), "127.0.0.1:0".parse().unwrap()).unwrap();
+    let d = isac_dashboard::serve_run_dir(&rt(), finished_run(), "127.0.0.1:0".parse().unwrap())
+        .unwrap();
     let addr = d.addr();
     let (status, headers, body) = get(addr, "/");
     assert_eq!(status, 200);

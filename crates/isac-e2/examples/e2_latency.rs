@@ -8,11 +8,17 @@ use isac_e2::{E2Node, NodeConfig, XApp, XAppConfig};
 use isac_runtime::{DetectionSink, DetectionSource};
 use std::time::Duration;
 
+/// The process's one runtime, which the E2 ends spawn onto.
+fn rt() -> isac_runtime::rt::Handle {
+    isac_runtime::rt::handle().expect("runtime")
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let pace_ms: u64 = args.first().and_then(|s| s.parse().ok()).unwrap_or(10);
     let pcap = args.get(1).map(std::path::PathBuf::from);
     let (mut xapp, xstats) = XApp::listen(
+        &rt(),
         "127.0.0.1:0".parse().unwrap(),
         XAppConfig {
             pcap,
@@ -21,7 +27,7 @@ fn main() {
     )
     .expect("listen");
     let (mut node, nstats) =
-        E2Node::connect(xapp.local_addr(), NodeConfig::default()).expect("connect");
+        E2Node::connect(&rt(), xapp.local_addr(), NodeConfig::default()).expect("connect");
     let consumer = std::thread::spawn(move || {
         let mut n = 0;
         while xapp.next_report().expect("next").is_some() {

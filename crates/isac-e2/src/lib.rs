@@ -28,10 +28,12 @@
 //! use isac_e2::{E2Node, NodeConfig, XApp, XAppConfig};
 //! use isac_runtime::{DetectionSink, DetectionSource};
 //! # fn reports() -> Vec<isac_types::DetectionReport> { vec![] }
+//! // Both ends spawn their tasks onto the application's one runtime.
+//! let rt = isac_runtime::rt::handle().unwrap();
 //! // RIC side: listen (port 0 picks one), a DetectionSource feeding the tracker.
-//! let (mut xapp, xapp_stats) = XApp::listen("127.0.0.1:0".parse().unwrap(), XAppConfig::default()).unwrap();
+//! let (mut xapp, xapp_stats) = XApp::listen(&rt, "127.0.0.1:0".parse().unwrap(), XAppConfig::default()).unwrap();
 //! // gNB side: a DetectionSink fed by the PHY stage; waits for the first subscription.
-//! let (mut node, node_stats) = E2Node::connect(xapp.local_addr(), NodeConfig::default()).unwrap();
+//! let (mut node, node_stats) = E2Node::connect(&rt, xapp.local_addr(), NodeConfig::default()).unwrap();
 //! for r in reports() {
 //!     node.send_report(&r).unwrap();
 //! }

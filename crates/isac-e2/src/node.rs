@@ -14,6 +14,7 @@ use crate::smsens::{
 };
 use crate::stats::{unix_ns, NodeStats, StatsHandle};
 use crate::transport::{Conn, FrameError, Transport};
+use isac_runtime::rt::{self, Handle};
 use isac_runtime::{DetectionSink, RuntimeError};
 use isac_types::{BistaticGeometry, DetectionReport, DetectorOperatingData, Vec3};
 use std::net::SocketAddr;
@@ -74,20 +75,18 @@ pub struct E2Node;
 
 impl E2Node {
     /// Start a node that connects to the RIC / xApp at `addr` in the
-    /// background (its own tokio runtime), and wait up to
-    /// `cfg.startup_wait` for the first subscription.
+    /// background (a task on `runtime`, the application's runtime), and
+    /// wait up to `cfg.startup_wait` for the first subscription.
     ///
-    /// Call from synchronous code (not inside a tokio runtime).
+    /// Call from a plain thread, not from inside a tokio runtime (that is
+    /// [`RuntimeError::InsideRuntime`]); so are the sink's `send_report`
+    /// and `finish`.
     pub fn connect(
+        runtime: &Handle,
         addr: SocketAddr,
         cfg: NodeConfig,
     ) -> Result<(E2NodeSink, StatsHandle<NodeStats>), RuntimeError> {
-        let rt = tokio::runtime::Builder::new_multi_thread()
-            .worker_threads(2)
-            .thread_name("e2-node")
-            .enable_all()
-            .build()
-            .map_err(|e| RuntimeError::io("e2 node runtime", e))?;
+        rt::ensure_outside("e2 node connect")?;
         let pcap = match &cfg.pcap {
             Some(p) => Some(
                 PcapWriter::create(p)
@@ -112,10 +111,10 @@ impl E2Node {
             transaction: 0,
             sn: 0,
         };
-        let join = rt.spawn(task.run());
+        let join = runtime.spawn(task.run());
         let sink = E2NodeSink {
             tx: Some(tx),
-            rt: Some(rt),
+            runtime: runtime.clone(),
             join: Some(join),
             subscribed: sub_rx,
             stats: stats.clone(),
@@ -130,23 +129,24 @@ impl E2Node {
 /// `finish` flushes, tells the subscriber the stream ended, and closes.
 pub struct E2NodeSink {
     tx: Option<mpsc::Sender<Cmd>>,
-    rt: Option<tokio::runtime::Runtime>,
+    runtime: Handle,
     join: Option<tokio::task::JoinHandle<()>>,
     subscribed: watch::Receiver<bool>,
     stats: StatsHandle<NodeStats>,
 }
 
 impl E2NodeSink {
-    /// Block until a subscription is active, at most `timeout`; whether it is.
+    /// Block until a subscription is active, at most `timeout`; whether it
+    /// is (false at once when called from inside a runtime).
     pub fn wait_subscribed(&self, timeout: Duration) -> bool {
         let mut rx = self.subscribed.clone();
-        let Some(rt) = &self.rt else { return false };
-        rt.block_on(async move {
+        rt::block_on(&self.runtime, "e2 node wait_subscribed", async move {
             tokio::time::timeout(timeout, rx.wait_for(|s| *s))
                 .await
                 .map(|r| r.is_ok())
                 .unwrap_or(false)
         })
+        .unwrap_or(false)
     }
 
     /// Whether a subscription is active now.
@@ -164,8 +164,9 @@ impl E2NodeSink {
     #[cfg(feature = "testkit")]
     pub fn kill(mut self) {
         self.tx = None;
-        if let Some(rt) = self.rt.take() {
-            rt.shutdown_background();
+        if let Some(j) = self.join.take() {
+            j.abort();
+            let _ = rt::block_on(&self.runtime, "e2 node kill", j);
         }
     }
 }
@@ -175,6 +176,7 @@ impl DetectionSink for E2NodeSink {
         let tx = self.tx.as_ref().ok_or_else(|| RuntimeError::Disconnected {
             what: "e2 node (finished)".into(),
         })?;
+        rt::ensure_outside("e2 node send_report")?;
         tx.blocking_send(Cmd::Report(Box::new(report.clone()), unix_ns()))
             .map_err(|_| RuntimeError::Disconnected {
                 what: "e2 node task".into(),
@@ -185,20 +187,32 @@ impl DetectionSink for E2NodeSink {
         let Some(tx) = self.tx.take() else {
             return Ok(());
         };
+        if rt::inside_runtime() {
+            // Cannot wait here: closing the queue ends the task on its own
+            // (the end of stream is still sent after what is queued).
+            drop(tx);
+            return Err(RuntimeError::InsideRuntime {
+                what: "e2 node finish".into(),
+            });
+        }
         let (ack_tx, ack_rx) = oneshot::channel();
         let sent = tx.blocking_send(Cmd::Finish(ack_tx)).is_ok();
         drop(tx);
-        if let Some(rt) = self.rt.take() {
+        let join = self.join.take();
+        let _ = rt::block_on(&self.runtime, "e2 node finish", async move {
             if sent {
-                let _ = rt
-                    .block_on(async { tokio::time::timeout(Duration::from_secs(5), ack_rx).await });
+                let _ = tokio::time::timeout(Duration::from_secs(5), ack_rx).await;
             }
-            if let Some(j) = self.join.take() {
-                let _ =
-                    rt.block_on(async { tokio::time::timeout(Duration::from_secs(5), j).await });
+            if let Some(mut j) = join {
+                // A task still running after its grace period is stopped.
+                if tokio::time::timeout(Duration::from_secs(5), &mut j)
+                    .await
+                    .is_err()
+                {
+                    j.abort();
+                }
             }
-            rt.shutdown_timeout(Duration::from_secs(1));
-        }
+        });
         Ok(())
     }
 }

@@ -12,6 +12,11 @@ use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpStream};
 use std::time::{Duration, Instant};
 
+/// The process's one runtime, which the E2 ends spawn onto.
+fn rt() -> isac_runtime::rt::Handle {
+    isac_runtime::rt::handle().expect("runtime")
+}
+
 fn any_port() -> SocketAddr {
     "127.0.0.1:0".parse().unwrap()
 }
@@ -135,10 +140,10 @@ fn indication(rid: RicRequestId, sn: u16, h: &IndicationHeader, m: &IndicationMe
 #[test]
 fn a_restarted_node_streaming_from_t0_is_a_new_stream_epoch_and_every_report_arrives() {
     init_log();
-    let (mut xapp, xstats) = XApp::listen(any_port(), XAppConfig::default()).unwrap();
+    let (mut xapp, xstats) = XApp::listen(&rt(), any_port(), XAppConfig::default()).unwrap();
     let addr = xapp.local_addr();
     let n = 20;
-    let (mut node, _) = E2Node::connect(addr, quick_node()).unwrap();
+    let (mut node, _) = E2Node::connect(&rt(), addr, quick_node()).unwrap();
     assert!(node.wait_subscribed(Duration::from_secs(10)));
     let sent: Vec<_> = (0..n).map(|k| sample_report(k, 2)).collect();
     for r in &sent {
@@ -147,7 +152,7 @@ fn a_restarted_node_streaming_from_t0_is_a_new_stream_epoch_and_every_report_arr
     let first = drain(&mut xapp, n as usize);
     node.kill(); // crash: no end of stream
                  // The restarted gNB starts over: sequence 0, t = 0.32 s again.
-    let (mut node, nstats) = E2Node::connect(addr, quick_node()).unwrap();
+    let (mut node, nstats) = E2Node::connect(&rt(), addr, quick_node()).unwrap();
     assert!(node.wait_subscribed(Duration::from_secs(10)));
     for r in &sent {
         node.send_report(r).unwrap();
@@ -185,7 +190,7 @@ fn eight_silent_nodes_after_setup_do_not_lock_out_the_real_one() {
         ..XAppConfig::default()
     };
     assert_eq!(cfg.max_connections, 8);
-    let (mut xapp, xstats) = XApp::listen(any_port(), cfg).unwrap();
+    let (mut xapp, xstats) = XApp::listen(&rt(), any_port(), cfg).unwrap();
     let addr = xapp.local_addr();
     let mut idle: Vec<TcpStream> = (0..8)
         .map(|k| fake_node_subscribed(addr, 100 + k).0)
@@ -195,7 +200,7 @@ fn eight_silent_nodes_after_setup_do_not_lock_out_the_real_one() {
         .subscriptions
         == 8));
     // Every slot is taken by a silent peer when the real gNB arrives.
-    let (mut node, nstats) = E2Node::connect(addr, quick_node()).unwrap();
+    let (mut node, nstats) = E2Node::connect(&rt(), addr, quick_node()).unwrap();
     assert!(
         node.wait_subscribed(Duration::from_secs(20)),
         "the real node got in: {:?}",
@@ -245,7 +250,7 @@ fn eight_silent_nodes_after_setup_do_not_lock_out_the_real_one() {
 #[test]
 fn a_second_association_of_one_node_identity_is_refused_with_a_setup_failure() {
     init_log();
-    let (_xapp, xstats) = XApp::listen(any_port(), XAppConfig::default()).unwrap();
+    let (_xapp, xstats) = XApp::listen(&rt(), any_port(), XAppConfig::default()).unwrap();
     let addr = _xapp.local_addr();
     let (_held, _) = fake_node_subscribed(addr, 42);
     let (_dup, answer) = fake_node_setup(addr, 42);
@@ -267,8 +272,8 @@ fn a_second_association_of_one_node_identity_is_refused_with_a_setup_failure() {
 #[test]
 fn an_orderly_shutdown_deletes_the_subscription_and_ends_the_source() {
     init_log();
-    let (mut xapp, xstats) = XApp::listen(any_port(), XAppConfig::default()).unwrap();
-    let (mut node, nstats) = E2Node::connect(xapp.local_addr(), quick_node()).unwrap();
+    let (mut xapp, xstats) = XApp::listen(&rt(), any_port(), XAppConfig::default()).unwrap();
+    let (mut node, nstats) = E2Node::connect(&rt(), xapp.local_addr(), quick_node()).unwrap();
     assert!(node.wait_subscribed(Duration::from_secs(10)));
     let stop = xapp.shutdown_handle();
     let sent: Vec<_> = (0..5).map(|k| sample_report(k, 1)).collect();
@@ -307,7 +312,7 @@ fn an_orderly_shutdown_deletes_the_subscription_and_ends_the_source() {
 #[test]
 fn corrupted_indications_are_refused_by_the_codec_or_the_crc_never_delivered_wrong() {
     init_log();
-    let (mut xapp, xstats) = XApp::listen(any_port(), XAppConfig::default()).unwrap();
+    let (mut xapp, xstats) = XApp::listen(&rt(), any_port(), XAppConfig::default()).unwrap();
     let addr = xapp.local_addr();
     let (mut s, rid) = fake_node_subscribed(addr, 7);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(26);

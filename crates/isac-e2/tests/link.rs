@@ -7,6 +7,11 @@ use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpStream};
 use std::time::Duration;
 
+/// The process's one runtime, which the E2 ends spawn onto.
+fn rt() -> isac_runtime::rt::Handle {
+    isac_runtime::rt::handle().expect("runtime")
+}
+
 fn any_port() -> SocketAddr {
     "127.0.0.1:0".parse().unwrap()
 }
@@ -32,6 +37,7 @@ fn fifty_reports_arrive_identical_and_in_order() {
     let dir = tempfile::tempdir().unwrap();
     let pcap = dir.path().join("e2.pcap");
     let (mut xapp, xstats) = XApp::listen(
+        &rt(),
         any_port(),
         XAppConfig {
             pcap: Some(pcap.clone()),
@@ -39,7 +45,7 @@ fn fifty_reports_arrive_identical_and_in_order() {
         },
     )
     .unwrap();
-    let (mut node, nstats) = E2Node::connect(xapp.local_addr(), quick_node()).unwrap();
+    let (mut node, nstats) = E2Node::connect(&rt(), xapp.local_addr(), quick_node()).unwrap();
     assert!(node.is_subscribed());
     let sent: Vec<_> = (0..50)
         .map(|k| sample_report(k, (k as usize * 7) % 40))
@@ -78,8 +84,8 @@ fn fifty_reports_arrive_identical_and_in_order() {
 
 #[test]
 fn a_report_over_32_kib_is_split_and_reassembled() {
-    let (mut xapp, xstats) = XApp::listen(any_port(), XAppConfig::default()).unwrap();
-    let (mut node, nstats) = E2Node::connect(xapp.local_addr(), quick_node()).unwrap();
+    let (mut xapp, xstats) = XApp::listen(&rt(), any_port(), XAppConfig::default()).unwrap();
+    let (mut node, nstats) = E2Node::connect(&rt(), xapp.local_addr(), quick_node()).unwrap();
     let big = sample_report(0, 3000);
     node.send_report(&big).unwrap();
     node.finish().unwrap();
@@ -106,16 +112,16 @@ fn take(xapp: &mut isac_e2::XAppSource, n: usize) -> Vec<isac_types::DetectionRe
 #[test]
 fn node_killed_and_restarted_reregisters_and_every_cpi_is_accounted_for() {
     init_log();
-    let (mut xapp, xstats) = XApp::listen(any_port(), XAppConfig::default()).unwrap();
+    let (mut xapp, xstats) = XApp::listen(&rt(), any_port(), XAppConfig::default()).unwrap();
     let addr = xapp.local_addr();
-    let (mut node, _) = E2Node::connect(addr, quick_node()).unwrap();
+    let (mut node, _) = E2Node::connect(&rt(), addr, quick_node()).unwrap();
     for k in 0..20 {
         node.send_report(&sample_report(k, 2)).unwrap();
     }
     let first = take(&mut xapp, 20);
     node.kill(); // crash: no end of stream
                  // The restarted gNB goes on with its sequence; some CPIs happened while it was down.
-    let (mut node, nstats) = E2Node::connect(addr, quick_node()).unwrap();
+    let (mut node, nstats) = E2Node::connect(&rt(), addr, quick_node()).unwrap();
     assert!(node.is_subscribed());
     for k in 25..50 {
         node.send_report(&sample_report(k, 2)).unwrap();
@@ -139,9 +145,9 @@ fn node_killed_and_restarted_reregisters_and_every_cpi_is_accounted_for() {
 #[test]
 fn xapp_killed_and_restarted_node_reconnects_and_every_cpi_is_accounted_for() {
     init_log();
-    let (mut xapp, _) = XApp::listen(any_port(), XAppConfig::default()).unwrap();
+    let (mut xapp, _) = XApp::listen(&rt(), any_port(), XAppConfig::default()).unwrap();
     let addr = xapp.local_addr();
-    let (mut node, nstats) = E2Node::connect(addr, quick_node()).unwrap();
+    let (mut node, nstats) = E2Node::connect(&rt(), addr, quick_node()).unwrap();
     for k in 0..20 {
         node.send_report(&sample_report(k, 1)).unwrap();
     }
@@ -153,7 +159,7 @@ fn xapp_killed_and_restarted_node_reconnects_and_every_cpi_is_accounted_for() {
         node.send_report(&sample_report(k, 1)).unwrap();
         std::thread::sleep(Duration::from_millis(5));
     }
-    let (mut xapp2, xstats2) = XApp::listen(addr, XAppConfig::default()).unwrap();
+    let (mut xapp2, xstats2) = XApp::listen(&rt(), addr, XAppConfig::default()).unwrap();
     assert!(
         node.wait_subscribed(Duration::from_secs(5)),
         "node re-registered and was resubscribed"
@@ -311,7 +317,7 @@ fn node_answers_garbage_and_wrong_procedures_with_error_indications_and_honours_
         );
         s
     });
-    let (mut node, stats) = E2Node::connect(addr, quick_node()).unwrap();
+    let (mut node, stats) = E2Node::connect(&rt(), addr, quick_node()).unwrap();
     // Wait for the fake RIC to have sent its two bad PDUs.
     std::thread::sleep(Duration::from_millis(300));
     node.send_report(&sample_report(0, 1)).unwrap();
@@ -331,7 +337,7 @@ fn node_answers_garbage_and_wrong_procedures_with_error_indications_and_honours_
 #[test]
 fn a_4_gib_length_prefix_or_a_truncated_frame_closes_the_connection_without_allocating() {
     init_log();
-    let (xapp, xstats) = XApp::listen(any_port(), XAppConfig::default()).unwrap();
+    let (xapp, xstats) = XApp::listen(&rt(), any_port(), XAppConfig::default()).unwrap();
     let mut s = TcpStream::connect(xapp.local_addr()).unwrap();
     s.write_all(&u32::MAX.to_be_bytes()).unwrap();
     s.write_all(&[0u8; 16]).unwrap();
@@ -369,8 +375,9 @@ fn sctp_link_where_the_kernel_offers_it() {
         transport: Transport::Sctp,
         ..Default::default()
     };
-    let (mut xapp, _) = XApp::listen(any_port(), cfg).unwrap();
+    let (mut xapp, _) = XApp::listen(&rt(), any_port(), cfg).unwrap();
     let (mut node, _) = E2Node::connect(
+        &rt(),
         xapp.local_addr(),
         NodeConfig {
             transport: Transport::Sctp,
@@ -403,6 +410,7 @@ fn tshark_dissects_the_pcap_as_e2ap() {
     let dir = tempfile::tempdir().unwrap();
     let pcap = dir.path().join("e2.pcap");
     let (mut xapp, _) = XApp::listen(
+        &rt(),
         any_port(),
         XAppConfig {
             pcap: Some(pcap.clone()),
@@ -410,7 +418,7 @@ fn tshark_dissects_the_pcap_as_e2ap() {
         },
     )
     .unwrap();
-    let (mut node, _) = E2Node::connect(xapp.local_addr(), quick_node()).unwrap();
+    let (mut node, _) = E2Node::connect(&rt(), xapp.local_addr(), quick_node()).unwrap();
     for k in 0..3 {
         node.send_report(&sample_report(k, 2)).unwrap();
     }

@@ -260,8 +260,10 @@ fn loopback_e2(
         xcfg.queue_depth = q.max(1);
         ncfg.queue_depth = q.max(1);
     }
-    let (xapp, xapp_stats) = isac_e2::XApp::listen("127.0.0.1:0".parse()?, xcfg)?;
-    let (node, node_stats) = isac_e2::E2Node::connect(xapp.local_addr(), ncfg)?;
+    // Both ends spawn onto the process's one runtime.
+    let rt = isac_runtime::rt::handle()?;
+    let (xapp, xapp_stats) = isac_e2::XApp::listen(&rt, "127.0.0.1:0".parse()?, xcfg)?;
+    let (node, node_stats) = isac_e2::E2Node::connect(&rt, xapp.local_addr(), ncfg)?;
     Ok((
         Link::E2 {
             node: Box::new(node),
@@ -334,6 +336,7 @@ pub(crate) fn execute(
                     l.sapient_ack_timeout.as_millis().clamp(1, u64::MAX as u128) as u64;
             }
             Some(isac_sapient::SapientExporter::spawn(
+                &isac_runtime::rt::handle()?,
                 cfg,
                 opts.pd_curve.clone().unwrap_or_else(default_pd_curve),
                 addr.clone(),
@@ -505,6 +508,7 @@ pub(crate) fn start_c2(
     let fusion = match c2 {
         C2Link::Embedded => Some(
             isac_sapient::RunningFusion::start(
+                &isac_runtime::rt::handle()?,
                 "127.0.0.1:0",
                 isac_sapient::FusionConfig {
                     capture: Some(dir.file(RunFile::SapientCapture)),

@@ -1,13 +1,15 @@
 //! The ASM: our sensor as a SAPIENT edge node. [`SapientExporter`] is the
 //! `TrackSink` the pipeline publishes into; it maps each CPI to reports
 //! (synchronously, in [`Mapper`]) and hands them over a bounded channel to a
-//! tokio task on its own thread, which owns the socket: connect, register,
-//! wait for the ack, heartbeat, report, reconnect with backoff, GOODBYE.
+//! tokio task on the application's runtime, which owns the socket: connect,
+//! register, wait for the ack, heartbeat, report, reconnect with backoff,
+//! GOODBYE.
 
 use crate::frame::{self, FrameReader};
 use crate::ids::UlidGen;
 use crate::mapping::{self, envelope, AsmConfig, CpiBatch, Mapper, TimestampClock};
 use crate::proto::{sapient_message::Content, status_report, DetectionReport, SapientMessage};
+use isac_runtime::rt::{self, Handle};
 use isac_runtime::{RuntimeError, TrackSink};
 use isac_types::{PdCurve, TrackSet};
 use serde::{Deserialize, Serialize};
@@ -68,7 +70,8 @@ pub struct SapientExporter {
     mapper: Mapper,
     tx: Option<mpsc::Sender<Cmd>>,
     stats: Arc<Mutex<SapientStats>>,
-    thread: Option<std::thread::JoinHandle<()>>,
+    runtime: Handle,
+    task: Option<tokio::task::JoinHandle<()>>,
     live_ids: Arc<Mutex<BTreeMap<u64, String>>>,
 }
 
@@ -93,10 +96,15 @@ impl SapientLive {
 }
 
 impl SapientExporter {
-    /// Start the ASM towards `addr` (host:port) on a thread of its own. It
-    /// connects in the background; reports published before the
-    /// registration is accepted wait in the buffer.
+    /// Start the ASM towards `addr` (host:port) as a task on `runtime` (the
+    /// application's runtime). It connects in the background; reports
+    /// published before the registration is accepted wait in the buffer.
+    ///
+    /// `publish` and `finish` block the calling thread and belong on a plain
+    /// thread; from inside a runtime `publish` never blocks (a full channel
+    /// drops the CPI, counted) and `finish` is [`RuntimeError::InsideRuntime`].
     pub fn spawn(
+        runtime: &Handle,
         cfg: AsmConfig,
         curve: PdCurve,
         addr: impl Into<String>,
@@ -105,22 +113,14 @@ impl SapientExporter {
             .map_err(|e| RuntimeError::stage("sapient", e))?;
         let (tx, rx) = mpsc::channel(cfg.channel_cpis);
         let stats = Arc::new(Mutex::new(SapientStats::default()));
-        let rt = tokio::runtime::Builder::new_current_thread()
-            .enable_all()
-            .build()
-            .map_err(|e| RuntimeError::io("sapient runtime", e))?;
         let addr = addr.into();
-        let task_cfg = cfg.clone();
-        let task_stats = stats.clone();
-        let thread = std::thread::Builder::new()
-            .name("sapient-asm".into())
-            .spawn(move || rt.block_on(run_asm(task_cfg, addr, rx, task_stats)))
-            .map_err(|e| RuntimeError::io("sapient thread", e))?;
+        let task = runtime.spawn(run_asm(cfg.clone(), addr, rx, stats.clone()));
         Ok(SapientExporter {
             mapper: Mapper::new(cfg, curve),
             tx: Some(tx),
             stats,
-            thread: Some(thread),
+            runtime: runtime.clone(),
+            task: Some(task),
             live_ids: Arc::default(),
         })
     }
@@ -153,7 +153,7 @@ impl SapientExporter {
 
     fn send(&self, cmd: Cmd) -> Result<(), Cmd> {
         let Some(tx) = &self.tx else { return Err(cmd) };
-        if tokio::runtime::Handle::try_current().is_ok() {
+        if rt::inside_runtime() {
             // Inside an async context blocking is not allowed: a full
             // channel drops the CPI (counted).
             tx.try_send(cmd).map_err(|e| match e {
@@ -204,9 +204,12 @@ impl TrackSink for SapientExporter {
             let _ = self.send(Cmd::Finish);
             self.tx = None;
         }
-        if let Some(t) = self.thread.take() {
-            t.join()
-                .map_err(|_| RuntimeError::stage("sapient", "ASM thread panicked"))?;
+        // Inside a runtime the task still flushes and says GOODBYE; only
+        // the wait for it is refused.
+        rt::ensure_outside("sapient finish")?;
+        if let Some(t) = self.task.take() {
+            rt::block_on(&self.runtime, "sapient finish", t)?
+                .map_err(|e| RuntimeError::stage("sapient", format!("ASM task failed: {e}")))?;
         }
         Ok(())
     }
@@ -214,7 +217,7 @@ impl TrackSink for SapientExporter {
 
 impl Drop for SapientExporter {
     fn drop(&mut self) {
-        if self.thread.is_some() && tokio::runtime::Handle::try_current().is_err() {
+        if self.task.is_some() && !rt::inside_runtime() {
             let _ = TrackSink::finish(self);
         }
     }

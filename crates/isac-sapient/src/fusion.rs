@@ -21,6 +21,7 @@ use crate::proto::{
     sapient_message::Content, Error as SapientError, RegistrationAck, SapientMessage,
 };
 use crate::validate::{check_message, check_schema, content_name, dynamic, NodeState};
+use isac_runtime::rt::{self, Handle};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::future::Future;
@@ -639,39 +640,44 @@ fn record_close(shared: &Shared, conn: u64, peer: SocketAddr, reason: Option<Clo
     }
 }
 
-/// A fusion node running on a thread of its own (for a synchronous caller
-/// such as `isac run`'s embedded node on loopback).
+/// A fusion node served by a task on the application's runtime, for a
+/// synchronous caller such as `isac run`'s embedded node on loopback.
+/// `start` and `stop` block the calling thread: call them from a plain
+/// thread, not from inside a tokio runtime.
 pub struct RunningFusion {
     addr: SocketAddr,
     handle: SummaryHandle,
+    runtime: Handle,
     stop: Option<oneshot::Sender<()>>,
-    thread: Option<std::thread::JoinHandle<FusionSummary>>,
+    task: Option<tokio::task::JoinHandle<FusionSummary>>,
+}
+
+/// An [`std::io::Error`] for a blocking call refused inside a runtime.
+fn inside_runtime_io(e: isac_runtime::RuntimeError) -> std::io::Error {
+    std::io::Error::other(e.to_string())
 }
 
 impl RunningFusion {
-    /// Bind `addr` (e.g. `127.0.0.1:0`) and serve on a new thread.
-    pub fn start(addr: &str, cfg: FusionConfig) -> std::io::Result<RunningFusion> {
-        let rt = tokio::runtime::Builder::new_multi_thread()
-            .worker_threads(2)
-            .thread_name("sapient-fusion")
-            .enable_all()
-            .build()?;
-        let node = rt.block_on(FusionNode::bind(addr, cfg))?;
+    /// Bind `addr` (e.g. `127.0.0.1:0`) and serve as a task on `runtime`.
+    pub fn start(
+        runtime: &Handle,
+        addr: &str,
+        cfg: FusionConfig,
+    ) -> std::io::Result<RunningFusion> {
+        let node = rt::block_on(runtime, "fusion start", FusionNode::bind(addr, cfg))
+            .map_err(inside_runtime_io)??;
         let addr = node.local_addr();
         let handle = node.summary_handle();
         let (stop_tx, stop_rx) = oneshot::channel::<()>();
-        let thread = std::thread::Builder::new()
-            .name("sapient-fusion".into())
-            .spawn(move || {
-                rt.block_on(node.run(async move {
-                    let _ = stop_rx.await;
-                }))
-            })?;
+        let task = runtime.spawn(node.run(async move {
+            let _ = stop_rx.await;
+        }));
         Ok(RunningFusion {
             addr,
             handle,
+            runtime: runtime.clone(),
             stop: Some(stop_tx),
-            thread: Some(thread),
+            task: Some(task),
         })
     }
 
@@ -691,12 +697,25 @@ impl RunningFusion {
         self.shutdown()
     }
 
+    /// Signal the stop and wait for the node's task. From inside a runtime
+    /// it does not wait (the task ends on its own) and returns the summary
+    /// so far.
     fn shutdown(&mut self) -> FusionSummary {
         if let Some(tx) = self.stop.take() {
             let _ = tx.send(());
         }
-        match self.thread.take() {
-            Some(t) => t.join().unwrap_or_else(|_| self.handle.get()),
+        match self.task.take() {
+            Some(t) => match rt::block_on(&self.runtime, "fusion stop", t) {
+                Ok(Ok(summary)) => summary,
+                Ok(Err(e)) => {
+                    tracing::error!("fusion: node task failed: {e}");
+                    self.handle.get()
+                }
+                Err(e) => {
+                    tracing::warn!("{e}");
+                    self.handle.get()
+                }
+            },
             None => self.handle.get(),
         }
     }
@@ -704,7 +723,7 @@ impl RunningFusion {
 
 impl Drop for RunningFusion {
     fn drop(&mut self) {
-        if self.thread.is_some() {
+        if self.task.is_some() {
             self.shutdown();
         }
     }
@@ -731,16 +750,15 @@ impl StopSignal {
 
 /// Run a fusion node on `addr` until SIGINT or SIGTERM (for `isac c2`):
 /// the summary and which signal ended it. The handlers are installed
-/// before `on_bound` is called.
+/// before `on_bound` is called. Blocks the calling thread on `runtime`
+/// (call it from a plain thread).
 pub fn run_until_signal(
+    runtime: &Handle,
     addr: &str,
     cfg: FusionConfig,
     on_bound: impl FnOnce(SocketAddr),
 ) -> std::io::Result<(FusionSummary, StopSignal)> {
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .enable_all()
-        .build()?;
-    rt.block_on(async {
+    rt::block_on(runtime, "fusion run_until_signal", async {
         let node = FusionNode::bind(addr, cfg).await?;
         #[cfg(unix)]
         let (mut int, mut term) = {
@@ -769,6 +787,7 @@ pub fn run_until_signal(
         let sig = *got.lock().expect("signal");
         Ok((summary, sig))
     })
+    .map_err(inside_runtime_io)?
 }
 
 #[cfg(test)]

@@ -41,7 +41,7 @@ fn idle_connections_at_the_cap_do_not_lock_out_an_exporter() {
     assert_eq!(node.handle.open_connections(), 64);
     // A real exporter gets in (an unregistered idle peer is evicted) and
     // every report it sends is accepted.
-    let mut asm = SapientExporter::spawn(cfg(), curve(), node.addr.to_string()).unwrap();
+    let mut asm = SapientExporter::spawn(&rt(), cfg(), curve(), node.addr.to_string()).unwrap();
     for cpi in 0..20 {
         asm.publish(&two_tracks(cpi)).unwrap();
     }
@@ -162,7 +162,7 @@ fn the_wall_clock_stamps_reports_now_and_keeps_sensor_time() {
         clock: TimestampClock::Wall,
         ..cfg()
     };
-    let mut asm = SapientExporter::spawn(c, curve(), node.addr.to_string()).unwrap();
+    let mut asm = SapientExporter::spawn(&rt(), c, curve(), node.addr.to_string()).unwrap();
     for cpi in 0..5 {
         asm.publish(&two_tracks(cpi)).unwrap();
     }
@@ -243,7 +243,7 @@ fn errors_the_c2_answers_are_all_counted_even_after_goodbye() {
         }
         n
     });
-    let mut asm = SapientExporter::spawn(cfg(), curve(), addr.to_string()).unwrap();
+    let mut asm = SapientExporter::spawn(&rt(), cfg(), curve(), addr.to_string()).unwrap();
     for cpi in 0..6 {
         asm.publish(&two_tracks(cpi)).unwrap();
     }

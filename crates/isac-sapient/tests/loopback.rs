@@ -49,7 +49,7 @@ fn full_session_validates_with_zero_errors() {
             ..FusionConfig::default()
         },
     );
-    let mut asm = SapientExporter::spawn(cfg(), curve(), node.addr.to_string()).unwrap();
+    let mut asm = SapientExporter::spawn(&rt(), cfg(), curve(), node.addr.to_string()).unwrap();
     let mut confirmed_per_cpi = BTreeMap::new();
     for cpi in 0..40 {
         let s = set(cpi, scene(cpi));
@@ -206,7 +206,7 @@ fn rejected(with: RejectWith) {
             ..FusionConfig::default()
         },
     );
-    let mut asm = SapientExporter::spawn(cfg(), curve(), node.addr.to_string()).unwrap();
+    let mut asm = SapientExporter::spawn(&rt(), cfg(), curve(), node.addr.to_string()).unwrap();
     wait_for(5.0, "rejection", || asm.stats().rejected.is_some());
     for cpi in 0..20 {
         asm.publish(&set(cpi, scene(cpi))).unwrap();
@@ -254,7 +254,7 @@ fn fusion_node_restart_mid_run() {
     let addr = a.addr;
     let mut cfg = cfg();
     cfg.buffer_reports = 5;
-    let mut asm = SapientExporter::spawn(cfg, curve(), addr.to_string()).unwrap();
+    let mut asm = SapientExporter::spawn(&rt(), cfg, curve(), addr.to_string()).unwrap();
     wait_for(5.0, "first registration", || asm.stats().registrations == 1);
     let mut cpi = 0;
     for _ in 0..10 {
@@ -363,7 +363,7 @@ fn bad_frames_close_the_connection_without_harm() {
     assert_eq!(e.packet.as_deref(), Some(&garbage[4..]));
     // A valid-length frame holding a message before registration: Error, stays open.
     // The node is still healthy: a real ASM registers and reports.
-    let mut asm = SapientExporter::spawn(cfg(), curve(), node.addr.to_string()).unwrap();
+    let mut asm = SapientExporter::spawn(&rt(), cfg(), curve(), node.addr.to_string()).unwrap();
     asm.publish(&set(5, scene(5))).unwrap();
     asm.finish().unwrap();
     let summary = node.stop();
@@ -448,6 +448,7 @@ fn geodetic_opt_in_with_the_embedded_node() {
     let dir = tempfile::tempdir().unwrap();
     let cap = dir.path().join("sapient.capture");
     let node = isac_sapient::RunningFusion::start(
+        &rt(),
         "127.0.0.1:0",
         FusionConfig {
             capture: Some(cap.clone()),
@@ -463,7 +464,7 @@ fn geodetic_opt_in_with_the_embedded_node() {
     let mut c = cfg();
     c.sensor_origin = Some(origin);
     c.geodetic = true;
-    let mut asm = SapientExporter::spawn(c, curve(), node.addr().to_string()).unwrap();
+    let mut asm = SapientExporter::spawn(&rt(), c, curve(), node.addr().to_string()).unwrap();
     for cpi in 0..10 {
         asm.publish(&set(cpi, scene(cpi))).unwrap();
     }

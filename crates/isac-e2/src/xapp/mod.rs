@@ -23,6 +23,7 @@ use crate::smsens::ActionDefinition;
 use crate::stats::{StatsHandle, XAppStats};
 use crate::transport::{Listener, Transport};
 use handler::Handler;
+use isac_runtime::rt::{self, Handle};
 use isac_runtime::{DetectionSource, RuntimeError};
 use isac_types::DetectionReport;
 use std::collections::{HashMap, VecDeque};
@@ -119,21 +120,20 @@ pub struct XApp;
 
 impl XApp {
     /// Bind `addr` (port 0 picks one: see [`XAppSource::local_addr`]) and
-    /// serve E2 nodes in the background (own tokio runtime).
+    /// serve E2 nodes in the background: the accept loop is a task on
+    /// `runtime`, the application's runtime.
     ///
-    /// Call from synchronous code (not inside a tokio runtime).
+    /// Binding works anywhere; the source's blocking calls (`next_report`,
+    /// `next_report_timeout`, `shutdown`) must be made from a plain thread,
+    /// not from inside a tokio runtime (that is
+    /// [`RuntimeError::InsideRuntime`]).
     pub fn listen(
+        runtime: &Handle,
         addr: SocketAddr,
         cfg: XAppConfig,
     ) -> Result<(XAppSource, StatsHandle<XAppStats>), RuntimeError> {
-        let rt = tokio::runtime::Builder::new_multi_thread()
-            .worker_threads(2)
-            .thread_name("e2-xapp")
-            .enable_all()
-            .build()
-            .map_err(|e| RuntimeError::io("xapp runtime", e))?;
         let listener = {
-            let _g = rt.enter();
+            let _g = runtime.enter();
             Listener::bind(addr, cfg.transport)
                 .map_err(|e| RuntimeError::io(format!("bind {addr}"), e))?
         };
@@ -158,12 +158,12 @@ impl XApp {
             tx,
             shared: Arc::new(Mutex::new(Shared::default())),
         };
-        let join = rt.spawn(run(listener, server, shutdown_rx));
+        let join = runtime.spawn(run(listener, server, shutdown_rx));
         tracing::info!(addr = %local, "xapp: listening for E2 nodes");
         Ok((
             XAppSource {
                 rx,
-                rt: Some(rt),
+                runtime: runtime.clone(),
                 shutdown: Arc::new(shutdown_tx),
                 join: Some(join),
                 local,
@@ -179,7 +179,7 @@ impl XApp {
 /// The xApp as a detection source.
 pub struct XAppSource {
     rx: mpsc::Receiver<Event>,
-    rt: Option<tokio::runtime::Runtime>,
+    runtime: Handle,
     shutdown: Arc<watch::Sender<bool>>,
     join: Option<tokio::task::JoinHandle<()>>,
     local: SocketAddr,
@@ -240,8 +240,10 @@ impl XAppSource {
         if self.ended {
             return Ok(None);
         }
-        let Some(rt) = &self.rt else { return Ok(None) };
-        let ev = rt.block_on(async { tokio::time::timeout(timeout, self.rx.recv()).await });
+        let rx = &mut self.rx;
+        let ev = rt::block_on(&self.runtime, "xapp next_report_timeout", async {
+            tokio::time::timeout(timeout, rx.recv()).await
+        })?;
         match ev {
             Err(_) => Ok(None),
             Ok(ev) => Ok(self.take(ev)),
@@ -258,21 +260,34 @@ impl XAppSource {
         self.stop();
     }
 
+    /// Signal the shutdown and wait (3 s at most) for the accept loop and
+    /// its connections to end; one still running then is stopped. From
+    /// inside a runtime it only signals (the loop ends on its own).
     fn stop(&mut self) {
         self.shutdown.send_replace(true);
-        if let Some(rt) = self.rt.take() {
-            if let Some(j) = self.join.take() {
-                let _ =
-                    rt.block_on(async { tokio::time::timeout(Duration::from_secs(3), j).await });
-            }
-            rt.shutdown_timeout(Duration::from_secs(1));
+        let Some(mut j) = self.join.take() else {
+            return;
+        };
+        if rt::inside_runtime() {
+            return;
         }
+        let _ = rt::block_on(&self.runtime, "xapp shutdown", async move {
+            if tokio::time::timeout(Duration::from_secs(3), &mut j)
+                .await
+                .is_err()
+            {
+                j.abort();
+            }
+        });
     }
 
-    /// Simulate a crash: stop at once, no subscription delete.
+    /// Simulate a crash: stop at once, no subscription delete (the accept
+    /// loop is aborted, and with it every connection's task). From a plain
+    /// thread it returns once the port is released.
     pub fn kill(mut self) {
-        if let Some(rt) = self.rt.take() {
-            rt.shutdown_background();
+        if let Some(j) = self.join.take() {
+            j.abort();
+            let _ = rt::block_on(&self.runtime, "xapp kill", j);
         }
     }
 }
@@ -282,8 +297,8 @@ impl DetectionSource for XAppSource {
         if self.ended {
             return Ok(None);
         }
-        let Some(rt) = &self.rt else { return Ok(None) };
-        let ev = rt.block_on(self.rx.recv());
+        let rx = &mut self.rx;
+        let ev = rt::block_on(&self.runtime, "xapp next_report", rx.recv())?;
         Ok(self.take(ev))
     }
 

@@ -1,5 +1,5 @@
 #![allow(dead_code)]
-//! Shared helpers: a fusion node on its own runtime thread, synthetic tracks.
+//! Shared helpers: a fusion node on the process's runtime, synthetic tracks.
 
 use isac_sapient::proto::{sapient_message::Content, SapientMessage};
 use isac_sapient::{frame, AsmConfig, FusionConfig, FusionNode, FusionSummary, SummaryHandle};
@@ -8,34 +8,27 @@ use std::net::SocketAddr;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
+/// The process's one runtime, which the services spawn onto.
+pub fn rt() -> isac_runtime::rt::Handle {
+    isac_runtime::rt::handle().expect("runtime")
+}
+
 pub struct Node {
     pub addr: SocketAddr,
     pub handle: SummaryHandle,
     stop: Option<tokio::sync::oneshot::Sender<()>>,
-    join: Option<std::thread::JoinHandle<FusionSummary>>,
+    join: Option<tokio::task::JoinHandle<FusionSummary>>,
 }
 
 impl Node {
     pub fn start(addr: &str, cfg: FusionConfig) -> Node {
-        let (tx, rx) = std::sync::mpsc::channel();
         let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
-        let addr = addr.to_string();
-        let join = std::thread::spawn(move || {
-            let rt = tokio::runtime::Builder::new_multi_thread()
-                .worker_threads(2)
-                .enable_all()
-                .build()
-                .unwrap();
-            rt.block_on(async move {
-                let node = FusionNode::bind(&addr, cfg).await.expect("bind");
-                tx.send((node.local_addr(), node.summary_handle())).unwrap();
-                node.run(async move {
-                    let _ = stop_rx.await;
-                })
-                .await
-            })
-        });
-        let (addr, handle) = rx.recv().expect("node started");
+        let rt = rt();
+        let node = rt.block_on(FusionNode::bind(addr, cfg)).expect("bind");
+        let (addr, handle) = (node.local_addr(), node.summary_handle());
+        let join = rt.spawn(node.run(async move {
+            let _ = stop_rx.await;
+        }));
         Node {
             addr,
             handle,
@@ -46,7 +39,7 @@ impl Node {
 
     pub fn stop(mut self) -> FusionSummary {
         let _ = self.stop.take().unwrap().send(());
-        self.join.take().unwrap().join().expect("node thread")
+        rt().block_on(self.join.take().unwrap()).expect("node task")
     }
 }
 
