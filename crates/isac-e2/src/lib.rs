@@ -52,8 +52,10 @@
 //! let summary = xapp_stats.snapshot().summary(Some(&node_stats.snapshot()));
 //! ```
 //!
-//! Both endpoints run their own tokio runtime behind the synchronous
-//! traits; create and drive them from synchronous code. Set
+//! Both endpoints run as tasks on the runtime handle they are given (the
+//! application's one, `isac_runtime::rt`) behind the synchronous traits;
+//! drive them from plain threads (their blocking calls refuse to run
+//! inside a runtime). Set
 //! `NodeConfig::pcap` / `XAppConfig::pcap` to capture, and
 //! `transport: Transport::Sctp` for the standard transport.
 #![deny(missing_docs)]
