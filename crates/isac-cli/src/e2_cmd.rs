@@ -38,6 +38,7 @@ pub fn select_transport(arg: TransportArg, who: &str) -> Result<Transport> {
 
 /// `isac gnb`: sense the scenario CPI by CPI and report each over E2.
 pub fn gnb(
+    rt: &isac_runtime::rt::Handle,
     scenario: String,
     set: Vec<String>,
     seed: u64,
@@ -53,7 +54,7 @@ pub fn gnb(
         ..isac_e2::NodeConfig::default()
     };
     let wait_s = cfg.startup_wait.as_secs_f64();
-    let (node, stats) = isac_e2::E2Node::connect(ric, cfg)?;
+    let (node, stats) = isac_e2::E2Node::connect(rt, ric, cfg)?;
     if !node.is_subscribed() {
         eprintln!(
             "isac gnb: warning: no subscription from the RIC at {ric} within {wait_s} s (setups so far: {}); CPIs sensed before one are lost, and the run fails if no E2 setup ever succeeds",
@@ -135,6 +136,7 @@ impl CpiSink for TrackFiles {
 /// `isac xapp`: listen for E2 nodes, subscribe to SM-SENS, track and write
 /// `tracks.csv` / `tracks.jsonl` into `out` until the node ends its stream.
 pub fn xapp(
+    rt: &isac_runtime::rt::Handle,
     listen: SocketAddr,
     scenario: Option<String>,
     set: Vec<String>,
@@ -159,7 +161,7 @@ pub fn xapp(
         pcap: Some(out.join(isac_record::RunFile::E2Pcap.name())),
         ..isac_e2::XAppConfig::default()
     };
-    let (source, stats) = isac_e2::XApp::listen(listen, cfg)?;
+    let (source, stats) = isac_e2::XApp::listen(rt, listen, cfg)?;
     eprintln!("xapp listening on {}", source.local_addr());
     // Ctrl-C / SIGTERM: the xApp deletes its subscriptions and ends the
     // stream, so the run ends through its normal path with its summary.

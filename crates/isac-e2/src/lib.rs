@@ -28,10 +28,12 @@
 //! use isac_e2::{E2Node, NodeConfig, XApp, XAppConfig};
 //! use isac_runtime::{DetectionSink, DetectionSource};
 //! # fn reports() -> Vec<isac_types::DetectionReport> { vec![] }
+//! // Both ends spawn their tasks onto the application's one runtime.
+//! let rt = isac_runtime::rt::handle().unwrap();
 //! // RIC side: listen (port 0 picks one), a DetectionSource feeding the tracker.
-//! let (mut xapp, xapp_stats) = XApp::listen("127.0.0.1:0".parse().unwrap(), XAppConfig::default()).unwrap();
+//! let (mut xapp, xapp_stats) = XApp::listen(&rt, "127.0.0.1:0".parse().unwrap(), XAppConfig::default()).unwrap();
 //! // gNB side: a DetectionSink fed by the PHY stage; waits for the first subscription.
-//! let (mut node, node_stats) = E2Node::connect(xapp.local_addr(), NodeConfig::default()).unwrap();
+//! let (mut node, node_stats) = E2Node::connect(&rt, xapp.local_addr(), NodeConfig::default()).unwrap();
 //! for r in reports() {
 //!     node.send_report(&r).unwrap();
 //! }
@@ -50,8 +52,10 @@
 //! let summary = xapp_stats.snapshot().summary(Some(&node_stats.snapshot()));
 //! ```
 //!
-//! Both endpoints run their own tokio runtime behind the synchronous
-//! traits; create and drive them from synchronous code. Set
+//! Both endpoints run as tasks on the runtime handle they are given (the
+//! application's one, `isac_runtime::rt`) behind the synchronous traits;
+//! drive them from plain threads (their blocking calls refuse to run
+//! inside a runtime). Set
 //! `NodeConfig::pcap` / `XAppConfig::pcap` to capture, and
 //! `transport: Transport::Sctp` for the standard transport.
 #![deny(missing_docs)]
