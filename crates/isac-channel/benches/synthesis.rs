@@ -11,7 +11,7 @@ fn synthesis(c: &mut Criterion) {
         "{}/../../scenarios/paper-3uav.toml",
         env!("CARGO_MANIFEST_DIR")
     );
-    let s = Scenario::load(&path, &[]).expect("scenario");
+    let s = Scenario::load(&path, &isac_scenario::Overrides::default()).expect("scenario");
     let mut emu = ChannelEmulator::new(&s.channel_settings(), 1).expect("emulator");
     let mut frame = emu.new_frame(16);
     c.bench_function("channel CPI 64 x 8 x 624, paper-3uav", |b| {

@@ -9,7 +9,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .next()
         .unwrap_or_else(|| "scenarios/paper-3uav.toml".into());
     let t_s: f64 = args.next().map(|s| s.parse()).transpose()?.unwrap_or(0.0);
-    let s = isac_scenario::Scenario::load(&path, &[])?;
+    let s = isac_scenario::Scenario::load(&path, &isac_scenario::Overrides::default())?;
     print!(
         "{}",
         isac_channel::render_link_budget(&isac_channel::link_budget(

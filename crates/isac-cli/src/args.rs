@@ -58,6 +58,15 @@ impl From<TransportArg> for isac_e2::Transport {
     }
 }
 
+/// `isac replay --timeline`: the clock of publication and scoring.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum TimelineArg {
+    /// The sensor's CPI cadence.
+    Sensor,
+    /// A wall clock (recorded, or dilated with --dilation).
+    Wall,
+}
+
 /// `--c2`: `embedded`, `none` or HOST:PORT.
 pub fn parse_c2(s: &str) -> Result<C2Link, String> {
     match s {

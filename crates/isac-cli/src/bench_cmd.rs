@@ -45,7 +45,7 @@ pub fn bench(stage: BenchStage) -> Result<()> {
             iterations,
             json,
         }) => {
-            let (s, _) = isac_pipeline::run::load(&scenario, &[])?;
+            let (s, _) = isac_pipeline::run::load(&scenario, &Default::default())?;
             let r = isac_channel::bench(&s.channel_settings(), iterations.max(1))?;
             crate::print_or_json(json, &r, || isac_channel::render_bench(&r))
         }
@@ -92,7 +92,7 @@ pub fn bench(stage: BenchStage) -> Result<()> {
 /// emulated CPI of the scene (CPI 16: all targets present), not only on the
 /// built-in test signal.
 pub fn phy_bench(scenario: &str, iterations: usize) -> Result<isac_phy::PhyBench> {
-    let (s, _) = isac_pipeline::run::load(scenario, &[])?;
+    let (s, _) = isac_pipeline::run::load(scenario, &Default::default())?;
     let mut emu = isac_channel::ChannelEmulator::new(&s.channel_settings(), 1)?;
     let cpi = 16.min(s.cpi_count.saturating_sub(1));
     let mut frame = emu.new_frame(cpi);
@@ -152,21 +152,21 @@ pub fn characterize(
     json: bool,
     set: Vec<String>,
 ) -> Result<()> {
-    use isac_pipeline::characterize as ch;
+    use isac_experiment::characterize as ch;
     if rcs_dbsm.is_empty() || seeds.is_empty() {
         anyhow::bail!("--rcs-dbsm and --seeds need at least one value each");
     }
     let opts = ch::CharacterizeOptions {
         absent_scenario: absent,
         target_scenario: target,
-        overrides: set,
+        overrides: isac_scenario::Overrides::parse(&set)?,
         rcs_levels_dbsm: rcs_dbsm,
         seeds,
         ..ch::CharacterizeOptions::default()
     };
     let c = ch::characterize(&opts)?;
     let path = out.join(isac_record::RunFile::Characterization.name());
-    ch::write_characterization(&path, &c)?;
+    isac_pipeline::pd_curve::write_characterization(&path, &c)?;
     crate::print_or_json(json, &c, || {
         let mut s = format!(
             "realized Pfa {:.2e} (nominal {:.0e}; {} false crossers / {} cells over {} CPIs), {:.2} false detections per CPI after NMS\n",

@@ -22,7 +22,7 @@ pub fn gnb(
     e2_transport: crate::args::TransportArg,
     pcap: Option<PathBuf>,
 ) -> Result<()> {
-    let (s, _) = isac_pipeline::run::load(&scenario, &set)?;
+    let (s, _) = isac_pipeline::run::load(&scenario, &isac_scenario::Overrides::parse(&set)?)?;
     let sensing = Sensing::new(&s, seed)?;
     let cfg = isac_e2::NodeConfig {
         transport: e2_transport.into(),
@@ -112,7 +112,11 @@ pub fn xapp(
     e2_transport: crate::args::TransportArg,
 ) -> Result<()> {
     let tracker_cfg = match &scenario {
-        Some(f) => isac_pipeline::run::load(f, &set)?.0.tracker,
+        Some(f) => {
+            isac_pipeline::run::load(f, &isac_scenario::Overrides::parse(&set)?)?
+                .0
+                .tracker
+        }
         None if set.is_empty() => isac_tracker::TrackerConfig::default(),
         None => bail!("--set needs --scenario (the overrides apply to its [tracker] section)"),
     };

@@ -4,8 +4,9 @@
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
 use isac_eval::{flatten_summary, CampaignSummary, Summary};
-use isac_pipeline::campaign::{campaign, merge, write_report, CampaignOptions, Shard};
-use isac_pipeline::replay::{replay, ReplayOptions, ReplaySettings, Timeline};
+use isac_eval::{EvalSettings, Timeline};
+use isac_experiment::campaign::{campaign, merge, write_report, CampaignOptions, Shard};
+use isac_experiment::replay::{replay, ReplayOptions};
 use std::collections::BTreeMap;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -36,8 +37,8 @@ pub struct ReplayArgs {
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
     /// Clock of publication and scoring [default: sensor; wall when --dilation is given].
-    #[arg(long, value_parser = ["sensor", "wall"])]
-    pub timeline: Option<String>,
+    #[arg(long, value_enum)]
+    pub timeline: Option<crate::args::TimelineArg>,
     /// Wall timeline: sensor time x X instead of the recorded wall clock (paper: 17).
     #[arg(long, value_name = "X")]
     pub dilation: Option<f64>,
@@ -208,21 +209,22 @@ fn print_run_table(cols: &[(&str, &BTreeMap<String, f64>)], targets: &[String]) 
 
 /// `isac replay`.
 pub fn replay_cmd(a: ReplayArgs) -> Result<()> {
-    let timeline = match (a.timeline.as_deref(), a.dilation) {
-        (Some("sensor"), Some(_)) => bail!("--dilation applies to --timeline wall"),
-        (Some("sensor"), None) | (None, None) => Timeline::Sensor,
+    use crate::args::TimelineArg;
+    let timeline = match (a.timeline, a.dilation) {
+        (Some(TimelineArg::Sensor), Some(_)) => bail!("--dilation applies to --timeline wall"),
+        (Some(TimelineArg::Sensor), None) | (None, None) => Timeline::Sensor,
         _ => Timeline::Wall,
     };
-    let settings = ReplaySettings {
+    let settings = EvalSettings {
         timeline,
         dilation: a.dilation,
         ttl_s: a.ttl_s,
         poll_s: a.poll_s,
-        ..ReplaySettings::default()
+        ..EvalSettings::default()
     };
     let o = replay(&ReplayOptions {
         run_dir: a.run_dir.clone(),
-        overrides: a.set,
+        overrides: isac_scenario::Overrides::parse(&a.set)?,
         settings,
         out_dir: a.out,
         force: a.force,
@@ -255,7 +257,7 @@ pub fn replay_cmd(a: ReplayArgs) -> Result<()> {
         st.ttl_s,
         fmt(o.result.coverage_ceiling.map(|c| 100.0 * c), 1)
     );
-    if st.oracle != isac_pipeline::oracle::Oracle::Off {
+    if st.oracle != isac_eval::Oracle::Off {
         let c = o
             .result
             .tracker
@@ -273,7 +275,7 @@ pub fn replay_cmd(a: ReplayArgs) -> Result<()> {
         );
     }
     let replayed = flatten_summary(&o.result.summary);
-    let original = isac_pipeline::campaign::read_summary(
+    let original = isac_experiment::campaign::read_summary(
         &a.run_dir.join(isac_record::RunFile::Summary.name()),
     )
     .ok()
@@ -346,8 +348,8 @@ pub fn campaign_cmd(c: CampaignCmd) -> Result<()> {
         seeds: a.seeds,
         seed_start: a.seed_start,
         out_dir: a.out,
-        overrides: a.set,
-        vs: a.vs,
+        overrides: isac_scenario::Overrides::parse(&a.set)?,
+        vs: isac_scenario::Overrides::parse(&a.vs)?,
         shard: a.shard,
         jobs: a.jobs,
         progress: std::io::stderr().is_terminal(),
@@ -356,11 +358,11 @@ pub fn campaign_cmd(c: CampaignCmd) -> Result<()> {
         None => String::new(),
         Some(k) => format!(
             "; arm B {} ({})",
-            o.spec.vs.join(" "),
+            o.spec.vs.texts().join(" "),
             match k {
-                isac_pipeline::campaign::ArmB::Replay =>
+                isac_experiment::campaign::ArmB::Replay =>
                     "replay of arm A's detections, paired sign-flip",
-                isac_pipeline::campaign::ArmB::Fresh => "fresh runs, Welch",
+                isac_experiment::campaign::ArmB::Fresh => "fresh runs, Welch",
             }
         ),
     };
@@ -444,8 +446,8 @@ pub fn score_cmd(
     detections: Option<&Path>,
     set: &[String],
 ) -> Result<()> {
-    let (s, _) = isac_pipeline::run::load(scenario, set)?;
-    let grid = isac_pipeline::replay::cpi_grid(&s);
+    let (s, _) = isac_pipeline::run::load(scenario, &isac_scenario::Overrides::parse(set)?)?;
+    let grid = isac_experiment::replay::cpi_grid(&s);
     isac_record::check_file_complete(truth)?;
     let text = std::fs::read_to_string(truth)
         .with_context(|| format!("{}: cannot read", truth.display()))?;

@@ -440,7 +440,8 @@ fn run(cmd: Command) -> Result<()> {
             json,
             set,
         } => {
-            let (s, _) = isac_pipeline::run::load(&scenario, &set)?;
+            let (s, _) =
+                isac_pipeline::run::load(&scenario, &isac_scenario::Overrides::parse(&set)?)?;
             let r = isac_channel::paths_at(&s.channel_settings(), t)?;
             print_or_json(json, &r, || isac_channel::render_paths(&r))
         }
@@ -449,7 +450,8 @@ fn run(cmd: Command) -> Result<()> {
             json,
             set,
         } => {
-            let (s, _) = isac_pipeline::run::load(&scenario, &set)?;
+            let (s, _) =
+                isac_pipeline::run::load(&scenario, &isac_scenario::Overrides::parse(&set)?)?;
             let r = isac_channel::link_budget(&s.channel_settings(), &s.budget_detector())?;
             print_or_json(json, &r, || isac_channel::render_link_budget(&r))
         }
@@ -463,9 +465,9 @@ fn run(cmd: Command) -> Result<()> {
             if !(window_cells > 0.0 && window_cells.is_finite()) {
                 anyhow::bail!("--window-cells must be positive, got {window_cells}");
             }
-            let (s, _) = isac_pipeline::run::load(&scenario, &[])?;
+            let (s, _) = isac_pipeline::run::load(&scenario, &Default::default())?;
             let dirs: Vec<&std::path::Path> = runs.iter().map(|p| p.as_path()).collect();
-            let c = isac_pipeline::calibrate::calibrate(&s, &dirs, window_cells)?;
+            let c = isac_experiment::calibrate::calibrate(&s, &dirs, window_cells)?;
             print_or_json(json, &c, || {
                 let names = [
                     "excess range m",
@@ -527,7 +529,8 @@ fn run(cmd: Command) -> Result<()> {
             seed,
             set,
         } => {
-            let (s, _) = isac_pipeline::run::load(&scenario, &set)?;
+            let (s, _) =
+                isac_pipeline::run::load(&scenario, &isac_scenario::Overrides::parse(&set)?)?;
             match monte_carlo {
                 Some(n) => design_cmd::monte_carlo(&s, n, draws, seed, json),
                 None => design_cmd::design(&s, azimuth_limit_deg, json),

@@ -11,8 +11,8 @@ use crate::results_page::{self, Measured, SpeedRow};
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use isac_eval::CampaignSummary;
-use isac_pipeline::campaign::{campaign, CampaignOptions};
-use isac_pipeline::characterize as ch;
+use isac_experiment::campaign::{campaign, CampaignOptions};
+use isac_experiment::characterize as ch;
 use isac_pipeline::live::{run_live_observed, LiveOptions};
 use isac_pipeline::observe::NoRunObserver;
 use isac_pipeline::run::{run_observed, C2Link, RunOptions};
@@ -160,7 +160,7 @@ fn characterize(
     seeds: &[u64],
     rcs_dbsm: &[f64],
     set: Vec<String>,
-) -> Result<(String, ch::Characterization)> {
+) -> Result<(String, isac_pipeline::pd_curve::Characterization)> {
     let join = |v: Vec<String>| v.join(",");
     let (absent, target) = (ctx.scenario("target-absent"), ctx.scenario("single-target"));
     let cmd = format!(
@@ -175,12 +175,15 @@ fn characterize(
     let c = ch::characterize(&ch::CharacterizeOptions {
         absent_scenario: absent,
         target_scenario: target,
-        overrides: set,
+        overrides: isac_scenario::Overrides::parse(&set)?,
         rcs_levels_dbsm: rcs_dbsm.to_vec(),
         seeds: seeds.to_vec(),
         ..ch::CharacterizeOptions::default()
     })?;
-    ch::write_characterization(&out.join(isac_record::RunFile::Characterization.name()), &c)?;
+    isac_pipeline::pd_curve::write_characterization(
+        &out.join(isac_record::RunFile::Characterization.name()),
+        &c,
+    )?;
     Ok((cmd, c))
 }
 
@@ -256,8 +259,8 @@ fn run_campaign(
         seeds,
         seed_start: 1,
         out_dir: Some(dir),
-        overrides: set.to_vec(),
-        vs: vs.to_vec(),
+        overrides: isac_scenario::Overrides::parse(set)?,
+        vs: isac_scenario::Overrides::parse(vs)?,
         shard: None,
         jobs: ctx.jobs,
         progress: false,
@@ -310,7 +313,7 @@ fn speed_run(
         }
     ));
     let opts = RunOptions {
-        overrides: set.to_vec(),
+        overrides: isac_scenario::Overrides::parse(set)?,
         out_dir: Some(dir.clone()),
         c2: C2Link::Embedded,
         force: true,

@@ -6,7 +6,7 @@
 use isac_eval::paper::paper;
 use isac_eval::report::paper_table;
 use isac_eval::CampaignSummary;
-use isac_pipeline::characterize::Characterization;
+use isac_pipeline::pd_curve::Characterization;
 use isac_pipeline::timing::Speed;
 use std::fmt::Write as _;
 
@@ -327,7 +327,7 @@ fn characterization_section(out: &mut String, m: &Measured) {
     out.push_str(
         "| RCS dBsm | Pd | median cell S/N dB | detected / observable CPIs |\n|---|---|---|---|\n",
     );
-    let row = |out: &mut String, label: String, pt: &isac_pipeline::characterize::PdPoint| {
+    let row = |out: &mut String, label: String, pt: &isac_pipeline::pd_curve::PdPoint| {
         let _ = writeln!(
             out,
             "| {label} | {} | {} | {} / {} |",

@@ -27,16 +27,15 @@ pub struct RunArgs {
 pub fn run_with(a: RunArgs, json: bool, observer: &mut dyn RunObserver) -> Result<()> {
     let e2: E2Link = a.e2.into();
     let c2 = a.c2;
-    let pd_curve = match &a.pd_curve {
-        Some(p) => Some(isac_pipeline::run::pd_curve_of(
-            &isac_pipeline::characterize::read_characterization(p)?,
-        )),
-        None => None,
-    };
+    let pd_curve = a
+        .pd_curve
+        .as_deref()
+        .map(|p| isac_pipeline::pd_curve::pd_curve(Some(p)))
+        .transpose()?;
     let o = run_chain(
         &RunOptions {
             scenario_file: a.scenario,
-            overrides: a.set,
+            overrides: isac_scenario::Overrides::parse(&a.set)?,
             seed: a.seed,
             out_dir: a.out,
             progress: std::io::stderr().is_terminal(),

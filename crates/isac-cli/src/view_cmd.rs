@@ -70,12 +70,7 @@ pub fn with_dashboard(
     let Some(DashboardArgs { addr, hold, wait }) = dashboard else {
         return body(&mut NoRunObserver);
     };
-    let curve = match pd_curve {
-        Some(p) => {
-            isac_pipeline::run::pd_curve_of(&isac_pipeline::characterize::read_characterization(p)?)
-        }
-        None => isac_pipeline::run::default_pd_curve(),
-    };
+    let curve = isac_pipeline::pd_curve::pd_curve(pd_curve)?;
     let hub = isac_dashboard::live_hub();
     let d = isac_dashboard::Dashboard::start(addr, hub.clone(), None)?;
     eprintln!("dashboard: http://{}/", d.addr());

@@ -98,7 +98,7 @@ impl RunView {
         let report = self.run.reports.iter().find(|r| r.cpi == k);
         let curve = isac_plot::pd_curve_for(&self.run.dir)
             .map(|c| c.0)
-            .unwrap_or_else(|_| isac_pipeline::run::default_pd_curve());
+            .unwrap_or_else(|_| isac_pipeline::pd_curve::default_pd_curve());
         let g = s.geometry();
         let mut f = Frame::of(&FrameInput {
             cpi: k,

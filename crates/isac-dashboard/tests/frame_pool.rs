@@ -22,7 +22,7 @@ fn two_hundred_frame_requests_run_on_a_fixed_pool() {
         env!("CARGO_MANIFEST_DIR")
     );
     let mut o = RunOptions::new(scenario, 1);
-    o.overrides = vec!["scene.duration_s=6.4".into()];
+    o.overrides = isac_scenario::Overrides::parse(&["scene.duration_s=6.4"]).unwrap();
     o.out_dir = Some(dir.clone());
     o.c2 = C2Link::Off;
     isac_pipeline::run::run(&o).unwrap();

@@ -15,7 +15,7 @@ fn scenario(name: &str) -> String {
 
 fn opts(dir: &Path) -> RunOptions {
     let mut o = RunOptions::new(scenario("paper-3uav.toml"), 1);
-    o.overrides = vec!["scene.duration_s=6.4".into()];
+    o.overrides = isac_scenario::Overrides::parse(&["scene.duration_s=6.4"]).unwrap();
     o.out_dir = Some(dir.to_path_buf());
     o.c2 = C2Link::Embedded;
     o
@@ -115,7 +115,7 @@ fn a_live_run_streams_every_cpi_with_metrics_map_and_sapient_counters() {
         assert!(t0.elapsed() < Duration::from_secs(30), "{:?}", hub.stats());
         std::thread::sleep(Duration::from_millis(5));
     }
-    let mut obs = LiveObserver::new(hub.clone(), isac_pipeline::run::default_pd_curve());
+    let mut obs = LiveObserver::new(hub.clone(), isac_pipeline::pd_curve::default_pd_curve());
     let out = run_observed(&opts(&tmp.path().join("run")), &mut obs).unwrap();
     // The stream ends by itself after `done`, and stops counting.
     let (status, headers, body) = reader.join().unwrap();
@@ -241,7 +241,7 @@ fn the_staged_chain_still_gets_a_range_doppler_map() {
     use isac_pipeline::live::{run_live_observed, Links, LiveOptions};
     let tmp = tempfile::tempdir().unwrap();
     let hub = Hub::new(1024, 1024);
-    let mut obs = LiveObserver::new(hub.clone(), isac_pipeline::run::default_pd_curve());
+    let mut obs = LiveObserver::new(hub.clone(), isac_pipeline::pd_curve::default_pd_curve());
     let live = LiveOptions {
         links: Links::InProcess,
         ..LiveOptions::default()

@@ -43,6 +43,7 @@ pub mod metrics;
 pub mod paper;
 pub mod report;
 mod score;
+pub mod section;
 pub mod settings;
 pub mod stats;
 pub mod summary;
@@ -70,6 +71,7 @@ pub use report::{
     is_paper_scenario, paper_table, report_markdown, ReportOptions, ReportSource, PAPER_TABLES,
 };
 pub use score::{score, score_with_table, RunData};
+pub use section::{EvalSettings, Oracle, Timeline};
 pub use settings::{ScoringSettings, SigmaSource};
 pub use stats::StatsConfig;
 pub use summary::{

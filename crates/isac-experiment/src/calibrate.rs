@@ -199,7 +199,7 @@ mod tests {
             "{}/../../scenarios/single-target-ideal.toml",
             env!("CARGO_MANIFEST_DIR")
         );
-        let s = Scenario::load(&path, &[]).unwrap();
+        let s = Scenario::load(&path, &isac_scenario::Overrides::default()).unwrap();
         let g = s.geometry();
         let dir = tempfile::tempdir().unwrap();
         let mut truth = Vec::new();

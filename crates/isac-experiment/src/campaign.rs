@@ -18,15 +18,16 @@
 //! set of `(seed, summary)` pairs, so merged shards give the unsharded
 //! `summary.json` byte for byte.
 
-use crate::replay::{is_replay_key, replay, split_overrides, ReplayOptions, ReplaySettings};
-use crate::run::{load, run, RunOptions};
+use crate::replay::{apply_eval, check_replay_keys, is_replay_key, replay, ReplayOptions};
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
+use isac_eval::EvalSettings;
 use isac_eval::{
     campaign_of_metrics, report_markdown, CampaignSummary, ReportOptions, ReportSource, Summary,
 };
+use isac_pipeline::run::{load, run, RunOptions};
 use isac_record::write_json;
-use isac_scenario::overrides::parse_override;
+use isac_scenario::Overrides;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::fs;
@@ -89,9 +90,9 @@ pub struct CampaignSpec {
     /// Scenario file text, verbatim.
     pub scenario_source: String,
     /// `--set` overrides of both arms.
-    pub overrides: Vec<String>,
+    pub overrides: Overrides,
     /// `--vs` overrides of arm B.
-    pub vs: Vec<String>,
+    pub vs: Overrides,
     /// How arm B is produced (with `--vs`).
     pub arm_b: Option<ArmB>,
     /// First seed.
@@ -140,9 +141,9 @@ pub struct CampaignOptions {
     /// Output directory (default `campaigns/<scenario>[-set-...][-vs-...]`).
     pub out_dir: Option<PathBuf>,
     /// `--set` overrides (scenario keys) for both arms.
-    pub overrides: Vec<String>,
+    pub overrides: Overrides,
     /// `--vs` overrides for arm B.
-    pub vs: Vec<String>,
+    pub vs: Overrides,
     /// Run only this slice of the seeds.
     pub shard: Option<Shard>,
     /// Worker threads (default: available cores).
@@ -170,27 +171,24 @@ pub struct CampaignOutput {
     pub elapsed_s: f64,
 }
 
-fn default_dir(name: &str, overrides: &[String], vs: &[String]) -> PathBuf {
+fn default_dir(name: &str, overrides: &Overrides, vs: &Overrides) -> PathBuf {
     let mut n = name.to_string();
     if !overrides.is_empty() {
-        n += &format!("-set-{}", overrides.join("-"));
+        n += &format!("-set-{}", overrides.texts().join("-"));
     }
     if !vs.is_empty() {
-        n += &format!("-vs-{}", vs.join("-"));
+        n += &format!("-vs-{}", vs.texts().join("-"));
     }
     // One safe component, shortened with a hash when long.
     Path::new("campaigns").join(isac_record::sanitize_component(&n))
 }
 
 /// The arm-B kind the `--vs` keys call for; errors on a mix of `eval.*` and scene keys.
-pub fn arm_b_kind(vs: &[String]) -> Result<Option<ArmB>> {
+pub fn arm_b_kind(vs: &Overrides) -> Result<Option<ArmB>> {
     if vs.is_empty() {
         return Ok(None);
     }
-    let keys: Vec<String> = vs
-        .iter()
-        .map(|a| parse_override(a).map(|(k, _)| k))
-        .collect::<Result<_, _>>()?;
+    let keys: Vec<&str> = vs.iter().map(|o| o.key.as_str()).collect();
     if keys.iter().all(|k| is_replay_key(k)) {
         return Ok(Some(ArmB::Replay));
     }
@@ -213,7 +211,7 @@ pub fn read_summary(path: &Path) -> Result<Summary> {
 
 /// Read a per-seed `summary.json` as the run report wrote it; errors name
 /// the file and line.
-pub fn read_report(path: &Path) -> Result<crate::report::RunReport> {
+pub fn read_report(path: &Path) -> Result<isac_pipeline::report::RunReport> {
     let text =
         fs::read_to_string(path).with_context(|| format!("{}: cannot read", path.display()))?;
     serde_json::from_str(&text)
@@ -224,7 +222,7 @@ pub fn read_report(path: &Path) -> Result<crate::report::RunReport> {
 /// counters, links), flattened by name; the run's speed is not a metric.
 fn seed_metrics(path: &Path) -> Result<isac_eval::SeedMetrics> {
     let r = read_report(path)?;
-    let scored = crate::report::RunReport::scored(r.summary, r.blocks);
+    let scored = isac_pipeline::report::RunReport::scored(r.summary, r.blocks);
     Ok(isac_eval::flatten(&serde_json::to_value(&scored)?))
 }
 
@@ -294,26 +292,26 @@ pub fn campaign(opts: &CampaignOptions) -> Result<CampaignOutput> {
     if let Some(k) = opts
         .overrides
         .iter()
-        .find(|a| a.trim_start().starts_with("eval."))
+        .find(|o| o.key.starts_with("eval."))
+        .map(|o| &o.text)
     {
         bail!("--set `{k}`: eval.* keys are replay settings; use them with --vs or `isac replay`");
     }
     let (scenario, source) = load(&opts.scenario_file, &opts.overrides)?;
-    crate::budget::check_budget(&scenario, &crate::budget::Budget::default())?;
+    isac_pipeline::budget::check_budget(&scenario, &isac_pipeline::budget::Budget::default())?;
     let arm_b = arm_b_kind(&opts.vs)?;
     // Check the arm-B settings before running anything.
     match arm_b {
         Some(ArmB::Replay) => {
-            let split = split_overrides(&opts.vs)?;
-            ReplaySettings::default().apply(&split.eval)?;
-            let mut all = opts.overrides.clone();
-            all.extend(split.tracker);
+            check_replay_keys(&opts.vs)?;
+            apply_eval(&EvalSettings::default(), &opts.vs)?;
+            let all = opts
+                .overrides
+                .then(&opts.vs.filter(|k| k.starts_with("tracker.")));
             load(&opts.scenario_file, &all).context("--vs")?;
         }
         Some(ArmB::Fresh) => {
-            let mut all = opts.overrides.clone();
-            all.extend(opts.vs.iter().cloned());
-            load(&opts.scenario_file, &all).context("--vs")?;
+            load(&opts.scenario_file, &opts.overrides.then(&opts.vs)).context("--vs")?;
         }
         None => {}
     }
@@ -464,17 +462,15 @@ fn run_seed(
                     replay(&ReplayOptions {
                         run_dir: da,
                         overrides: spec.vs.clone(),
-                        settings: ReplaySettings::default(),
+                        settings: EvalSettings::default(),
                         out_dir: Some(db),
                         force: true,
                     })?;
                 }
                 ArmB::Fresh => {
-                    let mut all = spec.overrides.clone();
-                    all.extend(spec.vs.iter().cloned());
                     run(&RunOptions {
                         scenario_file: spec.scenario_file.clone(),
-                        overrides: all,
+                        overrides: spec.overrides.then(&spec.vs),
                         seed,
                         out_dir: Some(db),
                         progress: false,
@@ -615,18 +611,14 @@ fn tracker_label(preset: &str, overrides: &[String]) -> String {
 
 /// The tracker of a campaign arm run with `overrides`: the scenario read
 /// again from its recorded source (`None` if it no longer reads).
-fn arm_tracker(spec: &CampaignSpec, overrides: &[String]) -> Option<String> {
-    // `eval.*` keys are the scoring's, not the scenario's.
-    let scene: Vec<String> = overrides
-        .iter()
-        .filter(|o| parse_override(o).is_ok_and(|(k, _)| !k.starts_with("eval.")))
-        .cloned()
-        .collect();
+fn arm_tracker(spec: &CampaignSpec, overrides: &Overrides) -> Option<String> {
+    // `eval.*` keys rescore a replay; the arm's tracker is the scene's.
+    let scene = overrides.filter(|k| !k.starts_with("eval."));
     let s =
         isac_scenario::Scenario::from_toml_str(&spec.scenario_source, &spec.scenario_file, &scene)
             .ok()?;
     let preset = serde_json::to_value(s.tracker.preset).ok()?;
-    Some(tracker_label(preset.as_str()?, overrides))
+    Some(tracker_label(preset.as_str()?, &overrides.texts()))
 }
 
 /// Write `DIR/report.md` for a run (or replay) directory or a campaign directory.
@@ -657,8 +649,8 @@ pub fn write_report(dir: &Path) -> Result<ReportOutput> {
             opts.paper_scenario = isac_eval::is_paper_scenario(&spec.scenario_name);
             opts.tracker_a = arm_tracker(&spec, &spec.overrides);
             if !spec.vs.is_empty() {
-                opts.arm_b = format!("ours {}", spec.vs.join(" "));
-                let b: Vec<String> = spec.overrides.iter().chain(&spec.vs).cloned().collect();
+                opts.arm_b = format!("ours {}", spec.vs.texts().join(" "));
+                let b = spec.overrides.then(&spec.vs);
                 opts.tracker_b = arm_tracker(&spec, &b);
             }
         }

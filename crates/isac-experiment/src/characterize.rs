@@ -21,13 +21,12 @@
 //! The result is written as JSON ([`write_characterization`]) for the SAPIENT
 //! exporter's confidence model ([`read_characterization`]).
 
-use crate::engine::{Chain, CpiView, Discard, Observer, Sensing, Source};
 use anyhow::{Context, Result};
 use isac_phy::PhyStage;
+use isac_pipeline::engine::{Chain, CpiView, Discard, Observer, Sensing, Source};
+use isac_pipeline::pd_curve::{Characterization, PdPoint};
 use isac_scenario::Scenario;
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
-use std::path::Path;
 
 /// What to run.
 #[derive(Debug, Clone, PartialEq)]
@@ -37,7 +36,7 @@ pub struct CharacterizeOptions {
     /// Single-target scenario file (its first target is swept).
     pub target_scenario: String,
     /// `--set` overrides applied to both scenarios.
-    pub overrides: Vec<String>,
+    pub overrides: isac_scenario::Overrides,
     /// RCS levels of the sweep, dBsm.
     pub rcs_levels_dbsm: Vec<f64>,
     /// Channel seeds (each level and the absent scene run once per seed).
@@ -54,62 +53,13 @@ impl Default for CharacterizeOptions {
         CharacterizeOptions {
             absent_scenario: "scenarios/target-absent.toml".into(),
             target_scenario: "scenarios/single-target.toml".into(),
-            overrides: Vec::new(),
+            overrides: Default::default(),
             rcs_levels_dbsm: vec![20.0, 10.0, 0.0, -10.0, -20.0],
             seeds: vec![1, 2, 3],
             gate_excess_range_m: 10.0,
             gate_range_rate_mps: 0.35,
         }
     }
-}
-
-/// One point of the Pd curve.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct PdPoint {
-    /// Target RCS, dBsm.
-    pub rcs_dbsm: f64,
-    /// Median cell SNR of the matched detections, dB (`None` if never detected).
-    pub snr_db_median: Option<f64>,
-    /// Fraction of observable CPIs with a detection in the gate.
-    pub pd: f64,
-    /// Observable CPIs (live, outside the notch), over all seeds.
-    pub observable_cpis: u64,
-    /// Of those, CPIs with a detection in the gate.
-    pub detected_cpis: u64,
-}
-
-/// The characterization (the JSON the SAPIENT exporter reads).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Characterization {
-    /// Nominal per-cell false-alarm probability (`detector.pfa`).
-    pub pfa_nominal: f64,
-    /// False crossers / cells tested on the target-absent scene.
-    pub pfa_realized: f64,
-    /// False crossers counted.
-    pub false_crossers: u64,
-    /// Cells tested.
-    pub cells_tested: u64,
-    /// Target-absent CPIs processed (all seeds).
-    pub absent_cpis: u64,
-    /// Reported (post-NMS) false detections per target-absent CPI.
-    pub false_detections_per_cpi: f64,
-    /// Calibration offset in force, dB.
-    pub cfar_offset_db: f64,
-    /// OS-CFAR multiplier in force (closed form times the offset).
-    pub cfar_multiplier: f64,
-    /// Pd against RCS and cell SNR, ascending RCS.
-    pub pd_curve: Vec<PdPoint>,
-    /// Pd at the single-target scene's own RCS.
-    pub operating_point: PdPoint,
-    /// Pd gate in excess range, m (default 10 m: wide enough for the diffuse
-    /// sphere's under-read of the paper profile, up to 2 r = 6 m for a 3 m sphere).
-    pub gate_excess_range_m: f64,
-    /// Pd gate in range rate, m/s.
-    pub gate_range_rate_mps: f64,
-    /// Seeds used.
-    pub seeds: Vec<u64>,
-    /// Scenario names (absent, target).
-    pub scenarios: [String; 2],
 }
 
 #[derive(Default)]
@@ -220,8 +170,8 @@ fn point(rcs_dbsm: f64, tallies: Vec<Tally>) -> PdPoint {
 /// Load the two scenario files of `opts` and characterize.
 pub fn characterize(opts: &CharacterizeOptions) -> Result<Characterization> {
     // Files or embedded scenario names, so the defaults work from any directory.
-    let (absent, _) = crate::run::load(&opts.absent_scenario, &opts.overrides)?;
-    let (target, _) = crate::run::load(&opts.target_scenario, &opts.overrides)?;
+    let (absent, _) = isac_pipeline::run::load(&opts.absent_scenario, &opts.overrides)?;
+    let (target, _) = isac_pipeline::run::load(&opts.target_scenario, &opts.overrides)?;
     characterize_scenarios(&absent, &target, opts)
 }
 
@@ -315,22 +265,4 @@ pub fn characterize_scenarios(
         seeds: opts.seeds.clone(),
         scenarios: [absent.name.clone(), target.name.clone()],
     })
-}
-
-/// Write the characterization as pretty JSON to `path` (parent directories created).
-pub fn write_characterization(path: &Path, c: &Characterization) -> Result<()> {
-    if let Some(dir) = path.parent() {
-        if !dir.as_os_str().is_empty() {
-            std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        }
-    }
-    let text = serde_json::to_string_pretty(c)?;
-    std::fs::write(path, text + "\n").with_context(|| format!("writing {}", path.display()))
-}
-
-/// Read a characterization written by [`write_characterization`].
-pub fn read_characterization(path: &Path) -> Result<Characterization> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
 }

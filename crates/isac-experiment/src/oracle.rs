@@ -22,67 +22,16 @@
 //! further, and an associator that lets a merged detection serve two targets
 //! can feed more than `own` does (`nearest` is that case).
 
-use crate::engine::{ChainError, TrackStage, TrackerCounters};
 use anyhow::Result;
+use isac_eval::Oracle;
 use isac_eval::{assign_detections, nearest_detections};
+use isac_pipeline::engine::{ChainError, OracleCounts, TrackStage, TrackerCounters};
 use isac_scenario::Scenario;
 use isac_tracker::Tracker;
 use isac_types::{DetectionReport, TrackSet};
-use serde::{Deserialize, Serialize};
-
-/// Which detections each target's own tracker is fed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum Oracle {
-    /// No oracle: the run's tracker on every detection.
-    #[default]
-    Off,
-    /// The detection the one-to-one availability assignment gives the target.
-    Own,
-    /// The target's nearest gating detection, even when another target shares it.
-    Nearest,
-}
-
-impl std::str::FromStr for Oracle {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s.trim().trim_matches('"') {
-            "off" => Ok(Oracle::Off),
-            "own" => Ok(Oracle::Own),
-            "nearest" => Ok(Oracle::Nearest),
-            other => Err(format!("expected `off`, `own` or `nearest`, got `{other}`")),
-        }
-    }
-}
-
-impl std::fmt::Display for Oracle {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            Oracle::Off => "off",
-            Oracle::Own => "own",
-            Oracle::Nearest => "nearest",
-        })
-    }
-}
 
 /// Id offset per target: target `i`'s tracks are numbered from `(i + 1) x` this.
 pub const ID_STRIDE: u64 = 1_000_000;
-
-/// What the oracle fed its trackers: the `tracker` block of a replay with
-/// an oracle (fields in the order `summary.json` writes them: by name).
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct OracleCounts {
-    /// Of `target_cpis`, CPIs on which the target's tracker was fed a detection.
-    pub fed: u64,
-    /// Which detections each target's tracker was fed.
-    pub oracle: Oracle,
-    /// Detections fed to two or more targets' trackers at once (`nearest` only).
-    pub shared: u64,
-    /// Target-CPIs with the target live.
-    pub target_cpis: u64,
-    /// Recorded detections no target was fed (clutter, sidelobes, unassigned).
-    pub unused: u64,
-}
 
 /// One tracker per target of a scenario, each fed its target's detections
 /// by `mode` (never [`Oracle::Off`]), gating at `gate` (squared sigma units;
@@ -113,7 +62,7 @@ impl<'s> OracleTracking<'s> {
             mode,
             gate,
             trackers,
-            sigmas: crate::scoring::scoring_settings(&s.tracker).sigmas,
+            sigmas: isac_pipeline::scoring::scoring_settings(&s.tracker).sigmas,
             bias: s.tracker.range_bias_m,
             counts: OracleCounts::default(),
         })

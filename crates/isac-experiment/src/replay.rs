@@ -18,19 +18,18 @@
 //! nothing changed reproduces the run's `summary.json` exactly. The wall
 //! timeline is in [`crate::wall`].
 
-use crate::engine::{Chain, Quiet, Source, TrackStage, TrackerCounters, Tracking};
-use crate::manifest::Manifest;
-use crate::oracle::{Oracle, OracleTracking};
-use crate::recorder::Scoring;
-use crate::run::all_truth;
+use crate::oracle::OracleTracking;
 use crate::wall::{ceiling_over_gaps, replay_wall, WallTimeline};
 use anyhow::{Context, Result};
-use isac_eval::{EvalConfig, Summary};
+use isac_eval::{EvalSettings, Oracle, Summary, Timeline};
+use isac_pipeline::engine::{Chain, Quiet, Source, TrackStage, TrackerCounters, Tracking};
+use isac_pipeline::manifest::Manifest;
+use isac_pipeline::recorder::Scoring;
+use isac_pipeline::run::all_truth;
 use isac_record::{
     write_tracks_csv, write_tracks_jsonl, write_truth_csv, RunDir, RunDirWriter, RunFile,
 };
-use isac_scenario::overrides::{parse_override, parse_value};
-use isac_scenario::Scenario;
+use isac_scenario::{Overrides, Scenario};
 use isac_types::{DetectionReport, TrackRecord};
 use serde::{Deserialize, Serialize};
 use std::fs;
@@ -68,203 +67,49 @@ pub enum ReplayError {
     },
 }
 
-/// Which clock publication and scoring follow.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum Timeline {
-    /// The sensor's own CPI cadence: every record scored at its CPI time.
-    #[default]
-    Sensor,
-    /// A wall clock (recorded or dilated) with a TTL track store and polls.
-    Wall,
-}
-
-impl std::str::FromStr for Timeline {
-    type Err = ReplayError;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s.trim().trim_matches('"') {
-            "sensor" => Ok(Timeline::Sensor),
-            "wall" => Ok(Timeline::Wall),
-            other => Err(ReplayError::Setting {
-                field: "timeline".into(),
-                message: format!("expected `sensor` or `wall`, got `{other}`"),
-            }),
-        }
-    }
-}
-
-/// How a replay publishes and scores (everything that is not a scenario key).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ReplaySettings {
-    /// Sensor or wall timeline.
-    pub timeline: Timeline,
-    /// Wall timeline only: sensor time x this factor instead of the recorded `wall_s`.
-    pub dilation: Option<f64>,
-    /// Track-store TTL on the wall clock, s.
-    pub ttl_s: f64,
-    /// Metric poll period on the wall clock, s.
-    pub poll_s: f64,
-    /// Scoring constants.
-    pub eval: EvalConfig,
-    /// Sensor timeline only: one tracker per target fed by the truth (`eval.oracle`).
-    #[serde(default)]
-    pub oracle: Oracle,
-}
-
-impl Default for ReplaySettings {
-    fn default() -> Self {
-        ReplaySettings {
-            timeline: Timeline::Sensor,
-            dilation: None,
-            ttl_s: 5.0,
-            poll_s: 1.0,
-            eval: EvalConfig::default(),
-            oracle: Oracle::Off,
-        }
-    }
-}
-
 /// True for keys a replay can change: `tracker.*` and `eval.*`.
 pub fn is_replay_key(key: &str) -> bool {
     key.starts_with("tracker.") || key.starts_with("eval.")
 }
 
-/// `--set` arguments of a replay, split by what they change.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct SplitOverrides {
-    /// `tracker.*` overrides, applied to the rebuilt scenario.
-    pub tracker: Vec<String>,
-    /// `eval.*` settings as `(key without "eval.", value)`.
-    pub eval: Vec<(String, String)>,
-}
-
-/// Split replay `--set` arguments; any key other than `tracker.*` / `eval.*` is
-/// refused, naming it.
-pub fn split_overrides(args: &[String]) -> Result<SplitOverrides, ReplayError> {
-    let mut out = SplitOverrides::default();
-    for a in args {
-        let (k, v) = parse_override(a).map_err(|e| ReplayError::Key {
-            key: a.clone(),
-            message: e.to_string(),
-        })?;
-        if let Some(rest) = k.strip_prefix("eval.") {
-            out.eval.push((rest.to_string(), v));
-        } else if k.starts_with("tracker.") {
-            out.tracker.push(a.clone());
-        } else {
-            let section = k.split('.').next().unwrap_or_default();
-            return Err(ReplayError::Key {
-                key: k.clone(),
+/// Refuse any replay override other than `tracker.*` / `eval.*`, naming it.
+pub fn check_replay_keys(o: &Overrides) -> Result<(), ReplayError> {
+    match o.outside(&["tracker", "eval"]) {
+        None => Ok(()),
+        Some(bad) => {
+            let section = bad.key.split('.').next().unwrap_or_default();
+            Err(ReplayError::Key {
+                key: bad.key.clone(),
                 message: format!(
                     "a replay re-runs only the tracker on the recorded detections, so `{section}.*` \
-                     keys cannot change; use tracker.* or eval.* keys, or a fresh `isac run`"
+                     keys cannot change; use tracker.* or eval.* keys, or a fresh run"
                 ),
-            });
+            })
         }
-    }
-    Ok(out)
-}
-
-fn positive_seconds(field: &str, v: &str) -> Result<f64, ReplayError> {
-    let x: f64 = v.trim().parse().map_err(|_| ReplayError::Setting {
-        field: field.into(),
-        message: format!("expected a number, got `{v}`"),
-    })?;
-    if x.is_finite() && x > 0.0 {
-        Ok(x)
-    } else {
-        Err(ReplayError::Setting {
-            field: field.into(),
-            message: format!("must be positive and finite, got {x}"),
-        })
     }
 }
 
-impl ReplaySettings {
-    /// Apply `eval.*` settings (keys without the `eval.` prefix) in order.
-    pub fn apply(&mut self, eval: &[(String, String)]) -> Result<(), ReplayError> {
-        for (k, v) in eval {
-            match k.as_str() {
-                "timeline" => self.timeline = v.parse()?,
-                "dilation" => self.dilation = Some(positive_seconds("eval.dilation", v)?),
-                "ttl_s" => self.ttl_s = positive_seconds("eval.ttl_s", v)?,
-                "poll_s" => self.poll_s = positive_seconds("eval.poll_s", v)?,
-                "oracle" => {
-                    self.oracle = v.parse().map_err(|m| ReplayError::Setting {
-                        field: "eval.oracle".into(),
-                        message: m,
-                    })?
-                }
-                _ => self.eval = set_eval_field(&self.eval, k, v)?,
-            }
-        }
-        self.check()
-    }
-
-    /// Check the settings; errors name the field.
-    pub fn check(&self) -> Result<(), ReplayError> {
-        for (field, v) in [("ttl_s", self.ttl_s), ("poll_s", self.poll_s)] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(ReplayError::Setting {
-                    field: field.into(),
-                    message: format!("must be positive and finite, got {v}"),
-                });
-            }
-        }
-        if self.oracle != Oracle::Off && self.timeline == Timeline::Wall {
-            return Err(ReplayError::Setting {
-                field: "eval.oracle".into(),
-                message: "the oracle replays the sensor timeline only (drop eval.timeline=wall)"
-                    .into(),
-            });
-        }
-        if let Some(x) = self.dilation {
-            if self.timeline == Timeline::Sensor {
-                return Err(ReplayError::Setting {
-                    field: "dilation".into(),
-                    message: "a dilation applies to the wall timeline only (--timeline wall)"
-                        .into(),
-                });
-            }
-            if !(x.is_finite() && x > 0.0) {
-                return Err(ReplayError::Setting {
-                    field: "dilation".into(),
-                    message: format!("must be positive and finite, got {x}"),
-                });
-            }
-        }
-        self.eval.validate().map_err(|e| ReplayError::Setting {
+/// `settings` with the `eval.*` overrides among `o` applied in order, then checked.
+pub fn apply_eval(settings: &EvalSettings, o: &Overrides) -> Result<EvalSettings, ReplayError> {
+    let mut out = settings.clone();
+    let err = |e: isac_eval::EvalError| match e {
+        isac_eval::EvalError::Config { field, message } => ReplayError::Setting { field, message },
+        other => ReplayError::Setting {
             field: "eval".into(),
-            message: e.to_string(),
-        })
-    }
-}
-
-/// Set one dotted field of an `EvalConfig` through its JSON form, so unknown
-/// fields and wrong types are refused by its own deserializer.
-fn set_eval_field(cfg: &EvalConfig, key: &str, value: &str) -> Result<EvalConfig, ReplayError> {
-    let err = |m: String| ReplayError::Setting {
-        field: format!("eval.{key}"),
-        message: m,
+            message: other.to_string(),
+        },
     };
-    let mut root = serde_json::to_value(cfg).map_err(|e| err(e.to_string()))?;
-    let v = serde_json::to_value(parse_value(value)).map_err(|e| err(e.to_string()))?;
-    let parts: Vec<&str> = key.split('.').collect();
-    let mut cur = &mut root;
-    for p in &parts {
-        let obj = cur
-            .as_object_mut()
-            .ok_or_else(|| err(format!("`{p}` goes below a value that is not a table")))?;
-        if !obj.contains_key(*p) {
-            return Err(err(format!(
-                "unknown key `{p}`; eval keys are timeline, dilation, ttl_s, poll_s and the \
-                 EvalConfig fields (docs/metrics.md)"
-            )));
+    for x in o.iter() {
+        if let Some(k) = x.key.strip_prefix("eval.") {
+            let v = serde_json::to_value(&x.value).map_err(|e| ReplayError::Setting {
+                field: x.key.clone(),
+                message: e.to_string(),
+            })?;
+            out.set(k, &v).map_err(err)?;
         }
-        cur = obj.entry(p.to_string()).or_insert(serde_json::Value::Null);
     }
-    *cur = v;
-    serde_json::from_value(root).map_err(|e| err(e.to_string()))
+    out.check().map_err(err)?;
+    Ok(out)
 }
 
 /// What to replay.
@@ -273,9 +118,9 @@ pub struct ReplayOptions {
     /// The recorded run directory.
     pub run_dir: PathBuf,
     /// New `tracker.*` / `eval.*` overrides.
-    pub overrides: Vec<String>,
+    pub overrides: Overrides,
     /// Timeline, TTL, polls and scoring (before `eval.*` overrides).
-    pub settings: ReplaySettings,
+    pub settings: EvalSettings,
     /// Output directory (default `<RUN_DIR>-replay-<timeline>[-set-<overrides>]`).
     pub out_dir: Option<PathBuf>,
     /// Replace a non-empty output directory (only a run directory).
@@ -323,10 +168,16 @@ pub fn read_run(dir: &Path) -> Result<RecordedRun> {
 
 impl RecordedRun {
     /// Rebuild the run's scenario with `extra` overrides after its own.
-    pub fn scenario(&self, extra: &[String]) -> Result<(Scenario, Vec<String>)> {
+    pub fn scenario(&self, extra: &Overrides) -> Result<(Scenario, Overrides)> {
         let m = &self.manifest;
-        let mut all = m.overrides.clone();
-        all.extend(extra.iter().cloned());
+        let all = Overrides::parse(&m.overrides)
+            .with_context(|| {
+                format!(
+                    "{}: overrides",
+                    self.dir.join(RunFile::Manifest.name()).display()
+                )
+            })?
+            .then(extra);
         let mut s = Scenario::from_toml_str(&m.scenario_source, &m.scenario_file, &all)
             .with_context(|| {
                 format!(
@@ -392,7 +243,7 @@ pub struct ReplayResult {
 pub fn replay_records(
     s: &Scenario,
     reports: &[DetectionReport],
-    settings: &ReplaySettings,
+    settings: &EvalSettings,
 ) -> Result<ReplayResult> {
     settings.check()?;
     let gap_stats = |gaps: &[f64]| {
@@ -462,7 +313,7 @@ pub struct ReplayInfo {
     /// Overrides added by the replay (`tracker.*`, `eval.*`).
     pub added_overrides: Vec<String>,
     /// Timeline, TTL, polls and scoring in force.
-    pub settings: ReplaySettings,
+    pub settings: EvalSettings,
     /// Coverage ceiling over the CPI gaps on the timeline's clock.
     pub coverage_ceiling: Option<f64>,
     /// Polls (wall) or CPIs (sensor) scored.
@@ -499,8 +350,8 @@ pub struct ReplayOutput {
 /// `-set-<overrides>` when there are any (readable, as a run's).
 pub fn default_replay_dir_with(
     run_dir: &Path,
-    settings: &ReplaySettings,
-    overrides: &[String],
+    settings: &EvalSettings,
+    overrides: &Overrides,
 ) -> PathBuf {
     let d = default_replay_dir(run_dir, settings);
     if overrides.is_empty() {
@@ -512,12 +363,12 @@ pub fn default_replay_dir_with(
         .unwrap_or_default();
     d.with_file_name(isac_record::sanitize_component(&format!(
         "{name}{}",
-        isac_record::readable_set(overrides)
+        isac_record::readable_set(&overrides.texts())
     )))
 }
 
 /// Default output directory of a replay without overrides.
-pub fn default_replay_dir(run_dir: &Path, settings: &ReplaySettings) -> PathBuf {
+pub fn default_replay_dir(run_dir: &Path, settings: &EvalSettings) -> PathBuf {
     let base = run_dir
         .file_name()
         .map(|s| s.to_string_lossy().to_string())
@@ -532,11 +383,10 @@ pub fn default_replay_dir(run_dir: &Path, settings: &ReplaySettings) -> PathBuf 
 
 /// Replay a run directory and write the replay's run files.
 pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutput> {
-    let split = split_overrides(&opts.overrides)?;
-    let mut settings = opts.settings.clone();
-    settings.apply(&split.eval)?;
+    check_replay_keys(&opts.overrides)?;
+    let settings = apply_eval(&opts.settings, &opts.overrides)?;
     let run = read_run(&opts.run_dir)?;
-    let (s, all) = run.scenario(&split.tracker)?;
+    let (s, all) = run.scenario(&opts.overrides.filter(|k| k.starts_with("tracker.")))?;
     let result = replay_records(&s, &run.reports, &settings)?;
     let dir = opts
         .out_dir
@@ -552,7 +402,7 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutput> {
     let m = &run.manifest;
     let info = ReplayInfo {
         replay_of: opts.run_dir.display().to_string(),
-        added_overrides: opts.overrides.clone(),
+        added_overrides: opts.overrides.texts(),
         settings,
         coverage_ceiling: result.coverage_ceiling,
         polls: result.polls,
@@ -594,9 +444,9 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutput> {
     if let Some(v) = &result.visible {
         write_tracks_jsonl(create(RunFile::Visible)?, v)?;
     }
-    let report = crate::report::RunReport::scored(
+    let report = isac_pipeline::report::RunReport::scored(
         result.summary.clone(),
-        crate::report::RunBlocks {
+        isac_pipeline::report::RunBlocks {
             tracker: result.tracker.clone(),
             ..Default::default()
         },
@@ -612,70 +462,30 @@ mod tests {
 
     #[test]
     fn only_tracker_and_eval_keys_are_replayable() {
-        let s = split_overrides(&[
-            "tracker.association=jpda".into(),
-            "eval.scoring_gate_m=10".into(),
-        ])
-        .unwrap();
-        assert_eq!(s.tracker, vec!["tracker.association=jpda".to_string()]);
-        assert_eq!(s.eval, vec![("scoring_gate_m".into(), "10".into())]);
+        let o = Overrides::parse(&["tracker.association=jpda", "eval.scoring_gate_m=10"]).unwrap();
+        check_replay_keys(&o).unwrap();
+        let st = apply_eval(&EvalSettings::default(), &o).unwrap();
+        assert_eq!(st.eval.scoring_gate_m, 10.0);
         for bad in [
             "detector.pfa=1e-3",
             "channel.noise=false",
             "targets.0.rcs_dbsm=0",
         ] {
-            let e = split_overrides(&[bad.into()]).unwrap_err().to_string();
+            let e = check_replay_keys(&Overrides::parse(&[bad]).unwrap())
+                .unwrap_err()
+                .to_string();
             assert!(
                 e.contains(bad.split('=').next().unwrap()) && e.contains("tracker"),
                 "{e}"
             );
         }
-    }
-
-    #[test]
-    fn eval_settings_parse_and_bad_ones_are_named() {
-        let mut st = ReplaySettings::default();
-        st.apply(&[
-            ("timeline".into(), "wall".into()),
-            ("dilation".into(), "17".into()),
-            ("scoring_gate_m".into(), "10".into()),
-            ("gospa.c_m".into(), "30".into()),
-            ("distance".into(), "3d".into()),
-        ])
-        .unwrap();
-        assert_eq!(st.timeline, Timeline::Wall);
+        let wall = EvalSettings {
+            timeline: Timeline::Wall,
+            ..EvalSettings::default()
+        };
+        let st = apply_eval(&wall, &Overrides::parse(&["eval.dilation=17"]).unwrap()).unwrap();
         assert_eq!(st.dilation, Some(17.0));
-        assert_eq!(st.eval.scoring_gate_m, 10.0);
-        assert_eq!(st.eval.gospa.c_m, 30.0);
-        assert_eq!(st.eval.distance, isac_eval::DistanceMode::ThreeD);
-        let e = ReplaySettings::default()
-            .apply(&[("radius".into(), "1".into())])
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("eval.radius"), "{e}");
-        let e = ReplaySettings::default()
-            .apply(&[("dilation".into(), "17".into())])
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("dilation") && e.contains("wall"), "{e}");
-        let e = ReplaySettings::default()
-            .apply(&[("scoring_gate_m".into(), "-1".into())])
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("scoring_gate_m"), "{e}");
-        let mut st = ReplaySettings::default();
-        st.apply(&[("oracle".into(), "nearest".into())]).unwrap();
-        assert_eq!(st.oracle, Oracle::Nearest);
-        let e = ReplaySettings::default()
-            .apply(&[("oracle".into(), "truth".into())])
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("eval.oracle") && e.contains("`truth`"), "{e}");
-        let e = ReplaySettings::default()
-            .apply(&[
-                ("timeline".into(), "wall".into()),
-                ("oracle".into(), "own".into()),
-            ])
+        let e = apply_eval(&wall, &Overrides::parse(&["eval.oracle=own"]).unwrap())
             .unwrap_err()
             .to_string();
         assert!(e.contains("eval.oracle") && e.contains("sensor"), "{e}");

@@ -13,9 +13,9 @@
 //! as the paper's once-per-second maintenance pass did.
 
 use crate::replay::ReplayError;
-use crate::run::all_truth;
 use anyhow::Result;
 use isac_eval::{score, visible_at_polls, EvalConfig, Poll, RunData, Summary};
+use isac_pipeline::run::all_truth;
 use isac_scenario::Scenario;
 use isac_tracker::Tracker;
 use isac_types::{DetectionReport, TrackRecord, TruthSample};
@@ -278,7 +278,7 @@ pub fn replay_wall(
             tracks: &visible,
             detections: &view_reports,
             geometry: &g,
-            scoring: &crate::scoring::scoring_settings(&s.tracker),
+            scoring: &isac_pipeline::scoring::scoring_settings(&s.tracker),
         },
         eval,
     )?;
@@ -289,7 +289,7 @@ pub fn replay_wall(
             tracks: &[],
             detections: reports,
             geometry: &g,
-            scoring: &crate::scoring::scoring_settings(&s.tracker),
+            scoring: &isac_pipeline::scoring::scoring_settings(&s.tracker),
         },
         eval,
     )?;

@@ -3,8 +3,9 @@
 //! feed counts against the scorer's own availability (three targets).
 
 use isac_eval::nearest_detections;
-use isac_pipeline::oracle::{Oracle, ID_STRIDE};
-use isac_pipeline::replay::{read_run, replay_records, ReplaySettings};
+use isac_eval::{EvalSettings, Oracle};
+use isac_experiment::oracle::ID_STRIDE;
+use isac_experiment::replay::{read_run, replay_records};
 use isac_pipeline::run::{run, RunOptions};
 use isac_types::{DetectionReport, Vec3};
 use std::path::Path;
@@ -12,17 +13,17 @@ use std::path::Path;
 fn run_to(scene: &str, dir: &Path, seed: u64) {
     let file = format!("{}/../../scenarios/{scene}", env!("CARGO_MANIFEST_DIR"));
     run(&RunOptions {
-        overrides: vec!["scene.duration_s=12.8".into()],
+        overrides: isac_scenario::Overrides::parse(&["scene.duration_s=12.8"]).unwrap(),
         out_dir: Some(dir.to_path_buf()),
         ..RunOptions::new(file, seed)
     })
     .unwrap();
 }
 
-fn with_oracle(o: Oracle) -> ReplaySettings {
-    ReplaySettings {
+fn with_oracle(o: Oracle) -> EvalSettings {
+    EvalSettings {
         oracle: o,
-        ..ReplaySettings::default()
+        ..EvalSettings::default()
     }
 }
 
@@ -32,7 +33,7 @@ fn one_target_oracle_is_the_tracker_on_its_own_detections() {
     let rd = tmp.path().join("run");
     run_to("single-target.toml", &rd, 4);
     let rec = read_run(&rd).unwrap();
-    let (s, _) = rec.scenario(&[]).unwrap();
+    let (s, _) = rec.scenario(&Default::default()).unwrap();
     assert_eq!(s.targets.len(), 1);
     let sig = isac_pipeline::scoring::scoring_settings(&s.tracker).sigmas;
     // The target's nearest gating detection, kept by hand; everything else dropped.
@@ -58,7 +59,7 @@ fn one_target_oracle_is_the_tracker_on_its_own_detections() {
         dropped > 0,
         "the run has no detection to drop; the check is void"
     );
-    let plain = replay_records(&s, &filtered, &ReplaySettings::default()).unwrap();
+    let plain = replay_records(&s, &filtered, &EvalSettings::default()).unwrap();
     assert!(!plain.tracks.is_empty());
     for mode in [Oracle::Own, Oracle::Nearest] {
         let o = replay_records(&s, &rec.reports, &with_oracle(mode)).unwrap();
@@ -88,10 +89,10 @@ fn own_feeds_every_available_target_cpi_and_nearest_at_least_as_many() {
     let rd = tmp.path().join("run");
     run_to("paper-3uav.toml", &rd, 2);
     let rec = read_run(&rd).unwrap();
-    let (s, _) = rec.scenario(&[]).unwrap();
+    let (s, _) = rec.scenario(&Default::default()).unwrap();
     let own = replay_records(&s, &rec.reports, &with_oracle(Oracle::Own)).unwrap();
     let near = replay_records(&s, &rec.reports, &with_oracle(Oracle::Nearest)).unwrap();
-    let counts = |o: &isac_pipeline::replay::ReplayResult| {
+    let counts = |o: &isac_experiment::replay::ReplayResult| {
         o.tracker.as_ref().and_then(|c| c.oracle()).unwrap().clone()
     };
     let (own_c, near_c) = (counts(&own), counts(&near));

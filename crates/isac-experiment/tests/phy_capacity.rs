@@ -2,7 +2,7 @@
 //! (the paper's raw-list failure), and the characterization module.
 
 #[allow(dead_code)]
-use isac_pipeline::characterize;
+use isac_experiment::characterize;
 
 use isac_channel::ChannelEmulator;
 use isac_phy::PhyStage;
@@ -10,7 +10,7 @@ use isac_scenario::Scenario;
 
 fn scenario(file: &str, overrides: &[&str]) -> Scenario {
     let path = format!("{}/../../scenarios/{file}", env!("CARGO_MANIFEST_DIR"));
-    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    let o = isac_scenario::Overrides::parse(overrides).expect("overrides parse");
     Scenario::load(&path, &o).expect("scenario")
 }
 
@@ -136,7 +136,7 @@ fn characterization_meets_nominal_pfa_and_round_trips() {
     assert!(c.operating_point.pd > 0.95);
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("sub/characterize.json");
-    characterize::write_characterization(&path, &c).unwrap();
+    isac_pipeline::pd_curve::write_characterization(&path, &c).unwrap();
     let text = std::fs::read_to_string(&path).unwrap();
     let v: serde_json::Value = serde_json::from_str(&text).unwrap();
     for key in ["pfa_nominal", "pfa_realized", "pd_curve"] {
@@ -145,5 +145,8 @@ fn characterization_meets_nominal_pfa_and_round_trips() {
     for key in ["rcs_dbsm", "snr_db_median", "pd"] {
         assert!(v["pd_curve"][0].get(key).is_some(), "{key}");
     }
-    assert_eq!(characterize::read_characterization(&path).unwrap(), c);
+    assert_eq!(
+        isac_pipeline::pd_curve::read_characterization(&path).unwrap(),
+        c
+    );
 }

@@ -3,11 +3,13 @@
 //! unsharded, resumability, and a paired `--vs tracker.*` comparison. Short
 //! scenes (12.8 s = 20 CPIs of the paper scene) keep them fast.
 
-use isac_pipeline::campaign::{
+use isac_eval::{EvalSettings, Timeline};
+use isac_experiment::campaign::{
     arm_b_kind, campaign, merge, write_report, ArmB, CampaignOptions, Shard,
 };
-use isac_pipeline::replay::{replay, ReplayOptions, ReplaySettings, Timeline};
+use isac_experiment::replay::{replay, ReplayOptions};
 use isac_pipeline::run::{run, RunOptions};
+use isac_scenario::Overrides;
 use std::fs;
 use std::path::{Path, PathBuf};
 
@@ -18,13 +20,13 @@ fn scenario() -> String {
     )
 }
 
-fn short(extra: &[&str]) -> Vec<String> {
-    let mut v = vec!["scene.duration_s=12.8".to_string()];
-    v.extend(extra.iter().map(|s| s.to_string()));
-    v
+fn short(extra: &[&str]) -> Overrides {
+    let mut v = vec!["scene.duration_s=12.8"];
+    v.extend(extra);
+    Overrides::parse(&v).unwrap()
 }
 
-fn run_to(dir: &Path, seed: u64, overrides: Vec<String>) -> isac_pipeline::run::RunOutput {
+fn run_to(dir: &Path, seed: u64, overrides: Overrides) -> isac_pipeline::run::RunOutput {
     run(&RunOptions {
         scenario_file: scenario(),
         overrides,
@@ -44,11 +46,11 @@ fn replay_to(
     run_dir: &Path,
     out: &Path,
     set: &[&str],
-    settings: ReplaySettings,
-) -> isac_pipeline::replay::ReplayOutput {
+    settings: EvalSettings,
+) -> isac_experiment::replay::ReplayOutput {
     replay(&ReplayOptions {
         run_dir: run_dir.to_path_buf(),
-        overrides: set.iter().map(|s| s.to_string()).collect(),
+        overrides: Overrides::parse(set).unwrap(),
         settings,
         out_dir: Some(out.to_path_buf()),
         force: false,
@@ -63,7 +65,7 @@ fn campaign_opts(out: &Path, seeds: u64, vs: &[&str], shard: Option<Shard>) -> C
         seed_start: 1,
         out_dir: Some(out.to_path_buf()),
         overrides: short(&[]),
-        vs: vs.iter().map(|s| s.to_string()).collect(),
+        vs: Overrides::parse(vs).unwrap(),
         shard,
         jobs: Some(2),
         progress: false,
@@ -79,7 +81,7 @@ fn sensor_replay_with_nothing_changed_reproduces_the_summary_exactly() {
         &rd,
         &tmp.path().join("replay"),
         &[],
-        ReplaySettings::default(),
+        EvalSettings::default(),
     );
     assert_eq!(o.result.summary, r.summary);
     assert_eq!(o.result.tracker, r.blocks.tracker);
@@ -111,15 +113,15 @@ fn sensor_replay_with_nothing_changed_reproduces_the_summary_exactly() {
         &rd,
         &tmp.path().join("jpda"),
         &["tracker.association=jpda"],
-        ReplaySettings::default(),
+        EvalSettings::default(),
     );
     assert!(fs::read_to_string(j.dir.join("manifest.json"))
         .unwrap()
         .contains("tracker.association=jpda"));
     let e = replay(&ReplayOptions {
         run_dir: rd.clone(),
-        overrides: vec!["detector.pfa=0.001".into()],
-        settings: ReplaySettings::default(),
+        overrides: Overrides::parse(&["detector.pfa=0.001"]).unwrap(),
+        settings: EvalSettings::default(),
         out_dir: Some(tmp.path().join("bad")),
         force: false,
     })
@@ -138,8 +140,8 @@ fn sensor_replay_with_nothing_changed_reproduces_the_summary_exactly() {
     fs::write(&det, lines.join("\n")).unwrap();
     let e = replay(&ReplayOptions {
         run_dir: rd.clone(),
-        overrides: vec![],
-        settings: ReplaySettings::default(),
+        overrides: Overrides::default(),
+        settings: EvalSettings::default(),
         out_dir: Some(tmp.path().join("bad2")),
         force: false,
     })
@@ -159,10 +161,10 @@ fn dilated_wall_clock_caps_coverage_under_the_ttl_ceiling() {
     let r = run_to(&rd, 1, short(&["tracker.coast_bridging=false"]));
     let sensor_cov = r.summary.coverage.unwrap();
     assert!(sensor_cov > 0.0);
-    let wall = ReplaySettings {
+    let wall = EvalSettings {
         timeline: Timeline::Wall,
         dilation: Some(17.0),
-        ..ReplaySettings::default()
+        ..EvalSettings::default()
     };
     let w = replay_to(&rd, &tmp.path().join("wall"), &[], wall.clone());
     // 0.64 s CPIs x 17 = 10.88 s wall gaps; a 5 s TTL leaves 5 / 10.88.
@@ -193,7 +195,7 @@ fn dilated_wall_clock_caps_coverage_under_the_ttl_ceiling() {
         &rd,
         &tmp.path().join("sensor"),
         &[],
-        ReplaySettings::default(),
+        EvalSettings::default(),
     );
     assert_eq!(s.result.coverage_ceiling, Some(1.0));
     assert_eq!(s.result.summary.coverage, Some(sensor_cov));
@@ -263,25 +265,29 @@ fn merged_shards_equal_the_unsharded_campaign_and_campaigns_resume() {
     assert_eq!(more.summary.unwrap().runs, 4);
     // Other settings in the same directory are refused.
     let mut other = campaign_opts(&u, 3, &[], None);
-    other.overrides.push("tracker.gate=16".into());
+    other.overrides = other
+        .overrides
+        .then(&Overrides::parse(&["tracker.gate=16"]).unwrap());
     assert!(format!("{:#}", campaign(&other).unwrap_err()).contains("other settings"));
 }
 
 #[test]
 fn a_tracker_vs_arm_is_a_paired_replay_with_p_values() {
     assert_eq!(
-        arm_b_kind(&["tracker.association=jpda".into()]).unwrap(),
+        arm_b_kind(&Overrides::parse(&["tracker.association=jpda"]).unwrap()).unwrap(),
         Some(ArmB::Replay)
     );
     assert_eq!(
-        arm_b_kind(&["eval.timeline=wall".into()]).unwrap(),
+        arm_b_kind(&Overrides::parse(&["eval.timeline=wall"]).unwrap()).unwrap(),
         Some(ArmB::Replay)
     );
     assert_eq!(
-        arm_b_kind(&["detector.pfa=0.001".into()]).unwrap(),
+        arm_b_kind(&Overrides::parse(&["detector.pfa=0.001"]).unwrap()).unwrap(),
         Some(ArmB::Fresh)
     );
-    assert!(arm_b_kind(&["detector.pfa=0.001".into(), "eval.ttl_s=2".into()]).is_err());
+    assert!(
+        arm_b_kind(&Overrides::parse(&["detector.pfa=0.001", "eval.ttl_s=2"]).unwrap()).is_err()
+    );
 
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path().join("jpda");

@@ -8,7 +8,7 @@ fn main() {
         .map(String::as_str)
         .unwrap_or("scenarios/paper-3uav.toml");
     let iterations = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(50);
-    let scenario = match isac_scenario::Scenario::load(path, &[]) {
+    let scenario = match isac_scenario::Scenario::load(path, &isac_scenario::Overrides::default()) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: {e}");

@@ -8,9 +8,13 @@ use isac_scenario::Scenario;
 const BASE: &str = include_str!("../../../scenarios/single-target-ideal.toml");
 
 fn settings() -> PhySettings {
-    Scenario::from_toml_str(BASE, "single-target-ideal.toml", &[])
-        .unwrap()
-        .phy_settings()
+    Scenario::from_toml_str(
+        BASE,
+        "single-target-ideal.toml",
+        &isac_scenario::Overrides::default(),
+    )
+    .unwrap()
+    .phy_settings()
 }
 
 fn field_of(edit: fn(&mut PhySettings)) -> (String, String) {

@@ -11,13 +11,13 @@ use std::f64::consts::PI;
 
 fn scenario(file: &str, overrides: &[&str]) -> Scenario {
     let path = format!("{}/../../scenarios/{file}", env!("CARGO_MANIFEST_DIR"));
-    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    let o = isac_scenario::Overrides::parse(overrides).expect("overrides parse");
     Scenario::load(&path, &o).expect("scenario")
 }
 
 fn load_err(file: &str, over: &str) -> String {
     let path = format!("{}/../../scenarios/{file}", env!("CARGO_MANIFEST_DIR"));
-    match Scenario::load(&path, &[over.to_string()]) {
+    match isac_scenario::Overrides::parse(&[over]).and_then(|o| Scenario::load(&path, &o)) {
         Ok(_) => panic!("{over} was accepted"),
         Err(e) => e.to_string(),
     }

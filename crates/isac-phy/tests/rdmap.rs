@@ -11,7 +11,7 @@ fn scenario() -> Scenario {
         "{}/../../scenarios/single-target-ideal.toml",
         env!("CARGO_MANIFEST_DIR")
     );
-    Scenario::load(&path, &[]).expect("scenario")
+    Scenario::load(&path, &isac_scenario::Overrides::default()).expect("scenario")
 }
 
 #[test]

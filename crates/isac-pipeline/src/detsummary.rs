@@ -68,7 +68,7 @@ mod tests {
             env!("CARGO_MANIFEST_DIR"),
             "/../../scenarios/paper-3uav-diagonal.toml"
         );
-        let s = Scenario::load(path, &[]).unwrap();
+        let s = Scenario::load(path, &isac_scenario::Overrides::default()).unwrap();
         let mut sum = for_scenario(&s);
         add(&mut sum, &s, &report_at(&s, 9.9));
         let rows = sum.rows();

@@ -37,6 +37,9 @@ pub struct StageSettings {
     pub phy: serde_json::Value,
     /// `isac_tracker::TrackerConfig`.
     pub tracker: serde_json::Value,
+    /// The evaluation settings in force (`[eval]` after `eval.*` overrides).
+    #[serde(default)]
+    pub eval: isac_eval::EvalSettings,
 }
 
 /// The constants the paper found were configured but not in force.
@@ -61,7 +64,7 @@ impl Manifest {
         scenario: &Scenario,
         scenario_file: &str,
         scenario_source: &str,
-        overrides: &[String],
+        overrides: &isac_scenario::Overrides,
         seed: u64,
         channel: serde_json::Value,
     ) -> Manifest {
@@ -74,7 +77,7 @@ impl Manifest {
             git_revision: (!rev.is_empty()).then(|| rev.to_string()),
             scenario_file: scenario_file.to_string(),
             scenario_source: scenario_source.to_string(),
-            overrides: overrides.to_vec(),
+            overrides: overrides.texts(),
             seed,
             scenario: value,
             in_force: InForce {
@@ -90,6 +93,7 @@ impl Manifest {
                 channel,
                 phy: json(serde_json::to_value(scenario.phy_settings())),
                 tracker: json(serde_json::to_value(&scenario.tracker)),
+                eval: scenario.eval.clone(),
             },
         }
     }

@@ -30,7 +30,12 @@ mod tests {
     #[test]
     fn recomputed_map_matches_the_run_and_holds_its_detections() {
         let text = include_str!("../../../scenarios/paper-3uav.toml");
-        let s = Scenario::from_toml_str(text, "paper-3uav.toml", &[]).unwrap();
+        let s = Scenario::from_toml_str(
+            text,
+            "paper-3uav.toml",
+            &isac_scenario::Overrides::default(),
+        )
+        .unwrap();
         let k = 20;
         let mut sensing = Sensing::new(&s, 1).unwrap();
         let mut times = StageSeconds::default();

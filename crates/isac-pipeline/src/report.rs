@@ -259,9 +259,9 @@ mod tests {
                 tracker: TrackerStats::default(),
                 streams_restarted: 2,
             }),
-            TrackerCounters::Oracle(crate::oracle::OracleCounts {
+            TrackerCounters::Oracle(crate::engine::OracleCounts {
                 fed: 4,
-                oracle: crate::oracle::Oracle::Nearest,
+                oracle: isac_eval::Oracle::Nearest,
                 ..Default::default()
             }),
         ];

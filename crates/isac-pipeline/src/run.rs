@@ -10,12 +10,12 @@ use crate::timing::Speed;
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use isac_eval::detector::TargetDetections;
-use isac_eval::{EvalConfig, RunData, Summary};
+use isac_eval::{RunData, Summary};
 use isac_record::{RunDirWriter, RunFile};
 use isac_runtime::TrackSink;
-use isac_scenario::Scenario;
+use isac_scenario::{Overrides, Scenario};
 use isac_store::open_store;
-use isac_types::{DetectionReport, PdCurve, PdCurvePoint, TrackRecord, TruthSample};
+use isac_types::{DetectionReport, PdCurve, TrackRecord, TruthSample};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -24,8 +24,8 @@ use std::time::Instant;
 pub struct RunOptions {
     /// Scenario file.
     pub scenario_file: String,
-    /// `key=value` overrides.
-    pub overrides: Vec<String>,
+    /// `--set` overrides, parsed.
+    pub overrides: Overrides,
     /// Seed of every random stream.
     pub seed: u64,
     /// Output directory (default `runs/<scenario>-seed<N>`).
@@ -76,7 +76,7 @@ impl RunOptions {
     pub fn new(scenario_file: impl Into<String>, seed: u64) -> RunOptions {
         RunOptions {
             scenario_file: scenario_file.into(),
-            overrides: Vec::new(),
+            overrides: Overrides::default(),
             seed,
             out_dir: None,
             progress: false,
@@ -87,29 +87,6 @@ impl RunOptions {
             budget: crate::budget::Budget::default(),
         }
     }
-}
-
-/// The paper profile's Pd(S/N) curve as `isac characterize` measured it
-/// (`data/characterization-paper.json`, written by `isac characterize --seeds 1,2,3,4,5,6,7,8,9,10`
-/// on the paper-profile scenarios).
-pub fn default_pd_curve() -> PdCurve {
-    let c: crate::characterize::Characterization =
-        serde_json::from_str(include_str!("../data/characterization-paper.json"))
-            .expect("the shipped characterization parses");
-    pd_curve_of(&c)
-}
-
-/// The Pd(S/N) curve of a characterization (points with a measured S/N).
-pub fn pd_curve_of(c: &crate::characterize::Characterization) -> PdCurve {
-    PdCurve::new(
-        c.pd_curve
-            .iter()
-            .filter_map(|p| {
-                p.snr_db_median
-                    .map(|snr_db| PdCurvePoint { snr_db, pd: p.pd })
-            })
-            .collect(),
-    )
 }
 
 /// The ASM's settings for a scenario: the array and UE where the scene has
@@ -168,7 +145,7 @@ pub struct RunOutput {
 
 /// Load a scenario (a file, or the name of an embedded one) with overrides,
 /// returning it and its source text.
-pub fn load(file: &str, overrides: &[String]) -> Result<(Scenario, String)> {
+pub fn load(file: &str, overrides: &Overrides) -> Result<(Scenario, String)> {
     if isac_scenario::catalog::stands_in_for_missing_file(file) {
         tracing::warn!(
             "{file} does not exist: using the scenario of that name embedded in this binary \
@@ -199,7 +176,7 @@ pub fn score_run(
         geometry: &g,
         scoring: &crate::scoring::scoring_settings(&s.tracker),
     };
-    Ok(isac_eval::score(&data, &EvalConfig::default())?)
+    Ok(isac_eval::score(&data, &s.eval.eval)?)
 }
 
 /// A progress bar as a run observer (hidden unless asked for).
@@ -295,10 +272,9 @@ pub(crate) fn execute(
     let projected = crate::budget::check_budget(s, &opts.budget)?;
     let sensing = Sensing::new(s, opts.seed)?;
     let tracking = Tracking::new(s)?;
-    let final_dir = opts
-        .out_dir
-        .clone()
-        .unwrap_or_else(|| isac_record::default_run_dir(&s.name, opts.seed, &opts.overrides));
+    let final_dir = opts.out_dir.clone().unwrap_or_else(|| {
+        isac_record::default_run_dir(&s.name, opts.seed, &opts.overrides.texts())
+    });
     let dir = RunDirWriter::create(&final_dir, opts.force)?;
     // A full disk is refused now, not after the last CPI.
     isac_record::check_free_space(dir.staging_path(), projected.output_bytes)?;
@@ -335,7 +311,9 @@ pub(crate) fn execute(
             }
             Some(isac_sapient::SapientExporter::spawn(
                 cfg,
-                opts.pd_curve.clone().unwrap_or_else(default_pd_curve),
+                opts.pd_curve
+                    .clone()
+                    .unwrap_or_else(crate::pd_curve::default_pd_curve),
                 addr.clone(),
             )?)
         }
@@ -393,7 +371,7 @@ pub(crate) fn execute(
     if let Some(x) = staged.as_mut() {
         track_sinks.push(Box::new(x));
     }
-    let mut recorder = Recorder::create(&dir, s, &EvalConfig::default(), Records::default())?;
+    let mut recorder = Recorder::create(&dir, s, &s.eval.eval, Records::default())?;
     let chain = Chain {
         source: Source::Sensing(Box::new(sensing)),
         scenario: Some(s),

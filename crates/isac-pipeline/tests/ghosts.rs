@@ -12,7 +12,7 @@ use isac_scenario::Scenario;
 
 fn scenario(file: &str, overrides: &[&str]) -> Scenario {
     let path = format!("{}/../../scenarios/{file}", env!("CARGO_MANIFEST_DIR"));
-    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    let o = isac_scenario::Overrides::parse(overrides).expect("overrides parse");
     Scenario::load(&path, &o).expect("scenario")
 }
 

@@ -55,7 +55,7 @@ fn a_short_seeded_run_reproduces_its_golden_summary() {
             "{}/../../scenarios/paper-3uav.toml",
             env!("CARGO_MANIFEST_DIR")
         ),
-        overrides: vec!["scene.duration_s=12.8".into()],
+        overrides: isac_scenario::Overrides::parse(&["scene.duration_s=12.8"]).unwrap(),
         seed: 1,
         out_dir: Some(dir.path().join("run")),
         progress: false,

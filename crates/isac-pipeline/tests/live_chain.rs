@@ -20,7 +20,7 @@ fn scenario_path(name: &str) -> String {
 fn opts(dir: &Path, c2: C2Link) -> RunOptions {
     RunOptions {
         scenario_file: scenario_path("paper-3uav.toml"),
-        overrides: vec!["scene.duration_s=6.4".into()],
+        overrides: isac_scenario::Overrides::parse(&["scene.duration_s=6.4"]).unwrap(),
         seed: 1,
         out_dir: Some(dir.to_path_buf()),
         progress: false,
@@ -189,7 +189,7 @@ fn a_stop_drains_the_stages_and_writes_a_marked_run() {
     // runs ahead of the recorder on a loaded machine (bounded queues), the
     // stop lands before its end.
     let mut o = opts(&dir.path().join("stopped"), C2Link::Embedded);
-    o.overrides = vec!["scene.duration_s=64".into()];
+    o.overrides = isac_scenario::Overrides::parse(&["scene.duration_s=64"]).unwrap();
     let mut obs = StopAfter {
         after: 3,
         stop: live.stop.clone(),
@@ -284,7 +284,7 @@ fn a_slow_fusion_node_is_throttled_and_counted_never_buffered() {
     let (addr, node) = slow_fusion_node(release.clone());
     let mut o = opts(&dir.path().join("slow"), C2Link::External(addr.to_string()));
     o.scenario_file = scenario_path("swarm-20.toml");
-    o.overrides = vec!["scene.duration_s=6.4".into()];
+    o.overrides = isac_scenario::Overrides::parse(&["scene.duration_s=6.4"]).unwrap();
     let live = LiveOptions {
         sapient_queue_cpis: 1,
         sapient_channel_cpis: 1,

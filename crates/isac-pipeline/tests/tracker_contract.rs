@@ -8,6 +8,7 @@
 use isac_pipeline::run::{load, score_run};
 use isac_record::read_reports;
 use isac_record::read_truth_csv;
+use isac_scenario::Overrides;
 use isac_tracker::Tracker;
 use std::collections::BTreeSet;
 use std::path::Path;
@@ -34,7 +35,11 @@ fn gnn_pda_jpda_on_the_same_recorded_detections() {
     // Missing every target in every CPI costs sqrt(c^2/2 * 3) = 24.5 m of GOSPA.
     let all_missed = (20.0f64.powi(2) / 2.0 * 3.0).sqrt();
     for assoc in ["gnn", "pda", "jpda"] {
-        let (s, _) = load(&scenario_file, &[format!("tracker.association={assoc}")]).unwrap();
+        let (s, _) = load(
+            &scenario_file,
+            &Overrides::parse(&[format!("tracker.association={assoc}")]).unwrap(),
+        )
+        .unwrap();
         let mut tracker = Tracker::new(&s.tracker).unwrap();
         let mut records = Vec::new();
         let mut seen: BTreeSet<u64> = BTreeSet::new();
@@ -116,13 +121,10 @@ fn a_window_stated_in_the_reports_replaces_the_configured_one() {
         }
         out
     };
-    let (s, _) = load(&scenario_file, &[]).unwrap();
+    let (s, _) = load(&scenario_file, &Overrides::default()).unwrap();
     let (narrow, _) = load(
         &scenario_file,
-        &[
-            "detector.nms_range_bins=3".into(),
-            "detector.nms_doppler_bins=1".into(),
-        ],
+        &Overrides::parse(&["detector.nms_range_bins=3", "detector.nms_doppler_bins=1"]).unwrap(),
     )
     .unwrap();
     assert_eq!(narrow.tracker.unresolved_range_bins, 3.0);

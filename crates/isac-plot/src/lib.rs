@@ -161,14 +161,14 @@ pub fn plot_run(run: &RunDir, out: &Path, opts: &PlotOptions) -> Result<Vec<Figu
 pub fn pd_curve_for(dir: &Path) -> Result<(isac_types::PdCurve, String)> {
     let own = dir.join(isac_record::RunFile::Characterization.name());
     if own.is_file() {
-        let c = isac_pipeline::characterize::read_characterization(&own)?;
+        let c = isac_pipeline::pd_curve::read_characterization(&own)?;
         return Ok((
-            isac_pipeline::run::pd_curve_of(&c),
+            isac_pipeline::pd_curve::pd_curve_of(&c),
             own.display().to_string(),
         ));
     }
     Ok((
-        isac_pipeline::run::default_pd_curve(),
+        isac_pipeline::pd_curve::default_pd_curve(),
         "the paper profile's characterization".into(),
     ))
 }

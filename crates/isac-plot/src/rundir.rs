@@ -82,7 +82,7 @@ impl RunDir {
         let scenario = Scenario::from_toml_str(
             &manifest.scenario_source,
             &manifest.scenario_file,
-            &manifest.overrides,
+            &isac_scenario::Overrides::parse(&manifest.overrides)?,
         )
         .with_context(|| {
             format!(

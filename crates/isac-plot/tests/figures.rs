@@ -19,7 +19,7 @@ fn run_dir() -> &'static Path {
         let tmp = tempfile::tempdir().unwrap();
         let dir = tmp.path().join("run");
         let mut o = RunOptions::new(scenario("paper-3uav.toml"), 1);
-        o.overrides = vec!["scene.duration_s=6.4".into()];
+        o.overrides = isac_scenario::Overrides::parse(&["scene.duration_s=6.4"]).unwrap();
         o.out_dir = Some(dir.clone());
         o.c2 = C2Link::Embedded;
         run(&o).unwrap();
@@ -151,13 +151,13 @@ fn the_rd_map_of_a_chosen_cpi_and_a_missing_capture_are_handled() {
 fn a_campaign_gets_its_paired_difference_figure() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("camp");
-    isac_pipeline::campaign::campaign(&isac_pipeline::campaign::CampaignOptions {
+    isac_experiment::campaign::campaign(&isac_experiment::campaign::CampaignOptions {
         scenario_file: scenario("paper-3uav.toml"),
         seeds: 3,
         seed_start: 1,
         out_dir: Some(dir.clone()),
-        overrides: vec!["scene.duration_s=6.4".into()],
-        vs: vec!["tracker.coast_bridging=false".into()],
+        overrides: isac_scenario::Overrides::parse(&["scene.duration_s=6.4"]).unwrap(),
+        vs: isac_scenario::Overrides::parse(&["tracker.coast_bridging=false"]).unwrap(),
         shard: None,
         jobs: Some(1),
         progress: false,

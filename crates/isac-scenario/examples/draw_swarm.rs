@@ -20,7 +20,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let n: usize = n.parse().map_err(|e| format!("TARGETS: {e}"))?;
     let seed: u64 = seed.parse().map_err(|e| format!("SEED: {e}"))?;
     let text = std::fs::read_to_string(base)?;
-    let s = Scenario::from_toml_str(&text, base, &[])?;
+    let s = Scenario::from_toml_str(&text, base, &isac_scenario::Overrides::default())?;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let env = Envelope::default();
     let patrol_s = 600.0;

@@ -105,7 +105,7 @@ pub fn stands_in_for_missing_file(arg: &str) -> bool {
 /// Load scenario `arg` (a file, or the name of an embedded one) with
 /// `--set` overrides, returning it and its source text (`arg` names it in
 /// errors and is the file name the scenario records).
-pub fn load(arg: &str, overrides: &[String]) -> Result<(Scenario, String), ScenarioError> {
+pub fn load(arg: &str, overrides: &crate::Overrides) -> Result<(Scenario, String), ScenarioError> {
     let text = scenario_text(arg)?;
     let s = Scenario::from_toml_str(&text, arg, overrides)?;
     Ok((s, text))
@@ -118,7 +118,7 @@ mod tests {
     #[test]
     fn every_embedded_scene_validates_and_is_found_by_each_spelling() {
         for e in EMBEDDED {
-            let (s, text) = load(e.name, &[]).unwrap();
+            let (s, text) = load(e.name, &crate::Overrides::default()).unwrap();
             assert_eq!(text, e.toml);
             assert_eq!(s.name, e.name, "the file stem is the scenario name");
             assert!(!description(e).is_empty());

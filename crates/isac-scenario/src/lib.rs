@@ -38,6 +38,7 @@ pub use error::ScenarioError;
 pub use isac_channel::{BudgetDetector, ChannelSettings};
 pub use isac_phy::{CapacityMode, DetectorConfig, NmsMode, PhySettings, WindowKind};
 pub use isac_tracker::{AssociationKind, TrackerConfig, TrackerMode};
+pub use overrides::{Override, Overrides};
 pub use realism::{ChannelProfile, Fluctuation, PowerReference, RealismConfig, ResolvedRealism};
 pub use trajectory::Trajectory;
 pub use validate::{

@@ -94,6 +94,91 @@ pub fn apply(root: &mut Table, key: &str, value: Value) -> Result<(), ScenarioEr
     Ok(())
 }
 
+/// One `--set` override: its dotted key, its value and the text it was given as.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Override {
+    /// Dotted key (`targets.2.rcs_dbsm`, `eval.oracle`).
+    pub key: String,
+    /// The value, as a TOML literal or a bare string.
+    pub value: Value,
+    /// The argument as given (trimmed), for run names and manifests.
+    pub text: String,
+}
+
+/// Every `--set` override of a command, parsed once, in the order given
+/// (a later key wins). Serialized as the list of the texts as given.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Overrides(Vec<Override>);
+
+impl Overrides {
+    /// Parse `key=value` arguments; the error names the first bad one.
+    pub fn parse<S: AsRef<str>>(args: &[S]) -> Result<Overrides, ScenarioError> {
+        args.iter()
+            .map(|a| {
+                let a = a.as_ref();
+                let (key, v) = parse_override(a)?;
+                Ok(Override {
+                    key,
+                    value: parse_value(&v),
+                    text: a.trim().to_string(),
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()
+            .map(Overrides)
+    }
+
+    /// The overrides in order.
+    pub fn iter(&self) -> std::slice::Iter<'_, Override> {
+        self.0.iter()
+    }
+
+    /// True when there are none.
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+
+    /// How many.
+    pub fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    /// The arguments as given, in order.
+    pub fn texts(&self) -> Vec<String> {
+        self.0.iter().map(|o| o.text.clone()).collect()
+    }
+
+    /// These overrides followed by `later` (whose keys win).
+    pub fn then(&self, later: &Overrides) -> Overrides {
+        Overrides(self.0.iter().chain(later.0.iter()).cloned().collect())
+    }
+
+    /// The overrides whose key satisfies `keep`, in order.
+    pub fn filter(&self, keep: impl Fn(&str) -> bool) -> Overrides {
+        Overrides(self.0.iter().filter(|o| keep(&o.key)).cloned().collect())
+    }
+
+    /// The first override whose key's first section is not one of
+    /// `sections` (`tracker`, `eval`, ...).
+    pub fn outside(&self, sections: &[&str]) -> Option<&Override> {
+        self.0
+            .iter()
+            .find(|o| !sections.contains(&o.key.split('.').next().unwrap_or_default()))
+    }
+}
+
+impl serde::Serialize for Overrides {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq(self.0.iter().map(|o| &o.text))
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for Overrides {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let texts = Vec::<String>::deserialize(d)?;
+        Overrides::parse(&texts).map_err(serde::de::Error::custom)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -125,5 +210,43 @@ mod tests {
         assert!(parse_override("targets[x].a=1").is_err());
         assert!(parse_override("targets[1.a=1").is_err());
         assert!(parse_override("a..b=1").is_err());
+    }
+
+    #[test]
+    fn overrides_parse_once_and_keep_their_text() {
+        let o = Overrides::parse(&[
+            " tracker.gate=9 ",
+            "eval.oracle=own",
+            "targets[1].rcs_dbsm=-20",
+        ])
+        .unwrap();
+        assert_eq!(o.len(), 3);
+        assert_eq!(
+            o.texts(),
+            [
+                "tracker.gate=9",
+                "eval.oracle=own",
+                "targets[1].rcs_dbsm=-20"
+            ]
+        );
+        let keys: Vec<&str> = o.iter().map(|x| x.key.as_str()).collect();
+        assert_eq!(keys, ["tracker.gate", "eval.oracle", "targets.1.rcs_dbsm"]);
+        assert_eq!(o.iter().next().unwrap().value, Value::Integer(9));
+        assert_eq!(
+            o.outside(&["tracker", "eval"]).unwrap().key,
+            "targets.1.rcs_dbsm"
+        );
+        assert_eq!(
+            o.filter(|k| k.starts_with("eval.")).texts(),
+            ["eval.oracle=own"]
+        );
+        let both = o.then(&Overrides::parse(&["tracker.gate=4"]).unwrap());
+        assert_eq!(both.len(), 4);
+        let json = serde_json::to_string(&both).unwrap();
+        assert_eq!(serde_json::from_str::<Overrides>(&json).unwrap(), both);
+        let e = Overrides::parse(&["tracker.gate=1", "nokey"])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("`nokey`"), "{e}");
     }
 }

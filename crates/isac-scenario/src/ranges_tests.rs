@@ -2,8 +2,7 @@ use crate::Scenario;
 
 /// Load the embedded paper scene with `set`; the error's text, or "" when accepted.
 fn refused(set: &[&str]) -> String {
-    let over: Vec<String> = set.iter().map(|s| s.to_string()).collect();
-    match crate::catalog::load("paper-3uav", &over) {
+    match crate::Overrides::parse(set).and_then(|o| crate::catalog::load("paper-3uav", &o)) {
         Ok(_) => String::new(),
         Err(e) => e.to_string(),
     }
@@ -205,7 +204,7 @@ fn every_derived_quantity_of_an_accepted_edge_is_finite_and_positive() {
             "scene.duration_s=0.5",
         ],
     ] {
-        let over: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+        let over = crate::Overrides::parse(&set).unwrap();
         let s: Scenario = crate::catalog::load("paper-3uav", &over)
             .map(|(s, _)| s)
             .unwrap_or_else(|e| panic!("{set:?}: {e}"));

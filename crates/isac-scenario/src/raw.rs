@@ -36,6 +36,9 @@ pub struct RawScenario {
     /// Targets (may be empty: the target-absent control).
     #[serde(default)]
     pub targets: Vec<RawTarget>,
+    /// Evaluation settings (`isac_eval::EvalSettings` keys; checked by it).
+    #[serde(default)]
+    pub eval: toml::Table,
 }
 
 /// Scene boundary in the ground plane, and how long the run lasts.

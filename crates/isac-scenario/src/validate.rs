@@ -2,7 +2,7 @@
 
 use crate::channel::ChannelConfig;
 use crate::error::ScenarioError;
-use crate::overrides;
+use crate::overrides::{self, Overrides};
 use crate::raw::{RawScenario, RawTarget, RawWaveform};
 use crate::trajectory::Trajectory;
 use isac_channel::{BudgetDetector, ChannelSettings, ChannelTarget, ReceiveArray, SrsWaveform};
@@ -161,6 +161,8 @@ pub struct Scenario {
     pub targets: Vec<Target>,
     /// Number of whole CPIs in the run.
     pub cpi_count: u64,
+    /// How the run and replays of it publish and score (`[eval]`).
+    pub eval: isac_eval::EvalSettings,
     /// The deprecated `[tracker]` keys the file or `--set` used, each with
     /// its new spelling (also logged as warnings).
     #[serde(skip_serializing_if = "Vec::is_empty")]
@@ -211,7 +213,7 @@ impl Ctx<'_> {
 
 impl Scenario {
     /// Read and validate a scenario file, applying `key=value` overrides.
-    pub fn load(path: &str, overrides: &[String]) -> Result<Scenario, ScenarioError> {
+    pub fn load(path: &str, overrides: &Overrides) -> Result<Scenario, ScenarioError> {
         let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
             file: path.to_string(),
             source,
@@ -223,7 +225,7 @@ impl Scenario {
     pub fn from_toml_str(
         text: &str,
         file: &str,
-        overrides: &[String],
+        overrides: &Overrides,
     ) -> Result<Scenario, ScenarioError> {
         let mut table: toml::Table =
             text.parse()
@@ -232,10 +234,9 @@ impl Scenario {
                     message: one_line(&e),
                 })?;
         let mut keys = Vec::with_capacity(overrides.len());
-        for o in overrides {
-            let (k, v) = overrides::parse_override(o)?;
-            overrides::apply(&mut table, &k, overrides::parse_value(&v))?;
-            keys.push((k, o.trim().to_string()));
+        for o in overrides.iter() {
+            overrides::apply(&mut table, &o.key, o.value.clone())?;
+            keys.push((o.key.clone(), o.text.clone()));
         }
         // Before the preset is laid under: its table holds every key.
         let written = crate::nms_window::written(&table);
@@ -519,6 +520,7 @@ impl Scenario {
             tracker: raw.tracker,
             targets,
             cpi_count,
+            eval: eval_section(&c, &raw.eval)?,
             tracker_deprecations: Vec::new(),
         };
         // The stages' cross-section checks (CFAR window against the
@@ -716,6 +718,16 @@ pub const MAX_FFT_SIZE: usize = 1 << 20;
 /// 0.64 s CPI): a bound on every per-CPI allocation of every stage. A run
 /// has its own, lower and configurable, limit.
 pub const MAX_CPIS: u64 = 2_000_000;
+
+/// The `[eval]` section through `EvalSettings`, its errors as field errors.
+fn eval_section(c: &Ctx<'_>, t: &toml::Table) -> Result<isac_eval::EvalSettings, ScenarioError> {
+    let json = serde_json::to_value(t).map_err(|e| c.err("eval", e.to_string()))?;
+    let map = json.as_object().cloned().unwrap_or_default();
+    isac_eval::EvalSettings::from_section(&map).map_err(|e| match e {
+        isac_eval::EvalError::Config { field, message } => c.err(field, message),
+        other => c.err("eval", other.to_string()),
+    })
+}
 
 /// Say so when a field error concerns a key a `--set` override wrote.
 fn attribute_to_override(e: ScenarioError, keys: &[(String, String)]) -> ScenarioError {

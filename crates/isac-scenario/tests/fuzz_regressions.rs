@@ -8,8 +8,9 @@ use isac_scenario::{Scenario, MAX_CARRIER_PRBS, MAX_FFT_SIZE};
 const BASE: &str = include_str!("../../../scenarios/single-target.toml");
 
 fn err_of(overrides: &[&str]) -> String {
-    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
-    match Scenario::from_toml_str(BASE, "fz.toml", &o) {
+    match isac_scenario::Overrides::parse(overrides)
+        .and_then(|o| Scenario::from_toml_str(BASE, "fz.toml", &o))
+    {
         Ok(_) => panic!("accepted {overrides:?}"),
         Err(e) => e.to_string(),
     }
@@ -41,6 +42,7 @@ fn an_srs_of_2e18_prbs_is_refused_not_an_overflow() {
         format!("waveform.carrier_prbs={MAX_CARRIER_PRBS}"),
         "waveform.srs_start_prb=0".to_string(),
     ];
+    let o = isac_scenario::Overrides::parse(&o).unwrap();
     Scenario::from_toml_str(BASE, "fz.toml", &o).unwrap();
 }
 

@@ -6,8 +6,9 @@ use isac_scenario::{Scenario, ScenarioError};
 const BASE: &str = include_str!("../../../scenarios/paper-3uav-ideal.toml");
 
 fn err_of(text: &str, overrides: &[&str]) -> String {
-    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
-    match Scenario::from_toml_str(text, "bad.toml", &o) {
+    match isac_scenario::Overrides::parse(overrides)
+        .and_then(|o| Scenario::from_toml_str(text, "bad.toml", &o))
+    {
         Ok(_) => panic!("accepted a bad scenario (overrides {overrides:?})"),
         Err(e) => {
             let s = e.to_string();
@@ -26,7 +27,12 @@ fn expect(overrides: &[&str], field: &str, what: &str) {
 
 #[test]
 fn base_is_valid() {
-    let s = Scenario::from_toml_str(BASE, "paper-3uav-ideal.toml", &[]).unwrap();
+    let s = Scenario::from_toml_str(
+        BASE,
+        "paper-3uav-ideal.toml",
+        &isac_scenario::Overrides::default(),
+    )
+    .unwrap();
     assert_eq!(s.targets.len(), 3);
     assert_eq!(s.waveform.srs_tones, 624);
     assert_eq!(s.gnb.ports(), 8);
@@ -180,8 +186,7 @@ fn empty_scene_needs_duration() {
 
 #[test]
 fn malformed_override() {
-    let o = vec!["tracker.gate".to_string()];
-    let e = Scenario::from_toml_str(BASE, "x.toml", &o).unwrap_err();
+    let e = isac_scenario::Overrides::parse(&["tracker.gate"]).unwrap_err();
     assert!(matches!(e, ScenarioError::Override { .. }), "{e}");
 }
 
@@ -192,6 +197,7 @@ fn override_reaches_the_value_in_force() {
         "tracker.birth_inhibition_gates=4".to_string(),
         "tracker.range_bias_m=7.5".to_string(),
     ];
+    let o = isac_scenario::Overrides::parse(&o).unwrap();
     let s = Scenario::from_toml_str(BASE, "x.toml", &o).unwrap();
     assert_eq!(s.tracker.association, isac_scenario::AssociationKind::Jpda);
     assert_eq!(s.tracker.birth_inhibition_gates, 4.0);
@@ -303,6 +309,25 @@ fn lobe_nms_needs_hann_windows_and_a_positive_margin() {
         "nms_lobe_margin_db",
         "positive",
     );
-    let o = vec!["detector.nms_mode=lobe".to_string()];
+    let o = isac_scenario::Overrides::parse(&["detector.nms_mode=lobe"]).unwrap();
     assert!(Scenario::from_toml_str(BASE, "ok.toml", &o).is_ok());
+}
+
+#[test]
+fn eval_section_and_eval_overrides_go_through_one_check() {
+    let text = format!("{BASE}\n[eval]\nscoring_gate_m = 10.0\ngospa = {{ c_m = 30.0 }}\n");
+    let o = isac_scenario::Overrides::parse(&["eval.oracle=own"]).unwrap();
+    let s = Scenario::from_toml_str(&text, "x.toml", &o).unwrap();
+    assert_eq!(s.eval.eval.scoring_gate_m, 10.0);
+    assert_eq!(s.eval.eval.gospa.c_m, 30.0);
+    assert_eq!(s.eval.oracle, isac_eval::Oracle::Own);
+    let plain = Scenario::from_toml_str(BASE, "x.toml", &Default::default()).unwrap();
+    assert_eq!(plain.eval, isac_eval::EvalSettings::default());
+    let e = err_of(BASE, &["eval.oracle=truth"]);
+    assert!(
+        e.contains("eval.oracle") && e.contains("`truth`") && e.contains("from --set"),
+        "{e}"
+    );
+    let e = err_of(&format!("{BASE}\n[eval]\nradius = 1\n"), &[]);
+    assert!(e.contains("eval.radius"), "{e}");
 }

@@ -14,7 +14,7 @@ fn with_detector(lines: &str) -> String {
 }
 
 fn load(text: &str, overrides: &[&str]) -> Result<Scenario, String> {
-    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    let o = isac_scenario::Overrides::parse(overrides).expect("overrides parse");
     Scenario::from_toml_str(text, "nms.toml", &o).map_err(|e| e.to_string())
 }
 
@@ -44,7 +44,8 @@ fn every_shipped_scenario_ties_the_window_to_its_detector() {
     for entry in std::fs::read_dir(dir).unwrap() {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "toml") {
-            let s = Scenario::load(path.to_str().unwrap(), &[]).unwrap();
+            let s = Scenario::load(path.to_str().unwrap(), &isac_scenario::Overrides::default())
+                .unwrap();
             let d = &s.detector;
             assert_eq!(
                 window(&s),

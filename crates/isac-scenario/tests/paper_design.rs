@@ -6,7 +6,7 @@ use isac_scenario::Scenario;
 
 fn load(name: &str) -> Scenario {
     let path = format!("{}/../../scenarios/{name}", env!("CARGO_MANIFEST_DIR"));
-    Scenario::load(&path, &[]).unwrap()
+    Scenario::load(&path, &isac_scenario::Overrides::default()).unwrap()
 }
 
 #[test]

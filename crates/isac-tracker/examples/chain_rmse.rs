@@ -118,7 +118,8 @@ fn main() -> Result<(), String> {
     if args.len() < 2 {
         return Err("usage: chain_rmse SCENARIO.toml RUN_DIR...".into());
     }
-    let s = Scenario::load(&args[0], &[]).map_err(|e| e.to_string())?;
+    let s = Scenario::load(&args[0], &isac_scenario::Overrides::default())
+        .map_err(|e| e.to_string())?;
     let g = s.geometry();
     let mut total: BTreeMap<String, (Acc, Vec<usize>)> = BTreeMap::new();
     println!("run target frames ids range_rmse_m rate_rmse_mps az_rmse_deg");

@@ -8,7 +8,7 @@ use num_complex::Complex32;
 /// A shipped scenario with overrides.
 pub fn scenario(name: &str, overrides: &[&str]) -> Scenario {
     let path = format!("{}/../../scenarios/{name}.toml", env!("CARGO_MANIFEST_DIR"));
-    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    let o = isac_scenario::Overrides::parse(overrides).expect("overrides parse");
     Scenario::load(&path, &o).expect("scenario loads")
 }
 

@@ -16,8 +16,8 @@ mod parts;
 mod pump;
 
 pub use parts::{
-    queue, unix_now_s, QueueLink, QueueSource, RestartingCounters, Sensing, StageSeconds,
-    TrackStage, TrackerCounters, Tracking,
+    queue, unix_now_s, OracleCounts, QueueLink, QueueSource, RestartingCounters, Sensing,
+    StageSeconds, TrackStage, TrackerCounters, Tracking,
 };
 
 use isac_channel::ChannelError;

@@ -99,6 +99,22 @@ impl<'a> Sensing<'a> {
     }
 }
 
+/// What the oracle fed its trackers: the `tracker` block of a replay with
+/// an oracle (fields in the order `summary.json` writes them: by name).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct OracleCounts {
+    /// Of `target_cpis`, CPIs on which the target's tracker was fed a detection.
+    pub fed: u64,
+    /// Which detections each target's tracker was fed.
+    pub oracle: isac_eval::Oracle,
+    /// Detections fed to two or more targets' trackers at once (`nearest` only).
+    pub shared: u64,
+    /// Target-CPIs with the target live.
+    pub target_cpis: u64,
+    /// Recorded detections no target was fed (clutter, sidelobes, unassigned).
+    pub unused: u64,
+}
+
 /// What the tracking stage counted over the run: the `tracker` block of
 /// `summary.json`, in the shape of the stage that counted it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -109,7 +125,7 @@ pub enum TrackerCounters {
     /// The multi-target tracker's counters.
     Tracker(TrackerStats),
     /// An oracle's feed counts (a replay with `oracle`).
-    Oracle(crate::oracle::OracleCounts),
+    Oracle(OracleCounts),
 }
 
 impl TrackerCounters {
@@ -123,7 +139,7 @@ impl TrackerCounters {
     }
 
     /// The oracle's feed counts, when an oracle counted.
-    pub fn oracle(&self) -> Option<&crate::oracle::OracleCounts> {
+    pub fn oracle(&self) -> Option<&OracleCounts> {
         match self {
             TrackerCounters::Oracle(o) => Some(o),
             _ => None,
