@@ -9,9 +9,9 @@ const REPORT_TYPES: &[(&str, &[&str])] = &[
     ("isac-pipeline/src/report.rs", &["RunReport", "RunBlocks"]),
     (
         "isac-pipeline/src/engine/parts.rs",
-        &["TrackerCounters", "RestartingCounters"],
+        &["TrackerCounters", "RestartingCounters", "OracleCounts"],
     ),
-    ("isac-pipeline/src/oracle.rs", &["OracleCounts", "Oracle"]),
+    ("isac-eval/src/section.rs", &["Oracle"]),
     ("isac-pipeline/src/timing.rs", &["StageMs", "Speed"]),
     ("isac-pipeline/src/live.rs", &["LiveReport", "Links"]),
     ("isac-pipeline/src/export.rs", &["StoreOut"]),
