@@ -46,7 +46,7 @@ pub fn gnb(
     e2_transport: TransportArg,
     pcap: Option<PathBuf>,
 ) -> Result<()> {
-    let (s, _) = isac_scenario::catalog::load(&scenario, &set)?;
+    let (s, _) = isac_scenario::catalog::load(&scenario, &isac_scenario::Overrides::parse(&set)?)?;
     let sensing = Sensing::new(&s, seed)?;
     let cfg = isac_e2::NodeConfig {
         transport: select_transport(e2_transport, "isac gnb")?,
@@ -144,7 +144,11 @@ pub fn xapp(
     e2_transport: TransportArg,
 ) -> Result<()> {
     let tracker_cfg = match &scenario {
-        Some(f) => isac_scenario::catalog::load(f, &set)?.0.tracker,
+        Some(f) => {
+            isac_scenario::catalog::load(f, &isac_scenario::Overrides::parse(&set)?)?
+                .0
+                .tracker
+        }
         None if set.is_empty() => isac_tracker::TrackerConfig::default(),
         None => bail!("--set needs --scenario (the overrides apply to its [tracker] section)"),
     };

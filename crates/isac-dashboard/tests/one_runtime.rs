@@ -39,7 +39,7 @@ fn the_chain_with_every_service_on_builds_one_runtime() {
         ),
         1,
     );
-    opts.overrides = vec!["scene.duration_s=6.4".into()];
+    opts.overrides = isac_scenario::Overrides::parse(&["scene.duration_s=6.4"]).unwrap();
     opts.out_dir = Some(dir.path().join("run"));
     opts.c2 = C2Link::Embedded;
     let live = LiveOptions {
@@ -69,7 +69,7 @@ fn the_chain_with_every_service_on_builds_one_runtime() {
     let rt = isac_runtime::rt::handle().unwrap();
     let hub = isac_dashboard::live_hub();
     let dash = Dashboard::start(&rt, "127.0.0.1:0".parse().unwrap(), hub.clone(), None).unwrap();
-    let mut observer = LiveObserver::new(hub, isac_pipeline::run::default_pd_curve());
+    let mut observer = LiveObserver::new(hub, isac_pipeline::pd_curve::default_pd_curve());
     let (out, report) = run_live_observed(&opts, &live, &mut observer).unwrap();
     dash.stop();
     done.store(true, Ordering::SeqCst);

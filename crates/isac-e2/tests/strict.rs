@@ -169,7 +169,9 @@ fn strictness_asn1_is_the_plain_decoder() {
 fn every_pdu_of_a_node_to_xapp_exchange_passes_the_strict_check() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("e2.pcap");
+    let rt = isac_runtime::rt::handle().expect("runtime");
     let (mut xapp, _) = XApp::listen(
+        &rt,
         "127.0.0.1:0".parse().unwrap(),
         XAppConfig {
             pcap: Some(path.clone()),
@@ -181,7 +183,7 @@ fn every_pdu_of_a_node_to_xapp_exchange_passes_the_strict_check() {
         backoff_initial: Duration::from_millis(20),
         ..NodeConfig::default()
     };
-    let (mut node, _) = E2Node::connect(xapp.local_addr(), cfg).unwrap();
+    let (mut node, _) = E2Node::connect(&rt, xapp.local_addr(), cfg).unwrap();
     for k in 0..5 {
         node.send_report(&sample_report(k, 3)).unwrap();
     }

@@ -11,7 +11,7 @@ fn scenario() -> Scenario {
         "{}/../../scenarios/single-target-ideal.toml",
         env!("CARGO_MANIFEST_DIR")
     );
-    Scenario::load(&path, &[]).expect("scenario")
+    Scenario::load(&path, &Default::default()).expect("scenario")
 }
 
 /// Amplitude for `snr_db` of port-summed cell S/N at unit noise sigma (Hann

@@ -31,7 +31,7 @@ pub trait ManifestOf: Sized {
         scenario: &Scenario,
         scenario_file: &str,
         scenario_source: &str,
-        overrides: &[String],
+        overrides: &isac_scenario::Overrides,
         seed: u64,
         channel: serde_json::Value,
     ) -> Self;
@@ -42,7 +42,7 @@ impl ManifestOf for Manifest {
         scenario: &Scenario,
         scenario_file: &str,
         scenario_source: &str,
-        overrides: &[String],
+        overrides: &isac_scenario::Overrides,
         seed: u64,
         channel: serde_json::Value,
     ) -> Manifest {

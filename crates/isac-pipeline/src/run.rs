@@ -9,14 +9,14 @@ use crate::timing::Speed;
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use isac_eval::detector::TargetDetections;
-use isac_eval::{EvalConfig, RunData, Summary};
+use isac_eval::{RunData, Summary};
 use isac_record::Manifest;
 use isac_record::Records;
 use isac_record::{RunDirWriter, RunFile};
 use isac_runtime::TrackSink;
-use isac_scenario::Scenario;
+use isac_scenario::{Overrides, Scenario};
 use isac_store::open_store;
-use isac_types::{DetectionReport, PdCurve, PdCurvePoint, TrackRecord, TruthSample};
+use isac_types::{DetectionReport, PdCurve, TrackRecord, TruthSample};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -25,8 +25,8 @@ use std::time::Instant;
 pub struct RunOptions {
     /// Scenario file.
     pub scenario_file: String,
-    /// `key=value` overrides.
-    pub overrides: Vec<String>,
+    /// `--set` overrides, parsed.
+    pub overrides: Overrides,
     /// Seed of every random stream.
     pub seed: u64,
     /// Output directory (default `runs/<scenario>-seed<N>`).
@@ -77,7 +77,7 @@ impl RunOptions {
     pub fn new(scenario_file: impl Into<String>, seed: u64) -> RunOptions {
         RunOptions {
             scenario_file: scenario_file.into(),
-            overrides: Vec::new(),
+            overrides: Overrides::default(),
             seed,
             out_dir: None,
             progress: false,
@@ -88,29 +88,6 @@ impl RunOptions {
             budget: isac_scenario::budget::Budget::default(),
         }
     }
-}
-
-/// The paper profile's Pd(S/N) curve as `isac characterize` measured it
-/// (`data/characterization-paper.json`, written by `isac characterize --seeds 1,2,3,4,5,6,7,8,9,10`
-/// on the paper-profile scenarios).
-pub fn default_pd_curve() -> PdCurve {
-    let c: crate::characterize::Characterization =
-        serde_json::from_str(include_str!("../data/characterization-paper.json"))
-            .expect("the shipped characterization parses");
-    pd_curve_of(&c)
-}
-
-/// The Pd(S/N) curve of a characterization (points with a measured S/N).
-pub fn pd_curve_of(c: &crate::characterize::Characterization) -> PdCurve {
-    PdCurve::new(
-        c.pd_curve
-            .iter()
-            .filter_map(|p| {
-                p.snr_db_median
-                    .map(|snr_db| PdCurvePoint { snr_db, pd: p.pd })
-            })
-            .collect(),
-    )
 }
 
 /// The ASM's settings for a scenario: the array and UE where the scene has
@@ -188,7 +165,7 @@ pub fn score_run(
         geometry: &g,
         scoring: &isac_scenario::scoring::scoring_settings(&s.tracker),
     };
-    Ok(isac_eval::score(&data, &EvalConfig::default())?)
+    Ok(isac_eval::score(&data, &s.eval.eval)?)
 }
 
 /// A progress bar as a run observer (hidden unless asked for).
@@ -286,10 +263,9 @@ pub(crate) fn execute(
     let projected = isac_scenario::budget::check_budget(s, &opts.budget)?;
     let sensing = Sensing::new(s, opts.seed)?;
     let tracking = Tracking::new(s)?;
-    let final_dir = opts
-        .out_dir
-        .clone()
-        .unwrap_or_else(|| isac_record::default_run_dir(&s.name, opts.seed, &opts.overrides));
+    let final_dir = opts.out_dir.clone().unwrap_or_else(|| {
+        isac_record::default_run_dir(&s.name, opts.seed, &opts.overrides.texts())
+    });
     let dir = RunDirWriter::create(&final_dir, opts.force)?;
     // A full disk is refused now, not after the last CPI.
     isac_record::check_free_space(dir.staging_path(), projected.output_bytes)?;
@@ -327,7 +303,9 @@ pub(crate) fn execute(
             Some(isac_sapient::SapientExporter::spawn(
                 &isac_runtime::rt::handle()?,
                 cfg,
-                opts.pd_curve.clone().unwrap_or_else(default_pd_curve),
+                opts.pd_curve
+                    .clone()
+                    .unwrap_or_else(crate::pd_curve::default_pd_curve),
                 addr.clone(),
             )?)
         }
@@ -385,8 +363,7 @@ pub(crate) fn execute(
     if let Some(x) = staged.as_mut() {
         track_sinks.push(Box::new(x));
     }
-    let mut recorder =
-        crate::record::recorder(&dir, s, &EvalConfig::default(), Records::default())?;
+    let mut recorder = crate::record::recorder(&dir, s, &s.eval.eval, Records::default())?;
     let chain = Chain {
         source: Source::Sensing(Box::new(sensing)),
         scenario: Some(s),

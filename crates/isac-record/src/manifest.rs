@@ -38,6 +38,9 @@ pub struct StageSettings {
     pub phy: serde_json::Value,
     /// `isac_tracker::TrackerConfig`.
     pub tracker: serde_json::Value,
+    /// The evaluation settings in force (`[eval]` after `eval.*` overrides).
+    #[serde(default)]
+    pub eval: isac_eval::EvalSettings,
 }
 
 /// The constants the paper found were configured but not in force.

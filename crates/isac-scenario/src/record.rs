@@ -45,7 +45,7 @@ impl Scenario {
         &self,
         scenario_file: &str,
         scenario_source: &str,
-        overrides: &[String],
+        overrides: &crate::Overrides,
         seed: u64,
         channel: serde_json::Value,
         git_revision: Option<String>,
@@ -57,7 +57,7 @@ impl Scenario {
             git_revision,
             scenario_file: scenario_file.to_string(),
             scenario_source: scenario_source.to_string(),
-            overrides: overrides.to_vec(),
+            overrides: overrides.texts(),
             seed,
             scenario: json(serde_json::to_value(self)),
             in_force: InForce {
@@ -73,6 +73,7 @@ impl Scenario {
                 channel,
                 phy: json(serde_json::to_value(self.phy_settings())),
                 tracker: json(serde_json::to_value(&self.tracker)),
+                eval: self.eval.clone(),
             },
         }
     }
@@ -82,7 +83,7 @@ impl Scenario {
 mod tests {
     #[test]
     fn the_grid_and_the_truth_cover_every_cpi() {
-        let (s, _) = crate::catalog::load("paper-3uav", &[]).unwrap();
+        let (s, _) = crate::catalog::load("paper-3uav", &Default::default()).unwrap();
         let grid = s.cpi_grid();
         assert_eq!(grid.cpis, s.cpi_count);
         assert_eq!(grid.first_s, s.cpi_time_s(0));
@@ -90,7 +91,14 @@ mod tests {
         let per_cpi: usize = (0..s.cpi_count).map(|k| s.truth_at_cpi(k).len()).sum();
         assert_eq!(truth.len(), per_cpi);
         assert!(truth.windows(2).all(|w| w[0].t <= w[1].t));
-        let m = s.manifest("paper-3uav", "text", &[], 7, serde_json::Value::Null, None);
+        let m = s.manifest(
+            "paper-3uav",
+            "text",
+            &Default::default(),
+            7,
+            serde_json::Value::Null,
+            None,
+        );
         assert_eq!((m.seed, m.scenario_file.as_str()), (7, "paper-3uav"));
         assert_eq!(m.in_force.range_bias_m, s.tracker.range_bias_m);
         assert!(m.scenario.is_object() && m.stages.tracker.is_object());
