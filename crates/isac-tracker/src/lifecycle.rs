@@ -377,7 +377,7 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Lifecycle<N, M, O> 
             .map(|(g, gate)| (g.excess_range_m(p), gate));
         self.volume.exit(
             p.to_array(),
-            covariance[2][2].max(0.0).sqrt(),
+            [0, 1, 2].map(|i| covariance[i][i].max(0.0).sqrt()),
             gate.map_or(0.0, |(r, _)| r),
             gate.map(|(_, g)| g),
         )

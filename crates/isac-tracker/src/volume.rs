@@ -68,26 +68,30 @@ impl Default for VolumeSettings {
 }
 
 impl VolumeSettings {
-    /// Where position `p_m` (ENU, altitude sigma `z_sigma_m`) with excess
-    /// range `excess_range_m` is outside the volume, if it is; `gate_m` is
-    /// the detector's range gate (`None` = unknown, not held).
+    /// Where position `p_m` (ENU, one-sigma `sigma_m` per axis) with excess
+    /// range `excess_range_m` is surely outside the volume, if it is: past a
+    /// face by the margin plus two sigmas of that axis, so a target turning
+    /// back at the scene's edge keeps its track while its estimate wanders
+    /// a few metres out. `gate_m` is the detector's range gate (`None` =
+    /// unknown, not held).
     pub fn exit(
         &self,
         p_m: [f64; 3],
-        z_sigma_m: f64,
+        sigma_m: [f64; 3],
         excess_range_m: f64,
         gate_m: Option<[f64; 2]>,
     ) -> Option<Exit> {
-        if p_m[2] + 2.0 * z_sigma_m < -self.ground_margin_m {
+        let slack = |axis: usize| 2.0 * sigma_m[axis].max(0.0);
+        if p_m[2] + slack(2) < -self.ground_margin_m {
             return Some(Exit::Ground);
         }
         if let Some(b) = &self.bounds {
-            let m = self.margin_m;
-            let outside = p_m[0] < b.x_min_m - m
-                || p_m[0] > b.x_max_m + m
-                || p_m[1] < b.y_min_m - m
-                || p_m[1] > b.y_max_m + m
-                || p_m[2] > b.z_max_m + m;
+            let m = |axis: usize| self.margin_m + slack(axis);
+            let outside = p_m[0] < b.x_min_m - m(0)
+                || p_m[0] > b.x_max_m + m(0)
+                || p_m[1] < b.y_min_m - m(1)
+                || p_m[1] > b.y_max_m + m(1)
+                || p_m[2] > b.z_max_m + m(2);
             if outside {
                 return Some(Exit::Box);
             }
@@ -155,37 +159,50 @@ mod tests {
     fn exits_name_the_boundary_crossed_past_the_margin() {
         let v = volume();
         let gate = Some([2.0, 250.0]);
-        assert_eq!(v.exit([0.0, 61.9, 50.0], 0.0, 40.0, gate), None);
-        assert_eq!(v.exit([0.0, 62.1, 50.0], 0.0, 40.0, gate), Some(Exit::Box));
+        assert_eq!(v.exit([0.0, 61.9, 50.0], [0.0, 0.0, 0.0], 40.0, gate), None);
         assert_eq!(
-            v.exit([-102.5, 0.0, 50.0], 0.0, 40.0, gate),
+            v.exit([0.0, 62.1, 50.0], [0.0, 0.0, 0.0], 40.0, gate),
             Some(Exit::Box)
         );
-        assert_eq!(v.exit([0.0, 0.0, 122.5], 0.0, 40.0, gate), Some(Exit::Box));
-        assert_eq!(v.exit([0.0, 0.0, -1.9], 0.0, 40.0, gate), None);
         assert_eq!(
-            v.exit([0.0, 0.0, -2.1], 0.0, 40.0, gate),
+            v.exit([-102.5, 0.0, 50.0], [0.0, 0.0, 0.0], 40.0, gate),
+            Some(Exit::Box)
+        );
+        assert_eq!(
+            v.exit([0.0, 0.0, 122.5], [0.0, 0.0, 0.0], 40.0, gate),
+            Some(Exit::Box)
+        );
+        assert_eq!(v.exit([0.0, 0.0, -1.9], [0.0, 0.0, 0.0], 40.0, gate), None);
+        assert_eq!(
+            v.exit([0.0, 0.0, -2.1], [0.0, 0.0, 0.0], 40.0, gate),
             Some(Exit::Ground)
+        );
+        // A position 5 m past the y face with a 2 m across sigma is within
+        // margin + 2 sigma (6 m): kept; 6.5 m past it is not.
+        assert_eq!(v.exit([0.0, 65.0, 50.0], [2.0, 2.0, 0.0], 40.0, gate), None);
+        assert_eq!(
+            v.exit([0.0, 66.5, 50.0], [2.0, 2.0, 0.0], 40.0, gate),
+            Some(Exit::Box)
         );
         // An altitude this uncertain may be above ground: kept.
-        assert_eq!(v.exit([0.0, 0.0, -8.0], 3.5, 40.0, gate), None);
+        assert_eq!(v.exit([0.0, 0.0, -8.0], [0.0, 0.0, 3.5], 40.0, gate), None);
         assert_eq!(
-            v.exit([0.0, 0.0, -9.1], 3.5, 40.0, gate),
+            v.exit([0.0, 0.0, -9.1], [0.0, 0.0, 3.5], 40.0, gate),
             Some(Exit::Ground)
         );
         assert_eq!(
-            v.exit([0.0, 0.0, 50.0], 0.0, 252.5, gate),
+            v.exit([0.0, 0.0, 50.0], [0.0, 0.0, 0.0], 252.5, gate),
             Some(Exit::RangeGate)
         );
-        assert_eq!(v.exit([0.0, 0.0, 50.0], 0.0, 252.5, None), None);
+        assert_eq!(v.exit([0.0, 0.0, 50.0], [0.0, 0.0, 0.0], 252.5, None), None);
         let no_gate = VolumeSettings {
             range_gate: false,
             ..v
         };
-        assert_eq!(no_gate.exit([0.0, 0.0, 50.0], 0.0, 252.5, gate), None);
+        assert_eq!(no_gate.exit([0.0, 0.0, 50.0], [0.0; 3], 252.5, gate), None);
         // Without a box only the ground and the gate hold.
         let open = VolumeSettings { bounds: None, ..v };
-        assert_eq!(open.exit([500.0, 0.0, 50.0], 0.0, 40.0, gate), None);
+        assert_eq!(open.exit([500.0, 0.0, 50.0], [0.0; 3], 40.0, gate), None);
     }
 
     #[test]
