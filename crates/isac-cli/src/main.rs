@@ -15,6 +15,7 @@ mod results_page;
 mod run_cmd;
 mod scenarios_cmd;
 mod signals;
+mod summary_print;
 mod view_cmd;
 
 use anyhow::Result;

@@ -51,13 +51,13 @@ pub fn run_with(a: RunArgs, json: bool, observer: &mut dyn RunObserver) -> Resul
         // The metrics and the parts' blocks (the speed is in the file only).
         let scored = isac_pipeline::report::RunReport::scored(o.summary.clone(), o.blocks.clone());
         println!("{}", serde_json::to_string_pretty(&scored)?);
-        if let Some(why) = crate::live_cmd::run_failures(&o) {
+        if let Some(why) = crate::summary_print::run_failures(&o) {
             anyhow::bail!("{why} (the run is written to {})", o.dir.display());
         }
         return Ok(());
     }
     if crate::quiet() {
-        if let Some(why) = crate::live_cmd::run_failures(&o) {
+        if let Some(why) = crate::summary_print::run_failures(&o) {
             anyhow::bail!("{why} (the run is written to {})", o.dir.display());
         }
         return Ok(());
@@ -119,14 +119,14 @@ pub fn run_with(a: RunArgs, json: bool, observer: &mut dyn RunObserver) -> Resul
         );
     }
     println!();
-    print!("{}", crate::live_cmd::metric_table(&o.summary));
+    print!("{}", crate::summary_print::metric_table(&o.summary));
     println!("{}", isac_eval::summary_line(&o.summary));
-    print!("{}", crate::live_cmd::link_lines(&o.blocks));
+    print!("{}", crate::summary_print::link_lines(&o.blocks));
     println!(
         "summary: {}",
         o.dir.join(isac_record::RunFile::Summary.name()).display()
     );
-    if let Some(why) = crate::live_cmd::run_failures(&o) {
+    if let Some(why) = crate::summary_print::run_failures(&o) {
         anyhow::bail!("{why} (the run is written to {})", o.dir.display());
     }
     Ok(())
