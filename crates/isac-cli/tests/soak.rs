@@ -275,7 +275,10 @@ fn a_replaced_fusion_node_leaves_the_exporters_books_balanced() {
     .args(["--c2", &addr, "--out"])
     .arg(&out);
     let run = spawn("isac run", &mut r, "\u{0}");
-    progress(&cap1, 64 << 10);
+    // A sixth of what the whole run sends the node (about 64 KiB since tracks
+    // that leave the surveillance volume are deleted), so the node is
+    // replaced mid-run.
+    progress(&cap1, 10 << 10);
     let (code, v1) = f1.stop_json(libc::SIGTERM);
     assert_eq!(code, Some(143), "{v1}");
     let f2 = c2(&cap2, &addr);
