@@ -23,9 +23,8 @@ use crate::wall::{ceiling_over_gaps, replay_wall, WallTimeline};
 use anyhow::{Context, Result};
 use isac_eval::{EvalSettings, Oracle, Summary, Timeline};
 use isac_pipeline::engine::{Chain, Quiet, Source, TrackStage, TrackerCounters, Tracking};
-use isac_pipeline::record::{ManifestOf, ScoringOf};
+use isac_pipeline::record::{git_revision, scoring};
 use isac_record::Manifest;
-use isac_record::Scoring;
 use isac_record::{
     write_tracks_csv, write_tracks_jsonl, write_truth_csv, RunDir, RunDirWriter, RunFile,
 };
@@ -252,7 +251,7 @@ pub fn replay_records(
             let mut chain = Chain::new(Source::Recorded(reports.to_vec()));
             chain.scenario = Some(s);
             chain.tracking = Some(tracking);
-            let mut scoring = Scoring::new(s, &settings.eval)?;
+            let mut scoring = scoring(s, &settings.eval)?;
             let stats = chain.run(&mut scoring, &mut Quiet)?;
             let (tracks, summary) = scoring.finish_scores();
             let gaps: Vec<f64> = reports.windows(2).map(|w| w[1].t - w[0].t).collect();
@@ -401,13 +400,13 @@ pub fn replay(opts: &ReplayOptions) -> Result<ReplayOutput> {
         gap_max_s: result.gap_max_s,
     };
     let manifest = ReplayManifest {
-        run: Manifest::new(
-            &s,
+        run: s.manifest(
             &m.scenario_file,
             &m.scenario_source,
             &all,
             m.seed,
             m.stages.channel.clone(),
+            git_revision(),
         ),
         replay: info.clone(),
     };

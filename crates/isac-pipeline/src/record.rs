@@ -1,11 +1,11 @@
 //! The run directory's writers on the engine's seams: isac-record's
 //! [`Recorder`] and [`Scoring`] as [`CpiSink`]s, built from a scenario
 //! (its truth, its tracker's scoring settings, its detector's NMS facts),
-//! and the manifest with the binary's git revision.
+//! and the binary's git revision that `Scenario::manifest` stamps.
 
 use crate::engine::{ChainError, CpiScores, CpiSink};
 use isac_eval::{EvalConfig, IncrementalScorer};
-use isac_record::{Manifest, Recorder, Records, RunDirWriter, Scoring};
+use isac_record::{Recorder, Records, RunDirWriter, Scoring};
 use isac_scenario::Scenario;
 use isac_types::{DetectionReport, TrackSet};
 
@@ -20,41 +20,6 @@ pub fn git_revision() -> Option<String> {
 pub fn scorer(s: &Scenario, eval: &EvalConfig) -> anyhow::Result<IncrementalScorer> {
     let settings = isac_scenario::scoring::scoring_settings(&s.tracker);
     Ok(IncrementalScorer::new(eval, &settings, &s.geometry())?)
-}
-
-/// A run's manifest built from its scenario (see `Scenario::manifest`),
-/// stamped with [`git_revision`].
-pub trait ManifestOf: Sized {
-    /// The manifest of a run of `scenario`; `channel` is the emulator's own
-    /// `ChannelManifest` as JSON (a replay passes the recorded one on).
-    fn new(
-        scenario: &Scenario,
-        scenario_file: &str,
-        scenario_source: &str,
-        overrides: &isac_scenario::Overrides,
-        seed: u64,
-        channel: serde_json::Value,
-    ) -> Self;
-}
-
-impl ManifestOf for Manifest {
-    fn new(
-        scenario: &Scenario,
-        scenario_file: &str,
-        scenario_source: &str,
-        overrides: &isac_scenario::Overrides,
-        seed: u64,
-        channel: serde_json::Value,
-    ) -> Manifest {
-        scenario.manifest(
-            scenario_file,
-            scenario_source,
-            overrides,
-            seed,
-            channel,
-            git_revision(),
-        )
-    }
 }
 
 /// A recorder of a run of `scenario` into `dir`, scoring with `eval`.
@@ -75,16 +40,9 @@ pub fn recorder<'s>(
     )?)
 }
 
-/// A scorer (no files) of a run of a scenario.
-pub trait ScoringOf<'s>: Sized {
-    /// A scorer for `scenario` with `eval`.
-    fn new(scenario: &'s Scenario, eval: &EvalConfig) -> anyhow::Result<Self>;
-}
-
-impl<'s> ScoringOf<'s> for Scoring<'s> {
-    fn new(scenario: &'s Scenario, eval: &EvalConfig) -> anyhow::Result<Scoring<'s>> {
-        Ok(Scoring::with_scorer(scenario, scorer(scenario, eval)?))
-    }
+/// A scorer (no files) of a run of `scenario` with `eval`.
+pub fn scoring<'s>(scenario: &'s Scenario, eval: &EvalConfig) -> anyhow::Result<Scoring<'s>> {
+    Ok(Scoring::with_scorer(scenario, scorer(scenario, eval)?))
 }
 
 impl CpiSink for Recorder<'_> {

@@ -3,14 +3,12 @@
 //! directory (DESIGN.md section 4).
 
 use crate::engine::{Chain, Link, Observer, Pacing, Sensing, Source, Threading, Tracking};
-use crate::record::ManifestOf;
 use crate::report::{sapient_block, RunBlocks, RunReport};
 use crate::timing::Speed;
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use isac_eval::detector::TargetDetections;
 use isac_eval::{RunData, Summary};
-use isac_record::Manifest;
 use isac_record::Records;
 use isac_record::{RunDirWriter, RunFile};
 use isac_runtime::TrackSink;
@@ -273,13 +271,13 @@ pub(crate) fn execute(
         projected_mb = projected.output_bytes / 1_000_000, dir = %final_dir.display(),
         live = live.is_some(), "run start");
     let channel = serde_json::to_value(sensing.channel().manifest())?;
-    let manifest = Manifest::new(
-        s,
+    let manifest = s.manifest(
         &isac_scenario::catalog::origin(&opts.scenario_file),
         &source,
         &opts.overrides,
         opts.seed,
         channel,
+        crate::record::git_revision(),
     );
     dir.write_json(RunFile::Manifest, &manifest)?;
     observer.run_started(s, opts.seed, dir.staging_path());
