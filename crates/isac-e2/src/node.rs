@@ -346,25 +346,12 @@ impl NodeTask {
     async fn session(&mut self, conn: &mut Conn) -> Ended {
         // E2 Setup.
         self.transaction = self.transaction.wrapping_add(1);
-        let (request_part, response_part) = smsens::component_configuration();
-        let setup = E2apPdu::E2SetupRequest(E2SetupRequest {
-            transaction_id: self.transaction,
-            node_id: self.cfg.node_id,
-            ran_functions: vec![RanFunction {
-                id: self.cfg.ran_function_id,
-                definition: smsens::RanFunctionDefinition::default().encode(),
-                revision: 1,
-                oid: smsens::SM_SENS_OID.into(),
-            }],
-            components: vec![ComponentConfigAddition {
-                interface_type: ComponentInterfaceType::Ng,
-                component_id: ComponentId::Ng {
-                    amf_name: "isac-uav-amf".into(),
-                },
-                request_part,
-                response_part,
-            }],
-        });
+        let setup = smsens::setup_request(
+            self.transaction,
+            self.cfg.node_id,
+            self.cfg.ran_function_id,
+            smsens::component_configuration(),
+        );
         if let Err(e) = self.send(conn, &setup).await {
             tracing::warn!(error = %e, "e2 node: sending E2 setup failed");
             return Ended::Lost;

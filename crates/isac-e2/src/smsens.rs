@@ -302,6 +302,39 @@ pub fn component_configuration() -> (Vec<u8>, Vec<u8>) {
     )
 }
 
+/// The node's E2 Setup Request: one SM-SENS RAN function `ran_function_id`
+/// and one NG component carrying `(request_part, response_part)` (the node
+/// sends [`component_configuration`]).
+pub fn setup_request(
+    transaction_id: u8,
+    node_id: crate::codec::GlobalE2NodeId,
+    ran_function_id: u16,
+    (request_part, response_part): (Vec<u8>, Vec<u8>),
+) -> crate::codec::E2apPdu {
+    use crate::codec::{
+        ComponentConfigAddition, ComponentId, ComponentInterfaceType, E2SetupRequest, E2apPdu,
+        RanFunction,
+    };
+    E2apPdu::E2SetupRequest(E2SetupRequest {
+        transaction_id,
+        node_id,
+        ran_functions: vec![RanFunction {
+            id: ran_function_id,
+            definition: RanFunctionDefinition::default().encode(),
+            revision: 1,
+            oid: SM_SENS_OID.into(),
+        }],
+        components: vec![ComponentConfigAddition {
+            interface_type: ComponentInterfaceType::Ng,
+            component_id: ComponentId::Ng {
+                amf_name: "isac-uav-amf".into(),
+            },
+            request_part,
+            response_part,
+        }],
+    })
+}
+
 /// E2SM-SENS-EventTriggerDefinition: CHOICE { everyCpi NULL, ... }.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum EventTrigger {

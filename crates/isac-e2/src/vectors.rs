@@ -72,24 +72,7 @@ pub fn sample_pdus() -> Vec<(&'static str, E2apPdu)> {
     vec![
         (
             "e2setup_request",
-            E2apPdu::E2SetupRequest(E2SetupRequest {
-                transaction_id: 1,
-                node_id: node,
-                ran_functions: vec![RanFunction {
-                    id: 1,
-                    definition: smsens::RanFunctionDefinition::default().encode(),
-                    revision: 1,
-                    oid: smsens::SM_SENS_OID.into(),
-                }],
-                components: vec![ComponentConfigAddition {
-                    interface_type: ComponentInterfaceType::Ng,
-                    component_id: ComponentId::Ng {
-                        amf_name: "isac-uav-amf".into(),
-                    },
-                    request_part: vec![],
-                    response_part: vec![],
-                }],
-            }),
+            smsens::setup_request(1, node, 1, (vec![], vec![])),
         ),
         (
             "e2setup_request_full",

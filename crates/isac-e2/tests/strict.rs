@@ -8,24 +8,12 @@ use isac_runtime::{DetectionSink, DetectionSource};
 use std::time::Duration;
 
 fn setup(request_part: Vec<u8>, response_part: Vec<u8>) -> E2apPdu {
-    E2apPdu::E2SetupRequest(E2SetupRequest {
-        transaction_id: 1,
-        node_id: GlobalE2NodeId::gnb(Plmn::TEST, 1, 22),
-        ran_functions: vec![RanFunction {
-            id: 1,
-            definition: smsens::RanFunctionDefinition::default().encode(),
-            revision: 1,
-            oid: smsens::SM_SENS_OID.into(),
-        }],
-        components: vec![ComponentConfigAddition {
-            interface_type: ComponentInterfaceType::Ng,
-            component_id: ComponentId::Ng {
-                amf_name: "isac-uav-amf".into(),
-            },
-            request_part,
-            response_part,
-        }],
-    })
+    smsens::setup_request(
+        1,
+        GlobalE2NodeId::gnb(Plmn::TEST, 1, 22),
+        1,
+        (request_part, response_part),
+    )
 }
 
 fn refusal(pdu: &E2apPdu) -> StrictError {
