@@ -111,8 +111,9 @@ fn gnb_and_xapp_processes_track_like_the_in_process_run() {
     assert!(xapp_out.join("e2.pcap").metadata().unwrap().len() > 0);
 }
 
-#[test]
-fn gnb_refuses_an_unknown_transport_in_one_line() {
+/// The stderr of `isac gnb --e2-transport TRANSPORT` to a dead address,
+/// which must exit non-zero.
+fn gnb_refusal(transport: &str) -> String {
     let out = isac()
         .args([
             "gnb",
@@ -120,12 +121,17 @@ fn gnb_refuses_an_unknown_transport_in_one_line() {
             "--ric",
             "127.0.0.1:9",
             "--e2-transport",
-            "udp",
+            transport,
         ])
         .output()
         .unwrap();
     assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+#[test]
+fn gnb_refuses_an_unknown_transport_in_one_line() {
+    let err = gnb_refusal("udp");
     assert!(
         err.contains("--e2-transport") && err.contains("udp"),
         "{err}"
@@ -192,19 +198,7 @@ fn gnb_with_explicit_sctp_where_the_kernel_lacks_it_says_so() {
         );
         return;
     }
-    let out = isac()
-        .args([
-            "gnb",
-            SCENE,
-            "--ric",
-            "127.0.0.1:9",
-            "--e2-transport",
-            "sctp",
-        ])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = gnb_refusal("sctp");
     assert!(
         err.contains("this kernel offers no SCTP sockets") && err.contains("--e2-transport tcp"),
         "{err}"
