@@ -53,8 +53,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let tr = draw_trajectory(&s, &env, &mut rng);
         let rcs: f64 = rng.gen_range(-20.0..-8.0);
         let radius: f64 = rng.gen_range(1.5..3.0);
-        let (a, b) = (tr.waypoints_m[0], tr.waypoints_m[1]);
-        let legs = (patrol_s * tr.speed_mps / tr.length_m()).ceil() as usize;
+        let (a, v) = tr
+            .state_at(tr.start_time_s)
+            .ok_or("drawn transit is empty")?;
+        let (b, _) = tr
+            .state_at(tr.end_time_s())
+            .ok_or("drawn transit is empty")?;
+        let speed_mps = v.norm();
+        let legs = (patrol_s * speed_mps / tr.length_m()).ceil() as usize;
         let mut wp = Vec::with_capacity(legs + 1);
         for j in 0..=legs {
             let p = if j % 2 == 0 { a } else { b };
@@ -63,7 +69,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let y = p.y.clamp(s.scene.y_min_m + 0.01, s.scene.y_max_m - 0.01);
             wp.push(format!("[{x:.2}, {y:.2}, {:.2}]", p.z));
         }
-        targets.push((format!("U{k:02}"), rcs, tr.speed_mps, wp, radius));
+        targets.push((format!("U{k:02}"), rcs, speed_mps, wp, radius));
     }
     println!("[channel.realism.sphere_radius_m]");
     for (name, _, _, _, r) in &targets {

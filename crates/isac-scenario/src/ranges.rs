@@ -397,18 +397,38 @@ pub fn check_physical(file: &str, r: &RawScenario) -> Result<(), ScenarioError> 
     for (i, t) in r.targets.iter().enumerate() {
         let f = |n: &str| format!("targets[{i}].{n}");
         closed(file, (&f("rcs_dbsm"), t.rcs_dbsm, -80.0, 60.0, "dBsm"))?;
-        closed(file, (&f("speed_mps"), t.speed_mps, 0.0, 1000.0, "m/s"))?;
+        if let Some(v) = t.speed_mps {
+            closed(file, (&f("speed_mps"), v, 0.0, 1000.0, "m/s"))?;
+        }
         let start = f("start_time_s");
         closed(file, (&start, t.start_time_s, 0.0, MAX_START_TIME_S, "s"))?;
-        if t.waypoints_m.len() > MAX_WAYPOINTS {
+        if let Some(a) = t.accel_mps2 {
+            closed(file, (&f("accel_mps2"), a, 0.0, 1000.0, "m/s^2"))?;
+        }
+        let points = t.waypoints_m.as_ref().map_or(t.segments.len(), Vec::len);
+        if points > MAX_WAYPOINTS {
+            let field = if t.waypoints_m.is_some() {
+                "waypoints_m"
+            } else {
+                "segments"
+            };
             return Err(err(
                 file,
-                f("waypoints_m"),
-                format!(
-                    "{} waypoints, more than the {MAX_WAYPOINTS} of one target",
-                    t.waypoints_m.len()
-                ),
+                f(field),
+                format!("{points} {field}, more than the {MAX_WAYPOINTS} of one target"),
             ));
+        }
+        for (k, sg) in t.segments.iter().enumerate() {
+            let sf = |n: &str| format!("targets[{i}].segments[{k}].{n}");
+            if let Some(v) = sg.speed_mps {
+                closed(file, (&sf("speed_mps"), v, 0.0, 1000.0, "m/s"))?;
+            }
+            if let Some(h) = sg.hold_s {
+                closed(file, (&sf("hold_s"), h, 0.0, MAX_START_TIME_S, "s"))?;
+            }
+            if let Some(w) = sg.turn_rate_dps {
+                closed(file, (&sf("turn_rate_dps"), w, 0.0, 360.0, "deg/s"))?;
+            }
         }
     }
     Ok(())

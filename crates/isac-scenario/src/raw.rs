@@ -169,7 +169,8 @@ impl Default for RawWaveform {
     }
 }
 
-/// One target: a name, a declared RCS and a trajectory.
+/// One target: a name, a declared RCS and a trajectory, written either as
+/// `waypoints_m` flown at one `speed_mps`, or as `start_m` and `segments`.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawTarget {
@@ -177,8 +178,9 @@ pub struct RawTarget {
     pub name: String,
     /// Declared bistatic radar cross-section, dBsm.
     pub rcs_dbsm: f64,
-    /// Ground speed along the waypoints, m/s.
-    pub speed_mps: f64,
+    /// Ground speed along the waypoints, m/s (the default of every segment).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed_mps: Option<f64>,
     /// Time the target starts at its first waypoint, s.
     #[serde(default)]
     pub start_time_s: f64,
@@ -186,7 +188,41 @@ pub struct RawTarget {
     #[serde(default = "default_true")]
     pub level: bool,
     /// Waypoints, ENU m; the target flies straight segments between them.
-    pub waypoints_m: Vec<[f64; 3]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub waypoints_m: Option<Vec<[f64; 3]>>,
+    /// Start point of a segmented trajectory, ENU m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start_m: Option<[f64; 3]>,
+    /// Flight legs and holds, flown in order from `start_m`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub segments: Vec<RawSegment>,
+    /// Largest speed change along the path, m/s^2. Default: speed changes
+    /// are instantaneous.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub accel_mps2: Option<f64>,
+}
+
+/// One segment of a trajectory: a flight leg (`to_m`, optional `speed_mps`
+/// and a turn into the next leg) or a hover (`hold_s` alone).
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSegment {
+    /// End point of a flight leg, ENU m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub to_m: Option<[f64; 3]>,
+    /// Speed on this leg, m/s. Default: the target's `speed_mps`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed_mps: Option<f64>,
+    /// Coordinated turn into the next leg with this radius, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub turn_radius_m: Option<f64>,
+    /// Coordinated turn into the next leg at this heading rate, deg/s
+    /// (radius = speed / rate).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub turn_rate_dps: Option<f64>,
+    /// Hover at the current point for this long, s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hold_s: Option<f64>,
 }
 
 fn default_true() -> bool {

@@ -3,8 +3,8 @@
 use crate::channel::ChannelConfig;
 use crate::error::ScenarioError;
 use crate::overrides;
-use crate::raw::{RawScenario, RawTarget, RawWaveform};
-use crate::trajectory::Trajectory;
+use crate::raw::{RawScenario, RawSegment, RawTarget, RawWaveform};
+use crate::trajectory::{Segment, Trajectory, Turn};
 use isac_channel::{BudgetDetector, ChannelSettings, ChannelTarget, ReceiveArray, SrsWaveform};
 use isac_dsp::window::Window;
 use isac_phy::testsignal::TestTarget;
@@ -777,20 +777,18 @@ fn validate_target(
         return Err(c.err(f("name"), "must not be empty"));
     }
     c.finite(&f("rcs_dbsm"), t.rcs_dbsm)?;
-    c.positive(&f("speed_mps"), t.speed_mps)?;
+    if let Some(v) = t.speed_mps {
+        c.positive(&f("speed_mps"), v)?;
+    }
     c.finite(&f("start_time_s"), t.start_time_s)?;
     if t.start_time_s < 0.0 {
         return Err(c.err(f("start_time_s"), "must not be negative"));
     }
-    if t.waypoints_m.len() < 2 {
-        return Err(c.err(f("waypoints_m"), "needs at least two waypoints"));
-    }
-    let mut wps = Vec::with_capacity(t.waypoints_m.len());
-    for (j, w) in t.waypoints_m.iter().enumerate() {
-        let p = c.vec3(&format!("targets[{i}].waypoints_m[{j}]"), *w)?;
+    let inside = |field: String, w: [f64; 3]| -> Result<Vec3, ScenarioError> {
+        let p = c.vec3(&field, w)?;
         if !scene.contains(p) {
             return Err(c.err(
-                format!("targets[{i}].waypoints_m[{j}]"),
+                field,
                 format!(
                     "({}, {}, {}) is outside the scene boundary x {}..{}, y {}..{}, z 0..{}",
                     p.x,
@@ -804,26 +802,135 @@ fn validate_target(
                 ),
             ));
         }
-        if let Some(prev) = wps.last() {
-            if (p - *prev).norm() < 1e-6 {
+        Ok(p)
+    };
+    let level_err = |field: String| {
+        c.err(
+            field,
+            "a level target needs every point at one altitude (set level = false to climb)",
+        )
+    };
+    let trajectory = match (&t.waypoints_m, t.start_m) {
+        (Some(_), Some(_)) => {
+            return Err(c.err(
+                f("start_m"),
+                "write either waypoints_m or start_m with segments, not both",
+            ))
+        }
+        (Some(wp), None) => {
+            if !t.segments.is_empty() {
+                return Err(c.err(f("segments"), "needs start_m, not waypoints_m"));
+            }
+            let Some(speed) = t.speed_mps else {
+                return Err(c.err(f("speed_mps"), "is required with waypoints_m"));
+            };
+            if t.accel_mps2.is_some() {
                 return Err(c.err(
-                    format!("targets[{i}].waypoints_m[{j}]"),
-                    "repeats the previous waypoint",
+                    f("accel_mps2"),
+                    "applies to segments (waypoints_m fly at one speed)",
                 ));
             }
+            if wp.len() < 2 {
+                return Err(c.err(f("waypoints_m"), "needs at least two waypoints"));
+            }
+            let mut wps = Vec::with_capacity(wp.len());
+            for (j, w) in wp.iter().enumerate() {
+                let p = inside(f(&format!("waypoints_m[{j}]")), *w)?;
+                if let Some(prev) = wps.last() {
+                    if (p - *prev).norm() < 1e-6 {
+                        return Err(c.err(
+                            f(&format!("waypoints_m[{j}]")),
+                            "repeats the previous waypoint",
+                        ));
+                    }
+                }
+                wps.push(p);
+            }
+            if t.level && wps.iter().any(|p| (p.z - wps[0].z).abs() > 1e-9) {
+                return Err(level_err(f("waypoints_m")));
+            }
+            Trajectory::new(wps, speed, t.start_time_s)
         }
-        wps.push(p);
-    }
-    if t.level && wps.iter().any(|p| (p.z - wps[0].z).abs() > 1e-9) {
-        return Err(c.err(
-            f("waypoints_m"),
-            "a level target needs every waypoint at one altitude (set level = false to climb)",
-        ));
-    }
+        (None, Some(start)) => {
+            let start = inside(f("start_m"), start)?;
+            if let Some(a) = t.accel_mps2 {
+                c.positive(&f("accel_mps2"), a)?;
+            }
+            let mut segs = Vec::with_capacity(t.segments.len());
+            for (k, sg) in t.segments.iter().enumerate() {
+                let sf = |n: &str| f(&format!("segments[{k}].{n}"));
+                segs.push(validate_segment(c, t, sg, &sf, &inside)?);
+                if let (true, Segment::Fly { to_m, .. }) = (t.level, segs[k]) {
+                    if (to_m.z - start.z).abs() > 1e-9 {
+                        return Err(level_err(sf("to_m")));
+                    }
+                }
+            }
+            crate::trajectory::build(start, &segs, t.accel_mps2, t.start_time_s)
+                .map_err(|(field, m)| c.err(f(&field), m))?
+        }
+        (None, None) => {
+            return Err(c.err(f("waypoints_m"), "is required (or start_m with segments)"))
+        }
+    };
     Ok(Target {
         name: t.name.clone(),
         rcs_dbsm: t.rcs_dbsm,
-        trajectory: Trajectory::new(wps, t.speed_mps, t.start_time_s),
+        trajectory,
+    })
+}
+
+/// One segment: a flight leg (`to_m`, speed, one turn form) or a hold alone.
+fn validate_segment(
+    c: &Ctx,
+    t: &RawTarget,
+    sg: &RawSegment,
+    sf: &dyn Fn(&str) -> String,
+    inside: &dyn Fn(String, [f64; 3]) -> Result<Vec3, ScenarioError>,
+) -> Result<Segment, ScenarioError> {
+    if let Some(h) = sg.hold_s {
+        c.positive(&sf("hold_s"), h)?;
+        for (n, set) in [
+            ("to_m", sg.to_m.is_some()),
+            ("speed_mps", sg.speed_mps.is_some()),
+            ("turn_radius_m", sg.turn_radius_m.is_some()),
+            ("turn_rate_dps", sg.turn_rate_dps.is_some()),
+        ] {
+            if set {
+                return Err(c.err(sf(n), "a hold segment has only hold_s"));
+            }
+        }
+        return Ok(Segment::Hold { duration_s: h });
+    }
+    let Some(to) = sg.to_m else {
+        return Err(c.err(sf("to_m"), "is required (or hold_s for a hover)"));
+    };
+    let to_m = inside(sf("to_m"), to)?;
+    let speed_mps = match (sg.speed_mps, t.speed_mps) {
+        (Some(v), _) => c.positive(&sf("speed_mps"), v)?,
+        (None, Some(v)) => v,
+        (None, None) => {
+            return Err(c.err(
+                sf("speed_mps"),
+                "is required when the target has no speed_mps",
+            ))
+        }
+    };
+    let turn = match (sg.turn_radius_m, sg.turn_rate_dps) {
+        (Some(_), Some(_)) => {
+            return Err(c.err(
+                sf("turn_rate_dps"),
+                "write turn_radius_m or turn_rate_dps, not both",
+            ))
+        }
+        (Some(r), None) => Some(Turn::RadiusM(c.positive(&sf("turn_radius_m"), r)?)),
+        (None, Some(w)) => Some(Turn::RateDps(c.positive(&sf("turn_rate_dps"), w)?)),
+        (None, None) => None,
+    };
+    Ok(Segment::Fly {
+        to_m,
+        speed_mps,
+        turn,
     })
 }
 

@@ -30,6 +30,6 @@ pub use detection::{
 pub use frame::CpiFrame;
 pub use geometry::{ArrayFrame, BistaticGeometry, Measurement};
 pub use track::{AltitudeSource, TrackRecord, TrackSet, TrackStatus};
-pub use trajectory::Trajectory;
+pub use trajectory::{PathPiece, SpeedPiece, Trajectory};
 pub use truth::TruthSample;
 pub use vec3::Vec3;
