@@ -36,6 +36,7 @@ pub const EMBEDDED: &[Embedded] = &[
     scene!("target-absent"),
     scene!("swarm-20"),
     scene!("swarm-50"),
+    scene!("manoeuvre-1uav"),
 ];
 
 /// The embedded scenario `arg` names: `paper-3uav`, `paper-3uav.toml` or
