@@ -4,7 +4,9 @@
 //! Definitions (each evaluated at the CPI reference time of every CPI):
 //!
 //! * A target is **live** in a CPI when its trajectory exists at that time, and
-//!   **in the notch** when `|range rate| < detector.notch_halfwidth_mps`.
+//!   **in the notch** when its aliased `|range rate|` (folded into the
+//!   unambiguous interval, see [`crate::design_waveform`]) is below
+//!   `detector.notch_halfwidth_mps`.
 //! * A pair is **resolvable** when the detector can split it into two cells:
 //!   `|dR_a - dR_b| > c/B` (true range resolution, not the zero-padded bin) or
 //!   `|v_a - v_b| > lambda / T_CPI` (true Doppler resolution).
@@ -62,6 +64,9 @@ pub struct DesignReport {
     pub targets: Vec<TargetDesign>,
     /// Per-pair screens.
     pub pairs: Vec<PairDesign>,
+    /// The SRS period's intervals, every NR periodicity, and per-target
+    /// fold, walk and notch screens.
+    pub waveform: crate::design_waveform::WaveformScreen,
 }
 
 /// Per-target screens over its live CPIs.
@@ -201,6 +206,8 @@ pub struct Cells {
     pub doppler_resolution_mps: f64,
     /// Notch half-width, m/s.
     pub notch_mps: f64,
+    /// Unambiguous range-rate half-interval lambda / (2 T_srs), m/s.
+    pub unambiguous_mps: f64,
     /// NMS range window, m.
     pub nms_range_m: f64,
     /// NMS Doppler window, m/s.
@@ -220,6 +227,7 @@ impl Cells {
             range_resolution_m: w.range_resolution_m,
             doppler_resolution_mps: w.doppler_resolution_mps,
             notch_mps: s.detector.notch_halfwidth_mps,
+            unambiguous_mps: w.range_rate_nyquist_mps,
             nms_range_m: s.detector.nms_range_bins as f64 * w.range_bin_m,
             nms_rate_mps: s.detector.nms_doppler_bins as f64 * w.doppler_bin_mps,
             sigma: [
@@ -232,9 +240,11 @@ impl Cells {
         }
     }
 
-    /// True when `|range rate|` is inside the notch.
+    /// True when the aliased `|range rate|` (what the Doppler FFT sees) is
+    /// inside the notch.
     pub fn in_notch(&self, l: &Look) -> bool {
-        l.range_rate_mps.abs() < self.notch_mps
+        crate::design_waveform::fold_range_rate_mps(l.range_rate_mps, self.unambiguous_mps).abs()
+            < self.notch_mps
     }
 
     /// Resolvable in range or Doppler cells.
@@ -436,6 +446,7 @@ pub fn design(s: &Scenario, azimuth_limit_deg: f64) -> DesignReport {
         multi_target_cpis: multi,
         resolvable_fraction: frac(all_res, multi),
         elevation_only_fraction: frac(el_only, multi),
+        waveform: crate::design_waveform::screen(s, &all),
         targets,
         pairs,
     }

@@ -23,6 +23,7 @@ pub mod catalog;
 pub mod channel;
 pub mod design;
 pub mod design_mc;
+pub mod design_waveform;
 pub mod detsummary;
 mod error;
 mod nms_window;

@@ -28,17 +28,28 @@ fn the_manoeuvre_scene_hovers_and_turns() {
         .filter_map(|k| tr.state_at(s.cpi_time_s(k)))
         .map(|(_, v)| v.norm())
         .collect();
-    assert!(speeds.iter().filter(|v| **v == 0.0).count() >= 5, "no hover seen");
+    assert!(
+        speeds.iter().filter(|v| **v == 0.0).count() >= 5,
+        "no hover seen"
+    );
     assert!(speeds.iter().all(|v| *v <= 5.0 + 1e-9));
     assert!(speeds.iter().any(|v| (v - 5.0).abs() < 1e-9));
     // The run lasts until the last leg ends at (40, 40, 50).
     let (p, _) = tr.state_at(tr.end_time_s()).unwrap();
-    assert!((p.x - 40.0).abs() < 1e-6 && (p.y - 40.0).abs() < 1e-6, "{p:?}");
+    assert!(
+        (p.x - 40.0).abs() < 1e-6 && (p.y - 40.0).abs() < 1e-6,
+        "{p:?}"
+    );
 }
 
 #[test]
 fn bad_segments_name_their_field() {
-    expect("hold_s = 6.0", "hold_s = 0.0", "targets[0].segments[2].hold_s", "");
+    expect(
+        "hold_s = 6.0",
+        "hold_s = 0.0",
+        "targets[0].segments[2].hold_s",
+        "",
+    );
     expect(
         "hold_s = 6.0",
         "hold_s = 6.0\nspeed_mps = 2.0",
@@ -75,7 +86,12 @@ fn bad_segments_name_their_field() {
         "targets[0].segments[1].to_m",
         "too short",
     );
-    expect("accel_mps2 = 2.0", "accel_mps2 = -1.0", "targets[0].accel_mps2", "");
+    expect(
+        "accel_mps2 = 2.0",
+        "accel_mps2 = -1.0",
+        "targets[0].accel_mps2",
+        "",
+    );
     expect(
         "start_m = [27.0, -45.0, 50.0]",
         "start_m = [27.0, -45.0, 50.0]\nwaypoints_m = [[0.0, 0.0, 50.0], [1.0, 0.0, 50.0]]",
