@@ -4,6 +4,7 @@ use anyhow::{bail, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use isac_scenario::design::design as screens;
 use isac_scenario::design_mc::{monte_carlo as mc, Envelope};
+use isac_scenario::design_waveform::WaveformScreen;
 use isac_scenario::Scenario;
 
 fn pct(f: f64) -> String {
@@ -44,6 +45,7 @@ pub fn design(s: &Scenario, az_limit_deg: f64, json: bool) -> Result<()> {
         pct(r.resolvable_fraction),
         pct(r.elevation_only_fraction)
     );
+    print_waveform(&r.waveform);
     if r.targets.is_empty() {
         println!("no targets: only the scene cells apply");
         return Ok(());
@@ -88,6 +90,20 @@ pub fn design(s: &Scenario, az_limit_deg: f64, json: bool) -> Result<()> {
          stays within +-{az_limit_deg} deg (r above the lower bound) and the elevation clears \
          k sigma_el at this height (r below the upper); none when no range does."
     );
+    let warned: Vec<_> = r
+        .waveform
+        .targets
+        .iter()
+        .filter(|t| !t.warnings.is_empty())
+        .collect();
+    if !warned.is_empty() {
+        println!();
+        for t in warned {
+            for w in &t.warnings {
+                println!("warning: {}: {w}", t.name);
+            }
+        }
+    }
     if !r.pairs.is_empty() {
         println!();
         println!(
@@ -115,6 +131,53 @@ pub fn design(s: &Scenario, az_limit_deg: f64, json: bool) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// The SRS period's intervals and every NR periodicity at this CPI's
+/// occasions (the current one starred).
+fn print_waveform(w: &WaveformScreen) {
+    let period = match w.srs_period_slots {
+        Some(k) => format!("{k} slots ({} ms)", w.srs_period_s * 1e3),
+        None => format!("{} s (not an NR SRS periodicity)", w.srs_period_s),
+    };
+    println!(
+        "SRS period {period}   CPI {} s   unambiguous range rate +-{:.2} m/s   range-rate resolution {:.4} m/s   walks a {:.2} m range cell per CPI above {:.2} m/s",
+        w.cpi_s, w.unambiguous_range_rate_mps, w.range_rate_resolution_mps, w.range_cell_m, w.walk_free_range_rate_mps
+    );
+    println!();
+    println!(
+        "  {:>6} {:>9} {:>8} {:>12} {:>11} {:>13} {:>11} {:>8}",
+        "slots",
+        "period ms",
+        "CPI s",
+        "+-rate m/s",
+        "res m/s",
+        "walk-free m/s",
+        "occasions/s",
+        "folding"
+    );
+    for c in &w.choices {
+        let mark = if Some(c.slots) == w.srs_period_slots {
+            "*"
+        } else {
+            " "
+        };
+        println!(
+            "{mark} {:>6} {:>9.1} {:>8.3} {:>12.2} {:>11.4} {:>13.2} {:>11.1} {:>8}",
+            c.slots,
+            c.period_s * 1e3,
+            c.cpi_s,
+            c.unambiguous_range_rate_mps,
+            c.range_rate_resolution_mps,
+            c.walk_free_range_rate_mps,
+            c.occasions_per_s,
+            c.targets_folding
+        );
+    }
+    println!(
+        "  (same occasions per CPI: a shorter period widens the interval but shortens the CPI, \
+         coarsening the resolution; keeping the CPI needs more occasions, more uplink and compute)"
+    );
 }
 
 pub fn monte_carlo(s: &Scenario, scenes: usize, draws: usize, seed: u64, json: bool) -> Result<()> {

@@ -8,6 +8,7 @@ mod design_cmd;
 mod e2_cmd;
 mod eval_cmd;
 mod live_cmd;
+mod paths_cmd;
 mod plot_cmd;
 mod results_cmd;
 mod results_page;
@@ -146,7 +147,8 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
-    /// Every propagation path of the scene at one instant (like a ray tracer's path list).
+    /// Every propagation path of the scene at one instant (like a ray tracer's path list),
+    /// echoes whose Doppler aliases at the SRS period marked.
     Paths {
         /// Scenario file (TOML).
         scenario: String,
@@ -441,8 +443,7 @@ fn run(cmd: Command) -> Result<()> {
             set,
         } => {
             let (s, _) = isac_scenario::catalog::load(&scenario, &set)?;
-            let r = isac_channel::paths_at(&s.channel_settings(), t)?;
-            print_or_json(json, &r, || isac_channel::render_paths(&r))
+            paths_cmd::paths(&s, t, json)
         }
         Command::LinkBudget {
             scenario,

@@ -1,8 +1,10 @@
 //! `isac scenarios`: the reference scenarios embedded in the binary.
 
-use anyhow::{bail, Result};
+use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
-use isac_scenario::catalog::{description, embedded, names, EMBEDDED};
+use isac_scenario::catalog::{description, embedded, names, scenario_text, EMBEDDED};
+use isac_scenario::draw::{draw, DrawKind};
+use std::path::PathBuf;
 
 /// `isac scenarios` arguments.
 #[derive(Debug, Args)]
@@ -18,6 +20,23 @@ pub enum ScenariosSub {
     Show {
         /// Scenario name, e.g. paper-3uav.
         name: String,
+    },
+    /// Draw one random manoeuvring target into a scene and write the
+    /// scenario (deterministic by seed, validated before it is written).
+    Draw {
+        /// Random seed.
+        #[arg(long)]
+        seed: u64,
+        /// turns, stop-and-go, hover or fast.
+        #[arg(long)]
+        kind: DrawKind,
+        /// Scenario file to write.
+        #[arg(long)]
+        out: PathBuf,
+        /// Base scenario whose scene, sensor and stages the target flies in
+        /// (its targets are replaced).
+        #[arg(long, default_value = "paper-3uav")]
+        from: String,
     },
 }
 
@@ -40,5 +59,26 @@ pub fn scenarios(a: ScenariosArgs) -> Result<()> {
                 names().join(", ")
             ),
         },
+        Some(ScenariosSub::Draw {
+            seed,
+            kind,
+            out,
+            from,
+        }) => {
+            let base = scenario_text(&from)?;
+            let text = draw(&base, &from, kind, seed)?;
+            let header = format!(
+                "# Drawn by `isac scenarios draw --seed {seed} --kind {} --from {from}`.\n",
+                kind.as_str()
+            );
+            std::fs::write(&out, header + &text)
+                .with_context(|| format!("cannot write {}", out.display()))?;
+            println!(
+                "wrote {} ({} target, seed {seed})",
+                out.display(),
+                kind.as_str()
+            );
+            Ok(())
+        }
     }
 }

@@ -25,6 +25,7 @@ pub mod design;
 pub mod design_mc;
 pub mod design_waveform;
 pub mod detsummary;
+pub mod draw;
 mod error;
 mod nms_window;
 pub mod overrides;
