@@ -312,7 +312,7 @@ mod tests {
             hover.iter().filter(|v| **v == 0.0).count() >= 20,
             "{hover:?}"
         );
-        assert!(speeds(DrawKind::StopAndGo).iter().any(|v| *v == 0.0));
+        assert!(speeds(DrawKind::StopAndGo).contains(&0.0));
         assert!(speeds(DrawKind::Turns).iter().all(|v| *v > 0.0));
     }
 }
