@@ -91,6 +91,12 @@ def load_scenario(path):
     wf.update(raw.get("waveform", {}))
     targets = []
     for t in raw.get("targets", []):
+        if "waypoints_m" not in t:
+            sys.exit(
+                f"{path}: target {t.get('name', '?')!r} uses the segment form (turns, holds, "
+                "speed profile), which this tool does not evaluate; give it waypoints_m "
+                "and speed_mps, or write the path file from isac's own channel"
+            )
         targets.append({
             "name": t["name"],
             "rcs_m2": 10 ** (float(t["rcs_dbsm"]) / 10),

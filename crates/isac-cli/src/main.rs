@@ -9,6 +9,7 @@ mod e2_cmd;
 mod e2_dump;
 mod eval_cmd;
 mod live_cmd;
+mod paths_cmd;
 mod plot_cmd;
 mod results_cmd;
 mod results_page;
@@ -152,7 +153,8 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
-    /// Every propagation path of the scene at one instant (like a ray tracer's path list).
+    /// Every propagation path of the scene at one instant (like a ray tracer's path list),
+    /// echoes whose Doppler aliases at the SRS period marked.
     Paths {
         /// Scenario file (TOML).
         scenario: String,
@@ -457,8 +459,7 @@ fn run(cmd: Command, rt: &isac_runtime::rt::Handle) -> Result<()> {
         } => {
             let (s, _) =
                 isac_scenario::catalog::load(&scenario, &isac_scenario::Overrides::parse(&set)?)?;
-            let r = isac_channel::paths_at(&s.channel_settings(), t)?;
-            print_or_json(json, &r, || isac_channel::render_paths(&r))
+            paths_cmd::paths(&s, t, json)
         }
         Command::LinkBudget {
             scenario,
