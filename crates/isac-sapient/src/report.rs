@@ -118,6 +118,7 @@ mod tests {
                 detection_reports: 4,
                 produced: 5,
                 dropped: 1,
+                outside_volume: 2,
                 ..SapientStats::default()
             },
             object_ids_by_track: [(10, vec!["b".into()]), (2, vec!["a".into()])].into(),
@@ -131,7 +132,7 @@ mod tests {
         // Keys by name, track ids as text (so "10" before "2").
         assert_eq!(
             text,
-            r#"{"detection_reports":4,"dropped":1,"errors":0,"object_ids":0,"object_ids_by_target":{"UAV-A":["a"]},"object_ids_by_track":{"10":["b"],"2":["a"]},"produced":5,"reconnects":0,"registrations":1,"rejected":null,"status_reports":0}"#
+            r#"{"detection_reports":4,"dropped":1,"errors":0,"object_ids":0,"object_ids_by_target":{"UAV-A":["a"]},"object_ids_by_track":{"10":["b"],"2":["a"]},"outside_volume":2,"produced":5,"reconnects":0,"registrations":1,"rejected":null,"status_reports":0}"#
         );
         let back: SapientReport = serde_json::from_str(&text).unwrap();
         assert_eq!(back, block);
