@@ -166,7 +166,7 @@ pub fn characterize(
     };
     let c = ch::characterize(&opts)?;
     let path = out.join(isac_record::RunFile::Characterization.name());
-    isac_pipeline::pd_curve::write_characterization(&path, &c)?;
+    isac_eval::detector::characterization::write_characterization(&path, &c)?;
     crate::print_or_json(json, &c, || {
         let mut s = format!(
             "realized Pfa {:.2e} (nominal {:.0e}; {} false crossers / {} cells over {} CPIs), {:.2} false detections per CPI after NMS\n",

@@ -91,7 +91,7 @@ fn staged(
     let pd_curve = a
         .pd_curve
         .as_deref()
-        .map(|p| isac_pipeline::pd_curve::pd_curve(Some(p)))
+        .map(|p| isac_eval::detector::characterization::pd_curve(Some(p)))
         .transpose()?;
     let opts = RunOptions {
         scenario_file: a.scenario,

@@ -160,7 +160,10 @@ fn characterize(
     seeds: &[u64],
     rcs_dbsm: &[f64],
     set: Vec<String>,
-) -> Result<(String, isac_pipeline::pd_curve::Characterization)> {
+) -> Result<(
+    String,
+    isac_eval::detector::characterization::Characterization,
+)> {
     let join = |v: Vec<String>| v.join(",");
     let (absent, target) = (ctx.scenario("target-absent"), ctx.scenario("single-target"));
     let cmd = format!(
@@ -180,7 +183,7 @@ fn characterize(
         seeds: seeds.to_vec(),
         ..ch::CharacterizeOptions::default()
     })?;
-    isac_pipeline::pd_curve::write_characterization(
+    isac_eval::detector::characterization::write_characterization(
         &out.join(isac_record::RunFile::Characterization.name()),
         &c,
     )?;
@@ -410,7 +413,7 @@ pub fn results(a: ResultsArgs) -> Result<()> {
         word(&figures.display().to_string())
     );
     let figs = steps.step("figures of the paper-3uav run", || {
-        isac_plot::plot_dir(&run_dir, &figures, &isac_plot::PlotOptions::default())
+        isac_plot::plot_dir(&run_dir, &figures, &crate::plot_cmd::plot_options())
     })?;
 
     let paper_set = vec!["tracker.preset=paper".to_string()];

@@ -3,11 +3,11 @@
 //! written that was not measured in the same call (or read from the
 //! paper's values in `isac_eval::paper`); an undefined value prints `-`.
 
+use isac_eval::detector::characterization::Characterization;
 use isac_eval::paper::paper;
 use isac_eval::report::paper_table;
 use isac_eval::CampaignSummary;
-use isac_pipeline::pd_curve::Characterization;
-use isac_pipeline::timing::Speed;
+use isac_record::Speed;
 use std::fmt::Write as _;
 
 /// One whole-chain run's speed and its command.
@@ -327,16 +327,17 @@ fn characterization_section(out: &mut String, m: &Measured) {
     out.push_str(
         "| RCS dBsm | Pd | median cell S/N dB | detected / observable CPIs |\n|---|---|---|---|\n",
     );
-    let row = |out: &mut String, label: String, pt: &isac_pipeline::pd_curve::PdPoint| {
-        let _ = writeln!(
-            out,
-            "| {label} | {} | {} | {} / {} |",
-            num(Some(pt.pd), 3),
-            num(pt.snr_db_median, 1),
-            pt.detected_cpis,
-            pt.observable_cpis
-        );
-    };
+    let row =
+        |out: &mut String, label: String, pt: &isac_eval::detector::characterization::PdPoint| {
+            let _ = writeln!(
+                out,
+                "| {label} | {} | {} | {} / {} |",
+                num(Some(pt.pd), 3),
+                num(pt.snr_db_median, 1),
+                pt.detected_cpis,
+                pt.observable_cpis
+            );
+        };
     for pt in &c.pd_curve {
         row(out, num(Some(pt.rcs_dbsm), 1), pt);
     }

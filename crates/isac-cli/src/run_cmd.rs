@@ -30,7 +30,7 @@ pub fn run_with(a: RunArgs, json: bool, observer: &mut dyn RunObserver) -> Resul
     let pd_curve = a
         .pd_curve
         .as_deref()
-        .map(|p| isac_pipeline::pd_curve::pd_curve(Some(p)))
+        .map(|p| isac_eval::detector::characterization::pd_curve(Some(p)))
         .transpose()?;
     let o = run_chain(
         &RunOptions {

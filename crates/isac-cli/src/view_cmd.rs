@@ -70,7 +70,7 @@ pub fn with_dashboard(
     let Some(DashboardArgs { addr, hold, wait }) = dashboard else {
         return body(&mut NoRunObserver);
     };
-    let curve = isac_pipeline::pd_curve::pd_curve(pd_curve)?;
+    let curve = isac_eval::detector::characterization::pd_curve(pd_curve)?;
     let hub = isac_dashboard::live_hub();
     let d =
         isac_dashboard::Dashboard::start(&isac_runtime::rt::handle()?, addr, hub.clone(), None)?;

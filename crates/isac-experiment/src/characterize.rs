@@ -22,9 +22,9 @@
 //! exporter's confidence model ([`read_characterization`]).
 
 use anyhow::{Context, Result};
+use isac_eval::detector::characterization::{Characterization, PdPoint};
 use isac_phy::PhyStage;
 use isac_pipeline::engine::{Chain, CpiView, Discard, Observer, Sensing, Source};
-use isac_pipeline::pd_curve::{Characterization, PdPoint};
 use isac_scenario::Scenario;
 use rayon::prelude::*;
 

@@ -136,7 +136,7 @@ fn characterization_meets_nominal_pfa_and_round_trips() {
     assert!(c.operating_point.pd > 0.95);
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("sub/characterize.json");
-    isac_pipeline::pd_curve::write_characterization(&path, &c).unwrap();
+    isac_eval::detector::characterization::write_characterization(&path, &c).unwrap();
     let text = std::fs::read_to_string(&path).unwrap();
     let v: serde_json::Value = serde_json::from_str(&text).unwrap();
     for key in ["pfa_nominal", "pfa_realized", "pd_curve"] {
@@ -146,7 +146,7 @@ fn characterization_meets_nominal_pfa_and_round_trips() {
         assert!(v["pd_curve"][0].get(key).is_some(), "{key}");
     }
     assert_eq!(
-        isac_pipeline::pd_curve::read_characterization(&path).unwrap(),
+        isac_eval::detector::characterization::read_characterization(&path).unwrap(),
         c
     );
 }

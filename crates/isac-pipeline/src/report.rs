@@ -4,13 +4,17 @@
 //! `live` block. Each block's type lives in the crate that counts it.
 
 use crate::engine::TrackerCounters;
-use crate::live::LiveReport;
-use crate::timing::{Speed, StageMs};
+use crate::export::StoreOut;
+use crate::options::Links;
 use isac_e2::E2Summary;
+use isac_eval::detector::TargetDetections;
 use isac_eval::Summary;
+use isac_record::{Speed, StageMs};
 use isac_sapient::{AsmOutcome, FusionSummary, SapientBlock, SapientReport};
+use isac_store::StoreClock;
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
+use std::path::PathBuf;
 
 /// The blocks of the parts that ran, each absent when its part did not
 /// (an in-process link, a rescoring, an export that was off).
@@ -131,11 +135,66 @@ pub fn sapient_block(
     )))
 }
 
+/// What a run produced.
+#[derive(Debug, Clone)]
+pub struct RunOutput {
+    /// The run directory.
+    pub dir: PathBuf,
+    /// CPIs processed.
+    pub cpis: u64,
+    /// The scored summary (also in `summary.json`).
+    pub summary: Summary,
+    /// The blocks of the parts that ran (also in `summary.json`).
+    pub blocks: RunBlocks,
+    /// Per-target detection summary.
+    pub detections: Vec<TargetDetections>,
+    /// The run's speed (also `timing.json`).
+    pub timing: Speed,
+    /// Detections the detector dropped to a capacity cap, summed over CPIs.
+    pub dropped: u64,
+    /// Sinks that failed during the run and were given up (also in
+    /// `summary.json`); the run's own files are complete regardless.
+    pub sinks_failed: Vec<crate::export::SinkFailure>,
+}
+
+/// What the live chain reports beyond [`RunOutput`] (the `live` block of
+/// `summary.json`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct LiveReport {
+    /// The run was stopped before its last CPI.
+    pub interrupted: bool,
+    /// CPIs the scenario has.
+    pub cpis_planned: u64,
+    /// CPIs processed.
+    pub cpis: u64,
+    /// The E2 arrow.
+    pub links: Links,
+    /// Pacing, times real time (`None`: unpaced).
+    pub speed: Option<f64>,
+    /// `memory` or the Redis URL.
+    pub store: String,
+    /// Clock of the TTL.
+    pub store_clock: StoreClock,
+    /// TTL, s.
+    pub store_ttl_s: f64,
+    /// Store and SAPIENT hand-over counters.
+    pub store_stats: StoreOut,
+    /// Reports that reached the recorder without tracks because the E2 link
+    /// lost them on the way to the tracker.
+    pub lost_on_link: u64,
+    /// Depth of every inter-stage queue, CPIs.
+    pub queue_cpis: usize,
+    /// Wall time the sensing stage waited for its pace, s.
+    pub paced_s: f64,
+    /// Speed of the run (in the summary's top level, not repeated in `live`).
+    #[serde(skip)]
+    pub speed_report: Speed,
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::engine::{RestartingCounters, StageSeconds};
-    use crate::live::Links;
     use isac_tracker::TrackerStats;
 
     /// The summary of one target that is never tracked.

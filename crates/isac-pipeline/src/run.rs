@@ -3,13 +3,15 @@
 //! directory (DESIGN.md section 4).
 
 use crate::engine::{Chain, Link, Observer, Pacing, Sensing, Source, Threading, Tracking};
+pub use crate::options::{C2Link, E2Link, RunOptions};
+pub use crate::report::RunOutput;
 use crate::report::{sapient_block, RunBlocks, RunReport};
-use crate::timing::Speed;
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use isac_eval::detector::TargetDetections;
 use isac_eval::{RunData, Summary};
 use isac_record::Records;
+use isac_record::Speed;
 use isac_record::{RunDirWriter, RunFile};
 use isac_runtime::TrackSink;
 use isac_scenario::{Overrides, Scenario};
@@ -17,76 +19,6 @@ use isac_store::open_store;
 use isac_types::{DetectionReport, PdCurve, TrackRecord, TruthSample};
 use std::path::PathBuf;
 use std::time::Instant;
-
-/// What to run.
-#[derive(Debug, Clone)]
-pub struct RunOptions {
-    /// Scenario file.
-    pub scenario_file: String,
-    /// `--set` overrides, parsed.
-    pub overrides: Overrides,
-    /// Seed of every random stream.
-    pub seed: u64,
-    /// Output directory (default `runs/<scenario>-seed<N>`).
-    pub out_dir: Option<PathBuf>,
-    /// Show a progress bar (when stderr is a terminal).
-    pub progress: bool,
-    /// The E2 arrow: in process (default) or E2AP over a loopback socket.
-    pub e2: E2Link,
-    /// The SAPIENT export: to an embedded fusion node (the `isac run`
-    /// default), an external one, or off (campaigns, tests of the chain alone).
-    pub c2: C2Link,
-    /// The detector's Pd(S/N) curve for the SAPIENT confidence (default: the
-    /// paper profile's characterization shipped with the binary).
-    pub pd_curve: Option<PdCurve>,
-    /// Replace a non-empty output directory (only a run directory).
-    pub force: bool,
-    /// Size limits checked before anything is written.
-    pub budget: isac_scenario::budget::Budget,
-}
-
-/// How the detection reports reach the tracker.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum E2Link {
-    /// A function call (no E2AP).
-    #[default]
-    InProcess,
-    /// E2AP over TCP on loopback (non-standard 4-byte length framing), with
-    /// `e2.pcap` of every PDU.
-    Tcp,
-}
-
-/// Where the tracks are exported over SAPIENT.
-#[derive(Debug, Clone, PartialEq, Eq, Default)]
-pub enum C2Link {
-    /// No export.
-    #[default]
-    Off,
-    /// An embedded validating fusion node on loopback, recording
-    /// `sapient.capture` and `sapient.jsonl` into the run directory.
-    Embedded,
-    /// An external fusion node or middleware at `HOST:PORT`.
-    External(String),
-}
-
-impl RunOptions {
-    /// Options for `scenario_file` with `seed`: no overrides, default
-    /// directory, no progress bar, links in process, no export.
-    pub fn new(scenario_file: impl Into<String>, seed: u64) -> RunOptions {
-        RunOptions {
-            scenario_file: scenario_file.into(),
-            overrides: Overrides::default(),
-            seed,
-            out_dir: None,
-            progress: false,
-            e2: E2Link::InProcess,
-            c2: C2Link::Off,
-            pd_curve: None,
-            force: false,
-            budget: isac_scenario::budget::Budget::default(),
-        }
-    }
-}
 
 /// The ASM's settings for a scenario: the array and UE where the scene has
 /// them, the gate the detector processes, a node id fixed by the scenario
@@ -124,28 +56,6 @@ pub fn asm_config(s: &Scenario, seed: u64) -> isac_sapient::AsmConfig {
         }),
         ..isac_sapient::AsmConfig::default()
     }
-}
-
-/// What a run produced.
-#[derive(Debug, Clone)]
-pub struct RunOutput {
-    /// The run directory.
-    pub dir: PathBuf,
-    /// CPIs processed.
-    pub cpis: u64,
-    /// The scored summary (also in `summary.json`).
-    pub summary: Summary,
-    /// The blocks of the parts that ran (also in `summary.json`).
-    pub blocks: RunBlocks,
-    /// Per-target detection summary.
-    pub detections: Vec<TargetDetections>,
-    /// The run's speed (also `timing.json`).
-    pub timing: Speed,
-    /// Detections the detector dropped to a capacity cap, summed over CPIs.
-    pub dropped: u64,
-    /// Sinks that failed during the run and were given up (also in
-    /// `summary.json`); the run's own files are complete regardless.
-    pub sinks_failed: Vec<crate::export::SinkFailure>,
 }
 
 /// Score tracks against truth and detections with the scenario's settings.
@@ -242,13 +152,13 @@ fn loopback_e2(
 /// loopback TCP, and the staged chain (`live`: track store, paced or not).
 pub(crate) fn execute(
     opts: &RunOptions,
-    live: Option<&crate::live::LiveOptions>,
+    live: Option<&crate::options::LiveOptions>,
     observer: &mut dyn crate::observe::RunObserver,
-) -> Result<(RunOutput, Option<crate::live::LiveReport>)> {
+) -> Result<(RunOutput, Option<crate::report::LiveReport>)> {
     let t_start = Instant::now();
     if let Some(x) = live.and_then(|l| l.speed) {
         if !(x.is_finite() && x > 0.0) {
-            anyhow::bail!("--speed: must be a positive factor, got {x}");
+            anyhow::bail!("pacing speed: must be a positive factor, got {x}");
         }
     }
     if let Some(l) = live {
@@ -303,7 +213,7 @@ pub(crate) fn execute(
                 cfg,
                 opts.pd_curve
                     .clone()
-                    .unwrap_or_else(crate::pd_curve::default_pd_curve),
+                    .unwrap_or_else(isac_eval::detector::characterization::default_pd_curve),
                 addr.clone(),
             )?)
         }
@@ -313,7 +223,7 @@ pub(crate) fn execute(
         observer.sapient_attached(x.live());
     }
     let real_e2 = match live {
-        Some(l) => l.links == crate::live::Links::Real,
+        Some(l) => l.links == crate::options::Links::Real,
         None => opts.e2 == E2Link::Tcp,
     };
     let (link, e2_stats) = if real_e2 {
@@ -427,7 +337,7 @@ pub(crate) fn execute(
         t_start.elapsed().as_secs_f64(),
     );
     let was_interrupted = stats.stopped || stats.cpis < s.cpi_count;
-    let live_report = live.map(|l| crate::live::LiveReport {
+    let live_report = live.map(|l| crate::report::LiveReport {
         interrupted: was_interrupted,
         cpis_planned: s.cpi_count,
         cpis: stats.cpis,

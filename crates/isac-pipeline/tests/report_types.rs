@@ -12,8 +12,9 @@ const REPORT_TYPES: &[(&str, &[&str])] = &[
         &["TrackerCounters", "RestartingCounters", "OracleCounts"],
     ),
     ("isac-eval/src/section.rs", &["Oracle"]),
-    ("isac-pipeline/src/timing.rs", &["StageMs", "Speed"]),
-    ("isac-pipeline/src/live.rs", &["LiveReport", "Links"]),
+    ("isac-record/src/speed.rs", &["StageMs", "Speed"]),
+    ("isac-pipeline/src/report.rs", &["LiveReport"]),
+    ("isac-pipeline/src/options.rs", &["Links"]),
     ("isac-pipeline/src/export.rs", &["StoreOut"]),
     ("isac-store/src/spec.rs", &["StoreClock"]),
     (

@@ -15,6 +15,16 @@ pub enum RecordError {
         #[source]
         source: std::io::Error,
     },
+    /// A field of a JSON file is missing or of the wrong type.
+    #[error("{file}: field `{field}`: {message}")]
+    Field {
+        /// The file.
+        file: String,
+        /// The field at fault.
+        field: String,
+        /// What is wrong.
+        message: String,
+    },
     /// A line or row does not parse.
     #[error("{file}: line {line}: {message}")]
     Malformed {
@@ -44,8 +54,44 @@ pub enum RecordError {
         /// Why.
         message: String,
     },
+    /// The output names something that is not a directory.
+    #[error(
+        "{dir}: exists and is not a directory; the output must name a directory (new or a run's)"
+    )]
+    NotADirectory {
+        /// The path given.
+        dir: String,
+    },
+    /// The output directory holds files and replacing it was not asked for.
+    #[error("{dir}: exists and is not empty (an earlier run?); ask to replace it, or choose another output directory")]
+    NotEmpty {
+        /// The directory.
+        dir: String,
+    },
+    /// Replacing was asked for a directory that is not a run's.
+    #[error("{dir}: only run directories (with manifest.json or summary.json) are replaced; this one holds other files")]
+    NotARun {
+        /// The directory.
+        dir: String,
+    },
+    /// The output is a mount point, which the commit's rename cannot replace.
+    #[error("{dir}: is a mount point: a finished run is renamed onto its directory, which a mount point refuses; choose a directory inside it")]
+    MountPoint {
+        /// The directory.
+        dir: String,
+    },
+    /// The file system has less free space than the run projects.
+    #[error("{dir}: has {free_mb} MB free and the run projects {needed_mb} MB of output; free space or choose another output directory")]
+    NoSpace {
+        /// The directory.
+        dir: String,
+        /// Free space, MB.
+        free_mb: u64,
+        /// Projected output, MB.
+        needed_mb: u64,
+    },
     /// Another writer holds the run directory.
-    #[error("{dir}: another isac process ({holder}) is writing this run directory; wait for it, or choose another --out")]
+    #[error("{dir}: another isac process ({holder}) is writing this run directory; wait for it, or choose another output directory")]
     Locked {
         /// The destination directory.
         dir: String,
@@ -69,5 +115,13 @@ impl RecordError {
             line,
             message: message.into(),
         }
+    }
+}
+
+/// An output directory that cannot be used, and why.
+pub(crate) fn dest_err(dir: &std::path::Path, message: impl Into<String>) -> RecordError {
+    RecordError::Dest {
+        dir: dir.display().to_string(),
+        message: message.into(),
     }
 }

@@ -20,7 +20,8 @@
 //!
 //! [`Recorder`] writes a run CPI by CPI (report, tracks, truth, per-CPI
 //! metrics, the detector summary) from a [`RunTruth`] of its scene;
-//! [`Manifest`] is `manifest.json`, read back by [`RunDir::manifest`].
+//! [`Manifest`] is `manifest.json`, read back by [`RunDir::manifest`];
+//! [`Speed`] is what a run reports of its own speed (`timing.json`).
 #![deny(missing_docs)]
 
 mod checks;
@@ -32,6 +33,8 @@ mod manifest;
 mod preflight;
 mod recorder;
 mod rundir;
+mod scene;
+mod speed;
 mod staging;
 mod tracks;
 mod truth;
@@ -48,6 +51,8 @@ pub use manifest::{InForce, Manifest, StageSettings};
 pub use preflight::{check_free_space, free_bytes, is_mount_point, prepare_out_dir};
 pub use recorder::{Recorder, Records, RunTruth, Scoring};
 pub use rundir::{CsvRows, RunDir, RunDirWriter};
+pub use scene::RunScene;
+pub use speed::{Speed, StageMs, StageSeconds};
 pub use staging::{
     check_dest, default_run_dir, is_run_dir, readable_set, sanitize_component, short_hash,
     ExclusiveLock, Staging, MAX_NAME_BYTES,

@@ -3,8 +3,7 @@
 //! point, writable), the file system has room for the projected output, and
 //! a directory written in place (a campaign's, the xApp's) takes files.
 
-use crate::error::RecordError;
-use crate::staging::dest_err;
+use crate::error::{dest_err, RecordError};
 use std::fs;
 use std::path::Path;
 
@@ -46,11 +45,9 @@ const MAX_PROBED_ENTRIES: usize = 10_000;
 pub(crate) fn check_replaceable(dest: &Path) -> Result<(), RecordError> {
     let parent = dest.join("..");
     if is_mount_point(dev_ino(dest)?, dev_ino(&parent)?) {
-        return Err(dest_err(
-            dest,
-            "is a mount point: a finished run is renamed onto its directory, which a mount \
-             point refuses; choose a directory inside it, e.g. --out DIR/run",
-        ));
+        return Err(RecordError::MountPoint {
+            dir: dest.display().to_string(),
+        });
     }
     let mut dirs = vec![parent, dest.to_path_buf()];
     let mut seen = 0;
@@ -98,14 +95,11 @@ pub fn free_bytes(dir: &Path) -> Result<u64, RecordError> {
 pub fn check_free_space(dir: &Path, needed_bytes: u64) -> Result<(), RecordError> {
     let free = free_bytes(dir)?;
     if free < needed_bytes {
-        return Err(dest_err(
-            dir,
-            format!(
-                "has {} MB free and the run projects {} MB of output; free space or choose another --out",
-                free / 1_000_000,
-                needed_bytes.div_ceil(1_000_000)
-            ),
-        ));
+        return Err(RecordError::NoSpace {
+            dir: dir.display().to_string(),
+            free_mb: free / 1_000_000,
+            needed_mb: needed_bytes.div_ceil(1_000_000),
+        });
     }
     Ok(())
 }
@@ -115,10 +109,9 @@ pub fn check_free_space(dir: &Path, needed_bytes: u64) -> Result<(), RecordError
 /// directory and why (not a directory, read-only, no such device).
 pub fn prepare_out_dir(dir: &Path) -> Result<(), RecordError> {
     if dir.exists() && !dir.is_dir() {
-        return Err(dest_err(
-            dir,
-            "exists and is not a directory; --out must name a directory",
-        ));
+        return Err(RecordError::NotADirectory {
+            dir: dir.display().to_string(),
+        });
     }
     fs::create_dir_all(dir).map_err(|e| dest_err(dir, format!("cannot create ({e})")))?;
     let probe = dir.join(format!(".isac-probe-{}", std::process::id()));

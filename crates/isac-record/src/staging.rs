@@ -6,7 +6,7 @@
 //! holder's pid; a killed writer's lock dies with it).
 
 use crate::complete::INCOMPLETE_MARKER;
-use crate::error::RecordError;
+use crate::error::{dest_err, RecordError};
 use crate::layout::RunFile;
 use crate::preflight::{can_modify, check_replaceable};
 use std::fs::{self, File};
@@ -79,13 +79,6 @@ pub fn readable_set(overrides: &[String]) -> String {
     }
 }
 
-pub(crate) fn dest_err(dir: &Path, message: impl Into<String>) -> RecordError {
-    RecordError::Dest {
-        dir: dir.display().to_string(),
-        message: message.into(),
-    }
-}
-
 /// `true` when `dir` is missing or an empty directory.
 fn is_empty_dir(dir: &Path) -> Result<bool, RecordError> {
     match fs::read_dir(dir) {
@@ -95,7 +88,7 @@ fn is_empty_dir(dir: &Path) -> Result<bool, RecordError> {
     }
 }
 
-/// `true` when `dir` looks like something isac wrote (so `--force` may replace it).
+/// `true` when `dir` looks like something isac wrote (so a forced run may replace it).
 pub fn is_run_dir(dir: &Path) -> bool {
     dir.join(INCOMPLETE_MARKER).exists()
         || RunFile::MARKS_A_RUN
@@ -109,10 +102,9 @@ pub fn is_run_dir(dir: &Path) -> bool {
 /// read-only directory).
 pub fn check_dest(dest: &Path, force: bool) -> Result<(), RecordError> {
     if dest.exists() && !dest.is_dir() {
-        return Err(dest_err(
-            dest,
-            "exists and is not a directory; --out must name a directory (new or a run's)",
-        ));
+        return Err(RecordError::NotADirectory {
+            dir: dest.display().to_string(),
+        });
     }
     if dest.is_dir() {
         check_replaceable(dest)?;
@@ -121,16 +113,14 @@ pub fn check_dest(dest: &Path, force: bool) -> Result<(), RecordError> {
         return Ok(());
     }
     if !force {
-        return Err(dest_err(
-            dest,
-            "exists and is not empty (an earlier run?); pass --force to replace it, or choose another --out",
-        ));
+        return Err(RecordError::NotEmpty {
+            dir: dest.display().to_string(),
+        });
     }
     if !is_run_dir(dest) {
-        return Err(dest_err(
-            dest,
-            "--force replaces only run directories (with manifest.json or summary.json); this one holds other files",
-        ));
+        return Err(RecordError::NotARun {
+            dir: dest.display().to_string(),
+        });
     }
     Ok(())
 }
@@ -397,8 +387,9 @@ mod tests {
         assert!(dest.join("manifest.json").exists());
         assert!(!dest.join(INCOMPLETE_MARKER).exists());
         assert!(!root.path().join("r.incomplete").exists());
-        let e = Staging::begin(&dest, false).unwrap_err().to_string();
-        assert!(e.contains("--force"), "{e}");
+        let e = Staging::begin(&dest, false).unwrap_err();
+        assert!(matches!(e, RecordError::NotEmpty { .. }), "{e}");
+        assert!(e.to_string().contains("ask to replace it"), "{e}");
         // Dropped without commit: nothing left, the old run untouched.
         drop(Staging::begin(&dest, true).unwrap());
         assert!(!root.path().join("r.incomplete").exists());

@@ -1,8 +1,10 @@
 //! Detector-side evaluation, from the truth and the reports alone: which
 //! targets the detector can report at all ([`resolvable`]: in the gate,
 //! outside the notch, not suppressed by its NMS rule) and, per target, how
-//! often it did and how well ([`DetectionSummary`]).
+//! often it did and how well ([`DetectionSummary`]); and the measured
+//! Pd(S/N) curve of a characterization ([`characterization`]).
 
+pub mod characterization;
 pub mod resolvable;
 mod summary;
 

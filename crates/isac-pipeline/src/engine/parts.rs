@@ -22,25 +22,7 @@ pub fn unix_now_s() -> f64 {
         .unwrap_or(0.0)
 }
 
-/// Wall time spent in each stage of a run, summed over its CPIs, s. The
-/// stage list is fixed: every run reports every stage (zero where it had none).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
-pub struct StageSeconds {
-    /// Channel synthesis.
-    pub channel_s: f64,
-    /// PHY sensing.
-    pub phy_s: f64,
-    /// Handing reports to the E2 link.
-    pub e2_s: f64,
-    /// Tracker.
-    pub tracker_s: f64,
-    /// Track sinks: the track store, SAPIENT export and any other consumer.
-    pub export_s: f64,
-    /// The run directory and the incremental scoring.
-    pub record_s: f64,
-    /// Waiting for the pace (a paced run), s.
-    pub paced_s: f64,
-}
+pub use isac_record::StageSeconds;
 
 /// The gNB side: channel emulator and PHY sensing stage of a scenario.
 pub struct Sensing<'a> {
@@ -96,6 +78,28 @@ impl<'a> Sensing<'a> {
         times.channel_s += (c1 - c0).as_secs_f64();
         times.phy_s += c1.elapsed().as_secs_f64();
         Ok(report)
+    }
+
+    /// The range-Doppler map ([`isac_phy::RdMap`], the PHY's display
+    /// product) of CPI `cpi` of `scenario` run with `seed`, from that CPI's
+    /// channel and PHY alone: exact, as neither keeps state between CPIs
+    /// (each CPI's noise is keyed by seed, CPI and port). For a figure of a
+    /// run directory, which keeps no maps.
+    pub fn map_of_cpi(
+        scenario: &Scenario,
+        seed: u64,
+        cpi: u64,
+    ) -> Result<isac_phy::RdMap, ChainError> {
+        if cpi >= scenario.cpi_count {
+            return Err(isac_runtime::RuntimeError::stage(
+                "rdmap",
+                format!("cpi {cpi} is past the run's {} CPIs", scenario.cpi_count),
+            )
+            .into());
+        }
+        let mut sensing = Sensing::new(scenario, seed)?;
+        let report = sensing.step(cpi, &mut StageSeconds::default())?;
+        Ok(isac_phy::RdMap::from_phy(sensing.phy(), &report))
     }
 }
 

@@ -2,10 +2,40 @@
 //! (`isac characterize` writes it; the SAPIENT exporter and the plots read
 //! it). [`pd_curve`] is the one place a run's curve is chosen.
 
-use anyhow::{Context, Result};
 use isac_types::{PdCurve, PdCurvePoint};
 use serde::{Deserialize, Serialize};
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+/// A characterization file that cannot be read or written, naming the file.
+#[derive(Debug, Error)]
+pub enum CharacterizationError {
+    /// The file or its directory could not be read or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file at fault.
+        path: PathBuf,
+        /// What the system said.
+        source: std::io::Error,
+    },
+    /// The file is not a characterization.
+    #[error("parsing {}: {source}", path.display())]
+    Parse {
+        /// The file at fault.
+        path: PathBuf,
+        /// Where and why it does not parse.
+        source: serde_json::Error,
+    },
+}
+
+type Result<T> = std::result::Result<T, CharacterizationError>;
+
+fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> CharacterizationError + '_ {
+    move |source| CharacterizationError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
 
 /// One point of the Pd curve.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -70,7 +100,7 @@ pub fn pd_curve(path: Option<&Path>) -> Result<PdCurve> {
 /// on the paper-profile scenarios).
 pub fn default_pd_curve() -> PdCurve {
     let c: Characterization =
-        serde_json::from_str(include_str!("../data/characterization-paper.json"))
+        serde_json::from_str(include_str!("../../data/characterization-paper.json"))
             .expect("the shipped characterization parses");
     pd_curve_of(&c)
 }
@@ -92,16 +122,21 @@ pub fn pd_curve_of(c: &Characterization) -> PdCurve {
 pub fn write_characterization(path: &Path, c: &Characterization) -> Result<()> {
     if let Some(dir) = path.parent() {
         if !dir.as_os_str().is_empty() {
-            std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+            std::fs::create_dir_all(dir).map_err(io_err(dir))?;
         }
     }
-    let text = serde_json::to_string_pretty(c)?;
-    std::fs::write(path, text + "\n").with_context(|| format!("writing {}", path.display()))
+    let text = serde_json::to_string_pretty(c).map_err(|source| CharacterizationError::Parse {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    std::fs::write(path, text + "\n").map_err(io_err(path))
 }
 
 /// Read a characterization written by [`write_characterization`].
 pub fn read_characterization(path: &Path) -> Result<Characterization> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
+    let text = std::fs::read_to_string(path).map_err(io_err(path))?;
+    serde_json::from_str(&text).map_err(|source| CharacterizationError::Parse {
+        path: path.to_path_buf(),
+        source,
+    })
 }

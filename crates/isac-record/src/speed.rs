@@ -1,9 +1,29 @@
-//! What every run reports about its own speed: one [`Speed`] with a fixed
-//! stage list, printed, written into `summary.json` (`realtime_factor`,
+//! What every run reports about its own speed: the per-stage wall time the
+//! chain sums ([`StageSeconds`]) and one [`Speed`] with a fixed stage list,
+//! printed, written into `summary.json` (`realtime_factor`,
 //! `stage_ms_per_cpi`) and, whole, as `timing.json`.
 
-use crate::engine::{ChainStats, StageSeconds};
 use serde::{Deserialize, Serialize};
+
+/// Wall time spent in each stage of a run, summed over its CPIs, s. The
+/// stage list is fixed: every run reports every stage (zero where it had none).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct StageSeconds {
+    /// Channel synthesis.
+    pub channel_s: f64,
+    /// PHY sensing.
+    pub phy_s: f64,
+    /// Handing reports to the E2 link.
+    pub e2_s: f64,
+    /// Tracker.
+    pub tracker_s: f64,
+    /// Track sinks: the track store, SAPIENT export and any other consumer.
+    pub export_s: f64,
+    /// The run directory and the incremental scoring.
+    pub record_s: f64,
+    /// Waiting for the pace (a paced run), s.
+    pub paced_s: f64,
+}
 
 /// Wall time per CPI of each stage, ms (summed wall time / CPIs). Every run
 /// reports every stage; a stage a run did not have reads 0.
@@ -41,11 +61,6 @@ pub struct Speed {
 }
 
 impl Speed {
-    /// The speed of a run from its chain stats and its whole wall time.
-    pub fn of(stats: &ChainStats, wall_s: f64) -> Speed {
-        Speed::from_stages(stats.cpis, stats.sensor_s, &stats.stages, wall_s)
-    }
-
     /// The speed of `cpis` CPIs covering `sensor_s` with per-stage totals `t`.
     pub fn from_stages(cpis: u64, sensor_s: f64, t: &StageSeconds, wall_s: f64) -> Speed {
         let ms = |s: f64| {
