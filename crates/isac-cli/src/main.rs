@@ -8,6 +8,7 @@ mod design_cmd;
 mod e2_cmd;
 mod e2_dump;
 mod eval_cmd;
+mod flags;
 mod live_cmd;
 mod paths_cmd;
 mod plot_cmd;
@@ -383,7 +384,7 @@ fn log_filter(
 fn one_line(e: &anyhow::Error) -> String {
     let mut parts: Vec<String> = Vec::new();
     for c in e.chain() {
-        let s = c.to_string();
+        let s = flags::in_flag_terms(c);
         if !parts.iter().any(|p| p.contains(&s)) {
             parts.push(s);
         }

@@ -18,6 +18,7 @@
 //! set of `(seed, summary)` pairs, so merged shards give the unsharded
 //! `summary.json` byte for byte.
 
+use crate::error::CampaignError;
 use crate::replay::{apply_eval, check_replay_keys, is_replay_key, replay, ReplayOptions};
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -56,21 +57,17 @@ pub struct Shard {
 }
 
 impl std::str::FromStr for Shard {
-    type Err = anyhow::Error;
-    fn from_str(s: &str) -> Result<Self> {
-        let (k, n) = s
-            .split_once('/')
-            .with_context(|| format!("--shard `{s}`: expected K/N, e.g. 2/8"))?;
-        let k: u64 = k
-            .trim()
-            .parse()
-            .with_context(|| format!("--shard `{s}`: K is not a number"))?;
-        let n: u64 = n
-            .trim()
-            .parse()
-            .with_context(|| format!("--shard `{s}`: N is not a number"))?;
+    type Err = CampaignError;
+    fn from_str(s: &str) -> std::result::Result<Self, CampaignError> {
+        let bad = |message| CampaignError::Shard {
+            given: s.to_string(),
+            message,
+        };
+        let (k, n) = s.split_once('/').ok_or(bad("expected K/N, e.g. 2/8"))?;
+        let k: u64 = k.trim().parse().map_err(|_| bad("K is not a number"))?;
+        let n: u64 = n.trim().parse().map_err(|_| bad("N is not a number"))?;
         if n == 0 || k == 0 || k > n {
-            bail!("--shard `{s}`: need 1 <= K <= N");
+            return Err(bad("need 1 <= K <= N"));
         }
         Ok(Shard { index: k, count: n })
     }
@@ -194,10 +191,7 @@ pub fn arm_b_kind(vs: &Overrides) -> Result<Option<ArmB>> {
         return Ok(Some(ArmB::Replay));
     }
     if let Some(k) = keys.iter().find(|k| k.starts_with("eval.")) {
-        bail!(
-            "--vs `{k}`: eval.* keys rescore a replay, but other --vs keys change the scene \
-             (fresh runs); compare them in separate campaigns"
-        );
+        return Err(CampaignError::MixedArmB { key: k.to_string() }.into());
     }
     Ok(Some(ArmB::Fresh))
 }
@@ -280,15 +274,14 @@ fn aggregate(spec: &CampaignSpec, locate: impl Fn(u64) -> PathBuf) -> Result<Cam
 pub fn campaign(opts: &CampaignOptions) -> Result<CampaignOutput> {
     let t0 = Instant::now();
     if opts.seeds == 0 {
-        bail!("--seeds must be at least 1");
+        return Err(CampaignError::NoSeeds.into());
     }
     if opts.seed_start.checked_add(opts.seeds - 1).is_none() {
-        bail!(
-            "--seed-start {} with --seeds {}: the last seed would pass {} (the largest seed)",
-            opts.seed_start,
-            opts.seeds,
-            u64::MAX
-        );
+        return Err(CampaignError::SeedOverflow {
+            start: opts.seed_start,
+            count: opts.seeds,
+        }
+        .into());
     }
     if let Some(k) = opts
         .overrides
@@ -296,7 +289,7 @@ pub fn campaign(opts: &CampaignOptions) -> Result<CampaignOutput> {
         .find(|o| o.key.starts_with("eval."))
         .map(|o| &o.text)
     {
-        bail!("--set `{k}`: eval.* keys are replay settings; use them with --vs or `isac replay`");
+        return Err(CampaignError::EvalKeyOnArmA { key: k.clone() }.into());
     }
     let (scenario, source) = load(&opts.scenario_file, &opts.overrides)?;
     isac_scenario::budget::check_budget(&scenario, &isac_scenario::budget::Budget::default())?;
@@ -309,10 +302,11 @@ pub fn campaign(opts: &CampaignOptions) -> Result<CampaignOutput> {
             let all = opts
                 .overrides
                 .then(&opts.vs.filter(|k| k.starts_with("tracker.")));
-            load(&opts.scenario_file, &all).context("--vs")?;
+            load(&opts.scenario_file, &all).map_err(CampaignError::ArmB)?;
         }
         Some(ArmB::Fresh) => {
-            load(&opts.scenario_file, &opts.overrides.then(&opts.vs)).context("--vs")?;
+            load(&opts.scenario_file, &opts.overrides.then(&opts.vs))
+                .map_err(CampaignError::ArmB)?;
         }
         None => {}
     }
@@ -336,12 +330,13 @@ pub fn campaign(opts: &CampaignOptions) -> Result<CampaignOutput> {
         })
         .collect();
     if seeds.is_empty() {
-        bail!(
-            "--shard {}: none of the {} seeds falls in this slice; use fewer shards",
-            opts.shard
+        return Err(CampaignError::EmptyShard {
+            shard: opts
+                .shard
                 .map_or("-".into(), |s| format!("{}/{}", s.index, s.count)),
-            spec.seeds
-        );
+            seeds: spec.seeds,
+        }
+        .into());
     }
     let dir = opts
         .out_dir
@@ -356,11 +351,10 @@ pub fn campaign(opts: &CampaignOptions) -> Result<CampaignOutput> {
         let old: CampaignSpec = serde_json::from_str(&text)
             .map_err(|e| anyhow::anyhow!("{}: line {}: {e}", spec_path.display(), e.line()))?;
         if !old.same_settings(&spec) {
-            bail!(
-                "{}: this directory holds a campaign with other settings (scenario text, --set or \
-                 --vs differ); choose another --out",
-                spec_path.display()
-            );
+            return Err(CampaignError::OtherSettings {
+                path: spec_path.clone(),
+            }
+            .into());
         }
     }
     if opts.shard.is_none() {
@@ -536,10 +530,7 @@ pub fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<MergeOutput> {
     for d in dirs {
         let ms = markers(d)?;
         if ms.is_empty() {
-            bail!(
-                "{}: no shard-K-of-N.json marker (is it a finished --shard directory?)",
-                d.display()
-            );
+            return Err(CampaignError::NoShardMarker { dir: d.clone() }.into());
         }
         found.extend(ms.into_iter().map(|(p, m)| (d.clone(), p, m)));
     }

@@ -7,6 +7,7 @@
 pub mod calibrate;
 pub mod campaign;
 pub mod characterize;
+pub mod error;
 pub mod oracle;
 pub mod replay;
 pub mod wall;

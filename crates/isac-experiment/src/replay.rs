@@ -18,6 +18,7 @@
 //! nothing changed reproduces the run's `summary.json` exactly. The wall
 //! timeline is in [`crate::wall`].
 
+pub use crate::error::ReplayError;
 use crate::oracle::OracleTracking;
 use crate::wall::{ceiling_over_gaps, replay_wall, WallTimeline};
 use anyhow::{Context, Result};
@@ -34,37 +35,6 @@ use serde::{Deserialize, Serialize};
 use std::fs;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
-
-/// A replay input or setting that cannot be used.
-#[derive(Debug, thiserror::Error)]
-pub enum ReplayError {
-    /// A `--set` key a replay cannot honour.
-    #[error("--set `{key}`: {message}")]
-    Key {
-        /// The key as given.
-        key: String,
-        /// Why.
-        message: String,
-    },
-    /// A replay or evaluation setting with a bad value.
-    #[error("setting `{field}`: {message}")]
-    Setting {
-        /// The setting (`dilation`, `ttl_s`, `eval.scoring_gate_m`, ...).
-        field: String,
-        /// What is wrong.
-        message: String,
-    },
-    /// A malformed line of a run file.
-    #[error("{file}: line {line}: {message}")]
-    Input {
-        /// The file.
-        file: String,
-        /// 1-based line.
-        line: usize,
-        /// What is wrong.
-        message: String,
-    },
-}
 
 /// True for keys a replay can change: `tracker.*` and `eval.*`.
 pub fn is_replay_key(key: &str) -> bool {

@@ -12,7 +12,7 @@
 //! at the polls; its horizon (`coast_bridge_max_s`) then counts wall seconds,
 //! as the paper's once-per-second maintenance pass did.
 
-use crate::replay::ReplayError;
+use crate::error::ReplayError;
 use anyhow::Result;
 use isac_eval::{score, visible_at_polls, EvalConfig, Poll, RunData, Summary};
 use isac_scenario::Scenario;
@@ -36,10 +36,9 @@ impl WallTimeline {
     pub fn recorded(reports: &[DetectionReport]) -> Result<WallTimeline, ReplayError> {
         let mut wall = Vec::with_capacity(reports.len());
         for (i, r) in reports.iter().enumerate() {
-            let w = r.wall_s.ok_or_else(|| ReplayError::Input {
+            let w = r.wall_s.ok_or_else(|| ReplayError::NoWallClock {
                 file: isac_record::RunFile::Detections.name().into(),
                 line: i + 1,
-                message: "no `wall_s` recorded; use --dilation X for a simulated wall clock".into(),
             })?;
             if !w.is_finite() {
                 return Err(ReplayError::Input {

@@ -4,11 +4,27 @@
 
 use crate::Scenario;
 
-/// A run that does not fit its [`Budget`]: the message names the key that
-/// sets the size and the limit it passed.
+/// A run that does not fit its [`Budget`]: which limit it passed, with the
+/// key that sets the size (the CLI adds the flag that raises the limit).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{0}")]
-pub struct BudgetError(pub String);
+pub enum BudgetError {
+    /// More CPIs than [`Budget::max_cpis`].
+    #[error("{what}: more than the limit of {limit} CPIs; shorten scene.duration_s or raise the CPI limit")]
+    Cpis {
+        /// The projection: the key, its value and what it comes to.
+        what: String,
+        /// The limit, CPIs.
+        limit: u64,
+    },
+    /// More output than [`Budget::max_output_bytes`].
+    #[error("{what}: more than the limit of {limit}; shorten scene.duration_s or raise the output limit")]
+    Output {
+        /// The projection: the key, its value and what it comes to.
+        what: String,
+        /// The limit, as `N MB`.
+        limit: String,
+    },
+}
 
 /// Output bytes a run writes per CPI on top of the per-target share
 /// (detections.jsonl header fields, metrics_per_cpi.csv, SAPIENT status): the
@@ -100,7 +116,7 @@ pub fn human_s(s: f64) -> String {
 }
 
 /// Check `s` against `budget`; the error names the key that sets the size and
-/// the flag that raises the limit.
+/// the limit it passed.
 pub fn check_budget(s: &Scenario, budget: &Budget) -> Result<Projection, BudgetError> {
     let p = project(s);
     let what = format!(
@@ -112,16 +128,16 @@ pub fn check_budget(s: &Scenario, budget: &Budget) -> Result<Projection, BudgetE
         human_s(p.wall_s)
     );
     if p.cpis > budget.max_cpis {
-        return Err(BudgetError(format!(
-            "{what}: more than the limit of {} CPIs; shorten scene.duration_s or raise --max-cpis",
-            budget.max_cpis
-        )));
+        return Err(BudgetError::Cpis {
+            what,
+            limit: budget.max_cpis,
+        });
     }
     if p.output_bytes > budget.max_output_bytes {
-        return Err(BudgetError(format!(
-            "{what}: more than the limit of {}; shorten scene.duration_s or raise --max-output-mb",
-            mb(budget.max_output_bytes)
-        )));
+        return Err(BudgetError::Output {
+            what,
+            limit: mb(budget.max_output_bytes),
+        });
     }
     Ok(p)
 }

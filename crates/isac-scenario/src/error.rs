@@ -37,12 +37,21 @@ pub enum ScenarioError {
         /// What is wrong.
         message: String,
     },
-    /// A `--set key=value` override is malformed.
-    #[error("--set `{arg}`: {message}")]
+    /// A `key=value` override is malformed.
+    #[error("override `{arg}`: {message}")]
     Override {
         /// The override as given.
         arg: String,
         /// What is wrong.
         message: String,
+    },
+    /// A field error that concerns a key an override wrote (the field came
+    /// from `arg`, not from the file).
+    #[error("{inner} (from override {arg})")]
+    FromOverride {
+        /// The field error.
+        inner: Box<ScenarioError>,
+        /// The override as given, `key=value`.
+        arg: String,
     },
 }

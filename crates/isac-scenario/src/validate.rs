@@ -750,31 +750,21 @@ fn eval_section(c: &Ctx<'_>, t: &toml::Table) -> Result<isac_eval::EvalSettings,
     })
 }
 
-/// Say so when a field error concerns a key a `--set` override wrote.
+/// Say so when a field error concerns a key an override wrote.
 fn attribute_to_override(e: ScenarioError, keys: &[(String, String)]) -> ScenarioError {
-    match e {
-        ScenarioError::Field {
-            file,
-            field,
-            message,
-        } => {
-            let norm = overrides::dotted_key(&field).unwrap_or_else(|| field.clone());
-            let hit = keys.iter().rev().find(|(k, _)| {
-                *k == norm
-                    || norm.starts_with(&format!("{k}."))
-                    || k.starts_with(&format!("{norm}."))
-            });
-            let message = match hit {
-                Some((_, arg)) => format!("{message} (from --set {arg})"),
-                None => message,
-            };
-            ScenarioError::Field {
-                file,
-                field,
-                message,
-            }
-        }
-        other => other,
+    let ScenarioError::Field { field, .. } = &e else {
+        return e;
+    };
+    let norm = overrides::dotted_key(field).unwrap_or_else(|| field.clone());
+    let hit = keys.iter().rev().find(|(k, _)| {
+        *k == norm || norm.starts_with(&format!("{k}.")) || k.starts_with(&format!("{norm}."))
+    });
+    match hit {
+        Some((_, arg)) => ScenarioError::FromOverride {
+            inner: Box::new(e),
+            arg: arg.clone(),
+        },
+        None => e,
     }
 }
 

@@ -355,7 +355,7 @@ fn eval_section_and_eval_overrides_go_through_one_check() {
     assert_eq!(plain.eval, isac_eval::EvalSettings::default());
     let e = err_of(BASE, &["eval.oracle=truth"]);
     assert!(
-        e.contains("eval.oracle") && e.contains("`truth`") && e.contains("from --set"),
+        e.contains("eval.oracle") && e.contains("`truth`") && e.contains("from override"),
         "{e}"
     );
     let e = err_of(&format!("{BASE}\n[eval]\nradius = 1\n"), &[]);

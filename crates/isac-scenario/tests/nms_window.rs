@@ -115,7 +115,7 @@ fn written_keys_must_equal_the_detector() {
     assert!(e.contains("`tracker.unresolved_range_rate_bins`"), "{e}");
     assert!(e.contains("is 4 but detector.nms_doppler_bins is 5"), "{e}");
     assert!(
-        e.contains("(from --set tracker.unresolved_range_rate_bins=4)"),
+        e.contains("(from override tracker.unresolved_range_rate_bins=4)"),
         "{e}"
     );
 

@@ -18,7 +18,7 @@ pub enum StoreSpec {
 
 impl StoreSpec {
     /// Parse `memory` (or `embedded`) or a `redis://` URL; the error names
-    /// the option and what it accepts.
+    /// the value and what is accepted.
     pub fn parse(s: &str) -> Result<StoreSpec, String> {
         match s {
             "memory" | "embedded" => Ok(StoreSpec::Memory),
@@ -31,14 +31,14 @@ impl StoreSpec {
                     .is_some_and(|(h, p)| !h.is_empty() && p.parse::<u16>().is_ok_and(|p| p > 0));
                 if !explicit {
                     return Err(format!(
-                        "--store: `{url}` has no HOST:PORT; give redis://HOST:PORT[/DB]"
+                        "store `{url}` has no HOST:PORT; give redis://HOST:PORT[/DB]"
                     ));
                 }
-                redis::Client::open(url).map_err(|e| format!("--store: `{url}`: {e}"))?;
+                redis::Client::open(url).map_err(|e| format!("store `{url}`: {e}"))?;
                 Ok(StoreSpec::Redis(url.to_string()))
             }
             other => Err(format!(
-                "--store: `{other}` is neither `memory` nor a redis://HOST:PORT URL"
+                "store `{other}` is neither `memory` nor a redis://HOST:PORT URL"
             )),
         }
     }
@@ -72,7 +72,7 @@ impl StoreClock {
             "sensor" => Ok(StoreClock::Sensor),
             "wall" => Ok(StoreClock::Wall),
             other => Err(format!(
-                "--store-clock: `{other}` is neither `sensor` nor `wall`"
+                "store clock `{other}` is neither `sensor` nor `wall`"
             )),
         }
     }
@@ -95,13 +95,13 @@ fn shown(x: f64) -> String {
 }
 
 /// Check a TTL before anything is opened: finite, positive, at most
-/// [`MAX_TTL_S`]; the error names `--store-ttl-s` and the value.
+/// [`MAX_TTL_S`]; the error names the setting and the value.
 pub fn check_ttl_s(ttl_s: f64) -> Result<(), String> {
     if ttl_s.is_finite() && ttl_s > 0.0 && ttl_s <= MAX_TTL_S {
         Ok(())
     } else {
         Err(format!(
-            "--store-ttl-s: `{}` is not a TTL; give a positive number of seconds up to \
+            "store TTL `{}` s is not a TTL; give a positive number of seconds up to \
              {MAX_TTL_S:e} (Redis keeps expiries as 64-bit milliseconds)",
             shown(ttl_s)
         ))
@@ -221,21 +221,22 @@ mod tests {
         StoreSpec::parse("redis://user:pw@127.0.0.1:6380/2").unwrap();
         StoreSpec::parse("redis://[::1]:6380").unwrap();
         let e = StoreSpec::parse("postgres://x").unwrap_err();
-        assert!(e.contains("--store") && e.contains("postgres://x"), "{e}");
+        assert!(e.contains("store") && e.contains("postgres://x"), "{e}");
+        assert!(!e.contains("--"), "a library names no flag: {e}");
         assert_eq!(StoreClock::parse("wall").unwrap(), StoreClock::Wall);
         assert!(StoreClock::parse("gps")
             .unwrap_err()
-            .contains("--store-clock"));
+            .contains("store clock `gps`"));
         let lim = RedisLimits::default();
         assert!(open_store(&StoreSpec::Memory, 0.0, StoreClock::Sensor, "x", lim).is_err());
     }
 
     #[test]
-    fn ttls_redis_cannot_keep_are_refused_naming_the_flag_and_value() {
+    fn ttls_redis_cannot_keep_are_refused_naming_the_setting_and_value() {
         for bad in [0.0, -5.0, f64::NAN, f64::INFINITY, 1e308, 2e12] {
             let e = check_ttl_s(bad).unwrap_err();
             assert!(
-                e.contains("--store-ttl-s") && e.contains(&format!("`{}`", shown(bad))),
+                e.contains("store TTL") && e.contains(&format!("`{}`", shown(bad))),
                 "{e}"
             );
         }
