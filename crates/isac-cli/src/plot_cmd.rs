@@ -24,6 +24,23 @@ pub struct PlotArgs {
     pub format: String,
 }
 
+/// The default figures, with the range-Doppler map of a CPI rebuilt from
+/// the run's manifest (its channel and PHY of that CPI alone).
+pub fn plot_options() -> isac_plot::PlotOptions {
+    isac_plot::PlotOptions {
+        rd_map: Some(rd_map_of),
+        ..isac_plot::PlotOptions::default()
+    }
+}
+
+fn rd_map_of(run: &isac_plot::RunDir, k: u64) -> Result<isac_phy::RdMap> {
+    Ok(isac_pipeline::engine::Sensing::map_of_cpi(
+        &isac_scenario::Scenario::of_manifest(&run.manifest)?,
+        run.seed,
+        k,
+    )?)
+}
+
 /// Draw and list the figures.
 pub fn plot(a: PlotArgs) -> Result<()> {
     let out = a.out.clone().unwrap_or_else(|| a.dir.join("figures"));
@@ -34,6 +51,7 @@ pub fn plot(a: PlotArgs) -> Result<()> {
             format: a.format.parse().map_err(anyhow::Error::msg)?,
             rd_cpi: a.cpi,
             no_gif: a.no_gif,
+            ..plot_options()
         },
     )?;
     for f in &figs {
@@ -55,7 +73,7 @@ pub fn append_figures(dir: &Path, report: &Path) -> Result<usize> {
     let out = dir.join("figures");
     let mut f = std::fs::OpenOptions::new().append(true).open(report)?;
     writeln!(f, "\n## Figures\n")?;
-    match isac_plot::plot_dir(dir, &out, &isac_plot::PlotOptions::default()) {
+    match isac_plot::plot_dir(dir, &out, &plot_options()) {
         Ok(figs) => {
             for fig in &figs {
                 let rel = fig.path.strip_prefix(dir).unwrap_or(&fig.path);

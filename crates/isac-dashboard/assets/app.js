@@ -18,6 +18,7 @@ let history = [];
 let trails = new Map();      // live: id -> [[x,y,z], ...]
 const seen = new Set();      // confirmed track ids seen so far
 let lastMap = null;
+let lastRdAbsent = null; // why there is no map (the source keeps none)
 
 const $ = (id) => document.getElementById(id);
 const colour = (id) => COLOURS[id % COLOURS.length];
@@ -171,7 +172,7 @@ function drawRd() {
   const cv = $("rd"), ctx = cv.getContext("2d");
   ctx.clearRect(0, 0, cv.width, cv.height);
   const m = lastMap;
-  if (!m) { ctx.fillText("no map yet", 20, 20); return; }
+  if (!m) { ctx.fillText(lastRdAbsent || "no map yet", 20, 20, cv.width - 40); return; }
   $("rdcpi").textContent = String(m.cpi);
   const bytes = atob(m.cells_b64);
   const img = new ImageData(m.cols, m.rows);
@@ -312,6 +313,7 @@ function onFrame(f) {
     if (history.length > MAX_HISTORY) history.shift();
   }
   if (f.rd) lastMap = f.rd;
+  if (f.rd_absent) lastRdAbsent = f.rd_absent;
   if (!pending) { pending = true; requestAnimationFrame(() => { pending = false; render(); }); }
 }
 

@@ -31,7 +31,7 @@ pub struct ServerLimits {
     pub max_connections: usize,
     /// A request header must arrive within this long, s.
     pub header_timeout_s: f64,
-    /// Threads computing `/api/frame/{cpi}` (the range-Doppler map).
+    /// Threads computing `/api/frame/{cpi}` (the CPI's tracks, truth and trails).
     pub frame_workers: usize,
     /// Frame requests waiting for a worker before `503`.
     pub frame_queue: usize,

@@ -1,10 +1,20 @@
 //! The JSON the page draws: one `scene` per run, one `frame` per CPI.
 
 use isac_phy::RdMap;
+use isac_record::RunScene;
 use isac_scenario::Scenario;
 use isac_types::{BistaticGeometry, DetectionReport, PdCurve, TrackRecord, TruthSample};
 use serde::Serialize;
 use std::collections::BTreeMap;
+
+/// What a finished run's frames say of the map: the run directory keeps none.
+pub const NO_MAPS_KEPT: &str = "this run directory keeps no range-Doppler maps: the map is the \
+     run's own PHY product, shown only while the run is live";
+
+/// What a staged run's frames say of the map: its PHY runs on the gNB's
+/// thread, behind E2, and hands the observer no map.
+pub const NO_MAP_STAGED: &str = "the staged chain's PHY runs behind E2 on its own thread and \
+     hands over no range-Doppler map";
 
 /// Most points of a truth path in the scene.
 const MAX_PATH_POINTS: u64 = 400;
@@ -41,24 +51,15 @@ pub struct TruthPath {
 }
 
 impl Scene {
-    /// The scene of `s`.
+    /// The scene of `s` (a live run).
     pub fn of(s: &Scenario, mode: &'static str) -> Scene {
         let g = s.geometry();
         let step = s.cpi_count.div_ceil(MAX_PATH_POINTS).max(1);
-        let mut paths: Vec<TruthPath> = s
-            .targets
-            .iter()
-            .map(|t| TruthPath {
-                name: t.name.clone(),
-                points_m: Vec::new(),
-            })
-            .collect();
+        let mut paths = empty_paths(s.targets.iter().map(|t| t.name.clone()));
         let mut k = 0;
         while k < s.cpi_count {
             for t in s.truth_at_cpi(k) {
-                if let Some(p) = paths.iter_mut().find(|p| p.name == t.target) {
-                    p.points_m.push(v3(t.position_m));
-                }
+                push_truth(&mut paths, &t);
             }
             k += step;
         }
@@ -78,6 +79,45 @@ impl Scene {
             ],
             truth_paths: paths,
         }
+    }
+
+    /// The scene of a finished run: its manifest's scene and its recorded
+    /// truth (`truth.csv`, the same samples a live run's scene takes).
+    pub fn of_run(s: &RunScene, truth: &[TruthSample], mode: &'static str) -> Scene {
+        let step = s.cpi_count.div_ceil(MAX_PATH_POINTS).max(1);
+        let mut paths = empty_paths(s.targets.iter().cloned());
+        let t0 = s.cpi_time_s(0);
+        for t in truth {
+            let k = ((t.t - t0) / s.cpi_duration_s).round().max(0.0) as u64;
+            if k.is_multiple_of(step) {
+                push_truth(&mut paths, t);
+            }
+        }
+        Scene {
+            name: s.name.clone(),
+            mode,
+            cpi_count: s.cpi_count,
+            cpi_s: s.cpi_duration_s,
+            gnb_m: v3(s.geometry.gnb_m),
+            ue_m: v3(s.geometry.ue_m),
+            bounds_m: s.bounds_m,
+            truth_paths: paths,
+        }
+    }
+}
+
+fn empty_paths(names: impl Iterator<Item = String>) -> Vec<TruthPath> {
+    names
+        .map(|name| TruthPath {
+            name,
+            points_m: Vec::new(),
+        })
+        .collect()
+}
+
+fn push_truth(paths: &mut [TruthPath], t: &TruthSample) {
+    if let Some(p) = paths.iter_mut().find(|p| p.name == t.target) {
+        p.points_m.push(v3(t.position_m));
     }
 }
 
@@ -209,6 +249,10 @@ pub struct Frame {
     pub detections_m: Vec<[f64; 3]>,
     /// The latest range-Doppler map (not every frame carries one).
     pub rd: Option<RdJson>,
+    /// Why the page has no map to draw, when the source keeps none (a
+    /// finished run directory, the staged chain's PHY on its own thread).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rd_absent: Option<&'static str>,
     /// This CPI's row of the incremental metrics.
     pub metrics: Option<isac_eval::PerCpiRow>,
     /// The run's summary so far, one line.
@@ -294,6 +338,7 @@ impl Frame {
             tracks,
             detections_m,
             rd: None,
+            rd_absent: None,
             metrics: None,
             summary_line: None,
             sapient: None,

@@ -65,7 +65,7 @@ pub fn serve_run_dir_with_limits(
     let hub = Hub::new(CLIENT_QUEUE, history.len());
     hub.set_scene(view.scene_json());
     let last = view.cpi_count().saturating_sub(1);
-    let f = view.frame(last, true)?;
+    let f = view.frame(last)?;
     let json = serde_json::to_string(&f)?;
     let mut rows = history.into_iter();
     // The history goes out with the last frame; earlier rows first.

@@ -3,11 +3,11 @@
 //! over in [`CpiView::scores`]; the dashboard scores nothing itself), the
 //! SAPIENT counters and, at most every
 //! [`LiveObserver::MAP_EVERY`] of wall time, the range-Doppler map: the
-//! run's own PHY product when the chain hands it over, else (the staged
-//! chain, whose PHY runs behind E2) the map of that CPI recomputed from the
-//! scenario and seed, at most every [`LiveObserver::RECOMPUTE_EVERY`].
+//! run's own PHY product when the chain hands it over. The staged chain's
+//! PHY runs behind E2 and hands over none; its frames say so
+//! ([`crate::frame::NO_MAP_STAGED`]), and no second chain makes one.
 
-use crate::frame::{Frame, FrameInput, RdJson, Scene};
+use crate::frame::{Frame, FrameInput, RdJson, Scene, NO_MAP_STAGED};
 use crate::hub::Hub;
 use isac_pipeline::engine::{CpiView, Observer};
 use isac_pipeline::observe::RunObserver;
@@ -36,8 +36,6 @@ const MAX_TRAIL: usize = 300;
 const TRAIL_KEEP_CPIS: u64 = 64;
 
 struct RunState {
-    scenario: Scenario,
-    seed: u64,
     geometry: BistaticGeometry,
     range_bias_m: f64,
 }
@@ -45,9 +43,6 @@ struct RunState {
 impl LiveObserver {
     /// Wall time between two range-Doppler maps on the page.
     pub const MAP_EVERY: Duration = Duration::from_millis(150);
-    /// Wall time between two recomputed maps (a CPI of channel and PHY
-    /// each: kept rare so the page does not slow the run).
-    pub const RECOMPUTE_EVERY: Duration = Duration::from_millis(1000);
 
     /// An observer publishing to `hub`; `curve` gives the confidence column.
     pub fn new(hub: Arc<Hub>, curve: PdCurve) -> LiveObserver {
@@ -102,26 +97,16 @@ impl Observer for LiveObserver {
             object_ids: &ids,
         });
         // The run's own PHY product, throttled: a map at most every MAP_EVERY.
-        let every = if v.phy.is_some() {
-            Self::MAP_EVERY
-        } else {
-            Self::RECOMPUTE_EVERY
-        };
         let last = v.cpi + 1 == v.total;
-        let due = last || self.last_map.is_none_or(|t| t.elapsed() >= every);
-        if due {
-            let map = match v.phy {
-                Some(phy) => Some(isac_phy::RdMap::from_phy(phy, v.report)),
-                None => isac_pipeline::rdmap::recompute(&run.scenario, run.seed, v.cpi)
-                    .map_err(|e| tracing::warn!("dashboard: no map of CPI {}: {e}", v.cpi))
-                    .ok(),
-            };
-            if let Some(m) = map {
-                let rd = RdJson::of(&m);
+        match v.phy {
+            Some(phy) if last || self.last_map.is_none_or(|t| t.elapsed() >= Self::MAP_EVERY) => {
+                let rd = RdJson::of(&isac_phy::RdMap::from_phy(phy, v.report));
                 self.last_rd = Some(rd.clone());
                 f.rd = Some(rd);
                 self.last_map = Some(Instant::now());
             }
+            Some(_) => {}
+            None => f.rd_absent = Some(NO_MAP_STAGED),
         }
         for r in recs
             .iter()
@@ -169,11 +154,9 @@ impl Observer for LiveObserver {
 }
 
 impl RunObserver for LiveObserver {
-    fn run_started(&mut self, s: &Scenario, seed: u64, _dir: &std::path::Path) {
+    fn run_started(&mut self, s: &Scenario, _seed: u64, _dir: &std::path::Path) {
         let geometry = s.geometry();
         self.run = Some(RunState {
-            scenario: s.clone(),
-            seed,
             geometry,
             range_bias_m: s.tracker.range_bias_m,
         });

@@ -9,7 +9,7 @@
 //! | `/api/scene` | the scene JSON |
 //! | `/api/state` | the last frame JSON |
 //! | `/api/stats` | the hub's counters (clients, slow clients dropped, ...) |
-//! | `/api/frame/{cpi}` | a finished run's frame of one CPI, with its map |
+//! | `/api/frame/{cpi}` | a finished run's frame of one CPI (it kept no map: the frame says so) |
 //! | `/api/server` | the server's counters (connections, refusals, frame pool) |
 //!
 //! Connections and frame computations are bounded ([`ServerLimits`]; see
@@ -292,7 +292,7 @@ async fn frame(State(st): State<Arc<AppState>>, Path(cpi): Path<String>) -> Resp
     let worker = st.guard.pool.worker().await;
     let r = tokio::task::spawn_blocking(move || {
         let _worker = worker;
-        view.frame(k, true)
+        view.frame(k)
             .and_then(|f| serde_json::to_string(&f).map_err(anyhow::Error::from))
     })
     .await;

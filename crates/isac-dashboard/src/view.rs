@@ -1,13 +1,13 @@
 //! A finished run directory as dashboard frames: every CPI from the
-//! recorded files, the range-Doppler map recomputed on demand from the
-//! manifest (run directories store no maps; docs/dashboard.md).
+//! recorded files. Run directories keep no range-Doppler maps, and the
+//! dashboard never runs a second chain to make one: each frame says so
+//! ([`crate::frame::NO_MAPS_KEPT`]; docs/dashboard.md).
 
-use crate::frame::{Frame, FrameInput, RdJson, Scene};
+use crate::frame::{Frame, FrameInput, Scene, NO_MAPS_KEPT};
 use anyhow::Result;
 use isac_plot::RunDir;
 use isac_types::TrackRecord;
 use std::collections::BTreeMap;
-use std::sync::Mutex;
 
 /// Most points of one track trail in a frame.
 const MAX_TRAIL: usize = 300;
@@ -19,14 +19,13 @@ pub struct RunView {
     by_cpi: BTreeMap<u64, Vec<TrackRecord>>,
     object_ids: BTreeMap<u64, String>,
     sapient: Option<isac_sapient::SapientStats>,
-    map_cache: Mutex<Option<RdJson>>,
 }
 
 impl RunView {
     /// Load `dir` (errors name the file).
     pub fn load(dir: &std::path::Path) -> Result<RunView> {
         let run = RunDir::load(dir)?;
-        let scene_json = serde_json::to_string(&Scene::of(&run.scenario, "view"))?;
+        let scene_json = serde_json::to_string(&Scene::of_run(&run.scene, &run.truth, "view"))?;
         let by_cpi = run
             .tracks_by_cpi()
             .into_iter()
@@ -47,7 +46,6 @@ impl RunView {
             by_cpi,
             object_ids,
             sapient,
-            map_cache: Mutex::new(None),
         })
     }
 
@@ -63,7 +61,7 @@ impl RunView {
 
     /// CPIs in the run.
     pub fn cpi_count(&self) -> u64 {
-        self.run.scenario.cpi_count
+        self.run.scene.cpi_count
     }
 
     /// Every metric row as JSON values (the page's history).
@@ -75,8 +73,8 @@ impl RunView {
             .collect()
     }
 
-    /// The frame of CPI `k`, with its range-Doppler map if `with_map`.
-    pub fn frame(&self, k: u64, with_map: bool) -> Result<Frame> {
+    /// The frame of CPI `k` (no range-Doppler map: the run kept none).
+    pub fn frame(&self, k: u64) -> Result<Frame> {
         let total = self.cpi_count();
         if k >= total {
             anyhow::bail!(
@@ -84,7 +82,7 @@ impl RunView {
                 total.saturating_sub(1)
             );
         }
-        let s = &self.run.scenario;
+        let s = &self.run.scene;
         let t_s = s.cpi_time_s(k);
         let truth: Vec<_> = self
             .run
@@ -98,8 +96,8 @@ impl RunView {
         let report = self.run.reports.iter().find(|r| r.cpi == k);
         let curve = isac_plot::pd_curve_for(&self.run.dir)
             .map(|c| c.0)
-            .unwrap_or_else(|_| isac_pipeline::pd_curve::default_pd_curve());
-        let g = s.geometry();
+            .unwrap_or_else(|_| isac_eval::detector::characterization::default_pd_curve());
+        let g = s.geometry;
         let mut f = Frame::of(&FrameInput {
             cpi: k,
             total,
@@ -108,7 +106,7 @@ impl RunView {
             tracks: &recs,
             report,
             geometry: &g,
-            range_bias_m: s.tracker.range_bias_m,
+            range_bias_m: s.range_bias_m,
             curve: &curve,
             object_ids: &self.object_ids,
         });
@@ -129,19 +127,7 @@ impl RunView {
             }
         }
         f.trails = Some(trails);
-        if with_map {
-            let mut cache = self.map_cache.lock().expect("map cache");
-            let hit = cache.as_ref().filter(|m| m.cpi == k).cloned();
-            let map = match hit {
-                Some(m) => m,
-                None => {
-                    let m = RdJson::of(&isac_pipeline::rdmap::recompute(s, self.run.seed, k)?);
-                    *cache = Some(m.clone());
-                    m
-                }
-            };
-            f.rd = Some(map);
-        }
+        f.rd_absent = Some(NO_MAPS_KEPT);
         Ok(f)
     }
 }

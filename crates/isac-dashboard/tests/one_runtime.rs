@@ -69,7 +69,10 @@ fn the_chain_with_every_service_on_builds_one_runtime() {
     let rt = isac_runtime::rt::handle().unwrap();
     let hub = isac_dashboard::live_hub();
     let dash = Dashboard::start(&rt, "127.0.0.1:0".parse().unwrap(), hub.clone(), None).unwrap();
-    let mut observer = LiveObserver::new(hub, isac_pipeline::pd_curve::default_pd_curve());
+    let mut observer = LiveObserver::new(
+        hub,
+        isac_eval::detector::characterization::default_pd_curve(),
+    );
     let (out, report) = run_live_observed(&opts, &live, &mut observer).unwrap();
     dash.stop();
     done.store(true, Ordering::SeqCst);

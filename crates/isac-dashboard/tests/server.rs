@@ -120,7 +120,10 @@ fn a_live_run_streams_every_cpi_with_metrics_map_and_sapient_counters() {
         assert!(t0.elapsed() < Duration::from_secs(30), "{:?}", hub.stats());
         std::thread::sleep(Duration::from_millis(5));
     }
-    let mut obs = LiveObserver::new(hub.clone(), isac_pipeline::pd_curve::default_pd_curve());
+    let mut obs = LiveObserver::new(
+        hub.clone(),
+        isac_eval::detector::characterization::default_pd_curve(),
+    );
     let out = run_observed(&opts(&tmp.path().join("run")), &mut obs).unwrap();
     // The stream ends by itself after `done`, and stops counting.
     let (status, headers, body) = reader.join().unwrap();
@@ -224,8 +227,10 @@ fn a_finished_run_is_served_by_cpi() {
     let f: serde_json::Value = serde_json::from_slice(&body).unwrap();
     assert_eq!(f["cpi"], 4);
     assert_eq!(f["truth"].as_array().unwrap().len(), 3);
-    assert!(f["rd"]["rows"].as_u64().unwrap() > 0);
-    assert_eq!(f["rd"]["cpi"], 4);
+    // The run directory kept no maps, and the server runs no second chain
+    // to make one: the frame says so instead.
+    assert!(f["rd"].is_null(), "{}", f["rd"]);
+    assert_eq!(f["rd_absent"], isac_dashboard::frame::NO_MAPS_KEPT);
     assert!(f["trails"].is_object());
     let (status, _, body) = get(addr, "/api/frame/10");
     assert_eq!(status, 400);
@@ -241,29 +246,48 @@ fn a_finished_run_is_served_by_cpi() {
 }
 
 /// The staged chain keeps its PHY behind E2: the observer gets no PHY
-/// product, and recomputes the map so the page still shows one.
+/// product, runs no second chain for one, and its frames say so; the
+/// in-process chain hands its own PHY's map of the last CPI over.
 #[test]
-fn the_staged_chain_still_gets_a_range_doppler_map() {
+fn maps_come_from_the_runs_own_phy_only() {
     use isac_pipeline::live::{run_live_observed, Links, LiveOptions};
+    let last_frame = |hub: &Hub| -> serde_json::Value {
+        let last = hub.last_frame().expect("a last frame");
+        let data = last.lines().find_map(|l| l.strip_prefix("data: ")).unwrap();
+        serde_json::from_str(data).unwrap()
+    };
     let tmp = tempfile::tempdir().unwrap();
     let hub = Hub::new(1024, 1024);
-    let mut obs = LiveObserver::new(hub.clone(), isac_pipeline::pd_curve::default_pd_curve());
+    let mut obs = LiveObserver::new(
+        hub.clone(),
+        isac_eval::detector::characterization::default_pd_curve(),
+    );
     let live = LiveOptions {
         links: Links::InProcess,
         ..LiveOptions::default()
     };
-    let (out, _) = run_live_observed(&opts(&tmp.path().join("run")), &live, &mut obs).unwrap();
-    let last = hub.last_frame().expect("a last frame");
-    let data = last.lines().find_map(|l| l.strip_prefix("data: ")).unwrap();
-    let f: serde_json::Value = serde_json::from_str(data).unwrap();
+    let (out, _) = run_live_observed(&opts(&tmp.path().join("staged")), &live, &mut obs).unwrap();
+    let f = last_frame(&hub);
     assert_eq!(f["cpi"], out.cpis - 1);
+    assert!(f["rd"].is_null(), "{}", f["rd"]);
+    assert_eq!(f["rd_absent"], isac_dashboard::frame::NO_MAP_STAGED);
+
+    let hub = Hub::new(1024, 1024);
+    let mut obs = LiveObserver::new(
+        hub.clone(),
+        isac_eval::detector::characterization::default_pd_curve(),
+    );
+    let dir = tmp.path().join("in-process");
+    let out = run_observed(&opts(&dir), &mut obs).unwrap();
+    let f = last_frame(&hub);
     let rd = &f["rd"];
     assert!(rd.is_object(), "no map in the last frame");
-    // The last CPI always gets its own map, recomputed exactly.
+    assert!(f["rd_absent"].is_null());
+    // The last CPI always gets its own map, from the run's PHY.
     assert_eq!(rd["cpi"], out.cpis - 1);
     assert!(rd["rows"].as_u64().unwrap() > 0 && rd["cols"].as_u64().unwrap() > 0);
     // Its detections are the ones the run recorded for that CPI.
-    let text = std::fs::read_to_string(tmp.path().join("run/detections.jsonl")).unwrap();
+    let text = std::fs::read_to_string(dir.join("detections.jsonl")).unwrap();
     let report: serde_json::Value = serde_json::from_str(text.lines().last().unwrap()).unwrap();
     assert_eq!(report["cpi"], out.cpis - 1);
     assert_eq!(

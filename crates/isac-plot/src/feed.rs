@@ -27,7 +27,7 @@ pub fn sapient_feed(run: &RunDir, path: &Path) -> Result<()> {
 }
 
 fn draw_feed<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, run: &RunDir) -> Result<()> {
-    let g = run.scenario.geometry();
+    let g = run.scene.geometry;
     root.fill(&WHITE).map_err(pe)?;
     let (left, right) = root.split_horizontally(560);
     let dets: Vec<_> = run

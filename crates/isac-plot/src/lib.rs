@@ -2,8 +2,9 @@
 //! SVG (and one GIF) with an embedded font, so no system font is needed.
 //!
 //! * [`plot_run`]: the track overlay, the SAPIENT feed, a range-Doppler map
-//!   of one CPI (recomputed from the manifest, see [`isac_pipeline::rdmap`]),
-//!   the Pd(S/N) curve, the per-CPI metrics and the transit GIF.
+//!   of one CPI (run directories keep no maps: the caller's
+//!   [`PlotOptions::rd_map`] rebuilds it), the Pd(S/N) curve, the per-CPI
+//!   metrics and the transit GIF.
 //! * [`plot_campaign`]: the paired-difference plot of a campaign.
 //! * [`plot_dir`]: either, by what the directory holds.
 #![deny(missing_docs)]
@@ -64,9 +65,15 @@ impl std::str::FromStr for Format {
     }
 }
 
+/// Where the range-Doppler map of CPI `k` of a run comes from (the run
+/// directory keeps none; the application rebuilds it from the manifest).
+pub type RdMapSource = fn(&RunDir, u64) -> Result<isac_phy::RdMap>;
+
 /// What to draw beyond the defaults.
 #[derive(Debug, Clone, Default)]
 pub struct PlotOptions {
+    /// The range-Doppler map of one CPI [default: none, no map figure].
+    pub rd_map: Option<RdMapSource>,
     /// PNG or SVG [default: PNG].
     pub format: Format,
     /// CPI of the range-Doppler map [default: the CPI with most detections].
@@ -120,17 +127,24 @@ pub fn plot_run(run: &RunDir, out: &Path, opts: &PlotOptions) -> Result<Vec<Figu
         )?;
     }
     let k = opts.rd_cpi.unwrap_or_else(|| busiest_cpi(run));
-    let map = isac_pipeline::rdmap::recompute(&run.scenario, run.seed, k)
-        .with_context(|| format!("range-Doppler map of CPI {k}"))?;
-    charts::rd_map(
-        &map,
-        &format!(
-            "{}: range-Doppler map, CPI {k} (t = {:.2} s), CFAR detections circled",
-            run.scenario.name,
-            run.scenario.cpi_time_s(k)
+    match opts.rd_map {
+        Some(source) => {
+            let map = source(run, k).with_context(|| format!("range-Doppler map of CPI {k}"))?;
+            charts::rd_map(
+                &map,
+                &format!(
+                    "{}: range-Doppler map, CPI {k} (t = {:.2} s), CFAR detections circled",
+                    run.scene.name,
+                    run.scene.cpi_time_s(k)
+                ),
+                &add("rd_map", &opts.format.file("rd_map"), charts::RD_SIZE),
+            )?;
+        }
+        None => tracing::warn!(
+            dir = %run.dir.display(),
+            "no range-Doppler map source: no range-Doppler map figure"
         ),
-        &add("rd_map", &opts.format.file("rd_map"), charts::RD_SIZE),
-    )?;
+    }
     let (curve, source) = pd_curve_for(&run.dir)?;
     charts::pd_curve(
         &curve,
@@ -142,7 +156,7 @@ pub fn plot_run(run: &RunDir, out: &Path, opts: &PlotOptions) -> Result<Vec<Figu
     } else {
         charts::metrics(
             &run.metrics,
-            &format!("{}: per-CPI metrics", run.scenario.name),
+            &format!("{}: per-CPI metrics", run.scene.name),
             &add(
                 "metrics",
                 &opts.format.file("metrics"),
@@ -161,14 +175,14 @@ pub fn plot_run(run: &RunDir, out: &Path, opts: &PlotOptions) -> Result<Vec<Figu
 pub fn pd_curve_for(dir: &Path) -> Result<(isac_types::PdCurve, String)> {
     let own = dir.join(isac_record::RunFile::Characterization.name());
     if own.is_file() {
-        let c = isac_pipeline::pd_curve::read_characterization(&own)?;
+        let c = isac_eval::detector::characterization::read_characterization(&own)?;
         return Ok((
-            isac_pipeline::pd_curve::pd_curve_of(&c),
+            isac_eval::detector::characterization::pd_curve_of(&c),
             own.display().to_string(),
         ));
     }
     Ok((
-        isac_pipeline::pd_curve::default_pd_curve(),
+        isac_eval::detector::characterization::default_pd_curve(),
         "the paper profile's characterization".into(),
     ))
 }

@@ -23,8 +23,8 @@ pub const GIF_MAX_FRAMES: u64 = 40;
 
 /// Detection positions of CPI `cpi` (ENU m), on the measured ellipsoid.
 pub fn detection_points(run: &RunDir, upto: Option<u64>) -> Vec<(u64, [f64; 3])> {
-    let g = run.scenario.geometry();
-    let bias = run.scenario.tracker.range_bias_m;
+    let g = run.scene.geometry;
+    let bias = run.scene.range_bias_m;
     let mut out = Vec::new();
     for r in &run.reports {
         if upto.is_some_and(|k| r.cpi > k) {
@@ -50,7 +50,7 @@ pub fn track_overlay(run: &RunDir, path: &Path) -> Result<()> {
 /// Write the transit GIF (truth against estimate, with the altitude panel).
 pub fn transit_gif(run: &RunDir, path: &Path) -> Result<()> {
     init_fonts();
-    let n = run.scenario.cpi_count.max(1);
+    let n = run.scene.cpi_count.max(1);
     let step = n.div_ceil(GIF_MAX_FRAMES).max(1);
     let root = CrispText(BitMapBackend::gif(path, GIF_SIZE, 160).map_err(pe)?).into_drawing_area();
     let mut k = 0;
@@ -72,8 +72,8 @@ type TrackPoint = ([f64; 3], bool);
 
 /// Tracks' points by id, confirmed records only, up to `upto`.
 fn track_paths(run: &RunDir, upto: Option<u64>) -> BTreeMap<u64, Vec<TrackPoint>> {
-    let dt = run.scenario.waveform.cpi_duration_s;
-    let t_end = upto.map(|k| run.scenario.cpi_time_s(k) + 0.5 * dt);
+    let dt = run.scene.cpi_duration_s;
+    let t_end = upto.map(|k| run.scene.cpi_time_s(k) + 0.5 * dt);
     let mut out: BTreeMap<u64, Vec<TrackPoint>> = BTreeMap::new();
     for r in &run.tracks {
         if r.status != isac_types::TrackStatus::Confirmed || t_end.is_some_and(|t| r.t > t) {
@@ -107,10 +107,10 @@ fn runs_by_source(path: &[TrackPoint]) -> Vec<(bool, Vec<[f64; 3]>)> {
 /// Truth paths by target (in scenario order), up to `upto` if given.
 fn truth_paths(run: &RunDir, upto_t: Option<f64>) -> Vec<(String, Vec<[f64; 3]>)> {
     let mut out: Vec<(String, Vec<[f64; 3]>)> = run
-        .scenario
+        .scene
         .targets
         .iter()
-        .map(|t| (t.name.clone(), Vec::new()))
+        .map(|t| (t.clone(), Vec::new()))
         .collect();
     for s in &run.truth {
         if upto_t.is_some_and(|t| s.t > t + 1e-9) {
@@ -130,8 +130,8 @@ fn draw<DB: DrawingBackend>(
     full: bool,
 ) -> Result<()> {
     root.fill(&WHITE).map_err(pe)?;
-    let s = &run.scenario;
-    let g = s.geometry();
+    let s = &run.scene;
+    let g = s.geometry;
     let (w, _) = root.dim_in_pixel();
     let (left, right) = root.split_horizontally((w as f64 * 0.58) as u32);
     let all_truth = truth_paths(run, None);

@@ -1,12 +1,11 @@
-//! A finished run directory read back for display: the scenario rebuilt from
-//! `manifest.json`, truth, tracks, detections, per-CPI metrics, the summary
+//! A finished run directory read back for display: the scene as
+//! `manifest.json` records it ([`RunScene`], plain data), truth, tracks, detections, per-CPI metrics, the summary
 //! and the SAPIENT capture decoded into a feed of messages.
 
 use anyhow::{bail, Context, Result};
 use isac_eval::PerCpiRow;
-use isac_record::Manifest;
+use isac_record::{Manifest, RunScene};
 use isac_sapient::proto::sapient_message::Content;
-use isac_scenario::Scenario;
 use isac_types::{DetectionReport, TrackRecord, TruthSample};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -53,8 +52,10 @@ impl FeedDetection {
 pub struct RunDir {
     /// The directory.
     pub dir: PathBuf,
-    /// The scenario, rebuilt from the manifest's source and overrides.
-    pub scenario: Scenario,
+    /// The scene, as the manifest records it.
+    pub scene: RunScene,
+    /// The manifest (the scenario's source and overrides, the seed, the settings in force).
+    pub manifest: Manifest,
     /// The run's seed.
     pub seed: u64,
     /// Truth of every CPI (`truth.csv`).
@@ -79,17 +80,12 @@ impl RunDir {
         }
         let manifest: Manifest =
             isac_record::read_json(&dir.join(isac_record::RunFile::Manifest.name()))?;
-        let scenario = Scenario::from_toml_str(
-            &manifest.scenario_source,
-            &manifest.scenario_file,
-            &isac_scenario::Overrides::parse(&manifest.overrides)?,
-        )
-        .with_context(|| {
-            format!(
-                "{}: scenario_source",
-                dir.join(isac_record::RunFile::Manifest.name()).display()
-            )
-        })?;
+        let scene = RunScene::of_manifest(
+            &manifest,
+            &dir.join(isac_record::RunFile::Manifest.name())
+                .display()
+                .to_string(),
+        )?;
         let truth_path = dir.join(isac_record::RunFile::Truth.name());
         let text = std::fs::read_to_string(&truth_path)
             .with_context(|| format!("{}: cannot read", truth_path.display()))?;
@@ -109,8 +105,9 @@ impl RunDir {
         };
         Ok(RunDir {
             dir: dir.to_path_buf(),
-            scenario,
+            scene,
             seed: manifest.seed,
+            manifest,
             truth,
             tracks,
             reports,
@@ -123,8 +120,8 @@ impl RunDir {
     /// Track records grouped by CPI (by record time against the CPI times).
     pub fn tracks_by_cpi(&self) -> BTreeMap<u64, Vec<&TrackRecord>> {
         let mut out: BTreeMap<u64, Vec<&TrackRecord>> = BTreeMap::new();
-        let dt = self.scenario.waveform.cpi_duration_s;
-        let t0 = self.scenario.cpi_time_s(0);
+        let dt = self.scene.cpi_duration_s;
+        let t0 = self.scene.cpi_time_s(0);
         for r in &self.tracks {
             let k = ((r.t - t0) / dt).round().max(0.0) as u64;
             out.entry(k).or_default().push(r);

@@ -4,6 +4,21 @@
 use image::AnimationDecoder;
 use isac_pipeline::run::{run, C2Link, RunOptions};
 use isac_plot::{plot_dir, Figure, PlotOptions};
+
+/// The default figures with the range-Doppler map rebuilt by the engine (as
+/// the CLI gives it).
+fn with_map() -> PlotOptions {
+    PlotOptions {
+        rd_map: Some(|run, k| {
+            Ok(isac_pipeline::engine::Sensing::map_of_cpi(
+                &isac_scenario::Scenario::of_manifest(&run.manifest)?,
+                run.seed,
+                k,
+            )?)
+        }),
+        ..PlotOptions::default()
+    }
+}
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -75,7 +90,7 @@ fn check_png(f: &Figure, min_ink: f64) {
 #[test]
 fn every_run_figure_is_a_drawn_image_of_its_size() {
     let out = tempfile::tempdir().unwrap();
-    let figs = plot_dir(run_dir(), out.path(), &PlotOptions::default()).unwrap();
+    let figs = plot_dir(run_dir(), out.path(), &with_map()).unwrap();
     let names: Vec<&str> = figs.iter().map(|f| f.name.as_str()).collect();
     assert_eq!(
         names,
@@ -124,7 +139,7 @@ fn the_rd_map_of_a_chosen_cpi_and_a_missing_capture_are_handled() {
     let opts = PlotOptions {
         rd_cpi: Some(3),
         no_gif: true,
-        ..PlotOptions::default()
+        ..with_map()
     };
     let figs = plot_dir(run_dir(), out.path(), &opts).unwrap();
     assert!(figs.iter().all(|f| f.name != "transit"));
@@ -137,7 +152,7 @@ fn the_rd_map_of_a_chosen_cpi_and_a_missing_capture_are_handled() {
         &PlotOptions {
             rd_cpi: Some(10_000),
             no_gif: true,
-            ..PlotOptions::default()
+            ..with_map()
         },
     )
     .unwrap_err();
@@ -164,7 +179,7 @@ fn a_campaign_gets_its_paired_difference_figure() {
     })
     .unwrap();
     let out = tmp.path().join("fig");
-    let figs = plot_dir(&dir, &out, &PlotOptions::default()).unwrap();
+    let figs = plot_dir(&dir, &out, &with_map()).unwrap();
     assert_eq!(figs.len(), 1);
     assert_eq!(figs[0].name, "campaign");
     check_png(&figs[0], 0.02);
@@ -176,7 +191,7 @@ fn svg_figures_are_vector_files_with_real_text() {
     let opts = PlotOptions {
         format: isac_plot::Format::Svg,
         no_gif: true,
-        ..PlotOptions::default()
+        ..with_map()
     };
     let figs = plot_dir(run_dir(), out.path(), &opts).unwrap();
     assert!(figs.len() >= 4, "{figs:?}");

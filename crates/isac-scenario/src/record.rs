@@ -37,6 +37,16 @@ impl Scenario {
         }
     }
 
+    /// The scenario a run's manifest records: its source with its
+    /// overrides (errors name the manifest's file as given).
+    pub fn of_manifest(m: &isac_record::Manifest) -> Result<Scenario, crate::ScenarioError> {
+        Scenario::from_toml_str(
+            &m.scenario_source,
+            &m.scenario_file,
+            &crate::Overrides::parse(&m.overrides)?,
+        )
+    }
+
     /// The manifest of a run of this scenario: the file as given and its
     /// text, the `--set` overrides, the seed, the channel emulator's own
     /// manifest as JSON (a replay passes the recorded one on) and the git
