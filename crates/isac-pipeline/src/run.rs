@@ -8,15 +8,14 @@ pub use crate::report::RunOutput;
 use crate::report::{sapient_block, RunBlocks, RunReport};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use isac_eval::detector::TargetDetections;
 use isac_eval::{RunData, Summary};
 use isac_record::Records;
 use isac_record::Speed;
 use isac_record::{RunDirWriter, RunFile};
 use isac_runtime::TrackSink;
-use isac_scenario::{Overrides, Scenario};
+use isac_scenario::Scenario;
 use isac_store::open_store;
-use isac_types::{DetectionReport, PdCurve, TrackRecord, TruthSample};
+use isac_types::{DetectionReport, TrackRecord, TruthSample};
 use std::path::PathBuf;
 use std::time::Instant;
 
