@@ -1,6 +1,6 @@
 """An independent multi-target baseline: Stone Soup's own tracker on our detections.
 
-    python3 tests/python/stonesoup_baseline.py CAMPAIGN_DIR [--scenario S] [--isac BIN]
+    python3 tests/python/stonesoup_baseline.py CAMPAIGN_DIR [--scenario S]
 
 CAMPAIGN_DIR is an `isac campaign` directory (`seeds/N/` with
 `detections.jsonl`, `truth.csv`, `tracks.jsonl`; optionally the replay arm
@@ -23,9 +23,11 @@ detections end to end, with its own initiation and deletion:
 * deletion: `UpdateTimeStepsDeleter` after 5 CPIs without an update (the
   paper's coast limit).
 
-Both Stone Soup arms and our own tracks (`seeds/N/tracks.jsonl`, and the
-`vs` arm when present) are scored by the same `isac score` on the same
-truth, and the paired per-seed differences against our tracker are
+The detections reach Stone Soup and its tracks come back through the
+`isac` package (`isac.stonesoup`: the bistatic model, the report feed and
+the track records). Both Stone Soup arms and our own tracks
+(`seeds/N/tracks.jsonl`, and the `vs` arm when present) are scored by the
+same scorer (`isac.score`, what `isac score` runs) on the same truth, and the paired per-seed differences against our tracker are
 printed (mean, sd, sign-flip p-value over the seeds), as JSON with `--json`.
 Only confirmed tracks are scored.
 """
@@ -36,7 +38,6 @@ import argparse
 import itertools
 import json
 import math
-import subprocess
 import sys
 from pathlib import Path
 
@@ -54,24 +55,24 @@ from stonesoup.types.array import CovarianceMatrix, StateVector
 from stonesoup.types.hypothesis import SingleHypothesis
 from stonesoup.types.state import GaussianState
 from stonesoup.types.track import Track
-from stonesoup.types.update import GaussianStateUpdate, Update
+from stonesoup.types.update import GaussianStateUpdate
+
+import isac
+import isac.stonesoup as iss
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from ss_bistatic import (  # noqa: E402
     FROM_SS,
     GATE,
     TO_SS,
-    detections_of,
     ekf_pda_parts,
     gated_clusters,
-    model_for,
     read_jsonl,
-    when,
 )
 
 REPO = Path(__file__).resolve().parents[2]
 SIGMA_ACCEL = 0.5
-SIGMAS = (6.0, 0.89, math.radians(6.0), math.radians(9.3))
+SIGMAS = iss.PAPER_SIGMAS
 BIRTH_VELOCITY_SIGMA = 3.0
 CONFIRM_UPDATES = 4
 HOLD_MISSES = 2
@@ -142,14 +143,6 @@ class ClusteredJPDA(JPDA):
         return out
 
 
-def report_sigmas(report: dict):
-    """The detector's characterized sigmas that the report carries in its
-    operating data (range m, range rate m/s, azimuth rad, elevation rad)."""
-    s = report["operating"]["sigmas"]
-    return (s["range_m"], s["range_rate_mps"], math.radians(s["azimuth_deg"]),
-            math.radians(s["elevation_deg"]))
-
-
 def build_tracker(reports: list[dict], kind: str, sigmas: str = "paper",
                   sigma_accel: float = SIGMA_ACCEL) -> MultiTargetMixtureTracker:
     """Stone Soup's tracker over the reports; `sigmas` "paper" (Table
@@ -167,8 +160,7 @@ def build_tracker(reports: list[dict], kind: str, sigmas: str = "paper",
         min_points=CONFIRM_UPDATES,
         initiator=BistaticInitiator(),
     )
-    pick = (lambda r: SIGMAS) if sigmas == "paper" else report_sigmas
-    feed = ((when(r["t"]), set(detections_of(r, model_for(r, pick(r))))) for r in reports)
+    feed = iss.feed(reports, SIGMAS if sigmas == "paper" else iss.report_sigmas)
     return MultiTargetMixtureTracker(
         initiator=initiator,
         deleter=UpdateTimeStepsDeleter(DELETE_MISSES),
@@ -178,49 +170,18 @@ def build_tracker(reports: list[dict], kind: str, sigmas: str = "paper",
     )
 
 
-def last_snr_db(track: Track) -> float:
-    """S/N of the detection that carried the track's latest update (the most
-    probable one of a PDA / JPDA update), as our records carry it."""
-    for state in reversed(track.states):
-        hyp = getattr(state, "hypothesis", None)
-        if hyp is None:
-            continue
-        singles = list(hyp) if hasattr(hyp, "__iter__") else [hyp]
-        best = max((h for h in singles if h), key=lambda h: float(getattr(
-            h, "probability", 1.0)), default=None)
-        if best is not None:
-            return float(best.measurement.metadata["snr_db"])
-    return float("nan")
-
-
 def run_arm(reports: list[dict], kind: str, **options) -> list[dict]:
     """Track records (our tracks.jsonl schema) of one Stone Soup arm."""
-    ids: dict[int, int] = {}
-    records = []
-    times = {when(r["t"]): r["t"] for r in reports}
-    for stamp, tracks in build_tracker(reports, kind, **options):
-        for track in sorted(tracks, key=lambda tr: tr.states[0].timestamp):
-            tid = ids.setdefault(id(track), len(ids) + 1)
-            state = track.state
-            x = np.asarray(state.state_vector, dtype=float).ravel()[FROM_SS]
-            c = np.asarray(state.covar, dtype=float)[np.ix_(FROM_SS, FROM_SS)]
-            records.append({
-                "t": times[stamp], "id": tid, "state": x.tolist(),
-                "covariance": c.tolist(), "status": "confirmed",
-                "coasted": not isinstance(state, Update),
-                "altitude_source": "measured",
-                "last_snr_db": last_snr_db(track),
-            })
-    return records
+    return iss.track_records(build_tracker(reports, kind, **options), reports)
 
 
-def score(isac: Path, scenario: Path, run: Path, tracks: Path) -> dict:
-    cmd = [str(isac), "-q", "score", str(scenario), "--truth", str(run / "truth.csv"),
-           "--tracks", str(tracks), "--detections", str(run / "detections.jsonl")]
-    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
-    if proc.returncode != 0:
-        raise SystemExit(f"isac score failed on {tracks}: {proc.stderr}")
-    return json.loads(proc.stdout)
+def score(scenario, run: Path, tracks) -> dict:
+    """`isac.score` of `tracks` (records, or a tracks.jsonl path) against the
+    run's truth and detections (what `isac score --detections` computes)."""
+    recorded = isac.open_run(run)
+    if isinstance(tracks, Path):
+        tracks = read_jsonl(tracks)
+    return isac.score(scenario, recorded.truth, tracks, recorded.reports)
 
 
 METRICS = {
@@ -248,7 +209,6 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("campaign", type=Path)
     ap.add_argument("--scenario", type=Path, default=REPO / "scenarios" / "paper-3uav.toml")
-    ap.add_argument("--isac", type=Path, default=REPO / "target" / "release" / "isac")
     ap.add_argument("--out", type=Path, help="where the Stone Soup tracks go "
                     "[default: CAMPAIGN/stonesoup]")
     ap.add_argument("--sigmas", choices=("paper", "report"), default="paper",
@@ -264,12 +224,13 @@ def main() -> None:
     if not seeds:
         raise SystemExit(f"{args.campaign}/seeds: no seed directories")
     arms: dict[str, list[dict]] = {"ours": [], "ours-vs": [], "ss-pda": [], "ss-jpda": []}
+    scenario = isac.Scenario.load(args.scenario)
     for run in seeds:
         reports = read_jsonl(run / "detections.jsonl")
-        arms["ours"].append(score(args.isac, args.scenario, run, run / "tracks.jsonl"))
+        arms["ours"].append(score(scenario, run, run / "tracks.jsonl"))
         vs = args.campaign / "vs" / "seeds" / run.name
         if (vs / "tracks.jsonl").is_file():
-            arms["ours-vs"].append(score(args.isac, args.scenario, run, vs / "tracks.jsonl"))
+            arms["ours-vs"].append(score(scenario, run, vs / "tracks.jsonl"))
         for kind in ("pda", "jpda"):
             path = out / run.name / f"ss-{kind}.jsonl"
             path.parent.mkdir(parents=True, exist_ok=True)
@@ -277,7 +238,7 @@ def main() -> None:
                 for rec in run_arm(reports, kind, sigmas=args.sigmas,
                                    sigma_accel=args.sigma_accel):
                     f.write(json.dumps(rec) + "\n")
-            arms[f"ss-{kind}"].append(score(args.isac, args.scenario, run, path))
+            arms[f"ss-{kind}"].append(score(scenario, run, path))
         print(f"seed {run.name}: scored", file=sys.stderr)
     arms = {k: v for k, v in arms.items() if len(v) == len(seeds)}
     table = {}

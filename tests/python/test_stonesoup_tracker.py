@@ -201,7 +201,7 @@ def test_stone_soup_baseline_tracks_the_three_uavs(isac_bin, tmp_path):
     """The independent baseline (`stonesoup_baseline.py`: Stone Soup's own
     initiation, JPDA and deletion) on one recorded run of the exact-channel
     three-UAV scene, with the detector's characterized sigmas from each
-    report, scored by `isac score`: every UAV gets a track, and the Doppler
+    report, scored by `isac.score`: every UAV gets a track, and the Doppler
     notch that the textbook tracker has no model of shows as each target's
     track being lost mid-transit and re-born (our default bridges it)."""
     import stonesoup_baseline as baseline
@@ -211,8 +211,8 @@ def test_stone_soup_baseline_tracks_the_three_uavs(isac_bin, tmp_path):
     records = baseline.run_arm(reports, "jpda", sigmas="report", sigma_accel=0.15)
     path = tmp_path / "ss-jpda.jsonl"
     path.write_text("".join(json.dumps(r) + "\n" for r in records))
-    ss = baseline.score(isac_bin, SCENARIO_3UAV, run, path)
-    ours = baseline.score(isac_bin, SCENARIO_3UAV, run, run / "tracks.jsonl")
+    ss = baseline.score(SCENARIO_3UAV, run, path)
+    ours = baseline.score(SCENARIO_3UAV, run, run / "tracks.jsonl")
     for name, target in ss["targets"].items():
         print(f"{name}: Stone Soup coverage {target['coverage']:.3f}, identifiers "
               f"{target['identifiers']}; ours {ours['targets'][name]['coverage']:.3f}, "
