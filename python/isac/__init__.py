@@ -262,7 +262,12 @@ def score(scenario: Union[Scenario, str], truth, tracks, detections=None) -> dic
     scenario's CPI grid (the error names the first that does not)."""
     s = _scenario(scenario)
     t = json.dumps(_tables.truth_records(truth))
-    k = json.dumps(_tables.track_records(tracks))
+    recs = _tables.track_records(tracks)
+    for i, r in enumerate(recs):
+        if not np.isfinite(r["last_snr_db"]):
+            raise ValueError(f"tracks[{i}] (t {r['t']} s, id {r['id']}): last_snr_db "
+                             f"{r['last_snr_db']} is not a finite number")
+    k = json.dumps(recs)
     d = None if detections is None else json.dumps(list(detections))
     return json.loads(_isac.score(s._native, t, k, d))
 

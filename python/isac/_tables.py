@@ -52,11 +52,12 @@ def records(tab) -> list[dict]:
     """A table (DataFrame, structured array or list of dicts) as a list of dicts."""
     if isinstance(tab, list):
         return tab
-    if _pd is not None and isinstance(tab, _pd.DataFrame):
+    if hasattr(tab, "to_dict") and hasattr(tab, "columns"):  # a DataFrame
         return tab.to_dict(orient="records")
     if isinstance(tab, np.ndarray) and tab.dtype.names:
-        return [{n: row[n].item() if hasattr(row[n], "item") else row[n]
-                 for n in tab.dtype.names} for row in tab]
+        def plain(v):
+            return v.item() if isinstance(v, np.generic) else v
+        return [{n: plain(row[n]) for n in tab.dtype.names} for row in tab]
     raise TypeError(f"expected a DataFrame, a structured array or a list of dicts, "
                     f"got {type(tab).__name__}")
 

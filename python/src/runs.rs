@@ -108,13 +108,16 @@ pub fn score(
     let grid = s.cpi_grid();
     let truth: Vec<TruthSample> = from_json(truth_json, "truth")?;
     let tracks: Vec<TrackRecord> = from_json(tracks_json, "tracks")?;
-    let reports: Vec<DetectionReport> = match detections_json {
-        Some(d) => from_json(d, "detections")?,
-        None => Vec::new(),
-    };
     isac_record::check_truth_on_grid(&truth, "truth", &grid).map_err(record_err)?;
     isac_record::check_tracks_on_grid(&tracks, "tracks", &grid).map_err(record_err)?;
-    isac_record::check_reports_on_grid(&reports, "detections", &grid).map_err(record_err)?;
+    let reports: Vec<DetectionReport> = match detections_json {
+        Some(d) => {
+            let r: Vec<DetectionReport> = from_json(d, "detections")?;
+            isac_record::check_reports_on_grid(&r, "detections", &grid).map_err(record_err)?;
+            r
+        }
+        None => Vec::new(),
+    };
     let summary = py
         .allow_threads(|| isac_pipeline::run::score_run(s, &truth, &tracks, &reports))
         .map_err(chain_err)?;

@@ -40,11 +40,13 @@ def test_scenario_from_name_path_and_text_agree():
 
 def test_set_applies_the_override_and_keeps_the_order():
     s = isac.Scenario.load("paper-3uav")
-    base = s.tracker
     t = s.copy().set("tracker.preset", "default")
     assert t.overrides == ["tracker.preset=default"]
     assert s.overrides == [], "copy() is independent"
-    assert t.tracker != base, "the default preset differs from the paper preset in force"
+    paper = s.copy().set("tracker.preset", "paper")
+    assert paper.tracker != t.tracker, "the paper preset differs from the default one"
+    assert paper.copy().set("tracker.gate", 30.0).overrides == [
+        "tracker.preset=paper", "tracker.gate=30.0"]
     assert s.set("tracker.preset", "paper") is s
 
 
@@ -75,9 +77,19 @@ def test_bad_text_and_missing_names_raise_scenario_errors():
         isac.Scenario.from_toml("", name="../x")
 
 
+#: Summary keys that are wall-clock speed, not metrics of the run.
+SPEED_KEYS = ("stage_ms_per_cpi", "realtime_factor")
+
+
+def metrics(summary: dict) -> dict:
+    return {k: v for k, v in summary.items() if k not in SPEED_KEYS}
+
+
 def test_run_gives_the_cli_tracks_and_summary(paper_run, cli_run):
     assert paper_run.track_records == read_jsonl(cli_run / "tracks.jsonl")
-    assert paper_run.summary == json.loads((cli_run / "summary.json").read_text())
+    cli = json.loads((cli_run / "summary.json").read_text())
+    assert set(paper_run.summary) == set(cli)
+    assert metrics(paper_run.summary) == metrics(cli)
     assert len(paper_run.track_records) > 0
     cli_reports = read_jsonl(cli_run / "detections.jsonl")
     strip = lambda rs: [{k: v for k, v in r.items() if k != "wall_s"} for r in rs]  # noqa: E731
@@ -110,7 +122,8 @@ def test_tables_without_pandas_are_structured_arrays(paper_run, monkeypatch):
     assert np.array_equal(r.tracks["id"], paper_run.tracks["id"].to_numpy())
     assert len(r.metrics_per_cpi) == len(paper_run.metrics_per_cpi)
     # And back: the scorer takes the structured arrays.
-    assert isac.score("paper-3uav", r.truth, r.tracks, r.reports) == paper_run.summary
+    assert isac.score("paper-3uav", r.truth, r.tracks, r.reports) \
+        == isac.score("paper-3uav", paper_run.truth, paper_run.tracks, paper_run.reports)
 
 
 def test_channel_frame_through_phy_gives_the_run_detections(paper_run):
@@ -166,10 +179,21 @@ def test_rd_map_axes_hold_the_detections(paper_run):
     assert np.array_equal(again.power_db, m.power_db)
 
 
-def test_score_gives_the_run_summary_and_refuses_off_grid_records(paper_run):
+def test_score_is_the_cli_score_and_refuses_off_grid_records(paper_run, isac_bin):
     s = isac.Scenario.load("paper-3uav")
-    assert isac.score(s, paper_run.truth, paper_run.tracks, paper_run.reports) \
-        == paper_run.summary
+    ours = isac.score(s, paper_run.truth, paper_run.tracks, paper_run.reports)
+    d = paper_run.path
+    proc = subprocess.run([str(isac_bin), "-q", "score", "paper-3uav", "--truth",
+                           str(d / "truth.csv"), "--tracks", str(d / "tracks.jsonl"),
+                           "--detections", str(d / "detections.jsonl")],
+                          capture_output=True, text=True, timeout=300, cwd=REPO)
+    assert proc.returncode == 0, proc.stderr
+    assert ours == json.loads(proc.stdout)
+    # The run's own (incremental) scoring agrees to rounding.
+    for k in ("coverage", "idf1", "identifiers_per_target"):
+        assert ours[k] == pytest.approx(paper_run.summary[k], rel=1e-12)
+    assert ours["gospa"]["mean_m"] == pytest.approx(paper_run.summary["gospa"]["mean_m"],
+                                                    rel=1e-12)
     # Fewer tracks score worse.
     confirmed = paper_run.tracks[paper_run.tracks["status"] == "confirmed"]
     half = confirmed[confirmed["t"] < confirmed["t"].median()]

@@ -28,7 +28,7 @@ def test_model_maps_a_truth_state_next_to_its_detection(paper_run):
     paper sigmas (18 m) of some detection of the CPI on most CPIs."""
     truth = paper_run.truth
     close = total = 0
-    for rep in paper_run.reports[::10]:
+    for rep in paper_run.reports[::5]:
         dets = iss.detections_of(rep)
         if not dets:
             continue
@@ -76,8 +76,15 @@ def test_stone_soup_tracks_score_through_isac_score(paper_run):
                 live.add(tr)
             yield stamp, live
 
-    on = iss.track_records(steps(0.0), paper_run.reports)
+    # Hand-made tracks carry no detection, so no S/N: the scorer takes finite ones.
+    with pytest.raises(ValueError, match="last_snr_db nan is not a finite number"):
+        isac.score(s, truth, iss.track_records(steps(0.0), paper_run.reports))
+
+    def snr(records):
+        return [{**r, "last_snr_db": 10.0} for r in records]
+
+    on = snr(iss.track_records(steps(0.0), paper_run.reports))
     assert {r["id"] for r in on} == {1, 2, 3}
     assert isac.score(s, truth, on)["coverage"] == pytest.approx(1.0)
-    off = iss.track_records(steps(30.0), paper_run.reports)
+    off = snr(iss.track_records(steps(30.0), paper_run.reports))
     assert isac.score(s, truth, off)["coverage"] == 0.0
