@@ -41,7 +41,23 @@ import isac.stonesoup as iss
 GATE = float(chi2.ppf(0.999, 4))
 
 
-def stone_soup_tracker(reports: list[dict], sigma_accel: float = 0.5):
+def invertible_feed(reports: list[dict], skipped: list):
+    """The reports as a Stone Soup feed, without the detections whose angles
+    name no direction in front of the array (Stone Soup's initiator cannot
+    place them); each one left out is appended to `skipped`."""
+    for stamp, dets in iss.feed(reports):
+        keep = set()
+        for d in dets:
+            try:
+                d.measurement_model.inverse_function(d)
+            except ValueError:
+                skipped.append(d)
+                continue
+            keep.add(d)
+        yield stamp, keep
+
+
+def stone_soup_tracker(reports: list[dict], skipped: list, sigma_accel: float = 0.5):
     """A textbook Stone Soup tracker over our reports: EKF on the bistatic
     model (the paper's sigmas), constant velocity, global nearest neighbour,
     tracks confirmed after 4 updates and deleted after 5 CPIs without one."""
@@ -59,7 +75,8 @@ def stone_soup_tracker(reports: list[dict], sigma_accel: float = 0.5):
         prior_state=prior, deleter=UpdateTimeStepsDeleter(2), data_associator=associator,
         updater=updater, min_points=4)
     return MultiTargetTracker(initiator=initiator, deleter=UpdateTimeStepsDeleter(5),
-                              detector=iss.feed(reports), data_associator=associator,
+                              detector=invertible_feed(reports, skipped),
+                              data_associator=associator,
                               updater=updater)
 
 
@@ -81,7 +98,10 @@ def main() -> None:
     print(f"{scenario.name}, seed {args.seed}: {len(run.reports)} CPIs, "
           f"{len(run.detections)} detections, {run.tracks['id'].nunique()} track ids")
 
-    records = iss.track_records(stone_soup_tracker(run.reports), run.reports)
+    skipped: list = []
+    records = iss.track_records(stone_soup_tracker(run.reports, skipped), run.reports)
+    print(f"Stone Soup: {len(skipped)} of {len(run.detections)} detections left out "
+          "(angles outside the array's field of view)")
     ss = isac.score(scenario, run.truth, records, run.reports)
     print(f"ours:       {headline(run.summary)}")
     print(f"Stone Soup: {headline(ss)}")

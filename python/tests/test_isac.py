@@ -200,7 +200,7 @@ def test_score_is_the_cli_score_and_refuses_off_grid_records(paper_run, isac_bin
     assert isac.score(s, paper_run.truth, half)["coverage"] < paper_run.summary["coverage"]
     off = paper_run.tracks.copy()
     off.loc[off.index[0], "t"] += 0.1
-    with pytest.raises(RuntimeError, match="grid"):
+    with pytest.raises(RuntimeError, match="is not the time of any of the scenario"):
         isac.score(s, paper_run.truth, off)
 
 
