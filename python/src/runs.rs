@@ -86,7 +86,7 @@ pub fn read_run(dir: PathBuf) -> PyResult<BTreeMap<String, String>> {
 pub fn rd_map(py: Python<'_>, scenario: &Scenario, seed: u64, cpi: u64) -> PyResult<String> {
     let s = scenario.inner.clone();
     let map = py
-        .allow_threads(|| isac_pipeline::rdmap::recompute(&s, seed, cpi))
+        .allow_threads(|| isac_pipeline::engine::Sensing::map_of_cpi(&s, seed, cpi))
         .map_err(|e| PyRuntimeError::new_err(format!("rd map, cpi {cpi}: {e}")))?;
     to_json(&map)
 }
