@@ -8,9 +8,15 @@
 //! the SM-SENS service-model types (`sens_expected.json` gives each vector's
 //! ASN.1 type and value; TYPE is an ASN.1 type name of docs/sm-sens.md; a
 //! sealed message names the header vector its `crc32` covers, `sealedFor`).
+//! `e2_vectors kpm-write OUT_DIR` / `kpm-decode TYPE DIALECT FILE...`: the
+//! same for E2SM-KPM v03.00, each sample in both dialects (`standard`,
+//! `flexric`): `<name>.<dialect>.aper` and `kpm_expected.json`
+//! ({"<name>.<dialect>": {"type", "dialect", "value"}}).
 //! `e2_vectors sens-verify HEADER_FILE MESSAGE_FILE`: check the message's
 //! `crc32` against the header octets; prints {"ok": bool, "error": ..}.
 use isac_e2::integrity::SealedMessage;
+use isac_e2::kpm::pyval::{self as kpm, KpmValue};
+use isac_e2::kpm::Dialect;
 use isac_e2::smsens_vectors::{sample_sens, SensValue, SEALED_FOR, SENS_TYPES};
 use isac_e2::vectors::sample_pdus;
 use isac_e2::E2apPdu;
@@ -51,6 +57,53 @@ fn main() {
                 serde_json::to_string_pretty(&Value::Object(expected)).unwrap(),
             )
             .expect("write sens_expected.json");
+        }
+        Some("kpm-write") if args.len() == 2 => {
+            let dir = std::path::Path::new(&args[1]);
+            std::fs::create_dir_all(dir).expect("create OUT_DIR");
+            let mut expected = Map::new();
+            for (name, v) in kpm::samples() {
+                for d in Dialect::ALL {
+                    let key = format!("{name}.{}", d.name());
+                    std::fs::write(dir.join(format!("{key}.aper")), v.encode(d))
+                        .expect("write vector");
+                    expected.insert(
+                        key,
+                        json!({"type": v.type_name(), "dialect": d.name(), "value": v.to_pyval()}),
+                    );
+                }
+            }
+            std::fs::write(
+                dir.join("kpm_expected.json"),
+                serde_json::to_string_pretty(&Value::Object(expected)).unwrap(),
+            )
+            .expect("write kpm_expected.json");
+        }
+        Some("kpm-decode") if args.len() >= 3 => {
+            let Some(d) = Dialect::ALL.into_iter().find(|d| d.name() == args[2]) else {
+                eprintln!("unknown dialect {} (standard, flexric)", args[2]);
+                std::process::exit(2);
+            };
+            let mut out = Map::new();
+            for f in &args[3..] {
+                let bytes = std::fs::read(f).expect("read file");
+                let v = match KpmValue::decode(&args[1], d, &bytes) {
+                    None => {
+                        eprintln!("unknown E2SM-KPM type {}", args[1]);
+                        std::process::exit(2);
+                    }
+                    Some(Ok(v)) => {
+                        let re: String = v.encode(d).iter().map(|b| format!("{b:02x}")).collect();
+                        json!({"ok": true, "value": v.to_pyval(), "reencoded": re})
+                    }
+                    Some(Err(e)) => json!({"ok": false, "error": e.to_string()}),
+                };
+                out.insert(f.clone(), v);
+            }
+            println!(
+                "{}",
+                serde_json::to_string_pretty(&Value::Object(out)).unwrap()
+            );
         }
         Some("sens-decode") if args.len() >= 2 => {
             let mut out = Map::new();
@@ -100,7 +153,7 @@ fn main() {
         }
         _ => {
             eprintln!(
-                "usage: e2_vectors write OUT_DIR | decode FILE... | sens-write OUT_DIR | sens-decode TYPE FILE... | sens-verify HEADER_FILE MESSAGE_FILE"
+                "usage: e2_vectors write OUT_DIR | decode FILE... | sens-write OUT_DIR | kpm-write OUT_DIR | kpm-decode TYPE DIALECT FILE... | sens-decode TYPE FILE... | sens-verify HEADER_FILE MESSAGE_FILE"
             );
             std::process::exit(2);
         }

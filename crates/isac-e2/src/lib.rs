@@ -9,6 +9,8 @@
 //!   definition, event trigger, action definition, indication header and
 //!   message; reports are split across indications to stay under FlexRIC's
 //!   32 KiB buffer and reassembled by the receiver.
+//! * [`kpm`]: E2SM-KPM v03.00 beside SM-SENS (the sensing node's KPIs for
+//!   a stock KPM monitor xApp), in the standard and FlexRIC's dialect.
 //! * [`integrity`]: the CRC-32 each SM-SENS indication carries (an
 //!   extension addition), checked by the xApp before a report is delivered.
 //! * [`pcap`]: `e2.pcap` of every PDU, dissected by `tshark -r` as E2AP.
@@ -62,6 +64,7 @@
 
 pub mod codec;
 pub mod integrity;
+pub mod kpm;
 pub mod node;
 pub mod pcap;
 pub mod per;
