@@ -33,6 +33,9 @@ pub struct NodeConfig {
     pub node_id: GlobalE2NodeId,
     /// RAN function id under which SM-SENS is offered.
     pub ran_function_id: u16,
+    /// RAN function id under which E2SM-KPM v03.00 is offered beside it
+    /// (`None`: SM-SENS only). FlexRIC's KPM monitor asks for 2.
+    pub kpm_ran_function_id: Option<u16>,
     /// Reports buffered between `send_report` and the link task.
     pub queue_depth: usize,
     /// First reconnect delay; doubles per failed attempt up to `backoff_max`.
@@ -55,6 +58,7 @@ impl Default for NodeConfig {
             pcap: None,
             node_id: GlobalE2NodeId::gnb(Plmn::TEST, 1, 22),
             ran_function_id: 1,
+            kpm_ran_function_id: Some(crate::kpm::KPM_RAN_FUNCTION_ID),
             queue_depth: 256,
             backoff_initial: Duration::from_millis(50),
             backoff_max: Duration::from_secs(2),
@@ -110,6 +114,8 @@ impl E2Node {
             last: None,
             transaction: 0,
             sn: 0,
+            kpm: None,
+            kpm_sn: 0,
         };
         let join = runtime.spawn(task.run());
         let sink = E2NodeSink {
@@ -249,6 +255,8 @@ struct NodeTask {
     last: Option<(u64, BistaticGeometry, DetectorOperatingData, String)>,
     transaction: u8,
     sn: u16,
+    kpm: Option<crate::kpm::serve::Subscription>,
+    kpm_sn: u16,
 }
 
 impl NodeTask {
@@ -346,12 +354,16 @@ impl NodeTask {
     async fn session(&mut self, conn: &mut Conn) -> Ended {
         // E2 Setup.
         self.transaction = self.transaction.wrapping_add(1);
-        let setup = smsens::setup_request(
+        self.kpm = None;
+        let mut setup = smsens::setup_request(
             self.transaction,
             self.cfg.node_id,
             self.cfg.ran_function_id,
             smsens::component_configuration(),
         );
+        if let (E2apPdu::E2SetupRequest(s), Some(id)) = (&mut setup, self.kpm_id()) {
+            s.ran_functions.push(crate::kpm::serve::ran_function(id));
+        }
         if let Err(e) = self.send(conn, &setup).await {
             tracing::warn!(error = %e, "e2 node: sending E2 setup failed");
             return Ended::Lost;
@@ -408,6 +420,10 @@ impl NodeTask {
                 cmd = self.rx.recv() => match cmd {
                     Some(Cmd::Report(r, handoff)) => {
                         self.note_report(&r);
+                        if self.send_kpm(conn, &r).await.is_err() {
+                            self.stats.update(|s| s.lost_cpis += 1);
+                            return Ended::Lost;
+                        }
                         match &sub {
                             Some(s) => if self.send_report(conn, s, &r, handoff).await.is_err() {
                                 self.stats.update(|s| s.lost_cpis += 1);
@@ -490,6 +506,28 @@ impl NodeTask {
         sub: &mut Option<Subscription>,
     ) -> std::io::Result<()> {
         match pdu {
+            E2apPdu::RicSubscriptionRequest(req) if Some(req.ran_function_id) == self.kpm_id() => {
+                let (reply, admitted) = crate::kpm::serve::answer(&req);
+                self.send(conn, &reply).await?;
+                if admitted.is_some() {
+                    self.stats.update(|s| s.kpm_subscriptions += 1);
+                    self.kpm = admitted;
+                }
+                Ok(())
+            }
+            E2apPdu::RicSubscriptionDeleteRequest(d)
+                if Some(d.ran_function_id) == self.kpm_id()
+                    && self
+                        .kpm
+                        .as_ref()
+                        .is_some_and(|k| k.request_id == d.request_id) =>
+            {
+                self.kpm = None;
+                self.stats.update(|s| s.deletes += 1);
+                tracing::info!("e2 node: KPM subscription deleted");
+                self.send(conn, &E2apPdu::RicSubscriptionDeleteResponse(d))
+                    .await
+            }
             E2apPdu::RicSubscriptionRequest(req) => {
                 let fail = |cause| {
                     E2apPdu::RicSubscriptionFailure(RicSubscriptionFailure {
@@ -589,6 +627,31 @@ impl NodeTask {
                 Ok(())
             }
         }
+    }
+
+    /// The KPM id when KPM is offered (never SM-SENS's own id).
+    fn kpm_id(&self) -> Option<u16> {
+        self.cfg
+            .kpm_ran_function_id
+            .filter(|&id| id != self.cfg.ran_function_id)
+    }
+
+    /// One KPM indication for the report, when KPM is subscribed.
+    async fn send_kpm(&mut self, conn: &mut Conn, r: &DetectionReport) -> std::io::Result<()> {
+        let Some(k) = &self.kpm else {
+            return Ok(());
+        };
+        self.kpm_sn = self.kpm_sn.wrapping_add(1);
+        let pdu = crate::kpm::serve::indication_pdu(
+            k,
+            r,
+            self.kpm_sn,
+            unix_ns() / 1000,
+            self.cfg.node_id.gnb.plmn.0,
+        );
+        self.send(conn, &pdu).await?;
+        self.stats.update(|s| s.kpm_indications += 1);
+        Ok(())
     }
 
     fn indication(

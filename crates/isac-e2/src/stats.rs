@@ -28,6 +28,12 @@ pub struct NodeStats {
     pub malformed: u64,
     /// Connections closed for a framing error.
     pub framing_errors: u64,
+    /// E2SM-KPM subscriptions admitted.
+    #[serde(default)]
+    pub kpm_subscriptions: u64,
+    /// E2SM-KPM indications sent (one per report while subscribed).
+    #[serde(default)]
+    pub kpm_indications: u64,
 }
 
 /// What the xApp counts.

@@ -166,3 +166,118 @@ pub fn indication(
     };
     (header, message)
 }
+
+/// The node's KPM RAN function item for E2 Setup, under `id`.
+pub fn ran_function(id: u16) -> crate::codec::RanFunction {
+    crate::codec::RanFunction {
+        id,
+        definition: super::RanFunctionDescription::node().encode(),
+        revision: super::KPM_REVISION,
+        oid: super::KPM_OID.into(),
+    }
+}
+
+/// An admitted KPM subscription.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Subscription {
+    /// RICrequestID.
+    pub request_id: crate::codec::RicRequestId,
+    /// RANfunctionID (the node's KPM id).
+    pub ran_function_id: u16,
+    /// The admitted action.
+    pub action_id: u8,
+    /// What to report and how.
+    pub plan: Plan,
+}
+
+/// Answer a KPM RIC Subscription Request: the first REPORT action whose
+/// definition [`admit`] takes is admitted, every other one not admitted
+/// ("action not supported"); none admitted is a Subscription Failure.
+pub fn answer(
+    req: &crate::codec::RicSubscriptionRequest,
+) -> (crate::codec::E2apPdu, Option<Subscription>) {
+    use crate::codec::{
+        Cause, CauseRicRequest, E2apPdu, RicActionType, RicSubscriptionFailure,
+        RicSubscriptionResponse,
+    };
+    let mut chosen: Option<Subscription> = None;
+    let mut not_admitted = Vec::new();
+    for a in &req.actions {
+        let plan = if a.action_type != RicActionType::Report {
+            Err("not a REPORT action".to_string())
+        } else if chosen.is_some() {
+            Err("one KPM action per subscription".to_string())
+        } else {
+            admit(&req.event_trigger, a.definition.as_deref())
+        };
+        match plan {
+            Ok(plan) => {
+                if !plan.unknown.is_empty() {
+                    tracing::warn!(
+                        unknown = ?plan.unknown,
+                        reported = ?plan.kpis.iter().map(|&k| KPIS[k].name).collect::<Vec<_>>(),
+                        "e2 node: KPM subscription names measurements the node does not make; they are left out"
+                    );
+                }
+                tracing::info!(
+                    action = a.id,
+                    dialect = plan.dialect.name(),
+                    style = plan.style,
+                    period_ms = plan.period_ms,
+                    "e2 node: KPM action admitted"
+                );
+                chosen = Some(Subscription {
+                    request_id: req.request_id,
+                    ran_function_id: req.ran_function_id,
+                    action_id: a.id,
+                    plan,
+                });
+            }
+            Err(why) => {
+                tracing::warn!(action = a.id, %why, "e2 node: KPM action not admitted");
+                not_admitted.push((a.id, Cause::RicRequest(CauseRicRequest::ActionNotSupported)));
+            }
+        }
+    }
+    match chosen {
+        Some(s) => (
+            E2apPdu::RicSubscriptionResponse(RicSubscriptionResponse {
+                request_id: req.request_id,
+                ran_function_id: req.ran_function_id,
+                admitted: vec![s.action_id],
+                not_admitted: (!not_admitted.is_empty()).then_some(not_admitted),
+            }),
+            Some(s),
+        ),
+        None => (
+            E2apPdu::RicSubscriptionFailure(RicSubscriptionFailure {
+                request_id: req.request_id,
+                ran_function_id: req.ran_function_id,
+                cause: Cause::RicRequest(CauseRicRequest::ActionNotSupported),
+            }),
+            None,
+        ),
+    }
+}
+
+/// The RIC Indication carrying one report's KPM measurements.
+pub fn indication_pdu(
+    s: &Subscription,
+    r: &DetectionReport,
+    sn: u16,
+    collect_start_us: u64,
+    plmn: [u8; 3],
+) -> crate::codec::E2apPdu {
+    use crate::codec::{E2apPdu, RicIndication, RicIndicationType};
+    let (h, m) = indication(&s.plan, r, collect_start_us, plmn);
+    E2apPdu::RicIndication(RicIndication {
+        request_id: s.request_id,
+        ran_function_id: s.ran_function_id,
+        action_id: s.action_id,
+        sn: Some(sn),
+        indication_type: RicIndicationType::Report,
+        header: h.encode(),
+        message: m.encode(s.plan.dialect),
+        call_process_id: None,
+    })
+}

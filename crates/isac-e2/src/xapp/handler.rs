@@ -235,10 +235,19 @@ impl Handler {
     async fn answer_setup(&mut self, req: &E2SetupRequest) -> Option<u16> {
         let mut accepted = Vec::new();
         let mut rejected = Vec::new();
+        let mut sens = None;
         for f in &req.ran_functions {
             if f.oid == smsens::SM_SENS_OID
                 && smsens::RanFunctionDefinition::decode(&f.definition).is_ok()
             {
+                accepted.push((f.id, f.revision));
+                sens.get_or_insert(f.id);
+            } else if f.oid == crate::kpm::KPM_OID
+                && crate::kpm::RanFunctionDescription::decode(&f.definition).is_ok()
+            {
+                // Accepted (a rejected list aborts FlexRIC's agent, see
+                // docs/e2-interop.md) but never subscribed: this xApp
+                // reads SM-SENS only.
                 accepted.push((f.id, f.revision));
             } else {
                 rejected.push((
@@ -247,12 +256,12 @@ impl Handler {
                 ));
             }
         }
-        if accepted.is_empty() {
+        let Some(sens) = sens else {
             tracing::warn!(peer = %self.conn.peer(), "xapp: E2 node offers no SM-SENS RAN function");
             let cause = Cause::RicService(CauseRicService::RanFunctionNotSupported);
             self.refuse_setup(req, cause, TimeToWait::V10s).await;
             return None;
-        }
+        };
         if !self.take_slot(req.node_id) {
             tracing::warn!(
                 peer = %self.conn.peer(),
@@ -300,7 +309,7 @@ impl Handler {
             }
         });
         tracing::info!(peer = %self.conn.peer(), reconnect = again, "xapp: E2 setup accepted");
-        Some(accepted[0].0)
+        Some(sens)
     }
 
     async fn delete(&mut self, request_id: RicRequestId, ran_function_id: u16) {

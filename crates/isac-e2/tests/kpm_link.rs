@@ -1,0 +1,183 @@
+//! The node's KPM RAN function against a hand-driven RIC on a loopback
+//! socket that behaves as FlexRIC's nearRT-RIC with its KPM monitor does:
+//! it accepts both RAN functions, subscribes RAN function 2 with the
+//! monitor's action definition (format 4, FlexRIC's dialect), and reads
+//! the node's KPM indications. Every PDU the node sends passes the
+//! FlexRIC strict check.
+use isac_e2::codec::*;
+use isac_e2::kpm::message::{IndicationMessage, Record};
+use isac_e2::kpm::pyval::flexric_monitor_action;
+use isac_e2::kpm::{self, Dialect, EventTrigger, IndicationHeader, RanFunctionDescription};
+use isac_e2::vectors::sample_report;
+use isac_e2::{E2Node, NodeConfig};
+use isac_runtime::DetectionSink;
+use std::io::{Read, Write};
+use std::net::TcpListener;
+use std::time::Duration;
+
+fn read_frame(s: &mut std::net::TcpStream) -> Vec<u8> {
+    let mut len = [0u8; 4];
+    s.read_exact(&mut len).expect("a frame from the node");
+    let mut b = vec![0; u32::from_be_bytes(len) as usize];
+    s.read_exact(&mut b).unwrap();
+    b
+}
+
+fn write_pdu(s: &mut std::net::TcpStream, p: &E2apPdu) {
+    let b = p.encode();
+    s.write_all(&(b.len() as u32).to_be_bytes()).unwrap();
+    s.write_all(&b).unwrap();
+}
+
+/// A PDU from the node, refused as FlexRIC's asserting build would.
+fn strict(s: &mut std::net::TcpStream) -> E2apPdu {
+    let b = read_frame(s);
+    E2apPdu::decode_strict(&b, Strictness::FlexRic)
+        .unwrap_or_else(|e| panic!("FlexRIC would abort: {e}"))
+}
+
+#[test]
+fn a_flexric_style_kpm_monitor_subscription_gets_kpm_indications_per_report() {
+    let rt = isac_runtime::rt::handle().unwrap();
+    let listener = TcpListener::bind("127.0.0.1:0").unwrap();
+    let addr = listener.local_addr().unwrap();
+    let ric = std::thread::spawn(move || {
+        let (mut s, _) = listener.accept().unwrap();
+        s.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
+        let E2apPdu::E2SetupRequest(setup) = strict(&mut s) else {
+            panic!("E2 Setup first")
+        };
+        let ids: Vec<(u16, &str)> = setup
+            .ran_functions
+            .iter()
+            .map(|f| (f.id, f.oid.as_str()))
+            .collect();
+        assert_eq!(
+            ids,
+            vec![(1, isac_e2::smsens::SM_SENS_OID), (2, kpm::KPM_OID)]
+        );
+        let def = RanFunctionDescription::decode(&setup.ran_functions[1].definition).unwrap();
+        assert_eq!(def.short_name, kpm::KPM_SHORT_NAME);
+        assert_eq!(
+            def.report_styles
+                .iter()
+                .map(|r| r.style)
+                .collect::<Vec<_>>(),
+            vec![1, 4]
+        );
+        write_pdu(
+            &mut s,
+            &E2apPdu::E2SetupResponse(E2SetupResponse {
+                transaction_id: setup.transaction_id,
+                ric_id: GlobalRicId {
+                    plmn: Plmn::TEST,
+                    ric_id: 0xABCDE,
+                },
+                accepted: setup
+                    .ran_functions
+                    .iter()
+                    .map(|f| (f.id, f.revision))
+                    .collect(),
+                rejected: vec![],
+                component_acks: setup
+                    .components
+                    .iter()
+                    .map(|c| ComponentConfigAdditionAck {
+                        interface_type: c.interface_type,
+                        component_id: c.component_id.clone(),
+                        outcome: UpdateOutcome::Success,
+                        failure_cause: None,
+                    })
+                    .collect(),
+            }),
+        );
+        let rid = RicRequestId {
+            requestor: 7,
+            instance: 1,
+        };
+        write_pdu(
+            &mut s,
+            &E2apPdu::RicSubscriptionRequest(RicSubscriptionRequest {
+                request_id: rid,
+                ran_function_id: 2,
+                event_trigger: EventTrigger { period_ms: 1000 }.encode(),
+                actions: vec![RicActionToBeSetup {
+                    id: 0,
+                    action_type: RicActionType::Report,
+                    definition: Some(flexric_monitor_action().encode(Dialect::FlexRic)),
+                    subsequent: None,
+                }],
+            }),
+        );
+        let E2apPdu::RicSubscriptionResponse(resp) = strict(&mut s) else {
+            panic!("a subscription response")
+        };
+        assert_eq!(
+            (resp.request_id, resp.ran_function_id, resp.admitted.clone()),
+            (rid, 2, vec![0])
+        );
+        assert!(resp.not_admitted.is_none());
+        let mut got = Vec::new();
+        while got.len() < 3 {
+            match strict(&mut s) {
+                E2apPdu::RicIndication(ind) => {
+                    assert_eq!(
+                        (ind.request_id, ind.ran_function_id, ind.action_id),
+                        (rid, 2, 0)
+                    );
+                    let h = IndicationHeader::decode(&ind.header).unwrap();
+                    let IndicationMessage::F3(ues) =
+                        IndicationMessage::decode(&ind.message, Dialect::FlexRic).unwrap()
+                    else {
+                        panic!("format 3 for report style 4");
+                    };
+                    got.push((h.collect_start, ues[0].1.data[0].record.clone()));
+                }
+                other => panic!("unexpected {}", other.name()),
+            }
+        }
+        got
+    });
+    let cfg = NodeConfig {
+        startup_wait: Duration::from_millis(300),
+        backoff_initial: Duration::from_millis(20),
+        ..NodeConfig::default()
+    };
+    let (mut node, stats) = E2Node::connect(&rt, addr, cfg).unwrap();
+    // Wait for the KPM subscription (the node's own wait is SM-SENS's).
+    let t0 = std::time::Instant::now();
+    while stats.snapshot().kpm_subscriptions == 0 {
+        assert!(
+            t0.elapsed() < Duration::from_secs(20),
+            "no KPM subscription"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let reports: Vec<_> = (0..3).map(|k| sample_report(k, k as usize + 1)).collect();
+    for r in &reports {
+        node.send_report(r).unwrap();
+    }
+    let got = ric.join().unwrap();
+    node.finish().unwrap();
+    let pfa = reports[0].operating.pfa_nominal;
+    for (r, (start_us, rec)) in reports.iter().zip(&got) {
+        // Microseconds since the Unix epoch, as FlexRIC's monitor reads them.
+        assert!(*start_us > 1_600_000_000_000_000, "{start_us}");
+        let n = r.detections.len() as u32;
+        assert_eq!(
+            rec,
+            &vec![
+                Record::Integer(n),
+                Record::Integer(r.crossers as u32),
+                Record::Integer(r.dropped as u32),
+                Record::Real(pfa)
+            ]
+        );
+    }
+    let st = stats.snapshot();
+    assert_eq!(
+        (st.kpm_indications, st.lost_cpis),
+        (3, 3),
+        "{st:?}: SM-SENS was never subscribed"
+    );
+}
