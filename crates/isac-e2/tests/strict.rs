@@ -107,9 +107,24 @@ fn other_flexric_rules_are_refused_with_their_ie() {
             Cause::RicRequest(CauseRicRequest::ActionNotSupported),
         )]),
     });
-    let e = refusal(&resp);
-    assert_eq!(e.ie, "RICaction-NotAdmitted-Item[0]");
-    assert!(e.rule.contains("criticality ignore"), "{e}");
+    // We encode those items reject, as FlexRIC does, so ours pass...
+    let ours = resp.encode();
+    E2apPdu::decode_strict(&ours, Strictness::FlexRic).expect("our not-admitted list passes");
+    // ...and the standard's `ignore` is refused: the item's header is its
+    // id 16 (two aligned octets) then the criticality in the top two bits
+    // of the next (reject 0b00, ignore 0b01).
+    let at = ours
+        .windows(3)
+        .rposition(|w| w == [0x00, 0x10, 0x00])
+        .expect("the not-admitted item's id and criticality");
+    let mut standard = ours.clone();
+    standard[at + 2] = 0x40;
+    let Err(e) = E2apPdu::decode_strict(&standard, Strictness::FlexRic) else {
+        panic!("the standard's ignore passed the strict check");
+    };
+    let e = e.to_string();
+    assert!(e.contains("RICaction-NotAdmitted-Item[0]") && e.contains("criticality ignore"), "{e}");
+    assert!(E2apPdu::decode(&standard).is_ok(), "the ASN.1 allows it");
     // Messages FlexRIC aborts on whatever they carry.
     let e = refusal(&E2apPdu::ErrorIndication(ErrorIndication {
         cause: Some(Cause::Protocol(CauseProtocol::TransferSyntaxError)),

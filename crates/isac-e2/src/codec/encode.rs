@@ -345,7 +345,11 @@ impl E2apPdu {
                                 0,
                                 MAX_RIC_ACTIONS,
                                 RIC_ACTION_NOT_ADMITTED_ITEM,
-                                Ignore,
+                                // The standard's table says ignore; FlexRIC
+                                // encodes and asserts reject (its decoder
+                                // aborts on ignore), and no receiver acts on
+                                // an item's criticality, so reject.
+                                Reject,
                                 |w, (id, c)| {
                                     w.bit(false);
                                     w.constrained(*id as u64, 0, 255);

@@ -225,7 +225,7 @@ impl E2apPdu {
                             .map(|(id, c)| {
                                 ie(
                                     RIC_ACTION_NOT_ADMITTED_ITEM,
-                                    Ignore,
+                                    Reject,
                                     "RICaction-NotAdmitted-Item",
                                     json!({"ricActionID": id, "cause": c.pyval()}),
                                 )
