@@ -1,10 +1,15 @@
 //! `isac e2 dump FILE.pcap`: every E2AP PDU of an `e2.pcap`, decoded, with
-//! its SM-SENS payloads decoded too (stock Wireshark decodes RAN-function
-//! payloads as E2SM-KPM and marks ours malformed; this always works).
+//! its SM-SENS and E2SM-KPM payloads decoded too (stock Wireshark decodes
+//! every RAN-function payload as E2SM-KPM and marks SM-SENS malformed; this
+//! always works). Which service model a RAN function id carries is learnt
+//! from the capture's E2 Setup Requests (their RAN function OIDs); before
+//! one is seen, SM-SENS is tried first, then KPM.
 
 use anyhow::{bail, Context, Result};
 use isac_e2::codec::*;
+use isac_e2::kpm;
 use isac_e2::smsens::{self, ActionDefinition, EventTrigger, RanFunctionDefinition};
+use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -17,8 +22,8 @@ pub struct E2Args {
 
 #[derive(Debug, clap::Subcommand)]
 enum E2Cmd {
-    /// Print every PDU of an e2.pcap decoded: message, IEs and SM-SENS
-    /// payloads. Exits non-zero if any frame does not decode.
+    /// Print every PDU of an e2.pcap decoded: message, IEs and SM-SENS /
+    /// E2SM-KPM payloads. Exits non-zero if any frame does not decode.
     Dump {
         /// The capture (an e2.pcap written by `isac run --e2 tcp`, `isac xapp`
         /// or `isac gnb --pcap`).
@@ -41,6 +46,7 @@ fn dump(file: &std::path::Path, strict: bool) -> Result<()> {
     let recs = isac_e2::pcap::read(file).with_context(|| format!("reading {}", file.display()))?;
     let (mut bad, mut refused) = (0usize, 0usize);
     let mut out = String::new();
+    let mut sms = HashMap::new();
     for (i, r) in recs.iter().enumerate() {
         let head = format!(
             "frame {} t={}.{:06} {} -> {} {} octets",
@@ -63,7 +69,7 @@ fn dump(file: &std::path::Path, strict: bool) -> Result<()> {
                         }
                     }
                 }
-                render(&mut out, &pdu);
+                render(&mut out, &pdu, &mut sms);
             }
             Err(e) => {
                 bad += 1;
@@ -101,24 +107,77 @@ fn line(out: &mut String, indent: usize, text: impl std::fmt::Display) {
     let _ = writeln!(out, "{:indent$}{text}", "");
 }
 
-/// An SM-SENS payload: decoded, or why not, with its octets.
-fn payload<T: std::fmt::Debug>(
-    out: &mut String,
-    name: &str,
-    b: &[u8],
-    dec: impl Fn(&[u8]) -> Result<T, isac_e2::per::DecodeError>,
-) {
-    match dec(b) {
-        Ok(v) => line(
+/// The service model of a RAN function, from the E2 Setup's OID.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Sm {
+    Sens,
+    Kpm,
+}
+
+/// Which payload of a service model.
+#[derive(Debug, Clone, Copy)]
+enum Part {
+    Definition,
+    Trigger,
+    Action,
+    Header,
+    Message,
+}
+
+fn decode_sens(part: Part, b: &[u8]) -> Result<String, isac_e2::per::DecodeError> {
+    Ok(match part {
+        Part::Definition => format!("{:?}", RanFunctionDefinition::decode(b)?),
+        Part::Trigger => format!("{:?}", EventTrigger::decode(b)?),
+        Part::Action => format!("{:?}", ActionDefinition::decode(b)?),
+        Part::Header => format!("{:?}", smsens::IndicationHeader::decode(b)?),
+        Part::Message => format!("{:?}", smsens::IndicationMessage::decode(b)?),
+    })
+}
+
+fn decode_kpm(part: Part, b: &[u8]) -> Result<String, isac_e2::per::DecodeError> {
+    Ok(match part {
+        Part::Definition => format!("{:?}", kpm::RanFunctionDescription::decode(b)?),
+        Part::Trigger => format!("{:?}", kpm::EventTrigger::decode(b)?),
+        Part::Action => {
+            let (a, d) = kpm::action::ActionDefinition::decode_any(b)?;
+            format!("({} dialect) {a:?}", d.name())
+        }
+        Part::Header => format!("{:?}", kpm::IndicationHeader::decode(b)?),
+        Part::Message => {
+            let (m, d) = kpm::message::IndicationMessage::decode_any(b)?;
+            format!("({} dialect) {m:?}", d.name())
+        }
+    })
+}
+
+/// A service-model payload: decoded as the RAN function's model (or, not
+/// known yet, as whichever reads it), or why not, with its octets.
+fn payload(out: &mut String, name: &str, b: &[u8], sm: Option<Sm>, part: Part) {
+    let sens = || decode_sens(part, b).map(|v| ("SM-SENS", v));
+    let kpm = || decode_kpm(part, b).map(|v| ("E2SM-KPM", v));
+    let got = match sm {
+        Some(Sm::Sens) => sens(),
+        Some(Sm::Kpm) => kpm(),
+        None => sens().or_else(|e| kpm().map_err(|_| e)),
+    };
+    match got {
+        Ok((model, v)) => line(
             out,
             4,
-            format_args!("{name} ({} octets, SM-SENS): {v:?}", b.len()),
+            format_args!("{name} ({} octets, {model}): {v}", b.len()),
         ),
-        Err(e) => line(
-            out,
-            4,
-            format_args!("{name} ({} octets) not SM-SENS ({e}): {}", b.len(), hex(b)),
-        ),
+        Err(e) => {
+            let model = if sm == Some(Sm::Kpm) {
+                "E2SM-KPM"
+            } else {
+                "SM-SENS"
+            };
+            line(
+                out,
+                4,
+                format_args!("{name} ({} octets) not {model} ({e}): {}", b.len(), hex(b)),
+            )
+        }
     }
 }
 
@@ -130,9 +189,16 @@ fn component(t: ComponentInterfaceType, id: &ComponentId) -> String {
     format!("interface {} id {id:?}", t.asn1_name())
 }
 
-fn render(out: &mut String, pdu: &E2apPdu) {
+fn render(out: &mut String, pdu: &E2apPdu, sms: &mut HashMap<u16, Sm>) {
     match pdu {
         E2apPdu::E2SetupRequest(m) => {
+            for f in &m.ran_functions {
+                if f.oid == smsens::SM_SENS_OID {
+                    sms.insert(f.id, Sm::Sens);
+                } else if f.oid == kpm::KPM_OID {
+                    sms.insert(f.id, Sm::Kpm);
+                }
+            }
             line(out, 2, format_args!("TransactionID {}", m.transaction_id));
             line(out, 2, format_args!("GlobalE2node-ID {:?}", m.node_id));
             for f in &m.ran_functions {
@@ -148,7 +214,8 @@ fn render(out: &mut String, pdu: &E2apPdu) {
                     out,
                     "ranFunctionDefinition",
                     &f.definition,
-                    RanFunctionDefinition::decode,
+                    sms.get(&f.id).copied(),
+                    Part::Definition,
                 );
             }
             for c in &m.components {
@@ -164,13 +231,15 @@ fn render(out: &mut String, pdu: &E2apPdu) {
                     out,
                     "requestPart",
                     &c.request_part,
-                    RanFunctionDefinition::decode,
+                    Some(Sm::Sens),
+                    Part::Definition,
                 );
                 payload(
                     out,
                     "responsePart",
                     &c.response_part,
-                    ActionDefinition::decode,
+                    Some(Sm::Sens),
+                    Part::Action,
                 );
             }
         }
@@ -220,11 +289,13 @@ fn render(out: &mut String, pdu: &E2apPdu) {
                     m.ran_function_id
                 ),
             );
+            let sm = sms.get(&m.ran_function_id).copied();
             payload(
                 out,
                 "ricEventTriggerDefinition",
                 &m.event_trigger,
-                EventTrigger::decode,
+                sm,
+                Part::Trigger,
             );
             for a in &m.actions {
                 line(
@@ -238,7 +309,7 @@ fn render(out: &mut String, pdu: &E2apPdu) {
                     ),
                 );
                 if let Some(d) = &a.definition {
-                    payload(out, "ricActionDefinition", d, ActionDefinition::decode);
+                    payload(out, "ricActionDefinition", d, sm, Part::Action);
                 }
             }
         }
@@ -280,21 +351,29 @@ fn render(out: &mut String, pdu: &E2apPdu) {
         }
         E2apPdu::RicIndication(m) => {
             line(out, 2, format_args!("RICrequestID {} RANfunctionID {} action {} SN {:?} type {} call-process-id {:?}", request_id(&m.request_id), m.ran_function_id, m.action_id, m.sn, m.indication_type.asn1_name(), m.call_process_id.as_deref().map(hex)));
-            match smsens::decode_indication(m) {
-                Ok((h, msg)) => {
-                    line(
-                        out,
-                        4,
-                        format_args!("header ({} octets, SM-SENS): {h:?}", m.header.len()),
-                    );
-                    line(
-                        out,
-                        4,
-                        format_args!("message ({} octets, SM-SENS): {msg:?}", m.message.len()),
-                    );
-                }
-                Err(e) => {
-                    line(
+            let sm = sms.get(&m.ran_function_id).copied();
+            if sm == Some(Sm::Kpm) {
+                payload(out, "header", &m.header, sm, Part::Header);
+                payload(out, "message", &m.message, sm, Part::Message);
+            } else {
+                match smsens::decode_indication(m) {
+                    Ok((h, msg)) => {
+                        line(
+                            out,
+                            4,
+                            format_args!("header ({} octets, SM-SENS): {h:?}", m.header.len()),
+                        );
+                        line(
+                            out,
+                            4,
+                            format_args!("message ({} octets, SM-SENS): {msg:?}", m.message.len()),
+                        );
+                    }
+                    Err(_) if sm.is_none() && decode_kpm(Part::Message, &m.message).is_ok() => {
+                        payload(out, "header", &m.header, Some(Sm::Kpm), Part::Header);
+                        payload(out, "message", &m.message, Some(Sm::Kpm), Part::Message);
+                    }
+                    Err(e) => line(
                         out,
                         4,
                         format_args!(
@@ -302,7 +381,7 @@ fn render(out: &mut String, pdu: &E2apPdu) {
                             hex(&m.header),
                             hex(&m.message)
                         ),
-                    );
+                    ),
                 }
             }
         }

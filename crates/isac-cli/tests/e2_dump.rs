@@ -83,3 +83,115 @@ fn dump_of_a_file_that_is_not_an_e2_pcap_names_the_byte() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("pcap byte 0"), "{err}");
 }
+
+/// A capture of the node serving a FlexRIC-style KPM monitor: E2 Setup
+/// with both RAN functions, a KPM subscription (format 4, FlexRIC's
+/// dialect), its response and one KPM indication (format 3).
+#[test]
+fn dump_decodes_kpm_payloads_by_the_ran_function_the_setup_named() {
+    use isac_e2::codec::*;
+    use isac_e2::kpm::action::{
+        ActionDefinition, ActionFormat, Format1, TestCond, TestValue, UeCondition,
+    };
+    use isac_e2::kpm::{self, Dialect, EventTrigger, MeasInfo};
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("kpm.pcap");
+    let (node, ric): (std::net::SocketAddr, std::net::SocketAddr) = (
+        "127.0.0.1:40000".parse().unwrap(),
+        "127.0.0.1:36421".parse().unwrap(),
+    );
+    let mut setup = isac_e2::smsens::setup_request(
+        1,
+        GlobalE2NodeId::gnb(Plmn::TEST, 1, 22),
+        1,
+        isac_e2::smsens::component_configuration(),
+    );
+    if let E2apPdu::E2SetupRequest(s) = &mut setup {
+        s.ran_functions.push(kpm::serve::ran_function(2));
+    }
+    let def = ActionDefinition {
+        style: 4,
+        format: ActionFormat::F4 {
+            conditions: vec![UeCondition {
+                test: TestCond {
+                    test_type: 10,
+                    expression: Some(0),
+                    value: Some(TestValue::Int(1)),
+                },
+                or: false,
+            }],
+            subscription: Format1 {
+                measurements: vec![MeasInfo::named("DRB.UEThpDl")],
+                granularity_ms: 1000,
+            },
+        },
+    };
+    let rid = RicRequestId {
+        requestor: 7,
+        instance: 1,
+    };
+    let req = RicSubscriptionRequest {
+        request_id: rid,
+        ran_function_id: 2,
+        event_trigger: EventTrigger { period_ms: 1000 }.encode(),
+        actions: vec![RicActionToBeSetup {
+            id: 0,
+            action_type: RicActionType::Report,
+            definition: Some(def.encode(Dialect::FlexRic)),
+            subsequent: None,
+        }],
+    };
+    let (resp, sub) = kpm::serve::answer(&req);
+    let report = isac_types::DetectionReport::empty(
+        "gnb-1",
+        0,
+        0,
+        0.32,
+        isac_types::BistaticGeometry::new(
+            isac_types::Vec3::ZERO,
+            isac_types::Vec3::new(100.0, 0.0, 0.0),
+        ),
+        isac_types::DetectorOperatingData::paper_reference(),
+    );
+    let ind = kpm::serve::indication_pdu(
+        &sub.expect("admitted"),
+        &report,
+        1,
+        1_766_000_000_000_000,
+        Plmn::TEST.0,
+    );
+    {
+        let w = isac_e2::pcap::PcapWriter::create(&path).unwrap();
+        w.record(node, ric, &setup.encode());
+        w.record(ric, node, &E2apPdu::RicSubscriptionRequest(req).encode());
+        w.record(node, ric, &resp.encode());
+        w.record(node, ric, &ind.encode());
+    }
+    let out = isac()
+        .args(["e2", "dump", "--strict"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{text}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(text.contains("ranFunctionDefinition ("), "{text}");
+    assert_eq!(text.matches(", E2SM-KPM): ").count(), 5, "{text}");
+    assert!(
+        text.contains("(flexric dialect) ActionDefinition { style: 4"),
+        "{text}"
+    );
+    assert!(text.contains("(flexric dialect) F3("), "{text}");
+    assert!(text.contains("ISAC.DetPerCpi"), "{text}");
+    assert!(
+        !text.contains("not SM-SENS") && !text.contains("not E2SM-KPM"),
+        "{text}"
+    );
+    assert!(
+        text.contains("4 frames, 4 decoded, 0 undecodable, 0 refused"),
+        "{text}"
+    );
+}

@@ -123,7 +123,10 @@ fn other_flexric_rules_are_refused_with_their_ie() {
         panic!("the standard's ignore passed the strict check");
     };
     let e = e.to_string();
-    assert!(e.contains("RICaction-NotAdmitted-Item[0]") && e.contains("criticality ignore"), "{e}");
+    assert!(
+        e.contains("RICaction-NotAdmitted-Item[0]") && e.contains("criticality ignore"),
+        "{e}"
+    );
     assert!(E2apPdu::decode(&standard).is_ok(), "the ASN.1 allows it");
     // Messages FlexRIC aborts on whatever they carry.
     let e = refusal(&E2apPdu::ErrorIndication(ErrorIndication {
