@@ -39,6 +39,8 @@ def compile_module(path: Path, out: Path):
     spec = importlib.util.spec_from_file_location(out.stem, out)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
+    # Leave pycrate's compiler state as found: the SM-SENS test compiles after.
+    asnproc.GLOBAL.clear()
     return mod.E2SM_KPM_IEs
 
 
