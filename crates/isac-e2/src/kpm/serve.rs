@@ -1,0 +1,283 @@
+//! The node's side of KPM: which KPIs it measures, what subscription it
+//! admits, and the indication it sends for each CPI's report.
+//!
+//! The node sends one KPM indication per CPI (the CPI is its measurement
+//! granularity; the subscription's reporting period is recorded, not used
+//! to batch). A subscription names measurements; the node reports those of
+//! [`KPIS`] it was asked for, in the order asked. Names it does not measure
+//! are left out of the report and logged once per subscription (a stock
+//! xApp asking only for 3GPP DRB counters gets every KPI of the node
+//! instead, with the measurement names in the message, so what it reads is
+//! never unnamed). Report style 4's UE conditions are taken as met by the
+//! sensing UE, the one UE the node serves (it has no slices or QoS state to
+//! test them against); format 3 carries that UE's report.
+
+use super::action::{ActionDefinition, ActionFormat};
+use super::message::{DataItem, Format1, IndicationMessage, Record};
+use super::{Dialect, EventTrigger, GnbUeId, IndicationHeader, MeasInfo, MeasType};
+use isac_types::DetectionReport;
+
+/// One KPI the node measures per CPI.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Kpi {
+    /// The measurement name (not a 3GPP TS 28.552 name: these are the
+    /// sensing node's own).
+    pub name: &'static str,
+    /// What it is, with its unit.
+    pub meaning: &'static str,
+}
+
+/// The node's KPIs, in the order the RAN function description lists them.
+pub const KPIS: [Kpi; 4] = [
+    Kpi {
+        name: "ISAC.DetPerCpi",
+        meaning: "detections reported in the CPI (integer)",
+    },
+    Kpi {
+        name: "ISAC.CfarCrossers",
+        meaning: "CFAR threshold crossings before non-maximum suppression (integer)",
+    },
+    Kpi {
+        name: "ISAC.DetDropped",
+        meaning: "cells or detections lost to a capacity cap in the CPI (integer)",
+    },
+    Kpi {
+        name: "ISAC.PfaNominal",
+        meaning: "the detector's nominal false-alarm probability per cell (real)",
+    },
+];
+
+/// The KPI's value for one report.
+pub fn measure(kpi: usize, r: &DetectionReport) -> Record {
+    let sat = |n: usize| Record::Integer(n.min(u32::MAX as usize) as u32);
+    match kpi {
+        0 => sat(r.detections.len()),
+        1 => sat(r.crossers),
+        2 => sat(r.dropped),
+        _ => Record::Real(r.operating.pfa_nominal),
+    }
+}
+
+/// An admitted KPM subscription's plan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    /// The dialect of the action definition, used for every indication.
+    pub dialect: Dialect,
+    /// The report style asked for (1 or 4).
+    pub style: i64,
+    /// Format 3 (per UE) rather than format 1.
+    pub per_ue: bool,
+    /// Indices into [`KPIS`], in the order reported.
+    pub kpis: Vec<usize>,
+    /// Requested names the node does not measure (left out).
+    pub unknown: Vec<String>,
+    /// The event trigger's reporting period, ms.
+    pub period_ms: u32,
+    /// The action's granularity period, ms.
+    pub granularity_ms: u32,
+}
+
+/// Admit a KPM REPORT action: `Err` says why not (for the log; the
+/// subscription is then refused with "action not supported").
+pub fn admit(event_trigger: &[u8], action_definition: Option<&[u8]>) -> Result<Plan, String> {
+    let trigger = EventTrigger::decode(event_trigger).map_err(|e| format!("event trigger: {e}"))?;
+    let def = action_definition.ok_or("a KPM action needs an action definition")?;
+    let (a, dialect) =
+        ActionDefinition::decode_any(def).map_err(|e| format!("action definition: {e}"))?;
+    let per_ue = match (&a.format, a.style) {
+        (ActionFormat::F1(_), 1) => false,
+        (ActionFormat::F4 { .. }, 4) => true,
+        (_, s) => return Err(format!("report style {s} with a format it does not use")),
+    };
+    let sub = a.subscription();
+    let mut kpis = Vec::new();
+    let mut unknown = Vec::new();
+    for m in &sub.measurements {
+        let found = match &m.meas {
+            MeasType::Name(n) => KPIS.iter().position(|k| k.name == n),
+            MeasType::Id(i) => (*i as usize).checked_sub(1).filter(|&i| i < KPIS.len()),
+        };
+        match found {
+            Some(k) if !kpis.contains(&k) => kpis.push(k),
+            Some(_) => {}
+            None => unknown.push(match &m.meas {
+                MeasType::Name(n) => n.clone(),
+                MeasType::Id(i) => format!("id {i}"),
+            }),
+        }
+    }
+    if kpis.is_empty() {
+        kpis = (0..KPIS.len()).collect();
+    }
+    Ok(Plan {
+        dialect,
+        style: a.style,
+        per_ue,
+        kpis,
+        unknown,
+        period_ms: trigger.period_ms,
+        granularity_ms: sub.granularity_ms,
+    })
+}
+
+/// The sensing UE's id in format 3: AMF UE NGAP id 1 under the node's
+/// PLMN, AMF region 1, set 1, pointer 0.
+pub fn sensing_ue(plmn: [u8; 3]) -> GnbUeId {
+    GnbUeId {
+        amf_ue_ngap_id: 1,
+        plmn,
+        amf_region: 1,
+        amf_set: 1,
+        amf_pointer: 0,
+    }
+}
+
+/// The (header, message) of the KPM indication for one report; the
+/// header's collection start is `collect_start_us` (Unix µs).
+pub fn indication(
+    plan: &Plan,
+    r: &DetectionReport,
+    collect_start_us: u64,
+    plmn: [u8; 3],
+) -> (IndicationHeader, IndicationMessage) {
+    let header = IndicationHeader {
+        collect_start: collect_start_us,
+        sender_name: Some("isac-uav".into()),
+        sender_type: Some("gNB".into()),
+        vendor_name: None,
+    };
+    let f1 = Format1 {
+        data: vec![DataItem {
+            record: plan.kpis.iter().map(|&k| measure(k, r)).collect(),
+            incomplete: false,
+        }],
+        info: Some(
+            plan.kpis
+                .iter()
+                .map(|&k| MeasInfo::named(KPIS[k].name))
+                .collect(),
+        ),
+        granularity_ms: Some(plan.granularity_ms.max(1)),
+    };
+    let message = if plan.per_ue {
+        IndicationMessage::F3(vec![(sensing_ue(plmn), f1)])
+    } else {
+        IndicationMessage::F1(f1)
+    };
+    (header, message)
+}
+
+/// The node's KPM RAN function item for E2 Setup, under `id`.
+pub fn ran_function(id: u16) -> crate::codec::RanFunction {
+    crate::codec::RanFunction {
+        id,
+        definition: super::RanFunctionDescription::node().encode(),
+        revision: super::KPM_REVISION,
+        oid: super::KPM_OID.into(),
+    }
+}
+
+/// An admitted KPM subscription.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Subscription {
+    /// RICrequestID.
+    pub request_id: crate::codec::RicRequestId,
+    /// RANfunctionID (the node's KPM id).
+    pub ran_function_id: u16,
+    /// The admitted action.
+    pub action_id: u8,
+    /// What to report and how.
+    pub plan: Plan,
+}
+
+/// Answer a KPM RIC Subscription Request: the first REPORT action whose
+/// definition [`admit`] takes is admitted, every other one not admitted
+/// ("action not supported"); none admitted is a Subscription Failure.
+pub fn answer(
+    req: &crate::codec::RicSubscriptionRequest,
+) -> (crate::codec::E2apPdu, Option<Subscription>) {
+    use crate::codec::{
+        Cause, CauseRicRequest, E2apPdu, RicActionType, RicSubscriptionFailure,
+        RicSubscriptionResponse,
+    };
+    let mut chosen: Option<Subscription> = None;
+    let mut not_admitted = Vec::new();
+    for a in &req.actions {
+        let plan = if a.action_type != RicActionType::Report {
+            Err("not a REPORT action".to_string())
+        } else if chosen.is_some() {
+            Err("one KPM action per subscription".to_string())
+        } else {
+            admit(&req.event_trigger, a.definition.as_deref())
+        };
+        match plan {
+            Ok(plan) => {
+                if !plan.unknown.is_empty() {
+                    tracing::warn!(
+                        unknown = ?plan.unknown,
+                        reported = ?plan.kpis.iter().map(|&k| KPIS[k].name).collect::<Vec<_>>(),
+                        "e2 node: KPM subscription names measurements the node does not make; they are left out"
+                    );
+                }
+                tracing::info!(
+                    action = a.id,
+                    dialect = plan.dialect.name(),
+                    style = plan.style,
+                    period_ms = plan.period_ms,
+                    "e2 node: KPM action admitted"
+                );
+                chosen = Some(Subscription {
+                    request_id: req.request_id,
+                    ran_function_id: req.ran_function_id,
+                    action_id: a.id,
+                    plan,
+                });
+            }
+            Err(why) => {
+                tracing::warn!(action = a.id, %why, "e2 node: KPM action not admitted");
+                not_admitted.push((a.id, Cause::RicRequest(CauseRicRequest::ActionNotSupported)));
+            }
+        }
+    }
+    match chosen {
+        Some(s) => (
+            E2apPdu::RicSubscriptionResponse(RicSubscriptionResponse {
+                request_id: req.request_id,
+                ran_function_id: req.ran_function_id,
+                admitted: vec![s.action_id],
+                not_admitted: (!not_admitted.is_empty()).then_some(not_admitted),
+            }),
+            Some(s),
+        ),
+        None => (
+            E2apPdu::RicSubscriptionFailure(RicSubscriptionFailure {
+                request_id: req.request_id,
+                ran_function_id: req.ran_function_id,
+                cause: Cause::RicRequest(CauseRicRequest::ActionNotSupported),
+            }),
+            None,
+        ),
+    }
+}
+
+/// The RIC Indication carrying one report's KPM measurements.
+pub fn indication_pdu(
+    s: &Subscription,
+    r: &DetectionReport,
+    sn: u16,
+    collect_start_us: u64,
+    plmn: [u8; 3],
+) -> crate::codec::E2apPdu {
+    use crate::codec::{E2apPdu, RicIndication, RicIndicationType};
+    let (h, m) = indication(&s.plan, r, collect_start_us, plmn);
+    E2apPdu::RicIndication(RicIndication {
+        request_id: s.request_id,
+        ran_function_id: s.ran_function_id,
+        action_id: s.action_id,
+        sn: Some(sn),
+        indication_type: RicIndicationType::Report,
+        header: h.encode(),
+        message: m.encode(s.plan.dialect),
+        call_process_id: None,
+    })
+}
