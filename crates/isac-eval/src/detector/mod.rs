@@ -3,6 +3,7 @@
 //! outside the notch, not suppressed by its NMS rule) and, per target, how
 //! often it did and how well ([`DetectionSummary`]).
 
+pub mod crlb;
 pub mod resolvable;
 mod summary;
 
