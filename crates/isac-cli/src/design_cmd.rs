@@ -3,6 +3,7 @@
 use anyhow::{bail, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use isac_scenario::design::design as screens;
+use isac_scenario::design_crlb::CrlbScreen;
 use isac_scenario::design_mc::{monte_carlo as mc, Envelope};
 use isac_scenario::design_waveform::WaveformScreen;
 use isac_scenario::Scenario;
@@ -104,6 +105,7 @@ pub fn design(s: &Scenario, az_limit_deg: f64, json: bool) -> Result<()> {
             }
         }
     }
+    print_crlb(&r.crlb);
     if !r.pairs.is_empty() {
         println!();
         println!(
@@ -131,6 +133,37 @@ pub fn design(s: &Scenario, az_limit_deg: f64, json: bool) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// Each target's Cramer-Rao bound at its expected S/N, and what the PHY's
+/// estimators reach there.
+fn print_crlb(c: &CrlbScreen) {
+    println!();
+    if let Some(why) = &c.unavailable {
+        println!("Cramer-Rao bounds: n/a ({why})");
+        return;
+    }
+    let f = c.phy_factors;
+    println!(
+        "Cramer-Rao bound (one sigma) at each target's expected cell S/N and median cone angles; \
+         PHY: its estimators' sigma there (variance {:.2} / {:.2} / {:.2} / {:.2} x the bound)",
+        f[0], f[1], f[2], f[3]
+    );
+    println!(
+        "{:<8} {:>6} {:>7} {:>6} {:>17} {:>19} {:>15} {:>15}",
+        "target", "S/N dB", "az deg", "el deg", "range m (PHY)", "rate m/s (PHY)", "az deg (PHY)", "el deg (PHY)"
+    );
+    for t in &c.targets {
+        let (b, p) = (&t.crlb, &t.phy);
+        println!(
+            "{:<8} {:>6.1} {:>7.1} {:>6.1} {:>7.3} ({:>7.3}) {:>8.4} ({:>8.4}) {:>6.2} ({:>6.2}) {:>6.2} ({:>6.2})",
+            t.name, t.snr_db, t.azimuth_deg, t.elevation_deg, b.range_m, p.range_m, b.range_rate_mps,
+            p.range_rate_mps, b.azimuth_deg, p.azimuth_deg, b.elevation_deg, p.elevation_deg
+        );
+    }
+    for n in &c.without_snr {
+        println!("{n:<8} n/a (never live outside the notch: no expected S/N)");
+    }
 }
 
 /// The SRS period's intervals and every NR periodicity at this CPI's

@@ -67,6 +67,8 @@ pub struct DesignReport {
     /// The SRS period's intervals, every NR periodicity, and per-target
     /// fold, walk and notch screens.
     pub waveform: crate::design_waveform::WaveformScreen,
+    /// Each target's Cramer-Rao bounds at its expected S/N.
+    pub crlb: crate::design_crlb::CrlbScreen,
 }
 
 /// Per-target screens over its live CPIs.
@@ -447,6 +449,7 @@ pub fn design(s: &Scenario, azimuth_limit_deg: f64) -> DesignReport {
         resolvable_fraction: frac(all_res, multi),
         elevation_only_fraction: frac(el_only, multi),
         waveform: crate::design_waveform::screen(s, &all),
+        crlb: crate::design_crlb::screen(s, &all),
         targets,
         pairs,
     }

@@ -3,8 +3,10 @@
 //! NMS facts, the tracker's scoring settings, the live truth per report).
 
 use crate::Scenario;
-use isac_eval::detector::{DetectionSummary, DetectorFacts, NmsRule, SummaryTarget};
-use isac_phy::NmsMode;
+use isac_eval::detector::{
+    DetectionSummary, DetectorFacts, NmsRule, SummaryTarget, ARRAY_FLOOR_DB,
+};
+use isac_phy::{NmsMode, ResolveMode};
 use isac_types::DetectionReport;
 
 /// An empty detection summary for the scenario's targets and detector.
@@ -27,6 +29,10 @@ pub fn for_scenario(s: &Scenario) -> DetectionSummary {
                 margin_db: d.nms_lobe_margin_db,
             },
             NmsMode::LocalMax | NmsMode::Greedy => NmsRule::Window,
+        },
+        array_floor_db: match d.resolve {
+            ResolveMode::LocalMax => None,
+            ResolveMode::Angle | ResolveMode::Clean => Some(ARRAY_FLOOR_DB),
         },
     };
     DetectionSummary::new(

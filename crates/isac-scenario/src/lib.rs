@@ -22,6 +22,7 @@ pub mod budget;
 pub mod catalog;
 pub mod channel;
 pub mod design;
+pub mod design_crlb;
 pub mod design_mc;
 pub mod design_waveform;
 pub mod detsummary;

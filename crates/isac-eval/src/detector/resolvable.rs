@@ -29,6 +29,10 @@ pub struct Echo {
     pub range_rate_mps: f64,
     /// Relative echo power, any linear unit (only compared).
     pub strength: f64,
+    /// Cone azimuth at the receive array, deg (read by the array rule only).
+    pub azimuth_deg: f64,
+    /// Cone elevation at the receive array, deg (read by the array rule only).
+    pub elevation_deg: f64,
 }
 
 /// The map's extent and suppression window, in physical units.
@@ -53,12 +57,12 @@ pub struct MapLimits {
 
 impl MapLimits {
     /// True when the echo lies inside the processed excess-range gate.
-    fn on_map(&self, e: &Echo) -> bool {
+    pub(crate) fn on_map(&self, e: &Echo) -> bool {
         e.excess_range_m >= self.range_gate_m[0] && e.excess_range_m <= self.range_gate_m[1]
     }
 
     /// True when the echo's (folded) range rate is inside the zero-Doppler notch.
-    fn in_notch(&self, e: &Echo) -> bool {
+    pub(crate) fn in_notch(&self, e: &Echo) -> bool {
         self.fold(e.range_rate_mps).abs() < self.notch_halfwidth_mps
     }
 
@@ -79,6 +83,20 @@ pub fn bistatic_strength(rcs_dbsm: f64, r_tx_m: f64, r_rx_m: f64) -> f64 {
     isac_types::consts::db_to_lin(rcs_dbsm) / (r_tx_m * r_tx_m * r_rx_m * r_rx_m).max(1e-12)
 }
 
+/// True when echo `o` (index `j`) suppresses echo `e` (index `i`) under the
+/// window rule: `o` is in the gate and its power at the cell of `e`'s NMS
+/// window nearest to it outranks `e`'s peak (of equal power, the earlier
+/// index wins).
+pub(crate) fn suppresses(lim: &MapLimits, (j, o): (usize, &Echo), (i, e): (usize, &Echo)) -> bool {
+    let out_r = ((o.excess_range_m - e.excess_range_m).abs() - lim.window_range_m).max(0.0);
+    let out_v = (lim.fold(o.range_rate_mps - e.range_rate_mps).abs() - lim.window_range_rate_mps)
+        .max(0.0);
+    let reach = o.strength
+        * hann_power_response(out_r / lim.range_resolution_m)
+        * hann_power_response(out_v / lim.range_rate_resolution_mps);
+    j != i && lim.on_map(o) && (reach > e.strength || (reach == e.strength && j < i))
+}
+
 /// For each echo, whether the detector can report it: inside the gate,
 /// outside the notch, and no echo inside the gate (notch or not) puts more
 /// power than its peak into its NMS window (of equal power, the earlier one
@@ -90,20 +108,10 @@ pub fn resolvable(echoes: &[Echo], lim: &MapLimits) -> Vec<bool> {
         .map(|(i, e)| {
             lim.on_map(e)
                 && !lim.in_notch(e)
-                && !echoes.iter().enumerate().any(|(j, o)| {
-                    // `o`'s power at the cell of `e`'s window nearest to it.
-                    let out_r =
-                        ((o.excess_range_m - e.excess_range_m).abs() - lim.window_range_m).max(0.0);
-                    let out_v = (lim.fold(o.range_rate_mps - e.range_rate_mps).abs()
-                        - lim.window_range_rate_mps)
-                        .max(0.0);
-                    let reach = o.strength
-                        * hann_power_response(out_r / lim.range_resolution_m)
-                        * hann_power_response(out_v / lim.range_rate_resolution_mps);
-                    j != i
-                        && lim.on_map(o)
-                        && (reach > e.strength || (reach == e.strength && j < i))
-                })
+                && !echoes
+                    .iter()
+                    .enumerate()
+                    .any(|(j, o)| suppresses(lim, (j, o), (i, e)))
         })
         .collect()
 }
@@ -232,6 +240,8 @@ mod tests {
             excess_range_m: r,
             range_rate_mps: v,
             strength: s,
+            azimuth_deg: 0.0,
+            elevation_deg: 0.0,
         }
     }
 

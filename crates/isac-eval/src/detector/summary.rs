@@ -9,6 +9,7 @@
 //! the scoring settings, and per CPI the report with the live targets'
 //! truth at its time.
 
+use super::separable::{resolvable_with_array, ArrayResolution};
 use super::resolvable::{
     bistatic_strength, resolvable, resolvable_lobe, Echo, LobeLimits, MapLimits,
 };
@@ -111,6 +112,11 @@ pub struct DetectorFacts {
     pub doppler_fft_size: usize,
     /// The NMS rule.
     pub rule: NmsRule,
+    /// The array model's floor, dB, when the array-resolving detector is on
+    /// (`detector.resolve = angle | clean`): an echo the NMS rule merges is
+    /// still reportable when the array separates it
+    /// ([`super::separable`]); `None` for the range-Doppler rule alone.
+    pub array_floor_db: Option<f64>,
 }
 
 /// Accumulates the summary CPI by CPI.
@@ -198,6 +204,8 @@ impl DetectionSummary {
                     (p - g.ue_m).norm(),
                     (p - g.gnb_m).norm(),
                 ),
+                azimuth_deg: g.azimuth_rad(p).to_degrees(),
+                elevation_deg: g.elevation_rad(p).to_degrees(),
             })
             .collect();
         let lim = map_limits(&self.detector, report);
@@ -212,6 +220,15 @@ impl DetectionSummary {
                 },
             ),
             NmsRule::Window => resolvable(&echoes, &lim),
+        };
+        let seen = match self.detector.array_floor_db {
+            Some(floor_db) => resolvable_with_array(
+                &echoes,
+                &lim,
+                &seen,
+                &ArrayResolution::of(&report.operating.array, floor_db),
+            ),
+            None => seen,
         };
         for (((t, (p, v)), slot), seen) in live.iter().zip(states).zip(assignment).zip(seen) {
             let a = &mut self.acc[*t];
@@ -298,6 +315,7 @@ mod tests {
                 nms_doppler_bins: 5,
                 doppler_fft_size: 128,
                 rule,
+                array_floor_db: None,
             },
             ScoringSettings::new(MeasurementSigmas::PAPER, 0.0, 20.0),
         )
