@@ -42,9 +42,10 @@ pub fn design(s: &Scenario, az_limit_deg: f64, json: bool) -> Result<()> {
         r.range_resolution_m, r.range_bin_m, r.doppler_resolution_mps, r.doppler_bin_mps, r.notch_halfwidth_mps, r.nms_radius_m
     );
     println!(
-        "all pairs resolvable: {}   elevation the only discriminant: {}",
+        "all pairs resolvable: {}   elevation the only discriminant: {}   all pairs resolvable or array-separable: {}",
         pct(r.resolvable_fraction),
-        pct(r.elevation_only_fraction)
+        pct(r.elevation_only_fraction),
+        pct(r.resolvable_with_array_fraction)
     );
     print_waveform(&r.waveform);
     if r.targets.is_empty() {
@@ -109,8 +110,9 @@ pub fn design(s: &Scenario, az_limit_deg: f64, json: bool) -> Result<()> {
     if !r.pairs.is_empty() {
         println!();
         println!(
-            "{:<15} {:>9} {:>9} {:>10} {:>10} {:>11} {:>10}",
-            "pair", "daz med", "del med", "neither", "NMS-merged", "resolvable", "el-decides"
+            "{:<15} {:>9} {:>9} {:>10} {:>10} {:>11} {:>10} {:>9} {:>10} {:>11}",
+            "pair", "daz med", "del med", "neither", "NMS-merged", "resolvable", "el-decides",
+            "beams med", "array-sep", "res|array"
         );
         for p in &r.pairs {
             if p.joint_cpis == 0 {
@@ -121,16 +123,25 @@ pub fn design(s: &Scenario, az_limit_deg: f64, json: bool) -> Result<()> {
                 continue;
             }
             println!(
-                "{:<15} {:>9.1} {:>9.1} {:>10} {:>10} {:>11} {:>10}",
+                "{:<15} {:>9.1} {:>9.1} {:>10} {:>10} {:>11} {:>10} {:>9.2} {:>10} {:>11}",
                 format!("{}/{}", p.a, p.b),
                 p.azimuth_sep_median_deg,
                 p.elevation_sep_median_deg,
                 pct(p.neither_separated_fraction),
                 pct(p.nms_merged_fraction),
                 pct(p.resolvable_fraction),
-                pct(p.elevation_decisive_fraction)
+                pct(p.elevation_decisive_fraction),
+                p.array_separation_median_beamwidths,
+                pct(p.array_separable_fraction),
+                pct(p.resolvable_with_array_fraction)
             );
         }
+        println!(
+            "beams med: median separation at the array in Rayleigh widths ((du C s)^2 + (dw R s)^2, \
+             direction cosines); array-sep: at least one width apart, which the array-resolving \
+             detector (detector.resolve = angle | clean) separates beside the range-Doppler answer; \
+             res|array: either."
+        );
     }
     Ok(())
 }

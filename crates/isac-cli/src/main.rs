@@ -505,6 +505,7 @@ fn run(cmd: Command, rt: &isac_runtime::rt::Handle) -> Result<()> {
                         name, c.bias[k], c.rms[k], c.in_gate_rms[k], c.sigma[k], c.paper_sigma[k]
                     ));
                 }
+                t.push_str(&c.efficiency_table());
                 t.push_str("recommended (outlier-inclusive rms), scenario-ready:\n");
                 t.push_str(&c.toml_block);
                 t.push_str(&format!(

@@ -9,9 +9,17 @@
 //! (outliers included, no robust trimming) and the recommended sigma is its
 //! RMS, floored at the quantisation of the interpolated bins (`bin / sqrt 12`).
 //! The result is written as the `--set` lines that put it in force.
+//!
+//! Each estimator's **efficiency** is its measured variance (of the kept
+//! residuals, about their mean) over the mean Cramer-Rao bound of the same
+//! detections, each at its own reported S/N and true cone angles
+//! (`isac_eval::detector::crlb`): 1 is an efficient estimator, the PHY's
+//! high-S/N prediction is `phy_factors`, and outliers, model error (the
+//! extended target's under-read, multipath) and low-S/N detections push it up.
 
 use anyhow::{Context, Result};
 use isac_record::{read_reports, read_truth_csv};
+use isac_eval::detector::crlb::{crlb, phy_factors};
 use isac_scenario::Scenario;
 use isac_types::Vec3;
 use serde::Serialize;
@@ -49,6 +57,49 @@ pub struct Calibration {
     pub in_gate_rms: [f64; 4],
     /// The recommendation as a scenario-ready `[tracker]` block.
     pub toml_block: String,
+    /// Mean Cramer-Rao bound of the kept residuals' detections (variance),
+    /// same order and units squared as `rms`.
+    pub crlb_variance: [f64; 4],
+    /// Measured variance over `crlb_variance` (1 = efficient); absent when
+    /// no residual was kept.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub efficiency: Option<[f64; 4]>,
+    /// The PHY's estimators' high-S/N variance over the bound (the efficiency
+    /// they would show on point echoes in white noise).
+    pub phy_factors: [f64; 4],
+}
+
+impl Calibration {
+    /// The efficiency table: per estimator the measured spread about the
+    /// bias, the mean bound's sigma, their variance ratio, and the PHY's
+    /// high-S/N prediction.
+    pub fn efficiency_table(&self) -> String {
+        let names = ["excess range m", "range rate m/s", "azimuth deg", "elevation deg"];
+        let mut t = format!(
+            "{:<16} {:>10} {:>10} {:>11} {:>11}\n",
+            "estimator", "sd", "CRLB sd", "efficiency", "PHY factor"
+        );
+        for (k, name) in names.iter().enumerate() {
+            let sd = (self.rms[k] * self.rms[k] - self.bias[k] * self.bias[k]).max(0.0).sqrt();
+            let eff = self
+                .efficiency
+                .map_or("n/a".to_string(), |e| format!("{:.2}", e[k]));
+            t.push_str(&format!(
+                "{:<16} {:>10.4} {:>10.4} {:>11} {:>11.2}\n",
+                name,
+                sd,
+                self.crlb_variance[k].sqrt(),
+                eff,
+                self.phy_factors[k]
+            ));
+        }
+        t.push_str(
+            "efficiency: measured variance over the mean Cramer-Rao bound at each detection's own \
+             S/N (1 = efficient); PHY factor: what the PHY's estimators reach on a point echo in \
+             white noise\n",
+        );
+        t
+    }
 }
 
 /// Measure the residual spread of the recorded runs in `dirs` (each a run
@@ -63,6 +114,8 @@ pub fn calibrate(s: &Scenario, dirs: &[&Path], window_cells: f64) -> Result<Cali
     let paper_gate = 20.0;
     let mut gated: Vec<[f64; 4]> = Vec::new();
     let mut unmatched = 0usize;
+    let setup = isac_scenario::design_crlb::crlb_setup(s);
+    let mut bound_sum = [0.0f64; 4];
     for dir in dirs {
         isac_record::check_complete(dir)?;
         let tpath = dir.join(isac_record::RunFile::Truth.name());
@@ -80,6 +133,10 @@ pub fn calibrate(s: &Scenario, dirs: &[&Path], window_cells: f64) -> Result<Cali
                 let best = live
                     .iter()
                     .map(|(p, v)| {
+                        let angles = (
+                            g.azimuth_rad(*p).to_degrees(),
+                            g.elevation_rad(*p).to_degrees(),
+                        );
                         let e = [
                             d.excess_range_m - g.excess_range_m(*p),
                             d.range_rate_mps - g.range_rate_mps(*p, *v),
@@ -87,21 +144,25 @@ pub fn calibrate(s: &Scenario, dirs: &[&Path], window_cells: f64) -> Result<Cali
                             d.elevation_deg - g.elevation_rad(*p).to_degrees(),
                         ];
                         let n = (e[0] / cell_r).powi(2) + (e[1] / cell_v).powi(2);
-                        (n, e)
+                        (n, e, angles)
                     })
                     .min_by(|a, b| a.0.total_cmp(&b.0));
-                if let Some((_, e)) = best {
+                if let Some((_, e, _)) = best {
                     let d2: f64 = (0..4).map(|k| (e[k] / paper_sigma[k]).powi(2)).sum();
                     if d2 <= paper_gate {
                         gated.push(e);
                     }
                 }
                 match best {
-                    Some((_, e))
+                    Some((_, e, (az, el)))
                         if e[0].abs() <= window_cells * cell_r
                             && e[1].abs() <= window_cells * cell_v =>
                     {
-                        res.push(e)
+                        res.push(e);
+                        let b = crlb(&setup, d.snr_db, az, el).to_array();
+                        for k in 0..4 {
+                            bound_sum[k] += b[k] * b[k];
+                        }
                     }
                     _ => unmatched += 1,
                 }
@@ -118,6 +179,9 @@ pub fn calibrate(s: &Scenario, dirs: &[&Path], window_cells: f64) -> Result<Cali
         }
     }
     rms.iter_mut().for_each(|v| *v = v.sqrt());
+    let crlb_variance = bound_sum.map(|b| b / n);
+    let efficiency = (!res.is_empty())
+        .then(|| std::array::from_fn(|k| (rms[k] * rms[k] - bias[k] * bias[k]) / crlb_variance[k]));
     let ng = gated.len().max(1) as f64;
     let mut in_gate_rms = [0.0; 4];
     for e in &gated {
@@ -182,6 +246,9 @@ pub fn calibrate(s: &Scenario, dirs: &[&Path], window_cells: f64) -> Result<Cali
                 .collect::<Vec<_>>()
                 .join("\n")
         ),
+        crlb_variance,
+        efficiency,
+        phy_factors: phy_factors(&setup),
     })
 }
 
@@ -190,6 +257,10 @@ mod tests {
     use super::*;
     use isac_record::{write_report_line, write_truth_csv};
     use isac_types::{Detection, DetectionReport, TruthSample};
+
+    fn setup(s: &Scenario) -> isac_eval::detector::crlb::CrlbSetup {
+        isac_scenario::design_crlb::crlb_setup(s)
+    }
 
     /// Residuals of +-e around the truth give bias 0 and RMS e exactly; a
     /// detection far from every target is counted as unmatched.
@@ -254,5 +325,16 @@ mod tests {
         // Range rate is floored at the Doppler bin / sqrt(12) = 0.0204 -> 0.021.
         assert_eq!(c.sigma, [1.5, 0.021, 0.5, 2.0]);
         assert_eq!(c.overrides[0], "tracker.sigma_range_m=1.5");
+        // Every kept detection reports 20 dB: the range and rate bounds are
+        // the closed form's at 20 dB, and the efficiency is the variance
+        // (bias 0) over them.
+        let b = crlb(&setup(&s), 20.0, 0.0, 0.0);
+        assert!((c.crlb_variance[0] / (b.range_m * b.range_m) - 1.0).abs() < 1e-9);
+        assert!((c.crlb_variance[1] / (b.range_rate_mps * b.range_rate_mps) - 1.0).abs() < 1e-9);
+        let eff = c.efficiency.unwrap();
+        for (k, w) in want.iter().enumerate() {
+            assert!((eff[k] - w * w / c.crlb_variance[k]).abs() < 1e-6 * eff[k]);
+        }
+        assert!(c.efficiency_table().contains("efficiency"));
     }
 }

@@ -16,6 +16,12 @@
 //! * A pair is **elevation-decisive** when it is resolvable, `d2 < gate` (the
 //!   tracker's gate cannot tell the two apart on range, rate and azimuth) and
 //!   `d2_el >= gate` (adding elevation does).
+//! * A pair is **array-separable** when the receive array puts it at least
+//!   one Rayleigh width apart, `(du C s)^2 + (dw R s)^2 >= 1` in direction
+//!   cosines (`isac_eval::detector::separable`; 2 x 4 half-wavelength UPA:
+//!   `du >= 0.5`, 30 deg in azimuth at boresight), the question the
+//!   array-resolving detector (`detector.resolve = angle | clean`) adds; the
+//!   detection summary also asks the weaker echo to stand within 25 dB.
 //! * **resolvable_fraction**: CPIs with at least two live targets in which every
 //!   live pair is resolvable, over CPIs with at least two live targets.
 //! * **elevation_only_fraction**: CPIs with at least two live targets in which
@@ -30,6 +36,7 @@
 //!   `r > y_max / tan(az_limit)` and the height that satisfies both (eq. elaz).
 
 use crate::validate::Scenario;
+use isac_eval::detector::{ArrayResolution, ARRAY_FLOOR_DB};
 use isac_types::{BistaticGeometry, Vec3};
 use serde::Serialize;
 
@@ -60,6 +67,9 @@ pub struct DesignReport {
     pub resolvable_fraction: f64,
     /// Fraction of multi-target CPIs in which elevation is the deciding discriminant (0..1).
     pub elevation_only_fraction: f64,
+    /// Fraction of multi-target CPIs with every live pair resolvable in
+    /// range or Doppler or array-separable (0..1).
+    pub resolvable_with_array_fraction: f64,
     /// Per-target screens.
     pub targets: Vec<TargetDesign>,
     /// Per-pair screens.
@@ -166,6 +176,15 @@ pub struct PairDesign {
     /// Elevation-decisive (0..1).
     #[serde(skip_serializing_if = "not_finite")]
     pub elevation_decisive_fraction: f64,
+    /// Median separation at the array, Rayleigh widths.
+    #[serde(skip_serializing_if = "not_finite")]
+    pub array_separation_median_beamwidths: f64,
+    /// Separated by the array (0..1).
+    #[serde(skip_serializing_if = "not_finite")]
+    pub array_separable_fraction: f64,
+    /// Resolvable in range or Doppler, or separated by the array (0..1).
+    #[serde(skip_serializing_if = "not_finite")]
+    pub resolvable_with_array_fraction: f64,
 }
 
 /// Kinematic observables of one target at one CPI.
@@ -218,6 +237,8 @@ pub struct Cells {
     pub sigma: [f64; 4],
     /// Tracker gate (squared Mahalanobis).
     pub gate: f64,
+    /// The receive array's resolution.
+    pub array: ArrayResolution,
 }
 
 impl Cells {
@@ -239,7 +260,26 @@ impl Cells {
                 t.sigma_elevation_deg,
             ],
             gate: t.gate,
+            array: ArrayResolution {
+                rows: s.gnb.rows as u32,
+                columns: s.gnb.columns as u32,
+                spacing_wavelengths: s.gnb.spacing_wavelengths,
+                floor_db: ARRAY_FLOOR_DB,
+            },
         }
+    }
+
+    /// Separation at the array, Rayleigh widths.
+    pub fn array_separation(&self, a: &Look, b: &Look) -> f64 {
+        self.array.separation_beamwidths(
+            (a.azimuth_deg, a.elevation_deg),
+            (b.azimuth_deg, b.elevation_deg),
+        )
+    }
+
+    /// At least one Rayleigh width apart at the array.
+    pub fn array_separable(&self, a: &Look, b: &Look) -> bool {
+        self.array_separation(a, b) >= 1.0
     }
 
     /// True when the aliased `|range rate|` (what the Doppler FFT sees) is
@@ -411,11 +451,22 @@ pub fn design(s: &Scenario, azimuth_limit_deg: f64) -> DesignReport {
                 nms_merged_fraction: frac(count(&|a, b| cells.nms_merged(a, b)), m),
                 resolvable_fraction: frac(count(&|a, b| cells.resolvable(a, b)), m),
                 elevation_decisive_fraction: frac(count(&|a, b| cells.elevation_decisive(a, b)), m),
+                array_separation_median_beamwidths: median(
+                    &both
+                        .iter()
+                        .map(|(a, b)| cells.array_separation(a, b))
+                        .collect::<Vec<_>>(),
+                ),
+                array_separable_fraction: frac(count(&|a, b| cells.array_separable(a, b)), m),
+                resolvable_with_array_fraction: frac(
+                    count(&|a, b| cells.resolvable(a, b) || cells.array_separable(a, b)),
+                    m,
+                ),
             });
         }
     }
 
-    let (mut multi, mut all_res, mut el_only) = (0u64, 0u64, 0u64);
+    let (mut multi, mut all_res, mut el_only, mut all_arr) = (0u64, 0u64, 0u64, 0u64);
     for k in 0..s.cpi_count as usize {
         let live: Vec<&Look> = all.iter().filter_map(|ls| ls[k].as_ref()).collect();
         if live.len() < 2 {
@@ -423,14 +474,18 @@ pub fn design(s: &Scenario, azimuth_limit_deg: f64) -> DesignReport {
         }
         multi += 1;
         let mut every = true;
+        let mut every_arr = true;
         let mut any_el = false;
         for a in 0..live.len() {
             for b in a + 1..live.len() {
                 every &= cells.resolvable(live[a], live[b]);
+                every_arr &= cells.resolvable(live[a], live[b])
+                    || cells.array_separable(live[a], live[b]);
                 any_el |= cells.elevation_decisive(live[a], live[b]);
             }
         }
         all_res += every as u64;
+        all_arr += every_arr as u64;
         el_only += any_el as u64;
     }
 
@@ -448,6 +503,7 @@ pub fn design(s: &Scenario, azimuth_limit_deg: f64) -> DesignReport {
         multi_target_cpis: multi,
         resolvable_fraction: frac(all_res, multi),
         elevation_only_fraction: frac(el_only, multi),
+        resolvable_with_array_fraction: frac(all_arr, multi),
         waveform: crate::design_waveform::screen(s, &all),
         crlb: crate::design_crlb::screen(s, &all),
         targets,

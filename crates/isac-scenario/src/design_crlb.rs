@@ -117,3 +117,46 @@ pub fn screen(s: &Scenario, looks: &[Vec<Option<Look>>]) -> CrlbScreen {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The paper waveform (624 tones at 60 kHz, 64 occasions at 10 ms,
+    /// 3.31968 GHz, Hann x Hann, 2 x 4 UPA) at 20 dB cell S/N and boresight,
+    /// by hand: `L_r = 2 x 625 / (3 x 624)`, `L_d = 2 x 65 / 192`,
+    /// `rho = 8 x 100 / (L_r L_d)`; `sigma_R = c / (2 pi 60 kHz)
+    /// sqrt(6 / (rho (624^2 - 1)))` = 0.074209 m, `sigma_v = lambda /
+    /// (2 pi 10 ms) sqrt(6 / (rho 4095))` = 0.0013079 m/s, azimuth
+    /// `sqrt(6 / (rho 15)) / pi` = 0.27421 deg, elevation
+    /// `sqrt(6 / (rho 3)) / pi` = 0.61315 deg.
+    #[test]
+    fn paper_waveform_bounds_by_hand() {
+        let path = format!(
+            "{}/../../scenarios/paper-3uav.toml",
+            env!("CARGO_MANIFEST_DIR")
+        );
+        let s = Scenario::load(&path, &crate::Overrides::default()).unwrap();
+        let setup = crlb_setup(&s);
+        assert_eq!((setup.tones, setup.occasions), (624, 64));
+        let b = crlb(&setup, 20.0, 0.0, 0.0);
+        assert!((b.range_m - 0.074209).abs() < 1e-6, "{}", b.range_m);
+        assert!((b.range_rate_mps - 0.0013079).abs() < 1e-7, "{}", b.range_rate_mps);
+        assert!((b.azimuth_deg - 0.27421).abs() < 1e-5, "{}", b.azimuth_deg);
+        assert!((b.elevation_deg - 0.61315).abs() < 1e-5, "{}", b.elevation_deg);
+        // The interferometer on the windowed cell: 20/18 / (L_r L_d).
+        let (lr, ld) = (2.0 * 625.0 / (3.0 * 624.0), 2.0 * 65.0 / 192.0);
+        let f = phy_factors(&setup);
+        assert!((f[2] - 20.0 / 18.0 / (lr * ld)).abs() < 1e-9);
+        assert!((f[3] - 1.0 / (lr * ld)).abs() < 1e-9);
+        // Every target of the scene gets a bound at its expected S/N.
+        let screen = screen(&s, &crate::design::looks(&s));
+        assert!(screen.unavailable.is_none());
+        assert_eq!(screen.targets.len() + screen.without_snr.len(), s.targets.len());
+        for t in &screen.targets {
+            let want = crlb(&setup, t.snr_db, t.azimuth_deg, t.elevation_deg);
+            assert_eq!(t.crlb, want);
+            assert!((t.phy.range_m / want.range_m - f[0].sqrt()).abs() < 1e-12);
+        }
+    }
+}
