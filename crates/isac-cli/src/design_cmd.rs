@@ -111,8 +111,16 @@ pub fn design(s: &Scenario, az_limit_deg: f64, json: bool) -> Result<()> {
         println!();
         println!(
             "{:<15} {:>9} {:>9} {:>10} {:>10} {:>11} {:>10} {:>9} {:>10} {:>11}",
-            "pair", "daz med", "del med", "neither", "NMS-merged", "resolvable", "el-decides",
-            "beams med", "array-sep", "res|array"
+            "pair",
+            "daz med",
+            "del med",
+            "neither",
+            "NMS-merged",
+            "resolvable",
+            "el-decides",
+            "beams med",
+            "array-sep",
+            "res|array"
         );
         for p in &r.pairs {
             if p.joint_cpis == 0 {
@@ -162,7 +170,14 @@ fn print_crlb(c: &CrlbScreen) {
     );
     println!(
         "{:<8} {:>6} {:>7} {:>6} {:>17} {:>19} {:>15} {:>15}",
-        "target", "S/N dB", "az deg", "el deg", "range m (PHY)", "rate m/s (PHY)", "az deg (PHY)", "el deg (PHY)"
+        "target",
+        "S/N dB",
+        "az deg",
+        "el deg",
+        "range m (PHY)",
+        "rate m/s (PHY)",
+        "az deg (PHY)",
+        "el deg (PHY)"
     );
     for t in &c.targets {
         let (b, p) = (&t.crlb, &t.phy);

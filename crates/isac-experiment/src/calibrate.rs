@@ -18,8 +18,8 @@
 //! extended target's under-read, multipath) and low-S/N detections push it up.
 
 use anyhow::{Context, Result};
-use isac_record::{read_reports, read_truth_csv};
 use isac_eval::detector::crlb::{crlb, phy_factors};
+use isac_record::{read_reports, read_truth_csv};
 use isac_scenario::Scenario;
 use isac_types::Vec3;
 use serde::Serialize;
@@ -74,13 +74,20 @@ impl Calibration {
     /// bias, the mean bound's sigma, their variance ratio, and the PHY's
     /// high-S/N prediction.
     pub fn efficiency_table(&self) -> String {
-        let names = ["excess range m", "range rate m/s", "azimuth deg", "elevation deg"];
+        let names = [
+            "excess range m",
+            "range rate m/s",
+            "azimuth deg",
+            "elevation deg",
+        ];
         let mut t = format!(
             "{:<16} {:>10} {:>10} {:>11} {:>11}\n",
             "estimator", "sd", "CRLB sd", "efficiency", "PHY factor"
         );
         for (k, name) in names.iter().enumerate() {
-            let sd = (self.rms[k] * self.rms[k] - self.bias[k] * self.bias[k]).max(0.0).sqrt();
+            let sd = (self.rms[k] * self.rms[k] - self.bias[k] * self.bias[k])
+                .max(0.0)
+                .sqrt();
             let eff = self
                 .efficiency
                 .map_or("n/a".to_string(), |e| format!("{:.2}", e[k]));

@@ -479,8 +479,8 @@ pub fn design(s: &Scenario, azimuth_limit_deg: f64) -> DesignReport {
         for a in 0..live.len() {
             for b in a + 1..live.len() {
                 every &= cells.resolvable(live[a], live[b]);
-                every_arr &= cells.resolvable(live[a], live[b])
-                    || cells.array_separable(live[a], live[b]);
+                every_arr &=
+                    cells.resolvable(live[a], live[b]) || cells.array_separable(live[a], live[b]);
                 any_el |= cells.elevation_decisive(live[a], live[b]);
             }
         }

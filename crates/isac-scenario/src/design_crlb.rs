@@ -92,7 +92,12 @@ pub fn screen(s: &Scenario, looks: &[Vec<Option<Look>>]) -> CrlbScreen {
             out.without_snr.push(t.name.clone());
             continue;
         };
-        let az = median(&ls.iter().flatten().map(|l| l.azimuth_deg).collect::<Vec<_>>());
+        let az = median(
+            &ls.iter()
+                .flatten()
+                .map(|l| l.azimuth_deg)
+                .collect::<Vec<_>>(),
+        );
         let el = median(
             &ls.iter()
                 .flatten()
@@ -141,9 +146,17 @@ mod tests {
         assert_eq!((setup.tones, setup.occasions), (624, 64));
         let b = crlb(&setup, 20.0, 0.0, 0.0);
         assert!((b.range_m - 0.074209).abs() < 1e-6, "{}", b.range_m);
-        assert!((b.range_rate_mps - 0.0013079).abs() < 1e-7, "{}", b.range_rate_mps);
+        assert!(
+            (b.range_rate_mps - 0.0013079).abs() < 1e-7,
+            "{}",
+            b.range_rate_mps
+        );
         assert!((b.azimuth_deg - 0.27421).abs() < 1e-5, "{}", b.azimuth_deg);
-        assert!((b.elevation_deg - 0.61315).abs() < 1e-5, "{}", b.elevation_deg);
+        assert!(
+            (b.elevation_deg - 0.61315).abs() < 1e-5,
+            "{}",
+            b.elevation_deg
+        );
         // The interferometer on the windowed cell: 20/18 / (L_r L_d).
         let (lr, ld) = (2.0 * 625.0 / (3.0 * 624.0), 2.0 * 65.0 / 192.0);
         let f = phy_factors(&setup);
@@ -152,7 +165,10 @@ mod tests {
         // Every target of the scene gets a bound at its expected S/N.
         let screen = screen(&s, &crate::design::looks(&s));
         assert!(screen.unavailable.is_none());
-        assert_eq!(screen.targets.len() + screen.without_snr.len(), s.targets.len());
+        assert_eq!(
+            screen.targets.len() + screen.without_snr.len(),
+            s.targets.len()
+        );
         for t in &screen.targets {
             let want = crlb(&setup, t.snr_db, t.azimuth_deg, t.elevation_deg);
             assert_eq!(t.crlb, want);

@@ -133,8 +133,8 @@ pub fn crlb(s: &CrlbSetup, snr_db: f64, azimuth_deg: f64, elevation_deg: f64) ->
     let (r, c) = (s.rows, s.columns);
     let ports = (r * c) as f64;
     let c_mps = isac_types::consts::SPEED_OF_LIGHT_MPS;
-    let range_m = c_mps / (tau * s.tone_spacing_hz)
-        * tone_frequency_crlb(ports * rho_d, s.tones).sqrt();
+    let range_m =
+        c_mps / (tau * s.tone_spacing_hz) * tone_frequency_crlb(ports * rho_d, s.tones).sqrt();
     let range_rate_mps = s.wavelength_m / (tau * s.srs_period_s)
         * tone_frequency_crlb(ports * rho_d, s.occasions).sqrt();
     let k = tau * s.spacing_wavelengths;

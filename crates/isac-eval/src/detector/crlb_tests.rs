@@ -49,7 +49,11 @@ fn bounds_match_hand_computed_numbers() {
     // sigma_u = 0.022361 / pi = 0.0071176 -> 0.40781 deg at broadside.
     assert!((b.azimuth_deg - 0.40781).abs() < 1e-4, "{}", b.azimuth_deg);
     // Elevation: 6 / (100 * 4 * 2 * 3) = 2.5e-3 -> 0.05 / pi rad = 0.91189 deg.
-    assert!((b.elevation_deg - 0.91189).abs() < 1e-4, "{}", b.elevation_deg);
+    assert!(
+        (b.elevation_deg - 0.91189).abs() < 1e-4,
+        "{}",
+        b.elevation_deg
+    );
     // Off boresight the cone angle's bound grows by 1 / cos: 30 deg -> 0.47090.
     let off = crlb(&setup(true), 20.0, 30.0, 0.0);
     assert!((off.azimuth_deg - 0.47090).abs() < 1e-4);
@@ -135,7 +139,10 @@ fn the_ml_estimator_meets_the_bound_at_high_snr() {
         err.push(est - omega);
     }
     let ratio = variance(&err) / tone_frequency_crlb(rho, n);
-    assert!((0.9..1.12).contains(&ratio), "ML variance / bound = {ratio}");
+    assert!(
+        (0.9..1.12).contains(&ratio),
+        "ML variance / bound = {ratio}"
+    );
 }
 
 #[test]
@@ -219,6 +226,12 @@ fn the_interferometer_reaches_its_factor_on_a_2x4_array() {
     let bu = tone_frequency_crlb(ports * rho, cols) / (k * k);
     let bw = tone_frequency_crlb(ports * rho, rows) / (k * k);
     let (fu, fw) = (variance(&eu) / bu, variance(&ew) / bw);
-    assert!((fu / interferometer_factor(cols) - 1.0).abs() < 0.08, "{fu}");
-    assert!((fw / interferometer_factor(rows) - 1.0).abs() < 0.08, "{fw}");
+    assert!(
+        (fu / interferometer_factor(cols) - 1.0).abs() < 0.08,
+        "{fu}"
+    );
+    assert!(
+        (fw / interferometer_factor(rows) - 1.0).abs() < 0.08,
+        "{fw}"
+    );
 }

@@ -89,8 +89,8 @@ pub fn bistatic_strength(rcs_dbsm: f64, r_tx_m: f64, r_rx_m: f64) -> f64 {
 /// index wins).
 pub(crate) fn suppresses(lim: &MapLimits, (j, o): (usize, &Echo), (i, e): (usize, &Echo)) -> bool {
     let out_r = ((o.excess_range_m - e.excess_range_m).abs() - lim.window_range_m).max(0.0);
-    let out_v = (lim.fold(o.range_rate_mps - e.range_rate_mps).abs() - lim.window_range_rate_mps)
-        .max(0.0);
+    let out_v =
+        (lim.fold(o.range_rate_mps - e.range_rate_mps).abs() - lim.window_range_rate_mps).max(0.0);
     let reach = o.strength
         * hann_power_response(out_r / lim.range_resolution_m)
         * hann_power_response(out_v / lim.range_rate_resolution_mps);

@@ -119,9 +119,10 @@ pub fn resolvable_with_array(
             base[i]
                 || (lim.on_map(e)
                     && !lim.in_notch(e)
-                    && echoes.iter().enumerate().all(|(j, o)| {
-                        !suppresses(lim, (j, o), (i, e)) || array.separates(o, e)
-                    }))
+                    && echoes
+                        .iter()
+                        .enumerate()
+                        .all(|(j, o)| !suppresses(lim, (j, o), (i, e)) || array.separates(o, e)))
         })
         .collect()
 }

@@ -1,11 +1,16 @@
 use super::*;
 use crate::detector::{DetectionSummary, DetectorFacts, NmsRule, SummaryTarget};
 use crate::ScoringSettings;
-use isac_types::{BistaticGeometry, DetectionReport, DetectorOperatingData, MeasurementSigmas, Vec3};
+use isac_types::{
+    BistaticGeometry, DetectionReport, DetectorOperatingData, MeasurementSigmas, Vec3,
+};
 
 /// The paper's 2 x 4 half-wavelength UPA, 25 dB floor.
 fn upa() -> ArrayResolution {
-    ArrayResolution::of(&DetectorOperatingData::paper_reference().array, ARRAY_FLOOR_DB)
+    ArrayResolution::of(
+        &DetectorOperatingData::paper_reference().array,
+        ARRAY_FLOOR_DB,
+    )
 }
 
 /// The reference map of `resolvable`'s tests.

@@ -9,10 +9,10 @@
 //! the scoring settings, and per CPI the report with the live targets'
 //! truth at its time.
 
-use super::separable::{resolvable_with_array, ArrayResolution};
 use super::resolvable::{
     bistatic_strength, resolvable, resolvable_lobe, Echo, LobeLimits, MapLimits,
 };
+use super::separable::{resolvable_with_array, ArrayResolution};
 use crate::{assign_detections, ScoringSettings};
 use isac_types::{DetectionReport, Vec3};
 use serde::Serialize;
