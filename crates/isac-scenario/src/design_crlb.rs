@@ -160,8 +160,9 @@ mod tests {
         // The interferometer on the windowed cell: 20/18 / (L_r L_d).
         let (lr, ld) = (2.0 * 625.0 / (3.0 * 624.0), 2.0 * 65.0 / 192.0);
         let f = phy_factors(&setup);
-        assert!((f[2] - 20.0 / 18.0 / (lr * ld)).abs() < 1e-9);
-        assert!((f[3] - 1.0 / (lr * ld)).abs() < 1e-9);
+        // (the PHY's windows are f32 coefficients: 1e-6 relative)
+        assert!((f[2] / (20.0 / 18.0 / (lr * ld)) - 1.0).abs() < 1e-6);
+        assert!((f[3] * lr * ld - 1.0).abs() < 1e-6);
         // Every target of the scene gets a bound at its expected S/N.
         let screen = screen(&s, &crate::design::looks(&s));
         assert!(screen.unavailable.is_none());
