@@ -3,6 +3,7 @@
 use anyhow::{bail, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use isac_scenario::design::design as screens;
+use isac_scenario::design_crlb::CrlbScreen;
 use isac_scenario::design_mc::{monte_carlo as mc, Envelope};
 use isac_scenario::design_waveform::WaveformScreen;
 use isac_scenario::Scenario;
@@ -41,9 +42,10 @@ pub fn design(s: &Scenario, az_limit_deg: f64, json: bool) -> Result<()> {
         r.range_resolution_m, r.range_bin_m, r.doppler_resolution_mps, r.doppler_bin_mps, r.notch_halfwidth_mps, r.nms_radius_m
     );
     println!(
-        "all pairs resolvable: {}   elevation the only discriminant: {}",
+        "all pairs resolvable: {}   elevation the only discriminant: {}   all pairs resolvable or array-separable: {}",
         pct(r.resolvable_fraction),
-        pct(r.elevation_only_fraction)
+        pct(r.elevation_only_fraction),
+        pct(r.resolvable_with_array_fraction)
     );
     print_waveform(&r.waveform);
     if r.targets.is_empty() {
@@ -104,11 +106,21 @@ pub fn design(s: &Scenario, az_limit_deg: f64, json: bool) -> Result<()> {
             }
         }
     }
+    print_crlb(&r.crlb);
     if !r.pairs.is_empty() {
         println!();
         println!(
-            "{:<15} {:>9} {:>9} {:>10} {:>10} {:>11} {:>10}",
-            "pair", "daz med", "del med", "neither", "NMS-merged", "resolvable", "el-decides"
+            "{:<15} {:>9} {:>9} {:>10} {:>10} {:>11} {:>10} {:>9} {:>10} {:>11}",
+            "pair",
+            "daz med",
+            "del med",
+            "neither",
+            "NMS-merged",
+            "resolvable",
+            "el-decides",
+            "beams med",
+            "array-sep",
+            "res|array"
         );
         for p in &r.pairs {
             if p.joint_cpis == 0 {
@@ -119,18 +131,65 @@ pub fn design(s: &Scenario, az_limit_deg: f64, json: bool) -> Result<()> {
                 continue;
             }
             println!(
-                "{:<15} {:>9.1} {:>9.1} {:>10} {:>10} {:>11} {:>10}",
+                "{:<15} {:>9.1} {:>9.1} {:>10} {:>10} {:>11} {:>10} {:>9.2} {:>10} {:>11}",
                 format!("{}/{}", p.a, p.b),
                 p.azimuth_sep_median_deg,
                 p.elevation_sep_median_deg,
                 pct(p.neither_separated_fraction),
                 pct(p.nms_merged_fraction),
                 pct(p.resolvable_fraction),
-                pct(p.elevation_decisive_fraction)
+                pct(p.elevation_decisive_fraction),
+                p.array_separation_median_beamwidths,
+                pct(p.array_separable_fraction),
+                pct(p.resolvable_with_array_fraction)
             );
         }
+        println!(
+            "beams med: median separation at the array in Rayleigh widths ((du C s)^2 + (dw R s)^2, \
+             direction cosines); array-sep: at least one width apart, which the array-resolving \
+             detector (detector.resolve = angle | clean) separates beside the range-Doppler answer; \
+             res|array: either."
+        );
     }
     Ok(())
+}
+
+/// Each target's Cramer-Rao bound at its expected S/N, and what the PHY's
+/// estimators reach there.
+fn print_crlb(c: &CrlbScreen) {
+    println!();
+    if let Some(why) = &c.unavailable {
+        println!("Cramer-Rao bounds: n/a ({why})");
+        return;
+    }
+    let f = c.phy_factors;
+    println!(
+        "Cramer-Rao bound (one sigma) at each target's expected cell S/N and median cone angles; \
+         PHY: its estimators' sigma there (variance {:.2} / {:.2} / {:.2} / {:.2} x the bound)",
+        f[0], f[1], f[2], f[3]
+    );
+    println!(
+        "{:<8} {:>6} {:>7} {:>6} {:>17} {:>19} {:>15} {:>15}",
+        "target",
+        "S/N dB",
+        "az deg",
+        "el deg",
+        "range m (PHY)",
+        "rate m/s (PHY)",
+        "az deg (PHY)",
+        "el deg (PHY)"
+    );
+    for t in &c.targets {
+        let (b, p) = (&t.crlb, &t.phy);
+        println!(
+            "{:<8} {:>6.1} {:>7.1} {:>6.1} {:>7.3} ({:>7.3}) {:>8.4} ({:>8.4}) {:>6.2} ({:>6.2}) {:>6.2} ({:>6.2})",
+            t.name, t.snr_db, t.azimuth_deg, t.elevation_deg, b.range_m, p.range_m, b.range_rate_mps,
+            p.range_rate_mps, b.azimuth_deg, p.azimuth_deg, b.elevation_deg, p.elevation_deg
+        );
+    }
+    for n in &c.without_snr {
+        println!("{n:<8} n/a (never live outside the notch: no expected S/N)");
+    }
 }
 
 /// The SRS period's intervals and every NR periodicity at this CPI's
