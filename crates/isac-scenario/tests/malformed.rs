@@ -123,6 +123,20 @@ fn confirm_m_above_n() {
 }
 
 #[test]
+fn publish_existence_out_of_range() {
+    expect(
+        &["tracker.confirmer.publish_existence=1.5"],
+        "tracker.confirmer.publish_existence",
+        "must be in [0, 1)",
+    );
+    expect(
+        &["tracker.confirmer.publish_existence=0.95"],
+        "tracker.confirmer.publish_existence",
+        "must not exceed confirmer.confirm_existence",
+    );
+}
+
+#[test]
 fn pfa_out_of_range() {
     expect(&["detector.pfa=1.5"], "detector.pfa", "below 1");
 }

@@ -146,6 +146,11 @@ pub struct ExistenceSettings {
     pub confirm_existence: f64,
     /// A track is deleted when its existence falls below this.
     pub delete_existence: f64,
+    /// A confirmed track whose existence falls below this is withheld from
+    /// publication (not reported, not exported) while it coasts, and comes
+    /// back under its identifier when a hit raises it again; 0 = every
+    /// confirmed track is published until deleted.
+    pub publish_existence: f64,
 }
 
 impl Default for ExistenceSettings {
@@ -156,6 +161,7 @@ impl Default for ExistenceSettings {
             birth_min_existence: 0.01,
             confirm_existence: 0.9,
             delete_existence: 0.05,
+            publish_existence: 0.0,
         }
     }
 }
@@ -278,6 +284,7 @@ impl ExistenceSettings {
         for (f, v) in [
             ("confirmer.birth_min_existence", self.birth_min_existence),
             ("confirmer.delete_existence", self.delete_existence),
+            ("confirmer.publish_existence", self.publish_existence),
         ] {
             if !(0.0..1.0).contains(&v) {
                 return Err(FieldError::new(f, format!("must be in [0, 1), got {v}")));
@@ -289,6 +296,15 @@ impl ExistenceSettings {
                 format!(
                     "must exceed confirmer.delete_existence ({}) or every birth dies at once, got {}",
                     self.delete_existence, self.birth_existence
+                ),
+            ));
+        }
+        if self.publish_existence > self.confirm_existence {
+            return Err(FieldError::new(
+                "confirmer.publish_existence",
+                format!(
+                    "must not exceed confirmer.confirm_existence ({}) or a track is withheld the CPI it is confirmed, got {}",
+                    self.confirm_existence, self.publish_existence
                 ),
             ));
         }

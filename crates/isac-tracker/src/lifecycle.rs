@@ -67,6 +67,10 @@ pub struct StepCounts {
     pub mht_search_limited: u64,
     /// Track-report pairs whose innovation covariance was not positive definite.
     pub not_positive_definite: u64,
+    /// Confirmed track-reports withheld from publication because the
+    /// track's existence fell below `confirmer.publish_existence`.
+    #[serde(default)]
+    pub withheld_low_existence: u64,
 }
 
 /// Run counters: the `tracker` block of `summary.json` (fields in the
@@ -188,6 +192,8 @@ pub struct Lifecycle<const N: usize, const M: usize, O: BistaticModel<N, M>> {
     pub management: Management,
     /// Where a track may be (the deleter removes those that leave it).
     pub volume: VolumeSettings,
+    /// Confirmed tracks below this existence are not published (0 = off).
+    pub publish_existence: f64,
     /// The geometry and range gate of the latest report (the volume's
     /// range gate between reports).
     pub last_geometry: Option<(BistaticGeometry, [f64; 2])>,
@@ -227,6 +233,8 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Lifecycle<N, M, O> 
     /// coast-bridging).
     pub fn publish_report(&mut self, model: O, t_s: f64) -> Vec<TrackRecord> {
         let records = self.publish(&model, t_s, false);
+        self.counts.withheld_low_existence +=
+            self.tracks.iter().filter(|t| self.withheld(t)).count() as u64;
         self.last_model = Some(model);
         records
     }
@@ -383,13 +391,20 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Lifecycle<N, M, O> 
         )
     }
 
+    /// Whether confirmed track `t` is withheld from publication: its
+    /// existence fell below `confirmer.publish_existence` since its last hit.
+    fn withheld(&self, t: &Track<N>) -> bool {
+        t.status == TrackStatus::Confirmed && t.existence < self.publish_existence
+    }
+
     /// Records of every live track at `t_s`: predictions read from the filter
-    /// state, which is never advanced by publication. With `bridging_only`,
+    /// state, which is never advanced by publication; a confirmed track whose
+    /// existence is below `publish_existence` is withheld. With `bridging_only`,
     /// only confirmed tracks inside the coast-bridging horizon, all flagged coasted.
     pub fn publish(&self, model: &O, t_s: f64, bridging_only: bool) -> Vec<TrackRecord> {
         let mut out = Vec::with_capacity(self.tracks.len());
         let coast = self.deleter.coast_limits();
-        for t in &self.tracks {
+        for t in self.tracks.iter().filter(|t| !self.withheld(t)) {
             let coasted = bridging_only || !t.hit_last_step;
             if bridging_only {
                 let since_hit_s = t_s - t.last_hit_t_s;

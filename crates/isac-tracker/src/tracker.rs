@@ -136,6 +136,7 @@ where
             incumbent_priority: cfg.incumbent_priority,
         },
         volume: cfg.volume,
+        publish_existence: existence.map_or(0.0, |e| e.publish_existence),
         last_geometry: None,
         tracks: Vec::new(),
         last_id: 0,
