@@ -31,6 +31,14 @@ use std::f64::consts::PI;
 
 use crate::kernels;
 
+/// Moving paths per occasion from which [`crate::nufft`] replaces the direct
+/// sum. On the paper's 8 x 624 shape a directly summed path costs about 3.5 k
+/// cycles (624 tone phasors, 8 x 624 multiply-adds) and the grid's fixed part
+/// about 55 k (eight 1024-point FFTs and the read-out), so they cross near 16
+/// paths; 24 keeps paper-3uav's 9 moving paths on the direct sum with margin
+/// (`cargo bench -p isac-channel` times both on swarm-50).
+const NUFFT_MIN_RAYS: usize = 24;
+
 /// Receiver impairments in force (zero = off).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Impairments {
@@ -99,6 +107,12 @@ pub struct ChannelEmulator {
     tone_im: Vec<f32>,
     steer: Vec<Complex32>,
     rays: Vec<Ray>,
+    /// This occasion's moving paths after the realism effects (working memory).
+    echoed: Vec<Ray>,
+    /// The gridded synthesis of many moving paths ([`crate::nufft`]).
+    nufft: crate::nufft::ToneNufft,
+    /// Moving paths per occasion from which the gridded synthesis is used.
+    nufft_min_rays: usize,
     rngs: Vec<ChaCha8Rng>,
     zig: Ziggurat,
     normals: Vec<f32>,
@@ -171,6 +185,9 @@ impl ChannelEmulator {
             tone_im: vec![0.0; tones],
             steer: vec![Complex32::new(0.0, 0.0); ports],
             rays: Vec::new(),
+            echoed: Vec::new(),
+            nufft: crate::nufft::ToneNufft::new(ports, tones),
+            nufft_min_rays: NUFFT_MIN_RAYS,
             rngs: Vec::with_capacity(ports),
             zig: Ziggurat::new(),
             normals: vec![0.0; 2 * tones],
@@ -192,6 +209,13 @@ impl ChannelEmulator {
     /// Turn the AWGN on or off (noiseless frames for tests and oracles).
     pub fn set_noise(&mut self, on: bool) {
         self.noise_on = on;
+    }
+
+    /// Moving paths per occasion from which they are gridded ([`crate::nufft`])
+    /// rather than summed directly: 0 always grids, `usize::MAX` never (tests
+    /// and benches compare the two; the default is the measured crossover).
+    pub fn set_gridding_min_paths(&mut self, paths: usize) {
+        self.nufft_min_rays = paths;
     }
 
     /// Per-component noise standard deviation in the frame (`sqrt(N_tone / P_tone / 2)`).
@@ -315,14 +339,11 @@ impl ChannelEmulator {
             );
             rays.clear();
             self.source.dynamic_rays(t, &mut rays);
-            let mut staged = 0;
-            for r in &rays {
-                if let Some(r) = self.realism.echo(r, t) {
-                    self.stage_ray(staged, &r);
-                    staged += 1;
-                }
-            }
-            self.add_staged(staged);
+            let mut echoed = std::mem::take(&mut self.echoed);
+            echoed.clear();
+            echoed.extend(rays.iter().filter_map(|r| self.realism.echo(r, t)));
+            self.add_moving(&echoed);
+            self.echoed = echoed;
             self.finish_occasion(n, &mut imp, frame);
         }
         self.rays = rays;
@@ -350,6 +371,42 @@ impl ChannelEmulator {
         for p in 0..self.ports {
             self.rngs.push(port_rng(self.seed, cpi, p));
         }
+    }
+
+    /// Add the moving paths `rays` of one occasion to `acc_*`: summed
+    /// directly (tone phasors times port gains) below `nufft_min_rays` paths,
+    /// gridded ([`crate::nufft`]) from there on, where the direct sum's
+    /// `paths x tones x ports` cost overtakes the grid's FFTs.
+    fn add_moving(&mut self, rays: &[Ray]) {
+        if rays.len() < self.nufft_min_rays {
+            for (slot, r) in rays.iter().enumerate() {
+                self.stage_ray(slot, r);
+            }
+            self.add_staged(rays.len());
+            return;
+        }
+        let ports = self.ports;
+        if self.steer.len() < ports {
+            self.steer.resize(ports, Complex32::new(0.0, 0.0));
+        }
+        let h = self.nufft.centre() as f64;
+        for r in rays {
+            let tau = r.length_m / SPEED_OF_LIGHT_MPS;
+            let cycles0 = ((self.carrier_hz + self.f0_hz) * tau).fract();
+            // Tone k's phase -2 pi (cycles0 + k x); centred on k = h.
+            let x = (self.df_hz * tau).fract();
+            let shift = Complex64::from_polar(1.0, -2.0 * PI * (cycles0 + (h * x).fract()));
+            self.array.steering_into(
+                r.cos_col,
+                r.cos_row,
+                r.amplitude * shift,
+                &mut self.steer[..ports],
+            );
+            self.nufft.spread(x, &self.steer[..ports]);
+        }
+        let n_acc = ports * self.tones;
+        self.nufft
+            .finish(&mut self.acc_re[..n_acc], &mut self.acc_im[..n_acc]);
     }
 
     /// Tone phasors and port gains of path `r` into staging slot `slot`

@@ -32,6 +32,7 @@ pub mod gauss;
 pub mod ground;
 mod kernels;
 pub mod noise;
+mod nufft;
 pub mod ofdm;
 pub mod pathfile;
 pub mod paths;

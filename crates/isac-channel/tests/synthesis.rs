@@ -370,3 +370,33 @@ fn bench_report_has_the_cli_keys() {
     assert!(j["cpi_ms_median"].is_number() && j["realtime_factor"].is_number());
     assert!(isac_channel::render_bench(&r).contains("real time"));
 }
+
+#[test]
+fn gridded_synthesis_of_many_echoes_matches_the_direct_sum() {
+    // swarm-50's echoes alone (no direct path or ground to hide an error
+    // under), gridded against summed directly: the module's stated 1e-5 of
+    // the summed path amplitudes is, over 50 targets of similar strength,
+    // far below -60 dB of the echo energy.
+    let s = scenario(
+        "swarm-50",
+        &[
+            "channel.noise=false",
+            "channel.los=false",
+            "channel.ground_reflection=false",
+        ],
+    );
+    let mut emu = ChannelEmulator::new(&s.channel_settings(), 3).unwrap();
+    for cpi in [0, 17] {
+        let mut direct = emu.new_frame(cpi);
+        let mut gridded = emu.new_frame(cpi);
+        emu.set_gridding_min_paths(usize::MAX);
+        emu.synthesize(cpi, &mut direct);
+        emu.set_gridding_min_paths(0);
+        emu.synthesize(cpi, &mut gridded);
+        let e = nmse_db(&gridded.data, &direct.data);
+        println!("cpi {cpi}: gridded vs direct NMSE {e:.1} dB");
+        assert!(e < -60.0, "cpi {cpi}: NMSE {e:.1} dB");
+        let energy: f64 = direct.data.iter().map(|z| z.norm_sqr() as f64).sum();
+        assert!(energy > 0.0, "cpi {cpi}: the scene has echoes");
+    }
+}
