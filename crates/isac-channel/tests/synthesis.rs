@@ -374,9 +374,10 @@ fn bench_report_has_the_cli_keys() {
 #[test]
 fn gridded_synthesis_of_many_echoes_matches_the_direct_sum() {
     // swarm-50's echoes alone (no direct path or ground to hide an error
-    // under), gridded against summed directly: the module's stated 1e-5 of
-    // the summed path amplitudes is, over 50 targets of similar strength,
-    // far below -60 dB of the echo energy.
+    // under), gridded against summed directly. The module's worst-case bound,
+    // 1e-5 of the summed path amplitudes per tone, allows about -77 dB over
+    // ~200 paths of random phase; the errors do not add coherently and about
+    // -123 dB is measured, so the test holds -100 dB.
     let s = scenario(
         "swarm-50",
         &[
@@ -395,7 +396,7 @@ fn gridded_synthesis_of_many_echoes_matches_the_direct_sum() {
         emu.synthesize(cpi, &mut gridded);
         let e = nmse_db(&gridded.data, &direct.data);
         println!("cpi {cpi}: gridded vs direct NMSE {e:.1} dB");
-        assert!(e < -60.0, "cpi {cpi}: NMSE {e:.1} dB");
+        assert!(e < -100.0, "cpi {cpi}: NMSE {e:.1} dB");
         let energy: f64 = direct.data.iter().map(|z| z.norm_sqr() as f64).sum();
         assert!(energy > 0.0, "cpi {cpi}: the scene has echoes");
     }
