@@ -72,6 +72,12 @@ pub struct ChannelConfig {
     pub profile: crate::profile::ChannelProfile,
     /// Per-effect realism switches; unset keys take the profile's value.
     pub realism: crate::profile::RealismConfig,
+    /// Grid the moving paths of an occasion with the non-uniform FFT
+    /// (docs/channel.md, "Speed") once there are at least this many; unset,
+    /// every path is summed directly. Off by default: gridding changes output
+    /// bits (about -123 dB NMSE on swarm-50) and waits for its paired campaign.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gridded_min_paths: Option<usize>,
 }
 
 impl Default for ChannelConfig {
@@ -94,6 +100,7 @@ impl Default for ChannelConfig {
             ofdm_time_domain: false,
             profile: crate::profile::ChannelProfile::Ideal,
             realism: crate::profile::RealismConfig::default(),
+            gridded_min_paths: None,
         }
     }
 }

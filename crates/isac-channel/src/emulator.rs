@@ -36,8 +36,9 @@ use crate::kernels;
 /// cycles (624 tone phasors, 8 x 624 multiply-adds) and the grid's fixed part
 /// about 55 k (eight 1024-point FFTs and the read-out), so they cross near 16
 /// paths; 24 keeps paper-3uav's 9 moving paths on the direct sum with margin
-/// (`cargo bench -p isac-channel` times both on swarm-50).
-const NUFFT_MIN_RAYS: usize = 24;
+/// (`cargo bench -p isac-channel` times both on swarm-50). This is the value
+/// the docs suggest for `channel.gridded_min_paths`; unset, nothing is gridded.
+pub const SUGGESTED_GRIDDED_MIN_PATHS: usize = 24;
 
 /// Receiver impairments in force (zero = off).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -187,7 +188,7 @@ impl ChannelEmulator {
             rays: Vec::new(),
             echoed: Vec::new(),
             nufft: crate::nufft::ToneNufft::new(ports, tones),
-            nufft_min_rays: NUFFT_MIN_RAYS,
+            nufft_min_rays: settings.channel.gridded_min_paths.unwrap_or(usize::MAX),
             rngs: Vec::with_capacity(ports),
             zig: Ziggurat::new(),
             normals: vec![0.0; 2 * tones],
@@ -213,7 +214,7 @@ impl ChannelEmulator {
 
     /// Moving paths per occasion from which they are gridded ([`crate::nufft`])
     /// rather than summed directly: 0 always grids, `usize::MAX` never (tests
-    /// and benches compare the two; the default is the measured crossover).
+    /// and benches compare the two; the default is `channel.gridded_min_paths`).
     pub fn set_gridding_min_paths(&mut self, paths: usize) {
         self.nufft_min_rays = paths;
     }
