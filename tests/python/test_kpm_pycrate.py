@@ -48,6 +48,9 @@ def compile_module(path: Path, out: Path):
 def kpm(tmp_path_factory):
     missing = [f for f in FILES.values() if not (ASN_DIR / f).is_file()]
     if missing:
+        unavailable = ASN_DIR / "UNAVAILABLE"
+        if unavailable.is_file():
+            pytest.skip(f"{missing} could not be fetched: {unavailable.read_text().strip()}")
         if os.environ.get("CI"):
             pytest.fail(f"{ASN_DIR}: {missing} missing (.ci/run downloads them)")
         pytest.skip(f"{ASN_DIR}: {missing} missing (.ci/run downloads them)")

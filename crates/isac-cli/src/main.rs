@@ -486,12 +486,7 @@ fn run(cmd: Command, rt: &isac_runtime::rt::Handle) -> Result<()> {
             let dirs: Vec<&std::path::Path> = runs.iter().map(|p| p.as_path()).collect();
             let c = isac_experiment::calibrate::calibrate(&s, &dirs, window_cells)?;
             print_or_json(json, &c, || {
-                let names = [
-                    "excess range m",
-                    "range rate m/s",
-                    "azimuth deg",
-                    "elevation deg",
-                ];
+                let names = isac_experiment::calibrate::ESTIMATORS;
                 let mut t = format!(
                     "matching window: {} cells = {:.2} m x {:.3} m/s (--window-cells)\n\
                      {} matched detections ({} unmatched) over {} runs; {} inside the paper's gate (d^2 <= {} with its sigmas)\n\

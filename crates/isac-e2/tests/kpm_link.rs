@@ -79,16 +79,7 @@ fn a_flexric_style_kpm_monitor_subscription_gets_kpm_indications_per_report() {
                     .map(|f| (f.id, f.revision))
                     .collect(),
                 rejected: vec![],
-                component_acks: setup
-                    .components
-                    .iter()
-                    .map(|c| ComponentConfigAdditionAck {
-                        interface_type: c.interface_type,
-                        component_id: c.component_id.clone(),
-                        outcome: UpdateOutcome::Success,
-                        failure_cause: None,
-                    })
-                    .collect(),
+                component_acks: ComponentConfigAdditionAck::all_succeeded(&setup.components),
             }),
         );
         let rid = RicRequestId {

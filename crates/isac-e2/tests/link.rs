@@ -223,16 +223,7 @@ fn fake_ric_setup(s: &mut TcpStream) -> E2SetupRequest {
         },
         accepted: vec![(req.ran_functions[0].id, 1)],
         rejected: vec![],
-        component_acks: req
-            .components
-            .iter()
-            .map(|c| ComponentConfigAdditionAck {
-                interface_type: c.interface_type,
-                component_id: c.component_id.clone(),
-                outcome: UpdateOutcome::Success,
-                failure_cause: None,
-            })
-            .collect(),
+        component_acks: ComponentConfigAdditionAck::all_succeeded(&req.components),
     });
     write_frame(s, &resp.encode());
     req

@@ -69,17 +69,21 @@ pub struct Calibration {
     pub phy_factors: [f64; 4],
 }
 
+/// The four estimators of a calibration, in the order of its per-estimator
+/// arrays (`rms`, `bias`, ...), as tables name them.
+pub const ESTIMATORS: [&str; 4] = [
+    "excess range m",
+    "range rate m/s",
+    "azimuth deg",
+    "elevation deg",
+];
+
 impl Calibration {
     /// The efficiency table: per estimator the measured spread about the
     /// bias, the mean bound's sigma, their variance ratio, and the PHY's
     /// high-S/N prediction.
     pub fn efficiency_table(&self) -> String {
-        let names = [
-            "excess range m",
-            "range rate m/s",
-            "azimuth deg",
-            "elevation deg",
-        ];
+        let names = ESTIMATORS;
         let mut t = format!(
             "{:<16} {:>10} {:>10} {:>11} {:>11}\n",
             "estimator", "sd", "CRLB sd", "efficiency", "PHY factor"

@@ -495,6 +495,22 @@ pub struct ComponentConfigAdditionAck {
     pub failure_cause: Option<Cause>,
 }
 
+impl ComponentConfigAdditionAck {
+    /// A successful acknowledgement of every component of an E2 Setup
+    /// Request, in its order: what a RIC answers when it takes them all.
+    pub fn all_succeeded(components: &[ComponentConfigAddition]) -> Vec<Self> {
+        components
+            .iter()
+            .map(|c| ComponentConfigAdditionAck {
+                interface_type: c.interface_type,
+                component_id: c.component_id.clone(),
+                outcome: UpdateOutcome::Success,
+                failure_cause: None,
+            })
+            .collect()
+    }
+}
+
 /// RICrequestID.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct RicRequestId {

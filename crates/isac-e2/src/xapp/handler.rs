@@ -279,16 +279,7 @@ impl Handler {
             ric_id: self.s.cfg.ric_id,
             accepted: accepted.clone(),
             rejected,
-            component_acks: req
-                .components
-                .iter()
-                .map(|c| ComponentConfigAdditionAck {
-                    interface_type: c.interface_type,
-                    component_id: c.component_id.clone(),
-                    outcome: UpdateOutcome::Success,
-                    failure_cause: None,
-                })
-                .collect(),
+            component_acks: ComponentConfigAdditionAck::all_succeeded(&req.components),
         });
         self.send(&resp).await.ok()?;
         let again = {

@@ -218,12 +218,13 @@ pub fn resolvable_lobe(echoes: &[Echo], lim: &MapLimits, lobe: &LobeLimits) -> V
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     /// The reference map: 1.22 m range bins x 14, 0.0705 m/s Doppler bins x 5,
-    /// 128 Doppler bins, a 0.42 m/s notch, a [2, 150] m gate.
-    fn lim() -> MapLimits {
+    /// 128 Doppler bins, a 0.42 m/s notch, a [2, 150] m gate (the array
+    /// rule's tests use it too).
+    pub(crate) fn lim() -> MapLimits {
         MapLimits {
             window_range_m: 14.0 * 1.22,
             window_range_rate_mps: 5.0 * 0.0705,

@@ -13,18 +13,7 @@ fn upa() -> ArrayResolution {
     )
 }
 
-/// The reference map of `resolvable`'s tests.
-fn lim() -> MapLimits {
-    MapLimits {
-        window_range_m: 14.0 * 1.22,
-        window_range_rate_mps: 5.0 * 0.0705,
-        span_range_rate_mps: 128.0 * 0.0705,
-        notch_halfwidth_mps: 0.42,
-        range_gate_m: [2.0, 150.0],
-        range_resolution_m: 8.0,
-        range_rate_resolution_mps: 0.141,
-    }
-}
+use crate::detector::resolvable::tests::lim;
 
 fn echo(s: f64, az: f64, el: f64) -> Echo {
     Echo {
