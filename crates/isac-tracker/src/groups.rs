@@ -5,7 +5,7 @@
 //! A key a group's kind does not have is refused; a key it leaves out takes
 //! the value below (the shared base of both presets).
 
-use crate::config::{AssociationKind, BirthModel, JpdaFallback, NoiseModel, MAX_MHT_SCANS};
+use crate::kinds::{AssociationKind, BirthModel, JpdaFallback, NoiseModel, MAX_MHT_SCANS};
 use isac_types::FieldError;
 use serde::{Deserialize, Serialize};
 

@@ -39,6 +39,7 @@ mod error;
 pub mod groups;
 pub mod hypothesis;
 pub mod initiator;
+pub mod kinds;
 pub mod legacy;
 pub mod lifecycle;
 pub mod measurement;

@@ -17,6 +17,28 @@ use crate::config::{
     TrackerConfig, TrackerMode, TrackerPreset, UpdaterKind,
 };
 
+impl TrackerConfig {
+    /// The paper's tracker (Table params; see [`crate::preset`] for the
+    /// row each value comes from).
+    pub fn paper() -> Self {
+        paper()
+    }
+
+    /// The configuration a preset names.
+    pub fn preset(p: TrackerPreset) -> Self {
+        match p {
+            TrackerPreset::Default => TrackerConfig::default(),
+            TrackerPreset::Paper => TrackerConfig::paper(),
+        }
+    }
+}
+
+impl Default for TrackerConfig {
+    fn default() -> Self {
+        best()
+    }
+}
+
 /// The paper's tracker. Each value names its Table params row; values the
 /// table does not state are the paper's text (cited inline).
 pub fn paper() -> TrackerConfig {
