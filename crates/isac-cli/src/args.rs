@@ -136,8 +136,13 @@ mod tests {
         assert_eq!(parse_store_ttl_s("5"), Ok(5.0));
         assert!(parse_store_ttl_s("soon").unwrap_err().contains("`soon`"));
         for bad in ["0", "-1", "nan", "inf", "1e308"] {
+            // clap puts the flag in front ("invalid value '..' for '--store-ttl-s'");
+            // the parser's own text names the value and what a TTL must be.
             let e = parse_store_ttl_s(bad).unwrap_err();
-            assert!(e.contains("--store-ttl-s"), "{bad}: {e}");
+            assert!(
+                e.contains(&format!("`{bad}`")) && e.contains("TTL"),
+                "{bad}: {e}"
+            );
         }
         assert_eq!(
             parse_store_timeout_s("0.5"),
