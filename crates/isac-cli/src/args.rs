@@ -137,10 +137,10 @@ mod tests {
         assert!(parse_store_ttl_s("soon").unwrap_err().contains("`soon`"));
         for bad in ["0", "-1", "nan", "inf", "1e308"] {
             // clap puts the flag in front ("invalid value '..' for '--store-ttl-s'");
-            // the parser's own text names the value and what a TTL must be.
+            // the parser's own text says what a TTL must be.
             let e = parse_store_ttl_s(bad).unwrap_err();
             assert!(
-                e.contains(&format!("`{bad}`")) && e.contains("TTL"),
+                e.contains("is not a TTL") && e.contains("positive number of seconds"),
                 "{bad}: {e}"
             );
         }
