@@ -98,7 +98,11 @@ fn two_hundred_frame_requests_run_on_a_fixed_pool() {
     d.stop();
 }
 
-/// Threads the server may add: its blocking pool (workers + 1 spare).
+/// Threads the server may add: the frame workers' blocking threads, and as
+/// many again that tokio's blocking pool starts when a job arrives while the
+/// previous job's thread, its permit already freed, has not yet gone idle
+/// (frames are quick now that a finished run's frame reads no map), plus one
+/// spare. Fixed either way: 200 requests never come near 200 threads.
 fn limits_threads() -> usize {
-    3
+    2 * 2 + 2
 }
