@@ -7,8 +7,11 @@
 //!   node that printed its counts, its reports equal what the xApps delivered
 //!   plus what the node itself could not send, and each xApp that saw a
 //!   stream's end accounts every CPI of it (delivered + lost).
-//! * SAPIENT: `isac run --links real --c2` into an external `isac c2` that is
-//!   replaced mid-run. The exporter's books balance (produced = sent +
+//! * SAPIENT: `isac run --live --c2` into an external `isac c2` that is
+//!   replaced mid-run. The run is paced (a minute of sensor time at
+//!   `SAPIENT_SPEED` times real time) because the reference scene's targets
+//!   leave the surveillance volume within the first minute: unpaced, the whole
+//!   run's detection reports are sent before a replacement could be up. The exporter's books balance (produced = sent +
 //!   dropped), it reconnected, and the two fusion nodes together received no
 //!   more than it sent.
 //!
@@ -25,6 +28,11 @@ const SCENE: &str = "scenarios/paper-3uav.toml";
 /// Ten minutes of sensor time: 937 whole CPIs of 0.64 s.
 const TEN_MINUTES: &str = "scene.duration_s=600";
 const CPIS: u64 = 937;
+/// The SAPIENT soak: one minute of sensor time, 93 whole CPIs, paced.
+const ONE_MINUTE: &str = "scene.duration_s=60";
+const SAPIENT_CPIS: u64 = 93;
+/// Pace of the SAPIENT soak: 60 s of sensor time take 20 s.
+const SAPIENT_SPEED: &str = "3";
 /// The longest any one wait may take (a debug build on a loaded machine).
 const WAIT_S: f64 = 300.0;
 
@@ -268,16 +276,17 @@ fn a_replaced_fusion_node_leaves_the_exporters_books_balanced() {
         "--seed",
         "1",
         "--set",
-        TEN_MINUTES,
-        "--links",
-        "real",
+        ONE_MINUTE,
+        "--live",
+        "--speed",
+        SAPIENT_SPEED,
     ])
     .args(["--c2", &addr, "--out"])
     .arg(&out);
     let run = spawn("isac run", &mut r, "\u{0}");
-    // A sixth of what the whole run sends the node (about 64 KiB since tracks
-    // that leave the surveillance volume are deleted), so the node is
-    // replaced mid-run.
+    // About a sixth of the detection reports the run sends (some 60 KiB
+    // before its targets leave the surveillance volume), so the node is
+    // replaced while reports still flow.
     progress(&cap1, 10 << 10);
     let (code, v1) = f1.stop_json(libc::SIGTERM);
     assert_eq!(code, Some(143), "{v1}");
@@ -303,7 +312,7 @@ fn a_replaced_fusion_node_leaves_the_exporters_books_balanced() {
     let (g1, g2) = (got(&v1), got(&v2));
     assert!(g1 > 0 && g2 > 0, "both nodes heard the run: {v1} {v2}");
     assert!(g1 + g2 <= sent, "received {g1} + {g2} of {sent} sent: {sp}");
-    assert_eq!(u(&summary, "cpis"), CPIS);
+    assert_eq!(u(&summary, "cpis"), SAPIENT_CPIS);
     // What the run knows it could not deliver makes its exit non-zero.
     if dropped > 0 {
         assert_ne!(run_code, Some(0), "{sp}");
