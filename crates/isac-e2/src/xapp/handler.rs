@@ -319,6 +319,14 @@ impl Handler {
                         return true
                     }
                     E2apPdu::RicSubscriptionDeleteFailure(_) => return false,
+                    // What the node sent before it took the delete is still
+                    // the stream: read it, so the books balance with the
+                    // node's (nothing it sent is dropped unseen).
+                    E2apPdu::RicIndication(ind) if ind.request_id == request_id => {
+                        if !self.on_indication(&ind).await {
+                            return false;
+                        }
+                    }
                     _ => {}
                 }
             }
