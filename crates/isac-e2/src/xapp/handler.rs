@@ -323,9 +323,10 @@ impl Handler {
                     // the stream: read it, so the books balance with the
                     // node's (nothing it sent is dropped unseen).
                     E2apPdu::RicIndication(ind) if ind.request_id == request_id => {
-                        if !self.on_indication(&ind).await {
-                            return false;
+                        if self.on_indication(&ind).await {
+                            continue;
                         }
+                        return false;
                     }
                     _ => {}
                 }
