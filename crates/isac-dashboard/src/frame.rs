@@ -2,7 +2,6 @@
 
 use isac_phy::RdMap;
 use isac_record::RunScene;
-use isac_scenario::Scenario;
 use isac_types::{BistaticGeometry, DetectionReport, PdCurve, TrackRecord, TruthSample};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -51,47 +50,41 @@ pub struct TruthPath {
 }
 
 impl Scene {
-    /// The scene of `s` (a live run).
-    pub fn of(s: &Scenario, mode: &'static str) -> Scene {
-        let g = s.geometry();
-        let step = s.cpi_count.div_ceil(MAX_PATH_POINTS).max(1);
-        let mut paths = empty_paths(s.targets.iter().map(|t| t.name.clone()));
-        let mut k = 0;
-        while k < s.cpi_count {
-            for t in s.truth_at_cpi(k) {
-                push_truth(&mut paths, &t);
-            }
-            k += step;
-        }
-        Scene {
-            name: s.name.clone(),
-            mode,
-            cpi_count: s.cpi_count,
-            cpi_s: s.waveform.cpi_duration_s,
-            gnb_m: v3(g.gnb_m),
-            ue_m: v3(g.ue_m),
-            bounds_m: [
-                s.scene.x_min_m,
-                s.scene.x_max_m,
-                s.scene.y_min_m,
-                s.scene.y_max_m,
-                s.scene.z_max_m,
-            ],
-            truth_paths: paths,
-        }
+    /// The scene of a live run: its manifest's scene and the truth oracle,
+    /// sampled at the CPIs a finished run's scene takes from `truth.csv`.
+    pub fn of_live(
+        s: &RunScene,
+        truth_at_cpi: &dyn Fn(u64) -> Vec<TruthSample>,
+        mode: &'static str,
+    ) -> Scene {
+        let step = path_step(s);
+        let truth: Vec<TruthSample> = (0..s.cpi_count)
+            .step_by(step as usize)
+            .flat_map(truth_at_cpi)
+            .collect();
+        Scene::of_truth(s, truth.iter(), mode)
     }
 
     /// The scene of a finished run: its manifest's scene and its recorded
     /// truth (`truth.csv`, the same samples a live run's scene takes).
     pub fn of_run(s: &RunScene, truth: &[TruthSample], mode: &'static str) -> Scene {
-        let step = s.cpi_count.div_ceil(MAX_PATH_POINTS).max(1);
-        let mut paths = empty_paths(s.targets.iter().cloned());
+        let step = path_step(s);
         let t0 = s.cpi_time_s(0);
-        for t in truth {
+        let sampled = truth.iter().filter(|t| {
             let k = ((t.t - t0) / s.cpi_duration_s).round().max(0.0) as u64;
-            if k.is_multiple_of(step) {
-                push_truth(&mut paths, t);
-            }
+            k.is_multiple_of(step)
+        });
+        Scene::of_truth(s, sampled, mode)
+    }
+
+    fn of_truth<'t>(
+        s: &RunScene,
+        truth: impl Iterator<Item = &'t TruthSample>,
+        mode: &'static str,
+    ) -> Scene {
+        let mut paths = empty_paths(s.targets.iter().cloned());
+        for t in truth {
+            push_truth(&mut paths, t);
         }
         Scene {
             name: s.name.clone(),
@@ -104,6 +97,12 @@ impl Scene {
             truth_paths: paths,
         }
     }
+}
+
+/// Every how many CPIs a truth path takes a point (at most
+/// [`MAX_PATH_POINTS`] per path).
+fn path_step(s: &RunScene) -> u64 {
+    s.cpi_count.div_ceil(MAX_PATH_POINTS).max(1)
 }
 
 fn empty_paths(names: impl Iterator<Item = String>) -> Vec<TruthPath> {

@@ -9,9 +9,7 @@
 
 use crate::frame::{Frame, FrameInput, RdJson, Scene, NO_MAP_STAGED};
 use crate::hub::Hub;
-use isac_pipeline::engine::{CpiView, Observer};
-use isac_pipeline::observe::RunObserver;
-use isac_scenario::Scenario;
+use isac_observe::{CpiView, Observer, RunObserver, RunStart};
 use isac_types::{BistaticGeometry, PdCurve, TrackRecord};
 use std::collections::{BTreeMap, VecDeque};
 use std::sync::Arc;
@@ -154,13 +152,12 @@ impl Observer for LiveObserver {
 }
 
 impl RunObserver for LiveObserver {
-    fn run_started(&mut self, s: &Scenario, _seed: u64, _dir: &std::path::Path) {
-        let geometry = s.geometry();
+    fn run_started(&mut self, start: &RunStart<'_>) {
         self.run = Some(RunState {
-            geometry,
-            range_bias_m: s.tracker.range_bias_m,
+            geometry: start.scene.geometry,
+            range_bias_m: start.scene.range_bias_m,
         });
-        match serde_json::to_string(&Scene::of(s, self.mode)) {
+        match serde_json::to_string(&Scene::of_live(start.scene, start.truth_at_cpi, self.mode)) {
             Ok(json) => self.hub.set_scene(&json),
             Err(e) => tracing::warn!("dashboard: scene not encoded: {e}"),
         }

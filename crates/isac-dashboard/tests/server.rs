@@ -88,6 +88,34 @@ fn events(body: &[u8]) -> Vec<(String, serde_json::Value)> {
         .collect()
 }
 
+/// `a` and `b` are the same JSON, numbers within `tol`.
+fn assert_json_near(a: &serde_json::Value, b: &serde_json::Value, tol: f64, at: &str) {
+    use serde_json::Value::{Array, Number, Object};
+    match (a, b) {
+        (Number(x), Number(y)) => {
+            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+            assert!((x - y).abs() <= tol, "{at}: {x} vs {y}");
+        }
+        (Array(x), Array(y)) => {
+            assert_eq!(x.len(), y.len(), "{at}: lengths");
+            for (i, (x, y)) in x.iter().zip(y).enumerate() {
+                assert_json_near(x, y, tol, &format!("{at}[{i}]"));
+            }
+        }
+        (Object(x), Object(y)) => {
+            assert_eq!(
+                x.keys().collect::<Vec<_>>(),
+                y.keys().collect::<Vec<_>>(),
+                "{at}: keys"
+            );
+            for (k, x) in x {
+                assert_json_near(x, &y[k], tol, &format!("{at}.{k}"));
+            }
+        }
+        _ => assert_eq!(a, b, "{at}"),
+    }
+}
+
 /// One finished run directory, shared.
 fn finished_run() -> &'static Path {
     static DIR: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
@@ -143,6 +171,19 @@ fn a_live_run_streams_every_cpi_with_metrics_map_and_sapient_counters() {
     // An unpaced run says so (the header reads "batch run").
     assert_eq!(ev[0].1["mode"], "batch");
     assert_eq!(ev[0].1["truth_paths"].as_array().unwrap().len(), 3);
+    // The live scene (the manifest's scene and the truth oracle) is the one
+    // `isac view` draws from the finished directory, mode aside; truth.csv
+    // keeps positions to the micrometre.
+    let view: serde_json::Value = serde_json::from_str(
+        isac_dashboard::RunView::load(&out.dir)
+            .unwrap()
+            .scene_json(),
+    )
+    .unwrap();
+    let mut live = ev[0].1.clone();
+    assert_eq!(view["mode"], "view");
+    live["mode"] = view["mode"].clone();
+    assert_json_near(&live, &view, 1e-6, "scene");
     let frames: Vec<&serde_json::Value> =
         ev.iter().filter(|e| e.0 == "frame").map(|e| &e.1).collect();
     assert_eq!(frames.len() as u64, out.cpis, "one frame per CPI");

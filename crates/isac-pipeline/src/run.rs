@@ -189,7 +189,13 @@ pub(crate) fn execute(
         crate::record::git_revision(),
     );
     dir.write_json(RunFile::Manifest, &manifest)?;
-    observer.run_started(s, opts.seed, dir.staging_path());
+    let scene = isac_record::RunScene::of_manifest(&manifest, RunFile::Manifest.name())?;
+    observer.run_started(&crate::observe::RunStart {
+        scene: &scene,
+        seed: opts.seed,
+        dir: dir.staging_path(),
+        truth_at_cpi: &|k| s.truth_at_cpi(k),
+    });
 
     // Everything that can refuse (store, sockets) before the first CPI.
     let (fusion, c2_addr) = start_c2(&opts.c2, &dir)?;

@@ -21,12 +21,11 @@ pub use parts::{
 };
 
 use isac_channel::ChannelError;
-use isac_eval::{IncrementalScorer, PerCpiRow};
-use isac_phy::{PhyError, PhyStage};
+use isac_phy::PhyError;
 use isac_runtime::{DetectionSink, DetectionSource, RuntimeError, TrackSink};
 use isac_scenario::Scenario;
 use isac_tracker::TrackerError;
-use isac_types::{DetectionReport, TrackSet, TruthSample};
+use isac_types::{DetectionReport, TrackSet};
 use serde::Serialize;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
@@ -117,53 +116,9 @@ pub enum Link<'s> {
     Node(Box<dyn DetectionSink + Send + 's>),
 }
 
-/// One CPI as an observer sees it (a dashboard, a live plot).
-#[derive(Clone, Copy)]
-pub struct CpiView<'a> {
-    /// CPI index, 0-based.
-    pub cpi: u64,
-    /// CPIs in the run (0 when the source does not say).
-    pub total: u64,
-    /// The detection report the tracker took.
-    pub report: &'a DetectionReport,
-    /// The tracks published for this CPI (empty without a tracking stage).
-    pub tracks: &'a TrackSet,
-    /// Truth of every target at this CPI.
-    pub truth: &'a [TruthSample],
-    /// The PHY stage that made the report, when it ran on the calling
-    /// thread (its power map, its counters); `None` across threads.
-    pub phy: Option<&'a PhyStage>,
-    /// The [`CpiSink`]'s scores of this CPI (the recorder's), when it scores.
-    pub scores: Option<CpiScores<'a>>,
-}
-
-/// A scoring sink's view of the CPI it just took: the row it wrote to
-/// `metrics_per_cpi.csv` and its scorer, for a snapshot of the run so far.
-#[derive(Clone, Copy)]
-pub struct CpiScores<'a> {
-    /// This CPI's metrics row.
-    pub row: &'a PerCpiRow,
-    /// The scorer, every CPI so far in it.
-    pub scorer: &'a IncrementalScorer,
-}
-
-/// Told after every CPI, on the calling thread; every call defaults to nothing.
-pub trait Observer {
-    /// CPI `cpi` (0-based) of `total` is done.
-    fn cpi_done(&mut self, _cpi: u64, _total: u64) {}
-    /// Whether [`Observer::cpi_view`] should be called (the engine then
-    /// gathers the CPI's truth; off by default so plain runs pay nothing).
-    fn wants_views(&self) -> bool {
-        false
-    }
-    /// Everything the chain saw in one CPI, before [`Observer::cpi_done`].
-    fn cpi_view(&mut self, _view: &CpiView<'_>) {}
-}
-
-/// An observer that ignores everything.
-pub struct Quiet;
-
-impl Observer for Quiet {}
+// The observer seam sits below the engine (isac-observe), so watchers need
+// neither the engine nor the scenario format; the paths through here stay.
+pub use isac_observe::{CpiScores, CpiView, Observer, Quiet};
 
 /// The consumer of each CPI's report and tracks together, on the calling
 /// thread (the run directory's recorder and scorer).
