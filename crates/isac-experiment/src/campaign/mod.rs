@@ -18,14 +18,18 @@
 //! set of `(seed, summary)` pairs, so merged shards give the unsharded
 //! `summary.json` byte for byte.
 
+mod merge;
+mod report;
+
+pub use merge::{merge, MergeOutput};
+pub use report::{write_report, ReportOutput};
+
 use crate::error::CampaignError;
 use crate::replay::{apply_eval, check_replay_keys, is_replay_key, replay, ReplayOptions};
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use isac_eval::EvalSettings;
-use isac_eval::{
-    campaign_of_metrics, report_markdown, CampaignSummary, ReportOptions, ReportSource, Summary,
-};
+use isac_eval::{campaign_of_metrics, CampaignSummary, Summary};
 use isac_pipeline::run::{run, RunOptions};
 use isac_record::write_json;
 use isac_scenario::catalog::load;
@@ -245,7 +249,10 @@ pub fn seed_dirs(dir: &Path, seed: u64) -> (PathBuf, PathBuf) {
 
 /// Aggregate the seeds of `spec`, reading each seed's summary from the
 /// directory `locate(seed)` returns.
-fn aggregate(spec: &CampaignSpec, locate: impl Fn(u64) -> PathBuf) -> Result<CampaignSummary> {
+pub(super) fn aggregate(
+    spec: &CampaignSpec,
+    locate: impl Fn(u64) -> PathBuf,
+) -> Result<CampaignSummary> {
     let mut a = Vec::new();
     let mut b = Vec::new();
     for seed in spec.seed_list() {
@@ -483,214 +490,4 @@ fn run_seed(
         bar.inc(1);
     }
     Ok((seed, ran_a, ran_b))
-}
-
-/// What a merge produced.
-#[derive(Debug, Clone)]
-pub struct MergeOutput {
-    /// Where `summary.json` was written.
-    pub dir: PathBuf,
-    /// The campaign.
-    pub spec: CampaignSpec,
-    /// The aggregate.
-    pub summary: CampaignSummary,
-    /// Number of shards merged.
-    pub shards: u64,
-}
-
-/// Shard markers in `dir`.
-fn markers(dir: &Path) -> Result<Vec<(PathBuf, ShardMarker)>> {
-    let mut out = vec![];
-    let entries = fs::read_dir(dir).with_context(|| format!("{}: cannot list", dir.display()))?;
-    for e in entries {
-        let p = e?.path();
-        let name = p
-            .file_name()
-            .map(|n| n.to_string_lossy().to_string())
-            .unwrap_or_default();
-        if name.starts_with("shard-") && name.ends_with(".json") {
-            let text =
-                fs::read_to_string(&p).with_context(|| format!("{}: cannot read", p.display()))?;
-            let m: ShardMarker = serde_json::from_str(&text)
-                .map_err(|e| anyhow::anyhow!("{}: line {}: {e}", p.display(), e.line()))?;
-            out.push((p, m));
-        }
-    }
-    out.sort_by(|a, b| a.0.cmp(&b.0));
-    Ok(out)
-}
-
-/// Combine the shard directories of one campaign into the `summary.json` the
-/// unsharded campaign would have written (to `out`, default the first directory).
-pub fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<MergeOutput> {
-    let Some(first_dir) = dirs.first() else {
-        bail!("campaign merge: give at least one shard directory");
-    };
-    let mut found: Vec<(PathBuf, PathBuf, ShardMarker)> = vec![];
-    for d in dirs {
-        let ms = markers(d)?;
-        if ms.is_empty() {
-            return Err(CampaignError::NoShardMarker { dir: d.clone() }.into());
-        }
-        found.extend(ms.into_iter().map(|(p, m)| (d.clone(), p, m)));
-    }
-    let (_, p0, m0) = &found[0];
-    let spec = m0.spec.clone();
-    let count = m0.shard.count;
-    let mut owner: std::collections::BTreeMap<u64, PathBuf> = Default::default();
-    for (d, p, m) in &found {
-        let same = m.spec.same_settings(&spec)
-            && m.spec.seed_start == spec.seed_start
-            && m.spec.seeds == spec.seeds
-            && m.shard.count == count;
-        if !same {
-            bail!(
-                "{}: belongs to another campaign than {} (settings, seeds or shard count differ)",
-                p.display(),
-                p0.display()
-            );
-        }
-        owner.entry(m.shard.index).or_insert_with(|| d.clone());
-    }
-    let missing: Vec<String> = (1..=count)
-        .filter(|k| !owner.contains_key(k))
-        .map(|k| format!("{k}/{count}"))
-        .collect();
-    if !missing.is_empty() {
-        bail!("campaign merge: shards {} are missing", missing.join(", "));
-    }
-    let summary = aggregate(&spec, |seed| {
-        owner[&shard_of(seed, spec.seed_start, count)].clone()
-    })?;
-    let dir = out.map_or_else(|| first_dir.clone(), Path::to_path_buf);
-    // Refused now if it cannot take files, not after the work.
-    isac_record::prepare_out_dir(&dir)?;
-    write_json(&dir.join(isac_record::RunFile::Campaign.name()), &spec)?;
-    write_json(&dir.join(isac_record::RunFile::Summary.name()), &summary)?;
-    Ok(MergeOutput {
-        dir,
-        spec,
-        summary,
-        shards: count,
-    })
-}
-
-/// What `isac report` wrote.
-#[derive(Debug, Clone)]
-pub struct ReportOutput {
-    /// `DIR/report.md`.
-    pub path: PathBuf,
-    /// `run` or `campaign`.
-    pub kind: &'static str,
-    /// The markdown.
-    pub markdown: String,
-}
-
-/// `preset` and the `tracker.*` keys among `overrides` (the tracker a
-/// report's arm ran), e.g. `paper + tracker.association.kind=jpda`.
-fn tracker_label(preset: &str, overrides: &[String]) -> String {
-    let keys: Vec<&str> = overrides
-        .iter()
-        .map(String::as_str)
-        .filter(|o| o.starts_with("tracker.") && !o.starts_with("tracker.preset="))
-        .collect();
-    if keys.is_empty() {
-        preset.to_string()
-    } else {
-        format!("{preset} + {}", keys.join(" "))
-    }
-}
-
-/// The tracker of a campaign arm run with `overrides`: the scenario read
-/// again from its recorded source (`None` if it no longer reads).
-fn arm_tracker(spec: &CampaignSpec, overrides: &Overrides) -> Option<String> {
-    // `eval.*` keys rescore a replay; the arm's tracker is the scene's.
-    let scene = overrides.filter(|k| !k.starts_with("eval."));
-    let s =
-        isac_scenario::Scenario::from_toml_str(&spec.scenario_source, &spec.scenario_file, &scene)
-            .ok()?;
-    let preset = serde_json::to_value(s.tracker.preset).ok()?;
-    Some(tracker_label(preset.as_str()?, &overrides.texts()))
-}
-
-/// Write `DIR/report.md` for a run (or replay) directory or a campaign directory.
-pub fn write_report(dir: &Path) -> Result<ReportOutput> {
-    isac_record::check_complete(dir)?;
-    let sp = dir.join(isac_record::RunFile::Summary.name());
-    let text = fs::read_to_string(&sp).with_context(|| format!("{}: cannot read", sp.display()))?;
-    let value: serde_json::Value = serde_json::from_str(&text)
-        .map_err(|e| anyhow::anyhow!("{}: line {}: {e}", sp.display(), e.line()))?;
-    let is_campaign = value.get("metrics").is_some() && value.get("runs").is_some();
-    let parse_err = |e: serde_json::Error| anyhow::anyhow!("{}: {e}", sp.display());
-    let mut opts = ReportOptions {
-        title: format!("isac-uav report: {}", dir.display()),
-        arm_a: "ours".into(),
-        // Paper values only once the scenario is known to be one of the paper's.
-        paper_scenario: false,
-        ..ReportOptions::default()
-    };
-    let (kind, markdown) = if is_campaign {
-        let c: CampaignSummary = serde_json::from_value(value).map_err(parse_err)?;
-        let cp = dir.join(isac_record::RunFile::Campaign.name());
-        if let Ok(t) = fs::read_to_string(&cp) {
-            let spec: CampaignSpec = serde_json::from_str(&t)
-                .map_err(|e| anyhow::anyhow!("{}: line {}: {e}", cp.display(), e.line()))?;
-            if !spec.targets.is_empty() {
-                opts.targets = spec.targets.clone();
-            }
-            opts.paper_scenario = isac_eval::is_paper_scenario(&spec.scenario_name);
-            opts.tracker_a = arm_tracker(&spec, &spec.overrides);
-            if !spec.vs.is_empty() {
-                opts.arm_b = format!("ours {}", spec.vs.texts().join(" "));
-                let b = spec.overrides.then(&spec.vs);
-                opts.tracker_b = arm_tracker(&spec, &b);
-            }
-        }
-        (
-            "campaign",
-            report_markdown(ReportSource::Campaign(&c), &opts),
-        )
-    } else {
-        let s: Summary = serde_json::from_value(value).map_err(parse_err)?;
-        let mp = dir.join(isac_record::RunFile::Manifest.name());
-        if let Ok(t) = fs::read_to_string(&mp) {
-            let m: serde_json::Value = serde_json::from_str(&t)
-                .map_err(|e| anyhow::anyhow!("{}: line {}: {e}", mp.display(), e.line()))?;
-            opts.paper_scenario = m
-                .pointer("/scenario/name")
-                .and_then(|v| v.as_str())
-                .is_some_and(isac_eval::is_paper_scenario);
-            if let Some(ts) = m.pointer("/scenario/targets").and_then(|v| v.as_array()) {
-                let names: Vec<String> = ts
-                    .iter()
-                    .filter_map(|t| t.get("name").and_then(|n| n.as_str()).map(String::from))
-                    .collect();
-                if !names.is_empty() {
-                    opts.targets = names;
-                }
-            }
-            let overrides: Vec<String> = m
-                .get("overrides")
-                .and_then(|o| serde_json::from_value(o.clone()).ok())
-                .unwrap_or_default();
-            opts.tracker_a = m
-                .pointer("/stages/tracker/preset")
-                .and_then(|p| p.as_str())
-                .map(|p| tracker_label(p, &overrides));
-            if let Some(tl) = m
-                .pointer("/replay/settings/timeline")
-                .and_then(|v| v.as_str())
-            {
-                opts.arm_a = format!("ours ({tl} replay)");
-            }
-        }
-        ("run", report_markdown(ReportSource::Run(&s), &opts))
-    };
-    let path = dir.join(isac_record::RunFile::Report.name());
-    fs::write(&path, &markdown).with_context(|| format!("{}: cannot write", path.display()))?;
-    Ok(ReportOutput {
-        path,
-        kind,
-        markdown,
-    })
 }
