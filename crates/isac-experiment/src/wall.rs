@@ -15,9 +15,12 @@
 use crate::error::ReplayError;
 use anyhow::Result;
 use isac_eval::{score, visible_at_polls, EvalConfig, Poll, RunData, Summary};
+use isac_pipeline::engine::{
+    Chain, ChainError, Discard, Quiet, Source, TrackStage, TrackerCounters,
+};
 use isac_scenario::Scenario;
 use isac_tracker::Tracker;
-use isac_types::{DetectionReport, TrackRecord, TruthSample};
+use isac_types::{DetectionReport, TrackRecord, TrackSet, TruthSample};
 use std::collections::BTreeMap;
 
 /// Wall instant and sensor time of every CPI of a run.
@@ -151,6 +154,76 @@ pub struct WallRun {
     pub coverage_ceiling: Option<f64>,
 }
 
+/// The tracker on the wall timeline, as the engine's tracking stage: each CPI
+/// is stepped on sensor time and published at its wall instant; at every
+/// poll before it, coast-bridging (when on) republishes the confirmed tracks'
+/// predictions still inside the bridging horizon.
+struct WallTracking<'a> {
+    tracker: Tracker,
+    cpi_wall_s: &'a [f64],
+    polls: &'a [Poll],
+    next_poll: usize,
+    next_cpi: usize,
+    bridge_s: Option<f64>,
+    /// Every published record with its wall instant, in publish order.
+    published: Vec<(f64, TrackRecord)>,
+    last_hit_wall: BTreeMap<u64, f64>,
+    last_pub_wall: BTreeMap<u64, f64>,
+}
+
+impl WallTracking<'_> {
+    /// Run the polls whose wall clock is before `wall_s` (a CPI at `wall_s`
+    /// is stepped after every poll at or past it has not yet come).
+    fn polls_until(&mut self, wall_s: f64) -> Result<(), isac_tracker::TrackerError> {
+        while let Some(poll) = self.polls.get(self.next_poll) {
+            if poll.clock_s >= wall_s {
+                break;
+            }
+            self.next_poll += 1;
+            let Some(cap) = self.bridge_s else {
+                continue;
+            };
+            for r in self.tracker.step_time(poll.frame_t)? {
+                let fresh = self.last_pub_wall.get(&r.id) == Some(&poll.clock_s);
+                let inside = self
+                    .last_hit_wall
+                    .get(&r.id)
+                    .is_some_and(|w| poll.clock_s - w <= cap);
+                if inside && !fresh {
+                    self.last_pub_wall.insert(r.id, poll.clock_s);
+                    self.published.push((poll.clock_s, r));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+impl TrackStage for &mut WallTracking<'_> {
+    fn step(&mut self, report: &DetectionReport) -> Result<TrackSet, ChainError> {
+        let w = self.cpi_wall_s[self.next_cpi];
+        self.next_cpi += 1;
+        self.polls_until(w)?;
+        let records = self.tracker.step(report.t, report)?;
+        for r in &records {
+            if !r.coasted {
+                self.last_hit_wall.insert(r.id, w);
+            }
+            self.last_pub_wall.insert(r.id, w);
+            self.published.push((w, r.clone()));
+        }
+        Ok(TrackSet {
+            cpi: report.cpi,
+            t: report.t,
+            records,
+        })
+    }
+
+    fn counters(&self) -> TrackerCounters {
+        TrackerCounters::Tracker(self.tracker.stats())
+    }
+}
+
 /// Truth of every live target at each poll's frame time.
 fn truth_at_polls(s: &Scenario, polls: &[Poll]) -> Vec<TruthSample> {
     polls
@@ -196,65 +269,30 @@ pub fn replay_wall(
         }
     }
     let polls = clock.polls(poll_s);
-    let mut tracker = Tracker::new(&s.tracker)?;
-    let bridge_s = s
-        .tracker
-        .coast_bridging
-        .then_some(s.tracker.coast_bridge_max_s);
-    let mut published: Vec<(f64, TrackRecord)> = Vec::new();
-    let mut last_hit_wall: BTreeMap<u64, f64> = BTreeMap::new();
-    let mut last_pub_wall: BTreeMap<u64, f64> = BTreeMap::new();
-    let mut k = 0;
-    let step_cpi = |k: usize,
-                    tracker: &mut Tracker,
-                    published: &mut Vec<(f64, TrackRecord)>,
-                    last_hit: &mut BTreeMap<u64, f64>,
-                    last_pub: &mut BTreeMap<u64, f64>|
-     -> Result<()> {
-        let w = clock.cpi_wall_s[k];
-        for r in tracker.step(reports[k].t, &reports[k])? {
-            if !r.coasted {
-                last_hit.insert(r.id, w);
-            }
-            last_pub.insert(r.id, w);
-            published.push((w, r));
-        }
-        Ok(())
+    let mut tracking = WallTracking {
+        tracker: Tracker::new(&s.tracker)?,
+        cpi_wall_s: &clock.cpi_wall_s,
+        polls: &polls,
+        next_poll: 0,
+        next_cpi: 0,
+        bridge_s: s
+            .tracker
+            .coast_bridging
+            .then_some(s.tracker.coast_bridge_max_s),
+        published: Vec::new(),
+        last_hit_wall: BTreeMap::new(),
+        last_pub_wall: BTreeMap::new(),
     };
-    for poll in &polls {
-        while k < reports.len() && clock.cpi_wall_s[k] <= poll.clock_s {
-            step_cpi(
-                k,
-                &mut tracker,
-                &mut published,
-                &mut last_hit_wall,
-                &mut last_pub_wall,
-            )?;
-            k += 1;
-        }
-        if let Some(cap) = bridge_s {
-            for r in tracker.step_time(poll.frame_t)? {
-                let fresh = last_pub_wall.get(&r.id) == Some(&poll.clock_s);
-                let inside = last_hit_wall
-                    .get(&r.id)
-                    .is_some_and(|w| poll.clock_s - w <= cap);
-                if inside && !fresh {
-                    last_pub_wall.insert(r.id, poll.clock_s);
-                    published.push((poll.clock_s, r));
-                }
-            }
-        }
-    }
-    while k < reports.len() {
-        step_cpi(
-            k,
-            &mut tracker,
-            &mut published,
-            &mut last_hit_wall,
-            &mut last_pub_wall,
-        )?;
-        k += 1;
-    }
+    // The engine steps the CPIs; the polls between them ride on the
+    // tracking stage, and the ones after the last CPI run once it is done.
+    let mut chain = Chain::new(Source::Recorded(reports.to_vec()));
+    chain.scenario = Some(s);
+    chain.tracking = Some(Box::new(&mut tracking));
+    chain.run(&mut Discard, &mut Quiet)?;
+    tracking.polls_until(f64::INFINITY)?;
+    let WallTracking {
+        tracker, published, ..
+    } = tracking;
 
     let visible = visible_at_polls(&published, &polls, ttl_s);
     let truth = truth_at_polls(s, &polls);
