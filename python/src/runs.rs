@@ -14,11 +14,6 @@ fn record_err(e: isac_record::RecordError) -> PyErr {
     PyRuntimeError::new_err(e.to_string())
 }
 
-/// A scratch directory for the scenario file of a text scenario.
-fn scratch() -> PyResult<tempfile::TempDir> {
-    tempfile::tempdir().map_err(|e| PyRuntimeError::new_err(format!("temporary directory: {e}")))
-}
-
 /// Run the chain as `isac run SCENARIO --seed SEED --out OUT --c2 none`
 /// (in process, E2 as a function call, no SAPIENT export), without the GIL.
 /// Returns the run directory.
@@ -31,8 +26,9 @@ pub fn run(
     out: PathBuf,
     force: bool,
 ) -> PyResult<String> {
-    let tmp = scratch()?;
-    let mut opts = isac_pipeline::run::RunOptions::new(scenario.run_arg(tmp.path())?, seed);
+    let (file, text) = scenario.run_source();
+    let mut opts = isac_pipeline::run::RunOptions::new(file, seed);
+    opts.scenario_text = text;
     opts.overrides = scenario.parsed_overrides()?;
     opts.out_dir = Some(out);
     opts.force = force;
@@ -138,9 +134,10 @@ pub fn campaign(
     out: PathBuf,
     jobs: Option<usize>,
 ) -> PyResult<(String, String)> {
-    let tmp = scratch()?;
+    let (scenario_file, scenario_text) = scenario.run_source();
     let opts = isac_experiment::campaign::CampaignOptions {
-        scenario_file: scenario.run_arg(tmp.path())?,
+        scenario_file,
+        scenario_text,
         seeds,
         seed_start,
         out_dir: Some(out),

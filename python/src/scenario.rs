@@ -52,16 +52,10 @@ impl Scenario {
         Overrides::parse(&self.overrides).map_err(scenario_err)
     }
 
-    /// The scenario argument for a run, writing text scenarios into `dir`.
-    pub(crate) fn run_arg(&self, dir: &std::path::Path) -> PyResult<String> {
-        if !self.inline {
-            return Ok(self.arg.clone());
-        }
-        let path: PathBuf = dir.join(&self.arg);
-        std::fs::write(&path, &self.text).map_err(|e| {
-            pyo3::exceptions::PyOSError::new_err(format!("{}: {e}", path.display()))
-        })?;
-        Ok(path.display().to_string())
+    /// The scenario argument for a run and, for a text scenario, its text
+    /// (the run reads it from there and records `text:NAME.toml`).
+    pub(crate) fn run_source(&self) -> (String, Option<String>) {
+        (self.arg.clone(), self.inline.then(|| self.text.clone()))
     }
 }
 

@@ -68,6 +68,17 @@ def test_set_errors_are_the_cli_set_errors(isac_bin, tmp_path, key, value):
     assert str(err.value) in proc.stderr, (str(err.value), proc.stderr)
 
 
+def test_a_text_scenario_runs_from_its_text_and_the_manifest_says_so(tmp_path):
+    text = (REPO / "scenarios" / "paper-3uav.toml").read_text()
+    s = isac.Scenario.from_toml(text, name="mine").set("scene.duration_s", 1.28)
+    run = isac.run(s, seed=1, out=tmp_path / "run")
+    manifest = json.loads((run.path / "manifest.json").read_text())
+    # No temporary file stands in for the text: the run names the text.
+    assert manifest["scenario_file"] == "text:mine.toml"
+    assert manifest["scenario_source"] == text
+    assert run.summary["cpis"] == 2
+
+
 def test_bad_text_and_missing_names_raise_scenario_errors():
     with pytest.raises(isac.ScenarioError, match="not valid TOML"):
         isac.Scenario.from_toml("this is = = not toml")

@@ -345,6 +345,7 @@ pub fn campaign_cmd(c: CampaignCmd) -> Result<()> {
     };
     let o = campaign(&CampaignOptions {
         scenario_file: scenario,
+        scenario_text: None,
         seeds: a.seeds,
         seed_start: a.seed_start,
         out_dir: a.out,

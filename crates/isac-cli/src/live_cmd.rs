@@ -95,6 +95,7 @@ fn staged(
         .transpose()?;
     let opts = RunOptions {
         scenario_file: a.scenario,
+        scenario_text: None,
         overrides: isac_scenario::Overrides::parse(&a.set)?,
         seed: a.seed,
         out_dir: a.out,

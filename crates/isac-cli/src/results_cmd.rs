@@ -259,6 +259,7 @@ fn run_campaign(
     let dir = ctx.work.join(format!("{tag}-{}", ctx.next_id()));
     let o = campaign(&CampaignOptions {
         scenario_file: file,
+        scenario_text: None,
         seeds,
         seed_start: 1,
         out_dir: Some(dir),

@@ -35,6 +35,7 @@ pub fn run_with(a: RunArgs, json: bool, observer: &mut dyn RunObserver) -> Resul
     let o = run_chain(
         &RunOptions {
             scenario_file: a.scenario,
+            scenario_text: None,
             overrides: isac_scenario::Overrides::parse(&a.set)?,
             seed: a.seed,
             out_dir: a.out,

@@ -29,6 +29,7 @@ fn short(extra: &[&str]) -> Overrides {
 fn run_to(dir: &Path, seed: u64, overrides: Overrides) -> isac_pipeline::run::RunOutput {
     run(&RunOptions {
         scenario_file: scenario(),
+        scenario_text: None,
         overrides,
         seed,
         out_dir: Some(dir.to_path_buf()),
@@ -61,6 +62,7 @@ fn replay_to(
 fn campaign_opts(out: &Path, seeds: u64, vs: &[&str], shard: Option<Shard>) -> CampaignOptions {
     CampaignOptions {
         scenario_file: scenario(),
+        scenario_text: None,
         seeds,
         seed_start: 1,
         out_dir: Some(out.to_path_buf()),
@@ -329,4 +331,35 @@ fn a_tracker_vs_arm_is_a_paired_replay_with_p_values() {
     let rep = write_report(&d).unwrap();
     assert_eq!(rep.kind, "campaign");
     assert!(rep.markdown.contains("tracker.association=jpda"));
+}
+
+#[test]
+fn a_campaign_of_text_runs_every_seed_from_that_text() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = fs::read_to_string(scenario()).unwrap();
+    let file_based = campaign(&campaign_opts(&tmp.path().join("file"), 2, &[], None)).unwrap();
+    let o = campaign(&CampaignOptions {
+        scenario_file: "mine.toml".into(),
+        scenario_text: Some(text.clone()),
+        ..campaign_opts(&tmp.path().join("text"), 2, &[], None)
+    })
+    .unwrap();
+    let spec: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(o.dir.join("campaign.json")).unwrap()).unwrap();
+    assert_eq!(spec["scenario_inline"], true);
+    assert_eq!(spec["scenario_source"], text.as_str());
+    for seed in [1, 2] {
+        let (a, _) = isac_experiment::campaign::seed_dirs(&o.dir, seed);
+        let m: serde_json::Value =
+            serde_json::from_str(&fs::read_to_string(a.join("manifest.json")).unwrap()).unwrap();
+        assert_eq!(m["scenario_file"], "text:mine.toml", "seed {seed}");
+    }
+    // The same text as the file gives the same campaign.
+    assert_eq!(
+        serde_json::to_value(&o.summary).unwrap()["metrics"],
+        serde_json::to_value(&file_based.summary).unwrap()["metrics"]
+    );
+    // A file-based campaign.json does not carry the flag.
+    let spec_file = fs::read_to_string(file_based.dir.join("campaign.json")).unwrap();
+    assert!(!spec_file.contains("scenario_inline"), "{spec_file}");
 }

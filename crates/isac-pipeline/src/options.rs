@@ -15,8 +15,11 @@ use std::time::Duration;
 /// What to run.
 #[derive(Debug, Clone)]
 pub struct RunOptions {
-    /// Scenario file.
+    /// Scenario file (or embedded name); with `scenario_text`, only its name.
     pub scenario_file: String,
+    /// The scenario's TOML text when it has no file (a library caller's
+    /// scenario): read from here, and recorded as `text:<scenario_file>`.
+    pub scenario_text: Option<String>,
     /// `--set` overrides, parsed.
     pub overrides: Overrides,
     /// Seed of every random stream.
@@ -69,6 +72,7 @@ impl RunOptions {
     pub fn new(scenario_file: impl Into<String>, seed: u64) -> RunOptions {
         RunOptions {
             scenario_file: scenario_file.into(),
+            scenario_text: None,
             overrides: Overrides::default(),
             seed,
             out_dir: None,

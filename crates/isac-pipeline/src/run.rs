@@ -164,7 +164,9 @@ pub(crate) fn execute(
         isac_store::check_store_settings(&l.store, l.store_ttl_s, &l.store_limits)
             .map_err(anyhow::Error::msg)?;
     }
-    let (scenario, source) = isac_scenario::catalog::load(&opts.scenario_file, &opts.overrides)?;
+    let text = opts.scenario_text.as_deref();
+    let (scenario, source) =
+        isac_scenario::catalog::load_or_text(&opts.scenario_file, text, &opts.overrides)?;
     let s = &scenario;
     // Every stage's settings and the run's size are checked before anything exists.
     let projected = isac_scenario::budget::check_budget(s, &opts.budget)?;
@@ -181,7 +183,7 @@ pub(crate) fn execute(
         live = live.is_some(), "run start");
     let channel = serde_json::to_value(sensing.channel().manifest())?;
     let manifest = s.manifest(
-        &isac_scenario::catalog::origin(&opts.scenario_file),
+        &isac_scenario::catalog::origin_or_text(&opts.scenario_file, text),
         &source,
         &opts.overrides,
         opts.seed,

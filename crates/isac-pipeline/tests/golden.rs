@@ -55,6 +55,7 @@ fn a_short_seeded_run_reproduces_its_golden_summary() {
             "{}/../../scenarios/paper-3uav.toml",
             env!("CARGO_MANIFEST_DIR")
         ),
+        scenario_text: None,
         overrides: isac_scenario::Overrides::parse(&["scene.duration_s=12.8"]).unwrap(),
         seed: 1,
         out_dir: Some(dir.path().join("run")),

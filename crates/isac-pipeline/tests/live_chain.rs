@@ -20,6 +20,7 @@ fn scenario_path(name: &str) -> String {
 fn opts(dir: &Path, c2: C2Link) -> RunOptions {
     RunOptions {
         scenario_file: scenario_path("paper-3uav.toml"),
+        scenario_text: None,
         overrides: isac_scenario::Overrides::parse(&["scene.duration_s=6.4"]).unwrap(),
         seed: 1,
         out_dir: Some(dir.to_path_buf()),

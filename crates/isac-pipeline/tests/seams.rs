@@ -42,6 +42,7 @@ fn run_to(dir: &Path, over: &[&str]) -> isac_pipeline::run::RunOutput {
     run(&RunOptions {
         // The OFDM cross-check exists on the exact channel only.
         scenario_file: scenario_path("paper-3uav-ideal.toml"),
+        scenario_text: None,
         overrides: isac_scenario::Overrides::parse(over).unwrap(),
         seed: 1,
         out_dir: Some(dir.to_path_buf()),
@@ -168,6 +169,7 @@ fn e2_over_tcp_and_the_sapient_export_leave_the_chain_unchanged() {
     let base = run_to(&dir.path().join("in-process"), &["scene.duration_s=6.4"]);
     let linked = run(&RunOptions {
         scenario_file: scenario_path("paper-3uav-ideal.toml"),
+        scenario_text: None,
         overrides: isac_scenario::Overrides::parse(&["scene.duration_s=6.4"]).unwrap(),
         seed: 1,
         out_dir: Some(dir.path().join("linked")),

@@ -19,6 +19,7 @@ fn opts(dir: &Path, c2: C2Link) -> RunOptions {
             "{}/../../scenarios/paper-3uav.toml",
             env!("CARGO_MANIFEST_DIR")
         ),
+        scenario_text: None,
         overrides: isac_scenario::Overrides::parse(&["scene.duration_s=12.8"]).unwrap(),
         seed: 1,
         out_dir: Some(dir.to_path_buf()),

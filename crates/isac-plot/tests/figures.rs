@@ -168,6 +168,7 @@ fn a_campaign_gets_its_paired_difference_figure() {
     let dir = tmp.path().join("camp");
     isac_experiment::campaign::campaign(&isac_experiment::campaign::CampaignOptions {
         scenario_file: scenario("paper-3uav.toml"),
+        scenario_text: None,
         seeds: 3,
         seed_start: 1,
         out_dir: Some(dir.clone()),

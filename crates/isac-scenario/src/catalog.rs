@@ -119,6 +119,29 @@ pub fn load(arg: &str, overrides: &crate::Overrides) -> Result<(Scenario, String
     Ok((s, text))
 }
 
+/// [`load`], or, given `text`, that TOML text under the name `arg` (a
+/// library caller's scenario, or a campaign's recorded source, that has no
+/// file to read).
+pub fn load_or_text(
+    arg: &str,
+    text: Option<&str>,
+    overrides: &crate::Overrides,
+) -> Result<(Scenario, String), ScenarioError> {
+    match text {
+        Some(t) => Ok((Scenario::from_toml_str(t, arg, overrides)?, t.to_string())),
+        None => load(arg, overrides),
+    }
+}
+
+/// What a manifest records as the origin of [`load_or_text`]'s scenario:
+/// `text:ARG` for text, else [`origin`].
+pub fn origin_or_text(arg: &str, text: Option<&str>) -> String {
+    match text {
+        Some(_) => format!("text:{arg}"),
+        None => origin(arg),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -32,7 +32,7 @@ use isac_eval::EvalSettings;
 use isac_eval::{campaign_of_metrics, CampaignSummary, Summary};
 use isac_pipeline::run::{run, RunOptions};
 use isac_record::write_json;
-use isac_scenario::catalog::load;
+use isac_scenario::catalog::load_or_text;
 use isac_scenario::Overrides;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -91,6 +91,10 @@ pub struct CampaignSpec {
     pub scenario_name: String,
     /// Scenario file text, verbatim.
     pub scenario_source: String,
+    /// The scenario came as text, not a file: every seed runs
+    /// `scenario_source` itself.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub scenario_inline: bool,
     /// `--set` overrides of both arms.
     pub overrides: Overrides,
     /// `--vs` overrides of arm B.
@@ -111,6 +115,11 @@ impl CampaignSpec {
         (0..self.seeds)
             .map_while(|k| self.seed_start.checked_add(k))
             .collect()
+    }
+
+    /// The text each seed runs when the scenario came as text.
+    fn inline_text(&self) -> Option<String> {
+        self.scenario_inline.then(|| self.scenario_source.clone())
     }
 
     fn same_settings(&self, o: &CampaignSpec) -> bool {
@@ -134,8 +143,10 @@ pub struct ShardMarker {
 /// What to run.
 #[derive(Debug, Clone)]
 pub struct CampaignOptions {
-    /// Scenario file.
+    /// Scenario file (or embedded name); with `scenario_text`, only its name.
     pub scenario_file: String,
+    /// The scenario's TOML text when it has no file (a library caller's).
+    pub scenario_text: Option<String>,
     /// Number of seeds.
     pub seeds: u64,
     /// First seed.
@@ -298,7 +309,8 @@ pub fn campaign(opts: &CampaignOptions) -> Result<CampaignOutput> {
     {
         return Err(CampaignError::EvalKeyOnArmA { key: k.clone() }.into());
     }
-    let (scenario, source) = load(&opts.scenario_file, &opts.overrides)?;
+    let text = opts.scenario_text.as_deref();
+    let (scenario, source) = load_or_text(&opts.scenario_file, text, &opts.overrides)?;
     isac_scenario::budget::check_budget(&scenario, &isac_scenario::budget::Budget::default())?;
     let arm_b = arm_b_kind(&opts.vs)?;
     // Check the arm-B settings before running anything.
@@ -309,10 +321,10 @@ pub fn campaign(opts: &CampaignOptions) -> Result<CampaignOutput> {
             let all = opts
                 .overrides
                 .then(&opts.vs.filter(|k| k.starts_with("tracker.")));
-            load(&opts.scenario_file, &all).map_err(CampaignError::ArmB)?;
+            load_or_text(&opts.scenario_file, text, &all).map_err(CampaignError::ArmB)?;
         }
         Some(ArmB::Fresh) => {
-            load(&opts.scenario_file, &opts.overrides.then(&opts.vs))
+            load_or_text(&opts.scenario_file, text, &opts.overrides.then(&opts.vs))
                 .map_err(CampaignError::ArmB)?;
         }
         None => {}
@@ -321,6 +333,7 @@ pub fn campaign(opts: &CampaignOptions) -> Result<CampaignOutput> {
         scenario_file: opts.scenario_file.clone(),
         scenario_name: scenario.name.clone(),
         scenario_source: source,
+        scenario_inline: text.is_some(),
         overrides: opts.overrides.clone(),
         vs: opts.vs.clone(),
         arm_b,
@@ -442,6 +455,7 @@ fn run_seed(
     if !finished(&da) {
         run(&RunOptions {
             scenario_file: spec.scenario_file.clone(),
+            scenario_text: spec.inline_text(),
             overrides: spec.overrides.clone(),
             seed,
             out_dir: Some(da.clone()),
@@ -472,6 +486,7 @@ fn run_seed(
                 ArmB::Fresh => {
                     run(&RunOptions {
                         scenario_file: spec.scenario_file.clone(),
+                        scenario_text: spec.inline_text(),
                         overrides: spec.overrides.then(&spec.vs),
                         seed,
                         out_dir: Some(db),
