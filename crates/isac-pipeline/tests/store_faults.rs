@@ -173,9 +173,10 @@ fn a_ttl_redis_cannot_keep_is_refused_before_anything_exists() {
         };
         let e = run_live(&opts(&out_dir, C2Link::Off), &lo, &mut Quiet)
             .expect_err("1e308 s is refused");
+        // The library names the setting and the value; the CLI adds its flag.
         let msg = format!("{e:#}");
         assert!(
-            msg.contains("--store-ttl-s") && msg.contains("1e308"),
+            msg.contains("store TTL") && msg.contains("1e308") && !msg.contains("--"),
             "{msg}"
         );
         assert!(!out_dir.exists());
