@@ -269,5 +269,9 @@ fn a_ttl_redis_cannot_keep_is_refused_before_connecting() {
         .err()
         .expect("1e308 s is no TTL")
         .to_string();
-    assert!(e.contains("--store-ttl-s") && e.contains("1e308"), "{e}");
+    // The library names the setting and the value; the CLI adds its flag.
+    assert!(
+        e.contains("store TTL") && e.contains("1e308") && !e.contains("--"),
+        "{e}"
+    );
 }
