@@ -34,6 +34,7 @@ mod kernels;
 pub mod noise;
 mod nufft;
 pub mod ofdm;
+mod path_record;
 pub mod pathfile;
 pub mod paths;
 pub mod profile;

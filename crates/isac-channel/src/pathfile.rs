@@ -19,8 +19,8 @@
 //! `tau(t) = tau_s - f_D (t - t_s) / f_c` and the carrier phase follows.
 
 use crate::error::ChannelError;
+use crate::path_record::PathRecord;
 use crate::paths::{PathKind, Ray};
-use crate::record::PathRecord;
 use isac_types::consts::SPEED_OF_LIGHT_MPS;
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
