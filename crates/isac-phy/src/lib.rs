@@ -27,11 +27,13 @@
 #![deny(missing_docs)]
 
 pub mod bench;
+mod bins;
 pub mod config;
 mod error;
 mod process;
 pub mod rdmap;
 mod resolve;
+mod resolve_plan;
 mod settings;
 mod stage;
 pub mod testsignal;

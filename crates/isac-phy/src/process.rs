@@ -4,9 +4,10 @@
 //! returned report's detection list is new, and [`PhyStage::process_into`]
 //! reuses that too).
 
+use crate::bins::signed_bin;
 use crate::config::ResolveMode;
 use crate::error::PhyError;
-use crate::stage::{signed_bin, NmsRule, PartTimes, PhyStage};
+use crate::stage::{NmsRule, PartTimes, PhyStage};
 use isac_dsp::angle::interferometric_angles;
 use isac_dsp::deflate::MatrixView;
 use isac_dsp::interp::log_parabolic_offset;

@@ -6,7 +6,8 @@
 //! The stage keeps no state between CPIs, so a map taken right after
 //! [`PhyStage::process`] is the map of that CPI alone, whenever it is taken.
 
-use crate::stage::{signed_bin, PhyStage};
+use crate::bins::signed_bin;
+use crate::stage::PhyStage;
 use isac_types::DetectionReport;
 use serde::{Deserialize, Serialize};
 

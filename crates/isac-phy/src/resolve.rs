@@ -19,46 +19,17 @@
 //! `occasions` kernel values, one Doppler FFT each and `ports` subtractions
 //! of `N_d` bins (about 0.1 ms per source on the paper's waveform).
 
-use crate::config::ResolveMode;
-use crate::stage::{signed_bin, PhyStage};
-use isac_dsp::arrayfit::{ArrayFitter, OrderTest};
+use crate::bins::signed_bin;
+use crate::resolve_plan::PATCH_CELLS;
+use crate::stage::PhyStage;
+use isac_dsp::arrayfit::OrderTest;
 use isac_dsp::interp::log_parabolic_offset;
-use isac_dsp::response::RangeKernel;
 use isac_types::{CellResolution, Detection};
 use num_complex::Complex32;
-use rustfft::Fft;
-use std::sync::Arc;
 
-/// The order test's false-split probability per step.
-const ORDER_TAIL: f64 = 1e-3;
-/// The array model's relative error floor (-25 dB of the snapshot energy).
-const ARRAY_MISMATCH: f64 = 3e-3;
 /// A cancelled cell must exceed this fraction of the power subtracted there
 /// (-20 dB: the point model's own error on a strong echo).
 pub(crate) const MODEL_ERROR: f32 = 0.01;
-/// Range cells each side of a source over which its response is cancelled.
-pub(crate) const PATCH_CELLS: f64 = 5.0;
-
-/// What the resolving rules need beyond the stage's own plans.
-pub(crate) struct Resolver {
-    pub(crate) mode: ResolveMode,
-    fitter: ArrayFitter,
-    kernel: RangeKernel,
-    fft: Arc<dyn Fft<f32>>,
-    fft_scratch: Vec<rustfft::num_complex::Complex32>,
-    /// Range bins per resolution cell.
-    bins_per_cell: f64,
-    /// Range migration per occasion per m/s of range rate, bins.
-    migration_per_mps: f64,
-    /// The threshold's S/N: an added source must carry this much.
-    threshold_snr: f64,
-    model: Vec<Complex32>,
-    column: Vec<Complex32>,
-    pub(crate) residual_power: Vec<f32>,
-    subtracted: Vec<f32>,
-    done: Vec<bool>,
-    snapshot: Vec<Complex32>,
-}
 
 /// One source of a cell: direction cosines, amplitude, sub-bin position.
 struct Placed {
@@ -68,46 +39,6 @@ struct Placed {
     amplitude: num_complex::Complex64,
     dr: f64,
     dd: f64,
-}
-
-impl Resolver {
-    #[allow(clippy::too_many_arguments)]
-    pub(crate) fn new(
-        mode: ResolveMode,
-        rows: usize,
-        columns: usize,
-        spacing: f64,
-        range_window: isac_dsp::window::Window,
-        tones: usize,
-        range_size: usize,
-        bins_per_cell: f64,
-        migration_per_mps: f64,
-        max_migration_bins: f64,
-        threshold_snr: f64,
-        fft: Arc<dyn Fft<f32>>,
-        map_len: usize,
-        nd: usize,
-    ) -> Resolver {
-        let half = PATCH_CELLS * bins_per_cell + max_migration_bins + 2.0;
-        let cols = 2 * (half.ceil() as usize) + 1;
-        let zero = Complex32::new(0.0, 0.0);
-        Resolver {
-            mode,
-            fitter: ArrayFitter::new(rows, columns, spacing, ORDER_TAIL, ARRAY_MISMATCH),
-            kernel: RangeKernel::new(range_window, tones, range_size, half + 1.0),
-            fft_scratch: vec![zero; fft.get_inplace_scratch_len()],
-            fft,
-            bins_per_cell,
-            migration_per_mps,
-            threshold_snr,
-            model: vec![zero; cols * nd],
-            column: vec![zero; nd],
-            residual_power: vec![0.0; map_len],
-            subtracted: vec![0.0; map_len],
-            done: Vec::new(),
-            snapshot: vec![zero; rows * columns],
-        }
-    }
 }
 
 impl PhyStage {

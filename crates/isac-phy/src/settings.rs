@@ -5,6 +5,7 @@
 //! (`Scenario::phy_settings`), and a stage fed by a real radio would fill it
 //! from the cell's configuration.
 
+use crate::bins::signed_bin;
 use crate::config::DetectorConfig;
 use isac_dsp::cfar::CfarWindow;
 use isac_types::{BistaticGeometry, FieldError};
@@ -156,9 +157,8 @@ impl PhySettings {
             ));
         }
         let notch = d.notch_halfwidth_mps;
-        let any_row = (0..nd).any(|r| {
-            (crate::stage::signed_bin(r, nd) as f64 * self.doppler_bin_mps).abs() >= notch
-        });
+        let any_row =
+            (0..nd).any(|r| (signed_bin(r, nd) as f64 * self.doppler_bin_mps).abs() >= notch);
         if !any_row {
             return Err(FieldError::new(
                 "detector.notch_halfwidth_mps",

@@ -1,8 +1,10 @@
 //! Building the sensing stage once from its validated settings: every plan,
 //! window, multiplier and buffer the per-CPI path needs.
 
+use crate::bins::signed_bin;
 use crate::config::{CapacityMode, WindowKind};
 use crate::error::PhyError;
+use crate::resolve_plan::Resolver;
 use crate::settings::PhySettings;
 use isac_dsp::cfar::{Crosser, OsCfar};
 use isac_dsp::deflate::Deflator;
@@ -134,7 +136,7 @@ pub struct PhyStage {
     pub(crate) map_start: i64,
     pub(crate) last: CpiStats,
     /// The array-resolving rules' plans (`detector.resolve` other than `local-max`).
-    pub(crate) resolver: Option<crate::resolve::Resolver>,
+    pub(crate) resolver: Option<Resolver>,
 }
 
 fn window_of(kind: WindowKind) -> Window {
@@ -311,7 +313,7 @@ impl PhyStage {
             resolver: (!d.resolve.is_local_max()).then(|| {
                 let t = settings.srs_period_s;
                 let v_max = nd as f64 / 2.0 * doppler_bin_mps;
-                crate::resolve::Resolver::new(
+                Resolver::new(
                     d.resolve,
                     settings.rows,
                     settings.columns,
@@ -387,14 +389,5 @@ impl PhyStage {
     /// Raw-list cap (`None` = adaptive: none) and report cap in force.
     pub fn capacity(&self) -> (Option<usize>, usize) {
         (self.raw_cap, self.report_cap)
-    }
-}
-
-/// FFT bin `r` of an `n`-point transform as a signed frequency index in `[-n/2, n/2)`.
-pub(crate) fn signed_bin(r: usize, n: usize) -> i64 {
-    if r < n.div_ceil(2) {
-        r as i64
-    } else {
-        r as i64 - n as i64
     }
 }
