@@ -4,8 +4,8 @@
 //! [`check_capture`], which re-reads a capture and re-validates it.
 
 use crate::frame::{self, HEADER_LEN};
-use crate::fusion::{FusionSummary, ValidationError};
 use crate::proto::sapient_message::Content;
+use crate::summary::{FusionSummary, ValidationError};
 use crate::validate::{check_message, check_schema, content_name, NodeState};
 use std::collections::HashMap;
 use std::io::{Read, Write};

@@ -23,6 +23,7 @@ pub mod geo;
 pub mod ids;
 pub mod mapping;
 pub mod report;
+mod summary;
 pub mod validate;
 
 /// The BSI Flex 335 v2.0 message types.

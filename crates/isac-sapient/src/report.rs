@@ -3,7 +3,7 @@
 //! what the embedded fusion node saw.
 
 use crate::asm::AsmOutcome;
-use crate::fusion::FusionSummary;
+use crate::summary::FusionSummary;
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
 
