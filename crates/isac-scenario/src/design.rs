@@ -35,9 +35,9 @@
 //!   `r < (z - z_gNB) / tan(k sigma_el)`; the azimuth bound
 //!   `r > y_max / tan(az_limit)` and the height that satisfies both (eq. elaz).
 
+pub use crate::design_look::{looks, median, Look};
 use crate::validate::Scenario;
 use isac_eval::detector::{ArrayResolution, ARRAY_FLOOR_DB};
-use isac_types::{BistaticGeometry, Vec3};
 use serde::Serialize;
 
 /// Scene-level resolution cells and the two scene fractions.
@@ -187,37 +187,6 @@ pub struct PairDesign {
     pub resolvable_with_array_fraction: f64,
 }
 
-/// Kinematic observables of one target at one CPI.
-#[derive(Debug, Clone, Copy)]
-pub struct Look {
-    /// Position, m.
-    pub position_m: Vec3,
-    /// Excess range, m.
-    pub excess_range_m: f64,
-    /// Range rate, m/s.
-    pub range_rate_mps: f64,
-    /// Cone azimuth, deg.
-    pub azimuth_deg: f64,
-    /// Elevation, deg.
-    pub elevation_deg: f64,
-    /// Ground bearing, deg.
-    pub ground_bearing_deg: f64,
-}
-
-impl Look {
-    /// Observe a point moving with `v` from the bistatic pair.
-    pub fn of(g: &BistaticGeometry, p: Vec3, v: Vec3) -> Look {
-        Look {
-            position_m: p,
-            excess_range_m: g.excess_range_m(p),
-            range_rate_mps: g.range_rate_mps(p, v),
-            azimuth_deg: g.azimuth_rad(p).to_degrees(),
-            elevation_deg: g.elevation_rad(p).to_degrees(),
-            ground_bearing_deg: g.ground_bearing_rad(p).to_degrees(),
-        }
-    }
-}
-
 /// The thresholds the screens use, taken from the scenario's stage configs.
 #[derive(Debug, Clone, Copy)]
 pub struct Cells {
@@ -323,11 +292,6 @@ impl Cells {
     }
 }
 
-/// Median of a non-empty slice (NaN for an empty one).
-pub fn median(v: &[f64]) -> f64 {
-    isac_types::special::median(v).unwrap_or(f64::NAN)
-}
-
 fn frac(num: u64, den: u64) -> f64 {
     if den == 0 {
         0.0
@@ -340,23 +304,6 @@ fn frac(num: u64, den: u64) -> f64 {
 /// are NaN in memory and omitted from JSON, never `null`.
 fn not_finite(v: &f64) -> bool {
     !v.is_finite()
-}
-
-/// Every target's look at every CPI (`None` where not live).
-pub fn looks(s: &Scenario) -> Vec<Vec<Option<Look>>> {
-    let g = s.geometry();
-    s.targets
-        .iter()
-        .map(|t| {
-            (0..s.cpi_count)
-                .map(|k| {
-                    t.trajectory
-                        .state_at(s.cpi_time_s(k))
-                        .map(|(p, v)| Look::of(&g, p, v))
-                })
-                .collect()
-        })
-        .collect()
 }
 
 /// Evaluate every screen of a scenario. `azimuth_limit_deg` is eq. elaz's

@@ -4,7 +4,7 @@
 //! over its reportable CPIs), at its median cone angles, and what the PHY's
 //! own estimators reach there (the bound times `phy_factors`).
 
-use crate::design::{median, Look};
+use crate::design_look::{median, Look};
 use crate::validate::Scenario;
 use isac_eval::detector::crlb::{crlb, phy_factors, CrlbSetup, Sigmas};
 use serde::Serialize;
@@ -164,7 +164,7 @@ mod tests {
         assert!((f[2] / (20.0 / 18.0 / (lr * ld)) - 1.0).abs() < 1e-6);
         assert!((f[3] * lr * ld - 1.0).abs() < 1e-6);
         // Every target of the scene gets a bound at its expected S/N.
-        let screen = screen(&s, &crate::design::looks(&s));
+        let screen = screen(&s, &crate::design_look::looks(&s));
         assert!(screen.unavailable.is_none());
         assert_eq!(
             screen.targets.len() + screen.without_snr.len(),

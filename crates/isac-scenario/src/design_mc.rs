@@ -17,7 +17,8 @@
 //! contested / elevation-decided when some pair is. Both rates are quoted over
 //! jointly reportable intervals, the unconditional rate as the paper does.
 
-use crate::design::{Cells, Look};
+use crate::design::Cells;
+use crate::design_look::Look;
 use crate::trajectory::Trajectory;
 use crate::validate::Scenario;
 use isac_types::Vec3;

@@ -19,7 +19,7 @@
 //! * it is **in the notch** when its aliased `|rate|` is below the
 //!   detector's notch half-width (always, for a hover).
 
-use crate::design::Look;
+use crate::design_look::Look;
 use crate::validate::Scenario;
 use serde::Serialize;
 

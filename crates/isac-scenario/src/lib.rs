@@ -23,6 +23,7 @@ pub mod catalog;
 pub mod channel;
 pub mod design;
 pub mod design_crlb;
+mod design_look;
 pub mod design_mc;
 pub mod design_waveform;
 pub mod detsummary;
