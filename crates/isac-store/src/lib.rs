@@ -10,6 +10,7 @@
 //! in front of the store.
 #![deny(missing_docs)]
 
+mod limits;
 pub mod redis_store;
 #[cfg(feature = "testkit")]
 pub mod server;

@@ -13,7 +13,7 @@
 //! sensor clock it is a wall-clock backstop ([`RedisTrackStore::BACKSTOP_S`])
 //! so that the keys of a finished run disappear.
 
-use crate::spec::{RedisLimits, StoreClock};
+use crate::limits::{check_ttl_s, RedisLimits, StoreClock};
 use isac_runtime::{RuntimeError, StoreStats, TrackStore};
 use isac_types::TrackRecord;
 use serde::{Deserialize, Serialize};
@@ -78,7 +78,7 @@ impl RedisTrackStore {
     }
 
     /// [`RedisTrackStore::connect`] under `limits`; `ttl_s` and `limits` are
-    /// checked first ([`crate::spec::check_ttl_s`], [`RedisLimits::check`]).
+    /// checked first ([`check_ttl_s`], [`RedisLimits::check`]).
     pub fn connect_with(
         url: &str,
         prefix: &str,
@@ -87,7 +87,7 @@ impl RedisTrackStore {
         limits: RedisLimits,
     ) -> Result<RedisTrackStore, RuntimeError> {
         let setting = |e: String| RuntimeError::stage(format!("track store {url}"), e);
-        crate::spec::check_ttl_s(ttl_s).map_err(setting)?;
+        check_ttl_s(ttl_s).map_err(setting)?;
         limits.check().map_err(setting)?;
         let client = redis::Client::open(url)
             .map_err(|e| RuntimeError::stage(format!("track store {url}"), e))?;
