@@ -16,7 +16,7 @@ const REPORT_TYPES: &[(&str, &[&str])] = &[
     ("isac-pipeline/src/report.rs", &["LiveReport"]),
     ("isac-pipeline/src/options.rs", &["Links"]),
     ("isac-pipeline/src/export.rs", &["StoreOut"]),
-    ("isac-store/src/spec.rs", &["StoreClock"]),
+    ("isac-store/src/limits.rs", &["StoreClock"]),
     (
         "isac-eval/src/summary.rs",
         &[
@@ -39,7 +39,7 @@ const REPORT_TYPES: &[(&str, &[&str])] = &[
         &["SapientReport", "SapientBlock"],
     ),
     (
-        "isac-sapient/src/fusion.rs",
+        "isac-sapient/src/summary.rs",
         &["FusionSummary", "ValidationError"],
     ),
 ];
