@@ -16,8 +16,8 @@ pub use crate::kinds::{
 };
 
 pub use crate::groups::{
-    AssociationConfig, ConfirmerConfig, ExistenceSettings, JpdaSettings, MOfNSettings, MhtSettings,
-    NoSettings, NoiseConfig, SensorSettings,
+    AssociationConfig, ConfirmerConfig, ExistenceSettings, ExpectedPd, JpdaSettings, MOfNSettings,
+    MhtSettings, NoSettings, NoiseConfig, SensorSettings, MAX_EXPECTED_MISSES,
 };
 
 /// Tracker settings. `TrackerConfig::default()` is the `default` preset,

@@ -67,6 +67,11 @@ pub struct MissDeleter {
     /// (a confirmed one only past the coast-bridging horizon); `None` = the
     /// miss rules above.
     pub existence_delete: Option<f64>,
+    /// Delete a confirmed track after this many consecutive misses at
+    /// which a detection was expected (`Track::expected_misses`,
+    /// `confirmer.delete_after_expected_misses`), whatever the coasting
+    /// horizons; `None` = off.
+    pub expected_misses_delete: Option<usize>,
 }
 
 impl MissDeleter {
@@ -76,6 +81,13 @@ impl MissDeleter {
         confirmer: &dyn Confirmer<N>,
         t_s: f64,
     ) -> bool {
+        if track.status == TrackStatus::Confirmed
+            && self
+                .expected_misses_delete
+                .is_some_and(|k| track.expected_misses >= k)
+        {
+            return true;
+        }
         if let Some(threshold) = self.existence_delete {
             let low = track.existence < threshold;
             return match track.status {
@@ -193,6 +205,7 @@ mod tests {
             },
             duplicate_distance2: 0.0,
             existence_delete: None,
+            expected_misses_delete: None,
         };
         let mut t = confirmed();
         for _ in 0..5 {
@@ -219,6 +232,7 @@ mod tests {
             },
             duplicate_distance2: 0.0,
             existence_delete: None,
+            expected_misses_delete: None,
         };
         let mut t = confirmed();
         for _ in 0..12 {
@@ -254,6 +268,7 @@ mod tests {
             },
             duplicate_distance2: 0.0,
             existence_delete: None,
+            expected_misses_delete: None,
         };
         let mut coasting = confirmed();
         coasting.record(false, 5);
@@ -280,6 +295,7 @@ mod tests {
             coast: CoastLimits::default(),
             duplicate_distance2: 4.0,
             existence_delete: None,
+            expected_misses_delete: None,
         };
         let a = confirmed();
         let mut b = confirmed();

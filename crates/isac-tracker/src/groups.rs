@@ -132,6 +132,10 @@ impl Default for MOfNSettings {
     }
 }
 
+/// Upper bound of `confirmer.delete_after_expected_misses` (a longer run
+/// of expected misses is the coast-bridging horizon's business).
+pub const MAX_EXPECTED_MISSES: usize = 100;
+
 /// `confirmer = { kind = "existence", ... }`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -151,6 +155,40 @@ pub struct ExistenceSettings {
     /// back under its identifier when a hit raises it again; 0 = every
     /// confirmed track is published until deleted.
     pub publish_existence: f64,
+    /// The detection probability a miss is weighed with in the existence
+    /// update: `off` = the notch- and resolution-aware `P_D P_G P_out P_res`
+    /// of the hypothesis weights; `curve` = the track's own expected
+    /// `P_D(snr) P_G P_out P_res` from the detector's Pd(S/N) curve at the
+    /// track's echo-strength estimate, and 0 while the track is blind (its
+    /// predicted range rate in the notch, or more likely merged than not),
+    /// so only misses the detector should not have had lower existence
+    /// ([`crate::hypothesis::expected_pd`]). The association's weights are
+    /// unchanged.
+    pub expected_pd: ExpectedPd,
+    /// `expected_pd = "learned"`: weight of each visible CPI's outcome (hit
+    /// 1, miss 0, times the track's probability of being visible) in the
+    /// track's running detection-rate estimate, in (0, 1].
+    pub expected_pd_weight: f64,
+    /// Delete a confirmed track after this many consecutive misses each
+    /// with an expected detection probability of at least 1/2 (needs
+    /// `expected_pd = "curve"`; the coast-bridging horizon does not hold
+    /// it); 0 = off.
+    pub delete_after_expected_misses: usize,
+}
+
+/// `confirmer.expected_pd`: which detection probability a miss lowers
+/// existence with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ExpectedPd {
+    /// The hypothesis weights' `P_D P_G P_out P_res` (the constant `pd` key).
+    #[default]
+    Off,
+    /// The detector's Pd(S/N) curve at the track's echo strength, 0 while blind.
+    Curve,
+    /// The track's own running detection rate over the CPIs it was visible
+    /// in (started at the curve's value at its birth S/N), 0 while blind.
+    Learned,
 }
 
 impl Default for ExistenceSettings {
@@ -162,6 +200,9 @@ impl Default for ExistenceSettings {
             confirm_existence: 0.9,
             delete_existence: 0.05,
             publish_existence: 0.0,
+            expected_pd: ExpectedPd::Off,
+            expected_pd_weight: 0.1,
+            delete_after_expected_misses: 0,
         }
     }
 }
@@ -305,6 +346,31 @@ impl ExistenceSettings {
                 format!(
                     "must not exceed confirmer.confirm_existence ({}) or a track is withheld the CPI it is confirmed, got {}",
                     self.confirm_existence, self.publish_existence
+                ),
+            ));
+        }
+        let w = self.expected_pd_weight;
+        if !(w > 0.0 && w <= 1.0) {
+            return Err(FieldError::new(
+                "confirmer.expected_pd_weight",
+                format!("must be in (0, 1], got {w}"),
+            ));
+        }
+        if self.delete_after_expected_misses > 0 && self.expected_pd == ExpectedPd::Off {
+            return Err(FieldError::new(
+                "confirmer.delete_after_expected_misses",
+                format!(
+                    "needs confirmer.expected_pd = \"curve\" or \"learned\" (it counts misses a detection was expected at), got {} with \"off\"",
+                    self.delete_after_expected_misses
+                ),
+            ));
+        }
+        if self.delete_after_expected_misses > MAX_EXPECTED_MISSES {
+            return Err(FieldError::new(
+                "confirmer.delete_after_expected_misses",
+                format!(
+                    "must be at most {MAX_EXPECTED_MISSES}, got {}",
+                    self.delete_after_expected_misses
                 ),
             ));
         }

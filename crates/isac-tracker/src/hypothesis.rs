@@ -30,6 +30,7 @@ use crate::state::{GaussianState, Vector};
 use crate::track::Track;
 use crate::updater::{MeasurementPrediction, Updater};
 use isac_types::special::normal_cdf;
+use isac_types::{PdCurve, PdCurvePoint};
 use std::sync::Arc;
 
 /// The measurements of one report in the tracker's convention.
@@ -136,6 +137,16 @@ pub struct TrackHypotheses<const N: usize, const M: usize> {
     pub existence_prior: f64,
     /// Effective detection probability `P_D P_G P_out` of the missed weight.
     pub pd_effective: f64,
+    /// The track's own expected detection probability
+    /// `P_D(snr_track) P_G P_out` (times `P_res` once the unresolved model
+    /// folds in) that a miss lowers existence with instead of
+    /// `pd_effective` (`confirmer.expected_pd = "curve"`; `None` = off).
+    /// [`TrackHypotheses::miss_pd`] makes it 0 while `blind`.
+    pub pd_expected: Option<f64>,
+    /// Probability the track's target is visible to the detector this CPI:
+    /// `P_out` (1 without the notch model) times `P_res` once the
+    /// unresolved model folds in.
+    pub visibility: f64,
 }
 
 impl<const N: usize, const M: usize> TrackHypotheses<N, M> {
@@ -169,10 +180,65 @@ impl<const N: usize, const M: usize> TrackHypotheses<N, M> {
     /// track predicted in the blind zone keeps its existence through a miss.
     pub fn posterior_existence(&self, beta_missed: f64) -> f64 {
         let r = self.existence_prior;
-        let pd = self.pd_effective.clamp(0.0, 1.0);
+        let pd = self.miss_pd();
         let missed = r * (1.0 - pd) / (1.0 - r * pd).max(1e-300);
         (beta_missed * missed + (1.0 - beta_missed)).clamp(0.0, 1.0)
     }
+}
+
+impl<const N: usize, const M: usize> TrackHypotheses<N, M> {
+    /// The detection probability a miss is weighed with in the existence
+    /// update: `pd_expected`, 0 while the track is blind (the notch or an
+    /// unresolved neighbour: no detection was due), else `pd_effective`.
+    pub fn miss_pd(&self) -> f64 {
+        match self.pd_expected {
+            Some(_) if self.blind => 0.0,
+            Some(p) => p.clamp(0.0, 1.0),
+            None => self.pd_effective.clamp(0.0, 1.0),
+        }
+    }
+
+    /// True when this CPI's miss is one the detector should not have had:
+    /// the expected detection probability ([`TrackHypotheses::miss_pd`]
+    /// under `expected_pd`) is at least 1/2. Always false without
+    /// `pd_expected`.
+    pub fn detection_expected(&self) -> bool {
+        self.pd_expected.is_some() && self.miss_pd() >= 0.5
+    }
+}
+
+/// The detector's Pd(S/N) curve as `isac characterize` measured it on the
+/// paper profile (`crates/isac-eval/data/characterization-paper.json`:
+/// median cell S/N of the matched detections, dB, and the fraction of
+/// observable CPIs detected, 10 seeds per RCS). The tracker's
+/// echo-strength estimate is a running average of the same detected cell
+/// S/N, so it reads the curve directly; it is flat past the ends. A test
+/// holds it equal to `isac_eval::detector::default_pd_curve`.
+pub fn paper_pd_curve() -> PdCurve {
+    PdCurve::new(
+        [
+            (9.564593855027391, 0.7607843137254902),
+            (18.42579780915019, 0.9313725490196079),
+            (28.32422088684242, 0.9490196078431372),
+            (38.159495395362455, 0.9509803921568627),
+            (47.71583575785478, 0.9509803921568627),
+            (41.964512620316725, 0.9509803921568627),
+        ]
+        .into_iter()
+        .map(|(snr_db, pd)| PdCurvePoint { snr_db, pd })
+        .collect(),
+    )
+}
+
+/// A track's expected detection probability before the notch and the
+/// resolution: the curve at its echo-strength estimate `snr_db` times the
+/// gate probability (the curve's own value when the estimate is not finite).
+pub fn expected_pd(curve: &PdCurve, snr_db: f64, gate_probability: f64) -> f64 {
+    let pd = curve
+        .pd_at(snr_db)
+        .or_else(|| curve.points.first().map(|p| p.pd))
+        .unwrap_or(0.0);
+    pd * gate_probability
 }
 
 /// The detector's zero-Doppler notch as the tracker models it.
@@ -275,6 +341,19 @@ pub struct DistanceHypothesiser<const N: usize, const M: usize> {
     /// Existence model: survival probability per CPI (`None` = every track
     /// exists, the paper's weights).
     pub survival_probability: Option<f64>,
+    /// Where each track's expected detection probability comes from
+    /// (`confirmer.expected_pd`; `None` = off).
+    pub expected_pd: Option<ExpectedPdSource>,
+}
+
+/// The source of a track's expected detection probability.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ExpectedPdSource {
+    /// The detector's Pd(S/N) curve at the track's echo-strength estimate,
+    /// times the gate probability.
+    Curve(PdCurve),
+    /// The track's own running estimate, `Track::pd_estimate`.
+    Learned,
 }
 
 impl<const N: usize, const M: usize> Hypothesiser<N, M> for DistanceHypothesiser<N, M> {
@@ -307,6 +386,15 @@ impl<const N: usize, const M: usize> Hypothesiser<N, M> for DistanceHypothesiser
             None => 1.0,
         };
         let pd_effective = self.pd * self.gate_probability * p_out;
+        let pd_expected = self.expected_pd.as_ref().map(|e| {
+            p_out
+                * match e {
+                    ExpectedPdSource::Curve(c) => {
+                        expected_pd(c, track.snr_db, self.gate_probability)
+                    }
+                    ExpectedPdSource::Learned => track.pd_estimate,
+                }
+        });
         let missed = self.clutter_density * (1.0 - existence_prior * pd_effective);
         let mut hypotheses = vec![Hypothesis::Missed { weight: missed }];
         let mut detection_predictions = vec![None];
@@ -366,6 +454,8 @@ impl<const N: usize, const M: usize> Hypothesiser<N, M> for DistanceHypothesiser
             detection_predictions,
             existence_prior,
             pd_effective,
+            pd_expected,
+            visibility: p_out,
         }
     }
 }

@@ -60,8 +60,8 @@ pub use associate::{Association, DataAssociator, Gnn, Jpda, Pda};
 pub use bench::{bench, BenchConfig, BenchReport};
 pub use config::{
     AltitudeFloorDirection, AssociationConfig, AssociationKind, BirthModel, ConfirmerConfig,
-    ExistenceSettings, JpdaFallback, JpdaSettings, MOfNSettings, MhtSettings, NoSettings,
-    NoiseConfig, NoiseModel, SensorSettings, TrackerConfig, TrackerMode, TrackerPreset,
+    ExistenceSettings, ExpectedPd, JpdaFallback, JpdaSettings, MOfNSettings, MhtSettings,
+    NoSettings, NoiseConfig, NoiseModel, SensorSettings, TrackerConfig, TrackerMode, TrackerPreset,
     UpdaterKind,
 };
 pub use confirmer::{Confirmer, Existence, MOfN};
@@ -69,7 +69,8 @@ pub use cubature::CubatureKalmanUpdater;
 pub use deleter::{CoastLimits, Deleter, MissDeleter};
 pub use error::TrackerError;
 pub use hypothesis::{
-    DistanceHypothesiser, DopplerNotch, Hypothesis, Hypothesiser, Observations, TrackHypotheses,
+    expected_pd, paper_pd_curve, DistanceHypothesiser, DopplerNotch, ExpectedPdSource, Hypothesis,
+    Hypothesiser, Observations, TrackHypotheses,
 };
 pub use initiator::{Birth, ExistenceBirth, InhibitingInitiator, Initiator};
 pub use legacy::{Deprecation, LegacyKey, LEGACY_KEYS};

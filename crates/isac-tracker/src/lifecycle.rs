@@ -8,7 +8,7 @@ use crate::associate::Association;
 use crate::config::{AltitudeFloorDirection, TrackerConfig};
 use crate::confirmer::Confirmer;
 use crate::deleter::{CoastLimits, Deleter};
-use crate::hypothesis::{Hypothesis, Hypothesiser, Observations, TrackHypotheses};
+use crate::hypothesis::{expected_pd, Hypothesis, Hypothesiser, Observations, TrackHypotheses};
 use crate::initiator::{floor_altitude, Initiator};
 use crate::measurement::{BistaticModel, Sigmas};
 use crate::motion::Predictor;
@@ -18,7 +18,9 @@ use crate::track::Track;
 use crate::unresolved::UnresolvedModel;
 use crate::updater::Updater;
 use crate::volume::{Exit, VolumeSettings};
-use isac_types::{AltitudeSource, BistaticGeometry, DetectionReport, TrackRecord, TrackStatus};
+use isac_types::{
+    AltitudeSource, BistaticGeometry, DetectionReport, PdCurve, TrackRecord, TrackStatus,
+};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
@@ -36,6 +38,9 @@ pub struct Management {
     pub altitude_gate_rad: Option<f64>,
     /// Tentative tracks may not use detections inside a confirmed track's gate.
     pub incumbent_priority: bool,
+    /// `confirmer.expected_pd = "learned"`: weight of each visible CPI's
+    /// outcome in `Track::pd_estimate` (`None` = not learned).
+    pub pd_learning_weight: Option<f64>,
 }
 
 /// Counters of one tracker run (fields in the order `summary.json` writes
@@ -194,6 +199,9 @@ pub struct Lifecycle<const N: usize, const M: usize, O: BistaticModel<N, M>> {
     pub volume: VolumeSettings,
     /// Confirmed tracks below this existence are not published (0 = off).
     pub publish_existence: f64,
+    /// The curve a born track's `pd_estimate` starts from, at its birth
+    /// S/N (`confirmer.expected_pd = "learned"`; `None` = not learned).
+    pub birth_pd: Option<PdCurve>,
     /// The geometry and range gate of the latest report (the volume's
     /// range gate between reports).
     pub last_geometry: Option<(BistaticGeometry, [f64; 2])>,
@@ -283,6 +291,9 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Lifecycle<N, M, O> 
                 status = track.status.as_str(),
                 misses = track.consecutive_misses,
                 blind = track.blind_last_step,
+                existence = track.existence,
+                pd_estimate = track.pd_estimate,
+                expected_misses = track.expected_misses,
                 "track coasted"
             );
         }
@@ -318,6 +329,9 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Lifecycle<N, M, O> 
             );
             let mut born = Track::born(self.last_id, b.state, snr, el);
             born.existence = b.existence;
+            if let Some(c) = &self.birth_pd {
+                born.pd_estimate = expected_pd(c, snr, 1.0);
+            }
             self.tracks.push(born);
         }
         let exits: Vec<Option<Exit>> = if self.volume.delete_on_exit {
@@ -355,7 +369,7 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Lifecycle<N, M, O> 
                     "tentative: misses, failed M-of-N, or existence below its threshold"
                 }
                 (None, false, TrackStatus::Confirmed) => {
-                    "confirmed: misses past the coast limit, or existence below its threshold"
+                    "confirmed: misses past the coast limit, existence below its threshold, or expected misses"
                 }
             };
             tracing::debug!(
@@ -543,6 +557,15 @@ fn absorb<const N: usize, const M: usize, O: BistaticModel<N, M>>(
         && track.status == TrackStatus::Confirmed
         && coast.blind_excused(th.prediction.t_s - track.last_hit_t_s);
     track.record_outcome(hit, excused, confirmer.window_cpis());
+    if hit {
+        track.expected_misses = 0;
+    } else if th.detection_expected() {
+        track.expected_misses += 1;
+    }
+    if let Some(w) = mgmt.pd_learning_weight {
+        let visible = if th.blind { 0.0 } else { th.visibility };
+        track.learn_pd(hit, visible, w);
+    }
     confirmer.confirm(
         track,
         th.posterior_existence(a.weights.first().copied().unwrap_or(1.0)),

@@ -37,6 +37,20 @@ pub struct Track<const N: usize> {
     pub hit_last_step: bool,
     /// Probability that the target exists (the existence model; 1 without it).
     pub existence: f64,
+    /// Misses since the last hit at which a detection was expected
+    /// (`TrackHypotheses::detection_expected`; always 0 without
+    /// `confirmer.expected_pd`). Blind misses neither count nor reset it.
+    pub expected_misses: usize,
+    /// Running estimate of the track's detection probability while visible
+    /// (`confirmer.expected_pd = "learned"`; 1 and unused otherwise), as of
+    /// its last hit: the misses since are held in `pd_pending` and folded
+    /// in at the next hit, so a run of misses is weighed with the rate that
+    /// preceded it, not one it lowers itself.
+    pub pd_estimate: f64,
+    /// Product of `1 - w v` over the misses since the last hit (`w` the
+    /// learning weight, `v` the miss's visibility): what those misses do to
+    /// the running estimate (`pd <- pd (1 - w v)` each).
+    pub pd_pending: f64,
 }
 
 impl<const N: usize> Track<N> {
@@ -58,6 +72,9 @@ impl<const N: usize> Track<N> {
             last_elevation_rad: elevation_rad,
             hit_last_step: true,
             existence: 1.0,
+            expected_misses: 0,
+            pd_estimate: 1.0,
+            pd_pending: 1.0,
         }
     }
 
@@ -96,6 +113,21 @@ impl<const N: usize> Track<N> {
     pub fn absorb_snr(&mut self, snr_db: f64, alpha: f64) {
         self.snr_db += alpha * (snr_db - self.snr_db);
         self.last_snr_db = snr_db;
+    }
+
+    /// Fold one CPI into the running detection-rate estimate with weight
+    /// `weight` and visibility `visible` in [0, 1]: a miss is held until
+    /// the next hit (`pd_pending`), a hit folds the held misses and then
+    /// itself, `pd <- pd + w v (1 - pd)`.
+    pub fn learn_pd(&mut self, hit: bool, visible: f64, weight: f64) {
+        let wv = (weight * visible).clamp(0.0, 1.0);
+        if hit {
+            self.pd_estimate *= self.pd_pending;
+            self.pd_pending = 1.0;
+            self.pd_estimate += wv * (1.0 - self.pd_estimate);
+        } else {
+            self.pd_pending *= 1.0 - wv;
+        }
     }
 
     /// True while a tentative track can still reach M hits within its first N CPIs.

@@ -8,13 +8,14 @@
 use crate::associate::mht::MhtConfig;
 use crate::associate::{DataAssociator, Gnn, Jpda, Pda};
 use crate::config::{
-    AssociationConfig, ConfirmerConfig, NoiseConfig, TrackerConfig, TrackerMode, UpdaterKind,
+    AssociationConfig, ConfirmerConfig, ExpectedPd, NoiseConfig, TrackerConfig, TrackerMode,
+    UpdaterKind,
 };
 use crate::confirmer::{Confirmer, Existence, MOfN};
 use crate::cubature::CubatureKalmanUpdater;
 use crate::deleter::{CoastLimits, MissDeleter};
 use crate::error::TrackerError;
-use crate::hypothesis::{DistanceHypothesiser, DopplerNotch};
+use crate::hypothesis::{paper_pd_curve, DistanceHypothesiser, DopplerNotch, ExpectedPdSource};
 use crate::initiator::{ExistenceBirth, InhibitingInitiator};
 use crate::lifecycle::{Lifecycle, ReportReader};
 use crate::measurement::{Bistatic2d, Bistatic3d, BistaticModel};
@@ -91,6 +92,11 @@ where
             fingerprint_sigma_db: cfg.snr_fingerprint.then_some(cfg.snr_fingerprint_sigma_db),
             notch,
             survival_probability: existence.map(|e| e.survival_probability),
+            expected_pd: existence.and_then(|e| match e.expected_pd {
+                ExpectedPd::Off => None,
+                ExpectedPd::Curve => Some(ExpectedPdSource::Curve(paper_pd_curve())),
+                ExpectedPd::Learned => Some(ExpectedPdSource::Learned),
+            }),
         }),
         unresolved: cfg.unresolved_aware.then_some(UnresolvedModel {
             range_bins: cfg.unresolved_range_bins,
@@ -126,6 +132,9 @@ where
             },
             duplicate_distance2: cfg.duplicate_distance2,
             existence_delete: existence.map(|e| e.delete_existence),
+            expected_misses_delete: existence
+                .map(|e| e.delete_after_expected_misses)
+                .filter(|k| *k > 0),
         }),
         management: Management {
             snr_alpha: cfg.snr_average_weight,
@@ -134,7 +143,13 @@ where
                 .altitude_gate
                 .then_some(cfg.altitude_gate_sigmas * cfg.sigma_elevation_deg.to_radians()),
             incumbent_priority: cfg.incumbent_priority,
+            pd_learning_weight: existence
+                .filter(|e| e.expected_pd == ExpectedPd::Learned)
+                .map(|e| e.expected_pd_weight),
         },
+        birth_pd: existence
+            .filter(|e| e.expected_pd == ExpectedPd::Learned)
+            .map(|_| paper_pd_curve()),
         volume: cfg.volume,
         publish_existence: existence.map_or(0.0, |e| e.publish_existence),
         last_geometry: None,

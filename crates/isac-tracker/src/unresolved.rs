@@ -170,6 +170,10 @@ impl UnresolvedModel {
             return;
         }
         th.pd_effective *= p;
+        th.visibility *= p;
+        if let Some(e) = th.pd_expected.as_mut() {
+            *e *= p;
+        }
         let missed = self.clutter_density * (1.0 - th.existence_prior * th.pd_effective);
         if let Some(Hypothesis::Missed { weight }) = th.hypotheses.first_mut() {
             *weight = missed;

@@ -83,6 +83,7 @@ fn hypothesiser(pd: f64, clutter: f64) -> DistanceHypothesiser<4, 2> {
         fingerprint_sigma_db: None,
         notch: None,
         survival_probability: None,
+        expected_pd: None,
     }
 }
 

@@ -182,6 +182,7 @@ fn hypothesiser(notch: Option<DopplerNotch>) -> DistanceHypothesiser<6, 4> {
         fingerprint_sigma_db: None,
         notch,
         survival_probability: None,
+        expected_pd: None,
     }
 }
 

@@ -33,6 +33,7 @@ fn hypothesiser() -> DistanceHypothesiser<6, 4> {
         fingerprint_sigma_db: None,
         notch: None,
         survival_probability: None,
+        expected_pd: None,
     }
 }
 

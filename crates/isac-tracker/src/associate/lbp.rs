@@ -138,6 +138,8 @@ mod tests {
             hypotheses,
             blind: false,
             existence_prior: 1.0,
+            pd_expected: None,
+            visibility: 1.0,
             pd_effective: 0.0,
         }
     }
