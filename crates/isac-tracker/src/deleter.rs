@@ -289,6 +289,37 @@ mod tests {
     }
 
     #[test]
+    fn expected_misses_end_a_confirmed_track_inside_the_bridge() {
+        let d = MissDeleter {
+            delete_after_misses: 5,
+            coast: CoastLimits {
+                bridge_max_s: Some(15.0),
+                blind_coast_max_s: Some(10.0),
+            },
+            duplicate_distance2: 0.0,
+            existence_delete: Some(0.05),
+            expected_misses_delete: Some(3),
+        };
+        let mut t = confirmed();
+        t.existence = 0.5;
+        t.expected_misses = 2;
+        let c = MOfN { m: 3, n: 5 };
+        assert_eq!(d.delete_tracks(&[t.clone()], &[], &c, 1.92), vec![false]);
+        t.expected_misses = 3;
+        // 1.92 s after its last hit, well inside the 15 s bridge.
+        assert_eq!(d.delete_tracks(&[t.clone()], &[], &c, 1.92), vec![true]);
+        // A tentative track is the existence threshold's business.
+        let mut u = t.clone();
+        u.status = TrackStatus::Tentative;
+        assert_eq!(d.delete_tracks(&[u], &[], &c, 1.92), vec![false]);
+        let off = MissDeleter {
+            expected_misses_delete: None,
+            ..d
+        };
+        assert_eq!(off.delete_tracks(&[t], &[], &c, 1.92), vec![false]);
+    }
+
+    #[test]
     fn younger_duplicate_is_deleted() {
         let d = MissDeleter {
             delete_after_misses: 5,

@@ -222,7 +222,6 @@ pub fn paper_pd_curve() -> PdCurve {
             (28.32422088684242, 0.9490196078431372),
             (38.159495395362455, 0.9509803921568627),
             (47.71583575785478, 0.9509803921568627),
-            (41.964512620316725, 0.9509803921568627),
         ]
         .into_iter()
         .map(|(snr_db, pd)| PdCurvePoint { snr_db, pd })
@@ -457,5 +456,89 @@ impl<const N: usize, const M: usize> Hypothesiser<N, M> for DistanceHypothesiser
             pd_expected,
             visibility: p_out,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::state::Matrix;
+
+    /// Hypotheses of one track with predicted existence `r`, only the
+    /// missed hypothesis, `pd_effective` 0.6 and the given expected P_D.
+    fn missed_only(r: f64, pd_expected: Option<f64>, blind: bool) -> TrackHypotheses<4, 2> {
+        TrackHypotheses {
+            prediction: GaussianState::new(Vector::<4>::zeros(), Matrix::<4, 4>::identity(), 0.0),
+            measurement_prediction: None,
+            hypotheses: vec![Hypothesis::Missed { weight: 1e-4 }],
+            blind,
+            detection_predictions: vec![None],
+            existence_prior: r,
+            pd_effective: 0.6,
+            pd_expected,
+            visibility: 1.0,
+        }
+    }
+
+    #[test]
+    fn a_miss_with_expected_pd_zero_keeps_the_existence() {
+        // Expected P_D 0: r (1 - 0) / (1 - 0) = r.
+        assert_eq!(
+            missed_only(0.9, Some(0.0), false).posterior_existence(1.0),
+            0.9
+        );
+        // Blind (notch or unresolved): 0 whatever the estimate.
+        let blind = missed_only(0.9, Some(0.95), true);
+        assert_eq!(blind.miss_pd(), 0.0);
+        assert_eq!(blind.posterior_existence(1.0), 0.9);
+        assert!(!blind.detection_expected());
+        // Off: the hypothesis weights' 0.6, 0.9 x 0.4 / 0.46 = 0.782609.
+        let off = missed_only(0.9, None, true);
+        assert!((off.posterior_existence(1.0) - 0.36 / 0.46).abs() < 1e-12);
+        assert!(!off.detection_expected());
+    }
+
+    #[test]
+    fn misses_at_expected_pd_point_nine_fall_as_the_closed_form() {
+        // Without survival loss the odds r / (1 - r) fall by (1 - P_D) per
+        // miss: from r = 0.99 (odds 99) at P_D = 0.9 they are 9.9, 0.99,
+        // 0.099 after 1, 2, 3 misses: r = 9.9/10.9, 0.99/1.99, 0.099/1.099.
+        let want = [
+            0.908_256_880_733_945,
+            0.497_487_437_185_929,
+            0.090_081_892_629_663,
+        ];
+        let mut r = 0.99;
+        for (k, w) in want.iter().enumerate() {
+            let th = missed_only(r, Some(0.9), false);
+            assert!(th.detection_expected());
+            r = th.posterior_existence(1.0);
+            assert!((r - w).abs() < 1e-12, "miss {}: {r} vs {w}", k + 1);
+            let odds = 99.0 * 0.1f64.powi(k as i32 + 1);
+            assert!((r - odds / (1.0 + odds)).abs() < 1e-12);
+        }
+        // A hit (beta_0 = 0) restores it to 1.
+        assert_eq!(
+            missed_only(r, Some(0.9), false).posterior_existence(0.0),
+            1.0
+        );
+    }
+
+    #[test]
+    fn expected_pd_reads_the_curve_at_the_echo_strength() {
+        let c = paper_pd_curve();
+        // At a measured point, times the gate probability.
+        assert!(
+            (expected_pd(&c, 18.42579780915019, 0.5) - 0.931_372_549_019_607_9 / 2.0).abs() < 1e-12
+        );
+        // Flat below the first point and past the last.
+        assert!((expected_pd(&c, 0.0, 1.0) - 0.760_784_313_725_490_2).abs() < 1e-12);
+        assert!((expected_pd(&c, 60.0, 1.0) - 0.950_980_392_156_862_7).abs() < 1e-12);
+        // Halfway between 9.56 and 18.43 dB: (0.7608 + 0.9314) / 2.
+        let mid = (9.564593855027391 + 18.42579780915019) / 2.0;
+        let want = (0.760_784_313_725_490_2 + 0.931_372_549_019_607_9) / 2.0;
+        assert!((expected_pd(&c, mid, 1.0) - want).abs() < 1e-12);
+        // A non-finite estimate reads the first point.
+        assert!((expected_pd(&c, f64::NAN, 1.0) - 0.760_784_313_725_490_2).abs() < 1e-12);
     }
 }

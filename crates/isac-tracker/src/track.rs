@@ -188,6 +188,24 @@ mod tests {
     }
 
     #[test]
+    fn learned_detection_rate_folds_a_miss_run_at_the_next_hit() {
+        let mut t = track();
+        t.pd_estimate = 0.8;
+        // Misses are held: the run is weighed with the rate before it.
+        t.learn_pd(false, 1.0, 0.1);
+        t.learn_pd(false, 0.5, 0.1);
+        assert_eq!(t.pd_estimate, 0.8);
+        assert!((t.pd_pending - 0.9 * 0.95).abs() < 1e-15);
+        // A blind miss (visibility 0) changes nothing.
+        t.learn_pd(false, 0.0, 0.1);
+        assert!((t.pd_pending - 0.855).abs() < 1e-15);
+        // The hit folds them: 0.8 x 0.855 = 0.684, then + 0.1 (1 - 0.684).
+        t.learn_pd(true, 1.0, 0.1);
+        assert!((t.pd_estimate - 0.7156).abs() < 1e-12, "{}", t.pd_estimate);
+        assert_eq!(t.pd_pending, 1.0);
+    }
+
+    #[test]
     fn snr_average_moves_toward_new_value() {
         let mut t = track();
         t.absorb_snr(30.0, 0.25);
