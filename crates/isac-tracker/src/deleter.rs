@@ -67,6 +67,11 @@ pub struct MissDeleter {
     /// (a confirmed one only past the coast-bridging horizon); `None` = the
     /// miss rules above.
     pub existence_delete: Option<f64>,
+    /// Delete a confirmed track after this many consecutive misses at
+    /// which a detection was expected (`Track::expected_misses`,
+    /// `confirmer.delete_after_expected_misses`), whatever the coasting
+    /// horizons; `None` = off.
+    pub expected_misses_delete: Option<usize>,
 }
 
 impl MissDeleter {
@@ -76,6 +81,13 @@ impl MissDeleter {
         confirmer: &dyn Confirmer<N>,
         t_s: f64,
     ) -> bool {
+        if track.status == TrackStatus::Confirmed
+            && self
+                .expected_misses_delete
+                .is_some_and(|k| track.expected_misses >= k)
+        {
+            return true;
+        }
         if let Some(threshold) = self.existence_delete {
             let low = track.existence < threshold;
             return match track.status {
@@ -193,6 +205,7 @@ mod tests {
             },
             duplicate_distance2: 0.0,
             existence_delete: None,
+            expected_misses_delete: None,
         };
         let mut t = confirmed();
         for _ in 0..5 {
@@ -219,6 +232,7 @@ mod tests {
             },
             duplicate_distance2: 0.0,
             existence_delete: None,
+            expected_misses_delete: None,
         };
         let mut t = confirmed();
         for _ in 0..12 {
@@ -254,6 +268,7 @@ mod tests {
             },
             duplicate_distance2: 0.0,
             existence_delete: None,
+            expected_misses_delete: None,
         };
         let mut coasting = confirmed();
         coasting.record(false, 5);
@@ -274,12 +289,44 @@ mod tests {
     }
 
     #[test]
+    fn expected_misses_end_a_confirmed_track_inside_the_bridge() {
+        let d = MissDeleter {
+            delete_after_misses: 5,
+            coast: CoastLimits {
+                bridge_max_s: Some(15.0),
+                blind_coast_max_s: Some(10.0),
+            },
+            duplicate_distance2: 0.0,
+            existence_delete: Some(0.05),
+            expected_misses_delete: Some(3),
+        };
+        let mut t = confirmed();
+        t.existence = 0.5;
+        t.expected_misses = 2;
+        let c = MOfN { m: 3, n: 5 };
+        assert_eq!(d.delete_tracks(&[t.clone()], &[], &c, 1.92), vec![false]);
+        t.expected_misses = 3;
+        // 1.92 s after its last hit, well inside the 15 s bridge.
+        assert_eq!(d.delete_tracks(&[t.clone()], &[], &c, 1.92), vec![true]);
+        // A tentative track is the existence threshold's business.
+        let mut u = t.clone();
+        u.status = TrackStatus::Tentative;
+        assert_eq!(d.delete_tracks(&[u], &[], &c, 1.92), vec![false]);
+        let off = MissDeleter {
+            expected_misses_delete: None,
+            ..d
+        };
+        assert_eq!(off.delete_tracks(&[t], &[], &c, 1.92), vec![false]);
+    }
+
+    #[test]
     fn younger_duplicate_is_deleted() {
         let d = MissDeleter {
             delete_after_misses: 5,
             coast: CoastLimits::default(),
             duplicate_distance2: 4.0,
             existence_delete: None,
+            expected_misses_delete: None,
         };
         let a = confirmed();
         let mut b = confirmed();

@@ -30,6 +30,7 @@ use crate::state::{GaussianState, Vector};
 use crate::track::Track;
 use crate::updater::{MeasurementPrediction, Updater};
 use isac_types::special::normal_cdf;
+use isac_types::{PdCurve, PdCurvePoint};
 use std::sync::Arc;
 
 /// The measurements of one report in the tracker's convention.
@@ -136,6 +137,16 @@ pub struct TrackHypotheses<const N: usize, const M: usize> {
     pub existence_prior: f64,
     /// Effective detection probability `P_D P_G P_out` of the missed weight.
     pub pd_effective: f64,
+    /// The track's own expected detection probability
+    /// `P_D(snr_track) P_G P_out` (times `P_res` once the unresolved model
+    /// folds in) that a miss lowers existence with instead of
+    /// `pd_effective` (`confirmer.expected_pd = "curve"`; `None` = off).
+    /// [`TrackHypotheses::miss_pd`] makes it 0 while `blind`.
+    pub pd_expected: Option<f64>,
+    /// Probability the track's target is visible to the detector this CPI:
+    /// `P_out` (1 without the notch model) times `P_res` once the
+    /// unresolved model folds in.
+    pub visibility: f64,
 }
 
 impl<const N: usize, const M: usize> TrackHypotheses<N, M> {
@@ -169,10 +180,64 @@ impl<const N: usize, const M: usize> TrackHypotheses<N, M> {
     /// track predicted in the blind zone keeps its existence through a miss.
     pub fn posterior_existence(&self, beta_missed: f64) -> f64 {
         let r = self.existence_prior;
-        let pd = self.pd_effective.clamp(0.0, 1.0);
+        let pd = self.miss_pd();
         let missed = r * (1.0 - pd) / (1.0 - r * pd).max(1e-300);
         (beta_missed * missed + (1.0 - beta_missed)).clamp(0.0, 1.0)
     }
+}
+
+impl<const N: usize, const M: usize> TrackHypotheses<N, M> {
+    /// The detection probability a miss is weighed with in the existence
+    /// update: `pd_expected`, 0 while the track is blind (the notch or an
+    /// unresolved neighbour: no detection was due), else `pd_effective`.
+    pub fn miss_pd(&self) -> f64 {
+        match self.pd_expected {
+            Some(_) if self.blind => 0.0,
+            Some(p) => p.clamp(0.0, 1.0),
+            None => self.pd_effective.clamp(0.0, 1.0),
+        }
+    }
+
+    /// True when this CPI's miss is one the detector should not have had:
+    /// the expected detection probability ([`TrackHypotheses::miss_pd`]
+    /// under `expected_pd`) is at least 1/2. Always false without
+    /// `pd_expected`.
+    pub fn detection_expected(&self) -> bool {
+        self.pd_expected.is_some() && self.miss_pd() >= 0.5
+    }
+}
+
+/// The detector's Pd(S/N) curve as `isac characterize` measured it on the
+/// paper profile (`crates/isac-eval/data/characterization-paper.json`:
+/// median cell S/N of the matched detections, dB, and the fraction of
+/// observable CPIs detected, 10 seeds per RCS). The tracker's
+/// echo-strength estimate is a running average of the same detected cell
+/// S/N, so it reads the curve directly; it is flat past the ends. A test
+/// holds it equal to `isac_eval::detector::default_pd_curve`.
+pub fn paper_pd_curve() -> PdCurve {
+    PdCurve::new(
+        [
+            (9.564593855027391, 0.7607843137254902),
+            (18.42579780915019, 0.9313725490196079),
+            (28.32422088684242, 0.9490196078431372),
+            (38.159495395362455, 0.9509803921568627),
+            (47.71583575785478, 0.9509803921568627),
+        ]
+        .into_iter()
+        .map(|(snr_db, pd)| PdCurvePoint { snr_db, pd })
+        .collect(),
+    )
+}
+
+/// A track's expected detection probability before the notch and the
+/// resolution: the curve at its echo-strength estimate `snr_db` times the
+/// gate probability (the curve's own value when the estimate is not finite).
+pub fn expected_pd(curve: &PdCurve, snr_db: f64, gate_probability: f64) -> f64 {
+    let pd = curve
+        .pd_at(snr_db)
+        .or_else(|| curve.points.first().map(|p| p.pd))
+        .unwrap_or(0.0);
+    pd * gate_probability
 }
 
 /// The detector's zero-Doppler notch as the tracker models it.
@@ -275,6 +340,19 @@ pub struct DistanceHypothesiser<const N: usize, const M: usize> {
     /// Existence model: survival probability per CPI (`None` = every track
     /// exists, the paper's weights).
     pub survival_probability: Option<f64>,
+    /// Where each track's expected detection probability comes from
+    /// (`confirmer.expected_pd`; `None` = off).
+    pub expected_pd: Option<ExpectedPdSource>,
+}
+
+/// The source of a track's expected detection probability.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ExpectedPdSource {
+    /// The detector's Pd(S/N) curve at the track's echo-strength estimate,
+    /// times the gate probability.
+    Curve(PdCurve),
+    /// The track's own running estimate, `Track::pd_estimate`.
+    Learned,
 }
 
 impl<const N: usize, const M: usize> Hypothesiser<N, M> for DistanceHypothesiser<N, M> {
@@ -307,6 +385,15 @@ impl<const N: usize, const M: usize> Hypothesiser<N, M> for DistanceHypothesiser
             None => 1.0,
         };
         let pd_effective = self.pd * self.gate_probability * p_out;
+        let pd_expected = self.expected_pd.as_ref().map(|e| {
+            p_out
+                * match e {
+                    ExpectedPdSource::Curve(c) => {
+                        expected_pd(c, track.snr_db, self.gate_probability)
+                    }
+                    ExpectedPdSource::Learned => track.pd_estimate,
+                }
+        });
         let missed = self.clutter_density * (1.0 - existence_prior * pd_effective);
         let mut hypotheses = vec![Hypothesis::Missed { weight: missed }];
         let mut detection_predictions = vec![None];
@@ -366,6 +453,92 @@ impl<const N: usize, const M: usize> Hypothesiser<N, M> for DistanceHypothesiser
             detection_predictions,
             existence_prior,
             pd_effective,
+            pd_expected,
+            visibility: p_out,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::state::Matrix;
+
+    /// Hypotheses of one track with predicted existence `r`, only the
+    /// missed hypothesis, `pd_effective` 0.6 and the given expected P_D.
+    fn missed_only(r: f64, pd_expected: Option<f64>, blind: bool) -> TrackHypotheses<4, 2> {
+        TrackHypotheses {
+            prediction: GaussianState::new(Vector::<4>::zeros(), Matrix::<4, 4>::identity(), 0.0),
+            measurement_prediction: None,
+            hypotheses: vec![Hypothesis::Missed { weight: 1e-4 }],
+            blind,
+            detection_predictions: vec![None],
+            existence_prior: r,
+            pd_effective: 0.6,
+            pd_expected,
+            visibility: 1.0,
+        }
+    }
+
+    #[test]
+    fn a_miss_with_expected_pd_zero_keeps_the_existence() {
+        // Expected P_D 0: r (1 - 0) / (1 - 0) = r.
+        assert_eq!(
+            missed_only(0.9, Some(0.0), false).posterior_existence(1.0),
+            0.9
+        );
+        // Blind (notch or unresolved): 0 whatever the estimate.
+        let blind = missed_only(0.9, Some(0.95), true);
+        assert_eq!(blind.miss_pd(), 0.0);
+        assert_eq!(blind.posterior_existence(1.0), 0.9);
+        assert!(!blind.detection_expected());
+        // Off: the hypothesis weights' 0.6, 0.9 x 0.4 / 0.46 = 0.782609.
+        let off = missed_only(0.9, None, true);
+        assert!((off.posterior_existence(1.0) - 0.36 / 0.46).abs() < 1e-12);
+        assert!(!off.detection_expected());
+    }
+
+    #[test]
+    fn misses_at_expected_pd_point_nine_fall_as_the_closed_form() {
+        // Without survival loss the odds r / (1 - r) fall by (1 - P_D) per
+        // miss: from r = 0.99 (odds 99) at P_D = 0.9 they are 9.9, 0.99,
+        // 0.099 after 1, 2, 3 misses: r = 9.9/10.9, 0.99/1.99, 0.099/1.099.
+        let want = [
+            0.908_256_880_733_945,
+            0.497_487_437_185_929,
+            0.090_081_892_629_663,
+        ];
+        let mut r = 0.99;
+        for (k, w) in want.iter().enumerate() {
+            let th = missed_only(r, Some(0.9), false);
+            assert!(th.detection_expected());
+            r = th.posterior_existence(1.0);
+            assert!((r - w).abs() < 1e-12, "miss {}: {r} vs {w}", k + 1);
+            let odds = 99.0 * 0.1f64.powi(k as i32 + 1);
+            assert!((r - odds / (1.0 + odds)).abs() < 1e-12);
+        }
+        // A hit (beta_0 = 0) restores it to 1.
+        assert_eq!(
+            missed_only(r, Some(0.9), false).posterior_existence(0.0),
+            1.0
+        );
+    }
+
+    #[test]
+    fn expected_pd_reads_the_curve_at_the_echo_strength() {
+        let c = paper_pd_curve();
+        // At a measured point, times the gate probability.
+        assert!(
+            (expected_pd(&c, 18.42579780915019, 0.5) - 0.931_372_549_019_607_9 / 2.0).abs() < 1e-12
+        );
+        // Flat below the first point and past the last.
+        assert!((expected_pd(&c, 0.0, 1.0) - 0.760_784_313_725_490_2).abs() < 1e-12);
+        assert!((expected_pd(&c, 60.0, 1.0) - 0.950_980_392_156_862_7).abs() < 1e-12);
+        // Halfway between 9.56 and 18.43 dB: (0.7608 + 0.9314) / 2.
+        let mid = (9.564593855027391 + 18.42579780915019) / 2.0;
+        let want = (0.760_784_313_725_490_2 + 0.931_372_549_019_607_9) / 2.0;
+        assert!((expected_pd(&c, mid, 1.0) - want).abs() < 1e-12);
+        // A non-finite estimate reads the first point.
+        assert!((expected_pd(&c, f64::NAN, 1.0) - 0.760_784_313_725_490_2).abs() < 1e-12);
     }
 }
