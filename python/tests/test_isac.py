@@ -76,7 +76,7 @@ def test_a_text_scenario_runs_from_its_text_and_the_manifest_says_so(tmp_path):
     # No temporary file stands in for the text: the run names the text.
     assert manifest["scenario_file"] == "text:mine.toml"
     assert manifest["scenario_source"] == text
-    assert run.summary["cpis"] == 2
+    assert len(run.metrics_per_cpi) == 2
 
 
 def test_bad_text_and_missing_names_raise_scenario_errors():
