@@ -73,11 +73,12 @@ pub struct ChannelConfig {
     /// Per-effect realism switches; unset keys take the profile's value.
     pub realism: crate::profile::RealismConfig,
     /// Grid the moving paths of an occasion with the non-uniform FFT
-    /// (docs/channel.md, "Speed") once there are at least this many; unset,
-    /// every path is summed directly. Off by default: gridding changes output
-    /// bits (about -123 dB NMSE on swarm-50) and waits for its paired campaign.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub gridded_min_paths: Option<usize>,
+    /// (docs/channel.md, "Many moving paths") once there are at least this
+    /// many; 0 sums every path directly. The default,
+    /// [`crate::emulator::SUGGESTED_GRIDDED_MIN_PATHS`], keeps the paper's
+    /// scenes (9 moving paths) on the direct sum and grids swarms (about
+    /// -123 dB NMSE against the direct sum on swarm-50).
+    pub gridded_min_paths: usize,
 }
 
 impl Default for ChannelConfig {
@@ -100,7 +101,7 @@ impl Default for ChannelConfig {
             ofdm_time_domain: false,
             profile: crate::profile::ChannelProfile::Ideal,
             realism: crate::profile::RealismConfig::default(),
-            gridded_min_paths: None,
+            gridded_min_paths: crate::emulator::SUGGESTED_GRIDDED_MIN_PATHS,
         }
     }
 }

@@ -36,8 +36,8 @@ use crate::kernels;
 /// cycles (624 tone phasors, 8 x 624 multiply-adds) and the grid's fixed part
 /// about 55 k (eight 1024-point FFTs and the read-out), so they cross near 16
 /// paths; 24 keeps paper-3uav's 9 moving paths on the direct sum with margin
-/// (`cargo bench -p isac-channel` times both on swarm-50). This is the value
-/// the docs suggest for `channel.gridded_min_paths`; unset, nothing is gridded.
+/// (`cargo bench -p isac-channel` times both on swarm-50). It is the default
+/// of `channel.gridded_min_paths` (0 grids nothing).
 pub const SUGGESTED_GRIDDED_MIN_PATHS: usize = 24;
 
 /// Receiver impairments in force (zero = off).
@@ -188,7 +188,10 @@ impl ChannelEmulator {
             rays: Vec::new(),
             echoed: Vec::new(),
             nufft: crate::nufft::ToneNufft::new(ports, tones),
-            nufft_min_rays: settings.channel.gridded_min_paths.unwrap_or(usize::MAX),
+            nufft_min_rays: match settings.channel.gridded_min_paths {
+                0 => usize::MAX,
+                n => n,
+            },
             rngs: Vec::with_capacity(ports),
             zig: Ziggurat::new(),
             normals: vec![0.0; 2 * tones],
