@@ -127,6 +127,34 @@ impl SynthRun {
             .map(|(ts, r)| t.step(*ts, r))
             .collect()
     }
+
+    /// The identifiers of the confirmed tracks nearest to target `target`
+    /// (horizontally, within `gate_m`) at each CPI from `from_cpi` on while
+    /// it is present: one identifier is one unbroken track of it.
+    pub fn confirmed_ids_near(
+        &self,
+        out: &[Vec<isac_types::TrackRecord>],
+        target: usize,
+        gate_m: f64,
+        from_cpi: usize,
+    ) -> std::collections::BTreeSet<u64> {
+        let mut ids = std::collections::BTreeSet::new();
+        for (cpi, recs) in out.iter().enumerate().skip(from_cpi) {
+            let Some((p, _)) = self.truth[cpi][target] else {
+                continue;
+            };
+            let best = recs
+                .iter()
+                .filter(|r| r.status == isac_types::TrackStatus::Confirmed)
+                .map(|r| ((r.state[0] - p.x).hypot(r.state[1] - p.y), r.id))
+                .filter(|(d, _)| *d < gate_m)
+                .min_by(|a, b| a.0.total_cmp(&b.0));
+            if let Some((_, id)) = best {
+                ids.insert(id);
+            }
+        }
+        ids
+    }
 }
 
 /// A zero-mean normal draw with covariance `cov` (`L z`, `L` its Cholesky

@@ -61,22 +61,7 @@ fn config(mode: ExpectedPd) -> TrackerConfig {
 
 /// Confirmed identifiers nearest to target `k` within 20 m while present.
 fn identifiers(data: &SynthRun, out: &[Vec<TrackRecord>], k: usize) -> BTreeSet<u64> {
-    let mut ids = BTreeSet::new();
-    for (cpi, recs) in out.iter().enumerate() {
-        let Some((p, _)) = data.truth[cpi][k] else {
-            continue;
-        };
-        let best = recs
-            .iter()
-            .filter(|r| r.status == TrackStatus::Confirmed)
-            .map(|r| ((r.state[0] - p.x).hypot(r.state[1] - p.y), r.id))
-            .filter(|(d, _)| *d < 20.0)
-            .min_by(|a, b| a.0.total_cmp(&b.0));
-        if let Some((_, id)) = best {
-            ids.insert(id);
-        }
-    }
-    ids
+    data.confirmed_ids_near(out, k, 20.0, 0)
 }
 
 fn last_present(data: &SynthRun, k: usize) -> usize {

@@ -56,22 +56,7 @@ fn blanked(data: &SynthRun) -> Vec<usize> {
 
 /// Confirmed identifiers nearest to the target within 25 m (after CPI 8).
 fn identifiers(data: &SynthRun, out: &[Vec<TrackRecord>]) -> BTreeSet<u64> {
-    let mut ids = BTreeSet::new();
-    for (k, recs) in out.iter().enumerate().skip(8) {
-        let Some((p, _)) = data.truth[k][0] else {
-            continue;
-        };
-        let best = recs
-            .iter()
-            .filter(|r| r.status == TrackStatus::Confirmed)
-            .map(|r| ((r.state[0] - p.x).hypot(r.state[1] - p.y), r.id))
-            .filter(|(d, _)| *d < 25.0)
-            .min_by(|a, b| a.0.total_cmp(&b.0));
-        if let Some((_, id)) = best {
-            ids.insert(id);
-        }
-    }
-    ids
+    data.confirmed_ids_near(out, 0, 25.0, 8)
 }
 
 #[test]
