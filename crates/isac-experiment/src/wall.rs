@@ -172,8 +172,9 @@ struct WallTracking<'a> {
 }
 
 impl WallTracking<'_> {
-    /// Run the polls whose wall clock is before `wall_s` (a CPI at `wall_s`
-    /// is stepped after every poll at or past it has not yet come).
+    /// Run the polls whose wall clock is before `wall_s`: a CPI published at
+    /// `wall_s` comes after every earlier poll and before any poll at or
+    /// past it.
     fn polls_until(&mut self, wall_s: f64) -> Result<(), isac_tracker::TrackerError> {
         while let Some(poll) = self.polls.get(self.next_poll) {
             if poll.clock_s >= wall_s {
