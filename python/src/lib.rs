@@ -25,19 +25,28 @@ create_exception!(
 /// A Python `ScenarioError` carrying the message `isac --set` prints and,
 /// where the error names one, the field as `field`.
 pub(crate) fn scenario_err(e: isac_scenario::ScenarioError) -> PyErr {
-    let field = match &e {
-        isac_scenario::ScenarioError::Field { field, .. } => Some(field.clone()),
-        isac_scenario::ScenarioError::Override { arg, .. } => {
-            Some(arg.split('=').next().unwrap_or_default().trim().to_string())
-        }
-        _ => None,
-    };
+    let field = field_of(&e);
     let err = ScenarioError::new_err(e.to_string());
     Python::with_gil(|py| {
         // Setting an attribute on a fresh exception instance cannot fail.
         let _ = err.value(py).setattr("field", field);
     });
     err
+}
+
+/// The field a scenario error names: its own, the one an override wrote
+/// (a field error it caused), or the key of a malformed override.
+fn field_of(e: &isac_scenario::ScenarioError) -> Option<String> {
+    use isac_scenario::ScenarioError as E;
+    match e {
+        E::Field { field, .. } => Some(field.clone()),
+        E::FromOverride { inner, arg } => field_of(inner)
+            .or_else(|| Some(arg.split('=').next().unwrap_or_default().trim().to_string())),
+        E::Override { arg, .. } => {
+            Some(arg.split('=').next().unwrap_or_default().trim().to_string())
+        }
+        _ => None,
+    }
 }
 
 /// Any other failure of the chain, with its whole cause chain on one line.

@@ -65,7 +65,11 @@ def test_set_errors_are_the_cli_set_errors(isac_bin, tmp_path, key, value):
                            "--set", f"{key}={value}"], capture_output=True, text=True,
                           timeout=120, cwd=REPO)
     assert proc.returncode != 0
-    assert str(err.value) in proc.stderr, (str(err.value), proc.stderr)
+    # The same error as `--set`'s, word for word, except that the library
+    # says "override" where the CLI names its flag.
+    said, cli = str(err.value), proc.stderr
+    assert "override" in said and "--set" not in said, said
+    assert said.replace("override", "--set") in cli, (said, cli)
 
 
 def test_a_text_scenario_runs_from_its_text_and_the_manifest_says_so(tmp_path):
