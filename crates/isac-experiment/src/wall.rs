@@ -16,10 +16,9 @@ use crate::error::ReplayError;
 use anyhow::Result;
 use isac_eval::{score, visible_at_polls, EvalConfig, Poll, RunData, Summary};
 use isac_pipeline::engine::{
-    Chain, ChainError, Discard, Quiet, Source, TrackStage, TrackerCounters,
+    Chain, ChainError, Discard, Quiet, Source, TrackStage, TrackerCounters, Tracking,
 };
 use isac_scenario::Scenario;
-use isac_tracker::Tracker;
 use isac_types::{DetectionReport, TrackRecord, TrackSet, TruthSample};
 use std::collections::BTreeMap;
 
@@ -159,7 +158,7 @@ pub struct WallRun {
 /// poll before it, coast-bridging (when on) republishes the confirmed tracks'
 /// predictions still inside the bridging horizon.
 struct WallTracking<'a> {
-    tracker: Tracker,
+    tracking: Tracking,
     cpi_wall_s: &'a [f64],
     polls: &'a [Poll],
     next_poll: usize,
@@ -184,7 +183,7 @@ impl WallTracking<'_> {
             let Some(cap) = self.bridge_s else {
                 continue;
             };
-            for r in self.tracker.step_time(poll.frame_t)? {
+            for r in self.tracking.tracker_mut().step_time(poll.frame_t)? {
                 let fresh = self.last_pub_wall.get(&r.id) == Some(&poll.clock_s);
                 let inside = self
                     .last_hit_wall
@@ -205,23 +204,19 @@ impl TrackStage for &mut WallTracking<'_> {
         let w = self.cpi_wall_s[self.next_cpi];
         self.next_cpi += 1;
         self.polls_until(w)?;
-        let records = self.tracker.step(report.t, report)?;
-        for r in &records {
+        let set = self.tracking.step(report)?;
+        for r in &set.records {
             if !r.coasted {
                 self.last_hit_wall.insert(r.id, w);
             }
             self.last_pub_wall.insert(r.id, w);
             self.published.push((w, r.clone()));
         }
-        Ok(TrackSet {
-            cpi: report.cpi,
-            t: report.t,
-            records,
-        })
+        Ok(set)
     }
 
     fn counters(&self) -> TrackerCounters {
-        TrackerCounters::Tracker(self.tracker.stats())
+        self.tracking.counters()
     }
 }
 
@@ -271,7 +266,7 @@ pub fn replay_wall(
     }
     let polls = clock.polls(poll_s);
     let mut tracking = WallTracking {
-        tracker: Tracker::new(&s.tracker)?,
+        tracking: Tracking::new(s)?,
         cpi_wall_s: &clock.cpi_wall_s,
         polls: &polls,
         next_poll: 0,
@@ -291,9 +286,8 @@ pub fn replay_wall(
     chain.tracking = Some(Box::new(&mut tracking));
     chain.run(&mut Discard, &mut Quiet)?;
     tracking.polls_until(f64::INFINITY)?;
-    let WallTracking {
-        tracker, published, ..
-    } = tracking;
+    let stats = tracking.tracking.stats();
+    let published = tracking.published;
 
     let visible = visible_at_polls(&published, &polls, ttl_s);
     let truth = truth_at_polls(s, &polls);
@@ -347,7 +341,7 @@ pub fn replay_wall(
         visible,
         polls,
         summary,
-        tracker: tracker.stats(),
+        tracker: stats,
         coverage_ceiling,
     })
 }

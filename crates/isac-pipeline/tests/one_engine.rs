@@ -12,7 +12,7 @@ const CALLS: &[&str] = &[
     ".synthesize_configured(",
     "phy.process(",
     "tracker.step(",
-    "tracker.step_time(",
+    ".step_time(",
 ];
 
 /// Where those calls may be (a path prefix under the repository), and why.

@@ -128,6 +128,22 @@ impl SynthRun {
             .collect()
     }
 
+    /// Remove every detection slower than `notch_mps` in range rate (and its
+    /// origin), as the detector's zero-Doppler notch blanks it.
+    pub fn blank_notch(&mut self, notch_mps: f64) {
+        for (rep, origin) in self.reports.iter_mut().zip(self.origin.iter_mut()) {
+            let keep: Vec<bool> = rep
+                .detections
+                .iter()
+                .map(|d| d.range_rate_mps.abs() >= notch_mps)
+                .collect();
+            let mut k = keep.iter();
+            rep.detections.retain(|_| *k.next().unwrap_or(&true));
+            let mut k = keep.iter();
+            origin.retain(|_| *k.next().unwrap_or(&true));
+        }
+    }
+
     /// The identifiers of the confirmed tracks nearest to target `target`
     /// (horizontally, within `gate_m`) at each CPI from `from_cpi` on while
     /// it is present: one identifier is one unbroken track of it.

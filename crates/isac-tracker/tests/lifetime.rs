@@ -25,7 +25,7 @@ fn scene(seed: u64) -> SynthRun {
     sc.sigmas.azimuth_rad = 0.5f64.to_radians();
     sc.sigmas.elevation_rad = 0.5f64.to_radians();
     let mut data = generate(&sc, &targets);
-    for (rep, origin) in data.reports.iter_mut().zip(data.origin.iter_mut()) {
+    for rep in data.reports.iter_mut() {
         // The detector's characterization, which the sensor noise model floors at.
         rep.operating.sigmas = MeasurementSigmas {
             range_m: 0.5,
@@ -33,16 +33,8 @@ fn scene(seed: u64) -> SynthRun {
             azimuth_deg: 0.5,
             elevation_deg: 0.5,
         };
-        let keep: Vec<bool> = rep
-            .detections
-            .iter()
-            .map(|d| d.range_rate_mps.abs() >= NOTCH_MPS)
-            .collect();
-        let mut k = keep.iter();
-        rep.detections.retain(|_| *k.next().unwrap_or(&true));
-        let mut k = keep.iter();
-        origin.retain(|_| *k.next().unwrap_or(&true));
     }
+    data.blank_notch(NOTCH_MPS);
     data
 }
 

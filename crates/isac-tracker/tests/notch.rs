@@ -25,17 +25,7 @@ fn notched_transit(seed: u64, false_alarms: f64) -> SynthRun {
     sc.sigmas.azimuth_rad = 0.5f64.to_radians();
     sc.sigmas.elevation_rad = 0.5f64.to_radians();
     let mut data = generate(&sc, &single_target());
-    for (rep, origin) in data.reports.iter_mut().zip(data.origin.iter_mut()) {
-        let keep: Vec<bool> = rep
-            .detections
-            .iter()
-            .map(|d| d.range_rate_mps.abs() >= NOTCH_MPS)
-            .collect();
-        let mut k = keep.iter();
-        rep.detections.retain(|_| *k.next().unwrap_or(&true));
-        let mut k = keep.iter();
-        origin.retain(|_| *k.next().unwrap_or(&true));
-    }
+    data.blank_notch(NOTCH_MPS);
     data
 }
 

@@ -194,6 +194,12 @@ impl Tracking {
     pub fn stats(&self) -> TrackerStats {
         self.tracker.stats()
     }
+
+    /// The tracker itself, for a stage that also steps it between CPIs
+    /// (the wall-clock replay's polls).
+    pub fn tracker_mut(&mut self) -> &mut Tracker {
+        &mut self.tracker
+    }
 }
 
 impl TrackStage for Tracking {
