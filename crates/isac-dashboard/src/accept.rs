@@ -245,6 +245,15 @@ pub(crate) async fn serve(listener: TcpListener, app: Router, guard: Arc<Guard>)
             tracing::warn!(%peer, "dashboard: connection refused at the cap");
             // Never wait on a refused peer: what the socket takes now, then close.
             let _ = stream.try_write(BUSY);
+            // Take what the peer already sent (without waiting, at most 8 KiB)
+            // so the close is a FIN, not a reset that could discard the 503
+            // before the peer reads it.
+            let mut sink = [0u8; 1024];
+            for _ in 0..8 {
+                if !matches!(stream.try_read(&mut sink), Ok(n) if n > 0) {
+                    break;
+                }
+            }
             continue;
         }
         guard.counters.connections.fetch_add(1, Ordering::Relaxed);

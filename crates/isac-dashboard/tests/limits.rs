@@ -27,11 +27,10 @@ fn start(limits: ServerLimits) -> Dashboard {
 fn head(addr: SocketAddr, path: &str, timeout: Duration) -> (u16, String) {
     let mut s = TcpStream::connect(addr).unwrap();
     s.set_read_timeout(Some(timeout)).unwrap();
-    write!(
-        s,
-        "GET {path} HTTP/1.1\r\nHost: t\r\nConnection: close\r\n\r\n"
-    )
-    .unwrap();
+    // One write; a server at its cap answers and closes without reading, so
+    // the write may fail while the answer is already here to read.
+    let req = format!("GET {path} HTTP/1.1\r\nHost: t\r\nConnection: close\r\n\r\n");
+    let _ = s.write_all(req.as_bytes());
     let mut r = BufReader::new(s);
     let mut line = String::new();
     r.read_line(&mut line).unwrap();
