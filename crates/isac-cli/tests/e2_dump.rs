@@ -90,10 +90,7 @@ fn dump_of_a_file_that_is_not_an_e2_pcap_names_the_byte() {
 #[test]
 fn dump_decodes_kpm_payloads_by_the_ran_function_the_setup_named() {
     use isac_e2::codec::*;
-    use isac_e2::kpm::action::{
-        ActionDefinition, ActionFormat, Format1, TestCond, TestValue, UeCondition,
-    };
-    use isac_e2::kpm::{self, Dialect, EventTrigger, MeasInfo};
+    use isac_e2::kpm::{self, Dialect, EventTrigger};
     let tmp = tempfile::tempdir().unwrap();
     let path = tmp.path().join("kpm.pcap");
     let (node, ric): (std::net::SocketAddr, std::net::SocketAddr) = (
@@ -109,23 +106,8 @@ fn dump_decodes_kpm_payloads_by_the_ran_function_the_setup_named() {
     if let E2apPdu::E2SetupRequest(s) = &mut setup {
         s.ran_functions.push(kpm::serve::ran_function(2));
     }
-    let def = ActionDefinition {
-        style: 4,
-        format: ActionFormat::F4 {
-            conditions: vec![UeCondition {
-                test: TestCond {
-                    test_type: 10,
-                    expression: Some(0),
-                    value: Some(TestValue::Int(1)),
-                },
-                or: false,
-            }],
-            subscription: Format1 {
-                measurements: vec![MeasInfo::named("DRB.UEThpDl")],
-                granularity_ms: 1000,
-            },
-        },
-    };
+    // FlexRIC's stock KPM monitor's subscription (format 4, its dialect).
+    let def = isac_e2::kpm::pyval::flexric_monitor_action();
     let rid = RicRequestId {
         requestor: 7,
         instance: 1,
