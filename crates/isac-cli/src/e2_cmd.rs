@@ -51,6 +51,7 @@ pub fn gnb(
     let cfg = isac_e2::NodeConfig {
         transport: select_transport(e2_transport, "isac gnb")?,
         pcap,
+        srs_prbs: u32::try_from(s.waveform.srs_prbs).unwrap_or(u32::MAX),
         ..isac_e2::NodeConfig::default()
     };
     let wait_s = cfg.startup_wait.as_secs_f64();

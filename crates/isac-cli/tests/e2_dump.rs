@@ -138,6 +138,7 @@ fn dump_decodes_kpm_payloads_by_the_ran_function_the_setup_named() {
     let ind = kpm::serve::indication_pdu(
         &sub.expect("admitted"),
         &report,
+        &kpm::serve::CpiInputs::default(),
         1,
         1_766_000_000_000_000,
         Plmn::TEST.0,

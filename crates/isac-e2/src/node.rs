@@ -15,7 +15,7 @@ use crate::smsens::{
 use crate::stats::{unix_ns, NodeStats, StatsHandle};
 use crate::transport::{Conn, FrameError, Transport};
 use isac_runtime::rt::{self, Handle};
-use isac_runtime::{DetectionSink, RuntimeError};
+use isac_runtime::{CpiFacts, DetectionSink, RuntimeError};
 use isac_types::{BistaticGeometry, DetectionReport, DetectorOperatingData, Vec3};
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -49,6 +49,9 @@ pub struct NodeConfig {
     pub setup_timeout: Duration,
     /// Upper bound of one PDU, octets (FlexRIC's 32 KiB buffer, with margin).
     pub max_pdu_bytes: usize,
+    /// PRBs the sensed SRS spans (`waveform.srs_prbs`), the KPM KPI
+    /// `ISAC.SrsPrbs` (0: not configured).
+    pub srs_prbs: u32,
 }
 
 impl Default for NodeConfig {
@@ -65,12 +68,14 @@ impl Default for NodeConfig {
             startup_wait: Duration::from_secs(5),
             setup_timeout: Duration::from_secs(2),
             max_pdu_bytes: smsens::MAX_E2AP_PDU,
+            srs_prbs: 0,
         }
     }
 }
 
 enum Cmd {
-    Report(Box<DetectionReport>, u64),
+    /// A report, its hand-off time (Unix ns) and what the chain measured.
+    Report(Box<DetectionReport>, u64, CpiFacts),
     Finish(oneshot::Sender<()>),
 }
 
@@ -179,11 +184,19 @@ impl E2NodeSink {
 
 impl DetectionSink for E2NodeSink {
     fn send_report(&mut self, report: &DetectionReport) -> Result<(), RuntimeError> {
+        self.send_report_with(report, CpiFacts::default())
+    }
+
+    fn send_report_with(
+        &mut self,
+        report: &DetectionReport,
+        facts: CpiFacts,
+    ) -> Result<(), RuntimeError> {
         let tx = self.tx.as_ref().ok_or_else(|| RuntimeError::Disconnected {
             what: "e2 node (finished)".into(),
         })?;
         rt::ensure_outside("e2 node send_report")?;
-        tx.blocking_send(Cmd::Report(Box::new(report.clone()), unix_ns()))
+        tx.blocking_send(Cmd::Report(Box::new(report.clone()), unix_ns(), facts))
             .map_err(|_| RuntimeError::Disconnected {
                 what: "e2 node task".into(),
             })
@@ -312,7 +325,7 @@ impl NodeTask {
     /// A command while there is no subscription; true when finished.
     fn disconnected_cmd(&mut self, cmd: Option<Cmd>) -> bool {
         match cmd {
-            Some(Cmd::Report(r, _)) => {
+            Some(Cmd::Report(r, _, _)) => {
                 self.note_report(&r);
                 self.stats.update(|s| s.lost_cpis += 1);
                 false
@@ -418,9 +431,9 @@ impl NodeTask {
                     }
                 }
                 cmd = self.rx.recv() => match cmd {
-                    Some(Cmd::Report(r, handoff)) => {
+                    Some(Cmd::Report(r, handoff, facts)) => {
                         self.note_report(&r);
-                        if self.send_kpm(conn, &r).await.is_err() {
+                        if self.send_kpm(conn, &r, handoff, facts).await.is_err() {
                             self.stats.update(|s| s.lost_cpis += 1);
                             return Ended::Lost;
                         }
@@ -637,16 +650,31 @@ impl NodeTask {
     }
 
     /// One KPM indication for the report, when KPM is subscribed.
-    async fn send_kpm(&mut self, conn: &mut Conn, r: &DetectionReport) -> std::io::Result<()> {
+    /// The KPI inputs beyond the report: the PHY's time, the wait since
+    /// hand-off (`handoff`, Unix ns), the cells tested and the SRS PRBs.
+    async fn send_kpm(
+        &mut self,
+        conn: &mut Conn,
+        r: &DetectionReport,
+        handoff: u64,
+        facts: CpiFacts,
+    ) -> std::io::Result<()> {
         let Some(k) = &self.kpm else {
             return Ok(());
         };
         self.kpm_sn = self.kpm_sn.wrapping_add(1);
+        let now = unix_ns();
+        let cpi = crate::kpm::serve::CpiInputs {
+            latency_ms: facts.phy_s * 1e3 + now.saturating_sub(handoff) as f64 * 1e-6,
+            cells_tested: facts.cells_tested,
+            srs_prbs: self.cfg.srs_prbs,
+        };
         let pdu = crate::kpm::serve::indication_pdu(
             k,
             r,
+            &cpi,
             self.kpm_sn,
-            unix_ns() / 1000,
+            now / 1000,
             self.cfg.node_id.gnb.plmn.0,
         );
         self.send(conn, &pdu).await?;

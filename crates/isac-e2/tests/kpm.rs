@@ -4,7 +4,7 @@
 use isac_e2::kpm::action::{ActionDefinition, ActionFormat};
 use isac_e2::kpm::message::IndicationMessage;
 use isac_e2::kpm::pyval::{flexric_monitor_action, samples, KpmValue};
-use isac_e2::kpm::serve::{admit, indication, KPIS};
+use isac_e2::kpm::serve::{admit, indication, CpiInputs, KPIS};
 use isac_e2::kpm::{Dialect, EventTrigger, IndicationHeader};
 use isac_types::{DetectionReport, DetectorOperatingData};
 
@@ -107,7 +107,12 @@ fn the_flexric_monitor_subscription_gets_every_kpi_per_ue() {
     // as unknown, and every KPI is sent instead.
     assert_eq!(plan.unknown.len(), 7);
     assert_eq!(plan.kpis, (0..KPIS.len()).collect::<Vec<_>>());
-    let (h, m) = indication(&plan, &report(3), 5, [0x00, 0xF1, 0x10]);
+    let cpi = CpiInputs {
+        latency_ms: 12.5,
+        cells_tested: 4000,
+        srs_prbs: 52,
+    };
+    let (h, m) = indication(&plan, &report(3), &cpi, 5, [0x00, 0xF1, 0x10]);
     assert_eq!(
         IndicationHeader::decode(&h.encode()).unwrap().collect_start,
         5
@@ -121,7 +126,16 @@ fn the_flexric_monitor_subscription_gets_every_kpi_per_ue() {
     let pfa = DetectorOperatingData::paper_reference().pfa_nominal;
     assert_eq!(
         ues[0].1.data[0].record,
-        vec![Integer(3), Integer(20), Integer(2), Real(pfa)]
+        vec![
+            Integer(3),
+            Integer(20),
+            Integer(2),
+            Real(pfa),
+            Real(20.0 / 4000.0),
+            Integer(4000),
+            Real(12.5),
+            Integer(52)
+        ]
     );
 }
 
@@ -148,7 +162,7 @@ fn a_format1_subscription_gets_what_it_names_in_its_order() {
     assert_eq!((plan.dialect, plan.per_ue), (Dialect::Standard, false));
     assert_eq!(plan.kpis, vec![2, 0]);
     assert_eq!(plan.unknown, vec!["DRB.UEThpDl".to_string()]);
-    let (_, m) = indication(&plan, &report(4), 0, [0; 3]);
+    let (_, m) = indication(&plan, &report(4), &CpiInputs::default(), 0, [0; 3]);
     let IndicationMessage::F1(f) = m else {
         panic!()
     };

@@ -132,6 +132,7 @@ fn a_flexric_style_kpm_monitor_subscription_gets_kpm_indications_per_report() {
     let cfg = NodeConfig {
         startup_wait: Duration::from_millis(300),
         backoff_initial: Duration::from_millis(20),
+        srs_prbs: 208,
         ..NodeConfig::default()
     };
     let (mut node, stats) = E2Node::connect(&rt, addr, cfg).unwrap();
@@ -145,8 +146,13 @@ fn a_flexric_style_kpm_monitor_subscription_gets_kpm_indications_per_report() {
         std::thread::sleep(Duration::from_millis(10));
     }
     let reports: Vec<_> = (0..3).map(|k| sample_report(k, k as usize + 1)).collect();
+    // The chain's facts for each CPI: 25 ms of PHY, 8000 cells tested.
+    let facts = isac_runtime::CpiFacts {
+        phy_s: 0.025,
+        cells_tested: 8000,
+    };
     for r in &reports {
-        node.send_report(r).unwrap();
+        node.send_report_with(r, facts).unwrap();
     }
     let got = ric.join().unwrap();
     node.finish().unwrap();
@@ -156,14 +162,24 @@ fn a_flexric_style_kpm_monitor_subscription_gets_kpm_indications_per_report() {
         assert!(*start_us > 1_600_000_000_000_000, "{start_us}");
         let n = r.detections.len() as u32;
         assert_eq!(
-            rec,
-            &vec![
+            rec[..6],
+            vec![
                 Record::Integer(n),
                 Record::Integer(r.crossers as u32),
                 Record::Integer(r.dropped as u32),
-                Record::Real(pfa)
+                Record::Real(pfa),
+                Record::Real(r.crossers as f64 / 8000.0),
+                Record::Integer(8000),
             ]
         );
+        // The latency is the PHY's 25 ms plus the wait in the node (which a
+        // loaded machine stretches, but never to 20 s).
+        let Record::Real(latency_ms) = rec[6] else {
+            panic!("latency is a real: {:?}", rec[6])
+        };
+        assert!((25.0..20_000.0).contains(&latency_ms), "{latency_ms}");
+        assert_eq!(rec[7], Record::Integer(208));
+        assert_eq!(rec.len(), 8);
     }
     let st = stats.snapshot();
     assert_eq!(

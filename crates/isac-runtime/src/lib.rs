@@ -36,12 +36,35 @@ pub trait DetectionSource {
     }
 }
 
+/// What the sensing chain measured while it made one report, handed beside
+/// the report rather than in it: wall-clock figures in the report would make
+/// recorded runs differ from run to run.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct CpiFacts {
+    /// Wall-clock time the PHY spent on the CPI, s (0 when the report was
+    /// not made here: recorded or received).
+    pub phy_s: f64,
+    /// CFAR cells under test in the CPI (0 when unknown).
+    pub cells_tested: usize,
+}
+
 /// Where per-CPI detection reports go: the tracker's input, the recorder,
 /// an E2 node's indications.
 pub trait DetectionSink {
     /// Take one report. A sink that cannot keep it returns an error or counts
     /// it as dropped; it never loses it silently.
     fn send_report(&mut self, report: &DetectionReport) -> Result<(), RuntimeError>;
+    /// Take one report with what the chain measured making it. Sinks that
+    /// report processing figures (the E2 node's KPM) override this; the
+    /// default ignores the facts.
+    fn send_report_with(
+        &mut self,
+        report: &DetectionReport,
+        facts: CpiFacts,
+    ) -> Result<(), RuntimeError> {
+        let _ = facts;
+        self.send_report(report)
+    }
     /// The stream has ended: flush and release what the sink holds.
     fn finish(&mut self) -> Result<(), RuntimeError> {
         Ok(())
@@ -62,6 +85,13 @@ pub trait TrackSink {
 impl<T: DetectionSink + ?Sized> DetectionSink for &mut T {
     fn send_report(&mut self, report: &DetectionReport) -> Result<(), RuntimeError> {
         (**self).send_report(report)
+    }
+    fn send_report_with(
+        &mut self,
+        report: &DetectionReport,
+        facts: CpiFacts,
+    ) -> Result<(), RuntimeError> {
+        (**self).send_report_with(report, facts)
     }
     fn finish(&mut self) -> Result<(), RuntimeError> {
         (**self).finish()

@@ -27,8 +27,9 @@ pub struct Kpi {
     pub meaning: &'static str,
 }
 
-/// The node's KPIs, in the order the RAN function description lists them.
-pub const KPIS: [Kpi; 4] = [
+/// The node's KPIs, in the order the RAN function description lists them
+/// (a subscription's `measID` k is the k-th, from 1).
+pub const KPIS: [Kpi; 8] = [
     Kpi {
         name: "ISAC.DetPerCpi",
         meaning: "detections reported in the CPI (integer)",
@@ -45,16 +46,52 @@ pub const KPIS: [Kpi; 4] = [
         name: "ISAC.PfaNominal",
         meaning: "the detector's nominal false-alarm probability per cell (real)",
     },
+    Kpi {
+        name: "ISAC.CfarCrossRate",
+        meaning: "CFAR crossings per cell tested in the CPI: the realized false-alarm rate where no target is present, above it where targets are (real; 0 when the cells are unknown)",
+    },
+    Kpi {
+        name: "ISAC.CellsTested",
+        meaning: "CFAR cells under test in the CPI (integer)",
+    },
+    Kpi {
+        name: "ISAC.CpiLatencyMs",
+        meaning: "the PHY's time on the CPI plus the report's wait in the node until its KPM indication is encoded, ms (real)",
+    },
+    Kpi {
+        name: "ISAC.SrsPrbs",
+        meaning: "PRBs of the SRS the node senses (integer; 0 when not configured)",
+    },
 ];
 
+/// What a KPI needs beyond the report: figures the node measured or was
+/// configured with for this CPI.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct CpiInputs {
+    /// PHY time on the CPI plus the wait in the node, ms.
+    pub latency_ms: f64,
+    /// CFAR cells under test (0: unknown).
+    pub cells_tested: usize,
+    /// PRBs of the sensed SRS (0: not configured).
+    pub srs_prbs: u32,
+}
+
 /// The KPI's value for one report.
-pub fn measure(kpi: usize, r: &DetectionReport) -> Record {
+pub fn measure(kpi: usize, r: &DetectionReport, cpi: &CpiInputs) -> Record {
     let sat = |n: usize| Record::Integer(n.min(u32::MAX as usize) as u32);
     match kpi {
         0 => sat(r.detections.len()),
         1 => sat(r.crossers),
         2 => sat(r.dropped),
-        _ => Record::Real(r.operating.pfa_nominal),
+        3 => Record::Real(r.operating.pfa_nominal),
+        4 => Record::Real(if cpi.cells_tested > 0 {
+            r.crossers as f64 / cpi.cells_tested as f64
+        } else {
+            0.0
+        }),
+        5 => sat(cpi.cells_tested),
+        6 => Record::Real(cpi.latency_ms.max(0.0)),
+        _ => Record::Integer(cpi.srs_prbs),
     }
 }
 
@@ -137,6 +174,7 @@ pub fn sensing_ue(plmn: [u8; 3]) -> GnbUeId {
 pub fn indication(
     plan: &Plan,
     r: &DetectionReport,
+    cpi: &CpiInputs,
     collect_start_us: u64,
     plmn: [u8; 3],
 ) -> (IndicationHeader, IndicationMessage) {
@@ -148,7 +186,7 @@ pub fn indication(
     };
     let f1 = Format1 {
         data: vec![DataItem {
-            record: plan.kpis.iter().map(|&k| measure(k, r)).collect(),
+            record: plan.kpis.iter().map(|&k| measure(k, r, cpi)).collect(),
             incomplete: false,
         }],
         info: Some(
@@ -264,12 +302,13 @@ pub fn answer(
 pub fn indication_pdu(
     s: &Subscription,
     r: &DetectionReport,
+    cpi: &CpiInputs,
     sn: u16,
     collect_start_us: u64,
     plmn: [u8; 3],
 ) -> crate::codec::E2apPdu {
     use crate::codec::{E2apPdu, RicIndication, RicIndicationType};
-    let (h, m) = indication(&s.plan, r, collect_start_us, plmn);
+    let (h, m) = indication(&s.plan, r, cpi, collect_start_us, plmn);
     E2apPdu::RicIndication(RicIndication {
         request_id: s.request_id,
         ran_function_id: s.ran_function_id,

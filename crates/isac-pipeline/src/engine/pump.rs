@@ -6,7 +6,7 @@ use super::{
     queue, Chain, ChainError, ChainStats, CpiScores, CpiSink, CpiView, Link, Observer, Pacing,
     QueueLink, QueueSource, Sensing, Source, StageSeconds,
 };
-use isac_runtime::{DetectionSink, DetectionSource, RuntimeError, TrackSink};
+use isac_runtime::{CpiFacts, DetectionSink, DetectionSource, RuntimeError, TrackSink};
 use isac_scenario::Scenario;
 use isac_types::{DetectionReport, TrackSet};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -79,6 +79,15 @@ impl<'s> Feed<'s> {
             pacer.wait(report.t, stop, times);
         }
         Ok(Pull::Report(Box::new(report)))
+    }
+
+    /// What the chain measured making the report just pulled, given the
+    /// PHY seconds that pull added.
+    fn facts(&self, phy_s: f64) -> CpiFacts {
+        CpiFacts {
+            phy_s,
+            cells_tested: self.phy().map_or(0, |p| p.last_stats().cells_tested),
+        }
     }
 
     fn phy(&self) -> Option<&isac_phy::PhyStage> {
@@ -210,6 +219,7 @@ pub(super) fn one_thread(
     let result = (|| -> Result<(), ChainError> {
         let mut k = 0u64;
         loop {
+            let phy_before = st.stages.phy_s;
             let report = match feed.pull(k, &mut pacer, stop, &mut st.stages)? {
                 Pull::Report(r) => *r,
                 Pull::Stopped => {
@@ -220,8 +230,9 @@ pub(super) fn one_thread(
             };
             st.dropped += report.dropped as u64;
             if let Some(n) = node.as_mut() {
+                let facts = feed.facts(st.stages.phy_s - phy_before);
                 let s0 = Instant::now();
-                n.send_report(&report)?;
+                n.send_report_with(&report, facts)?;
                 st.stages.e2_s += s0.elapsed().as_secs_f64();
             }
             let set = match tracking.as_mut() {
@@ -370,6 +381,7 @@ pub(super) fn stage_per_thread(
                 let result = (|| -> Result<(), ChainError> {
                     let mut k = 0u64;
                     loop {
+                        let phy_before = out.times.phy_s;
                         let report = match feed.pull(k, &mut pacer, stop, &mut out.times)? {
                             Pull::Report(r) => *r,
                             Pull::Stopped => {
@@ -380,8 +392,9 @@ pub(super) fn stage_per_thread(
                             Pull::Ended => break,
                         };
                         out.dropped += report.dropped as u64;
+                        let facts = feed.facts(out.times.phy_s - phy_before);
                         let s0 = Instant::now();
-                        node.send_report(&report)?;
+                        node.send_report_with(&report, facts)?;
                         out.times.e2_s += s0.elapsed().as_secs_f64();
                         if rec_det_tx.send(report).is_err() {
                             break;
