@@ -675,7 +675,7 @@ local function dec_message(range, tree, header_range)
             add_u32(d, f.det_doppler_bin, r, "dopplerBin")
             extensions(r, d, dext, "Detection", { dec_resolution })
             d:set_len(r:span(d0):len())
-            d:append_text(string.format(": %.2f m, %.3f m/s, %.1f dB", er, rr, snr))
+            d:set_text(string.format("Detection %d: %.2f m, %.3f m/s, %.1f dB", k, er, rr, snr))
         end
         crc_extensions(r, t, ext, "DetectionsPart", range, header_range)
         t:append_text(string.format(", %d detection(s)", n))
