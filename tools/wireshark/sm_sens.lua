@@ -11,13 +11,17 @@
 -- dissector. Its E2AP dissector picks the service model from a table
 -- compiled into it (matched on the RAN function short name), extended only
 -- by C code, so a plugin cannot join it (docs/outputs.md). This script runs
--- after E2AP, takes the byte range of each E2AP PDU in the frame (the `e2ap`
--- protocol item), walks the PDU's IEs itself (4.0's dissector stops at the
--- first payload it misreads as E2SM-KPM, before the later IEs), and decodes
--- the payloads of the RAN functions that an earlier E2 Setup Request (or RIC
--- Service Update) of the same association named SM-SENS (by OID, or by the
--- short name of a definition that decodes). Preference "assume_id" covers a
--- capture that starts after E2 Setup.
+-- after E2AP and takes the byte range of each E2AP PDU in the frame (the
+-- `e2ap` protocol item). 4.0 (E2AP v1) does give the octets of
+-- ricEventTriggerDefinition, ricActionDefinition, RICindicationHeader and
+-- RICindicationMessage as fields, but not our v2 E2 Setup's RAN function
+-- list (no ranFunctionID, OID or definition), and which id is SM-SENS is
+-- learnt there. So the script walks each PDU's IEs itself, one path for
+-- every message and every release: it decodes the payloads of the RAN
+-- functions that an earlier E2 Setup Request (or RIC Service Update) of the
+-- same association named SM-SENS (by OID, or by the short name of a
+-- definition that decodes). Preference "assume_id" covers a capture that
+-- starts after E2 Setup.
 --
 -- The bits follow our encoder, crates/isac-e2/src/smsens.rs. Extension
 -- additions are read from the extension bit: the known ones (nms,
