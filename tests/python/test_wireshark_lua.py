@@ -360,3 +360,140 @@ def test_faults_become_expert_infos(tshark, captures, tmp_path):
     for n in after:
         if n not in frames:
             assert same(plugin_view(after[n]), plugin_view(packets[n])), f"frame {n}"
+
+
+# --- a built capture: fragments, split parts, a newer peer's additions ----------
+
+
+def write_pcap(path: Path, pdus: list[bytes]) -> None:
+    """A pcap of exported-PDU records tagged `e2ap`, as `isac run` writes."""
+    out = bytearray(struct.pack("<IHHiIII", 0xA1B2C3D4, 2, 4, 0, 0, 262144, 252))
+    for k, pdu in enumerate(pdus):
+        rec = (struct.pack(">HH", 12, 4) + b"e2ap" + struct.pack(">HH4B", 20, 4, 127, 0, 0, 1)
+               + struct.pack(">HH4B", 21, 4, 127, 0, 0, 2) + struct.pack(">HH", 0, 0) + pdu)
+        out += struct.pack("<IIII", 1_800_000_000 + k, 0, len(rec), len(rec)) + rec
+    path.write_bytes(bytes(out))
+
+
+@pytest.fixture(scope="module")
+def future_sens(tmp_path_factory):
+    """docs/sm-sens.md's module as a newer peer might extend it: one more
+    extension addition in Detection (after `resolution`) and one in the
+    indication header (whose root has none yet), compiled by pycrate."""
+    import importlib.util
+
+    asnproc = pytest.importorskip("pycrate_asn1c.asnproc", reason="pycrate is in tests/python/requirements.txt")
+    text = (REPO / "docs" / "sm-sens.md").read_text()
+    (block,) = re.findall(r"```asn1\n(.*?)```", text, re.S)
+    block = block.replace("E2SM-SENS-IEs DEFINITIONS", "E2SM-SENS-Future-IEs DEFINITIONS")
+    block, n1 = re.subn(r"(resolution\s+CellResolution OPTIONAL)", r"\1, futureTag INTEGER (0..255) OPTIONAL", block)
+    block, n2 = re.subn(r"(operating\s+DetectorOperatingData,\n\s+\.\.\.)\n",
+                        r"\1,\n    futureNote UTF8String OPTIONAL\n", block)
+    assert (n1, n2) == (1, 1), "docs/sm-sens.md's Detection / IndicationHeader changed shape"
+    asnproc.GLOBAL.clear()
+    asnproc.compile_text(block)
+    out = tmp_path_factory.mktemp("future_sens") / "future_sens_mod.py"
+    asnproc.generate_modules(asnproc.PycrateGenerator, str(out))
+    asnproc.GLOBAL.clear()
+    spec = importlib.util.spec_from_file_location("future_sens_mod", out)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod.E2SM_SENS_Future_IEs
+
+
+def f64(x: float) -> bytes:
+    return struct.pack(">d", x)
+
+
+@pytest.fixture(scope="module")
+def built_capture(future_sens, tmp_path_factory) -> Path:
+    """E2 Setup (SM-SENS as id 1), a subscription and an indication from our
+    E2AP vectors; one report split in two indications whose first message
+    (300 detections, over 16K) is a fragmented E2AP octet string, built by
+    pycrate with the newer module's additions; and our vectors' large
+    indication of RAN function 4095, which nobody named SM-SENS."""
+    import json
+
+    e2ap = pytest.importorskip("pycrate_asn1dir.E2AP", reason="pycrate is in tests/python/requirements.txt")
+    from test_e2ap_pycrate import denorm, example
+
+    vec = tmp_path_factory.mktemp("built_vectors")
+    example("write", str(vec))
+    expected = json.loads((vec / "expected.json").read_text())
+    hdr_t = future_sens.E2SM_SENS_IndicationHeader
+    msg_t = future_sens.E2SM_SENS_IndicationMessage
+    v3 = lambda x, y, z: {"x": f64(x), "y": f64(y), "z": f64(z)}
+    operating = {k: f64(0.5 + i) for i, k in enumerate((
+        "notchHalfwidth", "pfaNominal", "rangeResolution", "rangeBin", "rangeRateResolution",
+        "rangeRateBin", "rangeGateMin", "rangeGateMax", "sigmaRange", "sigmaRangeRate",
+        "sigmaAzimuth", "sigmaElevation"))}
+    operating |= {"arrayRows": 2, "arrayColumns": 4, "arraySpacing": f64(0.045), "arrayWavelength": f64(0.09),
+                  "nms": {"rangeBins": 3, "dopplerBins": 2, "rule": "lobe", "lobeMargin": f64(6.5)}}
+
+    def header(part: int) -> bytes:
+        v = {"schemaVersion": 2, "nodeId": "gnb-future", "sequence": 2**33 + 5, "cpiIndex": 41,
+             "sensorTime": f64(26.555), "wallTime": f64(1.8e9 + 0.25), "handoffTime": 2**62 + 1,
+             "firstSequence": 2**33, "part": part, "parts": 2,
+             "geometry": {"gnb": v3(-75, 0, 10), "ue": v3(55, 0, 1.5), "boresight": v3(1, 0, 0),
+                          "columnAxis": v3(-0.0, 1, 0), "rowAxis": v3(0, 0, 1)},
+             "operating": operating, "futureNote": "from a newer node"}
+        hdr_t.set_val(v)
+        return hdr_t.to_aper()
+
+    def detection(k: int) -> dict:
+        d = {"excessRange": f64(2.0 + 0.8 * k), "rangeRate": f64(-4.0 + 0.027 * k),
+             "azimuth": f64(-60.0 + 0.4 * k), "elevation": f64(80.0 - 0.25 * k),
+             "snr": f64(10.0 + (k % 17)), "power": f64(-90.0 + 0.2 * k),
+             "rangeBin": 7 * k, "dopplerBin": k % 128}
+        if k % 3 == 0:
+            d["resolution"] = {"sources": 1 + k % 4, "residual": f64(-0.125 * k)}
+        if k % 5 == 0:
+            d["futureTag"] = k % 256
+        return d
+
+    msg_t.set_val(("detections", {"crossers": 4000, "dropped": 1, "detections": [detection(k) for k in range(300)]}))
+    big = msg_t.to_aper()
+    assert len(big) > 16384, len(big)
+    msg_t.set_val(("detections", {"crossers": 4000, "dropped": 1, "detections": [detection(k) for k in range(300, 303)]}))
+    small = msg_t.to_aper()
+
+    pdu = e2ap.E2AP_PDU_Descriptions.E2AP_PDU
+
+    def indication(h: bytes, m: bytes) -> bytes:
+        v = denorm(expected["ricindication"])
+        for ie in v[1]["value"][1]["protocolIEs"]:
+            if ie["id"] == 25:
+                ie["value"] = ("RICindicationHeader", h)
+            elif ie["id"] == 26:
+                ie["value"] = ("RICindicationMessage", m)
+        pdu.set_val(v)
+        return pdu.to_aper()
+
+    read = lambda name: (vec / f"{name}.aper").read_bytes()
+    pdus = [read("e2setup_request"), read("ricsubscription_request"), read("ricindication"),
+            indication(header(0), big), indication(header(1), small), read("ricindication_large")]
+    path = tmp_path_factory.mktemp("built") / "built.pcap"
+    write_pcap(path, pdus)
+    return path
+
+
+def test_plugin_on_fragments_splits_and_newer_additions(tshark, isac_bin, built_capture):
+    want = dump(isac_bin, built_capture)
+    packets = {frame_number(p): p for p in pdml(tshark, built_capture)}
+    assert sorted(packets) == sorted(want) == [1, 2, 3, 4, 5, 6]
+    for n, packet in packets.items():
+        got = plugin_view(packet)
+        got.pop("crc_good", None)
+        assert same(got, want[n]), f"frame {n}:\n plugin {got}\n dump   {want[n]}"
+    assert want[2]["actions"] == [(1, 200)]
+    big, small = want[4]["message"], want[5]["message"]
+    assert len(big["detections"]) == 300 and len(small["detections"]) == 3
+    assert (want[4]["header"]["part"], want[5]["header"]["part"], want[5]["header"]["parts"]) == (0, 1, 2)
+    # The newer peer's additions: skipped by length, each said so (60
+    # and 1 detections with futureTag, one header each with futureNote).
+    for n, unknown in ((4, 60 + 1), (5, 1 + 1)):
+        names = experts(packets[n])
+        assert names == ["sm_sens.unknown_extension.expert"] * unknown, (n, names)
+    # RAN function 4095 was never named SM-SENS: no SM-SENS tree.
+    assert [p for p in packets[6].findall("proto") if p.get("name") == "sm_sens"] == []
+    assert all(experts(packets[n]) == [] for n in (1, 2, 3, 6))

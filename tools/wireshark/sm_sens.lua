@@ -8,9 +8,10 @@
 --
 -- Why a postdissector: no Wireshark release has a dissector table (or a
 -- preference) that maps a RAN function id / OID to a service-model
--- dissector. Its E2AP dissector picks the service model from a table
--- compiled into it (matched on the RAN function short name), extended only
--- by C code, so a plugin cannot join it (docs/outputs.md). This script runs
+-- dissector. Its E2AP dissector decodes every payload as E2SM-KPM (4.0) or
+-- picks the service model from a table compiled into it, matched on the
+-- RAN function short name and extended only by C code (later releases), so
+-- a plugin cannot join it (docs/outputs.md). This script runs
 -- after E2AP and takes the byte range of each E2AP PDU in the frame (the
 -- `e2ap` protocol item). 4.0 (E2AP v1) does give the octets of
 -- ricEventTriggerDefinition, ricActionDefinition, RICindicationHeader and
