@@ -14,7 +14,12 @@ bit: PDML carries each Float64's 8 octets, the dump prints the shortest
 decimal that round-trips. Every crc32 must check.
 
 A third capture, the first one with two payload octets overwritten, checks
-that a fault becomes an expert info and keeps the tree decoded up to it.
+that a fault becomes an expert info and keeps the tree decoded up to it. A
+fourth, built here (our E2AP vectors, pycrate for the rest), covers what a
+run does not send: a report split in two indications, a message over 16K
+(a fragmented E2AP octet string), extension additions of a newer peer
+(skipped by length, noted), and a RAN function nobody named SM-SENS (left
+alone).
 
 tshark missing: the test skips saying so, except under CI (env CI set),
 where it fails (.ci/run installs tshark).
@@ -174,9 +179,8 @@ def plugin_view(packet: ET.Element) -> dict:
 
 def experts(packet: ET.Element) -> list[str]:
     """The plugin's expert infos in a frame (their abbreviations)."""
-    return [f.get("name") for f in packet.iter("field") if (f.get("name") or "").startswith("sm_sens.")
-            and f.get("name") in ("sm_sens.malformed", "sm_sens.crc32.bad", "sm_sens.e2ap",
-                                  "sm_sens.unknown_extension.expert")]
+    names = ("sm_sens.malformed", "sm_sens.crc32.bad", "sm_sens.e2ap", "sm_sens.unknown_extension.expert")
+    return [f.get("name") for f in packet.iter("field") if f.get("name") in names]
 
 
 # --- the dump's view (`isac e2 dump`, Rust Debug text) ------------------------
