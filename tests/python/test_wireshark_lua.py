@@ -120,12 +120,19 @@ def children(el: ET.Element, name: str) -> list[ET.Element]:
 
 def plugin_view(packet: ET.Element) -> dict:
     """The SM-SENS content of one frame as the plugin shows it."""
-    view: dict = {"definitions": [], "triggers": [], "actions": []}
+    view: dict = {"definitions": [], "triggers": [], "actions": [], "components": []}
     for proto in packet.findall("proto"):
         if proto.get("name") != "sm_sens":
             continue
         for d in children(proto, "sm_sens.def"):
             view["definitions"].append((show(d, "sm_sens.def.short_name"), show(d, "sm_sens.def.oid")))
+        for c in children(proto, "sm_sens.component"):
+            d, a = children(c, "sm_sens.def"), children(c, "sm_sens.action")
+            mx = a and show(a[0], "sm_sens.action.max_detections")
+            view["components"].append((
+                (show(d[0], "sm_sens.def.short_name"), show(d[0], "sm_sens.def.oid")) if d else None,
+                (int(show(a[0], "sm_sens.action.style")), None if mx is None else int(mx)) if a else None,
+            ))
         for t in children(proto, "sm_sens.trigger"):
             view["triggers"].append(t.get("showname").split(": ", 1)[1].split(" ")[0])
         for a in children(proto, "sm_sens.action"):
@@ -207,6 +214,13 @@ ACTION = re.compile(
     r"ricActionDefinition \(\d+ octets, SM-SENS\): ActionDefinition \{ report_style: (\d+), "
     r"max_detections_per_indication: (None|Some\((\d+)\)) \}"
 )
+COMPONENT_REQUEST = re.compile(
+    r"requestPart \(\d+ octets, SM-SENS\): RanFunctionDefinition \{ short_name: \"([^\"]*)\", oid: \"([^\"]*)\""
+)
+COMPONENT_RESPONSE = re.compile(
+    r"responsePart \(\d+ octets, SM-SENS\): ActionDefinition \{ report_style: (\d+), "
+    r"max_detections_per_indication: (None|Some\((\d+)\)) \}"
+)
 
 
 def dump(isac_bin: Path, pcap: Path) -> dict[int, dict]:
@@ -218,9 +232,18 @@ def dump(isac_bin: Path, pcap: Path) -> dict[int, dict]:
     for line in proc.stdout.splitlines():
         m = re.match(r"frame (\d+) ", line)
         if m:
-            view = {"definitions": [], "triggers": [], "actions": []}
+            view = {"definitions": [], "triggers": [], "actions": [], "components": []}
             frames[int(m.group(1))] = view
             continue
+        # A component's parts, as far as they decode as SM-SENS.
+        if line.startswith("  E2nodeComponentConfigAddition "):
+            view["components"].append([None, None])
+        m = COMPONENT_REQUEST.search(line)
+        if m:
+            view["components"][-1][0] = (m.group(1), m.group(2))
+        m = COMPONENT_RESPONSE.search(line)
+        if m:
+            view["components"][-1][1] = (int(m.group(1)), None if m.group(3) is None else int(m.group(3)))
         for m in DEFINITION.finditer(line):
             view["definitions"].append((m.group(1), m.group(2)))
         for m in TRIGGER.finditer(line):
@@ -265,6 +288,8 @@ def dump(isac_bin: Path, pcap: Path) -> dict[int, dict]:
                 "reports": int(m.group(2)),
                 "lost_cpis": int(m.group(3)),
             }
+    for v in frames.values():
+        v["components"] = [tuple(c) for c in v["components"] if c != [None, None]]
     return frames
 
 
@@ -313,6 +338,8 @@ def test_plugin_shows_what_the_dump_decodes(tshark, isac_bin, captures, name):
     # indication per CPI plus the end of stream, with detections in them.
     assert sum(len(v["definitions"]) for v in want.values()) == 1
     assert any(v["definitions"] == [("SM-SENS", SM_SENS_OID)] for v in want.values())
+    # Our node's component configuration: its SM-SENS definition and default action.
+    assert [v["components"] for v in want.values() if v["components"]] == [[(("SM-SENS", SM_SENS_OID), (1, None))]]
     assert sum(v["triggers"] == ["everyCpi"] for v in want.values()) == 1
     assert indications >= 10 and detections >= 10, (indications, detections)
     if name == "resolve":

@@ -1,7 +1,8 @@
 -- SM-SENS, the sensing service model of isac-uav (docs/sm-sens.md), for
 -- Wireshark / tshark: decodes the SM-SENS APER payloads that E2AP carries
 -- (RAN function definition, event trigger, action definition, indication
--- header and message) into a subtree "SM-SENS".
+-- header and message, and the SM-SENS encodings our node puts in E2 Setup's
+-- component configuration) into a subtree "SM-SENS".
 --
 --   tshark -X lua_script:tools/wireshark/sm_sens.lua -r e2.pcap -V
 --   tshark -X lua_script:tools/wireshark/sm_sens.lua -r e2.pcap -Y sm_sens.det
@@ -150,6 +151,9 @@ f.eos_lost = u64("sm_sens.eos.lost_cpis", "lostCpis")
 f.crc32 = ProtoField.uint32("sm_sens.msg.crc32", "crc32", base.HEX)
 f.crc32_computed = ProtoField.uint32("sm_sens.msg.crc32.computed", "crc32 computed", base.HEX)
 f.crc32_good = ProtoField.bool("sm_sens.msg.crc32.good", "crc32 matches")
+
+-- E2 Setup's component configuration, where our node puts SM-SENS encodings
+f.component = none("sm_sens.component", "E2 node component configuration")
 
 f.unknown = ProtoField.bytes("sm_sens.unknown_extension", "Unknown extension addition")
 
@@ -726,6 +730,7 @@ local IE = {
     RAN_FUNCTION_ID = 5, RAN_FUNCTION_ITEM = 8, RAN_FUNCTIONS_ADDED = 10,
     RAN_FUNCTIONS_MODIFIED = 12, RIC_INDICATION_HEADER = 25,
     RIC_INDICATION_MESSAGE = 26, RIC_SUBSCRIPTION_DETAILS = 30,
+    E2NODE_COMPONENT_CONFIG_ADDITION = 50,
 }
 local PROC = { E2_SETUP = 1, RIC_INDICATION = 5, RIC_SERVICE_UPDATE = 7, RIC_SUBSCRIPTION = 8 }
 
@@ -779,6 +784,40 @@ local function ran_functions(v)
         local ok, oid = pcall(function() return ir:printable(1, 1000, "ranFunctionOID") end)
         if ok then fn.oid = oid end
         out[#out + 1] = fn
+    end
+    return out
+end
+
+-- E2nodeComponentConfigAddition-List: {request, response} octets per item.
+local function component_configs(v)
+    local r = reader(v)
+    local out = {}
+    for _ = 1, r:constrained(1, 1024, "E2nodeComponentConfigAddition-List") do
+        local _, item = ie_field(r, "E2nodeComponentConfigAddition-Item")
+        local ir = reader(item)
+        ir:bit("E2nodeComponentConfigAddition-Item")
+        if ir:bit("E2nodeComponentInterfaceType") then
+            ir:small("E2nodeComponentInterfaceType")
+        else
+            ir:constrained(0, 6, "E2nodeComponentInterfaceType")
+        end
+        local what = "E2nodeComponentID"
+        if ir:bit(what) then fail(ir, what, "extension alternative") end
+        local alt = ir:constrained(0, 6, what)
+        local iext = ir:bit(what)
+        if alt == 0 or alt == 5 then -- ng (amf-name), s1 (mme-name)
+            ir:printable(1, 150, what)
+        elseif alt >= 2 and alt <= 4 then -- e1, f1, w1: INTEGER (0..2^36-1)
+            ir:octets(ir:bits(3, what) + 1, what)
+        else
+            fail(ir, what, "Xn / X2 component ids are not modelled")
+        end
+        if iext then ir:additions(what) end
+        ir:bit("E2nodeComponentConfiguration")
+        out[#out + 1] = {
+            request = ir:open("e2nodeComponentRequestPart", "SM-SENS component request part"),
+            response = ir:open("e2nodeComponentResponsePart", "SM-SENS component response part"),
+        }
     end
     return out
 end
@@ -857,6 +896,7 @@ local function dissect_pdu(range, pinfo, tree)
     if not ok then return end -- not an E2AP PDU we can walk: E2AP says why
     local info = {}
     if choice == 0 and (code == PROC.E2_SETUP or code == PROC.RIC_SERVICE_UPDATE) then
+        local any_named = false
         for _, ie in ipairs({ IE.RAN_FUNCTIONS_ADDED, IE.RAN_FUNCTIONS_MODIFIED }) do
             if ies[ie] then
                 local ok2, fns = pcall(ran_functions, ies[ie])
@@ -878,10 +918,26 @@ local function dissect_pdu(range, pinfo, tree)
                         table.insert(mappings[key], { frame = pinfo.number, id = fn.id, sm_sens = named })
                     end
                     if named then
+                        any_named = true
                         local top = top_item(tree, range, fn.id, nil)
                         guarded(top, "RAN function definition", dec_definition, fn.definition)
                         info[#info + 1] = "RAN function " .. fn.id
                     end
+                end
+            end
+        end
+        -- Our node reports its sensing component's configuration as SM-SENS
+        -- encodings (docs/sm-sens.md): shown where they decode as such.
+        local cv = ies[IE.E2NODE_COMPONENT_CONFIG_ADDITION]
+        if any_named and cv then
+            local okc, comps = pcall(component_configs, cv)
+            for _, c in ipairs(okc and comps or {}) do
+                local req_ok = c.request and pcall(dec_definition, c.request, NULL_TREE)
+                local resp_ok = c.response and pcall(dec_action, c.response, NULL_TREE)
+                if req_ok or resp_ok then
+                    local ct = tree:add(p, range):add(f.component, c.request or c.response)
+                    if req_ok then dec_definition(c.request, ct) end
+                    if resp_ok then dec_action(c.response, ct) end
                 end
             end
         end
