@@ -79,8 +79,8 @@ def captures(isac_bin: Path, tmp_path_factory) -> dict[str, Path]:
 # --- the plugin's view (PDML) ------------------------------------------------
 
 
-def pdml(tshark: str, pcap: Path) -> list[ET.Element]:
-    cmd = [tshark, "-n", "-X", f"lua_script:{PLUGIN}", "-r", str(pcap), "-T", "pdml"]
+def pdml(tshark: str, pcap: Path, *opts: str) -> list[ET.Element]:
+    cmd = [tshark, "-n", "-X", f"lua_script:{PLUGIN}", *opts, "-r", str(pcap), "-T", "pdml"]
     proc = subprocess.run(cmd, capture_output=True, timeout=600)
     # Stock E2AP's misreadings of SM-SENS as E2SM-KPM can show arbitrary octets.
     out, err = (b.decode("utf-8", errors="replace") for b in (proc.stdout, proc.stderr))
@@ -391,6 +391,28 @@ def test_faults_become_expert_infos(tshark, captures, tmp_path):
     for n in after:
         if n not in frames:
             assert same(plugin_view(after[n]), plugin_view(packets[n])), f"frame {n}"
+
+
+def test_capture_without_e2_setup_needs_the_preference(tshark, isac_bin, captures, tmp_path):
+    pcap = captures["default"]
+    want = dump(isac_bin, pcap)
+    data = pcap.read_bytes()
+    records = pcap_records(data)
+    # Drop frame 1, the E2 Setup Request that named RAN function 1 SM-SENS.
+    late = tmp_path / "late.pcap"
+    late.write_bytes(data[:24] + data[records[1][0] - 16:])
+    packets = pdml(tshark, late)
+    assert len(packets) == len(want) - 1
+    assert all(p.get("name") != "sm_sens" for pk in packets for p in pk.findall("proto"))
+    packets = pdml(tshark, late, "-o", "sm_sens.assume:TRUE", "-o", "sm_sens.assume_id:1")
+    shown = 0
+    for k, packet in enumerate(packets):
+        got, exp = plugin_view(packet), want[k + 2]
+        got.pop("crc_good", None)
+        if "message" in exp:
+            shown += 1
+            assert same(got["header"], exp["header"]) and same(got["message"], exp["message"]), f"frame {k + 2}"
+    assert shown == sum("message" in v for v in want.values())
 
 
 # --- a built capture: fragments, split parts, a newer peer's additions ----------
