@@ -936,8 +936,8 @@ local function dissect_pdu(range, pinfo, tree)
                 local resp_ok = c.response and pcall(dec_action, c.response, NULL_TREE)
                 if req_ok or resp_ok then
                     local ct = tree:add(p, range):add(f.component, c.request or c.response)
-                    if req_ok then dec_definition(c.request, ct) end
-                    if resp_ok then dec_action(c.response, ct) end
+                    if req_ok then guarded(ct, "component request part", dec_definition, c.request) end
+                    if resp_ok then guarded(ct, "component response part", dec_action, c.response) end
                 end
             end
         end
