@@ -51,9 +51,9 @@ pub fn gnb(
     let cfg = isac_e2::NodeConfig {
         transport: select_transport(e2_transport, "isac gnb")?,
         pcap,
-        srs_prbs: u32::try_from(s.waveform.srs_prbs).unwrap_or(u32::MAX),
         ..isac_e2::NodeConfig::default()
-    };
+    }
+    .for_scenario(s.waveform.srs_prbs, s.waveform.cpi_duration_s);
     let wait_s = cfg.startup_wait.as_secs_f64();
     let (node, stats) = isac_e2::E2Node::connect(rt, ric, cfg)?;
     if !node.is_subscribed() {

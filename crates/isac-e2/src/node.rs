@@ -52,6 +52,21 @@ pub struct NodeConfig {
     /// PRBs the sensed SRS spans (`waveform.srs_prbs`), the KPM KPI
     /// `ISAC.SrsPrbs` (0: not configured).
     pub srs_prbs: u32,
+    /// The CPI, ms: the granularity period of each KPM measurement (0: the
+    /// one the subscription asked for).
+    pub cpi_ms: u32,
+}
+
+impl NodeConfig {
+    /// This configuration with the KPM facts of a scene: the PRBs its SRS
+    /// spans and its CPI duration, s.
+    pub fn for_scenario(self, srs_prbs: usize, cpi_duration_s: f64) -> NodeConfig {
+        NodeConfig {
+            srs_prbs: u32::try_from(srs_prbs).unwrap_or(u32::MAX),
+            cpi_ms: (cpi_duration_s * 1e3).round().clamp(0.0, u32::MAX as f64) as u32,
+            ..self
+        }
+    }
 }
 
 impl Default for NodeConfig {
@@ -69,6 +84,7 @@ impl Default for NodeConfig {
             setup_timeout: Duration::from_secs(2),
             max_pdu_bytes: smsens::MAX_E2AP_PDU,
             srs_prbs: 0,
+            cpi_ms: 0,
         }
     }
 }
@@ -446,6 +462,7 @@ impl NodeTask {
                         }
                     }
                     Some(Cmd::Finish(ack)) => {
+                        let _ = self.flush_kpm(conn).await;
                         if let Some(s) = &sub {
                             let _ = self.send_end(conn, s).await;
                         }
@@ -535,6 +552,7 @@ impl NodeTask {
                         .as_ref()
                         .is_some_and(|k| k.request_id == d.request_id) =>
             {
+                self.flush_kpm(conn).await?;
                 self.kpm = None;
                 self.stats.update(|s| s.deletes += 1);
                 tracing::info!("e2 node: KPM subscription deleted");
@@ -651,7 +669,9 @@ impl NodeTask {
 
     /// One KPM indication for the report, when KPM is subscribed.
     /// The KPI inputs beyond the report: the PHY's time, the wait since
-    /// hand-off (`handoff`, Unix ns), the cells tested and the SRS PRBs.
+    /// hand-off (`handoff`, Unix ns), the cells tested and the SRS PRBs. The
+    /// CPI joins the subscription's reporting period; a complete period is
+    /// sent.
     async fn send_kpm(
         &mut self,
         conn: &mut Conn,
@@ -659,22 +679,47 @@ impl NodeTask {
         handoff: u64,
         facts: CpiFacts,
     ) -> std::io::Result<()> {
-        let Some(k) = &self.kpm else {
+        let Some(k) = &mut self.kpm else {
             return Ok(());
         };
-        self.kpm_sn = self.kpm_sn.wrapping_add(1);
         let now = unix_ns();
         let cpi = crate::kpm::serve::CpiInputs {
             latency_ms: facts.phy_s * 1e3 + now.saturating_sub(handoff) as f64 * 1e-6,
             cells_tested: facts.cells_tested,
             srs_prbs: self.cfg.srs_prbs,
         };
-        let pdu = crate::kpm::serve::indication_pdu(
+        let item = crate::kpm::serve::record(&k.plan, r, &cpi);
+        let period_s = k.plan.period_ms as f64 * 1e-3;
+        let ready = k.batch.push(period_s, r.t, now / 1000, item);
+        for b in ready {
+            self.send_kpm_batch(conn, b).await?;
+        }
+        Ok(())
+    }
+
+    /// Send what the KPM subscription holds (end of stream or of the
+    /// subscription), so no measured CPI goes unreported.
+    async fn flush_kpm(&mut self, conn: &mut Conn) -> std::io::Result<()> {
+        match self.kpm.as_mut().and_then(|k| k.batch.take()) {
+            Some(b) => self.send_kpm_batch(conn, b).await,
+            None => Ok(()),
+        }
+    }
+
+    async fn send_kpm_batch(
+        &mut self,
+        conn: &mut Conn,
+        b: crate::kpm::serve::Ready,
+    ) -> std::io::Result<()> {
+        let Some(k) = &self.kpm else {
+            return Ok(());
+        };
+        self.kpm_sn = self.kpm_sn.wrapping_add(1);
+        let pdu = crate::kpm::serve::batch_pdu(
             k,
-            r,
-            &cpi,
+            b,
+            self.cfg.cpi_ms,
             self.kpm_sn,
-            now / 1000,
             self.cfg.node_id.gnb.plmn.0,
         );
         self.send(conn, &pdu).await?;

@@ -201,3 +201,36 @@ fn refusals_name_the_field() {
         );
     }
 }
+
+/// CPIs 0.64 s apart from t = 0.32 s, pushed into a batch with reporting
+/// period `period_s`: the sizes of the batches sent, the held rest last.
+fn batch_sizes(period_s: f64, cpis: usize) -> Vec<usize> {
+    use isac_e2::kpm::message::DataItem;
+    let mut b = isac_e2::kpm::serve::Batch::default();
+    let mut sizes = Vec::new();
+    for k in 0..cpis {
+        let item = DataItem {
+            record: vec![],
+            incomplete: false,
+        };
+        for (_, items) in b.push(period_s, 0.32 + 0.64 * k as f64, k as u64, item) {
+            sizes.push(items.len());
+        }
+    }
+    sizes.extend(b.take().map(|(_, items)| items.len()));
+    sizes
+}
+
+#[test]
+fn a_reporting_period_gathers_the_cpis_that_fall_in_it() {
+    // Periods of 1 s from 0.32: [0.32, 1.32) holds 0.32 and 0.96, sent as
+    // soon as 1.60 would fall past it; [1.32, 2.32) 1.60 and 2.24;
+    // [2.32, 3.32) 2.88; [3.32, 4.32) 3.52 and 4.16 (4.80 falls past it).
+    assert_eq!(batch_sizes(1.0, 7), vec![2, 2, 1, 2]);
+    // A period shorter than the CPI: one indication per CPI.
+    assert_eq!(batch_sizes(0.5, 4), vec![1, 1, 1, 1]);
+    // Exactly the CPI: one per CPI too (the boundary is inclusive).
+    assert_eq!(batch_sizes(0.64, 3), vec![1, 1, 1]);
+    // Longer than the run: everything at the end.
+    assert_eq!(batch_sizes(60.0, 5), vec![5]);
+}

@@ -108,8 +108,11 @@ fn a_flexric_style_kpm_monitor_subscription_gets_kpm_indications_per_report() {
             (rid, 2, vec![0])
         );
         assert!(resp.not_admitted.is_none());
+        // FlexRIC's monitor asks for a 1000 ms reporting period and the
+        // reports are 0.64 s apart: the first two CPIs come in one
+        // indication, the third at the end of the stream.
         let mut got = Vec::new();
-        while got.len() < 3 {
+        while got.len() < 2 {
             match strict(&mut s) {
                 E2apPdu::RicIndication(ind) => {
                     assert_eq!(
@@ -122,7 +125,13 @@ fn a_flexric_style_kpm_monitor_subscription_gets_kpm_indications_per_report() {
                     else {
                         panic!("format 3 for report style 4");
                     };
-                    got.push((h.collect_start, ues[0].1.data[0].record.clone()));
+                    let items: Vec<_> = ues[0].1.data.iter().map(|d| d.record.clone()).collect();
+                    assert_eq!(
+                        ues[0].1.granularity_ms,
+                        Some(640),
+                        "the CPI is the granularity"
+                    );
+                    got.push((h.collect_start, items));
                 }
                 other => panic!("unexpected {}", other.name()),
             }
@@ -132,9 +141,9 @@ fn a_flexric_style_kpm_monitor_subscription_gets_kpm_indications_per_report() {
     let cfg = NodeConfig {
         startup_wait: Duration::from_millis(300),
         backoff_initial: Duration::from_millis(20),
-        srs_prbs: 208,
         ..NodeConfig::default()
-    };
+    }
+    .for_scenario(208, 0.64);
     let (mut node, stats) = E2Node::connect(&rt, addr, cfg).unwrap();
     // Wait for the KPM subscription (the node's own wait is SM-SENS's).
     let t0 = std::time::Instant::now();
@@ -154,12 +163,19 @@ fn a_flexric_style_kpm_monitor_subscription_gets_kpm_indications_per_report() {
     for r in &reports {
         node.send_report_with(r, facts).unwrap();
     }
-    let got = ric.join().unwrap();
     node.finish().unwrap();
-    let pfa = reports[0].operating.pfa_nominal;
-    for (r, (start_us, rec)) in reports.iter().zip(&got) {
+    let got = ric.join().unwrap();
+    assert_eq!(
+        got.iter().map(|(_, items)| items.len()).collect::<Vec<_>>(),
+        vec![2, 1]
+    );
+    for (start_us, _) in &got {
         // Microseconds since the Unix epoch, as FlexRIC's monitor reads them.
         assert!(*start_us > 1_600_000_000_000_000, "{start_us}");
+    }
+    let records: Vec<_> = got.iter().flat_map(|(_, items)| items.clone()).collect();
+    let pfa = reports[0].operating.pfa_nominal;
+    for (r, rec) in reports.iter().zip(&records) {
         let n = r.detections.len() as u32;
         assert_eq!(
             rec[..6],
@@ -184,7 +200,7 @@ fn a_flexric_style_kpm_monitor_subscription_gets_kpm_indications_per_report() {
     let st = stats.snapshot();
     assert_eq!(
         (st.kpm_indications, st.lost_cpis),
-        (3, 3),
+        (2, 3),
         "{st:?}: SM-SENS was never subscribed"
     );
 }

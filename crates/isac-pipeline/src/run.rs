@@ -115,12 +115,12 @@ pub fn run_observed(
 }
 
 /// The E2 link of a run with both ends in this process: an xApp listening
-/// on loopback (capturing into `pcap`) and an E2 node connected to it that
-/// reports `srs_prbs` sensed PRBs.
+/// on loopback (capturing into `pcap`) and an E2 node connected to it,
+/// configured for `scenario` (its KPM KPIs' SRS PRBs and CPI).
 fn loopback_e2(
     pcap: PathBuf,
     queue_depth: Option<usize>,
-    srs_prbs: usize,
+    scenario: &isac_scenario::Scenario,
 ) -> Result<(
     Link<'static>,
     isac_e2::StatsHandle<isac_e2::XAppStats>,
@@ -130,10 +130,8 @@ fn loopback_e2(
         pcap: Some(pcap),
         ..isac_e2::XAppConfig::default()
     };
-    let mut ncfg = isac_e2::NodeConfig {
-        srs_prbs: u32::try_from(srs_prbs).unwrap_or(u32::MAX),
-        ..isac_e2::NodeConfig::default()
-    };
+    let mut ncfg = isac_e2::NodeConfig::default()
+        .for_scenario(scenario.waveform.srs_prbs, scenario.waveform.cpi_duration_s);
     if let Some(q) = queue_depth {
         xcfg.queue_depth = q.max(1);
         ncfg.queue_depth = q.max(1);
@@ -239,11 +237,7 @@ pub(crate) fn execute(
         None => opts.e2 == E2Link::Tcp,
     };
     let (link, e2_stats) = if real_e2 {
-        let (link, xs, ns) = loopback_e2(
-            dir.file(RunFile::E2Pcap),
-            live.map(|l| l.queue_cpis),
-            s.waveform.srs_prbs,
-        )?;
+        let (link, xs, ns) = loopback_e2(dir.file(RunFile::E2Pcap), live.map(|l| l.queue_cpis), s)?;
         (link, Some((xs, ns)))
     } else {
         (Link::InProcess, None)

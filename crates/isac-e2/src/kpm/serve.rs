@@ -1,16 +1,20 @@
 //! The node's side of KPM: which KPIs it measures, what subscription it
-//! admits, and the indication it sends for each CPI's report.
+//! admits, and the indications it sends.
 //!
-//! The node sends one KPM indication per CPI (the CPI is its measurement
-//! granularity; the subscription's reporting period is recorded, not used
-//! to batch). A subscription names measurements; the node reports those of
-//! [`KPIS`] it was asked for, in the order asked. Names it does not measure
-//! are left out of the report and logged once per subscription (a stock
-//! xApp asking only for 3GPP DRB counters gets every KPI of the node
-//! instead, with the measurement names in the message, so what it reads is
-//! never unnamed). Report style 4's UE conditions are taken as met by the
-//! sensing UE, the one UE the node serves (it has no slices or QoS state to
-//! test them against); format 3 carries that UE's report.
+//! Each CPI is one granularity period: one `MeasurementDataItem` of the
+//! node's KPIs. The subscription's reporting period, on the sensor clock
+//! (the reports' CPI times), decides how many go in one indication: the
+//! CPIs of a period are sent together once the period is complete (as soon
+//! as the next CPI, at the last spacing, would fall past it), so a period
+//! shorter than the CPI gives one indication per CPI. A subscription names
+//! measurements; the node reports those of [`KPIS`] it was asked for, in
+//! the order asked. Names it does not measure are left out of the report
+//! and logged once per subscription (a stock xApp asking only for 3GPP DRB
+//! counters gets every KPI of the node instead, with the measurement names
+//! in the message, so what it reads is never unnamed). Report style 4's UE
+//! conditions are taken as met by the sensing UE, the one UE the node
+//! serves (it has no slices or QoS state to test them against); format 3
+//! carries that UE's report.
 
 use super::action::{ActionDefinition, ActionFormat};
 use super::message::{DataItem, Format1, IndicationMessage, Record};
@@ -169,12 +173,22 @@ pub fn sensing_ue(plmn: [u8; 3]) -> GnbUeId {
     }
 }
 
-/// The (header, message) of the KPM indication for one report; the
-/// header's collection start is `collect_start_us` (Unix µs).
-pub fn indication(
+/// One CPI's measurements: the plan's KPIs of report `r`.
+pub fn record(plan: &Plan, r: &DetectionReport, cpi: &CpiInputs) -> DataItem {
+    DataItem {
+        record: plan.kpis.iter().map(|&k| measure(k, r, cpi)).collect(),
+        incomplete: false,
+    }
+}
+
+/// The (header, message) of one KPM indication carrying `items` (one per
+/// CPI, oldest first), collected from `collect_start_us` (Unix µs); each
+/// item's granularity period is `granularity_ms` (the CPI; 0: the one the
+/// subscription asked for).
+pub fn batch_indication(
     plan: &Plan,
-    r: &DetectionReport,
-    cpi: &CpiInputs,
+    items: Vec<DataItem>,
+    granularity_ms: u32,
     collect_start_us: u64,
     plmn: [u8; 3],
 ) -> (IndicationHeader, IndicationMessage) {
@@ -184,18 +198,20 @@ pub fn indication(
         sender_type: Some("gNB".into()),
         vendor_name: None,
     };
+    let granularity = if granularity_ms > 0 {
+        granularity_ms
+    } else {
+        plan.granularity_ms
+    };
     let f1 = Format1 {
-        data: vec![DataItem {
-            record: plan.kpis.iter().map(|&k| measure(k, r, cpi)).collect(),
-            incomplete: false,
-        }],
+        data: items,
         info: Some(
             plan.kpis
                 .iter()
                 .map(|&k| MeasInfo::named(KPIS[k].name))
                 .collect(),
         ),
-        granularity_ms: Some(plan.granularity_ms.max(1)),
+        granularity_ms: Some(granularity.max(1)),
     };
     let message = if plan.per_ue {
         IndicationMessage::F3(vec![(sensing_ue(plmn), f1)])
@@ -203,6 +219,76 @@ pub fn indication(
         IndicationMessage::F1(f1)
     };
     (header, message)
+}
+
+/// The (header, message) of a KPM indication of one report alone; the
+/// header's collection start is `collect_start_us` (Unix µs).
+pub fn indication(
+    plan: &Plan,
+    r: &DetectionReport,
+    cpi: &CpiInputs,
+    collect_start_us: u64,
+    plmn: [u8; 3],
+) -> (IndicationHeader, IndicationMessage) {
+    batch_indication(plan, vec![record(plan, r, cpi)], 0, collect_start_us, plmn)
+}
+
+/// A subscription's CPIs held until their reporting period is complete,
+/// on the sensor clock. Periods start at the first CPI's time.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Batch {
+    /// End of the period being filled, s; `None` before the first CPI.
+    boundary_s: Option<f64>,
+    /// The previous CPI's time, s (its spacing predicts the next CPI's).
+    last_t_s: Option<f64>,
+    /// Unix µs at the batch's first CPI (its collection start).
+    start_us: u64,
+    items: Vec<DataItem>,
+}
+
+/// A batch ready to send: its collection start (Unix µs) and its CPIs.
+pub type Ready = (u64, Vec<DataItem>);
+
+impl Batch {
+    /// CPIs held, not yet sent.
+    pub fn held(&self) -> usize {
+        self.items.len()
+    }
+
+    /// Add the CPI at sensor time `t_s` (received at `now_us`) under a
+    /// reporting period of `period_s`: the batches it completes, oldest
+    /// first (none, or one; two when the CPI jumped past a period the last
+    /// spacing did not foresee).
+    pub fn push(&mut self, period_s: f64, t_s: f64, now_us: u64, item: DataItem) -> Vec<Ready> {
+        // Within a microsecond counts as on the boundary.
+        const EPS_S: f64 = 1e-6;
+        let period = period_s.max(1e-3);
+        let mut out = Vec::new();
+        let boundary = match self.boundary_s {
+            None => t_s + period,
+            Some(b) if t_s >= b - EPS_S => {
+                out.extend(self.take());
+                b + (((t_s - b) / period).floor() + 1.0) * period
+            }
+            Some(b) => b,
+        };
+        if self.items.is_empty() {
+            self.start_us = now_us;
+        }
+        self.items.push(item);
+        let next_t = self.last_t_s.map(|prev| t_s + (t_s - prev));
+        self.last_t_s = Some(t_s);
+        self.boundary_s = Some(boundary);
+        if next_t.is_some_and(|n| n >= boundary - EPS_S) {
+            out.extend(self.take());
+        }
+        out
+    }
+
+    /// Whatever is held (at the end of the stream or of the subscription).
+    pub fn take(&mut self) -> Option<Ready> {
+        (!self.items.is_empty()).then(|| (self.start_us, std::mem::take(&mut self.items)))
+    }
 }
 
 /// The node's KPM RAN function item for E2 Setup, under `id`.
@@ -226,6 +312,8 @@ pub struct Subscription {
     pub action_id: u8,
     /// What to report and how.
     pub plan: Plan,
+    /// The CPIs of the reporting period not yet sent.
+    pub batch: Batch,
 }
 
 /// Answer a KPM RIC Subscription Request: the first REPORT action whose
@@ -269,6 +357,7 @@ pub fn answer(
                     ran_function_id: req.ran_function_id,
                     action_id: a.id,
                     plan,
+                    batch: Batch::default(),
                 });
             }
             Err(why) => {
@@ -298,7 +387,7 @@ pub fn answer(
     }
 }
 
-/// The RIC Indication carrying one report's KPM measurements.
+/// The RIC Indication carrying one report's KPM measurements alone.
 pub fn indication_pdu(
     s: &Subscription,
     r: &DetectionReport,
@@ -307,8 +396,25 @@ pub fn indication_pdu(
     collect_start_us: u64,
     plmn: [u8; 3],
 ) -> crate::codec::E2apPdu {
+    batch_pdu(
+        s,
+        (collect_start_us, vec![record(&s.plan, r, cpi)]),
+        0,
+        sn,
+        plmn,
+    )
+}
+
+/// The RIC Indication carrying one batch (see [`batch_indication`]).
+pub fn batch_pdu(
+    s: &Subscription,
+    (collect_start_us, items): Ready,
+    granularity_ms: u32,
+    sn: u16,
+    plmn: [u8; 3],
+) -> crate::codec::E2apPdu {
     use crate::codec::{E2apPdu, RicIndication, RicIndicationType};
-    let (h, m) = indication(&s.plan, r, cpi, collect_start_us, plmn);
+    let (h, m) = batch_indication(&s.plan, items, granularity_ms, collect_start_us, plmn);
     E2apPdu::RicIndication(RicIndication {
         request_id: s.request_id,
         ran_function_id: s.ran_function_id,
