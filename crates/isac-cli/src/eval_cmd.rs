@@ -5,7 +5,7 @@ use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
 use isac_eval::{flatten_summary, CampaignSummary, Summary};
 use isac_eval::{EvalSettings, Timeline};
-use isac_experiment::campaign::{campaign, merge, write_report, CampaignOptions, Shard};
+use isac_experiment::campaign::{campaign, compare, merge, write_report, CampaignOptions, Shard};
 use isac_experiment::replay::{replay, ReplayOptions};
 use std::collections::BTreeMap;
 use std::io::IsTerminal;
@@ -76,6 +76,23 @@ pub struct CampaignCmd {
 pub enum CampaignSub {
     /// Combine finished `--shard K/N` directories into the unsharded summary.json.
     Merge(MergeArgs),
+    /// Compare two campaigns of one scene and settings (e.g. two builds), paired by seed.
+    Compare(CompareArgs),
+}
+
+/// `isac campaign compare A B` arguments.
+#[derive(Debug, Args)]
+pub struct CompareArgs {
+    /// The baseline campaign directory.
+    pub a: PathBuf,
+    /// The campaign compared against it (same scenario, --set and seeds).
+    pub b: PathBuf,
+    /// Also write summary.json (and A's campaign.json) here, for `isac report`.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print the comparison as JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `isac campaign SCENARIO ...` arguments.
@@ -336,12 +353,16 @@ fn print_campaign_table(c: &CampaignSummary, targets: &[String]) {
 
 /// `isac campaign` / `isac campaign merge`.
 pub fn campaign_cmd(c: CampaignCmd) -> Result<()> {
-    if let Some(CampaignSub::Merge(m)) = c.sub {
-        return merge_cmd(m);
+    match c.sub {
+        Some(CampaignSub::Merge(m)) => return merge_cmd(m),
+        Some(CampaignSub::Compare(m)) => return compare_cmd(m),
+        None => {}
     }
     let a = c.run;
     let Some(scenario) = a.scenario else {
-        bail!("campaign: give a SCENARIO file (or `campaign merge DIR...`)");
+        bail!(
+            "campaign: give a SCENARIO file (or `campaign merge DIR...` / `campaign compare A B`)"
+        );
     };
     let o = campaign(&CampaignOptions {
         scenario_file: scenario,
@@ -395,6 +416,29 @@ pub fn campaign_cmd(c: CampaignCmd) -> Result<()> {
                 o.dir.join(isac_record::RunFile::Summary.name()).display()
             );
         }
+    }
+    Ok(())
+}
+
+/// `isac campaign compare A B`.
+pub fn compare_cmd(m: CompareArgs) -> Result<()> {
+    let o = compare(&m.a, &m.b, m.out.as_deref())?;
+    if m.json {
+        outln!("{}", serde_json::to_string_pretty(&o.summary)?);
+        return Ok(());
+    }
+    outln!(
+        "campaign compare: A {} against B {}: {} seeds in common, paired by seed (sign-flip)",
+        m.a.display(),
+        m.b.display(),
+        o.seeds.len()
+    );
+    print_campaign_table(&o.summary, &o.spec.targets);
+    if let Some(d) = &o.out {
+        outln!(
+            "summary: {}",
+            d.join(isac_record::RunFile::Summary.name()).display()
+        );
     }
     Ok(())
 }

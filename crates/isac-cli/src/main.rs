@@ -251,7 +251,7 @@ enum Command {
     },
     /// Re-run only the tracker on a run's recorded detections and rescore (sensor or wall timeline).
     Replay(eval_cmd::ReplayArgs),
-    /// N seeded runs (resumable, shardable), optionally against a `--vs` arm; or `campaign merge DIR...`.
+    /// N seeded runs (resumable, shardable), optionally against a `--vs` arm; or `campaign merge DIR...` / `campaign compare A B`.
     Campaign(eval_cmd::CampaignCmd),
     /// Same as `campaign merge`: combine shard directories into one summary.json.
     CampaignMerge(eval_cmd::MergeArgs),

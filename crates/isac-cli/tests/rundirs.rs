@@ -667,3 +667,82 @@ fn logs_explain_a_run_and_bad_filters_or_keys_are_errors() {
         "from --set targets[1].speed_mps=-3",
     );
 }
+
+/// `campaign compare A B`: two campaigns of one scene paired by seed. B is
+/// A with every seed's coverage raised by 0.1 (as another build might), so
+/// the exact sign-flip p of three equal positive differences is 2 / 8.
+#[test]
+fn campaign_compare_pairs_two_campaigns_by_seed_and_refuses_other_settings() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let run = |out: &str, set: &str| {
+        ok(isac_in(
+            d,
+            &[
+                "campaign",
+                "paper-3uav",
+                "--seeds",
+                "3",
+                "--jobs",
+                "1",
+                "--set",
+                SHORT,
+                "--set",
+                set,
+                "--out",
+                out,
+                "-q",
+            ],
+        ))
+    };
+    run("a", "tracker.preset=default");
+    fs::create_dir_all(d.join("b")).unwrap();
+    let cp = |from: &Path, to: &Path| {
+        for e in walk(from) {
+            let rel = e.strip_prefix(from).unwrap();
+            fs::create_dir_all(to.join(rel).parent().unwrap()).unwrap();
+            fs::copy(&e, to.join(rel)).unwrap();
+        }
+    };
+    cp(&d.join("a"), &d.join("b"));
+    for seed in 1..=3 {
+        let p = d.join(format!("b/seeds/{seed}/summary.json"));
+        let mut v: serde_json::Value =
+            serde_json::from_str(&fs::read_to_string(&p).unwrap()).unwrap();
+        let c = v["coverage"].as_f64().expect("coverage in summary.json");
+        v["coverage"] = serde_json::json!(c + 0.1);
+        fs::write(&p, serde_json::to_string(&v).unwrap()).unwrap();
+    }
+    let o = ok(isac_in(d, &["campaign", "compare", "a", "b", "--json"]));
+    let s: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let c = &s["comparison"]["coverage"];
+    assert!(
+        (c["diff_mean"].as_f64().unwrap() - 0.1).abs() < 1e-12,
+        "{c}"
+    );
+    assert!((c["p_value"].as_f64().unwrap() - 0.25).abs() < 1e-12, "{c}");
+    assert_eq!(c["b_greater"], 3, "{c}");
+    assert_eq!(c["test"], "sign-flip exact", "{c}");
+    // Metrics the copy left alone are equal on every seed: no p.
+    assert!(s["comparison"]["idf1"]["p_value"].is_null());
+    // Another --set is not the same campaign.
+    run("c", "tracker.preset=paper");
+    let o = isac_in(d, &["campaign", "compare", "a", "c"]);
+    fails_with(&o, "--set");
+    let o = isac_in(d, &["campaign", "compare", "a", "nowhere"]);
+    fails_with(&o, "campaign.json");
+}
+
+/// Every file under `dir`.
+fn walk(dir: &Path) -> Vec<std::path::PathBuf> {
+    let mut out = Vec::new();
+    for e in fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            out.extend(walk(&p));
+        } else {
+            out.push(p);
+        }
+    }
+    out
+}

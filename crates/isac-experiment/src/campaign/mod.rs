@@ -18,9 +18,11 @@
 //! set of `(seed, summary)` pairs, so merged shards give the unsharded
 //! `summary.json` byte for byte.
 
+mod compare;
 mod merge;
 mod report;
 
+pub use compare::{compare, CompareOutput};
 pub use merge::{merge, MergeOutput};
 pub use report::{write_report, ReportOutput};
 
@@ -226,6 +228,15 @@ pub fn read_report(path: &Path) -> Result<isac_pipeline::report::RunReport> {
         fs::read_to_string(path).with_context(|| format!("{}: cannot read", path.display()))?;
     serde_json::from_str(&text)
         .map_err(|e| anyhow::anyhow!("{}: line {}: {e}", path.display(), e.line()))
+}
+
+/// The campaign record `DIR/campaign.json`.
+pub fn read_spec(dir: &Path) -> Result<CampaignSpec> {
+    let p = dir.join(isac_record::RunFile::Campaign.name());
+    let text = fs::read_to_string(&p)
+        .with_context(|| format!("{}: cannot read (not a campaign directory?)", p.display()))?;
+    serde_json::from_str(&text)
+        .map_err(|e| anyhow::anyhow!("{}: line {}: {e}", p.display(), e.line()))
 }
 
 /// One seed's campaign metrics: its summary and its parts' blocks (tracker
