@@ -153,6 +153,16 @@ pub struct TrackerConfig {
     /// paired on the 10 seeds of paper-3uav, its diagonal and swarm-20 it
     /// changed no identity count for the better (docs/tracker.md).
     pub unresolved_mainlobe_reach: bool,
+    /// Unresolved window of an array-resolving detector: when a report's
+    /// detections say how the array resolved them (`resolution`,
+    /// `detector.resolve = "angle"` or `"clean"`), a weaker track counts as
+    /// merged only within one resolution cell of the stronger in excess range
+    /// and in range rate and within the array's Rayleigh width in azimuth and
+    /// in elevation (sine space, `lambda / (n d)` over the report's columns
+    /// and rows), instead of the NMS window, which such a detector does not
+    /// apply ([`crate::unresolved`]). Reports without `resolution` keep the
+    /// NMS window. Off by default (outputs unchanged).
+    pub unresolved_array: bool,
     /// The surveillance volume: a track whose prediction leaves it is
     /// deleted (`[tracker.volume]`; the scenario sets its box).
     pub volume: VolumeSettings,
@@ -215,6 +225,7 @@ pub(crate) fn base() -> TrackerConfig {
         unresolved_range_bins: 14.0,
         unresolved_range_rate_bins: 5.0,
         unresolved_mainlobe_reach: false,
+        unresolved_array: false,
         volume: VolumeSettings::default(),
     }
 }

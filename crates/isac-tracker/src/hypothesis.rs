@@ -59,6 +59,11 @@ pub struct Observations<const M: usize> {
     /// (`DetectionReport::operating`): the unit of the main-lobe reach in
     /// [`crate::unresolved`]; `None` = no reach.
     pub resolution: Option<(f64, f64)>,
+    /// The array's Rayleigh widths in sine space, `(azimuth, elevation)` =
+    /// `lambda / (columns d)`, `lambda / (rows d)`, when the report's
+    /// detections were resolved by the array (they carry `resolution`);
+    /// `None` for a one-detection-per-peak report ([`crate::unresolved`]).
+    pub array_widths: Option<(f64, f64)>,
     /// Per-detection sigmas (the sensor noise model), aligned with
     /// `measurements`; empty = the model's constant `R` for every detection.
     pub sigmas: Vec<Sigmas>,

@@ -137,6 +137,7 @@ impl ReportReader {
                 report.operating.range_rate_resolution_mps,
             )),
             range_gate_m: Some(report.operating.range_gate_m),
+            array_widths: array_widths(report),
             nms_window_bins: report
                 .operating
                 .nms
@@ -173,6 +174,19 @@ impl ReportReader {
         }
         obs
     }
+}
+
+/// The array's sine-space Rayleigh widths `(azimuth, elevation)` of a
+/// report whose detections the array resolved (any carries `resolution`);
+/// `None` otherwise or for an array description without a usable aperture.
+pub fn array_widths(report: &DetectionReport) -> Option<(f64, f64)> {
+    if !report.detections.iter().any(|d| d.resolution.is_some()) {
+        return None;
+    }
+    let a = report.operating.array;
+    let width = |n: u32| a.wavelength_m / (f64::from(n) * a.spacing_m);
+    let (az, el) = (width(a.columns), width(a.rows));
+    (az.is_finite() && el.is_finite() && az > 0.0 && el > 0.0).then_some((az, el))
 }
 
 /// The shared parts and state of a multi-target tracker.

@@ -102,6 +102,7 @@ where
             range_bins: cfg.unresolved_range_bins,
             range_rate_bins: cfg.unresolved_range_rate_bins,
             mainlobe_reach: cfg.unresolved_mainlobe_reach,
+            array_window: cfg.unresolved_array,
             clutter_density: cfg.clutter_density,
         }),
         initiator: Box::new(InhibitingInitiator {

@@ -31,6 +31,20 @@
 //! track keeps its existence through the miss), and a track with
 //! `P_res < 1/2` counts as blind for the miss rules. Detection weights are
 //! unchanged: the merged detection may still be the weaker track's.
+//!
+//! **An array-resolving detector** (`unresolved_array`; the report's
+//! detections carry `resolution`, `detector.resolve = "angle"` or
+//! `"clean"`) applies no NMS window: CLEAN reports an echo one or two cells
+//! from a stronger one, and the fit separates two echoes of one cell by
+//! their angles. Its window is one resolution cell in excess range and in
+//! range rate, and the array's Rayleigh width in sine space in azimuth and
+//! in elevation (`u = sin(angle)`, `w_u = lambda / (n d)` over the report's
+//! columns, resp. rows):
+//!
+//! `P_merged = P(|dR| < dR_res) P(|dv| < dv_res) P(|du_az| < w_az) P(|du_el| < w_el)`,
+//!
+//! `du` linearized from the predicted angles (`var du = cos^2(angle) var`),
+//! the same state-only variances as above.
 
 use crate::hypothesis::{Hypothesis, Observations, TrackHypotheses};
 use crate::measurement::RANGE_RATE_ROW;
@@ -40,6 +54,9 @@ use isac_types::TrackStatus;
 
 /// Row of the total (or excess) range in every bistatic measurement vector.
 const RANGE_ROW: usize = 0;
+/// Row of the azimuth (then the elevation, in 3-D) in every bistatic
+/// measurement vector.
+const AZIMUTH_ROW: usize = 2;
 
 /// The detector's suppression window as the tracker models it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -53,6 +70,10 @@ pub struct UnresolvedModel {
     /// Widen the window by the stronger echo's main-lobe reach (in the
     /// report's resolution cells) when the report carries its resolution.
     pub mainlobe_reach: bool,
+    /// With array-resolved reports (`Observations::array_widths`), the
+    /// window is one resolution cell and the Rayleigh widths in angle
+    /// (`tracker.unresolved_array`).
+    pub array_window: bool,
     /// Clutter density `lambda` of the missed weight (the hypothesiser's).
     pub clutter_density: f64,
 }
@@ -88,6 +109,32 @@ fn probability_within(mean: f64, var: f64, w: f64) -> f64 {
     (normal_cdf((w - mean) / s) - normal_cdf((-w - mean) / s)).clamp(0.0, 1.0)
 }
 
+/// Predicted sines of the angles (azimuth, and elevation in 3-D) with their
+/// state-only variances, linearized (`var sin a = cos^2 a var a`).
+fn angle_sines<const N: usize, const M: usize>(th: &TrackHypotheses<N, M>) -> Vec<(f64, f64)> {
+    let Some(mp) = th.measurement_prediction.as_ref() else {
+        return Vec::new();
+    };
+    (AZIMUTH_ROW..M)
+        .map(|k| {
+            let a = mp.mean[k];
+            let var = (mp.covariance[(k, k)] - mp.noise[(k, k)]).max(0.0);
+            (a.sin(), a.cos().powi(2) * var)
+        })
+        .collect()
+}
+
+/// Probability that two predicted angle sines `(u, var)` lie within the
+/// sine-space widths `widths` (azimuth, elevation) of each other on every
+/// axis the measurement has.
+fn within_beamwidths(a: &[(f64, f64)], b: &[(f64, f64)], widths: (f64, f64)) -> f64 {
+    a.iter()
+        .zip(b)
+        .zip([widths.0, widths.1])
+        .map(|(((u_a, v_a), (u_b, v_b)), w)| probability_within(u_a - u_b, v_a + v_b, w))
+        .product()
+}
+
 /// Predicted range and range rate with their state-only variances.
 fn range_and_rate<const N: usize, const M: usize>(
     th: &TrackHypotheses<N, M>,
@@ -115,16 +162,31 @@ impl UnresolvedModel {
         let Some((range_bin_m, rate_bin_mps)) = obs.bins else {
             return out;
         };
-        // The report's own window when it states one, else the configured.
-        let (range_bins, rate_bins) = obs
-            .nms_window_bins
-            .unwrap_or((self.range_bins, self.range_rate_bins));
-        if range_bins <= 0.0 && rate_bins <= 0.0 {
-            // The window is the peak cell alone: nothing is suppressed.
-            return out;
-        }
-        let (w_r, w_v) = (range_bins * range_bin_m, rate_bins * rate_bin_mps);
+        // An array-resolving detector: one resolution cell and the
+        // beamwidths (the reach is the NMS's, not applied).
+        let array = match (self.array_window, obs.array_widths, obs.resolution) {
+            (true, Some(widths), Some(cell)) => Some((widths, cell)),
+            _ => None,
+        };
+        let (w_r, w_v) = match array {
+            Some((_, cell)) => cell,
+            None => {
+                // The report's own window when it states one, else the configured.
+                let (range_bins, rate_bins) = obs
+                    .nms_window_bins
+                    .unwrap_or((self.range_bins, self.range_rate_bins));
+                if range_bins <= 0.0 && rate_bins <= 0.0 {
+                    // The window is the peak cell alone: nothing is suppressed.
+                    return out;
+                }
+                (range_bins * range_bin_m, rate_bins * rate_bin_mps)
+            }
+        };
         let predicted: Vec<_> = hyps.iter().map(range_and_rate).collect();
+        let sines: Vec<Vec<(f64, f64)>> = match array {
+            Some(_) => hyps.iter().map(angle_sines).collect(),
+            None => Vec::new(),
+        };
         for (i, p_i) in out.iter_mut().enumerate() {
             let Some([(r_i, vr_i), (v_i, vv_i)]) = predicted[i] else {
                 continue;
@@ -138,14 +200,17 @@ impl UnresolvedModel {
                     continue;
                 };
                 let (reach_r, reach_v) = match (self.mainlobe_reach, obs.resolution) {
-                    (true, Some((res_r, res_v))) => {
+                    (true, Some((res_r, res_v))) if array.is_none() => {
                         let x = mainlobe_reach_cells(t_j.snr_db - tracks[i].snr_db);
                         (x * res_r, x * res_v)
                     }
                     _ => (0.0, 0.0),
                 };
-                let merged = probability_within(r_i - r_j, vr_i + vr_j, w_r + reach_r)
+                let mut merged = probability_within(r_i - r_j, vr_i + vr_j, w_r + reach_r)
                     * probability_within(v_i - v_j, vv_i + vv_j, w_v + reach_v);
+                if let Some((widths, _)) = array {
+                    merged *= within_beamwidths(&sines[i], &sines[j], widths);
+                }
                 *p_i *= 1.0 - hyps[j].existence_prior.clamp(0.0, 1.0) * merged;
                 tracing::trace!(
                     weaker = tracks[i].id,
@@ -206,6 +271,40 @@ mod tests {
         assert_eq!(probability_within(6.0, 0.0, 5.0), 0.0);
         // Centred on the edge: half inside.
         assert!((probability_within(5.0, 4.0, 5.0) - 0.5).abs() < 1e-3);
+    }
+
+    #[test]
+    fn beamwidth_probability_multiplies_the_axes() {
+        // 0.3 apart in azimuth sine, inside the 2 x 4 half-wavelength UPA's
+        // 0.5; the same elevation: certainly within both.
+        assert_eq!(
+            within_beamwidths(
+                &[(0.1, 0.0), (0.4, 0.0)],
+                &[(-0.2, 0.0), (0.4, 0.0)],
+                (0.5, 1.0)
+            ),
+            1.0
+        );
+        // 0.7 apart: outside the azimuth width, whatever the elevation.
+        assert_eq!(
+            within_beamwidths(
+                &[(0.35, 0.0), (0.4, 0.0)],
+                &[(-0.35, 0.0), (0.4, 0.0)],
+                (0.5, 1.0)
+            ),
+            0.0
+        );
+        // Centred on the azimuth edge (0.5 apart, variance 0.005 + 0.005):
+        // half inside, times the elevation's 1; a 2-D track has no elevation
+        // row and only the azimuth counts.
+        let half = within_beamwidths(
+            &[(0.25, 0.005), (0.4, 0.0)],
+            &[(-0.25, 0.005), (0.4, 0.0)],
+            (0.5, 1.0),
+        );
+        assert!((half - 0.5).abs() < 1e-12, "{half}");
+        let two_d = within_beamwidths(&[(0.25, 0.005)], &[(-0.25, 0.005)], (0.5, 1.0));
+        assert!((two_d - 0.5).abs() < 1e-12, "{two_d}");
     }
 
     #[test]

@@ -42,6 +42,7 @@ fn model_for_detector() -> UnresolvedModel {
         range_bins: 14.0,
         range_rate_bins: 5.0,
         mainlobe_reach: true,
+        array_window: false,
         clutter_density: LAMBDA,
     }
 }
@@ -293,4 +294,112 @@ fn the_reports_stated_window_replaces_the_configured_one() {
     let wide = stated((14.0, 5.0));
     let p = none.resolved_probabilities(&tracks, &hypotheses(&tracks, &wide), &wide);
     assert!(p[1] < 1e-6, "{p:?}");
+}
+
+/// Two tracks mirrored about the vertical plane of the baseline (`y -> -y`,
+/// `vy -> -vy`): the same bistatic range and range rate at every instant, the
+/// azimuth sines `+-s` apart by `du = 2 s` (the mirror-image
+/// transits). At `x = 27`, `z = 55` the gNB sees `d_G = (102, y, 45)`, so
+/// `s = y / |d_G|` gives `y = s sqrt((102^2 + 45^2) / (1 - s^2))`.
+fn mirror_pair(du: f64) -> Vec<Track<6>> {
+    let s = du / 2.0;
+    let y = s * ((102f64.powi(2) + 45f64.powi(2)) / (1.0 - s * s)).sqrt();
+    vec![
+        track(1, [27.0, y, 55.0], [0.0, 2.0, 0.0], 23.0),
+        track(2, [27.0, -y, 55.0], [0.0, -2.0, 0.0], 17.0),
+    ]
+}
+
+#[test]
+fn an_array_resolving_report_merges_only_within_a_cell_and_a_beamwidth() {
+    // The 2 x 4 half-wavelength UPA: w_az = lambda / (4 lambda / 2) = 0.5,
+    // w_el = lambda / (2 lambda / 2) = 1.0 in sine space.
+    let array = Observations {
+        resolution: Some(RESOLUTION),
+        array_widths: Some((0.5, 1.0)),
+        ..report()
+    };
+    let u = UnresolvedModel {
+        array_window: true,
+        ..model_for_detector()
+    };
+    let model = Bistatic3d::new(paper_geometry(), &TrackerConfig::baseline());
+    let near = mirror_pair(0.3);
+    let (za, zb) = (
+        model.function(&near[0].state.mean),
+        model.function(&near[1].state.mean),
+    );
+    assert!((za[0] - zb[0]).abs() < 1e-9 && (za[1] - zb[1]).abs() < 1e-9);
+    assert!((za[2].sin() - zb[2].sin() - 0.3).abs() < 1e-9, "{za} {zb}");
+    // 0.3 apart in azimuth sine: one beamwidth holds both, the weaker is
+    // merged (existence 1: P_res = 1 - 1 x P_merged ~ 0).
+    let p = u.resolved_probabilities(&near, &hypotheses(&near, &array), &array);
+    assert_eq!(p[0], 1.0);
+    assert!(p[1] < 1e-6, "{p:?}");
+    // 0.7 apart: the array separates them although range and rate agree.
+    let far = mirror_pair(0.7);
+    let p = u.resolved_probabilities(&far, &hypotheses(&far, &array), &array);
+    assert!(p[1] > 1.0 - 1e-6, "{p:?}");
+    // The NMS window knows no angle: it merges the far pair, as does the
+    // array window on a report whose detections carry no resolution.
+    let nms = UnresolvedModel {
+        array_window: false,
+        ..u
+    };
+    let p = nms.resolved_probabilities(&far, &hypotheses(&far, &array), &array);
+    assert!(p[1] < 1e-6, "{p:?}");
+    let local_max = Observations {
+        resolution: Some(RESOLUTION),
+        ..report()
+    };
+    let p = u.resolved_probabilities(&far, &hypotheses(&far, &local_max), &local_max);
+    assert!(p[1] < 1e-6, "{p:?}");
+    // The diagonal's merged pair, 13.1 m apart in range: inside the NMS
+    // window, more than one 8.0 m resolution cell apart for CLEAN.
+    let pair = merged_pair();
+    let p = u.resolved_probabilities(&pair, &hypotheses(&pair, &array), &array);
+    assert!(p[1] > 0.999, "{p:?}");
+}
+
+#[test]
+fn a_report_resolved_by_the_array_states_its_beamwidths() {
+    use isac_tracker::lifecycle::array_widths;
+    use isac_types::{CellResolution, Detection, DetectionReport, DetectorOperatingData};
+    let detection = |resolution| Detection {
+        excess_range_m: 60.0,
+        range_rate_mps: 1.0,
+        azimuth_deg: 10.0,
+        elevation_deg: 20.0,
+        snr_db: 20.0,
+        power_db: 0.0,
+        range_bin: 49,
+        doppler_bin: 14,
+        resolution,
+    };
+    let report = |detections| DetectionReport {
+        schema_version: isac_types::DETECTION_SCHEMA_VERSION,
+        node_id: "gnb-1".to_string(),
+        sequence: 0,
+        cpi: 0,
+        t: 0.32,
+        detections,
+        crossers: 0,
+        dropped: 0,
+        geometry: paper_geometry(),
+        operating: DetectorOperatingData::paper_reference(),
+        wall_s: None,
+    };
+    let resolved = Some(CellResolution {
+        sources: 2,
+        residual_db: -1.0,
+    });
+    // Half-wavelength spacing: lambda / (4 x lambda / 2) and lambda / (2 x lambda / 2).
+    let (az, el) = array_widths(&report(vec![detection(None), detection(resolved)])).unwrap();
+    assert!(
+        (az - 0.5).abs() < 1e-12 && (el - 1.0).abs() < 1e-12,
+        "{az} {el}"
+    );
+    // The one-detection-per-peak rule says nothing of the array: no widths.
+    assert_eq!(array_widths(&report(vec![detection(None)])), None);
+    assert_eq!(array_widths(&report(vec![])), None);
 }
