@@ -148,6 +148,7 @@ fn pda_and_jpda_with_one_detection_pd1_no_clutter_are_the_kalman_filter() {
         bins: None,
         nms_window_bins: None,
         resolution: None,
+        array_widths: None,
         sigmas: Vec::new(),
         range_gate_m: None,
     };
@@ -181,6 +182,7 @@ fn pda_weights_match_closed_form() {
         bins: None,
         nms_window_bins: None,
         resolution: None,
+        array_widths: None,
         sigmas: Vec::new(),
         range_gate_m: None,
     };
@@ -214,6 +216,7 @@ fn jpda_marginals_sum_to_one_and_match_hand_enumeration() {
         bins: None,
         nms_window_bins: None,
         resolution: None,
+        array_widths: None,
         sigmas: Vec::new(),
         range_gate_m: None,
     };
