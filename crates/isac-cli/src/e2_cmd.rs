@@ -36,6 +36,16 @@ pub fn select_transport(arg: TransportArg, who: &str) -> Result<Transport> {
     })
 }
 
+/// How `isac gnb` reaches its RIC.
+pub struct GnbLink {
+    /// `--e2-transport`.
+    pub e2_transport: TransportArg,
+    /// `--pcap`.
+    pub pcap: Option<PathBuf>,
+    /// `--kpm-only`: offer E2SM-KPM without SM-SENS.
+    pub kpm_only: bool,
+}
+
 /// `isac gnb`: sense the scenario CPI by CPI and report each over E2.
 pub fn gnb(
     rt: &isac_runtime::rt::Handle,
@@ -43,14 +53,14 @@ pub fn gnb(
     set: Vec<String>,
     seed: u64,
     ric: SocketAddr,
-    e2_transport: TransportArg,
-    pcap: Option<PathBuf>,
+    link: GnbLink,
 ) -> Result<()> {
     let (s, _) = isac_scenario::catalog::load(&scenario, &isac_scenario::Overrides::parse(&set)?)?;
     let sensing = Sensing::new(&s, seed)?;
     let cfg = isac_e2::NodeConfig {
-        transport: select_transport(e2_transport, "isac gnb")?,
-        pcap,
+        transport: select_transport(link.e2_transport, "isac gnb")?,
+        pcap: link.pcap,
+        offer_smsens: !link.kpm_only,
         ..isac_e2::NodeConfig::default()
     }
     .for_scenario(s.waveform.srs_prbs, s.waveform.cpi_duration_s);

@@ -127,6 +127,12 @@ enum Command {
         /// Write every E2AP PDU of the node to this pcap.
         #[arg(long)]
         pcap: Option<PathBuf>,
+        /// Offer E2SM-KPM alone, without SM-SENS: what a stock FlexRIC
+        /// nearRT-RIC needs (it aborts on a RAN function it has no plugin
+        /// for). A CPI then counts as delivered when its KPM indication went
+        /// out.
+        #[arg(long)]
+        kpm_only: bool,
         /// Seed of every random stream.
         #[arg(long, default_value_t = 1)]
         seed: u64,
@@ -442,9 +448,21 @@ fn run(cmd: Command, rt: &isac_runtime::rt::Handle) -> Result<()> {
             ric,
             e2_transport,
             pcap,
+            kpm_only,
             seed,
             set,
-        } => e2_cmd::gnb(rt, scenario, set, seed, ric, e2_transport, pcap),
+        } => e2_cmd::gnb(
+            rt,
+            scenario,
+            set,
+            seed,
+            ric,
+            e2_cmd::GnbLink {
+                e2_transport,
+                pcap,
+                kpm_only,
+            },
+        ),
         Command::Xapp {
             e2_listen,
             scenario,

@@ -33,6 +33,13 @@ pub struct NodeConfig {
     pub node_id: GlobalE2NodeId,
     /// RAN function id under which SM-SENS is offered.
     pub ran_function_id: u16,
+    /// Whether SM-SENS is offered at all. `false` offers E2SM-KPM alone
+    /// (`kpm_ran_function_id` must then be set): a stock FlexRIC nearRT-RIC
+    /// has no SM-SENS plugin and its setup handler asserts on every RAN
+    /// function it has none for (`check_flexric_stock_ric`). The node then
+    /// counts a CPI delivered when it went out as a KPM indication, and
+    /// `connect` waits for a KPM subscription.
+    pub offer_smsens: bool,
     /// RAN function id under which E2SM-KPM v03.00 is offered beside it
     /// (`None`: SM-SENS only). FlexRIC's KPM monitor asks for 2.
     pub kpm_ran_function_id: Option<u16>,
@@ -76,6 +83,7 @@ impl Default for NodeConfig {
             pcap: None,
             node_id: GlobalE2NodeId::gnb(Plmn::TEST, 1, 22),
             ran_function_id: 1,
+            offer_smsens: true,
             kpm_ran_function_id: Some(crate::kpm::KPM_RAN_FUNCTION_ID),
             queue_depth: 256,
             backoff_initial: Duration::from_millis(50),
@@ -390,8 +398,13 @@ impl NodeTask {
             self.cfg.ran_function_id,
             smsens::component_configuration(),
         );
-        if let (E2apPdu::E2SetupRequest(s), Some(id)) = (&mut setup, self.kpm_id()) {
-            s.ran_functions.push(crate::kpm::serve::ran_function(id));
+        if let E2apPdu::E2SetupRequest(s) = &mut setup {
+            if !self.cfg.offer_smsens {
+                s.ran_functions.clear();
+            }
+            if let Some(id) = self.kpm_id() {
+                s.ran_functions.push(crate::kpm::serve::ran_function(id));
+            }
         }
         if let Err(e) = self.send(conn, &setup).await {
             tracing::warn!(error = %e, "e2 node: sending E2 setup failed");
@@ -414,9 +427,10 @@ impl NodeTask {
                 Err(()) => return Ended::Lost,
                 Ok(None) => continue,
                 Ok(Some(E2apPdu::E2SetupResponse(r))) if r.transaction_id == self.transaction => {
-                    if r.accepted
-                        .iter()
-                        .all(|(id, _)| *id != self.cfg.ran_function_id)
+                    if self.cfg.offer_smsens
+                        && r.accepted
+                            .iter()
+                            .all(|(id, _)| *id != self.cfg.ran_function_id)
                     {
                         tracing::warn!("e2 node: the RIC did not accept SM-SENS");
                     }
@@ -449,9 +463,19 @@ impl NodeTask {
                 cmd = self.rx.recv() => match cmd {
                     Some(Cmd::Report(r, handoff, facts)) => {
                         self.note_report(&r);
+                        // KPM alone: a CPI is delivered as its KPM measurement
+                        // (sent with its reporting period's indication).
+                        let kpm_only_lost = !self.cfg.offer_smsens && self.kpm.is_none();
                         if self.send_kpm(conn, &r, handoff, facts).await.is_err() {
                             self.stats.update(|s| s.lost_cpis += 1);
                             return Ended::Lost;
+                        }
+                        if kpm_only_lost {
+                            self.stats.update(|s| s.lost_cpis += 1);
+                            continue;
+                        }
+                        if !self.cfg.offer_smsens {
+                            continue;
                         }
                         match &sub {
                             Some(s) => if self.send_report(conn, s, &r, handoff).await.is_err() {
@@ -542,6 +566,9 @@ impl NodeTask {
                 if admitted.is_some() {
                     self.stats.update(|s| s.kpm_subscriptions += 1);
                     self.kpm = admitted;
+                    if !self.cfg.offer_smsens {
+                        let _ = self.subscribed.send(true);
+                    }
                 }
                 Ok(())
             }
@@ -554,6 +581,9 @@ impl NodeTask {
             {
                 self.flush_kpm(conn).await?;
                 self.kpm = None;
+                if !self.cfg.offer_smsens {
+                    let _ = self.subscribed.send(false);
+                }
                 self.stats.update(|s| s.deletes += 1);
                 tracing::info!("e2 node: KPM subscription deleted");
                 self.send(conn, &E2apPdu::RicSubscriptionDeleteResponse(d))
@@ -567,7 +597,7 @@ impl NodeTask {
                         cause,
                     })
                 };
-                if req.ran_function_id != self.cfg.ran_function_id {
+                if !self.cfg.offer_smsens || req.ran_function_id != self.cfg.ran_function_id {
                     return self
                         .send(
                             conn,

@@ -39,8 +39,8 @@ mod strict;
 
 pub use ies::*;
 pub use strict::{
-    check_flexric, StrictDecodeError, StrictError, Strictness, FLEXRIC_MAX_RAN_FUNCTION_ID,
-    FLEXRIC_RECV_BUFFER,
+    check_flexric, check_flexric_stock_ric, StrictDecodeError, StrictError, Strictness,
+    FLEXRIC_MAX_RAN_FUNCTION_ID, FLEXRIC_RECV_BUFFER, FLEXRIC_STOCK_RAN_FUNCTIONS,
 };
 
 /// Procedure codes (E2AP-Constants).

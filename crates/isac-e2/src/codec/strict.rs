@@ -57,6 +57,37 @@ pub const FLEXRIC_RECV_BUFFER: usize = 32 * 1024;
 /// `MAX_NUM_RAN_FUNC_ID` (256), not the ASN.1's 4095.
 pub const FLEXRIC_MAX_RAN_FUNCTION_ID: u16 = 255;
 
+/// The RAN function ids a stock nearRT-RIC has service-model plugins for
+/// (the `SM_*_ID` constants of FlexRIC's `src/sm/`): KPM 2, RC 3, MAC 142,
+/// RLC 143, PDCP 144, SLICE 145, TC 146, GTP 148.
+pub const FLEXRIC_STOCK_RAN_FUNCTIONS: [u16; 8] = [2, 3, 142, 143, 144, 145, 146, 148];
+
+/// What a stock nearRT-RIC (the plugins of [`FLEXRIC_STOCK_RAN_FUNCTIONS`])
+/// does with an E2 Setup beyond its decoder: `accept_ran_func` looks every
+/// offered RAN function up among its plugins and asserts on the first it has
+/// none for ("Unknown RAN function ID from the agent received"), which ends
+/// the RIC. Not part of [`check_flexric`]: a RIC with other plugins (an
+/// SM-SENS one) accepts other ids.
+pub fn check_flexric_stock_ric(setup: &E2SetupRequest) -> Result<(), StrictError> {
+    match setup
+        .ran_functions
+        .iter()
+        .find(|f| !FLEXRIC_STOCK_RAN_FUNCTIONS.contains(&f.id))
+    {
+        None => Ok(()),
+        Some(f) => Err(StrictError {
+            message: "E2setupRequest",
+            ie: format!("RANfunction-Item {} ({})", f.id, f.oid),
+            rule: format!(
+                "no service-model plugin for RAN function {} in a stock nearRT-RIC (it has {:?}): \"Unknown RAN function ID from the agent received\"",
+                f.id, FLEXRIC_STOCK_RAN_FUNCTIONS
+            ),
+            file: "src/ric/generate_setup_response.c",
+            function: "accept_ran_func",
+        }),
+    }
+}
+
 impl E2apPdu {
     /// Decode, then check with `strictness`.
     pub fn decode_strict(
