@@ -65,6 +65,38 @@ fn hand_computed_event_trigger_and_header() {
         vendor_name: None,
     };
     assert_eq!(h.encode(), vec![0x00, 1, 2, 3, 4, 5, 6, 7, 8]);
+    // FlexRIC's dialect: low word big-endian, then the high word.
+    assert_eq!(
+        h.encode_in(Dialect::FlexRic),
+        vec![0x00, 5, 6, 7, 8, 1, 2, 3, 4]
+    );
+}
+
+/// FlexRIC reads colletStartTime with `memcpy` into a u64 and its own
+/// `ntohll`, which swaps the bytes of each 32-bit half but not the halves.
+/// Our FlexRIC dialect meets that; a big-endian timestamp does not (the
+/// stock monitor printed a latency of about -8.4e18 µs for it).
+#[test]
+fn collect_start_in_flexric_word_order() {
+    let flexric_reads = |header: &[u8]| {
+        let x = u64::from_le_bytes(header[1..9].try_into().unwrap());
+        (u32::from_be((x >> 32) as u32) as u64) << 32 | u32::from_be(x as u32) as u64
+    };
+    let t_us = 1_798_115_784_924_212u64; // a Unix time in µs
+    let h = IndicationHeader {
+        collect_start: t_us,
+        sender_name: Some("isac-uav".into()),
+        sender_type: Some("gNB".into()),
+        vendor_name: None,
+    };
+    let fr = h.encode_in(Dialect::FlexRic);
+    assert_eq!(flexric_reads(&fr), t_us);
+    assert_ne!(flexric_reads(&h.encode()), t_us);
+    assert!((t_us as i64).wrapping_sub(flexric_reads(&h.encode()) as i64) < -(1i64 << 60));
+    for d in Dialect::ALL {
+        let b = h.encode_in(d);
+        assert_eq!(IndicationHeader::decode_in(&b, d).unwrap(), h, "{d:?}");
+    }
 }
 
 #[test]

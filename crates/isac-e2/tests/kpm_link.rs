@@ -36,8 +36,39 @@ fn strict(s: &mut std::net::TcpStream) -> E2apPdu {
         .unwrap_or_else(|e| panic!("FlexRIC would abort: {e}"))
 }
 
+/// colletStartTime as FlexRIC's KPM v03.00 plugin reads it from a format-1
+/// header: the 8 octets after the header's first (bit-field) octet,
+/// `memcpy`d into a little-endian u64 (`octet_string_to_int_64`), then its
+/// `ntohll` (`dec_ric_ind_hdr_frm_1.c`), which byte-swaps each 32-bit half
+/// in place.
+fn flexric_collect_start(header: &[u8]) -> u64 {
+    let x = u64::from_le_bytes(header[1..9].try_into().unwrap());
+    let x1 = u32::from_be((x >> 32) as u32) as u64;
+    let x2 = u32::from_be(x as u32) as u64;
+    x1 << 32 | x2
+}
+
+fn unix_us() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_micros() as u64
+}
+
 #[test]
 fn a_flexric_style_kpm_monitor_subscription_gets_kpm_indications_per_report() {
+    monitor_gets_kpm_indications(false);
+}
+
+/// `offer_smsens: false` (`isac gnb --kpm-only`): what a stock nearRT-RIC
+/// accepts. Its setup handler asserts on a RAN function it has no plugin
+/// for, which the default setup (SM-SENS as function 1) hits.
+#[test]
+fn a_kpm_only_node_offers_what_a_stock_flexric_ric_accepts() {
+    monitor_gets_kpm_indications(true);
+}
+
+fn monitor_gets_kpm_indications(kpm_only: bool) {
     let rt = isac_runtime::rt::handle().unwrap();
     let listener = TcpListener::bind("127.0.0.1:0").unwrap();
     let addr = listener.local_addr().unwrap();
@@ -52,11 +83,21 @@ fn a_flexric_style_kpm_monitor_subscription_gets_kpm_indications_per_report() {
             .iter()
             .map(|f| (f.id, f.oid.as_str()))
             .collect();
-        assert_eq!(
-            ids,
-            vec![(1, isac_e2::smsens::SM_SENS_OID), (2, kpm::KPM_OID)]
-        );
-        let def = RanFunctionDescription::decode(&setup.ran_functions[1].definition).unwrap();
+        let stock = check_flexric_stock_ric(&setup);
+        if kpm_only {
+            assert_eq!(ids, vec![(2, kpm::KPM_OID)]);
+            assert_eq!(stock, Ok(()));
+        } else {
+            assert_eq!(
+                ids,
+                vec![(1, isac_e2::smsens::SM_SENS_OID), (2, kpm::KPM_OID)]
+            );
+            let e = stock.unwrap_err();
+            assert_eq!(e.function, "accept_ran_func");
+            assert!(e.ie.starts_with("RANfunction-Item 1 "), "{e}");
+        }
+        let def = RanFunctionDescription::decode(&setup.ran_functions.last().unwrap().definition)
+            .unwrap();
         assert_eq!(def.short_name, kpm::KPM_SHORT_NAME);
         assert_eq!(
             def.report_styles
@@ -119,7 +160,9 @@ fn a_flexric_style_kpm_monitor_subscription_gets_kpm_indications_per_report() {
                         (ind.request_id, ind.ran_function_id, ind.action_id),
                         (rid, 2, 0)
                     );
-                    let h = IndicationHeader::decode(&ind.header).unwrap();
+                    let h = IndicationHeader::decode_in(&ind.header, Dialect::FlexRic).unwrap();
+                    // Our reading of FlexRIC's octet order is FlexRIC's.
+                    assert_eq!(flexric_collect_start(&ind.header), h.collect_start);
                     let IndicationMessage::F3(ues) =
                         IndicationMessage::decode(&ind.message, Dialect::FlexRic).unwrap()
                     else {
@@ -139,6 +182,7 @@ fn a_flexric_style_kpm_monitor_subscription_gets_kpm_indications_per_report() {
         got
     });
     let cfg = NodeConfig {
+        offer_smsens: !kpm_only,
         startup_wait: Duration::from_millis(300),
         backoff_initial: Duration::from_millis(20),
         ..NodeConfig::default()
@@ -163,15 +207,22 @@ fn a_flexric_style_kpm_monitor_subscription_gets_kpm_indications_per_report() {
     for r in &reports {
         node.send_report_with(r, facts).unwrap();
     }
+    // KPM alone: the node's subscription is the KPM one.
+    assert_eq!(node.is_subscribed(), kpm_only);
     node.finish().unwrap();
     let got = ric.join().unwrap();
     assert_eq!(
         got.iter().map(|(_, items)| items.len()).collect::<Vec<_>>(),
         vec![2, 1]
     );
+    let now = unix_us();
     for (start_us, _) in &got {
-        // Microseconds since the Unix epoch, as FlexRIC's monitor reads them.
-        assert!(*start_us > 1_600_000_000_000_000, "{start_us}");
+        // Microseconds since the Unix epoch, as FlexRIC's monitor reads them
+        // (it prints `now - collectStartTime` as the latency): recent.
+        assert!(
+            *start_us <= now && now - start_us < 60_000_000,
+            "collectStartTime {start_us} read as FlexRIC does, now {now}"
+        );
     }
     let records: Vec<_> = got.iter().flat_map(|(_, items)| items.clone()).collect();
     let pfa = reports[0].operating.pfa_nominal;
@@ -198,9 +249,8 @@ fn a_flexric_style_kpm_monitor_subscription_gets_kpm_indications_per_report() {
         assert_eq!(rec.len(), 8);
     }
     let st = stats.snapshot();
-    assert_eq!(
-        (st.kpm_indications, st.lost_cpis),
-        (2, 3),
-        "{st:?}: SM-SENS was never subscribed"
-    );
+    // With SM-SENS offered but never subscribed, each CPI is lost to it;
+    // with KPM alone, its KPM measurement delivers it.
+    let lost = if kpm_only { 0 } else { 3 };
+    assert_eq!((st.kpm_indications, st.lost_cpis), (2, lost), "{st:?}");
 }

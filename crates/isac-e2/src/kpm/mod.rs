@@ -427,9 +427,11 @@ impl EventTrigger {
 /// E2SM-KPM-IndicationHeader format 1.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct IndicationHeader {
-    /// colletStartTime: the TimeStamp's 8 octets as a big-endian integer.
-    /// The node writes microseconds since the Unix epoch there, which is
-    /// how FlexRIC reads it (its monitor prints `now_us - collectStartTime`).
+    /// colletStartTime, the TimeStamp's 8 octets read as a 64-bit integer:
+    /// big-endian in the standard dialect, in FlexRIC's word order in its
+    /// dialect (see [`collect_start_octets`]). The node writes microseconds
+    /// since the Unix epoch there, which is what FlexRIC's monitor takes it
+    /// for (it prints `now_us - collectStartTime`).
     pub collect_start: u64,
     /// senderName (0..=400 printable characters), when sent.
     pub sender_name: Option<String>,
@@ -439,9 +441,48 @@ pub struct IndicationHeader {
     pub vendor_name: Option<String>,
 }
 
+/// The 8 octets of colletStartTime for `v` in `dialect`. The standard
+/// dialect is big-endian. FlexRIC's encoder (`enc_ric_ind_hdr_frm_1.c`)
+/// and decoder (`dec_ric_ind_hdr_frm_1.c`) pass the value through their own
+/// `htonll` / `ntohll`, which byte-swap each 32-bit half in place without
+/// swapping the halves, and `memcpy` the result as a little-endian integer:
+/// on the wire that is the low 32 bits big-endian, then the high 32 bits
+/// big-endian. A big-endian timestamp read that way comes out with its
+/// halves exchanged (FlexRIC's monitor printed latencies of -8.4e18 µs).
+pub fn collect_start_octets(v: u64, dialect: Dialect) -> [u8; 8] {
+    match dialect {
+        Dialect::Standard => v.to_be_bytes(),
+        Dialect::FlexRic => {
+            let mut b = [0u8; 8];
+            b[..4].copy_from_slice(&(v as u32).to_be_bytes());
+            b[4..].copy_from_slice(&((v >> 32) as u32).to_be_bytes());
+            b
+        }
+    }
+}
+
+/// The value of colletStartTime's 8 octets in `dialect` (the inverse of
+/// [`collect_start_octets`]).
+pub fn collect_start_value(b: [u8; 8], dialect: Dialect) -> u64 {
+    match dialect {
+        Dialect::Standard => u64::from_be_bytes(b),
+        Dialect::FlexRic => {
+            let lo = u32::from_be_bytes([b[0], b[1], b[2], b[3]]) as u64;
+            let hi = u32::from_be_bytes([b[4], b[5], b[6], b[7]]) as u64;
+            hi << 32 | lo
+        }
+    }
+}
+
 impl IndicationHeader {
-    /// APER encoding (the same in both dialects). `fileFormatversion` is never sent.
+    /// APER encoding in the standard dialect (see [`Self::encode_in`]).
     pub fn encode(&self) -> Vec<u8> {
+        self.encode_in(Dialect::Standard)
+    }
+
+    /// APER encoding; the dialects differ only in colletStartTime's octet
+    /// order. `fileFormatversion` is never sent.
+    pub fn encode_in(&self, dialect: Dialect) -> Vec<u8> {
         let mut w = PerWriter::new();
         w.bit(false);
         w.bit(false); // formats CHOICE, one root alternative
@@ -450,7 +491,7 @@ impl IndicationHeader {
         w.bit(self.sender_name.is_some());
         w.bit(self.sender_type.is_some());
         w.bit(self.vendor_name.is_some());
-        w.sized_octets(&self.collect_start.to_be_bytes(), 8, 8);
+        w.sized_octets(&collect_start_octets(self.collect_start, dialect), 8, 8);
         for (s, ub) in [
             (&self.sender_name, 400),
             (&self.sender_type, 8),
@@ -462,8 +503,13 @@ impl IndicationHeader {
         }
         w.finish()
     }
-    /// Decode untrusted bytes.
+    /// Decode untrusted bytes in the standard dialect.
     pub fn decode(b: &[u8]) -> DResult<IndicationHeader> {
+        Self::decode_in(b, Dialect::Standard)
+    }
+
+    /// Decode untrusted bytes, reading colletStartTime as `dialect` orders it.
+    pub fn decode_in(b: &[u8], dialect: Dialect) -> DResult<IndicationHeader> {
         let mut r = PerReader::new(b);
         let r = &mut r;
         let what = "E2SM-KPM-IndicationHeader";
@@ -505,7 +551,7 @@ impl IndicationHeader {
         ext_end(r, ext, what)?;
         let [_, sender_name, sender_type, vendor_name] = strings;
         let v = IndicationHeader {
-            collect_start: u64::from_be_bytes(a),
+            collect_start: collect_start_value(a, dialect),
             sender_name,
             sender_type,
             vendor_name,

@@ -421,7 +421,7 @@ pub fn batch_pdu(
         action_id: s.action_id,
         sn: Some(sn),
         indication_type: RicIndicationType::Report,
-        header: h.encode(),
+        header: h.encode_in(s.plan.dialect),
         message: m.encode(s.plan.dialect),
         call_process_id: None,
     })
