@@ -21,15 +21,16 @@ result() { echo "$1=$2" >>"$out/result"; }
 t0=$(date +%s.%N)
 elapsed() { awk -v a="$t0" -v b="$(date +%s.%N)" 'BEGIN{printf "%.1f", b-a}'; }
 
-# Wait up to $2 tenths of a second for pattern $1 in file $3.
+# Wait up to $2 seconds (wall clock: an emulated guest is slow and uneven)
+# for pattern $1 in file $3; give up early when process $4, if given, died.
 wait_for() {
-  local i=0
-  while [ $i -lt "$2" ]; do
+  local end=$(($(date +%s) + $2))
+  while [ "$(date +%s)" -lt "$end" ]; do
     grep -q -- "$1" "$3" 2>/dev/null && return 0
-    sleep 0.1
-    i=$((i + 1))
+    [ -n "${4:-}" ] && ! kill -0 "$4" 2>/dev/null && return 1
+    sleep 0.2
   done
-  return 1
+  grep -q -- "$1" "$3" 2>/dev/null
 }
 
 if [ -d /proc/net/sctp ]; then result sctp yes; else result sctp no; fi
@@ -43,7 +44,7 @@ libs="$FLEXRIC_BUILD/install/lib/flexric/"
 stdbuf -oL -eL "$FLEXRIC_BUILD/examples/ric/nearRT-RIC" -c "$conf" -p "$libs" \
   >"$out/ric.log" 2>&1 &
 ric=$!
-if wait_for "Initializing Task Manager" 100 "$out/ric.log"; then
+if wait_for "Initializing Task Manager" 30 "$out/ric.log" "$ric"; then
   result ric_started "$(elapsed)"
 else
   result ric_started no
@@ -58,7 +59,7 @@ offer=--kpm-only
 "$ISAC_BIN" gnb "$SCENARIO" --ric 127.0.0.1:36421 --e2-transport sctp $offer \
   --pcap "$out/e2.pcap" -v $GNB_SET >"$out/gnb.log" 2>&1 &
 gnb=$!
-if wait_for "Accepting RAN function ID" 100 "$out/ric.log"; then
+if wait_for "Accepting RAN function ID" 60 "$out/ric.log" "$ric"; then
   result setup_accepted "$(elapsed)"
 else
   result setup_accepted no
