@@ -48,6 +48,12 @@ build=$(cd "$build" && pwd)
 for f in examples/ric/nearRT-RIC examples/xApp/c/monitor/xapp_kpm_moni install/lib/flexric/libkpm_sm.so; do
   [ -e "$build/$f" ] || fail "$build/$f missing: build FlexRIC with build-flexric.sh"
 done
+# The node speaks E2SM-KPM v03.00; a build of FlexRIC's default KPM v02.03
+# (which tools/flexric-check accepts) has a monitor that cannot read it.
+kpm=$(sed -n 's/^KPM_VERSION:[A-Z]*=//p' "$build/CMakeCache.txt" 2>/dev/null)
+[ "$kpm" = KPM_V3_00 ] || fail "$build was configured with KPM_VERSION=${kpm:-?}, not KPM_V3_00 (build it with build-flexric.sh)"
+bt=$(sed -n 's/^CMAKE_BUILD_TYPE:[A-Z]*=//p' "$build/CMakeCache.txt")
+[ "$bt" = Debug ] || fail "$build is a $bt build: FlexRIC's asserts are off (build it with build-flexric.sh)"
 for t in qemu-system-x86_64 busybox depmod dpkg-deb; do
   command -v "$t" >/dev/null || [ -x "/sbin/$t" ] || fail "$t not found (apt-get install qemu-system-x86 busybox-static kmod)"
 done

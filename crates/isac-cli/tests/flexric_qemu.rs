@@ -20,13 +20,12 @@ fn on_path(name: &str) -> bool {
 
 #[test]
 fn flexric_ric_accepts_our_setup_and_its_monitor_gets_our_kpm_indications() {
-    let name = "flexric_ric_accepts_our_setup_and_its_monitor_gets_our_kpm_indications";
     let Some(build) = std::env::var_os("ISAC_FLEXRIC_BUILD").map(PathBuf::from) else {
-        eprintln!("SKIP {name}: ISAC_FLEXRIC_BUILD is not set (a FlexRIC build from tools/flexric-qemu/build-flexric.sh)");
+        eprintln!("skipped: set ISAC_FLEXRIC_BUILD (a FlexRIC build from tools/flexric-qemu/build-flexric.sh) to run");
         return;
     };
     if !on_path("qemu-system-x86_64") {
-        eprintln!("SKIP {name}: no qemu-system-x86_64 on PATH (apt-get install qemu-system-x86)");
+        eprintln!("skipped: no qemu-system-x86_64 on PATH (apt-get install qemu-system-x86)");
         return;
     }
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tools/flexric-qemu/run.sh");
