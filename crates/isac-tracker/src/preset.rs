@@ -123,6 +123,12 @@ pub fn best() -> TrackerConfig {
         // A target merged into a stronger one's detection (NMS) is an
         // expected miss, as in the notch.
         unresolved_aware: true,
+        // No live-track birth vetoes: the existence birth already weighs
+        // what live tracks explain, and in a swarm the vetoes withheld most
+        // missed births (docs/tracker.md, "Array-resolved detections in a
+        // swarm"); the paper scenes are unchanged.
+        birth_inhibition_gates: 0.0,
+        ground_veto_m: 0.0,
         ..base()
     }
 }
