@@ -114,14 +114,21 @@ enum Sm {
     Kpm,
 }
 
-/// Which payload of a service model.
+/// Which payload of a service model. A KPM indication header is read in
+/// the dialect of its message (FlexRIC's orders the timestamp's octets its
+/// own way); SM-SENS has one.
 #[derive(Debug, Clone, Copy)]
 enum Part {
     Definition,
     Trigger,
     Action,
-    Header,
+    Header(kpm::Dialect),
     Message,
+}
+
+/// The dialect a KPM indication message reads in (standard when neither).
+fn message_dialect(message: &[u8]) -> kpm::Dialect {
+    kpm::message::IndicationMessage::decode_any(message).map_or(kpm::Dialect::Standard, |(_, d)| d)
 }
 
 fn decode_sens(part: Part, b: &[u8]) -> Result<String, isac_e2::per::DecodeError> {
@@ -129,7 +136,7 @@ fn decode_sens(part: Part, b: &[u8]) -> Result<String, isac_e2::per::DecodeError
         Part::Definition => format!("{:?}", RanFunctionDefinition::decode(b)?),
         Part::Trigger => format!("{:?}", EventTrigger::decode(b)?),
         Part::Action => format!("{:?}", ActionDefinition::decode(b)?),
-        Part::Header => format!("{:?}", smsens::IndicationHeader::decode(b)?),
+        Part::Header(_) => format!("{:?}", smsens::IndicationHeader::decode(b)?),
         Part::Message => format!("{:?}", smsens::IndicationMessage::decode(b)?),
     })
 }
@@ -142,7 +149,11 @@ fn decode_kpm(part: Part, b: &[u8]) -> Result<String, isac_e2::per::DecodeError>
             let (a, d) = kpm::action::ActionDefinition::decode_any(b)?;
             format!("({} dialect) {a:?}", d.name())
         }
-        Part::Header => format!("{:?}", kpm::IndicationHeader::decode(b)?),
+        Part::Header(d) => format!(
+            "({} dialect) {:?}",
+            d.name(),
+            kpm::IndicationHeader::decode_in(b, d)?
+        ),
         Part::Message => {
             let (m, d) = kpm::message::IndicationMessage::decode_any(b)?;
             format!("({} dialect) {m:?}", d.name())
@@ -353,7 +364,8 @@ fn render(out: &mut String, pdu: &E2apPdu, sms: &mut HashMap<u16, Sm>) {
             line(out, 2, format_args!("RICrequestID {} RANfunctionID {} action {} SN {:?} type {} call-process-id {:?}", request_id(&m.request_id), m.ran_function_id, m.action_id, m.sn, m.indication_type.asn1_name(), m.call_process_id.as_deref().map(hex)));
             let sm = sms.get(&m.ran_function_id).copied();
             if sm == Some(Sm::Kpm) {
-                payload(out, "header", &m.header, sm, Part::Header);
+                let d = message_dialect(&m.message);
+                payload(out, "header", &m.header, sm, Part::Header(d));
                 payload(out, "message", &m.message, sm, Part::Message);
             } else {
                 match smsens::decode_indication(m) {
@@ -370,7 +382,8 @@ fn render(out: &mut String, pdu: &E2apPdu, sms: &mut HashMap<u16, Sm>) {
                         );
                     }
                     Err(_) if sm.is_none() && decode_kpm(Part::Message, &m.message).is_ok() => {
-                        payload(out, "header", &m.header, Some(Sm::Kpm), Part::Header);
+                        let d = message_dialect(&m.message);
+                        payload(out, "header", &m.header, Some(Sm::Kpm), Part::Header(d));
                         payload(out, "message", &m.message, Some(Sm::Kpm), Part::Message);
                     }
                     Err(e) => line(

@@ -168,6 +168,12 @@ fn dump_decodes_kpm_payloads_by_the_ran_function_the_setup_named() {
         "{text}"
     );
     assert!(text.contains("(flexric dialect) F3("), "{text}");
+    // The header's timestamp is read in the message's dialect: the value
+    // the indication was built with, not its 32-bit halves swapped.
+    assert!(
+        text.contains("(flexric dialect) IndicationHeader { collect_start: 1766000000000000,"),
+        "{text}"
+    );
     assert!(text.contains("ISAC.DetPerCpi"), "{text}");
     assert!(
         !text.contains("not SM-SENS") && !text.contains("not E2SM-KPM"),
