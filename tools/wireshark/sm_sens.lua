@@ -27,7 +27,7 @@
 --
 -- The bits follow our encoder, crates/isac-e2/src/smsens.rs. Extension
 -- additions are read from the extension bit: the known ones (nms,
--- resolution, crc32) are decoded, later ones are skipped by their length
+-- rangeRateInterval, resolution, crc32) are decoded, later ones are skipped by their length
 -- and shown as such. A payload that does not decode keeps what was decoded
 -- up to the fault and gets an expert info saying where (never an exception).
 --
@@ -127,6 +127,7 @@ f.nms_doppler_bins = u32("sm_sens.hdr.operating.nms.doppler_bins", "dopplerBins"
 f.nms_rule = u8("sm_sens.hdr.operating.nms.rule", "rule",
     { [0] = "localMax", [1] = "greedy", [2] = "lobe" })
 f.nms_lobe_margin = dbl("sm_sens.hdr.operating.nms.lobe_margin", "lobeMargin (dB)")
+f.range_rate_interval = dbl("sm_sens.hdr.operating.range_rate_interval", "rangeRateInterval (m/s)")
 
 -- E2SM-SENS-IndicationMessage
 f.msg = u8("sm_sens.msg", "Indication message", { [0] = "detections", [1] = "endOfStream" })
@@ -501,6 +502,10 @@ local function dec_nms(r, tree)
     t:set_len(r:span(s0):len())
 end
 
+local function dec_range_rate_interval(r, tree)
+    add_f64(tree, f.range_rate_interval, r, "rangeRateInterval")
+end
+
 -- Returns a short summary for the Info column.
 local function dec_header(range, tree)
     local r = reader(range)
@@ -538,7 +543,7 @@ local function dec_header(range, tree)
     add_u32(o, f.op_columns, r, "arrayColumns")
     add_f64(o, f.op_spacing, r, "arraySpacing")
     add_f64(o, f.op_wavelength, r, "arrayWavelength")
-    extensions(r, o, oext, "DetectorOperatingData", { dec_nms })
+    extensions(r, o, oext, "DetectorOperatingData", { dec_nms, dec_range_rate_interval })
     extensions(r, t, ext, what)
     r:done(what)
     local node_s = node and node:string(ENC_UTF_8) or ""

@@ -129,16 +129,25 @@ fn nms_r(r: &mut PerReader) -> DResult<NmsWindow> {
 /// The extension additions of `DetectorOperatingData` after its extension
 /// bit: the presence bitmap, then an open type per present addition. The
 /// first is `nms`; later ones (a newer peer's) are skipped.
-fn operating_extensions(r: &mut PerReader) -> DResult<Option<NmsWindow>> {
+fn operating_extensions(r: &mut PerReader) -> DResult<(Option<NmsWindow>, Option<f64>)> {
     let additions = r.extension_additions("DetectorOperatingData")?;
-    match additions.first() {
+    let nms = match additions.first() {
         Some(Some(bytes)) => {
             let mut inner = PerReader::new(bytes);
             let nms = nms_r(&mut inner)?;
-            done(&inner, nms).map(Some)
+            Some(done(&inner, nms)?)
         }
-        _ => Ok(None),
-    }
+        _ => None,
+    };
+    let interval = match additions.get(1) {
+        Some(Some(bytes)) => {
+            let mut inner = PerReader::new(bytes);
+            let i = f64r(&mut inner, "rangeRateInterval")?;
+            Some(done(&inner, i)?)
+        }
+        _ => None,
+    };
+    Ok((nms, interval))
 }
 
 /// `CellResolution` (docs/sm-sens.md): how the array resolved a detection's cell.
@@ -473,9 +482,10 @@ impl IndicationHeader {
         vec3w(w, self.geometry.array.boresight);
         vec3w(w, self.geometry.array.column_axis);
         vec3w(w, self.geometry.array.row_axis);
-        // DetectorOperatingData (its one extension addition: nms)
+        // DetectorOperatingData (its extension additions: nms, rangeRateInterval)
         let o = &self.operating;
-        w.bit(o.nms.is_some());
+        let interval = o.range_rate_interval_mps;
+        w.bit(o.nms.is_some() || interval.is_some());
         for v in [
             o.notch_halfwidth_mps,
             o.pfa_nominal,
@@ -496,11 +506,18 @@ impl IndicationHeader {
         w.constrained(o.array.columns as u64, 0, U32MAX);
         f64w(w, o.array.spacing_m);
         f64w(w, o.array.wavelength_m);
-        if let Some(n) = &o.nms {
-            // One addition in the bitmap, present, as an open type.
-            w.normally_small(0);
-            w.bit(true);
-            w.open(|w| nms_w(w, n));
+        if o.nms.is_some() || interval.is_some() {
+            // Both additions in the bitmap (X.691: one bit per addition the
+            // encoder's type defines), each present one as an open type.
+            w.normally_small(1);
+            w.bit(o.nms.is_some());
+            w.bit(interval.is_some());
+            if let Some(n) = &o.nms {
+                w.open(|w| nms_w(w, n));
+            }
+            if let Some(i) = interval {
+                w.open(|w| f64w(w, i));
+            }
         }
         std::mem::take(w).finish()
     }
@@ -545,7 +562,11 @@ impl IndicationHeader {
         let columns = r.constrained(0, U32MAX, "columns")? as u32;
         let spacing_m = f64r(r, "spacing")?;
         let wavelength_m = f64r(r, "wavelength")?;
-        let nms = if oext { operating_extensions(r)? } else { None };
+        let (nms, range_rate_interval_mps) = if oext {
+            operating_extensions(r)?
+        } else {
+            (None, None)
+        };
         ext_end(r, ext, what)?;
         done(
             r,
@@ -590,6 +611,7 @@ impl IndicationHeader {
                         wavelength_m,
                     },
                     nms,
+                    range_rate_interval_mps,
                 },
             },
         )

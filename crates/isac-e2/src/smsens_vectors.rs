@@ -94,6 +94,9 @@ fn operating(o: &DetectorOperatingData) -> Value {
             "lobeMargin": hex(n.lobe_margin_db),
         });
     }
+    if let Some(i) = o.range_rate_interval_mps {
+        v["rangeRateInterval"] = json!(hex(i));
+    }
     v
 }
 
@@ -327,7 +330,16 @@ pub fn sample_sens() -> Vec<(&'static str, SensValue)> {
         ),
         (
             "sens_header_nowall",
-            SensValue::Header(Box::new(header_of(5, u64::MAX, 65534, 65535, None))),
+            SensValue::Header(Box::new({
+                // Neither operating addition: no extension at all.
+                let mut h = header_of(5, u64::MAX, 65534, 65535, None);
+                h.operating.range_rate_interval_mps = None;
+                h
+            })),
+        ),
+        (
+            "sens_header_interval_only",
+            SensValue::Header(Box::new(header_of(7, 1, 0, 1, None))),
         ),
         (
             "sens_header_localmax",

@@ -220,6 +220,7 @@ impl PhyStage {
                     _ => 0.0,
                 },
             }),
+            range_rate_interval_mps: Some(nd as f64 * settings.doppler_bin_mps),
         };
         Ok(PhyStage {
             geometry: settings.geometry,

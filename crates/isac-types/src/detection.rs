@@ -169,9 +169,26 @@ pub struct DetectorOperatingData {
     /// carried, and in synthetic reports no detector produced).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub nms: Option<NmsWindow>,
+    /// Unambiguous range-rate interval `lambda / T_SRS`, m/s: the span of the
+    /// Doppler transform (`doppler_fft_size x range_rate_bin_mps`), the
+    /// period at which a reported range rate folds (reported in
+    /// `[-I/2, I/2)`, a true rate `v` as `v - k I`). Absent in reports
+    /// written before it was carried; a tracker then treats range rate as
+    /// unfolded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub range_rate_interval_mps: Option<f64>,
 }
 
 impl DetectorOperatingData {
+    /// Wrap a range-rate difference into the report's unambiguous interval
+    /// `[-I/2, I/2)`; unchanged (bit for bit) when it is already inside or
+    /// the report states no interval.
+    pub fn wrap_range_rate_mps(&self, dv: f64) -> f64 {
+        match self.range_rate_interval_mps {
+            Some(i) => wrap_into_interval(dv, i),
+            None => dv,
+        }
+    }
     /// The reference scenario's operating data (DESIGN.md section 2: 624 tones
     /// at 60 kHz, 4096-point range and 128-point Doppler transforms, 64
     /// occasions every 10 ms at 3319.68 MHz, a 2x4 half-wavelength array, the
@@ -195,7 +212,23 @@ impl DetectorOperatingData {
                 wavelength_m,
             },
             nms: None,
+            range_rate_interval_mps: Some(wavelength_m / 0.01),
         }
+    }
+}
+
+/// Wrap `x` into `[-i/2, i/2)`: unchanged (bit for bit) when already
+/// inside, or when `i` is not a positive finite number.
+pub fn wrap_into_interval(x: f64, i: f64) -> f64 {
+    if !(i.is_finite() && i > 0.0) || (-0.5 * i..0.5 * i).contains(&x) {
+        return x;
+    }
+    let w = (x + 0.5 * i).rem_euclid(i) - 0.5 * i;
+    // rem_euclid can round up to i itself for x a hair below a boundary.
+    if w >= 0.5 * i {
+        w - i
+    } else {
+        w
     }
 }
 
@@ -251,5 +284,27 @@ impl DetectionReport {
             operating,
             wall_s: None,
         }
+    }
+}
+
+#[cfg(test)]
+mod wrap_tests {
+    use super::wrap_into_interval;
+
+    #[test]
+    fn wrapping_into_the_interval_by_hand() {
+        // I = 9 m/s: [-4.5, 4.5).
+        assert_eq!(wrap_into_interval(3.0, 9.0), 3.0);
+        assert_eq!(wrap_into_interval(-4.5, 9.0), -4.5);
+        assert_eq!(wrap_into_interval(4.5, 9.0), -4.5);
+        assert_eq!(wrap_into_interval(6.0, 9.0), -3.0);
+        assert_eq!(wrap_into_interval(-6.0, 9.0), 3.0);
+        assert_eq!(wrap_into_interval(20.0, 9.0), 2.0);
+        assert_eq!(wrap_into_interval(-14.0, 9.0), 4.0);
+        // Bit for bit inside; no interval, no wrapping.
+        let x = 0.1 + 0.2;
+        assert_eq!(wrap_into_interval(x, 9.0).to_bits(), x.to_bits());
+        assert_eq!(wrap_into_interval(20.0, 0.0), 20.0);
+        assert_eq!(wrap_into_interval(20.0, f64::NAN), 20.0);
     }
 }

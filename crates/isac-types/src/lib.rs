@@ -24,8 +24,8 @@ pub mod vec3;
 pub use config::FieldError;
 pub use curve::{PdCurve, PdCurvePoint};
 pub use detection::{
-    ArrayGeometry, CellResolution, Detection, DetectionReport, DetectorOperatingData,
-    MeasurementSigmas, NmsMode, NmsWindow, DETECTION_SCHEMA_VERSION,
+    wrap_into_interval, ArrayGeometry, CellResolution, Detection, DetectionReport,
+    DetectorOperatingData, MeasurementSigmas, NmsMode, NmsWindow, DETECTION_SCHEMA_VERSION,
 };
 pub use frame::CpiFrame;
 pub use geometry::{ArrayFrame, BistaticGeometry, Measurement};
