@@ -156,7 +156,17 @@ pub struct TrackerConfig {
     /// The surveillance volume: a track whose prediction leaves it is
     /// deleted (`[tracker.volume]`; the scenario sets its box).
     pub volume: VolumeSettings,
+    /// Fold hypotheses at birth, each side: a birth from a detection whose
+    /// report states an unambiguous range-rate interval `I` spawns
+    /// `2 N + 1` tentative tracks with range rate `z + k I`, `k` in
+    /// `-N..=N`, of which the range history confirms one (0 = one birth at
+    /// the reported rate, the behaviour before). At most
+    /// [`MAX_FOLD_HYPOTHESES`].
+    pub fold_hypotheses: u32,
 }
+
+/// Upper bound of `tracker.fold_hypotheses` (21 births per detection).
+pub const MAX_FOLD_HYPOTHESES: u32 = 10;
 
 impl TrackerConfig {
     /// The tracker before the presets' default: the paper's constant sigmas
@@ -216,6 +226,7 @@ pub(crate) fn base() -> TrackerConfig {
         unresolved_range_rate_bins: 5.0,
         unresolved_mainlobe_reach: false,
         volume: VolumeSettings::default(),
+        fold_hypotheses: 0,
     }
 }
 
@@ -295,6 +306,15 @@ impl TrackerConfig {
         FieldError::nonzero("delete_after_misses", t.delete_after_misses)?;
         t.association.validate()?;
         t.volume.validate()?;
+        if t.fold_hypotheses > MAX_FOLD_HYPOTHESES {
+            return Err(FieldError::new(
+                "fold_hypotheses",
+                format!(
+                    "must be at most {MAX_FOLD_HYPOTHESES}, got {}",
+                    t.fold_hypotheses
+                ),
+            ));
+        }
         if t.iterated_updates > MAX_ITERATED_UPDATES {
             return Err(FieldError::new(
                 "iterated_updates",

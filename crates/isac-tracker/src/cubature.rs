@@ -48,7 +48,7 @@ impl<const N: usize, const M: usize> Updater<N, M> for CubatureKalmanUpdater {
         let centre = model.function(x);
         let dz: Vec<Vector<M>> = pts
             .iter()
-            .map(|c| model.residual(&model.function(c), &centre))
+            .map(|c| model.difference(&model.function(c), &centre))
             .collect();
         let offset: Vector<M> = dz.iter().fold(Vector::<M>::zeros(), |a, d| a + d * w);
         let mean = centre + offset;

@@ -64,6 +64,10 @@ pub struct Observations<const M: usize> {
     pub sigmas: Vec<Sigmas>,
     /// The detector's excess-range gate `[min, max]`, m (`None` = unknown).
     pub range_gate_m: Option<[f64; 2]>,
+    /// The report's unambiguous range-rate interval `lambda / T_SRS`, m/s
+    /// (`DetectorOperatingData::range_rate_interval_mps`; `None` = range
+    /// rate not folded): the notch repeats at every multiple of it.
+    pub range_rate_interval_mps: Option<f64>,
 }
 
 impl<const M: usize> Observations<M> {
@@ -282,12 +286,16 @@ struct NotchView<const M: usize> {
 }
 
 impl<const M: usize> NotchView<M> {
-    fn new<const N: usize>(mp: &MeasurementPrediction<N, M>) -> Self {
+    /// The view of `mp`; with an unambiguous interval `I` the predicted rate
+    /// is folded into `[-I/2, I/2)` (the notch at the nearest multiple of
+    /// `I`; unchanged, bit for bit, inside the interval).
+    fn new<const N: usize>(mp: &MeasurementPrediction<N, M>, interval_mps: Option<f64>) -> Self {
         let k = RANGE_RATE_ROW;
         let c = (mp.covariance - mp.noise).row(k).into_owned();
         let regression = c * mp.inverse;
+        let rate = mp.mean[k];
         NotchView {
-            rate_mps: mp.mean[k],
+            rate_mps: interval_mps.map_or(rate, |i| isac_types::wrap_into_interval(rate, i)),
             var: (mp.covariance[(k, k)] - mp.noise[(k, k)]).max(0.0),
             regression,
             explained: (regression * c.transpose())[(0, 0)],
@@ -370,7 +378,9 @@ impl<const N: usize, const M: usize> Hypothesiser<N, M> for DistanceHypothesiser
             ..n
         });
         let view = match (&notch, &mp) {
-            (Some(n), Some(mp)) => Some((n, NotchView::new(mp))),
+            (Some(n), Some(mp)) => {
+                Some((n, NotchView::new(mp, observations.range_rate_interval_mps)))
+            }
             _ => None,
         };
         let (blind, p_out) = match &view {
@@ -427,7 +437,11 @@ impl<const N: usize, const M: usize> Hypothesiser<N, M> for DistanceHypothesiser
                     continue;
                 }
                 let pd_eff = match &notch {
-                    Some(n) => self.pd * NotchView::new(mp).outside_given(n, &residual),
+                    Some(n) => {
+                        self.pd
+                            * NotchView::new(mp, observations.range_rate_interval_mps)
+                                .outside_given(n, &residual)
+                    }
                     None => self.pd,
                 };
                 let mut weight =

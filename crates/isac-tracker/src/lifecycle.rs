@@ -10,7 +10,7 @@ use crate::confirmer::Confirmer;
 use crate::deleter::{CoastLimits, Deleter};
 use crate::hypothesis::{expected_pd, Hypothesis, Hypothesiser, Observations, TrackHypotheses};
 use crate::initiator::{floor_altitude, Initiator};
-use crate::measurement::{BistaticModel, Sigmas};
+use crate::measurement::{BistaticModel, Sigmas, RANGE_RATE_ROW};
 use crate::motion::Predictor;
 use crate::noise::SensorNoise;
 use crate::state::{reduce_mixture, GaussianState};
@@ -41,7 +41,14 @@ pub struct Management {
     /// `confirmer.expected_pd = "learned"`: weight of each visible CPI's
     /// outcome in `Track::pd_estimate` (`None` = not learned).
     pub pd_learning_weight: Option<f64>,
+    /// Fold hypotheses each side at birth (`tracker.fold_hypotheses`, 0 = off).
+    pub fold_hypotheses: u32,
 }
+
+/// A fold hypothesis confirms only when its scan-likelihood history beats
+/// every live sibling's by this log ratio (ln 100); otherwise its
+/// confirmation waits for the range history to tell the folds apart.
+pub const FOLD_CONFIRM_LOG_RATIO: f64 = 4.605_170_185_988_092;
 
 /// Counters of one tracker run (fields in the order `summary.json` writes
 /// them: by name).
@@ -76,6 +83,21 @@ pub struct StepCounts {
     /// track's existence fell below `confirmer.publish_existence`.
     #[serde(default)]
     pub withheld_low_existence: u64,
+    /// Fold hypotheses (`tracker.fold_hypotheses`): extra tracks born at
+    /// another fold of a detection's range rate (absent when none).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub fold_births: u64,
+    /// Fold hypotheses deleted because a sibling confirmed (absent when none).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub fold_siblings_pruned: u64,
+    /// Confirmations of a fold hypothesis deferred because the range history
+    /// did not yet tell it from a live sibling (absent when none).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub fold_confirmations_deferred: u64,
+}
+
+fn is_zero(n: &u64) -> bool {
+    *n == 0
 }
 
 /// Run counters: the `tracker` block of `summary.json` (fields in the
@@ -111,7 +133,8 @@ impl ReportReader {
         &self,
         report: &DetectionReport,
     ) -> O {
-        let model = O::new(report.geometry, &self.config);
+        let model = O::new(report.geometry, &self.config)
+            .with_range_rate_interval(report.operating.range_rate_interval_mps);
         match &self.noise {
             Some(n) => model.with_sigmas(Sigmas::from(n.floor(&report.operating))),
             None => model,
@@ -137,6 +160,7 @@ impl ReportReader {
                 report.operating.range_rate_resolution_mps,
             )),
             range_gate_m: Some(report.operating.range_gate_m),
+            range_rate_interval_mps: report.operating.range_rate_interval_mps,
             nms_window_bins: report
                 .operating
                 .nms
@@ -274,6 +298,12 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Lifecycle<N, M, O> 
         };
         let track = &mut self.tracks[i];
         let was = track.status;
+        if track.fold_group.is_some() {
+            // The scan likelihood of this fold hypothesis, up to the factor
+            // every sibling shares (they see the same report).
+            let total: f64 = th.hypotheses.iter().map(Hypothesis::weight).sum();
+            track.fold_score += total.max(f64::MIN_POSITIVE).ln();
+        }
         absorb(track, th, a, model, obs, parts);
         if was != track.status {
             self.counts.confirmed += 1;
@@ -312,27 +342,41 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Lifecycle<N, M, O> 
         hyps: &[TrackHypotheses<N, M>],
         t_s: f64,
     ) {
+        self.resolve_folds(t_s);
+        let folds = match (self.management.fold_hypotheses, obs.range_rate_interval_mps) {
+            (n, Some(i)) if n > 0 && i.is_finite() && i > 0.0 => Some((n as i64, i)),
+            _ => None,
+        };
         for b in self
             .initiator
             .initiate(model, obs, used, explained, hyps, t_s)
         {
-            self.last_id += 1;
-            self.counts.born += 1;
             let (snr, el) = (obs.snr_db[b.detection], obs.elevation_rad[b.detection]);
-            tracing::debug!(
-                t_s,
-                track = self.last_id,
-                detection = b.detection,
-                snr_db = snr,
-                existence = b.existence,
-                "track born"
-            );
-            let mut born = Track::born(self.last_id, b.state, snr, el);
-            born.existence = b.existence;
-            if let Some(c) = &self.birth_pd {
-                born.pd_estimate = expected_pd(c, snr, 1.0);
+            let states = match folds {
+                Some((n, i)) => fold_states(model, &b.state, n, i),
+                None => vec![b.state],
+            };
+            let group = (states.len() > 1).then_some(self.last_id + 1);
+            self.counts.fold_births += states.len().saturating_sub(1) as u64;
+            for state in states {
+                self.last_id += 1;
+                self.counts.born += 1;
+                tracing::debug!(
+                    t_s,
+                    track = self.last_id,
+                    detection = b.detection,
+                    snr_db = snr,
+                    existence = b.existence,
+                    "track born"
+                );
+                let mut born = Track::born(self.last_id, state, snr, el);
+                born.existence = b.existence;
+                born.fold_group = group;
+                if let Some(c) = &self.birth_pd {
+                    born.pd_estimate = expected_pd(c, snr, 1.0);
+                }
+                self.tracks.push(born);
             }
-            self.tracks.push(born);
         }
         let exits: Vec<Option<Exit>> = if self.volume.delete_on_exit {
             self.tracks
@@ -382,10 +426,79 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Lifecycle<N, M, O> 
                 "track deleted"
             );
         }
+        let mut doomed = doomed;
+        for (d, t) in doomed.iter_mut().zip(&self.tracks) {
+            if t.fold_superseded && !*d {
+                *d = true;
+                tracing::debug!(
+                    t_s,
+                    track = t.id,
+                    reason = "fold hypothesis: a sibling confirmed",
+                    "track deleted"
+                );
+            }
+        }
         let mut flags = doomed.iter();
         self.tracks
             .retain(|_| !flags.next().copied().unwrap_or(false));
         self.counts.deleted += doomed.iter().filter(|d| **d).count() as u64;
+    }
+
+    /// Mutually exclusive fold hypotheses: in each fold group with a
+    /// confirmed member and another live one (a confirmation of this CPI),
+    /// the best-scoring confirmed member keeps its confirmation when its
+    /// scan-likelihood history beats every other live member's by
+    /// [`FOLD_CONFIRM_LOG_RATIO`], and its siblings are marked for deletion;
+    /// otherwise the group's confirmations wait (back to tentative).
+    fn resolve_folds(&mut self, t_s: f64) {
+        let mut groups: Vec<u64> = self.tracks.iter().filter_map(|t| t.fold_group).collect();
+        groups.sort_unstable();
+        groups.dedup();
+        for g in groups {
+            let members: Vec<usize> = (0..self.tracks.len())
+                .filter(|&i| self.tracks[i].fold_group == Some(g))
+                .collect();
+            if members.len() < 2 {
+                continue;
+            }
+            let best = members
+                .iter()
+                .copied()
+                .filter(|&i| self.tracks[i].status == TrackStatus::Confirmed)
+                .max_by(|&a, &b| {
+                    self.tracks[a]
+                        .fold_score
+                        .total_cmp(&self.tracks[b].fold_score)
+                        .then(b.cmp(&a))
+                });
+            let Some(best) = best else { continue };
+            let score = self.tracks[best].fold_score;
+            let dominant = members
+                .iter()
+                .filter(|&&i| i != best)
+                .all(|&i| score >= self.tracks[i].fold_score + FOLD_CONFIRM_LOG_RATIO);
+            for &i in &members {
+                let t = &mut self.tracks[i];
+                if dominant {
+                    if i != best {
+                        t.fold_superseded = true;
+                        self.counts.fold_siblings_pruned += 1;
+                        if t.status == TrackStatus::Confirmed {
+                            t.status = TrackStatus::Tentative;
+                            self.counts.confirmed -= 1;
+                        }
+                    }
+                } else if t.status == TrackStatus::Confirmed {
+                    t.status = TrackStatus::Tentative;
+                    self.counts.confirmed -= 1;
+                    self.counts.fold_confirmations_deferred += 1;
+                    tracing::debug!(t_s, track = t.id, "fold hypothesis: confirmation deferred");
+                }
+            }
+            if dominant {
+                self.tracks[best].fold_group = None;
+            }
+        }
     }
 
     /// Where track `t`'s prediction at `t_s` is outside the volume, if it is
@@ -570,4 +683,135 @@ fn absorb<const N: usize, const M: usize, O: BistaticModel<N, M>>(
         track,
         th.posterior_existence(a.weights.first().copied().unwrap_or(1.0)),
     );
+}
+
+/// The fold hypotheses of one birth: `state` with its range rate moved by
+/// `k I`, `k = 0, -1, 1, ..., -n, n` (the reported fold first). The shift is
+/// the minimum-norm velocity change along the range-rate gradient,
+/// `dv = g k I / |g|^2` with `g` the velocity columns of the range-rate row
+/// of the Jacobian (`u_G + u_U`), so position, covariance and every other
+/// measured quantity are the birth's and `h_v` moves by exactly `k I`.
+pub fn fold_states<const N: usize, const M: usize, O: BistaticModel<N, M>>(
+    model: &O,
+    state: &GaussianState<N>,
+    n: i64,
+    interval_mps: f64,
+) -> Vec<GaussianState<N>> {
+    let h = model.jacobian(&state.mean);
+    let first_velocity = N / 2;
+    let g2: f64 = (first_velocity..N)
+        .map(|c| h[(RANGE_RATE_ROW, c)].powi(2))
+        .sum();
+    let mut out = vec![state.clone()];
+    if !(g2.is_finite() && g2 > 1e-6) {
+        return out;
+    }
+    for k in (1..=n).flat_map(|k| [-k, k]) {
+        let mut s = state.clone();
+        let shift = k as f64 * interval_mps / g2;
+        for c in first_velocity..N {
+            s.mean[c] += h[(RANGE_RATE_ROW, c)] * shift;
+        }
+        out.push(s);
+    }
+    out
+}
+
+#[cfg(test)]
+mod fold_tests {
+    use super::*;
+    use crate::measurement::Bistatic3d;
+    use crate::state::{Matrix, Vector};
+
+    fn life() -> Lifecycle<6, 4, Bistatic3d> {
+        let mut cfg = TrackerConfig::default();
+        cfg.fold_hypotheses = 1;
+        crate::tracker::lifecycle::<6, 4, Bistatic3d>(&cfg, true)
+    }
+
+    /// Three siblings of group 1 with the given scan-likelihood scores, the
+    /// first confirmed this CPI, plus a lone track of its own.
+    fn siblings(scores: [f64; 3]) -> Lifecycle<6, 4, Bistatic3d> {
+        let mut l = life();
+        let s = GaussianState {
+            mean: Vector::<6>::zeros(),
+            covariance: Matrix::<6, 6>::identity(),
+            t_s: 0.0,
+        };
+        for (k, score) in scores.iter().enumerate() {
+            let mut t = Track::born(k as u64 + 1, s.clone(), 20.0, 0.1);
+            t.fold_group = Some(1);
+            t.fold_score = *score;
+            l.tracks.push(t);
+        }
+        // Far from the siblings (not their duplicate).
+        let mut far = s;
+        far.mean[0] = 100.0;
+        l.tracks.push(Track::born(4, far, 20.0, 0.1));
+        l.tracks[0].status = TrackStatus::Confirmed;
+        l.tracks[3].status = TrackStatus::Confirmed;
+        l.counts.confirmed = 2;
+        l
+    }
+
+    #[test]
+    fn a_confirmation_waits_until_the_range_history_tells_the_folds_apart() {
+        // ln 100 = 4.61 needed; -1.0 - (-5.0) = 4.0 is not enough.
+        let mut l = siblings([-1.0, -5.0, -20.0]);
+        l.resolve_folds(0.0);
+        let status: Vec<_> = l.tracks.iter().map(|t| t.status).collect();
+        assert_eq!(
+            status,
+            [
+                TrackStatus::Tentative,
+                TrackStatus::Tentative,
+                TrackStatus::Tentative,
+                TrackStatus::Confirmed
+            ]
+        );
+        assert_eq!(l.counts.confirmed, 1);
+        assert_eq!(l.counts.fold_confirmations_deferred, 1);
+        assert!(l.tracks.iter().all(|t| !t.fold_superseded));
+    }
+
+    #[test]
+    fn the_confirmed_fold_deletes_its_siblings() {
+        // -1.0 - (-5.7) = 4.7 > 4.61: track 1 keeps its confirmation.
+        let mut l = siblings([-1.0, -5.7, -20.0]);
+        l.resolve_folds(0.0);
+        assert_eq!(l.tracks[0].status, TrackStatus::Confirmed);
+        assert_eq!(l.tracks[0].fold_group, None);
+        let superseded: Vec<_> = l.tracks.iter().map(|t| t.fold_superseded).collect();
+        assert_eq!(superseded, [false, true, true, false]);
+        assert_eq!(l.counts.fold_siblings_pruned, 2);
+        assert_eq!(l.counts.confirmed, 2);
+        // The deletion step removes exactly the two siblings.
+        let model = Bistatic3d::new(crate::synth::paper_geometry(), &TrackerConfig::default());
+        let obs = Observations::<4>::default();
+        l.birth_and_death(&model, &obs, &[], &[], &[], 0.0);
+        let ids: Vec<u64> = l.tracks.iter().map(|t| t.id).collect();
+        assert_eq!(ids, [1, 4]);
+    }
+
+    #[test]
+    fn two_confirmed_siblings_keep_the_better_one() {
+        // Both confirmed this CPI: the better-scoring one (track 2) wins if
+        // it beats every other live member by ln 100.
+        let mut l = siblings([-10.0, -1.0, -20.0]);
+        l.tracks[1].status = TrackStatus::Confirmed;
+        l.counts.confirmed = 3;
+        l.resolve_folds(0.0);
+        let status: Vec<_> = l.tracks.iter().map(|t| t.status).collect();
+        assert_eq!(
+            status,
+            [
+                TrackStatus::Tentative,
+                TrackStatus::Confirmed,
+                TrackStatus::Tentative,
+                TrackStatus::Confirmed
+            ]
+        );
+        assert_eq!(l.counts.confirmed, 2);
+        assert!(l.tracks[0].fold_superseded && l.tracks[2].fold_superseded);
+    }
 }

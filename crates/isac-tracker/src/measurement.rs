@@ -27,8 +27,16 @@ pub trait MeasurementModel<const N: usize, const M: usize>: Send + Sync {
     fn function(&self, x: &Vector<N>) -> Vector<M>;
     /// Analytic Jacobian `dh/dx` at `x`.
     fn jacobian(&self, x: &Vector<N>) -> Matrix<M, N>;
-    /// Residual `z - z_pred`, wrapping angular components.
+    /// Residual `z - z_pred`, wrapping angular components (and, for a
+    /// bistatic model whose report states an unambiguous interval, the
+    /// folded range rate into `[-I/2, I/2)`).
     fn residual(&self, z: &Vector<M>, predicted: &Vector<M>) -> Vector<M>;
+    /// Difference of two predicted measurements (`h(a) - h(b)`, e.g. sigma
+    /// points about their centre): angles wrapped, nothing folded. Default:
+    /// the residual.
+    fn difference(&self, a: &Vector<M>, b: &Vector<M>) -> Vector<M> {
+        self.residual(a, b)
+    }
     /// Measurement noise covariance `R`.
     fn noise_covariance(&self) -> Matrix<M, M>;
     /// The noise covariance of one detection with its own sigmas (the
@@ -188,6 +196,20 @@ pub trait BistaticModel<const N: usize, const M: usize>: MeasurementModel<N, M> 
     /// The same model with other sigmas (a birth from one detection with
     /// its own noise).
     fn with_sigmas(&self, sigmas: Sigmas) -> Self;
+    /// The same model with the report's unambiguous range-rate interval
+    /// `I = lambda / T_SRS` (`None` = range rate not folded): the
+    /// range-rate residual is then wrapped into `[-I/2, I/2)`.
+    fn with_range_rate_interval(&self, interval_mps: Option<f64>) -> Self;
+    /// The unambiguous range-rate interval in force, m/s.
+    fn range_rate_interval_mps(&self) -> Option<f64>;
+}
+
+/// Wrap the range-rate row of a residual into the interval (bit for bit
+/// unchanged when already inside, see [`isac_types::wrap_into_interval`]).
+fn fold_rate<const M: usize>(r: &mut Vector<M>, interval_mps: Option<f64>) {
+    if let Some(i) = interval_mps {
+        r[RANGE_RATE_ROW] = isac_types::wrap_into_interval(r[RANGE_RATE_ROW], i);
+    }
 }
 
 /// 3-D model: state `[x y z vx vy vz]`, measurement `[R v az el]`.
@@ -197,6 +219,8 @@ pub struct Bistatic3d {
     pub geometry: BistaticGeometry,
     /// Measurement sigmas.
     pub sigmas: Sigmas,
+    /// Unambiguous range-rate interval, m/s (`None` = not folded).
+    pub range_rate_interval_mps: Option<f64>,
 }
 
 impl Bistatic3d {
@@ -257,7 +281,13 @@ impl MeasurementModel<6, 4> for Bistatic3d {
     }
 
     fn residual(&self, z: &Vector<4>, predicted: &Vector<4>) -> Vector<4> {
-        let mut r = z - predicted;
+        let mut r = self.difference(z, predicted);
+        fold_rate(&mut r, self.range_rate_interval_mps);
+        r
+    }
+
+    fn difference(&self, a: &Vector<4>, b: &Vector<4>) -> Vector<4> {
+        let mut r = a - b;
         r[2] = wrap_angle_rad(r[2]);
         r[3] = wrap_angle_rad(r[3]);
         r
@@ -282,6 +312,7 @@ impl BistaticModel<6, 4> for Bistatic3d {
         Bistatic3d {
             geometry,
             sigmas: Sigmas::from_config(cfg),
+            range_rate_interval_mps: None,
         }
     }
 
@@ -368,6 +399,17 @@ impl BistaticModel<6, 4> for Bistatic3d {
     fn with_sigmas(&self, sigmas: Sigmas) -> Self {
         Bistatic3d { sigmas, ..*self }
     }
+
+    fn with_range_rate_interval(&self, interval_mps: Option<f64>) -> Self {
+        Bistatic3d {
+            range_rate_interval_mps: interval_mps,
+            ..*self
+        }
+    }
+
+    fn range_rate_interval_mps(&self) -> Option<f64> {
+        self.range_rate_interval_mps
+    }
 }
 
 /// 2-D control arm: state `[x y vx vy]` at a fixed height prior, measurement
@@ -380,6 +422,8 @@ pub struct Bistatic2d {
     pub sigmas: Sigmas,
     /// Fixed target height, ENU z, m.
     pub height_m: f64,
+    /// Unambiguous range-rate interval, m/s (`None` = not folded).
+    pub range_rate_interval_mps: Option<f64>,
 }
 
 impl Bistatic2d {
@@ -457,7 +501,13 @@ impl MeasurementModel<4, 3> for Bistatic2d {
     }
 
     fn residual(&self, z: &Vector<3>, predicted: &Vector<3>) -> Vector<3> {
-        let mut r = z - predicted;
+        let mut r = self.difference(z, predicted);
+        fold_rate(&mut r, self.range_rate_interval_mps);
+        r
+    }
+
+    fn difference(&self, a: &Vector<3>, b: &Vector<3>) -> Vector<3> {
+        let mut r = a - b;
         r[2] = wrap_angle_rad(r[2]);
         r
     }
@@ -481,6 +531,7 @@ impl BistaticModel<4, 3> for Bistatic2d {
             geometry,
             sigmas: Sigmas::from_config(cfg),
             height_m: cfg.height_prior_m,
+            range_rate_interval_mps: None,
         }
     }
 
@@ -562,5 +613,16 @@ impl BistaticModel<4, 3> for Bistatic2d {
 
     fn with_sigmas(&self, sigmas: Sigmas) -> Self {
         Bistatic2d { sigmas, ..*self }
+    }
+
+    fn with_range_rate_interval(&self, interval_mps: Option<f64>) -> Self {
+        Bistatic2d {
+            range_rate_interval_mps: interval_mps,
+            ..*self
+        }
+    }
+
+    fn range_rate_interval_mps(&self) -> Option<f64> {
+        self.range_rate_interval_mps
     }
 }

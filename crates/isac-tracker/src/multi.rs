@@ -138,7 +138,8 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> ScanStep<N, M, O>
         if life.management.incumbent_priority {
             yield_to_confirmed(&life.tracks, &mut hyps, obs.len());
         }
-        let associations = self.associator.associate(&hyps, obs.len());
+        let associations =
+            associate_with_folds(self.associator.as_ref(), &life.tracks, &hyps, obs.len());
         let mut used = vec![false; obs.len()];
         let mut explained = vec![0.0; obs.len()];
         for (i, (th, a)) in hyps.iter().zip(&associations).enumerate() {
@@ -166,4 +167,42 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> ScanStep<N, M, O>
 
     /// A single-scan associator keeps nothing across scans.
     fn retain(&mut self, _live: &[Track<N>]) {}
+}
+
+/// The associator over `hyps`, with live fold hypotheses
+/// (`tracker.fold_hypotheses`) kept out of each other's way: siblings are
+/// alternatives for one target, not targets competing for its detection,
+/// so each track of a fold group with more than one live member is
+/// associated alone (as if its siblings and the other tracks were not
+/// there), and the rest together as always. With no such group this is the
+/// associator's call unchanged.
+pub fn associate_with_folds<const N: usize, const M: usize>(
+    associator: &dyn DataAssociator<N, M>,
+    tracks: &[Track<N>],
+    hyps: &[TrackHypotheses<N, M>],
+    detections: usize,
+) -> Vec<crate::associate::Association> {
+    let live_siblings = |g: u64| tracks.iter().filter(|t| t.fold_group == Some(g)).count() > 1;
+    let alone: Vec<bool> = tracks
+        .iter()
+        .map(|t| t.fold_group.is_some_and(live_siblings))
+        .collect();
+    if !alone.contains(&true) {
+        return associator.associate(hyps, detections);
+    }
+    let rest: Vec<usize> = (0..hyps.len()).filter(|&i| !alone[i]).collect();
+    let subset: Vec<TrackHypotheses<N, M>> = rest.iter().map(|&i| hyps[i].clone()).collect();
+    let mut out: Vec<Option<crate::associate::Association>> = vec![None; hyps.len()];
+    for (&i, a) in rest.iter().zip(associator.associate(&subset, detections)) {
+        out[i] = Some(a);
+    }
+    for (i, th) in hyps.iter().enumerate().filter(|(i, _)| alone[*i]) {
+        out[i] = associator
+            .associate(std::slice::from_ref(th), detections)
+            .into_iter()
+            .next();
+    }
+    out.into_iter()
+        .map(|a| a.expect("every track associated"))
+        .collect()
 }

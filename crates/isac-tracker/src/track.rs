@@ -51,6 +51,17 @@ pub struct Track<const N: usize> {
     /// learning weight, `v` the miss's visibility): what those misses do to
     /// the running estimate (`pd <- pd (1 - w v)` each).
     pub pd_pending: f64,
+    /// Fold hypotheses (`tracker.fold_hypotheses`): the identifier of the
+    /// first track born from the same detection with another fold of its
+    /// range rate (`None` for a track born alone). Siblings are mutually
+    /// exclusive: one may confirm, the others are then deleted.
+    pub fold_group: Option<u64>,
+    /// Sum over the CPIs since birth of `ln` of the track's scan likelihood
+    /// (the sum of its hypotheses' weights): the range history that tells
+    /// the right fold from the wrong ones (read only within a fold group).
+    pub fold_score: f64,
+    /// A sibling confirmed: this fold hypothesis is deleted this CPI.
+    pub fold_superseded: bool,
 }
 
 impl<const N: usize> Track<N> {
@@ -75,6 +86,9 @@ impl<const N: usize> Track<N> {
             expected_misses: 0,
             pd_estimate: 1.0,
             pd_pending: 1.0,
+            fold_group: None,
+            fold_score: 0.0,
+            fold_superseded: false,
         }
     }
 

@@ -39,7 +39,7 @@ pub struct Tracker {
 }
 
 /// The parts every tracker shares, from the config.
-fn lifecycle<const N: usize, const M: usize, O: BistaticModel<N, M> + 'static>(
+pub(crate) fn lifecycle<const N: usize, const M: usize, O: BistaticModel<N, M> + 'static>(
     cfg: &TrackerConfig,
     escape_allowed: bool,
 ) -> Lifecycle<N, M, O>
@@ -146,6 +146,7 @@ where
             pd_learning_weight: existence
                 .filter(|e| e.expected_pd == ExpectedPd::Learned)
                 .map(|e| e.expected_pd_weight),
+            fold_hypotheses: cfg.fold_hypotheses,
         },
         birth_pd: existence
             .filter(|e| e.expected_pd == ExpectedPd::Learned)

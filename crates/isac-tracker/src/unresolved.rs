@@ -144,14 +144,19 @@ impl UnresolvedModel {
                     }
                     _ => (0.0, 0.0),
                 };
+                // Two rates a multiple of the unambiguous interval apart
+                // share a Doppler bin: the nearest alias of the difference.
+                let dv = obs.range_rate_interval_mps.map_or(v_i - v_j, |iv| {
+                    isac_types::wrap_into_interval(v_i - v_j, iv)
+                });
                 let merged = probability_within(r_i - r_j, vr_i + vr_j, w_r + reach_r)
-                    * probability_within(v_i - v_j, vv_i + vv_j, w_v + reach_v);
+                    * probability_within(dv, vv_i + vv_j, w_v + reach_v);
                 *p_i *= 1.0 - hyps[j].existence_prior.clamp(0.0, 1.0) * merged;
                 tracing::trace!(
                     weaker = tracks[i].id,
                     stronger = t_j.id,
                     d_range_m = r_i - r_j,
-                    d_rate_mps = v_i - v_j,
+                    d_rate_mps = dv,
                     sigma_range_m = (vr_i + vr_j).sqrt(),
                     sigma_rate_mps = (vv_i + vv_j).sqrt(),
                     merged,
