@@ -406,6 +406,7 @@ impl IncrementalScorer {
                     breaks: tq.breaks,
                     break_cpis: tq.break_cpis,
                     redundant_cpis: tq.redundant_cpis,
+                    range_rate_unfolded_fraction: c.range_rate_unfolded_fraction,
                 };
                 (ti.name(i).to_string(), summary)
             })
@@ -445,6 +446,7 @@ impl IncrementalScorer {
                 contention_frames: av.contention_frames,
             },
             track_quality: q.summary,
+            range_rate_unfolded_fraction: cov.range_rate_unfolded_fraction,
         }
     }
 

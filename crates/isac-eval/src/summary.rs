@@ -93,6 +93,11 @@ pub struct TargetSummary {
     /// Covered CPIs with at least one redundant track inside the scoring gate.
     #[serde(default)]
     pub redundant_cpis: u64,
+    /// Covered samples whose track's range rate is on the truth's fold,
+    /// over covered samples whose report states the unambiguous interval
+    /// (absent when none does).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub range_rate_unfolded_fraction: Option<f64>,
 }
 
 /// One track's assignment history (`trackAssignmentMetrics` track summary).
@@ -222,4 +227,10 @@ pub struct Summary {
     /// Track swaps, divergence, redundancy, never-tracked targets (absent in old files).
     #[serde(default)]
     pub track_quality: TrackQualitySummary,
+    /// Covered samples whose track's range rate is on the truth's fold
+    /// (within half the report's unambiguous interval `lambda / T_SRS`),
+    /// over covered samples whose report states the interval (absent when
+    /// none does, as in old files).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub range_rate_unfolded_fraction: Option<f64>,
 }
