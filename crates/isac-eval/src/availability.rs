@@ -7,6 +7,10 @@
 //! range rate, azimuth and (unless excluded) elevation, with the
 //! measurement sigmas of [`crate::ScoringSettings`] (degrees converted to
 //! radians here). A pair gates when `d^2 <= gate` (squared sigma units).
+//! The range-rate difference is taken on the report's fold (wrapped into its
+//! unambiguous interval `lambda / T_SRS` when the report states one): the
+//! detector reports a fast target's rate aliased, and that detection is
+//! still the target's.
 
 use crate::assign::gated_min_cost;
 use isac_types::{DetectionReport, MeasurementSigmas, Vec3};
@@ -47,7 +51,11 @@ fn distances(
         let h = g.measure(p, v);
         for m in &z {
             let mut d2 = ((m.total_range_m - h.total_range_m) / sigmas.range_m).powi(2)
-                + ((m.range_rate_mps - h.range_rate_mps) / sigmas.range_rate_mps).powi(2)
+                + (report
+                    .operating
+                    .wrap_range_rate_mps(m.range_rate_mps - h.range_rate_mps)
+                    / sigmas.range_rate_mps)
+                    .powi(2)
                 + ((m.azimuth_rad - h.azimuth_rad) / az_rad).powi(2);
             if with_elevation {
                 d2 += ((m.elevation_rad - h.elevation_rad) / el_rad).powi(2);
@@ -242,6 +250,36 @@ mod tests {
         assert_eq!(
             availability_frame(&[a], &r, &sig, 0.0, 20.0).available,
             vec![true]
+        );
+    }
+
+    #[test]
+    fn a_folded_detection_is_the_fast_targets_own() {
+        let g = geom();
+        let sig = MeasurementSigmas::PAPER;
+        // 12 m/s north on UAV-A's line: its range rate is reported one or
+        // more intervals down, as the PHY folds it.
+        let a = (Vec3::new(27.0, -60.0, 55.0), Vec3::new(0.0, 12.0, 0.0));
+        let mut d = det_at(&g, a.0, a.1, 0.0);
+        let i = isac_types::DetectorOperatingData::paper_reference()
+            .range_rate_interval_mps
+            .expect("the reference states its interval");
+        assert!(
+            d.range_rate_mps.abs() > 0.5 * i,
+            "folds: {}",
+            d.range_rate_mps
+        );
+        d.range_rate_mps = isac_types::wrap_into_interval(d.range_rate_mps, i);
+        let mut r = report(vec![d]);
+        assert_eq!(
+            availability_frame(&[a], &r, &sig, 0.0, 20.0).available,
+            vec![true]
+        );
+        // A report that states no interval compares the rates as they are.
+        r.operating.range_rate_interval_mps = None;
+        assert_eq!(
+            availability_frame(&[a], &r, &sig, 0.0, 20.0).available,
+            vec![false]
         );
     }
 }
