@@ -699,7 +699,11 @@ pub fn fold_states<const N: usize, const M: usize, O: BistaticModel<N, M>>(
 ) -> Vec<GaussianState<N>> {
     let h = model.jacobian(&state.mean);
     let first_velocity = N / 2;
-    let g2: f64 = (first_velocity..N)
+    // The horizontal velocity columns (vx, vy): the 3-D state's vz is not
+    // moved, a fast UAV flies level.
+    let horizontal = first_velocity..first_velocity + 2;
+    let g2: f64 = horizontal
+        .clone()
         .map(|c| h[(RANGE_RATE_ROW, c)].powi(2))
         .sum();
     let mut out = vec![state.clone()];
@@ -709,7 +713,7 @@ pub fn fold_states<const N: usize, const M: usize, O: BistaticModel<N, M>>(
     for k in (1..=n).flat_map(|k| [-k, k]) {
         let mut s = state.clone();
         let shift = k as f64 * interval_mps / g2;
-        for c in first_velocity..N {
+        for c in horizontal.clone() {
             s.mean[c] += h[(RANGE_RATE_ROW, c)] * shift;
         }
         out.push(s);
