@@ -37,6 +37,7 @@ pub const EMBEDDED: &[Embedded] = &[
     scene!("swarm-20"),
     scene!("swarm-50"),
     scene!("manoeuvre-1uav"),
+    scene!("fast-2uav"),
 ];
 
 /// The embedded scenario `arg` names: `paper-3uav`, `paper-3uav.toml` or
