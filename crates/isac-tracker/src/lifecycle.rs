@@ -46,9 +46,13 @@ pub struct Management {
 }
 
 /// A fold hypothesis confirms only when its scan-likelihood history beats
-/// every live sibling's by this log ratio (ln 100); otherwise its
-/// confirmation waits for the range history to tell the folds apart.
-pub const FOLD_CONFIRM_LOG_RATIO: f64 = 4.605_170_185_988_092;
+/// every live sibling's by this log ratio; otherwise its confirmation waits
+/// for the range history to tell the folds apart. 0: the best-scoring
+/// sibling at its confirmation (ln 100 was measured first: on fast-2uav it
+/// held the right fold's confirmation back until a miss could delete it,
+/// coverage 81.9 % against 88.3 % at 0; on paper-3uav it cost 3.3 points of
+/// coverage, every seed, docs/tracker.md "Folded range rate").
+pub const FOLD_CONFIRM_LOG_RATIO: f64 = 0.0;
 
 /// Counters of one tracker run (fields in the order `summary.json` writes
 /// them: by name).
@@ -760,8 +764,8 @@ mod fold_tests {
 
     #[test]
     fn a_confirmation_waits_until_the_range_history_tells_the_folds_apart() {
-        // ln 100 = 4.61 needed; -1.0 - (-5.0) = 4.0 is not enough.
-        let mut l = siblings([-1.0, -5.0, -20.0]);
+        // A tentative sibling's history is better (-1 > -5): track 1 waits.
+        let mut l = siblings([-5.0, -1.0, -20.0]);
         l.resolve_folds(0.0);
         let status: Vec<_> = l.tracks.iter().map(|t| t.status).collect();
         assert_eq!(
@@ -780,7 +784,7 @@ mod fold_tests {
 
     #[test]
     fn the_confirmed_fold_deletes_its_siblings() {
-        // -1.0 - (-5.7) = 4.7 > 4.61: track 1 keeps its confirmation.
+        // -1.0 beats -5.7 and -20: track 1 keeps its confirmation.
         let mut l = siblings([-1.0, -5.7, -20.0]);
         l.resolve_folds(0.0);
         assert_eq!(l.tracks[0].status, TrackStatus::Confirmed);
@@ -799,8 +803,7 @@ mod fold_tests {
 
     #[test]
     fn two_confirmed_siblings_keep_the_better_one() {
-        // Both confirmed this CPI: the better-scoring one (track 2) wins if
-        // it beats every other live member by ln 100.
+        // Both confirmed this CPI: the better-scoring one (track 2) wins.
         let mut l = siblings([-10.0, -1.0, -20.0]);
         l.tracks[1].status = TrackStatus::Confirmed;
         l.counts.confirmed = 3;
