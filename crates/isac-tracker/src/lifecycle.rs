@@ -732,8 +732,10 @@ mod fold_tests {
     use crate::state::{Matrix, Vector};
 
     fn life() -> Lifecycle<6, 4, Bistatic3d> {
-        let mut cfg = TrackerConfig::default();
-        cfg.fold_hypotheses = 1;
+        let cfg = TrackerConfig {
+            fold_hypotheses: 1,
+            ..TrackerConfig::default()
+        };
         crate::tracker::lifecycle::<6, 4, Bistatic3d>(&cfg, true)
     }
 

@@ -106,8 +106,10 @@ fn fast_run(seed: u64) -> isac_tracker::synth::SynthRun {
 }
 
 fn run(data: &isac_tracker::synth::SynthRun, folds: u32) -> (Vec<Vec<TrackRecord>>, Tracker) {
-    let mut cfg = TrackerConfig::default();
-    cfg.fold_hypotheses = folds;
+    let cfg = TrackerConfig {
+        fold_hypotheses: folds,
+        ..TrackerConfig::default()
+    };
     cfg.validate().expect("valid");
     let mut tracker = Tracker::new(&cfg).expect("tracker");
     let out = data

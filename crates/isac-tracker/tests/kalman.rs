@@ -150,6 +150,7 @@ fn pda_and_jpda_with_one_detection_pd1_no_clutter_are_the_kalman_filter() {
         resolution: None,
         sigmas: Vec::new(),
         range_gate_m: None,
+        range_rate_interval_mps: None,
     };
     let th = hypothesiser(1.0, 0.0).hypothesise(&track(), &model(), &obs, 0.64);
     assert_eq!(th.hypotheses.len(), 2);
@@ -183,6 +184,7 @@ fn pda_weights_match_closed_form() {
         resolution: None,
         sigmas: Vec::new(),
         range_gate_m: None,
+        range_rate_interval_mps: None,
     };
     let (pd, lambda) = (0.8, 0.01);
     let th = hypothesiser(pd, lambda).hypothesise(&track(), &model(), &obs, 0.64);
@@ -216,6 +218,7 @@ fn jpda_marginals_sum_to_one_and_match_hand_enumeration() {
         resolution: None,
         sigmas: Vec::new(),
         range_gate_m: None,
+        range_rate_interval_mps: None,
     };
     let h = hypothesiser(0.9, 0.002);
     let ths = vec![
