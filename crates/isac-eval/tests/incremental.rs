@@ -69,12 +69,15 @@ fn scenes() -> Vec<Scene> {
 fn strip_new_keys(v: &mut Value) {
     let o = v.as_object_mut().unwrap();
     o.remove("track_quality");
+    // Present when a report states its range-rate interval and a sample is covered.
+    o.remove("range_rate_unfolded_fraction");
     let g = o["gospa"].as_object_mut().unwrap();
     for k in ["switches_per_frame", "switching_m", "mean_with_switching_m"] {
         assert!(g.remove(k).is_some(), "gospa.{k}");
     }
     for t in o["targets"].as_object_mut().unwrap().values_mut() {
         let t = t.as_object_mut().unwrap();
+        t.remove("range_rate_unfolded_fraction");
         for k in [
             "establishment_cpis",
             "establishment_latency_s",
