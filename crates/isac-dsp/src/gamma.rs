@@ -235,8 +235,70 @@ impl OrderStatistic {
     }
 }
 
+/// The OS-CFAR constants of `n` training cells, order `k`, `shape` ports and
+/// nominal `pfa`: `(multiplier, mean)` of [`OrderStatistic::new`]`(n, k, shape)`,
+/// that is its [`OrderStatistic::multiplier`]`(pfa)` and [`OrderStatistic::mean`].
+///
+/// The quadrature and root finding cost tens of milliseconds, more than a
+/// short run's whole PHY, and every PHY stage of a process (campaign seeds,
+/// sensing threads) asks the same question. So the answers are kept: the
+/// detector's default window (the one every shipped scenario uses) is
+/// precomputed below, bit for bit what the quadrature gives (tested), and
+/// any other key is computed once per process and remembered.
+pub fn os_cfar_constants(n: usize, k: usize, shape: u32, pfa: f64) -> (f64, f64) {
+    use std::collections::HashMap;
+    use std::sync::{Mutex, OnceLock};
+    type Key = (usize, usize, u32, u64);
+    let key: Key = (n, k, shape, pfa.to_bits());
+    if let Some(&(_, a, m)) = PRECOMPUTED.iter().find(|(k2, _, _)| *k2 == key) {
+        return (f64::from_bits(a), f64::from_bits(m));
+    }
+    static MEMO: OnceLock<Mutex<HashMap<Key, (f64, f64)>>> = OnceLock::new();
+    let memo = MEMO.get_or_init(|| Mutex::new(HashMap::new()));
+    if let Some(&v) = memo.lock().unwrap_or_else(|e| e.into_inner()).get(&key) {
+        return v;
+    }
+    // Computed outside the lock: two threads asking at once both compute
+    // the same deterministic value.
+    let os = OrderStatistic::new(n, k, shape);
+    let v = (os.multiplier(pfa), os.mean());
+    memo.lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .insert(key, v);
+    v
+}
+
+/// `((n, k, shape, pfa bits), multiplier bits, mean bits)` of the default
+/// window: 1976 training cells, `k = round(0.75 N)`, 8 ports, `P_FA = 1e-4`.
+const PRECOMPUTED: &[((usize, usize, u32, u64), u64, u64)] = &[(
+    (1976, 1482, 8, 0x3f1a_36e2_eb1c_432d),
+    0x4002_fd39_ec92_77a8,
+    0x4023_5d26_98d8_0716,
+)];
+
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn precomputed_cfar_constants_are_the_quadratures() {
+        let mut keys: Vec<(usize, usize, u32, u64)> = PRECOMPUTED.iter().map(|e| e.0).collect();
+        keys.push((1976, 1482, 8, 1e-4f64.to_bits()));
+        for (n, k, l, pfa) in keys {
+            let os = OrderStatistic::new(n, k, l);
+            let (a, m) = (os.multiplier(f64::from_bits(pfa)), os.mean());
+            println!(
+                "(({n}, {k}, {l}, {pfa:#x}), {:#x}, {:#x}),",
+                a.to_bits(),
+                m.to_bits()
+            );
+            let got = os_cfar_constants(n, k, l, f64::from_bits(pfa));
+            assert_eq!(
+                (got.0.to_bits(), got.1.to_bits()),
+                (a.to_bits(), m.to_bits())
+            );
+        }
+        assert!(!PRECOMPUTED.is_empty());
+    }
+
     use super::*;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;

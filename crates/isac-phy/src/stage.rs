@@ -8,7 +8,7 @@ use crate::resolve_plan::Resolver;
 use crate::settings::PhySettings;
 use isac_dsp::cfar::{Crosser, OsCfar};
 use isac_dsp::deflate::Deflator;
-use isac_dsp::gamma::OrderStatistic;
+use isac_dsp::gamma::os_cfar_constants;
 use isac_dsp::sync::ToneGrid;
 use isac_dsp::window::Window;
 use isac_dsp::zoom::ZoomIdft;
@@ -168,9 +168,10 @@ impl PhyStage {
         let (lo, hi) = settings.range_gate_m;
         let (gate_cols, map_cols) = settings.gate_columns();
         let half_range = cw.half_range();
-        let os = OrderStatistic::new(n_train, k, ports as u32);
-        let alpha = os.multiplier(d.pfa) * 10f64.powf(d.cfar_offset_db / 10.0);
-        let noise_scale = ports as f64 / os.mean();
+        // The quadrature's answers, precomputed or remembered (docs/phy.md, "Multiplier").
+        let (multiplier, os_mean) = os_cfar_constants(n_train, k, ports as u32, d.pfa);
+        let alpha = multiplier * 10f64.powf(d.cfar_offset_db / 10.0);
+        let noise_scale = ports as f64 / os_mean;
         let zoom = ZoomIdft::new(nr, tones, map_cols);
         let mut planner = FftPlanner::<f32>::new();
         let direct_fft = planner.plan_fft_inverse(nr);
