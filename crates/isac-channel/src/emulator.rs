@@ -16,7 +16,7 @@
 use crate::array::UpaArray;
 use crate::error::ChannelError;
 use crate::gauss::Ziggurat;
-use crate::noise::{estimate_noise_variance, impairment_rng, port_rng};
+use crate::noise::{estimate_noise_variance, impairment_rng, port_stream};
 use crate::paths::Ray;
 use crate::settings::ChannelSettings;
 use crate::source::RaySource;
@@ -114,7 +114,7 @@ pub struct ChannelEmulator {
     nufft: crate::nufft::ToneNufft,
     /// Moving paths per occasion from which the gridded synthesis is used.
     nufft_min_rays: usize,
-    rngs: Vec<ChaCha8Rng>,
+    rngs: Vec<crate::stream::LaneRng>,
     zig: Ziggurat,
     normals: Vec<f32>,
     /// This occasion's impairment ramp over tones (real, imaginary; working memory).
@@ -373,7 +373,7 @@ impl ChannelEmulator {
         self.realism.begin_cpi(cpi);
         self.rngs.clear();
         for p in 0..self.ports {
-            self.rngs.push(port_rng(self.seed, cpi, p));
+            self.rngs.push(port_stream(self.seed, cpi, p));
         }
     }
 
@@ -486,7 +486,7 @@ impl ChannelEmulator {
             let ar = &self.acc_re[p * t..(p + 1) * t];
             let ai = &self.acc_im[p * t..(p + 1) * t];
             if self.noise_on {
-                self.zig.fill(&mut self.rngs[p], &mut self.normals);
+                self.zig.fill_lanes(&mut self.rngs[p], &mut self.normals);
                 kernels::write_noisy(ar, ai, sigma, &self.normals, out);
             } else {
                 kernels::write_clean(ar, ai, out);

@@ -3,9 +3,10 @@
 //! Marsaglia & Tsang's ziggurat (J. Stat. Softw. 5(8), 2000), with the layer
 //! index taken from the low 7 bits of each word and the signed abscissa from
 //! the upper 25 (so no bit is used twice). Words come in bulk from the caller's
-//! ChaCha stream, which halves the generator traffic of a 64-bit-per-sample
-//! method; this is what keeps 320 k complex noise samples per CPI cheap. The
-//! output is a deterministic function of the stream.
+//! stream (the channel's noise: [`crate::stream::LaneRng`]), which halves the
+//! generator traffic of a 64-bit-per-sample method; this is what keeps 320 k
+//! complex noise samples per CPI cheap. The output is a deterministic function
+//! of the stream.
 
 use rand::RngCore;
 
@@ -103,6 +104,19 @@ impl Ziggurat {
     pub fn fill(&mut self, rng: &mut impl RngCore, out: &mut [f32]) {
         self.buf.resize(out.len(), 0);
         rand::Rng::fill(rng, &mut self.buf[..]);
+        self.from_words(rng, out);
+    }
+
+    /// [`Ziggurat::fill`] from the noise stream's words taken in bulk (the
+    /// same samples as `fill` with `rng` as a plain [`RngCore`]).
+    pub fn fill_lanes(&mut self, rng: &mut crate::stream::LaneRng, out: &mut [f32]) {
+        self.buf.resize(out.len(), 0);
+        rng.fill_words(&mut self.buf);
+        self.from_words(rng, out);
+    }
+
+    /// The samples of the words in `self.buf`, the rejections drawing from `rng`.
+    fn from_words(&mut self, rng: &mut impl RngCore, out: &mut [f32]) {
         #[cfg(target_arch = "x86_64")]
         if isac_dsp::simd::has_avx2() {
             self.slow_at.clear();
@@ -240,5 +254,75 @@ mod tests {
         assert!((frac(3.0) - 0.002_699_8).abs() < 1.5e-4);
         assert!((frac(R as f32) - 5.76e-4).abs() < 6e-5);
         assert!(x.iter().all(|v| v.is_finite()));
+    }
+
+    /// Kolmogorov-Smirnov distance of `x` (sorted here) from N(0, 1).
+    fn ks_distance(x: &mut [f32]) -> f64 {
+        x.sort_by(|a, b| a.total_cmp(b));
+        let n = x.len() as f64;
+        x.iter()
+            .enumerate()
+            .map(|(i, &v)| {
+                let f = isac_types::special::normal_cdf(v as f64);
+                (f - i as f64 / n).abs().max((i as f64 + 1.0) / n - f)
+            })
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn the_noise_streams_give_standard_normals() {
+        // One CPI's worth of one port (64 occasions x 1248 words), fixed seed.
+        let mut z = Ziggurat::new();
+        let mut x = Vec::new();
+        let mut occasion = vec![0f32; 1248];
+        let mut rng = crate::noise::port_stream(1, 0, 0);
+        for _ in 0..64 {
+            z.fill_lanes(&mut rng, &mut occasion);
+            x.extend_from_slice(&occasion);
+        }
+        let n = x.len() as f64;
+        let mean = x.iter().map(|&v| v as f64).sum::<f64>() / n;
+        let var = x.iter().map(|&v| (v as f64 - mean).powi(2)).sum::<f64>() / n;
+        // sd of the mean 1/sqrt(n) = 3.5e-3, of the variance sqrt(2/n) = 5e-3: 4 sd.
+        assert!(mean.abs() < 1.4e-2, "mean {mean}");
+        assert!((var - 1.0).abs() < 2e-2, "var {var}");
+        // KS at the 1 % level: 1.628 / sqrt(n).
+        let d = ks_distance(&mut x);
+        assert!(d < 1.628 / n.sqrt(), "KS distance {d} over {n} samples");
+    }
+
+    #[test]
+    fn the_noise_of_ports_and_cpis_is_uncorrelated() {
+        let mut z = Ziggurat::new();
+        let draw = |seed: u64, cpi: u64, port: usize, z: &mut Ziggurat| {
+            let mut v = vec![0f32; 1 << 16];
+            z.fill_lanes(&mut crate::noise::port_stream(seed, cpi, port), &mut v);
+            v
+        };
+        let base = draw(3, 10, 2, &mut z);
+        let n = base.len() as f64;
+        for (seed, cpi, port) in [(3, 10, 3), (3, 11, 2), (4, 10, 2), (3, 0, 0), (3, 10, 7)] {
+            let other = draw(seed, cpi, port, &mut z);
+            let r = base
+                .iter()
+                .zip(&other)
+                .map(|(&a, &b)| a as f64 * b as f64)
+                .sum::<f64>()
+                / n;
+            // sd of the correlation 1/sqrt(n) = 3.9e-3: 5 sd.
+            assert!(r.abs() < 2e-2, "({seed}, {cpi}, {port}): correlation {r}");
+        }
+        // Lag-1 correlation within a stream (neighbouring lanes) and lag 8 (same lane).
+        for lag in [1usize, 8] {
+            let r = base
+                .iter()
+                .zip(&base[lag..])
+                .map(|(&a, &b)| a as f64 * b as f64)
+                .sum::<f64>()
+                / n;
+            assert!(r.abs() < 2e-2, "lag {lag}: correlation {r}");
+        }
+        // And the same key gives the same noise.
+        assert_eq!(base, draw(3, 10, 2, &mut z));
     }
 }

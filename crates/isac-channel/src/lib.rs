@@ -43,6 +43,7 @@ pub mod record;
 pub mod settings;
 pub mod source;
 pub mod srs;
+pub mod stream;
 
 pub use bench::{bench, render_bench, BenchReport};
 pub use budget::{link_budget, render_link_budget, LinkBudget, TargetBudget};

@@ -13,16 +13,19 @@
 //!
 //! # Determinism
 //!
-//! The noise of port `p` in CPI `k` is drawn from a ChaCha8 stream keyed by a
-//! hash of `(seed, k, p)` through the ziggurat of [`crate::gauss`], in the order
-//! (occasion, tone, re/im), so it is a pure
-//! function of those three: runs that differ only in targets, path switches or
-//! tracker settings see identical noise. Impairments use a separate stream
-//! keyed by `(seed, k)` and never disturb the noise.
+//! The noise of port `p` in CPI `k` is drawn from eight interleaved
+//! xoshiro128++ generators ([`crate::stream`]) keyed by a hash of `(seed, k, p)`
+//! through the ziggurat of [`crate::gauss`], in the order (occasion, tone,
+//! re/im), so it is a pure function of those three: runs that differ only in
+//! targets, path switches or tracker settings see identical noise, and any CPI
+//! can be synthesized on its own. Impairments and the realism effects use
+//! separate ChaCha8 streams keyed by `(seed, k)` and never disturb the noise.
 
 use isac_types::consts::{db_to_lin, BOLTZMANN_J_PER_K, NOISE_TEMPERATURE_K};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+
+use crate::stream::LaneRng;
 
 /// Thermal noise power `k T_0 B F` over `bandwidth_hz` at noise figure `nf_db`, W.
 pub fn noise_power_w(bandwidth_hz: f64, nf_db: f64) -> f64 {
@@ -75,8 +78,18 @@ fn keyed_rng(seed: u64, cpi: u64, lane: u64) -> ChaCha8Rng {
 }
 
 /// The noise stream of `(seed, cpi, port)`.
-pub fn port_rng(seed: u64, cpi: u64, port: usize) -> ChaCha8Rng {
-    keyed_rng(seed, cpi, port as u64)
+pub fn port_stream(seed: u64, cpi: u64, port: usize) -> LaneRng {
+    let mut s = seed ^ 0x6973_6163_2d6e_7332; // "isac-ns2"
+    let a = splitmix64(&mut s);
+    let b = splitmix64(&mut s) ^ cpi;
+    let c = splitmix64(&mut s) ^ port as u64;
+    // Three rounds so that every bit of cpi and port reaches every bit of the key.
+    let mut k = a;
+    for w in [b, c, a ^ b ^ c] {
+        k ^= w;
+        k = splitmix64(&mut k);
+    }
+    LaneRng::from_key(k)
 }
 
 /// The realism stream of `(seed, cpi)` (fluctuation, dropouts, timing walk).
@@ -106,12 +119,13 @@ mod tests {
 
     #[test]
     fn streams_are_pure_and_distinct() {
-        let a: Vec<u64> = (0..4).map(|_| port_rng(7, 3, 2).next_u64()).collect();
+        let a: Vec<u64> = (0..4).map(|_| port_stream(7, 3, 2).next_u64()).collect();
         assert!(a.windows(2).all(|w| w[0] == w[1]));
-        let x = port_rng(7, 3, 2).next_u64();
-        assert_ne!(x, port_rng(7, 3, 1).next_u64());
-        assert_ne!(x, port_rng(7, 4, 2).next_u64());
-        assert_ne!(x, port_rng(8, 3, 2).next_u64());
+        let x = port_stream(7, 3, 2).next_u64();
+        assert_ne!(x, port_stream(7, 3, 1).next_u64());
+        assert_ne!(x, port_stream(7, 4, 2).next_u64());
+        assert_ne!(x, port_stream(8, 3, 2).next_u64());
         assert_ne!(x, impairment_rng(7, 3).next_u64());
+        assert_ne!(x, realism_rng(7, 3).next_u64());
     }
 }

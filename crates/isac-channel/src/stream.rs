@@ -1,0 +1,223 @@
+//! The noise words: eight interleaved xoshiro128++ generators.
+//!
+//! Each port's noise of a CPI needs about 80 k uniform 32-bit words; the
+//! ChaCha8 stream that used to supply them cost more than the ziggurat that
+//! turns them into normals. xoshiro128++ (Blackman & Vigna, "Scrambled linear
+//! pseudorandom number generators", ACM TOMS 47(4), 2021) is four 32-bit
+//! words of state, an add, a rotate and a few shifts and xors per output, and
+//! it passes BigCrush. Eight of them run side by side, one per 32-bit lane of
+//! an AVX2 register, and the stream is their interleaving: word `8 b + j` is
+//! lane `j`'s `b`-th output. That order is the definition, so the baseline
+//! build (and any CPU) gives the same words in the same order.
+//!
+//! The lanes are seeded by SplitMix64 from a 64-bit key (the hash of seed,
+//! CPI and port of [`crate::noise`]), as the xoshiro authors recommend; the
+//! streams of two keys are unrelated, and within one stream the 2^128 - 1
+//! period of each lane is never approached (a run draws millions of words).
+
+use rand::RngCore;
+
+const LANES: usize = 8;
+
+/// Eight interleaved xoshiro128++ generators (see the module docs).
+#[derive(Clone, Debug)]
+pub struct LaneRng {
+    /// `s[i][j]`: state word `i` of lane `j`.
+    s: [[u32; LANES]; 4],
+    /// The block being handed out word by word, and the next word's index in it.
+    buf: [u32; LANES],
+    pos: usize,
+}
+
+fn splitmix64(x: &mut u64) -> u64 {
+    *x = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut z = *x;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+isac_dsp::multiversion! {
+    /// Advance the eight lanes `out.len() / 8` times, writing block `b` of
+    /// outputs to `out[8 b .. 8 b + 8]` (`out.len()` a multiple of 8).
+    fn blocks / blocks_baseline(s: &mut [[u32; LANES]; 4], out: &mut [u32]) {
+        let [mut s0, mut s1, mut s2, mut s3] = *s;
+        for o in out.chunks_exact_mut(LANES) {
+            for j in 0..LANES {
+                o[j] = s0[j].wrapping_add(s3[j]).rotate_left(7).wrapping_add(s0[j]);
+                let t = s1[j] << 9;
+                s2[j] ^= s0[j];
+                s3[j] ^= s1[j];
+                s1[j] ^= s2[j];
+                s0[j] ^= s3[j];
+                s2[j] ^= t;
+                s3[j] = s3[j].rotate_left(11);
+            }
+        }
+        *s = [s0, s1, s2, s3];
+    }
+}
+
+impl LaneRng {
+    /// The stream of `key`.
+    pub fn from_key(key: u64) -> LaneRng {
+        let mut x = key;
+        let mut s = [[0u32; LANES]; 4];
+        for j in 0..LANES {
+            let (a, b) = (splitmix64(&mut x), splitmix64(&mut x));
+            s[0][j] = a as u32;
+            s[1][j] = (a >> 32) as u32;
+            s[2][j] = b as u32;
+            s[3][j] = (b >> 32) as u32;
+            if s.iter().all(|w| w[j] == 0) {
+                // The one state xoshiro never leaves; SplitMix64 all but never gives it.
+                s[0][j] = 1;
+            }
+        }
+        LaneRng {
+            s,
+            buf: [0; LANES],
+            pos: LANES,
+        }
+    }
+
+    /// The next word of the stream.
+    #[inline]
+    pub fn next_word(&mut self) -> u32 {
+        if self.pos == LANES {
+            blocks(&mut self.s, &mut self.buf);
+            self.pos = 0;
+        }
+        let w = self.buf[self.pos];
+        self.pos += 1;
+        w
+    }
+
+    /// The next `out.len()` words of the stream, in order.
+    pub fn fill_words(&mut self, out: &mut [u32]) {
+        let mut i = 0;
+        while i < out.len() && self.pos < LANES {
+            out[i] = self.next_word();
+            i += 1;
+        }
+        let whole = (out.len() - i) / LANES * LANES;
+        blocks(&mut self.s, &mut out[i..i + whole]);
+        for o in &mut out[i + whole..] {
+            *o = self.next_word();
+        }
+    }
+}
+
+impl RngCore for LaneRng {
+    fn next_u32(&mut self) -> u32 {
+        self.next_word()
+    }
+
+    fn next_u64(&mut self) -> u64 {
+        let lo = self.next_word() as u64;
+        lo | (self.next_word() as u64) << 32
+    }
+
+    fn fill_bytes(&mut self, dest: &mut [u8]) {
+        for c in dest.chunks_mut(4) {
+            let w = self.next_word().to_le_bytes();
+            c.copy_from_slice(&w[..c.len()]);
+        }
+    }
+
+    fn try_fill_bytes(&mut self, dest: &mut [u8]) -> Result<(), rand::Error> {
+        self.fill_bytes(dest);
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One xoshiro128++ generator, written out from the reference.
+    fn reference(mut s: [u32; 4], n: usize) -> Vec<u32> {
+        (0..n)
+            .map(|_| {
+                let r = s[0].wrapping_add(s[3]).rotate_left(7).wrapping_add(s[0]);
+                let t = s[1] << 9;
+                s[2] ^= s[0];
+                s[3] ^= s[1];
+                s[1] ^= s[2];
+                s[0] ^= s[3];
+                s[2] ^= t;
+                s[3] = s[3].rotate_left(11);
+                r
+            })
+            .collect()
+    }
+
+    #[test]
+    fn lanes_are_interleaved_reference_generators() {
+        let rng = LaneRng::from_key(0xdead_beef);
+        let mut words = vec![0u32; 8 * 100];
+        rng.clone().fill_words(&mut words);
+        for j in 0..LANES {
+            let want = reference([rng.s[0][j], rng.s[1][j], rng.s[2][j], rng.s[3][j]], 100);
+            let got: Vec<u32> = words.iter().skip(j).step_by(LANES).copied().collect();
+            assert_eq!(got, want, "lane {j}");
+        }
+        // The reference's published first output from state (1, 2, 3, 4).
+        assert_eq!(reference([1, 2, 3, 4], 1)[0], 641);
+    }
+
+    #[test]
+    fn bulk_and_word_by_word_give_the_same_stream() {
+        let mut a = LaneRng::from_key(7);
+        let mut b = a.clone();
+        let mut x = vec![0u32; 1000];
+        // Split at awkward places: a partial block, then bulk, then a tail.
+        a.fill_words(&mut x[..3]);
+        a.fill_words(&mut x[3..900]);
+        a.fill_words(&mut x[900..]);
+        let y: Vec<u32> = (0..1000).map(|_| b.next_word()).collect();
+        assert_eq!(x, y);
+        assert_eq!(a.next_u64(), b.next_u64());
+    }
+
+    #[test]
+    fn the_avx2_build_is_the_baseline_bit_for_bit() {
+        let mut a = LaneRng::from_key(99);
+        let mut b = a.clone();
+        let (mut x, mut y) = (vec![0u32; 8 * 517], vec![0u32; 8 * 517]);
+        blocks(&mut a.s, &mut x);
+        blocks_baseline(&mut b.s, &mut y);
+        assert_eq!(x, y);
+        assert_eq!(a.s, b.s);
+    }
+
+    #[test]
+    fn words_are_uniform_bits() {
+        // Every bit position set about half the time, and byte values flat
+        // (chi-square over 256 cells, 255 degrees of freedom: 99.9 % below 330).
+        let mut r = LaneRng::from_key(1);
+        let n = 1 << 20;
+        let mut ones = [0u32; 32];
+        let mut bytes = [0u64; 256];
+        for _ in 0..n {
+            let w = r.next_word();
+            for (b, o) in ones.iter_mut().enumerate() {
+                *o += (w >> b) & 1;
+            }
+            for k in 0..4 {
+                bytes[((w >> (8 * k)) & 0xff) as usize] += 1;
+            }
+        }
+        for (b, &o) in ones.iter().enumerate() {
+            // sd of the fraction: 0.5 / sqrt(n) = 4.9e-4; 5 sd.
+            let f = o as f64 / n as f64;
+            assert!((f - 0.5).abs() < 2.5e-3, "bit {b}: {f}");
+        }
+        let expect = 4.0 * n as f64 / 256.0;
+        let chi2: f64 = bytes
+            .iter()
+            .map(|&c| (c as f64 - expect).powi(2) / expect)
+            .sum();
+        assert!(chi2 < 330.0, "chi-square {chi2}");
+    }
+}
