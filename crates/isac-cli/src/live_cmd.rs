@@ -105,6 +105,7 @@ fn staged(
         pd_curve,
         force: a.force,
         budget: a.budget,
+        threads: a.threads,
     };
     let lo = LiveOptions {
         links,

@@ -102,6 +102,10 @@ enum Command {
         /// Refuse a run whose projected output exceeds this many MB.
         #[arg(long, value_name = "MB", default_value_t = isac_scenario::budget::Budget::default().max_output_bytes / 1_000_000)]
         max_output_mb: u64,
+        /// Sensing threads: this many consecutive CPIs' channel and PHY made
+        /// side by side. The outputs are the same bits for every N.
+        #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=64))]
+        threads: u64,
     },
     /// Serve a finished run directory on the browser dashboard (CPI slider).
     View(view_cmd::ViewArgs),
@@ -410,6 +414,7 @@ fn run(cmd: Command, rt: &isac_runtime::rt::Handle) -> Result<()> {
             force,
             max_cpis,
             max_output_mb,
+            threads,
         } => live_cmd::dispatch(
             live,
             run_cmd::RunArgs {
@@ -425,6 +430,7 @@ fn run(cmd: Command, rt: &isac_runtime::rt::Handle) -> Result<()> {
                     max_cpis,
                     max_output_bytes: max_output_mb.saturating_mul(1_000_000),
                 },
+                threads: threads as usize,
             },
             json,
             dashboard.map(|addr| view_cmd::DashboardArgs {

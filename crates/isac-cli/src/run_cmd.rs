@@ -21,6 +21,7 @@ pub struct RunArgs {
     pub pd_curve: Option<PathBuf>,
     pub force: bool,
     pub budget: isac_scenario::budget::Budget,
+    pub threads: usize,
 }
 
 /// `isac run` (the one-loop chain), with `observer` told about the run as it goes (the dashboard).
@@ -45,6 +46,7 @@ pub fn run_with(a: RunArgs, json: bool, observer: &mut dyn RunObserver) -> Resul
             pd_curve,
             force: a.force,
             budget: a.budget,
+            threads: a.threads,
         },
         observer,
     )?;

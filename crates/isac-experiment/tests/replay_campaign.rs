@@ -39,6 +39,7 @@ fn run_to(dir: &Path, seed: u64, overrides: Overrides) -> isac_pipeline::run::Ru
         pd_curve: None,
         force: false,
         budget: Default::default(),
+        threads: 1,
     })
     .unwrap()
 }

@@ -40,6 +40,9 @@ pub struct RunOptions {
     pub force: bool,
     /// Size limits checked before anything is written.
     pub budget: isac_scenario::budget::Budget,
+    /// Sensing threads: consecutive CPIs' channel + PHY made side by side
+    /// (1: on the chain's own thread). The outputs do not depend on it.
+    pub threads: usize,
 }
 
 /// How the detection reports reach the tracker.
@@ -82,6 +85,7 @@ impl RunOptions {
             pd_curve: None,
             force: false,
             budget: isac_scenario::budget::Budget::default(),
+            threads: 1,
         }
     }
 }

@@ -175,7 +175,7 @@ pub(crate) fn execute(
     let s = &scenario;
     // Every stage's settings and the run's size are checked before anything exists.
     let projected = isac_scenario::budget::check_budget(s, &opts.budget)?;
-    let sensing = Sensing::new(s, opts.seed)?;
+    let sensing = Sensing::with_threads(s, opts.seed, opts.threads)?;
     let tracking = Tracking::new(s)?;
     let final_dir = opts.out_dir.clone().unwrap_or_else(|| {
         isac_record::default_run_dir(&s.name, opts.seed, &opts.overrides.texts())

@@ -65,6 +65,7 @@ fn a_short_seeded_run_reproduces_its_golden_summary() {
         pd_curve: None,
         force: false,
         budget: Default::default(),
+        threads: 1,
     })
     .unwrap();
     let text = std::fs::read_to_string(out.dir.join("summary.json")).unwrap();

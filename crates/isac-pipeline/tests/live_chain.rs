@@ -30,6 +30,7 @@ fn opts(dir: &Path, c2: C2Link) -> RunOptions {
         pd_curve: None,
         force: false,
         budget: Default::default(),
+        threads: 1,
     }
 }
 

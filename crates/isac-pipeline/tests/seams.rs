@@ -52,6 +52,7 @@ fn run_to(dir: &Path, over: &[&str]) -> isac_pipeline::run::RunOutput {
         pd_curve: None,
         force: false,
         budget: Default::default(),
+        threads: 1,
     })
     .unwrap()
 }
@@ -179,6 +180,7 @@ fn e2_over_tcp_and_the_sapient_export_leave_the_chain_unchanged() {
         pd_curve: None,
         force: false,
         budget: Default::default(),
+        threads: 1,
     })
     .unwrap();
     // Same detections (the wall stamp aside), same tracks, same scores.

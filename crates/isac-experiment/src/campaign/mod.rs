@@ -466,6 +466,7 @@ fn run_seed(
             // A seed directory that did not finish is rerun in place.
             force: true,
             budget: Default::default(),
+            threads: 1,
         })?;
         ran_a = true;
     }
@@ -497,6 +498,7 @@ fn run_seed(
                         // A seed directory that did not finish is rerun in place.
                         force: true,
                         budget: Default::default(),
+                        threads: 1,
                     })?;
                 }
             }

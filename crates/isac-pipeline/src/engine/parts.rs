@@ -24,47 +24,30 @@ pub fn unix_now_s() -> f64 {
 
 pub use isac_record::StageSeconds;
 
-/// The gNB side: channel emulator and PHY sensing stage of a scenario.
-pub struct Sensing<'a> {
-    scenario: &'a Scenario,
+/// One channel emulator and PHY stage with their frame: what a sensing
+/// thread owns.
+struct Worker {
     channel: ChannelEmulator,
     phy: PhyStage,
     frame: CpiFrame,
 }
 
-impl<'a> Sensing<'a> {
-    /// Build both stages for `scenario` with every random stream seeded by `seed`.
-    pub fn new(scenario: &'a Scenario, seed: u64) -> Result<Sensing<'a>, ChainError> {
+impl Worker {
+    fn new(scenario: &Scenario, seed: u64) -> Result<Worker, ChainError> {
         let channel = ChannelEmulator::new(&scenario.channel_settings(), seed)?;
         let phy = PhyStage::new(&scenario.phy_settings())?;
         let frame = channel.new_frame(0);
-        Ok(Sensing {
-            scenario,
+        Ok(Worker {
             channel,
             phy,
             frame,
         })
     }
 
-    /// The emulator (for its manifest).
-    pub fn channel(&self) -> &ChannelEmulator {
-        &self.channel
-    }
-
-    /// The PHY stage (its last power map, its operating data and counters).
-    pub fn phy(&self) -> &PhyStage {
-        &self.phy
-    }
-
-    /// The scenario sensed.
-    pub fn scenario(&self) -> &'a Scenario {
-        self.scenario
-    }
-
     /// Synthesize and detect CPI `cpi`, adding the time of each to `times`.
-    /// The report is stamped with the CPI's sensor time and the wall clock.
-    pub fn step(
+    fn step(
         &mut self,
+        scenario: &Scenario,
         cpi: u64,
         times: &mut StageSeconds,
     ) -> Result<DetectionReport, ChainError> {
@@ -73,11 +56,138 @@ impl<'a> Sensing<'a> {
         // time-domain path with `channel.ofdm_time_domain`.
         self.channel.synthesize_configured(cpi, &mut self.frame)?;
         let c1 = Instant::now();
-        let mut report = self.phy.process(&self.frame, self.scenario.cpi_time_s(cpi));
+        let mut report = self.phy.process(&self.frame, scenario.cpi_time_s(cpi));
         report.wall_s = Some(unix_now_s());
         times.channel_s += (c1 - c0).as_secs_f64();
         times.phy_s += c1.elapsed().as_secs_f64();
         Ok(report)
+    }
+}
+
+/// The gNB side: channel emulator and PHY sensing stage of a scenario.
+///
+/// With `threads > 1` ([`Sensing::with_threads`]) it holds that many
+/// emulator + PHY pairs and makes consecutive CPIs side by side, one per
+/// thread, handing them out in order. Neither stage keeps state from one CPI
+/// to the next (each CPI's noise and realism draws are keyed by seed, CPI and
+/// port), and each report's sequence number is set to what one thread would
+/// have given it, so the reports are the one-thread reports bit for bit.
+pub struct Sensing<'a> {
+    scenario: &'a Scenario,
+    workers: Vec<Worker>,
+    /// Reports made ahead, in CPI order, with the worker that made each.
+    ready: std::collections::VecDeque<(u64, usize, DetectionReport, StageSeconds)>,
+    /// The worker whose PHY made the report handed out last.
+    current: usize,
+    /// Reports handed out so far (the next report's sequence number).
+    handed: u64,
+}
+
+impl<'a> Sensing<'a> {
+    /// Build both stages for `scenario` with every random stream seeded by `seed`.
+    pub fn new(scenario: &'a Scenario, seed: u64) -> Result<Sensing<'a>, ChainError> {
+        Self::with_threads(scenario, seed, 1)
+    }
+
+    /// As [`Sensing::new`], making `threads` CPIs at a time on as many
+    /// threads (1, or 0, is the calling thread alone).
+    pub fn with_threads(
+        scenario: &'a Scenario,
+        seed: u64,
+        threads: usize,
+    ) -> Result<Sensing<'a>, ChainError> {
+        let workers = (0..threads.max(1))
+            .map(|_| Worker::new(scenario, seed))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Sensing {
+            scenario,
+            workers,
+            ready: std::collections::VecDeque::new(),
+            current: 0,
+            handed: 0,
+        })
+    }
+
+    /// The emulator (for its manifest).
+    pub fn channel(&self) -> &ChannelEmulator {
+        &self.workers[0].channel
+    }
+
+    /// The PHY stage that made the last report (its last power map, its
+    /// operating data and counters).
+    pub fn phy(&self) -> &PhyStage {
+        &self.workers[self.current].phy
+    }
+
+    /// The scenario sensed.
+    pub fn scenario(&self) -> &'a Scenario {
+        self.scenario
+    }
+
+    /// Sensing threads (emulator + PHY pairs).
+    pub fn threads(&self) -> usize {
+        self.workers.len()
+    }
+
+    /// Synthesize and detect CPI `cpi`, adding the time of each to `times`.
+    /// The report is stamped with the CPI's sensor time and the wall clock.
+    /// With several threads the stage seconds are summed over them.
+    pub fn step(
+        &mut self,
+        cpi: u64,
+        times: &mut StageSeconds,
+    ) -> Result<DetectionReport, ChainError> {
+        if self.workers.len() == 1 {
+            let report = self.workers[0].step(self.scenario, cpi, times)?;
+            self.handed += 1;
+            return Ok(report);
+        }
+        if self.ready.front().map(|r| r.0) != Some(cpi) {
+            self.ready.clear();
+            self.make_ahead(cpi)?;
+        }
+        let (_, w, mut report, t) = self.ready.pop_front().expect("made just above");
+        // Each CPI's own stage seconds (summed over threads over the run).
+        times.channel_s += t.channel_s;
+        times.phy_s += t.phy_s;
+        report.sequence = self.handed;
+        self.handed += 1;
+        self.current = w;
+        Ok(report)
+    }
+
+    /// Make CPIs `cpi ..` (as many as there are workers, not past the run
+    /// unless `cpi` itself is) on one thread each, into `ready`.
+    fn make_ahead(&mut self, cpi: u64) -> Result<(), ChainError> {
+        let last = self.scenario.cpi_count.max(cpi + 1);
+        let n = (self.workers.len() as u64).min(last - cpi) as usize;
+        let scenario = self.scenario;
+        let mut outs: Vec<Result<(DetectionReport, StageSeconds), ChainError>> =
+            std::thread::scope(|scope| {
+                let mut rest = self.workers[..n].iter_mut().enumerate();
+                let (_, first) = rest.next().expect("at least one worker");
+                let handles: Vec<_> = rest
+                    .map(|(j, w)| {
+                        scope.spawn(move || {
+                            let mut t = StageSeconds::default();
+                            w.step(scenario, cpi + j as u64, &mut t).map(|r| (r, t))
+                        })
+                    })
+                    .collect();
+                let mut t = StageSeconds::default();
+                let mut outs = vec![first.step(scenario, cpi, &mut t).map(|r| (r, t))];
+                for h in handles {
+                    outs.push(h.join().unwrap_or_else(|_| {
+                        Err(RuntimeError::stage("sensing", "thread panicked").into())
+                    }));
+                }
+                outs
+            });
+        for (j, out) in outs.drain(..).enumerate() {
+            let (report, t) = out?;
+            self.ready.push_back((cpi + j as u64, j, report, t));
+        }
+        Ok(())
     }
 
     /// The range-Doppler map ([`isac_phy::RdMap`], the PHY's display
