@@ -15,7 +15,6 @@
 
 use crate::array::UpaArray;
 use crate::error::ChannelError;
-use crate::gauss::Ziggurat;
 use crate::noise::{estimate_noise_variance, impairment_rng, port_stream};
 use crate::paths::Ray;
 use crate::settings::ChannelSettings;
@@ -115,7 +114,8 @@ pub struct ChannelEmulator {
     /// Moving paths per occasion from which the gridded synthesis is used.
     nufft_min_rays: usize,
     rngs: Vec<crate::stream::LaneRng>,
-    zig: Ziggurat,
+    /// Noise words of one port's occasion (working memory).
+    words: Vec<u32>,
     normals: Vec<f32>,
     /// This occasion's impairment ramp over tones (real, imaginary; working memory).
     ramp: (Vec<f32>, Vec<f32>),
@@ -193,7 +193,7 @@ impl ChannelEmulator {
                 n => n,
             },
             rngs: Vec::with_capacity(ports),
-            zig: Ziggurat::new(),
+            words: Vec::with_capacity(2 * tones + 16),
             normals: vec![0.0; 2 * tones],
             ramp: (vec![1.0; tones], vec![0.0; tones]),
             realism,
@@ -486,7 +486,7 @@ impl ChannelEmulator {
             let ar = &self.acc_re[p * t..(p + 1) * t];
             let ai = &self.acc_im[p * t..(p + 1) * t];
             if self.noise_on {
-                self.zig.fill_lanes(&mut self.rngs[p], &mut self.normals);
+                crate::boxmuller::fill(&mut self.rngs[p], &mut self.words, &mut self.normals);
                 kernels::write_noisy(ar, ai, sigma, &self.normals, out);
             } else {
                 kernels::write_clean(ar, ai, out);

@@ -24,6 +24,7 @@
 
 pub mod array;
 pub mod bench;
+pub mod boxmuller;
 pub mod budget;
 pub mod config;
 pub mod emulator;
