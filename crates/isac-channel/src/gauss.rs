@@ -3,10 +3,12 @@
 //! Marsaglia & Tsang's ziggurat (J. Stat. Softw. 5(8), 2000), with the layer
 //! index taken from the low 7 bits of each word and the signed abscissa from
 //! the upper 25 (so no bit is used twice). Words come in bulk from the caller's
-//! stream (the channel's noise: [`crate::stream::LaneRng`]), which halves the
-//! generator traffic of a 64-bit-per-sample method; this is what keeps 320 k
-//! complex noise samples per CPI cheap. The output is a deterministic function
-//! of the stream.
+//! stream (e.g. [`crate::stream::LaneRng`]), which halves the generator
+//! traffic of a 64-bit-per-sample method. The output is a deterministic
+//! function of the stream. The channel's noise no longer comes from here: the
+//! table look-ups and rejections kept it from running eight lanes wide, and
+//! [`crate::boxmuller`] does (this exact sampler stays for callers that want
+//! unbounded tails).
 
 use rand::RngCore;
 

@@ -15,8 +15,8 @@
 //!
 //! The noise of port `p` in CPI `k` is drawn from eight interleaved
 //! xoshiro128++ generators ([`crate::stream`]) keyed by a hash of `(seed, k, p)`
-//! through the ziggurat of [`crate::gauss`], in the order (occasion, tone,
-//! re/im), so it is a pure function of those three: runs that differ only in
+//! through the Box-Muller transform of [`crate::boxmuller`], in the order
+//! (occasion, tone, re/im), so it is a pure function of those three: runs that differ only in
 //! targets, path switches or tracker settings see identical noise, and any CPI
 //! can be synthesized on its own. Impairments and the realism effects use
 //! separate ChaCha8 streams keyed by `(seed, k)` and never disturb the noise.
