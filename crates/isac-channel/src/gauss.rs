@@ -106,7 +106,7 @@ impl Ziggurat {
     pub fn fill(&mut self, rng: &mut impl RngCore, out: &mut [f32]) {
         self.buf.resize(out.len(), 0);
         rand::Rng::fill(rng, &mut self.buf[..]);
-        self.from_words(rng, out);
+        self.samples_of_words(rng, out);
     }
 
     /// [`Ziggurat::fill`] from the noise stream's words taken in bulk (the
@@ -114,11 +114,11 @@ impl Ziggurat {
     pub fn fill_lanes(&mut self, rng: &mut crate::stream::LaneRng, out: &mut [f32]) {
         self.buf.resize(out.len(), 0);
         rng.fill_words(&mut self.buf);
-        self.from_words(rng, out);
+        self.samples_of_words(rng, out);
     }
 
     /// The samples of the words in `self.buf`, the rejections drawing from `rng`.
-    fn from_words(&mut self, rng: &mut impl RngCore, out: &mut [f32]) {
+    fn samples_of_words(&mut self, rng: &mut impl RngCore, out: &mut [f32]) {
         #[cfg(target_arch = "x86_64")]
         if isac_dsp::simd::has_avx2() {
             self.slow_at.clear();

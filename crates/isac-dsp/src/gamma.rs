@@ -248,12 +248,11 @@ impl OrderStatistic {
 pub fn os_cfar_constants(n: usize, k: usize, shape: u32, pfa: f64) -> (f64, f64) {
     use std::collections::HashMap;
     use std::sync::{Mutex, OnceLock};
-    type Key = (usize, usize, u32, u64);
-    let key: Key = (n, k, shape, pfa.to_bits());
+    let key: CfarKey = (n, k, shape, pfa.to_bits());
     if let Some(&(_, a, m)) = PRECOMPUTED.iter().find(|(k2, _, _)| *k2 == key) {
         return (f64::from_bits(a), f64::from_bits(m));
     }
-    static MEMO: OnceLock<Mutex<HashMap<Key, (f64, f64)>>> = OnceLock::new();
+    static MEMO: OnceLock<Mutex<HashMap<CfarKey, (f64, f64)>>> = OnceLock::new();
     let memo = MEMO.get_or_init(|| Mutex::new(HashMap::new()));
     if let Some(&v) = memo.lock().unwrap_or_else(|e| e.into_inner()).get(&key) {
         return v;
@@ -268,9 +267,12 @@ pub fn os_cfar_constants(n: usize, k: usize, shape: u32, pfa: f64) -> (f64, f64)
     v
 }
 
+/// `(n, k, shape, pfa bits)`: what [`os_cfar_constants`] answers for.
+type CfarKey = (usize, usize, u32, u64);
+
 /// `((n, k, shape, pfa bits), multiplier bits, mean bits)` of the default
 /// window: 1976 training cells, `k = round(0.75 N)`, 8 ports, `P_FA = 1e-4`.
-const PRECOMPUTED: &[((usize, usize, u32, u64), u64, u64)] = &[(
+const PRECOMPUTED: &[(CfarKey, u64, u64)] = &[(
     (1976, 1482, 8, 0x3f1a_36e2_eb1c_432d),
     0x4002_fd39_ec92_77a8,
     0x4023_5d26_98d8_0716,
@@ -280,7 +282,7 @@ const PRECOMPUTED: &[((usize, usize, u32, u64), u64, u64)] = &[(
 mod tests {
     #[test]
     fn precomputed_cfar_constants_are_the_quadratures() {
-        let mut keys: Vec<(usize, usize, u32, u64)> = PRECOMPUTED.iter().map(|e| e.0).collect();
+        let mut keys: Vec<CfarKey> = PRECOMPUTED.iter().map(|e| e.0).collect();
         keys.push((1976, 1482, 8, 1e-4f64.to_bits()));
         for (n, k, l, pfa) in keys {
             let os = OrderStatistic::new(n, k, l);
