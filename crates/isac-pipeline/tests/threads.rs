@@ -69,3 +69,36 @@ fn several_sensing_threads_give_the_one_thread_outputs() {
         );
     }
 }
+
+#[test]
+fn threaded_sensing_out_of_order_is_the_one_thread_sensing() {
+    use isac_pipeline::engine::{Sensing, StageSeconds};
+    let (s, _) = isac_scenario::catalog::load_or_text(
+        &format!(
+            "{}/../../scenarios/paper-3uav.toml",
+            env!("CARGO_MANIFEST_DIR")
+        ),
+        None,
+        &isac_scenario::Overrides::parse(&["scene.duration_s=6.4"]).unwrap(),
+    )
+    .unwrap();
+    let mut one = Sensing::new(&s, 4).unwrap();
+    let mut two = Sensing::with_threads(&s, 4, 2).unwrap();
+    assert_eq!(two.threads(), 2);
+    let mut t = StageSeconds::default();
+    // In order, a jump back, a jump forward, the last CPI and one past the run.
+    for cpi in [0, 1, 2, 1, 7, 8, 9, 10] {
+        let mut a = one.step(cpi, &mut t).unwrap();
+        let mut b = two.step(cpi, &mut t).unwrap();
+        (a.wall_s, b.wall_s) = (None, None);
+        assert_eq!(
+            serde_json::to_string(&a).unwrap(),
+            serde_json::to_string(&b).unwrap(),
+            "cpi {cpi}"
+        );
+        assert_eq!(
+            one.phy().last_stats().direct_bin,
+            two.phy().last_stats().direct_bin
+        );
+    }
+}

@@ -64,21 +64,76 @@ impl Worker {
     }
 }
 
+/// A CPI for a sensing thread: the worker to make it with, and which.
+type Job = (Box<Worker>, u64);
+/// A sensing thread's answer: the worker back, and the CPI's report.
+type Done = (
+    Box<Worker>,
+    Result<(DetectionReport, StageSeconds), ChainError>,
+);
+
+/// One sensing thread: makes the CPIs it is sent with the worker sent along,
+/// and sends both back, until its job queue closes.
+struct SensingThread {
+    jobs: Option<std::sync::mpsc::Sender<Job>>,
+    done: std::sync::mpsc::Receiver<Done>,
+    handle: Option<std::thread::JoinHandle<()>>,
+}
+
+impl SensingThread {
+    fn spawn(index: usize, scenario: std::sync::Arc<Scenario>) -> Result<Self, ChainError> {
+        let (jobs, job_rx) = std::sync::mpsc::channel::<Job>();
+        let (done_tx, done) = std::sync::mpsc::channel::<Done>();
+        let handle = std::thread::Builder::new()
+            .name(format!("isac-sensing-{index}"))
+            .spawn(move || {
+                while let Ok((mut w, cpi)) = job_rx.recv() {
+                    let mut t = StageSeconds::default();
+                    let out = w.step(&scenario, cpi, &mut t).map(|r| (r, t));
+                    if done_tx.send((w, out)).is_err() {
+                        break;
+                    }
+                }
+            })
+            .map_err(|e| RuntimeError::io("sensing thread", e))?;
+        Ok(SensingThread {
+            jobs: Some(jobs),
+            done,
+            handle: Some(handle),
+        })
+    }
+}
+
+impl Drop for SensingThread {
+    fn drop(&mut self) {
+        // Closing the job queue ends the thread once its CPI in hand is made.
+        self.jobs = None;
+        if let Some(h) = self.handle.take() {
+            let _ = h.join();
+        }
+    }
+}
+
 /// The gNB side: channel emulator and PHY sensing stage of a scenario.
 ///
 /// With `threads > 1` ([`Sensing::with_threads`]) it holds that many
-/// emulator + PHY pairs and makes consecutive CPIs side by side, one per
-/// thread, handing them out in order. Neither stage keeps state from one CPI
-/// to the next (each CPI's noise and realism draws are keyed by seed, CPI and
-/// port), and each report's sequence number is set to what one thread would
-/// have given it, so the reports are the one-thread reports bit for bit.
+/// emulator + PHY pairs, each with a thread of its own, and keeps the next
+/// CPIs in the making while the caller tracks and records the current one;
+/// reports are handed out in CPI order. Neither stage keeps state from one
+/// CPI to the next (each CPI's noise and realism draws are keyed by seed, CPI
+/// and port), and each report's sequence number is set to what one thread
+/// would have given it, so the reports are the one-thread reports bit for bit.
 pub struct Sensing<'a> {
     scenario: &'a Scenario,
-    workers: Vec<Worker>,
-    /// Reports made ahead, in CPI order, with the worker that made each.
-    ready: std::collections::VecDeque<(u64, usize, DetectionReport, StageSeconds)>,
-    /// The worker whose PHY made the report handed out last.
-    current: usize,
+    /// Workers not out on a thread (all of them with one thread).
+    idle: Vec<(usize, Box<Worker>)>,
+    /// The worker whose report was handed out last (several threads).
+    held: Option<(usize, Box<Worker>)>,
+    /// CPIs out on the threads, in CPI order, with the thread making each.
+    in_flight: std::collections::VecDeque<(u64, usize)>,
+    /// The next CPI to send out.
+    next: u64,
+    threads: Vec<SensingThread>,
     /// Reports handed out so far (the next report's sequence number).
     handed: u64,
 }
@@ -89,34 +144,53 @@ impl<'a> Sensing<'a> {
         Self::with_threads(scenario, seed, 1)
     }
 
-    /// As [`Sensing::new`], making `threads` CPIs at a time on as many
-    /// threads (1, or 0, is the calling thread alone).
+    /// As [`Sensing::new`], making up to `threads` CPIs at a time, each on a
+    /// thread of its own (1, or 0: on the calling thread, no thread started).
     pub fn with_threads(
         scenario: &'a Scenario,
         seed: u64,
         threads: usize,
     ) -> Result<Sensing<'a>, ChainError> {
-        let workers = (0..threads.max(1))
-            .map(|_| Worker::new(scenario, seed))
-            .collect::<Result<Vec<_>, _>>()?;
+        let n = threads.max(1);
+        let idle = (0..n)
+            .map(|j| Ok((j, Box::new(Worker::new(scenario, seed)?))))
+            .collect::<Result<Vec<_>, ChainError>>()?;
+        let threads = if n > 1 {
+            let shared = std::sync::Arc::new(scenario.clone());
+            (0..n)
+                .map(|j| SensingThread::spawn(j, shared.clone()))
+                .collect::<Result<Vec<_>, _>>()?
+        } else {
+            Vec::new()
+        };
         Ok(Sensing {
             scenario,
-            workers,
-            ready: std::collections::VecDeque::new(),
-            current: 0,
+            idle,
+            held: None,
+            in_flight: std::collections::VecDeque::new(),
+            next: 0,
+            threads,
             handed: 0,
         })
     }
 
+    /// A worker at hand (between steps there always is one).
+    fn at_hand(&self) -> &Worker {
+        match (&self.held, self.idle.first()) {
+            (Some((_, w)), _) | (None, Some((_, w))) => w,
+            (None, None) => unreachable!("a worker is at hand between steps"),
+        }
+    }
+
     /// The emulator (for its manifest).
     pub fn channel(&self) -> &ChannelEmulator {
-        &self.workers[0].channel
+        &self.at_hand().channel
     }
 
     /// The PHY stage that made the last report (its last power map, its
     /// operating data and counters).
     pub fn phy(&self) -> &PhyStage {
-        &self.workers[self.current].phy
+        &self.at_hand().phy
     }
 
     /// The scenario sensed.
@@ -126,68 +200,70 @@ impl<'a> Sensing<'a> {
 
     /// Sensing threads (emulator + PHY pairs).
     pub fn threads(&self) -> usize {
-        self.workers.len()
+        self.threads.len().max(1)
     }
 
     /// Synthesize and detect CPI `cpi`, adding the time of each to `times`.
     /// The report is stamped with the CPI's sensor time and the wall clock.
-    /// With several threads the stage seconds are summed over them.
+    /// With several threads the stage seconds are each CPI's own, so over a
+    /// run they are summed over the threads.
     pub fn step(
         &mut self,
         cpi: u64,
         times: &mut StageSeconds,
     ) -> Result<DetectionReport, ChainError> {
-        if self.workers.len() == 1 {
-            let report = self.workers[0].step(self.scenario, cpi, times)?;
+        if self.threads.is_empty() {
+            let report = self.idle[0].1.step(self.scenario, cpi, times)?;
             self.handed += 1;
             return Ok(report);
         }
-        if self.ready.front().map(|r| r.0) != Some(cpi) {
-            self.ready.clear();
-            self.make_ahead(cpi)?;
+        if let Some(w) = self.held.take() {
+            self.idle.push(w);
         }
-        let (_, w, mut report, t) = self.ready.pop_front().expect("made just above");
-        // Each CPI's own stage seconds (summed over threads over the run).
+        if self.in_flight.front().map(|f| f.0) != Some(cpi) {
+            // Not the CPI expected next: collect what is out, start at `cpi`.
+            while let Some((_, j)) = self.in_flight.pop_front() {
+                let (w, _) = self.receive(j)?;
+                self.idle.push((j, w));
+            }
+            self.next = cpi;
+        }
+        // Keep every worker busy on the CPIs that follow (not past the run,
+        // unless asked for one past it).
+        let last = self.scenario.cpi_count.max(cpi + 1);
+        self.idle.sort_by_key(|(j, _)| std::cmp::Reverse(*j));
+        while self.next < last {
+            let Some((j, w)) = self.idle.pop() else { break };
+            let sent = self.threads[j]
+                .jobs
+                .as_ref()
+                .is_some_and(|q| q.send((w, self.next)).is_ok());
+            if !sent {
+                return Err(RuntimeError::stage("sensing", "thread gone").into());
+            }
+            self.in_flight.push_back((self.next, j));
+            self.next += 1;
+        }
+        let (_, j) = self
+            .in_flight
+            .pop_front()
+            .expect("the CPI asked for was just sent out");
+        let (w, out) = self.receive(j)?;
+        self.held = Some((j, w));
+        let (mut report, t) = out?;
         times.channel_s += t.channel_s;
         times.phy_s += t.phy_s;
         report.sequence = self.handed;
         self.handed += 1;
-        self.current = w;
         Ok(report)
     }
 
-    /// Make CPIs `cpi ..` (as many as there are workers, not past the run
-    /// unless `cpi` itself is) on one thread each, into `ready`.
-    fn make_ahead(&mut self, cpi: u64) -> Result<(), ChainError> {
-        let last = self.scenario.cpi_count.max(cpi + 1);
-        let n = (self.workers.len() as u64).min(last - cpi) as usize;
-        let scenario = self.scenario;
-        let mut outs: Vec<Result<(DetectionReport, StageSeconds), ChainError>> =
-            std::thread::scope(|scope| {
-                let mut rest = self.workers[..n].iter_mut().enumerate();
-                let (_, first) = rest.next().expect("at least one worker");
-                let handles: Vec<_> = rest
-                    .map(|(j, w)| {
-                        scope.spawn(move || {
-                            let mut t = StageSeconds::default();
-                            w.step(scenario, cpi + j as u64, &mut t).map(|r| (r, t))
-                        })
-                    })
-                    .collect();
-                let mut t = StageSeconds::default();
-                let mut outs = vec![first.step(scenario, cpi, &mut t).map(|r| (r, t))];
-                for h in handles {
-                    outs.push(h.join().unwrap_or_else(|_| {
-                        Err(RuntimeError::stage("sensing", "thread panicked").into())
-                    }));
-                }
-                outs
-            });
-        for (j, out) in outs.drain(..).enumerate() {
-            let (report, t) = out?;
-            self.ready.push_back((cpi + j as u64, j, report, t));
-        }
-        Ok(())
+    /// The worker and result thread `j` sends back next.
+    fn receive(&mut self, j: usize) -> Result<Done, ChainError> {
+        self.threads[j]
+            .done
+            .recv()
+            .map_err(|_| RuntimeError::stage("sensing", "thread panicked").into())
     }
 
     /// The range-Doppler map ([`isac_phy::RdMap`], the PHY's display
