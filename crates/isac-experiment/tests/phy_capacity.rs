@@ -126,7 +126,16 @@ fn characterization_meets_nominal_pfa_and_round_trips() {
     assert_eq!(span, 40.0);
     for w in c.pd_curve.windows(2) {
         assert!(w[1].pd >= w[0].pd, "{:?}", c.pd_curve);
-        assert!(w[1].snr_db_median.unwrap() > w[0].snr_db_median.unwrap());
+        // Below about 10 matched CPIs the median SNR is a handful of draws
+        // selected by the threshold crossing (at -40 dBsm a single CPI near
+        // the CFAR threshold), not a measure of the level.
+        if w[0].detected_cpis >= 10 {
+            assert!(
+                w[1].snr_db_median.unwrap() > w[0].snr_db_median.unwrap(),
+                "{:?}",
+                c.pd_curve
+            );
+        }
     }
     assert!(
         c.pd_curve[0].pd < 0.2 && c.pd_curve[4].pd > 0.95,
