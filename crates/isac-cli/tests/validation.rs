@@ -159,10 +159,25 @@ fn score_refuses_every_record_replay_refuses_naming_file_line_and_field() {
     let scored: serde_json::Value = serde_json::from_str(&out).unwrap();
     let recorded: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
+    // Equal to the last bits: rescoring reads the run back from its text
+    // files, so a sum may round one ulp apart (it did with the Box-Muller
+    // channel noise: localisation 2.9149754816071836 against ...183).
+    let (s, r) = (
+        scored["gospa"].as_object().unwrap(),
+        recorded["gospa"].as_object().unwrap(),
+    );
     assert_eq!(
-        scored["gospa"], recorded["gospa"],
+        s.keys().collect::<Vec<_>>(),
+        r.keys().collect::<Vec<_>>(),
         "score disagrees with the run"
     );
+    for (k, a) in s {
+        let (a, b) = (a.as_f64().unwrap(), r[k].as_f64().unwrap());
+        assert!(
+            (a - b).abs() <= 1e-12 * b.abs().max(1.0),
+            "score disagrees with the run on gospa.{k}: {a} vs {b}"
+        );
+    }
 
     // Detections: each corruption is refused by score and by replay.
     let d = lines(&det);
