@@ -24,6 +24,7 @@
 
 pub mod array;
 pub mod bench;
+pub mod boxmuller;
 pub mod budget;
 pub mod config;
 pub mod emulator;
@@ -43,6 +44,7 @@ pub mod record;
 pub mod settings;
 pub mod source;
 pub mod srs;
+pub mod stream;
 
 pub use bench::{bench, render_bench, BenchReport};
 pub use budget::{link_budget, render_link_budget, LinkBudget, TargetBudget};

@@ -477,6 +477,7 @@ fn run_seed(
             // A seed directory that did not finish is rerun in place.
             force: true,
             budget: Default::default(),
+            threads: 1,
         })?;
         ran_a = true;
     }
@@ -508,6 +509,7 @@ fn run_seed(
                         // A seed directory that did not finish is rerun in place.
                         force: true,
                         budget: Default::default(),
+                        threads: 1,
                     })?;
                 }
             }

@@ -24,47 +24,30 @@ pub fn unix_now_s() -> f64 {
 
 pub use isac_record::StageSeconds;
 
-/// The gNB side: channel emulator and PHY sensing stage of a scenario.
-pub struct Sensing<'a> {
-    scenario: &'a Scenario,
+/// One channel emulator and PHY stage with their frame: what a sensing
+/// thread owns.
+struct Worker {
     channel: ChannelEmulator,
     phy: PhyStage,
     frame: CpiFrame,
 }
 
-impl<'a> Sensing<'a> {
-    /// Build both stages for `scenario` with every random stream seeded by `seed`.
-    pub fn new(scenario: &'a Scenario, seed: u64) -> Result<Sensing<'a>, ChainError> {
+impl Worker {
+    fn new(scenario: &Scenario, seed: u64) -> Result<Worker, ChainError> {
         let channel = ChannelEmulator::new(&scenario.channel_settings(), seed)?;
         let phy = PhyStage::new(&scenario.phy_settings())?;
         let frame = channel.new_frame(0);
-        Ok(Sensing {
-            scenario,
+        Ok(Worker {
             channel,
             phy,
             frame,
         })
     }
 
-    /// The emulator (for its manifest).
-    pub fn channel(&self) -> &ChannelEmulator {
-        &self.channel
-    }
-
-    /// The PHY stage (its last power map, its operating data and counters).
-    pub fn phy(&self) -> &PhyStage {
-        &self.phy
-    }
-
-    /// The scenario sensed.
-    pub fn scenario(&self) -> &'a Scenario {
-        self.scenario
-    }
-
     /// Synthesize and detect CPI `cpi`, adding the time of each to `times`.
-    /// The report is stamped with the CPI's sensor time and the wall clock.
-    pub fn step(
+    fn step(
         &mut self,
+        scenario: &Scenario,
         cpi: u64,
         times: &mut StageSeconds,
     ) -> Result<DetectionReport, ChainError> {
@@ -73,11 +56,214 @@ impl<'a> Sensing<'a> {
         // time-domain path with `channel.ofdm_time_domain`.
         self.channel.synthesize_configured(cpi, &mut self.frame)?;
         let c1 = Instant::now();
-        let mut report = self.phy.process(&self.frame, self.scenario.cpi_time_s(cpi));
+        let mut report = self.phy.process(&self.frame, scenario.cpi_time_s(cpi));
         report.wall_s = Some(unix_now_s());
         times.channel_s += (c1 - c0).as_secs_f64();
         times.phy_s += c1.elapsed().as_secs_f64();
         Ok(report)
+    }
+}
+
+/// A CPI for a sensing thread: the worker to make it with, and which.
+type Job = (Box<Worker>, u64);
+/// A sensing thread's answer: the worker back, and the CPI's report.
+type Done = (
+    Box<Worker>,
+    Result<(DetectionReport, StageSeconds), ChainError>,
+);
+
+/// One sensing thread: makes the CPIs it is sent with the worker sent along,
+/// and sends both back, until its job queue closes.
+struct SensingThread {
+    jobs: Option<std::sync::mpsc::Sender<Job>>,
+    done: std::sync::mpsc::Receiver<Done>,
+    handle: Option<std::thread::JoinHandle<()>>,
+}
+
+impl SensingThread {
+    fn spawn(index: usize, scenario: std::sync::Arc<Scenario>) -> Result<Self, ChainError> {
+        let (jobs, job_rx) = std::sync::mpsc::channel::<Job>();
+        let (done_tx, done) = std::sync::mpsc::channel::<Done>();
+        let handle = std::thread::Builder::new()
+            .name(format!("isac-sensing-{index}"))
+            .spawn(move || {
+                while let Ok((mut w, cpi)) = job_rx.recv() {
+                    let mut t = StageSeconds::default();
+                    let out = w.step(&scenario, cpi, &mut t).map(|r| (r, t));
+                    if done_tx.send((w, out)).is_err() {
+                        break;
+                    }
+                }
+            })
+            .map_err(|e| RuntimeError::io("sensing thread", e))?;
+        Ok(SensingThread {
+            jobs: Some(jobs),
+            done,
+            handle: Some(handle),
+        })
+    }
+}
+
+impl Drop for SensingThread {
+    fn drop(&mut self) {
+        // Closing the job queue ends the thread once its CPI in hand is made.
+        self.jobs = None;
+        if let Some(h) = self.handle.take() {
+            let _ = h.join();
+        }
+    }
+}
+
+/// The gNB side: channel emulator and PHY sensing stage of a scenario.
+///
+/// With `threads > 1` ([`Sensing::with_threads`]) it holds that many
+/// emulator + PHY pairs, each with a thread of its own, and keeps the next
+/// CPIs in the making while the caller tracks and records the current one;
+/// reports are handed out in CPI order. Neither stage keeps state from one
+/// CPI to the next (each CPI's noise and realism draws are keyed by seed, CPI
+/// and port), and each report's sequence number is set to what one thread
+/// would have given it, so the reports are the one-thread reports bit for bit.
+pub struct Sensing<'a> {
+    scenario: &'a Scenario,
+    /// Workers not out on a thread (all of them with one thread).
+    idle: Vec<(usize, Box<Worker>)>,
+    /// The worker whose report was handed out last (several threads).
+    held: Option<(usize, Box<Worker>)>,
+    /// CPIs out on the threads, in CPI order, with the thread making each.
+    in_flight: std::collections::VecDeque<(u64, usize)>,
+    /// The next CPI to send out.
+    next: u64,
+    threads: Vec<SensingThread>,
+    /// Reports handed out so far (the next report's sequence number).
+    handed: u64,
+}
+
+impl<'a> Sensing<'a> {
+    /// Build both stages for `scenario` with every random stream seeded by `seed`.
+    pub fn new(scenario: &'a Scenario, seed: u64) -> Result<Sensing<'a>, ChainError> {
+        Self::with_threads(scenario, seed, 1)
+    }
+
+    /// As [`Sensing::new`], making up to `threads` CPIs at a time, each on a
+    /// thread of its own (1, or 0: on the calling thread, no thread started).
+    pub fn with_threads(
+        scenario: &'a Scenario,
+        seed: u64,
+        threads: usize,
+    ) -> Result<Sensing<'a>, ChainError> {
+        let n = threads.max(1);
+        let idle = (0..n)
+            .map(|j| Ok((j, Box::new(Worker::new(scenario, seed)?))))
+            .collect::<Result<Vec<_>, ChainError>>()?;
+        let threads = if n > 1 {
+            let shared = std::sync::Arc::new(scenario.clone());
+            (0..n)
+                .map(|j| SensingThread::spawn(j, shared.clone()))
+                .collect::<Result<Vec<_>, _>>()?
+        } else {
+            Vec::new()
+        };
+        Ok(Sensing {
+            scenario,
+            idle,
+            held: None,
+            in_flight: std::collections::VecDeque::new(),
+            next: 0,
+            threads,
+            handed: 0,
+        })
+    }
+
+    /// A worker at hand (between steps there always is one).
+    fn at_hand(&self) -> &Worker {
+        match (&self.held, self.idle.first()) {
+            (Some((_, w)), _) | (None, Some((_, w))) => w,
+            (None, None) => unreachable!("a worker is at hand between steps"),
+        }
+    }
+
+    /// The emulator (for its manifest).
+    pub fn channel(&self) -> &ChannelEmulator {
+        &self.at_hand().channel
+    }
+
+    /// The PHY stage that made the last report (its last power map, its
+    /// operating data and counters).
+    pub fn phy(&self) -> &PhyStage {
+        &self.at_hand().phy
+    }
+
+    /// The scenario sensed.
+    pub fn scenario(&self) -> &'a Scenario {
+        self.scenario
+    }
+
+    /// Sensing threads (emulator + PHY pairs).
+    pub fn threads(&self) -> usize {
+        self.threads.len().max(1)
+    }
+
+    /// Synthesize and detect CPI `cpi`, adding the time of each to `times`.
+    /// The report is stamped with the CPI's sensor time and the wall clock.
+    /// With several threads the stage seconds are each CPI's own, so over a
+    /// run they are summed over the threads.
+    pub fn step(
+        &mut self,
+        cpi: u64,
+        times: &mut StageSeconds,
+    ) -> Result<DetectionReport, ChainError> {
+        if self.threads.is_empty() {
+            let report = self.idle[0].1.step(self.scenario, cpi, times)?;
+            self.handed += 1;
+            return Ok(report);
+        }
+        if let Some(w) = self.held.take() {
+            self.idle.push(w);
+        }
+        if self.in_flight.front().map(|f| f.0) != Some(cpi) {
+            // Not the CPI expected next: collect what is out, start at `cpi`.
+            while let Some((_, j)) = self.in_flight.pop_front() {
+                let (w, _) = self.receive(j)?;
+                self.idle.push((j, w));
+            }
+            self.next = cpi;
+        }
+        // Keep every worker busy on the CPIs that follow (not past the run,
+        // unless asked for one past it).
+        let last = self.scenario.cpi_count.max(cpi + 1);
+        self.idle.sort_by_key(|(j, _)| std::cmp::Reverse(*j));
+        while self.next < last {
+            let Some((j, w)) = self.idle.pop() else { break };
+            let sent = self.threads[j]
+                .jobs
+                .as_ref()
+                .is_some_and(|q| q.send((w, self.next)).is_ok());
+            if !sent {
+                return Err(RuntimeError::stage("sensing", "thread gone").into());
+            }
+            self.in_flight.push_back((self.next, j));
+            self.next += 1;
+        }
+        let (_, j) = self
+            .in_flight
+            .pop_front()
+            .expect("the CPI asked for was just sent out");
+        let (w, out) = self.receive(j)?;
+        self.held = Some((j, w));
+        let (mut report, t) = out?;
+        times.channel_s += t.channel_s;
+        times.phy_s += t.phy_s;
+        report.sequence = self.handed;
+        self.handed += 1;
+        Ok(report)
+    }
+
+    /// The worker and result thread `j` sends back next.
+    fn receive(&mut self, j: usize) -> Result<Done, ChainError> {
+        self.threads[j]
+            .done
+            .recv()
+            .map_err(|_| RuntimeError::stage("sensing", "thread panicked").into())
     }
 
     /// The range-Doppler map ([`isac_phy::RdMap`], the PHY's display
