@@ -104,6 +104,7 @@ pub fn fill(rng: &mut crate::stream::LaneRng, words: &mut Vec<u32>, out: &mut [f
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::gauss::ks_distance;
     use crate::noise::port_stream;
 
     fn normals(seed: u64, cpi: u64, port: usize, n: usize) -> Vec<f32> {
@@ -176,19 +177,6 @@ mod tests {
         let whole = normals(9, 1, 0, 32);
         let cut = normals(9, 1, 0, 21);
         assert_eq!(&whole[..21], &cut[..]);
-    }
-
-    /// Kolmogorov-Smirnov distance of `x` (sorted here) from N(0, 1).
-    fn ks_distance(x: &mut [f32]) -> f64 {
-        x.sort_by(|a, b| a.total_cmp(b));
-        let n = x.len() as f64;
-        x.iter()
-            .enumerate()
-            .map(|(i, &v)| {
-                let f = isac_types::special::normal_cdf(v as f64);
-                (f - i as f64 / n).abs().max((i as f64 + 1.0) / n - f)
-            })
-            .fold(0.0, f64::max)
     }
 
     #[test]

@@ -210,6 +210,21 @@ mod avx2 {
     }
 }
 
+/// Kolmogorov-Smirnov distance of `x` (sorted here) from N(0, 1), for the
+/// tests of both normal samplers.
+#[cfg(test)]
+pub(crate) fn ks_distance(x: &mut [f32]) -> f64 {
+    x.sort_by(|a, b| a.total_cmp(b));
+    let n = x.len() as f64;
+    x.iter()
+        .enumerate()
+        .map(|(i, &v)| {
+            let f = isac_types::special::normal_cdf(v as f64);
+            (f - i as f64 / n).abs().max((i as f64 + 1.0) / n - f)
+        })
+        .fold(0.0, f64::max)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -256,19 +271,6 @@ mod tests {
         assert!((frac(3.0) - 0.002_699_8).abs() < 1.5e-4);
         assert!((frac(R as f32) - 5.76e-4).abs() < 6e-5);
         assert!(x.iter().all(|v| v.is_finite()));
-    }
-
-    /// Kolmogorov-Smirnov distance of `x` (sorted here) from N(0, 1).
-    fn ks_distance(x: &mut [f32]) -> f64 {
-        x.sort_by(|a, b| a.total_cmp(b));
-        let n = x.len() as f64;
-        x.iter()
-            .enumerate()
-            .map(|(i, &v)| {
-                let f = isac_types::special::normal_cdf(v as f64);
-                (f - i as f64 / n).abs().max((i as f64 + 1.0) / n - f)
-            })
-            .fold(0.0, f64::max)
     }
 
     #[test]
