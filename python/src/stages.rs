@@ -23,6 +23,10 @@ impl Channel {
     #[new]
     #[pyo3(signature = (scenario, seed = 1))]
     fn new(scenario: &crate::scenario::Scenario, seed: u64) -> PyResult<Self> {
+        scenario
+            .inner
+            .single_pair("Channel")
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
         let emulator = ChannelEmulator::new(&scenario.inner.channel_settings(), seed)
             .map_err(|e| PyValueError::new_err(format!("channel: {e}")))?;
         Ok(Channel {

@@ -46,6 +46,7 @@ pub fn bench(stage: BenchStage) -> Result<()> {
             json,
         }) => {
             let (s, _) = isac_scenario::catalog::load(&scenario, &Default::default())?;
+            s.single_pair("isac bench channel")?;
             let r = isac_channel::bench(&s.channel_settings(), iterations.max(1))?;
             crate::print_or_json(json, &r, || isac_channel::render_bench(&r))
         }
@@ -93,6 +94,7 @@ pub fn bench(stage: BenchStage) -> Result<()> {
 /// built-in test signal.
 pub fn phy_bench(scenario: &str, iterations: usize) -> Result<isac_phy::PhyBench> {
     let (s, _) = isac_scenario::catalog::load(scenario, &Default::default())?;
+    s.single_pair("isac bench phy")?;
     let mut emu = isac_channel::ChannelEmulator::new(&s.channel_settings(), 1)?;
     let cpi = 16.min(s.cpi_count.saturating_sub(1));
     let mut frame = emu.new_frame(cpi);

@@ -5,6 +5,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use isac_scenario::design::design as screens;
 use isac_scenario::design_crlb::CrlbScreen;
 use isac_scenario::design_mc::{monte_carlo as mc, Envelope};
+use isac_scenario::design_pairs::PairsScreen;
 use isac_scenario::design_waveform::WaveformScreen;
 use isac_scenario::Scenario;
 
@@ -107,6 +108,9 @@ pub fn design(s: &Scenario, az_limit_deg: f64, json: bool) -> Result<()> {
         }
     }
     print_crlb(&r.crlb);
+    if let Some(m) = &r.multistatic {
+        print_multistatic(m);
+    }
     if !r.pairs.is_empty() {
         println!();
         println!(
@@ -152,6 +156,68 @@ pub fn design(s: &Scenario, az_limit_deg: f64, json: bool) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// Each UE's bistatic pair, and what the set of pairs sees together.
+fn print_multistatic(m: &PairsScreen) {
+    println!();
+    println!(
+        "{:<5} {:>26} {:>10} {:>5} {:>3} {:>4} {:>7} {:>11}  notch per target",
+        "UE", "position m", "baseline m", "comb", "cs", "sym", "period", "rate +- m/s"
+    );
+    for u in &m.ues {
+        let p = u.ue_position_m;
+        let r = &u.resource;
+        let notch: Vec<String> = u
+            .notch_fraction
+            .iter()
+            .map(|n| format!("{} {}", n.name, pct(n.fraction)))
+            .collect();
+        println!(
+            "{:<5} {:>26} {:>10.1} {:>5} {:>3} {:>4} {:>7} {:>11.2}  {}",
+            u.pair,
+            format!("({:.1}, {:.1}, {:.1})", p[0], p[1], p[2]),
+            u.baseline_m,
+            r.comb_offset,
+            r.cyclic_shift,
+            r.symbol,
+            format!("{}+{}", r.periodicity_slots, r.slot_offset),
+            u.unambiguous_range_rate_mps,
+            notch.join("  ")
+        );
+    }
+    println!();
+    println!(
+        "{:<8} {:>6} {:>13} {:>13} {:>13}",
+        "target", "live", "seen by >= 1", "seen by >= 2", "UEs seeing"
+    );
+    for t in &m.targets {
+        println!(
+            "{:<8} {:>6} {:>13} {:>13} {:>13.1}",
+            t.name,
+            t.live_cpis,
+            pct(t.seen_fraction),
+            pct(t.seen_twice_fraction),
+            t.pairs_seeing_median
+        );
+    }
+    if !m.target_pairs.is_empty() {
+        println!();
+        println!("{:<15} {:>14}  resolvable per UE", "targets", "by any UE");
+        for tp in &m.target_pairs {
+            let per: Vec<String> = tp.resolvable_per_pair.iter().map(|&f| pct(f)).collect();
+            println!(
+                "{:<15} {:>14}  {}",
+                format!("{}/{}", tp.a, tp.b),
+                pct(tp.resolvable_by_any_fraction),
+                per.join("  ")
+            );
+        }
+    }
+    println!(
+        "seen: outside that UE's zero-Doppler notch; resolvable: apart in range (c/B) or \
+         Doppler (lambda/T_CPI) in that UE's pair. A run synthesizes UE 1 only."
+    );
 }
 
 /// Each target's Cramer-Rao bound at its expected S/N, and what the PHY's

@@ -493,6 +493,7 @@ fn run(cmd: Command, rt: &isac_runtime::rt::Handle) -> Result<()> {
         } => {
             let (s, _) =
                 isac_scenario::catalog::load(&scenario, &isac_scenario::Overrides::parse(&set)?)?;
+            s.single_pair("isac link-budget")?;
             let r = isac_channel::link_budget(&s.channel_settings(), &s.budget_detector())?;
             print_or_json(json, &r, || isac_channel::render_link_budget(&r))
         }

@@ -396,3 +396,35 @@ fn first_contact_messages_say_what_happened() {
         serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
     assert_eq!(m["scenario_file"], "embedded:paper-3uav");
 }
+
+#[test]
+fn several_ues_are_screened_by_design_and_refused_by_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = std::fs::read_to_string(root().join("scenarios/paper-3uav.toml")).unwrap();
+    let ues = "[[ue]]\nposition_m = [55.0, 0.0, 1.5]\n\n\
+               [[ue]]\nposition_m = [0.0, 55.0, 1.5]\ncomb_offset = 1\n";
+    let text = base.replace("[ue]\nposition_m = [55.0, 0.0, 1.5]\n", ues);
+    assert_ne!(text, base, "the paper scene's [ue] table moved");
+    let file = dir.path().join("two.toml");
+    std::fs::write(&file, text).unwrap();
+    let f = file.to_str().unwrap();
+    let v = json(&isac(&["design", f, "--json"]));
+    let ues = v["multistatic"]["ues"].as_array().expect("per-UE screens");
+    assert_eq!(ues.len(), 2);
+    assert_eq!(ues[1]["resource"]["comb_offset"], 1);
+    assert_eq!(
+        v["multistatic"]["targets"].as_array().map(Vec::len),
+        Some(3)
+    );
+    // A run would use pair 1 only: it is refused before anything is written.
+    let out_dir = dir.path().join("run");
+    let out = isac(&["run", f, "--out", out_dir.to_str().unwrap()]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("2 UEs") && err.contains("ue[1..]"), "{err}");
+    assert!(
+        !out_dir.exists(),
+        "a refused run wrote {}",
+        out_dir.display()
+    );
+}

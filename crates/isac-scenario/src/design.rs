@@ -79,6 +79,9 @@ pub struct DesignReport {
     pub waveform: crate::design_waveform::WaveformScreen,
     /// Each target's Cramer-Rao bounds at its expected S/N.
     pub crlb: crate::design_crlb::CrlbScreen,
+    /// Per-pair and across-pair screens of a scene with several UEs.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub multistatic: Option<crate::design_pairs::PairsScreen>,
 }
 
 /// Per-target screens over its live CPIs.
@@ -453,6 +456,7 @@ pub fn design(s: &Scenario, azimuth_limit_deg: f64) -> DesignReport {
         resolvable_with_array_fraction: frac(all_arr, multi),
         waveform: crate::design_waveform::screen(s, &all),
         crlb: crate::design_crlb::screen(s, &all),
+        multistatic: crate::design_pairs::screen(s),
         targets,
         pairs,
     }

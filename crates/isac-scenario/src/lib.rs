@@ -25,6 +25,7 @@ pub mod design;
 pub mod design_crlb;
 mod design_look;
 pub mod design_mc;
+pub mod design_pairs;
 pub mod design_waveform;
 pub mod detsummary;
 pub mod draw;
@@ -36,9 +37,12 @@ pub mod raw;
 pub mod realism;
 mod record;
 pub mod scoring;
+pub mod srs_resource;
 mod suggest;
 pub mod tracker_preset;
 pub mod trajectory;
+pub mod ue_list;
+mod ues;
 mod validate;
 
 pub use channel::{ChannelConfig, ImpairmentConfig, ScattererConfig};
@@ -49,6 +53,7 @@ pub use isac_tracker::{AssociationKind, TrackerConfig, TrackerMode};
 pub use overrides::{Override, Overrides};
 pub use realism::{ChannelProfile, Fluctuation, PowerReference, RealismConfig, ResolvedRealism};
 pub use trajectory::Trajectory;
+pub use ues::PairUe;
 pub use validate::{
     Gnb, Scenario, Scene, Target, Ue, Waveform, MAX_CARRIER_PRBS, MAX_CPIS, MAX_FFT_SIZE,
 };

@@ -297,14 +297,25 @@ pub fn check_physical(file: &str, r: &RawScenario) -> Result<(), ScenarioError> 
             30.0,
             "dB",
         ),
-        ("ue.tx_power_dbm", r.ue.tx_power_dbm, -40.0, 50.0, "dBm"),
     ];
-    let axes = ["x", "y", "z"];
-    let gp: Vec<String> = axes.iter().map(|a| format!("gnb.position_m.{a}")).collect();
-    let up: Vec<String> = axes.iter().map(|a| format!("ue.position_m.{a}")).collect();
-    for i in 0..3 {
-        plain.push((&gp[i], r.gnb.position_m[i], -x, x, "m"));
-        plain.push((&up[i], r.ue.position_m[i], -x, x, "m"));
+    let ue_names: Vec<(String, [String; 3])> = (0..r.ue.len())
+        .map(|k| {
+            let f = |a: &str| r.ue.field(k, &format!("position_m.{a}"));
+            (r.ue.field(k, "tx_power_dbm"), [f("x"), f("y"), f("z")])
+        })
+        .collect();
+    for ((power, axes), u) in ue_names.iter().zip(r.ue.iter()) {
+        plain.push((power, u.tx_power_dbm, -40.0, 50.0, "dBm"));
+        for (name, v) in axes.iter().zip(u.position_m) {
+            plain.push((name, v, -x, x, "m"));
+        }
+    }
+    let gp: Vec<String> = ["x", "y", "z"]
+        .iter()
+        .map(|a| format!("gnb.position_m.{a}"))
+        .collect();
+    for (name, v) in gp.iter().zip(r.gnb.position_m) {
+        plain.push((name, v, -x, x, "m"));
     }
     let ch = &r.channel;
     let cfo_max = r.waveform.scs_hz;

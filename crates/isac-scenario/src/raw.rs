@@ -19,8 +19,9 @@ pub struct RawScenario {
     pub scene: RawScene,
     /// gNB receive array.
     pub gnb: RawGnb,
-    /// SRS transmitter.
-    pub ue: RawUe,
+    /// SRS transmitters: one `[ue]` table or a `[[ue]]` list of 1 to
+    /// [`crate::ue_list::MAX_UES`], each one bistatic pair with the gNB.
+    pub ue: crate::ue_list::UeList,
     /// Waveform and CPI structure.
     #[serde(default)]
     pub waveform: RawWaveform,
@@ -105,7 +106,10 @@ fn default_nf() -> f64 {
     5.0
 }
 
-/// The UE that transmits the SRS.
+/// A UE that transmits an SRS: its place, power and SRS resource (TS 38.211
+/// sec. 6.4.1.4, TS 38.331 `SRS-Resource`). A resource field left out is the
+/// `[waveform]`'s (comb offset, cyclic shift, period) or NR's default (the
+/// last symbol of the slot, slot offset 0).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawUe {
@@ -114,6 +118,22 @@ pub struct RawUe {
     /// Total transmit power, dBm (spread over the SRS tones).
     #[serde(default = "default_tx")]
     pub tx_power_dbm: f64,
+    /// Comb offset `k_TC` (0 .. comb-1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub comb_offset: Option<usize>,
+    /// Cyclic shift `n_SRS^cs` (below 8, 12 or 6 for comb 2, 4 or 8).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cyclic_shift: Option<usize>,
+    /// OFDM symbol of the slot the SRS occupies (0 .. 13; NR Rel-15 SRS
+    /// uses the last six, 8 .. 13).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub symbol: Option<usize>,
+    /// Periodicity, slots (an NR value: 1, 2, 4, 5, 8, 10, 16, 20, ... 2560).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub periodicity_slots: Option<u32>,
+    /// Slot offset within the period (0 .. periodicity_slots - 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slot_offset: Option<u32>,
 }
 
 fn default_tx() -> f64 {

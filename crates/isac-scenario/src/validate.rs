@@ -147,8 +147,16 @@ pub struct Scenario {
     pub scene: Scene,
     /// gNB array.
     pub gnb: Gnb,
-    /// UE.
+    /// The UE of pair 1 (the one the chain synthesizes).
     pub ue: Ue,
+    /// Every UE with its SRS resource, pair 1 first (recorded only when the
+    /// scene has several).
+    #[serde(skip_serializing_if = "one_pair")]
+    pub ues: Vec<crate::PairUe>,
+    /// The single-pair scenario of each UE after the first (the design
+    /// screens run one per pair).
+    #[serde(skip)]
+    pub other_pairs: Vec<Scenario>,
     /// Waveform.
     pub waveform: Waveform,
     /// Channel emulator settings.
@@ -167,6 +175,10 @@ pub struct Scenario {
     /// its new spelling (also logged as warnings).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub tracker_deprecations: Vec<isac_tracker::Deprecation>,
+}
+
+fn one_pair(ues: &[crate::PairUe]) -> bool {
+    ues.len() <= 1
 }
 
 struct Ctx<'a> {
@@ -324,11 +336,7 @@ impl Scenario {
         if g.noise_figure_db < 0.0 {
             return Err(c.err("gnb.noise_figure_db", "must not be negative"));
         }
-        let ue_pos = c.vec3("ue.position_m", raw.ue.position_m)?;
-        c.finite("ue.tx_power_dbm", raw.ue.tx_power_dbm)?;
-        if (ue_pos - gnb_pos).norm() < 1.0 {
-            return Err(c.err("ue.position_m", "must be at least 1 m from the gNB"));
-        }
+        let for_pairs = (raw.ue.len() > 1).then(|| raw.clone());
 
         // Waveform.
         let w = &raw.waveform;
@@ -434,6 +442,12 @@ impl Scenario {
             range_rate_nyquist_mps: wavelength_m / (2.0 * w.srs_period_s),
         };
 
+        let ues = crate::ues::resolve(&raw, file, gnb_pos)?;
+        let ue = Ue {
+            position_m: ues[0].position_m,
+            tx_power_dbm: ues[0].tx_power_dbm,
+        };
+
         let section = |sec: &str, e: FieldError| c.err(format!("{sec}.{}", e.key), e.message);
         raw.detector
             .validate()
@@ -523,10 +537,9 @@ impl Scenario {
                 array: ArrayFrame::from_boresight_deg(g.boresight_deg),
                 noise_figure_db: g.noise_figure_db,
             },
-            ue: Ue {
-                position_m: ue_pos,
-                tx_power_dbm: raw.ue.tx_power_dbm,
-            },
+            ue,
+            ues,
+            other_pairs: Vec::new(),
             waveform,
             channel: raw.channel,
             detector: raw.detector,
@@ -551,7 +564,45 @@ impl Scenario {
             .phy_settings()
             .validate()
             .map_err(|e| c.err(e.key, e.message))?;
+        let mut scenario = scenario;
+        if let Some(r) = for_pairs {
+            for k in 1..scenario.ues.len() {
+                let pair = crate::ues::pair_scenario(&r, file, k, &scenario.ues[k])?;
+                scenario.other_pairs.push(pair);
+            }
+        }
         Ok(scenario)
+    }
+
+    /// The single-pair scenario of UE `k` (0: this one): the scene as that
+    /// UE's bistatic pair alone sees it, with its own SRS resource.
+    pub fn pair(&self, k: usize) -> Option<&Scenario> {
+        match k {
+            0 => Some(self),
+            _ => self.other_pairs.get(k - 1),
+        }
+    }
+
+    /// Refuse a scene of several UEs where only pair 1 would be used:
+    /// `what` (e.g. "a run") would drop `ue[1..]` silently otherwise.
+    pub fn single_pair(&self, what: &str) -> Result<(), ScenarioError> {
+        if self.pair_count() <= 1 {
+            return Ok(());
+        }
+        Err(ScenarioError::Field {
+            file: self.name.clone(),
+            field: "ue".into(),
+            message: format!(
+                "declares {} UEs; {what} synthesizes one UE's SRS (pair 1) and would drop \
+                 ue[1..]; `isac design` screens every pair",
+                self.pair_count()
+            ),
+        })
+    }
+
+    /// Number of bistatic pairs (UEs) the scene declares.
+    pub fn pair_count(&self) -> usize {
+        self.ues.len().max(1)
     }
 
     /// The PHY sensing stage's settings: `[detector]` plus the waveform and

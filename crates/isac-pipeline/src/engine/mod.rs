@@ -46,6 +46,9 @@ pub enum ChainError {
     /// A sink or source failed.
     #[error("{0}")]
     Runtime(#[from] RuntimeError),
+    /// The scenario asks for something the chain does not build.
+    #[error("scenario: {0}")]
+    Scene(String),
     /// The chain's parts do not fit together (a programming error of the caller).
     #[error("chain: {0}")]
     Plan(String),

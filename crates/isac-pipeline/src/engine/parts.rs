@@ -34,6 +34,9 @@ struct Worker {
 
 impl Worker {
     fn new(scenario: &Scenario, seed: u64) -> Result<Worker, ChainError> {
+        scenario
+            .single_pair("the chain")
+            .map_err(|e| ChainError::Scene(e.to_string()))?;
         let channel = ChannelEmulator::new(&scenario.channel_settings(), seed)?;
         let phy = PhyStage::new(&scenario.phy_settings())?;
         let frame = channel.new_frame(0);
