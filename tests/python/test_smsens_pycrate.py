@@ -136,6 +136,10 @@ def independent_values():
             "rangeBins": 9, "dopplerBins": 2**32 - 1, "rule": "greedy", "lobeMargin": f64(0.0)}}}),
         ("E2SM-SENS-IndicationHeader", header | {"operating": operating | {"nms": {
             "rangeBins": 0, "dopplerBins": 3, "rule": "lobe", "lobeMargin": f64(4.5)}}}),
+        # The extension addition `pairId` of the geometry (a multi-UE scene's pair).
+        ("E2SM-SENS-IndicationHeader", header | {"geometry": header["geometry"] | {"pairId": 1}}),
+        ("E2SM-SENS-IndicationHeader", header | {"geometry": header["geometry"] | {"pairId": 64},
+                                                 "operating": operating | {"rangeRateInterval": f64(9.03)}}),
         ("E2SM-SENS-IndicationMessage", ("detections", {"crossers": 2**64 - 1, "dropped": 4, "detections": dets})),
         ("E2SM-SENS-IndicationMessage", ("endOfStream", {"nextSequence": 1, "reports": 0, "lostCpis": 0})),
         # The extension addition `resolution` of a detection.

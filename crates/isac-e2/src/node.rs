@@ -831,6 +831,7 @@ impl NodeTask {
             part: 0,
             parts: 1,
             geometry,
+            pair: None,
             operating,
         };
         let m = IndicationMessage::EndOfStream {

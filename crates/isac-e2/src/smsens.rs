@@ -129,6 +129,22 @@ fn nms_r(r: &mut PerReader) -> DResult<NmsWindow> {
 /// The extension additions of `DetectorOperatingData` after its extension
 /// bit: the presence bitmap, then an open type per present addition. The
 /// first is `nms`; later ones (a newer peer's) are skipped.
+/// Largest `pairId` (`maxnoofPairs`).
+pub const MAX_PAIRS: u64 = 64;
+
+/// The extension additions of `BistaticGeometry`: the first is `pairId`;
+/// later ones (a newer peer's) are skipped.
+fn geometry_extensions(r: &mut PerReader) -> DResult<Option<u16>> {
+    match r.extension_additions("BistaticGeometry")?.first() {
+        Some(Some(bytes)) => {
+            let mut inner = PerReader::new(bytes);
+            let p = inner.constrained(1, MAX_PAIRS, "pairId")? as u16;
+            Ok(Some(done(&inner, p)?))
+        }
+        _ => Ok(None),
+    }
+}
+
 fn operating_extensions(r: &mut PerReader) -> DResult<(Option<NmsWindow>, Option<f64>)> {
     let additions = r.extension_additions("DetectorOperatingData")?;
     let nms = match additions.first() {
@@ -452,6 +468,8 @@ pub struct IndicationHeader {
     pub parts: u16,
     /// DetectionReport.geometry.
     pub geometry: BistaticGeometry,
+    /// DetectionReport.pair: the `pairId` extension addition of `BistaticGeometry`.
+    pub pair: Option<u16>,
     /// DetectionReport.operating.
     pub operating: DetectorOperatingData,
 }
@@ -475,13 +493,18 @@ impl IndicationHeader {
         w.constrained(self.first_sequence, 0, U64MAX);
         w.constrained(self.part as u64, 0, 65534);
         w.constrained(self.parts as u64, 1, MAX_PARTS as u64);
-        // BistaticGeometry
-        w.bit(false);
+        // BistaticGeometry (its extension addition: pairId)
+        w.bit(self.pair.is_some());
         vec3w(w, self.geometry.gnb_m);
         vec3w(w, self.geometry.ue_m);
         vec3w(w, self.geometry.array.boresight);
         vec3w(w, self.geometry.array.column_axis);
         vec3w(w, self.geometry.array.row_axis);
+        if let Some(p) = self.pair {
+            w.normally_small(0);
+            w.bit(true);
+            w.open(|w| w.constrained(p as u64, 1, MAX_PAIRS));
+        }
         // DetectorOperatingData (its extension additions: nms, rangeRateInterval)
         let o = &self.operating;
         let interval = o.range_rate_interval_mps;
@@ -552,7 +575,7 @@ impl IndicationHeader {
         let boresight = vec3r(r, "boresight")?;
         let column_axis = vec3r(r, "columnAxis")?;
         let row_axis = vec3r(r, "rowAxis")?;
-        ext_end(r, gext, "BistaticGeometry")?;
+        let pair = if gext { geometry_extensions(r)? } else { None };
         let oext = r.bit("DetectorOperatingData")?;
         let mut f = [0.0f64; 12];
         for x in f.iter_mut() {
@@ -590,6 +613,7 @@ impl IndicationHeader {
                         row_axis,
                     },
                 },
+                pair,
                 operating: DetectorOperatingData {
                     notch_halfwidth_mps: f[0],
                     pfa_nominal: f[1],
@@ -824,6 +848,7 @@ pub fn split_report(
         part: 0,
         parts: 1,
         geometry: report.geometry,
+        pair: report.pair,
         operating: report.operating,
     };
     let header_len = header.encode().len() + 16; // part / parts may grow
@@ -952,6 +977,7 @@ impl Reassembler {
             crossers: crossers as usize,
             dropped: dropped as usize,
             geometry: ph.geometry,
+            pair: ph.pair,
             operating: ph.operating,
             wall_s: ph.wall_time_s,
         };

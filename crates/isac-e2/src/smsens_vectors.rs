@@ -173,16 +173,17 @@ impl SensValue {
                 m.insert("part".into(), json!(h.part));
                 m.insert("parts".into(), json!(h.parts));
                 let g = &h.geometry;
-                m.insert(
-                    "geometry".into(),
-                    json!({
-                        "gnb": vec3(g.gnb_m),
-                        "ue": vec3(g.ue_m),
-                        "boresight": vec3(g.array.boresight),
-                        "columnAxis": vec3(g.array.column_axis),
-                        "rowAxis": vec3(g.array.row_axis),
-                    }),
-                );
+                let mut geometry = json!({
+                    "gnb": vec3(g.gnb_m),
+                    "ue": vec3(g.ue_m),
+                    "boresight": vec3(g.array.boresight),
+                    "columnAxis": vec3(g.array.column_axis),
+                    "rowAxis": vec3(g.array.row_axis),
+                });
+                if let Some(p) = h.pair {
+                    geometry["pairId"] = json!(p);
+                }
+                m.insert("geometry".into(), geometry);
                 m.insert("operating".into(), operating(&h.operating));
                 Value::Object(m)
             }
@@ -262,6 +263,7 @@ fn header_of(
         part,
         parts,
         geometry: r.geometry,
+        pair: r.pair,
         operating: r.operating,
     }
 }
@@ -340,6 +342,24 @@ pub fn sample_sens() -> Vec<(&'static str, SensValue)> {
         (
             "sens_header_interval_only",
             SensValue::Header(Box::new(header_of(7, 1, 0, 1, None))),
+        ),
+        (
+            // The geometry's addition `pairId` (one of several bistatic pairs).
+            "sens_header_pair",
+            SensValue::Header(Box::new({
+                let mut h = header_of(8, 2, 0, 1, None);
+                h.pair = Some(3);
+                h
+            })),
+        ),
+        (
+            "sens_header_pair_max",
+            SensValue::Header(Box::new({
+                let mut h = header_of(9, 3, 0, 1, None);
+                h.pair = Some(crate::smsens::MAX_PAIRS as u16);
+                h.operating.range_rate_interval_mps = None;
+                h
+            })),
         ),
         (
             "sens_header_localmax",

@@ -184,6 +184,7 @@ mod tests {
             crossers: 0,
             dropped: 0,
             geometry: geom(),
+            pair: None,
             operating: isac_types::DetectorOperatingData::paper_reference(),
             wall_s: None,
         }

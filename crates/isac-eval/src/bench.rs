@@ -120,6 +120,7 @@ pub fn synthetic_run(
             crossers: 0,
             dropped: 0,
             geometry: g,
+            pair: None,
             operating: isac_types::DetectorOperatingData::paper_reference(),
             wall_s: None,
         });

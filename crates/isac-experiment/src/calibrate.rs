@@ -317,6 +317,7 @@ mod tests {
                 crossers: 2,
                 dropped: 0,
                 geometry: g,
+                pair: None,
                 operating: isac_types::DetectorOperatingData::paper_reference(),
                 wall_s: None,
             };

@@ -366,6 +366,7 @@ mod tests {
                 crossers: 0,
                 dropped: 0,
                 geometry: g,
+                pair: None,
                 operating: isac_types::DetectorOperatingData::paper_reference(),
                 wall_s: w,
             })

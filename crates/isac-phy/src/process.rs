@@ -56,6 +56,7 @@ impl PhyStage {
             crossers: 0,
             dropped: 0,
             geometry: self.geometry,
+            pair: None,
             operating: self.operating,
             wall_s: None,
         };

@@ -320,6 +320,7 @@ pub fn generate(cfg: &SynthConfig, targets: &[SynthTarget]) -> SynthRun {
             crossers: 0,
             dropped: 0,
             geometry: *g,
+            pair: None,
             operating: isac_types::DetectorOperatingData::paper_reference(),
             wall_s: None,
         });

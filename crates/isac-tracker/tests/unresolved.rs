@@ -386,6 +386,7 @@ fn a_report_resolved_by_the_array_states_its_beamwidths() {
         crossers: 0,
         dropped: 0,
         geometry: paper_geometry(),
+        pair: None,
         operating: DetectorOperatingData::paper_reference(),
         wall_s: None,
     };

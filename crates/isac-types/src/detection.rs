@@ -254,6 +254,11 @@ pub struct DetectionReport {
     pub dropped: usize,
     /// The bistatic pair that produced the report.
     pub geometry: BistaticGeometry,
+    /// Which of the scene's bistatic pairs made it: the 1-based index of
+    /// its UE. Absent in a single-pair scene and in reports written before
+    /// it was carried (read as pair 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pair: Option<u16>,
     /// How the detector operates (notch, Pfa, resolution, sigmas, array).
     pub operating: DetectorOperatingData,
     /// Wall-clock time at which the report was produced (Unix seconds), where it exists.
@@ -281,6 +286,7 @@ impl DetectionReport {
             crossers: 0,
             dropped: 0,
             geometry,
+            pair: None,
             operating,
             wall_s: None,
         }

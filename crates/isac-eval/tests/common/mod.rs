@@ -86,6 +86,7 @@ pub fn report(k: usize, detections: Vec<Detection>) -> DetectionReport {
         crossers: 0,
         dropped: 0,
         geometry: geometry(),
+        pair: None,
         operating: isac_types::DetectorOperatingData::paper_reference(),
         wall_s: None,
     }
