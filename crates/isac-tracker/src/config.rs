@@ -6,6 +6,7 @@
 //! The notch half-width is not a tracker setting: the tracker reads the
 //! detector's from each report (`DetectionReport::operating`).
 
+pub use crate::imm_config::{ImmSettings, MotionKind};
 use crate::volume::VolumeSettings;
 use isac_types::FieldError;
 use serde::{Deserialize, Serialize};
@@ -40,8 +41,15 @@ pub struct TrackerConfig {
     pub mode: TrackerMode,
     /// Height prior for the 2-D mode, m.
     pub height_prior_m: f64,
-    /// White-acceleration process noise, m/s^2.
+    /// White-acceleration process noise, m/s^2 (of the IMM's
+    /// constant-velocity mode with `motion = "imm"`).
     pub sigma_accel_mps2: f64,
+    /// Motion model: `cv` (constant velocity) or `imm` (constant velocity
+    /// and two coordinated turns, `[tracker.imm]`; not with
+    /// `association.kind = "mht"`).
+    pub motion: MotionKind,
+    /// The IMM's settings (read with `motion = "imm"`).
+    pub imm: ImmSettings,
     /// Total-range measurement sigma, m.
     pub sigma_range_m: f64,
     /// Range-rate measurement sigma, m/s.
@@ -198,6 +206,8 @@ pub(crate) fn base() -> TrackerConfig {
         mode: TrackerMode::ThreeD,
         height_prior_m: 55.0,
         sigma_accel_mps2: 0.5,
+        motion: MotionKind::Cv,
+        imm: ImmSettings::default(),
         sigma_range_m: 6.0,
         sigma_range_rate_mps: 0.89,
         sigma_azimuth_deg: 6.2,
@@ -317,6 +327,14 @@ impl TrackerConfig {
         FieldError::nonzero("delete_after_misses", t.delete_after_misses)?;
         t.association.validate()?;
         t.volume.validate()?;
+        t.imm.validate()?;
+        if t.motion == MotionKind::Imm && matches!(t.association, AssociationConfig::Mht(_)) {
+            return Err(FieldError::new(
+                "motion",
+                "\"imm\" is not available with association.kind = \"mht\" \
+                 (the branches carry one state each); use \"cv\" or a single-scan associator",
+            ));
+        }
         if t.fold_hypotheses > MAX_FOLD_HYPOTHESES {
             return Err(FieldError::new(
                 "fold_hypotheses",

@@ -25,8 +25,8 @@
 //! `|v_pred| < w + k sigma`.
 
 use crate::measurement::{MeasurementModel, Sigmas, RANGE_RATE_ROW};
-use crate::motion::Predictor;
-use crate::state::{GaussianState, Vector};
+use crate::motion::{ModeSet, Predictor};
+use crate::state::{reduce_mixture, GaussianState, Vector};
 use crate::track::Track;
 use crate::updater::{MeasurementPrediction, Updater};
 use isac_types::special::normal_cdf;
@@ -156,6 +156,10 @@ pub struct TrackHypotheses<const N: usize, const M: usize> {
     /// `P_out` (1 without the notch model) times `P_res` once the
     /// unresolved model folds in.
     pub visibility: f64,
+    /// The IMM's mode-conditioned predictions with their predicted mode
+    /// probabilities, whose mixture is `prediction` (empty for the
+    /// single-model predictor).
+    pub modes: ModeSet<N>,
 }
 
 impl<const N: usize, const M: usize> TrackHypotheses<N, M> {
@@ -376,7 +380,12 @@ impl<const N: usize, const M: usize> Hypothesiser<N, M> for DistanceHypothesiser
         observations: &Observations<M>,
         t_s: f64,
     ) -> TrackHypotheses<N, M> {
-        let prediction = self.predictor.predict(&track.state, t_s);
+        let modes = self.predictor.predict_modes(&track.modes, t_s);
+        let prediction = if modes.is_empty() {
+            self.predictor.predict(&track.state, t_s)
+        } else {
+            reduce_mixture(&modes)
+        };
         let mp = self.updater.predict_measurement(&prediction, model).ok();
         let notch = self.notch.map(|n| DopplerNotch {
             halfwidth_mps: observations.notch_halfwidth_mps.unwrap_or(n.halfwidth_mps),
@@ -474,6 +483,7 @@ impl<const N: usize, const M: usize> Hypothesiser<N, M> for DistanceHypothesiser
             pd_effective,
             pd_expected,
             visibility: p_out,
+            modes,
         }
     }
 }
@@ -496,6 +506,7 @@ mod tests {
             pd_effective: 0.6,
             pd_expected,
             visibility: 1.0,
+            modes: Vec::new(),
         }
     }
 

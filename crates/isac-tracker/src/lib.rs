@@ -10,7 +10,7 @@
 //!
 //! | role | trait | implementation here |
 //! |---|---|---|
-//! | motion | [`Predictor`] | [`ConstantVelocity`] (white acceleration) |
+//! | motion | [`Predictor`] | [`ConstantVelocity`] (white acceleration); [`Imm`] over it and two [`CoordinatedTurn`]s (`tracker.motion = "imm"`) |
 //! | measurement | [`MeasurementModel`] | [`Bistatic3d`], [`Bistatic2d`] (own Jacobian + wrapping residual) |
 //! | update | [`Updater`] | [`ExtendedKalmanUpdater`] (Joseph form optional), [`CubatureKalmanUpdater`] |
 //! | noise | [`MeasurementModel::noise_covariance_with`] | constant `R`, or [`SensorNoise`] per detection |
@@ -38,6 +38,9 @@ pub mod deleter;
 mod error;
 pub mod groups;
 pub mod hypothesis;
+pub mod imm;
+pub mod imm_config;
+pub mod imm_update;
 pub mod initiator;
 pub mod kinds;
 pub mod legacy;
@@ -52,6 +55,7 @@ pub mod state;
 pub mod synth;
 pub mod track;
 mod tracker;
+pub mod turn;
 pub mod unresolved;
 pub mod updater;
 pub mod volume;
@@ -72,6 +76,8 @@ pub use hypothesis::{
     expected_pd, paper_pd_curve, DistanceHypothesiser, DopplerNotch, ExpectedPdSource, Hypothesis,
     Hypothesiser, Observations, TrackHypotheses,
 };
+pub use imm::Imm;
+pub use imm_config::{ImmSettings, MotionKind};
 pub use initiator::{Birth, ExistenceBirth, InhibitingInitiator, Initiator};
 pub use legacy::{Deprecation, LegacyKey, LEGACY_KEYS};
 pub use lifecycle::{Lifecycle, ReportReader};
@@ -79,7 +85,7 @@ pub use measurement::{
     Bistatic2d, Bistatic3d, BistaticModel, MeasurementModel, Sigmas, RANGE_RATE_ROW,
 };
 pub use mht::{MhtTracker, MhtTracks};
-pub use motion::{ConstantVelocity, Predictor};
+pub use motion::{ConstantVelocity, ModeSet, Predictor};
 pub use multi::{
     Management, MultiTargetTracker, ScanOutcome, ScanStep, ScanTracker, SingleScan,
     SingleScanTracker, StepCounts, TrackerStats,
@@ -88,6 +94,7 @@ pub use noise::SensorNoise;
 pub use state::{GaussianState, Matrix, Vector};
 pub use track::Track;
 pub use tracker::Tracker;
+pub use turn::CoordinatedTurn;
 pub use unresolved::UnresolvedModel;
 pub use updater::{ExtendedKalmanUpdater, MeasurementPrediction, Updater};
 pub use volume::{Exit, VolumeBox, VolumeSettings};

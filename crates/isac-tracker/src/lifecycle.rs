@@ -9,6 +9,7 @@ use crate::config::{AltitudeFloorDirection, TrackerConfig};
 use crate::confirmer::Confirmer;
 use crate::deleter::{CoastLimits, Deleter};
 use crate::hypothesis::{expected_pd, Hypothesis, Hypothesiser, Observations, TrackHypotheses};
+use crate::imm_update::update_modes;
 use crate::initiator::{floor_altitude, Initiator};
 use crate::measurement::{BistaticModel, Sigmas, RANGE_RATE_ROW};
 use crate::motion::Predictor;
@@ -388,6 +389,7 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Lifecycle<N, M, O> 
                     "track born"
                 );
                 let mut born = Track::born(self.last_id, state, snr, el);
+                born.modes = self.predictor.initial_modes(&born.state);
                 born.existence = b.existence;
                 born.fold_group = group;
                 if let Some(c) = &self.birth_pd {
@@ -522,7 +524,7 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Lifecycle<N, M, O> 
     /// Where track `t`'s prediction at `t_s` is outside the volume, if it is
     /// (the range gate from the latest report).
     fn exit(&self, model: &O, t: &Track<N>, t_s: f64) -> Option<Exit> {
-        let pred = self.predictor.predict(&t.state, t_s.max(t.state.t_s));
+        let pred = self.predictor.predict_track(t, t_s.max(t.state.t_s));
         let p = model.position(&pred.mean);
         let (_, covariance) = model.publish(&pred);
         let gate = self
@@ -564,7 +566,7 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Lifecycle<N, M, O> 
                     continue;
                 }
             }
-            let pred = self.predictor.predict(&t.state, t_s.max(t.state.t_s));
+            let pred = self.predictor.predict_track(t, t_s.max(t.state.t_s));
             let (state, covariance) = model.publish(&pred);
             let altitude_source = if !model.estimates_altitude() {
                 AltitudeSource::Prior
@@ -672,11 +674,23 @@ fn absorb<const N: usize, const M: usize, O: BistaticModel<N, M>>(
         }
     }
     if detected > 0.0 {
-        let mut post = reduce_mixture(&components);
+        let modes = update_modes(th, a, updater, model, obs);
+        let mut post = match &modes {
+            Some(m) => reduce_mixture(m),
+            None => reduce_mixture(&components),
+        };
         if let Some(direction) = mgmt.altitude_floor {
             floor_altitude(model, &mut post, direction);
         }
         track.state = post;
+        if let Some(mut m) = modes {
+            if let Some(direction) = mgmt.altitude_floor {
+                for (_, s) in &mut m {
+                    floor_altitude(model, s, direction);
+                }
+            }
+            track.modes = m;
+        }
     }
     let hit = detected >= 0.5;
     if let (true, Some((_, j))) = (hit, best) {

@@ -2,12 +2,42 @@
 //! white-acceleration process noise, in any number of spatial axes (`N = 2 d`
 //! states: `d` positions then `d` velocities).
 
-use crate::state::{debug_assert_symmetric, GaussianState, Matrix};
+use crate::state::{debug_assert_symmetric, reduce_mixture, GaussianState, Matrix};
+use crate::track::Track;
+
+/// Weighted mode-conditioned estimates of one track (the IMM's): mode
+/// probability and state, in the predictor's mode order.
+pub type ModeSet<const N: usize> = Vec<(f64, GaussianState<N>)>;
 
 /// Role: carry a state forward in time.
 pub trait Predictor<const N: usize>: Send + Sync {
     /// The prior propagated to `t_s` (which may equal its own time).
     fn predict(&self, prior: &GaussianState<N>, t_s: f64) -> GaussianState<N>;
+
+    /// A multiple-model predictor's mode-conditioned predictions of
+    /// `modes` at `t_s` (mixed, then each mode's model), weighted by the
+    /// predicted mode probabilities. Empty for a single-model predictor
+    /// (the default), and for a track without modes.
+    fn predict_modes(&self, _modes: &[(f64, GaussianState<N>)], _t_s: f64) -> ModeSet<N> {
+        Vec::new()
+    }
+
+    /// The modes a track born with `state` starts with (empty for a
+    /// single-model predictor, the default).
+    fn initial_modes(&self, _state: &GaussianState<N>) -> ModeSet<N> {
+        Vec::new()
+    }
+
+    /// A track's prediction at `t_s`: its state's, or the moment-matched
+    /// mixture of its modes' predictions when it has modes.
+    fn predict_track(&self, track: &Track<N>, t_s: f64) -> GaussianState<N> {
+        let modes = self.predict_modes(&track.modes, t_s);
+        if modes.is_empty() {
+            self.predict(&track.state, t_s)
+        } else {
+            reduce_mixture(&modes)
+        }
+    }
 }
 
 /// Constant-velocity motion with continuous white acceleration of spectral

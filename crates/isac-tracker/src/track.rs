@@ -1,6 +1,7 @@
 //! A live track: filter state plus the bookkeeping that track management
 //! reads (M-of-N hit window, misses, running echo strength).
 
+use crate::motion::ModeSet;
 use crate::state::GaussianState;
 use isac_types::TrackStatus;
 use std::collections::VecDeque;
@@ -62,6 +63,10 @@ pub struct Track<const N: usize> {
     pub fold_score: f64,
     /// A sibling confirmed: this fold hypothesis is deleted this CPI.
     pub fold_superseded: bool,
+    /// The IMM's mode probabilities and mode-conditioned posteriors at the
+    /// time of `state`, which is their moment-matched mixture
+    /// (`tracker.motion = "imm"`; empty for the single-model predictor).
+    pub modes: ModeSet<N>,
 }
 
 impl<const N: usize> Track<N> {
@@ -89,6 +94,7 @@ impl<const N: usize> Track<N> {
             fold_group: None,
             fold_score: 0.0,
             fold_superseded: false,
+            modes: Vec::new(),
         }
     }
 

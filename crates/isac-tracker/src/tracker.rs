@@ -16,15 +16,18 @@ use crate::cubature::CubatureKalmanUpdater;
 use crate::deleter::{CoastLimits, MissDeleter};
 use crate::error::TrackerError;
 use crate::hypothesis::{paper_pd_curve, DistanceHypothesiser, DopplerNotch, ExpectedPdSource};
+use crate::imm::Imm;
+use crate::imm_config::MotionKind;
 use crate::initiator::{ExistenceBirth, InhibitingInitiator};
 use crate::lifecycle::{Lifecycle, ReportReader};
 use crate::measurement::{Bistatic2d, Bistatic3d, BistaticModel};
 use crate::mht::MhtTracks;
-use crate::motion::ConstantVelocity;
+use crate::motion::{ConstantVelocity, Predictor};
 use crate::multi::{
     Management, MultiTargetTracker, ScanTracker, SingleScan, StepCounts, TrackerStats,
 };
 use crate::noise::SensorNoise;
+use crate::turn::CoordinatedTurn;
 use crate::unresolved::UnresolvedModel;
 use crate::updater::{ExtendedKalmanUpdater, Updater};
 use isac_types::special::chi2_cdf;
@@ -39,6 +42,7 @@ pub struct Tracker {
 }
 
 /// The parts every tracker shares, from the config.
+#[cfg(test)]
 pub(crate) fn lifecycle<const N: usize, const M: usize, O: BistaticModel<N, M> + 'static>(
     cfg: &TrackerConfig,
     escape_allowed: bool,
@@ -46,9 +50,18 @@ pub(crate) fn lifecycle<const N: usize, const M: usize, O: BistaticModel<N, M> +
 where
     ExtendedKalmanUpdater: crate::updater::Updater<N, M>,
 {
-    let predictor = Arc::new(ConstantVelocity {
-        sigma_accel_mps2: cfg.sigma_accel_mps2,
-    });
+    lifecycle_with(cfg, escape_allowed, predictor::<N>(cfg))
+}
+
+/// [`lifecycle`] with the motion model given.
+fn lifecycle_with<const N: usize, const M: usize, O: BistaticModel<N, M> + 'static>(
+    cfg: &TrackerConfig,
+    escape_allowed: bool,
+    predictor: Arc<dyn Predictor<N>>,
+) -> Lifecycle<N, M, O>
+where
+    ExtendedKalmanUpdater: crate::updater::Updater<N, M>,
+{
     let updater: Arc<dyn Updater<N, M>> = match cfg.updater {
         UpdaterKind::Ekf => Arc::new(ExtendedKalmanUpdater {
             joseph: cfg.joseph,
@@ -163,6 +176,29 @@ where
     }
 }
 
+/// The motion model the configuration names: constant velocity, or the
+/// IMM of constant velocity and the left and right coordinated turns.
+fn predictor<const N: usize>(cfg: &TrackerConfig) -> Arc<dyn Predictor<N>> {
+    let cv = ConstantVelocity {
+        sigma_accel_mps2: cfg.sigma_accel_mps2,
+    };
+    match cfg.motion {
+        MotionKind::Cv => Arc::new(cv),
+        MotionKind::Imm => {
+            let s = &cfg.imm;
+            let turn = |sign: f64| CoordinatedTurn {
+                turn_rate_rad_s: sign * s.turn_rate_deg_s.to_radians(),
+                sigma_accel_mps2: s.turn_sigma_accel_mps2,
+            };
+            Arc::new(Imm::<N> {
+                modes: vec![Box::new(cv), Box::new(turn(1.0)), Box::new(turn(-1.0))],
+                sojourn_s: vec![s.cv_sojourn_s, s.turn_sojourn_s, s.turn_sojourn_s],
+                birth_probabilities: s.birth_probabilities(),
+            })
+        }
+    }
+}
+
 /// The tracker the association names: the shared parts with the
 /// single-scan step and its associator, or with the MHT's branches.
 fn compose<const N: usize, const M: usize, O: BistaticModel<N, M> + Send + 'static>(
@@ -172,7 +208,19 @@ fn compose<const N: usize, const M: usize, O: BistaticModel<N, M> + Send + 'stat
 where
     ExtendedKalmanUpdater: crate::updater::Updater<N, M>,
 {
-    let life = lifecycle::<N, M, O>(cfg, escape_allowed);
+    compose_with::<N, M, O>(cfg, escape_allowed, predictor::<N>(cfg))
+}
+
+/// [`compose`] with the motion model given.
+fn compose_with<const N: usize, const M: usize, O: BistaticModel<N, M> + Send + 'static>(
+    cfg: &TrackerConfig,
+    escape_allowed: bool,
+    predictor: Arc<dyn Predictor<N>>,
+) -> Box<dyn MultiTargetTracker>
+where
+    ExtendedKalmanUpdater: crate::updater::Updater<N, M>,
+{
+    let life = lifecycle_with::<N, M, O>(cfg, escape_allowed, predictor);
     let associator: Box<dyn DataAssociator<N, M>> = match cfg.association {
         AssociationConfig::Gnn(_) => Box::new(Gnn),
         AssociationConfig::Jpda(j) => Box::new(Jpda {
@@ -281,5 +329,60 @@ impl Tracker {
     pub fn step_time(&mut self, t_s: f64) -> Result<Vec<TrackRecord>, TrackerError> {
         self.advance_clock(t_s)?;
         Ok(self.engine.publish_bridged(t_s))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::synth::{generate, paper_three_uav, SynthConfig};
+
+    /// The IMM with the constant-velocity mode alone publishes what the
+    /// plain filter does, to 1e-12, through JPDA, births, misses and the
+    /// notch on three synthetic transits with clutter.
+    #[test]
+    fn imm_with_one_mode_is_the_plain_filter() {
+        let cfg = TrackerConfig::default();
+        let cv = ConstantVelocity {
+            sigma_accel_mps2: cfg.sigma_accel_mps2,
+        };
+        let one = Arc::new(Imm::<6> {
+            modes: vec![Box::new(cv)],
+            sojourn_s: vec![cfg.imm.cv_sojourn_s],
+            birth_probabilities: vec![1.0],
+        });
+        let data = generate(&SynthConfig::paper(0.8, 2.0, 3), &paper_three_uav());
+        let mut plain = compose::<6, 4, Bistatic3d>(&cfg, true);
+        let mut imm = compose_with::<6, 4, Bistatic3d>(&cfg, true, one);
+        let mut compared = 0;
+        for (t, r) in data.times_s.iter().zip(&data.reports) {
+            let (a, b) = (plain.step(*t, r), imm.step(*t, r));
+            assert_eq!(a.len(), b.len(), "t = {t}");
+            for (x, y) in a.iter().zip(&b) {
+                assert_eq!((x.id, x.status, x.coasted), (y.id, y.status, y.coasted));
+                for i in 0..6 {
+                    assert!((x.state[i] - y.state[i]).abs() < 1e-12, "t = {t}");
+                    for j in 0..6 {
+                        let d = (x.covariance[i][j] - y.covariance[i][j]).abs();
+                        assert!(d < 1e-12 * x.covariance[i][j].abs().max(1.0), "t = {t}");
+                    }
+                }
+                compared += 1;
+            }
+        }
+        assert!(compared > 100, "{compared} records compared");
+    }
+
+    #[test]
+    fn imm_with_mht_is_refused_naming_the_field() {
+        let cfg = TrackerConfig {
+            motion: MotionKind::Imm,
+            association: AssociationConfig::Mht(Default::default()),
+            ..TrackerConfig::default()
+        };
+        match Tracker::new(&cfg) {
+            Err(TrackerError::Config { field, .. }) => assert_eq!(field, "motion"),
+            _ => panic!("IMM with MHT must be refused"),
+        }
     }
 }

@@ -141,6 +141,7 @@ mod tests {
             pd_expected: None,
             visibility: 1.0,
             pd_effective: 0.0,
+            modes: Vec::new(),
         }
     }
 
