@@ -37,6 +37,7 @@ pub const EMBEDDED: &[Embedded] = &[
     scene!("swarm-20"),
     scene!("swarm-50"),
     scene!("manoeuvre-1uav"),
+    scene!("manoeuvre-stopgo"),
     scene!("fast-2uav"),
 ];
 

@@ -36,13 +36,18 @@ pub struct ImmSettings {
     pub birth_cv_probability: f64,
 }
 
+/// The defaults were chosen by paired replays of 10 seeds
+/// (docs/tracker.md, "Motion models (IMM)"): a 30 s / 2 s chain left the
+/// cruising paper-3uav-diagonal within its spread (GOSPA +0.48 m, p = 0.21)
+/// where the first 10 s / 4 s cost it 1.6 m (p = 0.004), with the
+/// manoeuvre scene's gain kept.
 impl Default for ImmSettings {
     fn default() -> Self {
         ImmSettings {
             turn_rate_deg_s: 20.0,
             turn_sigma_accel_mps2: 0.3,
-            cv_sojourn_s: 10.0,
-            turn_sojourn_s: 4.0,
+            cv_sojourn_s: 30.0,
+            turn_sojourn_s: 2.0,
             birth_cv_probability: 0.8,
         }
     }
