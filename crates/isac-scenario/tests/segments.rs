@@ -128,3 +128,46 @@ fn a_hover_can_be_written_for_the_whole_run() {
         assert_eq!(v.norm(), 0.0);
     }
 }
+
+#[test]
+fn the_stop_and_go_benchmark_hovers_twice_and_turns_at_20_deg_per_s() {
+    let (s, _) =
+        catalog::load("manoeuvre-stopgo", &Default::default()).expect("embedded scene loads");
+    let tr = &s.targets[0].trajectory;
+    let states: Vec<_> = (0..s.cpi_count)
+        .filter_map(|k| tr.state_at(s.cpi_time_s(k)))
+        .collect();
+    // Two separate runs of CPIs at rest (the hovers), each at least 5 CPIs
+    // long (5 s at 0.64 s).
+    let mut runs = Vec::new();
+    let mut run = 0;
+    for (_, v) in &states {
+        if v.norm() == 0.0 {
+            run += 1;
+        } else if run > 0 {
+            runs.push(run);
+            run = 0;
+        }
+    }
+    assert_eq!(runs.len(), 2, "hover runs {runs:?}");
+    assert!(runs.iter().all(|r| *r >= 5), "hover runs {runs:?}");
+    // Heading rate between consecutive moving CPIs: the turns reach, and
+    // never exceed, 20 deg/s.
+    let dt = s.cpi_time_s(1) - s.cpi_time_s(0);
+    let rates: Vec<f64> = states
+        .windows(2)
+        .filter(|w| w[0].1.norm() > 0.5 && w[1].1.norm() > 0.5)
+        .map(|w| {
+            let (a, b) = (w[0].1, w[1].1);
+            let turn = (a.x * b.y - a.y * b.x).atan2(a.x * b.x + a.y * b.y);
+            turn.abs().to_degrees() / dt
+        })
+        .collect();
+    let max = rates.iter().copied().fold(0.0, f64::max);
+    assert!(
+        max > 15.0 && max <= 20.0 + 1e-6,
+        "max heading rate {max} deg/s"
+    );
+    let (p, _) = tr.state_at(tr.end_time_s()).unwrap();
+    assert!((p.x - 45.0).abs() < 1e-6 && (p.y - 40.0).abs() < 1e-6);
+}
