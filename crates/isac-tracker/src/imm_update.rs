@@ -96,3 +96,84 @@ pub fn update_modes<const N: usize, const M: usize>(
     let mu = mode_update(&predicted, &likelihoods);
     Some(mu.into_iter().zip(posteriors).collect())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::state::{GaussianState, Matrix, Vector};
+    use crate::updater::ExtendedKalmanUpdater;
+
+    /// `z = x` (position of a 1-D constant-velocity state), `R = 1`.
+    struct Position;
+
+    impl MeasurementModel<2, 1> for Position {
+        fn function(&self, x: &Vector<2>) -> Vector<1> {
+            Vector::<1>::new(x[0])
+        }
+        fn jacobian(&self, _x: &Vector<2>) -> Matrix<1, 2> {
+            Matrix::<1, 2>::new(1.0, 0.0)
+        }
+        fn residual(&self, z: &Vector<1>, p: &Vector<1>) -> Vector<1> {
+            z - p
+        }
+        fn noise_covariance(&self) -> Matrix<1, 1> {
+            Matrix::<1, 1>::new(1.0)
+        }
+    }
+
+    #[test]
+    fn one_certain_detection_gives_the_textbook_mode_posterior() {
+        // Modes predicted at x = 0 and x = 2 (variance 1 each, so S = 2),
+        // probabilities 0.7 / 0.3; a detection at z = 1.5 with weight 1.
+        // mu_j ∝ c_j N(1.5; x_j, 2): 0.7 e^{-2.25/4} vs 0.3 e^{-0.25/4}.
+        let state = |x: f64| GaussianState::new(Vector::<2>::new(x, 0.0), Matrix::identity(), 0.0);
+        let modes = vec![(0.7, state(0.0)), (0.3, state(2.0))];
+        let combined = reduce_mixture(&modes);
+        let updater = ExtendedKalmanUpdater {
+            joseph: true,
+            iterations: 0,
+            second_order: false,
+        };
+        let mp = updater.predict_measurement(&combined, &Position).unwrap();
+        let z = Vector::<1>::new(1.5);
+        let residual = z - mp.mean;
+        let th = TrackHypotheses {
+            prediction: combined,
+            hypotheses: vec![
+                Hypothesis::Missed { weight: 0.0 },
+                Hypothesis::Detection {
+                    detection: 0,
+                    residual,
+                    distance2: mp.distance2(&residual),
+                    weight: 1.0,
+                },
+            ],
+            measurement_prediction: Some(mp),
+            blind: false,
+            detection_predictions: vec![None, None],
+            existence_prior: 1.0,
+            pd_effective: 0.6,
+            pd_expected: None,
+            visibility: 1.0,
+            modes,
+        };
+        let obs = Observations {
+            measurements: vec![z],
+            snr_db: vec![20.0],
+            elevation_rad: vec![0.0],
+            ..Observations::default()
+        };
+        let a = Association {
+            weights: vec![0.0, 1.0],
+            exact: true,
+        };
+        let out = update_modes(&th, &a, &updater, &Position, &obs).unwrap();
+        let (l0, l1) = (0.7 * (-2.25f64 / 4.0).exp(), 0.3 * (-0.25f64 / 4.0).exp());
+        assert!((out[0].0 - l0 / (l0 + l1)).abs() < 1e-12, "{}", out[0].0);
+        assert!((out[1].0 - l1 / (l0 + l1)).abs() < 1e-12);
+        // Each mode's own Kalman update: gain 1/2, so x = x_j + (z - x_j)/2.
+        assert!((out[0].1.mean[0] - 0.75).abs() < 1e-12);
+        assert!((out[1].1.mean[0] - 1.75).abs() < 1e-12);
+        assert!((out[0].1.covariance[(0, 0)] - 0.5).abs() < 1e-12);
+    }
+}
