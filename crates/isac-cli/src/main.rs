@@ -172,6 +172,9 @@ enum Command {
         /// Sensor time, seconds.
         #[arg(long = "t", value_name = "SECONDS")]
         t: f64,
+        /// Which UE's bistatic pair (1-based), in a scene of several UEs.
+        #[arg(long, value_name = "K")]
+        ue: Option<usize>,
         /// Print JSON.
         #[arg(long)]
         json: bool,
@@ -183,6 +186,9 @@ enum Command {
     LinkBudget {
         /// Scenario file (TOML).
         scenario: String,
+        /// Which UE's bistatic pair (1-based), in a scene of several UEs.
+        #[arg(long, value_name = "K")]
+        ue: Option<usize>,
         /// Print JSON.
         #[arg(long)]
         json: bool,
@@ -479,21 +485,23 @@ fn run(cmd: Command, rt: &isac_runtime::rt::Handle) -> Result<()> {
         Command::Paths {
             scenario,
             t,
+            ue,
             json,
             set,
         } => {
             let (s, _) =
                 isac_scenario::catalog::load(&scenario, &isac_scenario::Overrides::parse(&set)?)?;
-            paths_cmd::paths(&s, t, json)
+            paths_cmd::paths(s.pick_pair(ue)?, t, json)
         }
         Command::LinkBudget {
             scenario,
+            ue,
             json,
             set,
         } => {
             let (s, _) =
                 isac_scenario::catalog::load(&scenario, &isac_scenario::Overrides::parse(&set)?)?;
-            s.single_pair("isac link-budget")?;
+            let s = s.pick_pair(ue)?;
             let r = isac_channel::link_budget(&s.channel_settings(), &s.budget_detector())?;
             print_or_json(json, &r, || isac_channel::render_link_budget(&r))
         }

@@ -14,7 +14,6 @@ fn alias_hz(doppler_hz: f64, half_hz: f64) -> Option<f64> {
 }
 
 pub fn paths(s: &Scenario, t_s: f64, json: bool) -> Result<()> {
-    s.single_pair("isac paths")?;
     let r = isac_channel::paths_at(&s.channel_settings(), t_s)?;
     let half_hz = 1.0 / (2.0 * s.waveform.params.srs_period_s);
     let aliases: Vec<Option<f64>> = r

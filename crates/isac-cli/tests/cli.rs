@@ -416,6 +416,20 @@ fn several_ues_are_screened_by_design_and_refused_by_run() {
         v["multistatic"]["targets"].as_array().map(Vec::len),
         Some(3)
     );
+    // The one-pair views take the UE they look at, and refuse to guess.
+    let b2 = json(&isac(&["link-budget", f, "--ue", "2", "--json"]));
+    let b1 = json(&isac(&["link-budget", f, "--ue", "1", "--json"]));
+    assert_ne!(b1, b2, "UE 2's pair has its own budget");
+    assert!(json(&isac(&["paths", f, "--t", "5", "--ue", "2", "--json"])).is_object());
+    for args in [
+        &["link-budget", f][..],
+        &["paths", f, "--t", "5", "--ue", "3"][..],
+    ] {
+        let out = isac(args);
+        assert!(!out.status.success(), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("--ue") && err.contains("1..2"), "{err}");
+    }
     // A run would use pair 1 only: it is refused before anything is written.
     let out_dir = dir.path().join("run");
     let out = isac(&["run", f, "--out", out_dir.to_str().unwrap()]);

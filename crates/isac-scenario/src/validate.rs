@@ -600,6 +600,26 @@ impl Scenario {
         })
     }
 
+    /// The single-pair scenario a one-pair command (`isac paths`, `isac
+    /// link-budget`) looks at: UE `ue` (1-based) when given, else the only
+    /// one; a scene of several UEs must name one.
+    pub fn pick_pair(&self, ue: Option<usize>) -> Result<&Scenario, ScenarioError> {
+        let n = self.pair_count();
+        let err = |message: String| ScenarioError::Field {
+            file: self.name.clone(),
+            field: "ue".into(),
+            message,
+        };
+        match ue {
+            None if n == 1 => Ok(self),
+            None => Err(err(format!("declares {n} UEs; name one with --ue 1..{n}"))),
+            Some(k) => k
+                .checked_sub(1)
+                .and_then(|i| self.pair(i))
+                .ok_or_else(|| err(format!("has no UE {k}: --ue takes 1..{n}"))),
+        }
+    }
+
     /// Number of bistatic pairs (UEs) the scene declares.
     pub fn pair_count(&self) -> usize {
         self.ues.len().max(1)
