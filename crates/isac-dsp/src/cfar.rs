@@ -255,6 +255,26 @@ impl OsCfar {
         row_enabled: &[bool],
         out: &mut Vec<Crosser>,
     ) -> CfarStats {
+        self.detect_by(map, row_enabled, out, |_, _, v| v)
+    }
+
+    /// As [`OsCfar::detect`], with the statistic under test of cell `(d, c)`
+    /// given by `cut(d, c, map value)` instead of the map value, the
+    /// training set still from `map`. `cut` is called only for cells whose
+    /// map value exceeds `alpha` times the lower bound, so it must never
+    /// exceed the map value (e.g. a cell's best beam power against its port
+    /// power sum, by Cauchy-Schwarz): then the decisions are exactly
+    /// `cut > alpha X_(k)` on every cell. The crossers carry `cut`.
+    ///
+    /// # Panics
+    /// As [`OsCfar::detect`].
+    pub fn detect_by(
+        &mut self,
+        map: &[f32],
+        row_enabled: &[bool],
+        out: &mut Vec<Crosser>,
+        mut cut_of: impl FnMut(usize, usize, f32) -> f32,
+    ) -> CfarStats {
         self.check_map(map);
         assert_eq!(
             row_enabled.len(),
@@ -282,6 +302,10 @@ impl OsCfar {
             for i in 0..ncut {
                 let c = self.cut.start + i;
                 let cut = row[c];
+                if cut <= self.alpha * self.lb[i] {
+                    continue;
+                }
+                let cut = cut_of(d, c, cut);
                 if cut <= self.alpha * self.lb[i] {
                     continue;
                 }

@@ -162,10 +162,17 @@ impl OrderStatistic {
 
     /// `P(Y > alpha X_(k))`.
     pub fn pfa(&self, alpha: f64) -> f64 {
+        self.pfa_with(alpha, |t| gamma_q(self.shape, t))
+    }
+
+    /// `P(Y > alpha X_(k))` for a cell under test `Y` of another law,
+    /// independent of the training cells, with `tail(t) = P(Y > t)` in the
+    /// training cells' unit (each training cell is `Gamma(L, 1)`).
+    pub fn pfa_with(&self, alpha: f64, tail: impl Fn(f64) -> f64) -> f64 {
         self.x
             .iter()
             .zip(&self.wf)
-            .map(|(&x, &w)| w * gamma_q(self.shape, alpha * x))
+            .map(|(&x, &w)| w * tail(alpha * x))
             .sum()
     }
 
@@ -175,6 +182,15 @@ impl OrderStatistic {
     /// # Panics
     /// If `target` is not strictly between 0 and 1.
     pub fn multiplier(&self, target: f64) -> f64 {
+        self.multiplier_with(target, |t| gamma_q(self.shape, t))
+    }
+
+    /// As [`OrderStatistic::multiplier`] for a cell under test of tail
+    /// `tail` ([`OrderStatistic::pfa_with`]); `tail` must be non-increasing.
+    ///
+    /// # Panics
+    /// If `target` is not strictly between 0 and 1.
+    pub fn multiplier_with(&self, target: f64, tail: impl Fn(f64) -> f64) -> f64 {
         assert!(
             target > 0.0 && target < 1.0,
             "OrderStatistic::multiplier: target {target}"
@@ -182,7 +198,7 @@ impl OrderStatistic {
         // f(ln alpha) = ln P_FA(alpha) - ln target: decreasing, smooth where
         // P_FA is representable (clamped below, so still monotone elsewhere).
         let ln_target = target.ln();
-        let f = |x: f64| self.pfa(x.exp()).max(f64::MIN_POSITIVE).ln() - ln_target;
+        let f = |x: f64| self.pfa_with(x.exp(), &tail).max(f64::MIN_POSITIVE).ln() - ln_target;
         let (mut lo, mut hi) = (-20.0f64, 20.0f64); // ln alpha
         let (mut f_lo, mut f_hi) = (f(lo), f(hi));
         if f_lo <= 0.0 {
@@ -261,6 +277,42 @@ pub fn os_cfar_constants(n: usize, k: usize, shape: u32, pfa: f64) -> (f64, f64)
     // the same deterministic value.
     let os = OrderStatistic::new(n, k, shape);
     let v = (os.multiplier(pfa), os.mean());
+    memo.lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .insert(key, v);
+    v
+}
+
+/// `P(max_b E_b > t)` for `beams` independent unit exponentials,
+/// `1 - (1 - e^-t)^beams`: the tail of the best of `beams` orthogonal beams
+/// in spatially white noise (each beam's power is `Exp(1)` in per-port units).
+pub fn max_exponential_tail(beams: f64, t: f64) -> f64 {
+    if t <= 0.0 {
+        return 1.0;
+    }
+    -(beams * (-(-t).exp()).ln_1p()).exp_m1()
+}
+
+/// The angle-domain OS-CFAR multiplier `beta`: a cell crosses when its best
+/// beam's power (per-port units, [`crate::beams`]) exceeds `beta X_(k)`,
+/// `X_(k)` the `k`-th smallest of `n` training cells of the `shape`-port
+/// power sum. `beta` solves `P(max_b B_b > beta X_(k)) = pfa` with the
+/// beams taken as `beams` independent exponentials
+/// ([`max_exponential_tail`]; the union over correlated, oversampled beams
+/// is below it, so the caller states the effective count it uses).
+/// Remembered per process like [`os_cfar_constants`].
+pub fn beam_cfar_multiplier(n: usize, k: usize, shape: u32, beams: f64, pfa: f64) -> f64 {
+    use std::collections::HashMap;
+    use std::sync::{Mutex, OnceLock};
+    type Key = (usize, usize, u32, u64, u64);
+    let key: Key = (n, k, shape, beams.to_bits(), pfa.to_bits());
+    static MEMO: OnceLock<Mutex<HashMap<Key, f64>>> = OnceLock::new();
+    let memo = MEMO.get_or_init(|| Mutex::new(HashMap::new()));
+    if let Some(&v) = memo.lock().unwrap_or_else(|e| e.into_inner()).get(&key) {
+        return v;
+    }
+    let os = OrderStatistic::new(n, k, shape);
+    let v = os.multiplier_with(pfa, |t| max_exponential_tail(beams, t));
     memo.lock()
         .unwrap_or_else(|e| e.into_inner())
         .insert(key, v);

@@ -20,6 +20,7 @@
 //! | [`localmax`] | local-maximum NMS (a crossing survives only if nothing in its window is larger) |
 //! | [`slowtime`] | slow-time low-pass of a deflation direction (no deflation ghost) |
 //! | [`angle`] | interferometric azimuth / elevation on a planar array |
+//! | [`beams`] | a zero-padded 2-D spatial DFT of a port snapshot: beam powers, peaks, directions |
 //! | [`arrayfit`] | several plane waves in one array snapshot (alternating-projection ML, order test) |
 //! | [`response`] | a windowed point echo's range x Doppler response (successive cancellation) |
 //! | [`interp`] | sub-bin peak interpolation |
@@ -29,6 +30,7 @@
 
 pub mod angle;
 pub mod arrayfit;
+pub mod beams;
 pub mod cfar;
 pub mod cplx;
 pub mod deflate;

@@ -45,6 +45,27 @@ impl ResolveMode {
     }
 }
 
+/// Where the OS-CFAR tests (`detector.domain`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DetectionDomain {
+    /// The ports' power sum per range-Doppler cell (non-coherent; the default).
+    #[default]
+    RangeDoppler,
+    /// Range x Doppler x beam: each cell's best beam of a zero-padded 2-D
+    /// spatial DFT of its port snapshot against the range-Doppler training
+    /// cells, with `detector.pfa` per range-Doppler cell over all beams
+    /// (docs/phy.md, "Detecting in the angle domain").
+    Angle,
+}
+
+impl DetectionDomain {
+    /// True for the default (kept out of serialized settings).
+    pub fn is_range_doppler(&self) -> bool {
+        *self == DetectionDomain::RangeDoppler
+    }
+}
+
 /// Taper applied before a transform.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -103,6 +124,9 @@ pub struct DetectorConfig {
     /// Resolution rule: `local-max` (default), `angle` or `clean`.
     #[serde(skip_serializing_if = "ResolveMode::is_local_max")]
     pub resolve: ResolveMode,
+    /// Detection domain: `range-doppler` (default) or `angle`.
+    #[serde(skip_serializing_if = "DetectionDomain::is_range_doppler")]
+    pub domain: DetectionDomain,
     /// `lobe` NMS: how far above a stronger echo's predicted response (dB) a
     /// peak must stand to be reported as a second echo.
     pub nms_lobe_margin_db: f64,
@@ -159,6 +183,7 @@ impl Default for DetectorConfig {
             nms_doppler_bins: 5,
             nms_mode: NmsMode::LocalMax,
             resolve: ResolveMode::LocalMax,
+            domain: DetectionDomain::RangeDoppler,
             nms_lobe_margin_db: 3.0,
             deflation_lowpass: true,
             capacity_mode: CapacityMode::Adaptive,

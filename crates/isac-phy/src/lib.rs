@@ -26,6 +26,7 @@
 //! Design notes, formulas and measurements are in `docs/phy.md`.
 #![deny(missing_docs)]
 
+mod angle_domain;
 pub mod bench;
 mod bins;
 pub mod config;
@@ -39,7 +40,7 @@ mod stage;
 pub mod testsignal;
 
 pub use bench::{bench, bench_frame, PhyBench};
-pub use config::{CapacityMode, DetectorConfig, NmsMode, ResolveMode, WindowKind};
+pub use config::{CapacityMode, DetectionDomain, DetectorConfig, NmsMode, ResolveMode, WindowKind};
 pub use error::PhyError;
 pub use rdmap::RdMap;
 pub use settings::PhySettings;

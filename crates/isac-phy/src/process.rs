@@ -171,9 +171,12 @@ impl PhyStage {
         // 7. OS-CFAR over the gate, notch rows untested.
         let t = Instant::now();
         self.crossers.clear();
-        let stats = self
-            .cfar
-            .detect(&self.power, &self.row_enabled, &mut self.crossers);
+        let stats = if self.angle.is_some() {
+            self.angle_cfar()
+        } else {
+            self.cfar
+                .detect(&self.power, &self.row_enabled, &mut self.crossers)
+        };
         times.cfar_ms = ms(t);
 
         // 8. Capacity, NMS, estimates.
@@ -216,9 +219,18 @@ impl PhyStage {
             _ => {
                 for i in 0..self.kept.len() {
                     let cell = self.kept[i];
-                    if let Some(det) =
-                        self.estimate(cell.row as usize, cell.col as usize, direct_bin)
-                    {
+                    let (row, col) = (cell.row as usize, cell.col as usize);
+                    if self.angle.is_some() {
+                        // Two or more beam peaks above the threshold: the
+                        // array fit says how many sources the cell holds.
+                        let t =
+                            self.cfar.alpha() * self.cfar.order_statistic(&self.power, row, col);
+                        if self.angle_peaks(row, col, t) >= 2 {
+                            self.resolve_cell(row, col, direct_bin, &mut report.detections);
+                            continue;
+                        }
+                    }
+                    if let Some(det) = self.estimate(row, col, direct_bin) {
                         report.detections.push(det);
                     }
                 }

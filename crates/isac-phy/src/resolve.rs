@@ -148,17 +148,27 @@ impl PhyStage {
     pub(crate) fn resolve_kept(&mut self, direct_bin: f64, out: &mut Vec<Detection>) {
         for i in 0..self.kept.len() {
             let cell = self.kept[i];
-            let (row, col) = (cell.row as usize, cell.col as usize);
-            let noise = self.cell_noise(row, col);
-            let (placed, residual_db) = self.fit_cell(row, col, noise);
-            let res = CellResolution {
-                sources: placed.len() as u32,
-                residual_db,
-            };
-            for s in &placed {
-                if let Some(d) = self.source_detection(s, row, col, direct_bin, noise, res) {
-                    out.push(d);
-                }
+            self.resolve_cell(cell.row as usize, cell.col as usize, direct_bin, out);
+        }
+    }
+
+    /// Fit cell `(row, col)` and report one detection per source.
+    pub(crate) fn resolve_cell(
+        &mut self,
+        row: usize,
+        col: usize,
+        direct_bin: f64,
+        out: &mut Vec<Detection>,
+    ) {
+        let noise = self.cell_noise(row, col);
+        let (placed, residual_db) = self.fit_cell(row, col, noise);
+        let res = CellResolution {
+            sources: placed.len() as u32,
+            residual_db,
+        };
+        for s in &placed {
+            if let Some(d) = self.source_detection(s, row, col, direct_bin, noise, res) {
+                out.push(d);
             }
         }
     }
@@ -201,6 +211,10 @@ impl PhyStage {
             let (row, col) = (self.crossers[i].row as usize, self.crossers[i].col as usize);
             let os = self.cfar.order_statistic(&self.power, row, col);
             if p < alpha * os {
+                continue;
+            }
+            // Angle domain: the residual's best beam must still cross.
+            if self.angle.is_some() && self.best_beam(row, col) < alpha * os {
                 continue;
             }
             let noise = os as f64 * self.noise_scale;

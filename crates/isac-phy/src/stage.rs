@@ -1,8 +1,9 @@
 //! Building the sensing stage once from its validated settings: every plan,
 //! window, multiplier and buffer the per-CPI path needs.
 
+use crate::angle_domain::AngleDomain;
 use crate::bins::signed_bin;
-use crate::config::{CapacityMode, WindowKind};
+use crate::config::{CapacityMode, DetectionDomain, WindowKind};
 use crate::error::PhyError;
 use crate::resolve_plan::Resolver;
 use crate::settings::PhySettings;
@@ -135,8 +136,11 @@ pub struct PhyStage {
     pub(crate) notch_mps: f64,
     pub(crate) map_start: i64,
     pub(crate) last: CpiStats,
-    /// The array-resolving rules' plans (`detector.resolve` other than `local-max`).
+    /// The array-resolving rules' plans (`detector.resolve` other than
+    /// `local-max`, or `detector.domain = "angle"`).
     pub(crate) resolver: Option<Resolver>,
+    /// The angle domain's beam grid (`detector.domain = "angle"`).
+    pub(crate) angle: Option<AngleDomain>,
 }
 
 fn window_of(kind: WindowKind) -> Window {
@@ -170,8 +174,34 @@ impl PhyStage {
         let half_range = cw.half_range();
         // The quadrature's answers, precomputed or remembered (docs/phy.md, "Multiplier").
         let (multiplier, os_mean) = os_cfar_constants(n_train, k, ports as u32, d.pfa);
-        let alpha = multiplier * 10f64.powf(d.cfar_offset_db / 10.0);
         let noise_scale = ports as f64 / os_mean;
+        let angle = (d.domain == DetectionDomain::Angle).then(|| {
+            AngleDomain::new(
+                settings.rows,
+                settings.columns,
+                settings.spacing_wavelengths,
+                n_train,
+                k,
+                d.pfa,
+            )
+        });
+        // The angle domain's multiplier applies to the best beam (per-port
+        // units) against the power sum's order statistic.
+        let alpha = match &angle {
+            Some(a) => {
+                a.beta
+                    * 10f64.powf((d.cfar_offset_db + crate::angle_domain::ANGLE_OFFSET_DB) / 10.0)
+            }
+            None => multiplier * 10f64.powf(d.cfar_offset_db / 10.0),
+        };
+        // The S/N an added source must carry to cross alone: the power sum's
+        // threshold over the noise, or the best beam's (a beam holds the
+        // source's whole power plus one port's noise).
+        let threshold_snr = if angle.is_some() {
+            (alpha / noise_scale - 1.0 / ports as f64).max(1e-3)
+        } else {
+            (alpha / noise_scale - 1.0).max(1.0)
+        };
         let zoom = ZoomIdft::new(nr, tones, map_cols);
         let mut planner = FftPlanner::<f32>::new();
         let direct_fft = planner.plan_fft_inverse(nr);
@@ -312,7 +342,7 @@ impl PhyStage {
             notch_mps: d.notch_halfwidth_mps,
             map_start: 0,
             last: CpiStats::default(),
-            resolver: (!d.resolve.is_local_max()).then(|| {
+            resolver: (!d.resolve.is_local_max() || angle.is_some()).then(|| {
                 let t = settings.srs_period_s;
                 let v_max = nd as f64 / 2.0 * doppler_bin_mps;
                 Resolver::new(
@@ -326,12 +356,13 @@ impl PhyStage {
                     settings.range_resolution_m / settings.range_bin_m,
                     t / settings.range_bin_m,
                     v_max * t * occasions as f64 / (2.0 * settings.range_bin_m),
-                    (alpha / noise_scale - 1.0).max(1.0),
+                    threshold_snr,
                     doppler_fft.clone(),
                     nd * map_cols,
                     nd,
                 )
             }),
+            angle,
         })
     }
 
