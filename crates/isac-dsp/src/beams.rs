@@ -109,6 +109,10 @@ impl BeamGrid {
         let (r_n, c_n, bu, bv) = (self.rows, self.columns, self.bu, self.bv);
         assert_eq!(x.len(), r_n * c_n, "BeamGrid: snapshot length");
         assert_eq!(out.len(), bu * bv, "BeamGrid: output length");
+        if (r_n, c_n, bu, bv) == (2, 4, 8, 4) {
+            powers_2x4(x, out);
+            return;
+        }
         for r in 0..r_n {
             let xr = &x[r * c_n..(r + 1) * c_n];
             for i in 0..bu {
@@ -203,6 +207,36 @@ impl BeamGrid {
     }
 }
 
+/// The 2 x 4 array on the `o = 2` grid by butterflies: per row an 8-point
+/// DFT of 4 samples (a 4-point DFT of the samples and of the samples times
+/// `W^n`), then a 4-point DFT of 2 rows (additions only). The grid's
+/// centring phases are common to a beam's terms, so powers are unchanged.
+fn powers_2x4(x: &[Complex32], out: &mut [f32]) {
+    let h = std::f32::consts::FRAC_1_SQRT_2;
+    let w1 = Complex32::new(h, -h);
+    let w3 = Complex32::new(-h, -h);
+    let mj = |z: Complex32| Complex32::new(z.im, -z.re);
+    let row = |x: &[Complex32]| -> [Complex32; 8] {
+        let dft4 = |a: Complex32, b: Complex32, c: Complex32, d: Complex32| {
+            let (s02, d02, s13, d13) = (a + c, a - c, b + d, b - d);
+            [s02 + s13, d02 + mj(d13), s02 - s13, d02 - mj(d13)]
+        };
+        let e = dft4(x[0], x[1], x[2], x[3]);
+        let o = dft4(x[0], x[1] * w1, mj(x[2]), x[3] * w3);
+        [e[0], o[0], e[1], o[1], e[2], o[2], e[3], o[3]]
+    };
+    let y0 = row(&x[..4]);
+    let y1 = row(&x[4..8]);
+    let scale = 1.0 / 8.0;
+    for i in 0..8 {
+        let (a, b) = (y0[i], y1[i]);
+        out[i] = (a + b).norm_sqr() * scale;
+        out[8 + i] = (a + mj(b)).norm_sqr() * scale;
+        out[16 + i] = (a - b).norm_sqr() * scale;
+        out[24 + i] = (a - mj(b)).norm_sqr() * scale;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -236,6 +270,43 @@ mod tests {
             assert_eq!(peaks[0].0, bu + 2);
             let (fu, fv) = g.direction(&p, peaks[0].0);
             assert!((fu - u).abs() < 1e-3 && (fv - v).abs() < 1e-3);
+        }
+    }
+
+    #[test]
+    fn the_2x4_butterflies_match_the_tables() {
+        let mut g = BeamGrid::new(2, 4, 0.5, 2);
+        let x: Vec<Complex32> = (0..8)
+            .map(|i| Complex32::new((i as f32 * 0.7).sin(), (i as f32 * 1.3).cos()))
+            .collect();
+        let mut fast = vec![0.0; 32];
+        powers_2x4(&x, &mut fast);
+        // The tables' path, forced by a grid the butterflies do not cover.
+        let mut slow = [0.0f32; 32];
+        let c = 4usize;
+        for (j, sj) in slow.chunks_exact_mut(8).enumerate() {
+            for (i, o) in sj.iter_mut().enumerate() {
+                let mut acc = Complex32::new(0.0, 0.0);
+                for (p, xp) in x.iter().enumerate() {
+                    let (pr, pc) = (p / c, p % c);
+                    let ph = -2.0
+                        * std::f64::consts::PI
+                        * ((pc as f64 - 1.5) * signed(i, 8) as f64 / 8.0
+                            + (pr as f64 - 0.5) * signed(j, 4) as f64 / 4.0);
+                    acc += Complex32::new(ph.cos() as f32, ph.sin() as f32) * xp;
+                }
+                *o = acc.norm_sqr() / 8.0;
+            }
+        }
+        let got: Vec<f32> = g.powers(&x).to_vec();
+        for b in 0..32 {
+            assert!(
+                (fast[b] - slow[b]).abs() < 1e-5,
+                "beam {b}: {} vs {}",
+                fast[b],
+                slow[b]
+            );
+            assert_eq!(got[b], fast[b]);
         }
     }
 

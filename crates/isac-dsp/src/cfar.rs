@@ -255,26 +255,6 @@ impl OsCfar {
         row_enabled: &[bool],
         out: &mut Vec<Crosser>,
     ) -> CfarStats {
-        self.detect_by(map, row_enabled, out, |_, _, v| v)
-    }
-
-    /// As [`OsCfar::detect`], with the statistic under test of cell `(d, c)`
-    /// given by `cut(d, c, map value)` instead of the map value, the
-    /// training set still from `map`. `cut` is called only for cells whose
-    /// map value exceeds `alpha` times the lower bound, so it must never
-    /// exceed the map value (e.g. a cell's best beam power against its port
-    /// power sum, by Cauchy-Schwarz): then the decisions are exactly
-    /// `cut > alpha X_(k)` on every cell. The crossers carry `cut`.
-    ///
-    /// # Panics
-    /// As [`OsCfar::detect`].
-    pub fn detect_by(
-        &mut self,
-        map: &[f32],
-        row_enabled: &[bool],
-        out: &mut Vec<Crosser>,
-        mut cut_of: impl FnMut(usize, usize, f32) -> f32,
-    ) -> CfarStats {
         self.check_map(map);
         assert_eq!(
             row_enabled.len(),
@@ -305,10 +285,6 @@ impl OsCfar {
                 if cut <= self.alpha * self.lb[i] {
                     continue;
                 }
-                let cut = cut_of(d, c, cut);
-                if cut <= self.alpha * self.lb[i] {
-                    continue;
-                }
                 stats.exact_checks += 1;
                 if self.crosses(map, d, c, cut) {
                     stats.crossers += 1;
@@ -321,6 +297,96 @@ impl OsCfar {
             }
         }
         stats
+    }
+
+    /// As [`OsCfar::detect`], with the statistic under test of cell `(d, c)`
+    /// given by `cut(d, c, map value)` instead of the map value, the
+    /// training set still from `map`. `cut` is called only for cells whose
+    /// map value exceeds `alpha` times the lower bound, so it must never
+    /// exceed the map value (e.g. a cell's best beam power against its port
+    /// power sum, by Cauchy-Schwarz): then the decisions are exactly
+    /// `cut > alpha X_(k)` on every cell. `cut` is called column by column
+    /// (rows ascending within a column), so that a statistic read from a
+    /// column-major cube stays in cache; the crossers come in that order
+    /// and carry `cut`. `candidates` is working memory.
+    ///
+    /// # Panics
+    /// As [`OsCfar::detect`].
+    pub fn detect_by(
+        &mut self,
+        map: &[f32],
+        row_enabled: &[bool],
+        out: &mut Vec<Crosser>,
+        candidates: &mut Vec<(u32, u32, f32)>,
+        mut cut_of: impl FnMut(usize, usize, f32) -> f32,
+    ) -> CfarStats {
+        let mut stats = CfarStats::default();
+        candidates.clear();
+        self.screen(map, row_enabled, &mut stats, |d, c, _, bound| {
+            candidates.push((c as u32, d as u32, bound))
+        });
+        candidates.sort_unstable_by_key(|&(c, d, _)| ((c as u64) << 32) | d as u64);
+        for &(c, d, bound) in candidates.iter() {
+            let (c, d) = (c as usize, d as usize);
+            let cut = cut_of(d, c, map[d * self.cols + c]);
+            if cut <= bound {
+                continue;
+            }
+            stats.exact_checks += 1;
+            if self.crosses(map, d, c, cut) {
+                stats.crossers += 1;
+                out.push(Crosser {
+                    row: d as u32,
+                    col: c as u32,
+                    power: cut,
+                });
+            }
+        }
+        stats
+    }
+
+    /// The lower-bound screen: `hit(d, c, cut, alpha LB)` for every tested
+    /// cell with `cut > alpha LB`, row by row.
+    fn screen(
+        &mut self,
+        map: &[f32],
+        row_enabled: &[bool],
+        stats: &mut CfarStats,
+        mut hit: impl FnMut(usize, usize, f32, f32),
+    ) {
+        self.check_map(map);
+        assert_eq!(
+            row_enabled.len(),
+            self.rows,
+            "OsCfar::detect: row mask length"
+        );
+        self.row_bounds(map);
+        let hd = self.window.half_doppler();
+        let ncut = self.cut.len();
+        for d in 0..self.rows {
+            if !row_enabled[d] {
+                continue;
+            }
+            stats.cells_tested += ncut;
+            // LB = min over the 2hd+1 rows around d.
+            let first = (d + self.rows - hd) % self.rows;
+            self.lb
+                .copy_from_slice(&self.lb_rows[first * ncut..(first + 1) * ncut]);
+            for dd in 1..=2 * hd {
+                let r = (first + dd) % self.rows;
+                min_into(&mut self.lb, &self.lb_rows[r * ncut..(r + 1) * ncut]);
+            }
+            let row = &map[d * self.cols..(d + 1) * self.cols];
+            for i in 0..ncut {
+                let c = self.cut.start + i;
+                let cut = row[c];
+                let bound = self.alpha * self.lb[i];
+                if cut <= bound {
+                    continue;
+                }
+                hit(d, c, cut, bound);
+            }
+        }
     }
 
     /// The exact `k`-th smallest training value of the cell `(row, col)`: the

@@ -57,6 +57,8 @@ pub(crate) struct AngleDomain {
     pub(crate) snapshot: Vec<Complex32>,
     pub(crate) powers: Vec<f32>,
     pub(crate) peaks: Vec<(usize, f32)>,
+    /// The screen's survivors `(col, row, bound)`.
+    pub(crate) candidates: Vec<(u32, u32, f32)>,
 }
 
 impl AngleDomain {
@@ -76,6 +78,7 @@ impl AngleDomain {
             snapshot: vec![Complex32::new(0.0, 0.0); grid.ports()],
             powers: vec![0.0; grid.beams()],
             peaks: Vec::with_capacity(grid.beams()),
+            candidates: Vec::new(),
             grid,
             beta,
         }
@@ -93,6 +96,7 @@ impl PhyStage {
             &self.power,
             &self.row_enabled,
             &mut self.crossers,
+            &mut a.candidates,
             |d, c, s| {
                 for (p, z) in a.snapshot.iter_mut().enumerate() {
                     *z = dop[(p * m + c) * nd + d];
