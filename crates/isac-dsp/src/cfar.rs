@@ -611,6 +611,46 @@ mod tests {
     }
 
     #[test]
+    fn detect_by_equals_brute_force_on_a_statistic_below_the_map() {
+        // A cell's statistic under test is its map value times a factor in
+        // (0.3, 1] (as a best beam is at most the power sum).
+        let w = CfarWindow {
+            guard_range: 14,
+            guard_doppler: 5,
+            train_range: 28,
+            train_doppler: 8,
+        };
+        let (rows, cols, k, alpha) = (128usize, 180usize, 1482usize, 1.3f32);
+        let map = scene(rows, cols, 5);
+        let factor = |d: usize, c: usize| 0.3 + 0.7 * (((d * 31 + c * 17) % 97) as f32 / 96.0);
+        let hr = w.half_range();
+        let cut = hr..cols - hr;
+        let en: Vec<bool> = (0..rows).map(|d| d % 11 != 3).collect();
+        let mut cfar = OsCfar::new(w, k, alpha, rows, cols, cut.clone());
+        let (mut got, mut cands) = (Vec::new(), Vec::new());
+        let stats = cfar.detect_by(&map, &en, &mut got, &mut cands, |d, c, v| v * factor(d, c));
+        let mut want = Vec::new();
+        let mut buf = vec![0.0; w.training_cells()];
+        for c in cut.clone() {
+            for d in (0..rows).filter(|&d| en[d]) {
+                gather_training(&map, rows, cols, w, d, c, &mut buf);
+                buf.sort_by(f32::total_cmp);
+                let v = map[d * cols + c] * factor(d, c);
+                if v > alpha * buf[k - 1] {
+                    want.push(Crosser {
+                        row: d as u32,
+                        col: c as u32,
+                        power: v,
+                    });
+                }
+            }
+        }
+        assert!(want.len() > 10, "{}", want.len());
+        assert_eq!(got, want);
+        assert_eq!(stats.crossers, want.len());
+    }
+
+    #[test]
     fn lower_bound_rejects_most_noise_cells() {
         let w = CfarWindow {
             guard_range: 14,
