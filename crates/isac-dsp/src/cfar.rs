@@ -99,6 +99,8 @@ pub struct OsCfar {
     row_rank: usize,
     lb_rows: Vec<f32>,
     lb: Vec<f32>,
+    /// Every row's bound (`detect_by`), grown on first use.
+    lb_all: Vec<f32>,
     rank_bound: SlidingRankBound,
     gather: Vec<f32>,
 }
@@ -161,6 +163,7 @@ impl OsCfar {
             row_rank,
             lb_rows: vec![0.0; rows * ncut],
             lb: vec![0.0; ncut],
+            lb_all: Vec::new(),
             rank_bound: SlidingRankBound::new(),
             gather: vec![0.0; n],
         }
@@ -308,7 +311,7 @@ impl OsCfar {
     /// `cut > alpha X_(k)` on every cell. `cut` is called column by column
     /// (rows ascending within a column), so that a statistic read from a
     /// column-major cube stays in cache; the crossers come in that order
-    /// and carry `cut`. `candidates` is working memory.
+    /// and carry `cut`.
     ///
     /// # Panics
     /// As [`OsCfar::detect`].
@@ -317,43 +320,8 @@ impl OsCfar {
         map: &[f32],
         row_enabled: &[bool],
         out: &mut Vec<Crosser>,
-        candidates: &mut Vec<(u32, u32, f32)>,
         mut cut_of: impl FnMut(usize, usize, f32) -> f32,
     ) -> CfarStats {
-        let mut stats = CfarStats::default();
-        candidates.clear();
-        self.screen(map, row_enabled, &mut stats, |d, c, _, bound| {
-            candidates.push((c as u32, d as u32, bound))
-        });
-        candidates.sort_unstable_by_key(|&(c, d, _)| ((c as u64) << 32) | d as u64);
-        for &(c, d, bound) in candidates.iter() {
-            let (c, d) = (c as usize, d as usize);
-            let cut = cut_of(d, c, map[d * self.cols + c]);
-            if cut <= bound {
-                continue;
-            }
-            stats.exact_checks += 1;
-            if self.crosses(map, d, c, cut) {
-                stats.crossers += 1;
-                out.push(Crosser {
-                    row: d as u32,
-                    col: c as u32,
-                    power: cut,
-                });
-            }
-        }
-        stats
-    }
-
-    /// The lower-bound screen: `hit(d, c, cut, alpha LB)` for every tested
-    /// cell with `cut > alpha LB`, row by row.
-    fn screen(
-        &mut self,
-        map: &[f32],
-        row_enabled: &[bool],
-        stats: &mut CfarStats,
-        mut hit: impl FnMut(usize, usize, f32, f32),
-    ) {
         self.check_map(map);
         assert_eq!(
             row_enabled.len(),
@@ -363,30 +331,46 @@ impl OsCfar {
         self.row_bounds(map);
         let hd = self.window.half_doppler();
         let ncut = self.cut.len();
-        for d in 0..self.rows {
-            if !row_enabled[d] {
-                continue;
-            }
+        let mut stats = CfarStats::default();
+        // Every tested row's bound first, then the cells column by column.
+        self.lb_all.resize(self.rows * ncut, 0.0);
+        for (d, _) in row_enabled.iter().enumerate().filter(|(_, &e)| e) {
             stats.cells_tested += ncut;
-            // LB = min over the 2hd+1 rows around d.
             let first = (d + self.rows - hd) % self.rows;
-            self.lb
-                .copy_from_slice(&self.lb_rows[first * ncut..(first + 1) * ncut]);
+            let lb = &mut self.lb_all[d * ncut..(d + 1) * ncut];
+            lb.copy_from_slice(&self.lb_rows[first * ncut..(first + 1) * ncut]);
             for dd in 1..=2 * hd {
                 let r = (first + dd) % self.rows;
-                min_into(&mut self.lb, &self.lb_rows[r * ncut..(r + 1) * ncut]);
+                min_into(lb, &self.lb_rows[r * ncut..(r + 1) * ncut]);
             }
-            let row = &map[d * self.cols..(d + 1) * self.cols];
-            for i in 0..ncut {
-                let c = self.cut.start + i;
-                let cut = row[c];
-                let bound = self.alpha * self.lb[i];
+        }
+        for i in 0..ncut {
+            let c = self.cut.start + i;
+            for d in 0..self.rows {
+                if !row_enabled[d] {
+                    continue;
+                }
+                let bound = self.alpha * self.lb_all[d * ncut + i];
+                let v = map[d * self.cols + c];
+                if v <= bound {
+                    continue;
+                }
+                let cut = cut_of(d, c, v);
                 if cut <= bound {
                     continue;
                 }
-                hit(d, c, cut, bound);
+                stats.exact_checks += 1;
+                if self.crosses(map, d, c, cut) {
+                    stats.crossers += 1;
+                    out.push(Crosser {
+                        row: d as u32,
+                        col: c as u32,
+                        power: cut,
+                    });
+                }
             }
         }
+        stats
     }
 
     /// The exact `k`-th smallest training value of the cell `(row, col)`: the
@@ -627,8 +611,8 @@ mod tests {
         let cut = hr..cols - hr;
         let en: Vec<bool> = (0..rows).map(|d| d % 11 != 3).collect();
         let mut cfar = OsCfar::new(w, k, alpha, rows, cols, cut.clone());
-        let (mut got, mut cands) = (Vec::new(), Vec::new());
-        let stats = cfar.detect_by(&map, &en, &mut got, &mut cands, |d, c, v| v * factor(d, c));
+        let mut got = Vec::new();
+        let stats = cfar.detect_by(&map, &en, &mut got, |d, c, v| v * factor(d, c));
         let mut want = Vec::new();
         let mut buf = vec![0.0; w.training_cells()];
         for c in cut.clone() {

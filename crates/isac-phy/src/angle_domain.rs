@@ -57,8 +57,6 @@ pub(crate) struct AngleDomain {
     pub(crate) snapshot: Vec<Complex32>,
     pub(crate) powers: Vec<f32>,
     pub(crate) peaks: Vec<(usize, f32)>,
-    /// The screen's survivors `(col, row, bound)`.
-    pub(crate) candidates: Vec<(u32, u32, f32)>,
 }
 
 impl AngleDomain {
@@ -78,7 +76,6 @@ impl AngleDomain {
             snapshot: vec![Complex32::new(0.0, 0.0); grid.ports()],
             powers: vec![0.0; grid.beams()],
             peaks: Vec::with_capacity(grid.beams()),
-            candidates: Vec::new(),
             grid,
             beta,
         }
@@ -96,7 +93,6 @@ impl PhyStage {
             &self.power,
             &self.row_enabled,
             &mut self.crossers,
-            &mut a.candidates,
             |d, c, s| {
                 for (p, z) in a.snapshot.iter_mut().enumerate() {
                     *z = dop[(p * m + c) * nd + d];
