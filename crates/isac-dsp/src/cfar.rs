@@ -99,6 +99,8 @@ pub struct OsCfar {
     row_rank: usize,
     lb_rows: Vec<f32>,
     lb: Vec<f32>,
+    /// Every row's bound (`detect_by`), grown on first use.
+    lb_all: Vec<f32>,
     rank_bound: SlidingRankBound,
     gather: Vec<f32>,
 }
@@ -161,6 +163,7 @@ impl OsCfar {
             row_rank,
             lb_rows: vec![0.0; rows * ncut],
             lb: vec![0.0; ncut],
+            lb_all: Vec::new(),
             rank_bound: SlidingRankBound::new(),
             gather: vec![0.0; n],
         }
@@ -283,6 +286,77 @@ impl OsCfar {
                 let c = self.cut.start + i;
                 let cut = row[c];
                 if cut <= self.alpha * self.lb[i] {
+                    continue;
+                }
+                stats.exact_checks += 1;
+                if self.crosses(map, d, c, cut) {
+                    stats.crossers += 1;
+                    out.push(Crosser {
+                        row: d as u32,
+                        col: c as u32,
+                        power: cut,
+                    });
+                }
+            }
+        }
+        stats
+    }
+
+    /// As [`OsCfar::detect`], with the statistic under test of cell `(d, c)`
+    /// given by `cut(d, c, map value)` instead of the map value, the
+    /// training set still from `map`. `cut` is called only for cells whose
+    /// map value exceeds `alpha` times the lower bound, so it must never
+    /// exceed the map value (e.g. a cell's best beam power against its port
+    /// power sum, by Cauchy-Schwarz): then the decisions are exactly
+    /// `cut > alpha X_(k)` on every cell. `cut` is called column by column
+    /// (rows ascending within a column), so that a statistic read from a
+    /// column-major cube stays in cache; the crossers come in that order
+    /// and carry `cut`.
+    ///
+    /// # Panics
+    /// As [`OsCfar::detect`].
+    pub fn detect_by(
+        &mut self,
+        map: &[f32],
+        row_enabled: &[bool],
+        out: &mut Vec<Crosser>,
+        mut cut_of: impl FnMut(usize, usize, f32) -> f32,
+    ) -> CfarStats {
+        self.check_map(map);
+        assert_eq!(
+            row_enabled.len(),
+            self.rows,
+            "OsCfar::detect: row mask length"
+        );
+        self.row_bounds(map);
+        let hd = self.window.half_doppler();
+        let ncut = self.cut.len();
+        let mut stats = CfarStats::default();
+        // Every tested row's bound first, then the cells column by column.
+        self.lb_all.resize(self.rows * ncut, 0.0);
+        for (d, _) in row_enabled.iter().enumerate().filter(|(_, &e)| e) {
+            stats.cells_tested += ncut;
+            let first = (d + self.rows - hd) % self.rows;
+            let lb = &mut self.lb_all[d * ncut..(d + 1) * ncut];
+            lb.copy_from_slice(&self.lb_rows[first * ncut..(first + 1) * ncut]);
+            for dd in 1..=2 * hd {
+                let r = (first + dd) % self.rows;
+                min_into(lb, &self.lb_rows[r * ncut..(r + 1) * ncut]);
+            }
+        }
+        for i in 0..ncut {
+            let c = self.cut.start + i;
+            for d in 0..self.rows {
+                if !row_enabled[d] {
+                    continue;
+                }
+                let bound = self.alpha * self.lb_all[d * ncut + i];
+                let v = map[d * self.cols + c];
+                if v <= bound {
+                    continue;
+                }
+                let cut = cut_of(d, c, v);
+                if cut <= bound {
                     continue;
                 }
                 stats.exact_checks += 1;
@@ -518,6 +592,46 @@ mod tests {
                 assert_eq!(cfar.order_statistic(&map, d, c), buf[k - 1]);
             }
         }
+    }
+
+    #[test]
+    fn detect_by_equals_brute_force_on_a_statistic_below_the_map() {
+        // A cell's statistic under test is its map value times a factor in
+        // (0.3, 1] (as a best beam is at most the power sum).
+        let w = CfarWindow {
+            guard_range: 14,
+            guard_doppler: 5,
+            train_range: 28,
+            train_doppler: 8,
+        };
+        let (rows, cols, k, alpha) = (128usize, 180usize, 1482usize, 1.3f32);
+        let map = scene(rows, cols, 5);
+        let factor = |d: usize, c: usize| 0.3 + 0.7 * (((d * 31 + c * 17) % 97) as f32 / 96.0);
+        let hr = w.half_range();
+        let cut = hr..cols - hr;
+        let en: Vec<bool> = (0..rows).map(|d| d % 11 != 3).collect();
+        let mut cfar = OsCfar::new(w, k, alpha, rows, cols, cut.clone());
+        let mut got = Vec::new();
+        let stats = cfar.detect_by(&map, &en, &mut got, |d, c, v| v * factor(d, c));
+        let mut want = Vec::new();
+        let mut buf = vec![0.0; w.training_cells()];
+        for c in cut.clone() {
+            for d in (0..rows).filter(|&d| en[d]) {
+                gather_training(&map, rows, cols, w, d, c, &mut buf);
+                buf.sort_by(f32::total_cmp);
+                let v = map[d * cols + c] * factor(d, c);
+                if v > alpha * buf[k - 1] {
+                    want.push(Crosser {
+                        row: d as u32,
+                        col: c as u32,
+                        power: v,
+                    });
+                }
+            }
+        }
+        assert!(want.len() > 10, "{}", want.len());
+        assert_eq!(got, want);
+        assert_eq!(stats.crossers, want.len());
     }
 
     #[test]
