@@ -9,7 +9,7 @@
 //! * [`paths`]: the built-in propagation model (LOS, ground bounce by the image
 //!   method with a dry-ground Fresnel coefficient ([`ground`]), per-target
 //!   bistatic echoes and their two single-bounce ground variants, static
-//!   scatterers), [`record`] for `isac paths`;
+//!   scatterers; rotor blades by the line model of [`rotor`]), [`record`] for `isac paths`;
 //! * [`pathfile`]: replay of paths computed elsewhere (Sionna RT via
 //!   `tools/sionna_paths.py`);
 //! * [`emulator`]: the fast frequency-domain synthesis with calibrated AWGN
@@ -41,6 +41,7 @@ pub mod paths;
 pub mod profile;
 pub mod realism;
 pub mod record;
+pub mod rotor;
 pub mod settings;
 pub mod source;
 pub mod srs;
@@ -55,5 +56,6 @@ pub use pathfile::{PathFile, PathStep};
 pub use paths::{PathKind, Ray};
 pub use profile::{ChannelProfile, Fluctuation, PowerReference, RealismConfig, ResolvedRealism};
 pub use record::{paths_at, render_paths, PathRecord, PathsReport};
+pub use rotor::Rotors;
 pub use settings::{BudgetDetector, ChannelSettings, ChannelTarget, ReceiveArray, SrsWaveform};
 pub use source::RaySource;

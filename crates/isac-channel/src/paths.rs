@@ -15,6 +15,7 @@
 //! | `ground-target` | UE -> ground -> target -> gNB | as `target` with `R_U` from the UE image, times `Gamma` at that leg's grazing angle |
 //! | `target-ground` | UE -> target -> ground -> gNB | as `target` with `R_G` from the gNB image, times `Gamma` at that leg's grazing angle |
 //! | `scatterer` | UE -> static point -> gNB | as `target`, static |
+//! | `rotor` | UE -> rotor blade -> gNB | the blade line model of [`crate::rotor`] |
 //!
 //! The amplitude squared is the received / transmitted power ratio, so the
 //! bistatic radar equation `P_r = P_t G_t G_r lambda^2 sigma / ((4 pi)^3 R_t^2 R_r^2)`
@@ -22,6 +23,7 @@
 
 use crate::error::ChannelError;
 use crate::ground::{grazing_angle_rad, image, Ground, Polarization};
+use crate::rotor::Rotors;
 use crate::settings::ChannelSettings;
 use isac_types::consts::{db_to_lin, SPEED_OF_LIGHT_MPS};
 use isac_types::{BistaticGeometry, Trajectory, Vec3};
@@ -45,6 +47,8 @@ pub enum PathKind {
     TargetGround,
     /// UE -> static scatterer -> gNB.
     Scatterer,
+    /// UE -> rotor blade of a target -> gNB ([`crate::rotor`]).
+    Rotor,
 }
 
 impl PathKind {
@@ -57,6 +61,7 @@ impl PathKind {
             PathKind::GroundTarget => "ground-target",
             PathKind::TargetGround => "target-ground",
             PathKind::Scatterer => "scatterer",
+            PathKind::Rotor => "rotor",
         }
     }
 
@@ -64,7 +69,7 @@ impl PathKind {
     pub fn is_target(self) -> bool {
         matches!(
             self,
-            PathKind::Target | PathKind::GroundTarget | PathKind::TargetGround
+            PathKind::Target | PathKind::GroundTarget | PathKind::TargetGround | PathKind::Rotor
         )
     }
 }
@@ -147,12 +152,15 @@ impl PathSwitches {
             PathKind::GroundTarget => self.ground_target,
             PathKind::TargetGround => self.target_ground,
             PathKind::Scatterer => self.scatterer,
+            // Rotor blades ride on the direct target path's switch.
+            PathKind::Rotor => self.target,
         }
     }
 }
 
 struct PointTarget {
     rcs_m2: f64,
+    rotors: Option<Rotors>,
     trajectory: Option<Trajectory>,
     position_m: Vec3,
 }
@@ -199,6 +207,7 @@ impl GeometricModel {
             }
             scatterers.push(PointTarget {
                 rcs_m2: db_to_lin(sc.rcs_dbsm),
+                rotors: None,
                 trajectory: None,
                 position_m: p,
             });
@@ -213,6 +222,7 @@ impl GeometricModel {
                 .iter()
                 .map(|t| PointTarget {
                     rcs_m2: db_to_lin(t.rcs_dbsm),
+                    rotors: t.rotors,
                     trajectory: Some(t.trajectory.clone()),
                     position_m: Vec3::ZERO,
                 })
@@ -305,6 +315,39 @@ impl GeometricModel {
             }
             if self.switches.target_ground {
                 self.bistatic(p, v, tgt.rcs_m2, Some(i), PathKind::TargetGround, out);
+            }
+            if let (true, Some(rotors)) = (self.switches.target, &tgt.rotors) {
+                self.rotor_rays(rotors, p, v, t_s, i, out);
+            }
+        }
+    }
+
+    /// Append one `rotor` ray per blade of `rotors` on a body at `p`, velocity `v`.
+    fn rotor_rays(
+        &self,
+        rotors: &Rotors,
+        p: Vec3,
+        v: Vec3,
+        t_s: f64,
+        i: usize,
+        out: &mut Vec<Ray>,
+    ) {
+        let (g, u) = (self.geometry.gnb_m, self.geometry.ue_m);
+        for r in 0..rotors.count {
+            for k in 0..rotors.blades {
+                let Some(b) = rotors.blade(p, v, r, k, t_s, u, g, self.wavelength_m) else {
+                    continue;
+                };
+                let (cc, cr) = self.dir(b.midpoint_m - g);
+                out.push(Ray {
+                    kind: PathKind::Rotor,
+                    target: Some(i),
+                    amplitude: Complex64::new(b.amplitude, 0.0),
+                    length_m: b.length_m,
+                    length_rate_mps: b.length_rate_mps,
+                    cos_col: cc,
+                    cos_row: cr,
+                });
             }
         }
     }

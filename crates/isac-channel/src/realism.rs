@@ -85,6 +85,7 @@ pub struct Realism {
     builtin: bool,
     /// This CPI's gain per target per class (0 when dropped).
     gains: Vec<[Complex64; CLASSES]>,
+    dropped: Vec<bool>,
     /// This CPI's timing walk, s, per occasion.
     walk_s: Vec<f64>,
     /// Fluctuation or dropouts in force.
@@ -125,6 +126,7 @@ impl Realism {
                 .collect(),
             builtin,
             gains: vec![[Complex64::new(1.0, 0.0); CLASSES]; settings.targets.len()],
+            dropped: vec![false; settings.targets.len()],
             walk_s: vec![0.0; settings.waveform.occasions_per_cpi],
             tones: settings.waveform.srs_tones,
             ramp: (
@@ -151,9 +153,10 @@ impl Realism {
             return;
         }
         let mut rng = realism_rng(self.seed, cpi);
-        for g in self.gains.iter_mut() {
+        for (g, d) in self.gains.iter_mut().zip(self.dropped.iter_mut()) {
             let dropped = self.cfg.dropout_probability > 0.0
                 && rng.gen::<f64>() < self.cfg.dropout_probability;
+            *d = dropped;
             for c in g.iter_mut() {
                 let z = fluctuation_gain(self.cfg.fluctuation, &mut rng);
                 *c = if dropped { Complex64::new(0.0, 0.0) } else { z };
@@ -173,6 +176,11 @@ impl Realism {
     /// The ray as this CPI sees it: target rays scaled by their gain and moved
     /// to the sphere's specular point; `None` when dropped. Other rays unchanged.
     pub fn echo(&self, r: &Ray, t_s: f64) -> Option<Ray> {
+        if let (PathKind::Rotor, Some(i)) = (r.kind, r.target) {
+            // Blades flash deterministically (no per-CPI fluctuation) and
+            // leave with their body in a whole-CPI dropout.
+            return (!self.dropped.get(i).copied().unwrap_or(false)).then_some(*r);
+        }
         let (Some(class), Some(i)) = (class_of(r.kind), r.target) else {
             return Some(*r);
         };

@@ -83,6 +83,9 @@ pub struct ChannelTarget {
     pub rcs_dbsm: f64,
     /// Flight; the target is absent outside it.
     pub trajectory: Trajectory,
+    /// Rotor blades (`None`: a body without rotors, the default).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rotors: Option<crate::rotor::Rotors>,
 }
 
 /// The validated inputs of [`crate::ChannelEmulator::new`], [`crate::paths_at`],

@@ -38,6 +38,7 @@ pub const EMBEDDED: &[Embedded] = &[
     scene!("swarm-50"),
     scene!("manoeuvre-1uav"),
     scene!("fast-2uav"),
+    scene!("hover-1uav"),
 ];
 
 /// The embedded scenario `arg` names: `paper-3uav`, `paper-3uav.toml` or

@@ -203,6 +203,12 @@ pub struct RawTarget {
     /// are instantaneous.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub accel_mps2: Option<f64>,
+    /// Rotor blades: a preset name (`"quadcopter"`) or a table of `preset`,
+    /// `count`, `blades`, `rpm`, `blade_length_m`, `blade_rcs_dbsm`,
+    /// `hub_radius_m` (the preset's values under the keys given). Default:
+    /// no rotors.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rotors: Option<toml::Value>,
 }
 
 /// One segment of a trajectory: a flight leg (`to_m`, optional `speed_mps`

@@ -5,7 +5,9 @@ use crate::error::ScenarioError;
 use crate::overrides::{self, Overrides};
 use crate::raw::{RawScenario, RawSegment, RawTarget, RawWaveform};
 use crate::trajectory::{Segment, Trajectory, Turn};
-use isac_channel::{BudgetDetector, ChannelSettings, ChannelTarget, ReceiveArray, SrsWaveform};
+use isac_channel::{
+    BudgetDetector, ChannelSettings, ChannelTarget, ReceiveArray, Rotors, SrsWaveform,
+};
 use isac_dsp::window::Window;
 use isac_phy::testsignal::TestTarget;
 use isac_phy::{DetectorConfig, PhySettings, WindowKind};
@@ -134,6 +136,9 @@ pub struct Target {
     pub rcs_dbsm: f64,
     /// Trajectory.
     pub trajectory: Trajectory,
+    /// Rotor blades (`None`: none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rotors: Option<Rotors>,
 }
 
 /// A validated scenario: every value a run uses, with derived quantities.
@@ -618,6 +623,7 @@ impl Scenario {
                     name: t.name.clone(),
                     rcs_dbsm: t.rcs_dbsm,
                     trajectory: t.trajectory.clone(),
+                    rotors: t.rotors,
                 })
                 .collect(),
             cpi_count: self.cpi_count,
@@ -875,11 +881,78 @@ fn validate_target(
             return Err(c.err(f("waypoints_m"), "is required (or start_m with segments)"))
         }
     };
+    let rotors = match &t.rotors {
+        None => None,
+        Some(v) => Some(validate_rotors(c, &f("rotors"), v)?),
+    };
     Ok(Target {
         name: t.name.clone(),
         rcs_dbsm: t.rcs_dbsm,
         trajectory,
+        rotors,
     })
+}
+
+/// `targets[i].rotors`: a preset name, or a table of the preset's keys
+/// (each under `preset`'s value, the quadcopter's by default).
+fn validate_rotors(c: &Ctx, field: &str, v: &toml::Value) -> Result<Rotors, ScenarioError> {
+    let preset = |name: &str, at: String| {
+        Rotors::preset(name).ok_or_else(|| {
+            c.err(
+                at,
+                format!("unknown rotor preset `{name}` (known: quadcopter)"),
+            )
+        })
+    };
+    let table = match v {
+        toml::Value::String(name) => return preset(name, field.to_string()),
+        toml::Value::Table(t) => t,
+        _ => return Err(c.err(field, "must be a preset name (\"quadcopter\") or a table")),
+    };
+    let key = |k: &str| format!("{field}.{k}");
+    let mut r = match table.get("preset") {
+        None => Rotors::QUADCOPTER,
+        Some(toml::Value::String(name)) => preset(name, key("preset"))?,
+        Some(_) => return Err(c.err(key("preset"), "must be a string")),
+    };
+    for (k, val) in table {
+        let number = || -> Result<f64, ScenarioError> {
+            match val {
+                toml::Value::Float(x) => Ok(*x),
+                toml::Value::Integer(i) => Ok(*i as f64),
+                _ => Err(c.err(key(k), "must be a number")),
+            }
+        };
+        let count = || -> Result<usize, ScenarioError> {
+            match val {
+                toml::Value::Integer(i) if *i >= 1 && *i <= 64 => Ok(*i as usize),
+                _ => Err(c.err(key(k), "must be an integer from 1 to 64")),
+            }
+        };
+        match k.as_str() {
+            "preset" => {}
+            "count" => r.count = count()?,
+            "blades" => r.blades = count()?,
+            "rpm" => r.rpm = c.positive(&key(k), number()?)?,
+            "blade_length_m" => r.blade_length_m = c.positive(&key(k), number()?)?,
+            "blade_rcs_dbsm" => r.blade_rcs_dbsm = c.finite(&key(k), number()?)?,
+            "hub_radius_m" => {
+                let h = c.finite(&key(k), number()?)?;
+                if h < 0.0 {
+                    return Err(c.err(key(k), format!("must not be negative, got {h}")));
+                }
+                r.hub_radius_m = h;
+            }
+            _ => {
+                return Err(c.err(
+                    key(k),
+                    "unknown key (preset, count, blades, rpm, blade_length_m, \
+                     blade_rcs_dbsm, hub_radius_m)",
+                ))
+            }
+        }
+    }
+    Ok(r)
 }
 
 /// One segment: a flight leg (`to_m`, speed, one turn form) or a hold alone.
