@@ -97,7 +97,7 @@ impl Rotors {
 
     /// Angle of blade `k` of rotor `r` at `t_s`, rad.
     pub fn blade_angle_rad(&self, r: usize, k: usize, t_s: f64) -> f64 {
-        let sense = if r % 2 == 0 { 1.0 } else { -1.0 };
+        let sense = if r.is_multiple_of(2) { 1.0 } else { -1.0 };
         // Reduce the revolutions before multiplying by 2 pi, so a long run
         // keeps its phase accuracy.
         let turns = (self.rpm / 60.0 * t_s).fract();
@@ -121,7 +121,7 @@ impl Rotors {
         wavelength_m: f64,
     ) -> Option<BladeReturn> {
         let theta = self.blade_angle_rad(r, k, t_s);
-        let sense = if r % 2 == 0 { 1.0 } else { -1.0 };
+        let sense = if r.is_multiple_of(2) { 1.0 } else { -1.0 };
         blade_return(
             self.hub(centre, r),
             theta,

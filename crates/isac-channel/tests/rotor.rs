@@ -44,7 +44,7 @@ fn closed_form(s: &ChannelSettings, t_s: f64, port: usize, tone: usize) -> Compl
     for r in 0..q.count {
         let phi = PI / 4.0 + 2.0 * PI * r as f64 / q.count as f64;
         let hub = c + Vec3::new(phi.cos(), phi.sin(), 0.0) * q.hub_radius_m;
-        let sense = if r % 2 == 0 { 1.0 } else { -1.0 };
+        let sense = if r.is_multiple_of(2) { 1.0 } else { -1.0 };
         for k in 0..q.blades {
             let theta = sense * 2.0 * PI * q.rpm / 60.0 * t_s
                 + r as f64 * GOLDEN_ANGLE_RAD

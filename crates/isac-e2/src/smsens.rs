@@ -752,6 +752,7 @@ impl IndicationMessage {
                     range_bin,
                     doppler_bin,
                     resolution,
+                    hover: false,
                 });
             }
             let crc = crc_r(r, ext, "DetectionsPart")?;

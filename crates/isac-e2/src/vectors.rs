@@ -36,6 +36,7 @@ pub fn sample_report(sequence: u64, n: usize) -> DetectionReport {
             range_bin: 10 + k as u32,
             doppler_bin: (64 + k as u32) % 128,
             resolution: None,
+            hover: false,
         });
     }
     r

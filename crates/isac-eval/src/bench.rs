@@ -107,6 +107,7 @@ pub fn synthetic_run(
                     range_bin: 0,
                     doppler_bin: 0,
                     resolution: None,
+                    hover: false,
                 }
             })
             .collect();

@@ -306,6 +306,7 @@ mod tests {
                 range_bin: 0,
                 doppler_bin: 0,
                 resolution: None,
+                hover: false,
             };
             let r = DetectionReport {
                 schema_version: isac_types::DETECTION_SCHEMA_VERSION,

@@ -136,6 +136,12 @@ pub struct DetectorConfig {
     /// consumers in every report's operating data (default: the paper's Table
     /// params; `isac calibrate` measures ours).
     pub measurement_sigmas: MeasurementSigmas,
+    /// Hover detector: also test each range cell's energy outside the notch
+    /// (summed over Doppler and ports) against a range CFAR, and report a
+    /// body inside the notch found from its rotors (`Detection::hover`,
+    /// docs/phy.md "Hover detector"). Off by default.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub hover: bool,
 }
 
 impl Default for DetectorConfig {
@@ -172,6 +178,7 @@ impl Default for DetectorConfig {
             occasion_sync: false,
             node_id: "gnb-1".to_string(),
             measurement_sigmas: MeasurementSigmas::PAPER,
+            hover: false,
         }
     }
 }

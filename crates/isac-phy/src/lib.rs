@@ -18,7 +18,9 @@
 //! 7. exact 2-D OS-CFAR over the gate, zero-Doppler notch rows untested;
 //! 8. capacity (declared / adaptive), greedy NMS, and per detection: sub-bin
 //!    excess range and range rate, interferometric azimuth and elevation,
-//!    cell SNR against the CFAR noise estimate.
+//!    cell SNR against the CFAR noise estimate;
+//! 9. optional hover detector (`detector.hover`, [`hover`]): per range cell the
+//!    energy outside the notch against a range CFAR, for bodies in the notch.
 //!
 //! [`RdMap::from_phy`] is the stage's display product: the last CPI's
 //! range-Doppler map, downsampled, in dB.
@@ -30,6 +32,7 @@ pub mod bench;
 mod bins;
 pub mod config;
 mod error;
+pub mod hover;
 mod process;
 pub mod rdmap;
 mod resolve;

@@ -224,6 +224,26 @@ impl PhyStage {
                 }
             }
         }
+        if let Some(h) = self.hover.as_mut() {
+            let input = crate::hover::HoverInput {
+                power: &self.power,
+                dop: &self.dop,
+                row_enabled: &self.row_enabled,
+                map_cols: m,
+                doppler_size: nd,
+                ports: self.ports,
+                rows: self.array_rows,
+                columns: self.array_cols,
+                spacing_wavelengths: self.spacing_wavelengths,
+                cut: self.half_range..self.half_range + self.gate_cols,
+                map_start: self.map_start,
+                direct_bin,
+                range_bin_m: self.range_bin_m,
+                range_resolution_m: self.operating.range_resolution_m,
+                range_size: self.range_size,
+            };
+            h.detect(&input, &mut report.detections);
+        }
         let mut dropped_report = 0;
         if report.detections.len() > self.report_cap {
             dropped_report = report.detections.len() - self.report_cap;
@@ -359,6 +379,7 @@ impl PhyStage {
             range_bin: abs_bin.rem_euclid(self.range_size as i64) as u32,
             doppler_bin: row as u32,
             resolution: None,
+            hover: false,
         })
     }
 }

@@ -137,6 +137,7 @@ impl PhyStage {
             range_bin: abs_bin.rem_euclid(self.range_size as i64) as u32,
             doppler_bin: row as u32,
             resolution: Some(resolution),
+            hover: false,
         })
     }
 

@@ -137,6 +137,8 @@ pub struct PhyStage {
     pub(crate) last: CpiStats,
     /// The array-resolving rules' plans (`detector.resolve` other than `local-max`).
     pub(crate) resolver: Option<Resolver>,
+    /// The hover detector (`detector.hover`).
+    pub(crate) hover: Option<crate::hover::Hover>,
 }
 
 fn window_of(kind: WindowKind) -> Window {
@@ -223,6 +225,19 @@ impl PhyStage {
             }),
             range_rate_interval_mps: Some(nd as f64 * settings.doppler_bin_mps),
         };
+        let hover = d.hover.then(|| {
+            crate::hover::Hover::new(
+                d.pfa,
+                &window_of(d.doppler_window).coefficients(occasions),
+                &row_enabled,
+                ports,
+                &window_of(d.range_window).coefficients(tones),
+                nr,
+                d.cfar_guard_range,
+                d.cfar_train_range,
+                map_cols,
+            )
+        });
         Ok(PhyStage {
             geometry: settings.geometry,
             node_id: d.node_id.clone(),
@@ -309,6 +324,7 @@ impl PhyStage {
                     response: isac_types::special::hann_power_response,
                 }),
             },
+            hover,
             notch_mps: d.notch_halfwidth_mps,
             map_start: 0,
             last: CpiStats::default(),
@@ -386,6 +402,18 @@ impl PhyStage {
             self.map_cols,
             self.map_start,
         )
+    }
+
+    /// The hover detector's closed-form constants `(multiplier, Gamma shape
+    /// K, effective training cells)` and its last CPI's `(cells tested,
+    /// crossings)`; `None` when `detector.hover` is off.
+    pub fn hover_stats(&self) -> Option<crate::hover::HoverStats> {
+        self.hover.as_ref().map(|h| {
+            (
+                (h.alpha, h.shape, h.effective_train),
+                (h.cells_tested, h.crossers),
+            )
+        })
     }
 
     /// Raw-list cap (`None` = adaptive: none) and report cap in force.

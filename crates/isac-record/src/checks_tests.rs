@@ -29,6 +29,7 @@ fn report(k: u64) -> DetectionReport {
         range_bin: 140,
         doppler_bin: 3,
         resolution: None,
+        hover: false,
     });
     r
 }

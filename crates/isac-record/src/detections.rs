@@ -114,6 +114,7 @@ mod tests {
             range_bin: 140,
             doppler_bin: 3,
             resolution: None,
+            hover: false,
         });
         r.crossers = 10;
         r

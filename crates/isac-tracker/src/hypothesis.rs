@@ -73,6 +73,10 @@ pub struct Observations<const M: usize> {
     /// (`DetectorOperatingData::range_rate_interval_mps`; `None` = range
     /// rate not folded): the notch repeats at every multiple of it.
     pub range_rate_interval_mps: Option<f64>,
+    /// Per-detection hover flags (`Detection::hover`), aligned with
+    /// `measurements`; empty = none. A hover detection was found inside the
+    /// zero-Doppler notch, so the notch's miss factor does not apply to it.
+    pub hover: Vec<bool>,
 }
 
 impl<const M: usize> Observations<M> {
@@ -441,7 +445,9 @@ impl<const N: usize, const M: usize> Hypothesiser<N, M> for DistanceHypothesiser
                 if distance2.is_nan() || distance2 >= self.gate {
                     continue;
                 }
+                let hover = observations.hover.get(j).copied().unwrap_or(false);
                 let pd_eff = match &notch {
+                    Some(_) if hover => self.pd,
                     Some(n) => {
                         self.pd
                             * NotchView::new(mp, observations.range_rate_interval_mps)

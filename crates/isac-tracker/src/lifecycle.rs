@@ -191,13 +191,16 @@ impl ReportReader {
             obs.measurements.push(model.measurement(&m));
             obs.snr_db.push(d.snr_db);
             obs.elevation_rad.push(m.elevation_rad);
+            obs.hover.push(d.hover);
             if let Some(n) = &self.noise {
-                obs.sigmas.push(n.sigmas(
-                    &report.operating,
-                    d.snr_db,
-                    d.azimuth_deg,
-                    d.elevation_deg,
-                ));
+                let mut s = n.sigmas(&report.operating, d.snr_db, d.azimuth_deg, d.elevation_deg);
+                if d.hover {
+                    // A hover detection's rate 0 stands for "inside the
+                    // notch": uniform over +-halfwidth, sigma halfwidth / sqrt 3.
+                    let inside = report.operating.notch_halfwidth_mps / 3f64.sqrt();
+                    s.range_rate_mps = s.range_rate_mps.max(inside);
+                }
+                obs.sigmas.push(s);
             }
         }
         obs

@@ -283,6 +283,7 @@ pub fn generate(cfg: &SynthConfig, targets: &[SynthTarget]) -> SynthRun {
                 range_bin: 0,
                 doppler_bin: 0,
                 resolution: None,
+                hover: false,
             };
             dets.push((det, Some(k)));
         }
@@ -304,6 +305,7 @@ pub fn generate(cfg: &SynthConfig, targets: &[SynthTarget]) -> SynthRun {
                 range_bin: 0,
                 doppler_bin: 0,
                 resolution: None,
+                hover: false,
             };
             dets.push((det, None));
         }

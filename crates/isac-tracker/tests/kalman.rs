@@ -141,6 +141,7 @@ fn ekf_on_linear_model_is_the_kalman_filter() {
 #[test]
 fn pda_and_jpda_with_one_detection_pd1_no_clutter_are_the_kalman_filter() {
     let obs = Observations {
+        hover: Vec::new(),
         measurements: vec![Vector::<2>::new(12.5, -2.0)],
         snr_db: vec![20.0],
         elevation_rad: vec![0.0],
@@ -176,6 +177,7 @@ fn pda_and_jpda_with_one_detection_pd1_no_clutter_are_the_kalman_filter() {
 fn pda_weights_match_closed_form() {
     // beta_i = e_i / (b + sum e_j) with e_i = P_D N_i and b = lambda (1 - P_D P_G).
     let obs = Observations {
+        hover: Vec::new(),
         measurements: vec![Vector::<2>::new(12.5, -2.0), Vector::<2>::new(9.0, 1.0)],
         snr_db: vec![20.0, 20.0],
         elevation_rad: vec![0.0, 0.0],
@@ -211,6 +213,7 @@ fn jpda_marginals_sum_to_one_and_match_hand_enumeration() {
     t2.state.mean[0] = 13.0;
     t2.state.mean[1] = -1.0;
     let obs = Observations {
+        hover: Vec::new(),
         measurements: vec![Vector::<2>::new(12.5, -2.0), Vector::<2>::new(13.5, -0.5)],
         snr_db: vec![20.0, 20.0],
         elevation_rad: vec![0.0, 0.0],

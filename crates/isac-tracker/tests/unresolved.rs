@@ -77,6 +77,7 @@ fn range_and_rate(t: &Track<6>) -> (f64, f64) {
 
 fn report() -> Observations<4> {
     Observations {
+        hover: Vec::new(),
         bins: Some(BINS),
         ..Observations::default()
     }
@@ -221,6 +222,7 @@ fn a_stronger_main_lobe_reaches_past_the_window() {
     assert!((mainlobe_reach_cells(16.0) - 1.522).abs() < 1e-3);
     let u = model_for_detector();
     let obs = Observations {
+        hover: Vec::new(),
         resolution: Some(RESOLUTION),
         ..report()
     };
@@ -261,6 +263,7 @@ fn a_zero_window_is_a_detector_that_suppresses_no_neighbour() {
     assert_eq!(p, vec![1.0, 1.0]);
     // A one-cell window holds only the peak itself: no main lobe reaches it.
     let obs = Observations {
+        hover: Vec::new(),
         resolution: Some(RESOLUTION),
         ..report()
     };
@@ -277,6 +280,7 @@ fn the_reports_stated_window_replaces_the_configured_one() {
     let tracks = merged_pair();
     let u = model_for_detector();
     let stated = |bins: (f64, f64)| Observations {
+        hover: Vec::new(),
         nms_window_bins: Some(bins),
         ..report()
     };
@@ -315,6 +319,7 @@ fn an_array_resolving_report_merges_only_within_a_cell_and_a_beamwidth() {
     // The 2 x 4 half-wavelength UPA: w_az = lambda / (4 lambda / 2) = 0.5,
     // w_el = lambda / (2 lambda / 2) = 1.0 in sine space.
     let array = Observations {
+        hover: Vec::new(),
         resolution: Some(RESOLUTION),
         array_widths: Some((0.5, 1.0)),
         ..report()
@@ -349,6 +354,7 @@ fn an_array_resolving_report_merges_only_within_a_cell_and_a_beamwidth() {
     let p = nms.resolved_probabilities(&far, &hypotheses(&far, &array), &array);
     assert!(p[1] < 1e-6, "{p:?}");
     let local_max = Observations {
+        hover: Vec::new(),
         resolution: Some(RESOLUTION),
         ..report()
     };
@@ -375,6 +381,7 @@ fn a_report_resolved_by_the_array_states_its_beamwidths() {
         range_bin: 49,
         doppler_bin: 14,
         resolution,
+        hover: false,
     };
     let report = |detections| DetectionReport {
         schema_version: isac_types::DETECTION_SCHEMA_VERSION,

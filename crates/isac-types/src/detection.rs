@@ -30,6 +30,13 @@ pub struct Detection {
     /// one-detection-per-peak rule (and in files written before the field).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub resolution: Option<CellResolution>,
+    /// A hover (rotor) detection (`detector.hover`): a body inside the
+    /// zero-Doppler notch found from its rotors' energy outside it. Its
+    /// `range_rate_mps` is 0 (the body's rate is only known to lie inside
+    /// the notch, `|rate| < notch_halfwidth_mps`) and `doppler_bin` is 0.
+    /// Absent (false) for every other detection and in older files.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub hover: bool,
 }
 
 /// How a range-Doppler cell's snapshot was resolved into sources by the

@@ -300,6 +300,7 @@ mod tests {
             range_bin: 0,
             doppler_bin: 0,
             resolution: None,
+            hover: false,
         }
     }
 

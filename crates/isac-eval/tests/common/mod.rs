@@ -72,6 +72,7 @@ pub fn detection_at(p: Vec3) -> Detection {
         range_bin: 0,
         doppler_bin: 0,
         resolution: None,
+        hover: false,
     }
 }
 
