@@ -39,6 +39,7 @@ pub const EMBEDDED: &[Embedded] = &[
     scene!("manoeuvre-1uav"),
     scene!("manoeuvre-stopgo"),
     scene!("fast-2uav"),
+    scene!("hover-1uav"),
 ];
 
 /// The embedded scenario `arg` names: `paper-3uav`, `paper-3uav.toml` or
