@@ -146,6 +146,9 @@ def independent_values():
         ("E2SM-SENS-IndicationMessage", ("detections", {"crossers": 3, "dropped": 0, "detections": [
             dets[0] | {"resolution": {"sources": 3, "residual": f64(-1.5)}}, dets[1],
             dets[2] | {"resolution": {"sources": 1, "residual": f64(12.0)}}]})),
+        # The extension addition `hover` of a detection, alone and beside `resolution`.
+        ("E2SM-SENS-IndicationMessage", ("detections", {"crossers": 1, "dropped": 0, "detections": [
+            dets[3] | {"hover": True}, dets[4] | {"resolution": {"sources": 2, "residual": f64(0.5)}, "hover": True}]})),
         # The extension addition `crc32` (any value decodes; the check is
         # test_messages_sealed_here_pass_our_integrity_check's).
         ("E2SM-SENS-IndicationMessage", ("detections", {"crossers": 0, "dropped": 0, "detections": dets[:2],

@@ -27,7 +27,7 @@
 --
 -- The bits follow our encoder, crates/isac-e2/src/smsens.rs. Extension
 -- additions are read from the extension bit: the known ones (nms,
--- rangeRateInterval, resolution, crc32) are decoded, later ones are skipped by their length
+-- rangeRateInterval, resolution, hover, crc32) are decoded, later ones are skipped by their length
 -- and shown as such. A payload that does not decode keeps what was decoded
 -- up to the fault and gets an expert info saying where (never an exception).
 --
@@ -146,6 +146,7 @@ f.det_doppler_bin = u32("sm_sens.det.doppler_bin", "dopplerBin")
 f.res = none("sm_sens.det.resolution", "resolution (CellResolution)")
 f.res_sources = u32("sm_sens.det.resolution.sources", "sources")
 f.res_residual = dbl("sm_sens.det.resolution.residual", "residual (dB)")
+f.det_hover = ProtoField.bool("sm_sens.det.hover", "hover (a body in the notch, found by its rotors)")
 f.eos_next = u64("sm_sens.eos.next_sequence", "nextSequence")
 f.eos_reports = u64("sm_sens.eos.reports", "reports")
 f.eos_lost = u64("sm_sens.eos.lost_cpis", "lostCpis")
@@ -563,6 +564,12 @@ local function dec_resolution(r, tree)
     t:append_text(string.format(": %d source(s), residual %g dB", n, res))
 end
 
+local function dec_hover(r, tree)
+    local s0 = r.pos
+    local v = r:bit("hover")
+    tree:add(f.det_hover, r:span(s0), v)
+end
+
 ---------------------------------------------------------------------------
 -- crc32 (docs/sm-sens.md "Integrity"): CRC-32 (IEEE 802.3 / zlib) of the
 -- header octets and the message encoded without the crc32 addition.
@@ -687,7 +694,7 @@ local function dec_message(range, tree, header_range)
             add_f64(d, f.det_power, r, "power")
             add_u32(d, f.det_range_bin, r, "rangeBin")
             add_u32(d, f.det_doppler_bin, r, "dopplerBin")
-            extensions(r, d, dext, "Detection", { dec_resolution })
+            extensions(r, d, dext, "Detection", { dec_resolution, dec_hover })
             d:set_len(r:span(d0):len())
             d:set_text(string.format("Detection %d: %.2f m, %.3f m/s, %.1f dB", k, er, rr, snr))
         end

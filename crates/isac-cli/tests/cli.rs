@@ -442,3 +442,45 @@ fn several_ues_are_screened_by_design_and_refused_by_run() {
         out_dir.display()
     );
 }
+
+#[test]
+fn hover_detections_keep_their_flag_over_the_e2_link() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |name: &str, extra: &[&str]| {
+        let out = dir.path().join(name);
+        let mut args = vec![
+            "run",
+            "scenarios/hover-1uav.toml",
+            "--set",
+            "detector.hover=true",
+            "--set",
+            "scene.duration_s=10",
+            "-q",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let o = isac(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        std::fs::read_to_string(out.join("detections.jsonl"))
+            .unwrap()
+            .lines()
+            .map(|l| {
+                let mut v: serde_json::Value = serde_json::from_str(l).unwrap();
+                v.as_object_mut().unwrap().remove("wall_s");
+                v
+            })
+            .collect::<Vec<_>>()
+    };
+    let direct = run("direct", &[]);
+    let tcp = run("tcp", &["--e2", "tcp"]);
+    let hovers = |r: &[serde_json::Value]| {
+        r.iter()
+            .flat_map(|x| x["detections"].as_array().unwrap().clone())
+            .filter(|d| d["hover"] == true)
+            .count()
+    };
+    assert!(hovers(&direct) > 0, "no hover detection to carry");
+    assert_eq!(hovers(&direct), hovers(&tcp));
+    assert_eq!(direct, tcp, "the E2 link changed a report");
+}

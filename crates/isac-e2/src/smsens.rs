@@ -185,19 +185,30 @@ fn resolution_r(r: &mut PerReader) -> DResult<CellResolution> {
 }
 
 /// The extension additions of `Detection` after its extension bit: the
-/// first is `resolution`; later ones (a newer peer's) are skipped.
-fn detection_extensions(r: &mut PerReader, ext: bool) -> DResult<Option<CellResolution>> {
+/// first is `resolution`, the second `hover`; later ones (a newer peer's)
+/// are skipped.
+fn detection_extensions(r: &mut PerReader, ext: bool) -> DResult<(Option<CellResolution>, bool)> {
     if !ext {
-        return Ok(None);
+        return Ok((None, false));
     }
-    match r.extension_additions("Detection")?.first() {
+    let additions = r.extension_additions("Detection")?;
+    let resolution = match additions.first() {
         Some(Some(bytes)) => {
             let mut inner = PerReader::new(bytes);
             let c = resolution_r(&mut inner)?;
-            done(&inner, c).map(Some)
+            Some(done(&inner, c)?)
         }
-        _ => Ok(None),
-    }
+        _ => None,
+    };
+    let hover = match additions.get(1) {
+        Some(Some(bytes)) => {
+            let mut inner = PerReader::new(bytes);
+            let h = inner.bit("hover")?;
+            done(&inner, h)?
+        }
+        _ => false,
+    };
+    Ok((resolution, hover))
 }
 
 /// The `crc32` extension addition of `DetectionsPart` / `EndOfStream`:
@@ -668,10 +679,11 @@ pub enum IndicationMessage {
 /// Encoded size of one detection: ext bit + 6 x 8 octets + 2 x (2-bit
 /// length + up to 4 octets), rounded up.
 const DETECTION_MAX_BYTES: usize = 1 + 48 + 2 * 5;
-/// Encoded size of a detection's `resolution` addition: bitmap and presence
-/// bit (1 octet), open-type length (1), ext bit + `sources` (5) + `residual`
-/// (8), rounded up.
-const RESOLUTION_MAX_BYTES: usize = 1 + 1 + 5 + 8 + 1;
+/// Encoded size of a detection's extension additions: bitmap and presence
+/// bits (1 octet), `resolution`'s open-type length (1), ext bit + `sources`
+/// (5) + `residual` (8), rounded up, and `hover`'s open type (length and
+/// one octet, 2).
+const RESOLUTION_MAX_BYTES: usize = 1 + 1 + 5 + 8 + 1 + 2;
 
 impl IndicationMessage {
     /// APER encoding, without the `crc32` extension addition (see
@@ -698,7 +710,7 @@ impl IndicationMessage {
                 w.constrained(*dropped, 0, U64MAX);
                 w.constrained(detections.len() as u64, 0, MAX_DETECTIONS_PER_PART as u64);
                 for d in detections {
-                    w.bit(d.resolution.is_some());
+                    w.bit(d.resolution.is_some() || d.hover);
                     for v in [
                         d.excess_range_m,
                         d.range_rate_mps,
@@ -711,11 +723,19 @@ impl IndicationMessage {
                     }
                     w.constrained(d.range_bin as u64, 0, U32MAX);
                     w.constrained(d.doppler_bin as u64, 0, U32MAX);
-                    if let Some(c) = &d.resolution {
-                        // One addition in the bitmap, present, as an open type.
-                        w.normally_small(0);
-                        w.bit(true);
-                        w.open(|w| resolution_w(w, c));
+                    if d.resolution.is_some() || d.hover {
+                        // Both additions in the bitmap (resolution, hover),
+                        // each present one as an open type; hover only when
+                        // true (absent reads as false).
+                        w.normally_small(1);
+                        w.bit(d.resolution.is_some());
+                        w.bit(d.hover);
+                        if let Some(c) = &d.resolution {
+                            w.open(|w| resolution_w(w, c));
+                        }
+                        if d.hover {
+                            w.open(|w| w.bit(true));
+                        }
                     }
                 }
                 crc_w(w, crc32);
@@ -765,7 +785,7 @@ impl IndicationMessage {
                 }
                 let range_bin = r.constrained(0, U32MAX, "rangeBin")? as u32;
                 let doppler_bin = r.constrained(0, U32MAX, "dopplerBin")? as u32;
-                let resolution = detection_extensions(r, dext)?;
+                let (resolution, hover) = detection_extensions(r, dext)?;
                 detections.push(Detection {
                     excess_range_m: f[0],
                     range_rate_mps: f[1],
@@ -776,7 +796,7 @@ impl IndicationMessage {
                     range_bin,
                     doppler_bin,
                     resolution,
-                    hover: false,
+                    hover,
                 });
             }
             let crc = crc_r(r, ext, "DetectionsPart")?;
@@ -856,7 +876,11 @@ pub fn split_report(
     let budget = policy
         .max_pdu_bytes
         .saturating_sub(header_len + INDICATION_OVERHEAD + 40);
-    let per_detection = if report.detections.iter().any(|d| d.resolution.is_some()) {
+    let per_detection = if report
+        .detections
+        .iter()
+        .any(|d| d.resolution.is_some() || d.hover)
+    {
         DETECTION_MAX_BYTES + RESOLUTION_MAX_BYTES
     } else {
         DETECTION_MAX_BYTES

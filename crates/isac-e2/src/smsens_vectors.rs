@@ -215,6 +215,9 @@ impl SensValue {
                                         "residual": hex(c.residual_db),
                                     });
                                 }
+                                if d.hover {
+                                    v["hover"] = json!(true);
+                                }
                                 v
                             }).collect::<Vec<_>>(),
                         }),
@@ -304,6 +307,11 @@ pub fn sample_sens() -> Vec<(&'static str, SensValue)> {
         sources: u32::MAX,
         residual_db: -0.0,
     });
+    // The `hover` addition alone (resolved[1]) and beside `resolution` (resolved[2]).
+    resolved[1].hover = true;
+    resolved[1].range_rate_mps = 0.0;
+    resolved[1].doppler_bin = 0;
+    resolved[2].hover = true;
     let end = IndicationMessage::EndOfStream {
         next_sequence: 12,
         reports: 9,
