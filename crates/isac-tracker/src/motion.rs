@@ -90,12 +90,27 @@ impl<const N: usize> Predictor<N> for ConstantVelocity {
         if dt == 0.0 {
             return prior.clone();
         }
-        let f = self.transition::<N>(dt);
-        let p = f * prior.covariance * f.transpose() + self.process_noise::<N>(dt);
-        let out = GaussianState::new(f * prior.mean, p, t_s);
-        debug_assert_symmetric(&out.covariance);
-        out
+        linear_predict(
+            prior,
+            &self.transition::<N>(dt),
+            &self.process_noise::<N>(dt),
+            t_s,
+        )
     }
+}
+
+/// `N(F x, F P F^T + Q)` at `t_s`: the prediction of every linear motion
+/// model (constant velocity, a coordinated turn at a fixed rate).
+pub(crate) fn linear_predict<const N: usize>(
+    prior: &GaussianState<N>,
+    f: &Matrix<N, N>,
+    q: &Matrix<N, N>,
+    t_s: f64,
+) -> GaussianState<N> {
+    let p = f * prior.covariance * f.transpose() + q;
+    let out = GaussianState::new(f * prior.mean, p, t_s);
+    debug_assert_symmetric(&out.covariance);
+    out
 }
 
 #[cfg(test)]

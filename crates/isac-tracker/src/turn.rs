@@ -5,8 +5,8 @@
 //! axis moves at constant velocity. The turn rate is the mode's parameter,
 //! not a state, so every mode of the IMM shares one state space.
 
-use crate::motion::{ConstantVelocity, Predictor};
-use crate::state::{debug_assert_symmetric, GaussianState, Matrix};
+use crate::motion::{linear_predict, ConstantVelocity, Predictor};
+use crate::state::{GaussianState, Matrix};
 
 /// Coordinated turn at `turn_rate_rad_s` (positive: counter-clockwise seen
 /// from above, a left turn in ENU) with the constant-velocity model's white
@@ -69,10 +69,7 @@ impl<const N: usize> Predictor<N> for CoordinatedTurn {
             sigma_accel_mps2: self.sigma_accel_mps2,
         }
         .process_noise::<N>(dt);
-        let p = f * prior.covariance * f.transpose() + q;
-        let out = GaussianState::new(f * prior.mean, p, t_s);
-        debug_assert_symmetric(&out.covariance);
-        out
+        linear_predict(prior, &f, &q, t_s)
     }
 }
 
