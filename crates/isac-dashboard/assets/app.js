@@ -379,6 +379,10 @@ function connect() {
   es.addEventListener("done", (e) => {
     es.close();
     const d = JSON.parse(e.data);
+    // Draw the final frame now: a render still waiting for an animation
+    // frame (which a busy or headless browser may not grant before the page
+    // is read) would leave the last CPI's row off the metrics.
+    render();
     status(d.error ? `run failed: ${d.error}` : "run complete", !d.error);
     if (scene && scene.mode !== "view") $("mode").textContent = `${scene.mode} run, finished`;
     hubStats();
