@@ -184,13 +184,20 @@ pub fn false_alarm_probability(alpha: f64, k: f64, m_e: f64) -> f64 {
 
 /// The multiplier `alpha` with [`false_alarm_probability`] equal to `pfa`.
 pub fn multiplier(pfa: f64, k: f64, m_e: f64) -> f64 {
+    solve_multiplier(pfa, |a| false_alarm_probability(a, k, m_e))
+}
+
+/// The `alpha >= 1` at which the decreasing `pfa_of(alpha)` equals `pfa`:
+/// doubling to a bracket, then 64 halvings (enough to close any bracket
+/// below 2^11 to adjacent floats, where it then stays).
+fn solve_multiplier(pfa: f64, pfa_of: impl Fn(f64) -> f64) -> f64 {
     let (mut lo, mut hi) = (1.0, 2.0);
-    while false_alarm_probability(hi, k, m_e) > pfa {
+    while pfa_of(hi) > pfa {
         hi *= 2.0;
     }
-    for _ in 0..100 {
+    for _ in 0..64 {
         let mid = 0.5 * (lo + hi);
-        if false_alarm_probability(mid, k, m_e) > pfa {
+        if pfa_of(mid) > pfa {
             lo = mid;
         } else {
             hi = mid;
@@ -273,19 +280,7 @@ pub fn false_alarm_probability_3(alpha: f64, cumulants: (f64, f64, f64), m_e: f6
 
 /// The multiplier with [`false_alarm_probability_3`] equal to `pfa`.
 pub fn multiplier_3(pfa: f64, cumulants: (f64, f64, f64), m_e: f64) -> f64 {
-    let (mut lo, mut hi) = (1.0, 2.0);
-    while false_alarm_probability_3(hi, cumulants, m_e) > pfa {
-        hi *= 2.0;
-    }
-    for _ in 0..60 {
-        let mid = 0.5 * (lo + hi);
-        if false_alarm_probability_3(mid, cumulants, m_e) > pfa {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    0.5 * (lo + hi)
+    solve_multiplier(pfa, |a| false_alarm_probability_3(a, cumulants, m_e))
 }
 
 impl Hover {
