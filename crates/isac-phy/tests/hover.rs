@@ -157,9 +157,12 @@ fn a_body_in_the_notch_is_found_from_energy_spread_over_doppler() {
 }
 
 /// The hover detector's realized per-cell Pfa on the target-absent scene
-/// (channel emulator, 10 seeds x 256 CPIs): crossings over cells tested.
-/// Slow in a debug build: `cargo test --release -p isac-phy --test hover --
-/// --ignored --nocapture`.
+/// (channel emulator, `ISAC_HOVER_SEEDS` seeds x 256 CPIs, default 60):
+/// crossings over cells tested, within 20 % of nominal. Crossings come in
+/// clusters of adjacent range bins, so the interval printed is from the
+/// spread of the per-seed rates (seeds are independent), not from a
+/// Poisson count. Slow in a debug build: `cargo test --release -p isac-phy
+/// --test hover -- --ignored --nocapture`.
 #[test]
 #[ignore]
 fn target_absent_realized_pfa() {
@@ -169,12 +172,22 @@ fn target_absent_realized_pfa() {
     );
     let o = isac_scenario::Overrides::parse(&["detector.hover=true"]).unwrap();
     let s = Scenario::load(&path, &o).unwrap();
-    let (mut cells, mut crossers, mut reported, mut cfar_cells, mut cfar_crossers) =
-        (0usize, 0usize, 0usize, 0usize, 0usize);
-    for seed in 1..=10u64 {
+    let (mut reported, mut cfar_cells, mut cfar_crossers) = (0usize, 0usize, 0usize);
+    let seeds: u64 = std::env::var("ISAC_HOVER_SEEDS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(60);
+    assert!(
+        seeds >= 2,
+        "ISAC_HOVER_SEEDS: at least 2 seeds for a spread"
+    );
+    // (crossings, cells) per seed.
+    let mut per_seed: Vec<(usize, usize)> = Vec::new();
+    for seed in 1..=seeds {
         let mut emu = isac_channel::ChannelEmulator::new(&s.channel_settings(), seed).unwrap();
         let mut phy = PhyStage::new(&s.phy_settings()).unwrap();
         let mut f = emu.new_frame(0);
+        let (mut cells, mut crossers) = (0usize, 0usize);
         for cpi in 0..s.cpi_count {
             emu.synthesize_configured(cpi, &mut f).unwrap();
             let r = phy.process(&f, s.cpi_time_s(cpi));
@@ -185,13 +198,29 @@ fn target_absent_realized_pfa() {
             cfar_cells += phy.last_stats().cells_tested;
             cfar_crossers += phy.last_stats().crossers;
         }
+        per_seed.push((crossers, cells));
     }
     let pfa = s.phy_settings().detector.pfa;
+    let crossers: usize = per_seed.iter().map(|p| p.0).sum();
+    let cells: usize = per_seed.iter().map(|p| p.1).sum();
     let realized = crossers as f64 / cells as f64;
+    // Standard error of the pooled rate from the per-seed rates (every seed
+    // tests the same number of cells, so the pooled rate is their mean).
+    let n = per_seed.len() as f64;
+    let rates: Vec<f64> = per_seed.iter().map(|&(x, c)| x as f64 / c as f64).collect();
+    let var = rates.iter().map(|r| (r - realized).powi(2)).sum::<f64>() / (n - 1.0);
+    let se = (var / n).sqrt();
     println!(
-        "hover: {crossers} crossings / {cells} cells = {realized:.3e} ({:.2} x nominal {pfa:e}), \
+        "hover: {crossers} crossings / {cells} cells over {seeds} seeds = {realized:.3e} \
+         ({:.2} x nominal {pfa:e}, 95 % interval {:.2}..{:.2} x from the per-seed spread), \
          {reported} hover reports; 2-D CFAR: {:.3e}",
         realized / pfa,
+        (realized - 1.96 * se) / pfa,
+        (realized + 1.96 * se) / pfa,
         cfar_crossers as f64 / cfar_cells as f64
+    );
+    assert!(
+        (realized / pfa - 1.0).abs() <= 0.2,
+        "hover realized Pfa {realized:.3e} is not within 20 % of nominal {pfa:e}"
     );
 }
