@@ -1,6 +1,6 @@
 //! Benchmark functions: each builds a deterministic synthetic workload from a
 //! seed, times the call under test, and returns a serializable result (no
-//! timing in unit tests). Run them with `cargo run --release -p isac-eval --example bench`.
+//! timing in unit tests). Run them with `cargo run --release -p isac-eval --example bench_eval`.
 
 use crate::campaign::campaign_summary;
 use crate::config::EvalConfig;
