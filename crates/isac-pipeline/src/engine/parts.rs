@@ -155,8 +155,25 @@ impl<'a> Sensing<'a> {
         threads: usize,
     ) -> Result<Sensing<'a>, ChainError> {
         let n = threads.max(1);
-        let idle = (0..n)
-            .map(|j| Ok((j, Box::new(Worker::new(scenario, seed)?))))
+        // Each worker is built on a thread of its own (its emulator's path
+        // model and its PHY's plans and buffers): with several threads the
+        // run's serial start is one worker's build, not `n`.
+        let built: Vec<Result<Worker, ChainError>> = std::thread::scope(|sc| {
+            let others: Vec<_> = (1..n)
+                .map(|_| sc.spawn(move || Worker::new(scenario, seed)))
+                .collect();
+            std::iter::once(Worker::new(scenario, seed))
+                .chain(others.into_iter().map(|h| {
+                    h.join().unwrap_or_else(|_| {
+                        Err(RuntimeError::stage("sensing", "worker build panicked").into())
+                    })
+                }))
+                .collect()
+        });
+        let idle = built
+            .into_iter()
+            .enumerate()
+            .map(|(j, w)| Ok((j, Box::new(w?))))
             .collect::<Result<Vec<_>, ChainError>>()?;
         let threads = if n > 1 {
             let shared = std::sync::Arc::new(scenario.clone());
