@@ -99,3 +99,48 @@ pub fn render_bench(b: &BenchReport) -> String {
     );
     s
 }
+
+/// How a [`SynthesisCase`] adds its moving paths.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Gridding {
+    /// The emulator's own threshold (as the chain runs).
+    Configured,
+    /// Every occasion summed directly (tone phasors times port gains).
+    Direct,
+    /// Every occasion gridded (non-uniform FFT), however few its paths.
+    Gridded,
+}
+
+/// One CPI's synthesis of a scene, set up once: the case `cargo bench -p
+/// isac-channel` times with criterion and `isac bench kernels` times
+/// in-process, so both time the same call on the same emulator.
+pub struct SynthesisCase {
+    emu: ChannelEmulator,
+    frame: isac_types::CpiFrame,
+    cpi: u64,
+}
+
+impl SynthesisCase {
+    /// The emulator of `settings` (seed 1, as configured) on CPI `cpi`
+    /// with its moving paths added as `gridding` says.
+    pub fn new(
+        settings: &ChannelSettings,
+        cpi: u64,
+        gridding: Gridding,
+    ) -> Result<SynthesisCase, ChannelError> {
+        let mut emu = ChannelEmulator::new(settings, 1)?;
+        match gridding {
+            Gridding::Configured => {}
+            Gridding::Direct => emu.set_gridding_min_paths(usize::MAX),
+            Gridding::Gridded => emu.set_gridding_min_paths(0),
+        }
+        let frame = emu.new_frame(cpi);
+        Ok(SynthesisCase { emu, frame, cpi })
+    }
+
+    /// Synthesize the CPI once.
+    pub fn run(&mut self) {
+        self.emu.synthesize(self.cpi, &mut self.frame);
+        std::hint::black_box(&self.frame.data);
+    }
+}

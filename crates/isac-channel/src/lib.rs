@@ -47,7 +47,7 @@ pub mod source;
 pub mod srs;
 pub mod stream;
 
-pub use bench::{bench, render_bench, BenchReport};
+pub use bench::{bench, render_bench, BenchReport, Gridding, SynthesisCase};
 pub use budget::{link_budget, render_link_budget, LinkBudget, TargetBudget};
 pub use config::{ChannelConfig, ImpairmentConfig, ScattererConfig};
 pub use emulator::{ChannelEmulator, ChannelManifest};

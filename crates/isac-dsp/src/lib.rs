@@ -31,6 +31,7 @@
 pub mod angle;
 pub mod arrayfit;
 pub mod beams;
+pub mod benchcases;
 pub mod cfar;
 pub mod cplx;
 pub mod deflate;

@@ -213,3 +213,54 @@ pub fn bench(cfg: &BenchConfig) -> BenchReport {
         debug_build: cfg!(debug_assertions),
     }
 }
+
+/// A whole synthetic run through a fresh tracker, set up once: `targets`
+/// UAVs of a swarm on the paper geometry (P_D 0.9, 2 false alarms per CPI,
+/// 24 CPIs, seed 7) under one association on the baseline config. The case
+/// `cargo bench -p isac-tracker` times with criterion (per step) and `isac
+/// bench kernels` times in-process, so both time the same steps.
+pub struct StepCase {
+    cfg: TrackerConfig,
+    run: crate::synth::SynthRun,
+    kind: AssociationKind,
+    targets: usize,
+}
+
+impl StepCase {
+    /// The case of `targets` UAVs under `kind`.
+    pub fn new(targets: usize, kind: AssociationKind) -> StepCase {
+        let mut sc = SynthConfig::paper(0.9, 2.0, 7);
+        sc.cpis = 24;
+        StepCase {
+            cfg: TrackerConfig {
+                association: AssociationConfig::of_kind(kind),
+                ..TrackerConfig::baseline()
+            },
+            run: generate(&sc, &swarm(targets, 7)),
+            kind,
+            targets,
+        }
+    }
+
+    /// The criterion benchmark's id: `tracker step/<association>/<targets>`.
+    pub fn name(&self) -> String {
+        format!(
+            "tracker step/{}/{}",
+            format!("{:?}", self.kind).to_lowercase(),
+            self.targets
+        )
+    }
+
+    /// Tracker steps in one [`StepCase::run`].
+    pub fn steps(&self) -> usize {
+        self.run.reports.len()
+    }
+
+    /// Step a fresh tracker through the whole run.
+    pub fn run(&self) {
+        let mut tr = Tracker::new(&self.cfg).expect("the baseline config is valid");
+        for (t, r) in self.run.times_s.iter().zip(&self.run.reports) {
+            std::hint::black_box(tr.step(*t, r).expect("the synthetic run is monotonic"));
+        }
+    }
+}

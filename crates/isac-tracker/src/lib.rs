@@ -61,7 +61,7 @@ pub mod updater;
 pub mod volume;
 
 pub use associate::{Association, DataAssociator, Gnn, Jpda, Pda};
-pub use bench::{bench, BenchConfig, BenchReport};
+pub use bench::{bench, BenchConfig, BenchReport, StepCase};
 pub use config::{
     AltitudeFloorDirection, AssociationConfig, AssociationKind, BirthModel, ConfirmerConfig,
     ExistenceSettings, ExpectedPd, JpdaFallback, JpdaSettings, MOfNSettings, MhtSettings,
