@@ -18,12 +18,36 @@ pub struct StageArgs {
     json: bool,
 }
 
+/// Arguments of `isac bench kernels`.
+#[derive(Debug, Args)]
+pub struct KernelArgs {
+    /// Scene of the FFT floor and of the paper channel case (file or embedded name).
+    #[arg(long, default_value = "paper-3uav")]
+    paper: String,
+    /// Scene of the swarm channel cases (file or embedded name).
+    #[arg(long, default_value = "swarm-50")]
+    swarm: String,
+    /// Timed CPIs of the FFT floor (`isac bench phy --iterations`).
+    #[arg(long, default_value_t = 50)]
+    iterations: usize,
+    /// Wall time spent timing each kernel, ms (at least 5 calls each).
+    #[arg(long, default_value_t = 300.0)]
+    budget_ms: f64,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+}
+
 #[derive(Debug, Subcommand)]
 pub enum BenchStage {
     /// Channel synthesis of one CPI (64 x 8 x 624, every path on), single thread.
     Channel(StageArgs),
     /// The PHY sensing chain on one CPI, with the bare FFT work timed alongside.
     Phy(StageArgs),
+    /// Every hot kernel the criterion benches time (channel synthesis, the
+    /// PHY's zoom, CFAR and deflation, tracker steps), timed in-process as
+    /// ratios to the FFT floor measured in the same call.
+    Kernels(KernelArgs),
     /// Tracker step time per CPI for 3 targets and a 50-target swarm, each association.
     Tracker {
         /// Swarm size.
@@ -67,6 +91,11 @@ pub fn bench(stage: BenchStage) -> Result<()> {
                 )
             })
         }
+        BenchStage::Kernels(a) => {
+            let floor = phy_bench(&a.paper, a.iterations)?;
+            let r = kernel_bench(&a.paper, &a.swarm, &floor, a.budget_ms)?;
+            crate::print_or_json(a.json, &r, || render_kernels(&r))
+        }
         BenchStage::Tracker { swarm, cpis, json } => {
             let cfg = isac_tracker::BenchConfig {
                 swarm_targets: swarm.max(1),
@@ -105,6 +134,137 @@ pub fn phy_bench(scenario: &str, iterations: usize) -> Result<isac_phy::PhyBench
         &frame,
         iterations.max(1),
     )?)
+}
+
+/// One hot kernel timed in-process.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct KernelTime {
+    /// The criterion benchmark's name (`cargo bench -p CRATE -- NAME`).
+    pub kernel: String,
+    /// The crate whose criterion bench times it.
+    pub bench_crate: String,
+    /// What one timed unit is: `call`, or `step` (a tracker step: a whole
+    /// run's time over its steps, as criterion's throughput reports it).
+    pub per: String,
+    /// Median time per unit, ms.
+    pub ms_median: f64,
+    /// Timed calls.
+    pub calls: usize,
+    /// `ms_median` over the FFT floor.
+    pub over_fft_floor: f64,
+}
+
+/// `isac bench kernels`: every hot kernel beside the FFT floor.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct KernelBench {
+    /// The FFT floor the ratios are to (`isac bench phy`'s
+    /// `fft_floor_ms_median` of this same call), ms.
+    pub fft_floor_ms: f64,
+    /// The floor's scene.
+    pub floor_scenario: String,
+    /// Timing budget per kernel, ms.
+    pub budget_ms: f64,
+    /// One row per criterion benchmark, in the benches' order.
+    pub kernels: Vec<KernelTime>,
+}
+
+/// Median wall time of one call of `f`, ms, and the calls timed: one
+/// untimed warm-up call, then calls until `budget_ms` has passed (at least
+/// 5, at most 10 000).
+pub fn time_calls(mut f: impl FnMut(), budget_ms: f64) -> (f64, usize) {
+    f();
+    let budget = std::time::Duration::from_secs_f64(budget_ms.max(0.0) * 1e-3);
+    let start = std::time::Instant::now();
+    let mut ms = Vec::new();
+    while ms.len() < 5 || (start.elapsed() < budget && ms.len() < 10_000) {
+        let t = std::time::Instant::now();
+        f();
+        ms.push(t.elapsed().as_secs_f64() * 1e3);
+    }
+    let n = ms.len();
+    (isac_types::special::median(&ms).unwrap_or(f64::NAN), n)
+}
+
+/// Time every case of the criterion benches (`isac-channel`'s synthesis,
+/// `isac-dsp`'s kernels, `isac-tracker`'s steps; the same case objects the
+/// benches run) in this process, each over `budget_ms`, as ratios to the
+/// FFT floor of `floor`.
+pub fn kernel_bench(
+    paper: &str,
+    swarm: &str,
+    floor: &isac_phy::PhyBench,
+    budget_ms: f64,
+) -> Result<KernelBench> {
+    use isac_channel::{Gridding, SynthesisCase};
+    let fft_floor_ms = floor.fft_floor_ms_median;
+    let mut kernels = Vec::new();
+    let mut push = |kernel: String, bench_crate: &str, per: &str, (ms, calls): (f64, usize)| {
+        kernels.push(KernelTime {
+            kernel,
+            bench_crate: bench_crate.into(),
+            per: per.into(),
+            ms_median: ms,
+            calls,
+            over_fft_floor: ms / fft_floor_ms,
+        })
+    };
+    let settings = |scene: &str| -> Result<isac_channel::ChannelSettings> {
+        let (s, _) = isac_scenario::catalog::load(scene, &Default::default())?;
+        s.single_pair("isac bench kernels")?;
+        Ok(s.channel_settings())
+    };
+    let (paper_s, swarm_s) = (settings(paper)?, settings(swarm)?);
+    let channel = [
+        (&paper_s, Gridding::Configured, ""),
+        (&swarm_s, Gridding::Direct, " direct"),
+        (&swarm_s, Gridding::Gridded, " gridded"),
+    ];
+    for (s, gridding, label) in channel {
+        let mut case = SynthesisCase::new(s, 16, gridding)?;
+        push(
+            format!("channel CPI 64 x 8 x 624, {}{label}", s.name),
+            "isac-channel",
+            "call",
+            time_calls(|| case.run(), budget_ms),
+        );
+    }
+    for mut case in isac_dsp::benchcases::reference_cases() {
+        let t = time_calls(|| case.run(), budget_ms);
+        push(case.name().to_string(), "isac-dsp", "call", t);
+    }
+    for n in [3usize, 10, 20, 50] {
+        for kind in [
+            isac_tracker::AssociationKind::Gnn,
+            isac_tracker::AssociationKind::Pda,
+            isac_tracker::AssociationKind::Jpda,
+        ] {
+            let case = isac_tracker::StepCase::new(n, kind);
+            let steps = case.steps().max(1) as f64;
+            let (ms, calls) = time_calls(|| case.run(), budget_ms);
+            push(case.name(), "isac-tracker", "step", (ms / steps, calls));
+        }
+    }
+    Ok(KernelBench {
+        fft_floor_ms,
+        floor_scenario: floor.scenario.clone(),
+        budget_ms,
+        kernels,
+    })
+}
+
+/// The kernel benchmark as a table.
+fn render_kernels(r: &KernelBench) -> String {
+    let mut out = format!(
+        "FFT floor ({}): {:.4} ms\n{:<48} {:>13} {:>12} {:>6} {:>10}\n",
+        r.floor_scenario, r.fft_floor_ms, "kernel", "crate", "ms per", "calls", "/ floor"
+    );
+    for k in &r.kernels {
+        out.push_str(&format!(
+            "{:<48} {:>13} {:>7.4} {:<4} {:>6} {:>9.3}x\n",
+            k.kernel, k.bench_crate, k.ms_median, k.per, k.calls, k.over_fft_floor
+        ));
+    }
+    out
 }
 
 /// The tracker benchmark as a table.
@@ -199,4 +359,27 @@ pub fn characterize(
         ));
         s
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_kernel_is_timed_beside_a_positive_floor() {
+        let floor = phy_bench("paper-3uav", 2).unwrap();
+        let r = kernel_bench("paper-3uav", "swarm-50", &floor, 0.0).unwrap();
+        // 3 channel cases, 3 PHY kernels, 4 swarm sizes x 3 associations.
+        assert_eq!(r.kernels.len(), 18);
+        assert!(r.fft_floor_ms > 0.0);
+        for k in &r.kernels {
+            assert!(k.calls >= 5, "{k:?}");
+            assert!(k.ms_median.is_finite() && k.ms_median > 0.0, "{k:?}");
+            assert!(
+                k.over_fft_floor.is_finite() && k.over_fft_floor > 0.0,
+                "{k:?}"
+            );
+        }
+        assert!(render_kernels(&r).contains("tracker step/jpda/50"));
+    }
 }

@@ -56,6 +56,8 @@ pub(crate) struct Plan {
     pub char_seeds: Vec<u64>,
     /// Timed CPIs of the PHY benchmark.
     pub bench_iterations: usize,
+    /// Wall time spent timing each kernel of `isac bench kernels`, ms.
+    pub kernel_budget_ms: f64,
     /// Extra overrides of every swarm-50 run (the shortened scene).
     pub swarm_set: Vec<String>,
     /// The generator's own command line.
@@ -75,6 +77,7 @@ impl Plan {
                 rcs_dbsm: vec![20.0, -20.0],
                 char_seeds: vec![1],
                 bench_iterations: 10,
+                kernel_budget_ms: 20.0,
                 swarm_set: vec!["scene.duration_s=6.4".into()],
                 command,
             }
@@ -85,6 +88,7 @@ impl Plan {
                 rcs_dbsm: vec![20.0, 10.0, 0.0, -10.0, -20.0],
                 char_seeds: (1..=10).collect(),
                 bench_iterations: 200,
+                kernel_budget_ms: 500.0,
                 swarm_set: Vec::new(),
                 command,
             }
@@ -378,7 +382,7 @@ pub fn results(a: ResultsArgs) -> Result<()> {
         jobs: a.jobs,
         ids: std::cell::Cell::new(0),
     };
-    let steps = Steps::new(15);
+    let steps = Steps::new(16);
     let commit = commit();
 
     let (bench_cmd, bench) = steps.step("PHY benchmark (the FFT floor)", || {
@@ -390,6 +394,20 @@ pub fn results(a: ResultsArgs) -> Result<()> {
         Ok((
             cmd,
             crate::bench_cmd::phy_bench(&ctx.scenario("paper-3uav"), plan.bench_iterations)?,
+        ))
+    })?;
+    let kernels = steps.step("kernel benchmarks (beside the FFT floor)", || {
+        let (paper, swarm) = (ctx.scenario("paper-3uav"), ctx.scenario("swarm-50"));
+        let cmd = format!(
+            "isac bench kernels --paper {} --swarm {} --iterations {} --budget-ms {}",
+            word(&paper),
+            word(&swarm),
+            plan.bench_iterations,
+            plan.kernel_budget_ms
+        );
+        Ok((
+            cmd,
+            crate::bench_cmd::kernel_bench(&paper, &swarm, &bench, plan.kernel_budget_ms)?,
         ))
     })?;
     let (in_process, run_dir) = steps.step("paper-3uav, in process", || {
@@ -488,6 +506,7 @@ pub fn results(a: ResultsArgs) -> Result<()> {
         bench_cmd,
         bench,
         speed: vec![in_process, links_real, swarm_speed],
+        kernels,
         presets_3uav,
         ideal,
         presets_diag,

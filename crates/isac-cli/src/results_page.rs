@@ -32,6 +32,9 @@ pub struct Measured {
     pub bench: isac_phy::PhyBench,
     /// Whole-chain runs.
     pub speed: Vec<SpeedRow>,
+    /// `isac bench kernels` command line and its result: every hot kernel
+    /// the criterion benches time, against the FFT floor of `bench`.
+    pub kernels: (String, crate::bench_cmd::KernelBench),
     /// paper-3uav: paper preset (arm A), default preset (arm B, paired).
     pub presets_3uav: (String, CampaignSummary),
     /// paper-3uav-ideal, paper preset.
@@ -148,6 +151,16 @@ fn stamp(out: &mut String, cmds: &[&str]) {
     stamp_as(out, "this table", cmds);
 }
 
+/// A positive finite number to `digits` significant digits (at most 6
+/// decimals), else `-`.
+fn sig(v: f64, digits: usize) -> String {
+    if !(v.is_finite() && v > 0.0) {
+        return "-".into();
+    }
+    let dp = (digits as i32 - 1 - v.log10().floor() as i32).clamp(0, 6) as usize;
+    format!("{v:.dp$}")
+}
+
 /// The regenerate stamp under `what`.
 fn stamp_as(out: &mut String, what: &str, cmds: &[&str]) {
     let _ = write!(out, "\nRegenerate {what} alone:\n\n```\n");
@@ -199,6 +212,35 @@ fn speed_section(out: &mut String, m: &Measured) {
     let mut cmds = vec![m.bench_cmd.as_str()];
     cmds.extend(m.speed.iter().map(|r| r.command.as_str()));
     stamp(out, &cmds);
+    kernel_table(out, &m.kernels.0, &m.kernels.1);
+}
+
+/// The per-kernel table: each criterion bench's case timed in this call,
+/// beside the FFT floor of this call.
+fn kernel_table(out: &mut String, cmd: &str, k: &crate::bench_cmd::KernelBench) {
+    let _ = writeln!(
+        out,
+        "Each hot kernel's median wall time per call, timed in this call on the same \
+         case object its criterion bench runs (`cargo bench -p CRATE -- NAME`; a \
+         `tracker step/ASSOCIATION/TARGETS` row is one step, a whole 24-CPI synthetic \
+         run's time over its steps), and as a multiple of the FFT floor of this call \
+         ({} ms).\n",
+        num(Some(k.fft_floor_ms), 3)
+    );
+    out.push_str(
+        "| kernel | criterion bench | time per call, ms | / FFT floor |\n|---|---|---|---|\n",
+    );
+    for r in &k.kernels {
+        let _ = writeln!(
+            out,
+            "| {} | `{}` | {} | {}x |",
+            r.kernel,
+            r.bench_crate,
+            sig(r.ms_median, 3),
+            sig(r.over_fft_floor, 3)
+        );
+    }
+    stamp(out, &[cmd]);
 }
 
 fn paper_section(out: &mut String, m: &Measured) {
@@ -595,6 +637,42 @@ pub fn render(m: &Measured) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_kernel_table_has_a_row_per_kernel_with_positive_ratios() {
+        use crate::bench_cmd::{KernelBench, KernelTime};
+        let row = |kernel: &str, ms: f64| KernelTime {
+            kernel: kernel.into(),
+            bench_crate: "isac-dsp".into(),
+            per: "call".into(),
+            ms_median: ms,
+            calls: 5,
+            over_fft_floor: ms / 0.5,
+        };
+        let k = KernelBench {
+            fft_floor_ms: 0.5,
+            floor_scenario: "paper-3uav".into(),
+            budget_ms: 1.0,
+            kernels: vec![row("a", 1.0), row("tracker step/gnn/3", 0.0004)],
+        };
+        let mut out = String::new();
+        kernel_table(&mut out, "isac bench kernels", &k);
+        assert!(out.contains("| a | `isac-dsp` | 1.00 | 2.00x |"), "{out}");
+        assert!(
+            out.contains("| tracker step/gnn/3 | `isac-dsp` | 0.000400 | 0.000800x |"),
+            "{out}"
+        );
+        assert!(out.contains("Regenerate this table alone:\n\n```\nisac bench kernels\n"));
+    }
+
+    #[test]
+    fn small_ratios_keep_their_significant_digits() {
+        assert_eq!(sig(0.0012345, 3), "0.00123");
+        assert_eq!(sig(12.345, 3), "12.3");
+        assert_eq!(sig(1234.7, 3), "1235");
+        assert_eq!(sig(0.0, 3), "-");
+        assert_eq!(sig(f64::NAN, 3), "-");
+    }
 
     #[test]
     fn numbers_never_print_nan_or_a_negative_zero() {

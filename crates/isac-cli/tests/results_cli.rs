@@ -42,12 +42,13 @@ fn quick_results_write_every_section_stamp_and_figure() {
     assert_eq!(
         page.matches("Regenerate this table alone:\n\n```\nisac ")
             .count(),
-        7,
+        8,
         "{page}"
     );
     assert!(page.contains("Regenerate these figures alone:\n\n```\nisac run "));
     for cmd in [
         "isac bench phy ",
+        "isac bench kernels ",
         "isac run ",
         "--links real",
         "isac campaign ",
@@ -71,6 +72,26 @@ fn quick_results_write_every_section_stamp_and_figure() {
         .and_then(|v| v.parse::<f64>().ok())
         .unwrap_or_else(|| panic!("no FFT floor stamp in:\n{page}"));
     assert!(floor > 0.0, "{floor}");
+    // The per-kernel table: every criterion bench's case, each a finite,
+    // positive multiple of the FFT floor.
+    let kernels: Vec<&str> = page
+        .lines()
+        .skip_while(|l| !l.starts_with("| kernel | criterion bench |"))
+        .skip(2)
+        .take_while(|l| l.starts_with('|'))
+        .collect();
+    assert_eq!(kernels.len(), 18, "{page}");
+    for row in &kernels {
+        let ratio = row
+            .trim_end_matches(" |")
+            .rsplit("| ")
+            .next()
+            .and_then(|v| v.strip_suffix('x'))
+            .and_then(|v| v.parse::<f64>().ok())
+            .unwrap_or_else(|| panic!("no ratio in `{row}`"));
+        assert!(ratio.is_finite() && ratio > 0.0, "{row}");
+    }
+    assert!(page.contains("| tracker step/jpda/50 |"), "{page}");
     // Ratios only: every stage cost of the speed table is `N.NNx`.
     assert!(page.contains("x |"), "{page}");
     let lower = page.to_lowercase();
