@@ -21,7 +21,7 @@ use crate::proto::{
     sapient_message::Content, Error as SapientError, RegistrationAck, SapientMessage,
 };
 pub use crate::summary::{FusionSummary, ValidationError};
-use crate::validate::{check_message, check_schema, content_name, dynamic, NodeState};
+use crate::validate::{check_decoded, check_message, content_name, dynamic, NodeState};
 use isac_runtime::rt::{self, Handle};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashMap};
@@ -392,9 +392,11 @@ async fn serve(
         let (msg, errs, json) = match frame::decode_frame(&raw) {
             Err(e) => (None, vec![format!("payload: {e}")], serde_json::Value::Null),
             Ok(m) => {
-                let mut errs = check_schema(payload);
+                // One dynamic decode for both the schema walk and the JSON.
+                let decoded = dynamic(payload);
+                let mut errs = check_decoded(&decoded);
                 errs.extend(check_message(&m));
-                let json = dynamic(payload)
+                let json = decoded
                     .ok()
                     .and_then(|d| serde_json::to_value(&d).ok())
                     .unwrap_or(serde_json::Value::Null);

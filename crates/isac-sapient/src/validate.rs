@@ -44,9 +44,15 @@ pub fn dynamic(payload: &[u8]) -> Result<DynamicMessage, prost::DecodeError> {
 /// Schema checks on the raw payload: unknown fields (Apex
 /// `no_unknown_fields`) and unknown enum numbers (`no_unknown_enum_values`).
 pub fn check_schema(payload: &[u8]) -> Vec<String> {
+    check_decoded(&dynamic(payload))
+}
+
+/// [`check_schema`] of a payload already decoded by [`dynamic`] (a caller
+/// that also wants the decoded message, for JSON, decodes once).
+pub fn check_decoded(decoded: &Result<DynamicMessage, prost::DecodeError>) -> Vec<String> {
     let mut errs = Vec::new();
-    match dynamic(payload) {
-        Ok(m) => walk(&m, "", &mut errs),
+    match decoded {
+        Ok(m) => walk(m, "", &mut errs),
         Err(e) => errs.push(format!("payload: does not decode: {e}")),
     }
     errs
