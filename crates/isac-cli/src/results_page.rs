@@ -221,7 +221,7 @@ fn kernel_table(out: &mut String, cmd: &str, k: &crate::bench_cmd::KernelBench) 
     let _ = writeln!(
         out,
         "Each hot kernel's median wall time per call, timed in this call on the same \
-         case object its criterion bench runs (`cargo bench -p CRATE -- NAME`; a \
+         case object its criterion bench runs (`cargo bench -p CRATE -- KERNEL`; a \
          `tracker step/ASSOCIATION/TARGETS` row is one step, a whole 24-CPI synthetic \
          run's time over its steps), and as a multiple of the FFT floor of this call \
          ({} ms).\n",
@@ -233,7 +233,7 @@ fn kernel_table(out: &mut String, cmd: &str, k: &crate::bench_cmd::KernelBench) 
     for r in &k.kernels {
         let _ = writeln!(
             out,
-            "| {} | `{}` | {} | {}x |",
+            "| {} | `cargo bench -p {}` | {} | {}x |",
             r.kernel,
             r.bench_crate,
             sig(r.ms_median, 3),
@@ -657,9 +657,14 @@ mod tests {
         };
         let mut out = String::new();
         kernel_table(&mut out, "isac bench kernels", &k);
-        assert!(out.contains("| a | `isac-dsp` | 1.00 | 2.00x |"), "{out}");
         assert!(
-            out.contains("| tracker step/gnn/3 | `isac-dsp` | 0.000400 | 0.000800x |"),
+            out.contains("| a | `cargo bench -p isac-dsp` | 1.00 | 2.00x |"),
+            "{out}"
+        );
+        assert!(
+            out.contains(
+                "| tracker step/gnn/3 | `cargo bench -p isac-dsp` | 0.000400 | 0.000800x |"
+            ),
             "{out}"
         );
         assert!(out.contains("Regenerate this table alone:\n\n```\nisac bench kernels\n"));
