@@ -102,3 +102,39 @@ fn threaded_sensing_out_of_order_is_the_one_thread_sensing() {
         );
     }
 }
+
+#[test]
+fn threaded_sensing_starts_its_first_cpis_at_once_and_any_first_step_is_exact() {
+    use isac_pipeline::engine::{Sensing, StageSeconds};
+    let (s, _) = isac_scenario::catalog::load_or_text(
+        &format!(
+            "{}/../../scenarios/paper-3uav.toml",
+            env!("CARGO_MANIFEST_DIR")
+        ),
+        None,
+        &isac_scenario::Overrides::parse(&["scene.duration_s=6.4"]).unwrap(),
+    )
+    .unwrap();
+    let mut one = Sensing::new(&s, 4).unwrap();
+    let mut t = StageSeconds::default();
+    for threads in [2, 3] {
+        let mut many = Sensing::with_threads(&s, 4, threads).unwrap();
+        // A worker stays at hand while the first CPIs are made.
+        assert_eq!(
+            serde_json::to_string(&many.channel().manifest()).unwrap(),
+            serde_json::to_string(&one.channel().manifest()).unwrap()
+        );
+        // The first step is not at the CPIs made ahead: they are dropped.
+        for cpi in [5, 6, 0, 1, 9] {
+            let mut a = one.step(cpi, &mut t).unwrap();
+            let mut b = many.step(cpi, &mut t).unwrap();
+            (a.wall_s, b.wall_s) = (None, None);
+            b.sequence = a.sequence;
+            assert_eq!(
+                serde_json::to_string(&a).unwrap(),
+                serde_json::to_string(&b).unwrap(),
+                "cpi {cpi} with {threads} threads"
+            );
+        }
+    }
+}

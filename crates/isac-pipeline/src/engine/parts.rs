@@ -183,7 +183,7 @@ impl<'a> Sensing<'a> {
         } else {
             Vec::new()
         };
-        Ok(Sensing {
+        let mut sensing = Sensing {
             scenario,
             idle,
             held: None,
@@ -191,7 +191,33 @@ impl<'a> Sensing<'a> {
             next: 0,
             threads,
             handed: 0,
-        })
+        };
+        if n > 1 {
+            // The first CPIs are made while the caller sets up the rest of
+            // the run (manifest, sinks, tracker), on every worker but one,
+            // which stays at hand for the caller; a first step at another
+            // CPI collects them and starts over there.
+            sensing.send_out(scenario.cpi_count.min(n as u64 - 1))?;
+        }
+        Ok(sensing)
+    }
+
+    /// Send idle workers out on the CPIs from `next`, up to (not including) `last`.
+    fn send_out(&mut self, last: u64) -> Result<(), ChainError> {
+        self.idle.sort_by_key(|(j, _)| std::cmp::Reverse(*j));
+        while self.next < last {
+            let Some((j, w)) = self.idle.pop() else { break };
+            let sent = self.threads[j]
+                .jobs
+                .as_ref()
+                .is_some_and(|q| q.send((w, self.next)).is_ok());
+            if !sent {
+                return Err(RuntimeError::stage("sensing", "thread gone").into());
+            }
+            self.in_flight.push_back((self.next, j));
+            self.next += 1;
+        }
+        Ok(())
     }
 
     /// A worker at hand (between steps there always is one).
@@ -250,20 +276,7 @@ impl<'a> Sensing<'a> {
         }
         // Keep every worker busy on the CPIs that follow (not past the run,
         // unless asked for one past it).
-        let last = self.scenario.cpi_count.max(cpi + 1);
-        self.idle.sort_by_key(|(j, _)| std::cmp::Reverse(*j));
-        while self.next < last {
-            let Some((j, w)) = self.idle.pop() else { break };
-            let sent = self.threads[j]
-                .jobs
-                .as_ref()
-                .is_some_and(|q| q.send((w, self.next)).is_ok());
-            if !sent {
-                return Err(RuntimeError::stage("sensing", "thread gone").into());
-            }
-            self.in_flight.push_back((self.next, j));
-            self.next += 1;
-        }
+        self.send_out(self.scenario.cpi_count.max(cpi + 1))?;
         let (_, j) = self
             .in_flight
             .pop_front()
