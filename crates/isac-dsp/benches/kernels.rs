@@ -4,7 +4,8 @@
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use isac_dsp::cfar::{CfarWindow, OsCfar};
-use isac_dsp::deflate::{Deflator, MatrixView};
+use isac_dsp::deflate::{accumulate_mean_energy, Deflator, MatrixView};
+use isac_dsp::slowtime::LowpassPlan;
 use isac_dsp::zoom::ZoomIdft;
 use num_complex::Complex32;
 use rand::{Rng, SeedableRng};
@@ -84,5 +85,56 @@ fn deflation(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, zoom, cfar, deflation);
+fn deflation_parts(c: &mut Criterion) {
+    let (rows, cols) = (64, 624);
+    let data = noise(rows * cols, 4);
+    let view = MatrixView {
+        data: &data,
+        rows,
+        cols,
+        row_stride: cols,
+    };
+    // The chain's setting: rank 1, the slow-time projection on (2 bins), the
+    // column energies handed in from the direct path's pass.
+    let mut d = Deflator::new(rows, cols, 1, 8, 1e-9);
+    d.set_slow_time_lowpass(Some(2));
+    let mut energy = vec![0.0f64; cols];
+    let mut mean = vec![Complex32::new(0.0, 0.0); cols];
+    c.bench_function("mean + column energies, 64 x 624 (one pass)", |b| {
+        b.iter(|| {
+            mean.fill(Complex32::new(0.0, 0.0));
+            energy.fill(0.0);
+            for r in 0..rows {
+                accumulate_mean_energy(&mut mean, &mut energy, &data[r * cols..(r + 1) * cols]);
+            }
+            black_box((&mean, &energy));
+        })
+    });
+    c.bench_function("rank-1 deflation 64 x 624, energies given, lowpass 2", |b| {
+        b.iter(|| {
+            d.compute_with_energy(black_box(&view), &energy);
+            black_box(d.u(0));
+        })
+    });
+    let mut u = noise(rows, 5);
+    let mut plan = LowpassPlan::new(rows, 2);
+    let mut scratch = Vec::new();
+    c.bench_function("slow-time lowpass 64, 2 bins (planned)", |b| {
+        b.iter(|| {
+            black_box(plan.apply(black_box(&mut u), &mut scratch));
+        })
+    });
+    let premul = noise(cols, 6);
+    let mut out = vec![Complex32::new(0.0, 0.0); cols];
+    c.bench_function("deflated row x premul, 624 (rank 1)", |b| {
+        b.iter(|| {
+            for r in 0..rows {
+                d.deflate_row_times(r, &data[r * cols..(r + 1) * cols], &premul, &mut out);
+                black_box(&out);
+            }
+        })
+    });
+}
+
+criterion_group!(benches, zoom, cfar, deflation, deflation_parts);
 criterion_main!(benches);

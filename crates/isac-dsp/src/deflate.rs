@@ -55,9 +55,36 @@ pub struct Deflator {
     tmp_cols: Vec<Complex32>,
     iterations_used: Vec<usize>,
     energy: Vec<f64>,
-    /// Slow-time bins kept of each direction (`None`: the singular vector as found).
-    lowpass_bins: Option<usize>,
+    /// Column energies of `H` for [`Deflator::compute`].
+    column_energy: Vec<f64>,
+    /// Slow-time projection of each direction (`None`: the singular vector as found).
+    lowpass: Option<crate::slowtime::LowpassPlan>,
     lowpass_scratch: Vec<Complex64>,
+}
+
+/// `energy[k] += |row[k]|^2` in f64 (the deflation's column energies, one
+/// row at a time; rows are added in order).
+#[inline]
+pub fn accumulate_energy(energy: &mut [f64], row: &[Complex32]) {
+    for (a, x) in energy.iter_mut().zip(row) {
+        *a += x.norm_sqr() as f64;
+    }
+}
+
+crate::multiversion! {
+    /// One occasion's share of the direct-path mean and the deflation's column
+    /// energies in one pass: `mean[i] += block[i]` and
+    /// `energy[i] += |block[i]|^2` (f64), the operations of the separate loops.
+    pub fn accumulate_mean_energy / accumulate_mean_energy_baseline(
+        mean: &mut [Complex32],
+        energy: &mut [f64],
+        block: &[Complex32],
+    ) {
+        for ((a, e), &z) in mean.iter_mut().zip(energy.iter_mut()).zip(block) {
+            *a += z;
+            *e += z.norm_sqr() as f64;
+        }
+    }
 }
 
 crate::multiversion! {
@@ -66,6 +93,25 @@ crate::multiversion! {
         for (o, x) in out.iter_mut().zip(w) {
             o.re += x.re * s.re - x.im * s.im;
             o.im += x.re * s.im + x.im * s.re;
+        }
+    }
+}
+
+crate::multiversion! {
+    /// `out = (row + w * s) * premul` elementwise: [`axpy`]'s operations on a
+    /// copy of `row`, then `Complex32`'s product with `premul` (a rank-1
+    /// deflated row times the range transform's input factor, in one pass).
+    fn axpy_mul / axpy_mul_baseline(
+        out: &mut [Complex32],
+        row: &[Complex32],
+        w: &[Complex32],
+        s: Complex32,
+        premul: &[Complex32],
+    ) {
+        for (((o, r), x), p) in out.iter_mut().zip(row).zip(w).zip(premul) {
+            let re = r.re + (x.re * s.re - x.im * s.im);
+            let im = r.im + (x.re * s.im + x.im * s.re);
+            *o = Complex32::new(re, im) * p;
         }
     }
 }
@@ -267,7 +313,8 @@ impl Deflator {
             tmp_cols: vec![Complex32::new(0.0, 0.0); cols],
             iterations_used: vec![0; rank],
             energy: vec![0.0; cols],
-            lowpass_bins: None,
+            column_energy: vec![0.0; cols],
+            lowpass: None,
             lowpass_scratch: Vec::new(),
         }
     }
@@ -276,7 +323,7 @@ impl Deflator {
     /// ([`crate::slowtime::lowpass`]), so no echo outside them leaks into the
     /// static estimate; `None` (the default) keeps the singular vectors.
     pub fn set_slow_time_lowpass(&mut self, bins: Option<usize>) {
-        self.lowpass_bins = bins;
+        self.lowpass = bins.map(|b| crate::slowtime::LowpassPlan::new(self.rows, b));
     }
 
     /// Deflation rank `K_c`.
@@ -360,17 +407,36 @@ impl Deflator {
     pub fn compute(&mut self, h: &MatrixView) {
         assert_eq!(h.rows, self.rows, "Deflator::compute: rows");
         assert_eq!(h.cols, self.cols, "Deflator::compute: cols");
+        let mut energy = std::mem::take(&mut self.column_energy);
+        energy.fill(0.0);
+        for r in 0..h.rows {
+            accumulate_energy(&mut energy, h.row(r));
+        }
+        self.compute_with_energy(h, &energy);
+        self.column_energy = energy;
+    }
+
+    /// [`Deflator::compute`] given the column energies of `h`,
+    /// `column_energy[k] = sum_r |H[r,k]|^2` accumulated row by row from zero
+    /// in f64 ([`accumulate_energy`]; a caller that already passes over the
+    /// frame folds them into that pass). Same bits as `compute`.
+    ///
+    /// # Panics
+    /// If `h` is not `rows x cols` or `column_energy` is not `cols` long.
+    pub fn compute_with_energy(&mut self, h: &MatrixView, column_energy: &[f64]) {
+        assert_eq!(h.rows, self.rows, "Deflator::compute: rows");
+        assert_eq!(h.cols, self.cols, "Deflator::compute: cols");
+        assert_eq!(
+            column_energy.len(),
+            self.cols,
+            "Deflator::compute_with_energy: energies"
+        );
         for c in 0..self.rank {
             // Start: strongest column of H_{c-1}.
             let mut best = (0usize, -1.0f64);
             {
                 let energy = &mut self.energy;
-                energy.fill(0.0);
-                for r in 0..h.rows {
-                    for (a, x) in energy.iter_mut().zip(h.row(r)) {
-                        *a += x.norm_sqr() as f64;
-                    }
-                }
+                energy.copy_from_slice(column_energy);
                 for d in 0..c {
                     // |H_{c-1}[:,k]|^2 = |H[:,k]|^2 - sum_d |w_d[k]|^2 (orthonormal u_d).
                     for (e, x) in energy
@@ -420,8 +486,8 @@ impl Deflator {
                 }
             }
             self.iterations_used[c] = used;
-            if let Some(bins) = self.lowpass_bins {
-                crate::slowtime::lowpass(&mut self.tmp_rows, bins, &mut self.lowpass_scratch);
+            if let Some(plan) = self.lowpass.as_mut() {
+                plan.apply(&mut self.tmp_rows, &mut self.lowpass_scratch);
                 // Re-orthogonalize against the earlier directions, then normalize.
                 for d in 0..c {
                     let ud = &self.u[d * self.rows..(d + 1) * self.rows];
@@ -464,6 +530,30 @@ impl Deflator {
             axpy(out, &self.w[c * self.cols..(c + 1) * self.cols], s);
         }
     }
+
+    /// `out = deflated row r * premul` elementwise: [`Deflator::deflate_row`]
+    /// followed by the product with `premul`, the same operations (so the
+    /// same bits), in one pass for rank 1.
+    ///
+    /// # Panics
+    /// If `row`, `premul` or `out` is not `cols` long, or `r >= rows`.
+    pub fn deflate_row_times(
+        &self,
+        r: usize,
+        row: &[Complex32],
+        premul: &[Complex32],
+        out: &mut [Complex32],
+    ) {
+        assert_eq!(row.len(), self.cols, "Deflator::deflate_row: row length");
+        assert_eq!(out.len(), self.cols, "Deflator::deflate_row: out length");
+        assert_eq!(premul.len(), self.cols, "Deflator::deflate_row: premul");
+        if self.rank == 1 {
+            axpy_mul(out, row, &self.w[..self.cols], -self.u[r], premul);
+            return;
+        }
+        self.deflate_row(r, row, out);
+        crate::cplx::mul_in_place(out, premul);
+    }
 }
 
 #[cfg(test)]
@@ -488,6 +578,89 @@ mod tests {
         axpy_baseline(&mut y, &a, s);
         assert_eq!(bits(&x), bits(&y));
         assert_eq!(x[4].im, y0[4].im + (a[4].re * s.im + a[4].im * s.re));
+    }
+
+    #[test]
+    fn deflate_row_times_is_deflate_row_then_the_product() {
+        let mut rng = ChaCha8Rng::seed_from_u64(13);
+        let g = Normal::new(0.0f32, 3.0).unwrap();
+        let mut c = || Complex32::new(g.sample(&mut rng), g.sample(&mut rng));
+        let (rows, cols) = (8, 37);
+        let h: Vec<Complex32> = (0..rows * cols).map(|_| c()).collect();
+        let premul: Vec<Complex32> = (0..cols).map(|_| c()).collect();
+        let view = MatrixView {
+            data: &h,
+            rows,
+            cols,
+            row_stride: cols,
+        };
+        let bits = |v: &[Complex32]| {
+            v.iter()
+                .map(|z| (z.re.to_bits(), z.im.to_bits()))
+                .collect::<Vec<_>>()
+        };
+        for rank in 0..3 {
+            let mut d = Deflator::new(rows, cols, rank, 4, 1e-9);
+            d.compute(&view);
+            let mut want = vec![Complex32::new(0.0, 0.0); cols];
+            let mut got = want.clone();
+            for r in 0..rows {
+                let row = &h[r * cols..(r + 1) * cols];
+                d.deflate_row(r, row, &mut want);
+                for (a, p) in want.iter_mut().zip(&premul) {
+                    *a *= p;
+                }
+                d.deflate_row_times(r, row, &premul, &mut got);
+                assert_eq!(bits(&got), bits(&want), "rank {rank} row {r}");
+            }
+        }
+        let (row, w) = (&h[..cols], &h[cols..2 * cols]);
+        let s = c();
+        let (mut a, mut b) = (vec![Complex32::new(0.0, 0.0); cols], vec![]);
+        b.resize(cols, Complex32::new(0.0, 0.0));
+        axpy_mul(&mut a, row, w, s, &premul);
+        axpy_mul_baseline(&mut b, row, w, s, &premul);
+        assert_eq!(bits(&a), bits(&b));
+    }
+
+    #[test]
+    fn compute_with_energy_is_compute() {
+        let mut rng = ChaCha8Rng::seed_from_u64(14);
+        let g = Normal::new(0.0f32, 1.0).unwrap();
+        let (rows, cols, stride) = (16, 40, 90);
+        let h: Vec<Complex32> = (0..rows * stride)
+            .map(|i| {
+                let s = 5.0 * (i % 7) as f32;
+                Complex32::new(s + g.sample(&mut rng), g.sample(&mut rng))
+            })
+            .collect();
+        let view = MatrixView {
+            data: &h,
+            rows,
+            cols,
+            row_stride: stride,
+        };
+        let mut energy = vec![0.0f64; cols];
+        let mut mean = vec![Complex32::new(0.0, 0.0); cols];
+        let (mut e2, mut m2) = (energy.clone(), mean.clone());
+        for r in 0..rows {
+            accumulate_mean_energy(&mut mean, &mut energy, view.row(r));
+            accumulate_mean_energy_baseline(&mut m2, &mut e2, view.row(r));
+        }
+        assert_eq!(energy, e2);
+        assert_eq!(mean, m2);
+        for rank in 1..3 {
+            let mut a = Deflator::new(rows, cols, rank, 6, 1e-9);
+            let mut b = Deflator::new(rows, cols, rank, 6, 1e-9);
+            a.set_slow_time_lowpass(Some(2));
+            b.set_slow_time_lowpass(Some(2));
+            a.compute(&view);
+            b.compute_with_energy(&view, &energy);
+            for c in 0..rank {
+                assert_eq!(a.u(c), b.u(c));
+                assert_eq!(a.w(c), b.w(c));
+            }
+        }
     }
 
     #[test]

@@ -228,13 +228,30 @@ impl ZoomIdft {
             self.inputs,
             "ZoomIdft::process: premul length"
         );
+        mul_into(&mut work[..self.inputs], input, premul);
+        self.process_premultiplied(start, out, work, scratch);
+    }
+
+    /// [`ZoomIdft::process`] when the caller has already written
+    /// `input * premul` into `work[..K]` (the rest of `work` may hold
+    /// anything): the same operations from there on, so the same bits.
+    ///
+    /// # Panics
+    /// If `out` is not `M` long, or `work` / `scratch` are shorter than
+    /// [`work_len`](Self::work_len) / [`scratch_len`](Self::scratch_len).
+    pub fn process_premultiplied(
+        &self,
+        start: usize,
+        out: &mut [Complex32],
+        work: &mut [Complex32],
+        scratch: &mut [Complex32],
+    ) {
         assert_eq!(out.len(), self.outputs, "ZoomIdft::process: output length");
         let k = self.inputs;
         let scratch = &mut scratch[..self.scratch_len];
         match &self.method {
             Method::Full { fft } => {
                 let work = &mut work[..self.size];
-                mul_into(&mut work[..k], input, premul);
                 work[k..].fill(Complex32::new(0.0, 0.0));
                 fft.process_with_scratch(work, scratch);
                 let s = start % self.size;
@@ -252,7 +269,6 @@ impl ZoomIdft {
                 ..
             } => {
                 let work = &mut work[..*len];
-                mul_into(&mut work[..k], input, premul);
                 work[k..].fill(Complex32::new(0.0, 0.0));
                 fwd.process_with_scratch(work, scratch);
                 mul_in_place(work, filter);

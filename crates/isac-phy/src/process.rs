@@ -100,7 +100,8 @@ impl PhyStage {
             .prepare(start, &self.range_window, &mut self.premul);
 
         // 3-5. Per port: deflation, range over the gate, Doppler.
-        let (mut t_defl, mut t_range, mut t_dop) = (0.0, 0.0, 0.0);
+        let (mut t_defl, mut t_range, mut t_dop, mut t_pow) = (0.0, 0.0, 0.0, 0.0);
+        self.power_acc.fill(0.0);
         let (m, nd, occ, stride) = (
             self.map_cols,
             self.doppler_size,
@@ -115,7 +116,9 @@ impl PhyStage {
                 cols: self.tones,
                 row_stride: stride,
             };
-            self.deflator.compute(&view);
+            // Column energies came with the direct path's mean pass.
+            let energy = &self.port_energy[p * self.tones..(p + 1) * self.tones];
+            self.deflator.compute_with_energy(&view, energy);
             if p == 0 {
                 self.last.power_iterations = self
                     .deflator
@@ -129,11 +132,15 @@ impl PhyStage {
             let t = Instant::now();
             for n in 0..occ {
                 let o = (n * self.ports + p) * self.tones;
-                self.deflator
-                    .deflate_row(n, &src[o..o + self.tones], &mut self.row_buf);
-                self.zoom.process(
-                    &self.row_buf,
+                // The deflated row times the gate's input factor, straight
+                // into the transform's work buffer.
+                self.deflator.deflate_row_times(
+                    n,
+                    &src[o..o + self.tones],
                     &self.premul,
+                    &mut self.work[..self.tones],
+                );
+                self.zoom.process_premultiplied(
                     start,
                     &mut self.range_out[n * m..(n + 1) * m],
                     &mut self.work,
@@ -153,21 +160,21 @@ impl PhyStage {
             self.doppler_fft
                 .process_with_scratch(dop, &mut self.doppler_scratch);
             t_dop += ms(t);
+
+            // This port's share of the power sum while its map is in cache.
+            let t = Instant::now();
+            add_norm_sqr(&mut self.power_acc, dop);
+            t_pow += ms(t);
         }
         times.deflation_ms = t_defl;
         times.range_ms = t_range;
         times.doppler_ms = t_dop;
 
-        // 6. Non-coherent sum over ports into power[d][c].
+        // 6. Non-coherent sum over ports (accumulated above, column-major)
+        // into power[d][c].
         let t = Instant::now();
-        port_power_sum(
-            &self.dop,
-            m,
-            self.ports,
-            &mut self.power_col,
-            &mut self.power,
-        );
-        times.power_ms = ms(t);
+        transpose_power(&self.power_acc, m, nd, &mut self.power);
+        times.power_ms = t_pow + ms(t);
 
         // 7. OS-CFAR over the gate, notch rows untested.
         let t = Instant::now();
@@ -310,14 +317,15 @@ impl PhyStage {
     }
 
     /// Fractional bin of the strongest peak of the slow-time-averaged,
-    /// windowed, port-summed range profile (before deflation).
+    /// windowed, port-summed range profile (before deflation). The same pass
+    /// over the frame leaves each port's column energies (over occasions) in
+    /// `port_energy` for the deflation.
     fn direct_path_bin(&mut self, src: &[Complex32]) -> f64 {
         let block = self.ports * self.tones;
         self.mean.fill(Complex32::new(0.0, 0.0));
+        self.port_energy.fill(0.0);
         for occ in src.chunks_exact(block) {
-            for (a, &z) in self.mean.iter_mut().zip(occ) {
-                *a += z;
-            }
+            isac_dsp::deflate::accumulate_mean_energy(&mut self.mean, &mut self.port_energy, occ);
         }
         self.profile.fill(0.0);
         let nr = self.range_size;
@@ -398,8 +406,40 @@ impl PhyStage {
 }
 
 isac_dsp::multiversion! {
+    /// `acc[i] += |z[i]|^2`: one port's share of the power sum (`acc` and
+    /// `z` both `m x nd`, column-major as the Doppler transforms leave them).
+    /// Adding the ports in order into a zeroed `acc` does
+    /// [`port_power_sum`]'s operations cell by cell, so the bits are its.
+    fn add_norm_sqr / add_norm_sqr_baseline(acc: &mut [f32], z: &[Complex32]) {
+        for (a, z) in acc.iter_mut().zip(z) {
+            *a += z.norm_sqr();
+        }
+    }
+}
+
+/// `power[d * m + c] = acc[c * nd + d]`.
+fn transpose_power(acc: &[f32], m: usize, nd: usize, power: &mut [f32]) {
+    // Blocks of 8 columns: each pass reads 8 contiguous Doppler columns and
+    // writes 8-wide runs of each row.
+    const B: usize = 8;
+    let mut c0 = 0;
+    while c0 < m {
+        let cb = B.min(m - c0);
+        for d in 0..nd {
+            let row = &mut power[d * m + c0..d * m + c0 + cb];
+            for (j, v) in row.iter_mut().enumerate() {
+                *v = acc[(c0 + j) * nd + d];
+            }
+        }
+        c0 += cb;
+    }
+}
+
+#[cfg(test)]
+isac_dsp::multiversion! {
     /// `power[d][c] = sum_p |dop[p][c][d]|^2` for the `m` map columns, ports
-    /// summed in order (`dop` is `ports x m x nd`, `col` is `nd` of working memory).
+    /// summed in order (`dop` is `ports x m x nd`, `col` is `nd` of working
+    /// memory): the reference of the per-port accumulation.
     fn port_power_sum / port_power_sum_baseline(
         dop: &[Complex32],
         m: usize,
@@ -439,6 +479,16 @@ mod tests {
         port_power_sum_baseline(&dop, m, ports, &mut col, &mut b);
         let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
         assert_eq!(bits(&a), bits(&b));
+        // Per-port accumulation, then the transpose: the same bits.
+        let (mut acc, mut acc_b) = (vec![0.0; nd * m], vec![0.0; nd * m]);
+        for p in 0..ports {
+            add_norm_sqr(&mut acc, &dop[p * m * nd..(p + 1) * m * nd]);
+            add_norm_sqr_baseline(&mut acc_b, &dop[p * m * nd..(p + 1) * m * nd]);
+        }
+        assert_eq!(bits(&acc), bits(&acc_b));
+        let mut c = vec![0.0; nd * m];
+        transpose_power(&acc, m, nd, &mut c);
+        assert_eq!(bits(&a), bits(&c));
         let (d, c) = (7, 2);
         let want = (0..ports).fold(0.0f32, |s, p| s + dop[(p * m + c) * nd + d].norm_sqr());
         assert_eq!(a[d * m + c], want);
