@@ -110,12 +110,15 @@ fn deflation_parts(c: &mut Criterion) {
             black_box((&mean, &energy));
         })
     });
-    c.bench_function("rank-1 deflation 64 x 624, energies given, lowpass 2", |b| {
-        b.iter(|| {
-            d.compute_with_energy(black_box(&view), &energy);
-            black_box(d.u(0));
-        })
-    });
+    c.bench_function(
+        "rank-1 deflation 64 x 624, energies given, lowpass 2",
+        |b| {
+            b.iter(|| {
+                d.compute_with_energy(black_box(&view), &energy);
+                black_box(d.u(0));
+            })
+        },
+    );
     let mut u = noise(rows, 5);
     let mut plan = LowpassPlan::new(rows, 2);
     let mut scratch = Vec::new();

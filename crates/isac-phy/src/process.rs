@@ -86,9 +86,53 @@ impl PhyStage {
         times.sync_ms = ms(t);
         let src: &[Complex32] = if self.sync { &synced } else { &frame.data };
 
-        // 2. Direct-path timing reference.
+        // 2-6. Per port: one pass over its rows for its slow-time mean (the
+        // direct path's input) and its column energies, its deflation, then
+        // range over the gate, Doppler and its share of the power sum, all
+        // while its rows are in cache. The gate hangs on the direct path,
+        // which needs every port's mean, so the per-port range work is done
+        // for the gate start of the last CPI (the direct path of a fixed
+        // link does not move) and done again, for the right start, only when
+        // the direct path moved: the outputs depend on this CPI alone.
+        let (occ, stride) = (self.occasions, self.ports * self.tones);
+        let guess = self.gate_guess;
+        if let Some(s) = guess {
+            self.zoom.prepare(s, &self.range_window, &mut self.premul);
+        }
+        let mut t_defl = 0.0;
+        let mut t_parts = (0.0, 0.0, 0.0);
+        self.power_acc.fill(0.0);
+        self.mean.fill(Complex32::new(0.0, 0.0));
+        for p in 0..self.ports {
+            let t = Instant::now();
+            let energy = &mut self.port_energy;
+            energy.fill(0.0);
+            let mean = &mut self.mean[p * self.tones..(p + 1) * self.tones];
+            for n in 0..occ {
+                let o = (n * self.ports + p) * self.tones;
+                isac_dsp::deflate::accumulate_mean_energy(mean, energy, &src[o..o + self.tones]);
+            }
+            let view = MatrixView {
+                data: &src[p * self.tones..],
+                rows: occ,
+                cols: self.tones,
+                row_stride: stride,
+            };
+            self.deflators[p].compute_with_energy(&view, &self.port_energy);
+            t_defl += ms(t);
+            if let Some(s) = guess {
+                self.range_doppler_port(p, src, s, &mut t_parts);
+            }
+        }
+        self.last.power_iterations = self.deflators[0]
+            .iterations_used()
+            .first()
+            .copied()
+            .unwrap_or(0);
+
+        // Direct-path timing reference.
         let t = Instant::now();
-        let direct_bin = self.direct_path_bin(src);
+        let direct_bin = self.direct_path_bin();
         times.direct_ms = ms(t);
 
         // Gate placement: map column c is absolute bin map_start + c.
@@ -96,87 +140,29 @@ impl PhyStage {
         let first_cut = (direct_bin + lo / self.range_bin_m).floor() as i64;
         self.map_start = first_cut - self.half_range as i64;
         let start = self.map_start.rem_euclid(self.range_size as i64) as usize;
-        self.zoom
-            .prepare(start, &self.range_window, &mut self.premul);
-
-        // 3-5. Per port: deflation, range over the gate, Doppler.
-        let (mut t_defl, mut t_range, mut t_dop, mut t_pow) = (0.0, 0.0, 0.0, 0.0);
-        self.power_acc.fill(0.0);
-        let (m, nd, occ, stride) = (
-            self.map_cols,
-            self.doppler_size,
-            self.occasions,
-            self.ports * self.tones,
-        );
-        for p in 0..self.ports {
-            let t = Instant::now();
-            let view = MatrixView {
-                data: &src[p * self.tones..],
-                rows: occ,
-                cols: self.tones,
-                row_stride: stride,
-            };
-            // Column energies came with the direct path's mean pass.
-            let energy = &self.port_energy[p * self.tones..(p + 1) * self.tones];
-            self.deflator.compute_with_energy(&view, energy);
-            if p == 0 {
-                self.last.power_iterations = self
-                    .deflator
-                    .iterations_used()
-                    .first()
-                    .copied()
-                    .unwrap_or(0);
+        if guess != Some(start) {
+            // The direct path moved (or first CPI): the range work again.
+            self.zoom
+                .prepare(start, &self.range_window, &mut self.premul);
+            self.power_acc.fill(0.0);
+            for p in 0..self.ports {
+                self.range_doppler_port(p, src, start, &mut t_parts);
             }
-            t_defl += ms(t);
-
-            let t = Instant::now();
-            for n in 0..occ {
-                let o = (n * self.ports + p) * self.tones;
-                // The deflated row times the gate's input factor, straight
-                // into the transform's work buffer.
-                self.deflator.deflate_row_times(
-                    n,
-                    &src[o..o + self.tones],
-                    &self.premul,
-                    &mut self.work[..self.tones],
-                );
-                self.zoom.process_premultiplied(
-                    start,
-                    &mut self.range_out[n * m..(n + 1) * m],
-                    &mut self.work,
-                    &mut self.scratch,
-                );
-            }
-            t_range += ms(t);
-
-            let t = Instant::now();
-            let dop = &mut self.dop[p * m * nd..(p + 1) * m * nd];
-            for (c, col) in dop.chunks_exact_mut(nd).enumerate() {
-                for (n, (z, &w)) in col[..occ].iter_mut().zip(&self.doppler_window).enumerate() {
-                    *z = self.range_out[n * m + c] * w;
-                }
-                col[occ..].fill(Complex32::new(0.0, 0.0));
-            }
-            self.doppler_fft
-                .process_with_scratch(dop, &mut self.doppler_scratch);
-            t_dop += ms(t);
-
-            // This port's share of the power sum while its map is in cache.
-            let t = Instant::now();
-            add_norm_sqr(&mut self.power_acc, dop);
-            t_pow += ms(t);
+            self.gate_guess = Some(start);
         }
+        let (t_range, t_dop, t_pow) = t_parts;
+        let (m, nd) = (self.map_cols, self.doppler_size);
         times.deflation_ms = t_defl;
         times.range_ms = t_range;
         times.doppler_ms = t_dop;
 
-        // 6. Non-coherent sum over ports (accumulated above, column-major)
+        // 7. Non-coherent sum over ports (accumulated above, column-major)
         // into power[d][c].
         let t = Instant::now();
         transpose_power(&self.power_acc, m, nd, &mut self.power);
         times.power_ms = t_pow + ms(t);
 
-        // 7. OS-CFAR over the gate, notch rows untested.
+        // 8. OS-CFAR over the gate, notch rows untested.
         let t = Instant::now();
         self.crossers.clear();
         let stats = if self.angle.is_some() {
@@ -187,7 +173,7 @@ impl PhyStage {
         };
         times.cfar_ms = ms(t);
 
-        // 8. Capacity, NMS, estimates.
+        // 9. Capacity, NMS, estimates.
         let t = Instant::now();
         let mut dropped_raw = 0;
         nms::sort_strongest_first(&mut self.crossers);
@@ -293,6 +279,56 @@ impl PhyStage {
         self.last.times = times;
     }
 
+    /// Port `p`'s range transforms over the gate starting at FFT bin `start`
+    /// (with `premul` prepared for it), its Doppler transforms, and its share
+    /// of the power sum into `power_acc`; adds the part times to `times`
+    /// (range, Doppler, power).
+    fn range_doppler_port(
+        &mut self,
+        p: usize,
+        src: &[Complex32],
+        start: usize,
+        times: &mut (f64, f64, f64),
+    ) {
+        let (m, nd, occ) = (self.map_cols, self.doppler_size, self.occasions);
+        let t = Instant::now();
+        for n in 0..occ {
+            let o = (n * self.ports + p) * self.tones;
+            // The deflated row times the gate's input factor, straight into
+            // the transform's work buffer.
+            self.deflators[p].deflate_row_times(
+                n,
+                &src[o..o + self.tones],
+                &self.premul,
+                &mut self.work[..self.tones],
+            );
+            self.zoom.process_premultiplied(
+                start,
+                &mut self.range_out[n * m..(n + 1) * m],
+                &mut self.work,
+                &mut self.scratch,
+            );
+        }
+        times.0 += ms(t);
+
+        let t = Instant::now();
+        let dop = &mut self.dop[p * m * nd..(p + 1) * m * nd];
+        for (c, col) in dop.chunks_exact_mut(nd).enumerate() {
+            for (n, (z, &w)) in col[..occ].iter_mut().zip(&self.doppler_window).enumerate() {
+                *z = self.range_out[n * m + c] * w;
+            }
+            col[occ..].fill(Complex32::new(0.0, 0.0));
+        }
+        self.doppler_fft
+            .process_with_scratch(dop, &mut self.doppler_scratch);
+        times.1 += ms(t);
+
+        // This port's share of the power sum while its map is in cache.
+        let t = Instant::now();
+        add_norm_sqr(&mut self.power_acc, dop);
+        times.2 += ms(t);
+    }
+
     /// Two-pass per-occasion sync: against occasion 0, then against the mean
     /// of the corrected occasions.
     fn synchronise(&mut self, data: &mut [Complex32]) {
@@ -316,17 +352,10 @@ impl PhyStage {
         }
     }
 
-    /// Fractional bin of the strongest peak of the slow-time-averaged,
-    /// windowed, port-summed range profile (before deflation). The same pass
-    /// over the frame leaves each port's column energies (over occasions) in
-    /// `port_energy` for the deflation.
-    fn direct_path_bin(&mut self, src: &[Complex32]) -> f64 {
-        let block = self.ports * self.tones;
-        self.mean.fill(Complex32::new(0.0, 0.0));
-        self.port_energy.fill(0.0);
-        for occ in src.chunks_exact(block) {
-            isac_dsp::deflate::accumulate_mean_energy(&mut self.mean, &mut self.port_energy, occ);
-        }
+    /// Fractional bin of the strongest peak of the slow-time-averaged
+    /// (`self.mean`, the sum over occasions per port and tone), windowed,
+    /// port-summed range profile (before deflation).
+    fn direct_path_bin(&mut self) -> f64 {
         self.profile.fill(0.0);
         let nr = self.range_size;
         for p in 0..self.ports {

@@ -3,8 +3,9 @@
 //! [`RdMap::MAX_ROWS`] x [`RdMap::MAX_COLS`] cells and put in dB, with the
 //! CPI's CFAR detections beside it.
 //!
-//! The stage keeps no state between CPIs, so a map taken right after
-//! [`PhyStage::process`] is the map of that CPI alone, whenever it is taken.
+//! The stage keeps no state between CPIs that its outputs depend on, so a
+//! map taken right after [`PhyStage::process`] is the map of that CPI alone,
+//! whenever it is taken.
 
 use crate::bins::signed_bin;
 use crate::stage::PhyStage;

@@ -109,9 +109,10 @@ pub struct PhyStage {
     pub(crate) direct_scratch: Vec<Complex32>,
     pub(crate) profile: Vec<f32>,
     pub(crate) mean: Vec<Complex32>,
-    /// Per port, the column energies of its `occasions x tones` matrix.
+    /// The column energies of one port's `occasions x tones` matrix.
     pub(crate) port_energy: Vec<f64>,
-    pub(crate) deflator: Deflator,
+    /// One deflation per port (each found before the direct path, used after it).
+    pub(crate) deflators: Vec<Deflator>,
     pub(crate) doppler_fft: Arc<dyn Fft<f32>>,
     pub(crate) doppler_scratch: Vec<Complex32>,
     pub(crate) dop: Vec<Complex32>,
@@ -137,6 +138,10 @@ pub struct PhyStage {
     pub(crate) nms: NmsRule,
     pub(crate) notch_mps: f64,
     pub(crate) map_start: i64,
+    /// The last CPI's gate start bin: the range work of each port is done
+    /// for it while the port's rows are in cache, and redone only when this
+    /// CPI's direct path puts the gate elsewhere (no effect on outputs).
+    pub(crate) gate_guess: Option<usize>,
     pub(crate) last: CpiStats,
     /// The array-resolving rules' plans (`detector.resolve` other than
     /// `local-max`, or `detector.domain = "angle"`).
@@ -301,21 +306,23 @@ impl PhyStage {
             direct_fft,
             profile: vec![0.0; nr],
             mean: vec![zero; ports * tones],
-            port_energy: vec![0.0; ports * tones],
-            deflator: {
-                let mut df = Deflator::new(
-                    occasions,
-                    tones,
-                    d.clutter_rank,
-                    d.power_iterations,
-                    POWER_ITERATION_TOLERANCE,
-                );
-                // Keep the slow-time bins inside the notch (docs/phy.md, "Deflation ghost").
-                df.set_slow_time_lowpass(d.deflation_lowpass.then(|| {
-                    (d.notch_halfwidth_mps / settings.doppler_resolution_mps).floor() as usize
-                }));
-                df
-            },
+            port_energy: vec![0.0; tones],
+            deflators: (0..ports)
+                .map(|_| {
+                    let mut df = Deflator::new(
+                        occasions,
+                        tones,
+                        d.clutter_rank,
+                        d.power_iterations,
+                        POWER_ITERATION_TOLERANCE,
+                    );
+                    // Keep the slow-time bins inside the notch (docs/phy.md, "Deflation ghost").
+                    df.set_slow_time_lowpass(d.deflation_lowpass.then(|| {
+                        (d.notch_halfwidth_mps / settings.doppler_resolution_mps).floor() as usize
+                    }));
+                    df
+                })
+                .collect(),
             doppler_scratch: vec![zero; doppler_fft.get_inplace_scratch_len()],
             doppler_fft: doppler_fft.clone(),
             dop: vec![zero; ports * map_cols * nd],
@@ -359,6 +366,7 @@ impl PhyStage {
             hover,
             notch_mps: d.notch_halfwidth_mps,
             map_start: 0,
+            gate_guess: None,
             last: CpiStats::default(),
             resolver: (!d.resolve.is_local_max() || angle.is_some()).then(|| {
                 let t = settings.srs_period_s;
