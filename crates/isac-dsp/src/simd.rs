@@ -34,6 +34,29 @@ fn cpu_has_avx2() -> bool {
     }
 }
 
+/// Ask for every cache line of `data` to be brought toward the core (to the
+/// second-level cache) ahead of its use: a hint, no effect on any result,
+/// nothing on targets other than x86_64. For memory that a later loop will
+/// stream while the current one is busy computing.
+#[inline]
+pub fn prefetch_l2<T>(data: &[T]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T1};
+        let p = data.as_ptr() as *const i8;
+        let bytes = std::mem::size_of_val(data);
+        let mut o = 0;
+        while o < bytes {
+            // SAFETY: SSE is part of every x86_64 target; a prefetch never
+            // faults or writes, and the address stays inside `data`.
+            unsafe { _mm_prefetch::<_MM_HINT_T1>(p.wrapping_add(o)) };
+            o += 64;
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = data;
+}
+
 /// Define `fn $name(args) -> ret { body }` that runs an AVX2 build of `body`
 /// when the CPU has AVX2, and `fn $baseline(args)` that always runs the
 /// baseline build (for the bit-for-bit tests). Arguments are `name: Type`

@@ -292,8 +292,15 @@ impl PhyStage {
     ) {
         let (m, nd, occ) = (self.map_cols, self.doppler_size, self.occasions);
         let t = Instant::now();
+        let half = self.tones / 2;
         for n in 0..occ {
             let o = (n * self.ports + p) * self.tones;
+            // The next port's row n, which the next pass over the frame
+            // streams, is fetched in two halves while this row is transformed.
+            let next = (p + 1 < self.ports).then(|| &src[o + self.tones..o + 2 * self.tones]);
+            if let Some(row) = next {
+                isac_dsp::simd::prefetch_l2(&row[..half]);
+            }
             // The deflated row times the gate's input factor, straight into
             // the transform's work buffer.
             self.deflators[p].deflate_row_times(
@@ -302,6 +309,9 @@ impl PhyStage {
                 &self.premul,
                 &mut self.work[..self.tones],
             );
+            if let Some(row) = next {
+                isac_dsp::simd::prefetch_l2(&row[half..]);
+            }
             self.zoom.process_premultiplied(
                 start,
                 &mut self.range_out[n * m..(n + 1) * m],
