@@ -20,7 +20,14 @@ use serde::Serialize;
 use std::sync::Arc;
 
 /// Power-iteration convergence: stop when `1 - |<u_prev, u>|^2` is below this.
-pub const POWER_ITERATION_TOLERANCE: f64 = 1e-9;
+///
+/// The directions are single precision: two f32 unit vectors of the same
+/// direction give an overlap whose `1 - |.|^2` carries rounding noise of
+/// about `1e-8`, so a tolerance under that (it was `1e-9`) was met after
+/// convergence only by chance, and the step cap often bound (paper-3uav
+/// still changed with a cap of 7 of its 8 steps). `1e-7` stops at the first
+/// step that agrees with the last to single precision.
+pub const POWER_ITERATION_TOLERANCE: f64 = 1e-7;
 
 /// Wall time of each part of the last CPI, milliseconds.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
