@@ -370,7 +370,7 @@ mod tests {
         let floor = phy_bench("paper-3uav", 2).unwrap();
         let r = kernel_bench("paper-3uav", "swarm-50", &floor, 0.0).unwrap();
         // 3 channel cases, 3 PHY kernels, 4 swarm sizes x 3 associations.
-        assert_eq!(r.kernels.len(), 18);
+        assert_eq!(r.kernels.len(), 22);
         assert!(r.fft_floor_ms > 0.0);
         for k in &r.kernels {
             assert!(k.calls >= 5, "{k:?}");

@@ -80,7 +80,7 @@ fn quick_results_write_every_section_stamp_and_figure() {
         .skip(2)
         .take_while(|l| l.starts_with('|'))
         .collect();
-    assert_eq!(kernels.len(), 18, "{page}");
+    assert_eq!(kernels.len(), 22, "{page}");
     for row in &kernels {
         let ratio = row
             .trim_end_matches(" |")

@@ -5,23 +5,13 @@
 //! per-kernel table) times in-process as well.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use isac_dsp::benchcases::{CfarCase, DeflationCase, KernelCase, ZoomCase};
+use isac_dsp::benchcases::reference_cases;
 
-fn bench_case(c: &mut Criterion, mut case: impl KernelCase) {
-    c.bench_function(case.name(), |b| b.iter(|| case.run()));
+fn kernels(c: &mut Criterion) {
+    for mut case in reference_cases() {
+        c.bench_function(case.name(), |b| b.iter(|| case.run()));
+    }
 }
 
-fn zoom(c: &mut Criterion) {
-    bench_case(c, ZoomCase::reference());
-}
-
-fn cfar(c: &mut Criterion) {
-    bench_case(c, CfarCase::reference());
-}
-
-fn deflation(c: &mut Criterion) {
-    bench_case(c, DeflationCase::reference());
-}
-
-criterion_group!(benches, zoom, cfar, deflation);
+criterion_group!(benches, kernels);
 criterion_main!(benches);

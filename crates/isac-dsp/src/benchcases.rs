@@ -5,7 +5,8 @@
 //! inputs.
 
 use crate::cfar::{CfarWindow, OsCfar};
-use crate::deflate::{Deflator, MatrixView};
+use crate::deflate::{accumulate_mean_energy, Deflator, MatrixView};
+use crate::slowtime::LowpassPlan;
 use crate::zoom::ZoomIdft;
 use num_complex::Complex32;
 use rand::{Rng, SeedableRng};
@@ -161,12 +162,136 @@ impl KernelCase for DeflationCase {
     }
 }
 
+/// The chain's deflation as it runs per port: rank 1, the slow-time
+/// projection on 2 bins, the column energies handed in from the direct
+/// path's pass (`Deflator::compute_with_energy`).
+pub struct DeflationPartsCase {
+    d: Deflator,
+    data: Vec<Complex32>,
+    energy: Vec<f64>,
+    mean: Vec<Complex32>,
+    premul: Vec<Complex32>,
+    out: Vec<Complex32>,
+    u: Vec<Complex32>,
+    plan: LowpassPlan,
+    scratch: Vec<num_complex::Complex64>,
+    rows: usize,
+    cols: usize,
+    part: DeflationPart,
+}
+
+/// Which step of the per-port deflation a [`DeflationPartsCase`] times.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DeflationPart {
+    /// The direct path's mean and the column energies, one pass over the rows.
+    MeanEnergy,
+    /// The power iteration with the energies given.
+    GivenEnergy,
+    /// The planned slow-time lowpass of one direction.
+    Lowpass,
+    /// Every deflated row times the range gate's factor.
+    DeflatedRows,
+}
+
+impl DeflationPartsCase {
+    /// The reference sizes for `part`.
+    pub fn reference(part: DeflationPart) -> DeflationPartsCase {
+        let (rows, cols) = (64, 624);
+        let data = noise(rows * cols, 4);
+        let mut d = Deflator::new(rows, cols, 1, 8, 1e-7);
+        d.set_slow_time_lowpass(Some(2));
+        let mut mean = vec![Complex32::new(0.0, 0.0); cols];
+        let mut energy = vec![0.0f64; cols];
+        for r in 0..rows {
+            accumulate_mean_energy(&mut mean, &mut energy, &data[r * cols..(r + 1) * cols]);
+        }
+        let view = MatrixView {
+            data: &data,
+            rows,
+            cols,
+            row_stride: cols,
+        };
+        d.compute_with_energy(&view, &energy);
+        DeflationPartsCase {
+            d,
+            data,
+            energy,
+            mean,
+            premul: noise(cols, 6),
+            out: vec![Complex32::new(0.0, 0.0); cols],
+            u: noise(rows, 5),
+            plan: LowpassPlan::new(rows, 2),
+            scratch: Vec::new(),
+            rows,
+            cols,
+            part,
+        }
+    }
+}
+
+impl KernelCase for DeflationPartsCase {
+    fn name(&self) -> &'static str {
+        match self.part {
+            DeflationPart::MeanEnergy => "mean + column energies, 64 x 624 (one pass)",
+            DeflationPart::GivenEnergy => "rank-1 deflation 64 x 624, energies given, lowpass 2",
+            DeflationPart::Lowpass => "slow-time lowpass 64, 2 bins (planned)",
+            DeflationPart::DeflatedRows => "deflated row x premul, 624 (rank 1)",
+        }
+    }
+
+    fn run(&mut self) {
+        let (rows, cols) = (self.rows, self.cols);
+        match self.part {
+            DeflationPart::MeanEnergy => {
+                self.mean.fill(Complex32::new(0.0, 0.0));
+                self.energy.fill(0.0);
+                for r in 0..rows {
+                    accumulate_mean_energy(
+                        &mut self.mean,
+                        &mut self.energy,
+                        &self.data[r * cols..(r + 1) * cols],
+                    );
+                }
+                black_box((&self.mean, &self.energy));
+            }
+            DeflationPart::GivenEnergy => {
+                let view = MatrixView {
+                    data: &self.data,
+                    rows,
+                    cols,
+                    row_stride: cols,
+                };
+                self.d.compute_with_energy(black_box(&view), &self.energy);
+                black_box(self.d.u(0));
+            }
+            DeflationPart::Lowpass => {
+                black_box(self.plan.apply(black_box(&mut self.u), &mut self.scratch));
+            }
+            DeflationPart::DeflatedRows => {
+                for r in 0..rows {
+                    self.d.deflate_row_times(
+                        r,
+                        &self.data[r * cols..(r + 1) * cols],
+                        &self.premul,
+                        &mut self.out,
+                    );
+                    black_box(&self.out);
+                }
+            }
+        }
+    }
+}
+
 /// Every PHY kernel case at its reference size, in the bench's order.
 pub fn reference_cases() -> Vec<Box<dyn KernelCase + Send>> {
     vec![
         Box::new(ZoomCase::reference()),
         Box::new(CfarCase::reference()),
         Box::new(DeflationCase::reference()),
+        Box::new(DeflationPartsCase::reference(DeflationPart::MeanEnergy)),
+        Box::new(DeflationPartsCase::reference(DeflationPart::GivenEnergy)),
+        Box::new(DeflationPartsCase::reference(DeflationPart::Lowpass)),
+        Box::new(DeflationPartsCase::reference(DeflationPart::DeflatedRows)),
     ]
 }
 
@@ -184,6 +309,6 @@ mod tests {
         }
         names.sort_unstable();
         names.dedup();
-        assert_eq!(names.len(), 3);
+        assert_eq!(names.len(), 7);
     }
 }

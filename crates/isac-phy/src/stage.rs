@@ -20,7 +20,14 @@ use serde::Serialize;
 use std::sync::Arc;
 
 /// Power-iteration convergence: stop when `1 - |<u_prev, u>|^2` is below this.
-pub const POWER_ITERATION_TOLERANCE: f64 = 1e-9;
+///
+/// The directions are single precision: two f32 unit vectors of the same
+/// direction give an overlap whose `1 - |.|^2` carries rounding noise of
+/// about `1e-8`, so a tolerance under that (it was `1e-9`) was met after
+/// convergence only by chance, and the step cap often bound (paper-3uav
+/// still changed with a cap of 7 of its 8 steps). `1e-7` stops at the first
+/// step that agrees with the last to single precision.
+pub const POWER_ITERATION_TOLERANCE: f64 = 1e-7;
 
 /// Wall time of each part of the last CPI, milliseconds.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
@@ -101,7 +108,6 @@ pub struct PhyStage {
     pub(crate) doppler_window: Vec<f32>,
     pub(crate) zoom: ZoomIdft,
     pub(crate) premul: Vec<Complex32>,
-    pub(crate) row_buf: Vec<Complex32>,
     pub(crate) range_out: Vec<Complex32>,
     pub(crate) work: Vec<Complex32>,
     pub(crate) scratch: Vec<Complex32>,
@@ -110,12 +116,16 @@ pub struct PhyStage {
     pub(crate) direct_scratch: Vec<Complex32>,
     pub(crate) profile: Vec<f32>,
     pub(crate) mean: Vec<Complex32>,
-    pub(crate) deflator: Deflator,
+    /// The column energies of one port's `occasions x tones` matrix.
+    pub(crate) port_energy: Vec<f64>,
+    /// One deflation per port (each found before the direct path, used after it).
+    pub(crate) deflators: Vec<Deflator>,
     pub(crate) doppler_fft: Arc<dyn Fft<f32>>,
     pub(crate) doppler_scratch: Vec<Complex32>,
     pub(crate) dop: Vec<Complex32>,
     pub(crate) power: Vec<f32>,
-    pub(crate) power_col: Vec<f32>,
+    /// The power sum being accumulated port by port, `map_cols x doppler_size`.
+    pub(crate) power_acc: Vec<f32>,
     pub(crate) row_enabled: Vec<bool>,
     pub(crate) cfar: OsCfar,
     pub(crate) alpha: f64,
@@ -135,6 +145,10 @@ pub struct PhyStage {
     pub(crate) nms: NmsRule,
     pub(crate) notch_mps: f64,
     pub(crate) map_start: i64,
+    /// The last CPI's gate start bin: the range work of each port is done
+    /// for it while the port's rows are in cache, and redone only when this
+    /// CPI's direct path puts the gate elsewhere (no effect on outputs).
+    pub(crate) gate_guess: Option<usize>,
     pub(crate) last: CpiStats,
     /// The array-resolving rules' plans (`detector.resolve` other than
     /// `local-max`, or `detector.domain = "angle"`).
@@ -290,7 +304,6 @@ impl PhyStage {
             range_window: window_of(d.range_window).coefficients(tones),
             doppler_window: window_of(d.doppler_window).coefficients(occasions),
             premul: vec![zero; tones],
-            row_buf: vec![zero; tones],
             range_out: vec![zero; occasions * map_cols],
             work: vec![zero; zoom.work_len()],
             scratch: vec![zero; zoom.scratch_len()],
@@ -300,25 +313,28 @@ impl PhyStage {
             direct_fft,
             profile: vec![0.0; nr],
             mean: vec![zero; ports * tones],
-            deflator: {
-                let mut df = Deflator::new(
-                    occasions,
-                    tones,
-                    d.clutter_rank,
-                    d.power_iterations,
-                    POWER_ITERATION_TOLERANCE,
-                );
-                // Keep the slow-time bins inside the notch (docs/phy.md, "Deflation ghost").
-                df.set_slow_time_lowpass(d.deflation_lowpass.then(|| {
-                    (d.notch_halfwidth_mps / settings.doppler_resolution_mps).floor() as usize
-                }));
-                df
-            },
+            port_energy: vec![0.0; tones],
+            deflators: (0..ports)
+                .map(|_| {
+                    let mut df = Deflator::new(
+                        occasions,
+                        tones,
+                        d.clutter_rank,
+                        d.power_iterations,
+                        POWER_ITERATION_TOLERANCE,
+                    );
+                    // Keep the slow-time bins inside the notch (docs/phy.md, "Deflation ghost").
+                    df.set_slow_time_lowpass(d.deflation_lowpass.then(|| {
+                        (d.notch_halfwidth_mps / settings.doppler_resolution_mps).floor() as usize
+                    }));
+                    df
+                })
+                .collect(),
             doppler_scratch: vec![zero; doppler_fft.get_inplace_scratch_len()],
             doppler_fft: doppler_fft.clone(),
             dop: vec![zero; ports * map_cols * nd],
             power: vec![0.0; nd * map_cols],
-            power_col: vec![0.0; nd],
+            power_acc: vec![0.0; nd * map_cols],
             row_enabled,
             cfar: OsCfar::new(cw, k, alpha as f32, nd, map_cols, cut),
             alpha,
@@ -357,6 +373,7 @@ impl PhyStage {
             hover,
             notch_mps: d.notch_halfwidth_mps,
             map_start: 0,
+            gate_guess: None,
             last: CpiStats::default(),
             resolver: (!d.resolve.is_local_max() || angle.is_some()).then(|| {
                 let t = settings.srs_period_s;
