@@ -142,6 +142,10 @@ pub struct TrackHypotheses<const N: usize, const M: usize> {
     /// The predicted range rate lies in the detector's Doppler blind zone
     /// (always false without a [`DopplerNotch`]).
     pub blind: bool,
+    /// Of `blind`: the unresolved model's part (more likely merged with a
+    /// stronger track than not), which excuses a tentative track's miss
+    /// too; the notch's excuses only a confirmed track's.
+    pub unresolved_blind: bool,
     /// Per hypothesis, aligned with `hypotheses`: the measurement prediction
     /// with that detection's own noise (`None` = `measurement_prediction`).
     pub detection_predictions: Vec<Option<MeasurementPrediction<N, M>>>,
@@ -196,8 +200,14 @@ impl<const N: usize, const M: usize> TrackHypotheses<N, M> {
     /// `r` the predicted existence. The notch-aware `P_D'` enters here: a
     /// track predicted in the blind zone keeps its existence through a miss.
     pub fn posterior_existence(&self, beta_missed: f64) -> f64 {
+        self.posterior_existence_given(beta_missed, self.blind)
+    }
+
+    /// [`TrackHypotheses::posterior_existence`] with the miss judged
+    /// `blind` or not (the blind-coast cap may end a blind excuse).
+    pub fn posterior_existence_given(&self, beta_missed: f64, blind: bool) -> f64 {
         let r = self.existence_prior;
-        let pd = self.miss_pd();
+        let pd = self.miss_pd_given(blind);
         let missed = r * (1.0 - pd) / (1.0 - r * pd).max(1e-300);
         (beta_missed * missed + (1.0 - beta_missed)).clamp(0.0, 1.0)
     }
@@ -208,8 +218,13 @@ impl<const N: usize, const M: usize> TrackHypotheses<N, M> {
     /// update: `pd_expected`, 0 while the track is blind (the notch or an
     /// unresolved neighbour: no detection was due), else `pd_effective`.
     pub fn miss_pd(&self) -> f64 {
+        self.miss_pd_given(self.blind)
+    }
+
+    /// [`TrackHypotheses::miss_pd`] with the miss judged `blind` or not.
+    pub fn miss_pd_given(&self, blind: bool) -> f64 {
         match self.pd_expected {
-            Some(_) if self.blind => 0.0,
+            Some(_) if blind => 0.0,
             Some(p) => p.clamp(0.0, 1.0),
             None => self.pd_effective.clamp(0.0, 1.0),
         }
@@ -220,7 +235,13 @@ impl<const N: usize, const M: usize> TrackHypotheses<N, M> {
     /// under `expected_pd`) is at least 1/2. Always false without
     /// `pd_expected`.
     pub fn detection_expected(&self) -> bool {
-        self.pd_expected.is_some() && self.miss_pd() >= 0.5
+        self.detection_expected_given(self.blind)
+    }
+
+    /// [`TrackHypotheses::detection_expected`] with the miss judged `blind`
+    /// or not.
+    pub fn detection_expected_given(&self, blind: bool) -> bool {
+        self.pd_expected.is_some() && self.miss_pd_given(blind) >= 0.5
     }
 }
 
@@ -244,6 +265,17 @@ pub fn paper_pd_curve() -> PdCurve {
         .map(|(snr_db, pd)| PdCurvePoint { snr_db, pd })
         .collect(),
     )
+}
+
+/// The highest detection probability of `curve` (1 for an empty curve): the
+/// ceiling of a learned detection rate.
+pub fn pd_ceiling(curve: &PdCurve) -> f64 {
+    curve
+        .points
+        .iter()
+        .map(|p| p.pd)
+        .fold(None, |m: Option<f64>, p| Some(m.map_or(p, |m| m.max(p))))
+        .unwrap_or(1.0)
 }
 
 /// A track's expected detection probability before the notch and the
@@ -372,8 +404,14 @@ pub enum ExpectedPdSource {
     /// The detector's Pd(S/N) curve at the track's echo-strength estimate,
     /// times the gate probability.
     Curve(PdCurve),
-    /// The track's own running estimate, `Track::pd_estimate`.
-    Learned,
+    /// The track's own running estimate, `Track::pd_estimate`, at most
+    /// `ceiling`: the detector's characterized detection probability of its
+    /// strongest targets (the curve's highest point), which counts the
+    /// whole-CPI dropouts a few dozen CPIs of hits cannot show.
+    Learned {
+        /// Highest expected detection probability, in (0, 1].
+        ceiling: f64,
+    },
 }
 
 impl<const N: usize, const M: usize> Hypothesiser<N, M> for DistanceHypothesiser<N, M> {
@@ -419,7 +457,7 @@ impl<const N: usize, const M: usize> Hypothesiser<N, M> for DistanceHypothesiser
                     ExpectedPdSource::Curve(c) => {
                         expected_pd(c, track.snr_db, self.gate_probability)
                     }
-                    ExpectedPdSource::Learned => track.pd_estimate,
+                    ExpectedPdSource::Learned { ceiling } => track.pd_estimate.min(*ceiling),
                 }
         });
         let missed = self.clutter_density * (1.0 - existence_prior * pd_effective);
@@ -484,6 +522,7 @@ impl<const N: usize, const M: usize> Hypothesiser<N, M> for DistanceHypothesiser
             measurement_prediction: mp,
             hypotheses,
             blind,
+            unresolved_blind: false,
             detection_predictions,
             existence_prior,
             pd_effective,
@@ -507,6 +546,7 @@ mod tests {
             measurement_prediction: None,
             hypotheses: vec![Hypothesis::Missed { weight: 1e-4 }],
             blind,
+            unresolved_blind: false,
             detection_predictions: vec![None],
             existence_prior: r,
             pd_effective: 0.6,

@@ -150,6 +150,7 @@ mod tests {
             ],
             measurement_prediction: Some(mp),
             blind: false,
+            unresolved_blind: false,
             detection_predictions: vec![None, None],
             existence_prior: 1.0,
             pd_effective: 0.6,

@@ -73,8 +73,8 @@ pub use cubature::CubatureKalmanUpdater;
 pub use deleter::{CoastLimits, Deleter, MissDeleter};
 pub use error::TrackerError;
 pub use hypothesis::{
-    expected_pd, paper_pd_curve, DistanceHypothesiser, DopplerNotch, ExpectedPdSource, Hypothesis,
-    Hypothesiser, Observations, TrackHypotheses,
+    expected_pd, paper_pd_curve, pd_ceiling, DistanceHypothesiser, DopplerNotch, ExpectedPdSource,
+    Hypothesis, Hypothesiser, Observations, TrackHypotheses,
 };
 pub use imm::Imm;
 pub use imm_config::{ImmSettings, MotionKind};

@@ -704,10 +704,22 @@ fn absorb<const N: usize, const M: usize, O: BistaticModel<N, M>>(
     let excused = th.blind
         && track.status == TrackStatus::Confirmed
         && coast.blind_excused(th.prediction.t_s - track.last_hit_t_s);
+    // Under `expected_pd` a blind miss keeps the existence only where the
+    // deleter excuses it: a confirmed track, inside the blind-coast cap
+    // since its last hit. Past the cap the miss counts at the track's
+    // expected P_D, so a track coasting "blind" on a growing range-rate
+    // sigma does not hold its existence (and its publication) indefinitely;
+    // a tentative track's miss near the notch (static clutter sits there)
+    // is judged by its P_D P_out P_res, not excused (an unresolved one is).
+    let blind = th.blind
+        && (track.status == TrackStatus::Confirmed || th.unresolved_blind)
+        && coast
+            .blind_coast_max_s
+            .is_none_or(|c| th.prediction.t_s - track.last_hit_t_s <= c);
     track.record_outcome(hit, excused, confirmer.window_cpis());
     if hit {
         track.expected_misses = 0;
-    } else if th.detection_expected() {
+    } else if th.detection_expected_given(blind) {
         track.expected_misses += 1;
     }
     if let Some(w) = mgmt.pd_learning_weight {
@@ -716,7 +728,7 @@ fn absorb<const N: usize, const M: usize, O: BistaticModel<N, M>>(
     }
     confirmer.confirm(
         track,
-        th.posterior_existence(a.weights.first().copied().unwrap_or(1.0)),
+        th.posterior_existence_given(a.weights.first().copied().unwrap_or(1.0), blind),
     );
 }
 

@@ -15,7 +15,9 @@ use crate::confirmer::{Confirmer, Existence, MOfN};
 use crate::cubature::CubatureKalmanUpdater;
 use crate::deleter::{CoastLimits, MissDeleter};
 use crate::error::TrackerError;
-use crate::hypothesis::{paper_pd_curve, DistanceHypothesiser, DopplerNotch, ExpectedPdSource};
+use crate::hypothesis::{
+    paper_pd_curve, pd_ceiling, DistanceHypothesiser, DopplerNotch, ExpectedPdSource,
+};
 use crate::imm::Imm;
 use crate::imm_config::MotionKind;
 use crate::initiator::{ExistenceBirth, InhibitingInitiator};
@@ -108,7 +110,9 @@ where
             expected_pd: existence.and_then(|e| match e.expected_pd {
                 ExpectedPd::Off => None,
                 ExpectedPd::Curve => Some(ExpectedPdSource::Curve(paper_pd_curve())),
-                ExpectedPd::Learned => Some(ExpectedPdSource::Learned),
+                ExpectedPd::Learned => Some(ExpectedPdSource::Learned {
+                    ceiling: pd_ceiling(&paper_pd_curve()),
+                }),
             }),
         }),
         unresolved: cfg.unresolved_aware.then_some(UnresolvedModel {

@@ -249,6 +249,7 @@ impl UnresolvedModel {
             *weight = missed;
         }
         th.blind |= p < 0.5;
+        th.unresolved_blind |= p < 0.5;
     }
 
     /// [`UnresolvedModel::resolved_probabilities`] folded into every

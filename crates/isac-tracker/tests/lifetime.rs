@@ -180,3 +180,94 @@ fn settings_are_validated() {
     .unwrap_err();
     assert!(err.contains("at most"), "{err}");
 }
+
+/// UAV-A alone, its truth ending at 20 s, inside its notch (range rate ~0).
+fn ends_in_the_notch(seed: u64) -> SynthRun {
+    let mut targets: Vec<_> = paper_three_uav().into_iter().take(1).collect();
+    targets[0].end_s = 20.0;
+    let mut sc = SynthConfig::paper(0.9, 0.0, seed);
+    sc.sigmas.range_m = 0.5;
+    sc.sigmas.range_rate_mps = 0.03;
+    sc.sigmas.azimuth_rad = 0.5f64.to_radians();
+    sc.sigmas.elevation_rad = 0.5f64.to_radians();
+    let mut data = generate(&sc, &targets);
+    for rep in data.reports.iter_mut() {
+        rep.operating.sigmas = MeasurementSigmas {
+            range_m: 0.5,
+            range_rate_mps: 0.03,
+            azimuth_deg: 0.5,
+            elevation_deg: 0.5,
+        };
+    }
+    data.blank_notch(NOTCH_MPS);
+    data
+}
+
+#[test]
+fn a_blind_miss_keeps_the_existence_only_inside_the_blind_coast_cap() {
+    // With a notch margin of 3 sigmas the coasted track's growing
+    // range-rate sigma keeps it "blind" long after its target ended inside
+    // the notch; the expected-P_D rule holds its existence only for
+    // `blind_coast_max_s` after the last hit, as the deleter excuses the
+    // blind misses only there.
+    for seed in 1..=3 {
+        let data = ends_in_the_notch(seed);
+        let last_hit = (0..data.reports.len())
+            .filter(|&c| !data.reports[c].detections.is_empty())
+            .max()
+            .expect("detected");
+        let mut cfg = config(ExpectedPd::Learned);
+        cfg.notch_margin_sigmas = 3.0;
+        let cap_cpis = (cfg.blind_coast_max_s / 0.64).ceil() as usize;
+        let after = last_hit + cap_cpis + 3;
+        assert!(after < data.reports.len(), "seed {seed}: run too short");
+        let out = data.run_tracker(&cfg).expect("runs");
+        let a = identifiers(&data, &out, 0);
+        assert_eq!(a.len(), 1, "seed {seed}: UAV-A ids {a:?}");
+        for cpi in after..out.len() {
+            assert!(
+                !published(&out, cpi, &a),
+                "seed {seed}: UAV-A's track {a:?} published at CPI {cpi}, {} after its last hit",
+                cpi - last_hit
+            );
+        }
+        // Without the cap (a blind coast as long as the run) it is: the test
+        // bites.
+        let mut uncapped = cfg.clone();
+        uncapped.blind_coast_max_s = 1000.0;
+        let out = data.run_tracker(&uncapped).expect("runs");
+        assert!(
+            published(&out, after, &a),
+            "seed {seed}: the uncapped blind coast withholds the track already"
+        );
+    }
+}
+
+#[test]
+fn one_empty_report_does_not_withhold_a_steadily_detected_track() {
+    // A target detected at every CPI learns a rate near 1; the detector's
+    // whole-CPI dropouts (the characterization's highest P_D is 0.951) cap
+    // the rate a miss is judged with, so one empty report (a dropout)
+    // leaves the track published.
+    let ceiling = isac_tracker::pd_ceiling(&isac_tracker::paper_pd_curve());
+    assert!((ceiling - 0.950_980_392_156_862_7).abs() < 1e-12);
+    for seed in 1..=3 {
+        let targets: Vec<_> = paper_three_uav().into_iter().skip(1).take(1).collect();
+        let mut sc = SynthConfig::paper(1.0, 0.0, seed);
+        sc.sigmas.range_m = 0.5;
+        sc.sigmas.range_rate_mps = 0.03;
+        let mut data = generate(&sc, &targets);
+        let dropout = 42;
+        data.reports[dropout].detections.clear();
+        data.origin[dropout].clear();
+        let out = data
+            .run_tracker(&config(ExpectedPd::Learned))
+            .expect("runs");
+        let b = identifiers(&data, &out, 0);
+        assert_eq!(b.len(), 1, "seed {seed}: UAV-B ids {b:?}");
+        assert!(
+            published(&out, dropout, &b),
+            "seed {seed}: UAV-B's track {b:?} withheld at the dropout"
+        );
+    }
+}

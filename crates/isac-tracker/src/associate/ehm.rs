@@ -170,6 +170,7 @@ mod tests {
             detection_predictions: vec![None; hypotheses.len()],
             hypotheses,
             blind: false,
+            unresolved_blind: false,
             existence_prior: 1.0,
             pd_expected: None,
             visibility: 1.0,
