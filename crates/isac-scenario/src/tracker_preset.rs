@@ -276,7 +276,12 @@ mod tests {
         );
         let (p, _) =
             tracker_notes("[tracker]\npreset = \"paper\"\nbirth_model = \"existence\"\n").unwrap();
-        assert_eq!(p.confirmer, TrackerConfig::default().confirmer);
+        // A kind change starts from the kind's defaults (the default
+        // preset's own existence settings differ from them).
+        assert_eq!(
+            p.confirmer,
+            ConfirmerConfig::Existence(isac_tracker::ExistenceSettings::default())
+        );
         let (d, _) = tracker_notes("[tracker]\nnoise_model = \"constant\"\n").unwrap();
         assert_eq!(d.noise, TrackerConfig::paper().noise);
         let (m, _) = tracker_notes("[tracker]\nbirth_model = \"inhibition\"\n").unwrap();

@@ -13,7 +13,7 @@
 
 use crate::config::{
     base, AltitudeFloorDirection, AssociationConfig, ConfirmerConfig, ExistenceSettings,
-    JpdaFallback, JpdaSettings, MOfNSettings, NoSettings, NoiseConfig, SensorSettings,
+    ExpectedPd, JpdaFallback, JpdaSettings, MOfNSettings, NoSettings, NoiseConfig, SensorSettings,
     TrackerConfig, TrackerMode, TrackerPreset, UpdaterKind,
 };
 
@@ -119,10 +119,24 @@ pub fn best() -> TrackerConfig {
             max_events: 50_000,
             fallback: JpdaFallback::Lbp,
         }),
-        confirmer: ConfirmerConfig::Existence(ExistenceSettings::default()),
+        // A miss is judged at the track's own learned detection rate, and
+        // a confirmed track whose existence falls below 0.6 is withheld
+        // (not published) until a hit: an ended target leaves no phantom
+        // track while the bridge keeps its identity (docs/tracker.md,
+        // "Expected detection probability").
+        confirmer: ConfirmerConfig::Existence(ExistenceSettings {
+            expected_pd: ExpectedPd::Learned,
+            publish_existence: 0.6,
+            ..ExistenceSettings::default()
+        }),
         // A target merged into a stronger one's detection (NMS) is an
-        // expected miss, as in the notch.
+        // expected miss, as in the notch; the stronger echo's main lobe
+        // reaches past the window.
         unresolved_aware: true,
+        unresolved_mainlobe_reach: true,
+        // A track whose prediction lags a turn into the notch is still
+        // blind within 3 predicted sigmas of it.
+        notch_margin_sigmas: 3.0,
         // No live-track birth vetoes: the existence birth already weighs
         // what live tracks explain, and in a swarm the vetoes withheld most
         // missed births (docs/tracker.md, "Array-resolved detections in a

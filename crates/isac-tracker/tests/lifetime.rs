@@ -162,7 +162,12 @@ fn settings_are_validated() {
         let err = with(&|e| e.expected_pd_weight = w).unwrap_err();
         assert!(err.contains("confirmer.expected_pd_weight"), "{err}");
     }
-    let err = with(&|e| e.delete_after_expected_misses = 3).unwrap_err();
+    // The default preset's rate is learned; the key needs one.
+    let err = with(&|e| {
+        e.expected_pd = ExpectedPd::Off;
+        e.delete_after_expected_misses = 3;
+    })
+    .unwrap_err();
     assert!(
         err.contains("confirmer.delete_after_expected_misses"),
         "{err}"
