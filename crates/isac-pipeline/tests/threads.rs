@@ -73,15 +73,7 @@ fn several_sensing_threads_give_the_one_thread_outputs() {
 #[test]
 fn threaded_sensing_out_of_order_is_the_one_thread_sensing() {
     use isac_pipeline::engine::{Sensing, StageSeconds};
-    let (s, _) = isac_scenario::catalog::load_or_text(
-        &format!(
-            "{}/../../scenarios/paper-3uav.toml",
-            env!("CARGO_MANIFEST_DIR")
-        ),
-        None,
-        &isac_scenario::Overrides::parse(&["scene.duration_s=6.4"]).unwrap(),
-    )
-    .unwrap();
+    let s = paper_3uav_short();
     let mut one = Sensing::new(&s, 4).unwrap();
     let mut two = Sensing::with_threads(&s, 4, 2).unwrap();
     assert_eq!(two.threads(), 2);
@@ -106,15 +98,7 @@ fn threaded_sensing_out_of_order_is_the_one_thread_sensing() {
 #[test]
 fn threaded_sensing_starts_its_first_cpis_at_once_and_any_first_step_is_exact() {
     use isac_pipeline::engine::{Sensing, StageSeconds};
-    let (s, _) = isac_scenario::catalog::load_or_text(
-        &format!(
-            "{}/../../scenarios/paper-3uav.toml",
-            env!("CARGO_MANIFEST_DIR")
-        ),
-        None,
-        &isac_scenario::Overrides::parse(&["scene.duration_s=6.4"]).unwrap(),
-    )
-    .unwrap();
+    let s = paper_3uav_short();
     let mut one = Sensing::new(&s, 4).unwrap();
     let mut t = StageSeconds::default();
     for threads in [2, 3] {
@@ -137,4 +121,18 @@ fn threaded_sensing_starts_its_first_cpis_at_once_and_any_first_step_is_exact() 
             );
         }
     }
+}
+
+/// paper-3uav shortened to 6.4 s (10 CPIs).
+fn paper_3uav_short() -> isac_scenario::Scenario {
+    let (s, _) = isac_scenario::catalog::load_or_text(
+        &format!(
+            "{}/../../scenarios/paper-3uav.toml",
+            env!("CARGO_MANIFEST_DIR")
+        ),
+        None,
+        &isac_scenario::Overrides::parse(&["scene.duration_s=6.4"]).unwrap(),
+    )
+    .unwrap();
+    s
 }

@@ -19,14 +19,20 @@ const B_END_S: f64 = 25.0;
 fn scene(seed: u64) -> SynthRun {
     let mut targets: Vec<_> = paper_three_uav().into_iter().take(2).collect();
     targets[1].end_s = B_END_S;
+    precise_run(&targets, seed)
+}
+
+/// `targets` seen at P_D 0.9 without clutter by the precise detector, the
+/// reports carrying its characterization (which the sensor noise model
+/// floors at), detections in the notch blanked.
+fn precise_run(targets: &[isac_tracker::synth::SynthTarget], seed: u64) -> SynthRun {
     let mut sc = SynthConfig::paper(0.9, 0.0, seed);
     sc.sigmas.range_m = 0.5;
     sc.sigmas.range_rate_mps = 0.03;
     sc.sigmas.azimuth_rad = 0.5f64.to_radians();
     sc.sigmas.elevation_rad = 0.5f64.to_radians();
-    let mut data = generate(&sc, &targets);
+    let mut data = generate(&sc, targets);
     for rep in data.reports.iter_mut() {
-        // The detector's characterization, which the sensor noise model floors at.
         rep.operating.sigmas = MeasurementSigmas {
             range_m: 0.5,
             range_rate_mps: 0.03,
@@ -190,22 +196,7 @@ fn settings_are_validated() {
 fn ends_in_the_notch(seed: u64) -> SynthRun {
     let mut targets: Vec<_> = paper_three_uav().into_iter().take(1).collect();
     targets[0].end_s = 20.0;
-    let mut sc = SynthConfig::paper(0.9, 0.0, seed);
-    sc.sigmas.range_m = 0.5;
-    sc.sigmas.range_rate_mps = 0.03;
-    sc.sigmas.azimuth_rad = 0.5f64.to_radians();
-    sc.sigmas.elevation_rad = 0.5f64.to_radians();
-    let mut data = generate(&sc, &targets);
-    for rep in data.reports.iter_mut() {
-        rep.operating.sigmas = MeasurementSigmas {
-            range_m: 0.5,
-            range_rate_mps: 0.03,
-            azimuth_deg: 0.5,
-            elevation_deg: 0.5,
-        };
-    }
-    data.blank_notch(NOTCH_MPS);
-    data
+    precise_run(&targets, seed)
 }
 
 #[test]
