@@ -105,6 +105,18 @@ pub struct OsCfar {
     gather: Vec<f32>,
 }
 
+/// Row `d`'s lower bound on its cells' order statistic into `lb`: the
+/// elementwise minimum of the per-row bounds `lb_rows` (`rows x ncut`) over
+/// the `2 hd + 1` rows around `d` (circular in Doppler).
+fn row_bound(lb_rows: &[f32], rows: usize, ncut: usize, hd: usize, d: usize, lb: &mut [f32]) {
+    let first = (d + rows - hd) % rows;
+    lb.copy_from_slice(&lb_rows[first * ncut..(first + 1) * ncut]);
+    for dd in 1..=2 * hd {
+        let r = (first + dd) % rows;
+        min_into(lb, &lb_rows[r * ncut..(r + 1) * ncut]);
+    }
+}
+
 crate::multiversion! {
     /// How many training values `x` of `xs` have `alpha * x < cut`.
     fn count_below / count_below_baseline(xs: &[f32], alpha: f32, cut: f32) -> u32 {
@@ -273,14 +285,7 @@ impl OsCfar {
                 continue;
             }
             stats.cells_tested += ncut;
-            // LB = min over the 2hd+1 rows around d.
-            let first = (d + self.rows - hd) % self.rows;
-            self.lb
-                .copy_from_slice(&self.lb_rows[first * ncut..(first + 1) * ncut]);
-            for dd in 1..=2 * hd {
-                let r = (first + dd) % self.rows;
-                min_into(&mut self.lb, &self.lb_rows[r * ncut..(r + 1) * ncut]);
-            }
+            row_bound(&self.lb_rows, self.rows, ncut, hd, d, &mut self.lb);
             let row = &map[d * self.cols..(d + 1) * self.cols];
             for i in 0..ncut {
                 let c = self.cut.start + i;
@@ -288,18 +293,32 @@ impl OsCfar {
                 if cut <= self.alpha * self.lb[i] {
                     continue;
                 }
-                stats.exact_checks += 1;
-                if self.crosses(map, d, c, cut) {
-                    stats.crossers += 1;
-                    out.push(Crosser {
-                        row: d as u32,
-                        col: c as u32,
-                        power: cut,
-                    });
-                }
+                self.test_exactly(map, d, c, cut, &mut stats, out);
             }
         }
         stats
+    }
+
+    /// The exact decision on cell `(d, c)` whose statistic `cut` passed the
+    /// lower-bound screen: counted, and pushed to `out` when it crosses.
+    fn test_exactly(
+        &self,
+        map: &[f32],
+        d: usize,
+        c: usize,
+        cut: f32,
+        stats: &mut CfarStats,
+        out: &mut Vec<Crosser>,
+    ) {
+        stats.exact_checks += 1;
+        if self.crosses(map, d, c, cut) {
+            stats.crossers += 1;
+            out.push(Crosser {
+                row: d as u32,
+                col: c as u32,
+                power: cut,
+            });
+        }
     }
 
     /// As [`OsCfar::detect`], with the statistic under test of cell `(d, c)`
@@ -336,13 +355,8 @@ impl OsCfar {
         self.lb_all.resize(self.rows * ncut, 0.0);
         for (d, _) in row_enabled.iter().enumerate().filter(|(_, &e)| e) {
             stats.cells_tested += ncut;
-            let first = (d + self.rows - hd) % self.rows;
             let lb = &mut self.lb_all[d * ncut..(d + 1) * ncut];
-            lb.copy_from_slice(&self.lb_rows[first * ncut..(first + 1) * ncut]);
-            for dd in 1..=2 * hd {
-                let r = (first + dd) % self.rows;
-                min_into(lb, &self.lb_rows[r * ncut..(r + 1) * ncut]);
-            }
+            row_bound(&self.lb_rows, self.rows, ncut, hd, d, lb);
         }
         for i in 0..ncut {
             let c = self.cut.start + i;
@@ -359,15 +373,7 @@ impl OsCfar {
                 if cut <= bound {
                     continue;
                 }
-                stats.exact_checks += 1;
-                if self.crosses(map, d, c, cut) {
-                    stats.crossers += 1;
-                    out.push(Crosser {
-                        row: d as u32,
-                        col: c as u32,
-                        power: cut,
-                    });
-                }
+                self.test_exactly(map, d, c, cut, &mut stats, out);
             }
         }
         stats
