@@ -38,6 +38,21 @@ pub struct TestPath {
     pub phase_rad: f64,
 }
 
+impl TestPath {
+    /// The direct path UE -> gNB of `g` (the baseline, static, phase 0) at
+    /// `amplitude`.
+    pub fn direct(g: &isac_types::BistaticGeometry, amplitude: f64) -> TestPath {
+        TestPath {
+            total_range_m: g.baseline_m(),
+            range_rate_mps: 0.0,
+            azimuth_rad: g.azimuth_rad(g.ue_m),
+            elevation_rad: g.elevation_rad(g.ue_m),
+            amplitude,
+            phase_rad: 0.0,
+        }
+    }
+}
+
 /// A CPI's worth of paths, noise and impairments.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TestSignal {
@@ -77,14 +92,7 @@ impl TestSignal {
     ) -> Self {
         let g = settings.geometry;
         let l = g.baseline_m();
-        let mut paths = vec![TestPath {
-            total_range_m: l,
-            range_rate_mps: 0.0,
-            azimuth_rad: g.azimuth_rad(g.ue_m),
-            elevation_rad: g.elevation_rad(g.ue_m),
-            amplitude: 1.0,
-            phase_rad: 0.0,
-        }];
+        let mut paths = vec![TestPath::direct(&g, 1.0)];
         let t0 = settings.occasion_time_s(cpi, 0);
         let tc = settings.cpi_time_s(cpi);
         for t in targets {

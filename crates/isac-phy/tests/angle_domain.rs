@@ -31,14 +31,7 @@ fn settings(s: &Scenario, domain: DetectionDomain, pfa: Option<f64>) -> PhySetti
 
 fn frame(s: &Scenario, st: &PhySettings, paths: &[TestPath], seed: u64) -> CpiFrame {
     let g = s.geometry();
-    let mut all = vec![TestPath {
-        total_range_m: g.baseline_m(),
-        range_rate_mps: 0.0,
-        azimuth_rad: g.azimuth_rad(g.ue_m),
-        elevation_rad: g.elevation_rad(g.ue_m),
-        amplitude: 30.0,
-        phase_rad: 0.0,
-    }];
+    let mut all = vec![TestPath::direct(&g, 30.0)];
     all.extend_from_slice(paths);
     let sig = TestSignal {
         paths: all,

@@ -18,15 +18,7 @@ fn scenario(overrides: &[&str]) -> Scenario {
 }
 
 fn direct(s: &Scenario) -> TestPath {
-    let g = s.geometry();
-    TestPath {
-        total_range_m: g.baseline_m(),
-        range_rate_mps: 0.0,
-        azimuth_rad: g.azimuth_rad(g.ue_m),
-        elevation_rad: g.elevation_rad(g.ue_m),
-        amplitude: 1.0,
-        phase_rad: 0.0,
-    }
+    TestPath::direct(&s.geometry(), 1.0)
 }
 
 /// Amplitude giving roughly `snr_db` of port-summed cell SNR at noise sigma

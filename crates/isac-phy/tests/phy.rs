@@ -31,15 +31,7 @@ fn amp_for_snr(snr_db: f64) -> f64 {
 }
 
 fn direct(s: &Scenario, amplitude: f64) -> TestPath {
-    let g = s.geometry();
-    TestPath {
-        total_range_m: g.baseline_m(),
-        range_rate_mps: 0.0,
-        azimuth_rad: g.azimuth_rad(g.ue_m),
-        elevation_rad: g.elevation_rad(g.ue_m),
-        amplitude,
-        phase_rad: 0.0,
-    }
+    TestPath::direct(&s.geometry(), amplitude)
 }
 
 fn target(

@@ -35,14 +35,7 @@ fn run(s: &Scenario, mode: ResolveMode, paths: Vec<TestPath>, seed: u64) -> Vec<
     let mut settings = s.phy_settings();
     settings.detector.resolve = mode;
     let g = s.geometry();
-    let mut all = vec![TestPath {
-        total_range_m: g.baseline_m(),
-        range_rate_mps: 0.0,
-        azimuth_rad: g.azimuth_rad(g.ue_m),
-        elevation_rad: g.elevation_rad(g.ue_m),
-        amplitude: 30.0,
-        phase_rad: 0.0,
-    }];
+    let mut all = vec![TestPath::direct(&g, 30.0)];
     all.extend(paths);
     let sig = TestSignal {
         paths: all,
