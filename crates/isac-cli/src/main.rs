@@ -11,6 +11,7 @@ mod eval_cmd;
 mod flags;
 mod live_cmd;
 mod paths_cmd;
+mod pin;
 mod plot_cmd;
 mod results_cmd;
 mod results_page;

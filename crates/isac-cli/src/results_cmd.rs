@@ -357,6 +357,51 @@ fn speed_run(
     ))
 }
 
+/// paper-3uav in process with the whole process (its runtime's threads
+/// too) on one CPU: `isac run` in a child process pinned to the first CPU
+/// this process may use, the way `taskset -c CPU isac run ...` pins it.
+fn speed_run_one_core(ctx: &Ctx, label: &str, scenario: &str) -> Result<SpeedRow> {
+    let file = ctx.scenario(scenario);
+    let dir = ctx.work.join(format!("{scenario}-one-core"));
+    let cpu = crate::pin::first_allowed_cpu()?;
+    let command = format!(
+        "taskset -c {cpu} isac run {} --out {}",
+        word(&file),
+        word(&dir.display().to_string())
+    );
+    let exe = std::env::current_exe().context("the path of this isac binary")?;
+    let mut child = std::process::Command::new(exe);
+    child
+        .arg("run")
+        .arg(&file)
+        .arg("--out")
+        .arg(&dir)
+        .arg("--force")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped());
+    crate::pin::pin_child_to(&mut child, cpu);
+    let out = child
+        .output()
+        .with_context(|| format!("{command}: cannot start"))?;
+    if !out.status.success() {
+        bail!(
+            "{command}: {}; its last words: {}",
+            out.status,
+            String::from_utf8_lossy(&out.stderr).trim()
+        );
+    }
+    let timing = dir.join("timing.json");
+    let text = std::fs::read_to_string(&timing)
+        .with_context(|| format!("{command}: cannot read {}", timing.display()))?;
+    let speed = serde_json::from_str(&text)
+        .with_context(|| format!("{command}: {} is not a run's timing", timing.display()))?;
+    Ok(SpeedRow {
+        label: label.to_string(),
+        command,
+        speed,
+    })
+}
+
 /// `isac results`.
 pub fn results(a: ResultsArgs) -> Result<()> {
     let plan = Plan::new(&a);
@@ -382,7 +427,7 @@ pub fn results(a: ResultsArgs) -> Result<()> {
         jobs: a.jobs,
         ids: std::cell::Cell::new(0),
     };
-    let steps = Steps::new(16);
+    let steps = Steps::new(17);
     let commit = commit();
 
     let (bench_cmd, bench) = steps.step("PHY benchmark (the FFT floor)", || {
@@ -412,6 +457,9 @@ pub fn results(a: ResultsArgs) -> Result<()> {
     })?;
     let (in_process, run_dir) = steps.step("paper-3uav, in process", || {
         speed_run(&ctx, "paper-3uav, in process", "paper-3uav", &[], false)
+    })?;
+    let one_core = steps.step("paper-3uav, in process, one core", || {
+        speed_run_one_core(&ctx, "paper-3uav, in process, one core", "paper-3uav")
     })?;
     let (links_real, _) = steps.step("paper-3uav, --links real", || {
         speed_run(&ctx, "paper-3uav, `--links real`", "paper-3uav", &[], true)
@@ -505,7 +553,7 @@ pub fn results(a: ResultsArgs) -> Result<()> {
         commit,
         bench_cmd,
         bench,
-        speed: vec![in_process, links_real, swarm_speed],
+        speed: vec![in_process, one_core, links_real, swarm_speed],
         kernels,
         presets_3uav,
         ideal,

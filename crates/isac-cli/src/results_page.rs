@@ -182,28 +182,33 @@ fn speed_section(out: &mut String, m: &Measured) {
     };
     out.push_str("## Speed\n\n");
     out.push_str(
-        "Real-time factor (sensor time over wall time, > 1 is faster than real time) and \
-         each stage's wall time per CPI as a multiple of the FFT floor measured in this \
-         same call (the bare range and Doppler FFTs of one CPI, `isac bench phy`).\n\n",
+        "Real-time factor (sensor time over wall time, > 1 is faster than real time), the \
+         whole run's wall time per CPI (set-up, the embedded SAPIENT fusion node and the \
+         run directory included) and each stage's wall time per CPI, each as a multiple of \
+         the FFT floor measured in this same call (the bare range and Doppler FFTs of one \
+         CPI, `isac bench phy`). The one-core row pins the whole process, its runtime \
+         threads too, to one CPU; the other rows may use every core.\n\n",
     );
     out.push_str(
-        "| run | real-time factor | channel / FFT floor | PHY / FFT floor | tracker / FFT floor |\n\
-         |---|---|---|---|---|\n",
+        "| run | real-time factor | whole run / FFT floor | channel / FFT floor | PHY / FFT floor | tracker / FFT floor |\n\
+         |---|---|---|---|---|---|\n",
     );
     let _ = writeln!(
         out,
-        "| PHY chain alone, one CPI (median of {}) | {}x | | {} | |",
+        "| PHY chain alone, one CPI (median of {}) | {}x | {} | | {} | |",
         m.bench.iterations,
         num(Some(m.bench.realtime_factor), 1),
+        x(m.bench.cpi_ms_median),
         x(m.bench.cpi_ms_median)
     );
     for r in &m.speed {
         let s = &r.speed.stage_ms_per_cpi;
         let _ = writeln!(
             out,
-            "| {} | {}x | {} | {} | {} |",
+            "| {} | {}x | {} | {} | {} | {} |",
             r.label,
             num(Some(r.speed.realtime_factor), 1),
+            x(whole_ms_per_cpi(&r.speed)),
             x(s.channel),
             x(s.phy),
             x(s.tracker)
@@ -213,6 +218,15 @@ fn speed_section(out: &mut String, m: &Measured) {
     cmds.extend(m.speed.iter().map(|r| r.command.as_str()));
     stamp(out, &cmds);
     kernel_table(out, &m.kernels.0, &m.kernels.1);
+}
+
+/// A run's wall time per CPI, ms (0 for a run of no CPI).
+fn whole_ms_per_cpi(s: &Speed) -> f64 {
+    if s.cpis > 0 {
+        1e3 * s.wall_s / s.cpis as f64
+    } else {
+        0.0
+    }
 }
 
 /// The per-kernel table: each criterion bench's case timed in this call,
