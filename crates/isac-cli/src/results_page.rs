@@ -498,7 +498,12 @@ fn oracle_section(out: &mut String, m: &Measured) {
         "`eval.oracle=own` replays each run with one tracker per UAV fed only the detection \
          the truth assigns to it, so association cannot fail while birth, coasting and \
          deletion stay the default's: the gap between the columns is the association's \
-         share of the shortfall. Paired on the same detections; p of the coverage.\n\n",
+         share of the shortfall. It is a reference, not a bound: a tracker alone on its \
+         target cannot see the other targets' tracks, so a miss where its target's echo \
+         merged into a stronger one's is not excused as the default's unresolved-target \
+         model excuses it, and the oracle can fall below the default where targets merge \
+         (docs/tracker.md, \"Oracle association\"). Paired on the same detections; p of \
+         the coverage.\n\n",
     );
     out.push_str(
         "| scene | seeds | default: coverage % / IDF1 / identifiers | oracle: coverage % / IDF1 / identifiers | p (coverage) |\n\
