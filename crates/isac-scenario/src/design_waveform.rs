@@ -182,6 +182,14 @@ pub fn screen(s: &Scenario, looks: &[Vec<Option<Look>>]) -> WaveformScreen {
                     100.0 * pct(in_notch, live)
                 ));
             }
+            if in_notch > 0 && t.rotors.is_some() && !s.detector.hover {
+                warnings.push(
+                    "has rotors and `detector.hover` is off: in the notch only its rotors' \
+                     aliased blade lines are detected, each at the line's rate, not the body's \
+                     (`detector.hover = true` reports the body; docs/phy.md, \"Hover detector\")"
+                        .to_string(),
+                );
+            }
             TargetWaveform {
                 name: t.name.clone(),
                 max_abs_range_rate_mps: max_abs,

@@ -97,3 +97,31 @@ fn the_paper_transits_neither_fold_nor_walk() {
         );
     }
 }
+
+/// A hovering target with rotors, detector.hover off: the screen says only
+/// the rotor lines are seen and names the setting; on, or without rotors,
+/// it says nothing of the kind.
+#[test]
+fn a_rotor_target_in_the_notch_names_the_hover_detector_when_it_is_off() {
+    let quad = FAST_AND_HOVER.replace(
+        "start_m = [0.0, 30.0, 40.0]",
+        "start_m = [0.0, 30.0, 40.0]\nrotors = \"quadcopter\"",
+    );
+    let hint = |s: &Scenario| {
+        design(s, 60.0).waveform.targets[1]
+            .warnings
+            .iter()
+            .any(|m| m.contains("`detector.hover` is off"))
+    };
+    let mut s = with_targets(&quad);
+    assert!(!s.detector.hover);
+    assert!(hint(&s));
+    s.detector.hover = true;
+    assert!(!hint(&s));
+    assert!(!hint(&with_targets(FAST_AND_HOVER)));
+    // The target flying outside the notch gets no such line.
+    assert!(!design(&with_targets(&quad), 60.0).waveform.targets[0]
+        .warnings
+        .iter()
+        .any(|m| m.contains("detector.hover")));
+}
