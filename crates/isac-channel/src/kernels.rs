@@ -13,19 +13,23 @@ const ANCHOR_BLOCKS: usize = 8;
 
 isac_dsp::multiversion! {
     /// Tone phasors `exp(j (phase0_rad + k step_rad))` of one path into `tr`, `ti`:
-    /// the `BLOCK` exact phasors of the first block's tones times each block's base
-    /// phasor, re-anchored exactly every `ANCHOR_BLOCKS` blocks.
+    /// the `BLOCK` phasors of the first block's tones (powers of one exact
+    /// step phasor, in f64: within 2e-15 of exact, far below the f32 they are
+    /// written as) times each block's base phasor, re-anchored exactly every
+    /// `ANCHOR_BLOCKS` blocks. Two sines and cosines per anchor and one for
+    /// the step, not one per tone of a block.
     pub(crate) fn tone_phasors / tone_phasors_baseline(
         phase0_rad: f64,
         step_rad: f64,
         tr: &mut [f32],
         ti: &mut [f32],
     ) {
-        let mut pw = [Complex64::new(0.0, 0.0); BLOCK];
-        for (i, z) in pw.iter_mut().enumerate() {
-            *z = Complex64::from_polar(1.0, step_rad * i as f64);
+        let step = Complex64::from_polar(1.0, step_rad);
+        let mut pw = [Complex64::new(1.0, 0.0); BLOCK];
+        for i in 1..BLOCK {
+            pw[i] = pw[i - 1] * step;
         }
-        let block_step = Complex64::from_polar(1.0, step_rad * BLOCK as f64);
+        let block_step = pw[BLOCK - 1] * step;
         // Anchored exactly at block 0 (and every `ANCHOR_BLOCKS` after).
         let mut base = Complex64::new(1.0, 0.0);
         for (bi, (tr, ti)) in tr.chunks_mut(BLOCK).zip(ti.chunks_mut(BLOCK)).enumerate() {
@@ -321,9 +325,13 @@ mod tests {
         tone_phasors(0.7, step, &mut a, &mut b);
         tone_phasors_baseline(0.7, step, &mut c, &mut d);
         assert_eq!((bits(&a), bits(&b)), (bits(&c), bits(&d)));
-        for k in [0, 1, 127, 128, 500, T - 1] {
-            let z = Complex64::from_polar(1.0, 0.7 + step * k as f64);
-            assert!((a[k] as f64 - z.re).abs() < 1e-6 && (b[k] as f64 - z.im).abs() < 1e-6);
+        // Every tone, for this step and for one near the Nyquist edge.
+        for step in [step, 3.1] {
+            tone_phasors(0.7, step, &mut a, &mut b);
+            for k in 0..T {
+                let z = Complex64::from_polar(1.0, 0.7 + step * k as f64);
+                assert!((a[k] as f64 - z.re).abs() < 1e-6 && (b[k] as f64 - z.im).abs() < 1e-6);
+            }
         }
     }
 
