@@ -66,6 +66,30 @@ impl DetectionDomain {
     }
 }
 
+/// Range-walk compensation in the range-Doppler formation (`detector.range_walk`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RangeWalkMode {
+    /// The occasions are summed at fixed range bins (the default): an echo
+    /// that moves across cells within the CPI smears.
+    #[default]
+    Off,
+    /// Each Doppler row and fold hypothesis sums the occasions along its
+    /// own walk (keystone plus the per-fold residual), the most focused
+    /// hypothesis per cell kept (docs/phy.md, "Range walk").
+    Keystone,
+}
+
+impl RangeWalkMode {
+    /// True for the default (kept out of serialized settings).
+    pub fn is_off(&self) -> bool {
+        *self == RangeWalkMode::Off
+    }
+}
+
+/// Most fold hypotheses each side of the reported fold `detector.range_walk_folds` takes.
+pub const MAX_RANGE_WALK_FOLDS: usize = 10;
+
 /// Taper applied before a transform.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -166,6 +190,20 @@ pub struct DetectorConfig {
     /// docs/phy.md "Hover detector"). Off by default.
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub hover: bool,
+    /// Range-walk compensation: `off` (default) or `keystone` (docs/phy.md,
+    /// "Range walk").
+    #[serde(skip_serializing_if = "RangeWalkMode::is_off")]
+    pub range_walk: RangeWalkMode,
+    /// Fold hypotheses each side of the reported one the keystone also
+    /// focuses (`0..=10`; range rates `v + k lambda / T`, `|k| <= N`): a
+    /// target whose range rate folds `k` times walks `k lambda / T` more than
+    /// its reported rate says. Needs `range_walk = "keystone"`.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub range_walk_folds: usize,
+}
+
+fn is_zero(v: &usize) -> bool {
+    *v == 0
 }
 
 impl Default for DetectorConfig {
@@ -204,6 +242,8 @@ impl Default for DetectorConfig {
             node_id: "gnb-1".to_string(),
             measurement_sigmas: MeasurementSigmas::PAPER,
             hover: false,
+            range_walk: RangeWalkMode::Off,
+            range_walk_folds: 0,
         }
     }
 }
@@ -302,6 +342,35 @@ impl DetectorConfig {
             }
             CapacityMode::Adaptive => {
                 FieldError::nonzero("adaptive_max_detections", d.adaptive_max_detections)?;
+            }
+        }
+        if d.range_walk_folds > MAX_RANGE_WALK_FOLDS {
+            return Err(FieldError::new(
+                "range_walk_folds",
+                format!(
+                    "{} fold hypotheses each side; at most {MAX_RANGE_WALK_FOLDS}",
+                    d.range_walk_folds
+                ),
+            ));
+        }
+        if d.range_walk.is_off() && d.range_walk_folds > 0 {
+            return Err(FieldError::new(
+                "range_walk_folds",
+                "fold hypotheses are focused by the keystone: set range_walk = \"keystone\"",
+            ));
+        }
+        if !d.range_walk.is_off() {
+            if !d.resolve.is_local_max() {
+                return Err(FieldError::new(
+                    "range_walk",
+                    "the array-resolving rules model the unfocused map: use resolve = \"local-max\"",
+                ));
+            }
+            if !d.domain.is_range_doppler() {
+                return Err(FieldError::new(
+                    "range_walk",
+                    "the angle domain tests the unfocused map: use domain = \"range-doppler\"",
+                ));
             }
         }
         if d.node_id.trim().is_empty() {

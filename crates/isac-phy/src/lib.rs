@@ -19,6 +19,9 @@
 //! 8. capacity (declared / adaptive), greedy NMS, and per detection: sub-bin
 //!    excess range and range rate, interferometric azimuth and elevation,
 //!    cell SNR against the CFAR noise estimate;
+//!
+//! Optional between 5 and 6 (`detector.range_walk`): each Doppler
+//! row and fold hypothesis sums the occasions along its own range walk.
 //! 9. optional hover detector (`detector.hover`, [`hover`]): per range cell the
 //!    energy outside the notch against a range CFAR, for bodies in the notch.
 //!
@@ -41,9 +44,12 @@ mod resolve_plan;
 mod settings;
 mod stage;
 pub mod testsignal;
+mod walk;
 
 pub use bench::{bench, bench_frame, PhyBench};
-pub use config::{CapacityMode, DetectionDomain, DetectorConfig, NmsMode, ResolveMode, WindowKind};
+pub use config::{
+    CapacityMode, DetectionDomain, DetectorConfig, NmsMode, RangeWalkMode, ResolveMode, WindowKind,
+};
 pub use error::PhyError;
 pub use rdmap::RdMap;
 pub use settings::PhySettings;

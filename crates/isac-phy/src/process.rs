@@ -102,6 +102,9 @@ impl PhyStage {
         let mut t_defl = 0.0;
         let mut t_parts = (0.0, 0.0, 0.0);
         self.power_acc.fill(0.0);
+        if let Some(w) = self.walk.as_mut() {
+            w.reset();
+        }
         self.mean.fill(Complex32::new(0.0, 0.0));
         for p in 0..self.ports {
             let t = Instant::now();
@@ -145,6 +148,9 @@ impl PhyStage {
             self.zoom
                 .prepare(start, &self.range_window, &mut self.premul);
             self.power_acc.fill(0.0);
+            if let Some(w) = self.walk.as_mut() {
+                w.reset();
+            }
             for p in 0..self.ports {
                 self.range_doppler_port(p, src, start, &mut t_parts);
             }
@@ -159,6 +165,9 @@ impl PhyStage {
         // 7. Non-coherent sum over ports (accumulated above, column-major)
         // into power[d][c].
         let t = Instant::now();
+        if let Some(w) = self.walk.as_ref() {
+            w.finish(&mut self.power_acc);
+        }
         transpose_power(&self.power_acc, m, nd, &mut self.power);
         times.power_ms = t_pow + ms(t);
 
@@ -323,6 +332,12 @@ impl PhyStage {
 
         let t = Instant::now();
         let dop = &mut self.dop[p * m * nd..(p + 1) * m * nd];
+        if let Some(w) = self.walk.as_mut() {
+            // Focused Doppler per fold hypothesis, and its power sums.
+            w.port(&self.range_out, start, dop);
+            times.1 += ms(t);
+            return;
+        }
         for (c, col) in dop.chunks_exact_mut(nd).enumerate() {
             for (n, (z, &w)) in col[..occ].iter_mut().zip(&self.doppler_window).enumerate() {
                 *z = self.range_out[n * m + c] * w;

@@ -156,6 +156,23 @@ impl PhySettings {
                 ),
             ));
         }
+        if !d.range_walk.is_off() {
+            // The walk is read from the map's CFAR support either side of
+            // the gate: the farthest shift (the outermost fold at an end
+            // occasion, plus the interpolator's taps) must stay inside it.
+            let bins = self.range_walk_max_shift_bins();
+            let support = cw.half_range() as f64;
+            if bins > support {
+                return Err(FieldError::new(
+                    "detector.range_walk_folds",
+                    format!(
+                        "{} folds walk {bins:.1} range bins from the CPI's reference time, more than \
+                         the {support} bins of CFAR support beside the gate",
+                        d.range_walk_folds
+                    ),
+                ));
+            }
+        }
         let notch = d.notch_halfwidth_mps;
         let any_row =
             (0..nd).any(|r| (signed_bin(r, nd) as f64 * self.doppler_bin_mps).abs() >= notch);
@@ -166,6 +183,16 @@ impl PhySettings {
             ));
         }
         Ok(())
+    }
+
+    /// The farthest a keystone hypothesis reads from a map column, bins: the
+    /// outermost fold's walk plus half the interval's, at an end occasion,
+    /// plus the interpolator's and the derivative's taps.
+    pub fn range_walk_max_shift_bins(&self) -> f64 {
+        let half_cpi = 0.5 * (self.occasions as f64 - 1.0) * self.srs_period_s;
+        let interval = self.doppler_fft_size as f64 * self.doppler_bin_mps;
+        let rate = (self.detector.range_walk_folds as f64 + 0.5) * interval;
+        rate * half_cpi / self.range_bin_m + 4.0
     }
 
     /// The OS-CFAR window of the `[detector]` section.

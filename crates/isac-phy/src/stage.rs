@@ -157,6 +157,8 @@ pub struct PhyStage {
     pub(crate) angle: Option<AngleDomain>,
     /// The hover detector (`detector.hover`).
     pub(crate) hover: Option<crate::hover::Hover>,
+    /// The range-walk compensation (`detector.range_walk`).
+    pub(crate) walk: Option<crate::walk::RangeWalk>,
 }
 
 fn window_of(kind: WindowKind) -> Window {
@@ -282,7 +284,24 @@ impl PhyStage {
                 map_cols,
             )
         });
+        let walk = (!d.range_walk.is_off()).then(|| {
+            crate::walk::RangeWalk::new(crate::walk::WalkPlan {
+                folds: d.range_walk_folds,
+                occasions,
+                tones,
+                range_size: nr,
+                map_cols,
+                doppler_size: nd,
+                fold_bins_per_occasion: nd as f64 * doppler_bin_mps * settings.srs_period_s
+                    / settings.range_bin_m,
+                row_bins_per_occasion: doppler_bin_mps * settings.srs_period_s
+                    / settings.range_bin_m,
+                window: &window_of(d.doppler_window).coefficients(occasions),
+                fft: doppler_fft.clone(),
+            })
+        });
         Ok(PhyStage {
+            walk,
             geometry: settings.geometry,
             node_id: d.node_id.clone(),
             operating,
@@ -462,6 +481,12 @@ impl PhyStage {
                 (h.cells_tested, h.crossers),
             )
         })
+    }
+
+    /// Fold hypotheses the range-walk compensation tries per cell (0 when
+    /// `detector.range_walk` is off).
+    pub fn range_walk_hypotheses(&self) -> usize {
+        self.walk.as_ref().map_or(0, |w| w.hypotheses())
     }
 
     /// Raw-list cap (`None` = adaptive: none) and report cap in force.
