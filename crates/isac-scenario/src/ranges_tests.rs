@@ -222,3 +222,47 @@ fn every_derived_quantity_of_an_accepted_edge_is_finite_and_positive() {
         }
     }
 }
+
+#[test]
+fn range_walk_keys_are_checked_with_the_key_at_fault() {
+    assert_eq!(refused(&["detector.range_walk=keystone"]), "");
+    assert_eq!(
+        refused(&[
+            "detector.range_walk=keystone",
+            "detector.range_walk_folds=3"
+        ]),
+        ""
+    );
+    expect(
+        &["detector.range_walk=sideways"],
+        "detector.range_walk",
+        &["unknown variant"],
+    );
+    expect(
+        &["detector.range_walk_folds=1"],
+        "detector.range_walk_folds",
+        &["keystone"],
+    );
+    expect(
+        &[
+            "detector.range_walk=keystone",
+            "detector.range_walk_folds=11",
+        ],
+        "detector.range_walk_folds",
+        &["at most 10"],
+    );
+    expect(
+        &[
+            "detector.range_walk=keystone",
+            "detector.range_walk_folds=10",
+            "detector.cfar_train_range=4",
+        ],
+        "detector.range_walk_folds",
+        &["CFAR support"],
+    );
+    expect(
+        &["detector.range_walk=keystone", "detector.domain=angle"],
+        "detector.range_walk",
+        &["angle domain"],
+    );
+}
