@@ -181,6 +181,12 @@ pub struct TrackerConfig {
     /// the reported rate, the behaviour before). At most
     /// [`MAX_FOLD_HYPOTHESES`].
     pub fold_hypotheses: u32,
+    /// Fold hypotheses sized by the report's interval instead of a fixed
+    /// count: a birth whose report states the interval `I` spawns a
+    /// tentative track for every fold `k` with `|z + k I| <=` this bound,
+    /// m/s (at most [`MAX_FOLD_HYPOTHESES`] each side; 0 = off). Read only
+    /// when `fold_hypotheses` is 0 (a fixed count, when set, wins).
+    pub fold_max_range_rate_mps: f64,
 }
 
 /// Upper bound of `tracker.fold_hypotheses` (21 births per detection).
@@ -248,6 +254,7 @@ pub(crate) fn base() -> TrackerConfig {
         unresolved_array: false,
         volume: VolumeSettings::default(),
         fold_hypotheses: 0,
+        fold_max_range_rate_mps: 0.0,
     }
 }
 
@@ -305,6 +312,7 @@ impl TrackerConfig {
             // The detector's NMS radii, which may be 0.
             ("unresolved_range_bins", t.unresolved_range_bins),
             ("unresolved_range_rate_bins", t.unresolved_range_rate_bins),
+            ("fold_max_range_rate_mps", t.fold_max_range_rate_mps),
         ] {
             FieldError::non_negative(f, v)?;
         }

@@ -5,7 +5,7 @@
 //! deletions and publication.
 
 use crate::associate::Association;
-use crate::config::{AltitudeFloorDirection, TrackerConfig};
+use crate::config::{AltitudeFloorDirection, TrackerConfig, MAX_FOLD_HYPOTHESES};
 use crate::confirmer::Confirmer;
 use crate::deleter::{CoastLimits, Deleter};
 use crate::hypothesis::{expected_pd, Hypothesis, Hypothesiser, Observations, TrackHypotheses};
@@ -44,6 +44,43 @@ pub struct Management {
     pub pd_learning_weight: Option<f64>,
     /// Fold hypotheses each side at birth (`tracker.fold_hypotheses`, 0 = off).
     pub fold_hypotheses: u32,
+    /// Fold hypotheses up to this range rate, m/s
+    /// (`tracker.fold_max_range_rate_mps`, 0 = off; read when
+    /// `fold_hypotheses` is 0).
+    pub fold_max_range_rate_mps: f64,
+}
+
+impl Management {
+    /// The folds `k` a birth whose report states the interval and whose
+    /// detection reads `rate_mps` spawns (`[0]`: one birth).
+    pub fn fold_indices(&self, rate_mps: f64, interval_mps: Option<f64>) -> Vec<i64> {
+        match interval_mps {
+            Some(i) if i.is_finite() && i > 0.0 && rate_mps.is_finite() => fold_indices(
+                rate_mps,
+                i,
+                self.fold_hypotheses,
+                self.fold_max_range_rate_mps,
+            ),
+            _ => vec![0],
+        }
+    }
+}
+
+/// The folds of one birth, the reported one first, then `-1, 1, -2, 2, ...`:
+/// `n` each side when `n > 0`; otherwise every `k` with
+/// `|rate + k I| <= max_rate_mps` (at most [`MAX_FOLD_HYPOTHESES`] each
+/// side; `max_rate_mps` 0 = none). The reported fold is always kept.
+pub fn fold_indices(rate_mps: f64, interval_mps: f64, n: u32, max_rate_mps: f64) -> Vec<i64> {
+    let mut out = vec![0];
+    let inside = |k: i64| n > 0 || (rate_mps + k as f64 * interval_mps).abs() <= max_rate_mps;
+    let reach = if n > 0 { n } else { MAX_FOLD_HYPOTHESES };
+    if n == 0 && max_rate_mps <= 0.0 {
+        return out;
+    }
+    for k in 1..=i64::from(reach) {
+        out.extend([-k, k].into_iter().filter(|&k| inside(k)));
+    }
+    out
 }
 
 /// A fold hypothesis confirms only when its scan-likelihood history beats
@@ -54,6 +91,22 @@ pub struct Management {
 /// coverage 81.9 % against 88.3 % at 0; on paper-3uav it cost 3.3 points of
 /// coverage, every seed, docs/tracker.md "Folded range rate").
 pub const FOLD_CONFIRM_LOG_RATIO: f64 = 0.0;
+
+/// An undecided fold group keeps a member the miss rules would end while
+/// the group lives (another member survives them) and the member's score
+/// is within this log ratio (ln 10) of the group's best; a member further
+/// behind is deleted, whatever its existence. ln 100 was measured too: on
+/// swarm-50 (N = 3) its GOSPA localisation part rose 37.43 -> 38.83 m
+/// (p 0.012; 38.22 m, p 0.29, at ln 10) and identifiers per target 4.09 ->
+/// 4.32 (4.29 at ln 10); docs/tracker.md, "Folded range rate".
+pub const FOLD_KEEP_LOG_RATIO: f64 = 2.3;
+
+/// A member on another fold than the reported one confirms only when the
+/// live reported-fold member's score is behind its own by this log ratio
+/// (ln 100): a slow target's wrong fold that gated another target's
+/// detection does not confirm beside its right fold. At 0 (the best
+/// member confirms) paper-3uav-diagonal lost IDF1 0.971 -> 0.921 at N = 3.
+pub const FOLD_SIBLING_CONFIRM_LOG_RATIO: f64 = 4.6;
 
 /// Counters of one tracker run (fields in the order `summary.json` writes
 /// them: by name).
@@ -99,6 +152,14 @@ pub struct StepCounts {
     /// did not yet tell it from a live sibling (absent when none).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub fold_confirmations_deferred: u64,
+    /// Member-CPIs of an undecided fold group kept alive through a deletion
+    /// the miss rules would have made (absent when none).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub fold_members_kept: u64,
+    /// Fold hypotheses deleted because their score fell behind the group's
+    /// best by [`FOLD_KEEP_LOG_RATIO`] (absent when none).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub fold_members_behind: u64,
 }
 
 fn is_zero(n: &u64) -> bool {
@@ -365,22 +426,22 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Lifecycle<N, M, O> 
         t_s: f64,
     ) {
         self.resolve_folds(t_s);
-        let folds = match (self.management.fold_hypotheses, obs.range_rate_interval_mps) {
-            (n, Some(i)) if n > 0 && i.is_finite() && i > 0.0 => Some((n as i64, i)),
-            _ => None,
-        };
         for b in self
             .initiator
             .initiate(model, obs, used, explained, hyps, t_s)
         {
             let (snr, el) = (obs.snr_db[b.detection], obs.elevation_rad[b.detection]);
-            let states = match folds {
-                Some((n, i)) => fold_states(model, &b.state, n, i),
-                None => vec![b.state],
+            let rate = obs.measurements[b.detection][RANGE_RATE_ROW];
+            let ks = self
+                .management
+                .fold_indices(rate, obs.range_rate_interval_mps);
+            let states = match obs.range_rate_interval_mps {
+                Some(i) if ks.len() > 1 => fold_states_at(model, &b.state, &ks, i),
+                _ => vec![b.state],
             };
             let group = (states.len() > 1).then_some(self.last_id + 1);
             self.counts.fold_births += states.len().saturating_sub(1) as u64;
-            for state in states {
+            for (state, &k) in states.into_iter().zip(&ks) {
                 self.last_id += 1;
                 self.counts.born += 1;
                 tracing::debug!(
@@ -389,12 +450,14 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Lifecycle<N, M, O> 
                     detection = b.detection,
                     snr_db = snr,
                     existence = b.existence,
+                    fold = k,
                     "track born"
                 );
                 let mut born = Track::born(self.last_id, state, snr, el);
                 born.modes = self.predictor.initial_modes(&born.state);
                 born.existence = b.existence;
                 born.fold_group = group;
+                born.fold_k = k;
                 if let Some(c) = &self.birth_pd {
                     born.pd_estimate = expected_pd(c, snr, 1.0);
                 }
@@ -450,6 +513,7 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Lifecycle<N, M, O> 
             );
         }
         let mut doomed = doomed;
+        self.keep_undecided_folds(&mut doomed, &exits, t_s);
         for (d, t) in doomed.iter_mut().zip(&self.tracks) {
             if t.fold_superseded && !*d {
                 *d = true;
@@ -467,17 +531,78 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Lifecycle<N, M, O> 
         self.counts.deleted += doomed.iter().filter(|d| **d).count() as u64;
     }
 
+    /// Fold groups still undecided (two or more live members): the group
+    /// lives while any member survives the deleter (its existence is its
+    /// best member's); then a tentative member the miss rules would end
+    /// (not one that left the volume or duplicates another) is kept while
+    /// its score is within [`FOLD_KEEP_LOG_RATIO`] of the group's best, and
+    /// a member further behind is deleted.
+    fn keep_undecided_folds(&mut self, doomed: &mut [bool], exits: &[Option<Exit>], t_s: f64) {
+        let keep = FOLD_KEEP_LOG_RATIO;
+        for g in self.fold_groups() {
+            let members: Vec<usize> = (0..self.tracks.len())
+                .filter(|&i| self.tracks[i].fold_group == Some(g))
+                .collect();
+            if members.len() < 2 {
+                continue;
+            }
+            let best = members
+                .iter()
+                .map(|&i| self.tracks[i].fold_score)
+                .fold(f64::NEG_INFINITY, f64::max);
+            let alive = members.iter().any(|&i| !doomed[i]);
+            for &i in &members {
+                let t = &self.tracks[i];
+                let behind = t.fold_score < best - keep;
+                let missed_out = doomed[i]
+                    && !t.hit_last_step
+                    && exits.get(i).copied().flatten().is_none()
+                    && t.status == TrackStatus::Tentative;
+                if behind && !doomed[i] {
+                    doomed[i] = true;
+                    self.counts.fold_members_behind += 1;
+                    tracing::debug!(
+                        t_s,
+                        track = t.id,
+                        score = t.fold_score,
+                        best,
+                        reason = "fold hypothesis: behind the group's best",
+                        "track deleted"
+                    );
+                } else if missed_out && alive && !behind {
+                    doomed[i] = false;
+                    self.counts.fold_members_kept += 1;
+                    tracing::debug!(
+                        t_s,
+                        track = t.id,
+                        score = t.fold_score,
+                        best,
+                        "fold hypothesis kept"
+                    );
+                }
+            }
+        }
+    }
+
+    /// The fold groups of the live tracks, ascending.
+    fn fold_groups(&self) -> Vec<u64> {
+        let mut groups: Vec<u64> = self.tracks.iter().filter_map(|t| t.fold_group).collect();
+        groups.sort_unstable();
+        groups.dedup();
+        groups
+    }
+
     /// Mutually exclusive fold hypotheses: in each fold group with a
     /// confirmed member and another live one (a confirmation of this CPI),
     /// the best-scoring confirmed member keeps its confirmation when its
     /// scan-likelihood history beats every other live member's by
-    /// [`FOLD_CONFIRM_LOG_RATIO`], and its siblings are marked for deletion;
-    /// otherwise the group's confirmations wait (back to tentative).
+    /// [`FOLD_CONFIRM_LOG_RATIO`] and, off the reported fold, the live
+    /// reported-fold member's by [`FOLD_SIBLING_CONFIRM_LOG_RATIO`]; its
+    /// siblings are then marked for deletion. Otherwise the group's
+    /// confirmations wait (back to tentative).
     fn resolve_folds(&mut self, t_s: f64) {
-        let mut groups: Vec<u64> = self.tracks.iter().filter_map(|t| t.fold_group).collect();
-        groups.sort_unstable();
-        groups.dedup();
-        for g in groups {
+        let sibling_margin = FOLD_SIBLING_CONFIRM_LOG_RATIO;
+        for g in self.fold_groups() {
             let members: Vec<usize> = (0..self.tracks.len())
                 .filter(|&i| self.tracks[i].fold_group == Some(g))
                 .collect();
@@ -496,10 +621,15 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Lifecycle<N, M, O> 
                 });
             let Some(best) = best else { continue };
             let score = self.tracks[best].fold_score;
-            let dominant = members
-                .iter()
-                .filter(|&&i| i != best)
-                .all(|&i| score >= self.tracks[i].fold_score + FOLD_CONFIRM_LOG_RATIO);
+            let reported_ahead = self.tracks[best].fold_k != 0
+                && members.iter().any(|&i| {
+                    self.tracks[i].fold_k == 0 && self.tracks[i].fold_score + sibling_margin > score
+                });
+            let dominant = !reported_ahead
+                && members
+                    .iter()
+                    .filter(|&&i| i != best)
+                    .all(|&i| score >= self.tracks[i].fold_score + FOLD_CONFIRM_LOG_RATIO);
             for &i in &members {
                 let t = &mut self.tracks[i];
                 if dominant {
@@ -733,15 +863,31 @@ fn absorb<const N: usize, const M: usize, O: BistaticModel<N, M>>(
 }
 
 /// The fold hypotheses of one birth: `state` with its range rate moved by
-/// `k I`, `k = 0, -1, 1, ..., -n, n` (the reported fold first). The shift is
-/// the minimum-norm velocity change along the range-rate gradient,
-/// `dv = g k I / |g|^2` with `g` the velocity columns of the range-rate row
-/// of the Jacobian (`u_G + u_U`), so position, covariance and every other
-/// measured quantity are the birth's and `h_v` moves by exactly `k I`.
+/// `k I`, `k = 0, -1, 1, ..., -n, n` (the reported fold first); see
+/// [`fold_states_at`].
 pub fn fold_states<const N: usize, const M: usize, O: BistaticModel<N, M>>(
     model: &O,
     state: &GaussianState<N>,
     n: i64,
+    interval_mps: f64,
+) -> Vec<GaussianState<N>> {
+    let ks: Vec<i64> = std::iter::once(0)
+        .chain((1..=n).flat_map(|k| [-k, k]))
+        .collect();
+    fold_states_at(model, state, &ks, interval_mps)
+}
+
+/// `state` with its range rate moved by `k I` for each `k` of `ks`. The
+/// shift is the minimum-norm horizontal velocity change along the
+/// range-rate gradient, `dv = g k I / |g|^2` with `g` the `vx, vy` columns
+/// of the range-rate row of the Jacobian (`u_G + u_U`), so position,
+/// covariance and every other measured quantity are the birth's and `h_v`
+/// moves by exactly `k I`. A gradient without a horizontal part gives the
+/// birth alone.
+pub fn fold_states_at<const N: usize, const M: usize, O: BistaticModel<N, M>>(
+    model: &O,
+    state: &GaussianState<N>,
+    ks: &[i64],
     interval_mps: f64,
 ) -> Vec<GaussianState<N>> {
     let h = model.jacobian(&state.mean);
@@ -753,19 +899,21 @@ pub fn fold_states<const N: usize, const M: usize, O: BistaticModel<N, M>>(
         .clone()
         .map(|c| h[(RANGE_RATE_ROW, c)].powi(2))
         .sum();
-    let mut out = vec![state.clone()];
     if !(g2.is_finite() && g2 > 1e-6) {
-        return out;
+        return vec![state.clone()];
     }
-    for k in (1..=n).flat_map(|k| [-k, k]) {
-        let mut s = state.clone();
-        let shift = k as f64 * interval_mps / g2;
-        for c in horizontal.clone() {
-            s.mean[c] += h[(RANGE_RATE_ROW, c)] * shift;
-        }
-        out.push(s);
-    }
-    out
+    ks.iter()
+        .map(|&k| {
+            let mut s = state.clone();
+            if k != 0 {
+                let shift = k as f64 * interval_mps / g2;
+                for c in horizontal.clone() {
+                    s.mean[c] += h[(RANGE_RATE_ROW, c)] * shift;
+                }
+            }
+            s
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -865,5 +1013,131 @@ mod fold_tests {
         );
         assert_eq!(l.counts.confirmed, 2);
         assert!(l.tracks[0].fold_superseded && l.tracks[2].fold_superseded);
+    }
+}
+
+#[cfg(test)]
+mod fold_group_tests {
+    use super::*;
+    use crate::measurement::Bistatic3d;
+    use crate::state::{Matrix, Vector};
+
+    /// lambda / T at 3319.68 MHz and 10 ms.
+    const I10: f64 = 299_792_458.0 / 3_319.68e6 / 0.01;
+
+    #[test]
+    fn the_folds_follow_the_reported_interval() {
+        // |2 + k 9.03| <= 40 for k = -4..=4 (38.12 at +4; 43.15 at -5).
+        assert_eq!(
+            fold_indices(2.0, I10, 0, 40.0),
+            [0, -1, 1, -2, 2, -3, 3, -4, 4]
+        );
+        // 4 + 4 I = 40.12 > 40: +4 is out, -4 (32.12) in.
+        assert_eq!(
+            fold_indices(4.0, I10, 0, 40.0),
+            [0, -1, 1, -2, 2, -3, 3, -4]
+        );
+        // A 5 ms period doubles the interval: 2 + 2 x 18.06 = 38.12.
+        assert_eq!(fold_indices(2.0, 2.0 * I10, 0, 40.0), [0, -1, 1, -2, 2]);
+        // A bound under the interval's half keeps the reported fold alone.
+        assert_eq!(fold_indices(2.0, I10, 0, 4.0), [0]);
+        assert_eq!(fold_indices(2.0, I10, 0, 0.0), [0]);
+        // A fixed count wins over the bound.
+        assert_eq!(fold_indices(2.0, I10, 1, 40.0), [0, -1, 1]);
+        // The bound is capped at MAX_FOLD_HYPOTHESES each side.
+        assert_eq!(fold_indices(0.0, I10, 0, 1e6).len(), 21);
+        let m = Management {
+            fold_hypotheses: 0,
+            fold_max_range_rate_mps: 40.0,
+            ..life().management
+        };
+        assert_eq!(m.fold_indices(2.0, None), [0], "no interval, no folds");
+        assert_eq!(m.fold_indices(2.0, Some(I10)).len(), 9);
+    }
+
+    fn life() -> Lifecycle<6, 4, Bistatic3d> {
+        let cfg = TrackerConfig {
+            fold_hypotheses: 1,
+            ..TrackerConfig::default()
+        };
+        crate::tracker::lifecycle::<6, 4, Bistatic3d>(&cfg, true)
+    }
+
+    /// One undecided group: members with the given folds and scores, each
+    /// missed this CPI (the state the deleter judges).
+    fn group(members: &[(i64, f64)]) -> Lifecycle<6, 4, Bistatic3d> {
+        let mut l = life();
+        let s = GaussianState {
+            mean: Vector::<6>::zeros(),
+            covariance: Matrix::<6, 6>::identity(),
+            t_s: 0.0,
+        };
+        for (n, &(k, score)) in members.iter().enumerate() {
+            let mut t = Track::born(n as u64 + 1, s.clone(), 20.0, 0.1);
+            t.fold_group = Some(1);
+            t.fold_k = k;
+            t.fold_score = score;
+            t.hit_last_step = false;
+            l.tracks.push(t);
+        }
+        l
+    }
+
+    #[test]
+    fn an_undecided_group_keeps_its_members_through_a_miss() {
+        // Best -1, margin ln 10 = 2.3: -2 is within (kept through the
+        // deleter's verdict), -4 is behind (-4 < -3.3: left deleted), -3
+        // survived the deleter and is within; -3.5 survived the deleter but
+        // is behind, so it is deleted.
+        let mut l = group(&[(0, -1.0), (-1, -2.0), (1, -4.0), (-2, -3.0), (2, -3.5)]);
+        let mut doomed = vec![false, true, true, false, false];
+        l.keep_undecided_folds(&mut doomed, &[], 0.0);
+        assert_eq!(doomed, [false, false, true, false, true]);
+        assert_eq!(l.counts.fold_members_kept, 1);
+        assert_eq!(l.counts.fold_members_behind, 1);
+    }
+
+    #[test]
+    fn a_group_whose_every_member_the_deleter_ends_dies() {
+        // The group's existence is its best member's: all below the
+        // threshold, none is kept, however close the scores.
+        let mut l = group(&[(0, -1.0), (-1, -1.5)]);
+        let mut doomed = vec![true, true];
+        l.keep_undecided_folds(&mut doomed, &[], 0.0);
+        assert_eq!(doomed, [true, true]);
+        // A member that left the volume is not kept either.
+        let mut l = group(&[(0, -1.0), (-1, -1.5)]);
+        let mut doomed = vec![false, true];
+        l.keep_undecided_folds(&mut doomed, &[None, Some(Exit::Ground)], 0.0);
+        assert_eq!(doomed, [false, true]);
+        assert_eq!(l.counts.fold_members_kept, 0);
+    }
+
+    #[test]
+    fn a_sibling_confirms_only_once_the_reported_fold_is_behind() {
+        // The k = 1 member confirmed with score -1; the reported member
+        // (-2) is within the margin: -2 + 4.6 > -1, the confirmation waits.
+        let mut l = group(&[(0, -2.0), (1, -1.0)]);
+        l.tracks[1].status = TrackStatus::Confirmed;
+        l.counts.confirmed = 1;
+        l.resolve_folds(0.0);
+        assert_eq!(l.tracks[1].status, TrackStatus::Tentative);
+        assert_eq!(l.counts.fold_confirmations_deferred, 1);
+        assert!(!l.tracks[0].fold_superseded);
+        // The reported member at -6: -6 + 4.6 = -1.4 < -1, the sibling
+        // keeps its confirmation and the reported member goes.
+        let mut l = group(&[(0, -6.0), (1, -1.0)]);
+        l.tracks[1].status = TrackStatus::Confirmed;
+        l.counts.confirmed = 1;
+        l.resolve_folds(0.0);
+        assert_eq!(l.tracks[1].status, TrackStatus::Confirmed);
+        assert_eq!(l.tracks[1].fold_group, None);
+        assert!(l.tracks[0].fold_superseded);
+        // The reported member itself confirms at the margin 0, as before.
+        let mut l = group(&[(0, -1.0), (1, -1.5)]);
+        l.tracks[0].status = TrackStatus::Confirmed;
+        l.resolve_folds(0.0);
+        assert_eq!(l.tracks[0].status, TrackStatus::Confirmed);
+        assert!(l.tracks[1].fold_superseded);
     }
 }

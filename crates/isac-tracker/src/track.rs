@@ -63,6 +63,10 @@ pub struct Track<const N: usize> {
     pub fold_score: f64,
     /// A sibling confirmed: this fold hypothesis is deleted this CPI.
     pub fold_superseded: bool,
+    /// The fold of a fold hypothesis: its range rate at birth was the
+    /// reported one plus `fold_k` intervals (0: the reported fold, and
+    /// every track born alone).
+    pub fold_k: i64,
     /// The IMM's mode probabilities and mode-conditioned posteriors at the
     /// time of `state`, which is their moment-matched mixture
     /// (`tracker.motion = "imm"`; empty for the single-model predictor).
@@ -94,6 +98,7 @@ impl<const N: usize> Track<N> {
             fold_group: None,
             fold_score: 0.0,
             fold_superseded: false,
+            fold_k: 0,
             modes: Vec::new(),
         }
     }

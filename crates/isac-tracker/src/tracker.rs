@@ -165,6 +165,7 @@ where
                 .filter(|e| e.expected_pd == ExpectedPd::Learned)
                 .map(|e| e.expected_pd_weight),
             fold_hypotheses: cfg.fold_hypotheses,
+            fold_max_range_rate_mps: cfg.fold_max_range_rate_mps,
         },
         birth_pd: existence
             .filter(|e| e.expected_pd == ExpectedPd::Learned)
