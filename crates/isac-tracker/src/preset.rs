@@ -143,6 +143,11 @@ pub fn best() -> TrackerConfig {
         // swarm"); the paper scenes are unchanged.
         birth_inhibition_gates: 0.0,
         ground_veto_m: 0.0,
+        // A birth spawns a tentative track on every fold of its range rate
+        // up to 40 m/s bistatic (a counter-UAS drone at 20-25 m/s on the
+        // paper's geometry), of which the range history keeps one
+        // (docs/tracker.md, "Folded range rate").
+        fold_max_range_rate_mps: 40.0,
         ..base()
     }
 }

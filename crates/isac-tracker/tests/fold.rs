@@ -105,9 +105,16 @@ fn fast_run(seed: u64) -> isac_tracker::synth::SynthRun {
     data
 }
 
-fn run(data: &isac_tracker::synth::SynthRun, folds: u32) -> (Vec<Vec<TrackRecord>>, Tracker) {
+/// The default preset with `fold_hypotheses = folds` and
+/// `fold_max_range_rate_mps = max_mps`.
+fn run(
+    data: &isac_tracker::synth::SynthRun,
+    folds: u32,
+    max_mps: f64,
+) -> (Vec<Vec<TrackRecord>>, Tracker) {
     let cfg = TrackerConfig {
         fold_hypotheses: folds,
+        fold_max_range_rate_mps: max_mps,
         ..TrackerConfig::default()
     };
     cfg.validate().expect("valid");
@@ -151,7 +158,7 @@ fn fold_hypotheses_track_a_fast_target_on_its_right_fold() {
     for seed in 1..=5 {
         let data = fast_run(seed);
         // Its range rate spans -18.3 .. 17.7 m/s: two folds each side.
-        let (out, tracker) = run(&data, 2);
+        let (out, tracker) = run(&data, 2, 0.0);
         let (near, right, ids) = unfolded(&data, &out);
         assert!(
             near >= 15,
@@ -181,10 +188,49 @@ fn fold_hypotheses_track_a_fast_target_on_its_right_fold() {
 fn without_fold_hypotheses_the_fast_target_is_not_tracked_on_its_fold() {
     for seed in 1..=5 {
         let data = fast_run(seed);
-        let (out, tracker) = run(&data, 0);
+        let (out, tracker) = run(&data, 0, 0.0);
         let (near, right, _) = unfolded(&data, &out);
         // Never tracked (issue 30): no confirmed track near it at all.
         assert_eq!(near, 0, "seed {seed}: {right} of {near} on the right fold");
         assert_eq!(tracker.stats().tracks.fold_births, 0);
+    }
+}
+
+#[test]
+fn the_default_preset_sizes_the_folds_by_the_interval() {
+    assert_eq!(TrackerConfig::default().fold_max_range_rate_mps, 40.0);
+    for seed in 1..=5 {
+        let data = fast_run(seed);
+        let (out, tracker) = run(&data, 0, TrackerConfig::default().fold_max_range_rate_mps);
+        let (near, right, ids) = unfolded(&data, &out);
+        assert!(
+            near >= 15,
+            "seed {seed}: {near} confirmed CPIs near the truth"
+        );
+        assert_eq!(
+            right, near,
+            "seed {seed}: {right} of {near} on the right fold"
+        );
+        assert_eq!(ids.len(), 1, "seed {seed}: identifiers {ids:?}");
+        let s = tracker.stats().tracks;
+        // |z| < I/2 = 4.52 m/s: k = -4..=4 all lie within 40 m/s when
+        // |z| <= 40 - 4 I = 3.88 m/s, else one of +-4 is out: every birth
+        // is a group of 8 or 9.
+        let groups = s.born - s.fold_births;
+        assert!(
+            (8 * groups..=9 * groups).contains(&s.born),
+            "seed {seed}: {s:?}"
+        );
+    }
+}
+
+#[test]
+fn fold_max_range_rate_must_be_a_finite_non_negative_speed() {
+    for bad in [-1.0, f64::NAN, f64::INFINITY] {
+        let cfg = TrackerConfig {
+            fold_max_range_rate_mps: bad,
+            ..TrackerConfig::default()
+        };
+        assert_eq!(cfg.validate().unwrap_err().key, "fold_max_range_rate_mps");
     }
 }

@@ -231,18 +231,24 @@ fn records(
 #[test]
 fn one_scan_mht_is_gnn() {
     // Same weights, same one-to-one constraint, decided at once: GNN's
-    // assignment, so the same tracks, bit for bit.
+    // assignment, so the same tracks, bit for bit. Without fold
+    // hypotheses: GNN associates a fold group's members each alone, the
+    // MHT as ordinary tracks.
+    let base = TrackerConfig {
+        fold_max_range_rate_mps: 0.0,
+        ..TrackerConfig::default()
+    };
     for seed in 1..=3 {
         let gnn = TrackerConfig {
             association: AssociationConfig::of_kind(AssociationKind::Gnn),
-            ..TrackerConfig::default()
+            ..base.clone()
         };
         let mht = TrackerConfig {
             association: AssociationConfig::Mht(MhtSettings {
                 scans: 1,
                 ..MhtSettings::default()
             }),
-            ..TrackerConfig::default()
+            ..base.clone()
         };
         let (a, _) = records(&gnn, seed);
         let (b, stats) = records(&mht, seed);
