@@ -94,7 +94,8 @@ pub const FOLD_CONFIRM_LOG_RATIO: f64 = 0.0;
 
 /// An undecided fold group keeps a member the miss rules would end while
 /// the group lives (another member survives them) and the member's score
-/// is within this log ratio (ln 10) of the group's best; a member further
+/// is within this log ratio (ln 10) of the group's best (the reported-fold
+/// member: within [`FOLD_SIBLING_CONFIRM_LOG_RATIO`]); a member further
 /// behind is deleted, whatever its existence. ln 100 was measured too: on
 /// swarm-50 (N = 3) its GOSPA localisation part rose 37.43 -> 38.83 m
 /// (p 0.012; 38.22 m, p 0.29, at ln 10) and identifiers per target 4.09 ->
@@ -535,7 +536,8 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Lifecycle<N, M, O> 
     /// lives while any member survives the deleter (its existence is its
     /// best member's); then a tentative member the miss rules would end
     /// (not one that left the volume or duplicates another) is kept while
-    /// its score is within [`FOLD_KEEP_LOG_RATIO`] of the group's best, and
+    /// its score is within [`FOLD_KEEP_LOG_RATIO`] of the group's best (the
+    /// reported-fold member within [`FOLD_SIBLING_CONFIRM_LOG_RATIO`]), and
     /// a member further behind is deleted.
     fn keep_undecided_folds(&mut self, doomed: &mut [bool], exits: &[Option<Exit>], t_s: f64) {
         let keep = FOLD_KEEP_LOG_RATIO;
@@ -553,7 +555,14 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Lifecycle<N, M, O> 
             let alive = members.iter().any(|&i| !doomed[i]);
             for &i in &members {
                 let t = &self.tracks[i];
-                let behind = t.fold_score < best - keep;
+                // The reported fold is kept as long as a sibling could not
+                // confirm over it.
+                let margin = if t.fold_k == 0 {
+                    FOLD_SIBLING_CONFIRM_LOG_RATIO
+                } else {
+                    keep
+                };
+                let behind = t.fold_score < best - margin;
                 let missed_out = doomed[i]
                     && !t.hit_last_step
                     && exits.get(i).copied().flatten().is_none()
@@ -1095,6 +1104,16 @@ mod fold_group_tests {
         assert_eq!(doomed, [false, false, true, false, true]);
         assert_eq!(l.counts.fold_members_kept, 1);
         assert_eq!(l.counts.fold_members_behind, 1);
+        // The reported fold is kept within ln 100 = 4.6: -5 against a best
+        // of -1 is kept (a sibling at -5 would be behind), -6 is not.
+        let mut l = group(&[(1, -1.0), (0, -5.0), (-1, -5.0)]);
+        let mut doomed = vec![false, true, true];
+        l.keep_undecided_folds(&mut doomed, &[], 0.0);
+        assert_eq!(doomed, [false, false, true]);
+        let mut l = group(&[(1, -1.0), (0, -6.0)]);
+        let mut doomed = vec![false, false];
+        l.keep_undecided_folds(&mut doomed, &[], 0.0);
+        assert_eq!(doomed, [false, true]);
     }
 
     #[test]
