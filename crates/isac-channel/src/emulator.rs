@@ -15,7 +15,9 @@
 
 use crate::array::UpaArray;
 use crate::error::ChannelError;
-use crate::noise::{estimate_noise_variance, impairment_rng, port_stream};
+use crate::noise::{
+    estimate_noise_variance, impairment_rng, port_stream, second_impairment_rng, second_port_stream,
+};
 use crate::paths::Ray;
 use crate::settings::ChannelSettings;
 use crate::source::RaySource;
@@ -94,6 +96,8 @@ pub struct ChannelEmulator {
     /// Spacing between SRS tones, Hz.
     pub(crate) df_hz: f64,
     period_s: f64,
+    /// The second SRS resource's offset (staggered periodicity), s.
+    stagger_s: Option<f64>,
     cpi_count: u64,
     seed: u64,
     noise_sigma: f32,
@@ -114,6 +118,8 @@ pub struct ChannelEmulator {
     /// Moving paths per occasion from which the gridded synthesis is used.
     nufft_min_rays: usize,
     rngs: Vec<crate::stream::LaneRng>,
+    /// The second resource's noise streams (staggered periodicity).
+    rngs_second: Vec<crate::stream::LaneRng>,
     /// Noise words of one port's occasion (working memory).
     words: Vec<u32>,
     normals: Vec<f32>,
@@ -170,6 +176,7 @@ impl ChannelEmulator {
             f0_hz: w.tone_offset_hz(0),
             df_hz: w.tone_spacing_hz,
             period_s: w.srs_period_s,
+            stagger_s: w.stagger_offset_s,
             cpi_count: settings.cpi_count,
             seed,
             noise_sigma: (var / 2.0).sqrt() as f32,
@@ -193,6 +200,7 @@ impl ChannelEmulator {
                 n => n,
             },
             rngs: Vec::with_capacity(ports),
+            rngs_second: Vec::new(),
             words: Vec::with_capacity(2 * tones + 16),
             normals: vec![0.0; 2 * tones],
             ramp: (vec![1.0; tones], vec![0.0; tones]),
@@ -323,6 +331,13 @@ impl ChannelEmulator {
             self.occasions * self.ports * self.tones,
             Complex32::new(0.0, 0.0),
         );
+        if self.stagger_s.is_some() {
+            frame
+                .second
+                .resize(frame.data.len(), Complex32::new(0.0, 0.0));
+        } else {
+            frame.second.clear();
+        }
     }
 
     /// Synthesize CPI `cpi` into `frame` (reshaped if needed; allocation-free
@@ -335,22 +350,66 @@ impl ChannelEmulator {
         let mut rays = std::mem::take(&mut self.rays);
         for n in 0..self.occasions {
             let t = self.settings.occasion_time_s(cpi, n);
-            self.realism.write_static(
-                n,
-                (self.f0_hz, self.df_hz),
-                (&self.static_re, &self.static_im),
-                (&mut self.acc_re, &mut self.acc_im),
-            );
-            rays.clear();
-            self.source.dynamic_rays(t, &mut rays);
-            let mut echoed = std::mem::take(&mut self.echoed);
-            echoed.clear();
-            echoed.extend(rays.iter().filter_map(|r| self.realism.echo(r, t)));
-            self.add_moving(&echoed);
-            self.echoed = echoed;
-            self.finish_occasion(n, &mut imp, frame);
+            self.occasion(n, t, &mut imp, &mut rays, frame);
         }
         self.rays = rays;
+        if let Some(d) = self.stagger_s {
+            self.synthesize_second(cpi, d, frame);
+        }
+    }
+
+    /// Occasion `n` at sensor time `t`: static part, moving paths, then
+    /// impairments and noise into `frame.data`.
+    fn occasion(
+        &mut self,
+        n: usize,
+        t: f64,
+        imp: &mut ImpairmentState,
+        rays: &mut Vec<Ray>,
+        frame: &mut CpiFrame,
+    ) {
+        self.realism.write_static(
+            n,
+            (self.f0_hz, self.df_hz),
+            (&self.static_re, &self.static_im),
+            (&mut self.acc_re, &mut self.acc_im),
+        );
+        rays.clear();
+        self.source.dynamic_rays(t, rays);
+        let mut echoed = std::mem::take(&mut self.echoed);
+        echoed.clear();
+        echoed.extend(rays.iter().filter_map(|r| self.realism.echo(r, t)));
+        self.add_moving(&echoed);
+        self.echoed = echoed;
+        self.finish_occasion(n, imp, frame);
+    }
+
+    /// The second SRS resource of CPI `cpi` (staggered periodicity) into
+    /// `frame.second`: every occasion `d` after the first resource's, the
+    /// CPI's realism draws (echo gains, dropouts, timing walk; drawn once
+    /// per CPI by `begin_cpi`), its own noise streams
+    /// ([`crate::noise::second_port_stream`]) and impairment stream. The
+    /// first resource's frame and streams are untouched.
+    fn synthesize_second(&mut self, cpi: u64, d: f64, frame: &mut CpiFrame) {
+        std::mem::swap(&mut frame.data, &mut frame.second);
+        std::mem::swap(&mut self.rngs, &mut self.rngs_second);
+        self.rngs.clear();
+        for p in 0..self.ports {
+            self.rngs.push(second_port_stream(self.seed, cpi, p));
+        }
+        let mut imp = ImpairmentState::from_rng(
+            second_impairment_rng(self.seed, cpi),
+            self.impairments,
+            self.period_s,
+        );
+        let mut rays = std::mem::take(&mut self.rays);
+        for n in 0..self.occasions {
+            let t = self.settings.occasion_time_s(cpi, n) + d;
+            self.occasion(n, t, &mut imp, &mut rays, frame);
+        }
+        self.rays = rays;
+        std::mem::swap(&mut self.rngs, &mut self.rngs_second);
+        std::mem::swap(&mut frame.data, &mut frame.second);
     }
 
     /// Synthesize with the path the settings select (`channel.ofdm_time_domain`):
@@ -511,12 +570,13 @@ pub(crate) struct ImpairmentState {
 
 impl ImpairmentState {
     pub(crate) fn new(seed: u64, cpi: u64, cfg: Impairments, period_s: f64) -> Self {
+        Self::from_rng(impairment_rng(seed, cpi), cfg, period_s)
+    }
+
+    /// As [`ImpairmentState::new`], drawing from `rng`.
+    pub(crate) fn from_rng(rng: ChaCha8Rng, cfg: Impairments, period_s: f64) -> Self {
         let on = cfg.cfo_sigma_hz > 0.0 || cfg.timing_sigma_s > 0.0;
-        let mut rng = if on {
-            Some(impairment_rng(seed, cpi))
-        } else {
-            None
-        };
+        let mut rng = if on { Some(rng) } else { None };
         let phase = match (&mut rng, cfg.cfo_sigma_hz > 0.0) {
             (Some(r), true) => r.gen_range(0.0..2.0 * PI),
             _ => 0.0,

@@ -57,6 +57,8 @@ fn splitmix64(x: &mut u64) -> u64 {
 
 /// Domain tag of the impairment stream (never a port index).
 const IMPAIRMENT_DOMAIN: u64 = u64::MAX;
+/// Domain tag of the second SRS resource's impairment stream.
+const SECOND_IMPAIRMENT_DOMAIN: u64 = u64::MAX - 2;
 /// Domain tag of the realism stream (never a port index).
 const REALISM_DOMAIN: u64 = u64::MAX - 1;
 
@@ -92,6 +94,23 @@ pub fn port_stream(seed: u64, cpi: u64, port: usize) -> LaneRng {
     LaneRng::from_key(k)
 }
 
+/// The noise stream of `(seed, cpi, port)` of the second SRS resource
+/// (`waveform.stagger_offset_s`): the first resource's construction under
+/// its own salt, so the two resources' noise is independent and the first
+/// resource's stream is the one-resource run's.
+pub fn second_port_stream(seed: u64, cpi: u64, port: usize) -> LaneRng {
+    let mut s = seed ^ 0x6973_6163_2d73_7432; // "isac-st2"
+    let a = splitmix64(&mut s);
+    let b = splitmix64(&mut s) ^ cpi;
+    let c = splitmix64(&mut s) ^ port as u64;
+    let mut k = a;
+    for w in [b, c, a ^ b ^ c] {
+        k ^= w;
+        k = splitmix64(&mut k);
+    }
+    LaneRng::from_key(k)
+}
+
 /// The realism stream of `(seed, cpi)` (fluctuation, dropouts, timing walk).
 pub fn realism_rng(seed: u64, cpi: u64) -> ChaCha8Rng {
     keyed_rng(seed, cpi, REALISM_DOMAIN)
@@ -100,6 +119,11 @@ pub fn realism_rng(seed: u64, cpi: u64) -> ChaCha8Rng {
 /// The impairment stream of `(seed, cpi)`.
 pub fn impairment_rng(seed: u64, cpi: u64) -> ChaCha8Rng {
     keyed_rng(seed, cpi, IMPAIRMENT_DOMAIN)
+}
+
+/// The impairment stream of `(seed, cpi)` of the second SRS resource.
+pub fn second_impairment_rng(seed: u64, cpi: u64) -> ChaCha8Rng {
+    keyed_rng(seed, cpi, SECOND_IMPAIRMENT_DOMAIN)
 }
 
 #[cfg(test)]

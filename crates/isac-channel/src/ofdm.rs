@@ -80,6 +80,13 @@ impl ChannelEmulator {
     /// `--ofdm`). Noise and impairments as in [`ChannelEmulator::synthesize`].
     /// Errors when a path's delay does not fit in the cyclic prefix.
     pub fn synthesize_ofdm(&mut self, cpi: u64, frame: &mut CpiFrame) -> Result<(), ChannelError> {
+        if self.settings.waveform.stagger_offset_s.is_some() {
+            return Err(ChannelError::config(
+                "waveform.stagger_offset_s",
+                "the OFDM time-domain path synthesizes one SRS resource; \
+                 a staggered second resource needs the frequency-domain synthesis",
+            ));
+        }
         let sc_total = 12 * self.settings.waveform.carrier_prbs;
         let grid = OfdmGrid::for_subcarriers(sc_total);
         let (n, ncp) = (grid.fft_size, grid.cp_len);

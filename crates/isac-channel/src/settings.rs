@@ -43,6 +43,11 @@ pub struct SrsWaveform {
     pub occasions_per_cpi: usize,
     /// CPI duration (`occasions * period`), s.
     pub cpi_duration_s: f64,
+    /// Staggered periodicity: the second SRS resource's occasions come this
+    /// long after the first's, s (`waveform.stagger_offset_s`; `None`: one
+    /// resource). Synthesized into [`isac_types::CpiFrame::second`].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stagger_offset_s: Option<f64>,
 }
 
 impl SrsWaveform {

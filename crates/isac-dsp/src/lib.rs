@@ -43,6 +43,7 @@ pub mod rankbound;
 pub mod response;
 pub mod simd;
 pub mod slowtime;
+pub mod stagger;
 pub mod sync;
 pub mod window;
 pub mod zoom;

@@ -797,6 +797,7 @@ impl IndicationMessage {
                     doppler_bin,
                     resolution,
                     hover,
+                    unfolded: None,
                 });
             }
             let crc = crc_r(r, ext, "DetectionsPart")?;

@@ -37,6 +37,7 @@ pub fn sample_report(sequence: u64, n: usize) -> DetectionReport {
             doppler_bin: (64 + k as u32) % 128,
             resolution: None,
             hover: false,
+            unfolded: None,
         });
     }
     r

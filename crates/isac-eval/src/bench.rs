@@ -108,6 +108,7 @@ pub fn synthetic_run(
                     doppler_bin: 0,
                     resolution: None,
                     hover: false,
+                    unfolded: None,
                 }
             })
             .collect();

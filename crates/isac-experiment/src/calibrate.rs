@@ -307,6 +307,7 @@ mod tests {
                 doppler_bin: 0,
                 resolution: None,
                 hover: false,
+                unfolded: None,
             };
             let r = DetectionReport {
                 schema_version: isac_types::DETECTION_SCHEMA_VERSION,

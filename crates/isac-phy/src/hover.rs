@@ -429,6 +429,7 @@ impl Hover {
                 doppler_bin: 0,
                 resolution: None,
                 hover: true,
+                unfolded: None,
             });
         }
         // Drop the ordinary detections a hover report replaced (marked above).

@@ -440,6 +440,7 @@ impl PhyStage {
             doppler_bin: row as u32,
             resolution: None,
             hover: false,
+            unfolded: None,
         })
     }
 }

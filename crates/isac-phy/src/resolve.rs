@@ -138,6 +138,7 @@ impl PhyStage {
             doppler_bin: row as u32,
             resolution: Some(resolution),
             hover: false,
+            unfolded: None,
         })
     }
 

@@ -48,6 +48,11 @@ pub struct PhySettings {
     pub doppler_resolution_mps: f64,
     /// Excess-range gate processed, `(min, max)` m, resolved.
     pub range_gate_m: (f64, f64),
+    /// Staggered periodicity: the second SRS resource's offset after the
+    /// first, s (`waveform.stagger_offset_s`; `None`: one resource). The
+    /// stage forms the second resource's maps from `CpiFrame::second` and
+    /// unfolds each detection's range rate (docs/phy.md, "Staggered periodicity").
+    pub stagger_offset_s: Option<f64>,
 }
 
 impl PhySettings {

@@ -118,7 +118,10 @@ impl TestSignal {
         }
     }
 
-    /// Write the CPI into `frame` (reshaped to the scenario's occasions x ports x tones).
+    /// Write the CPI into `frame` (reshaped to the scenario's occasions x
+    /// ports x tones); with `settings.stagger_offset_s`, the second SRS
+    /// resource too (`frame.second`: every occasion the offset later, the
+    /// same paths and impairments, its own noise draws).
     pub fn synthesize(&self, settings: &PhySettings, cpi: u64, frame: &mut CpiFrame) {
         let (occ, ports, tones) = (settings.occasions, settings.ports(), settings.tones());
         frame.cpi = cpi;
@@ -130,19 +133,45 @@ impl TestSignal {
         frame
             .data
             .resize(occ * ports * tones, Complex32::new(0.0, 0.0));
+        let rng = ChaCha8Rng::seed_from_u64(self.seed ^ cpi.wrapping_mul(0x9E37_79B9_7F4A_7C15));
+        self.write(settings, 0.0, rng, &mut frame.data);
+        frame.second.clear();
+        if let Some(d) = settings.stagger_offset_s {
+            frame
+                .second
+                .resize(occ * ports * tones, Complex32::new(0.0, 0.0));
+            let rng = ChaCha8Rng::seed_from_u64(
+                (self.seed ^ 0x5354_4147_4745_5232) ^ cpi.wrapping_mul(0x9E37_79B9_7F4A_7C15),
+            );
+            self.write(settings, d, rng, &mut frame.second);
+        }
+    }
+
+    /// One resource's occasions, each `offset_s` after the CPI's occasion
+    /// times, into `out`, noise from `rng`.
+    fn write(
+        &self,
+        settings: &PhySettings,
+        offset_s: f64,
+        mut rng: ChaCha8Rng,
+        out: &mut [Complex32],
+    ) {
+        let (occ, ports, tones) = (settings.occasions, settings.ports(), settings.tones());
         let (rows, cols) = (settings.rows, settings.columns);
         let s = settings.spacing_wavelengths;
         let f = &settings.tone_offsets_hz;
         let mut acc = vec![Complex64::new(0.0, 0.0); ports * tones];
-        let mut rng =
-            ChaCha8Rng::seed_from_u64(self.seed ^ cpi.wrapping_mul(0x9E37_79B9_7F4A_7C15));
         let normal = Normal::new(0.0, self.noise_sigma.max(0.0)).expect("finite sigma");
         for n in 0..occ {
             acc.fill(Complex64::new(0.0, 0.0));
             for path in &self.paths {
-                let tau = (path.total_range_m
-                    + path.range_rate_mps * n as f64 * settings.srs_period_s)
-                    / SPEED_OF_LIGHT_MPS;
+                // The first resource's expression as it was (bit for bit).
+                let mut r =
+                    path.total_range_m + path.range_rate_mps * n as f64 * settings.srs_period_s;
+                if offset_s != 0.0 {
+                    r += path.range_rate_mps * offset_s;
+                }
+                let tau = r / SPEED_OF_LIGHT_MPS;
                 for p in 0..ports {
                     let (r, c) = ((p / cols) as f64, (p % cols) as f64);
                     let ph_arr = 2.0
@@ -171,7 +200,7 @@ impl TestSignal {
                         Complex64::new(0.0, 0.0)
                     };
                     let v = z + noise;
-                    frame.data[o] = Complex32::new(v.re as f32, v.im as f32);
+                    out[o] = Complex32::new(v.re as f32, v.im as f32);
                 }
             }
         }

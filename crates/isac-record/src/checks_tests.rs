@@ -30,6 +30,7 @@ fn report(k: u64) -> DetectionReport {
         doppler_bin: 3,
         resolution: None,
         hover: false,
+        unfolded: None,
     });
     r
 }

@@ -115,6 +115,7 @@ mod tests {
             doppler_bin: 3,
             resolution: None,
             hover: false,
+            unfolded: None,
         });
         r.crossers = 10;
         r

@@ -38,6 +38,7 @@ pub mod realism;
 mod record;
 pub mod scoring;
 pub mod srs_resource;
+pub mod stagger;
 mod suggest;
 pub mod tracker_preset;
 pub mod trajectory;

@@ -170,6 +170,14 @@ pub struct RawWaveform {
     pub range_fft_size: usize,
     /// Doppler FFT size, points.
     pub doppler_fft_size: usize,
+    /// Staggered periodicity: a second periodic SRS resource of the UE with
+    /// the same period, `stagger_offset_s` later (a whole number of slots,
+    /// `0 < d < T`; TS 38.331 `SRS-Resource` `periodicityAndOffset`). The
+    /// detector compares the two resources' maps at each detection to
+    /// resolve the range-rate fold (docs/phy.md, "Staggered periodicity").
+    /// Absent (the default): one resource.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stagger_offset_s: Option<f64>,
 }
 
 impl Default for RawWaveform {
@@ -188,6 +196,7 @@ impl Default for RawWaveform {
             occasions_per_cpi: 64,
             range_fft_size: 4096,
             doppler_fft_size: 128,
+            stagger_offset_s: None,
         }
     }
 }

@@ -428,6 +428,8 @@ impl Scenario {
             ));
         }
         crate::ranges::check_cpi_working_set(file, w, g.rows * g.columns, tones)?;
+        crate::stagger::check(w, raw.channel.ofdm_time_domain, raw.ue.len())
+            .map_err(|(f, m)| c.err(f, m))?;
         let wavelength_m = SPEED_OF_LIGHT_MPS / w.carrier_hz;
         let tone_spacing_hz = w.scs_hz * w.comb as f64;
         let srs_bandwidth_hz = tones as f64 * tone_spacing_hz;
@@ -652,6 +654,7 @@ impl Scenario {
             doppler_bin_mps: w.doppler_bin_mps,
             doppler_resolution_mps: w.doppler_resolution_mps,
             range_gate_m: self.range_gate_m(),
+            stagger_offset_s: w.stagger_offset_s,
         }
     }
 
@@ -678,6 +681,7 @@ impl Scenario {
                 srs_period_s: w.srs_period_s,
                 occasions_per_cpi: w.occasions_per_cpi,
                 cpi_duration_s: w.cpi_duration_s,
+                stagger_offset_s: w.stagger_offset_s,
             },
             array: ReceiveArray {
                 rows: self.gnb.rows,

@@ -284,6 +284,7 @@ pub fn generate(cfg: &SynthConfig, targets: &[SynthTarget]) -> SynthRun {
                 doppler_bin: 0,
                 resolution: None,
                 hover: false,
+                unfolded: None,
             };
             dets.push((det, Some(k)));
         }
@@ -306,6 +307,7 @@ pub fn generate(cfg: &SynthConfig, targets: &[SynthTarget]) -> SynthRun {
                 doppler_bin: 0,
                 resolution: None,
                 hover: false,
+                unfolded: None,
             };
             dets.push((det, None));
         }

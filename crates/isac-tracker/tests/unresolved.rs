@@ -382,6 +382,7 @@ fn a_report_resolved_by_the_array_states_its_beamwidths() {
         doppler_bin: 14,
         resolution,
         hover: false,
+        unfolded: None,
     };
     let report = |detections| DetectionReport {
         schema_version: isac_types::DETECTION_SCHEMA_VERSION,

@@ -37,6 +37,39 @@ pub struct Detection {
     /// Absent (false) for every other detection and in older files.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub hover: bool,
+    /// The range rate unfolded by the staggered SRS pair
+    /// (`waveform.stagger_offset_s`): the fold of `range_rate_mps` the two
+    /// resources' phase picks. Absent with one resource (the default), for
+    /// hover detections and in older files.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unfolded: Option<UnfoldedRate>,
+}
+
+/// A detection's range rate unfolded by a staggered SRS pair: the fine
+/// (folded) `range_rate_mps` plus `fold` unambiguous intervals, the fold the
+/// coarse rate from the two resources' phase difference points to.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UnfoldedRate {
+    /// Unfolded bistatic range rate `range_rate_mps + fold x I`, m/s (`I` the
+    /// report's `range_rate_interval_mps`).
+    pub range_rate_mps: f64,
+    /// The fold `k`.
+    pub fold: i32,
+    /// How clearly the coarse rate picks the fold, 0..1: `1 - |coarse -
+    /// unfolded| / (I / 2)` (1: on the fold; 0: halfway to the next).
+    pub margin: f64,
+}
+
+impl UnfoldedRate {
+    /// The margin from which a fold is stated resolved: the coarse rate
+    /// within a quarter interval of the chosen fold.
+    pub const RESOLVED_MARGIN: f64 = 0.5;
+
+    /// The fold is resolved (margin at least [`UnfoldedRate::RESOLVED_MARGIN`]).
+    pub fn is_resolved(&self) -> bool {
+        self.margin >= Self::RESOLVED_MARGIN
+    }
 }
 
 /// How a range-Doppler cell's snapshot was resolved into sources by the

@@ -19,6 +19,10 @@ pub struct CpiFrame {
     pub tones: usize,
     /// The estimates, `occasions * ports * tones` values.
     pub data: Vec<Complex32>,
+    /// The second SRS resource's estimates (staggered periodicity,
+    /// `waveform.stagger_offset_s`), in `data`'s layout, each occasion the
+    /// stagger offset after `data`'s; empty with one resource.
+    pub second: Vec<Complex32>,
 }
 
 impl CpiFrame {
@@ -31,6 +35,7 @@ impl CpiFrame {
             ports,
             tones,
             data: vec![Complex32::new(0.0, 0.0); occasions * ports * tones],
+            second: Vec::new(),
         }
     }
 

@@ -25,7 +25,8 @@ pub use config::FieldError;
 pub use curve::{PdCurve, PdCurvePoint};
 pub use detection::{
     wrap_into_interval, ArrayGeometry, CellResolution, Detection, DetectionReport,
-    DetectorOperatingData, MeasurementSigmas, NmsMode, NmsWindow, DETECTION_SCHEMA_VERSION,
+    DetectorOperatingData, MeasurementSigmas, NmsMode, NmsWindow, UnfoldedRate,
+    DETECTION_SCHEMA_VERSION,
 };
 pub use frame::CpiFrame;
 pub use geometry::{ArrayFrame, BistaticGeometry, Measurement};

@@ -301,6 +301,7 @@ mod tests {
             doppler_bin: 0,
             resolution: None,
             hover: false,
+            unfolded: None,
         }
     }
 

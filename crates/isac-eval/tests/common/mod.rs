@@ -73,6 +73,7 @@ pub fn detection_at(p: Vec3) -> Detection {
         doppler_bin: 0,
         resolution: None,
         hover: false,
+        unfolded: None,
     }
 }
 
