@@ -40,6 +40,7 @@ mod resolve;
 mod resolve_plan;
 mod settings;
 mod stage;
+mod stagger;
 pub mod testsignal;
 
 pub use bench::{bench, bench_frame, PhyBench};

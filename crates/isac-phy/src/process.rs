@@ -26,15 +26,14 @@ impl PhyStage {
     pub fn check_frame(&self, frame: &CpiFrame) -> Result<(), PhyError> {
         let want = (self.occasions, self.ports, self.tones);
         let got = (frame.occasions, frame.ports, frame.tones);
-        if got != want || frame.data.len() != self.occasions * self.ports * self.tones {
+        let input = if self.second_input {
+            &frame.second
+        } else {
+            &frame.data
+        };
+        if got != want || input.len() != self.occasions * self.ports * self.tones {
             return Err(PhyError::FrameShape {
-                got: format!(
-                    "{} x {} x {} ({} values)",
-                    got.0,
-                    got.1,
-                    got.2,
-                    frame.data.len()
-                ),
+                got: format!("{} x {} x {} ({} values)", got.0, got.1, got.2, input.len()),
                 want: format!("{} x {} x {}", want.0, want.1, want.2),
             });
         }
@@ -79,12 +78,17 @@ impl PhyStage {
         let t = Instant::now();
         let synced = std::mem::take(&mut self.sync_buf);
         let mut synced = synced;
+        let input: &[Complex32] = if self.second_input {
+            &frame.second
+        } else {
+            &frame.data
+        };
         if self.sync {
-            synced.copy_from_slice(&frame.data);
+            synced.copy_from_slice(input);
             self.synchronise(&mut synced);
         }
         times.sync_ms = ms(t);
-        let src: &[Complex32] = if self.sync { &synced } else { &frame.data };
+        let src: &[Complex32] = if self.sync { &synced } else { input };
 
         // 2-6. Per port: one pass over its rows for its slow-time mean (the
         // direct path's input) and its column energies, its deflation, then
@@ -149,6 +153,13 @@ impl PhyStage {
                 self.range_doppler_port(p, src, start, &mut t_parts);
             }
             self.gate_guess = Some(start);
+        }
+        if self.second_input {
+            // The twin of a staggered stage: its maps (`dop`, `map_start`)
+            // are all its primary reads.
+            self.sync_buf = synced;
+            self.last.direct_bin = direct_bin;
+            return;
         }
         let (t_range, t_dop, t_pow) = t_parts;
         let (m, nd) = (self.map_cols, self.doppler_size);
@@ -249,6 +260,9 @@ impl PhyStage {
                 range_size: self.range_size,
             };
             h.detect(&input, &mut report.detections);
+        }
+        if self.stagger.is_some() {
+            self.unfold(frame, t_s, &mut report.detections);
         }
         let mut dropped_report = 0;
         if report.detections.len() > self.report_cap {

@@ -71,6 +71,17 @@ impl PhySettings {
     pub fn validate(&self) -> Result<(), FieldError> {
         let d = &self.detector;
         d.validate().map_err(|e| e.in_section("detector"))?;
+        if let Some(s) = self.stagger_offset_s {
+            if !(s.is_finite() && s > 0.0 && s < self.srs_period_s) {
+                return Err(FieldError::new(
+                    "waveform.stagger_offset_s",
+                    format!(
+                        "must lie strictly between 0 and the SRS period {} s, got {s}",
+                        self.srs_period_s
+                    ),
+                ));
+            }
+        }
         let (occ, nd, nr) = (self.occasions, self.doppler_fft_size, self.range_fft_size);
         // Every detection carries a measured azimuth and elevation: with one
         // row (or column) the interferometer has no vertical (horizontal)

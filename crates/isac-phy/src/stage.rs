@@ -157,6 +157,12 @@ pub struct PhyStage {
     pub(crate) angle: Option<AngleDomain>,
     /// The hover detector (`detector.hover`).
     pub(crate) hover: Option<crate::hover::Hover>,
+    /// This stage reads the frame's second SRS resource (`CpiFrame::second`)
+    /// and stops once its maps are formed: the twin of a staggered stage.
+    pub(crate) second_input: bool,
+    /// The second resource's twin stage and the fold estimator
+    /// (`waveform.stagger_offset_s`).
+    pub(crate) stagger: Option<Box<crate::stagger::Stagger>>,
 }
 
 fn window_of(kind: WindowKind) -> Window {
@@ -282,7 +288,7 @@ impl PhyStage {
                 map_cols,
             )
         });
-        Ok(PhyStage {
+        let mut stage = PhyStage {
             geometry: settings.geometry,
             node_id: d.node_id.clone(),
             operating,
@@ -396,7 +402,13 @@ impl PhyStage {
                 )
             }),
             angle,
-        })
+            second_input: false,
+            stagger: None,
+        };
+        if let Some(d) = settings.stagger_offset_s {
+            stage.stagger = Some(Box::new(crate::stagger::Stagger::new(settings, d)?));
+        }
+        Ok(stage)
     }
 
     /// The operating data this stage puts in every report.
