@@ -269,6 +269,16 @@ fn print_waveform(w: &WaveformScreen) {
         "SRS period {period}   CPI {} s   unambiguous range rate +-{:.2} m/s   range-rate resolution {:.4} m/s   walks a {:.2} m range cell per CPI above {:.2} m/s",
         w.cpi_s, w.unambiguous_range_rate_mps, w.range_rate_resolution_mps, w.range_cell_m, w.walk_free_range_rate_mps
     );
+    if let Some(st) = &w.stagger {
+        println!(
+            "staggered pair: second resource {} slots ({} ms) later; coarse range rate unambiguous +-{:.2} m/s \
+             resolves the fold of every rate inside it while the pair's phase error stays below {:.3} rad",
+            st.offset_slots,
+            st.offset_s * 1e3,
+            st.coarse_half_interval_mps,
+            st.phase_margin_rad
+        );
+    }
     println!();
     println!(
         "  {:>6} {:>9} {:>8} {:>12} {:>11} {:>13} {:>11} {:>8}",

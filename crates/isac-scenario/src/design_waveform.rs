@@ -119,6 +119,23 @@ pub struct WaveformScreen {
     pub choices: Vec<PeriodChoice>,
     /// Per-target screens.
     pub targets: Vec<TargetWaveform>,
+    /// The staggered second resource (`waveform.stagger_offset_s`), when set.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stagger: Option<StaggerScreen>,
+}
+
+/// What a staggered SRS pair resolves (`crate::stagger`).
+#[derive(Debug, Clone, Serialize)]
+pub struct StaggerScreen {
+    /// Offset of the second resource, s.
+    pub offset_s: f64,
+    /// The offset, slots.
+    pub offset_slots: u32,
+    /// Half-width of the coarse estimate's unambiguous interval
+    /// `lambda / (2 d)`, m/s: folds of rates inside it are resolved.
+    pub coarse_half_interval_mps: f64,
+    /// Coarse phase error up to which the fold is right, `pi d / T`, rad.
+    pub phase_margin_rad: f64,
 }
 
 fn pct(num: usize, den: usize) -> f64 {
@@ -138,6 +155,12 @@ pub fn screen(s: &Scenario, looks: &[Vec<Option<Look>>]) -> WaveformScreen {
     let notch = s.detector.notch_halfwidth_mps;
     let cell = w.range_resolution_m;
     let cpi_s = w.cpi_duration_s;
+    let stagger = w.params.stagger_offset_s.map(|d| StaggerScreen {
+        offset_s: d,
+        offset_slots: crate::stagger::offset_slots(d, w.params.scs_hz).unwrap_or(0),
+        coarse_half_interval_mps: crate::stagger::coarse_half_interval_mps(w.wavelength_m, d),
+        phase_margin_rad: crate::stagger::phase_margin_rad(d, period_s),
+    });
     let rates: Vec<Vec<f64>> = looks
         .iter()
         .map(|ls| ls.iter().flatten().map(|l| l.range_rate_mps).collect())
@@ -157,9 +180,22 @@ pub fn screen(s: &Scenario, looks: &[Vec<Option<Look>>]) -> WaveformScreen {
                 .count();
             let mut warnings = Vec::new();
             if folds > 0 {
+                let resolved = match &stagger {
+                    Some(st) if max_abs < st.coarse_half_interval_mps => format!(
+                        "; the staggered pair resolves the fold (inside its coarse \
+                         +-{:.2} m/s)",
+                        st.coarse_half_interval_mps
+                    ),
+                    Some(st) => format!(
+                        "; beyond the staggered pair's coarse +-{:.2} m/s too: its fold is \
+                         NOT resolved",
+                        st.coarse_half_interval_mps
+                    ),
+                    None => String::new(),
+                };
                 warnings.push(format!(
                     "folds: |range rate| up to {max_abs:.2} m/s is beyond the unambiguous \
-                     +-{half:.2} m/s in {:.0} % of its live CPIs (reported aliased)",
+                     +-{half:.2} m/s in {:.0} % of its live CPIs (reported aliased){resolved}",
                     100.0 * pct(folds, live)
                 ));
             }
@@ -224,6 +260,7 @@ pub fn screen(s: &Scenario, looks: &[Vec<Option<Look>>]) -> WaveformScreen {
         walk_free_range_rate_mps: cell / cpi_s,
         choices,
         targets,
+        stagger,
     }
 }
 

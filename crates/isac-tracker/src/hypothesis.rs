@@ -77,6 +77,10 @@ pub struct Observations<const M: usize> {
     /// `measurements`; empty = none. A hover detection was found inside the
     /// zero-Doppler notch, so the notch's miss factor does not apply to it.
     pub hover: Vec<bool>,
+    /// Per-detection fold the detector resolved (`Detection::unfolded` with
+    /// a resolved margin, staggered periodicity), aligned with
+    /// `measurements`; empty = none stated.
+    pub resolved_folds: Vec<Option<i32>>,
 }
 
 impl<const M: usize> Observations<M> {

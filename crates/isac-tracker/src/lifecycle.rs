@@ -193,6 +193,8 @@ impl ReportReader {
             obs.snr_db.push(d.snr_db);
             obs.elevation_rad.push(m.elevation_rad);
             obs.hover.push(d.hover);
+            obs.resolved_folds
+                .push(d.unfolded.filter(|u| u.is_resolved()).map(|u| u.fold));
             if let Some(n) = &self.noise {
                 let mut s = n.sigmas(&report.operating, d.snr_db, d.azimuth_deg, d.elevation_deg);
                 if d.hover {
@@ -374,9 +376,12 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Lifecycle<N, M, O> 
             .initiate(model, obs, used, explained, hyps, t_s)
         {
             let (snr, el) = (obs.snr_db[b.detection], obs.elevation_rad[b.detection]);
-            let states = match folds {
-                Some((n, i)) => fold_states(model, &b.state, n, i),
-                None => vec![b.state],
+            let states = match (stated_fold(obs, b.detection), folds) {
+                // The detector resolved the fold (staggered periodicity):
+                // one birth, on it.
+                (Some((k, i)), _) => vec![fold_state_at(model, &b.state, k, i)],
+                (None, Some((n, i))) => fold_states(model, &b.state, n, i),
+                (None, None) => vec![b.state],
             };
             let group = (states.len() > 1).then_some(self.last_id + 1);
             self.counts.fold_births += states.len().saturating_sub(1) as u64;
@@ -766,6 +771,36 @@ pub fn fold_states<const N: usize, const M: usize, O: BistaticModel<N, M>>(
         out.push(s);
     }
     out
+}
+
+/// The fold detection `j`'s report states resolved, with the report's
+/// interval: `None` when it states none (one SRS resource) or no interval.
+fn stated_fold<const M: usize>(obs: &Observations<M>, j: usize) -> Option<(i64, f64)> {
+    let k = (*obs.resolved_folds.get(j)?)?;
+    let i = obs
+        .range_rate_interval_mps
+        .filter(|i| i.is_finite() && *i > 0.0)?;
+    Some((i64::from(k), i))
+}
+
+/// The birth `state` moved to fold `k` (`h_v` up by `k I`), by
+/// [`fold_states`]'s shift.
+fn fold_state_at<const N: usize, const M: usize, O: BistaticModel<N, M>>(
+    model: &O,
+    state: &GaussianState<N>,
+    k: i64,
+    interval_mps: f64,
+) -> GaussianState<N> {
+    if k == 0 {
+        return state.clone();
+    }
+    let n = k.abs();
+    // fold_states orders 0, -1, 1, ..., -n, n: fold k is entry 2|k| - 1 or 2|k|.
+    let at = if k < 0 { 2 * n - 1 } else { 2 * n } as usize;
+    fold_states(model, state, n, interval_mps)
+        .into_iter()
+        .nth(at)
+        .unwrap_or_else(|| state.clone())
 }
 
 #[cfg(test)]

@@ -153,6 +153,7 @@ fn pda_and_jpda_with_one_detection_pd1_no_clutter_are_the_kalman_filter() {
         sigmas: Vec::new(),
         range_gate_m: None,
         range_rate_interval_mps: None,
+        resolved_folds: Vec::new(),
     };
     let th = hypothesiser(1.0, 0.0).hypothesise(&track(), &model(), &obs, 0.64);
     assert_eq!(th.hypotheses.len(), 2);
@@ -189,6 +190,7 @@ fn pda_weights_match_closed_form() {
         sigmas: Vec::new(),
         range_gate_m: None,
         range_rate_interval_mps: None,
+        resolved_folds: Vec::new(),
     };
     let (pd, lambda) = (0.8, 0.01);
     let th = hypothesiser(pd, lambda).hypothesise(&track(), &model(), &obs, 0.64);
@@ -225,6 +227,7 @@ fn jpda_marginals_sum_to_one_and_match_hand_enumeration() {
         sigmas: Vec::new(),
         range_gate_m: None,
         range_rate_interval_mps: None,
+        resolved_folds: Vec::new(),
     };
     let h = hypothesiser(0.9, 0.002);
     let ths = vec![
