@@ -149,6 +149,11 @@ def independent_values():
         # The extension addition `hover` of a detection, alone and beside `resolution`.
         ("E2SM-SENS-IndicationMessage", ("detections", {"crossers": 1, "dropped": 0, "detections": [
             dets[3] | {"hover": True}, dets[4] | {"resolution": {"sources": 2, "residual": f64(0.5)}, "hover": True}]})),
+        # The extension addition `unfolded` of a detection, alone and beside `resolution`, its fold at the bounds.
+        ("E2SM-SENS-IndicationMessage", ("detections", {"crossers": 1, "dropped": 0, "detections": [
+            dets[3] | {"unfolded": {"rangeRate": f64(-22.6), "fold": -32768, "margin": f64(0.75)}},
+            dets[4] | {"resolution": {"sources": 1, "residual": f64(2.0)},
+                       "unfolded": {"rangeRate": f64(13.9), "fold": 32767, "margin": f64(1.0)}}]})),
         # The extension addition `crc32` (any value decodes; the check is
         # test_messages_sealed_here_pass_our_integrity_check's).
         ("E2SM-SENS-IndicationMessage", ("detections", {"crossers": 0, "dropped": 0, "detections": dets[:2],

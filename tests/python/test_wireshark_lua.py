@@ -197,7 +197,8 @@ DETECTION = re.compile(
     r"Detection \{ excess_range_m: " + FLOAT + r", range_rate_mps: " + FLOAT
     + r", azimuth_deg: " + FLOAT + r", elevation_deg: " + FLOAT + r", snr_db: " + FLOAT
     + r", power_db: " + FLOAT + r", range_bin: (\d+), doppler_bin: (\d+), resolution: "
-    r"(None|Some\(CellResolution \{ sources: (\d+), residual_db: " + FLOAT + r" \}\)), hover: (true|false) \}"
+    r"(None|Some\(CellResolution \{ sources: (\d+), residual_db: " + FLOAT + r" \}\)), hover: (true|false)"
+    r"(?:, unfolded: (?:None|Some\(UnfoldedRate \{ range_rate_mps: " + FLOAT + r", fold: -?\d+, margin: " + FLOAT + r" \}\)))? \}"
 )
 HEADER = re.compile(
     r"IndicationHeader \{ schema_version: (\d+), node_id: \"([^\"]*)\", sequence: (\d+), "
@@ -431,7 +432,7 @@ def write_pcap(path: Path, pdus: list[bytes]) -> None:
 @pytest.fixture(scope="module")
 def future_sens(tmp_path_factory):
     """docs/sm-sens.md's module as a newer peer might extend it: one more
-    extension addition in Detection (after `hover`) and one in the
+    extension addition in Detection (after `unfolded`) and one in the
     indication header (whose root has none yet), compiled by pycrate."""
     import importlib.util
 
@@ -439,7 +440,7 @@ def future_sens(tmp_path_factory):
     text = (REPO / "docs" / "sm-sens.md").read_text()
     (block,) = re.findall(r"```asn1\n(.*?)```", text, re.S)
     block = block.replace("E2SM-SENS-IEs DEFINITIONS", "E2SM-SENS-Future-IEs DEFINITIONS")
-    block, n1 = re.subn(r"(hover\s+BOOLEAN OPTIONAL)", r"\1, futureTag INTEGER (0..255) OPTIONAL", block)
+    block, n1 = re.subn(r"(unfolded\s+UnfoldedRate OPTIONAL)", r"\1, futureTag INTEGER (0..255) OPTIONAL", block)
     block, n2 = re.subn(r"(operating\s+DetectorOperatingData,\n\s+\.\.\.)\n",
                         r"\1,\n    futureNote UTF8String OPTIONAL\n", block)
     assert (n1, n2) == (1, 1), "docs/sm-sens.md's Detection / IndicationHeader changed shape"

@@ -24,7 +24,7 @@ use crate::codec::RicIndication;
 use crate::per::{DResult, DecodeError, DecodeErrorKind, PerReader, PerWriter};
 use isac_types::{
     ArrayFrame, ArrayGeometry, BistaticGeometry, CellResolution, Detection, DetectionReport,
-    DetectorOperatingData, MeasurementSigmas, NmsMode, NmsWindow, Vec3,
+    DetectorOperatingData, MeasurementSigmas, NmsMode, NmsWindow, UnfoldedRate, Vec3,
 };
 
 /// The SM-SENS OID: an ITU-T X.667 UUID arc (`2.25.<uuid>`), usable without
@@ -184,12 +184,43 @@ fn resolution_r(r: &mut PerReader) -> DResult<CellResolution> {
     })
 }
 
+/// `UnfoldedRate` (docs/sm-sens.md): a range rate unfolded by a staggered
+/// SRS pair.
+fn unfolded_w(w: &mut PerWriter, u: &UnfoldedRate) {
+    w.bit(false);
+    f64w(w, u.range_rate_mps);
+    // A fold is at most T / (2 d) < 1280 for any NR pair; the range bounds it.
+    let fold = i64::from(u.fold).clamp(FOLD_MIN, FOLD_MAX);
+    w.constrained((fold - FOLD_MIN) as u64, 0, (FOLD_MAX - FOLD_MIN) as u64);
+    f64w(w, u.margin);
+}
+
+fn unfolded_r(r: &mut PerReader) -> DResult<UnfoldedRate> {
+    let ext = r.bit("UnfoldedRate")?;
+    let range_rate_mps = f64r(r, "rangeRate")?;
+    let fold = (r.constrained(0, (FOLD_MAX - FOLD_MIN) as u64, "fold")? as i64 + FOLD_MIN) as i32;
+    let margin = f64r(r, "margin")?;
+    ext_end(r, ext, "UnfoldedRate")?;
+    Ok(UnfoldedRate {
+        range_rate_mps,
+        fold,
+        margin,
+    })
+}
+
+/// `UnfoldedRate.fold`'s range, `INTEGER (-32768..32767)`.
+const FOLD_MIN: i64 = -32768;
+const FOLD_MAX: i64 = 32767;
+
+/// A detection's extension additions as read.
+type DetectionAdditions = (Option<CellResolution>, bool, Option<UnfoldedRate>);
+
 /// The extension additions of `Detection` after its extension bit: the
-/// first is `resolution`, the second `hover`; later ones (a newer peer's)
-/// are skipped.
-fn detection_extensions(r: &mut PerReader, ext: bool) -> DResult<(Option<CellResolution>, bool)> {
+/// first is `resolution`, the second `hover`, the third `unfolded`; later
+/// ones (a newer peer's) are skipped.
+fn detection_extensions(r: &mut PerReader, ext: bool) -> DResult<DetectionAdditions> {
     if !ext {
-        return Ok((None, false));
+        return Ok((None, false, None));
     }
     let additions = r.extension_additions("Detection")?;
     let resolution = match additions.first() {
@@ -208,7 +239,15 @@ fn detection_extensions(r: &mut PerReader, ext: bool) -> DResult<(Option<CellRes
         }
         _ => false,
     };
-    Ok((resolution, hover))
+    let unfolded = match additions.get(2) {
+        Some(Some(bytes)) => {
+            let mut inner = PerReader::new(bytes);
+            let u = unfolded_r(&mut inner)?;
+            Some(done(&inner, u)?)
+        }
+        _ => None,
+    };
+    Ok((resolution, hover, unfolded))
 }
 
 /// The `crc32` extension addition of `DetectionsPart` / `EndOfStream`:
@@ -683,7 +722,11 @@ const DETECTION_MAX_BYTES: usize = 1 + 48 + 2 * 5;
 /// bits (1 octet), `resolution`'s open-type length (1), ext bit + `sources`
 /// (5) + `residual` (8), rounded up, and `hover`'s open type (length and
 /// one octet, 2).
-const RESOLUTION_MAX_BYTES: usize = 1 + 1 + 5 + 8 + 1 + 2;
+const RESOLUTION_MAX_BYTES: usize = 1 + 1 + 5 + 8 + 1 + 2 + UNFOLDED_MAX_BYTES;
+/// Encoded size of a detection's `unfolded` addition: open-type length (1),
+/// ext bit and `rangeRate` (9), `fold` (2, aligned; 1 for the alignment),
+/// `margin` (8), rounded up.
+const UNFOLDED_MAX_BYTES: usize = 1 + 9 + 3 + 8 + 1;
 
 impl IndicationMessage {
     /// APER encoding, without the `crc32` extension addition (see
@@ -710,7 +753,8 @@ impl IndicationMessage {
                 w.constrained(*dropped, 0, U64MAX);
                 w.constrained(detections.len() as u64, 0, MAX_DETECTIONS_PER_PART as u64);
                 for d in detections {
-                    w.bit(d.resolution.is_some() || d.hover);
+                    let additions = d.resolution.is_some() || d.hover || d.unfolded.is_some();
+                    w.bit(additions);
                     for v in [
                         d.excess_range_m,
                         d.range_rate_mps,
@@ -723,18 +767,22 @@ impl IndicationMessage {
                     }
                     w.constrained(d.range_bin as u64, 0, U32MAX);
                     w.constrained(d.doppler_bin as u64, 0, U32MAX);
-                    if d.resolution.is_some() || d.hover {
-                        // Both additions in the bitmap (resolution, hover),
-                        // each present one as an open type; hover only when
-                        // true (absent reads as false).
-                        w.normally_small(1);
+                    if additions {
+                        // The three additions in the bitmap (resolution,
+                        // hover, unfolded), each present one as an open
+                        // type; hover only when true (absent reads as false).
+                        w.normally_small(2);
                         w.bit(d.resolution.is_some());
                         w.bit(d.hover);
+                        w.bit(d.unfolded.is_some());
                         if let Some(c) = &d.resolution {
                             w.open(|w| resolution_w(w, c));
                         }
                         if d.hover {
                             w.open(|w| w.bit(true));
+                        }
+                        if let Some(u) = &d.unfolded {
+                            w.open(|w| unfolded_w(w, u));
                         }
                     }
                 }
@@ -785,7 +833,7 @@ impl IndicationMessage {
                 }
                 let range_bin = r.constrained(0, U32MAX, "rangeBin")? as u32;
                 let doppler_bin = r.constrained(0, U32MAX, "dopplerBin")? as u32;
-                let (resolution, hover) = detection_extensions(r, dext)?;
+                let (resolution, hover, unfolded) = detection_extensions(r, dext)?;
                 detections.push(Detection {
                     excess_range_m: f[0],
                     range_rate_mps: f[1],
@@ -797,7 +845,7 @@ impl IndicationMessage {
                     doppler_bin,
                     resolution,
                     hover,
-                    unfolded: None,
+                    unfolded,
                 });
             }
             let crc = crc_r(r, ext, "DetectionsPart")?;
@@ -880,7 +928,7 @@ pub fn split_report(
     let per_detection = if report
         .detections
         .iter()
-        .any(|d| d.resolution.is_some() || d.hover)
+        .any(|d| d.resolution.is_some() || d.hover || d.unfolded.is_some())
     {
         DETECTION_MAX_BYTES + RESOLUTION_MAX_BYTES
     } else {

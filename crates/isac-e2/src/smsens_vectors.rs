@@ -218,6 +218,13 @@ impl SensValue {
                                 if d.hover {
                                     v["hover"] = json!(true);
                                 }
+                                if let Some(u) = &d.unfolded {
+                                    v["unfolded"] = json!({
+                                        "rangeRate": hex(u.range_rate_mps),
+                                        "fold": u.fold,
+                                        "margin": hex(u.margin),
+                                    });
+                                }
                                 v
                             }).collect::<Vec<_>>(),
                         }),
@@ -312,6 +319,18 @@ pub fn sample_sens() -> Vec<(&'static str, SensValue)> {
     resolved[1].range_rate_mps = 0.0;
     resolved[1].doppler_bin = 0;
     resolved[2].hover = true;
+    // The `unfolded` addition beside `resolution` (resolved[0]) and beside
+    // both others (resolved[2]), its fold at the bounds.
+    resolved[0].unfolded = Some(isac_types::UnfoldedRate {
+        range_rate_mps: -13.75,
+        fold: -32768,
+        margin: 0.5,
+    });
+    resolved[2].unfolded = Some(isac_types::UnfoldedRate {
+        range_rate_mps: 22.5,
+        fold: 32767,
+        margin: 1.0,
+    });
     let end = IndicationMessage::EndOfStream {
         next_sequence: 12,
         reports: 9,

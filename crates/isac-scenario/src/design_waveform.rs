@@ -186,11 +186,15 @@ pub fn screen(s: &Scenario, looks: &[Vec<Option<Look>>]) -> WaveformScreen {
                          +-{:.2} m/s)",
                         st.coarse_half_interval_mps
                     ),
-                    Some(st) => format!(
-                        "; beyond the staggered pair's coarse +-{:.2} m/s too: its fold is \
-                         NOT resolved",
-                        st.coarse_half_interval_mps
-                    ),
+                    Some(st) => {
+                        let h = st.coarse_half_interval_mps;
+                        let beyond = rr.iter().filter(|r| r.abs() >= h).count();
+                        format!(
+                            "; beyond the staggered pair's coarse +-{h:.2} m/s too in {:.0} % \
+                             of its live CPIs: the fold is NOT resolved there",
+                            100.0 * pct(beyond, live)
+                        )
+                    }
                     None => String::new(),
                 };
                 warnings.push(format!(
