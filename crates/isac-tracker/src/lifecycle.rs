@@ -882,6 +882,44 @@ mod fold_tests {
     }
 
     #[test]
+    fn a_stated_fold_is_the_one_birth_moved_by_k_intervals() {
+        use crate::measurement::MeasurementModel;
+        let model = Bistatic3d::new(crate::synth::paper_geometry(), &TrackerConfig::default());
+        let mut mean = Vector::<6>::zeros();
+        mean[0] = 20.0;
+        mean[1] = -30.0;
+        mean[2] = 50.0;
+        mean[3] = 3.0;
+        mean[4] = 11.0;
+        let s = GaussianState {
+            mean,
+            covariance: Matrix::<6, 6>::identity(),
+            t_s: 0.0,
+        };
+        let i = 9.03;
+        let obs = Observations::<4> {
+            resolved_folds: vec![None, Some(2), Some(-3)],
+            range_rate_interval_mps: Some(i),
+            ..Observations::default()
+        };
+        assert_eq!(stated_fold(&obs, 0), None);
+        assert_eq!(stated_fold(&obs, 5), None);
+        for (j, k) in [(1usize, 2i64), (2, -3)] {
+            assert_eq!(stated_fold(&obs, j), Some((k, i)));
+            let moved = fold_state_at(&model, &s, k, i);
+            let dv = model.function(&moved.mean)[1] - model.function(&s.mean)[1];
+            assert!((dv - k as f64 * i).abs() < 1e-6, "k {k}: {dv}");
+            assert_eq!(moved.covariance, s.covariance);
+        }
+        // No interval stated: no fold.
+        let none = Observations::<4> {
+            resolved_folds: vec![Some(2)],
+            ..Observations::default()
+        };
+        assert_eq!(stated_fold(&none, 0), None);
+    }
+
+    #[test]
     fn two_confirmed_siblings_keep_the_better_one() {
         // Both confirmed this CPI: the better-scoring one (track 2) wins.
         let mut l = siblings([-10.0, -1.0, -20.0]);
