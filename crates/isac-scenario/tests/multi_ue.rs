@@ -189,3 +189,17 @@ fn the_design_screens_every_pair() {
         .multistatic
         .is_none());
 }
+
+#[test]
+fn a_staggered_second_resource_is_refused_with_several_ues() {
+    let text = with_ues(THREE);
+    let e = isac_scenario::Overrides::parse(&["waveform.stagger_offset_s=0.0015"])
+        .and_then(|o| Scenario::from_toml_str(&text, "ues.toml", &o))
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("waveform.stagger_offset_s") && e.contains("one UE"),
+        "{e}"
+    );
+}
