@@ -43,6 +43,7 @@ mod resolve;
 mod resolve_plan;
 mod settings;
 mod stage;
+mod stagger;
 pub mod testsignal;
 mod walk;
 

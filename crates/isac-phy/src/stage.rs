@@ -159,6 +159,12 @@ pub struct PhyStage {
     pub(crate) hover: Option<crate::hover::Hover>,
     /// The range-walk compensation (`detector.range_walk`).
     pub(crate) walk: Option<crate::walk::RangeWalk>,
+    /// This stage reads the frame's second SRS resource (`CpiFrame::second`)
+    /// and stops once its maps are formed: the twin of a staggered stage.
+    pub(crate) second_input: bool,
+    /// The second resource's twin stage and the fold estimator
+    /// (`waveform.stagger_offset_s`).
+    pub(crate) stagger: Option<Box<crate::stagger::Stagger>>,
 }
 
 fn window_of(kind: WindowKind) -> Window {
@@ -300,7 +306,7 @@ impl PhyStage {
                 fft: doppler_fft.clone(),
             })
         });
-        Ok(PhyStage {
+        let mut stage = PhyStage {
             walk,
             geometry: settings.geometry,
             node_id: d.node_id.clone(),
@@ -415,7 +421,13 @@ impl PhyStage {
                 )
             }),
             angle,
-        })
+            second_input: false,
+            stagger: None,
+        };
+        if let Some(d) = settings.stagger_offset_s {
+            stage.stagger = Some(Box::new(crate::stagger::Stagger::new(settings, d)?));
+        }
+        Ok(stage)
     }
 
     /// The operating data this stage puts in every report.

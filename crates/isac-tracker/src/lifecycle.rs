@@ -255,6 +255,8 @@ impl ReportReader {
             obs.snr_db.push(d.snr_db);
             obs.elevation_rad.push(m.elevation_rad);
             obs.hover.push(d.hover);
+            obs.resolved_folds
+                .push(d.unfolded.filter(|u| u.is_resolved()).map(|u| u.fold));
             if let Some(n) = &self.noise {
                 let mut s = n.sigmas(&report.operating, d.snr_db, d.azimuth_deg, d.elevation_deg);
                 if d.hover {
@@ -432,13 +434,21 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Lifecycle<N, M, O> 
             .initiate(model, obs, used, explained, hyps, t_s)
         {
             let (snr, el) = (obs.snr_db[b.detection], obs.elevation_rad[b.detection]);
-            let rate = obs.measurements[b.detection][RANGE_RATE_ROW];
-            let ks = self
-                .management
-                .fold_indices(rate, obs.range_rate_interval_mps);
-            let states = match obs.range_rate_interval_mps {
-                Some(i) if ks.len() > 1 => fold_states_at(model, &b.state, &ks, i),
-                _ => vec![b.state],
+            let (ks, states) = match stated_fold(obs, b.detection) {
+                // The detector resolved the fold (staggered periodicity):
+                // one birth, on it.
+                Some((k, i)) => (vec![k], vec![fold_state_at(model, &b.state, k, i)]),
+                None => {
+                    let rate = obs.measurements[b.detection][RANGE_RATE_ROW];
+                    let ks = self
+                        .management
+                        .fold_indices(rate, obs.range_rate_interval_mps);
+                    let states = match obs.range_rate_interval_mps {
+                        Some(i) if ks.len() > 1 => fold_states_at(model, &b.state, &ks, i),
+                        _ => vec![b.state],
+                    };
+                    (ks, states)
+                }
             };
             let group = (states.len() > 1).then_some(self.last_id + 1);
             self.counts.fold_births += states.len().saturating_sub(1) as u64;
@@ -925,6 +935,30 @@ pub fn fold_states_at<const N: usize, const M: usize, O: BistaticModel<N, M>>(
         .collect()
 }
 
+/// The fold detection `j`'s report states resolved, with the report's
+/// interval: `None` when it states none (one SRS resource) or no interval.
+fn stated_fold<const M: usize>(obs: &Observations<M>, j: usize) -> Option<(i64, f64)> {
+    let k = (*obs.resolved_folds.get(j)?)?;
+    let i = obs
+        .range_rate_interval_mps
+        .filter(|i| i.is_finite() && *i > 0.0)?;
+    Some((i64::from(k), i))
+}
+
+/// The birth `state` moved to fold `k` (`h_v` up by `k I`), by
+/// [`fold_states_at`]'s shift.
+fn fold_state_at<const N: usize, const M: usize, O: BistaticModel<N, M>>(
+    model: &O,
+    state: &GaussianState<N>,
+    k: i64,
+    interval_mps: f64,
+) -> GaussianState<N> {
+    fold_states_at(model, state, &[k], interval_mps)
+        .into_iter()
+        .next()
+        .unwrap_or_else(|| state.clone())
+}
+
 #[cfg(test)]
 mod fold_tests {
     use super::*;
@@ -1001,6 +1035,44 @@ mod fold_tests {
         l.birth_and_death(&model, &obs, &[], &[], &[], 0.0);
         let ids: Vec<u64> = l.tracks.iter().map(|t| t.id).collect();
         assert_eq!(ids, [1, 4]);
+    }
+
+    #[test]
+    fn a_stated_fold_is_the_one_birth_moved_by_k_intervals() {
+        use crate::measurement::MeasurementModel;
+        let model = Bistatic3d::new(crate::synth::paper_geometry(), &TrackerConfig::default());
+        let mut mean = Vector::<6>::zeros();
+        mean[0] = 20.0;
+        mean[1] = -30.0;
+        mean[2] = 50.0;
+        mean[3] = 3.0;
+        mean[4] = 11.0;
+        let s = GaussianState {
+            mean,
+            covariance: Matrix::<6, 6>::identity(),
+            t_s: 0.0,
+        };
+        let i = 9.03;
+        let obs = Observations::<4> {
+            resolved_folds: vec![None, Some(2), Some(-3)],
+            range_rate_interval_mps: Some(i),
+            ..Observations::default()
+        };
+        assert_eq!(stated_fold(&obs, 0), None);
+        assert_eq!(stated_fold(&obs, 5), None);
+        for (j, k) in [(1usize, 2i64), (2, -3)] {
+            assert_eq!(stated_fold(&obs, j), Some((k, i)));
+            let moved = fold_state_at(&model, &s, k, i);
+            let dv = model.function(&moved.mean)[1] - model.function(&s.mean)[1];
+            assert!((dv - k as f64 * i).abs() < 1e-6, "k {k}: {dv}");
+            assert_eq!(moved.covariance, s.covariance);
+        }
+        // No interval stated: no fold.
+        let none = Observations::<4> {
+            resolved_folds: vec![Some(2)],
+            ..Observations::default()
+        };
+        assert_eq!(stated_fold(&none, 0), None);
     }
 
     #[test]
