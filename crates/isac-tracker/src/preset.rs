@@ -148,6 +148,11 @@ pub fn best() -> TrackerConfig {
         // paper's geometry), of which the range history keeps one
         // (docs/tracker.md, "Folded range rate").
         fold_max_range_rate_mps: 40.0,
+        // Drones turn, stop and hover: the IMM (constant velocity and two
+        // coordinated turns) keeps one identity through a 20 deg/s turn or a
+        // stop where the constant-velocity filter breaks; it costs swarm-50
+        // about 1.5 coverage points (docs/tracker.md, "Motion models (IMM)").
+        motion: crate::imm_config::MotionKind::Imm,
         ..base()
     }
 }
@@ -208,6 +213,8 @@ mod tests {
         let d = TrackerConfig::preset(TrackerPreset::Default);
         assert_eq!(d, TrackerConfig::default());
         assert_eq!(d.preset, TrackerPreset::Default);
+        assert_eq!(d.motion, crate::imm_config::MotionKind::Imm);
+        assert_eq!(paper().motion, crate::imm_config::MotionKind::Cv);
         assert!(d.validate().is_ok());
         assert_ne!(d, paper());
         let existence = |f: fn(&mut ExistenceSettings)| {

@@ -347,7 +347,10 @@ mod tests {
     /// notch on three synthetic transits with clutter.
     #[test]
     fn imm_with_one_mode_is_the_plain_filter() {
-        let cfg = TrackerConfig::default();
+        let cfg = TrackerConfig {
+            motion: MotionKind::Cv,
+            ..TrackerConfig::default()
+        };
         let cv = ConstantVelocity {
             sigma_accel_mps2: cfg.sigma_accel_mps2,
         };

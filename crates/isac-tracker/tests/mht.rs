@@ -215,6 +215,15 @@ fn unlinked_tracks_are_separate_clusters_and_decide_alone() {
     );
 }
 
+/// The default preset on its constant-velocity filter: the MHT keeps one
+/// state per branch and refuses the default's IMM.
+fn default_cv() -> TrackerConfig {
+    TrackerConfig {
+        motion: isac_tracker::MotionKind::Cv,
+        ..TrackerConfig::default()
+    }
+}
+
 fn records(
     cfg: &TrackerConfig,
     seed: u64,
@@ -236,7 +245,7 @@ fn one_scan_mht_is_gnn() {
     // MHT as ordinary tracks.
     let base = TrackerConfig {
         fold_max_range_rate_mps: 0.0,
-        ..TrackerConfig::default()
+        ..default_cv()
     };
     for seed in 1..=3 {
         let gnn = TrackerConfig {
@@ -262,7 +271,7 @@ fn one_scan_mht_is_gnn() {
 fn mht_is_deterministic_and_counts_its_budget() {
     let cfg = TrackerConfig {
         association: AssociationConfig::of_kind(AssociationKind::Mht),
-        ..TrackerConfig::default()
+        ..default_cv()
     };
     let (a, sa) = records(&cfg, 4);
     let (b, sb) = records(&cfg, 4);
