@@ -67,6 +67,7 @@ fn frame(s: &PhySettings, r_c: f64, v: f64, amp: f64, walk: bool) -> CpiFrame {
         ports,
         tones,
         data,
+        second: Vec::new(),
     }
 }
 
