@@ -390,7 +390,7 @@ fn speed_run_one_core(ctx: &Ctx, label: &str, scenario: &str) -> Result<SpeedRow
             String::from_utf8_lossy(&out.stderr).trim()
         );
     }
-    let timing = dir.join("timing.json");
+    let timing = dir.join(isac_record::RunFile::Timing.name());
     let text = std::fs::read_to_string(&timing)
         .with_context(|| format!("{command}: cannot read {}", timing.display()))?;
     let speed = serde_json::from_str(&text)

@@ -237,9 +237,10 @@ mod tests {
                 "preset = \"paper\"\nassociation = \"jpda\"\njpda_max_events = 7\njpda_fallback = \"lbp\"",
                 "preset = \"paper\"\nassociation = { kind = \"jpda\", max_events = 7, fallback = \"lbp\" }",
             ),
+            // The MHT keeps one state per branch: the default's IMM is refused.
             (
-                "association = \"mht\"\nmht_scans = 2\nmht_max_branches = 4\nmht_max_search_nodes = 99",
-                "association = { kind = \"mht\", scans = 2, max_branches = 4, max_search_nodes = 99 }",
+                "motion = \"cv\"\nassociation = \"mht\"\nmht_scans = 2\nmht_max_branches = 4\nmht_max_search_nodes = 99",
+                "motion = \"cv\"\nassociation = { kind = \"mht\", scans = 2, max_branches = 4, max_search_nodes = 99 }",
             ),
             (
                 "birth_model = \"inhibition\"\nconfirm_m = 2\nconfirm_n = 3",
@@ -260,7 +261,10 @@ mod tests {
             let (b, none) = tracker_notes(&format!("[tracker]\n{new}\n")).unwrap();
             assert_eq!(a, b, "{old}");
             assert!(none.is_empty(), "{new}: {none:?}");
-            let written = old.lines().filter(|l| !l.starts_with("preset")).count();
+            let written = old
+                .lines()
+                .filter(|l| !l.starts_with("preset") && !l.starts_with("motion"))
+                .count();
             assert_eq!(notes.len(), written, "{old}: {notes:?}");
             assert!(notes.iter().all(|n| n.ignored.is_none()), "{notes:?}");
             assert!(a.validate().is_ok(), "{old}");
