@@ -81,17 +81,7 @@ fn keyed_rng(seed: u64, cpi: u64, lane: u64) -> ChaCha8Rng {
 
 /// The noise stream of `(seed, cpi, port)`.
 pub fn port_stream(seed: u64, cpi: u64, port: usize) -> LaneRng {
-    let mut s = seed ^ 0x6973_6163_2d6e_7332; // "isac-ns2"
-    let a = splitmix64(&mut s);
-    let b = splitmix64(&mut s) ^ cpi;
-    let c = splitmix64(&mut s) ^ port as u64;
-    // Three rounds so that every bit of cpi and port reaches every bit of the key.
-    let mut k = a;
-    for w in [b, c, a ^ b ^ c] {
-        k ^= w;
-        k = splitmix64(&mut k);
-    }
-    LaneRng::from_key(k)
+    salted_stream(seed ^ 0x6973_6163_2d6e_7332, cpi, port) // "isac-ns2"
 }
 
 /// The noise stream of `(seed, cpi, port)` of the second SRS resource
@@ -99,10 +89,15 @@ pub fn port_stream(seed: u64, cpi: u64, port: usize) -> LaneRng {
 /// its own salt, so the two resources' noise is independent and the first
 /// resource's stream is the one-resource run's.
 pub fn second_port_stream(seed: u64, cpi: u64, port: usize) -> LaneRng {
-    let mut s = seed ^ 0x6973_6163_2d73_7432; // "isac-st2"
+    salted_stream(seed ^ 0x6973_6163_2d73_7432, cpi, port) // "isac-st2"
+}
+
+/// The stream keyed by a salted seed, the CPI and the port.
+fn salted_stream(mut s: u64, cpi: u64, port: usize) -> LaneRng {
     let a = splitmix64(&mut s);
     let b = splitmix64(&mut s) ^ cpi;
     let c = splitmix64(&mut s) ^ port as u64;
+    // Three rounds so that every bit of cpi and port reaches every bit of the key.
     let mut k = a;
     for w in [b, c, a ^ b ^ c] {
         k ^= w;

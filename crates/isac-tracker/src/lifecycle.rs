@@ -551,13 +551,7 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Lifecycle<N, M, O> 
     /// a member further behind is deleted.
     fn keep_undecided_folds(&mut self, doomed: &mut [bool], exits: &[Option<Exit>], t_s: f64) {
         let keep = FOLD_KEEP_LOG_RATIO;
-        for g in self.fold_groups() {
-            let members: Vec<usize> = (0..self.tracks.len())
-                .filter(|&i| self.tracks[i].fold_group == Some(g))
-                .collect();
-            if members.len() < 2 {
-                continue;
-            }
+        for members in self.shared_fold_groups() {
             let best = members
                 .iter()
                 .map(|&i| self.tracks[i].fold_score)
@@ -603,12 +597,21 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Lifecycle<N, M, O> 
         }
     }
 
-    /// The fold groups of the live tracks, ascending.
-    fn fold_groups(&self) -> Vec<u64> {
+    /// The fold groups of the live tracks with two or more members, in
+    /// ascending group order, each as its members' indices (ascending).
+    fn shared_fold_groups(&self) -> Vec<Vec<usize>> {
         let mut groups: Vec<u64> = self.tracks.iter().filter_map(|t| t.fold_group).collect();
         groups.sort_unstable();
         groups.dedup();
         groups
+            .into_iter()
+            .map(|g| {
+                (0..self.tracks.len())
+                    .filter(|&i| self.tracks[i].fold_group == Some(g))
+                    .collect::<Vec<usize>>()
+            })
+            .filter(|m| m.len() >= 2)
+            .collect()
     }
 
     /// Mutually exclusive fold hypotheses: in each fold group with a
@@ -621,13 +624,7 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Lifecycle<N, M, O> 
     /// confirmations wait (back to tentative).
     fn resolve_folds(&mut self, t_s: f64) {
         let sibling_margin = FOLD_SIBLING_CONFIRM_LOG_RATIO;
-        for g in self.fold_groups() {
-            let members: Vec<usize> = (0..self.tracks.len())
-                .filter(|&i| self.tracks[i].fold_group == Some(g))
-                .collect();
-            if members.len() < 2 {
-                continue;
-            }
+        for members in self.shared_fold_groups() {
             let best = members
                 .iter()
                 .copied()

@@ -153,22 +153,32 @@ fn unfolded(
     (near, right, ids)
 }
 
+/// At least 15 confirmed CPIs near the truth, every one on the right
+/// fold, under one identifier.
+fn assert_tracked_on_its_fold(
+    seed: u64,
+    data: &isac_tracker::synth::SynthRun,
+    out: &[Vec<TrackRecord>],
+) {
+    let (near, right, ids) = unfolded(data, out);
+    assert!(
+        near >= 15,
+        "seed {seed}: {near} confirmed CPIs near the truth"
+    );
+    assert_eq!(
+        right, near,
+        "seed {seed}: {right} of {near} on the right fold"
+    );
+    assert_eq!(ids.len(), 1, "seed {seed}: identifiers {ids:?}");
+}
+
 #[test]
 fn fold_hypotheses_track_a_fast_target_on_its_right_fold() {
     for seed in 1..=5 {
         let data = fast_run(seed);
         // Its range rate spans -18.3 .. 17.7 m/s: two folds each side.
         let (out, tracker) = run(&data, 2, 0.0);
-        let (near, right, ids) = unfolded(&data, &out);
-        assert!(
-            near >= 15,
-            "seed {seed}: {near} confirmed CPIs near the truth"
-        );
-        assert_eq!(
-            right, near,
-            "seed {seed}: {right} of {near} on the right fold"
-        );
-        assert_eq!(ids.len(), 1, "seed {seed}: identifiers {ids:?}");
+        assert_tracked_on_its_fold(seed, &data, &out);
         let s = tracker.stats().tracks;
         // Each birth spawned its four other folds.
         assert_eq!(s.born % 5, 0, "seed {seed}: {s:?}");
@@ -208,16 +218,7 @@ fn the_default_preset_sizes_the_folds_by_the_interval() {
     for seed in 1..=5 {
         let data = fast_run(seed);
         let (out, tracker) = run(&data, 0, TrackerConfig::default().fold_max_range_rate_mps);
-        let (near, right, ids) = unfolded(&data, &out);
-        assert!(
-            near >= 15,
-            "seed {seed}: {near} confirmed CPIs near the truth"
-        );
-        assert_eq!(
-            right, near,
-            "seed {seed}: {right} of {near} on the right fold"
-        );
-        assert_eq!(ids.len(), 1, "seed {seed}: identifiers {ids:?}");
+        assert_tracked_on_its_fold(seed, &data, &out);
         let s = tracker.stats().tracks;
         // |z| < I/2 = 4.52 m/s: k = -4..=4 all lie within 40 m/s when
         // |z| <= 40 - 4 I = 3.88 m/s, else one of +-4 is out: every birth
