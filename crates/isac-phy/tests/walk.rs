@@ -71,6 +71,14 @@ fn frame(s: &PhySettings, r_c: f64, v: f64, amp: f64, walk: bool) -> CpiFrame {
     }
 }
 
+/// The report's strongest detection.
+fn strongest(rep: &DetectionReport) -> &isac_types::Detection {
+    rep.detections
+        .iter()
+        .max_by(|a, b| a.snr_db.total_cmp(&b.snr_db))
+        .expect("a detection")
+}
+
 /// The map's peak power over the gate, and the report.
 fn run(s: &PhySettings, f: &CpiFrame) -> (f64, DetectionReport) {
     let mut phy = PhyStage::new(s).expect("stage");
@@ -157,19 +165,11 @@ fn keystone_focuses_a_walking_echo_and_keeps_its_reference_time_range() {
         );
         assert!(loss_on < 0.5, "v {v}: keystone loss {loss_on} dB");
         assert!(loss_on > -0.5, "v {v}: keystone gain {loss_on} dB");
-        let det = rep
-            .detections
-            .iter()
-            .max_by(|a, b| a.snr_db.total_cmp(&b.snr_db))
-            .expect("a detection");
+        let det = strongest(&rep);
         let err_bins = (det.excess_range_m - (r_c - l)) / bin;
         // Unfocused, the smear is symmetric about the reference time: no
         // range bias either (the walk costs S/N, not range).
-        let det_off = rep_off
-            .detections
-            .iter()
-            .max_by(|a, b| a.snr_db.total_cmp(&b.snr_db))
-            .expect("a detection");
+        let det_off = strongest(&rep_off);
         let err_off = (det_off.excess_range_m - (r_c - l)) / bin;
         eprintln!("  range error keystone {err_bins:+.3} bins, unfocused {err_off:+.3} bins");
         assert!(
