@@ -22,15 +22,21 @@ fn ms(t: Instant) -> f64 {
 }
 
 impl PhyStage {
+    /// The frame's estimates this stage reads: its first SRS resource, or
+    /// the second for the twin of a staggered stage.
+    fn input<'f>(&self, frame: &'f CpiFrame) -> &'f [Complex32] {
+        if self.second_input {
+            &frame.second
+        } else {
+            &frame.data
+        }
+    }
+
     /// `Ok` when `frame` has the shape this stage was built for.
     pub fn check_frame(&self, frame: &CpiFrame) -> Result<(), PhyError> {
         let want = (self.occasions, self.ports, self.tones);
         let got = (frame.occasions, frame.ports, frame.tones);
-        let input = if self.second_input {
-            &frame.second
-        } else {
-            &frame.data
-        };
+        let input = self.input(frame);
         if got != want || input.len() != self.occasions * self.ports * self.tones {
             return Err(PhyError::FrameShape {
                 got: format!("{} x {} x {} ({} values)", got.0, got.1, got.2, input.len()),
@@ -78,11 +84,7 @@ impl PhyStage {
         let t = Instant::now();
         let synced = std::mem::take(&mut self.sync_buf);
         let mut synced = synced;
-        let input: &[Complex32] = if self.second_input {
-            &frame.second
-        } else {
-            &frame.data
-        };
+        let input = self.input(frame);
         if self.sync {
             synced.copy_from_slice(input);
             self.synchronise(&mut synced);
