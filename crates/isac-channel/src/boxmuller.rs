@@ -57,28 +57,64 @@ fn sin_cos(x: f32) -> (f32, f32) {
     (s, c)
 }
 
+/// Two blocks' lanes side by side: lane `l` of a pair is lane `l % 8` of
+/// block `l / 8`. Sixteen independent lanes let an AVX-512 build fill its
+/// registers (a block alone is eight lanes); each lane's arithmetic is the
+/// one-block arithmetic, so the samples are the same bits.
+const PAIR: usize = 2 * HALF;
+
+/// The normals of one lane: radius word `wr`, angle word `wa`, giving the
+/// samples `(r cos psi, r sin psi)` with their signs, as the module docs say.
+#[inline(always)]
+fn lane(wr: u32, wa: u32) -> (f32, f32) {
+    const FRAC_PI_4: f32 = std::f32::consts::FRAC_PI_4;
+    const FRAC_1_SQRT_2: f32 = std::f32::consts::FRAC_1_SQRT_2;
+    let u = ((wr >> 8) as f32 + 1.0) * (1.0 / 16_777_216.0);
+    let r = (-2.0 * ln(u)).sqrt();
+    // psi - pi/4 in (-pi/4, pi/4), from 24 of the low 30 bits.
+    let t = (((wa & 0x3fff_ffff) >> 6) as f32 + 0.5) * (1.0 / 16_777_216.0);
+    let (s, c) = sin_cos((t - 0.5) * (2.0 * FRAC_PI_4));
+    // cos psi, sin psi from psi = x + pi/4.
+    let cp = (c - s) * FRAC_1_SQRT_2;
+    let sp = (s + c) * FRAC_1_SQRT_2;
+    let sign0 = wa & 0x8000_0000;
+    let sign1 = (wa << 1) & 0x8000_0000;
+    (
+        f32::from_bits((r * cp).to_bits() ^ sign0),
+        f32::from_bits((r * sp).to_bits() ^ sign1),
+    )
+}
+
 isac_dsp::multiversion! {
     /// Normals of `words` into `out` (both a whole number of 16-word blocks,
-    /// `out.len() == words.len()`), as the module docs say.
+    /// `out.len() == words.len()`), as the module docs say: two blocks at a
+    /// time as sixteen lanes ([`PAIR`]), then a last odd block alone.
     pub(crate) fn blocks / blocks_baseline(words: &[u32], out: &mut [f32]) {
-        const FRAC_PI_4: f32 = std::f32::consts::FRAC_PI_4;
-        const FRAC_1_SQRT_2: f32 = std::f32::consts::FRAC_1_SQRT_2;
-        for (w, o) in words.chunks_exact(BLOCK).zip(out.chunks_exact_mut(BLOCK)) {
+        let pairs = words.len().min(out.len()) / (2 * BLOCK);
+        let (wp, wt) = words.split_at(pairs * 2 * BLOCK);
+        let (op, ot) = out.split_at_mut(pairs * 2 * BLOCK);
+        for (w, o) in wp.chunks_exact(2 * BLOCK).zip(op.chunks_exact_mut(2 * BLOCK)) {
+            let mut wr = [0u32; PAIR];
+            let mut wa = [0u32; PAIR];
+            wr[..HALF].copy_from_slice(&w[..HALF]);
+            wa[..HALF].copy_from_slice(&w[HALF..BLOCK]);
+            wr[HALF..].copy_from_slice(&w[BLOCK..BLOCK + HALF]);
+            wa[HALF..].copy_from_slice(&w[BLOCK + HALF..]);
+            let mut o0 = [0f32; PAIR];
+            let mut o1 = [0f32; PAIR];
+            for l in 0..PAIR {
+                (o0[l], o1[l]) = lane(wr[l], wa[l]);
+            }
+            o[..HALF].copy_from_slice(&o0[..HALF]);
+            o[HALF..BLOCK].copy_from_slice(&o1[..HALF]);
+            o[BLOCK..BLOCK + HALF].copy_from_slice(&o0[HALF..]);
+            o[BLOCK + HALF..].copy_from_slice(&o1[HALF..]);
+        }
+        for (w, o) in wt.chunks_exact(BLOCK).zip(ot.chunks_exact_mut(BLOCK)) {
             let (wr, wa) = w.split_at(HALF);
             let (o0, o1) = o.split_at_mut(HALF);
             for j in 0..HALF {
-                let u = ((wr[j] >> 8) as f32 + 1.0) * (1.0 / 16_777_216.0);
-                let r = (-2.0 * ln(u)).sqrt();
-                // psi - pi/4 in (-pi/4, pi/4), from 24 of the low 30 bits.
-                let t = (((wa[j] & 0x3fff_ffff) >> 6) as f32 + 0.5) * (1.0 / 16_777_216.0);
-                let (s, c) = sin_cos((t - 0.5) * (2.0 * FRAC_PI_4));
-                // cos psi, sin psi from psi = x + pi/4.
-                let cp = (c - s) * FRAC_1_SQRT_2;
-                let sp = (s + c) * FRAC_1_SQRT_2;
-                let sign0 = wa[j] & 0x8000_0000;
-                let sign1 = (wa[j] << 1) & 0x8000_0000;
-                o0[j] = f32::from_bits((r * cp).to_bits() ^ sign0);
-                o1[j] = f32::from_bits((r * sp).to_bits() ^ sign1);
+                (o0[j], o1[j]) = lane(wr[j], wa[j]);
             }
         }
     }
@@ -158,8 +194,9 @@ mod tests {
     }
 
     #[test]
-    fn the_avx2_build_is_the_baseline_bit_for_bit() {
-        let mut words = vec![0u32; 16 * 1000];
+    fn the_simd_builds_are_the_baseline_bit_for_bit() {
+        // An odd number of blocks: pairs of blocks, then one alone.
+        let mut words = vec![0u32; 16 * 1001];
         port_stream(1, 2, 3).fill_words(&mut words);
         // The extremes of the radius and angle words too.
         words[..4].copy_from_slice(&[0, u32::MAX, 0xff, 0x100]);
@@ -170,6 +207,12 @@ mod tests {
         let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
         assert_eq!(bits(&a), bits(&b));
         assert!(a.iter().all(|v| v.is_finite()));
+        // A block's samples do not depend on the block it is paired with.
+        let mut c = vec![0f32; words.len()];
+        for (w, o) in words.chunks_exact(16).zip(c.chunks_exact_mut(16)) {
+            blocks(w, o);
+        }
+        assert_eq!(bits(&a), bits(&c));
     }
 
     #[test]

@@ -151,12 +151,111 @@ pub(crate) fn accumulate_rays(
     acc_im: &mut [f32],
 ) {
     #[cfg(target_arch = "x86_64")]
+    if isac_dsp::simd::has_avx512() {
+        // SAFETY: the CPU has AVX-512 F (checked just above).
+        unsafe { avx512::accumulate_rays(steer, ports, tr, ti, acc_re, acc_im) };
+        return;
+    }
+    #[cfg(target_arch = "x86_64")]
     if isac_dsp::simd::has_avx2() {
         // SAFETY: the CPU has AVX2 (checked just above).
         unsafe { avx2::accumulate_rays(steer, ports, tr, ti, acc_re, acc_im) };
         return;
     }
     accumulate_rays_baseline(steer, ports, tr, ti, acc_re, acc_im);
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use num_complex::Complex32;
+    use std::arch::x86_64::*;
+
+    /// The AVX-512 body of [`super::accumulate_rays`]: the AVX2 body's
+    /// scheme with 16-tone blocks, four of them carried through the rays
+    /// together, then single 16-tone blocks, then the tones left one by one
+    /// (the same operations per element, so the same bits).
+    ///
+    /// # Safety
+    /// The CPU must have AVX-512 F.
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn accumulate_rays(
+        steer: &[Complex32],
+        ports: usize,
+        tr: &[f32],
+        ti: &[f32],
+        acc_re: &mut [f32],
+        acc_im: &mut [f32],
+    ) {
+        let t = acc_re.len() / ports;
+        let rays = steer.len() / ports;
+        assert!(acc_im.len() >= ports * t && tr.len() >= rays * t && ti.len() >= rays * t);
+        let grouped = t / 64 * 64;
+        let blocked = t / 16 * 16;
+        for p in 0..ports {
+            let (ar, ai) = (
+                acc_re.as_mut_ptr().add(p * t),
+                acc_im.as_mut_ptr().add(p * t),
+            );
+            // SAFETY (both loops): `k0 + 16 * G <= t` within row `p` of
+            // `acc_*` and row `r` of `tr` / `ti`.
+            for k0 in (0..grouped).step_by(64) {
+                tile::<4>(steer, ports, p, rays, t, k0, tr, ti, ar, ai);
+            }
+            for k0 in (grouped..blocked).step_by(16) {
+                tile::<1>(steer, ports, p, rays, t, k0, tr, ti, ar, ai);
+            }
+            let (ar, ai) = (
+                &mut acc_re[p * t..(p + 1) * t],
+                &mut acc_im[p * t..(p + 1) * t],
+            );
+            super::accumulate_tones(steer, ports, p, blocked, tr, ti, ar, ai);
+        }
+    }
+
+    /// Tones `k0 .. k0 + 16 G` of port row `p`, `G` 16-tone blocks in registers.
+    ///
+    /// # Safety
+    /// The CPU must have AVX-512 F; `k0 + 16 G <= t`, `ar` / `ai` point at
+    /// row `p` of the accumulators, and `tr` / `ti` hold `rays` rows of `t`.
+    #[target_feature(enable = "avx512f")]
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    unsafe fn tile<const G: usize>(
+        steer: &[Complex32],
+        ports: usize,
+        p: usize,
+        rays: usize,
+        t: usize,
+        k0: usize,
+        tr: &[f32],
+        ti: &[f32],
+        ar: *mut f32,
+        ai: *mut f32,
+    ) {
+        let mut a = [_mm512_setzero_ps(); G];
+        let mut b = [_mm512_setzero_ps(); G];
+        for g in 0..G {
+            a[g] = _mm512_loadu_ps(ar.add(k0 + 16 * g));
+            b[g] = _mm512_loadu_ps(ai.add(k0 + 16 * g));
+        }
+        for r in 0..rays {
+            let s = steer[r * ports + p];
+            let (sr, si) = (_mm512_set1_ps(s.re), _mm512_set1_ps(s.im));
+            let (xr, xi) = (tr.as_ptr().add(r * t + k0), ti.as_ptr().add(r * t + k0));
+            for g in 0..G {
+                let x = _mm512_loadu_ps(xr.add(16 * g));
+                let y = _mm512_loadu_ps(xi.add(16 * g));
+                let re = _mm512_sub_ps(_mm512_mul_ps(sr, x), _mm512_mul_ps(si, y));
+                let im = _mm512_add_ps(_mm512_mul_ps(sr, y), _mm512_mul_ps(si, x));
+                a[g] = _mm512_add_ps(a[g], re);
+                b[g] = _mm512_add_ps(b[g], im);
+            }
+        }
+        for g in 0..G {
+            _mm512_storeu_ps(ar.add(k0 + 16 * g), a[g]);
+            _mm512_storeu_ps(ai.add(k0 + 16 * g), b[g]);
+        }
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -353,10 +452,10 @@ mod tests {
             before + (steer[3].re * tr[5] - steer[3].im * ti[5])
         );
 
-        // Three rays at once, blocked, against ray after ray (T, T + 3 and
-        // T + 40 tones: single blocks after the AVX2 groups, a tone-by-tone
-        // remainder, and both).
-        for t in [T, T + 3, T + 40] {
+        // Three rays at once, blocked, against ray after ray (T, T + 3,
+        // T + 40 and 64 + 48 + 7 tones: single blocks after the AVX2 or
+        // AVX-512 groups, a tone-by-tone remainder, and both).
+        for t in [T, T + 3, T + 40, 64 + 48 + 7] {
             let rays = 3;
             let st: Vec<Complex32> = (0..rays * ports)
                 .map(|i| Complex32::new((i as f32 * 0.7).cos(), (i as f32 * 0.9).sin()))
@@ -373,6 +472,14 @@ mod tests {
             }
             assert_eq!((bits(&cr), bits(&ci)), (bits(&dr), bits(&di)), "{t} tones");
             assert_eq!((bits(&cr), bits(&ci)), (bits(&er), bits(&ei)), "{t} tones");
+            // The AVX2 body too where the dispatch takes the AVX-512 one.
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx2") {
+                let (mut fr, mut fi) = (row(ports * t, 0.05), row(ports * t, 0.06));
+                // SAFETY: the CPU has AVX2 (checked just above).
+                unsafe { avx2::accumulate_rays(&st, ports, &xr, &xi, &mut fr, &mut fi) };
+                assert_eq!((bits(&fr), bits(&fi)), (bits(&er), bits(&ei)), "{t} tones");
+            }
         }
 
         let (zr, zi): (Vec<f32>, Vec<f32>) =

@@ -1,15 +1,17 @@
-//! Run-time dispatch of hot loops to an AVX2 build of the same code.
+//! Run-time dispatch of hot loops to AVX2 and AVX-512 builds of the same code.
 //!
-//! [`multiversion!`](crate::multiversion) compiles one function body twice:
-//! once for the baseline target (SSE2 on x86_64) and once with AVX2 enabled,
-//! and picks the AVX2 build when the CPU has it. The body is plain Rust: the
-//! compiler vectorizes it 8 lanes wide instead of 4. Rust never contracts a
-//! multiply and an add into an FMA, so element-wise loops give the same bits
-//! on both builds; a body whose result depends on the order of a reduction must
-//! keep that order explicit. Each user tests the two builds bit for bit.
+//! [`multiversion!`](crate::multiversion) compiles one function body three
+//! times: for the baseline target (SSE2 on x86_64), with AVX2 enabled and with
+//! AVX-512 (F, BW, DQ, VL) enabled, and picks the widest build the CPU has.
+//! The body is plain Rust: the compiler vectorizes it 8 or 16 lanes wide
+//! instead of 4. Rust never contracts a multiply and an add into an FMA, so
+//! element-wise loops give the same bits on every build; a body whose result
+//! depends on the order of a reduction must keep that order explicit. Each
+//! user tests the builds bit for bit.
 
 /// Environment variable that, set to `baseline`, keeps every hot loop on its
-/// baseline build (to check on a given machine that both builds agree).
+/// baseline build, and set to `avx2`, off its AVX-512 build (to check on a
+/// given machine that the builds agree).
 pub const SIMD_ENV: &str = "ISAC_SIMD";
 
 /// Whether the AVX2 builds are taken: the CPU has AVX2 and `ISAC_SIMD` is not
@@ -21,6 +23,31 @@ pub fn has_avx2() -> bool {
         let wanted = std::env::var(SIMD_ENV).map_or(true, |v| v != "baseline");
         wanted && cpu_has_avx2()
     })
+}
+
+/// Whether the AVX-512 builds are taken: the CPU has AVX-512 F, BW, DQ and
+/// VL and `ISAC_SIMD` is neither `baseline` nor `avx2` (read once per process).
+#[inline]
+pub fn has_avx512() -> bool {
+    static ON: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *ON.get_or_init(|| {
+        let wanted = std::env::var(SIMD_ENV).map_or(true, |v| v != "baseline" && v != "avx2");
+        wanted && cpu_has_avx512()
+    })
+}
+
+fn cpu_has_avx512() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("avx512bw")
+            && std::arch::is_x86_feature_detected!("avx512dq")
+            && std::arch::is_x86_feature_detected!("avx512vl")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
 }
 
 fn cpu_has_avx2() -> bool {
@@ -73,9 +100,17 @@ macro_rules! multiversion {
         $vis fn $name($($arg: $ty),*) $(-> $ret)? {
             #[cfg(target_arch = "x86_64")]
             {
+                #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl")]
+                unsafe fn avx512($($arg: $ty),*) $(-> $ret)? {
+                    $baseline($($arg),*)
+                }
                 #[target_feature(enable = "avx2")]
                 unsafe fn avx2($($arg: $ty),*) $(-> $ret)? {
                     $baseline($($arg),*)
+                }
+                if $crate::simd::has_avx512() {
+                    // SAFETY: the CPU has AVX-512 F/BW/DQ/VL (checked at run time just above).
+                    return unsafe { avx512($($arg),*) };
                 }
                 if $crate::simd::has_avx2() {
                     // SAFETY: the CPU has AVX2 (checked at run time just above).
