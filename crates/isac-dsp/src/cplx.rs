@@ -1,4 +1,4 @@
-//! Interleaved-complex AVX2 kernels that keep the scalar reference's bits.
+//! Interleaved-complex AVX2 and AVX-512 kernels that keep the scalar reference's bits.
 //!
 //! The compiler vectorizes `Complex32` loops by splitting real and imaginary
 //! parts with shuffles and permutes, which then bound the loop. These kernels
@@ -27,6 +27,12 @@ pub fn conj_combine<'a>(
             rows(r).len() >= out.len(),
             "conj_combine: row {r} shorter than the output"
         );
+    }
+    #[cfg(target_arch = "x86_64")]
+    if crate::simd::has_avx512() {
+        // SAFETY: the CPU has AVX-512 F and DQ (checked just above); row lengths checked.
+        unsafe { avx512::conj_combine(&rows, s, out) };
+        return;
     }
     #[cfg(target_arch = "x86_64")]
     if crate::simd::has_avx2() {
@@ -61,7 +67,10 @@ pub fn mul_into(out: &mut [Complex32], a: &[Complex32], b: &[Complex32]) {
     let (out, a, b) = (&mut out[..n], &a[..n], &b[..n]);
     let mut done = 0;
     #[cfg(target_arch = "x86_64")]
-    if crate::simd::has_avx2() {
+    if crate::simd::has_avx512() {
+        // SAFETY: the CPU has AVX-512 F (checked just above); all three are `n` long.
+        done = unsafe { avx512::mul(out.as_mut_ptr(), a.as_ptr(), b.as_ptr(), n) };
+    } else if crate::simd::has_avx2() {
         // SAFETY: the CPU has AVX2 (checked just above); all three are `n` long.
         done = unsafe { avx2::mul(out.as_mut_ptr(), a.as_ptr(), b.as_ptr(), n) };
     }
@@ -76,7 +85,12 @@ pub fn mul_in_place(a: &mut [Complex32], b: &[Complex32]) {
     let (a, b) = (&mut a[..n], &b[..n]);
     let mut done = 0;
     #[cfg(target_arch = "x86_64")]
-    if crate::simd::has_avx2() {
+    if crate::simd::has_avx512() {
+        let p = a.as_mut_ptr();
+        // SAFETY: the CPU has AVX-512 F (checked just above); both are `n`
+        // long, and each register is loaded before the same place is stored.
+        done = unsafe { avx512::mul(p, p, b.as_ptr(), n) };
+    } else if crate::simd::has_avx2() {
         let p = a.as_mut_ptr();
         // SAFETY: the CPU has AVX2 (checked just above); both are `n` long, and
         // each register is loaded before the same place is stored.
@@ -188,6 +202,106 @@ mod avx2 {
     }
 }
 
+/// The AVX2 kernels' schemes with 512-bit registers (eight complex values
+/// each); the same operations per lane, so the same bits.
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use num_complex::Complex32;
+    use std::arch::x86_64::*;
+
+    /// Complex values per register (`[re, im] x 8`).
+    const PER: usize = 8;
+    /// Registers of the output carried through all rows at once.
+    const GROUP: usize = 8;
+
+    /// One output block of `G` registers from column `k0`, over every row:
+    /// `acc += x * a + swap(x) * b` with `a = [s.re, -s.re, ..]`, `b = [s.im, ..]`.
+    #[inline(always)]
+    unsafe fn block<'a, const G: usize>(
+        rows: &impl Fn(usize) -> &'a [Complex32],
+        s: &[Complex32],
+        out: &mut [Complex32],
+        k0: usize,
+    ) {
+        let sign = _mm512_castsi512_ps(_mm512_set1_epi64(i64::MIN));
+        let mut acc = [_mm512_setzero_ps(); G];
+        for (r, s) in s.iter().enumerate() {
+            let a = _mm512_xor_ps(_mm512_set1_ps(s.re), sign);
+            let b = _mm512_set1_ps(s.im);
+            let p = rows(r).as_ptr() as *const f32;
+            for (g, acc) in acc.iter_mut().enumerate() {
+                // SAFETY: every row is at least `out.len()` long (checked by
+                // the caller) and `k0 + G * PER <= out.len()`.
+                let x = unsafe { _mm512_loadu_ps(p.add(2 * (k0 + PER * g))) };
+                let sw = _mm512_permute_ps::<0b10_11_00_01>(x);
+                let t = _mm512_add_ps(_mm512_mul_ps(x, a), _mm512_mul_ps(sw, b));
+                *acc = _mm512_add_ps(*acc, t);
+            }
+        }
+        let o = out.as_mut_ptr() as *mut f32;
+        for (g, acc) in acc.iter().enumerate() {
+            // SAFETY: as above, inside `out`.
+            unsafe { _mm512_storeu_ps(o.add(2 * (k0 + PER * g)), *acc) };
+        }
+    }
+
+    /// `out[i] = a[i] * b[i]` for the first `n / 8 * 8` values (returned);
+    /// `out` may be `a`. Per lane the AVX2 kernel's `addsub`: the difference
+    /// in the real lanes, the sum in the imaginary ones.
+    ///
+    /// # Safety
+    /// The CPU must have AVX-512 F, and the three pointers must be valid for
+    /// `n` complex values (`out` for writes).
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn mul(
+        out: *mut Complex32,
+        a: *const Complex32,
+        b: *const Complex32,
+        n: usize,
+    ) -> usize {
+        let done = n / PER * PER;
+        let (o, a, b) = (out as *mut f32, a as *const f32, b as *const f32);
+        for i in (0..done).step_by(PER) {
+            // SAFETY: `i + PER <= n` (caller's bounds).
+            unsafe {
+                let x = _mm512_loadu_ps(a.add(2 * i));
+                let y = _mm512_loadu_ps(b.add(2 * i));
+                let t1 = _mm512_mul_ps(x, _mm512_moveldup_ps(y));
+                let t2 =
+                    _mm512_mul_ps(_mm512_permute_ps::<0b10_11_00_01>(x), _mm512_movehdup_ps(y));
+                let z = _mm512_mask_add_ps(_mm512_sub_ps(t1, t2), 0xAAAA, t1, t2);
+                _mm512_storeu_ps(o.add(2 * i), z);
+            }
+        }
+        done
+    }
+
+    /// See [`super::conj_combine`].
+    ///
+    /// # Safety
+    /// The CPU must have AVX-512 F and DQ, and every row must be at least
+    /// `out.len()` long.
+    #[target_feature(enable = "avx512f,avx512dq")]
+    pub(super) unsafe fn conj_combine<'a>(
+        rows: &impl Fn(usize) -> &'a [Complex32],
+        s: &[Complex32],
+        out: &mut [Complex32],
+    ) {
+        let n = out.len();
+        let grouped = n / (GROUP * PER) * (GROUP * PER);
+        let singles = n / PER * PER;
+        for k0 in (0..grouped).step_by(GROUP * PER) {
+            // SAFETY: `k0 + GROUP * PER <= n`; row lengths from the caller.
+            unsafe { block::<GROUP>(rows, s, out, k0) };
+        }
+        for k0 in (grouped..singles).step_by(PER) {
+            // SAFETY: `k0 + PER <= n`.
+            unsafe { block::<1>(rows, s, out, k0) };
+        }
+        super::conj_combine_scalar(rows, s, out, singles);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -262,6 +376,51 @@ mod tests {
                     "{rows} x {cols}"
                 );
             }
+        }
+    }
+    /// Each SIMD body the CPU can run, called directly (the dispatch takes
+    /// only the widest), against the scalar formulas bit for bit.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn every_simd_build_is_the_scalar_reference_bit_for_bit() {
+        let mut rng = ChaCha8Rng::seed_from_u64(8);
+        let g = Normal::new(0.0f32, 3.0).unwrap();
+        let mut c = || Complex32::new(g.sample(&mut rng), g.sample(&mut rng));
+        let bits = |v: &[Complex32]| {
+            v.iter()
+                .map(|z| (z.re.to_bits(), z.im.to_bits()))
+                .collect::<Vec<_>>()
+        };
+        let (rows, cols) = (5usize, 8 * 64 + 8 * 3 + 5);
+        let data: Vec<Complex32> = (0..rows * cols).map(|_| c()).collect();
+        let s: Vec<Complex32> = (0..rows).map(|_| c()).collect();
+        let b: Vec<Complex32> = (0..cols).map(|_| c()).collect();
+        let row = |r: usize| &data[r * cols..(r + 1) * cols];
+        let mut want = vec![Complex32::new(0.0, 0.0); cols];
+        conj_combine_scalar(&row, &s, &mut want, 0);
+        let prod: Vec<Complex32> = row(0).iter().zip(&b).map(|(&x, &y)| x * y).collect();
+        type Body = unsafe fn(*mut Complex32, *const Complex32, *const Complex32, usize) -> usize;
+        let check = |name: &str, mul: Body, got: Vec<Complex32>| {
+            assert_eq!(bits(&got), bits(&want), "{name} conj_combine");
+            let mut p = vec![Complex32::new(0.0, 0.0); cols];
+            // SAFETY: the caller checked the CPU; all three are `cols` long.
+            let done = unsafe { mul(p.as_mut_ptr(), row(0).as_ptr(), b.as_ptr(), cols) };
+            assert_eq!(bits(&p[..done]), bits(&prod[..done]), "{name} mul");
+            assert!(done >= cols - 8, "{name}: {done} of {cols}");
+        };
+        if std::arch::is_x86_feature_detected!("avx2") {
+            let mut got = vec![Complex32::new(9.0, 9.0); cols];
+            // SAFETY: the CPU has AVX2; every row is `cols` long.
+            unsafe { avx2::conj_combine(&row, &s, &mut got) };
+            check("avx2", avx2::mul, got);
+        }
+        if std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("avx512dq")
+        {
+            let mut got = vec![Complex32::new(9.0, 9.0); cols];
+            // SAFETY: the CPU has AVX-512 F and DQ; every row is `cols` long.
+            unsafe { avx512::conj_combine(&row, &s, &mut got) };
+            check("avx512", avx512::mul, got);
         }
     }
 }
