@@ -26,6 +26,12 @@ pub struct AvailabilityFrame {
     pub contested: Option<bool>,
     /// Same, with elevation left out.
     pub contested_no_elevation: Option<bool>,
+    /// Per true state, its nearest gating detection (shared or not): what
+    /// `contested` is decided on, kept so several pairs' frames of one CPI
+    /// can be fused ([`fused_contested`]).
+    pub nearest: Vec<Option<usize>>,
+    /// Same, with elevation left out.
+    pub nearest_no_elevation: Vec<Option<usize>>,
 }
 
 /// Squared normalised distances, `truth x detection` row-major.
@@ -117,14 +123,38 @@ fn nearest(d2: &[f64], n: usize, m: usize, gate: f64) -> Vec<Option<usize>> {
         .collect()
 }
 
-fn one_side(d2: &[f64], n: usize, m: usize, gate: f64) -> (Vec<bool>, Option<bool>) {
+type Side = (Vec<bool>, Option<bool>, Vec<Option<usize>>);
+
+fn one_side(d2: &[f64], n: usize, m: usize, gate: f64) -> Side {
     let a = assign(d2, n, m, gate);
     let available = a.iter().map(|s| s.is_some()).collect();
+    let nearest = nearest(d2, n, m, gate);
     let contested = (n >= 2).then(|| {
-        let nearest = nearest(d2, n, m, gate);
         (0..n).any(|i| nearest[i].is_some() && (i + 1..n).any(|j| nearest[j] == nearest[i]))
     });
-    (available, contested)
+    (available, contested, nearest)
+}
+
+/// Whether one CPI is contested across several bistatic pairs, from each
+/// pair's nearest gating detection per true state (`nearest[k][i]`: pair
+/// `k`, state `i`, every pair with the same states in the same order): two
+/// targets are contested when some pair gives them one nearest detection
+/// and no pair separates them (gives each a nearest detection of its own,
+/// different ones). `None` below two targets or without a pair. With one
+/// pair this is that pair's `contested`.
+pub fn fused_contested(nearest: &[&[Option<usize>]]) -> Option<bool> {
+    let n = nearest.first()?.len();
+    if n < 2 {
+        return None;
+    }
+    let shared = |p: &[Option<usize>], i: usize, j: usize| p[i].is_some() && p[i] == p[j];
+    let apart =
+        |p: &[Option<usize>], i: usize, j: usize| p[i].is_some() && p[j].is_some() && p[i] != p[j];
+    Some((0..n).any(|i| {
+        (i + 1..n).any(|j| {
+            nearest.iter().any(|p| shared(p, i, j)) && !nearest.iter().any(|p| apart(p, i, j))
+        })
+    }))
 }
 
 /// Score one CPI: `states` are the present targets' true `(position, velocity)`.
@@ -139,13 +169,16 @@ pub fn availability_frame(
     let m = report.detections.len();
     let d_el = distances(states, report, sigmas, range_bias_m, true);
     let d_no = distances(states, report, sigmas, range_bias_m, false);
-    let (available, contested) = one_side(&d_el, n, m, gate);
-    let (available_no_elevation, contested_no_elevation) = one_side(&d_no, n, m, gate);
+    let (available, contested, nearest) = one_side(&d_el, n, m, gate);
+    let (available_no_elevation, contested_no_elevation, nearest_no_elevation) =
+        one_side(&d_no, n, m, gate);
     AvailabilityFrame {
         available,
         available_no_elevation,
         contested,
         contested_no_elevation,
+        nearest,
+        nearest_no_elevation,
     }
 }
 

@@ -18,8 +18,9 @@ pub(crate) struct Frame {
     pub truth: Vec<(usize, usize)>,
     /// Indices of scored track records, sorted by track id.
     pub tracks: Vec<usize>,
-    /// Index of this frame's detection report, if any.
-    pub report: Option<usize>,
+    /// Indices of this frame's detection reports, one per bistatic pair,
+    /// in pair order (none, or one in a single-pair run).
+    pub reports: Vec<usize>,
     /// Tentative track records of this frame left out of scoring.
     pub tentative: usize,
 }
@@ -113,13 +114,20 @@ impl Frames {
         for (n, r) in reports.iter().enumerate() {
             finite_time(|| format!("detections[{n}]"), r.t)?;
             let f = slot(&mut by_key, r.t, res);
-            if f.report.is_some() {
+            let pair = crate::incremental::pair_of(r);
+            if f.reports
+                .iter()
+                .any(|&k| crate::incremental::pair_of(&reports[k]) == pair)
+            {
                 return Err(EvalError::Duplicate {
                     record: format!("detections[{n}]"),
-                    message: format!("two detection reports at t = {}", r.t),
+                    message: match r.pair {
+                        None => format!("two detection reports at t = {}", r.t),
+                        Some(_) => format!("two detection reports of pair {pair} at t = {}", r.t),
+                    },
                 });
             }
-            f.report = Some(n);
+            f.reports.push(n);
         }
         // Tentative records never make a frame of their own (as before); they
         // are counted in the frame their CPI already has.
@@ -134,6 +142,8 @@ impl Frames {
         for f in &mut frames {
             f.truth.sort_unstable();
             f.tracks.sort_by_key(|&k| tracks[k].id);
+            f.reports
+                .sort_by_key(|&k| crate::incremental::pair_of(&reports[k]));
         }
         Ok(Frames {
             frames,

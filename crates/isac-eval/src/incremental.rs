@@ -45,8 +45,32 @@ pub struct CpiInput<'a> {
     /// Published track records of this CPI (any order, tentative ones included:
     /// they are counted and, unless `include_tentative`, left out).
     pub tracks: &'a [TrackRecord],
-    /// This CPI's detection report, if any.
+    /// This CPI's detection report, if any (a single-pair run; a
+    /// multistatic caller hands every pair's report to
+    /// [`IncrementalScorer::observe_pairs`]).
     pub report: Option<&'a DetectionReport>,
+}
+
+/// One CPI of a multistatic run: every bistatic pair's report of the CPI
+/// ([`IncrementalScorer::observe_pairs`]).
+#[derive(Debug, Clone, Copy)]
+pub struct CpiPairsInput<'a> {
+    /// CPI reference time, seconds (the records' own `t` is not read).
+    pub t: f64,
+    /// Truth samples of this CPI (any order; one per target).
+    pub truth: &'a [TruthSample],
+    /// Published track records of this CPI (the fused set; any order,
+    /// tentative ones included).
+    pub tracks: &'a [TrackRecord],
+    /// The CPI's detection reports, at most one per pair (any order; scored
+    /// in pair order).
+    pub reports: &'a [&'a DetectionReport],
+}
+
+/// The bistatic pair a report belongs to: its `pair`, 1 when absent (a
+/// single-pair scene).
+pub fn pair_of(report: &DetectionReport) -> u16 {
+    report.pair.unwrap_or(1)
 }
 
 /// Target names in order of first appearance; a target index points here.
@@ -125,8 +149,9 @@ pub struct CpiFrameView<'a> {
     pub truth: &'a [&'a TruthSample],
     /// Scored track records, in id order.
     pub tracks: &'a [&'a TrackRecord],
-    /// This CPI's detection report, if any.
-    pub report: Option<&'a DetectionReport>,
+    /// This CPI's detection reports, one per bistatic pair, in pair order
+    /// (empty without a report; one in a single-pair run).
+    pub reports: &'a [&'a DetectionReport],
     /// Published records of the CPI, tentative ones included.
     pub live_tracks: usize,
     /// Confirmed records of the CPI.
@@ -196,6 +221,17 @@ impl IncrementalScorer {
     /// Score one CPI and return its row of `metrics_per_cpi.csv`. CPIs must
     /// come in increasing time; errors name the CPI and the record.
     pub fn observe(&mut self, cpi: &CpiInput<'_>) -> Result<PerCpiRow, EvalError> {
+        self.observe_pairs(&CpiPairsInput {
+            t: cpi.t,
+            truth: cpi.truth,
+            tracks: cpi.tracks,
+            reports: cpi.report.as_slice(),
+        })
+    }
+
+    /// [`IncrementalScorer::observe`] for a multistatic CPI: every pair's
+    /// report of the CPI at once (two reports of one pair are refused).
+    pub fn observe_pairs(&mut self, cpi: &CpiPairsInput<'_>) -> Result<PerCpiRow, EvalError> {
         let n = self.frames;
         if !cpi.t.is_finite() || self.last_t.is_some_and(|last| cpi.t <= last) {
             return Err(record_err(
@@ -246,9 +282,17 @@ impl IncrementalScorer {
             }
             tracks.push(r);
         }
+        let mut reports: Vec<&DetectionReport> = cpi.reports.to_vec();
+        reports.sort_by_key(|r| pair_of(r));
+        if let Some(w) = reports.windows(2).find(|w| pair_of(w[0]) == pair_of(w[1])) {
+            return Err(EvalError::Duplicate {
+                record: format!("cpi {n} reports"),
+                message: format!("two detection reports of pair {} in one CPI", pair_of(w[0])),
+            });
+        }
         truth.sort_by(|a, b| a.target.cmp(&b.target));
         tracks.sort_by_key(|r| r.id);
-        Ok(self.observe_sorted(cpi.t, &truth, &tracks, cpi.report, tentative))
+        Ok(self.observe_sorted(cpi.t, &truth, &tracks, &reports, tentative))
     }
 
     /// One validated CPI: truth sorted by target name, scored tracks by id.
@@ -257,7 +301,7 @@ impl IncrementalScorer {
         t: f64,
         truth: &[&TruthSample],
         tracks: &[&TrackRecord],
-        report: Option<&DetectionReport>,
+        reports: &[&DetectionReport],
         tentative: usize,
     ) -> PerCpiRow {
         let targets: Vec<usize> = truth
@@ -271,7 +315,7 @@ impl IncrementalScorer {
             targets: &targets,
             truth,
             tracks,
-            report,
+            reports,
             live_tracks: tracks.len() + tentative,
             confirmed_tracks: tracks
                 .iter()
@@ -447,6 +491,7 @@ impl IncrementalScorer {
             },
             track_quality: q.summary,
             range_rate_unfolded_fraction: cov.range_rate_unfolded_fraction,
+            multistatic: av.multistatic,
         }
     }
 

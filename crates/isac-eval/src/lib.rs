@@ -61,7 +61,8 @@ pub use consistency::{nis, Consistency, InnovationSample};
 pub use error::EvalError;
 pub use gospa::{gospa, gospa_frame, gospa_frame_assigned, GospaFrame};
 pub use incremental::{
-    CpiFrameView, CpiInput, CpiMatching, IncrementalScorer, MetricGenerator, TargetIndex,
+    pair_of, CpiFrameView, CpiInput, CpiMatching, CpiPairsInput, IncrementalScorer,
+    MetricGenerator, TargetIndex,
 };
 /// The workspace's one sigma type (degrees for the angles), re-exported.
 pub use isac_types::MeasurementSigmas;
@@ -75,6 +76,7 @@ pub use section::{EvalSettings, Oracle, Timeline};
 pub use settings::{ScoringSettings, SigmaSource};
 pub use stats::StatsConfig;
 pub use summary::{
-    Counts, GospaSummary, Summary, TargetSummary, TrackQuality, TrackQualitySummary,
+    Counts, GospaSummary, MultistaticSummary, PairCountAccuracy, PairSummary, PairTargetSummary,
+    Summary, TargetSummary, TrackQuality, TrackQualitySummary,
 };
 pub use visibility::{coverage_ceiling, visible_at_polls, Poll};

@@ -19,7 +19,9 @@ pub struct RunData<'a> {
     pub truth: &'a [TruthSample],
     /// Published track records to score (already filtered by any TTL / poll rule).
     pub tracks: &'a [TrackRecord],
-    /// Per-CPI detection reports (for availability and contention; may be empty).
+    /// Per-CPI detection reports (for availability and contention; may be
+    /// empty); a multistatic run has one per pair per CPI, told apart by
+    /// `pair`.
     pub detections: &'a [DetectionReport],
     /// The bistatic pair, for the range / cross-range split.
     pub geometry: &'a BistaticGeometry,
@@ -43,8 +45,9 @@ pub fn score_with_table(
     for f in &frames.frames {
         let truth: Vec<&TruthSample> = f.truth.iter().map(|&(_, k)| &data.truth[k]).collect();
         let tracks: Vec<&TrackRecord> = f.tracks.iter().map(|&k| &data.tracks[k]).collect();
-        let report = f.report.map(|k| &data.detections[k]);
-        rows.push(scorer.observe_sorted(f.t, &truth, &tracks, report, f.tentative));
+        let reports: Vec<&DetectionReport> =
+            f.reports.iter().map(|&k| &data.detections[k]).collect();
+        rows.push(scorer.observe_sorted(f.t, &truth, &tracks, &reports, f.tentative));
     }
     scorer.count_tentative(frames.orphan_tentative);
     Ok((scorer.finish(), rows))

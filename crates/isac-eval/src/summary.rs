@@ -171,6 +171,67 @@ pub struct Counts {
     pub contention_frames: u64,
 }
 
+/// One target's availability in one bistatic pair.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PairTargetSummary {
+    /// CPIs in which the target has its own gating detection in this pair's
+    /// report, over CPIs it is present with a report of this pair.
+    pub availability: Option<f64>,
+    /// Same, elevation left out.
+    pub availability_no_elevation: Option<f64>,
+}
+
+/// One bistatic pair's detection-side metrics (as the single-pair ones,
+/// from that pair's reports alone).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PairSummary {
+    /// Pooled availability: target-CPIs with an own gating detection in
+    /// this pair, over target-CPIs present with a report of this pair.
+    pub availability: Option<f64>,
+    /// Same, elevation left out.
+    pub availability_no_elevation: Option<f64>,
+    /// Contested CPIs of this pair over its CPIs with two or more targets.
+    pub contested_fraction: Option<f64>,
+    /// Same, elevation left out.
+    pub contested_fraction_no_elevation: Option<f64>,
+    /// This pair's CPIs with two or more targets present.
+    pub contention_frames: u64,
+    /// This pair's detection reports.
+    pub detection_reports: u64,
+    /// Per target, keyed by scenario name.
+    pub targets: BTreeMap<String, PairTargetSummary>,
+}
+
+/// Accuracy of the assigned (covered) target-CPIs in which the target was
+/// available in a given number of pairs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PairCountAccuracy {
+    /// Covered target-CPIs (attributed track inside the scoring gate) with
+    /// that many pairs holding the target available.
+    pub samples: u64,
+    /// RMSE of the 3-D position error of their tracks, m.
+    pub position_rmse_m: Option<f64>,
+    /// RMSE of the horizontal (ground-plane) position error, m.
+    pub horizontal_rmse_m: Option<f64>,
+}
+
+/// The multistatic block of a run with two or more bistatic pairs
+/// (absent in a single-pair run). Pairs are keyed by their 1-based UE index.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MultistaticSummary {
+    /// Per pair, keyed `"1"`, `"2"`, ...
+    pub pairs: BTreeMap<String, PairSummary>,
+    /// Pooled fused availability: target-CPIs available in at least one
+    /// pair, over target-CPIs present with at least one report (the
+    /// per-target `availability` is the same quantity per target).
+    pub availability: Option<f64>,
+    /// Same, elevation left out.
+    pub availability_no_elevation: Option<f64>,
+    /// Accuracy of covered target-CPIs by the number of pairs in which the
+    /// target was available at that CPI, keyed `"0"`, `"1"`, `"2"`, `"3+"`.
+    pub rmse_by_pairs: BTreeMap<String, PairCountAccuracy>,
+}
+
 /// Every metric of one run (`summary.json`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
@@ -233,4 +294,9 @@ pub struct Summary {
     /// none does, as in old files).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub range_rate_unfolded_fraction: Option<f64>,
+    /// Per-pair availability and contention, fused availability and RMSE by
+    /// the number of pairs observing the target: only with two or more
+    /// bistatic pairs (absent in a single-pair run and in old files).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub multistatic: Option<MultistaticSummary>,
 }

@@ -14,4 +14,6 @@ mod summary;
 
 pub use resolvable::{bistatic_strength, Echo, LobeLimits, MapLimits};
 pub use separable::{ArrayResolution, ARRAY_FLOOR_DB};
-pub use summary::{DetectionSummary, DetectorFacts, NmsRule, SummaryTarget, TargetDetections};
+pub use summary::{
+    DetectionSummary, DetectorFacts, NmsRule, PairDetections, SummaryTarget, TargetDetections,
+};

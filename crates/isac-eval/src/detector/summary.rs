@@ -8,6 +8,13 @@
 //! Inputs are plain: the targets' names and RCS, the detector's NMS facts,
 //! the scoring settings, and per CPI the report with the live targets'
 //! truth at its time.
+//!
+//! Several bistatic pairs (one report per pair per CPI, added one after the
+//! other): a row's counts are fused per CPI (available when some pair has a
+//! detection of its own, reportable when some pair can report it), its
+//! medians pool every pair's own detections, and with two or more pairs
+//! each row lists the pairs' own values ([`PairDetections`]). With one pair
+//! a row is that pair's and lists no pairs.
 
 use super::resolvable::{
     bistatic_strength, resolvable, resolvable_lobe, Echo, LobeLimits, MapLimits,
@@ -16,6 +23,7 @@ use super::separable::{resolvable_with_array, ArrayResolution};
 use crate::{assign_detections, ScoringSettings};
 use isac_types::{DetectionReport, Vec3};
 use serde::Serialize;
+use std::collections::BTreeMap;
 
 /// One target's row.
 #[derive(Debug, Clone, Serialize)]
@@ -51,6 +59,31 @@ pub struct TargetDetections {
     /// Median |error| in elevation, deg.
     #[serde(skip_serializing_if = "not_finite")]
     pub elevation_error_median_deg: f64,
+    /// Per bistatic pair, in pair order: only with two or more pairs
+    /// (omitted from JSON otherwise).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub pairs: Vec<PairDetections>,
+}
+
+/// One target's detection figures in one bistatic pair (that pair's
+/// reports alone).
+#[derive(Debug, Clone, Serialize)]
+pub struct PairDetections {
+    /// The pair: 1-based UE index.
+    pub pair: u16,
+    /// CPIs in which the target is live and this pair reported.
+    pub live_cpis: u64,
+    /// Fraction of them with a detection of its own in this pair.
+    pub availability: f64,
+    /// Fraction of them in which this pair could report its echo.
+    pub resolvable: f64,
+    /// Of the reportable CPIs, the fraction with a detection of its own
+    /// (NaN, omitted from JSON, when never reportable).
+    #[serde(skip_serializing_if = "not_finite")]
+    pub availability_when_resolvable: f64,
+    /// Median SNR of its detections in this pair, dB (NaN, omitted, without any).
+    #[serde(skip_serializing_if = "not_finite")]
+    pub snr_db_median: f64,
 }
 
 fn not_finite(v: &f64) -> bool {
@@ -126,16 +159,74 @@ pub struct DetectionSummary {
     rcs_dbsm: Vec<f64>,
     detector: DetectorFacts,
     scoring: ScoringSettings,
+    /// Per pair, per target.
+    pairs: BTreeMap<u16, Vec<Counts>>,
+    /// The CPI being added (several pairs' reports): its index, the pairs
+    /// added to it and, per target live in it, (reportable in some pair,
+    /// own detection in some pair).
+    current: Option<Current>,
+}
+
+/// The CPI being added.
+#[derive(Debug, Clone)]
+struct Current {
+    cpi: u64,
+    pairs: Vec<u16>,
+    live: BTreeMap<usize, (bool, bool)>,
+}
+
+/// CPI counts of one target (fused, or in one pair).
+#[derive(Debug, Clone, Copy, Default)]
+struct Counts {
+    live: u64,
+    detected: u64,
+    resolvable: u64,
+    detected_resolvable: u64,
+}
+
+impl Counts {
+    fn add(&mut self, seen: bool, own: bool) {
+        self.live += 1;
+        self.detected += u64::from(own);
+        self.resolvable += u64::from(seen);
+        self.detected_resolvable += u64::from(seen && own);
+    }
+
+    fn availability(&self) -> f64 {
+        if self.live == 0 {
+            0.0
+        } else {
+            self.detected as f64 / self.live as f64
+        }
+    }
+
+    fn resolvable(&self) -> f64 {
+        if self.live == 0 {
+            0.0
+        } else {
+            self.resolvable as f64 / self.live as f64
+        }
+    }
+
+    fn availability_when_resolvable(&self) -> f64 {
+        if self.resolvable == 0 {
+            f64::NAN
+        } else {
+            self.detected_resolvable as f64 / self.resolvable as f64
+        }
+    }
 }
 
 #[derive(Debug, Clone, Default)]
 struct Acc {
     name: String,
-    live: u64,
-    resolvable: u64,
-    detected_resolvable: u64,
+    /// Fused per CPI (CPIs before the current one).
+    counts: Counts,
+    /// Every pair's own detections, pooled.
     snr: Vec<f64>,
     err: [Vec<f64>; 4],
+    /// Per pair: the SNR of its own detections.
+    pair_snr: BTreeMap<u16, Vec<f64>>,
 }
 
 /// The report's map and the detector's NMS window in physical units.
@@ -176,12 +267,24 @@ impl DetectionSummary {
             rcs_dbsm: targets.iter().map(|t| t.rcs_dbsm).collect(),
             detector,
             scoring,
+            pairs: BTreeMap::new(),
+            current: None,
+        }
+    }
+
+    /// Close the current CPI into the fused counts.
+    fn flush(&mut self) {
+        if let Some(c) = self.current.take() {
+            for (t, (seen, own)) in c.live {
+                self.acc[t].counts.add(seen, own);
+            }
         }
     }
 
     /// Add one CPI's report with the truth at the report's time: `live[i]`
     /// is the index (into the targets given to [`DetectionSummary::new`]) of
-    /// the target whose position and velocity are `states[i]`.
+    /// the target whose position and velocity are `states[i]`. Reports of
+    /// several pairs of one CPI (`cpi` equal) come one after the other.
     /// The assignment is the evaluation's own ([`assign_detections`]), so the
     /// availability is the one `summary.json` scores.
     ///
@@ -190,6 +293,15 @@ impl DetectionSummary {
     /// the summary was not built with (a caller's bug, not bad data).
     pub fn add(&mut self, report: &DetectionReport, live: &[usize], states: &[(Vec3, Vec3)]) {
         assert_eq!(live.len(), states.len(), "one state per live target");
+        let pair = crate::pair_of(report);
+        // A new CPI: another index, or a pair the current one already has.
+        if self
+            .current
+            .as_ref()
+            .is_some_and(|c| c.cpi != report.cpi || c.pairs.contains(&pair))
+        {
+            self.flush();
+        }
         let g = report.geometry;
         let sc = &self.scoring;
         let assignment = assign_detections(states, report, &sc.sigmas, sc.range_bias_m, sc.gate);
@@ -230,15 +342,31 @@ impl DetectionSummary {
             ),
             None => seen,
         };
+        let n = self.acc.len();
+        let pair_counts = self
+            .pairs
+            .entry(pair)
+            .or_insert_with(|| vec![Counts::default(); n]);
+        let current = self.current.get_or_insert_with(|| Current {
+            cpi: report.cpi,
+            pairs: Vec::new(),
+            live: BTreeMap::new(),
+        });
+        current.pairs.push(pair);
         for (((t, (p, v)), slot), seen) in live.iter().zip(states).zip(assignment).zip(seen) {
+            pair_counts[*t].add(seen, slot.is_some());
+            let fused = current.live.entry(*t).or_insert((false, false));
+            fused.0 |= seen;
+            fused.1 |= slot.is_some();
             let a = &mut self.acc[*t];
-            a.live += 1;
-            a.resolvable += u64::from(seen);
-            a.detected_resolvable += u64::from(seen && slot.is_some());
             if let Some(j) = slot {
                 let h = g.measure(*p, *v);
                 let z = report.detections[j].to_measurement(&g, sc.range_bias_m);
                 a.snr.push(report.detections[j].snr_db);
+                a.pair_snr
+                    .entry(pair)
+                    .or_default()
+                    .push(report.detections[j].snr_db);
                 a.err[0].push((z.total_range_m - h.total_range_m).abs());
                 a.err[1].push((z.range_rate_mps - h.range_rate_mps).abs());
                 a.err[2].push((z.azimuth_rad - h.azimuth_rad).abs().to_degrees());
@@ -249,31 +377,49 @@ impl DetectionSummary {
 
     /// The rows.
     pub fn rows(&self) -> Vec<TargetDetections> {
+        let mut fused: Vec<Counts> = self.acc.iter().map(|a| a.counts).collect();
+        if let Some(c) = &self.current {
+            for (&t, &(seen, own)) in &c.live {
+                fused[t].add(seen, own);
+            }
+        }
+        let multi = self.pairs.len() > 1;
         self.acc
             .iter()
-            .map(|a| TargetDetections {
+            .zip(fused)
+            .enumerate()
+            .map(|(t, (a, c))| TargetDetections {
                 name: a.name.clone(),
-                live_cpis: a.live,
-                availability: if a.live == 0 {
-                    0.0
-                } else {
-                    a.snr.len() as f64 / a.live as f64
-                },
-                resolvable: if a.live == 0 {
-                    0.0
-                } else {
-                    a.resolvable as f64 / a.live as f64
-                },
-                availability_when_resolvable: if a.resolvable == 0 {
-                    f64::NAN
-                } else {
-                    a.detected_resolvable as f64 / a.resolvable as f64
-                },
+                live_cpis: c.live,
+                availability: c.availability(),
+                resolvable: c.resolvable(),
+                availability_when_resolvable: c.availability_when_resolvable(),
                 snr_db_median: median(&a.snr),
                 range_error_median_m: median(&a.err[0]),
                 range_rate_error_median_mps: median(&a.err[1]),
                 azimuth_error_median_deg: median(&a.err[2]),
                 elevation_error_median_deg: median(&a.err[3]),
+                pairs: if multi {
+                    self.pairs
+                        .iter()
+                        .map(|(&pair, counts)| {
+                            let c = counts[t];
+                            PairDetections {
+                                pair,
+                                live_cpis: c.live,
+                                availability: c.availability(),
+                                resolvable: c.resolvable(),
+                                availability_when_resolvable: c.availability_when_resolvable(),
+                                snr_db_median: a
+                                    .pair_snr
+                                    .get(&pair)
+                                    .map_or(f64::NAN, |v| median(v)),
+                            }
+                        })
+                        .collect()
+                } else {
+                    Vec::new()
+                },
             })
             .collect()
     }

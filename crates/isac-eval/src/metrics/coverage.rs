@@ -126,20 +126,30 @@ impl MetricGenerator for CoverageGenerator {
             }
             t.attributed += u64::from(m.attribution[a].is_some());
             t.nc += u64::from(m.nearest_consistent[a]);
-            let interval = cpi.report.and_then(|r| {
+            // On the fold in every pair whose report states its interval
+            // (one pair: that pair's).
+            let intervals = cpi.reports.iter().filter_map(|r| {
                 r.operating
                     .range_rate_interval_mps
                     .map(|i| (&r.geometry, i))
             });
-            if let (true, Some(j), Some((g, i))) = (m.covered[a], m.attribution[a], interval) {
-                t.rate_checked += 1;
-                t.rate_unfolded += u64::from(unfolded(
-                    g,
-                    i,
-                    cpi.truth[a].position_m,
-                    cpi.truth[a].velocity_mps,
-                    &cpi.tracks[j].state,
-                ));
+            if let (true, Some(j)) = (m.covered[a], m.attribution[a]) {
+                let mut checked = false;
+                let mut on_fold = true;
+                for (g, i) in intervals {
+                    checked = true;
+                    on_fold &= unfolded(
+                        g,
+                        i,
+                        cpi.truth[a].position_m,
+                        cpi.truth[a].velocity_mps,
+                        &cpi.tracks[j].state,
+                    );
+                }
+                if checked {
+                    t.rate_checked += 1;
+                    t.rate_unfolded += u64::from(on_fold);
+                }
             }
         }
     }
