@@ -754,6 +754,8 @@ pub fn report_markdown(source: ReportSource, opts: &ReportOptions) -> String {
     }
     let _ = writeln!(out, "{line}.\n");
 
+    multistatic_tables(&mut out, &view, opts);
+
     let _ = writeln!(
         out,
         "## {} — per target, measured-altitude records\n",
@@ -803,6 +805,121 @@ pub fn report_markdown(source: ReportSource, opts: &ReportOptions) -> String {
     out
 }
 
+/// The pairs of a multistatic run (`multistatic.pairs.K.*` keys), in pair order.
+fn pairs_of(view: &View) -> Vec<String> {
+    let mut pairs: Vec<String> = view
+        .a
+        .keys()
+        .filter_map(|k| k.strip_prefix("multistatic.pairs."))
+        .filter_map(|k| k.split('.').next())
+        .map(String::from)
+        .collect();
+    pairs.sort_by_key(|p| p.parse::<u32>().unwrap_or(u32::MAX));
+    pairs.dedup();
+    pairs
+}
+
+/// Per-pair tables of a run with several bistatic pairs (nothing for one pair).
+fn multistatic_tables(out: &mut String, view: &View, opts: &ReportOptions) {
+    let pairs = pairs_of(view);
+    if pairs.is_empty() {
+        return;
+    }
+    let pct = 100.0;
+    let _ = writeln!(
+        out,
+        "## Multistatic — per bistatic pair (the paper has one pair; no table)\n"
+    );
+    let _ = writeln!(
+        out,
+        "Each pair scored on its own reports; fused: available in at least one pair, \
+         contested when some pair gives two targets one nearest detection and no pair \
+         separates them.\n"
+    );
+    let mut rows = vec![
+        row(
+            "Fused availability (%)",
+            "multistatic.availability",
+            pct,
+            1,
+            &[""],
+        ),
+        row(
+            "Fused contested cells (%)",
+            "contested_fraction",
+            pct,
+            1,
+            &[""],
+        ),
+    ];
+    for p in &pairs {
+        let k = |f: &str| format!("multistatic.pairs.{p}.{f}");
+        rows.push(row(
+            format!("Pair {p} availability (%)"),
+            k("availability"),
+            pct,
+            1,
+            &[""],
+        ));
+        rows.push(row(
+            format!("Pair {p} availability, no elevation (%)"),
+            k("availability_no_elevation"),
+            pct,
+            1,
+            &[""],
+        ));
+        rows.push(row(
+            format!("Pair {p} contested cells (%)"),
+            k("contested_fraction"),
+            pct,
+            1,
+            &[""],
+        ));
+        for i in 0..PAPER_TARGETS.len() {
+            if let Some(name) = paper_target(opts, i) {
+                rows.push(row(
+                    format!("Pair {p} {name} availability (%)"),
+                    k(&format!("targets.{name}.availability")),
+                    pct,
+                    1,
+                    &[""],
+                ));
+            }
+        }
+    }
+    table(out, view, opts, &["paper"], &rows);
+    let _ = writeln!(
+        out,
+        "### Accuracy by the number of pairs with the target available (covered target-CPIs)\n"
+    );
+    let mut rows = vec![];
+    for n in ["0", "1", "2", "3+"] {
+        let k = |f: &str| format!("multistatic.rmse_by_pairs.{n}.{f}");
+        rows.push(row(
+            format!("{n} pairs: samples"),
+            k("samples"),
+            1.0,
+            0,
+            &[""],
+        ));
+        rows.push(row(
+            format!("{n} pairs: horizontal RMSE (m)"),
+            k("horizontal_rmse_m"),
+            1.0,
+            2,
+            &[""],
+        ));
+        rows.push(row(
+            format!("{n} pairs: 3-D position RMSE (m)"),
+            k("position_rmse_m"),
+            1.0,
+            2,
+            &[""],
+        ));
+    }
+    table(out, view, opts, &["paper"], &rows);
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -833,5 +950,65 @@ mod tests {
         // Not the paper's scene: no paper columns to warn about.
         let own = tracker_sentence(&opts(Some("default"), None, false)).unwrap();
         assert!(!own.contains("compares trackers"), "{own}");
+    }
+
+    #[test]
+    fn per_pair_tables_only_for_several_pairs() {
+        let mut a = BTreeMap::new();
+        let st = |mean| MetricStats {
+            mean,
+            sd: None,
+            n: 1,
+            per_seed: BTreeMap::new(),
+        };
+        a.insert("multistatic.availability".to_string(), st(0.9));
+        a.insert("multistatic.pairs.10.availability".to_string(), st(0.5));
+        a.insert("multistatic.pairs.2.availability".to_string(), st(0.75));
+        a.insert(
+            "multistatic.pairs.2.targets.UAV-B.availability".to_string(),
+            st(0.25),
+        );
+        a.insert(
+            "multistatic.rmse_by_pairs.3+.horizontal_rmse_m".to_string(),
+            st(1.234),
+        );
+        let view = View {
+            a,
+            b: None,
+            cmp: None,
+        };
+        assert_eq!(pairs_of(&view), vec!["2", "10"]);
+        let mut out = String::new();
+        multistatic_tables(&mut out, &view, &ReportOptions::default());
+        assert!(
+            out.contains("| Fused availability (%) | — | 90.0 |"),
+            "{out}"
+        );
+        assert!(
+            out.contains("| Pair 2 availability (%) | — | 75.0 |"),
+            "{out}"
+        );
+        assert!(
+            out.contains("| Pair 2 UAV-B availability (%) | — | 25.0 |"),
+            "{out}"
+        );
+        assert!(
+            out.contains("| Pair 10 availability (%) | — | 50.0 |"),
+            "{out}"
+        );
+        assert!(
+            out.contains("| 3+ pairs: horizontal RMSE (m) | — | 1.23 |"),
+            "{out}"
+        );
+        assert!(out.find("Pair 2 ").unwrap() < out.find("Pair 10 ").unwrap());
+        // One pair: no block.
+        let view = View {
+            a: BTreeMap::new(),
+            b: None,
+            cmp: None,
+        };
+        let mut out = String::new();
+        multistatic_tables(&mut out, &view, &ReportOptions::default());
+        assert!(out.is_empty());
     }
 }
