@@ -19,6 +19,13 @@ use std::time::{SystemTime, UNIX_EPOCH};
 pub const ICD_VERSION: &str = "BSI Flex 335 v2.0";
 /// The one mode this sensor declares and reports.
 pub const MODE_NAME: &str = "default";
+/// Most bistatic pairs (UEs) one node declares (the scenario's limit).
+pub const MAX_PAIRS: usize = 8;
+/// The Registration capability type that counts the node's bistatic pairs.
+pub const PAIRS_CAPABILITY_TYPE: &str = "BistaticPairs";
+/// The Registration capability type of one bistatic pair.
+pub const PAIR_CAPABILITY_TYPE: &str = "BistaticPair";
+
 /// The status-report entry type that carries the dropped-report count.
 pub const DROPPED_STATUS_TYPE: &str = "dropped_reports";
 
@@ -56,7 +63,16 @@ pub struct AsmConfig {
     /// gNB receive-array phase centre, scene ENU metres.
     pub gnb_enu_m: [f64; 3],
     /// The illuminating UE, scene ENU metres (for the bistatic footprint).
+    /// With several UEs, the first of `ues_enu_m`.
     pub ue_enu_m: [f64; 3],
+    /// Every illuminating UE of a multistatic node, scene ENU metres, in
+    /// pair order (pair `k` is `ues_enu_m[k - 1]`; at most
+    /// [`MAX_PAIRS`]). Empty (the default) or one entry: the single pair of
+    /// `ue_enu_m`, as before. The first entry must equal `ue_enu_m`. With two
+    /// or more, the Registration lists the pairs, the footprint is the
+    /// farthest pair's and a track inside any pair's range gate is
+    /// reported.
+    pub ues_enu_m: Vec<[f64; 3]>,
     /// Array boresight in the scene frame, degrees from +x towards +y (the
     /// convention of `isac_types::ArrayFrame::from_boresight_deg`).
     pub array_boresight_deg: f64,
@@ -114,6 +130,7 @@ impl Default for AsmConfig {
             name: "isac-uav bistatic ISAC radar".into(),
             gnb_enu_m: [-75.0, 0.0, 10.0],
             ue_enu_m: [55.0, 0.0, 1.5],
+            ues_enu_m: Vec::new(),
             array_boresight_deg: 0.0,
             array_heading_deg: 90.0,
             fov_horizontal_deg: 120.0,
@@ -155,7 +172,36 @@ impl AsmConfig {
         if self.max_frame == 0 || self.channel_cpis == 0 {
             return Err("max_frame and channel_cpis must be > 0".into());
         }
+        if self.ues_enu_m.len() > MAX_PAIRS {
+            return Err(format!(
+                "ues_enu_m lists {} UEs, at most {MAX_PAIRS}",
+                self.ues_enu_m.len()
+            ));
+        }
+        for (k, u) in self.ues_enu_m.iter().enumerate() {
+            if u.iter().any(|x| !x.is_finite()) {
+                return Err(format!("ues_enu_m[{k}] {u:?} must be finite"));
+            }
+        }
+        if let Some(first) = self.ues_enu_m.first() {
+            if *first != self.ue_enu_m {
+                return Err(format!(
+                    "ues_enu_m[0] {first:?} must equal ue_enu_m {:?} (pair 1)",
+                    self.ue_enu_m
+                ));
+            }
+        }
         Ok(())
+    }
+
+    /// The UEs of the node's bistatic pairs, in pair order: `ues_enu_m`, or
+    /// `ue_enu_m` alone when that is empty.
+    pub fn ues(&self) -> &[[f64; 3]] {
+        if self.ues_enu_m.is_empty() {
+            std::slice::from_ref(&self.ue_enu_m)
+        } else {
+            &self.ues_enu_m
+        }
     }
 
     /// Rotation angle from the scene frame to true ENU, radians.
@@ -169,19 +215,23 @@ impl AsmConfig {
         [c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]]
     }
 
-    fn baseline_m(&self) -> f64 {
-        let d: Vec<f64> = (0..3)
-            .map(|i| self.ue_enu_m[i] - self.gnb_enu_m[i])
-            .collect();
+    /// Baseline of the pair of UE `ue`, m.
+    fn baseline_of(&self, ue: [f64; 3]) -> f64 {
+        let d: Vec<f64> = (0..3).map(|i| ue[i] - self.gnb_enu_m[i]).collect();
         (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
     }
 
     /// The bistatic footprint as a range-bearing cone from the array: centred
     /// on the boresight's true heading, the field of view wide, out to the
     /// farthest point from the gNB on the ellipsoid of the largest gated
-    /// total range (`R_max = gate + L`, farthest `(R_max + L) / 2`).
+    /// total range (`R_max = gate + L`, farthest `(R_max + L) / 2`); with
+    /// several pairs, the longest baseline's (the farthest of them).
     pub fn coverage_cone(&self) -> RangeBearingCone {
-        let l = self.baseline_m();
+        let l = self
+            .ues()
+            .iter()
+            .map(|&u| self.baseline_of(u))
+            .fold(f64::NEG_INFINITY, f64::max);
         RangeBearingCone {
             elevation: Some(0.0),
             azimuth: Some(self.array_heading_deg.rem_euclid(360.0)),
@@ -232,6 +282,52 @@ fn s(v: &str) -> Option<String> {
     Some(v.to_string())
 }
 
+/// The Registration's description of a multistatic node's bistatic pairs
+/// (nothing for one pair): a `BistaticPairs` capability with their count
+/// and, per pair, a `BistaticPair` capability whose value reads
+/// `pair=K ue_enu_m=E,N,U baseline_m=L` (the scene frame the tracks'
+/// positions are mapped from, metres, three decimals), followed by
+/// ` ue_wgs84=LAT,LON,H` (degrees to 1e-7, metres) when the array's
+/// surveyed origin is known.
+pub fn pair_capabilities(cfg: &AsmConfig) -> Vec<registration::Capability> {
+    let ues = cfg.ues();
+    if ues.len() < 2 {
+        return Vec::new();
+    }
+    let mut v = vec![registration::Capability {
+        category: s("Sensor"),
+        r#type: s(PAIRS_CAPABILITY_TYPE),
+        value: Some(ues.len().to_string()),
+        units: s("count"),
+    }];
+    for (k, &u) in ues.iter().enumerate() {
+        let mut value = format!(
+            "pair={} ue_enu_m={:.3},{:.3},{:.3} baseline_m={:.3}",
+            k + 1,
+            u[0],
+            u[1],
+            u[2],
+            cfg.baseline_of(u)
+        );
+        if let Some(o) = cfg.sensor_origin {
+            let g = cfg.gnb_enu_m;
+            let d = cfg.to_true_enu([u[0] - g[0], u[1] - g[1], u[2] - g[2]]);
+            let w = enu_to_geodetic(o, d);
+            value.push_str(&format!(
+                " ue_wgs84={:.7},{:.7},{:.3}",
+                w.lat_deg, w.lon_deg, w.h_m
+            ));
+        }
+        v.push(registration::Capability {
+            category: s("Sensor"),
+            r#type: s(PAIR_CAPABILITY_TYPE),
+            value: Some(value),
+            units: s("m"),
+        });
+    }
+    v
+}
+
 /// The Registration this sensor sends.
 pub fn registration(cfg: &AsmConfig) -> Registration {
     use registration::*;
@@ -279,20 +375,24 @@ pub fn registration(cfg: &AsmConfig) -> Registration {
         icd_version: s(ICD_VERSION),
         name: Some(cfg.name.clone()),
         short_name: s("isac-uav"),
-        capabilities: vec![
-            Capability {
-                category: s("Sensor"),
-                r#type: s("Modality"),
-                value: s("bistatic radar on a 5G NR uplink (SRS)"),
-                units: None,
-            },
-            Capability {
-                category: s("Sensor"),
-                r#type: s("DetectionConfidence"),
-                value: s("detector-cell Pd at the cell S/N; not a track confidence"),
-                units: s("probability"),
-            },
-        ],
+        capabilities: {
+            let mut v = vec![
+                Capability {
+                    category: s("Sensor"),
+                    r#type: s("Modality"),
+                    value: s("bistatic radar on a 5G NR uplink (SRS)"),
+                    units: None,
+                },
+                Capability {
+                    category: s("Sensor"),
+                    r#type: s("DetectionConfidence"),
+                    value: s("detector-cell Pd at the cell S/N; not a track confidence"),
+                    units: s("probability"),
+                },
+            ];
+            v.extend(pair_capabilities(cfg));
+            v
+        },
         status_definition: Some(StatusDefinition {
             status_interval: Some(seconds(cfg.status_interval_s as f32)),
             location_definition: Some(geodetic_location_type()),
@@ -517,12 +617,16 @@ impl Mapper {
         let dist = |a: [f64; 3]| {
             ((p[0] - a[0]).powi(2) + (p[1] - a[1]).powi(2) + (p[2] - a[2]).powi(2)).sqrt()
         };
-        let (g, u) = (self.cfg.gnb_enu_m, self.cfg.ue_enu_m);
-        let excess_range_m = dist(g) + dist(u) - {
-            let d = [g[0] - u[0], g[1] - u[1], g[2] - u[2]];
-            (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
-        };
-        in_box && excess_range_m <= self.cfg.max_excess_range_m
+        let g = self.cfg.gnb_enu_m;
+        // Inside the range gate of at least one pair (one pair: its own).
+        let gated = self.cfg.ues().iter().any(|&u| {
+            let excess_range_m = dist(g) + dist(u) - {
+                let d = [g[0] - u[0], g[1] - u[1], g[2] - u[2]];
+                (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+            };
+            excess_range_m <= self.cfg.max_excess_range_m
+        });
+        in_box && gated
     }
 
     /// The object ids each track was exported under, by track id.
@@ -692,6 +796,140 @@ fn rotate_cov(cfg: &AsmConfig, c: &[[f64; 6]; 6], off: usize) -> [[f64; 3]; 3] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn three_ues() -> AsmConfig {
+        AsmConfig {
+            ues_enu_m: vec![[55.0, 0.0, 1.5], [-75.0, 80.0, 1.5], [0.0, -60.0, 10.0]],
+            ..AsmConfig::default()
+        }
+    }
+
+    /// One UE (with or without the list): today's Registration, bit for
+    /// bit. Three: a count and one capability per pair, baselines by hand
+    /// (the gNB at (-75, 0, 10): 130.2776, 80.4503, 96.0469 m).
+    #[test]
+    fn the_registration_lists_the_pairs_of_a_multistatic_node() {
+        let one = AsmConfig::default();
+        let listed = AsmConfig {
+            ues_enu_m: vec![one.ue_enu_m],
+            node_id: one.node_id.clone(),
+            ..AsmConfig::default()
+        };
+        assert_eq!(registration(&one), registration(&listed));
+        assert!(pair_capabilities(&listed).is_empty());
+        assert_eq!(one.coverage_cone(), listed.coverage_cone());
+        let cfg = three_ues();
+        cfg.validate().unwrap();
+        let r = registration(&cfg);
+        let caps: Vec<(&str, &str)> = r
+            .capabilities
+            .iter()
+            .filter(|c| {
+                c.r#type
+                    .as_deref()
+                    .is_some_and(|t| t.starts_with("Bistatic"))
+            })
+            .map(|c| (c.r#type.as_deref().unwrap(), c.value.as_deref().unwrap()))
+            .collect();
+        assert_eq!(
+            caps,
+            vec![
+                (PAIRS_CAPABILITY_TYPE, "3"),
+                (
+                    PAIR_CAPABILITY_TYPE,
+                    "pair=1 ue_enu_m=55.000,0.000,1.500 baseline_m=130.278"
+                ),
+                (
+                    PAIR_CAPABILITY_TYPE,
+                    "pair=2 ue_enu_m=-75.000,80.000,1.500 baseline_m=80.450"
+                ),
+                (
+                    PAIR_CAPABILITY_TYPE,
+                    "pair=3 ue_enu_m=0.000,-60.000,10.000 baseline_m=96.047"
+                ),
+            ]
+        );
+        // The footprint is the longest baseline's: (250 + 2 x 130.278) / 2.
+        let range = cfg.coverage_cone().range.unwrap();
+        assert!(
+            (range - (250.0 + 2.0 * 130.2776) / 2.0).abs() < 1e-3,
+            "{range}"
+        );
+        // With a surveyed origin, each UE's WGS84 position follows; UE 2 is
+        // 80 m north of the gNB in the scene, which (boresight +x = east)
+        // is true north: latitude up by 80 m / (M + h), longitude unchanged.
+        let origin = Geodetic {
+            lat_deg: 51.0,
+            lon_deg: -1.0,
+            h_m: 100.0,
+        };
+        let with = AsmConfig {
+            sensor_origin: Some(origin),
+            ..three_ues()
+        };
+        let v = pair_capabilities(&with)[2].value.clone().unwrap();
+        let w = v.split(" ue_wgs84=").nth(1).expect("geodetic part");
+        let f: Vec<f64> = w.split(',').map(|x| x.parse().unwrap()).collect();
+        assert!((f[1] - -1.0).abs() < 1e-7, "{v}");
+        assert!((f[0] - 51.0 - 80.0 / 111_250.0).abs() < 2e-5, "{v}");
+        assert!((f[2] - (100.0 - 8.5)).abs() < 0.01, "{v}");
+    }
+
+    #[test]
+    fn a_ue_list_that_contradicts_ue_enu_m_is_refused_naming_both() {
+        let mut cfg = three_ues();
+        cfg.ue_enu_m = [0.0, 0.0, 0.0];
+        let e = cfg.validate().unwrap_err();
+        assert!(e.contains("ues_enu_m[0]") && e.contains("ue_enu_m"), "{e}");
+        let mut cfg = three_ues();
+        cfg.ues_enu_m[2][1] = f64::NAN;
+        assert!(cfg.validate().unwrap_err().contains("ues_enu_m[2]"));
+        let mut cfg = three_ues();
+        cfg.ues_enu_m = vec![cfg.ue_enu_m; MAX_PAIRS + 1];
+        assert!(cfg.validate().unwrap_err().contains("at most 8"));
+    }
+
+    /// A track past pair 1's range gate but inside pair 2's is reported
+    /// with both pairs, withheld with pair 1 alone. At (-75, 120, 20), the
+    /// gNB at (-75, 0, 10): pair 1 (UE (55, 0, 1.5), L 130.28 m) excess
+    /// 120.42 + 177.88 - 130.28 = 168.0 m; pair 2 (UE (-75, 80, 1.5), L
+    /// 80.45 m) 120.42 + 44.07 - 80.45 = 84.0 m; gate 120 m.
+    #[test]
+    fn a_track_inside_any_pairs_gate_is_reported() {
+        let mut rec = TrackRecord {
+            t: 0.0,
+            id: 1,
+            state: [-75.0, 120.0, 20.0, 0.0, 0.0, 0.0],
+            covariance: [[0.0; 6]; 6],
+            status: TrackStatus::Confirmed,
+            coasted: false,
+            altitude_source: AltitudeSource::Measured,
+            last_snr_db: 10.0,
+        };
+        for i in 0..6 {
+            rec.covariance[i][i] = 1.0;
+        }
+        let one = AsmConfig {
+            max_excess_range_m: 120.0,
+            ..AsmConfig::default()
+        };
+        let two = AsmConfig {
+            ues_enu_m: vec![one.ue_enu_m, [-75.0, 80.0, 1.5]],
+            ..one.clone()
+        };
+        let curve = PdCurve::new(vec![isac_types::PdCurvePoint {
+            snr_db: 0.0,
+            pd: 0.5,
+        }]);
+        assert!(!Mapper::new(one, curve.clone()).inside(&rec));
+        assert!(Mapper::new(two, curve.clone()).inside(&rec));
+        // 170 m: past both.
+        let wide = AsmConfig {
+            max_excess_range_m: 170.0,
+            ..AsmConfig::default()
+        };
+        assert!(Mapper::new(wide, curve).inside(&rec));
+    }
 
     #[test]
     fn range_bearing_jacobian_matches_numeric() {

@@ -482,3 +482,58 @@ fn geodetic_opt_in_with_the_embedded_node() {
         assert!(l.z.unwrap() > 100.0);
     }
 }
+
+/// A multistatic node (three UEs) registers over a real socket: the fusion
+/// node accepts the Registration with no validation error, the capture
+/// holds the pair count and one capability per pair, in pair order, and
+/// the fused tracks are reported as from a single pair.
+#[test]
+fn a_multistatic_registration_lists_its_pairs_and_validates() {
+    let dir = tempfile::tempdir().unwrap();
+    let cap = dir.path().join("sapient.capture");
+    let node = Node::start(
+        "127.0.0.1:0",
+        FusionConfig {
+            capture: Some(cap.clone()),
+            ..FusionConfig::default()
+        },
+    );
+    let c = isac_sapient::AsmConfig {
+        ues_enu_m: vec![[55.0, 0.0, 1.5], [-75.0, 80.0, 1.5], [0.0, -60.0, 10.0]],
+        ..cfg()
+    };
+    let mut asm = SapientExporter::spawn(&rt(), c, curve(), node.addr.to_string()).unwrap();
+    for cpi in 0..10 {
+        asm.publish(&set(cpi, vec![rec(1, cpi as f64 * 0.1, Confirmed, false)]))
+            .unwrap();
+    }
+    asm.finish().unwrap();
+    let out = asm.outcome();
+    let summary = node.stop();
+    assert_eq!(summary.validation_errors, vec![]);
+    assert_eq!(summary.registrations_accepted, 1);
+    assert_eq!(out.stats.detection_reports, 10);
+    let msgs = read_capture(&cap);
+    let Some(Content::Registration(r)) = &msgs[0].content else {
+        panic!("first message {:?}", msgs[0].content);
+    };
+    let pairs: Vec<(&str, &str)> = r
+        .capabilities
+        .iter()
+        .filter(|c| {
+            c.r#type
+                .as_deref()
+                .is_some_and(|t| t.starts_with("Bistatic"))
+        })
+        .map(|c| (c.r#type.as_deref().unwrap(), c.value.as_deref().unwrap()))
+        .collect();
+    assert_eq!(pairs.len(), 4, "{pairs:?}");
+    assert_eq!(pairs[0], ("BistaticPairs", "3"));
+    for (k, (ty, v)) in pairs[1..].iter().enumerate() {
+        assert_eq!(*ty, "BistaticPair");
+        assert!(v.starts_with(&format!("pair={} ue_enu_m=", k + 1)), "{v}");
+    }
+    assert!(pairs[2]
+        .1
+        .contains("ue_enu_m=-75.000,80.000,1.500 baseline_m=80.450"));
+}
