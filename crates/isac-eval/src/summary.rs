@@ -37,7 +37,8 @@ pub struct GospaSummary {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TargetSummary {
     /// CPIs (with a detection report) in which the target has its own gating detection
-    /// under a one-to-one assignment, over CPIs it is present with a report.
+    /// under a one-to-one assignment, over CPIs it is present with a report. With
+    /// several bistatic pairs: fused, its own detection in at least one pair's report.
     pub availability: Option<f64>,
     /// Truth samples with an attributed track inside the scoring gate, over truth samples.
     pub coverage: Option<f64>,
@@ -261,7 +262,9 @@ pub struct Summary {
     pub primary_identity_rmse_m: Option<f64>,
     /// Pooled RMSE of attributed pairs inside the scoring gate (configured distance), m.
     pub horizontal_rmse_m: Option<f64>,
-    /// Contested CPIs over CPIs with two or more targets present.
+    /// Contested CPIs over CPIs with two or more targets present. With several
+    /// bistatic pairs: fused, two targets sharing a nearest detection in some pair
+    /// and separated in none.
     pub contested_fraction: Option<f64>,
     /// Same, elevation left out.
     pub contested_fraction_no_elevation: Option<f64>,
