@@ -388,3 +388,29 @@ fn detection_summary_fuses_per_cpi_and_lists_pairs() {
     assert!(rows[0].pairs.is_empty());
     assert!(!serde_json::to_string(&rows).unwrap().contains("pairs"));
 }
+
+/// A single-pair run scores the same whether its reports say `pair: 1` or
+/// nothing (a single-pair scene), byte for byte, with no multistatic block.
+#[test]
+fn pair_one_and_no_pair_score_alike() {
+    let (tr, tk) = two_far_targets(3);
+    let with: Vec<DetectionReport> = (0..3)
+        .map(|k| report(1, 1, k, vec![det(1, common::pos_a(k))]))
+        .collect();
+    let without: Vec<DetectionReport> = with
+        .iter()
+        .cloned()
+        .map(|mut r| {
+            r.pair = None;
+            r
+        })
+        .collect();
+    let (a, b) = (run(&tr, &tk, &with), run(&tr, &tk, &without));
+    assert!(a.multistatic.is_none());
+    assert_eq!(
+        serde_json::to_string(&a).unwrap(),
+        serde_json::to_string(&b).unwrap()
+    );
+    assert_eq!(a.targets["UAV-A"].availability, Some(1.0));
+    assert_eq!(a.targets["UAV-B"].availability, Some(0.0));
+}
