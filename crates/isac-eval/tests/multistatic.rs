@@ -249,6 +249,14 @@ fn rmse_by_the_number_of_pairs_by_hand() {
     assert_eq!(m.pairs["3"].availability, Some(0.2));
     // One target: no contention anywhere.
     assert_eq!(m.pairs["3"].contested_fraction, None);
+    // The batch scorer sorts a CPI's reports by pair: handed in reverse
+    // order, the same summary.
+    let mut reversed = reports.clone();
+    reversed.reverse();
+    assert_eq!(
+        serde_json::to_string(&run(&tr, &tk, &reversed)).unwrap(),
+        serde_json::to_string(&s).unwrap()
+    );
     // The live scorer, fed every pair's report of a CPI at once (in any
     // order), gives the batch summary byte for byte.
     let mut live = IncrementalScorer::new(&EvalConfig::default(), &tracker(), &pair(1)).unwrap();
