@@ -150,6 +150,11 @@ fn loopback_e2(
     ))
 }
 
+/// Depth of each queue between the stages of an in-process run with
+/// several sensing threads, CPIs: slack for a CPI whose tracking (a burst
+/// of births) or sensing takes longer than the others, a few reports' memory.
+const STAGED_QUEUE_CPIS: usize = 4;
+
 /// Every mode of `isac run`: the one-thread in-process chain, E2 over
 /// loopback TCP, and the staged chain (`live`: track store, paced or not).
 pub(crate) fn execute(
@@ -248,6 +253,15 @@ pub(crate) fn execute(
         },
         None if real_e2 => Threading::StagePerThread {
             queue_cpis: isac_e2::XAppConfig::default().queue_depth,
+        },
+        // With several sensing threads the tracker and the track sinks get
+        // a thread of their own too (the recorder stays here), so the next
+        // CPIs are made while this one is tracked and recorded, and a slow
+        // CPI on one side is taken up by queued work on the other. An
+        // observer that wants each CPI's PHY map stays on one thread (the
+        // staged chain hands views without it).
+        None if sensing.threads() > 1 && !observer.wants_views() => Threading::StagePerThread {
+            queue_cpis: STAGED_QUEUE_CPIS,
         },
         None => Threading::OneThread,
     };
