@@ -106,6 +106,20 @@ fn salted_stream(mut s: u64, cpi: u64, port: usize) -> LaneRng {
     LaneRng::from_key(k)
 }
 
+/// The seed of bistatic pair `pair` (0-based UE index) of a run seeded by
+/// `seed`: pair 0's is `seed` itself, so a one-UE run and pair 1 of a
+/// several-UE run draw the same noise, realism and impairments bit for bit;
+/// every other pair's is `seed` under a salt of its own, so each UE's
+/// received symbols carry an independent thermal field and independent
+/// realism and impairment draws.
+pub fn pair_seed(seed: u64, pair: usize) -> u64 {
+    if pair == 0 {
+        return seed;
+    }
+    let mut s = 0x6973_6163_2d70_7231 ^ pair as u64; // "isac-pr1"
+    seed ^ splitmix64(&mut s)
+}
+
 /// The realism stream of `(seed, cpi)` (fluctuation, dropouts, timing walk).
 pub fn realism_rng(seed: u64, cpi: u64) -> ChaCha8Rng {
     keyed_rng(seed, cpi, REALISM_DOMAIN)
@@ -125,6 +139,21 @@ pub fn second_impairment_rng(seed: u64, cpi: u64) -> ChaCha8Rng {
 mod tests {
     use super::*;
     use rand::RngCore;
+
+    #[test]
+    fn pair_seeds_keep_pair_one_and_differ_per_pair() {
+        assert_eq!(pair_seed(7, 0), 7);
+        let seeds: Vec<u64> = (0..8).map(|k| pair_seed(7, k)).collect();
+        for i in 0..8 {
+            for j in 0..i {
+                assert_ne!(seeds[i], seeds[j], "pairs {i} and {j}");
+            }
+        }
+        // Distinct seeds give distinct noise: pair 2's first word is not pair 1's.
+        let mut a = port_stream(pair_seed(7, 0), 3, 0);
+        let mut b = port_stream(pair_seed(7, 1), 3, 0);
+        assert_ne!(a.next_u32(), b.next_u32());
+    }
 
     #[test]
     fn noise_floor_of_the_paper() {
