@@ -614,6 +614,52 @@ impl Scenario {
         })
     }
 
+    /// Refuse a scene the multistatic chain cannot synthesize faithfully:
+    /// two UEs whose resources meet on one symbol and one comb offset,
+    /// separated by cyclic shift only. Their SRS share the tones, and the
+    /// gNB tells them apart only by each UE's cyclic-shift window in the
+    /// delay domain; the chain synthesizes each pair on its own tones and
+    /// does not model what one UE's direct path and echoes leak into the
+    /// other's window, so it refuses the configuration (naming both UEs'
+    /// fields) rather than assume the leakage away. Different comb offsets,
+    /// symbols or meeting-free slot offsets occupy disjoint REs and run
+    /// (docs/channel.md, "Several UEs"); comb offsets on one symbol only
+    /// without a carrier frequency offset (`channel.impairments.cfo_sigma_hz`
+    /// 0), as a static direct path then leaks nothing into the other comb.
+    pub fn chain_pairs(&self, what: &str) -> Result<(), ScenarioError> {
+        for j in 1..self.ues.len() {
+            for i in 0..j {
+                let (a, b) = (&self.ues[i].resource, &self.ues[j].resource);
+                let cfo_hz = self.channel.impairments.cfo_sigma_hz;
+                if a.meets(b) && a.comb_offset != b.comb_offset && cfo_hz > 0.0 {
+                    return Err(ScenarioError::Field {
+                        file: self.name.clone(),
+                        field: "channel.impairments.cfo_sigma_hz".into(),
+                        message: format!(
+                            "is {cfo_hz} Hz while ue[{i}] and ue[{j}] share symbol {} on comb \
+                             offsets {} and {} (ue[{i}].comb_offset, ue[{j}].comb_offset): a \
+                             frequency offset leaks (pi eps)^2 / 4 of each UE's direct path \
+                             into the other's comb, which {what} does not model; put one on \
+                             another symbol or slot_offset, or set cfo_sigma_hz = 0",
+                            a.symbol, a.comb_offset, b.comb_offset
+                        ),
+                    });
+                }
+                if a.meets(b) && a.comb_offset == b.comb_offset {
+                    return Err(ScenarioError::Field {
+                        file: self.name.clone(),
+                        field: format!("ue[{j}].cyclic_shift"),
+                        message: format!(
+                            "ue[{i}] and ue[{j}] send on one symbol ({}) and one comb offset                              ({}), separated by cyclic shift only (ue[{i}].cyclic_shift {} and                              ue[{j}].cyclic_shift {}); {what} synthesizes each UE on its own                              REs and does not model the cyclic-shift window's leakage between                              them: give ue[{j}] another comb_offset, symbol or slot_offset",
+                            a.symbol, a.comb_offset, a.cyclic_shift, b.cyclic_shift
+                        ),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// The single-pair scenario a one-pair command (`isac paths`, `isac
     /// link-budget`) looks at: UE `ue` (1-based) when given, else the only
     /// one; a scene of several UEs must name one.
