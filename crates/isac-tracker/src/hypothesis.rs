@@ -450,8 +450,11 @@ impl<const N: usize, const M: usize> Hypothesiser<N, M> for DistanceHypothesiser
             ),
             None => (false, 1.0),
         };
+        // Survival over the time since the track was last judged: none for
+        // another pair's report at the same time (sequential update).
         let existence_prior = match self.survival_probability {
-            Some(ps) => ps * track.existence,
+            Some(ps) if t_s > track.scanned_t_s => ps * track.existence,
+            Some(_) => track.existence,
             None => 1.0,
         };
         let pd_effective = self.pd * self.gate_probability * p_out;

@@ -863,6 +863,7 @@ fn absorb<const N: usize, const M: usize, O: BistaticModel<N, M>>(
             .blind_coast_max_s
             .is_none_or(|c| th.prediction.t_s - track.last_hit_t_s <= c);
     track.record_outcome(hit, excused, confirmer.window_cpis());
+    track.scanned_t_s = th.prediction.t_s;
     if hit {
         track.expected_misses = 0;
     } else if th.detection_expected_given(blind) {

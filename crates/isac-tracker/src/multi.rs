@@ -94,7 +94,16 @@ where
 {
     fn step(&mut self, t_s: f64, report: &DetectionReport) -> Vec<TrackRecord> {
         let (model, obs) = self.life.read(report);
+        // A report of one pair of several: each track's fingerprint and
+        // learned detection rate are that pair's while it is read.
+        let pair = report.pair.map(|p| usize::from(p.max(1)) - 1);
+        if let Some(k) = pair {
+            self.life.tracks.iter_mut().for_each(|t| t.enter_pair(k));
+        }
         self.scan(&model, &obs, t_s);
+        if let Some(k) = pair {
+            self.life.tracks.iter_mut().for_each(|t| t.leave_pair(k));
+        }
         self.life.publish_report(model, t_s)
     }
 

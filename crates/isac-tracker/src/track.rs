@@ -28,6 +28,11 @@ pub struct Track<const N: usize> {
     pub age_cpis: usize,
     /// Time of the last hit, s.
     pub last_hit_t_s: f64,
+    /// Time of the latest report that judged the track (hit or miss; its
+    /// birth time at birth), s. A second report at the same time (another
+    /// bistatic pair's, a sequential update) is no new CPI: the existence
+    /// model's survival is applied once per time step, not per report.
+    pub scanned_t_s: f64,
     /// Running echo-strength estimate, dB (the fingerprint).
     pub snr_db: f64,
     /// SNR of the last associated detection, dB.
@@ -71,6 +76,24 @@ pub struct Track<const N: usize> {
     /// time of `state`, which is their moment-matched mixture
     /// (`tracker.motion = "imm"`; empty for the single-model predictor).
     pub modes: ModeSet<N>,
+    /// Per bistatic pair of a several-UE stream (index: pair - 1), what is
+    /// the pair's own and not the target's: the echo-strength fingerprint
+    /// and the learned detection rate, swapped into `snr_db`, `pd_estimate`
+    /// and `pd_pending` while that pair's report is read
+    /// ([`Track::enter_pair`], [`Track::leave_pair`]). Empty for a stream of
+    /// one pair (reports without a pair stamp).
+    pub pair_states: Vec<Option<PairState>>,
+}
+
+/// A track's per-pair state (see [`Track::pair_states`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PairState {
+    /// The pair's running echo-strength estimate, dB.
+    pub snr_db: f64,
+    /// The pair's learned detection rate.
+    pub pd_estimate: f64,
+    /// The pair's misses since its last hit ([`Track::pd_pending`]).
+    pub pd_pending: f64,
 }
 
 impl<const N: usize> Track<N> {
@@ -87,6 +110,7 @@ impl<const N: usize> Track<N> {
             blind_last_step: false,
             age_cpis: 1,
             last_hit_t_s: t,
+            scanned_t_s: t,
             snr_db,
             last_snr_db: snr_db,
             last_elevation_rad: elevation_rad,
@@ -100,7 +124,31 @@ impl<const N: usize> Track<N> {
             fold_superseded: false,
             fold_k: 0,
             modes: Vec::new(),
+            pair_states: Vec::new(),
         }
+    }
+
+    /// Take pair `k`'s own state (0-based) before its report is read; a
+    /// pair that has not judged the track yet starts from the state the
+    /// track has (its birth pair's, or the last pair's).
+    pub fn enter_pair(&mut self, k: usize) {
+        if let Some(Some(p)) = self.pair_states.get(k) {
+            self.snr_db = p.snr_db;
+            self.pd_estimate = p.pd_estimate;
+            self.pd_pending = p.pd_pending;
+        }
+    }
+
+    /// Keep pair `k`'s state after its report was read.
+    pub fn leave_pair(&mut self, k: usize) {
+        if self.pair_states.len() <= k {
+            self.pair_states.resize(k + 1, None);
+        }
+        self.pair_states[k] = Some(PairState {
+            snr_db: self.snr_db,
+            pd_estimate: self.pd_estimate,
+            pd_pending: self.pd_pending,
+        });
     }
 
     /// Hits inside the current window.

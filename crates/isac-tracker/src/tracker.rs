@@ -381,6 +381,52 @@ mod tests {
         assert!(compared > 100, "{compared} records compared");
     }
 
+    /// Sequential update of several bistatic pairs: a second report at the
+    /// time the track was last judged predicts over dt = 0 (the posterior
+    /// itself, through the IMM too) and applies no survival; a later one
+    /// applies it once.
+    #[test]
+    fn a_second_pair_at_the_same_time_predicts_nothing_and_survives_whole() {
+        use crate::state::{GaussianState, Matrix, Vector};
+        use crate::track::Track;
+        let cfg = TrackerConfig::default();
+        let ps = cfg
+            .confirmer
+            .existence()
+            .expect("existence")
+            .survival_probability;
+        assert!(ps < 1.0);
+        let life = lifecycle::<6, 4, Bistatic3d>(&cfg, true);
+        let model = Bistatic3d::new(crate::synth::paper_geometry(), &cfg);
+        let mut mean = Vector::<6>::zeros();
+        mean[0] = 20.0;
+        mean[1] = -30.0;
+        mean[2] = 50.0;
+        mean[4] = 2.0;
+        let state = GaussianState {
+            mean,
+            covariance: Matrix::<6, 6>::identity(),
+            t_s: 1.0,
+        };
+        let mut t = Track::born(1, state.clone(), 20.0, 0.5);
+        t.modes = life.predictor.initial_modes(&t.state);
+        assert_eq!(t.modes.len(), 3, "the default preset's IMM");
+        t.existence = 0.8;
+        let obs = crate::hypothesis::Observations::<4>::default();
+        let same = life.hypothesiser.hypothesise(&t, &model, &obs, 1.0);
+        assert_eq!(same.existence_prior, 0.8);
+        for i in 0..6 {
+            assert!((same.prediction.mean[i] - state.mean[i]).abs() < 1e-12);
+            for j in 0..6 {
+                let d = same.prediction.covariance[(i, j)] - state.covariance[(i, j)];
+                assert!(d.abs() < 1e-12, "({i}, {j}): {d}");
+            }
+        }
+        let later = life.hypothesiser.hypothesise(&t, &model, &obs, 1.64);
+        assert!((later.existence_prior - ps * 0.8).abs() < 1e-15);
+        assert!(later.prediction.covariance[(0, 0)] > 1.0);
+    }
+
     #[test]
     fn imm_with_mht_is_refused_naming_the_field() {
         let cfg = TrackerConfig {
