@@ -133,6 +133,8 @@ impl Observer for Tallier<'_> {
 /// Run channel -> PHY over every CPI of `s` with `seed` (the engine, no
 /// tracker), scoring the first target (if any).
 fn run_one(s: &Scenario, seed: u64, opts: &CharacterizeOptions) -> Result<Tally> {
+    // The tally reads each CPI's first report: pair 1's alone would be scored.
+    s.single_pair("isac characterize")?;
     let sensing = Sensing::new(s, seed).with_context(|| format!("sensing for `{}`", s.name))?;
     let mut chain = Chain::new(Source::Sensing(Box::new(sensing)));
     chain.scenario = Some(s);

@@ -118,6 +118,11 @@ struct Interruption {
     cpis: Option<u64>,
 }
 
+/// Each CPI's first report: its pair 1's (or only) one.
+fn first_pairs(reports: &[DetectionReport]) -> impl Iterator<Item = &DetectionReport> {
+    reports.iter().filter(|r| r.pair.is_none_or(|p| p <= 1))
+}
+
 /// Read `manifest.json` and `detections.jsonl` of a run directory; errors name
 /// the file and line.
 pub fn read_run(dir: &Path) -> Result<RecordedRun> {
@@ -158,11 +163,13 @@ impl RecordedRun {
         if let Some(n) = self.interrupted_at {
             // An interrupted run is replayed over the CPIs it reached: the
             // scenario ends there, so truth and scores end there too.
-            if n != self.reports.len() as u64 || n > s.cpi_count {
+            // A scene of several UEs holds one report per pair per CPI.
+            let cpis = first_pairs(&self.reports).count();
+            if n != cpis as u64 || n > s.cpi_count {
                 anyhow::bail!(
                     "{}: the run stopped after {n} CPIs (summary.json) but holds {} reports",
                     det.display(),
-                    self.reports.len()
+                    cpis
                 );
             }
             s.cpi_count = n;
@@ -224,7 +231,8 @@ pub fn replay_records(
             let mut scoring = scoring(s, &settings.eval)?;
             let stats = chain.run(&mut scoring, &mut Quiet)?;
             let (tracks, summary) = scoring.finish_scores();
-            let gaps: Vec<f64> = reports.windows(2).map(|w| w[1].t - w[0].t).collect();
+            let times: Vec<f64> = first_pairs(reports).map(|r| r.t).collect();
+            let gaps: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
             let (gap_mean_s, gap_max_s) = gap_stats(&gaps);
             Ok(ReplayResult {
                 tracks,
@@ -232,12 +240,19 @@ pub fn replay_records(
                 summary,
                 tracker: stats.tracker,
                 coverage_ceiling: ceiling_over_gaps(&gaps, settings.ttl_s),
-                polls: reports.len(),
+                polls: times.len(),
                 gap_mean_s,
                 gap_max_s,
             })
         }
         Timeline::Wall => {
+            if reports.iter().any(|r| r.pair.is_some_and(|p| p > 1)) {
+                anyhow::bail!(
+                    "the wall-clock timeline replays one report per CPI; these reports \
+                     come from several UEs (bistatic pairs): replay them on the sensor \
+                     timeline"
+                );
+            }
             let clock = match settings.dilation {
                 Some(x) => WallTimeline::dilated(reports, x)?,
                 None => WallTimeline::recorded(reports)?,

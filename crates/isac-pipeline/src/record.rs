@@ -55,6 +55,11 @@ impl CpiSink for Recorder<'_> {
         Ok(())
     }
 
+    fn pair_report(&mut self, report: &DetectionReport) -> Result<(), ChainError> {
+        Recorder::pair_report(self, report)?;
+        Ok(())
+    }
+
     fn scores(&self) -> Option<CpiScores<'_>> {
         Some(CpiScores {
             row: self.last_row()?,

@@ -121,33 +121,52 @@ pub fn check_track(r: &TrackRecord, file: &str, line: usize) -> Result<(), Recor
     Ok(())
 }
 
-/// The reports are the run's CPIs `0 .. cpis`, one per line, each at its
-/// CPI's time (line `i + 1` is CPI `i`).
+/// The reports are the run's CPIs `0 .. cpis`, each at its CPI's time: one
+/// per line (line `i + 1` is CPI `i`), or in a scene of several UEs one per
+/// pair, each CPI's pair 1 (or unstamped) report followed by its pairs 2, 3,
+/// ... in order.
 pub fn check_reports_on_grid(
     reports: &[DetectionReport],
     file: &str,
     grid: &CpiGrid,
 ) -> Result<(), RecordError> {
-    for (i, r) in reports.iter().enumerate() {
-        let t = grid.time_s(i as u64);
-        if r.cpi != i as u64 || (r.t - t).abs() > JSON_TIME_TOLERANCE_S {
+    // CPIs begun so far, and the pair of the line before.
+    let (mut cpis, mut last_pair) = (0u64, 0u16);
+    for (line, r) in reports.iter().enumerate().map(|(i, r)| (i + 1, r)) {
+        let pair = r.pair.unwrap_or(1);
+        let first = pair <= 1;
+        if !first && (cpis == 0 || pair != last_pair + 1) {
             return Err(RecordError::malformed(
                 file,
-                i + 1,
+                line,
+                format!(
+                    "report of pair {pair} (cpi {}) does not follow pair {} of its CPI",
+                    r.cpi,
+                    pair - 1
+                ),
+            ));
+        }
+        last_pair = pair.max(1);
+        let i = if first { cpis } else { cpis - 1 };
+        let t = grid.time_s(i);
+        if r.cpi != i || (r.t - t).abs() > JSON_TIME_TOLERANCE_S {
+            return Err(RecordError::malformed(
+                file,
+                line,
                 format!(
                     "report (cpi {}, t {}) is not CPI {i} at t {t} of the scenario",
                     r.cpi, r.t
                 ),
             ));
         }
+        cpis += u64::from(first);
     }
-    if reports.len() as u64 != grid.cpis {
+    if cpis != grid.cpis {
         return Err(RecordError::malformed(
             file,
             reports.len() + 1,
             format!(
-                "{} reports, but the scenario has {} CPIs (truncated run?)",
-                reports.len(),
+                "{cpis} reports, but the scenario has {} CPIs (truncated run?)",
                 grid.cpis
             ),
         ));

@@ -123,6 +123,17 @@ impl<'s> Recorder<'s> {
         Ok(self.last.insert(row))
     }
 
+    /// Record another pair's report of the CPI last recorded (a scene of
+    /// several UEs): appended to `detections.jsonl` after pair 1's. The
+    /// tracks, truth and metrics row are the CPI's, written once with pair
+    /// 1's report by [`Recorder::cpi`]; the detector summary is pair 1's.
+    pub fn pair_report(&mut self, report: &DetectionReport) -> Result<(), RuntimeError> {
+        if let Some((file, _)) = self.detections.as_mut() {
+            file.send_report(report)?;
+        }
+        Ok(())
+    }
+
     /// The metrics row of the last CPI recorded.
     pub fn last_row(&self) -> Option<&PerCpiRow> {
         self.last.as_ref()

@@ -1,5 +1,6 @@
 //! `isac campaign compare A B`: two finished campaigns of the same scene,
-//! settings and seeds (typically made by two builds) compared seed by seed.
+//! settings and seeds (typically made by two builds), or of two scenes on
+//! the same UAVs (a scene and its several-UE version), compared seed by seed.
 //!
 //! Each seed is one pair: the same scene drawn with the same random streams,
 //! so an exact sign-flip test over the per-seed differences is the paired
@@ -25,13 +26,33 @@ pub struct CompareOutput {
     pub out: Option<PathBuf>,
 }
 
+/// Two campaigns' scenes fly the same UAVs on the same CPI grid (e.g. a
+/// scene and its several-UE version): their seeds pair, as each seed draws
+/// the same targets and, for pair 1, the same streams.
+fn same_uavs(a: &CampaignSpec, b: &CampaignSpec) -> bool {
+    let load = |s: &CampaignSpec| {
+        isac_scenario::Scenario::from_toml_str(&s.scenario_source, &s.scenario_file, &s.overrides)
+            .ok()
+    };
+    let (Some(x), Some(y)) = (load(a), load(b)) else {
+        return false;
+    };
+    let targets = |s: &isac_scenario::Scenario| serde_json::to_value(&s.targets).ok();
+    x.cpi_count == y.cpi_count
+        && x.cpi_time_s(0) == y.cpi_time_s(0)
+        && x.waveform.cpi_duration_s == y.waveform.cpi_duration_s
+        && targets(&x).is_some()
+        && targets(&x) == targets(&y)
+}
+
 /// Compare campaign `b` against the baseline `a` over their common seeds,
 /// paired by seed; writes `summary.json` (and A's `campaign.json`) into
-/// `out` when given. Refused when the two differ in scene or settings.
+/// `out` when given. Refused when the two differ in settings, or in scene
+/// unless both scenes fly the same UAVs on the same CPI grid.
 pub fn compare(a: &Path, b: &Path, out: Option<&Path>) -> Result<CompareOutput> {
     let (sa, sb) = (read_spec(a)?, read_spec(b)?);
     let mut differs = Vec::new();
-    if sa.scenario_source != sb.scenario_source {
+    if sa.scenario_source != sb.scenario_source && !same_uavs(&sa, &sb) {
         differs.push(format!(
             "scenario ({} against {})",
             sa.scenario_file, sb.scenario_file

@@ -134,6 +134,14 @@ pub trait CpiSink {
         report: &DetectionReport,
         tracks: Option<&TrackSet>,
     ) -> Result<(), ChainError>;
+    /// Another pair's report of the CPI last taken, in pair order after
+    /// [`CpiSink::cpi`] took pair 1's report with the CPI's tracks (a scene
+    /// of several UEs). A sink that keeps reports keeps it (the recorder
+    /// writes it to `detections.jsonl`); the default keeps nothing.
+    fn pair_report(&mut self, report: &DetectionReport) -> Result<(), ChainError> {
+        let _ = report;
+        Ok(())
+    }
     /// The scores of the CPI last taken, if this sink scores (observers get
     /// them in [`CpiView::scores`] rather than scoring a second time).
     fn scores(&self) -> Option<CpiScores<'_>> {

@@ -24,45 +24,87 @@ pub fn unix_now_s() -> f64 {
 
 pub use isac_record::StageSeconds;
 
-/// One channel emulator and PHY stage with their frame: what a sensing
-/// thread owns.
+/// One channel emulator and PHY stage with their frame for each bistatic
+/// pair (UE) of the scene: what a sensing thread owns. Pair 1 is
+/// `channel`, `phy` and `frame`; the scene's other UEs are `others`, each
+/// built from its pair's single-pair scenario (its own UE, power and SRS
+/// resource) with its streams keyed by [`isac_channel::noise::pair_seed`].
 struct Worker {
     channel: ChannelEmulator,
     phy: PhyStage,
     frame: CpiFrame,
+    /// Pairs 2.. (empty in a one-UE scene).
+    others: Vec<(ChannelEmulator, PhyStage, CpiFrame)>,
+    /// The other pairs' reports of the CPI made last, in pair order.
+    pending: Vec<DetectionReport>,
 }
 
 impl Worker {
     fn new(scenario: &Scenario, seed: u64) -> Result<Worker, ChainError> {
         scenario
-            .single_pair("the chain")
+            .chain_pairs("the chain")
             .map_err(|e| ChainError::Scene(e.to_string()))?;
         let channel = ChannelEmulator::new(&scenario.channel_settings(), seed)?;
         let phy = PhyStage::new(&scenario.phy_settings())?;
         let frame = channel.new_frame(0);
+        let others = (1..scenario.pair_count())
+            .map(|k| {
+                let pair = scenario
+                    .pair(k)
+                    .ok_or_else(|| ChainError::Scene(format!("pair {} has no scenario", k + 1)))?;
+                let seed = isac_channel::noise::pair_seed(seed, k);
+                let channel = ChannelEmulator::new(&pair.channel_settings(), seed)?;
+                let phy = PhyStage::new(&pair.phy_settings())?;
+                let frame = channel.new_frame(0);
+                Ok((channel, phy, frame))
+            })
+            .collect::<Result<Vec<_>, ChainError>>()?;
         Ok(Worker {
             channel,
             phy,
             frame,
+            others,
+            pending: Vec::new(),
         })
     }
 
-    /// Synthesize and detect CPI `cpi`, adding the time of each to `times`.
+    /// Synthesize and detect CPI `cpi` for every pair, adding the time of
+    /// each to `times`: pair 1's report, the others' kept in `pending`.
+    /// In a scene of several UEs each report is stamped with its pair
+    /// (1-based) and carries its pair's geometry.
     fn step(
         &mut self,
         scenario: &Scenario,
         cpi: u64,
         times: &mut StageSeconds,
     ) -> Result<DetectionReport, ChainError> {
+        let t_s = scenario.cpi_time_s(cpi);
         let c0 = Instant::now();
         // The configured path: frequency-domain synthesis, or the OFDM
         // time-domain path with `channel.ofdm_time_domain`.
         self.channel.synthesize_configured(cpi, &mut self.frame)?;
         let c1 = Instant::now();
-        let mut report = self.phy.process(&self.frame, scenario.cpi_time_s(cpi));
+        let mut report = self.phy.process(&self.frame, t_s);
         report.wall_s = Some(unix_now_s());
         times.channel_s += (c1 - c0).as_secs_f64();
         times.phy_s += c1.elapsed().as_secs_f64();
+        self.pending.clear();
+        if self.others.is_empty() {
+            return Ok(report);
+        }
+        report.pair = Some(1);
+        for (k, (channel, phy, frame)) in self.others.iter_mut().enumerate() {
+            let c0 = Instant::now();
+            channel.synthesize_configured(cpi, frame)?;
+            let c1 = Instant::now();
+            let mut r = phy.process(frame, t_s);
+            r.wall_s = Some(unix_now_s());
+            r.pair = Some(k as u16 + 2);
+            r.sequence = report.sequence;
+            times.channel_s += (c1 - c0).as_secs_f64();
+            times.phy_s += c1.elapsed().as_secs_f64();
+            self.pending.push(r);
+        }
         Ok(report)
     }
 }
@@ -252,7 +294,9 @@ impl<'a> Sensing<'a> {
     /// Synthesize and detect CPI `cpi`, adding the time of each to `times`.
     /// The report is stamped with the CPI's sensor time and the wall clock.
     /// With several threads the stage seconds are each CPI's own, so over a
-    /// run they are summed over the threads.
+    /// run they are summed over the threads. In a scene of several UEs this
+    /// is pair 1's report and the times are every pair's; the other pairs'
+    /// reports of the CPI are [`Sensing::take_pair_reports`].
     pub fn step(
         &mut self,
         cpi: u64,
@@ -281,14 +325,33 @@ impl<'a> Sensing<'a> {
             .in_flight
             .pop_front()
             .expect("the CPI asked for was just sent out");
-        let (w, out) = self.receive(j)?;
-        self.held = Some((j, w));
+        let (mut w, out) = self.receive(j)?;
         let (mut report, t) = out?;
         times.channel_s += t.channel_s;
         times.phy_s += t.phy_s;
         report.sequence = self.handed;
+        for r in &mut w.pending {
+            r.sequence = self.handed;
+        }
+        self.held = Some((j, w));
         self.handed += 1;
         Ok(report)
+    }
+
+    /// Bistatic pairs (UEs) sensed: each CPI makes one report per pair.
+    pub fn pair_count(&self) -> usize {
+        1 + self.at_hand().others.len()
+    }
+
+    /// The reports of pairs 2.. of the CPI [`Sensing::step`] returned last
+    /// (that call returned pair 1's), in pair order; empty in a one-UE
+    /// scene and once taken.
+    pub fn take_pair_reports(&mut self) -> Vec<DetectionReport> {
+        let w = match (&mut self.held, self.idle.first_mut()) {
+            (Some((_, w)), _) | (None, Some((_, w))) => w,
+            (None, None) => return Vec::new(),
+        };
+        std::mem::take(&mut w.pending)
     }
 
     /// The worker and result thread `j` sends back next.

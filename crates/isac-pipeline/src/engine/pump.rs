@@ -16,7 +16,7 @@ use std::time::{Duration, Instant};
 /// The source as the pump reads it.
 enum Feed<'s> {
     Sensing(Box<Sensing<'s>>),
-    Recorded(std::vec::IntoIter<DetectionReport>),
+    Recorded(std::iter::Peekable<std::vec::IntoIter<DetectionReport>>),
     Remote(Box<dyn DetectionSource + Send + 's>),
 }
 
@@ -24,7 +24,7 @@ impl<'s> Feed<'s> {
     fn of(source: Source<'s>) -> Feed<'s> {
         match source {
             Source::Sensing(s) => Feed::Sensing(s),
-            Source::Recorded(r) => Feed::Recorded(r.into_iter()),
+            Source::Recorded(r) => Feed::Recorded(r.into_iter().peekable()),
             Source::Remote(r) => Feed::Remote(r),
         }
     }
@@ -79,6 +79,34 @@ impl<'s> Feed<'s> {
             pacer.wait(report.t, stop, times);
         }
         Ok(Pull::Report(Box::new(report)))
+    }
+
+    /// The other pairs' reports of the CPI just pulled (its pair 1's), in
+    /// pair order: a scenario's pairs 2.., or a recorded run's reports that
+    /// follow with the same CPI and a pair past 1. Empty for a one-UE
+    /// scene and for a remote source (one report per step).
+    fn pair_reports(&mut self, first: &DetectionReport) -> Vec<DetectionReport> {
+        match self {
+            Feed::Sensing(s) => s.take_pair_reports(),
+            Feed::Recorded(r) => {
+                let mut out = Vec::new();
+                while let Some(next) =
+                    r.next_if(|n| n.cpi == first.cpi && n.pair.is_some_and(|p| p > 1))
+                {
+                    out.push(next);
+                }
+                out
+            }
+            Feed::Remote(_) => Vec::new(),
+        }
+    }
+
+    /// Bistatic pairs a scenario's source senses (1 otherwise).
+    fn sensed_pairs(&self) -> usize {
+        match self {
+            Feed::Sensing(s) => s.pair_count(),
+            _ => 1,
+        }
     }
 
     /// What the chain measured making the report just pulled, given the
@@ -138,6 +166,23 @@ impl Pacer {
         }
         times.paced_s += w0.elapsed().as_secs_f64();
     }
+}
+
+/// The refusal of a multi-UE stream where `what` carries one pair's reports.
+fn several_pairs(what: &str) -> ChainError {
+    ChainError::Scene(format!(
+        "the scene has several UEs (bistatic pairs); {what} carries one pair's reports \
+         per CPI and would drop the others: run it unpaced in process (`isac run` \
+         without --live or --e2 tcp), where one tracker fuses every pair"
+    ))
+}
+
+/// Refuse a scenario source of several pairs where `what` carries one.
+fn one_pair(feed: &Feed<'_>, what: &str) -> Result<(), ChainError> {
+    if feed.sensed_pairs() > 1 {
+        return Err(several_pairs(what));
+    }
+    Ok(())
 }
 
 fn stopped(stop: Option<&AtomicBool>) -> bool {
@@ -213,6 +258,9 @@ pub(super) fn one_thread(
     };
     let total = source.planned().unwrap_or(0);
     let mut feed = Feed::of(source);
+    if node.is_some() {
+        one_pair(&feed, "an E2 node (`isac gnb`)")?;
+    }
     let mut pacer = Pacer::new(pacing);
     let stop = stop.as_deref();
     let mut st = ChainStats::default();
@@ -228,7 +276,10 @@ pub(super) fn one_thread(
                 }
                 Pull::Ended => break,
             };
+            // Several UEs: every pair's report of this CPI, pair 1 first.
+            let others = feed.pair_reports(&report);
             st.dropped += report.dropped as u64;
+            st.dropped += others.iter().map(|r| r.dropped as u64).sum::<u64>();
             if let Some(n) = node.as_mut() {
                 let facts = feed.facts(st.stages.phy_s - phy_before);
                 let s0 = Instant::now();
@@ -238,7 +289,13 @@ pub(super) fn one_thread(
             let set = match tracking.as_mut() {
                 Some(t) => {
                     let t0 = Instant::now();
-                    let set = t.step(&report)?;
+                    // One tracker fuses every pair: each pair's report is a
+                    // sequential update at the CPI's time, and the tracks
+                    // are published once, after the last pair's.
+                    let mut set = t.step(&report)?;
+                    for r in &others {
+                        set = t.step(r)?;
+                    }
                     st.stages.tracker_s += t0.elapsed().as_secs_f64();
                     let s0 = Instant::now();
                     for s in track_sinks.iter_mut() {
@@ -251,6 +308,9 @@ pub(super) fn one_thread(
             };
             let r0 = Instant::now();
             sink.cpi(&report, set.as_ref())?;
+            for r in &others {
+                sink.pair_report(r)?;
+            }
             st.stages.record_s += r0.elapsed().as_secs_f64();
             tracing::debug!(
                 cpi = k,
@@ -362,6 +422,10 @@ pub(super) fn stage_per_thread(
     };
     let total = source.planned().unwrap_or(0);
     let mut feed = Feed::of(source);
+    one_pair(
+        &feed,
+        "a chain with its stages on threads (`--live`, `--e2 tcp`)",
+    )?;
     let stop: Option<Arc<AtomicBool>> = stop;
     let (rec_det_tx, rec_det_rx) = queue::<DetectionReport>(q);
     let (rec_set_tx, rec_set_rx) = queue::<TrackSet>(q);
@@ -391,6 +455,11 @@ pub(super) fn stage_per_thread(
                             }
                             Pull::Ended => break,
                         };
+                        if !feed.pair_reports(&report).is_empty() {
+                            return Err(several_pairs(
+                                "a chain with its stages on threads (`--live`, `--e2 tcp`)",
+                            ));
+                        }
                         out.dropped += report.dropped as u64;
                         let facts = feed.facts(out.times.phy_s - phy_before);
                         let s0 = Instant::now();
