@@ -79,8 +79,7 @@ pub fn bench(stage: BenchStage) -> Result<()> {
             iterations,
             json,
         }) => {
-            let r = phy_bench(&scenario, iterations)?;
-            crate::print_or_json(json, &r, || {
+            let line = |r: &isac_phy::PhyBench| {
                 format!(
                     "PHY chain: median {:.2} ms per CPI, bare FFT floor {:.2} ms (chain/FFT {:.2}), {:.1}x real time, {:.1}x faster than the paper's 141 ms\n",
                     r.cpi_ms_median,
@@ -89,6 +88,21 @@ pub fn bench(stage: BenchStage) -> Result<()> {
                     r.realtime_factor,
                     r.speedup_vs_paper
                 )
+            };
+            let (s, _) = isac_scenario::catalog::load(&scenario, &Default::default())?;
+            if s.pair_count() == 1 {
+                let r = phy_bench(&scenario, iterations)?;
+                return crate::print_or_json(json, &r, || line(&r));
+            }
+            // Several UEs: each pair's PHY on its own emulated CPI.
+            let r = (0..s.pair_count())
+                .map(|k| pair_phy_bench(&s, k, iterations))
+                .collect::<Result<Vec<_>>>()?;
+            crate::print_or_json(json, &r, || {
+                r.iter()
+                    .enumerate()
+                    .map(|(k, b)| format!("pair {}: {}", k + 1, line(b)))
+                    .collect()
             })
         }
         BenchStage::Kernels(a) => {
@@ -131,6 +145,29 @@ pub fn phy_bench(scenario: &str, iterations: usize) -> Result<isac_phy::PhyBench
     Ok(isac_phy::bench_frame(
         &s.name,
         &s.phy_settings(),
+        &frame,
+        iterations.max(1),
+    )?)
+}
+
+/// [`phy_bench`] of pair `k` (0-based) of a scene of several UEs: its own
+/// channel (seeded as the chain seeds it) and PHY.
+fn pair_phy_bench(
+    s: &isac_scenario::Scenario,
+    k: usize,
+    iterations: usize,
+) -> Result<isac_phy::PhyBench> {
+    let p = s
+        .pair(k)
+        .ok_or_else(|| anyhow::anyhow!("{}: no pair {}", s.name, k + 1))?;
+    let seed = isac_channel::noise::pair_seed(1, k);
+    let mut emu = isac_channel::ChannelEmulator::new(&p.channel_settings(), seed)?;
+    let cpi = 16.min(p.cpi_count.saturating_sub(1));
+    let mut frame = emu.new_frame(cpi);
+    emu.synthesize(cpi, &mut frame);
+    Ok(isac_phy::bench_frame(
+        &format!("{} pair {}", s.name, k + 1),
+        &p.phy_settings(),
         &frame,
         iterations.max(1),
     )?)

@@ -56,6 +56,9 @@ pub fn gnb(
     link: GnbLink,
 ) -> Result<()> {
     let (s, _) = isac_scenario::catalog::load(&scenario, &isac_scenario::Overrides::parse(&set)?)?;
+    // One E2 node's stream carries one pair's reports today (the chain
+    // refuses a node over several pairs too): refused before connecting.
+    s.single_pair("isac gnb")?;
     let sensing = Sensing::new(&s, seed)?;
     let cfg = isac_e2::NodeConfig {
         transport: select_transport(link.e2_transport, "isac gnb")?,
