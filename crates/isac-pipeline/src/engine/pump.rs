@@ -16,7 +16,7 @@ use std::time::{Duration, Instant};
 /// The source as the pump reads it.
 enum Feed<'s> {
     Sensing(Box<Sensing<'s>>),
-    Recorded(std::iter::Peekable<std::vec::IntoIter<DetectionReport>>),
+    Recorded(Box<std::iter::Peekable<std::vec::IntoIter<DetectionReport>>>),
     Remote(Box<dyn DetectionSource + Send + 's>),
 }
 
@@ -24,7 +24,7 @@ impl<'s> Feed<'s> {
     fn of(source: Source<'s>) -> Feed<'s> {
         match source {
             Source::Sensing(s) => Feed::Sensing(s),
-            Source::Recorded(r) => Feed::Recorded(r.into_iter().peekable()),
+            Source::Recorded(r) => Feed::Recorded(Box::new(r.into_iter().peekable())),
             Source::Remote(r) => Feed::Remote(r),
         }
     }
