@@ -225,6 +225,29 @@ mod tests {
     }
 
     #[test]
+    fn each_pair_keeps_its_own_fingerprint_and_detection_rate() {
+        let mut t = track();
+        t.pd_estimate = 0.9;
+        // Nothing kept yet: entering changes nothing.
+        t.enter_pair(0);
+        assert_eq!((t.snr_db, t.pd_estimate), (20.0, 0.9));
+        t.leave_pair(0);
+        // Pair 3 has not judged the track: it starts from pair 1's state.
+        t.enter_pair(2);
+        assert_eq!((t.snr_db, t.pd_estimate), (20.0, 0.9));
+        t.snr_db = 12.0;
+        t.pd_estimate = 0.5;
+        t.pd_pending = 0.7;
+        t.leave_pair(2);
+        t.enter_pair(0);
+        assert_eq!((t.snr_db, t.pd_estimate, t.pd_pending), (20.0, 0.9, 1.0));
+        t.enter_pair(2);
+        assert_eq!((t.snr_db, t.pd_estimate, t.pd_pending), (12.0, 0.5, 0.7));
+        assert_eq!(t.pair_states.len(), 3);
+        assert!(t.pair_states[1].is_none());
+    }
+
+    #[test]
     fn outcomes_fill_a_bounded_window_and_leave_the_status_alone() {
         let mut t = track();
         for _ in 0..6 {
