@@ -216,7 +216,8 @@ fn print_multistatic(m: &PairsScreen) {
     }
     println!(
         "seen: outside that UE's zero-Doppler notch; resolvable: apart in range (c/B) or \
-         Doppler (lambda/T_CPI) in that UE's pair. A run synthesizes UE 1 only."
+         Doppler (lambda/T_CPI) in that UE's pair. A run synthesizes every UE and fuses \
+         their reports in one tracker."
     );
 }
 
