@@ -503,8 +503,11 @@ pub fn score_cmd(
     isac_record::check_tracks_on_grid(&track_rows, &tracks.display().to_string(), &grid)?;
     let reports = match detections {
         Some(d) => {
-            let r = isac_record::read_reports(d)?;
+            let mut r = isac_record::read_reports(d)?;
             isac_record::check_reports_on_grid(&r, &d.display().to_string(), &grid)?;
+            // A scene of several UEs: scored on each CPI's pair 1 report,
+            // as the run's recorder scored it.
+            r.retain(|x| x.pair.is_none_or(|p| p <= 1));
             r
         }
         None => Vec::new(),

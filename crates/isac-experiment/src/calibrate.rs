@@ -117,6 +117,8 @@ impl Calibration {
 /// directory with `truth.csv` and `detections.jsonl`), matching within
 /// `window_cells` resolution cells.
 pub fn calibrate(s: &Scenario, dirs: &[&Path], window_cells: f64) -> Result<Calibration> {
+    // The residuals are taken against one pair's geometry and bound.
+    s.single_pair("isac calibrate")?;
     let g = s.geometry();
     let w = &s.waveform;
     let (cell_r, cell_v) = (w.range_resolution_m, w.doppler_resolution_mps);
