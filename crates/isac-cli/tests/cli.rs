@@ -398,7 +398,7 @@ fn first_contact_messages_say_what_happened() {
 }
 
 #[test]
-fn several_ues_are_screened_by_design_and_refused_by_run() {
+fn several_ues_are_screened_by_design_and_run_pair_by_pair() {
     let dir = tempfile::tempdir().unwrap();
     let base = std::fs::read_to_string(root().join("scenarios/paper-3uav.toml")).unwrap();
     let ues = "[[ue]]\nposition_m = [55.0, 0.0, 1.5]\n\n\
@@ -430,17 +430,37 @@ fn several_ues_are_screened_by_design_and_refused_by_run() {
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(err.contains("--ue") && err.contains("1..2"), "{err}");
     }
-    // A run would use pair 1 only: it is refused before anything is written.
+    // A run synthesizes both pairs: two reports per CPI, pair order.
     let out_dir = dir.path().join("run");
-    let out = isac(&["run", f, "--out", out_dir.to_str().unwrap()]);
+    let out = isac(&[
+        "run",
+        f,
+        "--set",
+        "scene.duration_s=3.2",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let det = std::fs::read_to_string(out_dir.join("detections.jsonl")).unwrap();
+    let pairs: Vec<u64> = det
+        .lines()
+        .map(|l| {
+            serde_json::from_str::<serde_json::Value>(l).unwrap()["pair"]
+                .as_u64()
+                .unwrap()
+        })
+        .collect();
+    assert!(pairs.len() >= 4, "{pairs:?}");
+    assert_eq!(pairs, [1, 2].repeat(pairs.len() / 2), "two pairs per CPI");
+    // A one-pair bench would use pair 1 only: it is refused.
+    let out = isac(&["bench", "channel", f]);
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("2 UEs") && err.contains("ue[1..]"), "{err}");
-    assert!(
-        !out_dir.exists(),
-        "a refused run wrote {}",
-        out_dir.display()
-    );
 }
 
 #[test]
