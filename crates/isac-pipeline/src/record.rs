@@ -55,8 +55,14 @@ impl CpiSink for Recorder<'_> {
         Ok(())
     }
 
-    fn pair_report(&mut self, report: &DetectionReport) -> Result<(), ChainError> {
-        Recorder::pair_report(self, report)?;
+    fn cpi_pairs(
+        &mut self,
+        first: &DetectionReport,
+        others: &[DetectionReport],
+        tracks: Option<&TrackSet>,
+    ) -> Result<(), ChainError> {
+        let all: Vec<&DetectionReport> = std::iter::once(first).chain(others).collect();
+        Recorder::cpi_pairs(self, &all, tracks)?;
         Ok(())
     }
 
@@ -79,6 +85,17 @@ impl CpiSink for Scoring<'_> {
         tracks: Option<&TrackSet>,
     ) -> Result<(), ChainError> {
         Scoring::cpi(self, report, tracks)?;
+        Ok(())
+    }
+
+    fn cpi_pairs(
+        &mut self,
+        first: &DetectionReport,
+        others: &[DetectionReport],
+        tracks: Option<&TrackSet>,
+    ) -> Result<(), ChainError> {
+        let all: Vec<&DetectionReport> = std::iter::once(first).chain(others).collect();
+        Scoring::cpi_pairs(self, &all, tracks)?;
         Ok(())
     }
 }

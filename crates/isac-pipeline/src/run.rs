@@ -45,6 +45,15 @@ pub fn asm_config(s: &Scenario, seed: u64) -> isac_sapient::AsmConfig {
         node_id,
         gnb_enu_m: [g.gnb_m.x, g.gnb_m.y, g.gnb_m.z],
         ue_enu_m: [g.ue_m.x, g.ue_m.y, g.ue_m.z],
+        // A node of several pairs registers each pair's UE (pair 1 first).
+        ues_enu_m: if s.ues.len() > 1 {
+            s.ues
+                .iter()
+                .map(|u| [u.position_m.x, u.position_m.y, u.position_m.z])
+                .collect()
+        } else {
+            Vec::new()
+        },
         array_boresight_deg: s.gnb.boresight_deg,
         max_excess_range_m: gate_max,
         volume_m: s.tracker.volume.bounds.map(|b| {
@@ -260,9 +269,13 @@ pub(crate) fn execute(
         // CPI on one side is taken up by queued work on the other. An
         // observer that wants each CPI's PHY map stays on one thread (the
         // staged chain hands views without it).
-        None if sensing.threads() > 1 && !observer.wants_views() => Threading::StagePerThread {
-            queue_cpis: STAGED_QUEUE_CPIS,
-        },
+        // The staged chain carries one pair's reports: a scene of several
+        // UEs keeps its sensing threads and tracks on this thread.
+        None if sensing.threads() > 1 && s.pair_count() == 1 && !observer.wants_views() => {
+            Threading::StagePerThread {
+                queue_cpis: STAGED_QUEUE_CPIS,
+            }
+        }
         None => Threading::OneThread,
     };
     let mut direct = None;

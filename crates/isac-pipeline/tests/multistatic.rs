@@ -98,8 +98,8 @@ fn pair_one_of_several_ues_is_the_one_ue_scene_bit_for_bit() {
     assert!(detections > 0, "the compared reports detect something");
 }
 
-/// What reaches the chain's sink: each CPI's report with its tracks, and
-/// the other pairs' reports after it.
+/// What reaches the chain's sink: each CPI's pair 1 report with its
+/// tracks, and the other pairs' reports of the same CPI.
 #[derive(Default)]
 struct Seen {
     /// (pair 1's report, the CPI's tracks).
@@ -113,8 +113,16 @@ impl CpiSink for Seen {
         self.cpis.push((r.clone(), t.cloned()));
         Ok(())
     }
-    fn pair_report(&mut self, r: &DetectionReport) -> Result<(), ChainError> {
-        self.pairs.push((self.cpis.len(), r.clone()));
+    fn cpi_pairs(
+        &mut self,
+        first: &DetectionReport,
+        others: &[DetectionReport],
+        t: Option<&TrackSet>,
+    ) -> Result<(), ChainError> {
+        self.cpi(first, t)?;
+        for r in others {
+            self.pairs.push((self.cpis.len(), r.clone()));
+        }
         Ok(())
     }
 }

@@ -10,7 +10,7 @@
 
 use crate::{CsvRows, DetectionsFile, RecordError, RunDirWriter, RunFile, TracksFiles, TruthFile};
 use isac_eval::detector::{DetectionSummary, TargetDetections};
-use isac_eval::{CpiInput, IncrementalScorer, PerCpiRow, Summary};
+use isac_eval::{CpiPairsInput, IncrementalScorer, PerCpiRow, Summary};
 use isac_runtime::{DetectionSink, RuntimeError, TrackSink};
 use isac_types::{DetectionReport, TrackRecord, TrackSet, TruthSample, Vec3};
 
@@ -52,20 +52,22 @@ fn record_err(e: RecordError) -> RuntimeError {
     RuntimeError::stage("recorder", e)
 }
 
-/// Score one CPI: its truth (returned, for truth.csv) against its records.
+/// Score one CPI: its truth (returned, for truth.csv) against its records
+/// and every pair's report of it (one report in a one-UE scene), in pair order.
 fn score_cpi(
     scorer: &mut IncrementalScorer,
     scene: &dyn RunTruth,
-    report: &DetectionReport,
+    reports: &[&DetectionReport],
     records: &[TrackRecord],
 ) -> Result<(Vec<TruthSample>, PerCpiRow), RuntimeError> {
-    let truth = scene.truth_at_cpi(report.cpi);
+    let cpi = reports.first().map_or(0, |r| r.cpi);
+    let truth = scene.truth_at_cpi(cpi);
     let row = scorer
-        .observe(&CpiInput {
-            t: scene.cpi_time_s(report.cpi),
+        .observe_pairs(&CpiPairsInput {
+            t: scene.cpi_time_s(cpi),
             truth: &truth,
             tracks: records,
-            report: Some(report),
+            reports,
         })
         .map_err(|e| RuntimeError::stage("scorer", e))?;
     Ok((truth, row))
@@ -104,34 +106,39 @@ impl<'s> Recorder<'s> {
         report: &DetectionReport,
         tracks: Option<&TrackSet>,
     ) -> Result<&PerCpiRow, RuntimeError> {
-        let k = report.cpi;
+        self.cpi_pairs(&[report], tracks)
+    }
+
+    /// [`Recorder::cpi`] for a scene of several UEs: every pair's report of
+    /// the CPI, pair 1 first, each written to `detections.jsonl` and added
+    /// to the detector summary in that order, and all of them scored with
+    /// the CPI's one fused track set.
+    pub fn cpi_pairs(
+        &mut self,
+        reports: &[&DetectionReport],
+        tracks: Option<&TrackSet>,
+    ) -> Result<&PerCpiRow, RuntimeError> {
+        let Some(first) = reports.first() else {
+            return Err(RuntimeError::stage("recorder", "a CPI without a report"));
+        };
         if let Some((file, summary)) = self.detections.as_mut() {
-            file.send_report(report)?;
-            let (live, states) = self.scene.live_states_at(report.t);
-            summary.add(report, &live, &states);
+            let (live, states) = self.scene.live_states_at(first.t);
+            for r in reports {
+                file.send_report(r)?;
+                summary.add(r, &live, &states);
+            }
         }
         let empty = TrackSet {
-            cpi: k,
-            t: report.t,
+            cpi: first.cpi,
+            t: first.t,
             records: Vec::new(),
         };
         let set = tracks.unwrap_or(&empty);
         self.tracks.publish(set)?;
-        let (truth, row) = score_cpi(&mut self.scorer, self.scene, report, &set.records)?;
+        let (truth, row) = score_cpi(&mut self.scorer, self.scene, reports, &set.records)?;
         self.truth.write(&truth).map_err(record_err)?;
         self.metrics.write(&row).map_err(record_err)?;
         Ok(self.last.insert(row))
-    }
-
-    /// Record another pair's report of the CPI last recorded (a scene of
-    /// several UEs): appended to `detections.jsonl` after pair 1's. The
-    /// tracks, truth and metrics row are the CPI's, written once with pair
-    /// 1's report by [`Recorder::cpi`]; the detector summary is pair 1's.
-    pub fn pair_report(&mut self, report: &DetectionReport) -> Result<(), RuntimeError> {
-        if let Some((file, _)) = self.detections.as_mut() {
-            file.send_report(report)?;
-        }
-        Ok(())
     }
 
     /// The metrics row of the last CPI recorded.
@@ -187,8 +194,17 @@ impl<'s> Scoring<'s> {
         report: &DetectionReport,
         tracks: Option<&TrackSet>,
     ) -> Result<PerCpiRow, RuntimeError> {
+        self.cpi_pairs(&[report], tracks)
+    }
+
+    /// [`Scoring::cpi`] with every pair's report of the CPI, pair 1 first.
+    pub fn cpi_pairs(
+        &mut self,
+        reports: &[&DetectionReport],
+        tracks: Option<&TrackSet>,
+    ) -> Result<PerCpiRow, RuntimeError> {
         let records = tracks.map(|t| &t.records[..]).unwrap_or(&[]);
-        let (_, row) = score_cpi(&mut self.scorer, self.scene, report, records)?;
+        let (_, row) = score_cpi(&mut self.scorer, self.scene, reports, records)?;
         self.tracks.extend_from_slice(records);
         Ok(row)
     }

@@ -134,13 +134,20 @@ pub trait CpiSink {
         report: &DetectionReport,
         tracks: Option<&TrackSet>,
     ) -> Result<(), ChainError>;
-    /// Another pair's report of the CPI last taken, in pair order after
-    /// [`CpiSink::cpi`] took pair 1's report with the CPI's tracks (a scene
-    /// of several UEs). A sink that keeps reports keeps it (the recorder
-    /// writes it to `detections.jsonl`); the default keeps nothing.
-    fn pair_report(&mut self, report: &DetectionReport) -> Result<(), ChainError> {
-        let _ = report;
-        Ok(())
+    /// One CPI of a scene of several UEs: pair 1's report, the other
+    /// pairs' reports in pair order, and the CPI's one fused track set. The
+    /// default hands `first` and the tracks to [`CpiSink::cpi`] and keeps
+    /// nothing of the others; a sink that keeps or scores reports takes
+    /// them all (the recorder writes each to `detections.jsonl` and scores
+    /// the CPI with every pair's).
+    fn cpi_pairs(
+        &mut self,
+        first: &DetectionReport,
+        others: &[DetectionReport],
+        tracks: Option<&TrackSet>,
+    ) -> Result<(), ChainError> {
+        let _ = others;
+        self.cpi(first, tracks)
     }
     /// The scores of the CPI last taken, if this sink scores (observers get
     /// them in [`CpiView::scores`] rather than scoring a second time).

@@ -307,9 +307,10 @@ pub(super) fn one_thread(
                 None => None,
             };
             let r0 = Instant::now();
-            sink.cpi(&report, set.as_ref())?;
-            for r in &others {
-                sink.pair_report(r)?;
+            if others.is_empty() {
+                sink.cpi(&report, set.as_ref())?;
+            } else {
+                sink.cpi_pairs(&report, &others, set.as_ref())?;
             }
             st.stages.record_s += r0.elapsed().as_secs_f64();
             tracing::debug!(
