@@ -42,6 +42,8 @@ pub const EMBEDDED: &[Embedded] = &[
     scene!("manoeuvre-stopgo"),
     scene!("fast-2uav"),
     scene!("hover-1uav"),
+    scene!("mirror-2uav"),
+    scene!("mirror-2uav-multistatic"),
 ];
 
 /// The embedded scenario `arg` names: `paper-3uav`, `paper-3uav.toml` or

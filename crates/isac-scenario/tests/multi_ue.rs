@@ -203,3 +203,46 @@ fn a_staggered_second_resource_is_refused_with_several_ues() {
         "{e}"
     );
 }
+
+/// mirror-2uav-multistatic's two UAVs are mirror images about pair 1's
+/// baseline plane: the same excess range and range rate in pair 1 at every
+/// CPI, while pairs 2 and 3 see them metres and m/s apart; the design screen
+/// says the same (resolvable in pair 1 never, in pairs 2 and 3 always).
+#[test]
+fn mirror_uavs_share_pair_1s_cell_and_no_other_pairs() {
+    let (s, _) = isac_scenario::catalog::load("mirror-2uav-multistatic", &Overrides::default())
+        .expect("embedded scene loads");
+    assert_eq!(s.pair_count(), 3);
+    let pairs: Vec<_> = (0..3)
+        .map(|k| s.pair(k).expect("a pair per UE").geometry())
+        .collect();
+    let (mut closest_range_m, mut closest_rate_mps) = (f64::INFINITY, f64::INFINITY);
+    for cpi in 0..s.cpi_count {
+        let truth = s.truth_at_cpi(cpi);
+        let [n, so] = truth.as_slice() else {
+            panic!("two targets live at CPI {cpi}: {truth:?}");
+        };
+        let g = &pairs[0];
+        let d_range = g.excess_range_m(n.position_m) - g.excess_range_m(so.position_m);
+        let d_rate = g.range_rate_mps(n.position_m, n.velocity_mps)
+            - g.range_rate_mps(so.position_m, so.velocity_mps);
+        assert!(
+            d_range.abs() < 1e-9 && d_rate.abs() < 1e-12,
+            "cpi {cpi}: {d_range} m, {d_rate} m/s"
+        );
+        for g in &pairs[1..] {
+            let d_range = g.excess_range_m(n.position_m) - g.excess_range_m(so.position_m);
+            let d_rate = g.range_rate_mps(n.position_m, n.velocity_mps)
+                - g.range_rate_mps(so.position_m, so.velocity_mps);
+            closest_range_m = closest_range_m.min(d_range.abs());
+            closest_rate_mps = closest_rate_mps.min(d_rate.abs());
+        }
+    }
+    // At their closest (the start, 16 m apart across pair 1's plane) pairs
+    // 2 and 3 still read them several range cells (c / B = 8 m) apart.
+    assert!(closest_range_m > 8.0, "{closest_range_m} m");
+    assert!(closest_rate_mps > 0.5, "{closest_rate_mps} m/s");
+    let screen = isac_scenario::design_pairs::screen(&s).expect("a several-UE screen");
+    let resolvable = &screen.target_pairs[0].resolvable_per_pair;
+    assert_eq!(resolvable, &[0.0, 1.0, 1.0]);
+}
