@@ -16,6 +16,10 @@ pub struct PlotArgs {
     /// CPI of the range-Doppler map [default: the CPI with most detections].
     #[arg(long)]
     pub cpi: Option<u64>,
+    /// Bistatic pair (1-based UE index) of the range-Doppler map, in a run
+    /// of several UEs [default: 1].
+    #[arg(long)]
+    pub pair: Option<usize>,
     /// Skip the transit GIF.
     #[arg(long)]
     pub no_gif: bool,
@@ -33,11 +37,12 @@ pub fn plot_options() -> isac_plot::PlotOptions {
     }
 }
 
-fn rd_map_of(run: &isac_plot::RunDir, k: u64) -> Result<isac_phy::RdMap> {
-    Ok(isac_pipeline::engine::Sensing::map_of_cpi(
+fn rd_map_of(run: &isac_plot::RunDir, k: u64, pair: usize) -> Result<isac_phy::RdMap> {
+    Ok(isac_pipeline::engine::Sensing::map_of_pair_cpi(
         &isac_scenario::Scenario::of_manifest(&run.manifest)?,
         run.seed,
         k,
+        pair,
     )?)
 }
 
@@ -50,6 +55,7 @@ pub fn plot(a: PlotArgs) -> Result<()> {
         &isac_plot::PlotOptions {
             format: a.format.parse().map_err(anyhow::Error::msg)?,
             rd_cpi: a.cpi,
+            rd_pair: a.pair,
             no_gif: a.no_gif,
             ..plot_options()
         },

@@ -31,7 +31,9 @@ function status(text, ok) {
 
 // ---- geometry of the plan and altitude panels ---------------------------
 function extent() {
-  const xs = [scene.gnb_m[0], scene.ue_m[0]], ys = [scene.gnb_m[1], scene.ue_m[1]], zs = [0];
+  const ues = scene.ues_m || [scene.ue_m];
+  const xs = [scene.gnb_m[0]].concat(ues.map((u) => u[0]));
+  const ys = [scene.gnb_m[1]].concat(ues.map((u) => u[1])), zs = [0];
   for (const p of scene.truth_paths) for (const q of p.points_m) { xs.push(q[0]); ys.push(q[1]); zs.push(q[2]); }
   const pad = (a) => { const lo = Math.min(...a), hi = Math.max(...a), s = Math.max(hi - lo, 1);
                        return [lo - 0.08 * s, hi + 0.08 * s]; };
@@ -129,8 +131,13 @@ function drawPlan() {
   }
   let [gx, gy] = f(scene.gnb_m);
   ctx.fillStyle = "#000"; ctx.beginPath(); ctx.moveTo(gx, gy - 8); ctx.lineTo(gx - 7, gy + 5); ctx.lineTo(gx + 7, gy + 5); ctx.fill();
-  [gx, gy] = f(scene.ue_m);
-  ctx.fillStyle = "#c00"; ctx.fillRect(gx - 5, gy - 5, 10, 10);
+  const ues = scene.ues_m || [scene.ue_m];
+  ctx.fillStyle = "#c00";
+  ues.forEach((u, i) => {
+    [gx, gy] = f(u);
+    ctx.fillRect(gx - 5, gy - 5, 10, 10);
+    if (ues.length > 1) ctx.fillText("UE " + (i + 1), gx + 7, gy - 7);
+  });
   ctx.restore();
 }
 

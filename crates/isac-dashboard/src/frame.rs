@@ -32,8 +32,10 @@ pub struct Scene {
     pub cpi_s: f64,
     /// gNB position, ENU m.
     pub gnb_m: [f64; 3],
-    /// UE position, ENU m.
+    /// UE position, ENU m (pair 1's in a scene of several UEs).
     pub ue_m: [f64; 3],
+    /// Every UE's position in pair order, ENU m (one in a one-UE scene).
+    pub ues_m: Vec<[f64; 3]>,
     /// Scene boundary `[x_min, x_max, y_min, y_max, z_max]`, m.
     pub bounds_m: [f64; 5],
     /// Every target's whole path (drawn dashed).
@@ -93,9 +95,20 @@ impl Scene {
             cpi_s: s.cpi_duration_s,
             gnb_m: v3(s.geometry.gnb_m),
             ue_m: v3(s.geometry.ue_m),
+            ues_m: vec![v3(s.geometry.ue_m)],
             bounds_m: s.bounds_m,
             truth_paths: paths,
         }
+    }
+}
+
+impl Scene {
+    /// The scene with every pair's UE (pair order) in `ues_m`.
+    pub fn with_pairs(mut self, pairs: &[BistaticGeometry]) -> Scene {
+        if !pairs.is_empty() {
+            self.ues_m = pairs.iter().map(|g| v3(g.ue_m)).collect();
+        }
+        self
     }
 }
 
@@ -277,10 +290,9 @@ pub struct FrameInput<'a> {
     pub truth: &'a [TruthSample],
     /// Published records.
     pub tracks: &'a [&'a TrackRecord],
-    /// The CPI's report.
-    pub report: Option<&'a DetectionReport>,
-    /// Geometry for detection positions.
-    pub geometry: &'a BistaticGeometry,
+    /// The CPI's reports, one per bistatic pair; each detection is placed
+    /// on its own report's geometry.
+    pub reports: &'a [&'a DetectionReport],
     /// Range bias of the tracker, m.
     pub range_bias_m: f64,
     /// The Pd(S/N) curve of the SAPIENT confidence.
@@ -309,19 +321,17 @@ impl Frame {
             .collect();
         tracks.sort_by_key(|t| t.id);
         let detections_m = i
-            .report
-            .map(|rep| {
-                rep.detections
-                    .iter()
-                    .filter_map(|d| {
-                        let m = d.to_measurement(i.geometry, i.range_bias_m);
-                        i.geometry
-                            .position_from(m.total_range_m, m.azimuth_rad, m.elevation_rad)
-                            .map(v3)
-                    })
-                    .collect()
+            .reports
+            .iter()
+            .flat_map(|rep| {
+                let g = &rep.geometry;
+                rep.detections.iter().filter_map(move |d| {
+                    let m = d.to_measurement(g, i.range_bias_m);
+                    g.position_from(m.total_range_m, m.azimuth_rad, m.elevation_rad)
+                        .map(v3)
+                })
             })
-            .unwrap_or_default();
+            .collect();
         Frame {
             cpi: i.cpi,
             total: i.total,

@@ -10,7 +10,7 @@
 use crate::frame::{Frame, FrameInput, RdJson, Scene, NO_MAP_STAGED};
 use crate::hub::Hub;
 use isac_observe::{CpiView, Observer, RunObserver, RunStart};
-use isac_types::{BistaticGeometry, PdCurve, TrackRecord};
+use isac_types::{PdCurve, TrackRecord};
 use std::collections::{BTreeMap, VecDeque};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -34,7 +34,6 @@ const MAX_TRAIL: usize = 300;
 const TRAIL_KEEP_CPIS: u64 = 64;
 
 struct RunState {
-    geometry: BistaticGeometry,
     range_bias_m: f64,
 }
 
@@ -88,8 +87,9 @@ impl Observer for LiveObserver {
             t_s: v.tracks.t,
             truth: v.truth,
             tracks: &recs,
-            report: Some(v.report),
-            geometry: &run.geometry,
+            reports: &std::iter::once(v.report)
+                .chain(v.other_pairs)
+                .collect::<Vec<_>>(),
             range_bias_m: run.range_bias_m,
             curve: &self.curve,
             object_ids: &ids,
@@ -154,10 +154,11 @@ impl Observer for LiveObserver {
 impl RunObserver for LiveObserver {
     fn run_started(&mut self, start: &RunStart<'_>) {
         self.run = Some(RunState {
-            geometry: start.scene.geometry,
             range_bias_m: start.scene.range_bias_m,
         });
-        match serde_json::to_string(&Scene::of_live(start.scene, start.truth_at_cpi, self.mode)) {
+        match serde_json::to_string(
+            &Scene::of_live(start.scene, start.truth_at_cpi, self.mode).with_pairs(start.pairs),
+        ) {
             Ok(json) => self.hub.set_scene(&json),
             Err(e) => tracing::warn!("dashboard: scene not encoded: {e}"),
         }

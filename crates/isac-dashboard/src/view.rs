@@ -6,7 +6,7 @@
 use crate::frame::{Frame, FrameInput, Scene, NO_MAPS_KEPT};
 use anyhow::Result;
 use isac_plot::RunDir;
-use isac_types::TrackRecord;
+use isac_types::{DetectionReport, TrackRecord};
 use std::collections::BTreeMap;
 
 /// Most points of one track trail in a frame.
@@ -25,7 +25,9 @@ impl RunView {
     /// Load `dir` (errors name the file).
     pub fn load(dir: &std::path::Path) -> Result<RunView> {
         let run = RunDir::load(dir)?;
-        let scene_json = serde_json::to_string(&Scene::of_run(&run.scene, &run.truth, "view"))?;
+        let scene_json = serde_json::to_string(
+            &Scene::of_run(&run.scene, &run.truth, "view").with_pairs(&run.pair_geometries()),
+        )?;
         let by_cpi = run
             .tracks_by_cpi()
             .into_iter()
@@ -93,19 +95,18 @@ impl RunView {
             .collect();
         let empty = Vec::new();
         let recs: Vec<&TrackRecord> = self.by_cpi.get(&k).unwrap_or(&empty).iter().collect();
-        let report = self.run.reports.iter().find(|r| r.cpi == k);
+        let reports: Vec<&DetectionReport> =
+            self.run.reports.iter().filter(|r| r.cpi == k).collect();
         let curve = isac_plot::pd_curve_for(&self.run.dir)
             .map(|c| c.0)
             .unwrap_or_else(|_| isac_eval::detector::characterization::default_pd_curve());
-        let g = s.geometry;
         let mut f = Frame::of(&FrameInput {
             cpi: k,
             total,
             t_s,
             truth: &truth,
             tracks: &recs,
-            report,
-            geometry: &g,
+            reports: &reports,
             range_bias_m: s.range_bias_m,
             curve: &curve,
             object_ids: &self.object_ids,

@@ -20,8 +20,11 @@ pub struct CpiView<'a> {
     pub cpi: u64,
     /// CPIs in the run (0 when the source does not say).
     pub total: u64,
-    /// The detection report the tracker took.
+    /// The detection report the tracker took (pair 1's in a scene of
+    /// several UEs).
     pub report: &'a DetectionReport,
+    /// The other pairs' reports of this CPI, pair order (empty with one UE).
+    pub other_pairs: &'a [DetectionReport],
     /// The tracks published for this CPI (empty without a tracking stage).
     pub tracks: &'a TrackSet,
     /// Truth of every target at this CPI.
@@ -73,6 +76,8 @@ pub struct RunStart<'a> {
     /// Truth of every target at a CPI (0-based): the whole paths, before
     /// the run has made them.
     pub truth_at_cpi: &'a dyn Fn(u64) -> Vec<TruthSample>,
+    /// Every bistatic pair's geometry in pair order (one with one UE).
+    pub pairs: &'a [isac_types::BistaticGeometry],
 }
 
 /// An observer of a whole `isac run`; every call defaults to nothing.
@@ -196,6 +201,7 @@ mod tests {
             cpi: 3,
             total: 9,
             report: &report,
+            other_pairs: &[],
             tracks: &tracks,
             truth: &[],
             phy: None,

@@ -209,11 +209,15 @@ pub(crate) fn execute(
     );
     dir.write_json(RunFile::Manifest, &manifest)?;
     let scene = isac_record::RunScene::of_manifest(&manifest, RunFile::Manifest.name())?;
+    let pairs: Vec<_> = (0..s.pair_count())
+        .filter_map(|k| s.pair(k).map(|p| p.geometry()))
+        .collect();
     observer.run_started(&crate::observe::RunStart {
         scene: &scene,
         seed: opts.seed,
         dir: dir.staging_path(),
         truth_at_cpi: &|k| s.truth_at_cpi(k),
+        pairs: &pairs,
     });
 
     // Everything that can refuse (store, sockets) before the first CPI.

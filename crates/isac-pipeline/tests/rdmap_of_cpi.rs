@@ -48,3 +48,57 @@ fn recomputed_map_matches_the_run_and_holds_its_detections() {
     }
     assert!(Sensing::map_of_cpi(&s, 1, s.cpi_count).is_err());
 }
+
+/// In a scene of several UEs each pair's map is rebuilt as the run built
+/// that pair: its detections are the run's report of that pair, bit for
+/// bit, and pair 1's map is the one `map_of_cpi` gives.
+#[test]
+fn each_pairs_map_holds_that_pairs_detections() {
+    let text = include_str!("../../../scenarios/paper-3uav-multistatic.toml");
+    let s = Scenario::from_toml_str(
+        text,
+        "paper-3uav-multistatic.toml",
+        &isac_scenario::Overrides::default(),
+    )
+    .unwrap();
+    assert_eq!(s.pair_count(), 3);
+    let k = 12;
+    let mut sensing = Sensing::new(&s, 7).unwrap();
+    let mut times = StageSeconds::default();
+    let mut reports = Vec::new();
+    for cpi in 0..=k {
+        let first = sensing.step(cpi, &mut times).unwrap();
+        let others = sensing.take_pair_reports();
+        if cpi == k {
+            reports = std::iter::once(first).chain(others).collect();
+        }
+    }
+    assert_eq!(reports.len(), 3);
+    let as_rows = |r: &isac_types::DetectionReport| -> Vec<[f64; 3]> {
+        r.detections
+            .iter()
+            .map(|d| [d.excess_range_m, d.range_rate_mps, d.snr_db])
+            .collect()
+    };
+    let mut distinct = std::collections::BTreeSet::new();
+    for (i, r) in reports.iter().enumerate() {
+        let map = Sensing::map_of_pair_cpi(&s, 7, k, i + 1).unwrap();
+        assert_eq!(map.detections, as_rows(r), "pair {}", i + 1);
+        assert!(!map.detections.is_empty(), "pair {} sees an echo", i + 1);
+        distinct.insert(format!(
+            "{:?}",
+            map.power_db.iter().take(64).collect::<Vec<_>>()
+        ));
+    }
+    assert_eq!(distinct.len(), 3, "three pairs, three different maps");
+    assert_eq!(
+        Sensing::map_of_cpi(&s, 7, k).unwrap(),
+        Sensing::map_of_pair_cpi(&s, 7, k, 1).unwrap()
+    );
+    for bad in [0, 4] {
+        let e = Sensing::map_of_pair_cpi(&s, 7, k, bad)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(&format!("pair {bad}")), "{e}");
+    }
+}

@@ -18,7 +18,7 @@ pub mod rundir;
 pub mod style;
 pub mod text;
 
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
 
 pub use rundir::RunDir;
@@ -65,9 +65,10 @@ impl std::str::FromStr for Format {
     }
 }
 
-/// Where the range-Doppler map of CPI `k` of a run comes from (the run
-/// directory keeps none; the application rebuilds it from the manifest).
-pub type RdMapSource = fn(&RunDir, u64) -> Result<isac_phy::RdMap>;
+/// Where the range-Doppler map of CPI `k` of pair `pair` (1-based) of a
+/// run comes from (the run directory keeps none; the application rebuilds
+/// it from the manifest).
+pub type RdMapSource = fn(&RunDir, u64, usize) -> Result<isac_phy::RdMap>;
 
 /// What to draw beyond the defaults.
 #[derive(Debug, Clone, Default)]
@@ -78,15 +79,18 @@ pub struct PlotOptions {
     pub format: Format,
     /// CPI of the range-Doppler map [default: the CPI with most detections].
     pub rd_cpi: Option<u64>,
+    /// Bistatic pair (1-based UE index) of the range-Doppler map [default: 1].
+    pub rd_pair: Option<usize>,
     /// Skip the GIF (the slowest figure).
     pub no_gif: bool,
 }
 
-/// The CPI with the most detections (the first of equals).
-pub fn busiest_cpi(run: &RunDir) -> u64 {
+/// The CPI with the most detections in pair `pair`'s reports (1-based;
+/// the first of equals).
+pub fn busiest_cpi(run: &RunDir, pair: usize) -> u64 {
     let mut best = (0usize, 0u64);
     for r in &run.reports {
-        if r.detections.len() > best.0 {
+        if usize::from(r.pair.unwrap_or(1)) == pair && r.detections.len() > best.0 {
             best = (r.detections.len(), r.cpi);
         }
     }
@@ -126,14 +130,25 @@ pub fn plot_run(run: &RunDir, out: &Path, opts: &PlotOptions) -> Result<Vec<Figu
             ),
         )?;
     }
-    let k = opts.rd_cpi.unwrap_or_else(|| busiest_cpi(run));
+    let pairs = run.pair_count();
+    let pair = opts.rd_pair.unwrap_or(1);
+    if pair == 0 || pair > pairs {
+        bail!("range-Doppler map: pair {pair} is not one of the run's {pairs} (1-based)");
+    }
+    let k = opts.rd_cpi.unwrap_or_else(|| busiest_cpi(run, pair));
     match opts.rd_map {
         Some(source) => {
-            let map = source(run, k).with_context(|| format!("range-Doppler map of CPI {k}"))?;
+            let map = source(run, k, pair)
+                .with_context(|| format!("range-Doppler map of CPI {k}, pair {pair}"))?;
+            let of_pair = if pairs > 1 {
+                format!(", pair {pair} of {pairs}")
+            } else {
+                String::new()
+            };
             charts::rd_map(
                 &map,
                 &format!(
-                    "{}: range-Doppler map, CPI {k} (t = {:.2} s), CFAR detections circled",
+                    "{}: range-Doppler map{of_pair}, CPI {k} (t = {:.2} s), CFAR detections circled",
                     run.scene.name,
                     run.scene.cpi_time_s(k)
                 ),

@@ -21,15 +21,16 @@ pub const GIF_SIZE: (u32, u32) = (640, 300);
 /// Most frames in the GIF (CPIs are subsampled beyond it).
 pub const GIF_MAX_FRAMES: u64 = 40;
 
-/// Detection positions of CPI `cpi` (ENU m), on the measured ellipsoid.
+/// Detection positions (ENU m) of every CPI up to `upto`, each on its own
+/// pair's measured ellipsoid (a report carries its pair's geometry).
 pub fn detection_points(run: &RunDir, upto: Option<u64>) -> Vec<(u64, [f64; 3])> {
-    let g = run.scene.geometry;
     let bias = run.scene.range_bias_m;
     let mut out = Vec::new();
     for r in &run.reports {
         if upto.is_some_and(|k| r.cpi > k) {
             continue;
         }
+        let g = r.geometry;
         for d in &r.detections {
             let m = d.to_measurement(&g, bias);
             if let Some(p) = g.position_from(m.total_range_m, m.azimuth_rad, m.elevation_rad) {
@@ -140,14 +141,21 @@ fn draw<DB: DrawingBackend>(
         None => all_truth.clone(),
     };
     let tracks = track_paths(run, upto);
+    let ues: Vec<(f64, f64)> = run
+        .pair_geometries()
+        .iter()
+        .map(|p| (p.ue_m.x, p.ue_m.y))
+        .collect();
     let xs = all_truth
         .iter()
         .flat_map(|(_, v)| v.iter().map(|p| p[0]))
-        .chain([g.gnb_m.x, g.ue_m.x]);
+        .chain([g.gnb_m.x])
+        .chain(ues.iter().map(|u| u.0));
     let ys: Vec<f64> = all_truth
         .iter()
         .flat_map(|(_, v)| v.iter().map(|p| p[1]))
-        .chain([g.gnb_m.y, g.ue_m.y])
+        .chain([g.gnb_m.y])
+        .chain(ues.iter().map(|u| u.1))
         .collect();
     let (x0, x1) = padded(xs, 0.08);
     let (y0, y1) = padded(ys.iter().copied(), 0.08);
@@ -238,8 +246,10 @@ fn draw<DB: DrawingBackend>(
         }
     }
     markers.push(around(plan.backend_coord(&(g.gnb_m.x, g.gnb_m.y)), 9));
-    markers.push(around(plan.backend_coord(&(g.ue_m.x, g.ue_m.y)), 7));
-    // gNB and UE.
+    for u in &ues {
+        markers.push(around(plan.backend_coord(u), 7));
+    }
+    // gNB and UEs (each UE named by its pair when there are several).
     plan.draw_series(std::iter::once(TriangleMarker::new(
         (g.gnb_m.x, g.gnb_m.y),
         8,
@@ -248,21 +258,26 @@ fn draw<DB: DrawingBackend>(
     .map_err(pe)?
     .label("gNB")
     .legend(|(x, y)| TriangleMarker::new((x + 8, y), 5, BLACK.filled()));
-    plan.draw_series(std::iter::once(Rectangle::new(
-        [
-            (g.ue_m.x - 0.006 * (x1 - x0), g.ue_m.y - 0.01 * (y1 - y0)),
-            (g.ue_m.x + 0.006 * (x1 - x0), g.ue_m.y + 0.01 * (y1 - y0)),
-        ],
-        RGBColor(200, 0, 0).filled(),
-    )))
+    let (hx, hy) = (0.006 * (x1 - x0), 0.01 * (y1 - y0));
+    plan.draw_series(ues.iter().map(|&(x, y)| {
+        Rectangle::new(
+            [(x - hx, y - hy), (x + hx, y + hy)],
+            RGBColor(200, 0, 0).filled(),
+        )
+    }))
     .map_err(pe)?
-    .label("UE")
+    .label(if ues.len() > 1 { "UEs" } else { "UE" })
     .legend(|(x, y)| {
         Rectangle::new(
             [(x + 4, y - 4), (x + 12, y + 4)],
             RGBColor(200, 0, 0).filled(),
         )
     });
+    if full && ues.len() > 1 {
+        for (i, u) in ues.iter().enumerate() {
+            labels.push((plan.backend_coord(u), format!("UE {}", i + 1)));
+        }
+    }
     if full {
         plan.configure_series_labels()
             .background_style(WHITE.mix(0.85))

@@ -117,6 +117,31 @@ impl RunDir {
         })
     }
 
+    /// Bistatic pairs (UEs) the run's reports come from: the highest pair
+    /// index a report carries (a report without one is pair 1).
+    pub fn pair_count(&self) -> usize {
+        self.reports
+            .iter()
+            .map(|r| usize::from(r.pair.unwrap_or(1)))
+            .max()
+            .unwrap_or(1)
+    }
+
+    /// Each pair's geometry in pair order, from its first report (pair 1
+    /// with no report of its own: the scene's).
+    pub fn pair_geometries(&self) -> Vec<isac_types::BistaticGeometry> {
+        let mut out = vec![self.scene.geometry; self.pair_count()];
+        let mut seen = vec![false; out.len()];
+        for r in &self.reports {
+            let k = usize::from(r.pair.unwrap_or(1)).max(1) - 1;
+            if !seen[k] {
+                out[k] = r.geometry;
+                seen[k] = true;
+            }
+        }
+        out
+    }
+
     /// Track records grouped by CPI (by record time against the CPI times).
     pub fn tracks_by_cpi(&self) -> BTreeMap<u64, Vec<&TrackRecord>> {
         let mut out: BTreeMap<u64, Vec<&TrackRecord>> = BTreeMap::new();

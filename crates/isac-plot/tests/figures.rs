@@ -9,11 +9,12 @@ use isac_plot::{plot_dir, Figure, PlotOptions};
 /// the CLI gives it).
 fn with_map() -> PlotOptions {
     PlotOptions {
-        rd_map: Some(|run, k| {
-            Ok(isac_pipeline::engine::Sensing::map_of_cpi(
+        rd_map: Some(|run, k, pair| {
+            Ok(isac_pipeline::engine::Sensing::map_of_pair_cpi(
                 &isac_scenario::Scenario::of_manifest(&run.manifest)?,
                 run.seed,
                 k,
+                pair,
             )?)
         }),
         ..PlotOptions::default()
@@ -206,4 +207,76 @@ fn svg_figures_are_vector_files_with_real_text() {
         assert!(text.contains("<text"), "{}: no text element", f.name);
     }
     assert!(!out.path().join("track_overlay.png").exists());
+}
+
+/// A run of several UEs: every pair's detections sit on that pair's own
+/// ellipsoid (not pair 1's), every UE is in the plan view's frame, and the
+/// range-Doppler map is drawn for a chosen pair, a pair past the scene's
+/// refused by name.
+#[test]
+fn a_several_ue_run_places_each_pairs_detections_and_maps_any_pair() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("run");
+    let mut o = RunOptions::new(scenario("paper-3uav-multistatic.toml"), 1);
+    o.overrides = isac_scenario::Overrides::parse(&["scene.duration_s=6.4"]).unwrap();
+    o.out_dir = Some(dir.clone());
+    run(&o).unwrap();
+    let rd = isac_plot::RunDir::load(&dir).unwrap();
+    assert_eq!(rd.pair_count(), 3);
+    let geoms = rd.pair_geometries();
+    assert_eq!(geoms.len(), 3);
+    assert!((geoms[1].ue_m.x, geoms[1].ue_m.y) != (geoms[0].ue_m.x, geoms[0].ue_m.y));
+    // Each point, in report order, is on its own pair's ellipsoid.
+    let pts = isac_plot::overlay::detection_points(&rd, None);
+    let mut i = 0;
+    let mut off_pair_1 = 0;
+    for r in &rd.reports {
+        let g = r.geometry;
+        for d in &r.detections {
+            let m = d.to_measurement(&g, rd.scene.range_bias_m);
+            if g.position_from(m.total_range_m, m.azimuth_rad, m.elevation_rad)
+                .is_none()
+            {
+                continue;
+            }
+            let p = isac_types::Vec3::new(pts[i].1[0], pts[i].1[1], pts[i].1[2]);
+            let own = (p - g.gnb_m).norm() + (p - g.ue_m).norm();
+            assert!(
+                (own - m.total_range_m).abs() < 1e-6,
+                "point {i}: {own} vs {}",
+                m.total_range_m
+            );
+            let g1 = geoms[0];
+            if ((p - g1.gnb_m).norm() + (p - g1.ue_m).norm() - m.total_range_m).abs() > 1.0 {
+                off_pair_1 += 1;
+            }
+            i += 1;
+        }
+    }
+    assert_eq!(i, pts.len());
+    assert!(
+        off_pair_1 > 10,
+        "pairs 2 and 3 place {off_pair_1} points off pair 1's ellipsoids"
+    );
+    let out = tmp.path().join("fig");
+    let opts = PlotOptions {
+        rd_pair: Some(3),
+        no_gif: true,
+        ..with_map()
+    };
+    let figs = plot_dir(&dir, &out, &opts).unwrap();
+    for f in &figs {
+        check_png(f, if f.name == "rd_map" { 0.5 } else { 0.03 });
+    }
+    assert!(figs.iter().any(|f| f.name == "rd_map"));
+    let e = plot_dir(
+        &dir,
+        &out,
+        &PlotOptions {
+            rd_pair: Some(4),
+            ..opts
+        },
+    )
+    .unwrap_err();
+    assert!(format!("{e:#}").contains("pair 4"), "{e:#}");
 }

@@ -650,7 +650,11 @@ impl Scenario {
                         file: self.name.clone(),
                         field: format!("ue[{j}].cyclic_shift"),
                         message: format!(
-                            "ue[{i}] and ue[{j}] send on one symbol ({}) and one comb offset                              ({}), separated by cyclic shift only (ue[{i}].cyclic_shift {} and                              ue[{j}].cyclic_shift {}); {what} synthesizes each UE on its own                              REs and does not model the cyclic-shift window's leakage between                              them: give ue[{j}] another comb_offset, symbol or slot_offset",
+                            "ue[{i}] and ue[{j}] send on one symbol ({}) and one comb offset \
+                             ({}), separated by cyclic shift only (ue[{i}].cyclic_shift {} and \
+                             ue[{j}].cyclic_shift {}); {what} synthesizes each UE on its own \
+                             REs and does not model the cyclic-shift window's leakage between \
+                             them: give ue[{j}] another comb_offset, symbol or slot_offset",
                             a.symbol, a.comb_offset, a.cyclic_shift, b.cyclic_shift
                         ),
                     });

@@ -366,22 +366,54 @@ impl<'a> Sensing<'a> {
     /// product) of CPI `cpi` of `scenario` run with `seed`, from that CPI's
     /// channel and PHY alone: exact, as neither keeps state between CPIs
     /// (each CPI's noise is keyed by seed, CPI and port). For a figure of a
-    /// run directory, which keeps no maps.
+    /// run directory, which keeps no maps. Pair 1's map in a scene of
+    /// several UEs ([`Sensing::map_of_pair_cpi`] for another pair's).
     pub fn map_of_cpi(
         scenario: &Scenario,
         seed: u64,
         cpi: u64,
     ) -> Result<isac_phy::RdMap, ChainError> {
+        Self::map_of_pair_cpi(scenario, seed, cpi, 1)
+    }
+
+    /// As [`Sensing::map_of_cpi`], for the bistatic pair `pair` (1-based:
+    /// the UE's index in the scene), built as the run builds that pair: its
+    /// single-pair scenario, its own noise seed (`noise::pair_seed`).
+    pub fn map_of_pair_cpi(
+        scenario: &Scenario,
+        seed: u64,
+        cpi: u64,
+        pair: usize,
+    ) -> Result<isac_phy::RdMap, ChainError> {
         if cpi >= scenario.cpi_count {
-            return Err(isac_runtime::RuntimeError::stage(
+            return Err(RuntimeError::stage(
                 "rdmap",
                 format!("cpi {cpi} is past the run's {} CPIs", scenario.cpi_count),
             )
             .into());
         }
-        let mut sensing = Sensing::new(scenario, seed)?;
-        let report = sensing.step(cpi, &mut StageSeconds::default())?;
-        Ok(isac_phy::RdMap::from_phy(sensing.phy(), &report))
+        scenario
+            .chain_pairs("the chain")
+            .map_err(|e| ChainError::Scene(e.to_string()))?;
+        let k = pair.wrapping_sub(1);
+        let one = scenario.pair(k).ok_or_else(|| {
+            RuntimeError::stage(
+                "rdmap",
+                format!(
+                    "pair {pair} is not one of the scene's {} (1-based)",
+                    scenario.pair_count()
+                ),
+            )
+        })?;
+        let mut channel = ChannelEmulator::new(
+            &one.channel_settings(),
+            isac_channel::noise::pair_seed(seed, k),
+        )?;
+        let mut phy = PhyStage::new(&one.phy_settings())?;
+        let mut frame = channel.new_frame(cpi);
+        channel.synthesize_configured(cpi, &mut frame)?;
+        let report = phy.process(&frame, scenario.cpi_time_s(cpi));
+        Ok(isac_phy::RdMap::from_phy(&phy, &report))
     }
 }
 
