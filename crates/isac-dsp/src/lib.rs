@@ -12,6 +12,7 @@
 //! | [`window`] | tapers (rect, Hann, Blackman-Harris) |
 //! | [`cplx`] | interleaved-complex AVX2 kernels with the scalar reference's bits |
 //! | [`deflate`] | rank-K slow-time subspace removal by power iteration |
+//! | [`plans`] | FFT plans shared by the process (one per length) |
 //! | [`zoom`] | zero-padded inverse DFT evaluated on a contiguous band of bins (chirp-z or full FFT) |
 //! | [`gamma`] | order-statistic false-alarm integral and the closed-form OS-CFAR multiplier |
 //! | [`cfar`] | exact 2-D OS-CFAR over a gate with a provable lower-bound prefilter |
@@ -39,6 +40,7 @@ pub mod gamma;
 pub mod interp;
 pub mod localmax;
 pub mod nms;
+pub mod plans;
 pub mod rankbound;
 pub mod response;
 pub mod simd;

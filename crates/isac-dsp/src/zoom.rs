@@ -23,7 +23,7 @@
 
 use crate::cplx::{mul_in_place, mul_into};
 use num_complex::Complex32;
-use rustfft::{Fft, FftPlanner};
+use rustfft::Fft;
 use std::f64::consts::PI;
 use std::sync::Arc;
 
@@ -74,12 +74,11 @@ impl ZoomIdft {
             inputs <= size && outputs <= size,
             "ZoomIdft: {inputs} inputs / {outputs} outputs exceed the {size}-point transform"
         );
-        let mut planner = FftPlanner::<f32>::new();
         let need = inputs + outputs - 1;
         let len = need.next_power_of_two();
         let method = if 2 * len <= size {
-            let fwd = planner.plan_fft_forward(len);
-            let inv = planner.plan_fft_inverse(len);
+            let fwd = crate::plans::forward(len);
+            let inv = crate::plans::inverse(len);
             let mut filter = vec![Complex32::new(0.0, 0.0); len];
             // b[l] = e^{-j pi l^2 / N} for l in -(K-1) ..= M-1, stored circularly.
             for (l, f) in filter.iter_mut().enumerate().take(outputs) {
@@ -104,7 +103,7 @@ impl ZoomIdft {
             }
         } else {
             Method::Full {
-                fft: planner.plan_fft_inverse(size),
+                fft: crate::plans::inverse(size),
             }
         };
         let scratch_len = match &method {

@@ -15,7 +15,7 @@ use isac_dsp::window::Window;
 use isac_dsp::zoom::ZoomIdft;
 use isac_types::{ArrayGeometry, BistaticGeometry, DetectorOperatingData, NmsWindow};
 use num_complex::Complex32;
-use rustfft::{Fft, FftPlanner};
+use rustfft::Fft;
 use serde::Serialize;
 use std::sync::Arc;
 
@@ -227,9 +227,10 @@ impl PhyStage {
             (alpha / noise_scale - 1.0).max(1.0)
         };
         let zoom = ZoomIdft::new(nr, tones, map_cols);
-        let mut planner = FftPlanner::<f32>::new();
-        let direct_fft = planner.plan_fft_inverse(nr);
-        let doppler_fft = planner.plan_fft_forward(nd);
+        // The process's plans: every UE's chain and every sensing thread
+        // built for this waveform share them.
+        let direct_fft = isac_dsp::plans::inverse(nr);
+        let doppler_fft = isac_dsp::plans::forward(nd);
         let (raw_cap, report_cap) = match d.capacity_mode {
             CapacityMode::Declared => (Some(d.declared_raw_list()), d.declared_max_detections()),
             CapacityMode::Adaptive => (None, d.adaptive_max_detections.max(1)),

@@ -313,6 +313,7 @@ impl Tracker {
         tracing::debug!(
             t_s,
             cpi = report.cpi,
+            pair = report.pair,
             detections = report.detections.len(),
             live = records.len(),
             confirmed = records
