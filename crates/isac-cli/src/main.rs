@@ -15,6 +15,7 @@ mod pin;
 mod plot_cmd;
 mod results_cmd;
 mod results_page;
+mod results_pairs;
 mod run_cmd;
 mod scenarios_cmd;
 mod signals;

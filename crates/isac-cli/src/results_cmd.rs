@@ -279,6 +279,53 @@ fn run_campaign(
     Ok((cmd, s))
 }
 
+/// The one-UE scene `single` and its several-UE scene `several` (same
+/// UAVs), each a campaign of arm A alone, compared seed by seed.
+fn pairs_comparison(
+    ctx: &Ctx,
+    single: &str,
+    several: &str,
+    seeds: u64,
+    set: &[String],
+) -> Result<crate::results_pairs::PairsComparison> {
+    let mut commands = Vec::new();
+    let mut dirs = Vec::new();
+    for scene in [single, several] {
+        let file = ctx.scenario(scene);
+        let dir = ctx.work.join(format!("pairs-{scene}-{}", ctx.next_id()));
+        commands.push(format!(
+            "isac campaign {} --seeds {seeds}{} --out {}",
+            word(&file),
+            flags("--set", set),
+            word(&dir.display().to_string())
+        ));
+        campaign(&CampaignOptions {
+            scenario_file: file,
+            scenario_text: None,
+            seeds,
+            seed_start: 1,
+            out_dir: Some(dir.clone()),
+            overrides: isac_scenario::Overrides::parse(set)?,
+            vs: isac_scenario::Overrides::default(),
+            shard: None,
+            jobs: ctx.jobs,
+            progress: false,
+        })?;
+        dirs.push(dir);
+    }
+    commands.push(format!(
+        "isac campaign compare {} {}",
+        word(&dirs[0].display().to_string()),
+        word(&dirs[1].display().to_string())
+    ));
+    let c = isac_experiment::campaign::compare(&dirs[0], &dirs[1], None)?;
+    Ok(crate::results_pairs::PairsComparison {
+        scene: several.to_string(),
+        commands,
+        summary: c.summary,
+    })
+}
+
 /// What every step needs.
 struct Ctx {
     scenarios: PathBuf,
@@ -427,7 +474,7 @@ pub fn results(a: ResultsArgs) -> Result<()> {
         jobs: a.jobs,
         ids: std::cell::Cell::new(0),
     };
-    let steps = Steps::new(17);
+    let steps = Steps::new(20);
     let commit = commit();
 
     let (bench_cmd, bench) = steps.step("PHY benchmark (the FFT floor)", || {
@@ -516,6 +563,28 @@ pub fn results(a: ResultsArgs) -> Result<()> {
             &oracle_vs,
         )
     })?;
+    let mut pairs = Vec::new();
+    for (single, several, n, set) in [
+        ("paper-3uav", "paper-3uav-multistatic", plan.seeds, &[][..]),
+        (
+            "mirror-2uav",
+            "mirror-2uav-multistatic",
+            plan.seeds,
+            &[][..],
+        ),
+        (
+            "swarm-50",
+            "swarm-50-multistatic",
+            plan.swarm_seeds,
+            &plan.swarm_set[..],
+        ),
+    ] {
+        pairs.push(
+            steps.step(&format!("campaigns {single} and {several}"), || {
+                pairs_comparison(&ctx, single, several, n, set)
+            })?,
+        );
+    }
     let wall = steps.step("campaign paper-3uav, wall-clock replay", || {
         run_campaign(
             &ctx,
@@ -565,6 +634,7 @@ pub fn results(a: ResultsArgs) -> Result<()> {
         char_cmd,
         characterization,
         pfa_no_walk,
+        pairs,
         figure_cmd,
         figures: figs
             .iter()

@@ -56,6 +56,8 @@ pub struct Measured {
     /// The same target-absent measurement with the paper profile's timing
     /// wander of the static paths off: its command line and realized Pfa.
     pub pfa_no_walk: (String, f64),
+    /// Several-UE scenes against their one-UE scenes.
+    pub pairs: Vec<crate::results_pairs::PairsComparison>,
     /// The command that draws the figures.
     pub figure_cmd: String,
     /// (name, path relative to the page) of each figure.
@@ -63,7 +65,7 @@ pub struct Measured {
 }
 
 /// A finite number with `dp` decimals, else `-`.
-fn num(v: Option<f64>, dp: usize) -> String {
+pub(crate) fn num(v: Option<f64>, dp: usize) -> String {
     match v {
         Some(x) if x.is_finite() => {
             let s = format!("{x:.dp$}");
@@ -83,13 +85,13 @@ fn num(v: Option<f64>, dp: usize) -> String {
 
 /// Which arm of a campaign.
 #[derive(Clone, Copy)]
-enum Arm {
+pub(crate) enum Arm {
     A,
     B,
 }
 
 /// Mean of `key` in one arm, scaled.
-fn mean(c: &CampaignSummary, arm: Arm, key: &str, scale: f64) -> Option<f64> {
+pub(crate) fn mean(c: &CampaignSummary, arm: Arm, key: &str, scale: f64) -> Option<f64> {
     let m = match arm {
         Arm::A => Some(&c.metrics),
         Arm::B => c.metrics_b.as_ref(),
@@ -113,7 +115,7 @@ fn mean_sd(c: &CampaignSummary, key: &str, scale: f64, dp: usize) -> String {
 }
 
 /// The paired p of `key` (B against A).
-fn p(c: &CampaignSummary, key: &str) -> String {
+pub(crate) fn p(c: &CampaignSummary, key: &str) -> String {
     c.comparison
         .as_ref()
         .and_then(|m| m.get(key))
@@ -122,7 +124,7 @@ fn p(c: &CampaignSummary, key: &str) -> String {
 }
 
 /// The mean over targets of arm A's per-target `field` means.
-fn target_mean(c: &CampaignSummary, arm: Arm, field: &str) -> Option<f64> {
+pub(crate) fn target_mean(c: &CampaignSummary, arm: Arm, field: &str) -> Option<f64> {
     let m = match arm {
         Arm::A => Some(&c.metrics),
         Arm::B => c.metrics_b.as_ref(),
@@ -147,7 +149,7 @@ fn without_vs(cmd: &str) -> String {
 }
 
 /// The regenerate stamp under a table.
-fn stamp(out: &mut String, cmds: &[&str]) {
+pub(crate) fn stamp(out: &mut String, cmds: &[&str]) {
     stamp_as(out, "this table", cmds);
 }
 
@@ -644,6 +646,7 @@ pub fn render(m: &Measured) -> String {
     characterization_section(&mut out, m);
     presets_section(&mut out, m);
     swarm_section(&mut out, m);
+    crate::results_pairs::section(&mut out, &m.pairs);
     oracle_section(&mut out, m);
     wall_section(&mut out, m);
     figures_section(&mut out, m);
