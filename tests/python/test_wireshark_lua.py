@@ -151,6 +151,8 @@ def plugin_view(packet: ET.Element) -> dict:
                 "first_sequence": int(show(h, "sm_sens.hdr.first_sequence")),
                 "part": int(show(h, "sm_sens.hdr.part")),
                 "parts": int(show(h, "sm_sens.hdr.parts")),
+                "pair": None if show(h, "sm_sens.hdr.geometry.pair_id") is None
+                else int(show(h, "sm_sens.hdr.geometry.pair_id")),
             }
         for m in children(proto, "sm_sens.msg"):
             crc = show(m, "sm_sens.msg.crc32.good")
@@ -205,6 +207,7 @@ HEADER = re.compile(
     r"cpi: (\d+), sensor_time_s: " + FLOAT + r", wall_time_s: (None|Some\(" + FLOAT + r"\)), "
     r"handoff_unix_ns: (\d+), first_sequence: (\d+), part: (\d+), parts: (\d+),"
 )
+PAIR = re.compile(r"\}, pair: (None|Some\((\d+)\)), operating: ")
 DETECTIONS = re.compile(r"message \(\d+ octets, SM-SENS\): Detections \{ crossers: (\d+), dropped: (\d+), ")
 EOS = re.compile(r"EndOfStream \{ next_sequence: (\d+), reports: (\d+), lost_cpis: (\d+) \}")
 DEFINITION = re.compile(
@@ -265,6 +268,9 @@ def dump(isac_bin: Path, pcap: Path) -> dict[int, dict]:
                 "part": int(m.group(10)),
                 "parts": int(m.group(11)),
             }
+            p = PAIR.search(line)
+            assert p, f"no pair in the dump's header: {line}"
+            view["header"]["pair"] = None if p.group(1) == "None" else int(p.group(2))
         m = DETECTIONS.search(line)
         if m:
             dets = []
@@ -491,6 +497,8 @@ def built_capture(future_sens, tmp_path_factory) -> Path:
              "geometry": {"gnb": v3(-75, 0, 10), "ue": v3(55, 0, 1.5), "boresight": v3(1, 0, 0),
                           "columnAxis": v3(-0.0, 1, 0), "rowAxis": v3(0, 0, 1)},
              "operating": operating, "futureNote": "from a newer node"}
+        if part == 1:
+            v["geometry"]["pairId"] = 3
         hdr_t.set_val(v)
         return hdr_t.to_aper()
 
@@ -543,6 +551,8 @@ def test_plugin_on_fragments_splits_and_newer_additions(tshark, isac_bin, built_
     big, small = want[4]["message"], want[5]["message"]
     assert len(big["detections"]) == 300 and len(small["detections"]) == 3
     assert (want[4]["header"]["part"], want[5]["header"]["part"], want[5]["header"]["parts"]) == (0, 1, 2)
+    # A several-UE report's pairId: decoded by the plugin as the dump does.
+    assert (want[4]["header"]["pair"], want[5]["header"]["pair"]) == (None, 3)
     # The newer peer's additions: skipped by length, each said so (60
     # and 1 detections with futureTag, one header each with futureNote).
     for n, unknown in ((4, 60 + 1), (5, 1 + 1)):

@@ -90,6 +90,7 @@ f.hdr_parts = u16("sm_sens.hdr.parts", "parts")
 f.geometry = none("sm_sens.hdr.geometry", "geometry (BistaticGeometry, ENU m)")
 local VEC3 = { "gnb", "ue", "boresight", "columnAxis", "rowAxis" }
 local VEC3_ABBR = { "gnb", "ue", "boresight", "column_axis", "row_axis" }
+f.pair_id = u8("sm_sens.hdr.geometry.pair_id", "pairId (the report's UE in a scene of several)")
 f.vec3 = {}
 for i, name in ipairs(VEC3) do
     local a = "sm_sens.hdr.geometry." .. VEC3_ABBR[i]
@@ -503,6 +504,12 @@ local function dec_nms(r, tree)
     t:set_len(r:span(s0):len())
 end
 
+local function dec_pair_id(r, tree)
+    local s0 = r.pos
+    local v = r:constrained(1, 64, "pairId")
+    tree:add(f.pair_id, r:span(s0), v)
+end
+
 local function dec_range_rate_interval(r, tree)
     add_f64(tree, f.range_rate_interval, r, "rangeRateInterval")
 end
@@ -536,7 +543,7 @@ local function dec_header(range, tree)
     local g = t:add(f.geometry, range)
     local gext = r:bit("BistaticGeometry")
     for i = 1, #VEC3 do vec3(r, g, i) end
-    extensions(r, g, gext, "BistaticGeometry")
+    extensions(r, g, gext, "BistaticGeometry", { dec_pair_id })
     local o = t:add(f.operating, range)
     local oext = r:bit("DetectorOperatingData")
     for i = 1, #OPERATING do add_f64(o, f.op[i], r, "DetectorOperatingData") end
