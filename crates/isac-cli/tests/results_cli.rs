@@ -32,6 +32,7 @@ fn quick_results_write_every_section_stamp_and_figure() {
         "## Detector characterization",
         "## Tracker presets: default vs paper",
         "## Swarm-50",
+        "## Several UEs",
         "## Oracle association",
         "## Wall-clock replay",
         "## Figures",
@@ -42,7 +43,7 @@ fn quick_results_write_every_section_stamp_and_figure() {
     assert_eq!(
         page.matches("Regenerate this table alone:\n\n```\nisac ")
             .count(),
-        8,
+        9,
         "{page}"
     );
     assert!(page.contains("Regenerate these figures alone:\n\n```\nisac run "));
@@ -54,6 +55,8 @@ fn quick_results_write_every_section_stamp_and_figure() {
         "isac campaign ",
         "--set tracker.preset=paper --vs tracker.preset=default",
         "--vs eval.oracle=own",
+        "isac campaign compare ",
+        "scenarios/swarm-50-multistatic.toml --seeds 1 --set scene.duration_s=6.4",
         "isac characterize ",
         "--set channel.realism.timing_walk_step_s=0",
         "isac plot ",
