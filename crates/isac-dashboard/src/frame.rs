@@ -100,9 +100,7 @@ impl Scene {
             truth_paths: paths,
         }
     }
-}
 
-impl Scene {
     /// The scene with every pair's UE (pair order) in `ues_m`.
     pub fn with_pairs(mut self, pairs: &[BistaticGeometry]) -> Scene {
         if !pairs.is_empty() {
