@@ -379,6 +379,25 @@ impl OsCfar {
         stats
     }
 
+    /// Whether `cut` crosses cell `(row, col)`'s threshold on `map`:
+    /// `cut > alpha X_(k)`, decided by the early-stopping count of
+    /// [`OsCfar::detect`] rather than a selection, so a statistic far from its
+    /// threshold costs a fraction of [`OsCfar::order_statistic`] (successive
+    /// cancellation asks this of every residual crossing).
+    ///
+    /// # Panics
+    /// As [`OsCfar::order_statistic`].
+    pub fn crosses_at(&self, map: &[f32], row: usize, col: usize, cut: f32) -> bool {
+        self.check_map(map);
+        assert!(row < self.rows, "OsCfar::crosses_at: row {row}");
+        let hr = self.window.half_range();
+        assert!(
+            col >= hr && col + hr < self.cols,
+            "OsCfar::crosses_at: column {col} lacks support"
+        );
+        self.crosses(map, row, col, cut)
+    }
+
     /// The exact `k`-th smallest training value of the cell `(row, col)`: the
     /// CFAR's noise statistic (threshold = `alpha` times it).
     ///
@@ -596,6 +615,11 @@ mod tests {
                 gather_training(&map, rows, cols, w, d, c, &mut buf);
                 buf.sort_by(f32::total_cmp);
                 assert_eq!(cfar.order_statistic(&map, d, c), buf[k - 1]);
+                // The early-stopping decision equals the threshold on it,
+                // just above and just below.
+                let t = alpha * buf[k - 1];
+                assert!(cfar.crosses_at(&map, d, c, t * 1.001), "seed {seed}");
+                assert!(!cfar.crosses_at(&map, d, c, t * 0.999), "seed {seed}");
             }
         }
     }

@@ -189,7 +189,6 @@ impl PhyStage {
         r.done.clear();
         r.done.resize(self.crossers.len(), false);
         self.resolver = Some(r);
-        let alpha = self.cfar.alpha();
         let m = self.map_cols;
         while out.len() < max_detections {
             let r = self.resolver.as_ref().expect("resolver planned");
@@ -211,14 +210,20 @@ impl PhyStage {
             let Some((i, p)) = best else { break };
             self.resolver.as_mut().expect("planned").done[i] = true;
             let (row, col) = (self.crossers[i].row as usize, self.crossers[i].col as usize);
-            let os = self.cfar.order_statistic(&self.power, row, col);
-            if p < alpha * os {
+            // Most residual crossings fall far below their threshold once a
+            // stronger echo is cancelled: the early-stopping count decides
+            // them without selecting the order statistic.
+            if !self.cfar.crosses_at(&self.power, row, col, p) {
                 continue;
             }
             // Angle domain: the residual's best beam must still cross.
-            if self.angle.is_some() && self.best_beam(row, col) < alpha * os {
-                continue;
+            if self.angle.is_some() {
+                let b = self.best_beam(row, col);
+                if !self.cfar.crosses_at(&self.power, row, col, b) {
+                    continue;
+                }
             }
+            let os = self.cfar.order_statistic(&self.power, row, col);
             let noise = os as f64 * self.noise_scale;
             let (placed, residual_db) = self.fit_cell(row, col, noise);
             let res = CellResolution {
@@ -249,14 +254,18 @@ impl PhyStage {
         let lo = (col as i64 - half).max(0) as usize;
         let hi = ((col as i64 + half) as usize).min(m - 1);
         let mid = (occ as f64 - 1.0) / 2.0;
+        // The source's slow-time phase ramp, the same in every column.
+        for (n, e) in r.ramp.iter_mut().enumerate() {
+            let ph = 2.0 * std::f64::consts::PI * n as f64 * d0 / nd as f64;
+            *e = Complex32::new(ph.cos() as f32, ph.sin() as f32);
+        }
         // Unit model M(c, d) over the patch, column by column.
         for c in lo..=hi {
             let z = &mut r.column;
-            for (n, (zn, &w)) in z[..occ].iter_mut().zip(&self.doppler_window).enumerate() {
+            let slow = self.doppler_window.iter().zip(&r.ramp);
+            for (n, (zn, (&w, &e))) in z[..occ].iter_mut().zip(slow).enumerate() {
                 let u = c as f64 - (centre + beta * (n as f64 - mid));
-                let ph = 2.0 * std::f64::consts::PI * n as f64 * d0 / nd as f64;
-                let k = r.kernel.at(u) * w;
-                *zn = Complex32::new(k * ph.cos() as f32, k * ph.sin() as f32);
+                *zn = e * (r.kernel.at(u) * w);
             }
             z[occ..].fill(Complex32::new(0.0, 0.0));
             r.fft.process_with_scratch(z, &mut r.fft_scratch);

@@ -33,6 +33,8 @@ pub(crate) struct Resolver {
     pub(crate) threshold_snr: f64,
     pub(crate) model: Vec<Complex32>,
     pub(crate) column: Vec<Complex32>,
+    /// A source's slow-time phase ramp, `occasions` long.
+    pub(crate) ramp: Vec<Complex32>,
     pub(crate) residual_power: Vec<f32>,
     pub(crate) subtracted: Vec<f32>,
     pub(crate) done: Vec<bool>,
@@ -56,6 +58,7 @@ impl Resolver {
         fft: Arc<dyn Fft<f32>>,
         map_len: usize,
         nd: usize,
+        occasions: usize,
     ) -> Resolver {
         let half = PATCH_CELLS * bins_per_cell + max_migration_bins + 2.0;
         let cols = 2 * (half.ceil() as usize) + 1;
@@ -71,6 +74,7 @@ impl Resolver {
             threshold_snr,
             model: vec![zero; cols * nd],
             column: vec![zero; nd],
+            ramp: vec![zero; occasions],
             residual_power: vec![0.0; map_len],
             subtracted: vec![0.0; map_len],
             done: Vec::new(),

@@ -419,6 +419,7 @@ impl PhyStage {
                     doppler_fft.clone(),
                     nd * map_cols,
                     nd,
+                    occasions,
                 )
             }),
             angle,
