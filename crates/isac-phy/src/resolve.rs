@@ -5,8 +5,9 @@
 //!   source is one detection with its own angles, S/N and sub-bin range and
 //!   range rate (log-parabolic on that source's least-squares amplitude in
 //!   the neighbouring cells, the other sources held fixed).
-//! * `clean`: no NMS. The strongest CFAR crossing whose residual power still
-//!   exceeds its threshold (and [`MODEL_ERROR`] times the power already
+//! * `clean`: no NMS. The strongest CFAR crossing that is a peak of the
+//!   residual power (no neighbour larger, untested cells included) and whose
+//!   residual power still exceeds its threshold (and [`MODEL_ERROR`] times the power already
 //!   subtracted there) is fitted as in `angle`; each source's full response,
 //!   range and Doppler kernels with sidelobes and range migration
 //!   ([`isac_dsp::response`]) times its steering vector, is subtracted from
@@ -186,15 +187,19 @@ impl PhyStage {
         let mut r = self.resolver.take().expect("resolver planned");
         r.residual_power.copy_from_slice(&self.power);
         r.subtracted.fill(0.0);
-        r.done.clear();
-        r.done.resize(self.crossers.len(), false);
         self.resolver = Some(r);
+        self.find_notch_peaks();
+        let r = self.resolver.as_mut().expect("resolver planned");
+        r.done.clear();
+        r.done
+            .resize(self.crossers.len() + r.notch_peaks.len(), false);
         let m = self.map_cols;
         while out.len() < max_detections {
             let r = self.resolver.as_ref().expect("resolver planned");
             // The strongest remaining crossing above its model-error floor.
             let mut best: Option<(usize, f32)> = None;
-            for (i, c) in self.crossers.iter().enumerate() {
+            let cands = self.crossers.iter().chain(&r.notch_peaks);
+            for (i, c) in cands.enumerate() {
                 if r.done[i] {
                     continue;
                 }
@@ -208,8 +213,20 @@ impl PhyStage {
                 }
             }
             let Some((i, p)) = best else { break };
-            self.resolver.as_mut().expect("planned").done[i] = true;
-            let (row, col) = (self.crossers[i].row as usize, self.crossers[i].col as usize);
+            let r = self.resolver.as_mut().expect("planned");
+            r.done[i] = true;
+            let in_notch = i >= self.crossers.len();
+            let c = match i.checked_sub(self.crossers.len()) {
+                Some(j) => r.notch_peaks[j],
+                None => self.crossers[i],
+            };
+            let (row, col) = (c.row as usize, c.col as usize);
+            // The skirt of something the detector does not report (a static
+            // path's wander in the notch rows, the direct path outside the
+            // gate) rises towards it: only a peak of the residual is a source.
+            if !self.residual_peak(row, col, p) {
+                continue;
+            }
             // Most residual crossings fall far below their threshold once a
             // stronger echo is cancelled: the early-stopping count decides
             // them without selecting the order statistic.
@@ -232,13 +249,52 @@ impl PhyStage {
             };
             for s in &placed {
                 self.cancel(s, row, col);
-                if out.len() < max_detections {
+                if !in_notch && out.len() < max_detections {
                     if let Some(d) = self.source_detection(s, row, col, direct_bin, noise, res) {
                         out.push(d);
                     }
                 }
             }
         }
+    }
+
+    /// The notch rows' crossings that are peaks of the map: echoes the
+    /// detector never reports, whose sidelobes in the tested rows `clean`
+    /// must still cancel (`Resolver::notch_peaks`).
+    fn find_notch_peaks(&mut self) {
+        let (m, nd) = (self.map_cols, self.doppler_size);
+        let mut r = self.resolver.take().expect("resolver planned");
+        r.notch_peaks.clear();
+        for row in (0..nd).filter(|&d| !self.row_enabled[d]) {
+            for col in self.cfar.cut_cols() {
+                let p = self.power[row * m + col];
+                let peak = [nd - 1, 0, 1].iter().all(|&dd| {
+                    let base = (row + dd) % nd * m;
+                    (col - 1..=col + 1).all(|c| self.power[base + c] <= p)
+                });
+                if peak && self.cfar.crosses_at(&self.power, row, col, p) {
+                    r.notch_peaks.push(isac_dsp::cfar::Crosser {
+                        row: row as u32,
+                        col: col as u32,
+                        power: p,
+                    });
+                }
+            }
+        }
+        self.resolver = Some(r);
+    }
+
+    /// Whether no cell next to `(row, col)` (one bin in range, clipped to the
+    /// map, and in Doppler, cyclic; notch rows and columns outside the gate
+    /// included) has more residual power than `p`, the cell's own.
+    fn residual_peak(&self, row: usize, col: usize, p: f32) -> bool {
+        let (m, nd) = (self.map_cols, self.doppler_size);
+        let r = self.resolver.as_ref().expect("resolver planned");
+        let cols = col.saturating_sub(1)..=(col + 1).min(m - 1);
+        [nd - 1, 0, 1].iter().all(|&dd| {
+            let base = (row + dd) % nd * m;
+            cols.clone().all(|c| r.residual_power[base + c] <= p)
+        })
     }
 
     /// Subtract source `s` of cell `(row, col)` from the cube over its patch

@@ -38,6 +38,8 @@ pub(crate) struct Resolver {
     pub(crate) residual_power: Vec<f32>,
     pub(crate) subtracted: Vec<f32>,
     pub(crate) done: Vec<bool>,
+    /// Crossing peaks of the notch rows (cancelled, never reported).
+    pub(crate) notch_peaks: Vec<isac_dsp::cfar::Crosser>,
     pub(crate) snapshot: Vec<Complex32>,
 }
 
@@ -78,6 +80,7 @@ impl Resolver {
             residual_power: vec![0.0; map_len],
             subtracted: vec![0.0; map_len],
             done: Vec::new(),
+            notch_peaks: Vec::new(),
             snapshot: vec![zero; rows * columns],
         }
     }

@@ -176,3 +176,34 @@ fn a_lone_44_db_echo_leaves_no_sidelobe_detections() {
         assert!(per_cpi <= 0.05, "{mode:?}: {per_cpi}");
     }
 }
+
+/// A 44 dB echo whose range rate lies inside the zero-Doppler notch spills
+/// its Doppler main lobe into the first tested rows. Those crossings are the
+/// skirt of a peak the detector does not report (it is in the notch), so
+/// `clean` reports none of them, as the default's local-maximum window does.
+#[test]
+fn the_skirt_of_an_echo_inside_the_notch_is_not_reported() {
+    let s = scenario();
+    let notch = s.phy_settings().detector.notch_halfwidth_mps;
+    let (excess, v) = (60.0, 0.5 * notch);
+    let trials = 10;
+    for mode in [ResolveMode::LocalMax, ResolveMode::Clean] {
+        let mut skirt = 0usize;
+        for i in 0..trials {
+            let dets = run(
+                &s,
+                mode,
+                vec![path(&s, excess, v, 0.15, 0.25, 44.0, phase(i, 0))],
+                700 + i as u64,
+            );
+            skirt += dets
+                .iter()
+                .filter(|d| {
+                    (d.excess_range_m - excess).abs() < 60.0 && d.range_rate_mps.abs() < notch + 0.5
+                })
+                .count();
+        }
+        eprintln!("{mode:?}: {skirt} skirt detections in {trials} CPIs (notch {notch})");
+        assert_eq!(skirt, 0, "{mode:?}");
+    }
+}
