@@ -6,9 +6,9 @@
 //!   range rate (log-parabolic on that source's least-squares amplitude in
 //!   the neighbouring cells, the other sources held fixed).
 //! * `clean`: no NMS. The strongest CFAR crossing that is a peak of the
-//!   residual power (no neighbour larger, untested cells included) and whose
-//!   residual power still exceeds its threshold (and [`MODEL_ERROR`] times the power already
-//!   subtracted there) is fitted as in `angle`; each source's full response,
+//!   residual power (no neighbour larger, untested cells included) and
+//!   whose residual power still exceeds its threshold (and [`MODEL_ERROR`]
+//!   times the power already subtracted there) is fitted as in `angle`; each source's full response,
 //!   range and Doppler kernels with sidelobes and range migration
 //!   ([`isac_dsp::response`]) times its steering vector, is subtracted from
 //!   the cube over [`PATCH_CELLS`] cells each side in range and every Doppler
@@ -268,9 +268,10 @@ impl PhyStage {
         for row in (0..nd).filter(|&d| !self.row_enabled[d]) {
             for col in self.cfar.cut_cols() {
                 let p = self.power[row * m + col];
+                let cols = col.saturating_sub(1)..=(col + 1).min(m - 1);
                 let peak = [nd - 1, 0, 1].iter().all(|&dd| {
                     let base = (row + dd) % nd * m;
-                    (col - 1..=col + 1).all(|c| self.power[base + c] <= p)
+                    cols.clone().all(|c| self.power[base + c] <= p)
                 });
                 if peak && self.cfar.crosses_at(&self.power, row, col, p) {
                     r.notch_peaks.push(isac_dsp::cfar::Crosser {

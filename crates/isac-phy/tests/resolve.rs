@@ -178,9 +178,10 @@ fn a_lone_44_db_echo_leaves_no_sidelobe_detections() {
 }
 
 /// A 44 dB echo whose range rate lies inside the zero-Doppler notch spills
-/// its Doppler main lobe into the first tested rows. Those crossings are the
-/// skirt of a peak the detector does not report (it is in the notch), so
-/// `clean` reports none of them, as the default's local-maximum window does.
+/// its Doppler sidelobes into the tested rows (the first about 33 dB down,
+/// still a crossing). They belong to a peak the detector does not report
+/// (it is in the notch), so `clean` reports none of them, as the default's
+/// local-maximum window does.
 #[test]
 fn the_skirt_of_an_echo_inside_the_notch_is_not_reported() {
     let s = scenario();
