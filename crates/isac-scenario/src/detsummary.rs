@@ -24,11 +24,12 @@ pub fn for_scenario(s: &Scenario) -> DetectionSummary {
         nms_range_bins: d.nms_range_bins,
         nms_doppler_bins: d.nms_doppler_bins,
         doppler_fft_size: s.waveform.doppler_fft_size,
-        rule: match d.nms_mode {
-            NmsMode::Lobe => NmsRule::Lobe {
+        rule: match (d.resolve, d.nms_mode) {
+            (ResolveMode::Clean, _) => NmsRule::Clean,
+            (_, NmsMode::Lobe) => NmsRule::Lobe {
                 margin_db: d.nms_lobe_margin_db,
             },
-            NmsMode::LocalMax | NmsMode::Greedy => NmsRule::Window,
+            (_, NmsMode::LocalMax | NmsMode::Greedy) => NmsRule::Window,
         },
         array_floor_db: match d.resolve {
             ResolveMode::LocalMax => None,

@@ -116,6 +116,35 @@ pub fn resolvable(echoes: &[Echo], lim: &MapLimits) -> Vec<bool> {
         .collect()
 }
 
+/// The same question for successive cancellation (`detector.resolve =
+/// "clean"`), which has no NMS window: every stronger echo is cancelled
+/// before a weaker one is looked at (a stronger one in the notch too), so
+/// an echo in the gate and outside the notch is reportable unless a
+/// stronger echo in the gate lies within one resolution cell of it in
+/// range and in range rate, where the two make one peak of the map (of
+/// equal strengths, the earlier index wins). The array rule
+/// ([`super::separable::resolvable_with_array`]) then gives back the
+/// pairs the array separates.
+pub fn resolvable_clean(echoes: &[Echo], lim: &MapLimits) -> Vec<bool> {
+    echoes
+        .iter()
+        .enumerate()
+        .map(|(i, e)| {
+            lim.on_map(e)
+                && !lim.in_notch(e)
+                && !echoes.iter().enumerate().any(|(j, o)| {
+                    let dr = (o.excess_range_m - e.excess_range_m).abs();
+                    let dv = lim.fold(o.range_rate_mps - e.range_rate_mps).abs();
+                    j != i
+                        && lim.on_map(o)
+                        && (o.strength > e.strength || (o.strength == e.strength && j < i))
+                        && dr < lim.range_resolution_m
+                        && dv < lim.range_rate_resolution_mps
+                })
+        })
+        .collect()
+}
+
 /// The lobe rule's parameters (`detector.nms_mode = "lobe"`), in physical units.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LobeLimits {
@@ -244,6 +273,24 @@ pub(crate) mod tests {
             azimuth_deg: 0.0,
             elevation_deg: 0.0,
         }
+    }
+
+    #[test]
+    fn cancellation_resolves_echoes_a_cell_apart_and_not_closer() {
+        // The window rule merges 10 m / 0.2 m/s; cancellation does not: 10 m
+        // is past the 8 m cell. At 5 m and 0.1 m/s (inside 8 m x 0.141 m/s)
+        // the weaker one is lost; an echo 100 times stronger at 1.5 cells
+        // (12 m) leaves the weak one reportable.
+        let l = lim();
+        let e = [echo(40.0, 2.0, 1.0), echo(50.0, 2.2, 3.0)];
+        assert_eq!(resolvable_clean(&e, &l), vec![true, true]);
+        let e = [echo(40.0, 2.0, 1.0), echo(45.0, 2.1, 3.0)];
+        assert_eq!(resolvable_clean(&e, &l), vec![false, true]);
+        let e = [echo(40.0, 2.0, 1.0), echo(52.0, 2.0, 100.0)];
+        assert_eq!(resolvable_clean(&e, &l), vec![true, true]);
+        // Equal strengths in one cell: the earlier index is the one kept.
+        let e = [echo(40.0, 2.0, 1.0), echo(41.0, 2.0, 1.0)];
+        assert_eq!(resolvable_clean(&e, &l), vec![true, false]);
     }
 
     #[test]

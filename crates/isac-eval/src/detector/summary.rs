@@ -17,7 +17,7 @@
 //! a row is that pair's and lists no pairs.
 
 use super::resolvable::{
-    bistatic_strength, resolvable, resolvable_lobe, Echo, LobeLimits, MapLimits,
+    bistatic_strength, resolvable, resolvable_clean, resolvable_lobe, Echo, LobeLimits, MapLimits,
 };
 use super::separable::{resolvable_with_array, ArrayResolution};
 use crate::{assign_detections, ScoringSettings};
@@ -132,6 +132,8 @@ pub enum NmsRule {
         /// `detector.nms_lobe_margin_db`.
         margin_db: f64,
     },
+    /// Successive cancellation, no window ([`resolvable_clean`]).
+    Clean,
 }
 
 /// What the summary needs to know of the detector, in its own units.
@@ -332,6 +334,7 @@ impl DetectionSummary {
                 },
             ),
             NmsRule::Window => resolvable(&echoes, &lim),
+            NmsRule::Clean => resolvable_clean(&echoes, &lim),
         };
         let seen = match self.detector.array_floor_db {
             Some(floor_db) => resolvable_with_array(
