@@ -102,6 +102,16 @@ pub(crate) fn suppresses(lim: &MapLimits, (j, o): (usize, &Echo), (i, e): (usize
 /// power than its peak into its NMS window (of equal power, the earlier one
 /// wins).
 pub fn resolvable(echoes: &[Echo], lim: &MapLimits) -> Vec<bool> {
+    reportable_unless(echoes, lim, suppresses)
+}
+
+/// For each echo: inside the gate, outside the notch, and no other echo
+/// `o` (index `j`) with `hides(lim, (j, o), (i, e))`.
+fn reportable_unless(
+    echoes: &[Echo],
+    lim: &MapLimits,
+    hides: impl Fn(&MapLimits, (usize, &Echo), (usize, &Echo)) -> bool,
+) -> Vec<bool> {
     echoes
         .iter()
         .enumerate()
@@ -111,9 +121,22 @@ pub fn resolvable(echoes: &[Echo], lim: &MapLimits) -> Vec<bool> {
                 && !echoes
                     .iter()
                     .enumerate()
-                    .any(|(j, o)| suppresses(lim, (j, o), (i, e)))
+                    .any(|(j, o)| hides(lim, (j, o), (i, e)))
         })
         .collect()
+}
+
+/// True when echo `o` (index `j`), in the gate and stronger than `e` (of
+/// equal strengths, the earlier index), lies within one resolution cell of
+/// `e` in range and in range rate: the two make one peak of the map.
+fn shares_a_cell(lim: &MapLimits, (j, o): (usize, &Echo), (i, e): (usize, &Echo)) -> bool {
+    let dr = (o.excess_range_m - e.excess_range_m).abs();
+    let dv = lim.fold(o.range_rate_mps - e.range_rate_mps).abs();
+    j != i
+        && lim.on_map(o)
+        && (o.strength > e.strength || (o.strength == e.strength && j < i))
+        && dr < lim.range_resolution_m
+        && dv < lim.range_rate_resolution_mps
 }
 
 /// The same question for successive cancellation (`detector.resolve =
@@ -126,23 +149,7 @@ pub fn resolvable(echoes: &[Echo], lim: &MapLimits) -> Vec<bool> {
 /// ([`super::separable::resolvable_with_array`]) then gives back the
 /// pairs the array separates.
 pub fn resolvable_clean(echoes: &[Echo], lim: &MapLimits) -> Vec<bool> {
-    echoes
-        .iter()
-        .enumerate()
-        .map(|(i, e)| {
-            lim.on_map(e)
-                && !lim.in_notch(e)
-                && !echoes.iter().enumerate().any(|(j, o)| {
-                    let dr = (o.excess_range_m - e.excess_range_m).abs();
-                    let dv = lim.fold(o.range_rate_mps - e.range_rate_mps).abs();
-                    j != i
-                        && lim.on_map(o)
-                        && (o.strength > e.strength || (o.strength == e.strength && j < i))
-                        && dr < lim.range_resolution_m
-                        && dv < lim.range_rate_resolution_mps
-                })
-        })
-        .collect()
+    reportable_unless(echoes, lim, shares_a_cell)
 }
 
 /// The lobe rule's parameters (`detector.nms_mode = "lobe"`), in physical units.
