@@ -24,7 +24,9 @@ use crate::bins::signed_bin;
 use crate::resolve_plan::PATCH_CELLS;
 use crate::stage::PhyStage;
 use isac_dsp::arrayfit::OrderTest;
+use isac_dsp::cfar::Crosser;
 use isac_dsp::interp::log_parabolic_offset;
+use isac_dsp::localmax::{is_local_maximum, PowerMap};
 use isac_types::{CellResolution, Detection};
 use num_complex::Complex32;
 
@@ -40,6 +42,22 @@ struct Placed {
     amplitude: num_complex::Complex64,
     dr: f64,
     dd: f64,
+}
+
+/// Whether `(row, col)` is the largest cell of its 3 x 3 neighbourhood of
+/// the `rows x cols` map (the local-maximum rule's, one bin each way).
+fn is_peak_of(map: &[f32], rows: usize, cols: usize, row: usize, col: usize) -> bool {
+    let c = Crosser {
+        row: row as u32,
+        col: col as u32,
+        power: map[row * cols + col],
+    };
+    let map = PowerMap {
+        power: map,
+        rows: rows as u32,
+        cols: cols as u32,
+    };
+    is_local_maximum(&c, &map, 1, 1)
 }
 
 impl PhyStage {
@@ -224,7 +242,7 @@ impl PhyStage {
             // The skirt of something the detector does not report (a static
             // path's wander in the notch rows, the direct path outside the
             // gate) rises towards it: only a peak of the residual is a source.
-            if !self.residual_peak(row, col, p) {
+            if !self.residual_peak(row, col) {
                 continue;
             }
             // Most residual crossings fall far below their threshold once a
@@ -268,13 +286,9 @@ impl PhyStage {
         for row in (0..nd).filter(|&d| !self.row_enabled[d]) {
             for col in self.cfar.cut_cols() {
                 let p = self.power[row * m + col];
-                let cols = col.saturating_sub(1)..=(col + 1).min(m - 1);
-                let peak = [nd - 1, 0, 1].iter().all(|&dd| {
-                    let base = (row + dd) % nd * m;
-                    cols.clone().all(|c| self.power[base + c] <= p)
-                });
+                let peak = is_peak_of(&self.power, nd, m, row, col);
                 if peak && self.cfar.crosses_at(&self.power, row, col, p) {
-                    r.notch_peaks.push(isac_dsp::cfar::Crosser {
+                    r.notch_peaks.push(Crosser {
                         row: row as u32,
                         col: col as u32,
                         power: p,
@@ -287,15 +301,16 @@ impl PhyStage {
 
     /// Whether no cell next to `(row, col)` (one bin in range, clipped to the
     /// map, and in Doppler, cyclic; notch rows and columns outside the gate
-    /// included) has more residual power than `p`, the cell's own.
-    fn residual_peak(&self, row: usize, col: usize, p: f32) -> bool {
-        let (m, nd) = (self.map_cols, self.doppler_size);
+    /// included) outranks it in the residual power.
+    fn residual_peak(&self, row: usize, col: usize) -> bool {
         let r = self.resolver.as_ref().expect("resolver planned");
-        let cols = col.saturating_sub(1)..=(col + 1).min(m - 1);
-        [nd - 1, 0, 1].iter().all(|&dd| {
-            let base = (row + dd) % nd * m;
-            cols.clone().all(|c| r.residual_power[base + c] <= p)
-        })
+        is_peak_of(
+            &r.residual_power,
+            self.doppler_size,
+            self.map_cols,
+            row,
+            col,
+        )
     }
 
     /// Subtract source `s` of cell `(row, col)` from the cube over its patch
