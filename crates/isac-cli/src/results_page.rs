@@ -114,6 +114,18 @@ fn mean_sd(c: &CampaignSummary, key: &str, scale: f64, dp: usize) -> String {
     }
 }
 
+/// The cells ` A mean | B mean | p |` of `key` in a paired campaign, `dp`
+/// decimals after scaling by `scale`: one scene's three columns of a
+/// paired table.
+pub(crate) fn paired_cells(c: &CampaignSummary, key: &str, scale: f64, dp: usize) -> String {
+    format!(
+        " {} | {} | {} |",
+        num(mean(c, Arm::A, key, scale), dp),
+        num(mean(c, Arm::B, key, scale), dp),
+        p(c, key)
+    )
+}
+
 /// The paired p of `key` (B against A).
 pub(crate) fn p(c: &CampaignSummary, key: &str) -> String {
     c.comparison
@@ -452,17 +464,12 @@ fn presets_section(out: &mut String, m: &Measured) {
         ("identity switches / run", "identity_switches", 1.0, 2),
         ("GOSPA m", "gospa.mean_m", 1.0, 2),
     ];
-    for (label, key, scale, dp) in rows {
-        let _ = writeln!(
-            out,
-            "| {label} | {} | {} | {} | {} | {} | {} |",
-            num(mean(a, Arm::A, key, *scale), *dp),
-            num(mean(a, Arm::B, key, *scale), *dp),
-            p(a, key),
-            num(mean(d, Arm::A, key, *scale), *dp),
-            num(mean(d, Arm::B, key, *scale), *dp),
-            p(d, key)
+    for &(label, key, scale, dp) in rows {
+        let (ca, cd) = (
+            paired_cells(a, key, scale, dp),
+            paired_cells(d, key, scale, dp),
         );
+        let _ = writeln!(out, "| {label} |{ca}{cd}");
     }
     stamp(out, &[cmd_a, cmd_d]);
 }

@@ -2,7 +2,7 @@
 //! its one-UE scene on the same UAVs, seed by seed (`isac campaign compare`,
 //! pair 1 of the several-UE scene draws the one-UE scene's streams).
 
-use crate::results_page::{mean, num, p, stamp, target_mean, Arm};
+use crate::results_page::{num, paired_cells, stamp, target_mean, Arm};
 use isac_eval::CampaignSummary;
 use std::fmt::Write as _;
 
@@ -47,17 +47,10 @@ pub fn section(out: &mut String, rows: &[PairsComparison]) {
         ("GOSPA false m", "gospa.false_m", 1.0, 2),
         ("horizontal RMSE m", "horizontal_rmse_m", 1.0, 2),
     ];
-    for (label, key, scale, dp) in metrics {
+    for &(label, key, scale, dp) in metrics {
         let mut line = format!("| {label} |");
         for r in rows {
-            let s = &r.summary;
-            let _ = write!(
-                line,
-                " {} | {} | {} |",
-                num(mean(s, Arm::A, key, *scale), *dp),
-                num(mean(s, Arm::B, key, *scale), *dp),
-                p(s, key)
-            );
+            line.push_str(&paired_cells(&r.summary, key, scale, dp));
         }
         let _ = writeln!(out, "{line}");
     }
