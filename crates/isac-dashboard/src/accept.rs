@@ -9,20 +9,21 @@
 //!   connection has (event streams, requests in progress), the new one is
 //!   answered `503` with `Retry-After` at once and closed. Both are counted.
 //! * `/api/frame/{cpi}` is computed by a fixed pool of `frame_workers`
-//!   blocking threads; up to `frame_queue` more requests wait for one, and
+//!   threads of its own ([`crate::pool`]); up to `frame_queue` more requests wait for one, and
 //!   beyond that a request is answered `503` with `Retry-After`.
 
+use crate::pool::FramePool;
 use axum::Router;
 use hyper::body::Incoming;
 use hyper_util::rt::{TokioIo, TokioTimer};
 use hyper_util::service::TowerToHyperService;
 use serde::Serialize;
 use std::collections::BTreeMap;
-use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 use tokio::net::TcpListener;
-use tokio::sync::{oneshot, OwnedSemaphorePermit, Semaphore};
+use tokio::sync::oneshot;
 
 /// Bounds of the dashboard server.
 #[derive(Debug, Clone, PartialEq)]
@@ -97,50 +98,6 @@ struct Slot {
 /// The open connections, oldest first.
 type Slots = Arc<Mutex<BTreeMap<u64, Slot>>>;
 
-/// The fixed pool computing frames, with its bounded queue.
-pub(crate) struct FramePool {
-    workers: Arc<Semaphore>,
-    admitted: AtomicUsize,
-    limit: usize,
-}
-
-/// A place in the frame pool (computing or queued); freed on drop.
-pub(crate) struct Ticket<'a>(&'a FramePool);
-
-impl Drop for Ticket<'_> {
-    fn drop(&mut self) {
-        self.0.admitted.fetch_sub(1, Ordering::SeqCst);
-    }
-}
-
-impl FramePool {
-    fn new(l: &ServerLimits) -> FramePool {
-        FramePool {
-            workers: Arc::new(Semaphore::new(l.frame_workers)),
-            admitted: AtomicUsize::new(0),
-            limit: l.frame_workers + l.frame_queue,
-        }
-    }
-
-    /// A place in the pool, or `None` when it and its queue are full.
-    pub(crate) fn enter(&self) -> Option<Ticket<'_>> {
-        if self.admitted.fetch_add(1, Ordering::SeqCst) >= self.limit {
-            self.admitted.fetch_sub(1, Ordering::SeqCst);
-            return None;
-        }
-        Some(Ticket(self))
-    }
-
-    /// Wait for a worker (hold the permit for the whole computation).
-    pub(crate) async fn worker(&self) -> OwnedSemaphorePermit {
-        self.workers
-            .clone()
-            .acquire_owned()
-            .await
-            .expect("the pool's semaphore is never closed")
-    }
-}
-
 /// Limits and live state shared by the accept loop and the handlers.
 pub(crate) struct Guard {
     pub(crate) limits: ServerLimits,
@@ -150,13 +107,14 @@ pub(crate) struct Guard {
 }
 
 impl Guard {
-    pub(crate) fn new(limits: ServerLimits) -> Guard {
-        Guard {
-            pool: FramePool::new(&limits),
+    /// The guard, with its frame pool's threads started.
+    pub(crate) fn new(limits: ServerLimits) -> std::io::Result<Guard> {
+        Ok(Guard {
+            pool: FramePool::new(&limits)?,
             limits,
             counters: Counters::default(),
             slots: Slots::default(),
-        }
+        })
     }
 
     pub(crate) fn frame_refused(&self) {
@@ -172,7 +130,7 @@ impl Guard {
             refused_connections: c.refused.load(Ordering::Relaxed),
             evicted_connections: c.evicted.load(Ordering::Relaxed),
             frames_refused: c.frames_refused.load(Ordering::Relaxed),
-            frames_in_flight: self.pool.admitted.load(Ordering::SeqCst) as u64,
+            frames_in_flight: self.pool.in_flight() as u64,
         }
     }
 

@@ -18,6 +18,7 @@ pub mod accept;
 pub mod frame;
 pub mod hub;
 pub mod live;
+pub mod pool;
 pub mod server;
 pub mod view;
 

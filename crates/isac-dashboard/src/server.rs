@@ -79,7 +79,7 @@ impl Dashboard {
             .map_err(|e| anyhow::anyhow!("dashboard: {e}"))?;
         let listener = bind(runtime, addr)?;
         let local = listener.local_addr()?;
-        let guard = Arc::new(Guard::new(limits));
+        let guard = Arc::new(Guard::new(limits).context("dashboard: start the frame pool")?);
         let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
         let state = Arc::new(AppState {
             hub: hub.clone(),
@@ -162,7 +162,7 @@ pub async fn run(
     let state = Arc::new(AppState {
         hub,
         view,
-        guard: Arc::new(Guard::new(limits)),
+        guard: Arc::new(Guard::new(limits).context("dashboard: start the frame pool")?),
     });
     serve_until(listener, state, shutdown).await;
     Ok(())
@@ -280,7 +280,16 @@ async fn frame(State(st): State<Arc<AppState>>, Path(cpi): Path<String>) -> Resp
             .into_response();
     };
     // A place in the fixed pool or its queue, else 503 at once.
-    let Some(_ticket) = st.guard.pool.enter() else {
+    let (tx, rx) = tokio::sync::oneshot::channel();
+    let job = move |ticket: crate::pool::Ticket| {
+        let r = view
+            .frame(k)
+            .and_then(|f| serde_json::to_string(&f).map_err(anyhow::Error::from));
+        // Computed: the place is free before the answer is sent.
+        drop(ticket);
+        let _ = tx.send(r);
+    };
+    if st.guard.pool.submit(job).is_err() {
         st.guard.frame_refused();
         return (
             StatusCode::SERVICE_UNAVAILABLE,
@@ -288,17 +297,15 @@ async fn frame(State(st): State<Arc<AppState>>, Path(cpi): Path<String>) -> Resp
             "busy: every frame worker is taken and the queue is full; retry",
         )
             .into_response();
-    };
-    let worker = st.guard.pool.worker().await;
-    let r = tokio::task::spawn_blocking(move || {
-        let _worker = worker;
-        view.frame(k)
-            .and_then(|f| serde_json::to_string(&f).map_err(anyhow::Error::from))
-    })
-    .await;
+    }
+    let r = rx.await;
     match r {
         Ok(Ok(json)) => json_response(json),
         Ok(Err(e)) => (StatusCode::BAD_REQUEST, format!("{e:#}")).into_response(),
-        Err(e) => (StatusCode::INTERNAL_SERVER_ERROR, e.to_string()).into_response(),
+        Err(_) => (
+            StatusCode::INTERNAL_SERVER_ERROR,
+            "the frame computation ended without an answer (see the server log)",
+        )
+            .into_response(),
     }
 }

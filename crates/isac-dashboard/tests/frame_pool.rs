@@ -98,11 +98,9 @@ fn two_hundred_frame_requests_run_on_a_fixed_pool() {
     d.stop();
 }
 
-/// Threads the server may add: the frame workers' blocking threads, and as
-/// many again that tokio's blocking pool starts when a job arrives while the
-/// previous job's thread, its permit already freed, has not yet gone idle
-/// (frames are quick now that a finished run's frame reads no map), plus one
-/// spare. Fixed either way: 200 requests never come near 200 threads.
+/// Threads the server may add while serving: none. The frame pool's
+/// threads start with the server (before `before` is counted) and requests
+/// only queue for them.
 fn limits_threads() -> usize {
-    2 * 2 + 2
+    0
 }

@@ -22,8 +22,8 @@ pub use tokio::runtime::Handle;
 /// and the chain's stages run on threads of their own.
 pub const WORKER_THREADS: usize = 2;
 
-/// Upper bound of the runtime's blocking-thread pool (the dashboard's frame
-/// pool, itself capped by its `frame_workers`, runs there).
+/// Upper bound of the runtime's blocking-thread pool (`spawn_blocking`
+/// work; the dashboard's frame pool has fixed threads of its own).
 pub const MAX_BLOCKING_THREADS: usize = 8;
 
 /// Name of the runtime's threads (workers and blocking pool).
