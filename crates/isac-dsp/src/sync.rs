@@ -57,76 +57,102 @@ pub fn estimate(
         "sync::estimate: shape"
     );
     assert_eq!(z.len(), tones, "sync::estimate: scratch length");
-    let ports = occasion.len() / tones;
+    form_z(occasion, reference, z);
+    fit(z, grid)
+}
+
+/// `z[k] = sum_p occasion[p][k] conj(reference[p][k])`, summed in `f64`.
+fn form_z(occasion: &[Complex32], reference: &[Complex32], z: &mut [Complex64]) {
+    let tones = z.len();
     z.fill(Complex64::new(0.0, 0.0));
-    for p in 0..ports {
-        let (h, r) = (
-            &occasion[p * tones..(p + 1) * tones],
-            &reference[p * tones..(p + 1) * tones],
-        );
+    for (h, r) in occasion
+        .chunks_exact(tones)
+        .zip(reference.chunks_exact(tones))
+    {
         for ((zk, a), b) in z.iter_mut().zip(h).zip(r) {
             let v = a * b.conj();
             *zk += Complex64::new(v.re as f64, v.im as f64);
         }
     }
+}
+
+/// Timing offset (s) and common phase (rad) from the tone products `z`
+/// ([`estimate`]); `z` is left derotated by the timing found (to within the
+/// last, sub-microradian, step).
+fn fit(z: &mut [Complex64], grid: ToneGrid) -> (f64, f64) {
+    // The fit's weights are `|z_k|`, which no rotation below changes, so
+    // their sums are taken once, beside the coarse lag-1 slope.
     let mut slope = Complex64::new(0.0, 0.0);
-    for k in 1..tones {
-        slope += z[k] * z[k - 1].conj();
+    let (mut sw, mut sk, mut skk) = (0.0, 0.0, 0.0);
+    for (k, zk) in z.iter().enumerate() {
+        let (w, kf) = (zk.norm_sqr().sqrt(), k as f64);
+        sw += w;
+        sk += w * kf;
+        skk += w * kf * kf;
+        if k > 0 {
+            slope += zk * z[k - 1].conj();
+        }
     }
+    let den = sw * skk - sk * sk;
     let mut delta = -slope.arg() / (2.0 * PI * grid.spacing_hz);
     // `z` is derotated in place by the slope found so far, so each
     // refinement reads the residual phase directly and rotates by its own
-    // increment only.
-    derotate(z, 2.0 * PI * grid.spacing_hz * delta);
+    // increment only; each rotation returns the two sums the next fit needs.
+    let (mut centre, mut moment) = derotate_sums(z, 2.0 * PI * grid.spacing_hz * delta);
     for _ in 0..3 {
-        // Residual phase, centred on its mean direction.
-        let centre: Complex64 = z.iter().sum();
-        let c = centre.conj() / centre.norm().max(f64::MIN_POSITIVE);
-        let (mut sw, mut sk, mut skk, mut sp, mut skp) = (0.0, 0.0, 0.0, 0.0, 0.0);
-        // Weights |y_k| on the phase `ph_k`: `w ph` is taken as `Im y_k`
-        // (`|y| sin ph`), the fit linearised about the centred phase, which
-        // is small where the weight is large; no arctangent per tone.
-        for (k, zk) in z.iter().enumerate() {
-            let y = zk * c;
-            let (w, wph, kf) = (y.norm_sqr().sqrt(), y.im, k as f64);
-            sw += w;
-            sk += w * kf;
-            skk += w * kf * kf;
-            sp += wph;
-            skp += kf * wph;
-        }
-        let den = sw * skk - sk * sk;
         if den <= 0.0 {
             break;
         }
-        let b = (sw * skp - sk * sp) / den;
+        // Residual phase `ph_k` centred on the mean direction `c`, weighted
+        // `|y_k|` with `y_k = z_k c`, the fit linearised about it:
+        // `|y_k| ph_k ~ Im y_k` (no arctangent per tone). Then
+        // `sum_k Im y_k = Im(c centre) = 0` and `sum_k k Im y_k = Im(c moment)`,
+        // so the weighted line's slope is `sw Im(c moment) / den`.
+        let c = centre.conj() / centre.norm_sqr().sqrt().max(f64::MIN_POSITIVE);
+        let b = sw * (c * moment).im / den;
         delta -= b / (2.0 * PI * grid.spacing_hz);
-        derotate(z, -b);
+        // Converged: the step turns the band edge by under a microradian
+        // (the linearised fit's error falls as the cube of the residual
+        // phase), so the rotation and the refinements after it change
+        // nothing that matters.
+        if (b * z.len() as f64).abs() < 1e-6 {
+            break;
+        }
+        (centre, moment) = derotate_sums(z, -b);
     }
-    let acc: Complex64 = z.iter().sum();
-    let acc = acc * Complex64::from_polar(1.0, 2.0 * PI * grid.first_hz * delta);
+    let acc = centre * Complex64::from_polar(1.0, 2.0 * PI * grid.first_hz * delta);
     (delta, acc.arg())
 }
 
-/// `z[k] *= e^{j step k}`, the phasor advanced in four interleaved chains
-/// (each by `e^{4 j step}`) so that successive multiplies do not wait on
-/// each other.
-fn derotate(z: &mut [Complex64], step: f64) {
+/// `z[k] *= e^{j step k}`, returning `sum_k z[k]` and `sum_k k z[k]` after
+/// it; the phasor is advanced in four interleaved chains (each by
+/// `e^{4 j step}`) so that successive multiplies do not wait on each other.
+fn derotate_sums(z: &mut [Complex64], step: f64) -> (Complex64, Complex64) {
+    let zero = Complex64::new(0.0, 0.0);
     let s4 = Complex64::from_polar(1.0, 4.0 * step);
     let mut rot = [0.0, 1.0, 2.0, 3.0].map(|k| Complex64::from_polar(1.0, k * step));
+    let (mut sum, mut mom) = ([zero; 4], [zero; 4]);
+    let mut base = 0.0;
     let mut chunks = z.chunks_exact_mut(4);
     for ch in &mut chunks {
-        for (zk, r) in ch.iter_mut().zip(rot.iter_mut()) {
+        for (j, (zk, r)) in ch.iter_mut().zip(rot.iter_mut()).enumerate() {
             *zk *= *r;
             *r *= s4;
+            sum[j] += *zk;
+            mom[j] += *zk * (base + j as f64);
         }
+        base += 4.0;
     }
-    for (zk, r) in chunks.into_remainder().iter_mut().zip(rot) {
+    for (j, (zk, r)) in chunks.into_remainder().iter_mut().zip(rot).enumerate() {
         *zk *= r;
+        sum[j] += *zk;
+        mom[j] += *zk * (base + j as f64);
     }
+    (sum.iter().sum(), mom.iter().sum())
 }
 
-/// Multiply every port of `occasion` (`ports x tones`) by `e^{+j 2 pi f_k delta - j phi}`.
+/// Multiply every port of `occasion` (`ports x tones`) by `e^{+j 2 pi f_k delta - j phi}`
+/// in place ([`OccasionSync`] does the same while copying a CPI out).
 ///
 /// # Panics
 /// If the length is not a multiple of `tones`.
@@ -149,6 +175,170 @@ pub fn correct(
             occasion[p * tones + k] *= r;
         }
         rot *= step;
+    }
+}
+
+/// `out[k] = e^{+j 2 pi f_k delta - j phi}`, the correction of one occasion
+/// per tone (the phasor advanced in `f64`, rounded once per tone).
+pub fn phasors(grid: ToneGrid, delta_s: f64, phi_rad: f64, out: &mut [Complex32]) {
+    let step = Complex64::from_polar(1.0, 2.0 * PI * grid.spacing_hz * delta_s);
+    let mut rot = Complex64::from_polar(1.0, 2.0 * PI * grid.first_hz * delta_s - phi_rad);
+    for o in out.iter_mut() {
+        *o = Complex32::new(rot.re as f32, rot.im as f32);
+        rot *= step;
+    }
+}
+
+/// `dst = src` times `phasor` on every port row (`ports x tones`, tones fastest).
+///
+/// # Panics
+/// If `src` and `dst` differ in length or it is not a multiple of `phasor`'s.
+pub fn apply(src: &[Complex32], dst: &mut [Complex32], phasor: &[Complex32]) {
+    assert_eq!(src.len(), dst.len(), "sync::apply: lengths differ");
+    assert!(
+        !phasor.is_empty() && src.len().is_multiple_of(phasor.len()),
+        "sync::apply: shape"
+    );
+    for (s, d) in src
+        .chunks_exact(phasor.len())
+        .zip(dst.chunks_exact_mut(phasor.len()))
+    {
+        crate::cplx::mul_into(d, s, phasor);
+    }
+}
+
+/// Two-pass per-occasion synchronisation of a CPI (`occasions x ports x
+/// tones`, tones fastest): each occasion's timing and phase against
+/// occasion 0, then against the mean of the occasions so corrected, both
+/// estimated on every port (the port sum against the reference points a beam
+/// at the direct path, so an echo from another direction moves the estimate
+/// less than on a few ports); each occasion is then
+/// corrected once, by the sum of its two offsets, as it is copied out.
+/// The input is read twice and written once; no corrected copy is kept.
+#[derive(Debug, Clone)]
+pub struct OccasionSync {
+    occasions: usize,
+    ports: usize,
+    tones: usize,
+    grid: ToneGrid,
+    reference: Vec<Complex32>,
+    mean: Vec<Complex32>,
+    offsets: Vec<(f64, f64)>,
+    phasor: Vec<Complex32>,
+    /// One port's products, and their sum over ports.
+    row: Vec<Complex32>,
+    acc: Vec<Complex32>,
+    z: Vec<Complex64>,
+}
+
+impl OccasionSync {
+    /// The plan of one CPI shape.
+    ///
+    /// # Panics
+    /// If a dimension is zero or `tones < 2`.
+    pub fn new(occasions: usize, ports: usize, tones: usize, grid: ToneGrid) -> OccasionSync {
+        assert!(
+            occasions > 0 && ports > 0 && tones >= 2,
+            "OccasionSync: shape"
+        );
+        let m = ports * tones;
+        let zero = Complex32::new(0.0, 0.0);
+        OccasionSync {
+            occasions,
+            ports,
+            tones,
+            grid,
+            reference: vec![zero; m],
+            mean: vec![zero; m],
+            offsets: vec![(0.0, 0.0); occasions],
+            phasor: vec![zero; tones],
+            row: vec![zero; tones],
+            acc: vec![zero; tones],
+            z: vec![Complex64::new(0.0, 0.0); tones],
+        }
+    }
+
+    /// Write `input` synchronised into `out`; returns each occasion's
+    /// timing offset (s) and phase (rad) removed.
+    ///
+    /// # Panics
+    /// If either is not `occasions x ports x tones` long.
+    pub fn run(&mut self, input: &[Complex32], out: &mut [Complex32]) -> &[(f64, f64)] {
+        let (tones, block) = (self.tones, self.ports * self.tones);
+        let n = self.occasions * block;
+        assert!(
+            input.len() == n && out.len() == n,
+            "OccasionSync::run: shape"
+        );
+        // The references are held conjugated, so each port's products are one
+        // vector multiply ([`crate::cplx`]); their scale does not matter (the
+        // fit reads only the phase of `z`), so the mean is a plain sum.
+        for (r, h) in self.reference.iter_mut().zip(&input[..block]) {
+            *r = h.conj();
+        }
+        self.mean.fill(Complex32::new(0.0, 0.0));
+        for (k, occ) in input.chunks_exact(block).enumerate() {
+            self.form_z(occ, false);
+            let (d, p) = fit(&mut self.z, self.grid);
+            self.offsets[k] = (d, p);
+            phasors(self.grid, d, p, &mut self.phasor);
+            // The sum of the occasions corrected by the first pass, taken
+            // while the occasion is in cache (no corrected copy is kept).
+            for (a, h) in self
+                .mean
+                .chunks_exact_mut(tones)
+                .zip(occ.chunks_exact(tones))
+            {
+                crate::cplx::mul_into(&mut self.row, h, &self.phasor);
+                for (a, v) in a.iter_mut().zip(&self.row) {
+                    *a += v;
+                }
+            }
+        }
+        for r in self.mean.iter_mut() {
+            *r = r.conj();
+        }
+        for (k, (occ, dst)) in input
+            .chunks_exact(block)
+            .zip(out.chunks_exact_mut(block))
+            .enumerate()
+        {
+            // Against the mean, the first pass's correction `c[k]` of this
+            // occasion factors out of the port sum: `z[k] = c[k] sum_p
+            // H[p][k] conj(mean[p][k])`.
+            let (d1, p1) = self.offsets[k];
+            phasors(self.grid, d1, p1, &mut self.phasor);
+            self.form_z(occ, true);
+            for (zk, c) in self.z.iter_mut().zip(&self.phasor) {
+                *zk *= Complex64::new(c.re as f64, c.im as f64);
+            }
+            let (d2, p2) = fit(&mut self.z, self.grid);
+            self.offsets[k] = (d1 + d2, p1 + p2);
+            phasors(self.grid, d1 + d2, p1 + p2, &mut self.phasor);
+            apply(occ, dst, &self.phasor);
+        }
+        &self.offsets
+    }
+
+    /// `z[k] = sum_p occ[p][k] ref[p][k]` against the conjugated reference
+    /// (the mean when `against_mean`), the ports summed in `f32`, widened once.
+    fn form_z(&mut self, occ: &[Complex32], against_mean: bool) {
+        let tones = self.tones;
+        let reference = if against_mean {
+            &self.mean
+        } else {
+            &self.reference
+        };
+        self.acc.fill(Complex32::new(0.0, 0.0));
+        for (h, r) in occ.chunks_exact(tones).zip(reference.chunks_exact(tones)) {
+            crate::cplx::mul_into(&mut self.row, h, r);
+            for (a, v) in self.acc.iter_mut().zip(&self.row) {
+                *a += v;
+            }
+        }
+        for (z, a) in self.z.iter_mut().zip(&self.acc) {
+            *z = Complex64::new(a.re as f64, a.im as f64);
+        }
     }
 }
 
@@ -195,7 +385,7 @@ mod tests {
     }
 
     #[test]
-    fn derotation_equals_the_phasor_of_each_tone() {
+    fn derotation_equals_the_phasor_of_each_tone_and_returns_its_sums() {
         let step = 0.0123;
         for n in [1usize, 4, 7, 624] {
             let mut z: Vec<Complex64> = (0..n)
@@ -206,10 +396,20 @@ mod tests {
                 .enumerate()
                 .map(|(k, v)| v * Complex64::from_polar(1.0, step * k as f64))
                 .collect();
-            derotate(&mut z, step);
+            let (sum, moment) = derotate_sums(&mut z, step);
             for (a, b) in z.iter().zip(&want) {
                 assert!((a - b).norm() < 1e-9 * b.norm(), "{n}: {a} {b}");
             }
+            let want_sum: Complex64 = want.iter().sum();
+            let want_moment: Complex64 = want.iter().enumerate().map(|(k, v)| v * k as f64).sum();
+            assert!(
+                (sum - want_sum).norm() < 1e-9 * (1.0 + want_sum.norm()),
+                "{n}"
+            );
+            assert!(
+                (moment - want_moment).norm() < 1e-9 * (1.0 + want_moment.norm()),
+                "{n}"
+            );
         }
     }
 
@@ -250,5 +450,57 @@ mod tests {
             .map(|(a, b)| (a - b).norm())
             .fold(0.0, f32::max);
         assert!(err < 0.03, "max error {err}");
+    }
+
+    #[test]
+    fn a_cpi_with_wandering_timing_and_phase_is_made_static() {
+        // Occasions of one static direct path on 8 ports, each with its own
+        // timing offset and phase; after the sync every occasion equals
+        // occasion 0's (up to the common offset the reference carries).
+        let (occasions, ports, tones) = (16, 8, 624);
+        let grid = ToneGrid {
+            first_hz: -18.69e6,
+            spacing_hz: 60e3,
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let tau = 434.6e-9;
+        let base: Vec<Complex32> = (0..ports)
+            .flat_map(|p| {
+                (0..tones).map(move |k| {
+                    let f = grid.first_hz + k as f64 * grid.spacing_hz;
+                    let ph = -2.0 * PI * f * tau + 0.4 * p as f64;
+                    Complex32::new(ph.cos() as f32, ph.sin() as f32)
+                })
+            })
+            .collect();
+        let offsets: Vec<(f64, f64)> = (0..occasions)
+            .map(|n| {
+                if n == 0 {
+                    (0.0, 0.0)
+                } else {
+                    (rng.gen_range(-5e-9..5e-9), rng.gen_range(-PI..PI))
+                }
+            })
+            .collect();
+        let mut input = Vec::with_capacity(occasions * ports * tones);
+        for &(d, p) in &offsets {
+            let mut occ = base.clone();
+            correct(&mut occ, tones, grid, -d, -p);
+            input.extend(occ);
+        }
+        let mut out = vec![Complex32::new(0.0, 0.0); input.len()];
+        let mut sync = OccasionSync::new(occasions, ports, tones, grid);
+        let removed = sync.run(&input, &mut out).to_vec();
+        for (n, (&(d, _), &(want, _))) in removed.iter().zip(&offsets).enumerate() {
+            assert!(
+                (d - want).abs() < 1e-12,
+                "occasion {n}: delta {d} want {want}"
+            );
+        }
+        let err = out
+            .chunks_exact(ports * tones)
+            .flat_map(|occ| occ.iter().zip(&base).map(|(a, b)| (a - b).norm()))
+            .fold(0.0f32, f32::max);
+        assert!(err < 1e-3, "max error {err}");
     }
 }

@@ -11,7 +11,6 @@ use crate::stage::{NmsRule, PartTimes, PhyStage};
 use isac_dsp::angle::interferometric_angles;
 use isac_dsp::deflate::MatrixView;
 use isac_dsp::interp::log_parabolic_offset;
-use isac_dsp::sync;
 use isac_dsp::{localmax, nms};
 use isac_types::{CpiFrame, Detection, DetectionReport};
 use num_complex::Complex32;
@@ -85,9 +84,8 @@ impl PhyStage {
         let synced = std::mem::take(&mut self.sync_buf);
         let mut synced = synced;
         let input = self.input(frame);
-        if self.sync {
-            synced.copy_from_slice(input);
-            self.synchronise(&mut synced);
+        if let Some(sync) = self.occ_sync.as_mut() {
+            sync.run(input, &mut synced);
         }
         times.sync_ms = ms(t);
         let src: &[Complex32] = if self.sync { &synced } else { input };
@@ -368,29 +366,6 @@ impl PhyStage {
         let t = Instant::now();
         add_norm_sqr(&mut self.power_acc, dop);
         times.2 += ms(t);
-    }
-
-    /// Two-pass per-occasion sync: against occasion 0, then against the mean
-    /// of the corrected occasions.
-    fn synchronise(&mut self, data: &mut [Complex32]) {
-        let block = self.ports * self.tones;
-        self.sync_ref.copy_from_slice(&data[..block]);
-        for pass in 0..2 {
-            if pass == 1 {
-                self.sync_ref.fill(Complex32::new(0.0, 0.0));
-                let s = 1.0 / self.occasions as f32;
-                for occ in data.chunks_exact(block) {
-                    for (r, &z) in self.sync_ref.iter_mut().zip(occ) {
-                        *r += z * s;
-                    }
-                }
-            }
-            for occ in data.chunks_exact_mut(block) {
-                let (delta, phi) =
-                    sync::estimate(occ, &self.sync_ref, self.tones, self.grid, &mut self.sync_z);
-                sync::correct(occ, self.tones, self.grid, delta, phi);
-            }
-        }
     }
 
     /// Fractional bin of the strongest peak of the slow-time-averaged

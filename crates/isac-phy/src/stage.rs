@@ -135,9 +135,8 @@ pub struct PhyStage {
     pub(crate) port_vals: Vec<Complex32>,
     pub(crate) sync: bool,
     pub(crate) sync_buf: Vec<Complex32>,
-    pub(crate) sync_ref: Vec<Complex32>,
-    pub(crate) sync_z: Vec<num_complex::Complex64>,
-    pub(crate) grid: ToneGrid,
+    /// The per-occasion sync's plan (when `sync`).
+    pub(crate) occ_sync: Option<isac_dsp::sync::OccasionSync>,
     pub(crate) raw_cap: Option<usize>,
     pub(crate) report_cap: usize,
     pub(crate) nms_range: u32,
@@ -374,13 +373,8 @@ impl PhyStage {
             } else {
                 Vec::new()
             },
-            sync_ref: if sync {
-                vec![zero; ports * tones]
-            } else {
-                Vec::new()
-            },
-            sync_z: vec![num_complex::Complex64::new(0.0, 0.0); tones],
-            grid,
+            occ_sync: sync
+                .then(|| isac_dsp::sync::OccasionSync::new(occasions, ports, tones, grid)),
             raw_cap,
             report_cap,
             nms_range: d.nms_range_bins as u32,
