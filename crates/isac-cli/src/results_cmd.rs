@@ -404,6 +404,18 @@ fn speed_run(
     ))
 }
 
+/// Runs behind each speed row; the row quoted is the run of median wall time,
+/// so one slow or one lucky run (another process on the core, a cold page
+/// cache) does not move it.
+pub const SPEED_RUNS: usize = 5;
+
+/// The run of median wall time among [`SPEED_RUNS`] runs of `run`.
+fn median_run<T>(mut run: impl FnMut() -> Result<(SpeedRow, T)>) -> Result<(SpeedRow, T)> {
+    let mut runs = (0..SPEED_RUNS).map(|_| run()).collect::<Result<Vec<_>>>()?;
+    runs.sort_by(|a, b| a.0.speed.wall_s.total_cmp(&b.0.speed.wall_s));
+    Ok(runs.swap_remove(SPEED_RUNS / 2))
+}
+
 /// paper-3uav in process with the whole process (its runtime's threads
 /// too) on one CPU: `isac run` in a child process pinned to the first CPU
 /// this process may use, the way `taskset -c CPU isac run ...` pins it.
@@ -503,22 +515,27 @@ pub fn results(a: ResultsArgs) -> Result<()> {
         ))
     })?;
     let (in_process, run_dir) = steps.step("paper-3uav, in process", || {
-        speed_run(&ctx, "paper-3uav, in process", "paper-3uav", &[], false)
+        median_run(|| speed_run(&ctx, "paper-3uav, in process", "paper-3uav", &[], false))
     })?;
-    let one_core = steps.step("paper-3uav, in process, one core", || {
-        speed_run_one_core(&ctx, "paper-3uav, in process, one core", "paper-3uav")
+    let (one_core, ()) = steps.step("paper-3uav, in process, one core", || {
+        median_run(|| {
+            speed_run_one_core(&ctx, "paper-3uav, in process, one core", "paper-3uav")
+                .map(|r| (r, ()))
+        })
     })?;
     let (links_real, _) = steps.step("paper-3uav, --links real", || {
-        speed_run(&ctx, "paper-3uav, `--links real`", "paper-3uav", &[], true)
+        median_run(|| speed_run(&ctx, "paper-3uav, `--links real`", "paper-3uav", &[], true))
     })?;
     let (swarm_speed, _) = steps.step("swarm-50, --links real", || {
-        speed_run(
-            &ctx,
-            "swarm-50, `--links real`",
-            "swarm-50",
-            &plan.swarm_set,
-            true,
-        )
+        median_run(|| {
+            speed_run(
+                &ctx,
+                "swarm-50, `--links real`",
+                "swarm-50",
+                &plan.swarm_set,
+                true,
+            )
+        })
     })?;
     let figure_cmd = format!(
         "{} && isac plot {} --out {}",

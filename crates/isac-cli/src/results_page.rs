@@ -195,14 +195,16 @@ fn speed_section(out: &mut String, m: &Measured) {
         }
     };
     out.push_str("## Speed\n\n");
-    out.push_str(
+    out.push_str(&format!(
         "Real-time factor (sensor time over wall time, > 1 is faster than real time), the \
          whole run's wall time per CPI (set-up, the embedded SAPIENT fusion node and the \
          run directory included) and each stage's wall time per CPI, each as a multiple of \
          the FFT floor measured in this same call (the bare range and Doppler FFTs of one \
-         CPI, `isac bench phy`). The one-core row pins the whole process, its runtime \
+         CPI, `isac bench phy`). Each run row is the run of median wall time among {runs} \
+         runs of its command. The one-core row pins the whole process, its runtime \
          threads too, to one CPU; the other rows may use every core.\n\n",
-    );
+        runs = crate::results_cmd::SPEED_RUNS
+    ));
     out.push_str(
         "| run | real-time factor | whole run / FFT floor | channel / FFT floor | PHY / FFT floor | tracker / FFT floor |\n\
          |---|---|---|---|---|---|\n",
