@@ -399,20 +399,38 @@ fn speed_run(
             label: label.to_string(),
             command,
             speed,
+            floor_ms: 0.0,
         },
         dir,
     ))
 }
 
-/// Runs behind each speed row; the row quoted is the run of median wall time,
-/// so one slow or one lucky run (another process on the core, a cold page
-/// cache) does not move it.
+/// Runs behind each speed row; the row quoted is the run of median ratio to
+/// its floor, so one slow or one lucky run (another process on the core, a
+/// cold page cache) does not move it.
 pub const SPEED_RUNS: usize = 5;
 
-/// The run of median wall time among [`SPEED_RUNS`] runs of `run`.
-fn median_run<T>(mut run: impl FnMut() -> Result<(SpeedRow, T)>) -> Result<(SpeedRow, T)> {
-    let mut runs = (0..SPEED_RUNS).map(|_| run()).collect::<Result<Vec<_>>>()?;
-    runs.sort_by(|a, b| a.0.speed.wall_s.total_cmp(&b.0.speed.wall_s));
+/// CPIs of the FFT floor measured before each speed run (`isac bench phy`'s
+/// floor, its median).
+pub const FLOOR_ITERATIONS: usize = 50;
+
+/// Among [`SPEED_RUNS`] runs of `run`, each after a fresh FFT floor of
+/// `floor_scenario` (this machine's speed drifts within minutes, so a run is
+/// divided by a floor measured beside it), the run of median wall time per
+/// CPI over its floor.
+fn median_run<T>(
+    floor_scenario: &str,
+    mut run: impl FnMut() -> Result<(SpeedRow, T)>,
+) -> Result<(SpeedRow, T)> {
+    let mut runs = Vec::with_capacity(SPEED_RUNS);
+    for _ in 0..SPEED_RUNS {
+        let floor = crate::bench_cmd::phy_bench(floor_scenario, FLOOR_ITERATIONS)?;
+        let (mut row, extra) = run()?;
+        row.floor_ms = floor.fft_floor_ms_median;
+        runs.push((row, extra));
+    }
+    let key = |r: &SpeedRow| crate::results_page::whole_ms_per_cpi(&r.speed) / r.floor_ms;
+    runs.sort_by(|a, b| key(&a.0).total_cmp(&key(&b.0)));
     Ok(runs.swap_remove(SPEED_RUNS / 2))
 }
 
@@ -458,6 +476,7 @@ fn speed_run_one_core(ctx: &Ctx, label: &str, scenario: &str) -> Result<SpeedRow
         label: label.to_string(),
         command,
         speed,
+        floor_ms: 0.0,
     })
 }
 
@@ -514,20 +533,25 @@ pub fn results(a: ResultsArgs) -> Result<()> {
             crate::bench_cmd::kernel_bench(&paper, &swarm, &bench, plan.kernel_budget_ms)?,
         ))
     })?;
+    let paper = ctx.scenario("paper-3uav");
     let (in_process, run_dir) = steps.step("paper-3uav, in process", || {
-        median_run(|| speed_run(&ctx, "paper-3uav, in process", "paper-3uav", &[], false))
+        median_run(&paper, || {
+            speed_run(&ctx, "paper-3uav, in process", "paper-3uav", &[], false)
+        })
     })?;
     let (one_core, ()) = steps.step("paper-3uav, in process, one core", || {
-        median_run(|| {
+        median_run(&paper, || {
             speed_run_one_core(&ctx, "paper-3uav, in process, one core", "paper-3uav")
                 .map(|r| (r, ()))
         })
     })?;
     let (links_real, _) = steps.step("paper-3uav, --links real", || {
-        median_run(|| speed_run(&ctx, "paper-3uav, `--links real`", "paper-3uav", &[], true))
+        median_run(&paper, || {
+            speed_run(&ctx, "paper-3uav, `--links real`", "paper-3uav", &[], true)
+        })
     })?;
     let (swarm_speed, _) = steps.step("swarm-50, --links real", || {
-        median_run(|| {
+        median_run(&paper, || {
             speed_run(
                 &ctx,
                 "swarm-50, `--links real`",

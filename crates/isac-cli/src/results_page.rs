@@ -18,6 +18,8 @@ pub struct SpeedRow {
     pub command: String,
     /// Its speed.
     pub speed: Speed,
+    /// The FFT floor measured just before this run, ms (0: use the call's).
+    pub floor_ms: f64,
 }
 
 /// Everything one `isac results` call measured, with the commands.
@@ -186,8 +188,7 @@ fn stamp_as(out: &mut String, what: &str, cmds: &[&str]) {
 }
 
 fn speed_section(out: &mut String, m: &Measured) {
-    let floor = m.bench.fft_floor_ms_median;
-    let x = |ms: f64| {
+    let ratio = |ms: f64, floor: f64| {
         if floor > 0.0 {
             format!("{}x", num(Some(ms / floor), 2))
         } else {
@@ -199,35 +200,46 @@ fn speed_section(out: &mut String, m: &Measured) {
         "Real-time factor (sensor time over wall time, > 1 is faster than real time), the \
          whole run's wall time per CPI (set-up, the embedded SAPIENT fusion node and the \
          run directory included) and each stage's wall time per CPI, each as a multiple of \
-         the FFT floor measured in this same call (the bare range and Doppler FFTs of one \
-         CPI, `isac bench phy`). Each run row is the run of median wall time among {runs} \
-         runs of its command. The one-core row pins the whole process, its runtime \
-         threads too, to one CPU; the other rows may use every core.\n\n",
+         the FFT floor (the bare range and Doppler FFTs of one CPI, as `isac bench phy` \
+         times them). This machine's speed drifts from one minute to the next, so each run \
+         is divided by a floor measured just before it (median of {floor_iters}), and each \
+         run row is the run of median ratio among {runs} runs of its command; the PHY \
+         row uses its own call's floor. The one-core row pins the whole process, its \
+         runtime threads too, to one CPU; the other rows may use every core.\n\n",
+        floor_iters = crate::results_cmd::FLOOR_ITERATIONS,
         runs = crate::results_cmd::SPEED_RUNS
     ));
     out.push_str(
-        "| run | real-time factor | whole run / FFT floor | channel / FFT floor | PHY / FFT floor | tracker / FFT floor |\n\
-         |---|---|---|---|---|---|\n",
+        "| run | real-time factor | whole run / FFT floor | channel / FFT floor | PHY / FFT floor | tracker / FFT floor | FFT floor, ms |\n\
+         |---|---|---|---|---|---|---|\n",
     );
+    let call_floor = m.bench.fft_floor_ms_median;
     let _ = writeln!(
         out,
-        "| PHY chain alone, one CPI (median of {}) | {}x | {} | | {} | |",
+        "| PHY chain alone, one CPI (median of {}) | {}x | {} | | {} | | {} |",
         m.bench.iterations,
         num(Some(m.bench.realtime_factor), 1),
-        x(m.bench.cpi_ms_median),
-        x(m.bench.cpi_ms_median)
+        ratio(m.bench.cpi_ms_median, call_floor),
+        ratio(m.bench.cpi_ms_median, call_floor),
+        num(Some(call_floor), 3)
     );
     for r in &m.speed {
         let s = &r.speed.stage_ms_per_cpi;
+        let floor = if r.floor_ms > 0.0 {
+            r.floor_ms
+        } else {
+            call_floor
+        };
         let _ = writeln!(
             out,
-            "| {} | {}x | {} | {} | {} | {} |",
+            "| {} | {}x | {} | {} | {} | {} | {} |",
             r.label,
             num(Some(r.speed.realtime_factor), 1),
-            x(whole_ms_per_cpi(&r.speed)),
-            x(s.channel),
-            x(s.phy),
-            x(s.tracker)
+            ratio(whole_ms_per_cpi(&r.speed), floor),
+            ratio(s.channel, floor),
+            ratio(s.phy, floor),
+            ratio(s.tracker, floor),
+            num(Some(floor), 3)
         );
     }
     let mut cmds = vec![m.bench_cmd.as_str()];
@@ -237,7 +249,7 @@ fn speed_section(out: &mut String, m: &Measured) {
 }
 
 /// A run's wall time per CPI, ms (0 for a run of no CPI).
-fn whole_ms_per_cpi(s: &Speed) -> f64 {
+pub fn whole_ms_per_cpi(s: &Speed) -> f64 {
     if s.cpis > 0 {
         1e3 * s.wall_s / s.cpis as f64
     } else {
