@@ -348,6 +348,27 @@ mod tests {
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
+    /// The tone grid of the tests (624 tones of 60 kHz).
+    const GRID: ToneGrid = ToneGrid {
+        first_hz: -18.69e6,
+        spacing_hz: 60e3,
+    };
+
+    /// One occasion of a direct path at 434.6 ns on `ports` ports, each with
+    /// its own phase (`ports x tones` on [`GRID`]).
+    fn direct_path(ports: usize, tones: usize) -> Vec<Complex32> {
+        let tau = 434.6e-9;
+        (0..ports)
+            .flat_map(|p| {
+                (0..tones).map(move |k| {
+                    let f = GRID.first_hz + k as f64 * GRID.spacing_hz;
+                    let ph = -2.0 * PI * f * tau + 0.4 * p as f64;
+                    Complex32::new(ph.cos() as f32, ph.sin() as f32)
+                })
+            })
+            .collect()
+    }
+
     #[test]
     fn the_timing_estimate_is_efficient_at_10_db_per_tone() {
         // One port, unit reference, complex noise of variance 1 / rho per
@@ -415,23 +436,10 @@ mod tests {
 
     #[test]
     fn recovers_and_removes_timing_and_phase() {
-        let (ports, tones) = (8, 624);
-        let grid = ToneGrid {
-            first_hz: -18.69e6,
-            spacing_hz: 60e3,
-        };
+        let tones = 624;
+        let grid = GRID;
         let mut rng = ChaCha8Rng::seed_from_u64(3);
-        // Reference: a direct path at 434.6 ns with per-port phases.
-        let tau = 434.6e-9;
-        let reference: Vec<Complex32> = (0..ports)
-            .flat_map(|p| {
-                (0..tones).map(move |k| {
-                    let f = grid.first_hz + k as f64 * grid.spacing_hz;
-                    let ph = -2.0 * PI * f * tau + 0.4 * p as f64;
-                    Complex32::new(ph.cos() as f32, ph.sin() as f32)
-                })
-            })
-            .collect();
+        let reference = direct_path(8, tones);
         let (delta, phi) = (37e-9, -2.1);
         let mut occ = reference.clone();
         correct(&mut occ, tones, grid, -delta, -phi); // impose e^{-j 2 pi f delta + j phi}
@@ -458,21 +466,9 @@ mod tests {
         // timing offset and phase; after the sync every occasion equals
         // occasion 0's (up to the common offset the reference carries).
         let (occasions, ports, tones) = (16, 8, 624);
-        let grid = ToneGrid {
-            first_hz: -18.69e6,
-            spacing_hz: 60e3,
-        };
+        let grid = GRID;
         let mut rng = ChaCha8Rng::seed_from_u64(5);
-        let tau = 434.6e-9;
-        let base: Vec<Complex32> = (0..ports)
-            .flat_map(|p| {
-                (0..tones).map(move |k| {
-                    let f = grid.first_hz + k as f64 * grid.spacing_hz;
-                    let ph = -2.0 * PI * f * tau + 0.4 * p as f64;
-                    Complex32::new(ph.cos() as f32, ph.sin() as f32)
-                })
-            })
-            .collect();
+        let base = direct_path(ports, tones);
         let offsets: Vec<(f64, f64)> = (0..occasions)
             .map(|n| {
                 if n == 0 {
