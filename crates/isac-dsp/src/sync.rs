@@ -32,7 +32,7 @@ pub struct ToneGrid {
 /// Both are `ports x tones` with tones fastest; `z` is caller scratch of `tones` values.
 ///
 /// The lag-1 slope above is only a coarse start (its error is amplified
-/// `tones / 2` times at the band edges); it is refined by three weighted
+/// `tones / 2` times at the band edges); it is refined by up to three weighted
 /// least-squares fits of a line to the residual phase of `z[k]`, linearised
 /// about the centred phase (`|y| ph ~ Im y`, no arctangent per tone), which
 /// reach the efficient `sqrt(12 / (K^3 SNR))` slope precision at 10 dB per
