@@ -20,13 +20,54 @@ use std::sync::OnceLock;
 /// The full name of the envelope in the descriptor pool.
 pub const ENVELOPE: &str = "sapient_msg.bsi_flex_335_v2_0.SapientMessage";
 
-/// The v2.0 descriptor pool (from sapient-rs's compiled descriptor set).
+/// The package of the ICD version the node speaks.
+const V2_PACKAGE: &str = "sapient_msg.bsi_flex_335_v2_0";
+
+/// The v2.0 descriptor pool, from sapient-rs's compiled descriptor set: the
+/// v2.0 files and what they import, without their source locations and
+/// comments (most of the set's bytes; neither the schema walk nor the JSON
+/// reads them), so building it is a small part of a short run's set-up.
 pub fn pool() -> &'static DescriptorPool {
     static POOL: OnceLock<DescriptorPool> = OnceLock::new();
     POOL.get_or_init(|| {
-        DescriptorPool::decode(sapient_rs::FILE_DESCRIPTOR_SET_BYTES)
+        build_pool(sapient_rs::FILE_DESCRIPTOR_SET_BYTES)
             .expect("sapient-rs ships a valid descriptor set")
     })
+}
+
+/// The pool of the v2.0 files of the descriptor set `bytes` and their imports,
+/// their source code info dropped.
+fn build_pool(bytes: &[u8]) -> Result<DescriptorPool, String> {
+    use prost::Message as _;
+    let set = prost_types::FileDescriptorSet::decode(bytes).map_err(|e| e.to_string())?;
+    let by_name: std::collections::HashMap<&str, &prost_types::FileDescriptorProto> =
+        set.file.iter().map(|f| (f.name(), f)).collect();
+    let mut wanted: Vec<&str> = set
+        .file
+        .iter()
+        .filter(|f| f.package() == V2_PACKAGE)
+        .map(|f| f.name())
+        .collect();
+    let mut keep = std::collections::BTreeSet::new();
+    while let Some(name) = wanted.pop() {
+        if keep.insert(name) {
+            let f = by_name
+                .get(name)
+                .ok_or_else(|| format!("descriptor set: import {name} is not in it"))?;
+            wanted.extend(f.dependency.iter().map(String::as_str));
+        }
+    }
+    let file = set
+        .file
+        .iter()
+        .filter(|f| keep.contains(f.name()))
+        .map(|f| prost_types::FileDescriptorProto {
+            source_code_info: None,
+            ..f.clone()
+        })
+        .collect();
+    DescriptorPool::from_file_descriptor_set(prost_types::FileDescriptorSet { file })
+        .map_err(|e| e.to_string())
 }
 
 /// The envelope's descriptor.
@@ -754,4 +795,38 @@ fn bump_report_id(last: &mut Option<String>, id: &str, errs: &mut Vec<String>, p
         }
     }
     *last = Some(id.to_string());
+}
+
+#[cfg(test)]
+mod pool_tests {
+    use super::*;
+
+    #[test]
+    fn the_trimmed_pool_holds_every_v2_message_with_the_same_fields() {
+        let full = DescriptorPool::decode(sapient_rs::FILE_DESCRIPTOR_SET_BYTES).unwrap();
+        let trimmed = pool();
+        let mut n = 0;
+        for m in full
+            .all_messages()
+            .filter(|m| m.full_name().starts_with(V2_PACKAGE))
+        {
+            let t = trimmed
+                .get_message_by_name(m.full_name())
+                .unwrap_or_else(|| panic!("{} missing", m.full_name()));
+            let fields = |d: &MessageDescriptor| {
+                d.fields()
+                    .map(|f| (f.number(), f.name().to_string(), format!("{:?}", f.kind())))
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(fields(&m), fields(&t), "{}", m.full_name());
+            n += 1;
+        }
+        assert!(n > 20, "only {n} v2.0 messages");
+        assert!(trimmed.get_message_by_name(ENVELOPE).is_some());
+        // The v1.0 files and the source locations are what was dropped.
+        assert!(trimmed.files().all(|f| !f.package_name().contains("v1_0")));
+        assert!(trimmed
+            .file_descriptor_protos()
+            .all(|f| f.source_code_info.is_none()));
+    }
 }
