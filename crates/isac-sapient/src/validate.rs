@@ -35,11 +35,77 @@ pub fn pool() -> &'static DescriptorPool {
     })
 }
 
+/// A protobuf varint at `b[*at..]`, advancing `at`.
+fn varint(b: &[u8], at: &mut usize) -> Result<u64, String> {
+    let mut v = 0u64;
+    for shift in (0..64).step_by(7) {
+        let byte = *b
+            .get(*at)
+            .ok_or_else(|| format!("descriptor set: varint runs past byte {at}"))?;
+        *at += 1;
+        v |= u64::from(byte & 0x7f) << shift;
+        if byte & 0x80 == 0 {
+            return Ok(v);
+        }
+    }
+    Err(format!("descriptor set: varint too long at byte {at}"))
+}
+
+/// The `FileDescriptorSet` `set` with each file's `source_code_info` (field
+/// 9 of `FileDescriptorProto`) cut out on the wire, so it is never parsed.
+fn without_source_info(set: &[u8]) -> Result<Vec<u8>, String> {
+    let mut out = Vec::with_capacity(set.len() / 4);
+    let mut at = 0;
+    while at < set.len() {
+        let key = varint(set, &mut at)?;
+        if key != ((1 << 3) | 2) {
+            return Err(format!(
+                "descriptor set: field key {key} where a file was expected"
+            ));
+        }
+        let len = varint(set, &mut at)? as usize;
+        let end = at.checked_add(len).filter(|&e| e <= set.len());
+        let end =
+            end.ok_or_else(|| format!("descriptor set: a file runs past byte {}", set.len()))?;
+        let file = &set[at..end];
+        at = end;
+        let mut kept = Vec::with_capacity(len);
+        let mut i = 0;
+        while i < file.len() {
+            let start = i;
+            let key = varint(file, &mut i)?;
+            let skip = match key & 7 {
+                0 => {
+                    varint(file, &mut i)?;
+                    0
+                }
+                1 => 8,
+                2 => varint(file, &mut i)? as usize,
+                5 => 4,
+                w => return Err(format!("descriptor set: wire type {w} in a file")),
+            };
+            i = i
+                .checked_add(skip)
+                .filter(|&e| e <= file.len())
+                .ok_or("descriptor set: a field runs past its file")?;
+            if key >> 3 != 9 {
+                kept.extend_from_slice(&file[start..i]);
+            }
+        }
+        prost::encoding::encode_key(1, prost::encoding::WireType::LengthDelimited, &mut out);
+        prost::encoding::encode_varint(kept.len() as u64, &mut out);
+        out.extend_from_slice(&kept);
+    }
+    Ok(out)
+}
+
 /// The pool of the v2.0 files of the descriptor set `bytes` and their imports,
-/// their source code info dropped.
+/// their source code info dropped before it is parsed.
 fn build_pool(bytes: &[u8]) -> Result<DescriptorPool, String> {
     use prost::Message as _;
-    let set = prost_types::FileDescriptorSet::decode(bytes).map_err(|e| e.to_string())?;
+    let stripped = without_source_info(bytes)?;
+    let set =
+        prost_types::FileDescriptorSet::decode(stripped.as_slice()).map_err(|e| e.to_string())?;
     let by_name: std::collections::HashMap<&str, &prost_types::FileDescriptorProto> =
         set.file.iter().map(|f| (f.name(), f)).collect();
     let mut wanted: Vec<&str> = set
@@ -61,10 +127,7 @@ fn build_pool(bytes: &[u8]) -> Result<DescriptorPool, String> {
         .file
         .iter()
         .filter(|f| keep.contains(f.name()))
-        .map(|f| prost_types::FileDescriptorProto {
-            source_code_info: None,
-            ..f.clone()
-        })
+        .cloned()
         .collect();
     DescriptorPool::from_file_descriptor_set(prost_types::FileDescriptorSet { file })
         .map_err(|e| e.to_string())
@@ -828,5 +891,30 @@ mod pool_tests {
         assert!(trimmed
             .file_descriptor_protos()
             .all(|f| f.source_code_info.is_none()));
+    }
+
+    #[test]
+    fn source_info_is_cut_on_the_wire_and_nothing_else() {
+        use prost::Message as _;
+        let bytes = sapient_rs::FILE_DESCRIPTOR_SET_BYTES;
+        let cut = without_source_info(bytes).unwrap();
+        assert!(
+            cut.len() < bytes.len() / 2,
+            "{} of {}",
+            cut.len(),
+            bytes.len()
+        );
+        let mut want = prost_types::FileDescriptorSet::decode(bytes).unwrap();
+        for f in &mut want.file {
+            f.source_code_info = None;
+        }
+        let got = prost_types::FileDescriptorSet::decode(cut.as_slice()).unwrap();
+        assert_eq!(got, want);
+        // Damaged input is an error naming what is wrong, never a panic.
+        for n in [1, 2, 7, bytes.len() / 3, bytes.len() - 1] {
+            assert!(without_source_info(&bytes[..n]).is_err(), "cut at {n}");
+        }
+        let e = without_source_info(&[0x08, 0x01]).unwrap_err();
+        assert!(e.contains("field key 8"), "{e}");
     }
 }
