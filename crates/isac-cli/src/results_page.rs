@@ -18,7 +18,7 @@ pub struct SpeedRow {
     pub command: String,
     /// Its speed.
     pub speed: Speed,
-    /// The FFT floor measured just before this run, ms (0: use the call's).
+    /// The FFT floor measured just before this run, ms (set by the median of runs).
     pub floor_ms: f64,
 }
 
@@ -225,11 +225,7 @@ fn speed_section(out: &mut String, m: &Measured) {
     );
     for r in &m.speed {
         let s = &r.speed.stage_ms_per_cpi;
-        let floor = if r.floor_ms > 0.0 {
-            r.floor_ms
-        } else {
-            call_floor
-        };
+        let floor = r.floor_ms;
         let _ = writeln!(
             out,
             "| {} | {}x | {} | {} | {} | {} | {} |",

@@ -88,19 +88,11 @@ fn two_hundred_frame_requests_run_on_a_fixed_pool() {
     assert_eq!(ok + busy, 200);
     assert!(ok >= 2, "ok {ok} busy {busy}");
     assert!(busy > 0, "the queue bound was never reached");
-    assert!(
-        peak <= before + limits_threads(),
-        "threads {before} -> {peak}"
-    );
+    // The frame pool's threads start with the server, before `before` is
+    // counted; requests only queue for them, so none is added.
+    assert!(peak <= before, "threads {before} -> {peak}");
     let st = d.server_stats();
     assert_eq!(st.frames_refused, busy as u64, "{st:?}");
     assert_eq!(st.frames_in_flight, 0, "{st:?}");
     d.stop();
-}
-
-/// Threads the server may add while serving: none. The frame pool's
-/// threads start with the server (before `before` is counted) and requests
-/// only queue for them.
-fn limits_threads() -> usize {
-    0
 }

@@ -29,7 +29,8 @@ pub struct ToneGrid {
 }
 
 /// Timing offset (s) and common phase (rad) of one occasion against `reference`.
-/// Both are `ports x tones` with tones fastest; `z` is caller scratch of `tones` values.
+/// Both are `ports x tones` with tones fastest; `z` is caller scratch of `tones` values
+/// (the port products' scratch is allocated per call; [`OccasionSync`] holds its own).
 ///
 /// The lag-1 slope above is only a coarse start (its error is amplified
 /// `tones / 2` times at the band edges); it is refined by up to three weighted
@@ -57,22 +58,39 @@ pub fn estimate(
         "sync::estimate: shape"
     );
     assert_eq!(z.len(), tones, "sync::estimate: scratch length");
-    form_z(occasion, reference, z);
+    let conj: Vec<Complex32> = reference.iter().map(|r| r.conj()).collect();
+    let (mut row, mut acc) = (
+        vec![Complex32::new(0.0, 0.0); tones],
+        vec![Complex32::new(0.0, 0.0); tones],
+    );
+    port_sum(occasion, &conj, &mut row, &mut acc, z);
     fit(z, grid)
 }
 
-/// `z[k] = sum_p occasion[p][k] conj(reference[p][k])`, summed in `f64`.
-fn form_z(occasion: &[Complex32], reference: &[Complex32], z: &mut [Complex64]) {
+/// `z[k] = sum_p occasion[p][k] conj_reference[p][k]` (the reference held
+/// conjugated, so each port's products are one vector multiply,
+/// [`crate::cplx`]), the ports summed in `f32` in `acc` and widened once;
+/// `row` is one port's scratch. All three are `tones` long.
+fn port_sum(
+    occasion: &[Complex32],
+    conj_reference: &[Complex32],
+    row: &mut [Complex32],
+    acc: &mut [Complex32],
+    z: &mut [Complex64],
+) {
     let tones = z.len();
-    z.fill(Complex64::new(0.0, 0.0));
+    acc.fill(Complex32::new(0.0, 0.0));
     for (h, r) in occasion
         .chunks_exact(tones)
-        .zip(reference.chunks_exact(tones))
+        .zip(conj_reference.chunks_exact(tones))
     {
-        for ((zk, a), b) in z.iter_mut().zip(h).zip(r) {
-            let v = a * b.conj();
-            *zk += Complex64::new(v.re as f64, v.im as f64);
+        crate::cplx::mul_into(row, h, r);
+        for (a, v) in acc.iter_mut().zip(row.iter()) {
+            *a += v;
         }
+    }
+    for (z, a) in z.iter_mut().zip(acc.iter()) {
+        *z = Complex64::new(a.re as f64, a.im as f64);
     }
 }
 
@@ -167,14 +185,10 @@ pub fn correct(
         tones > 0 && occasion.len().is_multiple_of(tones),
         "sync::correct: shape"
     );
-    let step = Complex64::from_polar(1.0, 2.0 * PI * grid.spacing_hz * delta_s);
-    let mut rot = Complex64::from_polar(1.0, 2.0 * PI * grid.first_hz * delta_s - phi_rad);
-    for k in 0..tones {
-        let r = Complex32::new(rot.re as f32, rot.im as f32);
-        for p in 0..occasion.len() / tones {
-            occasion[p * tones + k] *= r;
-        }
-        rot *= step;
+    let mut phasor = vec![Complex32::new(0.0, 0.0); tones];
+    phasors(grid, delta_s, phi_rad, &mut phasor);
+    for row in occasion.chunks_exact_mut(tones) {
+        crate::cplx::mul_in_place(row, &phasor);
     }
 }
 
@@ -320,25 +334,15 @@ impl OccasionSync {
         &self.offsets
     }
 
-    /// `z[k] = sum_p occ[p][k] ref[p][k]` against the conjugated reference
-    /// (the mean when `against_mean`), the ports summed in `f32`, widened once.
+    /// [`port_sum`] of `occ` against the conjugated reference (the mean when
+    /// `against_mean`).
     fn form_z(&mut self, occ: &[Complex32], against_mean: bool) {
-        let tones = self.tones;
         let reference = if against_mean {
             &self.mean
         } else {
             &self.reference
         };
-        self.acc.fill(Complex32::new(0.0, 0.0));
-        for (h, r) in occ.chunks_exact(tones).zip(reference.chunks_exact(tones)) {
-            crate::cplx::mul_into(&mut self.row, h, r);
-            for (a, v) in self.acc.iter_mut().zip(&self.row) {
-                *a += v;
-            }
-        }
-        for (z, a) in self.z.iter_mut().zip(&self.acc) {
-            *z = Complex64::new(a.re as f64, a.im as f64);
-        }
+        port_sum(occ, reference, &mut self.row, &mut self.acc, &mut self.z);
     }
 }
 

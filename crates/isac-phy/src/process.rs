@@ -88,7 +88,11 @@ impl PhyStage {
             sync.run(input, &mut synced);
         }
         times.sync_ms = ms(t);
-        let src: &[Complex32] = if self.sync { &synced } else { input };
+        let src: &[Complex32] = if self.occ_sync.is_some() {
+            &synced
+        } else {
+            input
+        };
 
         // 2-6. Per port: one pass over its rows for its slow-time mean (the
         // direct path's input) and its column energies, its deflation, then

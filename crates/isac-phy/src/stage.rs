@@ -133,7 +133,6 @@ pub struct PhyStage {
     pub(crate) crossers: Vec<Crosser>,
     pub(crate) kept: Vec<Crosser>,
     pub(crate) port_vals: Vec<Complex32>,
-    pub(crate) sync: bool,
     pub(crate) sync_buf: Vec<Complex32>,
     /// The per-occasion sync's plan (when `sync`).
     pub(crate) occ_sync: Option<isac_dsp::sync::OccasionSync>,
@@ -367,7 +366,6 @@ impl PhyStage {
             crossers: Vec::with_capacity(nd * gate_cols),
             kept: Vec::with_capacity(nd * gate_cols),
             port_vals: vec![zero; ports],
-            sync,
             sync_buf: if sync {
                 vec![zero; occasions * ports * tones]
             } else {
@@ -463,7 +461,7 @@ impl PhyStage {
 
     /// True when per-occasion synchronisation to the direct path is on.
     pub fn sync_enabled(&self) -> bool {
-        self.sync
+        self.occ_sync.is_some()
     }
 
     /// The last CPI's port-summed power map, `doppler_bins x map_cols`
