@@ -12,17 +12,14 @@
 //!
 //! Only the decision and, for the few reported cells, `X_(k)` are needed, so:
 //!
-//! 1. **Lower bound.** Let `R` be the full rectangle (`W` plus guard), with
-//!    `nr = 2(gd+td)+1` rows. For each row segment of `R` let `m_i` be its
-//!    `j`-th smallest value, `j = floor((k-1)/nr) + 1`, and `LB = min_i m_i`.
-//!    Each row holds at most `j-1` values below `LB`, so fewer than `k` values
-//!    of `R` are below it: `X_(k)(R) >= LB`; and `W` is a subset of `R`, so
-//!    `X_(k)(W) >= X_(k)(R) >= LB`. Hence `cut <= alpha LB` proves "no
-//!    crossing". Any value not above `m_i` keeps the proof, so each `m_i` is
-//!    taken as the floor of the histogram bucket that holds it
-//!    ([`crate::rankbound`]: a sliding count over buckets a factor `1 + 2^-4`
-//!    wide, far cheaper than keeping each window sorted); `LB` is their
-//!    minimum over rows.
+//! 1. **Screen.** Let `R` be the full rectangle (`W` plus guard). Each
+//!    scaled value `alpha * x` has a coarse level (two per octave, monotone in
+//!    the value), and `b_k` is the level of the `k`-th smallest over `R`. A
+//!    cut whose level is below `b_k` has fewer than `k` values of `R` below
+//!    it, and `W` is a subset of `R`, so it cannot cross. The levels come from
+//!    sliding histograms ([`crate::rectbound`]), so `b_k` of every tested cell
+//!    costs a vector add, not a sort; only cuts within a level of their
+//!    threshold, or above it, reach step 2.
 //! 2. **Exact count.** For the remaining cells, because `x -> alpha * x` is
 //!    monotone in floating point, `alpha X_(k) < cut` iff at least `k` training
 //!    values satisfy `alpha * x < cut`: a branch-free count over contiguous
@@ -31,7 +28,7 @@
 //! Both steps give exactly the brute-force decision (the tests compare them on
 //! every cell). Maps must be NaN-free for exactness; a NaN never panics.
 
-use crate::rankbound::SlidingRankBound;
+use crate::rectbound::RectBound;
 use std::ops::Range;
 
 /// Guard and training half-widths of the 2-D window, in cells each side.
@@ -81,7 +78,7 @@ pub struct Crosser {
 pub struct CfarStats {
     /// Cells under test (enabled rows x gate columns).
     pub cells_tested: usize,
-    /// Cells the lower bound could not reject, decided by an exact count.
+    /// Cells the screen could not reject, decided by an exact count.
     pub exact_checks: usize,
     /// Threshold crossings.
     pub crossers: usize,
@@ -96,40 +93,17 @@ pub struct OsCfar {
     rows: usize,
     cols: usize,
     cut: Range<usize>,
-    row_rank: usize,
-    lb_rows: Vec<f32>,
-    lb: Vec<f32>,
-    /// Every row's bound (`detect_by`), grown on first use.
-    lb_all: Vec<f32>,
-    rank_bound: SlidingRankBound,
+    /// The screen's working memory.
+    screen: RectBound,
+    /// `b_k` of every tested cell, `rows x ncut` (the screen's output).
+    kth: Vec<u8>,
     gather: Vec<f32>,
-}
-
-/// Row `d`'s lower bound on its cells' order statistic into `lb`: the
-/// elementwise minimum of the per-row bounds `lb_rows` (`rows x ncut`) over
-/// the `2 hd + 1` rows around `d` (circular in Doppler).
-fn row_bound(lb_rows: &[f32], rows: usize, ncut: usize, hd: usize, d: usize, lb: &mut [f32]) {
-    let first = (d + rows - hd) % rows;
-    lb.copy_from_slice(&lb_rows[first * ncut..(first + 1) * ncut]);
-    for dd in 1..=2 * hd {
-        let r = (first + dd) % rows;
-        min_into(lb, &lb_rows[r * ncut..(r + 1) * ncut]);
-    }
 }
 
 crate::multiversion! {
     /// How many training values `x` of `xs` have `alpha * x < cut`.
     fn count_below / count_below_baseline(xs: &[f32], alpha: f32, cut: f32) -> u32 {
         xs.iter().map(|&x| (alpha * x < cut) as u32).sum()
-    }
-}
-
-crate::multiversion! {
-    /// `lb[i] = min(lb[i], src[i])`.
-    fn min_into / min_into_baseline(lb: &mut [f32], src: &[f32]) {
-        for (l, &s) in lb.iter_mut().zip(src) {
-            *l = l.min(s);
-        }
     }
 }
 
@@ -164,7 +138,6 @@ impl OsCfar {
             "OsCfar: tested columns {cut_cols:?} need {hr} columns of support inside 0..{cols}"
         );
         let ncut = cut_cols.len();
-        let row_rank = (k - 1) / (2 * hd + 1) + 1;
         OsCfar {
             window,
             k,
@@ -172,11 +145,8 @@ impl OsCfar {
             rows,
             cols,
             cut: cut_cols,
-            row_rank,
-            lb_rows: vec![0.0; rows * ncut],
-            lb: vec![0.0; ncut],
-            lb_all: Vec::new(),
-            rank_bound: SlidingRankBound::new(),
+            screen: RectBound::new(),
+            kth: vec![0; rows * ncut],
             gather: vec![0.0; n],
         }
     }
@@ -211,16 +181,19 @@ impl OsCfar {
         );
     }
 
-    /// A lower bound on the `j`-th smallest of every row segment `[c - hr, c + hr]`, `c` in the gate.
-    fn row_bounds(&mut self, map: &[f32]) {
-        let hr = self.window.half_range();
-        let ncut = self.cut.len();
-        let j = self.row_rank - 1;
-        for d in 0..self.rows {
-            let row = &map[d * self.cols..(d + 1) * self.cols];
-            let out = &mut self.lb_rows[d * ncut..(d + 1) * ncut];
-            self.rank_bound.run(row, self.cut.start, hr, j, out);
-        }
+    /// The screen's `b_k` of every tested cell into `self.kth`.
+    fn screen(&mut self, map: &[f32], row_enabled: &[bool]) {
+        let w = self.window;
+        self.screen.run(
+            map,
+            (self.rows, self.cols),
+            (w.half_doppler(), w.half_range()),
+            self.alpha,
+            self.k,
+            self.cut.start,
+            row_enabled,
+            &mut self.kth,
+        );
     }
 
     /// Exact decision for CUT `(d, c)`: do at least `k` training values satisfy
@@ -276,8 +249,7 @@ impl OsCfar {
             self.rows,
             "OsCfar::detect: row mask length"
         );
-        self.row_bounds(map);
-        let hd = self.window.half_doppler();
+        self.screen(map, row_enabled);
         let ncut = self.cut.len();
         let mut stats = CfarStats::default();
         for d in 0..self.rows {
@@ -285,12 +257,12 @@ impl OsCfar {
                 continue;
             }
             stats.cells_tested += ncut;
-            row_bound(&self.lb_rows, self.rows, ncut, hd, d, &mut self.lb);
             let row = &map[d * self.cols..(d + 1) * self.cols];
-            for i in 0..ncut {
+            let kth = &self.kth[d * ncut..(d + 1) * ncut];
+            for (i, &b_k) in kth.iter().enumerate() {
                 let c = self.cut.start + i;
                 let cut = row[c];
-                if cut <= self.alpha * self.lb[i] {
+                if self.screen.level(cut) < b_k {
                     continue;
                 }
                 self.test_exactly(map, d, c, cut, &mut stats, out);
@@ -300,7 +272,7 @@ impl OsCfar {
     }
 
     /// The exact decision on cell `(d, c)` whose statistic `cut` passed the
-    /// lower-bound screen: counted, and pushed to `out` when it crosses.
+    /// screen: counted, and pushed to `out` when it crosses.
     fn test_exactly(
         &self,
         map: &[f32],
@@ -324,8 +296,7 @@ impl OsCfar {
     /// As [`OsCfar::detect`], with the statistic under test of cell `(d, c)`
     /// given by `cut(d, c, map value)` instead of the map value, the
     /// training set still from `map`. `cut` is called only for cells whose
-    /// map value exceeds `alpha` times the lower bound, so it must never
-    /// exceed the map value (e.g. a cell's best beam power against its port
+    /// map value passes the screen, and it must never exceed the map value (e.g. a cell's best beam power against its port
     /// power sum, by Cauchy-Schwarz): then the decisions are exactly
     /// `cut > alpha X_(k)` on every cell. `cut` is called column by column
     /// (rows ascending within a column), so that a statistic read from a
@@ -347,30 +318,26 @@ impl OsCfar {
             self.rows,
             "OsCfar::detect: row mask length"
         );
-        self.row_bounds(map);
-        let hd = self.window.half_doppler();
+        // Every tested cell's screen first, then the cells column by column.
+        self.screen(map, row_enabled);
         let ncut = self.cut.len();
-        let mut stats = CfarStats::default();
-        // Every tested row's bound first, then the cells column by column.
-        self.lb_all.resize(self.rows * ncut, 0.0);
-        for (d, _) in row_enabled.iter().enumerate().filter(|(_, &e)| e) {
-            stats.cells_tested += ncut;
-            let lb = &mut self.lb_all[d * ncut..(d + 1) * ncut];
-            row_bound(&self.lb_rows, self.rows, ncut, hd, d, lb);
-        }
+        let mut stats = CfarStats {
+            cells_tested: ncut * row_enabled.iter().filter(|&&e| e).count(),
+            ..CfarStats::default()
+        };
         for i in 0..ncut {
             let c = self.cut.start + i;
             for d in 0..self.rows {
                 if !row_enabled[d] {
                     continue;
                 }
-                let bound = self.alpha * self.lb_all[d * ncut + i];
+                let kth = self.kth[d * ncut + i];
                 let v = map[d * self.cols + c];
-                if v <= bound {
+                if self.screen.level(v) < kth {
                     continue;
                 }
                 let cut = cut_of(d, c, v);
-                if cut <= bound {
+                if self.screen.level(cut) < kth {
                     continue;
                 }
                 self.test_exactly(map, d, c, cut, &mut stats, out);
@@ -665,7 +632,7 @@ mod tests {
     }
 
     #[test]
-    fn lower_bound_rejects_most_noise_cells() {
+    fn the_screen_rejects_most_noise_cells() {
         let w = CfarWindow {
             guard_range: 14,
             guard_doppler: 5,
@@ -680,7 +647,7 @@ mod tests {
         let mut cfar = OsCfar::new(w, 1482, 2.9, rows, cols, 42..258);
         let mut out = Vec::new();
         let s = cfar.detect(&map, &vec![true; rows], &mut out);
-        assert!(s.exact_checks * 20 < s.cells_tested, "{s:?}");
+        assert!(s.exact_checks * 100 < s.cells_tested, "{s:?}");
     }
 
     #[test]

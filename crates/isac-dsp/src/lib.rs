@@ -15,8 +15,8 @@
 //! | [`plans`] | FFT plans shared by the process (one per length) |
 //! | [`zoom`] | zero-padded inverse DFT evaluated on a contiguous band of bins (chirp-z or full FFT) |
 //! | [`gamma`] | order-statistic false-alarm integral and the closed-form OS-CFAR multiplier |
-//! | [`cfar`] | exact 2-D OS-CFAR over a gate with a provable lower-bound prefilter |
-//! | [`rankbound`] | sliding lower bound on a window's order statistic (bucket histogram), the CFAR prefilter's row bound |
+//! | [`cfar`] | exact 2-D OS-CFAR over a gate behind a provable screen |
+//! | [`rectbound`] | the CFAR screen: the level of each cell's order statistic over its window's rectangle, from sliding histograms |
 //! | [`nms`] | greedy non-maximum suppression with a cyclic Doppler axis |
 //! | [`localmax`] | local-maximum NMS (a crossing survives only if nothing in its window is larger) |
 //! | [`slowtime`] | slow-time low-pass of a deflation direction (no deflation ghost) |
@@ -41,7 +41,7 @@ pub mod interp;
 pub mod localmax;
 pub mod nms;
 pub mod plans;
-pub mod rankbound;
+pub mod rectbound;
 pub mod response;
 pub mod simd;
 pub mod slowtime;

@@ -20,9 +20,9 @@
 //! of `detector.cfar_offset_db`, both measured (docs/phy.md).
 //!
 //! Two screens keep the cost down, neither losing a crossing: the OS-CFAR's
-//! lower bound on the power sum (a cell whose power sum is below `beta LB`
-//! has no beam above it, by Cauchy-Schwarz), then the best beam against the
-//! same bound; only the rest take the exact count.
+//! screen on the power sum (a cell whose power sum lies below the level of
+//! its `beta X_(k)` has no beam above it, by Cauchy-Schwarz), then the best
+//! beam against the same level; only the rest take the exact count.
 //!
 //! The peak test: NMS as `detector.nms_mode` on the power-sum map, then per
 //! survivor the beams above the threshold that are local maxima of the beam

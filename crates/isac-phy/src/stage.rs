@@ -57,7 +57,7 @@ pub struct PartTimes {
 pub struct CpiStats {
     /// CFAR cells under test (gate columns x Doppler rows outside the notch).
     pub cells_tested: usize,
-    /// Cells decided by an exact count (not rejected by the CFAR lower bound).
+    /// Cells decided by an exact count (not rejected by the CFAR's screen).
     pub exact_checks: usize,
     /// Raw threshold crossings (before any cap).
     pub crossers: usize,
