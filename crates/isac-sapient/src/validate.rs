@@ -24,9 +24,9 @@ pub const ENVELOPE: &str = "sapient_msg.bsi_flex_335_v2_0.SapientMessage";
 const V2_PACKAGE: &str = "sapient_msg.bsi_flex_335_v2_0";
 
 /// The v2.0 descriptor pool, from sapient-rs's compiled descriptor set: the
-/// v2.0 files and what they import, without their source locations and
-/// comments (most of the set's bytes; neither the schema walk nor the JSON
-/// reads them), so building it is a small part of a short run's set-up.
+/// v2.0 files and the well-known types they use, chosen and trimmed on the
+/// wire ([`v2_files`]) and decoded once, so building it is a small part of a
+/// short run's set-up.
 pub fn pool() -> &'static DescriptorPool {
     static POOL: OnceLock<DescriptorPool> = OnceLock::new();
     POOL.get_or_init(|| {
@@ -34,6 +34,11 @@ pub fn pool() -> &'static DescriptorPool {
             .expect("sapient-rs ships a valid descriptor set")
     })
 }
+
+/// The file of the SAPIENT field options (`is_mandatory` and the like).
+/// Neither the schema walk nor the JSON reads an option, so the file, and
+/// `google/protobuf/descriptor.proto`, which only it imports, stay out.
+const OPTIONS_FILE: &str = "sapient_msg/proto_options.proto";
 
 /// A protobuf varint at `b[*at..]`, advancing `at`.
 fn varint(b: &[u8], at: &mut usize) -> Result<u64, String> {
@@ -51,45 +56,116 @@ fn varint(b: &[u8], at: &mut usize) -> Result<u64, String> {
     Err(format!("descriptor set: varint too long at byte {at}"))
 }
 
-/// The `FileDescriptorSet` `set` with each file's `source_code_info` (field
-/// 9 of `FileDescriptorProto`) cut out on the wire, so it is never parsed.
-fn without_source_info(set: &[u8]) -> Result<Vec<u8>, String> {
-    let mut out = Vec::with_capacity(set.len() / 4);
-    let mut at = 0;
-    while at < set.len() {
-        let key = varint(set, &mut at)?;
-        if key != ((1 << 3) | 2) {
+/// One top-level field of an encoded message: its number, and its whole
+/// encoding (key included) and its payload as byte ranges of the message.
+struct WireField {
+    number: u64,
+    wire: u64,
+    whole: std::ops::Range<usize>,
+    payload: std::ops::Range<usize>,
+}
+
+/// The top-level fields of the encoded message `b` (`what` names it in errors).
+fn wire_fields(b: &[u8], what: &str) -> Result<Vec<WireField>, String> {
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < b.len() {
+        let start = i;
+        let key = varint(b, &mut i)?;
+        let len = match key & 7 {
+            0 => {
+                varint(b, &mut i)?;
+                0
+            }
+            1 => 8,
+            2 => varint(b, &mut i)? as usize,
+            5 => 4,
+            w => return Err(format!("descriptor set: wire type {w} in {what}")),
+        };
+        let end = i
+            .checked_add(len)
+            .filter(|&e| e <= b.len())
+            .ok_or_else(|| {
+                format!(
+                    "descriptor set: a field of {what} runs past byte {}",
+                    b.len()
+                )
+            })?;
+        out.push(WireField {
+            number: key >> 3,
+            wire: key & 7,
+            whole: start..end,
+            payload: i..end,
+        });
+        i = end;
+    }
+    Ok(out)
+}
+
+/// A string field's text.
+fn wire_str<'a>(b: &'a [u8], f: &WireField) -> Result<&'a str, String> {
+    std::str::from_utf8(&b[f.payload.clone()]).map_err(|_| {
+        format!(
+            "descriptor set: a name at byte {} is not UTF-8",
+            f.payload.start
+        )
+    })
+}
+
+/// The `FileDescriptorSet` `set` cut to the files of `package` and what they
+/// import, [`OPTIONS_FILE`] left out (and dropped from each file's imports),
+/// each file's `source_code_info` (field 9 of `FileDescriptorProto`) cut:
+/// all on the wire, so nothing left out is ever parsed.
+fn v2_files(set: &[u8], package: &str) -> Result<Vec<u8>, String> {
+    // FileDescriptorSet.file = 1; FileDescriptorProto: name = 1,
+    // package = 2, dependency = 3.
+    let mut files = Vec::new();
+    for f in wire_fields(set, "the set")? {
+        if f.number != 1 || f.wire != 2 {
             return Err(format!(
-                "descriptor set: field key {key} where a file was expected"
+                "descriptor set: field {} (wire type {}) at byte {} where a file was expected",
+                f.number, f.wire, f.whole.start
             ));
         }
-        let len = varint(set, &mut at)? as usize;
-        let end = at.checked_add(len).filter(|&e| e <= set.len());
-        let end =
-            end.ok_or_else(|| format!("descriptor set: a file runs past byte {}", set.len()))?;
-        let file = &set[at..end];
-        at = end;
-        let mut kept = Vec::with_capacity(len);
-        let mut i = 0;
-        while i < file.len() {
-            let start = i;
-            let key = varint(file, &mut i)?;
-            let skip = match key & 7 {
-                0 => {
-                    varint(file, &mut i)?;
-                    0
-                }
-                1 => 8,
-                2 => varint(file, &mut i)? as usize,
-                5 => 4,
-                w => return Err(format!("descriptor set: wire type {w} in a file")),
-            };
-            i = i
-                .checked_add(skip)
-                .filter(|&e| e <= file.len())
-                .ok_or("descriptor set: a field runs past its file")?;
-            if key >> 3 != 9 {
-                kept.extend_from_slice(&file[start..i]);
+        let bytes = &set[f.payload];
+        let fields = wire_fields(bytes, "a file")?;
+        let (mut name, mut pkg, mut deps) = ("", "", Vec::new());
+        for g in &fields {
+            match g.number {
+                1 => name = wire_str(bytes, g)?,
+                2 => pkg = wire_str(bytes, g)?,
+                3 => deps.push(wire_str(bytes, g)?),
+                _ => {}
+            }
+        }
+        files.push((name, pkg, deps, bytes, fields));
+    }
+    let mut wanted: Vec<&str> = files
+        .iter()
+        .filter(|f| f.1 == package)
+        .map(|f| f.0)
+        .collect();
+    let mut keep = std::collections::BTreeSet::new();
+    while let Some(name) = wanted.pop() {
+        if name == OPTIONS_FILE || !keep.insert(name) {
+            continue;
+        }
+        let f = files
+            .iter()
+            .find(|f| f.0 == name)
+            .ok_or_else(|| format!("descriptor set: import {name} is not in it"))?;
+        wanted.extend(f.2.iter().copied());
+    }
+    let mut out = Vec::with_capacity(set.len() / 4);
+    for (name, _, _, bytes, fields) in &files {
+        if !keep.contains(name) {
+            continue;
+        }
+        let mut kept = Vec::with_capacity(bytes.len());
+        for g in fields {
+            let dropped_import = g.number == 3 && wire_str(bytes, g)? == OPTIONS_FILE;
+            if g.number != 9 && !dropped_import {
+                kept.extend_from_slice(&bytes[g.whole.clone()]);
             }
         }
         prost::encoding::encode_key(1, prost::encoding::WireType::LengthDelimited, &mut out);
@@ -99,38 +175,9 @@ fn without_source_info(set: &[u8]) -> Result<Vec<u8>, String> {
     Ok(out)
 }
 
-/// The pool of the v2.0 files of the descriptor set `bytes` and their imports,
-/// their source code info dropped before it is parsed.
+/// The pool of [`v2_files`] of the descriptor set `bytes`.
 fn build_pool(bytes: &[u8]) -> Result<DescriptorPool, String> {
-    use prost::Message as _;
-    let stripped = without_source_info(bytes)?;
-    let set =
-        prost_types::FileDescriptorSet::decode(stripped.as_slice()).map_err(|e| e.to_string())?;
-    let by_name: std::collections::HashMap<&str, &prost_types::FileDescriptorProto> =
-        set.file.iter().map(|f| (f.name(), f)).collect();
-    let mut wanted: Vec<&str> = set
-        .file
-        .iter()
-        .filter(|f| f.package() == V2_PACKAGE)
-        .map(|f| f.name())
-        .collect();
-    let mut keep = std::collections::BTreeSet::new();
-    while let Some(name) = wanted.pop() {
-        if keep.insert(name) {
-            let f = by_name
-                .get(name)
-                .ok_or_else(|| format!("descriptor set: import {name} is not in it"))?;
-            wanted.extend(f.dependency.iter().map(String::as_str));
-        }
-    }
-    let file = set
-        .file
-        .iter()
-        .filter(|f| keep.contains(f.name()))
-        .cloned()
-        .collect();
-    DescriptorPool::from_file_descriptor_set(prost_types::FileDescriptorSet { file })
-        .map_err(|e| e.to_string())
+    DescriptorPool::decode(v2_files(bytes, V2_PACKAGE)?.as_slice()).map_err(|e| e.to_string())
 }
 
 /// The envelope's descriptor.
@@ -886,35 +933,56 @@ mod pool_tests {
         }
         assert!(n > 20, "only {n} v2.0 messages");
         assert!(trimmed.get_message_by_name(ENVELOPE).is_some());
-        // The v1.0 files and the source locations are what was dropped.
+        // The v1.0 files, the options and the source locations are what was dropped.
         assert!(trimmed.files().all(|f| !f.package_name().contains("v1_0")));
+        assert!(trimmed.get_file_by_name(OPTIONS_FILE).is_none());
         assert!(trimmed
             .file_descriptor_protos()
             .all(|f| f.source_code_info.is_none()));
     }
 
     #[test]
-    fn source_info_is_cut_on_the_wire_and_nothing_else() {
+    fn the_set_is_cut_on_the_wire_to_the_v2_files_and_nothing_else() {
         use prost::Message as _;
         let bytes = sapient_rs::FILE_DESCRIPTOR_SET_BYTES;
-        let cut = without_source_info(bytes).unwrap();
+        let cut = v2_files(bytes, V2_PACKAGE).unwrap();
         assert!(
-            cut.len() < bytes.len() / 2,
+            cut.len() < bytes.len() / 4,
             "{} of {}",
             cut.len(),
             bytes.len()
         );
-        let mut want = prost_types::FileDescriptorSet::decode(bytes).unwrap();
-        for f in &mut want.file {
+        // The same files as choosing them after a full decode, minus
+        // source info and the options file.
+        let full = prost_types::FileDescriptorSet::decode(bytes).unwrap();
+        let mut want: Vec<_> = full
+            .file
+            .iter()
+            .filter(|f| f.package() == V2_PACKAGE || f.name() == "google/protobuf/timestamp.proto")
+            .cloned()
+            .collect();
+        for f in &mut want {
             f.source_code_info = None;
+            f.dependency.retain(|d| d != OPTIONS_FILE);
         }
         let got = prost_types::FileDescriptorSet::decode(cut.as_slice()).unwrap();
-        assert_eq!(got, want);
+        let names = |v: &[prost_types::FileDescriptorProto]| {
+            let mut n: Vec<String> = v.iter().map(|f| f.name().to_string()).collect();
+            n.sort();
+            n
+        };
+        assert_eq!(names(&got.file), names(&want));
+        for g in &got.file {
+            let w = want.iter().find(|w| w.name() == g.name()).unwrap();
+            assert_eq!(g, w, "{}", g.name());
+        }
         // Damaged input is an error naming what is wrong, never a panic.
         for n in [1, 2, 7, bytes.len() / 3, bytes.len() - 1] {
-            assert!(without_source_info(&bytes[..n]).is_err(), "cut at {n}");
+            assert!(v2_files(&bytes[..n], V2_PACKAGE).is_err(), "cut at {n}");
         }
-        let e = without_source_info(&[0x08, 0x01]).unwrap_err();
-        assert!(e.contains("field key 8"), "{e}");
+        let e = v2_files(&[0x08, 0x01], V2_PACKAGE).unwrap_err();
+        assert!(e.contains("field 1 (wire type 0) at byte 0"), "{e}");
+        let e = v2_files(&[0x12, 0x00], V2_PACKAGE).unwrap_err();
+        assert!(e.contains("field 2 (wire type 2) at byte 0"), "{e}");
     }
 }
