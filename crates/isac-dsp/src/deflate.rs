@@ -287,6 +287,88 @@ mod avx2 {
     }
 }
 
+/// `dot(a_q, b)` for the four rows `a`: four rows against the same vector,
+/// with AVX-512 one row per 128-bit quarter of a register, each quarter
+/// doing the SSE2 path's operations in its order (so [`dot`]'s bits).
+/// `None` without AVX-512.
+#[inline]
+fn dot4(a: [&[Complex32]; 4], b: &[Complex32]) -> Option<[Complex32; 4]> {
+    #[cfg(target_arch = "x86_64")]
+    if crate::simd::has_avx512() {
+        // SAFETY: the CPU has AVX-512 F (checked just above).
+        return Some(unsafe { avx512::dot4(a, b) });
+    }
+    let _ = (a, b);
+    None
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use num_complex::Complex32;
+    use std::arch::x86_64::*;
+
+    /// See [`super::dot4`].
+    ///
+    /// # Safety
+    /// The CPU must have AVX-512 F.
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn dot4(a: [&[Complex32]; 4], b: &[Complex32]) -> [Complex32; 4] {
+        let len = a.iter().map(|r| r.len()).min().unwrap_or(0).min(b.len());
+        let n = len / 4 * 4;
+        let p = a.map(|r| r.as_ptr() as *const f32);
+        let pb = b.as_ptr() as *const f32;
+        let mut re = _mm512_setzero_ps();
+        let mut im = _mm512_setzero_ps();
+        for j in (0..n).step_by(4) {
+            // SAFETY: elements j..j+4 of every row and of `b` exist (j + 4 <=
+            // n <= every length); `Complex32` is `repr(C)` {re, im};
+            // unaligned loads.
+            unsafe {
+                let quad = |o: usize| {
+                    let v = _mm512_castps128_ps512(_mm_loadu_ps(p[0].add(o)));
+                    let v = _mm512_insertf32x4::<1>(v, _mm_loadu_ps(p[1].add(o)));
+                    let v = _mm512_insertf32x4::<2>(v, _mm_loadu_ps(p[2].add(o)));
+                    _mm512_insertf32x4::<3>(v, _mm_loadu_ps(p[3].add(o)))
+                };
+                let (lo, hi) = (quad(2 * j), quad(2 * j + 4));
+                let xr = _mm512_shuffle_ps::<0b10_00_10_00>(lo, hi);
+                let xi = _mm512_shuffle_ps::<0b11_01_11_01>(lo, hi);
+                let blo = _mm_loadu_ps(pb.add(2 * j));
+                let bhi = _mm_loadu_ps(pb.add(2 * j + 4));
+                let yr = _mm512_broadcast_f32x4(_mm_shuffle_ps::<0b10_00_10_00>(blo, bhi));
+                let yi = _mm512_broadcast_f32x4(_mm_shuffle_ps::<0b11_01_11_01>(blo, bhi));
+                re = _mm512_add_ps(
+                    re,
+                    _mm512_sub_ps(_mm512_mul_ps(xr, yr), _mm512_mul_ps(xi, yi)),
+                );
+                im = _mm512_add_ps(
+                    im,
+                    _mm512_add_ps(_mm512_mul_ps(xr, yi), _mm512_mul_ps(xi, yr)),
+                );
+            }
+        }
+        let mut lr = [0f32; 16];
+        let mut li = [0f32; 16];
+        // SAFETY: both arrays are 16 f32; unaligned stores.
+        unsafe {
+            _mm512_storeu_ps(lr.as_mut_ptr(), re);
+            _mm512_storeu_ps(li.as_mut_ptr(), im);
+        }
+        let mut out = [Complex32::new(0.0, 0.0); 4];
+        for (q, o) in out.iter_mut().enumerate() {
+            let mut s = Complex32::new(
+                lr[4 * q..4 * q + 4].iter().sum(),
+                li[4 * q..4 * q + 4].iter().sum(),
+            );
+            for (x, y) in a[q][n..len].iter().zip(&b[n..len]) {
+                s += x * y;
+            }
+            *o = s;
+        }
+        out
+    }
+}
+
 impl Deflator {
     /// Plan a deflation of `rank` directions of `rows x cols` matrices.
     ///
@@ -349,6 +431,14 @@ impl Deflator {
     /// `tmp_rows = H_c tmp_cols` for the matrix deflated by the first `c` directions.
     fn apply(&mut self, h: &MatrixView, c: usize) {
         let mut r = 0;
+        while r + 3 < self.rows {
+            let rows = [h.row(r), h.row(r + 1), h.row(r + 2), h.row(r + 3)];
+            let Some(d) = dot4(rows, &self.tmp_cols) else {
+                break;
+            };
+            self.tmp_rows[r..r + 4].copy_from_slice(&d);
+            r += 4;
+        }
         while r + 1 < self.rows {
             let (d0, d1) = dot2(h.row(r), h.row(r + 1), &self.tmp_cols);
             self.tmp_rows[r] = d0;
@@ -675,6 +765,18 @@ mod tests {
             let a1: Vec<Complex32> = a.iter().rev().copied().collect();
             let (p0, p1) = dot2(&a, &a1, &b);
             let r1 = dot_scalar(&a1, &b);
+            let a2: Vec<Complex32> = a.iter().map(|z| z * 0.7).collect();
+            let a3: Vec<Complex32> = a1.iter().map(|z| z.conj()).collect();
+            if let Some(q) = dot4([&a, &a1, &a2, &a3], &b) {
+                let want = [r, r1, dot_scalar(&a2, &b), dot_scalar(&a3, &b)];
+                for (g, w) in q.iter().zip(&want) {
+                    assert_eq!(
+                        (g.re.to_bits(), g.im.to_bits()),
+                        (w.re.to_bits(), w.im.to_bits()),
+                        "dot4, len {len}"
+                    );
+                }
+            }
             assert_eq!(
                 [p0.re, p0.im, p1.re, p1.im].map(f32::to_bits),
                 [r.re, r.im, r1.re, r1.im].map(f32::to_bits),
