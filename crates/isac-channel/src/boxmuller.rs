@@ -120,18 +120,34 @@ isac_dsp::multiversion! {
     }
 }
 
+/// Words [`fill`] draws for `n` normals: whole 16-word blocks.
+pub fn words_for(n: usize) -> usize {
+    n.div_ceil(BLOCK) * BLOCK
+}
+
 /// Fill `out` with standard normals from `rng`'s next words: a whole
 /// number of 16-word blocks, `out.len()` rounded up (the rest of the last
 /// block is dropped), `words` the working memory.
 pub fn fill(rng: &mut crate::stream::LaneRng, words: &mut Vec<u32>, out: &mut [f32]) {
-    let whole = out.len() / BLOCK * BLOCK;
-    let padded = out.len().div_ceil(BLOCK) * BLOCK;
-    words.resize(padded, 0);
+    words.resize(words_for(out.len()), 0);
     rng.fill_words(words);
+    from_words(words, out);
+}
+
+/// [`fill`]'s normals from words already drawn (`words_for(out.len())` of them).
+///
+/// # Panics
+/// If `words` is shorter than that.
+pub fn from_words(words: &[u32], out: &mut [f32]) {
+    let whole = out.len() / BLOCK * BLOCK;
+    assert!(
+        words.len() >= words_for(out.len()),
+        "boxmuller: too few words"
+    );
     blocks(&words[..whole], &mut out[..whole]);
     if whole < out.len() {
         let mut tail = [0f32; BLOCK];
-        blocks(&words[whole..], &mut tail);
+        blocks(&words[whole..whole + BLOCK], &mut tail);
         let n = out.len() - whole;
         out[whole..].copy_from_slice(&tail[..n]);
     }

@@ -120,7 +120,7 @@ pub struct ChannelEmulator {
     rngs: Vec<crate::stream::LaneRng>,
     /// The second resource's noise streams (staggered periodicity).
     rngs_second: Vec<crate::stream::LaneRng>,
-    /// Noise words of one port's occasion (working memory).
+    /// Noise words of one occasion, port by port (working memory).
     words: Vec<u32>,
     normals: Vec<f32>,
     /// This occasion's impairment ramp over tones (real, imaginary; working memory).
@@ -201,7 +201,7 @@ impl ChannelEmulator {
             },
             rngs: Vec::with_capacity(ports),
             rngs_second: Vec::new(),
-            words: Vec::with_capacity(2 * tones + 16),
+            words: Vec::with_capacity(ports * (2 * tones + 16)),
             normals: vec![0.0; 2 * tones],
             ramp: (vec![1.0; tones], vec![0.0; tones]),
             realism,
@@ -539,13 +539,21 @@ impl ChannelEmulator {
             );
         }
         let sigma = self.noise_sigma;
+        // Every port's noise words of the occasion at once (the streams
+        // side by side), then each port's normals.
+        let per_port = crate::boxmuller::words_for(self.normals.len());
+        if self.noise_on {
+            self.words.resize(self.ports * per_port, 0);
+            crate::stream::fill_words_each(&mut self.rngs[..self.ports], per_port, &mut self.words);
+        }
         for p in 0..self.ports {
             let o = (n * self.ports + p) * t;
             let out = &mut frame.data[o..o + t];
             let ar = &self.acc_re[p * t..(p + 1) * t];
             let ai = &self.acc_im[p * t..(p + 1) * t];
             if self.noise_on {
-                crate::boxmuller::fill(&mut self.rngs[p], &mut self.words, &mut self.normals);
+                let words = &self.words[p * per_port..(p + 1) * per_port];
+                crate::boxmuller::from_words(words, &mut self.normals);
                 kernels::write_noisy(ar, ai, sigma, &self.normals, out);
             } else {
                 kernels::write_clean(ar, ai, out);

@@ -58,6 +58,72 @@ isac_dsp::multiversion! {
     }
 }
 
+/// Streams filled side by side by [`fill_words_each`]: four independent
+/// dependency chains, where one stream's steps wait on each other.
+const SIDE_BY_SIDE: usize = 4;
+
+isac_dsp::multiversion! {
+    /// [`blocks`] of four streams at once: stream `q` (state `s[q]`) writes
+    /// `out[q * len..(q + 1) * len]` (`len` a multiple of the lanes), each
+    /// with [`blocks`]' operations, so the same words.
+    fn blocks4 / blocks4_baseline(s: &mut [[[u32; LANES]; 4]; SIDE_BY_SIDE], out: &mut [u32], len: usize) {
+        let mut st = *s;
+        for b in 0..len / LANES {
+            for (q, [s0, s1, s2, s3]) in st.iter_mut().enumerate() {
+                let o = &mut out[q * len + b * LANES..q * len + (b + 1) * LANES];
+                for j in 0..LANES {
+                    o[j] = s0[j].wrapping_add(s3[j]).rotate_left(7).wrapping_add(s0[j]);
+                    let t = s1[j] << 9;
+                    s2[j] ^= s0[j];
+                    s3[j] ^= s1[j];
+                    s1[j] ^= s2[j];
+                    s0[j] ^= s3[j];
+                    s2[j] ^= t;
+                    s3[j] = s3[j].rotate_left(11);
+                }
+            }
+        }
+        *s = st;
+    }
+}
+
+/// `rngs[q].fill_words(&mut out[q * len..(q + 1) * len])` for every stream
+/// `q`: the same words, drawn four streams at a time where each stream is
+/// at a block boundary and `len` is whole blocks (an occasion's ports).
+///
+/// # Panics
+/// If `out` is not `rngs.len() * len` long.
+pub fn fill_words_each(rngs: &mut [LaneRng], len: usize, out: &mut [u32]) {
+    assert_eq!(
+        out.len(),
+        rngs.len() * len,
+        "fill_words_each: output length"
+    );
+    if len == 0 {
+        return;
+    }
+    let mut q = 0;
+    if len.is_multiple_of(LANES) {
+        while q + SIDE_BY_SIDE <= rngs.len()
+            && rngs[q..q + SIDE_BY_SIDE].iter().all(|r| r.pos == LANES)
+        {
+            let group = &mut rngs[q..q + SIDE_BY_SIDE];
+            let mut s = [group[0].s, group[1].s, group[2].s, group[3].s];
+            blocks4(&mut s, &mut out[q * len..(q + SIDE_BY_SIDE) * len], len);
+            for (r, s) in group.iter_mut().zip(s) {
+                r.s = s;
+            }
+            q += SIDE_BY_SIDE;
+        }
+    }
+    for (r, o) in rngs[q..]
+        .iter_mut()
+        .zip(out[q * len..].chunks_exact_mut(len))
+    {
+        r.fill_words(o);
+    }
+}
+
 impl LaneRng {
     /// The stream of `key`.
     pub fn from_key(key: u64) -> LaneRng {
@@ -178,6 +244,36 @@ mod tests {
         let y: Vec<u32> = (0..1000).map(|_| b.next_word()).collect();
         assert_eq!(x, y);
         assert_eq!(a.next_u64(), b.next_u64());
+    }
+
+    #[test]
+    fn streams_side_by_side_are_each_stream_alone() {
+        // Seven streams (a group of four, then three alone), one already
+        // part-way into a block (it takes the one-at-a-time path).
+        for (len, offset) in [(1248usize, false), (1248, true), (13, false), (0, false)] {
+            let mut alone: Vec<LaneRng> = (0..7).map(|k| LaneRng::from_key(40 + k)).collect();
+            if offset {
+                alone[5].next_word();
+            }
+            let mut each = alone.clone();
+            let mut want = vec![0u32; 7 * len];
+            for (r, o) in alone.iter_mut().zip(want.chunks_mut(len.max(1))) {
+                r.fill_words(o);
+            }
+            let mut got = vec![0u32; 7 * len];
+            fill_words_each(&mut each, len, &mut got);
+            assert_eq!(got, want, "len {len}");
+            // And the streams go on from the same states.
+            for (a, b) in alone.iter_mut().zip(each.iter_mut()) {
+                assert_eq!(a.next_word(), b.next_word(), "len {len}");
+            }
+        }
+        let mut s = [[[1u32; LANES]; 4]; SIDE_BY_SIDE];
+        let mut s2 = s;
+        let (mut a, mut b) = (vec![0u32; 4 * 64], vec![0u32; 4 * 64]);
+        blocks4(&mut s, &mut a, 64);
+        blocks4_baseline(&mut s2, &mut b, 64);
+        assert_eq!((a, s), (b, s2));
     }
 
     #[test]
