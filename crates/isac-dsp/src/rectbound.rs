@@ -11,17 +11,30 @@
 //! the level of its `k`-th smallest value, a cut with `level(cut) < b_k`
 //! has fewer than `k` values of `R`, hence of `W`, below it: it cannot cross.
 //!
-//! The rectangle's histogram slides: per column a histogram of the window's
-//! Doppler rows (`u8`, updated by one value in and one out as the row
-//! advances), and per tested cell the rectangle's (`u16`) gains the column
-//! entering and loses the one leaving, a vector add of [`LEVELS`] lanes; a
-//! cursor follows `b_k`, as it moves by a level or two between neighbours.
+//! The rectangle's counts slide: per column a cumulative histogram of the
+//! window's Doppler rows (`u8`: how many of its values lie on each level or
+//! below, updated by one value in and one out as the row advances), and per
+//! tested cell the rectangle's (`u16`) gains the column entering and loses
+//! the one leaving, a vector add of [`LEVELS`] lanes. The cumulative counts
+//! do not decrease, so `b_k` is the number of levels whose count is below
+//! `k`: a compare and a count, with no search.
 //! The base puts the map's largest scaled value on the top level, so the
 //! levels span 96 dB below it; a map with a wider spread puts its faintest
 //! values on level 0, which only lets more cells through to the exact count.
 
 /// Levels of the histograms: two per octave, 96 dB in all.
 pub const LEVELS: usize = 64;
+
+/// `0, 1, .., LEVELS - 1` as bytes.
+const LEVEL_NUMBERS: [u8; LEVELS] = {
+    let mut a = [0u8; LEVELS];
+    let mut i = 0;
+    while i < LEVELS {
+        a[i] = i as u8;
+        i += 1;
+    }
+    a
+};
 
 /// Order-preserving key of `x` (IEEE-754 total order).
 #[inline(always)]
@@ -56,49 +69,53 @@ crate::multiversion! {
 }
 
 crate::multiversion! {
-    /// For the `out.len()` centres `c0, c0 + 1, ..` of one row, the level
-    /// `b_k` of the `k`-th smallest (1-based) of the rectangle of columns
-    /// `c - hr ..= c + hr` whose column histograms are `colh` (`cols x LEVELS`).
-    fn row_kth / row_kth_baseline(colh: &[u8], c0: usize, hr: usize, k: usize, out: &mut [u8]) {
-        let col = |c: usize| &colh[c * LEVELS..(c + 1) * LEVELS];
-        let mut h = [0u16; LEVELS];
-        for c in c0 - hr..=c0 + hr {
-            for (a, &v) in h.iter_mut().zip(col(c)) {
-                *a += v as u16;
+    /// One row's values into the column counts and another's out: for the
+    /// levels `l_in`, `l_out` of column `c`'s two values, `colc[c][l_in..] += 1`
+    /// and `colc[c][l_out..] -= 1`, in one pass over the counts.
+    fn step_columns / step_columns_baseline(colc: &mut [u8], l_in: &[u8], l_out: &[u8]) {
+        for ((col, &a), &b) in colc.chunks_exact_mut(LEVELS).zip(l_in).zip(l_out) {
+            // Byte compares against the level numbers (a `usize` index would
+            // be compared in 64-bit lanes).
+            for (x, &j) in col.iter_mut().zip(&LEVEL_NUMBERS) {
+                let up = (j >= a) as u8;
+                let down = (j >= b) as u8;
+                *x = x.wrapping_add(up).wrapping_sub(down);
             }
-        }
-        // `below`: values on levels under `cur`; kept with `below < k <= below + h[cur]`.
-        let (mut cur, mut below) = (0usize, 0usize);
-        for (i, o) in out.iter_mut().enumerate() {
-            if i > 0 {
-                let c = c0 + i;
-                let (cin, cout) = (col(c + hr), col(c - 1 - hr));
-                let mut delta = 0i32;
-                for (l, ((a, &vi), &vo)) in h.iter_mut().zip(cin).zip(cout).enumerate() {
-                    *a = *a + vi as u16 - vo as u16;
-                    delta += if l < cur { vi as i32 - vo as i32 } else { 0 };
-                }
-                below = (below as i32 + delta) as usize;
-            }
-            while below >= k {
-                cur -= 1;
-                below -= h[cur] as usize;
-            }
-            while below + (h[cur] as usize) < k {
-                below += h[cur] as usize;
-                cur += 1;
-            }
-            *o = cur as u8;
         }
     }
 }
 
-/// Working memory of the screen: the map's levels and the column histograms.
+crate::multiversion! {
+    /// For the `out.len()` centres `c0, c0 + 1, ..` of one row, the level
+    /// `b_k` of the `k`-th smallest (1-based) of the rectangle of columns
+    /// `c - hr ..= c + hr` whose cumulative column counts are `colc`
+    /// (`cols x LEVELS`).
+    fn row_kth / row_kth_baseline(colc: &[u8], c0: usize, hr: usize, k: u16, out: &mut [u8]) {
+        let col = |c: usize| &colc[c * LEVELS..(c + 1) * LEVELS];
+        let mut h = [0u16; LEVELS];
+        for c in c0 - hr..=c0 + hr {
+            for (a, &v) in h.iter_mut().zip(col(c)) {
+                *a = a.wrapping_add(v as u16);
+            }
+        }
+        for (i, o) in out.iter_mut().enumerate() {
+            if i > 0 {
+                let c = c0 + i;
+                for ((a, &vi), &vo) in h.iter_mut().zip(col(c + hr)).zip(col(c - 1 - hr)) {
+                    *a = a.wrapping_add(vi as u16).wrapping_sub(vo as u16);
+                }
+            }
+            *o = h.iter().map(|&x| (x < k) as u8).sum();
+        }
+    }
+}
+
+/// Working memory of the screen: the map's levels and the column counts.
 #[derive(Default)]
 pub struct RectBound {
     base: u32,
     levels: Vec<u8>,
-    colh: Vec<u8>,
+    colc: Vec<u8>,
 }
 
 impl RectBound {
@@ -122,8 +139,9 @@ impl RectBound {
     ///
     /// # Panics
     /// If `map` is not `rows x cols`, a rectangle leaves the columns, the
-    /// window is taller than the map, `k` is 0 or above the rectangle's
-    /// cell count, or `out` or `enabled` does not match `rows`.
+    /// window is taller than the map or than 255 rows, `k` is 0 or above
+    /// the rectangle's cell count (at most 65 535), or `out` or `enabled`
+    /// does not match `rows`.
     #[allow(clippy::too_many_arguments)]
     pub fn run(
         &mut self,
@@ -142,8 +160,14 @@ impl RectBound {
             "RectBound: map is not {rows} x {cols}"
         );
         assert!(2 * hd < rows, "RectBound: window taller than the map");
+        assert!(2 * hd < 255, "RectBound: window taller than 255 rows");
+        let cells = (2 * hd + 1) * (2 * hr + 1);
         assert!(
-            k >= 1 && k <= (2 * hd + 1) * (2 * hr + 1),
+            cells <= u16::MAX as usize,
+            "RectBound: {cells} cells in a rectangle"
+        );
+        assert!(
+            k >= 1 && k <= cells,
             "RectBound: rank {k} outside the rectangle"
         );
         assert_eq!(enabled.len(), rows, "RectBound: row mask length");
@@ -157,26 +181,28 @@ impl RectBound {
         self.base = raw(top).saturating_sub(LEVELS as u32 - 1);
         self.levels.resize(map.len(), 0);
         levels(map, alpha, self.base, &mut self.levels);
-        self.colh.clear();
-        self.colh.resize(cols * LEVELS, 0);
-        let lv = &self.levels;
-        let add = |colh: &mut [u8], r: usize, up: bool| {
-            for (c, &l) in lv[r * cols..(r + 1) * cols].iter().enumerate() {
-                let slot = &mut colh[c * LEVELS + l as usize];
-                *slot = if up { *slot + 1 } else { *slot - 1 };
-            }
-        };
-        // Rows d - hd ..= d + hd (circular) for d = 0, then one in, one out.
+        self.colc.clear();
+        self.colc.resize(cols * LEVELS, 0);
+        let row = |r: usize| &self.levels[r * cols..(r + 1) * cols];
+        // Rows d - hd ..= d + hd (circular) for d = 0 (each in, against a
+        // top level that takes nothing out), then one in, one out.
+        let none = vec![LEVELS as u8; cols];
         for dd in 0..=2 * hd {
-            add(&mut self.colh, (rows + dd - hd) % rows, true);
+            step_columns(&mut self.colc, row((rows + dd - hd) % rows), &none);
         }
         for d in 0..rows {
             if d > 0 {
-                add(&mut self.colh, (d + rows - 1 - hd) % rows, false);
-                add(&mut self.colh, (d + hd) % rows, true);
+                let (i, o) = ((d + hd) % rows, (d + rows - 1 - hd) % rows);
+                step_columns(&mut self.colc, row(i), row(o));
             }
             if enabled[d] && ncut > 0 {
-                row_kth(&self.colh, c0, hr, k, &mut out[d * ncut..(d + 1) * ncut]);
+                row_kth(
+                    &self.colc,
+                    c0,
+                    hr,
+                    k as u16,
+                    &mut out[d * ncut..(d + 1) * ncut],
+                );
             }
         }
     }
@@ -279,15 +305,25 @@ mod tests {
     fn the_simd_builds_agree_with_the_baseline() {
         let cols = 40;
         let mut rng = ChaCha8Rng::seed_from_u64(3);
-        let colh: Vec<u8> = (0..cols * LEVELS)
+        let lv: Vec<u8> = (0..cols)
             .map(|_| {
                 let x: f64 = Exp1.sample(&mut rng);
-                (x * 2.0) as u8
+                ((x * 20.0) as usize).min(LEVELS - 1) as u8
             })
             .collect();
+        let (mut ca, mut cb) = (vec![0u8; cols * LEVELS], vec![0u8; cols * LEVELS]);
+        let none = vec![LEVELS as u8; cols];
+        let lw: Vec<u8> = lv.iter().map(|&l| l / 2).collect();
+        for (a, b) in [(&lv, &none), (&lv, &none), (&lw, &lv), (&lv, &none)] {
+            step_columns(&mut ca, a, b);
+            step_columns_baseline(&mut cb, a, b);
+        }
+        assert_eq!(ca, cb);
+        // Column 0: three values in, one out, on or below the top level.
+        assert_eq!(ca[LEVELS - 1], 3);
         let (mut a, mut b) = (vec![0u8; 30], vec![0u8; 30]);
-        row_kth(&colh, 5, 5, 100, &mut a);
-        row_kth_baseline(&colh, 5, 5, 100, &mut b);
+        row_kth(&ca, 5, 5, 13, &mut a);
+        row_kth_baseline(&cb, 5, 5, 13, &mut b);
         assert_eq!(a, b);
     }
 }
