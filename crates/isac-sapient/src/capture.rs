@@ -55,7 +55,7 @@ impl Recorder {
     }
 
     /// Record one frame; the write errors (each names its file).
-    pub(crate) fn record(&mut self, raw: &[u8], line: &serde_json::Value) -> Vec<String> {
+    pub(crate) fn record(&mut self, raw: &[u8], line: &impl serde::Serialize) -> Vec<String> {
         let mut errs = Vec::new();
         if let Some(c) = &mut self.capture {
             if let Err(e) = c.put(raw) {
@@ -63,10 +63,14 @@ impl Recorder {
             }
         }
         if let Some(j) = &mut self.jsonl {
-            let mut text = line.to_string();
-            text.push('\n');
-            if let Err(e) = j.put(text.as_bytes()) {
-                errs.push(e);
+            match serde_json::to_vec(line) {
+                Ok(mut text) => {
+                    text.push(b'\n');
+                    if let Err(e) = j.put(&text) {
+                        errs.push(e);
+                    }
+                }
+                Err(e) => errs.push(format!("{}: line not written: {e}", j.name)),
             }
         }
         errs

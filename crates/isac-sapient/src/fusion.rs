@@ -289,6 +289,22 @@ fn forget(shared: &Shared, conn: u64) {
     t.nodes.retain(|_, c| *c != conn);
 }
 
+/// One line of `sapient.jsonl`: the frame's facts, and the message in
+/// protobuf's JSON mapping (fields in declaration order, written straight
+/// from the decoded message; `null` when it does not decode).
+#[derive(serde::Serialize)]
+struct JsonLine<'a> {
+    bytes: usize,
+    conn: u64,
+    errors: &'a [String],
+    frame: u64,
+    message: Option<&'a prost_reflect::DynamicMessage>,
+    peer: String,
+    recv_unix_s: f64,
+    #[serde(rename = "type")]
+    kind: Option<&'static str>,
+}
+
 fn reply_error(node: &str, packet: &[u8], reasons: Vec<String>) -> SapientMessage {
     envelope(
         node,
@@ -389,18 +405,14 @@ async fn serve(
         };
         let idx = shared.frame_index.fetch_add(1, Ordering::SeqCst);
         let payload = &raw[HEADER_LEN..];
-        let (msg, errs, json) = match frame::decode_frame(&raw) {
-            Err(e) => (None, vec![format!("payload: {e}")], serde_json::Value::Null),
+        let (msg, errs, decoded) = match frame::decode_frame(&raw) {
+            Err(e) => (None, vec![format!("payload: {e}")], None),
             Ok(m) => {
                 // One dynamic decode for both the schema walk and the JSON.
                 let decoded = dynamic(payload);
                 let mut errs = check_decoded(&decoded);
                 errs.extend(check_message(&m));
-                let json = decoded
-                    .ok()
-                    .and_then(|d| serde_json::to_value(&d).ok())
-                    .unwrap_or(serde_json::Value::Null);
-                (Some(m), errs, json)
+                (Some(m), errs, decoded.ok())
             }
         };
         let mut all = errs.clone();
@@ -492,16 +504,19 @@ async fn serve(
                 );
             }
         }
-        let line = serde_json::json!({
-            "frame": idx,
-            "conn": conn,
-            "peer": peer.to_string(),
-            "recv_unix_s": unix_now(),
-            "bytes": raw.len(),
-            "type": msg.as_ref().and_then(|m| m.content.as_ref()).map(content_name),
-            "errors": all,
-            "message": json,
-        });
+        let line = JsonLine {
+            bytes: raw.len(),
+            conn,
+            errors: &all,
+            frame: idx,
+            message: decoded.as_ref(),
+            peer: peer.to_string(),
+            recv_unix_s: unix_now(),
+            kind: msg
+                .as_ref()
+                .and_then(|m| m.content.as_ref())
+                .map(content_name),
+        };
         let write_errs = shared
             .recorder
             .lock()
