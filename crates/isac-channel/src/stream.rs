@@ -65,13 +65,22 @@ const SIDE_BY_SIDE: usize = 4;
 isac_dsp::multiversion! {
     /// [`blocks`] of four streams at once: stream `q` (state `s[q]`) writes
     /// `out[q * len..(q + 1) * len]` (`len` a multiple of the lanes), each
-    /// with [`blocks`]' operations, so the same words.
+    /// with [`blocks`]' operations, so the same words. Two streams share
+    /// each 16-lane state row (lanes 0-7 the first, 8-15 the second), so an
+    /// AVX-512 register steps two streams at once.
     fn blocks4 / blocks4_baseline(s: &mut [[[u32; LANES]; 4]; SIDE_BY_SIDE], out: &mut [u32], len: usize) {
-        let mut st = *s;
+        const W: usize = 2 * LANES;
+        let mut st = [[[0u32; W]; 4]; SIDE_BY_SIDE / 2];
+        for (pair, sp) in st.iter_mut().enumerate() {
+            for (w, row) in sp.iter_mut().enumerate() {
+                row[..LANES].copy_from_slice(&s[2 * pair][w]);
+                row[LANES..].copy_from_slice(&s[2 * pair + 1][w]);
+            }
+        }
         for b in 0..len / LANES {
-            for (q, [s0, s1, s2, s3]) in st.iter_mut().enumerate() {
-                let o = &mut out[q * len + b * LANES..q * len + (b + 1) * LANES];
-                for j in 0..LANES {
+            for (pair, [s0, s1, s2, s3]) in st.iter_mut().enumerate() {
+                let mut o = [0u32; W];
+                for j in 0..W {
                     o[j] = s0[j].wrapping_add(s3[j]).rotate_left(7).wrapping_add(s0[j]);
                     let t = s1[j] << 9;
                     s2[j] ^= s0[j];
@@ -81,9 +90,17 @@ isac_dsp::multiversion! {
                     s2[j] ^= t;
                     s3[j] = s3[j].rotate_left(11);
                 }
+                let (qa, qb) = (2 * pair, 2 * pair + 1);
+                out[qa * len + b * LANES..qa * len + (b + 1) * LANES].copy_from_slice(&o[..LANES]);
+                out[qb * len + b * LANES..qb * len + (b + 1) * LANES].copy_from_slice(&o[LANES..]);
             }
         }
-        *s = st;
+        for (pair, sp) in st.iter().enumerate() {
+            for (w, row) in sp.iter().enumerate() {
+                s[2 * pair][w].copy_from_slice(&row[..LANES]);
+                s[2 * pair + 1][w].copy_from_slice(&row[LANES..]);
+            }
+        }
     }
 }
 
@@ -269,6 +286,8 @@ mod tests {
             }
         }
         let mut s = [[[1u32; LANES]; 4]; SIDE_BY_SIDE];
+        s[1][2][3] = 7;
+        s[3][0][5] = 9;
         let mut s2 = s;
         let (mut a, mut b) = (vec![0u32; 4 * 64], vec![0u32; 4 * 64]);
         blocks4(&mut s, &mut a, 64);
