@@ -426,28 +426,67 @@ async fn send_status(
     Ok(())
 }
 
-/// Send everything buffered; on failure the unsent report stays buffered.
+/// Reports encoded into one buffer and handed to the socket together
+/// ([`flush`]): one send, and one wake-up of the fusion node, for a CPI's
+/// reports rather than one each.
+const FLUSH_BATCH: usize = 64;
+
+/// Send everything buffered, [`FLUSH_BATCH`] reports to a buffer. A report
+/// counts as sent once all its bytes are written; on a failure the reports
+/// not wholly written stay buffered, in order, as with one write a report.
 async fn flush(asm: &mut Asm, sess: &mut Session) -> Result<(), String> {
-    while let Some((ts, rep)) = asm.buf.pop_front() {
-        let stamp = match asm.cfg.clock {
-            TimestampClock::Sensor => ts,
-            TimestampClock::Wall => asm.wall_stamp(),
-        };
-        let msg = envelope(
-            &asm.cfg.node_id,
-            stamp,
-            Content::DetectionReport(rep.clone()),
-        );
-        match frame::write_message(&mut sess.writer, &msg, asm.cfg.max_frame).await {
-            Ok(_) => asm.stat(|s| s.detection_reports += 1),
-            Err(frame::FrameError::Io(e)) => {
-                asm.buf.push_front((ts, rep));
-                return Err(format!("send report: {e}"));
+    let mut bytes = Vec::new();
+    let mut batch: Vec<(usize, prost_types::Timestamp, DetectionReport)> =
+        Vec::with_capacity(FLUSH_BATCH);
+    while !asm.buf.is_empty() {
+        bytes.clear();
+        batch.clear();
+        while batch.len() < FLUSH_BATCH {
+            let Some((ts, rep)) = asm.buf.pop_front() else {
+                break;
+            };
+            let stamp = match asm.cfg.clock {
+                TimestampClock::Sensor => ts,
+                TimestampClock::Wall => asm.wall_stamp(),
+            };
+            let msg = envelope(
+                &asm.cfg.node_id,
+                stamp,
+                Content::DetectionReport(rep.clone()),
+            );
+            match frame::encode_frame(&msg, asm.cfg.max_frame) {
+                Ok(f) => {
+                    bytes.extend_from_slice(&f);
+                    batch.push((bytes.len(), ts, rep));
+                }
+                Err(e) => {
+                    tracing::error!("sapient: report not encodable, dropped: {e}");
+                    asm.stat(|s| s.dropped += 1);
+                }
             }
-            Err(e) => {
-                tracing::error!("sapient: report not encodable, dropped: {e}");
-                asm.stat(|s| s.dropped += 1);
+        }
+        let mut written = 0;
+        let mut failed = None;
+        while written < bytes.len() {
+            match sess.writer.write(&bytes[written..]).await {
+                Ok(0) => {
+                    failed = Some(std::io::Error::from(std::io::ErrorKind::WriteZero));
+                    break;
+                }
+                Ok(n) => written += n,
+                Err(e) => {
+                    failed = Some(e);
+                    break;
+                }
             }
+        }
+        let sent = batch.iter().take_while(|(end, ..)| *end <= written).count();
+        asm.stat(|s| s.detection_reports += sent as u64);
+        for (_, ts, rep) in batch.drain(sent..).rev() {
+            asm.buf.push_front((ts, rep));
+        }
+        if let Some(e) = failed {
+            return Err(format!("send report: {e}"));
         }
     }
     Ok(())
