@@ -96,6 +96,12 @@ impl BeamGrid {
         (self.bv, self.bu)
     }
 
+    /// Whether this is the 2 x 4 array's grid oversampled twice, whose
+    /// beams [`best_powers_2x4`] computes many cells at a time.
+    pub fn is_2x4(&self) -> bool {
+        (self.rows, self.columns, self.bu, self.bv) == (2, 4, 8, 4)
+    }
+
     /// Ports `R C`.
     pub fn ports(&self) -> usize {
         self.rows * self.columns
@@ -237,6 +243,94 @@ fn powers_2x4(x: &[Complex32], out: &mut [f32]) {
     }
 }
 
+/// Cells computed side by side by [`best_powers_2x4`].
+const CELLS: usize = 16;
+
+crate::multiversion! {
+    /// The best beam's power of the 2 x 4 grid for each of `out.len()`
+    /// cells, cell `i`'s snapshot being `ports[p][i]` for the 8 ports:
+    /// [`powers_2x4`]'s operations and then the maximum from 0, on 16 cells
+    /// at once lane by lane (so its bits, and those of
+    /// [`BeamGrid::max_power`]).
+    ///
+    /// # Panics
+    /// If a port slice is shorter than `out`.
+    pub fn best_powers_2x4 / best_powers_2x4_baseline(ports: [&[Complex32]; 8], out: &mut [f32]) {
+        let n = out.len();
+        assert!(ports.iter().all(|p| p.len() >= n), "best_powers_2x4: port slice too short");
+        let h = std::f32::consts::FRAC_1_SQRT_2;
+        let mut i0 = 0;
+        while i0 < n {
+            let w = CELLS.min(n - i0);
+            // Structure of arrays: re and im of each port's 16 cells.
+            let mut xr = [[0f32; CELLS]; 8];
+            let mut xi = [[0f32; CELLS]; 8];
+            for p in 0..8 {
+                for l in 0..w {
+                    let z = ports[p][i0 + l];
+                    xr[p][l] = z.re;
+                    xi[p][l] = z.im;
+                }
+            }
+            let mut best = [0f32; CELLS];
+            // Each row's 8 column beams (re, im), in powers_2x4's order.
+            let row = |r: usize| -> ([[f32; CELLS]; 8], [[f32; CELLS]; 8]) {
+                let (a, b, c, d) = (4 * r, 4 * r + 1, 4 * r + 2, 4 * r + 3);
+                let mut yr = [[0f32; CELLS]; 8];
+                let mut yi = [[0f32; CELLS]; 8];
+                for l in 0..CELLS {
+                    // dft4(a, b, c, d) with mj(z) = (z.im, -z.re).
+                    let dft4 = |ar: f32, ai: f32, br: f32, bi: f32, cr: f32, ci: f32, dr: f32, di: f32| {
+                        let (s02r, s02i) = (ar + cr, ai + ci);
+                        let (d02r, d02i) = (ar - cr, ai - ci);
+                        let (s13r, s13i) = (br + dr, bi + di);
+                        let (d13r, d13i) = (br - dr, bi - di);
+                        // mj(d13) = (d13i, -d13r)
+                        [
+                            (s02r + s13r, s02i + s13i),
+                            (d02r + d13i, d02i + -d13r),
+                            (s02r - s13r, s02i - s13i),
+                            (d02r - d13i, d02i - -d13r),
+                        ]
+                    };
+                    let e = dft4(
+                        xr[a][l], xi[a][l], xr[b][l], xi[b][l], xr[c][l], xi[c][l], xr[d][l], xi[d][l],
+                    );
+                    // x[1] * w1, w1 = (h, -h); x[3] * w3, w3 = (-h, -h): Complex32 products.
+                    let (b1r, b1i) = (xr[b][l] * h - xi[b][l] * -h, xr[b][l] * -h + xi[b][l] * h);
+                    let (d3r, d3i) = (xr[d][l] * -h - xi[d][l] * -h, xr[d][l] * -h + xi[d][l] * -h);
+                    // mj(x[2]) = (x2.im, -x2.re)
+                    let o = dft4(xr[a][l], xi[a][l], b1r, b1i, xi[c][l], -xr[c][l], d3r, d3i);
+                    for q in 0..4 {
+                        yr[2 * q][l] = e[q].0;
+                        yi[2 * q][l] = e[q].1;
+                        yr[2 * q + 1][l] = o[q].0;
+                        yi[2 * q + 1][l] = o[q].1;
+                    }
+                }
+                (yr, yi)
+            };
+            let (y0r, y0i) = row(0);
+            let (y1r, y1i) = row(1);
+            let scale = 1.0 / 8.0;
+            let norm = |re: f32, im: f32| (re * re + im * im) * scale;
+            for i in 0..8 {
+                for l in 0..CELLS {
+                    let (ar, ai, br, bi) = (y0r[i][l], y0i[i][l], y1r[i][l], y1i[i][l]);
+                    // Beams i, 8 + i, 16 + i, 24 + i of powers_2x4.
+                    let p0 = norm(ar + br, ai + bi);
+                    let p1 = norm(ar + bi, ai + -br);
+                    let p2 = norm(ar - br, ai - bi);
+                    let p3 = norm(ar - bi, ai - -br);
+                    best[l] = best[l].max(p0).max(p1).max(p2).max(p3);
+                }
+            }
+            out[i0..i0 + w].copy_from_slice(&best[..w]);
+            i0 += w;
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -249,6 +343,39 @@ mod tests {
         a.iter()
             .map(|z| Complex32::new(z.re as f32, z.im as f32))
             .collect()
+    }
+
+    #[test]
+    fn best_powers_side_by_side_are_max_power_bit_for_bit() {
+        let mut g = BeamGrid::new(2, 4, 0.5, 2);
+        assert!(g.is_2x4());
+        // 37 cells: two whole groups of 16 and a part group; a NaN and zeros.
+        let n = 37;
+        let ports: Vec<Vec<Complex32>> = (0..8)
+            .map(|p| {
+                (0..n)
+                    .map(|i| {
+                        let t = (i * 8 + p) as f32;
+                        Complex32::new((t * 0.37).sin() * 3.0, (t * 0.91).cos())
+                    })
+                    .collect()
+            })
+            .collect();
+        let mut ports = ports;
+        ports[3][5] = Complex32::new(f32::NAN, 0.0);
+        for port in ports.iter_mut() {
+            port[9] = Complex32::new(0.0, 0.0);
+        }
+        let refs: [&[Complex32]; 8] = std::array::from_fn(|p| ports[p].as_slice());
+        let (mut a, mut b) = (vec![0f32; n], vec![0f32; n]);
+        best_powers_2x4(refs, &mut a);
+        best_powers_2x4_baseline(refs, &mut b);
+        for i in 0..n {
+            let x: Vec<Complex32> = (0..8).map(|p| ports[p][i]).collect();
+            let want = g.max_power(&x);
+            assert_eq!(a[i].to_bits(), want.to_bits(), "cell {i}");
+            assert_eq!(b[i].to_bits(), want.to_bits(), "cell {i}, baseline");
+        }
     }
 
     #[test]

@@ -57,6 +57,10 @@ pub(crate) struct AngleDomain {
     pub(crate) snapshot: Vec<Complex32>,
     pub(crate) powers: Vec<f32>,
     pub(crate) peaks: Vec<(usize, f32)>,
+    /// Best-beam power of every cell of the gate's columns, column-major
+    /// (`cut columns x Doppler rows`), when the grid computes many cells at
+    /// a time ([`BeamGrid::is_2x4`]).
+    pub(crate) best: Vec<f32>,
 }
 
 impl AngleDomain {
@@ -76,6 +80,7 @@ impl AngleDomain {
             snapshot: vec![Complex32::new(0.0, 0.0); grid.ports()],
             powers: vec![0.0; grid.beams()],
             peaks: Vec::with_capacity(grid.beams()),
+            best: Vec::new(),
             grid,
             beta,
         }
@@ -89,6 +94,25 @@ impl PhyStage {
         let a = self.angle.as_mut().expect("angle domain planned");
         let (m, nd) = (self.map_cols, self.doppler_size);
         let dop = &self.dop;
+        let cut = self.cfar.cut_cols();
+        if a.grid.is_2x4() && self.ports == 8 {
+            // Every gate cell's best beam, sixteen Doppler rows at a time
+            // (the same bits as one cell at a time), then the CFAR reads them.
+            a.best.resize(cut.len() * nd, 0.0);
+            for (i, c) in cut.clone().enumerate() {
+                let col: [&[Complex32]; 8] =
+                    std::array::from_fn(|p| &dop[(p * m + c) * nd..(p * m + c + 1) * nd]);
+                isac_dsp::beams::best_powers_2x4(col, &mut a.best[i * nd..(i + 1) * nd]);
+            }
+            let best = &a.best;
+            let c0 = cut.start;
+            return self.cfar.detect_by(
+                &self.power,
+                &self.row_enabled,
+                &mut self.crossers,
+                |d, c, s| best[(c - c0) * nd + d].min(s),
+            );
+        }
         self.cfar.detect_by(
             &self.power,
             &self.row_enabled,
