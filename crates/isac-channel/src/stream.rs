@@ -37,6 +37,20 @@ fn splitmix64(x: &mut u64) -> u64 {
     z ^ (z >> 31)
 }
 
+/// One xoshiro128++ step of one lane: its output, and its state moved on.
+#[inline(always)]
+fn step(s0: &mut u32, s1: &mut u32, s2: &mut u32, s3: &mut u32) -> u32 {
+    let out = s0.wrapping_add(*s3).rotate_left(7).wrapping_add(*s0);
+    let t = *s1 << 9;
+    *s2 ^= *s0;
+    *s3 ^= *s1;
+    *s1 ^= *s2;
+    *s0 ^= *s3;
+    *s2 ^= t;
+    *s3 = s3.rotate_left(11);
+    out
+}
+
 isac_dsp::multiversion! {
     /// Advance the eight lanes `out.len() / 8` times, writing block `b` of
     /// outputs to `out[8 b .. 8 b + 8]` (`out.len()` a multiple of 8).
@@ -44,14 +58,7 @@ isac_dsp::multiversion! {
         let [mut s0, mut s1, mut s2, mut s3] = *s;
         for o in out.chunks_exact_mut(LANES) {
             for j in 0..LANES {
-                o[j] = s0[j].wrapping_add(s3[j]).rotate_left(7).wrapping_add(s0[j]);
-                let t = s1[j] << 9;
-                s2[j] ^= s0[j];
-                s3[j] ^= s1[j];
-                s1[j] ^= s2[j];
-                s0[j] ^= s3[j];
-                s2[j] ^= t;
-                s3[j] = s3[j].rotate_left(11);
+                o[j] = step(&mut s0[j], &mut s1[j], &mut s2[j], &mut s3[j]);
             }
         }
         *s = [s0, s1, s2, s3];
@@ -81,14 +88,7 @@ isac_dsp::multiversion! {
             for (pair, [s0, s1, s2, s3]) in st.iter_mut().enumerate() {
                 let mut o = [0u32; W];
                 for j in 0..W {
-                    o[j] = s0[j].wrapping_add(s3[j]).rotate_left(7).wrapping_add(s0[j]);
-                    let t = s1[j] << 9;
-                    s2[j] ^= s0[j];
-                    s3[j] ^= s1[j];
-                    s1[j] ^= s2[j];
-                    s0[j] ^= s3[j];
-                    s2[j] ^= t;
-                    s3[j] = s3[j].rotate_left(11);
+                    o[j] = step(&mut s0[j], &mut s1[j], &mut s2[j], &mut s3[j]);
                 }
                 let (qa, qb) = (2 * pair, 2 * pair + 1);
                 out[qa * len + b * LANES..qa * len + (b + 1) * LANES].copy_from_slice(&o[..LANES]);
