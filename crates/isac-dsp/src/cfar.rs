@@ -181,9 +181,15 @@ impl OsCfar {
         );
     }
 
-    /// The screen's `b_k` of every tested cell into `self.kth`.
+    /// The screen's `b_k` of every tested cell into `self.kth`; a window
+    /// too large for it ([`crate::rectbound::fits`]) screens nothing, and
+    /// every cell takes the exact count.
     fn screen(&mut self, map: &[f32], row_enabled: &[bool]) {
         let w = self.window;
+        if !crate::rectbound::fits(w.half_doppler(), w.half_range()) {
+            self.kth.fill(0);
+            return;
+        }
         self.screen.run(
             map,
             (self.rows, self.cols),
@@ -648,6 +654,30 @@ mod tests {
         let mut out = Vec::new();
         let s = cfar.detect(&map, &vec![true; rows], &mut out);
         assert!(s.exact_checks * 100 < s.cells_tested, "{s:?}");
+    }
+
+    /// A window taller than the screen's byte counts: no screen, the same
+    /// decisions as a per-cell sort.
+    #[test]
+    fn a_window_too_tall_for_the_screen_is_decided_exactly() {
+        let w = CfarWindow {
+            guard_range: 0,
+            guard_doppler: 2,
+            train_range: 1,
+            train_doppler: 128,
+        };
+        assert!(!crate::rectbound::fits(w.half_doppler(), w.half_range()));
+        let (rows, cols) = (270, 8);
+        let mut map = scene(rows, cols, 17);
+        map[40 * cols + 4] *= 400.0;
+        let k = w.training_cells() * 3 / 4;
+        let en = vec![true; rows];
+        let mut cfar = OsCfar::new(w, k, 3.0, rows, cols, 1..7);
+        let mut out = Vec::new();
+        let stats = cfar.detect(&map, &en, &mut out);
+        assert_eq!(stats.exact_checks, stats.cells_tested);
+        assert_eq!(out, brute(&map, rows, cols, w, k, 3.0, 1..7, &en));
+        assert!(out.iter().any(|c| (c.row, c.col) == (40, 4)));
     }
 
     #[test]

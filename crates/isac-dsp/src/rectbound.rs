@@ -116,6 +116,16 @@ pub struct RectBound {
     base: u32,
     levels: Vec<u8>,
     colc: Vec<u8>,
+    /// A row of levels past the top: what is taken out while the first
+    /// window fills.
+    none: Vec<u8>,
+}
+
+/// Whether [`RectBound::run`] takes a window of `(2 hd + 1) x (2 hr + 1)`:
+/// at most 255 rows (its column counts are bytes) and 65 535 cells.
+pub fn fits(hd: usize, hr: usize) -> bool {
+    let rows = 2 * hd as u128 + 1;
+    rows <= 255 && rows * (2 * hr as u128 + 1) <= u16::MAX as u128
 }
 
 impl RectBound {
@@ -139,9 +149,9 @@ impl RectBound {
     ///
     /// # Panics
     /// If `map` is not `rows x cols`, a rectangle leaves the columns, the
-    /// window is taller than the map or than 255 rows, `k` is 0 or above
-    /// the rectangle's cell count (at most 65 535), or `out` or `enabled`
-    /// does not match `rows`.
+    /// window is taller than the map or does not [`fits`], `k` is 0 or
+    /// above the rectangle's cell count, or `out` or `enabled` does not
+    /// match `rows`.
     #[allow(clippy::too_many_arguments)]
     pub fn run(
         &mut self,
@@ -160,12 +170,11 @@ impl RectBound {
             "RectBound: map is not {rows} x {cols}"
         );
         assert!(2 * hd < rows, "RectBound: window taller than the map");
-        assert!(2 * hd < 255, "RectBound: window taller than 255 rows");
-        let cells = (2 * hd + 1) * (2 * hr + 1);
         assert!(
-            cells <= u16::MAX as usize,
-            "RectBound: {cells} cells in a rectangle"
+            fits(hd, hr),
+            "RectBound: a {hd} x {hr} half-window is too large"
         );
+        let cells = (2 * hd + 1) * (2 * hr + 1);
         assert!(
             k >= 1 && k <= cells,
             "RectBound: rank {k} outside the rectangle"
@@ -183,12 +192,13 @@ impl RectBound {
         levels(map, alpha, self.base, &mut self.levels);
         self.colc.clear();
         self.colc.resize(cols * LEVELS, 0);
+        self.none.clear();
+        self.none.resize(cols, LEVELS as u8);
         let row = |r: usize| &self.levels[r * cols..(r + 1) * cols];
         // Rows d - hd ..= d + hd (circular) for d = 0 (each in, against a
-        // top level that takes nothing out), then one in, one out.
-        let none = vec![LEVELS as u8; cols];
+        // level past the top, which takes nothing out), then one in, one out.
         for dd in 0..=2 * hd {
-            step_columns(&mut self.colc, row((rows + dd - hd) % rows), &none);
+            step_columns(&mut self.colc, row((rows + dd - hd) % rows), &self.none);
         }
         for d in 0..rows {
             if d > 0 {
