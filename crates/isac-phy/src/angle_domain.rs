@@ -95,7 +95,7 @@ impl PhyStage {
         let (m, nd) = (self.map_cols, self.doppler_size);
         let dop = &self.dop;
         let cut = self.cfar.cut_cols();
-        if a.grid.is_2x4() && self.ports == 8 {
+        if a.grid.is_2x4() {
             // Every gate cell's best beam, sixteen Doppler rows at a time
             // (the same bits as one cell at a time), then the CFAR reads them.
             a.best.resize(cut.len() * nd, 0.0);
