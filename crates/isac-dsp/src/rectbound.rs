@@ -18,6 +18,7 @@
 //! the one leaving, a vector add of [`LEVELS`] lanes. The cumulative counts
 //! do not decrease, so `b_k` is the number of levels whose count is below
 //! `k`: a compare and a count, with no search.
+//!
 //! The base puts the map's largest scaled value on the top level, so the
 //! levels span 96 dB below it; a map with a wider spread puts its faintest
 //! values on level 0, which only lets more cells through to the exact count.
