@@ -120,21 +120,15 @@ isac_dsp::multiversion! {
     }
 }
 
-/// Words [`fill`] draws for `n` normals: whole 16-word blocks.
+/// Words [`from_words`] takes for `n` normals: whole 16-word blocks.
 pub fn words_for(n: usize) -> usize {
     n.div_ceil(BLOCK) * BLOCK
 }
 
-/// Fill `out` with standard normals from `rng`'s next words: a whole
-/// number of 16-word blocks, `out.len()` rounded up (the rest of the last
-/// block is dropped), `words` the working memory.
-pub fn fill(rng: &mut crate::stream::LaneRng, words: &mut Vec<u32>, out: &mut [f32]) {
-    words.resize(words_for(out.len()), 0);
-    rng.fill_words(words);
-    from_words(words, out);
-}
-
-/// [`fill`]'s normals from words already drawn (`words_for(out.len())` of them).
+/// `out.len()` standard normals from the stream words `words`
+/// (`words_for(out.len())` of them, drawn with
+/// [`crate::stream::fill_words_each`] or [`crate::stream::LaneRng::fill_words`]):
+/// whole 16-word blocks, the rest of the last block dropped.
 ///
 /// # Panics
 /// If `words` is shorter than that.
@@ -160,8 +154,10 @@ mod tests {
     use crate::noise::port_stream;
 
     fn normals(seed: u64, cpi: u64, port: usize, n: usize) -> Vec<f32> {
+        let mut words = vec![0u32; words_for(n)];
+        port_stream(seed, cpi, port).fill_words(&mut words);
         let mut out = vec![0f32; n];
-        fill(&mut port_stream(seed, cpi, port), &mut Vec::new(), &mut out);
+        from_words(&words, &mut out);
         out
     }
 
