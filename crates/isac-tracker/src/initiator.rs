@@ -118,24 +118,22 @@ impl<const N: usize, const M: usize> InhibitingInitiator<N, M> {
     }
 }
 
-/// The altitude variance floor of `model` at `s` in `direction` (nothing
-/// where the model has no altitude or the state names no direction).
+/// The altitude variance floor of `model` at `s` in `direction`, for a
+/// report whose detections the array resolved or not (`array_resolved`,
+/// which `auto` reads); nothing where the model has no altitude or the
+/// state names no direction.
 pub(crate) fn floor_altitude<const N: usize, const M: usize, O: BistaticModel<N, M>>(
     model: &O,
     s: &mut GaussianState<N>,
     direction: AltitudeFloorDirection,
+    array_resolved: bool,
 ) {
-    match direction {
-        AltitudeFloorDirection::Vertical => {
-            if let Some(f) = model.altitude_variance_floor_m2(&s.mean) {
-                apply_altitude_floor(s, f);
-            }
+    if direction.along_elevation(array_resolved) {
+        if let Some((dir, var_m2)) = model.elevation_look(&s.mean) {
+            apply_direction_floor(s, dir, var_m2);
         }
-        AltitudeFloorDirection::Elevation => {
-            if let Some((dir, var_m2)) = model.elevation_look(&s.mean) {
-                apply_direction_floor(s, dir, var_m2);
-            }
-        }
+    } else if let Some(f) = model.altitude_variance_floor_m2(&s.mean) {
+        apply_altitude_floor(s, f);
     }
 }
 
@@ -256,7 +254,12 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> Initiator<N, M, O>
             }
             let mut state = GaussianState::new(mean, cov, t_s);
             if let Some(direction) = self.altitude_floor {
-                floor_altitude(model, &mut state, direction);
+                floor_altitude(
+                    model,
+                    &mut state,
+                    direction,
+                    observations.array_widths.is_some(),
+                );
             }
             incumbents.push(Incumbent {
                 gates: self.newborn_gates,

@@ -93,6 +93,25 @@ pub enum AltitudeFloorDirection {
     /// `(sigma_el |dp/d(el)|)^2`; the variance of the measured range and
     /// azimuth is unchanged.
     Elevation,
+    /// `elevation` for a report whose detections the array resolved (any
+    /// carries `resolution`), `vertical` for the rest. Array-resolved
+    /// detections of neighbouring targets lie a resolution cell apart, where
+    /// the vertical floor's wider range gate takes them in; the vertical
+    /// floor keeps one-detection-per-peak reports' position NEES near its
+    /// target (docs/tracker.md, "Altitude variance floor").
+    Auto,
+}
+
+impl AltitudeFloorDirection {
+    /// Whether a report raises the floor along the elevation look:
+    /// `array_resolved` says its detections were resolved by the array.
+    pub fn along_elevation(self, array_resolved: bool) -> bool {
+        match self {
+            Self::Vertical => false,
+            Self::Elevation => true,
+            Self::Auto => array_resolved,
+        }
+    }
 }
 
 /// Filter dimension.

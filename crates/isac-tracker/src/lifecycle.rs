@@ -829,13 +829,13 @@ fn absorb<const N: usize, const M: usize, O: BistaticModel<N, M>>(
             None => reduce_mixture(&components),
         };
         if let Some(direction) = mgmt.altitude_floor {
-            floor_altitude(model, &mut post, direction);
+            floor_altitude(model, &mut post, direction, obs.array_widths.is_some());
         }
         track.state = post;
         if let Some(mut m) = modes {
             if let Some(direction) = mgmt.altitude_floor {
                 for (_, s) in &mut m {
-                    floor_altitude(model, s, direction);
+                    floor_altitude(model, s, direction, obs.array_widths.is_some());
                 }
             }
             track.modes = m;

@@ -88,7 +88,10 @@ impl<const N: usize, const M: usize, O: BistaticModel<N, M>> ScanStep<N, M, O> f
         for (i, tree) in trees.iter().enumerate() {
             let payloads = decision.survivors[i]
                 .iter()
-                .map(|&k| child_state(life, &hyps[i], tree, &decision.children[i][k], model))
+                .map(|&k| {
+                    let e = &decision.children[i][k];
+                    child_state(life, &hyps[i], tree, e, model, obs)
+                })
                 .collect();
             let mut next = self.config.rebuild(tree, &decision, i, payloads);
             let chosen = decision.children[i][decision.chosen[i]];
@@ -196,6 +199,7 @@ fn child_state<const N: usize, const M: usize, O: BistaticModel<N, M>>(
     tree: &TrackTree<GaussianState<N>>,
     e: &Expansion,
     model: &O,
+    obs: &Observations<M>,
 ) -> GaussianState<N> {
     let th = &hyps[e.parent];
     let parent = &tree.branches[e.parent].payload;
@@ -209,7 +213,8 @@ fn child_state<const N: usize, const M: usize, O: BistaticModel<N, M>>(
     };
     let mut post = life.updater.update(&th.prediction, mp, residual, model);
     if let Some(direction) = life.management.altitude_floor {
-        crate::initiator::floor_altitude(model, &mut post, direction);
+        let resolved = obs.array_widths.is_some();
+        crate::initiator::floor_altitude(model, &mut post, direction, resolved);
     }
     post
 }

@@ -153,6 +153,12 @@ pub fn best() -> TrackerConfig {
         // stop where the constant-velocity filter breaks; it costs swarm-50
         // about 1.5 coverage points (docs/tracker.md, "Motion models (IMM)").
         motion: crate::imm_config::MotionKind::Imm,
+        // The vertical floor for one-detection-per-peak reports (it keeps
+        // the paper scenes' position NEES), the elevation look for reports
+        // the array resolved: there the vertical floor's wider range gate
+        // takes neighbours' detections, and on paper-3uav the vertical floor
+        // lifts the NEES instead (docs/tracker.md, "Altitude variance floor").
+        altitude_floor_direction: AltitudeFloorDirection::Auto,
         ..base()
     }
 }

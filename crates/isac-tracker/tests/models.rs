@@ -199,3 +199,35 @@ fn direction_floor_raises_one_direction_only() {
     apply_direction_floor(&mut s, [0.0, 0.0, 1.0], 10.0);
     assert_eq!(s.covariance, before, "16 >= 10: no change");
 }
+
+/// `auto` floors a report the array resolved along the elevation look and
+/// any other report vertically: on the same synthetic transits, its tracks
+/// are `elevation`'s when every detection carries `resolution` and
+/// `vertical`'s when none does (and the two directions differ, so the
+/// comparison decides something).
+#[test]
+fn auto_floor_follows_whether_the_array_resolved_the_report() {
+    use isac_tracker::synth::{generate, paper_three_uav, SynthConfig};
+    use isac_tracker::AltitudeFloorDirection as D;
+    use isac_types::CellResolution;
+    let plain = generate(&SynthConfig::paper(0.9, 0.5, 7), &paper_three_uav());
+    let mut resolved = plain.clone();
+    for d in resolved.reports.iter_mut().flat_map(|r| &mut r.detections) {
+        d.resolution = Some(CellResolution {
+            sources: 1,
+            residual_db: -20.0,
+        });
+    }
+    let run = |data: &isac_tracker::synth::SynthRun, direction| {
+        let cfg = TrackerConfig {
+            altitude_floor_direction: direction,
+            ..TrackerConfig::default()
+        };
+        data.run_tracker(&cfg).expect("runs")
+    };
+    let vertical = run(&plain, D::Vertical);
+    assert_eq!(run(&plain, D::Auto), vertical);
+    assert_ne!(run(&plain, D::Elevation), vertical);
+    assert_eq!(run(&resolved, D::Auto), run(&resolved, D::Elevation));
+    assert_ne!(run(&resolved, D::Auto), run(&resolved, D::Vertical));
+}
