@@ -64,7 +64,7 @@ pub fn estimate(
         vec![Complex32::new(0.0, 0.0); tones],
     );
     port_sum(occasion, &conj, &mut row, &mut acc, z);
-    fit(z, grid)
+    fit(z, grid, &mut vec![0.0; tones])
 }
 
 /// `z[k] = sum_p occasion[p][k] conj_reference[p][k]` (the reference held
@@ -97,13 +97,16 @@ fn port_sum(
 /// Timing offset (s) and common phase (rad) from the tone products `z`
 /// ([`estimate`]); `z` is left derotated by the timing found (to within the
 /// last, sub-microradian, step).
-fn fit(z: &mut [Complex64], grid: ToneGrid) -> (f64, f64) {
+/// `weights` is scratch of `z.len()` values.
+fn fit(z: &mut [Complex64], grid: ToneGrid, weights: &mut [f64]) -> (f64, f64) {
     // The fit's weights are `|z_k|`, which no rotation below changes, so
-    // their sums are taken once, beside the coarse lag-1 slope.
+    // their sums are taken once, beside the coarse lag-1 slope; the square
+    // roots (correctly rounded on every build) are taken side by side first.
+    magnitudes(z, weights);
     let mut slope = Complex64::new(0.0, 0.0);
     let (mut sw, mut sk, mut skk) = (0.0, 0.0, 0.0);
-    for (k, zk) in z.iter().enumerate() {
-        let (w, kf) = (zk.norm_sqr().sqrt(), k as f64);
+    for (k, (zk, &w)) in z.iter().zip(weights.iter()).enumerate() {
+        let kf = k as f64;
         sw += w;
         sk += w * kf;
         skk += w * kf * kf;
@@ -142,16 +145,34 @@ fn fit(z: &mut [Complex64], grid: ToneGrid) -> (f64, f64) {
     (delta, acc.arg())
 }
 
+crate::multiversion! {
+    /// `out[k] = |z[k]|` (`sqrt(re^2 + im^2)`) over the shorter of the two.
+    fn magnitudes / magnitudes_baseline(z: &[Complex64], out: &mut [f64]) {
+        for (o, v) in out.iter_mut().zip(z) {
+            *o = v.norm_sqr().sqrt();
+        }
+    }
+}
+
 /// `z[k] *= e^{j step k}`, returning `sum_k z[k]` and `sum_k k z[k]` after
 /// it; the phasor is advanced in four interleaved chains (each by
 /// `e^{4 j step}`) so that successive multiplies do not wait on each other.
+/// With AVX-512 the four chains are the four complex lanes of one register,
+/// each doing the scalar chain's operations (the same bits, tested).
 fn derotate_sums(z: &mut [Complex64], step: f64) -> (Complex64, Complex64) {
     let zero = Complex64::new(0.0, 0.0);
     let s4 = Complex64::from_polar(1.0, 4.0 * step);
     let mut rot = [0.0, 1.0, 2.0, 3.0].map(|k| Complex64::from_polar(1.0, k * step));
     let (mut sum, mut mom) = ([zero; 4], [zero; 4]);
     let mut base = 0.0;
-    let mut chunks = z.chunks_exact_mut(4);
+    let mut done = 0;
+    #[cfg(target_arch = "x86_64")]
+    if crate::simd::has_avx512() {
+        // SAFETY: the CPU has AVX-512 F (checked just above).
+        done = unsafe { avx512::derotate_chains(z, &mut rot, s4, &mut sum, &mut mom) };
+        base = done as f64;
+    }
+    let mut chunks = z[done..].chunks_exact_mut(4);
     for ch in &mut chunks {
         for (j, (zk, r)) in ch.iter_mut().zip(rot.iter_mut()).enumerate() {
             *zk *= *r;
@@ -167,6 +188,65 @@ fn derotate_sums(z: &mut [Complex64], step: f64) -> (Complex64, Complex64) {
         mom[j] += *zk * (base + j as f64);
     }
     (sum.iter().sum(), mom.iter().sum())
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use num_complex::Complex64;
+    use std::arch::x86_64::*;
+
+    /// `x * y` on four interleaved complex values: per lane the scalar
+    /// product's multiplications, its difference in the real lanes and its
+    /// (commuted) sum in the imaginary ones.
+    #[inline(always)]
+    unsafe fn cmul(x: __m512d, y: __m512d) -> __m512d {
+        let t1 = _mm512_mul_pd(x, _mm512_movedup_pd(y));
+        let t2 = _mm512_mul_pd(
+            _mm512_permute_pd::<0b0101_0101>(x),
+            _mm512_permute_pd::<0b1111_1111>(y),
+        );
+        _mm512_mask_add_pd(_mm512_sub_pd(t1, t2), 0xAA, t1, t2)
+    }
+
+    /// The four chains of [`super::derotate_sums`] over the first
+    /// `z.len() / 4 * 4` values (returned), `rot`, `sum` and `mom` carried in
+    /// and out.
+    ///
+    /// # Safety
+    /// The CPU must have AVX-512 F.
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn derotate_chains(
+        z: &mut [Complex64],
+        rot: &mut [Complex64; 4],
+        s4: Complex64,
+        sum: &mut [Complex64; 4],
+        mom: &mut [Complex64; 4],
+    ) -> usize {
+        let done = z.len() / 4 * 4;
+        // SAFETY: each array is four `Complex64`, i.e. eight `f64`, and `z`
+        // holds `done` values from its start.
+        unsafe {
+            let load = |a: &[Complex64; 4]| _mm512_loadu_pd(a.as_ptr() as *const f64);
+            let (mut r, mut su, mut mo) = (load(rot), load(sum), load(mom));
+            let step = _mm512_set_pd(s4.im, s4.re, s4.im, s4.re, s4.im, s4.re, s4.im, s4.re);
+            let mut idx = _mm512_set_pd(3.0, 3.0, 2.0, 2.0, 1.0, 1.0, 0.0, 0.0);
+            let four = _mm512_set1_pd(4.0);
+            let p = z.as_mut_ptr() as *mut f64;
+            for k in (0..done).step_by(4) {
+                let x = cmul(_mm512_loadu_pd(p.add(2 * k)), r);
+                _mm512_storeu_pd(p.add(2 * k), x);
+                r = cmul(r, step);
+                su = _mm512_add_pd(su, x);
+                mo = _mm512_add_pd(mo, _mm512_mul_pd(x, idx));
+                idx = _mm512_add_pd(idx, four);
+            }
+            let store = |a: &mut [Complex64; 4], v| _mm512_storeu_pd(a.as_mut_ptr() as *mut f64, v);
+            store(rot, r);
+            store(sum, su);
+            store(mom, mo);
+        }
+        done
+    }
 }
 
 /// Multiply every port of `occasion` (`ports x tones`) by `e^{+j 2 pi f_k delta - j phi}`
@@ -203,6 +283,62 @@ pub fn phasors(grid: ToneGrid, delta_s: f64, phi_rad: f64, out: &mut [Complex32]
     }
 }
 
+/// Occasions whose phasors [`phasors_many`] advances side by side, one per
+/// `f64` lane of an AVX-512 register.
+const LANES: usize = 8;
+
+crate::multiversion! {
+    /// The recurrence of [`phasors`] for [`LANES`] occasions at once: lane
+    /// `j` starts at `start[j]` and advances by `step[j]`; `out` receives the
+    /// first `rows` lanes' `tones`-long rows one after another. Every lane
+    /// does the scalar complex product's operations in its order (Rust does
+    /// not contract them into an FMA), so each row is [`phasors`]' bit for bit.
+    fn phasor_lanes / phasor_lanes_baseline(
+        start: [[f64; LANES]; 2],
+        step: [[f64; LANES]; 2],
+        rows: usize,
+        tones: usize,
+        out: &mut [Complex32],
+    ) {
+        let [mut re, mut im] = start;
+        let [sr, si] = step;
+        for k in 0..tones {
+            for j in 0..rows {
+                out[j * tones + k] = Complex32::new(re[j] as f32, im[j] as f32);
+            }
+            for j in 0..LANES {
+                let (a, b) = (re[j] * sr[j] - im[j] * si[j], re[j] * si[j] + im[j] * sr[j]);
+                re[j] = a;
+                im[j] = b;
+            }
+        }
+    }
+}
+
+/// [`phasors`] of every occasion of `offsets` (timing s, phase rad), rows of
+/// `tones` one after another in `out` (`offsets.len() x tones`), the same
+/// bits; the occasions' recurrences run side by side, [`LANES`] at a time,
+/// instead of one long chain of dependent multiplies each.
+///
+/// # Panics
+/// If `out` is not `offsets.len() x tones` long.
+pub fn phasors_many(grid: ToneGrid, offsets: &[(f64, f64)], tones: usize, out: &mut [Complex32]) {
+    assert_eq!(out.len(), offsets.len() * tones, "phasors_many: shape");
+    for (chunk, dst) in offsets
+        .chunks(LANES)
+        .zip(out.chunks_mut(LANES * tones.max(1)))
+    {
+        let (mut start, mut step) = ([[1.0; LANES], [0.0; LANES]], [[1.0; LANES], [0.0; LANES]]);
+        for (j, &(delta_s, phi_rad)) in chunk.iter().enumerate() {
+            let st = Complex64::from_polar(1.0, 2.0 * PI * grid.spacing_hz * delta_s);
+            let rot = Complex64::from_polar(1.0, 2.0 * PI * grid.first_hz * delta_s - phi_rad);
+            (start[0][j], start[1][j]) = (rot.re, rot.im);
+            (step[0][j], step[1][j]) = (st.re, st.im);
+        }
+        phasor_lanes(start, step, chunk.len(), tones, dst);
+    }
+}
+
 /// `dst = src` times `phasor` on every port row (`ports x tones`, tones fastest).
 ///
 /// # Panics
@@ -229,6 +365,9 @@ pub fn apply(src: &[Complex32], dst: &mut [Complex32], phasor: &[Complex32]) {
 /// less than on a few ports); each occasion is then
 /// corrected once, by the sum of its two offsets, as it is copied out.
 /// The input is read twice and written once; no corrected copy is kept.
+/// The occasions go [`LANES`] at a time, so their correction phasors are
+/// formed side by side ([`phasors_many`]) while the block is in cache; the
+/// first pass's phasors are kept for the second.
 #[derive(Debug, Clone)]
 pub struct OccasionSync {
     occasions: usize,
@@ -238,11 +377,17 @@ pub struct OccasionSync {
     reference: Vec<Complex32>,
     mean: Vec<Complex32>,
     offsets: Vec<(f64, f64)>,
-    phasor: Vec<Complex32>,
+    /// The first pass's correction of every occasion (`occasions x tones`).
+    first: Vec<Complex32>,
+    /// One block's final corrections (`LANES x tones`), and its offsets.
+    block: Vec<Complex32>,
+    block_offsets: Vec<(f64, f64)>,
     /// One port's products, and their sum over ports.
     row: Vec<Complex32>,
     acc: Vec<Complex32>,
     z: Vec<Complex64>,
+    /// The fit's weights `|z_k|`.
+    weights: Vec<f64>,
 }
 
 impl OccasionSync {
@@ -265,10 +410,13 @@ impl OccasionSync {
             reference: vec![zero; m],
             mean: vec![zero; m],
             offsets: vec![(0.0, 0.0); occasions],
-            phasor: vec![zero; tones],
+            first: vec![zero; occasions * tones],
+            block: vec![zero; LANES * tones],
+            block_offsets: Vec::with_capacity(LANES),
             row: vec![zero; tones],
             acc: vec![zero; tones],
             z: vec![Complex64::new(0.0, 0.0); tones],
+            weights: vec![0.0; tones],
         }
     }
 
@@ -291,45 +439,64 @@ impl OccasionSync {
             *r = h.conj();
         }
         self.mean.fill(Complex32::new(0.0, 0.0));
-        for (k, occ) in input.chunks_exact(block).enumerate() {
-            self.form_z(occ, false);
-            let (d, p) = fit(&mut self.z, self.grid);
-            self.offsets[k] = (d, p);
-            phasors(self.grid, d, p, &mut self.phasor);
-            // The sum of the occasions corrected by the first pass, taken
-            // while the occasion is in cache (no corrected copy is kept).
-            for (a, h) in self
-                .mean
-                .chunks_exact_mut(tones)
-                .zip(occ.chunks_exact(tones))
-            {
-                crate::cplx::mul_into(&mut self.row, h, &self.phasor);
-                for (a, v) in a.iter_mut().zip(&self.row) {
-                    *a += v;
+        for (b, occs) in input.chunks(LANES * block).enumerate() {
+            let (k0, count) = (b * LANES, occs.len() / block);
+            for (j, occ) in occs.chunks_exact(block).enumerate() {
+                self.form_z(occ, false);
+                self.offsets[k0 + j] = fit(&mut self.z, self.grid, &mut self.weights);
+            }
+            let first = &mut self.first[k0 * tones..(k0 + count) * tones];
+            phasors_many(self.grid, &self.offsets[k0..k0 + count], tones, first);
+            // The sum of the occasions corrected by the first pass, in
+            // occasion order, while the block is in cache (no corrected copy
+            // is kept).
+            for (occ, phasor) in occs.chunks_exact(block).zip(first.chunks_exact(tones)) {
+                for (a, h) in self
+                    .mean
+                    .chunks_exact_mut(tones)
+                    .zip(occ.chunks_exact(tones))
+                {
+                    crate::cplx::mul_into(&mut self.row, h, phasor);
+                    for (a, v) in a.iter_mut().zip(&self.row) {
+                        *a += v;
+                    }
                 }
             }
         }
         for r in self.mean.iter_mut() {
             *r = r.conj();
         }
-        for (k, (occ, dst)) in input
-            .chunks_exact(block)
-            .zip(out.chunks_exact_mut(block))
+        for (b, (occs, dsts)) in input
+            .chunks(LANES * block)
+            .zip(out.chunks_mut(LANES * block))
             .enumerate()
         {
-            // Against the mean, the first pass's correction `c[k]` of this
-            // occasion factors out of the port sum: `z[k] = c[k] sum_p
-            // H[p][k] conj(mean[p][k])`.
-            let (d1, p1) = self.offsets[k];
-            phasors(self.grid, d1, p1, &mut self.phasor);
-            self.form_z(occ, true);
-            for (zk, c) in self.z.iter_mut().zip(&self.phasor) {
-                *zk *= Complex64::new(c.re as f64, c.im as f64);
+            let (k0, count) = (b * LANES, occs.len() / block);
+            self.block_offsets.clear();
+            for (j, occ) in occs.chunks_exact(block).enumerate() {
+                // Against the mean, the first pass's correction `c[k]` of this
+                // occasion factors out of the port sum: `z[k] = c[k] sum_p
+                // H[p][k] conj(mean[p][k])`.
+                let k = k0 + j;
+                let (d1, p1) = self.offsets[k];
+                self.form_z(occ, true);
+                let c = &self.first[k * tones..(k + 1) * tones];
+                for (zk, c) in self.z.iter_mut().zip(c) {
+                    *zk *= Complex64::new(c.re as f64, c.im as f64);
+                }
+                let (d2, p2) = fit(&mut self.z, self.grid, &mut self.weights);
+                self.offsets[k] = (d1 + d2, p1 + p2);
+                self.block_offsets.push(self.offsets[k]);
             }
-            let (d2, p2) = fit(&mut self.z, self.grid);
-            self.offsets[k] = (d1 + d2, p1 + p2);
-            phasors(self.grid, d1 + d2, p1 + p2, &mut self.phasor);
-            apply(occ, dst, &self.phasor);
+            let phasors = &mut self.block[..count * tones];
+            phasors_many(self.grid, &self.block_offsets, tones, phasors);
+            for ((occ, dst), phasor) in occs
+                .chunks_exact(block)
+                .zip(dsts.chunks_exact_mut(block))
+                .zip(phasors.chunks_exact(tones))
+            {
+                apply(occ, dst, phasor);
+            }
         }
         &self.offsets
     }
@@ -502,5 +669,184 @@ mod tests {
             .flat_map(|occ| occ.iter().zip(&base).map(|(a, b)| (a - b).norm()))
             .fold(0.0f32, f32::max);
         assert!(err < 1e-3, "max error {err}");
+    }
+
+    /// The pre-blocking sequential two-pass sync, written out from the
+    /// module's pieces: [`OccasionSync::run`] must give its bits.
+    fn sequential_run(
+        input: &[Complex32],
+        occasions: usize,
+        ports: usize,
+        tones: usize,
+        grid: ToneGrid,
+    ) -> (Vec<Complex32>, Vec<(f64, f64)>) {
+        let block = ports * tones;
+        let zero = Complex32::new(0.0, 0.0);
+        let (mut row, mut acc) = (vec![zero; tones], vec![zero; tones]);
+        let mut z = vec![Complex64::new(0.0, 0.0); tones];
+        let mut phasor = vec![zero; tones];
+        let reference: Vec<Complex32> = input[..block].iter().map(|h| h.conj()).collect();
+        let mut mean = vec![zero; block];
+        let mut offsets = vec![(0.0, 0.0); occasions];
+        for (k, occ) in input.chunks_exact(block).enumerate() {
+            port_sum(occ, &reference, &mut row, &mut acc, &mut z);
+            offsets[k] = fit(&mut z, grid, &mut vec![0.0; tones]);
+            phasors(grid, offsets[k].0, offsets[k].1, &mut phasor);
+            for (a, h) in mean.chunks_exact_mut(tones).zip(occ.chunks_exact(tones)) {
+                crate::cplx::mul_into(&mut row, h, &phasor);
+                for (a, v) in a.iter_mut().zip(&row) {
+                    *a += v;
+                }
+            }
+        }
+        for r in mean.iter_mut() {
+            *r = r.conj();
+        }
+        let mut out = vec![zero; input.len()];
+        for (k, (occ, dst)) in input
+            .chunks_exact(block)
+            .zip(out.chunks_exact_mut(block))
+            .enumerate()
+        {
+            let (d1, p1) = offsets[k];
+            phasors(grid, d1, p1, &mut phasor);
+            port_sum(occ, &mean, &mut row, &mut acc, &mut z);
+            for (zk, c) in z.iter_mut().zip(&phasor) {
+                *zk *= Complex64::new(c.re as f64, c.im as f64);
+            }
+            let (d2, p2) = fit(&mut z, grid, &mut vec![0.0; tones]);
+            offsets[k] = (d1 + d2, p1 + p2);
+            phasors(grid, d1 + d2, p1 + p2, &mut phasor);
+            apply(occ, dst, &phasor);
+        }
+        (out, offsets)
+    }
+
+    #[test]
+    fn phasors_side_by_side_are_each_occasions_own_bits() {
+        let mut rng = ChaCha8Rng::seed_from_u64(17);
+        let tones = 624;
+        for count in [1usize, 7, 8, 13] {
+            let offsets: Vec<(f64, f64)> = (0..count)
+                .map(|_| (rng.gen_range(-40e-9..40e-9), rng.gen_range(-PI..PI)))
+                .collect();
+            let mut many = vec![Complex32::new(0.0, 0.0); count * tones];
+            phasors_many(GRID, &offsets, tones, &mut many);
+            let mut one = vec![Complex32::new(0.0, 0.0); tones];
+            for (row, &(d, p)) in many.chunks_exact(tones).zip(&offsets) {
+                phasors(GRID, d, p, &mut one);
+                assert!(row
+                    .iter()
+                    .zip(&one)
+                    .all(|(a, b)| a.re.to_bits() == b.re.to_bits()
+                        && a.im.to_bits() == b.im.to_bits()));
+            }
+        }
+        // The baseline build of the lanes gives the dispatched build's bits.
+        let start = [
+            [0.3, -0.8, 1.0, 0.0, 0.6, -0.6, 0.1, 0.99],
+            [0.9, 0.6, 0.0, 1.0, 0.8, 0.8, -0.99, 0.1],
+        ];
+        let step = [[0.999; LANES], [0.0447; LANES]];
+        let (mut a, mut b) = (
+            vec![Complex32::new(0.0, 0.0); LANES * tones],
+            vec![Complex32::new(0.0, 0.0); LANES * tones],
+        );
+        phasor_lanes(start, step, LANES, tones, &mut a);
+        phasor_lanes_baseline(start, step, LANES, tones, &mut b);
+        assert!(a
+            .iter()
+            .zip(&b)
+            .all(|(x, y)| x.re.to_bits() == y.re.to_bits() && x.im.to_bits() == y.im.to_bits()));
+    }
+
+    #[test]
+    fn the_blocked_sync_gives_the_sequential_bits() {
+        let (ports, tones) = (8, 624);
+        let mut rng = ChaCha8Rng::seed_from_u64(23);
+        let base = direct_path(ports, tones);
+        for occasions in [1usize, 8, 13, 64] {
+            let mut input = Vec::with_capacity(occasions * ports * tones);
+            for _ in 0..occasions {
+                let mut occ = base.clone();
+                let (d, p) = (rng.gen_range(-5e-9..5e-9), rng.gen_range(-PI..PI));
+                correct(&mut occ, tones, GRID, -d, -p);
+                for v in occ.iter_mut() {
+                    *v += Complex32::new(rng.gen_range(-0.3..0.3), rng.gen_range(-0.3..0.3));
+                }
+                input.extend(occ);
+            }
+            let (want, want_offsets) = sequential_run(&input, occasions, ports, tones, GRID);
+            let mut out = vec![Complex32::new(0.0, 0.0); input.len()];
+            let mut sync = OccasionSync::new(occasions, ports, tones, GRID);
+            let got_offsets = sync.run(&input, &mut out).to_vec();
+            assert_eq!(got_offsets, want_offsets, "{occasions} occasions");
+            assert!(
+                out.iter()
+                    .zip(&want)
+                    .all(|(a, b)| a.re.to_bits() == b.re.to_bits()
+                        && a.im.to_bits() == b.im.to_bits()),
+                "{occasions} occasions"
+            );
+        }
+    }
+
+    /// The four-chain scalar loop of [`derotate_sums`] without the AVX-512
+    /// build: the dispatched function must give its bits.
+    fn derotate_scalar(z: &mut [Complex64], step: f64) -> (Complex64, Complex64) {
+        let zero = Complex64::new(0.0, 0.0);
+        let s4 = Complex64::from_polar(1.0, 4.0 * step);
+        let mut rot = [0.0, 1.0, 2.0, 3.0].map(|k| Complex64::from_polar(1.0, k * step));
+        let (mut sum, mut mom) = ([zero; 4], [zero; 4]);
+        let mut base = 0.0;
+        let mut chunks = z.chunks_exact_mut(4);
+        for ch in &mut chunks {
+            for (j, (zk, r)) in ch.iter_mut().zip(rot.iter_mut()).enumerate() {
+                *zk *= *r;
+                *r *= s4;
+                sum[j] += *zk;
+                mom[j] += *zk * (base + j as f64);
+            }
+            base += 4.0;
+        }
+        for (j, (zk, r)) in chunks.into_remainder().iter_mut().zip(rot).enumerate() {
+            *zk *= r;
+            sum[j] += *zk;
+            mom[j] += *zk * (base + j as f64);
+        }
+        (sum.iter().sum(), mom.iter().sum())
+    }
+
+    #[test]
+    fn derotation_keeps_the_scalar_chains_bits() {
+        let mut rng = ChaCha8Rng::seed_from_u64(29);
+        for n in [1usize, 3, 4, 5, 624, 627] {
+            let z: Vec<Complex64> = (0..n)
+                .map(|_| Complex64::new(rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0)))
+                .collect();
+            let step = rng.gen_range(-0.05..0.05);
+            let (mut a, mut b) = (z.clone(), z);
+            let got = derotate_sums(&mut a, step);
+            let want = derotate_scalar(&mut b, step);
+            let bits = |c: Complex64| (c.re.to_bits(), c.im.to_bits());
+            assert_eq!(bits(got.0), bits(want.0), "{n}");
+            assert_eq!(bits(got.1), bits(want.1), "{n}");
+            assert!(a.iter().zip(&b).all(|(x, y)| bits(*x) == bits(*y)), "{n}");
+        }
+    }
+
+    #[test]
+    fn magnitudes_are_the_scalar_square_roots_on_every_build() {
+        let mut rng = ChaCha8Rng::seed_from_u64(31);
+        let z: Vec<Complex64> = (0..627)
+            .map(|_| Complex64::new(rng.gen_range(-3.0..3.0), rng.gen_range(-3.0..3.0)))
+            .collect();
+        let (mut a, mut b) = (vec![0.0; z.len()], vec![0.0; z.len()]);
+        magnitudes(&z, &mut a);
+        magnitudes_baseline(&z, &mut b);
+        for ((x, y), v) in a.iter().zip(&b).zip(&z) {
+            assert_eq!(x.to_bits(), v.norm_sqr().sqrt().to_bits());
+            assert_eq!(x.to_bits(), y.to_bits());
+        }
     }
 }
