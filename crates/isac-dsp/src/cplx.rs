@@ -79,6 +79,17 @@ pub fn mul_into(out: &mut [Complex32], a: &[Complex32], b: &[Complex32]) {
     }
 }
 
+crate::multiversion! {
+    /// `acc[i] += v[i]` over the shorter of the two (element-wise, so the
+    /// same bits on every build), 8 or 16 values a register wide.
+    pub fn add_assign / add_assign_baseline(acc: &mut [Complex32], v: &[Complex32]) {
+        for (a, v) in acc.iter_mut().zip(v) {
+            a.re += v.re;
+            a.im += v.im;
+        }
+    }
+}
+
 /// `a[i] *= b[i]` over the shorter of the two (the products of [`mul_into`]).
 pub fn mul_in_place(a: &mut [Complex32], b: &[Complex32]) {
     let n = a.len().min(b.len());
@@ -421,6 +432,29 @@ mod tests {
             // SAFETY: the CPU has AVX-512 F and DQ; every row is `cols` long.
             unsafe { avx512::conj_combine(&row, &s, &mut got) };
             check("avx512", avx512::mul, got);
+        }
+    }
+
+    #[test]
+    fn sums_are_the_scalar_sums_on_every_build() {
+        let mut rng = ChaCha8Rng::seed_from_u64(8);
+        let g = Normal::new(0.0f32, 3.0).unwrap();
+        let mut c = || Complex32::new(g.sample(&mut rng), g.sample(&mut rng));
+        let v: Vec<Complex32> = (0..627).map(|_| c()).collect();
+        let acc: Vec<Complex32> = (0..625).map(|_| c()).collect();
+        let (mut a, mut b) = (acc.clone(), acc.clone());
+        add_assign(&mut a, &v);
+        add_assign_baseline(&mut b, &v);
+        for ((x, y), (s, w)) in a.iter().zip(&b).zip(acc.iter().zip(&v)) {
+            let want = s + w;
+            assert_eq!(
+                (x.re.to_bits(), x.im.to_bits()),
+                (want.re.to_bits(), want.im.to_bits())
+            );
+            assert_eq!(
+                (x.re.to_bits(), x.im.to_bits()),
+                (y.re.to_bits(), y.im.to_bits())
+            );
         }
     }
 }

@@ -85,9 +85,7 @@ fn port_sum(
         .zip(conj_reference.chunks_exact(tones))
     {
         crate::cplx::mul_into(row, h, r);
-        for (a, v) in acc.iter_mut().zip(row.iter()) {
-            *a += v;
-        }
+        crate::cplx::add_assign(acc, row);
     }
     for (z, a) in z.iter_mut().zip(acc.iter()) {
         *z = Complex64::new(a.re as f64, a.im as f64);
@@ -457,9 +455,7 @@ impl OccasionSync {
                     .zip(occ.chunks_exact(tones))
                 {
                     crate::cplx::mul_into(&mut self.row, h, phasor);
-                    for (a, v) in a.iter_mut().zip(&self.row) {
-                        *a += v;
-                    }
+                    crate::cplx::add_assign(a, &self.row);
                 }
             }
         }
