@@ -154,6 +154,13 @@ fn fit(z: &mut [Complex64], grid: ToneGrid, weights: &mut [f64]) -> (f64, f64) {
 /// With AVX-512 the four chains are the four complex lanes of one register,
 /// each doing the scalar chain's operations (the same bits, tested).
 fn derotate_sums(z: &mut [Complex64], step: f64) -> (Complex64, Complex64) {
+    derotate_sums_on(z, step, true)
+}
+
+/// [`derotate_sums`], its chains in one AVX-512 register when `simd` and
+/// the CPU has AVX-512 F, else scalar (the tests compare the two).
+#[cfg_attr(not(target_arch = "x86_64"), allow(unused_variables))]
+fn derotate_sums_on(z: &mut [Complex64], step: f64, simd: bool) -> (Complex64, Complex64) {
     let zero = Complex64::new(0.0, 0.0);
     let s4 = Complex64::from_polar(1.0, 4.0 * step);
     let mut rot = [0.0, 1.0, 2.0, 3.0].map(|k| Complex64::from_polar(1.0, k * step));
@@ -161,7 +168,7 @@ fn derotate_sums(z: &mut [Complex64], step: f64) -> (Complex64, Complex64) {
     let mut base = 0.0;
     let mut done = 0;
     #[cfg(target_arch = "x86_64")]
-    if crate::simd::has_avx512() {
+    if simd && crate::simd::has_avx512() {
         // SAFETY: the CPU has AVX-512 F (checked just above).
         done = unsafe { lanes::avx512::derotate_chains(z, &mut rot, s4, &mut sum, &mut mom) };
         base = done as f64;
@@ -669,32 +676,6 @@ mod tests {
         }
     }
 
-    /// The four-chain scalar loop of [`derotate_sums`] without the AVX-512
-    /// build: the dispatched function must give its bits.
-    fn derotate_scalar(z: &mut [Complex64], step: f64) -> (Complex64, Complex64) {
-        let zero = Complex64::new(0.0, 0.0);
-        let s4 = Complex64::from_polar(1.0, 4.0 * step);
-        let mut rot = [0.0, 1.0, 2.0, 3.0].map(|k| Complex64::from_polar(1.0, k * step));
-        let (mut sum, mut mom) = ([zero; 4], [zero; 4]);
-        let mut base = 0.0;
-        let mut chunks = z.chunks_exact_mut(4);
-        for ch in &mut chunks {
-            for (j, (zk, r)) in ch.iter_mut().zip(rot.iter_mut()).enumerate() {
-                *zk *= *r;
-                *r *= s4;
-                sum[j] += *zk;
-                mom[j] += *zk * (base + j as f64);
-            }
-            base += 4.0;
-        }
-        for (j, (zk, r)) in chunks.into_remainder().iter_mut().zip(rot).enumerate() {
-            *zk *= r;
-            sum[j] += *zk;
-            mom[j] += *zk * (base + j as f64);
-        }
-        (sum.iter().sum(), mom.iter().sum())
-    }
-
     #[test]
     fn derotation_keeps_the_scalar_chains_bits() {
         let mut rng = ChaCha8Rng::seed_from_u64(29);
@@ -705,7 +686,7 @@ mod tests {
             let step = rng.gen_range(-0.05..0.05);
             let (mut a, mut b) = (z.clone(), z);
             let got = derotate_sums(&mut a, step);
-            let want = derotate_scalar(&mut b, step);
+            let want = derotate_sums_on(&mut b, step, false);
             let bits = |c: Complex64| (c.re.to_bits(), c.im.to_bits());
             assert_eq!(bits(got.0), bits(want.0), "{n}");
             assert_eq!(bits(got.1), bits(want.1), "{n}");
