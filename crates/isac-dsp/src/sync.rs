@@ -217,12 +217,20 @@ pub fn correct(
 /// `out[k] = e^{+j 2 pi f_k delta - j phi}`, the correction of one occasion
 /// per tone (the phasor advanced in `f64`, rounded once per tone).
 pub fn phasors(grid: ToneGrid, delta_s: f64, phi_rad: f64, out: &mut [Complex32]) {
-    let step = Complex64::from_polar(1.0, 2.0 * PI * grid.spacing_hz * delta_s);
-    let mut rot = Complex64::from_polar(1.0, 2.0 * PI * grid.first_hz * delta_s - phi_rad);
+    let (mut rot, step) = phasor_start_step(grid, delta_s, phi_rad);
     for o in out.iter_mut() {
         *o = Complex32::new(rot.re as f32, rot.im as f32);
         rot *= step;
     }
+}
+
+/// The correction phasor at tone 0, `e^{+j 2 pi f_0 delta - j phi}`, and its
+/// step from tone to tone, `e^{+j 2 pi df delta}`.
+fn phasor_start_step(grid: ToneGrid, delta_s: f64, phi_rad: f64) -> (Complex64, Complex64) {
+    (
+        Complex64::from_polar(1.0, 2.0 * PI * grid.first_hz * delta_s - phi_rad),
+        Complex64::from_polar(1.0, 2.0 * PI * grid.spacing_hz * delta_s),
+    )
 }
 
 /// `dst = src` times `phasor` on every port row (`ports x tones`, tones fastest).
@@ -265,9 +273,8 @@ pub struct OccasionSync {
     offsets: Vec<(f64, f64)>,
     /// The first pass's correction of every occasion (`occasions x tones`).
     first: Vec<Complex32>,
-    /// One block's final corrections (`LANES x tones`), and its offsets.
+    /// One block's final corrections (`LANES x tones`).
     block: Vec<Complex32>,
-    block_offsets: Vec<(f64, f64)>,
     /// One port's products, and their sum over ports.
     row: Vec<Complex32>,
     acc: Vec<Complex32>,
@@ -298,7 +305,6 @@ impl OccasionSync {
             offsets: vec![(0.0, 0.0); occasions],
             first: vec![zero; occasions * tones],
             block: vec![zero; LANES * tones],
-            block_offsets: Vec::with_capacity(LANES),
             row: vec![zero; tones],
             acc: vec![zero; tones],
             z: vec![Complex64::new(0.0, 0.0); tones],
@@ -356,7 +362,6 @@ impl OccasionSync {
             .enumerate()
         {
             let (k0, count) = (b * LANES, occs.len() / block);
-            self.block_offsets.clear();
             for (j, occ) in occs.chunks_exact(block).enumerate() {
                 // Against the mean, the first pass's correction `c[k]` of this
                 // occasion factors out of the port sum: `z[k] = c[k] sum_p
@@ -370,10 +375,9 @@ impl OccasionSync {
                 }
                 let (d2, p2) = fit(&mut self.z, self.grid, &mut self.weights);
                 self.offsets[k] = (d1 + d2, p1 + p2);
-                self.block_offsets.push(self.offsets[k]);
             }
             let phasors = &mut self.block[..count * tones];
-            phasors_many(self.grid, &self.block_offsets, tones, phasors);
+            phasors_many(self.grid, &self.offsets[k0..k0 + count], tones, phasors);
             for ((occ, dst), phasor) in occs
                 .chunks_exact(block)
                 .zip(dsts.chunks_exact_mut(block))

@@ -6,7 +6,6 @@
 
 use super::ToneGrid;
 use num_complex::{Complex32, Complex64};
-use std::f64::consts::PI;
 
 /// Occasions whose phasors [`phasors_many`] advances side by side, one per
 /// `f64` lane of an AVX-512 register.
@@ -55,8 +54,7 @@ pub fn phasors_many(grid: ToneGrid, offsets: &[(f64, f64)], tones: usize, out: &
     {
         let (mut start, mut step) = ([[1.0; LANES], [0.0; LANES]], [[1.0; LANES], [0.0; LANES]]);
         for (j, &(delta_s, phi_rad)) in chunk.iter().enumerate() {
-            let st = Complex64::from_polar(1.0, 2.0 * PI * grid.spacing_hz * delta_s);
-            let rot = Complex64::from_polar(1.0, 2.0 * PI * grid.first_hz * delta_s - phi_rad);
+            let (rot, st) = super::phasor_start_step(grid, delta_s, phi_rad);
             (start[0][j], start[1][j]) = (rot.re, rot.im);
             (step[0][j], step[1][j]) = (st.re, st.im);
         }
